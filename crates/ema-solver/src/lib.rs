@@ -1,0 +1,56 @@
+//! # ema-solver — the contracts every EMA block depends on, and the numerics
+//!
+//! This crate holds what is shared by every physical part of an electro-mechanical actuator
+//! model and nothing about any particular actuator:
+//!
+//! * [`ports`] — typed ports. Kinematics (`RotationalMotion { angle [rad], speed [rad/s] }`,
+//!   `TranslationalMotion { position [m], velocity [m/s] }`, `Current [A]`) flow out of parts
+//!   with inertia; efforts (`Torque [N·m]`, `Force [N]`, `Voltage [V]`) flow into them. A
+//!   rotational port cannot meet a translational one without a screw: that is a type error.
+//! * [`block`] — the block traits, one per causal role: [`block::Inertial`] (states, outputs
+//!   read from states), [`block::Compliant`] (no states, kinematics → effort),
+//!   [`block::Controller`] (states with direct feedthrough).
+//! * [`system`] — [`system::OdeSystem`], `dx/dt = f(t, x)` over a flat state vector with named
+//!   states, and [`system::InputOutputSystem`], `dx/dt = f(x, u)`, `y = g(x, u)`.
+//! * [`integrate`] — adaptive Dormand–Prince 5(4) with PI step control and dense output, and
+//!   fixed-step RK4; failures are typed errors naming the time, the step and the state.
+//! * [`linear`] — linearisation, eigen-analysis and frequency response (with faer).
+//! * [`params`] — the parameter error every block returns from validation.
+//!
+//! Sign conventions used by every crate: positive translation is rod extension, positive
+//! rotation is the motor direction that extends the rod, and an effort is positive when it
+//! drives its flange in the positive direction. Everything is SI.
+//!
+//! ## Example: the decay `dx/dt = −x`, integrated and sampled
+//!
+//! ```
+//! use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
+//! use ema_solver::system::OdeSystem;
+//!
+//! struct Decay;
+//! impl OdeSystem for Decay {
+//!     fn dimension(&self) -> usize { 1 }
+//!     fn state_names(&self) -> &[&'static str] { &["x"] }
+//!     fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) { dx[0] = -x[0]; }
+//! }
+//!
+//! let solver = DormandPrince::new(AdaptiveOptions { relative_tolerance: 1e-9,
+//!     absolute_tolerance: 1e-12, ..AdaptiveOptions::default() })?;
+//! let problem = Problem { start_time: 0.0, end_time: 1.0, initial_state: &[1.0], breakpoints: &[] };
+//! let mut last = 0.0;
+//! let solution = solver.solve(&Decay, &problem, &Sampling::Uniform { interval: 0.5 },
+//!     &mut |_t: f64, x: &[f64]| last = x[0])?;
+//! assert!((last - (-1.0f64).exp()).abs() < 1e-8);
+//! assert!(solution.statistics.accepted_steps > 0);
+//! # Ok::<(), ema_solver::integrate::SolverError>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod block;
+pub mod integrate;
+pub mod linear;
+pub mod params;
+pub mod ports;
+pub mod system;
+
+pub use params::ParameterError;

@@ -1,0 +1,40 @@
+//! Systems of ordinary differential equations `dx/dt = f(t, x)` over a flat state vector with
+//! named states, and the extension that exposes inputs and outputs for linear analysis.
+
+/// An ODE system `dx/dt = f(t, x)` over a flat state vector whose entries have names.
+pub trait OdeSystem {
+    /// Number of states.
+    fn dimension(&self) -> usize;
+
+    /// Name of every state, in state-vector order (`dimension()` of them).
+    fn state_names(&self) -> &[&'static str];
+
+    /// Writes `f(t, x)` into `derivative` (both of length `dimension()`).
+    fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]);
+
+    /// Name of state `index`, or `"?"` outside the range (for error messages).
+    fn state_name(&self, index: usize) -> &'static str {
+        self.state_names().get(index).copied().unwrap_or("?")
+    }
+}
+
+/// A system with explicit inputs `u` and outputs `y`:
+/// `dx/dt = f(x, u)`, `y = g(x, u)` — the form that linearisation works on.
+pub trait InputOutputSystem {
+    /// Number of states.
+    fn state_count(&self) -> usize;
+    /// Number of inputs.
+    fn input_count(&self) -> usize;
+    /// Number of outputs.
+    fn output_count(&self) -> usize;
+    /// Names of the states.
+    fn state_labels(&self) -> Vec<String>;
+    /// Names of the inputs.
+    fn input_labels(&self) -> Vec<String>;
+    /// Names of the outputs.
+    fn output_labels(&self) -> Vec<String>;
+    /// Writes `f(x, u)` into `derivative`.
+    fn dynamics(&self, state: &[f64], input: &[f64], derivative: &mut [f64]);
+    /// Writes `g(x, u)` into `output`.
+    fn outputs(&self, state: &[f64], input: &[f64], output: &mut [f64]);
+}
