@@ -1,1 +1,52 @@
-fn main() {}
+//! `ema`: simulate, linearise and report the reference electro-mechanical actuator.
+//!
+//! Argument parsing and printing only: everything the commands do is a library call into
+//! `ema-system` and `ema-solver`. Errors go to stderr as one line (`--verbose` adds the chain
+//! of causes) with a non-zero exit.
+#![warn(missing_docs)]
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Dynamics of an aircraft electro-mechanical actuator with a planetary roller screw.
+#[derive(Debug, Parser)]
+#[command(name = "ema", version, about, propagate_version = true)]
+struct Cli {
+    /// Print the chain of causes of an error.
+    #[arg(long, global = true)]
+    verbose: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print the full parameter set as TOML, with the unit of every key.
+    Params(commands::ParamsArgs),
+    /// Run a scenario (step or profile) of the nonlinear model.
+    Simulate(commands::SimulateArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Params(args) => commands::params(&args),
+        Command::Simulate(args) => commands::simulate(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error}");
+            if cli.verbose {
+                let mut source = std::error::Error::source(error.as_ref());
+                while let Some(cause) = source {
+                    eprintln!("  caused by: {cause}");
+                    source = cause.source();
+                }
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

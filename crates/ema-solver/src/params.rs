@@ -31,7 +31,11 @@ pub fn check_positive(key: &str, value: f64, unit: &str) -> Result<(), Parameter
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ParameterError::new(key, value, format!("finite and > 0 {unit}")))
+        Err(ParameterError::new(
+            key,
+            value,
+            format!("finite and > 0 {unit}"),
+        ))
     }
 }
 
@@ -40,7 +44,11 @@ pub fn check_non_negative(key: &str, value: f64, unit: &str) -> Result<(), Param
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(ParameterError::new(key, value, format!("finite and >= 0 {unit}")))
+        Err(ParameterError::new(
+            key,
+            value,
+            format!("finite and >= 0 {unit}"),
+        ))
     }
 }
 
@@ -64,7 +72,11 @@ pub fn check_in_left_open(
     if value.is_finite() && value > low && value <= high {
         Ok(())
     } else {
-        Err(ParameterError::new(key, value, format!("({low}, {high}] {unit}")))
+        Err(ParameterError::new(
+            key,
+            value,
+            format!("({low}, {high}] {unit}"),
+        ))
     }
 }
 

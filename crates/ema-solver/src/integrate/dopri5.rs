@@ -1,12 +1,527 @@
-//! Placeholder: being written.
-#![allow(missing_docs, clippy::all)]
-use super::*;
+//! Dormand–Prince 5(4): the explicit Runge–Kutta pair of J. R. Dormand and P. J. Prince (1980),
+//! with the coefficients, the error estimate, the step-size controller and the dense output of
+//! E. Hairer's code DOPRI5 (Hairer, Nørsett & Wanner, "Solving Ordinary Differential Equations
+//! I", 2nd ed., section II.4–II.6).
+//!
+//! * Tableau: seven stages with nodes 0, 1/5, 3/10, 4/5, 8/9, 1, 1. The step is advanced with the
+//!   fifth-order weights (local extrapolation). The seventh stage is the derivative at the new
+//!   point (FSAL, "first same as last"), so an accepted step costs six evaluations of the
+//!   right-hand side and a rejected one six as well.
+//! * Error estimate: the difference between the fifth- and the embedded fourth-order solutions,
+//!   measured as the root mean square of `err_i / (atol + rtol·max(|x_i|, |x_new_i|))`; the step
+//!   is accepted when that norm is at most 1.
+//! * Step-size control: the PI controller of Gustafsson as used in DOPRI5,
+//!   `h_new = h · 0.9 · err^(−α) · err_old^β` with β = 0.04, α = 0.2 − 0.75·β, the factor kept
+//!   within [0.2, 10], and no growth on the step right after a rejection. A rejected step is
+//!   retried with the plain (I) controller.
+//! * Initial step: Hairer's estimate from the size of the state, of its derivative and of a
+//!   finite-difference second derivative (one extra evaluation), unless given.
+//! * Dense output: Hairer's fourth-order continuous extension, built from the stages of the
+//!   accepted step at no extra evaluation; it supplies every sample between step ends.
+//! * Breakpoints: the step is shortened to land exactly on each; the stages at the end of that
+//!   step are evaluated just before it, and the derivative is evaluated afresh just after it,
+//!   so no stage straddles the jump of the right-hand side.
+
+use super::{
+    Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution,
+    SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite, just_after,
+    just_before, start_evaluation_time,
+};
+use crate::system::OdeSystem;
+
+// Nodes.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+
+// Coupling coefficients.
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+// Fifth-order weights (also the seventh row of the tableau: FSAL); b2 = b7 = 0.
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+
+// Fifth- minus fourth-order weights: the error estimate; e2 = 0.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+
+// Hairer's dense-output coefficients; d2 = 0.
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+// PI controller (DOPRI5 defaults).
+const BETA: f64 = 0.04;
+const ALPHA: f64 = 0.2 - 0.75 * BETA;
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+/// Floor of the remembered error, so that one near-exact step does not inflate the next.
+const MIN_OLD_ERROR: f64 = 1e-4;
+/// A step that would leave less than this fraction of itself before a stop is stretched to
+/// land on the stop, rather than leaving a sliver of a step behind.
+const STRETCH: f64 = 1.01;
+/// Absolute floor of the step size, for time spans around t = 0.
+const TINY_STEP: f64 = 1e-300;
+
+/// Options of the adaptive method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Relative tolerance (finite, > 0).
+    pub relative_tolerance: f64,
+    /// Absolute tolerance, in the units of each state (finite, > 0).
+    pub absolute_tolerance: f64,
+    /// Largest step, s (> 0; may be infinite). A step that lands on a breakpoint or on the end
+    /// time may exceed it by up to 1 %, rather than leave a sliver of a step behind.
+    pub max_step: f64,
+    /// First step, s (finite, > 0); `None` estimates it from the problem.
+    pub initial_step: Option<f64>,
+    /// Most steps, accepted plus rejected (≥ 1).
+    pub max_steps: usize,
+    /// Wall-clock budget, s (> 0); `None` for none.
+    pub wall_clock_limit_s: Option<f64>,
+}
+
+impl Default for AdaptiveOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_step: f64::INFINITY,
+            initial_step: None,
+            max_steps: 10_000_000,
+            wall_clock_limit_s: None,
+        }
+    }
+}
+
+impl AdaptiveOptions {
+    fn validate(&self) -> Result<(), SolverError> {
+        for (name, value) in [
+            ("relative_tolerance", self.relative_tolerance),
+            ("absolute_tolerance", self.absolute_tolerance),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SolverError::InvalidOption {
+                    name,
+                    value,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
+        if let Some(step) = self.initial_step {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(SolverError::InvalidOption {
+                    name: "initial_step",
+                    value: step,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        if self.max_steps == 0 {
+            return Err(SolverError::InvalidOption {
+                name: "max_steps",
+                value: 0.0,
+                allowed: ">= 1",
+            });
+        }
+        if let Some(limit) = self.wall_clock_limit_s {
+            check_positive("wall_clock_limit_s", limit, "> 0")?;
+        }
+        Ok(())
+    }
+}
+
+/// The adaptive Dormand–Prince 5(4) method with PI step-size control and dense output.
 #[derive(Debug, Clone)]
-pub struct AdaptiveOptions { pub relative_tolerance: f64, pub absolute_tolerance: f64, pub max_step: f64, pub initial_step: Option<f64>, pub max_steps: usize, pub wall_clock_limit_s: Option<f64> }
-impl Default for AdaptiveOptions { fn default() -> Self { Self { relative_tolerance: 1e-6, absolute_tolerance: 1e-9, max_step: f64::INFINITY, initial_step: None, max_steps: 10_000_000, wall_clock_limit_s: None } } }
-#[derive(Debug, Clone)]
-pub struct DormandPrince { pub options: AdaptiveOptions }
-impl DormandPrince { pub fn new(options: AdaptiveOptions) -> Result<Self, SolverError> { Ok(Self { options }) } }
+pub struct DormandPrince {
+    options: AdaptiveOptions,
+}
+
+impl DormandPrince {
+    /// Checks `options` and builds the method.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first option out of range.
+    pub fn new(options: AdaptiveOptions) -> Result<Self, SolverError> {
+        options.validate()?;
+        Ok(Self { options })
+    }
+
+    /// The options the method was built with.
+    pub fn options(&self) -> &AdaptiveOptions {
+        &self.options
+    }
+}
+
+/// The buffers of one solve, allocated once before the step loop.
+struct Work {
+    /// State at the start of the step.
+    x: Vec<f64>,
+    /// State at the end of the step (fifth order).
+    x_new: Vec<f64>,
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    k5: Vec<f64>,
+    k6: Vec<f64>,
+    /// Derivative at the end of the step: the next step's `k1`.
+    k7: Vec<f64>,
+    /// Argument of the stage being evaluated.
+    stage: Vec<f64>,
+}
+
+/// Outcome of one trial step: its weighted error norm and the component that dominates it.
+struct Trial {
+    error: f64,
+    worst: usize,
+}
+
+impl Work {
+    fn new(initial: &[f64]) -> Self {
+        let zeros = vec![0.0; initial.len()];
+        Self {
+            x: initial.to_vec(),
+            x_new: zeros.clone(),
+            k1: zeros.clone(),
+            k2: zeros.clone(),
+            k3: zeros.clone(),
+            k4: zeros.clone(),
+            k5: zeros.clone(),
+            k6: zeros.clone(),
+            k7: zeros.clone(),
+            stage: zeros,
+        }
+    }
+
+    /// Computes stages 2–7 of a step of size `h` from `t` (with `k1` already the derivative at
+    /// `(t, x)`), the new state and the error estimate. The stages with node 1 are evaluated at
+    /// `t_end_eval`, which is the step end or, when that is a breakpoint, just before it.
+    fn trial<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        options: &AdaptiveOptions,
+        evaluations: &mut usize,
+    ) -> Result<Trial, NonFinite> {
+        let Self {
+            x,
+            x_new,
+            k1,
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            stage,
+        } = self;
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + h * (A21 * k1[i]);
+        }
+        let time = t + C2 * h;
+        system.rhs(time, stage, k2);
+        *evaluations += 1;
+        ensure_finite(k2, time)?;
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        let time = t + C3 * h;
+        system.rhs(time, stage, k3);
+        *evaluations += 1;
+        ensure_finite(k3, time)?;
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        let time = t + C4 * h;
+        system.rhs(time, stage, k4);
+        *evaluations += 1;
+        ensure_finite(k4, time)?;
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        let time = t + C5 * h;
+        system.rhs(time, stage, k5);
+        *evaluations += 1;
+        ensure_finite(k5, time)?;
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        system.rhs(t_end_eval, stage, k6);
+        *evaluations += 1;
+        ensure_finite(k6, t_end_eval)?;
+
+        for (i, s) in x_new.iter_mut().enumerate() {
+            *s = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        ensure_finite(x_new, t + h)?;
+        system.rhs(t_end_eval, x_new, k7);
+        *evaluations += 1;
+        ensure_finite(k7, t_end_eval)?;
+
+        let mut sum = 0.0;
+        let mut worst = 0;
+        let mut worst_ratio = -1.0;
+        for (i, &new) in x_new.iter().enumerate() {
+            let estimate =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let scale =
+                options.absolute_tolerance + options.relative_tolerance * x[i].abs().max(new.abs());
+            let ratio = (estimate / scale).abs();
+            if ratio > worst_ratio {
+                worst_ratio = ratio;
+                worst = i;
+            }
+            sum += ratio * ratio;
+        }
+        let n = x_new.len().max(1) as f64;
+        Ok(Trial {
+            error: (sum / n).sqrt(),
+            worst,
+        })
+    }
+
+    /// Writes the continuous extension at `t + theta·h` of the step just computed into `out`.
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
+        let one_minus = 1.0 - theta;
+        for (i, o) in out.iter_mut().enumerate() {
+            let x0 = self.x[i];
+            let difference = self.x_new[i] - x0;
+            let b = h * self.k1[i] - difference;
+            let c = difference - h * self.k7[i] - b;
+            let d = h
+                * (D1 * self.k1[i]
+                    + D3 * self.k3[i]
+                    + D4 * self.k4[i]
+                    + D5 * self.k5[i]
+                    + D6 * self.k6[i]
+                    + D7 * self.k7[i]);
+            *o = x0 + theta * (difference + one_minus * (b + theta * (c + one_minus * d)));
+        }
+    }
+}
+
+/// Root mean square of `values[i] / scale[i]`.
+fn weighted_rms(values: &[f64], reference: &[f64], options: &AdaptiveOptions) -> f64 {
+    let sum: f64 = values
+        .iter()
+        .zip(reference)
+        .map(|(&v, &r)| {
+            let scaled = v / (options.absolute_tolerance + options.relative_tolerance * r.abs());
+            scaled * scaled
+        })
+        .sum();
+    (sum / values.len().max(1) as f64).sqrt()
+}
+
+/// Hairer's initial step: a step for which an explicit Euler step would have a local error of
+/// about 1 % of the tolerance, judged from the first and an estimated second derivative. Uses
+/// `work.stage` and `work.k2` as scratch; one evaluation of the right-hand side.
+fn initial_step<S: OdeSystem + ?Sized>(
+    system: &S,
+    work: &mut Work,
+    t: f64,
+    room: f64,
+    options: &AdaptiveOptions,
+    evaluations: &mut usize,
+) -> f64 {
+    let state_size = weighted_rms(&work.x, &work.x, options);
+    let slope_size = weighted_rms(&work.k1, &work.x, options);
+    let mut h0 = if state_size < 1e-5 || slope_size < 1e-5 {
+        1e-6
+    } else {
+        0.01 * state_size / slope_size
+    };
+    h0 = h0.min(options.max_step).min(room);
+
+    for ((s, &x), &f) in work.stage.iter_mut().zip(&work.x).zip(&work.k1) {
+        *s = x + h0 * f;
+    }
+    system.rhs(t + h0, &work.stage, &mut work.k2);
+    *evaluations += 1;
+    for (d, &f) in work.k2.iter_mut().zip(&work.k1) {
+        *d -= f;
+    }
+    let curvature = weighted_rms(&work.k2, &work.x, options) / h0;
+    if !curvature.is_finite() {
+        // The probe left the domain of the right-hand side: start cautiously and let the
+        // controller (or the non-finite check) take over.
+        return h0;
+    }
+    let size = curvature.max(slope_size);
+    let h1 = if size <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / size).powf(0.2)
+    };
+    (100.0 * h0).min(h1).min(options.max_step)
+}
+
 impl Integrator for DormandPrince {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(&self, _system: &S, _problem: &Problem<'_>, _sampling: &Sampling, _observer: &mut O) -> Result<Solution, SolverError> { unimplemented!() }
+    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        check_problem(system, problem)?;
+        let options = &self.options;
+        let end = problem.end_time;
+        let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
+        let clock = WallClock::new(options.wall_clock_limit_s);
+        let mut statistics = Statistics::default();
+        let mut work = Work::new(problem.initial_state);
+        let mut out = vec![0.0; work.x.len()];
+        let mut breakpoints = Breakpoints::new(problem.breakpoints);
+
+        let mut t = problem.start_time;
+        let first = start_evaluation_time(problem);
+        system.rhs(first, &work.x, &mut work.k1);
+        statistics.rhs_evaluations += 1;
+        ensure_finite(&work.k1, first).map_err(|bad| bad.into_error(system, 0.0))?;
+        samples.emit_start(observer, t, &work.x);
+
+        let mut h = match options.initial_step {
+            Some(step) => step.min(options.max_step),
+            None => {
+                let (stop, _) = breakpoints.next_stop(t, end);
+                initial_step(
+                    system,
+                    &mut work,
+                    t,
+                    stop - t,
+                    options,
+                    &mut statistics.rhs_evaluations,
+                )
+            }
+        };
+        let mut old_error = MIN_OLD_ERROR;
+        let mut last_rejected = false;
+        let mut worst = 0;
+
+        loop {
+            let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
+            let steps = statistics.accepted_steps + statistics.rejected_steps;
+            if steps >= options.max_steps {
+                return Err(SolverError::StepBudgetExceeded {
+                    time: t,
+                    step: h,
+                    max_steps: options.max_steps,
+                });
+            }
+            WallClock::check(clock.as_ref(), steps, t, h)?;
+            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
+                return Err(SolverError::StepSizeUnderflow {
+                    time: t,
+                    step: h,
+                    state: system.state_name(worst),
+                });
+            }
+
+            let room = stop - t;
+            let landing = room <= STRETCH * h;
+            let (step, t_new) = if landing { (room, stop) } else { (h, t + h) };
+            let t_end_eval = if landing && at_breakpoint {
+                just_before(stop)
+            } else {
+                t_new
+            };
+            let trial = work
+                .trial(
+                    system,
+                    t,
+                    step,
+                    t_end_eval,
+                    options,
+                    &mut statistics.rhs_evaluations,
+                )
+                .map_err(|bad| bad.into_error(system, step))?;
+            worst = trial.worst;
+            let growth = trial.error.powf(ALPHA);
+
+            // A NaN error norm fails this test and goes to the rejection branch.
+            if trial.error <= 1.0 {
+                statistics.accepted_steps += 1;
+                let factor = (growth / old_error.powf(BETA) / SAFETY)
+                    .clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
+                let mut h_next = step / factor;
+                old_error = trial.error.max(MIN_OLD_ERROR);
+                if last_rejected {
+                    h_next = h_next.min(step);
+                }
+                if step < h {
+                    // The step was cut short to land on a stop, which says nothing against
+                    // the step the controller had proposed: keep it.
+                    h_next = h_next.max(h);
+                }
+                h = h_next.min(options.max_step);
+                last_rejected = false;
+
+                samples.emit_step(observer, t_new, &work.x_new, &mut out, |time, o| {
+                    work.interpolate((time - t) / step, step, o);
+                });
+                std::mem::swap(&mut work.x, &mut work.x_new);
+                std::mem::swap(&mut work.k1, &mut work.k7);
+                t = t_new;
+
+                if landing {
+                    if !at_breakpoint {
+                        break;
+                    }
+                    // The right-hand side jumps here: the derivative carried over from the
+                    // step (evaluated before the jump) is replaced, and the controller's
+                    // memory of the old regime is dropped.
+                    let after = just_after(t);
+                    system.rhs(after, &work.x, &mut work.k1);
+                    statistics.rhs_evaluations += 1;
+                    ensure_finite(&work.k1, after).map_err(|bad| bad.into_error(system, h))?;
+                    old_error = MIN_OLD_ERROR;
+                }
+            } else {
+                statistics.rejected_steps += 1;
+                h = step / (growth / SAFETY).min(1.0 / MIN_FACTOR);
+                last_rejected = true;
+            }
+        }
+
+        Ok(Solution {
+            statistics,
+            final_time: t,
+            final_state: work.x,
+        })
+    }
 }

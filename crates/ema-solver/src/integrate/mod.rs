@@ -14,7 +14,7 @@ mod dopri5;
 mod rk4;
 
 pub use dopri5::{AdaptiveOptions, DormandPrince};
-pub use rk4::{FixedStepOptions, Rk4};
+pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
 
 /// What to integrate.
 #[derive(Debug, Clone, Copy)]
@@ -25,8 +25,12 @@ pub struct Problem<'a> {
     pub end_time: f64,
     /// State at `start_time` (length = the system's dimension).
     pub initial_state: &'a [f64],
-    /// Times where the right-hand side jumps (e.g. a step command), sorted ascending. The
-    /// adaptive method lands exactly on each and restarts there instead of stepping across.
+    /// Times where the right-hand side jumps (e.g. a step command), sorted ascending; times
+    /// outside the open time span are ignored. Both methods land exactly on each and restart
+    /// there instead of stepping across: the stages of the step that ends on a breakpoint are
+    /// evaluated at most just before it, the first stage of the next step just after it, so
+    /// the side on which the system puts the breakpoint itself (`t < b` or `t <= b`) does not
+    /// matter.
     pub breakpoints: &'a [f64],
 }
 
@@ -34,12 +38,13 @@ pub struct Problem<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Sampling {
     /// Every `interval` seconds from the start time, `start + k·interval ≤ end` (k = 0, 1, …),
-    /// computed as `start + k·interval` (no accumulated round-off).
+    /// computed as `start + k·interval` (no accumulated round-off). The end time is a sample
+    /// when it lies on the grid to within `1e-9·interval`.
     Uniform {
         /// Sampling interval, s (> 0).
         interval: f64,
     },
-    /// At the given times (sorted ascending, inside the time span).
+    /// At the given times (strictly ascending, inside the closed time span).
     Times(Vec<f64>),
     /// At the start and after every accepted step.
     EveryStep,
@@ -116,7 +121,8 @@ pub enum SolverError {
     /// A state or a derivative became NaN or infinite.
     #[error("non-finite value in state `{state}` at t = {time} s (step {step} s)")]
     NonFiniteState {
-        /// Time of the step that produced it, s.
+        /// Time of the evaluation that produced it (the stage time inside the step that was
+        /// being taken, or the start time for a bad initial state), s.
         time: f64,
         /// The step size, s.
         step: f64,
@@ -156,4 +162,337 @@ pub trait Integrator {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError>;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shared by the methods: problem checks, the breakpoint and sample cursors, non-finite scans.
+// ---------------------------------------------------------------------------------------------
+
+/// Checks what does not depend on the method: the time span, the breakpoints and the initial
+/// state.
+fn check_problem<S: OdeSystem + ?Sized>(
+    system: &S,
+    problem: &Problem<'_>,
+) -> Result<(), SolverError> {
+    if !problem.start_time.is_finite() {
+        return Err(SolverError::InvalidOption {
+            name: "start_time",
+            value: problem.start_time,
+            allowed: "finite",
+        });
+    }
+    if !(problem.end_time.is_finite() && problem.end_time > problem.start_time) {
+        return Err(SolverError::InvalidOption {
+            name: "end_time",
+            value: problem.end_time,
+            allowed: "finite and > start_time",
+        });
+    }
+    let expected = system.dimension();
+    if problem.initial_state.len() != expected {
+        return Err(SolverError::DimensionMismatch {
+            expected,
+            given: problem.initial_state.len(),
+        });
+    }
+    let mut previous = f64::NEG_INFINITY;
+    for &breakpoint in problem.breakpoints {
+        // A NaN would silently disable every later breakpoint.
+        if breakpoint.is_nan() || breakpoint < previous {
+            return Err(SolverError::InvalidOption {
+                name: "breakpoints",
+                value: breakpoint,
+                allowed: "sorted ascending, not NaN",
+            });
+        }
+        previous = breakpoint;
+    }
+    if let Some(index) = first_non_finite(problem.initial_state) {
+        return Err(SolverError::NonFiniteState {
+            time: problem.start_time,
+            step: 0.0,
+            state: system.state_name(index),
+        });
+    }
+    Ok(())
+}
+
+/// Where the derivative at the start time is evaluated: just after it when a breakpoint sits
+/// there, for the same reason as after any other breakpoint.
+fn start_evaluation_time(problem: &Problem<'_>) -> f64 {
+    if problem.breakpoints.contains(&problem.start_time) {
+        just_after(problem.start_time)
+    } else {
+        problem.start_time
+    }
+}
+
+/// Index of the first NaN or infinite entry.
+fn first_non_finite(values: &[f64]) -> Option<usize> {
+    values.iter().position(|value| !value.is_finite())
+}
+
+/// A non-finite value met inside a step: which component, and at which evaluation time.
+#[derive(Debug, Clone, Copy)]
+struct NonFinite {
+    index: usize,
+    time: f64,
+}
+
+impl NonFinite {
+    fn into_error<S: OdeSystem + ?Sized>(self, system: &S, step: f64) -> SolverError {
+        SolverError::NonFiniteState {
+            time: self.time,
+            step,
+            state: system.state_name(self.index),
+        }
+    }
+}
+
+/// Fails with the first non-finite entry of `values`, attributed to evaluation time `time`.
+fn ensure_finite(values: &[f64], time: f64) -> Result<(), NonFinite> {
+    match first_non_finite(values) {
+        Some(index) => Err(NonFinite { index, time }),
+        None => Ok(()),
+    }
+}
+
+/// The largest float below `time`. A step that lands on a breakpoint evaluates its last stages
+/// here, so that they see the right-hand side before the jump whichever way the system writes
+/// its comparison (`t < b` or `t <= b`).
+fn just_before(time: f64) -> f64 {
+    if !time.is_finite() {
+        time
+    } else if time > 0.0 {
+        f64::from_bits(time.to_bits() - 1)
+    } else if time == 0.0 {
+        -f64::from_bits(1)
+    } else {
+        f64::from_bits(time.to_bits() + 1)
+    }
+}
+
+/// The smallest float above `time`: where the derivative is re-evaluated after a breakpoint, so
+/// that it sees the right-hand side after the jump.
+fn just_after(time: f64) -> f64 {
+    -just_before(-time)
+}
+
+/// Walks the sorted breakpoints strictly inside the time span.
+#[derive(Debug)]
+struct Breakpoints<'a> {
+    times: &'a [f64],
+    next: usize,
+}
+
+impl<'a> Breakpoints<'a> {
+    fn new(times: &'a [f64]) -> Self {
+        Self { times, next: 0 }
+    }
+
+    /// The next time the method must land on after `time`: the first breakpoint after it, or
+    /// `end`; and whether that is a breakpoint.
+    fn next_stop(&mut self, time: f64, end: f64) -> (f64, bool) {
+        while self.times.get(self.next).is_some_and(|&b| b <= time) {
+            self.next += 1;
+        }
+        match self.times.get(self.next) {
+            Some(&b) if b < end => (b, true),
+            _ => (end, false),
+        }
+    }
+}
+
+/// Relative slack with which the end time counts as a point of a uniform sampling grid.
+const GRID_END_SLACK: f64 = 1e-9;
+
+/// The sample times still to be shown to the observer.
+#[derive(Debug)]
+enum SampleCursor<'s> {
+    Uniform {
+        start: f64,
+        end: f64,
+        interval: f64,
+        /// Index of the last grid point (`start + last·interval ≲ end`).
+        last: u64,
+        next: u64,
+    },
+    Times {
+        times: &'s [f64],
+        next: usize,
+    },
+    EveryStep,
+}
+
+impl<'s> SampleCursor<'s> {
+    fn new(sampling: &'s Sampling, start: f64, end: f64) -> Result<Self, SolverError> {
+        match sampling {
+            Sampling::Uniform { interval } => {
+                let interval = *interval;
+                let points = (end - start) / interval + GRID_END_SLACK;
+                // The grid index is kept exact in f64 arithmetic (≤ 2^53).
+                if !(interval.is_finite() && interval > 0.0 && points < 9.0e15) {
+                    return Err(SolverError::InvalidOption {
+                        name: "sampling interval",
+                        value: interval,
+                        allowed: "finite, > 0 and at most 9e15 samples over the time span",
+                    });
+                }
+                Ok(Self::Uniform {
+                    start,
+                    end,
+                    interval,
+                    // `points` is finite, non-negative and below 2^53: the cast is exact.
+                    last: points.floor() as u64,
+                    next: 0,
+                })
+            }
+            Sampling::Times(times) => {
+                let mut previous = f64::NEG_INFINITY;
+                for &time in times {
+                    if !(time > previous && time >= start && time <= end) {
+                        return Err(SolverError::InvalidOption {
+                            name: "sampling times",
+                            value: time,
+                            allowed: "strictly ascending, within [start_time, end_time]",
+                        });
+                    }
+                    previous = time;
+                }
+                Ok(Self::Times { times, next: 0 })
+            }
+            Sampling::EveryStep => Ok(Self::EveryStep),
+        }
+    }
+
+    /// The next sample time not yet shown (`None` when done, and always for `EveryStep`).
+    fn peek(&self) -> Option<f64> {
+        match *self {
+            Self::Uniform {
+                start,
+                end,
+                interval,
+                last,
+                next,
+            } => {
+                if next > last {
+                    return None;
+                }
+                // Multiplied, not accumulated, so the grid carries no round-off drift.
+                let time = start + next as f64 * interval;
+                if next == last && (end - time).abs() <= GRID_END_SLACK * interval {
+                    Some(end)
+                } else {
+                    Some(time.min(end))
+                }
+            }
+            Self::Times { times, next } => times.get(next).copied(),
+            Self::EveryStep => None,
+        }
+    }
+
+    fn advance(&mut self) {
+        match self {
+            Self::Uniform { next, .. } => *next += 1,
+            Self::Times { next, .. } => *next += 1,
+            Self::EveryStep => {}
+        }
+    }
+
+    /// Shows the samples at the start time.
+    fn emit_start<O: Observer + ?Sized>(&mut self, observer: &mut O, time: f64, state: &[f64]) {
+        if matches!(self, Self::EveryStep) {
+            observer.observe(time, state);
+            return;
+        }
+        while let Some(sample) = self.peek() {
+            if sample > time {
+                break;
+            }
+            observer.observe(time, state);
+            self.advance();
+        }
+    }
+
+    /// Shows the samples in `(t0, end]` of an accepted step ending at `end` in `state`;
+    /// `interpolate(time, out)` writes the method's interpolant into `out`.
+    fn emit_step<O: Observer + ?Sized>(
+        &mut self,
+        observer: &mut O,
+        end: f64,
+        state: &[f64],
+        out: &mut [f64],
+        mut interpolate: impl FnMut(f64, &mut [f64]),
+    ) {
+        if matches!(self, Self::EveryStep) {
+            observer.observe(end, state);
+            return;
+        }
+        while let Some(sample) = self.peek() {
+            if sample > end {
+                break;
+            }
+            if sample == end {
+                // The step end itself is exact: no interpolation round-off.
+                observer.observe(end, state);
+            } else {
+                interpolate(sample, out);
+                observer.observe(sample, out);
+            }
+            self.advance();
+        }
+    }
+}
+
+/// The wall-clock budget, read only every [`WallClock::CHECK_EVERY`] steps because
+/// `Instant::now` is a system call on some platforms.
+#[derive(Debug)]
+struct WallClock {
+    started: std::time::Instant,
+    limit_s: f64,
+}
+
+impl WallClock {
+    const CHECK_EVERY: usize = 256;
+
+    fn new(limit_s: Option<f64>) -> Option<Self> {
+        limit_s.map(|limit_s| Self {
+            started: std::time::Instant::now(),
+            limit_s,
+        })
+    }
+
+    /// Fails when the budget is spent; `steps` is the number of steps taken so far.
+    fn check(clock: Option<&Self>, steps: usize, time: f64, step: f64) -> Result<(), SolverError> {
+        match clock {
+            Some(clock)
+                if steps % Self::CHECK_EVERY == 0
+                    && clock.started.elapsed().as_secs_f64() > clock.limit_s =>
+            {
+                Err(SolverError::WallClockExceeded {
+                    time,
+                    step,
+                    limit_s: clock.limit_s,
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Checks an optional positive limit such as a wall-clock budget.
+fn check_positive(
+    name: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<(), SolverError> {
+    if value > 0.0 && !value.is_nan() {
+        Ok(())
+    } else {
+        Err(SolverError::InvalidOption {
+            name,
+            value,
+            allowed,
+        })
+    }
 }

@@ -1,0 +1,245 @@
+//! The subcommands: each parses its options into library calls and prints the result.
+
+use clap::Args;
+use ema_system::output::{AtomicFile, CsvTrace};
+use ema_system::{
+    EmaError, EmaParameters, Method, Metrics, NoTrace, ProfileTable, RunReport, Scenario,
+    SimulationOptions, TraceSink, run_scenario,
+};
+use serde_json::{Value, json};
+use std::path::PathBuf;
+
+/// Any error a command returns.
+pub type CliError = Box<dyn std::error::Error + Send + Sync>;
+
+/// `--config FILE` and repeatable `--set KEY=VALUE`, shared by every command.
+#[derive(Debug, Args, Clone, Default)]
+pub struct ParameterArgs {
+    /// A (partial) TOML parameter file over the defaults.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override one parameter by its dotted key, e.g. `--set prsm.clearance=5e-5`
+    /// (repeatable, applied after --config).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub settings: Vec<String>,
+}
+
+impl ParameterArgs {
+    /// The defaults, then the file, then each setting in order.
+    pub fn load(&self) -> Result<EmaParameters, EmaError> {
+        let mut parameters = EmaParameters::default();
+        if let Some(path) = &self.config {
+            let text = std::fs::read_to_string(path).map_err(|source| EmaError::Io {
+                path: path.display().to_string(),
+                source,
+            })?;
+            parameters.merge_toml_str(&text).map_err(|e| match e {
+                EmaError::Toml { message } => EmaError::Toml {
+                    message: format!("{}: {message}", path.display()),
+                },
+                other => other,
+            })?;
+        }
+        for setting in &self.settings {
+            parameters.apply_setting(setting)?;
+        }
+        Ok(parameters)
+    }
+}
+
+/// Options of `ema params`.
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    #[command(flatten)]
+    parameters: ParameterArgs,
+}
+
+/// Prints the parameter set as commented TOML.
+pub fn params(args: &ParamsArgs) -> Result<(), CliError> {
+    let parameters = args.parameters.load()?;
+    print!("{}", parameters.to_commented_toml()?);
+    Ok(())
+}
+
+/// Integrator options shared by the commands that simulate.
+#[derive(Debug, Args, Clone)]
+pub struct SolverArgs {
+    /// Integration method: `adaptive` (Dormand–Prince 5(4)) or `rk4` (fixed step).
+    #[arg(long, default_value = "adaptive", value_parser = ["adaptive", "rk4"])]
+    pub method: String,
+    /// Relative tolerance of the adaptive method.
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the adaptive method (SI units of the states).
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Largest step of the adaptive method, s.
+    #[arg(long)]
+    pub max_step: Option<f64>,
+    /// Step of the fixed-step method, s.
+    #[arg(long, default_value_t = 1e-4)]
+    pub fixed_step: f64,
+    /// Step budget; the run fails with a typed error beyond it.
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    /// Wall-clock budget, s; the run fails with a typed error beyond it.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+}
+
+impl SolverArgs {
+    /// The simulation options these arguments describe.
+    pub fn options(&self) -> SimulationOptions {
+        let defaults = SimulationOptions::default();
+        SimulationOptions {
+            method: if self.method == "rk4" {
+                Method::FixedStep(self.fixed_step)
+            } else {
+                Method::Adaptive
+            },
+            relative_tolerance: self.rtol.unwrap_or(defaults.relative_tolerance),
+            absolute_tolerance: self.atol.unwrap_or(defaults.absolute_tolerance),
+            max_step: self.max_step.unwrap_or(defaults.max_step),
+            max_steps: self.max_steps.unwrap_or(defaults.max_steps),
+            wall_clock_limit_s: self.time_limit.or(defaults.wall_clock_limit_s),
+        }
+    }
+}
+
+/// Options of `ema simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The scenario: `step` (1 mm at 0.1 s, 2 s) or `profile` (the command profile).
+    #[arg(long)]
+    scenario: String,
+    /// A command profile CSV (time in s, command in mm) instead of the built-in one.
+    #[arg(long, value_name = "FILE")]
+    profile: Option<PathBuf>,
+    /// Write the time series (time, every state, command, demands, forces) as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    out: Option<PathBuf>,
+    /// Print the metrics as one JSON object.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    parameters: ParameterArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+/// Runs a scenario and prints its metrics.
+pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
+    let scenario: Scenario = args.scenario.parse()?;
+    let parameters = args.parameters.load()?;
+    let profile = args
+        .profile
+        .as_deref()
+        .map(ProfileTable::from_path)
+        .transpose()?;
+    let options = args.solver.options();
+    let report = match &args.out {
+        Some(path) => {
+            let file = AtomicFile::create(path)?;
+            let mut trace = CsvTrace::new(file)?;
+            let report = run_scenario(
+                &parameters,
+                scenario,
+                profile.as_ref(),
+                &options,
+                &mut trace as &mut dyn TraceSink,
+            )?;
+            trace.finish()?.commit()?;
+            report
+        }
+        None => run_scenario(
+            &parameters,
+            scenario,
+            profile.as_ref(),
+            &options,
+            &mut NoTrace,
+        )?,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report_json(&report))?);
+    } else {
+        print!("{}", report_text(scenario, &report));
+    }
+    Ok(())
+}
+
+/// The metrics of a run under the contract's names.
+pub fn report_json(report: &RunReport) -> Value {
+    let mut object = match report.metrics {
+        Metrics::Step(m) => json!({
+            "overshoot_percent": m.overshoot_percent,
+            "residual_p2p_m": m.residual_p2p_m,
+            "rise_time_s": m.rise_time_s,
+            "settling_time_s": m.settling_time_s,
+        }),
+        Metrics::Profile(m) => json!({
+            "max_error_m": m.max_error_m,
+            "relative_error": m.relative_error,
+            "rms_error_m": m.rms_error_m,
+            "peak_current_a": m.peak_current_a,
+            "peak_speed_rad_s": m.peak_speed_rad_s,
+        }),
+    };
+    if let Value::Object(map) = &mut object {
+        map.insert("steps".into(), json!(report.statistics.accepted_steps));
+        map.insert(
+            "rejected_steps".into(),
+            json!(report.statistics.rejected_steps),
+        );
+        map.insert(
+            "rhs_evaluations".into(),
+            json!(report.statistics.rhs_evaluations),
+        );
+        map.insert("wall_time_s".into(), json!(report.wall_time_s));
+    }
+    object
+}
+
+fn optional(value: Option<f64>, scale: f64, unit: &str) -> String {
+    value.map_or_else(
+        || "not reached".to_owned(),
+        |v| format!("{:.4} {unit}", v * scale),
+    )
+}
+
+fn report_text(scenario: Scenario, report: &RunReport) -> String {
+    let mut text = format!("scenario {scenario}\n");
+    match report.metrics {
+        Metrics::Step(m) => {
+            text += &format!("  overshoot            {:.3} %\n", m.overshoot_percent);
+            text += &format!(
+                "  residual p2p         {:.4} µm (1.5–2.0 s)\n",
+                m.residual_p2p_m * 1e6
+            );
+            text += &format!(
+                "  rise time (10–90 %)  {}\n",
+                optional(m.rise_time_s, 1e3, "ms")
+            );
+            text += &format!(
+                "  settling time (5 %)  {}\n",
+                optional(m.settling_time_s, 1e3, "ms")
+            );
+        }
+        Metrics::Profile(m) => {
+            text += &format!("  max error            {:.4} mm\n", m.max_error_m * 1e3);
+            text += &format!("  relative error       {:.3} %\n", m.relative_error * 100.0);
+            text += &format!("  RMS error            {:.4} mm\n", m.rms_error_m * 1e3);
+            text += &format!("  peak current         {:.2} A\n", m.peak_current_a);
+            text += &format!(
+                "  peak speed           {:.1} rad/s ({:.0} rpm)\n",
+                m.peak_speed_rad_s,
+                m.peak_speed_rad_s * 60.0 / std::f64::consts::TAU
+            );
+        }
+    }
+    let s = report.statistics;
+    text += &format!(
+        "  solver               {} steps ({} rejected), {} rhs evaluations, {:.3} s wall\n",
+        s.accepted_steps, s.rejected_steps, s.rhs_evaluations, report.wall_time_s
+    );
+    text
+}

@@ -1,0 +1,324 @@
+//! Parameters of the structure (`[structure]`) and of the external load (`[load]`).
+
+use ema_solver::ParameterError;
+use ema_solver::params::{check_finite, check_non_negative, check_positive};
+use serde::{Deserialize, Serialize};
+
+/// Masses, stiffnesses and damping of the structural chain; TOML section `[structure]`, keys
+/// `structure.<field>`. All SI.
+///
+/// Missing keys take their default (the article's values); unknown keys are an error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StructureParameters {
+    /// Nut mass mn, kg.
+    pub nut_mass: f64,
+    /// Nut–rod connection stiffness knr (the article's K_Z3), N/m.
+    pub nut_rod_stiffness: f64,
+    /// Nut–rod connection damping cnr, N·s/m.
+    pub nut_rod_damping: f64,
+    /// Output rod mass mr, kg.
+    pub rod_mass: f64,
+    /// Anchorage stiffness Ka between housing and airframe (K_Z1), N/m.
+    pub anchorage_stiffness: f64,
+    /// Anchorage damping Ca, N·s/m.
+    pub anchorage_damping: f64,
+    /// Housing mass mh, kg.
+    pub housing_mass: f64,
+    /// Transmission stiffness Kts between rod and control surface (K_Z2), N/m.
+    pub transmission_stiffness: f64,
+    /// Transmission damping Cts, N·s/m.
+    pub transmission_damping: f64,
+    /// Control-surface inertia J about its hinge, kg·m².
+    pub surface_inertia: f64,
+    /// Lever arm from the hinge to the rod's attachment, m (surface angle = xs / arm).
+    pub surface_arm: f64,
+    /// Aerodynamic hinge stiffness k_aero, referred to the rod travel, N/m.
+    pub aero_stiffness: f64,
+}
+
+impl Default for StructureParameters {
+    fn default() -> Self {
+        Self {
+            nut_mass: 3.0,
+            nut_rod_stiffness: 1e8,
+            nut_rod_damping: 8944.0,
+            rod_mass: 5.0,
+            anchorage_stiffness: 1.4e7,
+            anchorage_damping: 334.0,
+            housing_mass: 20.0,
+            transmission_stiffness: 1.4e7,
+            transmission_damping: 3347.0,
+            surface_inertia: 20.0,
+            surface_arm: 0.1,
+            aero_stiffness: 1e5,
+        }
+    }
+}
+
+impl StructureParameters {
+    /// The surface's inertia referred to the rod travel, `ms = J / arm²`, kg (2000 kg for the
+    /// defaults: the article's control-surface mass).
+    pub fn surface_mass(&self) -> f64 {
+        self.surface_inertia / (self.surface_arm * self.surface_arm)
+    }
+
+    /// Checks every field; the error names the first bad key (`structure.<field>`).
+    ///
+    /// Masses, inertia, arm and the three structural stiffnesses must be > 0; the damping
+    /// values and the aerodynamic stiffness ≥ 0; all finite.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        check_positive("structure.nut_mass", self.nut_mass, "kg")?;
+        check_positive("structure.nut_rod_stiffness", self.nut_rod_stiffness, "N/m")?;
+        check_non_negative("structure.nut_rod_damping", self.nut_rod_damping, "N·s/m")?;
+        check_positive("structure.rod_mass", self.rod_mass, "kg")?;
+        check_positive(
+            "structure.anchorage_stiffness",
+            self.anchorage_stiffness,
+            "N/m",
+        )?;
+        check_non_negative(
+            "structure.anchorage_damping",
+            self.anchorage_damping,
+            "N·s/m",
+        )?;
+        check_positive("structure.housing_mass", self.housing_mass, "kg")?;
+        check_positive(
+            "structure.transmission_stiffness",
+            self.transmission_stiffness,
+            "N/m",
+        )?;
+        check_non_negative(
+            "structure.transmission_damping",
+            self.transmission_damping,
+            "N·s/m",
+        )?;
+        check_positive("structure.surface_inertia", self.surface_inertia, "kg·m²")?;
+        check_positive("structure.surface_arm", self.surface_arm, "m")?;
+        check_non_negative("structure.aero_stiffness", self.aero_stiffness, "N/m")?;
+        Ok(())
+    }
+
+    /// `(field, unit and meaning)` for every field, in declaration order, for printing a
+    /// commented parameter file.
+    pub fn describe() -> &'static [(&'static str, &'static str)] {
+        &[
+            ("nut_mass", "kg; nut mass mn"),
+            (
+                "nut_rod_stiffness",
+                "N/m; nut-rod connection stiffness knr (article's K_Z3)",
+            ),
+            ("nut_rod_damping", "N·s/m; nut-rod connection damping cnr"),
+            ("rod_mass", "kg; output rod mass mr"),
+            (
+                "anchorage_stiffness",
+                "N/m; housing-airframe anchorage stiffness Ka (K_Z1)",
+            ),
+            ("anchorage_damping", "N·s/m; anchorage damping Ca"),
+            ("housing_mass", "kg; housing mass mh"),
+            (
+                "transmission_stiffness",
+                "N/m; rod-surface transmission stiffness Kts (K_Z2)",
+            ),
+            ("transmission_damping", "N·s/m; transmission damping Cts"),
+            (
+                "surface_inertia",
+                "kg·m²; control-surface inertia J about the hinge",
+            ),
+            (
+                "surface_arm",
+                "m; lever arm, surface angle = xs / arm (mass = J / arm²)",
+            ),
+            (
+                "aero_stiffness",
+                "N/m; aerodynamic hinge stiffness k_aero at the rod",
+            ),
+        ]
+    }
+}
+
+/// The external load; TOML section `[load]`, key `load.external_force`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadParameters {
+    /// Constant external hinge force F_ext at the rod, N (positive resists extension, as the
+    /// aerodynamic stiffness term does). Default 0.
+    pub external_force: f64,
+}
+
+impl LoadParameters {
+    /// Checks that `load.external_force` is finite.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        check_finite("load.external_force", self.external_force, "N")
+    }
+
+    /// `(field, unit and meaning)` for every field.
+    pub fn describe() -> &'static [(&'static str, &'static str)] {
+        &[(
+            "external_force",
+            "N; constant external hinge force F_ext at the rod (positive resists extension)",
+        )]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn defaults_are_the_spec_values_and_valid() {
+        let p = StructureParameters::default();
+        assert_eq!(
+            [
+                p.nut_mass,
+                p.nut_rod_stiffness,
+                p.nut_rod_damping,
+                p.rod_mass,
+                p.anchorage_stiffness,
+                p.anchorage_damping,
+                p.housing_mass,
+                p.transmission_stiffness,
+                p.transmission_damping,
+                p.surface_inertia,
+                p.surface_arm,
+                p.aero_stiffness
+            ],
+            [
+                3.0, 1e8, 8944.0, 5.0, 1.4e7, 334.0, 20.0, 1.4e7, 3347.0, 20.0, 0.1, 1e5
+            ]
+        );
+        assert_eq!(p.validate(), Ok(()));
+        assert_relative_eq!(p.surface_mass(), 2000.0, max_relative = 1e-12);
+        assert_eq!(LoadParameters::default().external_force, 0.0);
+        assert_eq!(LoadParameters::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn each_bad_field_names_its_key() {
+        type Setter = fn(&mut StructureParameters, f64);
+        let positive = [0.0, -1.0, f64::NAN, f64::INFINITY];
+        let non_negative = [-1.0, f64::NAN, f64::INFINITY];
+        let cases: [(&str, Setter, &[f64]); 12] = [
+            ("structure.nut_mass", |p, v| p.nut_mass = v, &positive),
+            (
+                "structure.nut_rod_stiffness",
+                |p, v| p.nut_rod_stiffness = v,
+                &positive,
+            ),
+            (
+                "structure.nut_rod_damping",
+                |p, v| p.nut_rod_damping = v,
+                &non_negative,
+            ),
+            ("structure.rod_mass", |p, v| p.rod_mass = v, &positive),
+            (
+                "structure.anchorage_stiffness",
+                |p, v| p.anchorage_stiffness = v,
+                &positive,
+            ),
+            (
+                "structure.anchorage_damping",
+                |p, v| p.anchorage_damping = v,
+                &non_negative,
+            ),
+            (
+                "structure.housing_mass",
+                |p, v| p.housing_mass = v,
+                &positive,
+            ),
+            (
+                "structure.transmission_stiffness",
+                |p, v| p.transmission_stiffness = v,
+                &positive,
+            ),
+            (
+                "structure.transmission_damping",
+                |p, v| p.transmission_damping = v,
+                &non_negative,
+            ),
+            (
+                "structure.surface_inertia",
+                |p, v| p.surface_inertia = v,
+                &positive,
+            ),
+            ("structure.surface_arm", |p, v| p.surface_arm = v, &positive),
+            (
+                "structure.aero_stiffness",
+                |p, v| p.aero_stiffness = v,
+                &non_negative,
+            ),
+        ];
+        for (key, set, bad_values) in cases {
+            for &bad in bad_values {
+                let mut p = StructureParameters::default();
+                set(&mut p, bad);
+                let err = p.validate().expect_err(key);
+                assert_eq!(err.key, key, "value {bad}");
+                assert!(err.to_string().contains(key));
+            }
+        }
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let err = LoadParameters {
+                external_force: bad,
+            }
+            .validate()
+            .unwrap_err();
+            assert_eq!(err.key, "load.external_force");
+        }
+        // Zero damping and a zero aerodynamic spring are allowed; a negative force is fine.
+        let p = StructureParameters {
+            nut_rod_damping: 0.0,
+            anchorage_damping: 0.0,
+            transmission_damping: 0.0,
+            aero_stiffness: 0.0,
+            ..StructureParameters::default()
+        };
+        assert_eq!(p.validate(), Ok(()));
+        assert!(
+            LoadParameters {
+                external_force: -5e3
+            }
+            .validate()
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn toml_round_trip_partial_file_and_unknown_keys() {
+        let p = StructureParameters {
+            anchorage_stiffness: 5e8,
+            aero_stiffness: 0.0,
+            ..StructureParameters::default()
+        };
+        let back: StructureParameters = toml::from_str(&toml::to_string(&p).unwrap()).unwrap();
+        assert_eq!(back, p);
+        let partial: StructureParameters = toml::from_str("rod_mass = 7.5\n").unwrap();
+        assert_eq!(partial.rod_mass, 7.5);
+        assert_eq!(partial.housing_mass, 20.0);
+        let err = toml::from_str::<StructureParameters>("rod_mas = 7.5\n").unwrap_err();
+        assert!(err.to_string().contains("rod_mas"), "{err}");
+
+        let load = LoadParameters {
+            external_force: -1234.5,
+        };
+        let back: LoadParameters = toml::from_str(&toml::to_string(&load).unwrap()).unwrap();
+        assert_eq!(back, load);
+        assert!(toml::from_str::<LoadParameters>("external_force = 1.0\nforce = 2.0").is_err());
+    }
+
+    #[test]
+    fn describe_lists_every_serialized_field() {
+        let table: toml::Table =
+            toml::from_str(&toml::to_string(&StructureParameters::default()).unwrap()).unwrap();
+        let mut serialized: Vec<&str> = table.keys().map(String::as_str).collect();
+        let mut described: Vec<&str> = StructureParameters::describe()
+            .iter()
+            .map(|d| d.0)
+            .collect();
+        serialized.sort_unstable();
+        described.sort_unstable();
+        assert_eq!(described, serialized);
+        assert_eq!(LoadParameters::describe()[0].0, "external_force");
+    }
+}

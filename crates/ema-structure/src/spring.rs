@@ -1,0 +1,142 @@
+//! A linear spring with a parallel viscous damper between two flanges.
+
+use ema_solver::ParameterError;
+use ema_solver::block::Compliant;
+use ema_solver::params::{check_non_negative, check_positive};
+use ema_solver::ports::{Force, TranslationalMotion};
+
+/// The forces a two-flange element applies to its flanges (Newton's third law: they sum to
+/// zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlangeForces {
+    /// Force on the upstream flange, `−F`, N.
+    pub upstream: Force,
+    /// Force on the downstream flange, `+F`, N.
+    pub downstream: Force,
+}
+
+/// A spring–damper `F = k·Δx + c·Δv` between an upstream and a downstream flange, with
+/// `Δ = upstream − downstream` (the compression when the upstream flange is further towards
+/// extension).
+///
+/// `F` is the compression force it transmits: it pushes the downstream flange with `+F` and
+/// the upstream flange with `−F`. For the spec's chain the upstream side is the one nearer the
+/// airframe: anchorage (housing, ground), nut–rod (nut, rod), transmission (rod, surface).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpringDamper {
+    stiffness: f64,
+    damping: f64,
+}
+
+impl SpringDamper {
+    /// A spring–damper of `stiffness` N/m (> 0) and `damping` N·s/m (≥ 0); errors name the key
+    /// `<key_prefix>_stiffness` or `<key_prefix>_damping` (e.g. prefix `structure.anchorage`).
+    pub fn new(stiffness: f64, damping: f64, key_prefix: &str) -> Result<Self, ParameterError> {
+        check_positive(&format!("{key_prefix}_stiffness"), stiffness, "N/m")?;
+        check_non_negative(&format!("{key_prefix}_damping"), damping, "N·s/m")?;
+        Ok(Self { stiffness, damping })
+    }
+
+    /// Stiffness k, N/m.
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// Damping c, N·s/m.
+    pub fn damping(&self) -> f64 {
+        self.damping
+    }
+
+    /// Strain energy `½·k·Δx²`, J.
+    pub fn strain_energy(&self, deflection: f64) -> f64 {
+        0.5 * self.stiffness * deflection * deflection
+    }
+
+    /// Power dissipated by the damper, `c·Δv² ≥ 0`, W.
+    pub fn dissipated_power(&self, relative_velocity: f64) -> f64 {
+        self.damping * relative_velocity * relative_velocity
+    }
+
+    /// The forces on both flanges: `−F` upstream and `+F` downstream.
+    pub fn flange_forces(
+        &self,
+        upstream: TranslationalMotion,
+        downstream: TranslationalMotion,
+    ) -> FlangeForces {
+        let force = self.effort(&(upstream - downstream));
+        FlangeForces {
+            upstream: -force,
+            downstream: force,
+        }
+    }
+}
+
+impl Compliant for SpringDamper {
+    type Kinematics = TranslationalMotion;
+    type Effort = Force;
+
+    /// The transmitted compression force `F = k·Δx + c·Δv` for the relative motion
+    /// `upstream − downstream`.
+    fn effort(&self, relative_motion: &TranslationalMotion) -> Force {
+        Force(self.stiffness * relative_motion.position + self.damping * relative_motion.velocity)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn motion(position: f64, velocity: f64) -> TranslationalMotion {
+        TranslationalMotion { position, velocity }
+    }
+
+    #[test]
+    fn validation_names_the_prefixed_keys() {
+        let err = SpringDamper::new(0.0, 1.0, "structure.anchorage").unwrap_err();
+        assert_eq!(err.key, "structure.anchorage_stiffness");
+        let err = SpringDamper::new(1e7, -1.0, "structure.transmission").unwrap_err();
+        assert_eq!(err.key, "structure.transmission_damping");
+        assert!(SpringDamper::new(1e7, 0.0, "x").is_ok());
+    }
+
+    #[test]
+    fn compressed_spring_pushes_downstream_forward_and_upstream_back() {
+        let spring = SpringDamper::new(1000.0, 10.0, "s").unwrap();
+        // Upstream 1 mm ahead of downstream and closing at 0.1 m/s: compression.
+        let forces = spring.flange_forces(motion(1e-3, 0.1), motion(0.0, 0.0));
+        assert_eq!(forces.downstream.value(), 2.0); // 1000·1e-3 + 10·0.1
+        assert_eq!(forces.upstream.value(), -2.0);
+        // Stretched: pulls the downstream flange back.
+        let forces = spring.flange_forces(motion(0.0, 0.0), motion(1e-3, 0.0));
+        assert_eq!(forces.downstream.value(), -1.0);
+        assert_eq!(forces.upstream.value(), 1.0);
+    }
+
+    #[test]
+    fn energies() {
+        let spring = SpringDamper::new(200.0, 3.0, "s").unwrap();
+        assert_eq!(spring.strain_energy(-0.1), 1.0);
+        assert_eq!(spring.dissipated_power(-2.0), 12.0);
+        assert_eq!((spring.stiffness(), spring.damping()), (200.0, 3.0));
+    }
+
+    proptest! {
+        /// Newton's third law and the sign: the pair sums to zero, the downstream force is the
+        /// transmitted force F, and F has the sign of the compression for a pure spring.
+        #[test]
+        fn flange_forces_are_equal_and_opposite(
+            xu in -1e-2f64..1e-2, vu in -1.0f64..1.0, xd in -1e-2f64..1e-2, vd in -1.0f64..1.0,
+            k in 1.0f64..1e9, c in 0.0f64..1e4,
+        ) {
+            let spring = SpringDamper::new(k, c, "s").unwrap();
+            let (up, down) = (motion(xu, vu), motion(xd, vd));
+            let forces = spring.flange_forces(up, down);
+            prop_assert_eq!((forces.upstream + forces.downstream).value(), 0.0);
+            prop_assert_eq!(forces.downstream, spring.effort(&(up - down)));
+            let pure = SpringDamper::new(k, 0.0, "s").unwrap().flange_forces(up, down);
+            prop_assert!(pure.downstream.value() * (xu - xd) >= 0.0);
+            prop_assert!(spring.dissipated_power(vu - vd) >= 0.0);
+        }
+    }
+}

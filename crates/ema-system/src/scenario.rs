@@ -1,0 +1,447 @@
+//! The spec's scenarios (`step`, `profile`), their metrics, and how a run is configured.
+//!
+//! Metrics are evaluated while the solver runs, from its dense output on a uniform grid
+//! (0.1 ms for `step`, 1 ms for `profile`), so a run of any length needs constant memory.
+
+use crate::actuator::{Actuator, Signals};
+use crate::command::{Command, ProfileTable};
+use crate::error::EmaError;
+use crate::parameters::EmaParameters;
+use crate::state::StateIndex;
+use ema_solver::integrate::{
+    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Problem, Rk4, Sampling,
+    Statistics,
+};
+use std::time::Instant;
+
+/// Time of the step command, s.
+pub const STEP_TIME: f64 = 0.1;
+/// Height of the step command, m (1 mm).
+pub const STEP_AMPLITUDE: f64 = 1e-3;
+/// Simulated time of the step scenario, s.
+pub const STEP_DURATION: f64 = 2.0;
+/// Window of the residual peak-to-peak of the step, s.
+pub const RESIDUAL_WINDOW: (f64, f64) = (1.5, 2.0);
+/// Metric grid of the step scenario, s.
+pub const STEP_SAMPLE_INTERVAL: f64 = 1e-4;
+/// Metric grid of the profile scenario, s.
+pub const PROFILE_SAMPLE_INTERVAL: f64 = 1e-3;
+/// Half-width of the settling band, as a fraction of the step.
+pub const SETTLING_BAND: f64 = 0.05;
+
+/// A scenario of the spec.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scenario {
+    /// 1 mm rod-position step at t = 0.1 s, 2 s simulated.
+    Step,
+    /// The command profile, linearly interpolated, over its length (40 s built in).
+    Profile,
+}
+
+impl std::str::FromStr for Scenario {
+    type Err = EmaError;
+    fn from_str(text: &str) -> Result<Self, EmaError> {
+        match text {
+            "step" => Ok(Scenario::Step),
+            "profile" => Ok(Scenario::Profile),
+            other => Err(EmaError::InvalidOption {
+                name: "scenario".into(),
+                value: other.into(),
+                allowed: "step | profile".into(),
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for Scenario {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Scenario::Step => "step",
+            Scenario::Profile => "profile",
+        })
+    }
+}
+
+/// Which integrator runs the scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`].
+    Adaptive,
+    /// Classical RK4 with a fixed step, s.
+    FixedStep(f64),
+}
+
+/// How a scenario is integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationOptions {
+    /// The integrator.
+    pub method: Method,
+    /// Relative tolerance of the adaptive method.
+    pub relative_tolerance: f64,
+    /// Absolute tolerance of the adaptive method (states are SI: m, rad, A, V, N).
+    pub absolute_tolerance: f64,
+    /// Largest step, s.
+    pub max_step: f64,
+    /// Step budget (accepted + rejected).
+    pub max_steps: usize,
+    /// Wall-clock budget, s.
+    pub wall_clock_limit_s: Option<f64>,
+}
+
+impl Default for SimulationOptions {
+    /// Tolerances at which every reported metric is converged: tightening both tenfold
+    /// changes none by more than 0.5 % (checked by a test).
+    fn default() -> Self {
+        Self {
+            method: Method::Adaptive,
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_step: 1e-3,
+            max_steps: 50_000_000,
+            wall_clock_limit_s: None,
+        }
+    }
+}
+
+/// Metrics of the `step` scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepMetrics {
+    /// (max xs − 1 mm) / 1 mm × 100 over the whole run, %.
+    pub overshoot_percent: f64,
+    /// max − min of xs over [1.5 s, 2.0 s], m.
+    pub residual_p2p_m: f64,
+    /// Time from 10 % to 90 % of the step on xs, s (None if 90 % is never reached).
+    pub rise_time_s: Option<f64>,
+    /// From the step to the last exit of xs from the ±5 % band, s (None if outside at the end).
+    pub settling_time_s: Option<f64>,
+}
+
+/// Metrics of the `profile` scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileMetrics {
+    /// max |x_cmd − xr| on the 1 ms grid, m.
+    pub max_error_m: f64,
+    /// max error / (max − min of the command).
+    pub relative_error: f64,
+    /// RMS of x_cmd − xr on the 1 ms grid, m.
+    pub rms_error_m: f64,
+    /// Largest |i|, A.
+    pub peak_current_a: f64,
+    /// Largest |ωm|, rad/s.
+    pub peak_speed_rad_s: f64,
+}
+
+/// The metrics of either scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Metrics {
+    /// Of `step`.
+    Step(StepMetrics),
+    /// Of `profile`.
+    Profile(ProfileMetrics),
+}
+
+/// One scenario run: its metrics and what the solver did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunReport {
+    /// The scenario's metrics.
+    pub metrics: Metrics,
+    /// Steps and right-hand-side evaluations, as counted by the solver.
+    pub statistics: Statistics,
+    /// Wall-clock time of the solve, s.
+    pub wall_time_s: f64,
+}
+
+/// Receives every metric sample of a run (time, state, algebraic signals): a CSV writer, a
+/// plot, a test.
+pub trait TraceSink {
+    /// One sample.
+    fn record(&mut self, time: f64, state: &[f64], signals: &Signals);
+}
+
+impl<F: FnMut(f64, &[f64], &Signals)> TraceSink for F {
+    fn record(&mut self, time: f64, state: &[f64], signals: &Signals) {
+        self(time, state, signals)
+    }
+}
+
+/// A trace sink that drops everything.
+pub struct NoTrace;
+
+impl TraceSink for NoTrace {
+    fn record(&mut self, _time: f64, _state: &[f64], _signals: &Signals) {}
+}
+
+/// Runs `scenario` on `parameters`; `profile` replaces the built-in profile. Every metric sample
+/// goes to `trace`.
+pub fn run_scenario(
+    parameters: &EmaParameters,
+    scenario: Scenario,
+    profile: Option<&ProfileTable>,
+    options: &SimulationOptions,
+    trace: &mut dyn TraceSink,
+) -> Result<RunReport, EmaError> {
+    let (command, end_time, interval) = match scenario {
+        Scenario::Step => (
+            Command::Step {
+                time: STEP_TIME,
+                amplitude: STEP_AMPLITUDE,
+            },
+            STEP_DURATION,
+            STEP_SAMPLE_INTERVAL,
+        ),
+        Scenario::Profile => {
+            let table = match profile {
+                Some(table) => table.clone(),
+                None => ProfileTable::builtin()?,
+            };
+            let end = table.end_time();
+            (Command::Profile(table), end, PROFILE_SAMPLE_INTERVAL)
+        }
+    };
+    let actuator = Actuator::new(parameters, command)?;
+    let breakpoints = actuator.command().breakpoints();
+    let initial = actuator.initial_state();
+    let start_time = 0.0;
+    if end_time <= start_time {
+        return Err(EmaError::InvalidOption {
+            name: "profile end time".into(),
+            value: end_time.to_string(),
+            allowed: "> 0 s".into(),
+        });
+    }
+    let problem = Problem {
+        start_time,
+        end_time,
+        initial_state: &initial,
+        breakpoints: &breakpoints,
+    };
+    let sampling = Sampling::Uniform { interval };
+
+    let mut accumulator = match scenario {
+        Scenario::Step => Accumulator::Step(StepAccumulator::new()),
+        Scenario::Profile => {
+            Accumulator::Profile(ProfileAccumulator::new(actuator.command().range()))
+        }
+    };
+    let mut observer = |time: f64, state: &[f64]| {
+        let signals = actuator.signals(time, state);
+        accumulator.add(time, state, &signals);
+        trace.record(time, state, &signals);
+    };
+
+    let started = Instant::now();
+    let solution = match options.method {
+        Method::Adaptive => DormandPrince::new(AdaptiveOptions {
+            relative_tolerance: options.relative_tolerance,
+            absolute_tolerance: options.absolute_tolerance,
+            max_step: options.max_step,
+            initial_step: None,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        })?
+        .solve(&actuator, &problem, &sampling, &mut observer)?,
+        Method::FixedStep(step) => Rk4::new(FixedStepOptions {
+            step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        })?
+        .solve(&actuator, &problem, &sampling, &mut observer)?,
+    };
+    let wall_time_s = started.elapsed().as_secs_f64();
+    Ok(RunReport {
+        metrics: accumulator.finish(),
+        statistics: solution.statistics,
+        wall_time_s,
+    })
+}
+
+enum Accumulator {
+    Step(StepAccumulator),
+    Profile(ProfileAccumulator),
+}
+
+impl Accumulator {
+    fn add(&mut self, time: f64, state: &[f64], signals: &Signals) {
+        match self {
+            Accumulator::Step(a) => a.add(time, state[StateIndex::SurfacePosition.index()]),
+            Accumulator::Profile(a) => a.add(state, signals),
+        }
+    }
+
+    fn finish(self) -> Metrics {
+        match self {
+            Accumulator::Step(a) => Metrics::Step(a.finish()),
+            Accumulator::Profile(a) => Metrics::Profile(a.finish()),
+        }
+    }
+}
+
+/// Step metrics from the surface travel, sample by sample.
+struct StepAccumulator {
+    maximum: f64,
+    residual_min: f64,
+    residual_max: f64,
+    previous: Option<(f64, f64)>,
+    rise_start: Option<f64>,
+    rise_end: Option<f64>,
+    /// Time of the first sample back inside the band after the last one outside it.
+    settled_since: Option<f64>,
+}
+
+impl StepAccumulator {
+    fn new() -> Self {
+        Self {
+            maximum: f64::NEG_INFINITY,
+            residual_min: f64::INFINITY,
+            residual_max: f64::NEG_INFINITY,
+            previous: None,
+            rise_start: None,
+            rise_end: None,
+            settled_since: None,
+        }
+    }
+
+    fn add(&mut self, time: f64, surface: f64) {
+        self.maximum = self.maximum.max(surface);
+        if time >= RESIDUAL_WINDOW.0 - 1e-12 && time <= RESIDUAL_WINDOW.1 + 1e-12 {
+            self.residual_min = self.residual_min.min(surface);
+            self.residual_max = self.residual_max.max(surface);
+        }
+        if let Some((t0, x0)) = self.previous {
+            let crossing = |level: f64| -> Option<f64> {
+                (x0 < level && surface >= level)
+                    .then(|| t0 + (level - x0) / (surface - x0) * (time - t0))
+            };
+            if self.rise_start.is_none() {
+                self.rise_start = crossing(0.1 * STEP_AMPLITUDE);
+            }
+            if self.rise_end.is_none() {
+                self.rise_end = crossing(0.9 * STEP_AMPLITUDE);
+            }
+        }
+        let inside = (surface - STEP_AMPLITUDE).abs() <= SETTLING_BAND * STEP_AMPLITUDE;
+        if !inside {
+            self.settled_since = None;
+        } else if self.settled_since.is_none() {
+            self.settled_since = Some(time);
+        }
+        self.previous = Some((time, surface));
+    }
+
+    fn finish(self) -> StepMetrics {
+        StepMetrics {
+            overshoot_percent: (self.maximum - STEP_AMPLITUDE) / STEP_AMPLITUDE * 100.0,
+            residual_p2p_m: (self.residual_max - self.residual_min).max(0.0),
+            rise_time_s: match (self.rise_start, self.rise_end) {
+                (Some(a), Some(b)) => Some(b - a),
+                _ => None,
+            },
+            settling_time_s: self.settled_since.map(|t| (t - STEP_TIME).max(0.0)),
+        }
+    }
+}
+
+/// Profile metrics from the rod position, current and speed, sample by sample.
+struct ProfileAccumulator {
+    command_range: f64,
+    max_error: f64,
+    sum_squared_error: f64,
+    samples: usize,
+    peak_current: f64,
+    peak_speed: f64,
+}
+
+impl ProfileAccumulator {
+    fn new((low, high): (f64, f64)) -> Self {
+        Self {
+            command_range: high - low,
+            max_error: 0.0,
+            sum_squared_error: 0.0,
+            samples: 0,
+            peak_current: 0.0,
+            peak_speed: 0.0,
+        }
+    }
+
+    fn add(&mut self, state: &[f64], signals: &Signals) {
+        let error = signals.position_command - state[StateIndex::RodPosition.index()];
+        self.max_error = self.max_error.max(error.abs());
+        self.sum_squared_error += error * error;
+        self.samples += 1;
+        self.peak_current = self
+            .peak_current
+            .max(state[StateIndex::Current.index()].abs());
+        self.peak_speed = self
+            .peak_speed
+            .max(state[StateIndex::MotorSpeed.index()].abs());
+    }
+
+    fn finish(self) -> ProfileMetrics {
+        ProfileMetrics {
+            max_error_m: self.max_error,
+            relative_error: if self.command_range > 0.0 {
+                self.max_error / self.command_range
+            } else {
+                f64::NAN
+            },
+            rms_error_m: (self.sum_squared_error / self.samples.max(1) as f64).sqrt(),
+            peak_current_a: self.peak_current,
+            peak_speed_rad_s: self.peak_speed,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_accumulator_on_a_known_trace() {
+        // A first-order rise x = A(1 − e^{−(t−0.1)/τ}) has no overshoot, rise time τ·ln 9 and
+        // settling time τ·ln 20.
+        let tau = 0.05;
+        let mut acc = StepAccumulator::new();
+        let mut k = 0;
+        loop {
+            let t = k as f64 * STEP_SAMPLE_INTERVAL;
+            if t > STEP_DURATION + 1e-12 {
+                break;
+            }
+            let x = if t < STEP_TIME {
+                0.0
+            } else {
+                STEP_AMPLITUDE * (1.0 - (-(t - STEP_TIME) / tau).exp())
+            };
+            acc.add(t, x);
+            k += 1;
+        }
+        let m = acc.finish();
+        assert!(m.overshoot_percent <= 0.0 && m.overshoot_percent > -1e-6);
+        assert!((m.rise_time_s.unwrap() - tau * 9f64.ln()).abs() < 2e-6);
+        assert!((m.settling_time_s.unwrap() - tau * 20f64.ln()).abs() < 1.1e-4);
+        assert!(m.residual_p2p_m < 1e-15);
+    }
+
+    #[test]
+    fn unsettled_step_reports_none() {
+        let mut acc = StepAccumulator::new();
+        acc.add(0.0, 0.0);
+        acc.add(1.0, 2.0 * STEP_AMPLITUDE);
+        let m = acc.finish();
+        assert_eq!(m.settling_time_s, None);
+        assert!((m.overshoot_percent - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn scenario_names_parse() {
+        assert_eq!("step".parse::<Scenario>().unwrap(), Scenario::Step);
+        assert_eq!("profile".parse::<Scenario>().unwrap(), Scenario::Profile);
+        assert!(
+            "ramp"
+                .parse::<Scenario>()
+                .unwrap_err()
+                .to_string()
+                .contains("step | profile")
+        );
+    }
+}

@@ -1,0 +1,67 @@
+//! The default tolerances give converged metrics: tightening rtol and atol tenfold changes no
+//! reported metric by more than 0.5 %.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use ema_system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario};
+
+fn metrics(
+    parameters: &EmaParameters,
+    scenario: Scenario,
+    tighten: f64,
+) -> Vec<(&'static str, f64)> {
+    let defaults = SimulationOptions::default();
+    let options = SimulationOptions {
+        relative_tolerance: defaults.relative_tolerance / tighten,
+        absolute_tolerance: defaults.absolute_tolerance / tighten,
+        ..defaults
+    };
+    match run_scenario(parameters, scenario, None, &options, &mut NoTrace)
+        .unwrap()
+        .metrics
+    {
+        Metrics::Step(m) => vec![
+            ("overshoot_percent", m.overshoot_percent),
+            ("residual_p2p_m", m.residual_p2p_m),
+            ("rise_time_s", m.rise_time_s.unwrap_or(f64::NAN)),
+            ("settling_time_s", m.settling_time_s.unwrap_or(f64::NAN)),
+        ],
+        Metrics::Profile(m) => vec![
+            ("max_error_m", m.max_error_m),
+            ("relative_error", m.relative_error),
+            ("rms_error_m", m.rms_error_m),
+            ("peak_current_a", m.peak_current_a),
+            ("peak_speed_rad_s", m.peak_speed_rad_s),
+        ],
+    }
+}
+
+fn assert_converged(settings: &[&str], scenario: Scenario) {
+    let mut parameters = EmaParameters::default();
+    for s in settings {
+        parameters.apply_setting(s).unwrap();
+    }
+    let base = metrics(&parameters, scenario, 1.0);
+    let tight = metrics(&parameters, scenario, 10.0);
+    for ((name, a), (_, b)) in base.iter().zip(&tight) {
+        if a.is_nan() && b.is_nan() {
+            continue;
+        }
+        let change = (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+        eprintln!(
+            "{scenario} {settings:?} {name}: {a:e} vs {b:e} ({:.4} %)",
+            change * 100.0
+        );
+        assert!(change <= 5e-3, "{name} changed by {:.3} %", change * 100.0);
+    }
+}
+
+#[test]
+fn step_metrics_are_converged_at_default_tolerances() {
+    assert_converged(&[], Scenario::Step);
+    assert_converged(&["prsm.clearance=5e-5"], Scenario::Step);
+}
+
+#[test]
+fn profile_metrics_are_converged_at_default_tolerances() {
+    assert_converged(&[], Scenario::Profile);
+}
