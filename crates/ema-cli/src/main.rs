@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 mod commands;
+mod linear_commands;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -27,6 +28,12 @@ enum Command {
     Params(commands::ParamsArgs),
     /// Run a scenario (step or profile) of the nonlinear model.
     Simulate(commands::SimulateArgs),
+    /// Structural and closed-loop modes of the linearised actuator, with where each lives.
+    Modes(linear_commands::ModesArgs),
+    /// Closed-loop frequency response of one input-output pair.
+    Bode(linear_commands::BodeArgs),
+    /// Gain and phase margins of the position loop.
+    Margins(linear_commands::MarginsArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +41,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Params(args) => commands::params(&args),
         Command::Simulate(args) => commands::simulate(&args),
+        Command::Modes(args) => linear_commands::modes(&args),
+        Command::Bode(args) => linear_commands::bode(&args),
+        Command::Margins(args) => linear_commands::margins(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -63,6 +63,9 @@ pub enum EmaError {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// A linear analysis failed.
+    #[error("linear analysis: {0}")]
+    Linear(#[from] ema_solver::linear::LinearError),
     /// Writing CSV output failed.
     #[error("writing CSV: {0}")]
     Csv(#[from] csv::Error),

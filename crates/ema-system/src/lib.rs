@@ -39,6 +39,7 @@
 pub mod actuator;
 pub mod command;
 pub mod error;
+pub mod linear;
 pub mod output;
 pub mod parameters;
 pub mod scenario;

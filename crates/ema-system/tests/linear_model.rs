@@ -1,0 +1,321 @@
+//! The EMA's linear model against physics and against the nonlinear simulation.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
+use ema_solver::linear::{dc_gain, frequency_response as response, linearize, log_space};
+use ema_solver::system::OdeSystem;
+use ema_system::linear::{
+    EmaLinearSystem, LinearOptions, LoopConfiguration, finite_difference_options, linear_model,
+    modes, position_loop_margins, series_formula_hz,
+};
+use ema_system::{Actuator, Command, EmaParameters, STATE_COUNT, StateIndex};
+use faer::Mat;
+
+fn with(settings: &[&str]) -> EmaParameters {
+    let mut p = EmaParameters::default();
+    for s in settings {
+        p.apply_setting(s).unwrap();
+    }
+    p
+}
+
+fn max_relative_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+    let scale = (0..a.nrows())
+        .flat_map(|i| (0..a.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| a[(i, j)].abs())
+        .fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for i in 0..a.nrows() {
+        // Row-wise scale: each equation has its own units.
+        let row_scale = (0..a.ncols())
+            .map(|j| a[(i, j)].abs())
+            .fold(scale * 1e-300, f64::max);
+        for j in 0..a.ncols() {
+            worst = worst.max((a[(i, j)] - b[(i, j)]).abs() / row_scale);
+        }
+    }
+    worst
+}
+
+#[test]
+fn exact_jacobians_match_central_differences_of_the_nonlinear_rhs() {
+    for settings in [
+        &[][..],
+        &["controller.position_sensor=lvdt"][..],
+        &["controller.force_feedback=true", "controller.speed_ki=3"][..],
+    ] {
+        for configuration in [
+            LoopConfiguration::Closed,
+            LoopConfiguration::OpenAtPositionError,
+        ] {
+            let p = with(settings);
+            let system =
+                EmaLinearSystem::new(&p, &LinearOptions::default(), configuration).unwrap();
+            let exact =
+                ema_solver::linear::Jacobians::jacobians(&system, &[0.0; STATE_COUNT], &[0.0, 0.0])
+                    .expect("linear configuration has exact Jacobians");
+            let inputs = vec![0.0; exact.input_count()];
+            let numeric = linearize(
+                &system,
+                &[0.0; STATE_COUNT],
+                &inputs,
+                &finite_difference_options(configuration),
+            )
+            .unwrap();
+            for (name, a, b) in [
+                ("A", &exact.a, &numeric.a),
+                ("B", &exact.b, &numeric.b),
+                ("C", &exact.c, &numeric.c),
+                ("D", &exact.d, &numeric.d),
+            ] {
+                let diff = max_relative_difference(a, b);
+                assert!(
+                    diff < 1e-7,
+                    "{settings:?} {configuration:?} {name}: {diff:e}"
+                );
+            }
+        }
+    }
+}
+
+/// `dx/dt = A x + B u(t)` for a step of the position command at t = 0.
+struct LinearStep {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    amplitude: f64,
+    names: Vec<&'static str>,
+}
+
+impl OdeSystem for LinearStep {
+    fn dimension(&self) -> usize {
+        self.a.nrows()
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &self.names
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        for (i, d) in dx.iter_mut().enumerate() {
+            *d = (0..x.len()).map(|j| self.a[(i, j)] * x[j]).sum::<f64>()
+                + self.b[(i, 0)] * self.amplitude;
+        }
+    }
+}
+
+#[test]
+fn linear_small_step_matches_the_nonlinear_simulation() {
+    // Clearance 0, friction off and an ideal gear: the nonlinear model differs from the
+    // linear one only by the contact that never pulls and the saturations, which a 10 µm step
+    // does not reach.
+    let p = with(&[
+        "prsm.clearance=0",
+        "prsm.coulomb_torque=0",
+        "prsm.stribeck_torque=0",
+        "prsm.load_friction_d=0",
+        "prsm.load_friction_c=0",
+        "gear.efficiency=1",
+    ]);
+    let amplitude = 1e-5;
+    let options = LinearOptions {
+        remove_inert_states: false,
+        ..LinearOptions::default()
+    };
+    let model = linear_model(&p, &options, LoopConfiguration::Closed).unwrap();
+    let linear = LinearStep {
+        a: model.a.clone(),
+        b: model.b.clone(),
+        amplitude,
+        names: ema_system::STATE_NAMES.to_vec(),
+    };
+    let nonlinear = Actuator::new(
+        &p,
+        Command::Step {
+            time: 0.0,
+            amplitude,
+        },
+    )
+    .unwrap();
+    let solver = DormandPrince::new(AdaptiveOptions {
+        relative_tolerance: 1e-8,
+        absolute_tolerance: 1e-14,
+        ..AdaptiveOptions::default()
+    })
+    .unwrap();
+    let problem = Problem {
+        start_time: 0.0,
+        end_time: 1.0,
+        initial_state: &[0.0; STATE_COUNT],
+        breakpoints: &[],
+    };
+    let surface = StateIndex::SurfacePosition.index();
+    let mut linear_trace = Vec::new();
+    solver
+        .solve(
+            &linear,
+            &problem,
+            &Sampling::Uniform { interval: 1e-3 },
+            &mut |_t: f64, x: &[f64]| linear_trace.push(x[surface]),
+        )
+        .unwrap();
+    let mut nonlinear_trace = Vec::new();
+    solver
+        .solve(
+            &nonlinear,
+            &problem,
+            &Sampling::Uniform { interval: 1e-3 },
+            &mut |_t: f64, x: &[f64]| nonlinear_trace.push(x[surface]),
+        )
+        .unwrap();
+    let worst = linear_trace
+        .iter()
+        .zip(&nonlinear_trace)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let peak = linear_trace.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    eprintln!("worst difference {worst:e} m, peak {peak:e} m");
+    assert!(peak > 0.5 * amplitude);
+    assert!(worst < 0.01 * amplitude, "worst {worst:e}");
+}
+
+#[test]
+fn dc_gain_equals_the_static_force_balance() {
+    // At rest every spring carries the aerodynamic force F = k_aero·xs; the speed loop holds
+    // the motor torque r·F with a speed error r·F/(Kt·Kv), so the position error is
+    // r·F/(Kt·Kv·Kp). Solving the chain for F gives the static rod position.
+    let p = EmaParameters::default();
+    let s = &p.structure;
+    let r = p.travel_per_motor_radian();
+    let compliance = 1.0 / s.aero_stiffness
+        + 1.0 / s.transmission_stiffness
+        + 1.0 / s.nut_rod_stiffness
+        + 1.0 / p.prsm.contact_stiffness
+        + 1.0 / s.anchorage_stiffness;
+    let loop_compliance =
+        r / (p.motor.torque_constant * p.controller.speed_kp * p.controller.position_gain);
+    let force_per_metre = 1.0 / (compliance + loop_compliance);
+    let rod_static = force_per_metre * (1.0 / s.aero_stiffness + 1.0 / s.transmission_stiffness);
+
+    let model = linear_model(&p, &LinearOptions::default(), LoopConfiguration::Closed).unwrap();
+    let input = model.input_index("position_command").unwrap();
+    let rod = model.output_index("rod_position").unwrap();
+    let dc = dc_gain(&model, input, rod).unwrap();
+    assert!(
+        (dc - rod_static).abs() < 1e-9 * rod_static,
+        "{dc} vs {rod_static}"
+    );
+    let low = response(&model, input, rod, &[1e-6]).unwrap()[0];
+    assert!((low.norm() - dc).abs() < 1e-6 * dc);
+}
+
+#[test]
+fn soft_structure_first_mode_is_near_the_series_formula_and_lives_in_the_surface() {
+    let p = with(&[
+        "structure.anchorage_stiffness=1e7",
+        "structure.transmission_stiffness=1e7",
+        "structure.aero_stiffness=0",
+    ]);
+    let report = modes(&p, &LinearOptions::default()).unwrap();
+    let formula = series_formula_hz(&p).unwrap();
+    assert!((formula - 7.77).abs() < 0.005, "{formula}");
+    let first = &report.structural.modes[0];
+    let difference = (first.freq_hz - formula).abs() / formula;
+    eprintln!(
+        "first mode {:.4} Hz, formula {formula:.4} Hz ({:.2} %)",
+        first.freq_hz,
+        difference * 100.0
+    );
+    assert!(difference < 0.03);
+    // The eigenvalue holds the contact stiffness too, in series: it must come out lower.
+    assert!(first.freq_hz < formula);
+    assert!(first.kinetic_share("surface").unwrap() > 0.95);
+}
+
+#[test]
+fn first_mode_rises_with_either_stiffness() {
+    let first = |ka: f64, kt: f64| {
+        let p = with(&[
+            &format!("structure.anchorage_stiffness={ka:e}"),
+            &format!("structure.transmission_stiffness={kt:e}"),
+        ]);
+        modes(&p, &LinearOptions::default())
+            .unwrap()
+            .structural
+            .modes[0]
+            .freq_hz
+    };
+    let base = first(1e7, 1e7);
+    assert!(first(5e7, 1e7) > base);
+    assert!(first(1e7, 5e7) > base);
+    assert!(first(5e8, 5e8) > first(1e8, 1e8));
+}
+
+#[test]
+fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
+    let resolver = modes(&EmaParameters::default(), &LinearOptions::default()).unwrap();
+    let lvdt = modes(
+        &with(&["controller.position_sensor=lvdt"]),
+        &LinearOptions::default(),
+    )
+    .unwrap();
+    let surface_mode = |m: &ema_solver::linear::ModalAnalysis| {
+        m.modes
+            .iter()
+            .max_by(|a, b| {
+                a.kinetic_share("surface")
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.kinetic_share("surface").unwrap_or(0.0))
+            })
+            .unwrap()
+            .clone()
+    };
+    let with_resolver = surface_mode(&resolver.closed_loop);
+    let with_lvdt = surface_mode(&lvdt.closed_loop);
+    eprintln!(
+        "resolver ζ = {}, LVDT ζ = {}",
+        with_resolver.damping_ratio, with_lvdt.damping_ratio
+    );
+    assert!(with_resolver.damping_ratio > 0.0);
+    assert!(with_lvdt.damping_ratio < 0.0);
+    assert!((with_lvdt.freq_hz - 8.9).abs() < 0.3);
+
+    // The loop view agrees: negative gain margin with the LVDT, positive with the resolver.
+    let margins_lvdt = position_loop_margins(
+        &with(&["controller.position_sensor=lvdt"]),
+        &LinearOptions::default(),
+    )
+    .unwrap();
+    let margins_resolver =
+        position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
+    assert!(margins_lvdt.gain_margin_db.unwrap() < 0.0);
+    assert!(margins_resolver.gain_margin_db.unwrap() > 0.0);
+    assert!(margins_resolver.phase_margin_deg.unwrap() > 0.0);
+}
+
+#[test]
+fn position_loop_crossover_matches_the_loop_gain() {
+    // Below the inner loops' bandwidth the open loop is Kp·r/s = 13.7/s: crossover near
+    // 13.7/2π = 2.18 Hz, lowered a little by the speed loop's lag.
+    let p = EmaParameters::default();
+    let m = position_loop_margins(&p, &LinearOptions::default()).unwrap();
+    let ideal = p.controller.position_gain * p.travel_per_motor_radian() / std::f64::consts::TAU;
+    let crossover = m.crossover_hz.unwrap();
+    assert!(
+        crossover < ideal && crossover > 0.7 * ideal,
+        "{crossover} vs {ideal}"
+    );
+}
+
+#[test]
+fn closed_loop_bandwidth_is_near_two_hertz() {
+    let p = EmaParameters::default();
+    let report = ema_system::linear::frequency_response(
+        &p,
+        &LinearOptions::default(),
+        "position_command",
+        "rod_position",
+        &log_space(0.1, 100.0, 50).unwrap(),
+        (0.1, 100.0),
+    )
+    .unwrap();
+    let bandwidth = report.bandwidth_hz.unwrap();
+    assert!((1.5..3.0).contains(&bandwidth), "{bandwidth}");
+}
