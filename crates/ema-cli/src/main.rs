@@ -7,6 +7,7 @@
 
 mod commands;
 mod linear_commands;
+mod sweep_command;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -34,6 +35,8 @@ enum Command {
     Bode(linear_commands::BodeArgs),
     /// Gain and phase margins of the position loop.
     Margins(linear_commands::MarginsArgs),
+    /// Sweep one or two parameters over a scenario, in parallel.
+    Sweep(sweep_command::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Modes(args) => linear_commands::modes(&args),
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),
+        Command::Sweep(args) => sweep_command::sweep(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

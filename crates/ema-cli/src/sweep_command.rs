@@ -1,0 +1,135 @@
+//! `ema sweep`: one or two parameters over lists or ranges, in parallel.
+
+use crate::commands::{CliError, ParameterArgs, SolverArgs};
+use clap::Args;
+use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Map, Value, json};
+use std::io::IsTerminal;
+
+/// Options of `ema sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The swept parameter's dotted key, e.g. `prsm.clearance`.
+    #[arg(long)]
+    param: String,
+    /// Its values: `v1,v2,...`, `lin:START:STOP:COUNT` or `log:START:STOP:COUNT` (SI units).
+    #[arg(long, allow_hyphen_values = true)]
+    values: String,
+    /// A second parameter for a grid.
+    #[arg(long, requires = "values2")]
+    param2: Option<String>,
+    /// The second parameter's values.
+    #[arg(long, requires = "param2", allow_hyphen_values = true)]
+    values2: Option<String>,
+    /// What each point runs: `step`, `profile` or `modes`.
+    #[arg(long)]
+    scenario: String,
+    /// Print one JSON object.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Print CSV.
+    #[arg(long)]
+    csv: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    parameters: ParameterArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+/// Runs the sweep and prints its rows.
+pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
+    let base = args.parameters.load()?;
+    let scenario: SweepScenario = args.scenario.parse()?;
+    let mut axes = vec![SweepAxis::parse(&args.param, &args.values)?];
+    if let (Some(key), Some(values)) = (&args.param2, &args.values2) {
+        axes.push(SweepAxis::parse(key, values)?);
+    }
+    let total: usize = axes.iter().map(|a| a.values.len()).product();
+    let bar = if args.quiet || !std::io::stdout().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(total as u64);
+        if let Ok(style) = ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs  {elapsed} elapsed, ~{eta} left",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let options = SweepOptions {
+        simulation: args.solver.options(),
+        threads: args.threads,
+        ..SweepOptions::default()
+    };
+    let rows = run_sweep(&base, &axes, scenario, &options, &|done, _| {
+        bar.set_position(done as u64)
+    })?;
+    bar.finish_and_clear();
+
+    let mut json_rows = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let mut object = Map::new();
+        object.insert("value".into(), json!(row.values[0]));
+        if let Some(v) = row.values.get(1) {
+            object.insert("value2".into(), json!(v));
+        }
+        match &row.outcome {
+            Ok(result) => {
+                for (name, value) in row_metrics(result) {
+                    object.insert(name.into(), json!(value));
+                }
+            }
+            Err(message) => {
+                object.insert("error".into(), json!(message));
+            }
+        }
+        json_rows.push(Value::Object(object));
+    }
+    if args.json {
+        let mut object = json!({"param": args.param, "scenario": args.scenario, "rows": json_rows});
+        if let (Some(map), Some(key)) = (object.as_object_mut(), &args.param2) {
+            map.insert("param2".into(), json!(key));
+        }
+        println!("{}", serde_json::to_string_pretty(&object)?);
+    } else {
+        // CSV (also the readable default): a header from the first successful row.
+        let names: Vec<&str> = rows
+            .iter()
+            .find_map(|r| r.outcome.as_ref().ok())
+            .map(|r| row_metrics(r).into_iter().map(|(n, _)| n).collect())
+            .unwrap_or_default();
+        let mut header = vec![args.param.clone()];
+        if let Some(key) = &args.param2 {
+            header.push(key.clone());
+        }
+        header.extend(names.iter().map(|n| (*n).to_owned()));
+        header.push("error".into());
+        println!("{}", header.join(","));
+        for row in &rows {
+            let mut cells: Vec<String> = row.values.iter().map(|v| format!("{v:e}")).collect();
+            match &row.outcome {
+                Ok(result) => {
+                    cells.extend(
+                        row_metrics(result)
+                            .into_iter()
+                            .map(|(_, v)| v.map_or(String::new(), |v| format!("{v:e}"))),
+                    );
+                    cells.push(String::new());
+                }
+                Err(message) => {
+                    cells.extend(names.iter().map(|_| String::new()));
+                    cells.push(format!("\"{}\"", message.replace('"', "'")));
+                }
+            }
+            println!("{}", cells.join(","));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,303 @@
+//! Parameter sweeps: any numeric key over a list or a range, one or two parameters, for any
+//! scenario (`step`, `profile`, `modes`), in parallel across cores.
+//!
+//! Every point is an independent, deterministic run, and the rows come back in grid order, so
+//! the results are bit-identical whatever the number of threads. A point that fails (a solver
+//! limit, a parameter out of range) does not stop the sweep: its row carries the error.
+
+use crate::error::EmaError;
+use crate::linear::{LinearOptions, modes};
+use crate::parameters::EmaParameters;
+use crate::scenario::{Metrics, NoTrace, RunReport, Scenario, SimulationOptions, run_scenario};
+use ema_solver::linear::Mode;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What each point of a sweep runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepScenario {
+    /// The step scenario and its metrics.
+    Step,
+    /// The profile scenario and its metrics.
+    Profile,
+    /// The structural and closed-loop first modes.
+    Modes,
+}
+
+impl std::str::FromStr for SweepScenario {
+    type Err = EmaError;
+    fn from_str(text: &str) -> Result<Self, EmaError> {
+        match text {
+            "step" => Ok(Self::Step),
+            "profile" => Ok(Self::Profile),
+            "modes" => Ok(Self::Modes),
+            other => Err(EmaError::InvalidOption {
+                name: "scenario".into(),
+                value: other.into(),
+                allowed: "step | profile | modes".into(),
+            }),
+        }
+    }
+}
+
+/// One swept parameter: its dotted key and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepAxis {
+    /// Dotted parameter key (`prsm.clearance`).
+    pub key: String,
+    /// Values, SI.
+    pub values: Vec<f64>,
+}
+
+impl SweepAxis {
+    /// An axis from a key and a value specification: `v1,v2,...`, `lin:START:STOP:COUNT` or
+    /// `log:START:STOP:COUNT` (log-spaced, both ends > 0). The key must be a numeric parameter.
+    pub fn parse(key: &str, specification: &str) -> Result<Self, EmaError> {
+        EmaParameters::default().number(key)?;
+        let bad = |reason: String| EmaError::InvalidOption {
+            name: format!("values of {key}"),
+            value: specification.to_owned(),
+            allowed: reason,
+        };
+        let values = if let Some(range) = specification
+            .strip_prefix("lin:")
+            .map(|r| (r, false))
+            .or_else(|| specification.strip_prefix("log:").map(|r| (r, true)))
+        {
+            let (text, logarithmic) = range;
+            let parts: Vec<&str> = text.split(':').collect();
+            let [start, stop, count] = parts[..] else {
+                return Err(bad("lin:START:STOP:COUNT or log:START:STOP:COUNT".into()));
+            };
+            let number = |t: &str| -> Result<f64, EmaError> {
+                t.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| bad(format!("`{t}` is not a finite number")))
+            };
+            let (start, stop) = (number(start)?, number(stop)?);
+            let count: usize = count
+                .trim()
+                .parse()
+                .ok()
+                .filter(|n| (2..=100_000).contains(n))
+                .ok_or_else(|| bad("COUNT between 2 and 100000".into()))?;
+            if logarithmic && (start <= 0.0 || stop <= 0.0) {
+                return Err(bad("log ranges need START > 0 and STOP > 0".into()));
+            }
+            (0..count)
+                .map(|k| {
+                    let fraction = k as f64 / (count - 1) as f64;
+                    if logarithmic {
+                        (start.ln() + fraction * (stop.ln() - start.ln())).exp()
+                    } else {
+                        start + fraction * (stop - start)
+                    }
+                })
+                .collect()
+        } else {
+            specification
+                .split(',')
+                .map(|t| {
+                    t.trim()
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| {
+                            bad(format!("comma-separated finite numbers; `{t}` is not one"))
+                        })
+                })
+                .collect::<Result<Vec<f64>, EmaError>>()?
+        };
+        if values.is_empty() {
+            return Err(bad("at least one value".into()));
+        }
+        Ok(Self {
+            key: key.to_owned(),
+            values,
+        })
+    }
+}
+
+/// First modes of a `modes` sweep point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeMetrics {
+    /// Lowest structural mode (motor clamped).
+    pub structural: Option<Mode>,
+    /// Lowest closed-loop mode.
+    pub closed_loop: Option<Mode>,
+    /// The article's series-formula estimate, Hz.
+    pub series_formula_hz: f64,
+}
+
+/// What one sweep point produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointResult {
+    /// A step or profile run.
+    Run(RunReport),
+    /// The first modes.
+    Modes(ModeMetrics),
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRow {
+    /// The swept values, one per axis, SI.
+    pub values: Vec<f64>,
+    /// The result, or the error's message.
+    pub outcome: Result<PointResult, String>,
+}
+
+/// How a sweep runs.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// Integration options of the `step` and `profile` runs.
+    pub simulation: SimulationOptions,
+    /// Linearisation options of the `modes` runs.
+    pub linear: LinearOptions,
+    /// Worker threads; `None` = one per core.
+    pub threads: Option<usize>,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        Self {
+            simulation: SimulationOptions::default(),
+            linear: LinearOptions::default(),
+            threads: None,
+        }
+    }
+}
+
+/// Runs `scenario` at every point of the grid spanned by `axes` (one or two), starting each
+/// from `base`. `progress(done, total)` is called after each point (from worker threads).
+/// Rows come in grid order: the first axis varies slowest.
+pub fn run_sweep(
+    base: &EmaParameters,
+    axes: &[SweepAxis],
+    scenario: SweepScenario,
+    options: &SweepOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<SweepRow>, EmaError> {
+    if axes.is_empty() || axes.len() > 2 {
+        return Err(EmaError::InvalidOption {
+            name: "sweep axes".into(),
+            value: axes.len().to_string(),
+            allowed: "1 or 2 parameters".into(),
+        });
+    }
+    let points: Vec<Vec<f64>> = match axes {
+        [a] => a.values.iter().map(|v| vec![*v]).collect(),
+        [a, b] => a
+            .values
+            .iter()
+            .flat_map(|va| b.values.iter().map(move |vb| vec![*va, *vb]))
+            .collect(),
+        _ => Vec::new(),
+    };
+    let total = points.len();
+    let done = AtomicUsize::new(0);
+    let run_point = |values: &Vec<f64>| -> SweepRow {
+        let outcome = run_point(base, axes, values, scenario, options).map_err(|e| e.to_string());
+        let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(finished, total);
+        SweepRow {
+            values: values.clone(),
+            outcome,
+        }
+    };
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = options.threads {
+        builder = builder.num_threads(threads.max(1));
+    }
+    let pool = builder.build().map_err(|e| EmaError::InvalidOption {
+        name: "threads".into(),
+        value: format!("{:?}", options.threads),
+        allowed: format!("a thread pool that can start ({e})"),
+    })?;
+    Ok(pool.install(|| points.par_iter().map(run_point).collect()))
+}
+
+fn run_point(
+    base: &EmaParameters,
+    axes: &[SweepAxis],
+    values: &[f64],
+    scenario: SweepScenario,
+    options: &SweepOptions,
+) -> Result<PointResult, EmaError> {
+    let mut parameters = *base;
+    for (axis, value) in axes.iter().zip(values) {
+        parameters.set_number(&axis.key, *value)?;
+    }
+    match scenario {
+        SweepScenario::Step | SweepScenario::Profile => {
+            let kind = if scenario == SweepScenario::Step {
+                Scenario::Step
+            } else {
+                Scenario::Profile
+            };
+            Ok(PointResult::Run(run_scenario(
+                &parameters,
+                kind,
+                None,
+                &options.simulation,
+                &mut NoTrace,
+            )?))
+        }
+        SweepScenario::Modes => {
+            let report = modes(&parameters, &options.linear)?;
+            Ok(PointResult::Modes(ModeMetrics {
+                structural: report.structural.modes.first().cloned(),
+                closed_loop: report.closed_loop.modes.first().cloned(),
+                series_formula_hz: report.series_formula_hz,
+            }))
+        }
+    }
+}
+
+/// The metrics of a sweep row under the CLI's names (`overshoot_percent`, `first_mode_hz`, …),
+/// in a fixed order: what a CSV or a JSON row holds.
+pub fn row_metrics(result: &PointResult) -> Vec<(&'static str, Option<f64>)> {
+    match result {
+        PointResult::Run(report) => {
+            let mut metrics = match report.metrics {
+                Metrics::Step(m) => vec![
+                    ("overshoot_percent", Some(m.overshoot_percent)),
+                    ("residual_p2p_m", Some(m.residual_p2p_m)),
+                    ("rise_time_s", m.rise_time_s),
+                    ("settling_time_s", m.settling_time_s),
+                ],
+                Metrics::Profile(m) => vec![
+                    ("max_error_m", Some(m.max_error_m)),
+                    ("relative_error", Some(m.relative_error)),
+                    ("rms_error_m", Some(m.rms_error_m)),
+                    ("peak_current_a", Some(m.peak_current_a)),
+                    ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
+                ],
+            };
+            metrics.push(("steps", Some(report.statistics.accepted_steps as f64)));
+            metrics.push((
+                "rhs_evaluations",
+                Some(report.statistics.rhs_evaluations as f64),
+            ));
+            metrics
+        }
+        PointResult::Modes(m) => vec![
+            (
+                "structural_first_mode_hz",
+                m.structural.as_ref().map(|x| x.freq_hz),
+            ),
+            (
+                "structural_first_mode_damping",
+                m.structural.as_ref().map(|x| x.damping_ratio),
+            ),
+            ("first_mode_hz", m.closed_loop.as_ref().map(|x| x.freq_hz)),
+            (
+                "first_mode_damping",
+                m.closed_loop.as_ref().map(|x| x.damping_ratio),
+            ),
+            ("series_formula_hz", Some(m.series_formula_hz)),
+        ],
+    }
+}
