@@ -150,7 +150,7 @@ pub struct SweepRow {
 }
 
 /// How a sweep runs.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct SweepOptions {
     /// Integration options of the `step` and `profile` runs.
     pub simulation: SimulationOptions,
@@ -158,16 +158,6 @@ pub struct SweepOptions {
     pub linear: LinearOptions,
     /// Worker threads; `None` = one per core.
     pub threads: Option<usize>,
-}
-
-impl Default for SweepOptions {
-    fn default() -> Self {
-        Self {
-            simulation: SimulationOptions::default(),
-            linear: LinearOptions::default(),
-            threads: None,
-        }
-    }
 }
 
 /// Runs `scenario` at every point of the grid spanned by `axes` (one or two), starting each
