@@ -10,3 +10,8 @@ pub use ema_prsm as prsm;
 pub use ema_solver as solver;
 pub use ema_structure as structure;
 pub use ema_system as system;
+
+/// The README's Rust snippet, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

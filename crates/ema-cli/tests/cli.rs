@@ -1,0 +1,243 @@
+//! The `ema` binary's contract: names other tools read, files it writes, errors it reports.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use std::process::Command;
+
+fn ema(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = ema(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn params_prints_every_key_with_a_unit_comment_and_parses_back() {
+    let (code, out, _) = ema(&["params"]);
+    assert_eq!(code, 0);
+    for key in ema_system::EmaParameters::keys() {
+        let field = key.rsplit('.').next().unwrap();
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(&format!("{field} = ")))
+            .unwrap_or_else(|| panic!("{key} not printed"));
+        assert!(line.contains('#'), "{line}");
+    }
+    let parsed = ema_system::EmaParameters::from_toml_str(&out).unwrap();
+    assert_eq!(parsed, ema_system::EmaParameters::default());
+    // --set is reflected.
+    let (_, out, _) = ema(&["params", "--set", "prsm.clearance=5e-5"]);
+    assert!(
+        out.contains("clearance = 5e-5") || out.contains("clearance = 0.00005"),
+        "{out}"
+    );
+}
+
+#[test]
+fn simulate_step_json_has_the_contract_names() {
+    let j = json(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--json",
+        "--set",
+        "prsm.clearance=1e-5",
+    ]);
+    for key in [
+        "overshoot_percent",
+        "residual_p2p_m",
+        "rise_time_s",
+        "settling_time_s",
+        "steps",
+        "rhs_evaluations",
+        "wall_time_s",
+    ] {
+        assert!(j.get(key).is_some(), "{key}");
+    }
+    assert!(j["overshoot_percent"].as_f64().unwrap() > 0.0);
+    assert!(j["rhs_evaluations"].as_u64().unwrap() > j["steps"].as_u64().unwrap());
+}
+
+#[test]
+fn simulate_writes_a_complete_csv_and_config_files_apply() {
+    let dir = std::env::temp_dir().join(format!("ema-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("soft.toml");
+    std::fs::write(
+        &config,
+        "[structure]\nanchorage_stiffness = 1e7\ntransmission_stiffness = 1e7\n",
+    )
+    .unwrap();
+    let csv = dir.join("step.csv");
+    let (code, _, err) = ema(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in [
+        "time",
+        "current",
+        "rod_position",
+        "surface_position",
+        "position_command",
+        "current_demand",
+        "voltage",
+        "contact_force",
+        "transmission_force",
+    ] {
+        assert!(header.contains(&column), "{column}");
+    }
+    // 2 s on the 0.1 ms grid: 20 001 rows, each with every column.
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 20_001);
+    assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
+    // No temporary file left behind.
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".tmp")
+        })
+        .count();
+    assert_eq!(leftovers, 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn modes_bode_margins_have_the_contract_names() {
+    let j = json(&["modes", "--json"]);
+    for part in ["structural", "closed_loop"] {
+        let first = &j[part][0];
+        for key in [
+            "freq_hz",
+            "damping_ratio",
+            "damped_freq_hz",
+            "participation",
+        ] {
+            assert!(first.get(key).is_some(), "{part}.{key}");
+        }
+        assert!(first["participation"]["surface"].as_f64().unwrap() > 0.9);
+    }
+    assert!(j.get("real_poles").is_some());
+    assert!((j["series_formula_hz"].as_f64().unwrap() - 9.10).abs() < 0.01);
+
+    let j = json(&[
+        "bode",
+        "--input",
+        "external_force",
+        "--output",
+        "surface_position",
+        "--frequencies",
+        "0.5,1,8.9",
+        "--json",
+    ]);
+    assert_eq!(j["points"].as_array().unwrap().len(), 3);
+    assert_eq!(j["points"][2]["freq_hz"].as_f64().unwrap(), 8.9);
+    let j = json(&[
+        "bode",
+        "--input",
+        "position_command",
+        "--output",
+        "rod_position",
+        "--json",
+        "--points",
+        "20",
+    ]);
+    assert_eq!(j["points"].as_array().unwrap().len(), 20);
+    assert!(j["bandwidth_hz"].as_f64().unwrap() > 1.0);
+
+    let j = json(&["margins", "--json"]);
+    assert!(j["gain_margin_db"].as_f64().unwrap() > 0.0);
+    assert!(j["phase_margin_deg"].as_f64().unwrap() > 0.0);
+    assert!(j["crossover_hz"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn sweep_json_has_rows_with_values_and_metrics() {
+    let j = json(&[
+        "sweep",
+        "--param",
+        "prsm.clearance",
+        "--values",
+        "2e-6,5e-5",
+        "--scenario",
+        "step",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(j["param"], "prsm.clearance");
+    let rows = j["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(
+        rows[1]["overshoot_percent"].as_f64().unwrap()
+            > rows[0]["overshoot_percent"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_one_line_naming_the_problem() {
+    for (args, expected) in [
+        (&["simulate", "--scenario", "ramp"][..], "step | profile"),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "step",
+                "--set",
+                "structure.nut_mass=-3",
+            ][..],
+            "structure.nut_mass",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "step",
+                "--set",
+                "prsm.clearence=1e-5",
+            ][..],
+            "prsm.clearance",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "profile",
+                "--profile",
+                "/nonexistent/profile.csv",
+            ][..],
+            "/nonexistent/profile.csv",
+        ),
+        (
+            &["modes", "--config", "/nonexistent/params.toml"][..],
+            "/nonexistent/params.toml",
+        ),
+    ] {
+        let (code, out, err) = ema(args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+}
