@@ -44,6 +44,7 @@ pub mod output;
 pub mod parameters;
 pub mod scenario;
 pub mod state;
+pub mod studies;
 pub mod sweep;
 
 pub use actuator::{Actuator, ContactModel, Inputs, Signals};

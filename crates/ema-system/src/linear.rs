@@ -7,7 +7,7 @@
 //! clamp has no derivative at the closed rest point and a central difference there would see
 //! half the contact or none), saturations inactive, an ideal gear (η = 1), and the regularised
 //! Coulomb, Stribeck and load-dependent friction removed (their slope at zero speed is
-//! `Tc/ε`, an artefact of the regularisation, not a physical damping).
+//! `(Tc + Ts)/ε` = 8 N·m·s/rad, an artefact of the regularisation, not a physical damping).
 //!
 //! The model is exact: [`EmaLinearSystem`] implements [`Jacobians`] with the hand-derived
 //! partial derivatives of every block, and a test checks them against central differences of
