@@ -7,6 +7,7 @@
 
 mod commands;
 mod linear_commands;
+mod report_command;
 mod sweep_command;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +38,8 @@ enum Command {
     Margins(linear_commands::MarginsArgs),
     /// Sweep one or two parameters over a scenario, in parallel.
     Sweep(sweep_command::SweepArgs),
+    /// Every study of the article: figures, index.html and summary.md.
+    Report(report_command::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +51,7 @@ fn main() -> ExitCode {
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),
         Command::Sweep(args) => sweep_command::sweep(&args),
+        Command::Report(args) => report_command::report(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

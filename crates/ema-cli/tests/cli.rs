@@ -241,3 +241,46 @@ fn bad_input_exits_non_zero_with_one_line_naming_the_problem() {
         assert!(err.contains(expected), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn report_writes_html_markdown_and_every_figure_with_a_verdict_per_claim() {
+    let dir = std::env::temp_dir().join(format!("ema-report-test-{}", std::process::id()));
+    let (code, _, err) = ema(&["report", "--out-dir", dir.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    let figures: Vec<String> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    for name in [
+        "clearance_step",
+        "stiffness_step",
+        "stiffness_mode_frequency",
+        "stiffness_mode_damping",
+        "friction_error",
+        "friction_cutoff",
+        "profile_tracking",
+        "profile_error",
+        "bode_command_to_rod",
+        "bode_force_to_surface",
+    ] {
+        for ext in ["svg", "png"] {
+            assert!(figures.contains(&format!("{name}.{ext}")), "{name}.{ext}");
+        }
+        assert!(
+            summary.contains(&format!("figures/{name}.png")),
+            "{name} not linked"
+        );
+    }
+    // Self-contained: every figure inlined, none referenced as a file.
+    assert_eq!(html.matches("<svg").count(), 10);
+    // Eight claims, each with a verdict.
+    let verdicts = summary
+        .lines()
+        .filter(|l| l.ends_with("| holds |") || l.ends_with("| does not hold |"))
+        .count();
+    assert_eq!(verdicts, 8, "{summary}");
+    assert!(!html.contains("NaN") && !summary.contains("NaN"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -83,18 +83,13 @@ impl TraceSink for Decimator {
     }
 }
 
-/// Runs `scenario` with `settings` applied over `base`, keeping every `stride`-th sample.
+/// Runs `scenario` on `parameters`, keeping every `stride`-th metric sample.
 pub fn traced_run(
-    base: &EmaParameters,
-    settings: &[(String, f64)],
+    parameters: &EmaParameters,
     scenario: Scenario,
     options: &SimulationOptions,
     stride: usize,
 ) -> Result<TracedRun, EmaError> {
-    let mut parameters = *base;
-    for (key, value) in settings {
-        parameters.set_number(key, *value)?;
-    }
     let mut sink = Decimator {
         stride: stride.max(1),
         count: 0,
@@ -103,7 +98,7 @@ pub fn traced_run(
         command: Vec::new(),
         error: Vec::new(),
     };
-    let report = run_scenario(&parameters, scenario, None, options, &mut sink)?;
+    let report = run_scenario(parameters, scenario, None, options, &mut sink)?;
     Ok(TracedRun {
         report,
         surface: sink.surface,
@@ -111,6 +106,13 @@ pub fn traced_run(
         command: sink.command,
         error: sink.error,
     })
+}
+
+/// One nonlinear run of the studies.
+struct Job {
+    parameters: EmaParameters,
+    scenario: Scenario,
+    stride: usize,
 }
 
 /// Step samples are 0.1 ms apart: plot every 1 ms.
@@ -235,48 +237,56 @@ pub fn run_studies(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Studies, EmaError> {
     let sim = &options.simulation;
-    let key = |k: &str, v: f64| (k.to_owned(), v);
-    // Every nonlinear run of the report, as (label, settings, scenario, stride).
-    let mut jobs: Vec<(Vec<(String, f64)>, Scenario, usize)> = Vec::new();
+    let with = |edit: &dyn Fn(&mut EmaParameters) -> Result<(), EmaError>| -> Result<EmaParameters, EmaError> {
+        let mut p = *base;
+        edit(&mut p)?;
+        p.validate()?;
+        Ok(p)
+    };
+    let mut jobs: Vec<Job> = Vec::new();
     for b in CLEARANCES {
-        jobs.push((vec![key("prsm.clearance", b)], Scenario::Step, STEP_STRIDE));
+        jobs.push(Job {
+            parameters: with(&|p| p.set_number("prsm.clearance", b))?,
+            scenario: Scenario::Step,
+            stride: STEP_STRIDE,
+        });
     }
     for ka in STIFFNESSES {
         for kt in STIFFNESSES {
-            jobs.push((
-                vec![
-                    key("structure.anchorage_stiffness", ka),
-                    key("structure.transmission_stiffness", kt),
-                ],
-                Scenario::Step,
-                STEP_STRIDE,
-            ));
+            jobs.push(Job {
+                parameters: with(&|p| {
+                    p.set_number("structure.anchorage_stiffness", ka)?;
+                    p.set_number("structure.transmission_stiffness", kt)
+                })?,
+                scenario: Scenario::Step,
+                stride: STEP_STRIDE,
+            });
         }
     }
-    let profile_jobs_start = jobs.len();
-    jobs.push((vec![], Scenario::Profile, PROFILE_STRIDE));
-    jobs.push((
-        vec![key("controller.velocity_feedforward", 1.0)],
-        Scenario::Profile,
-        PROFILE_STRIDE,
-    ));
+    let profile = |edit: &dyn Fn(&mut EmaParameters)| -> Result<Job, EmaError> {
+        Ok(Job {
+            parameters: with(&|p| {
+                edit(p);
+                Ok(())
+            })?,
+            scenario: Scenario::Profile,
+            stride: PROFILE_STRIDE,
+        })
+    };
+    jobs.push(profile(&|_| {})?);
+    jobs.push(profile(&|p| p.controller.velocity_feedforward = true)?);
     for f in FORCE_FILTER_CUTOFFS {
-        jobs.push((
-            vec![
-                key("controller.force_feedback", 1.0),
-                key("controller.force_filter_hz", f),
-            ],
-            Scenario::Profile,
-            PROFILE_STRIDE,
-        ));
+        jobs.push(profile(&|p| {
+            p.controller.force_feedback = true;
+            p.controller.force_filter_hz = f;
+        })?);
     }
     let total = jobs.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
-    // Longest first, so two workers finish together.
     let runs: Vec<Result<TracedRun, EmaError>> = jobs
         .par_iter()
-        .map(|(settings, scenario, stride)| {
-            let run = run_job(base, settings, *scenario, sim, *stride);
+        .map(|job| {
+            let run = traced_run(&job.parameters, job.scenario, sim, job.stride);
             let finished = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(finished, total);
             run
@@ -309,10 +319,6 @@ pub fn run_studies(
             });
         }
     }
-    debug_assert_eq!(
-        profile_jobs_start,
-        CLEARANCES.len() + STIFFNESSES.len().pow(2)
-    );
     let missing = || EmaError::InvalidOption {
         name: "studies".into(),
         value: "missing run".into(),
@@ -327,9 +333,11 @@ pub fn run_studies(
     let default_cutoff = base.controller.force_filter_hz;
     let with_default_filter = match cutoff_runs.iter().find(|(f, _)| *f == default_cutoff) {
         Some((_, run)) => run.clone(),
-        None => run_job(
-            base,
-            &[key("controller.force_feedback", 1.0)],
+        None => traced_run(
+            &with(&|p| {
+                p.controller.force_feedback = true;
+                Ok(())
+            })?,
             Scenario::Profile,
             sim,
             PROFILE_STRIDE,
@@ -388,28 +396,6 @@ pub fn run_studies(
         sensors,
         soft_structure: modes(&soft, &options.linear)?,
     })
-}
-
-fn run_job(
-    base: &EmaParameters,
-    settings: &[(String, f64)],
-    scenario: Scenario,
-    options: &SimulationOptions,
-    stride: usize,
-) -> Result<TracedRun, EmaError> {
-    // Booleans travel as 1.0 through the numeric job list.
-    let mut parameters = *base;
-    let mut numeric = Vec::new();
-    for (key, value) in settings {
-        match key.as_str() {
-            "controller.force_feedback" => parameters.controller.force_feedback = *value != 0.0,
-            "controller.velocity_feedforward" => {
-                parameters.controller.velocity_feedforward = *value != 0.0
-            }
-            _ => numeric.push((key.clone(), *value)),
-        }
-    }
-    traced_run(&parameters, &numeric, scenario, options, stride)
 }
 
 /// One claim of the article against our figure.

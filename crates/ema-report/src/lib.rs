@@ -1,0 +1,76 @@
+//! # ema-report — figures and report documents
+//!
+//! Publication-quality figures for design reviews, and the documents that carry them, with no
+//! system library involved (the font is bundled, see [`font`]):
+//!
+//! - [`LineChart`]: series of (x, y) points, linear or log10 x axis, automatic ranges that
+//!   skip non-finite points, a colour-blind-safe palette (Okabe–Ito), a legend placed where it
+//!   hides no data;
+//! - [`HeatMap`]: a value per (x, y) category cell with a colour bar (viridis) and optional
+//!   printed values, e.g. a first-mode frequency over anchorage × transmission stiffness;
+//! - [`BodeChart`]: magnitude (dB) above phase (deg) on a shared log-frequency axis, with
+//!   labelled vertical markers (bandwidth, resonance);
+//! - [`Document`]: a report model written as one self-contained HTML file (figures inlined as
+//!   SVG) or as Markdown (figures as PNG links).
+//!
+//! Every figure renders to SVG and PNG with `render(svg_path, png_path)`, or to an SVG string
+//! with `render_svg_string()`. Every file is written atomically
+//! ([`write_file_atomically`]). The crate is generic: it knows nothing of actuators.
+//!
+//! ## Example
+//! ```
+//! use ema_report::{Block, Document, LineChart, Section, Series, Table};
+//!
+//! let dir = std::env::temp_dir().join(format!("ema-report-doc-{}", std::process::id()));
+//! let response: Vec<(f64, f64)> = (0..=200)
+//!     .map(|i| {
+//!         let t = f64::from(i) * 1e-3;
+//!         (t * 1e3, 1.0 - (-t / 0.02).exp())
+//!     })
+//!     .collect();
+//! let chart = LineChart::new("Step response", "Time (ms)", "Rod position (mm)")
+//!     .with_series(Series::new("model", response));
+//! chart.render(&dir.join("step.svg"), &dir.join("step.png"))?;
+//!
+//! let report = Document {
+//!     title: "Step response check".into(),
+//!     intro: vec!["Rise time against the requirement.".into()],
+//!     sections: vec![Section {
+//!         heading: "Results".into(),
+//!         blocks: vec![
+//!             Block::Figure {
+//!                 svg_file: "step.svg".into(),
+//!                 png_file: "step.png".into(),
+//!                 caption: "Rod position after a 1 mm step command".into(),
+//!             },
+//!             Block::Table(
+//!                 Table::new(["Claim", "Verdict"]).with_row(["rise time < 60 ms", "holds"]),
+//!             ),
+//!         ],
+//!     }],
+//! };
+//! let html = report.to_html(&dir)?;
+//! assert!(html.contains("<svg") && html.contains("class=\"holds\""));
+//! assert!(report.to_markdown().contains("![Rod position after a 1 mm step command](step.png)"));
+//! # std::fs::remove_dir_all(&dir).ok();
+//! # Ok::<(), ema_report::ReportError>(())
+//! ```
+#![warn(missing_docs)]
+
+mod axis;
+pub mod bode;
+mod canvas;
+pub mod chart;
+pub mod document;
+pub mod error;
+pub mod font;
+pub mod heatmap;
+mod legend;
+mod output;
+
+pub use bode::{BodeChart, BodeSeries};
+pub use chart::{LegendPosition, LineChart, LineStyle, Scale, Series};
+pub use document::{Block, Document, Section, Table, escape_html};
+pub use error::ReportError;
+pub use heatmap::{HeatMap, ValueFormat};
+pub use output::write_file_atomically;
