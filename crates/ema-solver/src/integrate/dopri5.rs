@@ -251,7 +251,6 @@ impl Work {
         let time = t + C2 * h;
         system.rhs(time, stage, k2);
         *evaluations += 1;
-        ensure_finite(k2, time)?;
 
         for (i, s) in stage.iter_mut().enumerate() {
             *s = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
@@ -259,7 +258,6 @@ impl Work {
         let time = t + C3 * h;
         system.rhs(time, stage, k3);
         *evaluations += 1;
-        ensure_finite(k3, time)?;
 
         for (i, s) in stage.iter_mut().enumerate() {
             *s = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
@@ -267,7 +265,6 @@ impl Work {
         let time = t + C4 * h;
         system.rhs(time, stage, k4);
         *evaluations += 1;
-        ensure_finite(k4, time)?;
 
         for (i, s) in stage.iter_mut().enumerate() {
             *s = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
@@ -275,22 +272,18 @@ impl Work {
         let time = t + C5 * h;
         system.rhs(time, stage, k5);
         *evaluations += 1;
-        ensure_finite(k5, time)?;
 
         for (i, s) in stage.iter_mut().enumerate() {
             *s = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         system.rhs(t_end_eval, stage, k6);
         *evaluations += 1;
-        ensure_finite(k6, t_end_eval)?;
 
         for (i, s) in x_new.iter_mut().enumerate() {
             *s = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        ensure_finite(x_new, t + h)?;
         system.rhs(t_end_eval, x_new, k7);
         *evaluations += 1;
-        ensure_finite(k7, t_end_eval)?;
 
         let mut sum = 0.0;
         let mut worst = 0;
@@ -306,6 +299,17 @@ impl Work {
                 worst = i;
             }
             sum += ratio * ratio;
+        }
+        if !sum.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
+            // A NaN or infinity anywhere propagates into the new state or the error estimate;
+            // only then are the stages searched, in order, for where it first appeared, so
+            // the hot path checks once per step instead of once per stage.
+            let nodes = [t + C2 * h, t + C3 * h, t + C4 * h, t + C5 * h, t_end_eval];
+            for (stage, time) in [&*k2, &*k3, &*k4, &*k5, &*k6].into_iter().zip(nodes) {
+                ensure_finite(stage, time)?;
+            }
+            ensure_finite(x_new, t + h)?;
+            ensure_finite(k7, t_end_eval)?;
         }
         let n = x_new.len().max(1) as f64;
         Ok(Trial {

@@ -1,0 +1,268 @@
+//! Criterion benchmarks of one EMA simulation.
+//!
+//! * `rhs/*`: one right-hand-side evaluation at a representative mid-profile state (t = 12 s of
+//!   the default run: rod at +24.9 mm on its way down at 22 mm/s, ωm = −232 rad/s,
+//!   i = −23.8 A, contact closed), block-assembled `Actuator` vs hand-written
+//!   `MonolithicEma`, each with the profile command and with a step command (which isolates
+//!   the cost of the profile's table look-up), and the look-up alone;
+//! * `scenario/step`: the `step` scenario at default tolerances via `run_scenario`;
+//! * `scenario/profile_*`: the 40 s `profile` scenario via `run_scenario`, and the same profile
+//!   solved by the same Dormand–Prince (same options, breakpoints and 1 ms sampling) on the
+//!   `Actuator` and on the `MonolithicEma` with a light observer (the profile metrics from the
+//!   state, no re-evaluation of the signals), so that the block/monolithic ratio of a whole
+//!   run is measured like for like;
+//! * `rk4_step/*`: one `Rk4Stepper::step` of 1e-4 s;
+//! * `linear/modes`: both eigen-analyses with participation (what `ema modes` computes);
+//!   `linear/bode_1000`: linearisation and a 1000-point frequency response;
+//! * `sweep/clearance_64_threads_{1,2}`: a 64-run clearance sweep of the `step` scenario on one
+//!   and on two worker threads.
+//!
+//! Sample counts and times are small so that `cargo bench -p ema-bench` takes a few minutes on
+//! two cores.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use ema_bench::{MonolithicEma, drive};
+use ema_solver::integrate::{Rk4Stepper, Sampling};
+use ema_solver::system::OdeSystem;
+use ema_system::{
+    Actuator, Command, EmaParameters, NoTrace, STATE_COUNT, Scenario, SimulationOptions,
+    run_scenario,
+};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Time of the representative state, s.
+const MID_PROFILE_TIME: f64 = 12.0;
+
+fn profile_command() -> (Command, f64, f64) {
+    drive::scenario_setup(Scenario::Profile).unwrap()
+}
+
+/// The state of the default profile run at [`MID_PROFILE_TIME`].
+fn mid_profile_state() -> [f64; STATE_COUNT] {
+    let (command, _, _) = profile_command();
+    let actuator = Actuator::new(&EmaParameters::default(), command.clone()).unwrap();
+    let mut state = [0.0; STATE_COUNT];
+    drive::solve(
+        &actuator,
+        &command,
+        MID_PROFILE_TIME,
+        &drive::adaptive_options(&SimulationOptions::default()),
+        &Sampling::Times(vec![MID_PROFILE_TIME]),
+        &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
+    )
+    .unwrap();
+    state
+}
+
+fn step_command() -> Command {
+    drive::scenario_setup(Scenario::Step).unwrap().0
+}
+
+fn bench_rhs(c: &mut Criterion) {
+    let parameters = EmaParameters::default();
+    let (profile, _, _) = profile_command();
+    let state = mid_profile_state();
+    let mut group = c.benchmark_group("rhs");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    for (name, command) in [
+        ("profile_cmd", profile.clone()),
+        ("step_cmd", step_command()),
+    ] {
+        let actuator = Actuator::new(&parameters, command.clone()).unwrap();
+        let monolithic = MonolithicEma::new(&parameters, command).unwrap();
+        let mut derivative = [0.0; STATE_COUNT];
+        group.bench_function(format!("actuator/{name}"), |b| {
+            b.iter(|| {
+                actuator.rhs(
+                    black_box(MID_PROFILE_TIME),
+                    black_box(&state),
+                    black_box(&mut derivative),
+                )
+            })
+        });
+        group.bench_function(format!("monolithic/{name}"), |b| {
+            b.iter(|| {
+                monolithic.rhs(
+                    black_box(MID_PROFILE_TIME),
+                    black_box(&state),
+                    black_box(&mut derivative),
+                )
+            })
+        });
+    }
+    group.bench_function("profile_table_lookup", |b| {
+        b.iter(|| profile.value_and_rate(black_box(MID_PROFILE_TIME)))
+    });
+    group.finish();
+}
+
+fn bench_scenarios(c: &mut Criterion) {
+    let parameters = EmaParameters::default();
+    let options = SimulationOptions::default();
+    let mut group = c.benchmark_group("scenario");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    group.bench_function("step", |b| {
+        b.iter(|| {
+            run_scenario(
+                black_box(&parameters),
+                Scenario::Step,
+                None,
+                &options,
+                &mut NoTrace,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("profile_run_scenario", |b| {
+        b.iter(|| {
+            run_scenario(
+                black_box(&parameters),
+                Scenario::Profile,
+                None,
+                &options,
+                &mut NoTrace,
+            )
+            .unwrap()
+        })
+    });
+    let (command, end, interval) = profile_command();
+    let adaptive = drive::adaptive_options(&options);
+    let sampling = Sampling::Uniform { interval };
+    let actuator = Actuator::new(&parameters, command.clone()).unwrap();
+    let monolithic = MonolithicEma::new(&parameters, command.clone()).unwrap();
+    group.bench_function("profile_dopri_actuator", |b| {
+        b.iter(|| {
+            let mut summary = drive::ProfileSummary::default();
+            drive::solve(
+                black_box(&actuator),
+                &command,
+                end,
+                &adaptive,
+                &sampling,
+                &mut |t: f64, x: &[f64]| summary.add(&command, t, x),
+            )
+            .unwrap();
+            summary
+        })
+    });
+    group.bench_function("profile_dopri_monolithic", |b| {
+        b.iter(|| {
+            let mut summary = drive::ProfileSummary::default();
+            drive::solve(
+                black_box(&monolithic),
+                &command,
+                end,
+                &adaptive,
+                &sampling,
+                &mut |t: f64, x: &[f64]| summary.add(&command, t, x),
+            )
+            .unwrap();
+            summary
+        })
+    });
+    group.finish();
+}
+
+fn bench_rk4(c: &mut Criterion) {
+    let parameters = EmaParameters::default();
+    let (command, _, _) = profile_command();
+    let start = mid_profile_state();
+    let actuator = Actuator::new(&parameters, command.clone()).unwrap();
+    let monolithic = MonolithicEma::new(&parameters, command).unwrap();
+    let mut group = c.benchmark_group("rk4_step");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let h = 1e-4;
+    let mut stepper = Rk4Stepper::new(STATE_COUNT);
+    group.bench_function("actuator", |b| {
+        b.iter(|| {
+            let mut state = start;
+            stepper.step(&actuator, black_box(MID_PROFILE_TIME), h, &mut state);
+            state
+        })
+    });
+    group.bench_function("monolithic", |b| {
+        b.iter(|| {
+            let mut state = start;
+            stepper.step(&monolithic, black_box(MID_PROFILE_TIME), h, &mut state);
+            state
+        })
+    });
+    group.finish();
+}
+
+fn bench_linear(c: &mut Criterion) {
+    use ema_solver::linear::log_space;
+    use ema_system::linear::{LinearOptions, frequency_response, modes};
+    let parameters = EmaParameters::default();
+    let options = LinearOptions::default();
+    let mut group = c.benchmark_group("linear");
+    group.bench_function("modes", |b| {
+        b.iter(|| modes(black_box(&parameters), &options).unwrap())
+    });
+    let frequencies = log_space(0.1, 100.0, 1000).unwrap();
+    group.bench_function("bode_1000", |b| {
+        b.iter(|| {
+            frequency_response(
+                black_box(&parameters),
+                &options,
+                "position_command",
+                "rod_position",
+                &frequencies,
+                (0.1, 100.0),
+            )
+            .unwrap()
+        })
+    });
+    group.finish();
+}
+
+fn bench_sweep(c: &mut Criterion) {
+    use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, run_sweep};
+    let axis = SweepAxis::parse("prsm.clearance", "lin:2e-6:5e-5:64").unwrap();
+    let mut group = c.benchmark_group("sweep");
+    group
+        .sampling_mode(SamplingMode::Flat)
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
+    for threads in [1, 2] {
+        let options = SweepOptions {
+            threads: Some(threads),
+            ..SweepOptions::default()
+        };
+        group.bench_function(format!("clearance_64_threads_{threads}"), |b| {
+            b.iter(|| {
+                run_sweep(
+                    &EmaParameters::default(),
+                    std::slice::from_ref(&axis),
+                    SweepScenario::Step,
+                    &options,
+                    &|_, _| {},
+                )
+                .unwrap()
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_rhs,
+    bench_scenarios,
+    bench_rk4,
+    bench_linear,
+    bench_sweep
+);
+criterion_main!(benches);

@@ -1,0 +1,54 @@
+//! Runs the `profile` scenario once (40 s simulated) through `run_scenario`, or with
+//! `monolithic` as the first argument the same solve on [`MonolithicEma`], and prints the
+//! solver statistics and the wall time: a small binary for `perf record` or callgrind. A
+//! second argument repeats the run that many times (for more profiler samples).
+#![allow(clippy::unwrap_used)]
+
+use ema_bench::{MonolithicEma, drive};
+use ema_solver::integrate::Sampling;
+use ema_system::{EmaParameters, NoTrace, Scenario, SimulationOptions, run_scenario};
+use std::time::Instant;
+
+fn main() {
+    let parameters = EmaParameters::default();
+    let options = SimulationOptions::default();
+    let which = std::env::args().nth(1).unwrap_or_default();
+    let repeat: usize = std::env::args()
+        .nth(2)
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(1);
+    for _ in 0..repeat {
+        run_once(&which, &parameters, &options);
+    }
+}
+
+fn run_once(which: &str, parameters: &EmaParameters, options: &SimulationOptions) {
+    let started = Instant::now();
+    if which == "monolithic" {
+        let (command, end, interval) = drive::scenario_setup(Scenario::Profile).unwrap();
+        let system = MonolithicEma::new(parameters, command.clone()).unwrap();
+        let mut summary = drive::ProfileSummary::default();
+        let solution = drive::solve(
+            &system,
+            &command,
+            end,
+            &drive::adaptive_options(options),
+            &Sampling::Uniform { interval },
+            &mut |t: f64, x: &[f64]| summary.add(&command, t, x),
+        )
+        .unwrap();
+        let wall = started.elapsed().as_secs_f64();
+        println!(
+            "monolithic: {:?} wall {wall:.4} s, max error {:.4e} m",
+            solution.statistics, summary.max_error_m
+        );
+    } else {
+        let report =
+            run_scenario(parameters, Scenario::Profile, None, options, &mut NoTrace).unwrap();
+        let wall = started.elapsed().as_secs_f64();
+        println!(
+            "actuator: {:?} wall {wall:.4} s (solve {:.4} s), {:?}",
+            report.statistics, report.wall_time_s, report.metrics
+        );
+    }
+}
