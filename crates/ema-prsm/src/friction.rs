@@ -52,8 +52,19 @@ impl ScrewFriction {
     /// The friction torque `Tf` on the screw for the motor speed `ωm` (rad/s) and the load
     /// torque `TL` (N·m) the contact force demands; it has the sign of `ωm`.
     pub fn torque(&self, motor_speed: f64, load_torque: Torque) -> Torque {
-        let load = load_torque.value();
         let speed_sign = regularized_sign(motor_speed, self.sign_regularization_speed);
+        self.torque_with_speed_sign(motor_speed, speed_sign, load_torque)
+    }
+
+    /// [`ScrewFriction::torque`] with the regularised speed sign `tanh(ωm/ε)` already computed:
+    /// the gear needs the same one, and a system evaluating both computes it once.
+    pub fn torque_with_speed_sign(
+        &self,
+        motor_speed: f64,
+        speed_sign: f64,
+        load_torque: Torque,
+    ) -> Torque {
+        let load = load_torque.value();
         // sgnε(ωm·TL) = sign(TL)·sgnε(ωm): driving (+) or back-driving (−) the load.
         let power_flow_sign = strict_sign(load) * speed_sign;
         let bracket = self.coulomb_torque

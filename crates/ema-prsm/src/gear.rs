@@ -163,9 +163,25 @@ impl Gear {
     /// The blend factor `½(1+s)/η + ½(1−s)·η` with `s = sign(Tsc)·tanh(ωm/ε)`: 1/η when the
     /// motor drives, η when the load back-drives.
     pub fn efficiency_factor(&self, screw_torque: Torque, motor_speed: f64) -> f64 {
-        let s = strict_sign(screw_torque.value())
-            * regularized_sign(motor_speed, self.sign_regularization_speed);
+        self.efficiency_factor_with_speed_sign(
+            screw_torque,
+            regularized_sign(motor_speed, self.sign_regularization_speed),
+        )
+    }
+
+    /// [`Gear::efficiency_factor`] with the regularised speed sign `tanh(ωm/ε)` already
+    /// computed (the friction needs the same one).
+    pub fn efficiency_factor_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> f64 {
+        let s = strict_sign(screw_torque.value()) * speed_sign;
         0.5 * (1.0 + s) / self.efficiency + 0.5 * (1.0 - s) * self.efficiency
+    }
+
+    /// [`Gear::motor_torque`] with the regularised speed sign `tanh(ωm/ε)` already computed.
+    pub fn motor_torque_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> Torque {
+        Torque(
+            screw_torque.value() / self.ratio
+                * self.efficiency_factor_with_speed_sign(screw_torque, speed_sign),
+        )
     }
 
     /// The torque `Tin` the motor sees for the screw torque demand `Tsc` at motor speed `ωm`

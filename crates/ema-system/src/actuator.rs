@@ -97,6 +97,8 @@ pub struct Actuator {
     transmission: SpringDamper,
     aerodynamic_load: AerodynamicLoad,
     controller: CascadeController,
+    /// `r = l/(2πN)`, m/rad, cached: the sensors need it at every evaluation.
+    travel_per_radian: f64,
 }
 
 /// Slices of the state vector owned by each block.
@@ -167,6 +169,7 @@ impl Actuator {
             )?,
             aerodynamic_load: AerodynamicLoad::new(s.aero_stiffness)?,
             controller: CascadeController::new(p.controller, scaling)?,
+            travel_per_radian,
         })
     }
 
@@ -233,13 +236,20 @@ impl Actuator {
         let external_force = Force(self.parameters.load.external_force + inputs.external_force);
         let aerodynamic_force = self.aerodynamic_load.force(surface, external_force);
         let screw_torque = self.screw.torque_for_force(contact_force);
-        let friction_torque = self.friction.torque(motor.shaft.speed, screw_torque);
+        // Friction and gear share one regularised speed sign (same ε, validated at build).
+        let speed_sign = ema_prsm::regularized_sign(
+            motor.shaft.speed,
+            self.parameters.prsm.sign_regularization_speed,
+        );
+        let friction_torque =
+            self.friction
+                .torque_with_speed_sign(motor.shaft.speed, speed_sign, screw_torque);
         let motor_load_torque = self
             .gear
-            .motor_torque(screw_torque + friction_torque, motor.shaft.speed);
+            .motor_torque_with_speed_sign(screw_torque + friction_torque, speed_sign);
 
         // 3. The controller, from its sensors.
-        let r = self.parameters.travel_per_motor_radian();
+        let r = self.travel_per_radian;
         let measurements = ControllerMeasurements {
             position_command: inputs.position_command,
             command_rate: inputs.command_rate,
@@ -249,6 +259,7 @@ impl Actuator {
             current: motor.current,
             transmission_force,
         };
+        let measured_position = self.controller.measured_position(&measurements);
         let speed_demand = match inputs.position_error_override {
             Some(error) => self.parameters.controller.position_gain * error,
             None => self.controller.speed_demand(&measurements),
@@ -292,7 +303,7 @@ impl Actuator {
 
         Signals {
             position_command: inputs.position_command,
-            measured_position: self.controller.measured_position(&measurements),
+            measured_position,
             speed_demand,
             current_demand: command.current_demand.value(),
             voltage: command.voltage.value(),
