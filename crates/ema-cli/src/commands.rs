@@ -1,6 +1,8 @@
 //! The subcommands: each parses its options into library calls and prints the result.
 
 use clap::Args;
+use ema_solver::integrate::SolverError;
+use ema_system::error::format_number;
 use ema_system::output::{AtomicFile, CsvTrace};
 use ema_system::{
     EmaError, EmaParameters, Method, Metrics, NoTrace, ProfileTable, RunReport, Scenario,
@@ -29,16 +31,7 @@ impl ParameterArgs {
     pub fn load(&self) -> Result<EmaParameters, EmaError> {
         let mut parameters = EmaParameters::default();
         if let Some(path) = &self.config {
-            let text = std::fs::read_to_string(path).map_err(|source| EmaError::Io {
-                path: path.display().to_string(),
-                source,
-            })?;
-            parameters.merge_toml_str(&text).map_err(|e| match e {
-                EmaError::Toml { message } => EmaError::Toml {
-                    message: format!("{}: {message}", path.display()),
-                },
-                other => other,
-            })?;
+            parameters.merge_toml_file(path)?;
         }
         for setting in &self.settings {
             parameters.apply_setting(setting)?;
@@ -61,34 +54,44 @@ pub fn params(args: &ParamsArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Wall-clock budget of every run the command line starts (each point of a sweep), s, unless
+/// `--time-limit` says otherwise: five minutes, about five times what the default step budget
+/// takes here, so that it only stops what the step budget cannot bound in time — a slow or
+/// overloaded machine, a long profile written to a slow disk — with an error that says so,
+/// instead of appearing to hang.
+pub const DEFAULT_TIME_LIMIT_S: f64 = 300.0;
+
 /// Integrator options shared by the commands that simulate.
 #[derive(Debug, Args, Clone)]
 pub struct SolverArgs {
     /// Integration method: `adaptive` (Dormand–Prince 5(4)) or `rk4` (fixed step).
-    #[arg(long, default_value = "adaptive", value_parser = ["adaptive", "rk4"])]
+    #[arg(long, default_value = "adaptive")]
     pub method: String,
-    /// Relative tolerance of the adaptive method.
-    #[arg(long)]
+    /// Relative tolerance of the adaptive method (default 1e-6).
+    #[arg(long, allow_hyphen_values = true)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance of the adaptive method (SI units of the states).
-    #[arg(long)]
+    /// Absolute tolerance of the adaptive method, SI units of the states (default 1e-9).
+    #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
-    /// Largest step of the adaptive method, s.
-    #[arg(long)]
+    /// Largest step of the adaptive method, s (default 1e-3).
+    #[arg(long, allow_hyphen_values = true)]
     pub max_step: Option<f64>,
     /// Step of the fixed-step method, s.
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-4, allow_hyphen_values = true)]
     pub fixed_step: f64,
-    /// Step budget; the run fails with a typed error beyond it.
+    /// Step budget, accepted + rejected steps (default 50000000); the run fails with an error
+    /// saying so beyond it.
     #[arg(long)]
     pub max_steps: Option<usize>,
-    /// Wall-clock budget, s; the run fails with a typed error beyond it.
-    #[arg(long)]
+    /// Wall-clock budget of each run, s (default 300; `inf` for none); the run fails with an
+    /// error saying so beyond it.
+    #[arg(long, allow_hyphen_values = true)]
     pub time_limit: Option<f64>,
 }
 
 impl SolverArgs {
-    /// The simulation options these arguments describe.
+    /// The simulation options these arguments describe, unchecked (the solver checks them
+    /// again); see [`SolverArgs::try_options`].
     pub fn options(&self) -> SimulationOptions {
         let defaults = SimulationOptions::default();
         SimulationOptions {
@@ -101,8 +104,102 @@ impl SolverArgs {
             absolute_tolerance: self.atol.unwrap_or(defaults.absolute_tolerance),
             max_step: self.max_step.unwrap_or(defaults.max_step),
             max_steps: self.max_steps.unwrap_or(defaults.max_steps),
-            wall_clock_limit_s: self.time_limit.or(defaults.wall_clock_limit_s),
+            wall_clock_limit_s: Some(self.time_limit.unwrap_or(DEFAULT_TIME_LIMIT_S)),
         }
+    }
+
+    /// The simulation options, each checked against its allowed range; errors name the
+    /// option as it is written on the command line.
+    pub fn try_options(&self) -> Result<SimulationOptions, EmaError> {
+        let bad = |name: &str, value: String, allowed: &str| EmaError::InvalidOption {
+            name: name.to_owned(),
+            value,
+            allowed: allowed.to_owned(),
+        };
+        if self.method != "adaptive" && self.method != "rk4" {
+            return Err(bad("--method", self.method.clone(), "adaptive | rk4"));
+        }
+        let positive = |name: &str, value: Option<f64>, allowed: &str| match value {
+            Some(v) if !(v > 0.0 && v.is_finite()) => Err(bad(name, format_number(v), allowed)),
+            _ => Ok(()),
+        };
+        positive("--rtol", self.rtol, "finite and > 0")?;
+        positive(
+            "--atol",
+            self.atol,
+            "finite and > 0 (SI units of the states)",
+        )?;
+        positive("--fixed-step", Some(self.fixed_step), "finite and > 0 s")?;
+        if let Some(v) = self.max_step {
+            if v.is_nan() || v <= 0.0 {
+                return Err(bad("--max-step", format_number(v), "> 0 s (may be inf)"));
+            }
+        }
+        if self.max_steps == Some(0) {
+            return Err(bad("--max-steps", "0".into(), ">= 1"));
+        }
+        if let Some(v) = self.time_limit {
+            if v.is_nan() || v <= 0.0 {
+                return Err(bad(
+                    "--time-limit",
+                    format_number(v),
+                    "> 0 s (inf for no limit)",
+                ));
+            }
+        }
+        Ok(self.options())
+    }
+}
+
+/// A library error with a hint of what to do about it (which option raises the budget that
+/// was hit): `ERROR; HINT` on one line.
+#[derive(Debug)]
+pub struct Hinted {
+    error: EmaError,
+    hint: String,
+}
+
+impl std::fmt::Display for Hinted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}; {}", self.error, self.hint)
+    }
+}
+
+impl std::error::Error for Hinted {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        std::error::Error::source(&self.error)
+    }
+}
+
+/// `error`, with a hint when it is a solver failure that an option can do something about.
+pub fn with_hint(error: EmaError, options: &SimulationOptions) -> CliError {
+    let hint = match error.solver_error() {
+        Some(SolverError::StepBudgetExceeded { .. }) => Some(format!(
+            "raise the budget with --max-steps (now {})",
+            options.max_steps
+        )),
+        Some(SolverError::WallClockExceeded { .. }) => Some(format!(
+            "raise the budget with --time-limit SECONDS (default {DEFAULT_TIME_LIMIT_S} s, \
+             `inf` for none)"
+        )),
+        Some(SolverError::StepSizeUnderflow { .. }) => Some(
+            "the tolerances cannot be met in floating point: loosen --rtol/--atol, or check \
+             the parameters for an extreme stiffness or mass"
+                .to_owned(),
+        ),
+        Some(SolverError::NonFiniteState { .. }) => Some(match options.method {
+            Method::FixedStep(_) => "the fixed step is probably too large for this system: \
+                                     use a smaller --fixed-step or --method adaptive"
+                .to_owned(),
+            Method::Adaptive => {
+                "the model diverged: check the parameters for extreme values".to_owned()
+            }
+        }),
+        _ => None,
+    };
+    match hint {
+        Some(hint) => Box::new(Hinted { error, hint }),
+        None => Box::new(error),
     }
 }
 
@@ -136,9 +233,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         .as_deref()
         .map(ProfileTable::from_path)
         .transpose()?;
-    let options = args.solver.options();
+    let options = args.solver.try_options()?;
     let report = match &args.out {
         Some(path) => {
+            // Created before the run, so that an unusable path is refused before any work;
+            // on any error below it is dropped, which removes the temporary file and leaves
+            // an existing file at `path` untouched.
             let file = AtomicFile::create(path)?;
             let mut trace = CsvTrace::new(file)?;
             let report = run_scenario(
@@ -147,7 +247,8 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
                 profile.as_ref(),
                 &options,
                 &mut trace as &mut dyn TraceSink,
-            )?;
+            )
+            .map_err(|e| with_hint(e, &options))?;
             trace.finish()?.commit()?;
             report
         }
@@ -157,7 +258,8 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             profile.as_ref(),
             &options,
             &mut NoTrace,
-        )?,
+        )
+        .map_err(|e| with_hint(e, &options))?,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report_json(&report))?);

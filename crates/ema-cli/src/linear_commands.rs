@@ -3,6 +3,7 @@
 use crate::commands::{CliError, ParameterArgs};
 use clap::Args;
 use ema_solver::linear::{ModalAnalysis, Mode, log_space};
+use ema_system::EmaError;
 use ema_system::linear::{
     LinearOptions, OUTPUTS, frequency_response, modes as modal_report, position_loop_margins,
 };
@@ -156,22 +157,24 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
 #[derive(Debug, Args)]
 pub struct BodeArgs {
     /// Input: `position_command` (m) or `external_force` (N).
-    #[arg(long, value_parser = ["position_command", "external_force"])]
+    #[arg(long)]
     input: String,
-    /// Output (SI units).
-    #[arg(long, value_parser = OUTPUTS)]
+    /// Output (SI units): rod_position, surface_position, motor_position, housing_position,
+    /// nut_position, measured_position, transmission_force, contact_force or current.
+    #[arg(long)]
     output: String,
     /// Lowest frequency, Hz.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
     f_min: f64,
     /// Highest frequency, Hz.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     f_max: f64,
-    /// Number of log-spaced frequencies.
+    /// Number of log-spaced frequencies (2 to 100000).
     #[arg(long, default_value_t = 200)]
     points: usize,
-    /// Evaluate exactly these frequencies (Hz, comma-separated) instead of the grid.
-    #[arg(long, value_delimiter = ',')]
+    /// Evaluate exactly these frequencies (Hz, comma-separated, at most 100000) instead of the
+    /// grid.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     frequencies: Option<Vec<f64>>,
     /// Print one JSON object.
     #[arg(long, conflicts_with = "csv")]
@@ -185,8 +188,44 @@ pub struct BodeArgs {
     linear: LinearArgs,
 }
 
+/// Inputs of `ema bode`.
+pub const BODE_INPUTS: [&str; 2] = ["position_command", "external_force"];
+
+/// Most frequencies one `ema bode` evaluates.
+pub const MAX_BODE_POINTS: usize = 100_000;
+
+/// Checks the options of `ema bode` that the analysis does not: names and point counts.
+fn check_bode_args(args: &BodeArgs) -> Result<(), EmaError> {
+    let bad = |name: &str, value: String, allowed: String| EmaError::InvalidOption {
+        name: name.to_owned(),
+        value,
+        allowed,
+    };
+    if !BODE_INPUTS.contains(&args.input.as_str()) {
+        return Err(bad("--input", args.input.clone(), BODE_INPUTS.join(" | ")));
+    }
+    if !OUTPUTS.contains(&args.output.as_str()) {
+        return Err(bad("--output", args.output.clone(), OUTPUTS.join(" | ")));
+    }
+    match &args.frequencies {
+        Some(list) if list.is_empty() || list.len() > MAX_BODE_POINTS => Err(bad(
+            "--frequencies",
+            format!("{} values", list.len()),
+            format!("1 to {MAX_BODE_POINTS} values"),
+        )),
+        Some(_) => Ok(()),
+        None if !(2..=MAX_BODE_POINTS).contains(&args.points) => Err(bad(
+            "--points",
+            args.points.to_string(),
+            format!("2 to {MAX_BODE_POINTS}"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Prints a closed-loop frequency response.
 pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
+    check_bode_args(args)?;
     let parameters = args.parameters.load()?;
     let frequencies = match &args.frequencies {
         Some(list) => list.clone(),

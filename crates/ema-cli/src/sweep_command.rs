@@ -2,6 +2,8 @@
 
 use crate::commands::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
+use ema_system::EmaError;
+use ema_system::error::format_number;
 use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Map, Value, json};
@@ -43,6 +45,12 @@ pub struct SweepArgs {
     solver: SolverArgs,
 }
 
+/// Most points of one sweep (both axes together).
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
+/// Most worker threads.
+pub const MAX_THREADS: usize = 1024;
+
 /// Runs the sweep and prints its rows.
 pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let base = args.parameters.load()?;
@@ -51,7 +59,29 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     if let (Some(key), Some(values)) = (&args.param2, &args.values2) {
         axes.push(SweepAxis::parse(key, values)?);
     }
-    let total: usize = axes.iter().map(|a| a.values.len()).product();
+    let total = axes
+        .iter()
+        .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
+        .unwrap_or(usize::MAX);
+    if total > MAX_SWEEP_POINTS {
+        return Err(EmaError::InvalidOption {
+            name: "sweep points".into(),
+            value: total.to_string(),
+            allowed: format!("at most {MAX_SWEEP_POINTS} runs (both axes together)"),
+        }
+        .into());
+    }
+    if let Some(threads) = args.threads {
+        if !(1..=MAX_THREADS).contains(&threads) {
+            return Err(EmaError::InvalidOption {
+                name: "--threads".into(),
+                value: threads.to_string(),
+                allowed: format!("1 to {MAX_THREADS}"),
+            }
+            .into());
+        }
+    }
+    let simulation = args.solver.try_options()?;
     let bar = if args.quiet || !std::io::stdout().is_terminal() {
         ProgressBar::hidden()
     } else {
@@ -64,7 +94,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         bar
     };
     let options = SweepOptions {
-        simulation: args.solver.options(),
+        simulation,
         threads: args.threads,
         ..SweepOptions::default()
     };
@@ -72,6 +102,23 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
+    // A sweep where every point failed has no result to print: it fails, with the first
+    // point's error (the rows of a partly failed sweep carry theirs).
+    if let Some(first) = rows.first() {
+        if let (Err(message), true) = (&first.outcome, rows.iter().all(|r| r.outcome.is_err())) {
+            let point: Vec<String> = axes
+                .iter()
+                .zip(&first.values)
+                .map(|(a, v)| format!("{} = {}", a.key, format_number(*v)))
+                .collect();
+            return Err(format!(
+                "all {} sweep points failed; the first ({}): {message}",
+                rows.len(),
+                point.join(", ")
+            )
+            .into());
+        }
+    }
 
     let mut json_rows = Vec::with_capacity(rows.len());
     for row in &rows {

@@ -1,15 +1,70 @@
 //! Position commands: the 1 mm step and the tabulated profile (linearly interpolated).
 
-use crate::error::EmaError;
+use crate::error::{EmaError, format_number, shown};
 use std::io::Read;
 
 /// The command profile shipped with `ema` (`data/command-profile.csv`: time in s, command in mm).
 pub const DEFAULT_PROFILE_CSV: &str = include_str!("../../../data/command-profile.csv");
 
-/// Most rows a profile file may have: a 40 s profile at 1 ms is 40 001 rows; ten million rows is
-/// ~160 MB of samples, beyond any sensible command, so larger files are refused rather than
-/// exhausting memory.
-pub const MAX_PROFILE_ROWS: usize = 10_000_000;
+/// Most data rows a profile file may have by default: a 40 s profile at 1 ms is 40 001 rows,
+/// so one million (1000 s at 1 ms, 16 MB of samples) is far beyond any sensible command;
+/// larger files are refused at the first row over the limit, before they can exhaust memory.
+pub const MAX_PROFILE_ROWS: usize = 1_000_000;
+
+/// Most bytes read from a profile file by default (64 MiB, 64 bytes per row at the row limit):
+/// a file without line breaks (`/dev/zero`) is refused rather than buffered without bound.
+pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
+
+/// The limits under which a profile file is read: whatever the file, memory stays bounded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProfileLimits {
+    /// Most data rows (after the header).
+    pub max_rows: usize,
+    /// Most bytes read.
+    pub max_bytes: u64,
+}
+
+impl Default for ProfileLimits {
+    /// [`MAX_PROFILE_ROWS`] and [`MAX_PROFILE_BYTES`].
+    fn default() -> Self {
+        Self {
+            max_rows: MAX_PROFILE_ROWS,
+            max_bytes: MAX_PROFILE_BYTES,
+        }
+    }
+}
+
+/// A reader that fails once more than `remaining` bytes have been asked of it.
+struct LimitedReader<R> {
+    inner: R,
+    remaining: u64,
+    limit: u64,
+}
+
+impl<R: Read> Read for LimitedReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.remaining == 0 {
+            // One probe byte tells a file of exactly `limit` bytes from a longer one.
+            let mut probe = [0u8; 1];
+            return match self.inner.read(&mut probe)? {
+                0 => Ok(0),
+                _ => Err(std::io::Error::new(
+                    std::io::ErrorKind::FileTooLarge,
+                    format!("the file is larger than the limit of {} bytes", self.limit),
+                )),
+            };
+        }
+        let want = buf
+            .len()
+            .min(usize::try_from(self.remaining).unwrap_or(usize::MAX));
+        let Some(window) = buf.get_mut(..want) else {
+            return Ok(0);
+        };
+        let read = self.inner.read(window)?;
+        self.remaining = self.remaining.saturating_sub(read as u64);
+        Ok(read)
+    }
+}
 
 /// A rod-position command `x_cmd(t)` in m, and its slope in m/s.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,22 +143,29 @@ impl ProfileTable {
                 format!("needs at least two rows, found {}", times.len()),
             ));
         }
-        for (row, (t, x)) in times.iter().zip(&positions).enumerate() {
+        let mut previous: Option<f64> = None;
+        for (row, (&t, &x)) in times.iter().zip(&positions).enumerate() {
             if !t.is_finite() || !x.is_finite() {
                 return Err(bad(
                     row + 1,
-                    format!("non-finite value (time {t}, position {x})"),
-                ));
-            }
-            if row > 0 && *t <= times[row - 1] {
-                return Err(bad(
-                    row + 1,
                     format!(
-                        "time {t} s does not increase (previous {} s)",
-                        times[row - 1]
+                        "non-finite value (time {} s, position {} m)",
+                        format_number(t),
+                        format_number(x)
                     ),
                 ));
             }
+            if let Some(before) = previous.filter(|&before| t <= before) {
+                return Err(bad(
+                    row + 1,
+                    format!(
+                        "time {} s does not increase (previous {} s)",
+                        format_number(t),
+                        format_number(before)
+                    ),
+                ));
+            }
+            previous = Some(t);
         }
         Ok(Self { times, positions })
     }
@@ -113,66 +175,138 @@ impl ProfileTable {
         Self::from_csv_reader(DEFAULT_PROFILE_CSV.as_bytes(), Some("(built-in)"))
     }
 
-    /// Reads a CSV file with a header and two columns: time in s, rod-position command in mm.
+    /// Reads a CSV file with a header and two columns: time in s, rod-position command in mm,
+    /// under the default [`ProfileLimits`].
     ///
     /// The header's first cell must name a time (contain `time`) and the second a command in
     /// millimetres (contain `mm`), so that a file in other units is refused rather than
-    /// misread. Errors give the 1-based line number.
+    /// misread. Every row must have two finite numbers, times strictly increasing, and there
+    /// must be at least two rows. Errors give the 1-based line number. The file is streamed:
+    /// memory is bounded by the limits, not by the file.
     pub fn from_csv_reader<R: Read>(
         reader: R,
         source_name: Option<&str>,
     ) -> Result<Self, EmaError> {
+        Self::from_csv_reader_with_limits(reader, source_name, ProfileLimits::default())
+    }
+
+    /// As [`ProfileTable::from_csv_reader`], with a row limit instead of
+    /// [`MAX_PROFILE_ROWS`].
+    pub fn from_csv_reader_with_limit<R: Read>(
+        reader: R,
+        source_name: Option<&str>,
+        max_rows: usize,
+    ) -> Result<Self, EmaError> {
+        let limits = ProfileLimits {
+            max_rows,
+            ..ProfileLimits::default()
+        };
+        Self::from_csv_reader_with_limits(reader, source_name, limits)
+    }
+
+    /// As [`ProfileTable::from_csv_reader`], under the given limits.
+    pub fn from_csv_reader_with_limits<R: Read>(
+        reader: R,
+        source_name: Option<&str>,
+        limits: ProfileLimits,
+    ) -> Result<Self, EmaError> {
         let name = source_name.map(str::to_owned);
-        let bad = |line: usize, reason: String| EmaError::Profile {
+        let bad = |line: u64, reason: String| EmaError::Profile {
             source_name: name.clone(),
-            line,
+            line: usize::try_from(line).unwrap_or(usize::MAX),
             reason,
+        };
+        let csv_error = |fallback_line: u64, what: &str, e: &csv::Error| {
+            let line = e.position().map_or(fallback_line, |p| p.line());
+            let reason = match e.kind() {
+                csv::ErrorKind::Io(io) => io.to_string(),
+                csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_owned(),
+                _ => e.to_string(),
+            };
+            bad(line, format!("{what}: {reason}"))
+        };
+        let limited = LimitedReader {
+            inner: reader,
+            remaining: limits.max_bytes,
+            limit: limits.max_bytes,
         };
         let mut csv_reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(reader);
+            .from_reader(limited);
         let header = csv_reader
             .headers()
-            .map_err(|e| bad(1, format!("unreadable header: {e}")))?
+            .map_err(|e| csv_error(1, "unreadable header", &e))?
             .clone();
+        let header_line = header.position().map_or(1, |p| p.line());
+        if header.iter().all(str::is_empty) {
+            return Err(bad(
+                header_line,
+                "the file is empty: expected a header `time_s,rod_position_command_mm` and \
+                 at least two rows"
+                    .to_owned(),
+            ));
+        }
         let header_ok = header.len() == 2
-            && header[0].to_ascii_lowercase().contains("time")
-            && header[1].to_ascii_lowercase().contains("mm");
+            && header
+                .get(0)
+                .is_some_and(|h| h.to_ascii_lowercase().contains("time"))
+            && header
+                .get(1)
+                .is_some_and(|h| h.to_ascii_lowercase().contains("mm"));
         if !header_ok {
             return Err(bad(
-                1,
+                header_line,
                 format!(
                     "header must be two columns, time in s and command in mm \
                      (e.g. `time_s,rod_position_command_mm`), found `{}`",
-                    header.iter().collect::<Vec<_>>().join(",")
+                    shorten(&header.iter().collect::<Vec<_>>().join(","))
                 ),
             ));
         }
-        let mut times = Vec::new();
-        let mut positions = Vec::new();
-        for (row, record) in csv_reader.records().enumerate() {
-            let line = row + 2;
-            let record = record.map_err(|e| bad(line, format!("unreadable row: {e}")))?;
+        let mut times: Vec<f64> = Vec::new();
+        let mut positions: Vec<f64> = Vec::new();
+        let mut record = csv::StringRecord::new();
+        let mut last_line = header_line;
+        loop {
+            match csv_reader.read_record(&mut record) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => return Err(csv_error(last_line + 1, "unreadable row", &e)),
+            }
+            let line = record.position().map_or(last_line + 1, |p| p.line());
+            last_line = line;
             if record.len() != 2 {
                 return Err(bad(
                     line,
-                    format!("expected 2 columns, found {}", record.len()),
+                    format!(
+                        "expected 2 columns (time s, command mm), found {}",
+                        record.len()
+                    ),
                 ));
             }
-            if times.len() >= MAX_PROFILE_ROWS {
-                return Err(bad(line, format!("more than {MAX_PROFILE_ROWS} rows")));
+            if times.len() >= limits.max_rows {
+                return Err(bad(
+                    line,
+                    format!(
+                        "more than {} data rows, the limit for a profile",
+                        limits.max_rows
+                    ),
+                ));
             }
             let cell = |i: usize, what: &str| -> Result<f64, EmaError> {
-                let text = &record[i];
-                let value: f64 = text
-                    .parse()
-                    .map_err(|_| bad(line, format!("{what} `{text}` is not a number")))?;
+                let text = record.get(i).unwrap_or("");
+                let value: f64 = text.parse().map_err(|_| {
+                    bad(line, format!("{what} `{}` is not a number", shorten(text)))
+                })?;
                 if value.is_finite() {
                     Ok(value)
                 } else {
-                    Err(bad(line, format!("{what} `{text}` is not finite")))
+                    Err(bad(
+                        line,
+                        format!("{what} `{}` is not finite", shorten(text)),
+                    ))
                 }
             };
             let time = cell(0, "time")?;
@@ -181,7 +315,11 @@ impl ProfileTable {
                 if time <= *previous {
                     return Err(bad(
                         line,
-                        format!("time {time} s does not increase (previous {previous} s)"),
+                        format!(
+                            "time {} s does not increase (previous {} s)",
+                            format_number(time),
+                            format_number(*previous)
+                        ),
                     ));
                 }
             }
@@ -200,7 +338,7 @@ impl ProfileTable {
     /// Reads a profile file (see [`ProfileTable::from_csv_reader`]).
     pub fn from_path(path: &std::path::Path) -> Result<Self, EmaError> {
         let file = std::fs::File::open(path).map_err(|source| EmaError::Io {
-            path: path.display().to_string(),
+            path: format!("command profile {}", path.display()),
             source,
         })?;
         Self::from_csv_reader(
@@ -233,22 +371,45 @@ impl ProfileTable {
             })
     }
 
-    /// Linear interpolation and its slope at `time`; constant (zero slope) outside the table.
+    /// Linear interpolation and its slope at `time`; constant (zero slope) outside the table
+    /// (and at a NaN time, the first value).
     pub fn value_and_rate(&self, time: f64) -> (f64, f64) {
-        let n = self.times.len();
-        if time <= self.times[0] {
-            return (self.positions[0], 0.0);
+        let (Some(&first_time), Some(&last_time)) = (self.times.first(), self.times.last()) else {
+            return (0.0, 0.0);
+        };
+        let first = self.positions.first().copied().unwrap_or(0.0);
+        let last = self.positions.last().copied().unwrap_or(0.0);
+        if time.is_nan() || time <= first_time {
+            return (first, 0.0);
         }
-        if time >= self.times[n - 1] {
-            return (self.positions[n - 1], 0.0);
+        if time >= last_time {
+            return (last, 0.0);
         }
         // First index whose time exceeds `time`: the segment is [upper − 1, upper].
         let upper = self.times.partition_point(|&t| t <= time);
-        let (t0, t1) = (self.times[upper - 1], self.times[upper]);
-        let (x0, x1) = (self.positions[upper - 1], self.positions[upper]);
+        let (Some(lower), Some(&t1), Some(&x1)) = (
+            upper.checked_sub(1),
+            self.times.get(upper),
+            self.positions.get(upper),
+        ) else {
+            return (last, 0.0);
+        };
+        let (Some(&t0), Some(&x0)) = (self.times.get(lower), self.positions.get(lower)) else {
+            return (first, 0.0);
+        };
         let rate = (x1 - x0) / (t1 - t0);
         (x0 + rate * (time - t0), rate)
     }
+}
+
+/// At most 60 characters of `text`, control characters escaped, for quoting user input.
+fn shorten(text: &str) -> String {
+    let head: String = text.chars().take(60).collect();
+    let mut out = shown(&head);
+    if head.len() < text.len() {
+        out.push('…');
+    }
+    out
 }
 
 #[cfg(test)]
@@ -301,5 +462,70 @@ mod tests {
             assert!(err.to_string().contains(expected), "{text:?}: {err}");
             assert!(err.to_string().contains("f.csv"));
         }
+    }
+
+    #[test]
+    fn line_numbers_count_blank_lines_and_the_header() {
+        let text = "time_s,rod_position_command_mm\n0,0\n\n1,1\n2,oops\n";
+        let err = ProfileTable::from_csv_reader(text.as_bytes(), None).unwrap_err();
+        assert!(err.to_string().contains("line 5"), "{err}");
+        let err = ProfileTable::from_csv_reader("\n\n".as_bytes(), None).unwrap_err();
+        assert!(err.to_string().contains("empty"), "{err}");
+    }
+
+    #[test]
+    fn row_and_byte_limits_refuse_large_files() {
+        let mut text = String::from("time_s,rod_position_command_mm\n");
+        for k in 0..100 {
+            text.push_str(&format!("{k},0\n"));
+        }
+        assert!(ProfileTable::from_csv_reader_with_limit(text.as_bytes(), None, 100).is_ok());
+        let err = ProfileTable::from_csv_reader_with_limit(text.as_bytes(), None, 99).unwrap_err();
+        assert!(err.to_string().contains("line 101"), "{err}");
+        assert!(err.to_string().contains("more than 99 data rows"), "{err}");
+
+        let limits = ProfileLimits {
+            max_rows: 1000,
+            max_bytes: text.len() as u64,
+        };
+        assert!(ProfileTable::from_csv_reader_with_limits(text.as_bytes(), None, limits).is_ok());
+        let limits = ProfileLimits {
+            max_bytes: 64,
+            ..limits
+        };
+        let err =
+            ProfileTable::from_csv_reader_with_limits(text.as_bytes(), None, limits).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("larger than the limit of 64 bytes"),
+            "{err}"
+        );
+        // An endless line of zeros is refused once the limit is read.
+        let zeros = std::io::repeat(0).take(1 << 20);
+        let limits = ProfileLimits {
+            max_rows: 10,
+            max_bytes: 4096,
+        };
+        assert!(ProfileTable::from_csv_reader_with_limits(zeros, None, limits).is_err());
+    }
+
+    #[test]
+    fn interpolation_never_panics_at_odd_times() {
+        let p = ProfileTable::new(vec![0.0, 1.0], vec![0.0, 1.0]).unwrap();
+        for t in [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            1e-320,
+            1.0 - 1e-16,
+        ] {
+            let (x, rate) = p.value_and_rate(t);
+            assert!(x.is_finite() && rate.is_finite(), "{t}");
+        }
+        assert!(ProfileTable::new(vec![0.0], vec![0.0]).is_err());
+        assert!(ProfileTable::new(vec![0.0, 0.0], vec![0.0, 1.0]).is_err());
+        assert!(ProfileTable::new(vec![0.0, 1.0], vec![0.0]).is_err());
+        assert!(ProfileTable::new(vec![0.0, f64::NAN], vec![0.0, 1.0]).is_err());
     }
 }

@@ -1,39 +1,75 @@
 //! The errors of the reference system: bad parameters, bad files, failed solves.
+//!
+//! Every message names what is wrong (the parameter's dotted key, the file and line, the
+//! option), the value given and what is allowed, on one line. Numbers are printed compactly
+//! ([`format_number`]) so that `1e-300` does not become three hundred zeros.
 
 use ema_solver::ParameterError;
 use ema_solver::integrate::SolverError;
 use thiserror::Error;
 
+/// The sections of the parameter file, in file order.
+pub const SECTIONS: [&str; 6] = ["motor", "controller", "gear", "prsm", "structure", "load"];
+
 /// Everything that can go wrong while setting up or running the reference EMA.
 #[derive(Debug, Error)]
 pub enum EmaError {
     /// A parameter outside its allowed range.
-    #[error(transparent)]
+    #[error(
+        "parameter `{}` = {} is out of range: allowed {}",
+        .0.key,
+        format_number(.0.value),
+        .0.allowed.trim_end()
+    )]
     Parameter(#[from] ParameterError),
     /// A key that the parameter set does not have.
-    #[error("unknown parameter `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+    #[error("unknown parameter `{}`{}", shown(key), unknown_key_hint(suggestion.as_deref()))]
     UnknownKey {
         /// The key given.
         key: String,
-        /// The nearest valid key.
+        /// The nearest valid key, when one is close enough to be a likely typo.
         suggestion: Option<String>,
     },
-    /// A `--set KEY=VALUE` that cannot be applied.
-    #[error("cannot apply `{setting}`: {reason}")]
+    /// A `KEY=VALUE` setting (or a key of a parameter file) that cannot be applied: no `=`,
+    /// an empty value, a value of the wrong type, a name that is not one of the choices.
+    #[error("cannot apply `{}`: {}", shown(setting), one_line(reason))]
     Setting {
         /// The setting as given.
         setting: String,
         /// Why.
         reason: String,
     },
-    /// A TOML document that does not parse or does not fit the parameter set.
-    #[error("parameter file: {message}")]
+    /// A TOML document that does not parse (the message carries the parser's reason).
+    #[error("invalid TOML: {}", one_line(message))]
     Toml {
-        /// The parser's message, with line and column where known.
+        /// The parser's message.
         message: String,
     },
+    /// An error in a parameter file or TOML document, with where it is: the file (when there
+    /// is one) and the 1-based line and column (when the error belongs to one place).
+    #[error(
+        "parameter file{}{}: {error}",
+        path.as_ref().map(|p| format!(" {}", shown(p))).unwrap_or_default(),
+        location(*line, *column)
+    )]
+    ParameterFile {
+        /// The file, when the document came from one.
+        path: Option<String>,
+        /// 1-based line of the offending key or syntax error.
+        line: Option<usize>,
+        /// 1-based column (in characters) on that line.
+        column: Option<usize>,
+        /// What is wrong there.
+        #[source]
+        error: Box<EmaError>,
+    },
     /// A command-profile file that cannot be used.
-    #[error("command profile{}: line {line}: {reason}", source_name.as_ref().map(|s| format!(" {s}")).unwrap_or_default())]
+    #[error(
+        "command profile{}{}: {}",
+        source_name.as_ref().map(|s| format!(" {}", shown(s))).unwrap_or_default(),
+        if *line > 0 { format!(": line {line}") } else { String::new() },
+        one_line(reason)
+    )]
     Profile {
         /// File name, where there is one.
         source_name: Option<String>,
@@ -42,11 +78,17 @@ pub enum EmaError {
         /// What is wrong.
         reason: String,
     },
-    /// The solver failed.
-    #[error("simulation failed: {0}")]
+    /// The solver failed: a budget was spent, the step size underflowed or a state became
+    /// non-finite. The message says which, when, and in which state.
+    #[error("simulation failed: {}", solver_message(.0))]
     Solver(#[from] SolverError),
     /// An option of a scenario or analysis out of range.
-    #[error("option `{name}` = {value} is out of range: allowed {allowed}")]
+    #[error(
+        "option `{}` = {} is out of range: allowed {}",
+        shown(name),
+        shown(value),
+        one_line(allowed)
+    )]
     InvalidOption {
         /// The option.
         name: String,
@@ -56,7 +98,7 @@ pub enum EmaError {
         allowed: String,
     },
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{}: {}", shown(path), one_line(&source.to_string()))]
     Io {
         /// The file.
         path: String,
@@ -69,4 +111,197 @@ pub enum EmaError {
     /// Writing CSV output failed.
     #[error("writing CSV: {0}")]
     Csv(#[from] csv::Error),
+}
+
+impl EmaError {
+    /// The error itself, with any [`EmaError::ParameterFile`] location wrapper removed: what a
+    /// caller matches on to learn the kind of problem.
+    pub fn root(&self) -> &EmaError {
+        match self {
+            EmaError::ParameterFile { error, .. } => error.root(),
+            other => other,
+        }
+    }
+
+    /// The solver's error, when the run failed in the solver.
+    pub fn solver_error(&self) -> Option<&SolverError> {
+        match self.root() {
+            EmaError::Solver(error) => Some(error),
+            _ => None,
+        }
+    }
+}
+
+/// User text for a message: control characters (a newline in a quoted TOML key, in a `--set`
+/// argument, in a CSV cell) escaped so that the message stays on one line, and at most 120
+/// characters.
+pub fn shown(text: &str) -> String {
+    escaped(text, 120)
+}
+
+/// A message part on one line: control characters escaped, at most 2000 characters.
+fn one_line(text: &str) -> String {
+    escaped(text, 2000)
+}
+
+fn escaped(text: &str, max_chars: usize) -> String {
+    let mut out = String::with_capacity(text.len().min(max_chars + 8));
+    for (count, c) in text.chars().enumerate() {
+        if count == max_chars {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn location(line: Option<usize>, column: Option<usize>) -> String {
+    match (line, column) {
+        (Some(line), Some(column)) => format!(", line {line}, column {column}"),
+        (Some(line), None) => format!(", line {line}"),
+        _ => String::new(),
+    }
+}
+
+fn unknown_key_hint(suggestion: Option<&str>) -> String {
+    match suggestion {
+        Some(s) => format!(" (did you mean `{s}`?)"),
+        None => format!(
+            ": keys are SECTION.FIELD with SECTION one of {} (`ema params` lists every key)",
+            SECTIONS.join(", ")
+        ),
+    }
+}
+
+/// A number for a message, rounded to 10 significant digits and then printed in its shortest
+/// form: plain when that is short (`0.25`, `1400000`, `0.235` rather than
+/// `0.23500000000000001`), scientific otherwise (`1e-300`, `9.36981041e-8`), so that it stays
+/// readable.
+pub fn format_number(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    let rounded: f64 = format!("{value:.9e}").parse().unwrap_or(value);
+    if (1e-4..1e7).contains(&rounded.abs()) {
+        format!("{rounded}")
+    } else {
+        format!("{rounded:e}")
+    }
+}
+
+/// The solver's message with compact numbers; which limit was hit is in the first words.
+fn solver_message(error: &SolverError) -> String {
+    let n = |v: f64| format_number(v);
+    match error {
+        SolverError::StepSizeUnderflow { time, step, state } => format!(
+            "step size underflow at t = {} s: the step {} s needed for the tolerances is too \
+             small to resolve; the error is dominated by state `{state}`",
+            n(*time),
+            n(*step)
+        ),
+        SolverError::NonFiniteState { time, step, state } => format!(
+            "non-finite value in state `{state}` at t = {} s (step {} s)",
+            n(*time),
+            n(*step)
+        ),
+        SolverError::StepBudgetExceeded {
+            time,
+            step,
+            max_steps,
+        } => format!(
+            "step budget of {max_steps} steps exceeded at t = {} s (last step {} s)",
+            n(*time),
+            n(*step)
+        ),
+        SolverError::WallClockExceeded {
+            time,
+            step,
+            limit_s,
+        } => format!(
+            "wall-clock budget of {} s exceeded at t = {} s (last step {} s)",
+            n(*limit_s),
+            n(*time),
+            n(*step)
+        ),
+        SolverError::InvalidOption {
+            name,
+            value,
+            allowed,
+        } => format!(
+            "solver option `{name}` = {} is out of range: allowed {allowed}",
+            n(*value)
+        ),
+        other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn user_text_stays_on_one_line() {
+        let error = EmaError::UnknownKey {
+            key: "a\nb".into(),
+            suggestion: None,
+        };
+        assert!(!error.to_string().contains('\n'));
+        assert!(error.to_string().contains("a\\nb"));
+        assert_eq!(shown(&"x".repeat(500)).chars().count(), 121);
+    }
+
+    #[test]
+    fn numbers_stay_short() {
+        assert_eq!(format_number(0.25), "0.25");
+        assert_eq!(format_number(1.4e6), "1400000");
+        assert_eq!(format_number(1e-300), "1e-300");
+        assert_eq!(format_number(1e300), "1e300");
+        assert_eq!(format_number(-2e-9), "-2e-9");
+        assert_eq!(format_number(0.0), "0");
+        assert_eq!(format_number(f64::NAN), "NaN");
+        assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
+        assert_eq!(format_number(0.23500000000000001), "0.235");
+        assert_eq!(format_number(0.0010000000000000009), "0.001");
+        assert_eq!(format_number(9.369810415671285e-8), "9.369810416e-8");
+    }
+
+    #[test]
+    fn located_errors_name_file_line_and_column_and_unwrap_to_the_root() {
+        let error = EmaError::ParameterFile {
+            path: Some("p.toml".into()),
+            line: Some(3),
+            column: Some(1),
+            error: Box::new(EmaError::UnknownKey {
+                key: "prsm.clearence".into(),
+                suggestion: Some("prsm.clearance".into()),
+            }),
+        };
+        assert_eq!(
+            error.to_string(),
+            "parameter file p.toml, line 3, column 1: unknown parameter `prsm.clearence` \
+             (did you mean `prsm.clearance`?)"
+        );
+        assert!(matches!(error.root(), EmaError::UnknownKey { .. }));
+        assert!(error.solver_error().is_none());
+    }
+
+    #[test]
+    fn solver_messages_say_which_limit() {
+        let error = EmaError::from(SolverError::StepBudgetExceeded {
+            time: 5e-294,
+            step: 1e-300,
+            max_steps: 10,
+        });
+        assert_eq!(
+            error.to_string(),
+            "simulation failed: step budget of 10 steps exceeded at t = 5e-294 s (last step \
+             1e-300 s)"
+        );
+        assert!(error.solver_error().is_some());
+    }
 }

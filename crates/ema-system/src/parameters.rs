@@ -1,12 +1,15 @@
 //! The reference actuator's parameter set: every key of the spec with its default, read from
 //! TOML over the defaults, overridden by dotted `KEY=VALUE` settings, validated as a whole.
 
-use crate::error::EmaError;
+use crate::error::{EmaError, SECTIONS, format_number, shown};
 use ema_control::ControllerParameters;
 use ema_motor::MotorParameters;
 use ema_prsm::{GearParameters, PrsmParameters};
+use ema_solver::ParameterError;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
+use std::io::Read;
+use std::path::Path;
 
 /// Every parameter of the reference EMA, grouped as the TOML file groups them.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -39,8 +42,17 @@ fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 6] {
     ]
 }
 
+/// Largest parameter file read, bytes: a complete commented file is about 4 kB, so anything
+/// beyond 1 MiB is not a parameter file (and `/dev/zero` cannot exhaust memory).
+pub const MAX_PARAMETER_FILE_BYTES: u64 = 1 << 20;
+
+/// Keys longer than this get no "did you mean" suggestion (the edit distance is quadratic).
+const MAX_SUGGESTION_KEY_CHARS: usize = 200;
+
 impl EmaParameters {
-    /// Checks every value against its allowed range, and the cross-part constraints.
+    /// Checks every value against its allowed range, and the cross-part constraints: the
+    /// screw travel per motor radian `r = lead/(2π·ratio)`, the force-to-current scaling
+    /// `r/(η·Kt)` and the surface mass `J/arm²` must come out finite and non-zero.
     pub fn validate(&self) -> Result<(), EmaError> {
         self.motor.validate()?;
         self.controller.validate()?;
@@ -48,6 +60,47 @@ impl EmaParameters {
         self.prsm.validate()?;
         self.structure.validate()?;
         self.load.validate()?;
+        let r = self.travel_per_motor_radian();
+        if !(r.is_finite() && r > 0.0) {
+            return Err(ParameterError::new(
+                "prsm.lead",
+                self.prsm.lead,
+                format!(
+                    "a value giving a finite, non-zero travel per motor radian \
+                     r = lead/(2π·gear.ratio) (with gear.ratio = {} it is {} m/rad)",
+                    format_number(self.gear.ratio),
+                    format_number(r)
+                ),
+            )
+            .into());
+        }
+        let force_to_current = r / (self.gear.efficiency * self.motor.torque_constant);
+        if !(force_to_current.is_finite() && force_to_current > 0.0) {
+            return Err(ParameterError::new(
+                "motor.torque_constant",
+                self.motor.torque_constant,
+                format!(
+                    "a value giving a finite force-to-current scaling r/(η·Kt) \
+                     (it is {} A/N)",
+                    format_number(force_to_current)
+                ),
+            )
+            .into());
+        }
+        let surface_mass = self.structure.surface_mass();
+        if !(surface_mass.is_finite() && surface_mass > 0.0) {
+            return Err(ParameterError::new(
+                "structure.surface_arm",
+                self.structure.surface_arm,
+                format!(
+                    "a value giving a finite, non-zero surface mass J/arm² (with \
+                     structure.surface_inertia = {} kg·m² it is {} kg)",
+                    format_number(self.structure.surface_inertia),
+                    format_number(surface_mass)
+                ),
+            )
+            .into());
+        }
         Ok(())
     }
 
@@ -59,54 +112,197 @@ impl EmaParameters {
     /// Parses a (partial) TOML document over the defaults and validates the result.
     ///
     /// Unknown keys are refused with the nearest valid key suggested; malformed TOML is
-    /// reported with its line and column.
+    /// reported with its line and column, and so is every key-level error (unknown key, wrong
+    /// type, value out of range) of a key that the document holds. Errors are
+    /// [`EmaError::ParameterFile`]; [`EmaError::root`] gives the kind.
     pub fn from_toml_str(text: &str) -> Result<Self, EmaError> {
         let mut parameters = Self::default();
         parameters.merge_toml_str(text)?;
         Ok(parameters)
     }
 
-    /// Overlays a (partial) TOML document on these parameters and validates the result.
+    /// Overlays a (partial) TOML document on these parameters and validates the result. On
+    /// error the parameters are left unchanged.
     pub fn merge_toml_str(&mut self, text: &str) -> Result<(), EmaError> {
-        let overlay: toml::Table = toml::from_str(text).map_err(|e| EmaError::Toml {
-            message: toml_message(text, &e),
-        })?;
-        let mut base = self.to_table()?;
+        let overlay: toml::Table = toml::from_str(text).map_err(|e| syntax_error(text, &e))?;
+        let locations = KeyLocations::new(text);
+        let at = |key: &str, error: EmaError| locations.locate(key, error);
+
+        // Keys in the order they appear, so that the first error reported is the first in
+        // the file.
+        let mut entries: Vec<(String, Option<String>, toml::Value)> = Vec::new();
         for (section, value) in overlay {
-            let Some(fields) = value.as_table() else {
-                return Err(unknown_or_misplaced(&section));
-            };
-            for (field, item) in fields {
-                let key = format!("{section}.{field}");
-                set_in_table(&mut base, &key, item.clone())?;
+            match value {
+                toml::Value::Table(fields) => {
+                    for (field, item) in fields {
+                        entries.push((section.clone(), Some(field), item));
+                    }
+                }
+                other => entries.push((section, None, other)),
             }
         }
-        *self = Self::from_table(base)?;
-        self.validate()
+        entries.sort_by_key(|(section, field, _)| {
+            let key = match field {
+                Some(field) => format!("{section}.{field}"),
+                None => section.clone(),
+            };
+            locations.offset(&key).unwrap_or(usize::MAX)
+        });
+
+        let mut base = self.to_table()?;
+        for (section, field, item) in entries {
+            let Some(field) = field else {
+                let error = if SECTIONS.contains(&section.as_str()) {
+                    EmaError::Setting {
+                        setting: format!("{section} = {item}"),
+                        reason: format!(
+                            "`{section}` is a section: write its keys under a `[{section}]` \
+                             header, not {}",
+                            describe_given(item.type_str())
+                        ),
+                    }
+                } else {
+                    unknown_key(&section)
+                };
+                return Err(at(&section, error));
+            };
+            let key = format!("{section}.{field}");
+            let setting = format!("{key} = {item}");
+            set_in_table(&mut base, &key, item, &setting).map_err(|e| at(&key, e))?;
+            // A value of the right TOML type may still not be one of the choices
+            // (`position_sensor = "hall"`): check each key as it is set, to name it.
+            if let Err(message) = Self::from_table(base.clone()) {
+                return Err(at(
+                    &key,
+                    EmaError::Setting {
+                        setting,
+                        reason: message,
+                    },
+                ));
+            }
+        }
+        let candidate =
+            Self::from_table(base).map_err(|message| at("", EmaError::Toml { message }))?;
+        candidate.validate().map_err(|error| {
+            let key = match &error {
+                EmaError::Parameter(p) => p.key.clone(),
+                _ => String::new(),
+            };
+            at(&key, error)
+        })?;
+        *self = candidate;
+        Ok(())
+    }
+
+    /// Reads a (partial) TOML parameter file of at most [`MAX_PARAMETER_FILE_BYTES`] and
+    /// overlays it (see [`EmaParameters::merge_toml_str`]); errors name the file.
+    pub fn merge_toml_file(&mut self, path: &Path) -> Result<(), EmaError> {
+        let name = path.display().to_string();
+        let io = |source| EmaError::Io {
+            path: format!("parameter file {name}"),
+            source,
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        file.take(MAX_PARAMETER_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_PARAMETER_FILE_BYTES {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "larger than {MAX_PARAMETER_FILE_BYTES} bytes, the limit for a parameter \
+                     file (a complete one is about 4 kB)"
+                ),
+            )));
+        }
+        let text = match String::from_utf8(bytes) {
+            Ok(text) => text,
+            Err(e) => {
+                let valid = e.utf8_error().valid_up_to();
+                let prefix =
+                    String::from_utf8_lossy(e.as_bytes().get(..valid).unwrap_or(&[])).into_owned();
+                let (line, column) = line_column(&prefix, prefix.len());
+                return Err(EmaError::ParameterFile {
+                    path: Some(name),
+                    line: Some(line),
+                    column: Some(column),
+                    error: Box::new(EmaError::Toml {
+                        message: "the file is not UTF-8 text".into(),
+                    }),
+                });
+            }
+        };
+        self.merge_toml_str(&text).map_err(|error| match error {
+            EmaError::ParameterFile {
+                path: None,
+                line,
+                column,
+                error,
+            } => EmaError::ParameterFile {
+                path: Some(name.clone()),
+                line,
+                column,
+                error,
+            },
+            other => EmaError::ParameterFile {
+                path: Some(name.clone()),
+                line: None,
+                column: None,
+                error: Box::new(other),
+            },
+        })
     }
 
     /// Applies one `KEY=VALUE` setting with a dotted key (`prsm.clearance=5e-5`,
-    /// `controller.position_sensor=lvdt`), then validates.
+    /// `controller.position_sensor=lvdt`), then validates. On error the parameters are left
+    /// unchanged.
+    ///
+    /// The value is read as TOML (numbers, booleans, quoted strings), else as a number in
+    /// Rust's syntax (`.5`, `1e400` → inf, refused by validation), else as a bare string.
     pub fn apply_setting(&mut self, setting: &str) -> Result<(), EmaError> {
-        let (key, raw) = setting.split_once('=').ok_or_else(|| EmaError::Setting {
+        let bad = |reason: String| EmaError::Setting {
             setting: setting.to_owned(),
-            reason: "expected KEY=VALUE, e.g. prsm.clearance=5e-5".to_owned(),
-        })?;
+            reason,
+        };
+        let Some((key, raw)) = setting.split_once('=') else {
+            return Err(bad(
+                "expected KEY=VALUE, e.g. prsm.clearance=5e-5".to_owned()
+            ));
+        };
         let key = key.trim();
         let raw = raw.trim();
+        if key.is_empty() {
+            return Err(bad(
+                "the key before `=` is empty: expected KEY=VALUE, e.g. prsm.clearance=5e-5"
+                    .to_owned(),
+            ));
+        }
+        if raw.is_empty() {
+            return Err(bad(format!("no value after `=` for `{key}`")));
+        }
         let value = parse_value(raw);
         let mut table = self.to_table()?;
-        set_in_table(&mut table, key, value)?;
-        *self = Self::from_table(table)?;
-        self.validate()
+        set_in_table(&mut table, key, value, setting)?;
+        let candidate = Self::from_table(table).map_err(bad)?;
+        candidate.validate()?;
+        *self = candidate;
+        Ok(())
     }
 
-    /// Sets a numeric parameter by its dotted key (used by sweeps).
+    /// Sets a numeric parameter by its dotted key (used by sweeps), then validates. On error
+    /// the parameters are left unchanged.
     pub fn set_number(&mut self, key: &str, value: f64) -> Result<(), EmaError> {
         let mut table = self.to_table()?;
-        set_in_table(&mut table, key, toml::Value::Float(value))?;
-        *self = Self::from_table(table)?;
-        self.validate()
+        let setting = format!("{key}={}", format_number(value));
+        set_in_table(&mut table, key, toml::Value::Float(value), &setting)?;
+        let candidate = Self::from_table(table).map_err(|reason| EmaError::Setting {
+            setting: setting.clone(),
+            reason,
+        })?;
+        candidate.validate()?;
+        *self = candidate;
+        Ok(())
     }
 
     /// Reads a numeric parameter by its dotted key.
@@ -117,7 +313,10 @@ impl EmaParameters {
             toml::Value::Integer(v) => Ok(*v as f64),
             other => Err(EmaError::Setting {
                 setting: key.to_owned(),
-                reason: format!("`{key}` is not a number (it is {})", other.type_str()),
+                reason: format!(
+                    "`{key}` is not a number (it takes {})",
+                    describe_type(other.type_str())
+                ),
             }),
         }
     }
@@ -161,20 +360,25 @@ impl EmaParameters {
         })
     }
 
-    fn from_table(table: toml::Table) -> Result<Self, EmaError> {
-        Self::deserialize(table).map_err(|e| EmaError::Toml {
-            message: e.message().to_owned(),
-        })
+    /// The parameters a table describes, or the deserialiser's message.
+    fn from_table(table: toml::Table) -> Result<Self, String> {
+        Self::deserialize(table).map_err(|e| e.message().trim_end().to_owned())
     }
 }
 
-/// A `--set` value: TOML syntax when it parses (numbers, booleans, quoted strings), else a bare
-/// string (so `controller.position_sensor=lvdt` needs no quotes).
+/// A `--set` value: TOML syntax when it parses as one value (numbers, booleans, quoted
+/// strings), else a number in Rust's syntax (`.5`, `1e400`), else a bare string (so
+/// `controller.position_sensor=lvdt` needs no quotes).
 fn parse_value(raw: &str) -> toml::Value {
-    match toml::from_str::<toml::Table>(&format!("value = {raw}")) {
-        Ok(mut table) => table
-            .remove("value")
-            .unwrap_or_else(|| toml::Value::String(raw.to_owned())),
+    if let Ok(mut table) = toml::from_str::<toml::Table>(&format!("value = {raw}")) {
+        if table.len() == 1 {
+            if let Some(value) = table.remove("value") {
+                return value;
+            }
+        }
+    }
+    match raw.parse::<f64>() {
+        Ok(number) => toml::Value::Float(number),
         Err(_) => toml::Value::String(raw.to_owned()),
     }
 }
@@ -188,20 +392,56 @@ fn lookup<'t>(table: &'t toml::Table, key: &str) -> Result<&'t toml::Value, EmaE
         .ok_or_else(|| unknown_key(key))
 }
 
-/// Replaces an existing key's value, refusing unknown keys and values of the wrong type.
-fn set_in_table(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), EmaError> {
+/// "a number", "true or false", … for a TOML type name.
+fn describe_type(type_str: &str) -> &'static str {
+    match type_str {
+        "float" => "a number",
+        "integer" => "an integer",
+        "boolean" => "true or false",
+        "string" => "a string",
+        "array" => "an array",
+        "table" => "a table",
+        "datetime" => "a date-time",
+        _ => "another type",
+    }
+}
+
+/// "a number", "a boolean", … for the TOML type of a value given.
+fn describe_given(type_str: &str) -> &'static str {
+    match type_str {
+        "boolean" => "a boolean",
+        other => describe_type(other),
+    }
+}
+
+/// Replaces an existing key's value, refusing unknown keys and values of the wrong type;
+/// `setting` is how the caller wrote it, for the message.
+fn set_in_table(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+    setting: &str,
+) -> Result<(), EmaError> {
     let current = lookup(table, key)?.clone();
     let value = match (&current, value) {
         // Integers are accepted where a float is expected: `structure.nut_mass = 3`.
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
         (current, value) if current.same_type(&value) => value,
         (current, value) => {
+            let given = match &value {
+                toml::Value::String(s) => format!("`{}`", shown(s)),
+                other => format!("`{}`", shown(&other.to_string())),
+            };
+            let choices = match current {
+                toml::Value::String(_) => " (one of the names listed by `ema params`)",
+                _ => "",
+            };
             return Err(EmaError::Setting {
-                setting: format!("{key} = {value}"),
+                setting: setting.to_owned(),
                 reason: format!(
-                    "`{key}` takes a {}, not a {}",
-                    current.type_str(),
-                    value.type_str()
+                    "`{key}` takes {}{choices}, not {} ({given})",
+                    describe_type(current.type_str()),
+                    describe_given(value.type_str()),
                 ),
             });
         }
@@ -213,19 +453,25 @@ fn set_in_table(table: &mut toml::Table, key: &str, value: toml::Value) -> Resul
     Ok(())
 }
 
-fn unknown_or_misplaced(section: &str) -> EmaError {
-    unknown_key(section)
-}
-
+/// An unknown key, with the nearest valid key when it is close enough to be a typo.
 fn unknown_key(key: &str) -> EmaError {
-    let keys = EmaParameters::keys();
-    let nearest = keys
-        .iter()
-        .min_by_key(|candidate| edit_distance(key, candidate).min(field_distance(key, candidate)))
-        .cloned();
+    let length = key.chars().count();
+    let suggestion = if length == 0 || length > MAX_SUGGESTION_KEY_CHARS {
+        None
+    } else {
+        EmaParameters::keys()
+            .into_iter()
+            .map(|candidate| {
+                let distance = edit_distance(key, &candidate).min(field_distance(key, &candidate));
+                (distance, candidate)
+            })
+            .min_by_key(|(distance, _)| *distance)
+            .filter(|(distance, _)| *distance <= 3.max(length / 4))
+            .map(|(_, candidate)| candidate)
+    };
     EmaError::UnknownKey {
         key: key.to_owned(),
-        suggestion: nearest,
+        suggestion,
     }
 }
 
@@ -241,26 +487,97 @@ fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut previous: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {
-        let mut current = vec![i + 1; b.len() + 1];
+        let mut current = Vec::with_capacity(b.len() + 1);
+        current.push(i + 1);
         for (j, cb) in b.iter().enumerate() {
-            let substitution = previous[j] + usize::from(ca != *cb);
-            current[j + 1] = substitution.min(previous[j + 1] + 1).min(current[j] + 1);
+            let substitution = previous.get(j).copied().unwrap_or(0) + usize::from(ca != *cb);
+            let deletion = previous.get(j + 1).copied().unwrap_or(0) + 1;
+            let insertion = current.get(j).copied().unwrap_or(0) + 1;
+            current.push(substitution.min(deletion).min(insertion));
         }
         previous = current;
     }
-    previous[b.len()]
+    previous.last().copied().unwrap_or(0)
 }
 
-/// A TOML parse error as "line L, column C: message".
-fn toml_message(text: &str, error: &toml::de::Error) -> String {
-    match error.span() {
+/// 1-based line and column (in characters) of byte `offset` of `text`; an offset inside a
+/// character counts as that character.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = text.get(..end).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// A TOML syntax error, located.
+fn syntax_error(text: &str, error: &toml::de::Error) -> EmaError {
+    let (line, column) = match error.span() {
         Some(span) => {
-            let before = &text[..span.start.min(text.len())];
-            let line = before.matches('\n').count() + 1;
-            let column = before.len() - before.rfind('\n').map_or(0, |p| p + 1) + 1;
-            format!("line {line}, column {column}: {}", error.message())
+            let (line, column) = line_column(text, span.start);
+            (Some(line), Some(column))
         }
-        None => error.message().to_owned(),
+        None => (None, None),
+    };
+    EmaError::ParameterFile {
+        path: None,
+        line,
+        column,
+        error: Box::new(EmaError::Toml {
+            message: error.message().trim_end().replace('\n', "; "),
+        }),
+    }
+}
+
+/// Where each key of a TOML document is (byte offset of the key), for locating errors.
+struct KeyLocations<'t> {
+    text: &'t str,
+    offsets: Vec<(String, usize)>,
+}
+
+impl<'t> KeyLocations<'t> {
+    fn new(text: &'t str) -> Self {
+        let mut offsets = Vec::new();
+        if let Ok(document) = toml::de::DeTable::parse(text) {
+            for (section, value) in document.get_ref() {
+                let name = section.get_ref().to_string();
+                offsets.push((name.clone(), section.span().start));
+                if let toml::de::DeValue::Table(fields) = value.get_ref() {
+                    for (field, _) in fields {
+                        offsets.push((format!("{name}.{}", field.get_ref()), field.span().start));
+                    }
+                }
+            }
+        }
+        Self { text, offsets }
+    }
+
+    fn offset(&self, key: &str) -> Option<usize> {
+        self.offsets
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, offset)| *offset)
+    }
+
+    /// `error` wrapped with the line and column of `key` (none when the key is not in the
+    /// document).
+    fn locate(&self, key: &str, error: EmaError) -> EmaError {
+        let (line, column) = match self.offset(key) {
+            Some(offset) => {
+                let (line, column) = line_column(self.text, offset);
+                (Some(line), Some(column))
+            }
+            None => (None, None),
+        };
+        EmaError::ParameterFile {
+            path: None,
+            line,
+            column,
+            error: Box::new(error),
+        }
     }
 }
 
@@ -363,5 +680,109 @@ mod tests {
         assert_eq!(p.number("structure.transmission_stiffness").unwrap(), 5e8);
         assert!(p.number("controller.position_sensor").is_err());
         assert!(p.set_number("gear.efficiency", 1.5).is_err());
+    }
+
+    #[test]
+    fn sections_constant_matches_the_file_layout() {
+        let names: Vec<&str> = sections().iter().map(|(name, _)| *name).collect();
+        assert_eq!(names, SECTIONS);
+    }
+
+    #[test]
+    fn file_errors_give_the_line_and_column_of_the_key_and_the_kind() {
+        let text = "[structure]\nnut_mass = 1\n\n[prsm]\nlead = 0.002\nclearence = 1e-5\n";
+        let err = EmaParameters::from_toml_str(text).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("parameter file, line 6, column 1: "),
+            "{err}"
+        );
+        assert!(matches!(err.root(), EmaError::UnknownKey { .. }));
+
+        // The first bad key in the file is reported, not the first in alphabetical order.
+        let text = "[structure]\nnut_mass = \"heavy\"\n[controller]\nspeed_kp = true\n";
+        let err = EmaParameters::from_toml_str(text).unwrap_err();
+        assert!(err.to_string().contains("line 2"), "{err}");
+        assert!(err.to_string().contains("structure.nut_mass"), "{err}");
+
+        let err = EmaParameters::from_toml_str("prsm.clearance = -3\n").unwrap_err();
+        assert!(err.to_string().contains("line 1"), "{err}");
+        assert!(matches!(err.root(), EmaError::Parameter(p) if p.key == "prsm.clearance"));
+
+        let err =
+            EmaParameters::from_toml_str("[controller]\nposition_sensor = \"hall\"\n").unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("line 2") && text.contains("hall"), "{text}");
+        assert!(text.contains("controller.position_sensor"), "{text}");
+
+        let err = EmaParameters::from_toml_str("prsm = [1, 2]\n").unwrap_err();
+        assert!(err.to_string().contains("`prsm` is a section"), "{err}");
+    }
+
+    #[test]
+    fn syntax_errors_count_columns_in_characters() {
+        let err = EmaParameters::from_toml_str("# é\n[prsm]\nlead = ééé\n").unwrap_err();
+        assert!(err.to_string().contains("line 3, column 8"), "{err}");
+        assert!(matches!(err.root(), EmaError::Toml { .. }));
+    }
+
+    #[test]
+    fn failed_changes_leave_the_parameters_unchanged() {
+        let mut p = EmaParameters::default();
+        assert!(p.apply_setting("prsm.load_friction_c=0.001").is_err());
+        assert!(
+            p.merge_toml_str("[prsm]\nclearance = 1e-5\nlead = -1\n")
+                .is_err()
+        );
+        assert!(p.set_number("structure.nut_mass", f64::NAN).is_err());
+        assert_eq!(p, EmaParameters::default());
+    }
+
+    #[test]
+    fn suggestions_only_for_likely_typos() {
+        let suggestion = |key: &str| match unknown_key(key) {
+            EmaError::UnknownKey { suggestion, .. } => suggestion,
+            other => panic!("{other}"),
+        };
+        assert_eq!(
+            suggestion("nut_mass").as_deref(),
+            Some("structure.nut_mass")
+        );
+        assert_eq!(
+            suggestion("structure.clearance").as_deref(),
+            Some("prsm.clearance")
+        );
+        assert_eq!(suggestion("foo"), None);
+        assert_eq!(suggestion(""), None);
+        assert_eq!(suggestion(&"x".repeat(10_000)), None);
+    }
+
+    #[test]
+    fn set_values_in_rust_number_syntax_and_refuse_empty_parts() {
+        let mut p = EmaParameters::default();
+        p.apply_setting("gear.ratio=.5").unwrap();
+        assert_eq!(p.gear.ratio, 0.5);
+        let err = p.apply_setting("gear.ratio=1e400").unwrap_err();
+        assert!(err.to_string().contains("inf"), "{err}");
+        assert!(p.apply_setting("=3").is_err());
+        assert!(p.apply_setting("gear.ratio=").is_err());
+        // A value that would smuggle in a second key is a plain (wrong-type) string.
+        let err = p
+            .apply_setting("gear.ratio=1\nefficiency = 0.5")
+            .unwrap_err();
+        assert!(err.to_string().contains("takes a number"), "{err}");
+    }
+
+    #[test]
+    fn derived_quantities_must_be_finite() {
+        let mut p = EmaParameters::default();
+        p.prsm.lead = 1e-300;
+        p.gear.ratio = 1e300;
+        let err = p.validate().unwrap_err();
+        assert!(err.to_string().contains("prsm.lead"), "{err}");
+        let mut p = EmaParameters::default();
+        p.structure.surface_arm = 1e-200;
+        let err = p.validate().unwrap_err();
+        assert!(err.to_string().contains("structure.surface_arm"), "{err}");
     }
 }

@@ -5,12 +5,12 @@
 
 use crate::actuator::{Actuator, Signals};
 use crate::command::{Command, ProfileTable};
-use crate::error::EmaError;
+use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use crate::state::StateIndex;
 use ema_solver::integrate::{
     AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Problem, Rk4, Sampling,
-    Statistics,
+    SolverError, Statistics,
 };
 use std::time::Instant;
 
@@ -28,6 +28,17 @@ pub const STEP_SAMPLE_INTERVAL: f64 = 1e-4;
 pub const PROFILE_SAMPLE_INTERVAL: f64 = 1e-3;
 /// Half-width of the settling band, as a fraction of the step.
 pub const SETTLING_BAND: f64 = 0.05;
+/// Longest profile that is simulated, s (about 2.8 h): ten million metric samples on the 1 ms
+/// grid, a CSV trace of about 3 GB. A longer table (or a time typed in ms) is refused before
+/// the run rather than left to fill a disk.
+pub const MAX_PROFILE_DURATION_S: f64 = 1e4;
+/// Default step budget of [`SimulationOptions`] (accepted + rejected steps): 370 times the
+/// reference profile's 135 000, twice what the step scenario needs with the most extreme
+/// parameters tested (`structure.nut_mass = 1e-3` with `prsm.contact_stiffness = 1e12`:
+/// 22.6 million), yet spent in about a minute (1.2–1.7 µs per step at the dev profile's
+/// opt-level 1), so that no run with the defaults goes on for long. A run that needs more
+/// fails with [`SolverError::StepBudgetExceeded`].
+pub const DEFAULT_MAX_STEPS: usize = 50_000_000;
 
 /// A scenario of the spec.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,22 +93,26 @@ pub struct SimulationOptions {
     pub absolute_tolerance: f64,
     /// Largest step, s.
     pub max_step: f64,
-    /// Step budget (accepted + rejected).
+    /// Step budget (accepted + rejected; for the fixed-step method, checked before the run).
     pub max_steps: usize,
-    /// Wall-clock budget, s.
+    /// Wall-clock budget, s (`None`: none; the step budget still bounds the run). A run that
+    /// hits either budget fails with [`ema_solver::integrate::SolverError::StepBudgetExceeded`]
+    /// or [`ema_solver::integrate::SolverError::WallClockExceeded`].
     pub wall_clock_limit_s: Option<f64>,
 }
 
 impl Default for SimulationOptions {
     /// Tolerances at which every reported metric is converged: tightening both tenfold
-    /// changes none by more than 0.5 % (checked by a test).
+    /// changes none by more than 0.5 % (checked by a test). Step budget
+    /// [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds does not
+    /// depend on the machine (the `ema` command adds one).
     fn default() -> Self {
         Self {
             method: Method::Adaptive,
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-9,
             max_step: 1e-3,
-            max_steps: 50_000_000,
+            max_steps: DEFAULT_MAX_STEPS,
             wall_clock_limit_s: None,
         }
     }
@@ -202,12 +217,27 @@ pub fn run_scenario(
     let breakpoints = actuator.command().breakpoints();
     let initial = actuator.initial_state();
     let start_time = 0.0;
-    if end_time <= start_time {
+    if !(end_time > start_time && end_time <= MAX_PROFILE_DURATION_S) {
         return Err(EmaError::InvalidOption {
             name: "profile end time".into(),
-            value: end_time.to_string(),
-            allowed: "> 0 s".into(),
+            value: format!("{} s", format_number(end_time)),
+            allowed: format!(
+                "> 0 s and at most {} s (the run starts at 0 s; are the times in seconds?)",
+                format_number(MAX_PROFILE_DURATION_S)
+            ),
         });
+    }
+    if let Method::FixedStep(step) = options.method {
+        // The fixed-step method's step count is known: refuse at once rather than after
+        // spending the whole budget.
+        let needed = ((end_time - start_time) / step).ceil();
+        if step.is_finite() && step > 0.0 && needed > options.max_steps as f64 {
+            return Err(EmaError::Solver(SolverError::StepBudgetExceeded {
+                time: start_time,
+                step,
+                max_steps: options.max_steps,
+            }));
+        }
     }
     let problem = Problem {
         start_time,

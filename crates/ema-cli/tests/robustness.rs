@@ -1,0 +1,1454 @@
+//! Robustness of the `ema` binary: every bad input is refused with one readable line and a
+//! non-zero exit, no run hangs, no output file is ever left truncated, the two integrators
+//! agree, and the same input gives the same bytes.
+//!
+//! [`CASES`] is the list of bad inputs; [`bad_inputs_are_refused_with_one_line_each`] runs each
+//! through the real binary, asserts its exit code and message, and renders the table of
+//! docs/robustness.md. With `EMA_WRITE_DOCS=1` it writes the table; otherwise it asserts that
+//! the committed table is what it would write, so the document cannot go stale.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use ema_solver::integrate::SolverError;
+use ema_system::{
+    EmaError, EmaParameters, Method, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario,
+};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A file a case needs, created in the case's directory before it runs.
+#[derive(Clone, Copy)]
+enum Content {
+    /// Text, written as is.
+    Text(&'static str),
+    /// Raw bytes.
+    Bytes(&'static [u8]),
+    /// A valid profile header followed by this many rows (streamed to disk).
+    ProfileRows(usize),
+}
+
+/// One bad input: the arguments, the files it reads, what it must give.
+struct Case {
+    /// What is wrong, for the table.
+    what: &'static str,
+    /// Arguments after `ema`; paths are relative to the case's directory.
+    args: &'static [&'static str],
+    /// Files to create first.
+    files: &'static [(&'static str, Content)],
+    /// Expected exit code: 1 for every refusal of ours, 2 for clap's usage errors.
+    code: i32,
+    /// Substrings the first stderr line must contain.
+    expect: &'static [&'static str],
+    /// The message holds timing-dependent numbers (the time at which a wall-clock budget
+    /// ran out): they are masked in the table.
+    volatile: bool,
+}
+
+const fn case(
+    what: &'static str,
+    args: &'static [&'static str],
+    expect: &'static [&'static str],
+) -> Case {
+    Case {
+        what,
+        args,
+        files: &[],
+        code: 1,
+        expect,
+        volatile: false,
+    }
+}
+
+const fn with_files(
+    what: &'static str,
+    files: &'static [(&'static str, Content)],
+    args: &'static [&'static str],
+    expect: &'static [&'static str],
+) -> Case {
+    Case {
+        what,
+        args,
+        files,
+        code: 1,
+        expect,
+        volatile: false,
+    }
+}
+
+use Content::{Bytes, ProfileRows, Text};
+
+const HEADER: &str = "time_s,rod_position_command_mm\n";
+
+/// The bad inputs.
+const CASES: &[Case] = &[
+    // ---- parameters through --set -------------------------------------------------------
+    case(
+        "zero mass",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--set",
+            "structure.nut_mass=0",
+        ],
+        &["structure.nut_mass", "= 0", "finite and > 0 kg"],
+    ),
+    case(
+        "negative mass",
+        &["params", "--set", "structure.rod_mass=-3"],
+        &["structure.rod_mass", "= -3", "> 0 kg"],
+    ),
+    case(
+        "negative inertia",
+        &["params", "--set", "motor.rotor_inertia=-1e-3"],
+        &["motor.rotor_inertia", "-0.001", "kg·m²"],
+    ),
+    case(
+        "zero contact stiffness",
+        &["params", "--set", "prsm.contact_stiffness=0"],
+        &["prsm.contact_stiffness", "> 0 N/m"],
+    ),
+    case(
+        "negative structural stiffness",
+        &["params", "--set", "structure.transmission_stiffness=-1e7"],
+        &["structure.transmission_stiffness", "-1e7", "N/m"],
+    ),
+    case(
+        "zero lead",
+        &["params", "--set", "prsm.lead=0"],
+        &["prsm.lead", "> 0 m"],
+    ),
+    case(
+        "negative gear ratio",
+        &["params", "--set", "gear.ratio=-3.33"],
+        &["gear.ratio", "-3.33"],
+    ),
+    case(
+        "zero efficiency",
+        &["params", "--set", "gear.efficiency=0"],
+        &["gear.efficiency", "(0, 1]"],
+    ),
+    case(
+        "efficiency above 1",
+        &["params", "--set", "gear.efficiency=1.2"],
+        &["gear.efficiency", "1.2", "(0, 1]"],
+    ),
+    case(
+        "c < |d|",
+        &["params", "--set", "prsm.load_friction_d=0.1"],
+        &["prsm.load_friction_d", "0.1", "|d| <= c = 0.08"],
+    ),
+    case(
+        "negative clearance",
+        &["params", "--set", "prsm.clearance=-1e-6"],
+        &["prsm.clearance", "-1e-6", ">= 0 m"],
+    ),
+    case(
+        "negative damping",
+        &["params", "--set", "prsm.contact_damping=-1"],
+        &["prsm.contact_damping", ">= 0 N·s/m"],
+    ),
+    case(
+        "zero current limit",
+        &["params", "--set", "controller.current_limit=0"],
+        &["controller.current_limit", "> 0 A"],
+    ),
+    case(
+        "negative voltage limit",
+        &["params", "--set", "controller.voltage_limit=-250"],
+        &["controller.voltage_limit", "> 0 V"],
+    ),
+    case(
+        "filter cut-off 0",
+        &["params", "--set", "controller.force_filter_hz=0"],
+        &["controller.force_filter_hz", "> 0 Hz"],
+    ),
+    case(
+        "NaN",
+        &["params", "--set", "prsm.clearance=nan"],
+        &["prsm.clearance", "NaN", "finite"],
+    ),
+    case(
+        "infinity",
+        &["params", "--set", "structure.rod_mass=inf"],
+        &["structure.rod_mass", "inf", "finite"],
+    ),
+    case(
+        "overflowing number",
+        &["params", "--set", "gear.ratio=1e400"],
+        &["gear.ratio", "inf", "finite"],
+    ),
+    case(
+        "-inf force",
+        &["params", "--set", "load.external_force=-inf"],
+        &["load.external_force", "-inf", "finite"],
+    ),
+    case(
+        "misspelt key",
+        &["params", "--set", "prsm.clearence=1e-5"],
+        &["prsm.clearence", "did you mean `prsm.clearance`"],
+    ),
+    case(
+        "key without its section",
+        &["params", "--set", "nut_mass=3"],
+        &["did you mean `structure.nut_mass`"],
+    ),
+    case(
+        "unknown key, nothing close",
+        &["params", "--set", "foo=1"],
+        &["unknown parameter `foo`", "SECTION.FIELD"],
+    ),
+    case(
+        "no `=`",
+        &["params", "--set", "prsm.clearance"],
+        &["expected KEY=VALUE"],
+    ),
+    case(
+        "no value",
+        &["params", "--set", "prsm.clearance="],
+        &["no value after `=`"],
+    ),
+    case(
+        "no key",
+        &["params", "--set", "=3"],
+        &["key before `=` is empty"],
+    ),
+    case(
+        "text for a number",
+        &["params", "--set", "structure.nut_mass=heavy"],
+        &["structure.nut_mass", "takes a number, not a string"],
+    ),
+    case(
+        "number for a boolean",
+        &["params", "--set", "controller.force_feedback=3"],
+        &["controller.force_feedback", "takes true or false"],
+    ),
+    case(
+        "unknown choice",
+        &["params", "--set", "controller.position_sensor=hall"],
+        &["hall", "expected `motor` or `lvdt`"],
+    ),
+    case(
+        "array for a number",
+        &["params", "--set", "structure.nut_mass=[1,2]"],
+        &["structure.nut_mass", "not an array"],
+    ),
+    // ---- parameter files ------------------------------------------------------------------
+    with_files(
+        "malformed TOML",
+        &[("syntax.toml", Text("[prsm]\nclearance = = 3\n"))],
+        &["params", "--config", "syntax.toml"],
+        &["syntax.toml", "line 2, column 13", "invalid TOML"],
+    ),
+    with_files(
+        "unclosed table header",
+        &[("header.toml", Text("[prsm\nlead = 0.002\n"))],
+        &["modes", "--config", "header.toml"],
+        &["header.toml", "line 1", "invalid TOML"],
+    ),
+    with_files(
+        "duplicate key",
+        &[("twice.toml", Text("[prsm]\nlead = 0.002\nlead = 0.003\n"))],
+        &["params", "--config", "twice.toml"],
+        &["twice.toml", "line 3", "duplicate key"],
+    ),
+    with_files(
+        "misspelt key in a file",
+        &[(
+            "typo.toml",
+            Text("[prsm]\nlead = 0.002\nclearence = 1e-5\n"),
+        )],
+        &["params", "--config", "typo.toml"],
+        &[
+            "typo.toml",
+            "line 3, column 1",
+            "did you mean `prsm.clearance`",
+        ],
+    ),
+    with_files(
+        "out of range in a file",
+        &[(
+            "range.toml",
+            Text("[structure]\nnut_mass = 1\n\n[prsm]\nclearance = -1\n"),
+        )],
+        &["params", "--config", "range.toml"],
+        &["range.toml", "line 5", "prsm.clearance", ">= 0 m"],
+    ),
+    with_files(
+        "wrong type in a file",
+        &[("type.toml", Text("[prsm]\nlead = \"two\"\n"))],
+        &["params", "--config", "type.toml"],
+        &["type.toml", "line 2", "takes a number, not a string"],
+    ),
+    with_files(
+        "unknown choice in a file",
+        &[(
+            "sensor.toml",
+            Text("[controller]\nposition_sensor = \"hall\"\n"),
+        )],
+        &["params", "--config", "sensor.toml"],
+        &["sensor.toml", "line 2", "hall"],
+    ),
+    with_files(
+        "key outside its section",
+        &[("top.toml", Text("clearance = 1e-5\n"))],
+        &["params", "--config", "top.toml"],
+        &["top.toml", "line 1", "did you mean `prsm.clearance`"],
+    ),
+    with_files(
+        "section given a value",
+        &[("section.toml", Text("prsm = 3\n"))],
+        &["params", "--config", "section.toml"],
+        &["`prsm` is a section"],
+    ),
+    with_files(
+        "c < |d| across the file and the defaults",
+        &[("friction.toml", Text("[prsm]\nload_friction_c = 0.01\n"))],
+        &["params", "--config", "friction.toml"],
+        &["friction.toml", "prsm.load_friction_d", "|d| <= c = 0.01"],
+    ),
+    with_files(
+        "binary file",
+        &[("binary.toml", Bytes(b"[prsm]\nlead = \xff\xfe\n"))],
+        &["params", "--config", "binary.toml"],
+        &["binary.toml", "line 2", "not UTF-8"],
+    ),
+    case(
+        "missing file",
+        &["params", "--config", "absent.toml"],
+        &["absent.toml", "No such file"],
+    ),
+    case(
+        "a directory",
+        &["params", "--config", "."],
+        &["parameter file .", "directory"],
+    ),
+    // ---- command profiles -----------------------------------------------------------------
+    case(
+        "missing profile",
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "absent.csv",
+        ],
+        &["absent.csv", "No such file"],
+    ),
+    with_files(
+        "wrong header (metres)",
+        &[("metres.csv", Text("time_s,position_m\n0,0\n1,0.001\n"))],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "metres.csv",
+        ],
+        &["metres.csv", "line 1", "command in mm"],
+    ),
+    with_files(
+        "no header",
+        &[("noheader.csv", Text("0,0\n1,1\n"))],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "noheader.csv",
+        ],
+        &["noheader.csv", "line 1", "header must be two columns"],
+    ),
+    with_files(
+        "extra column",
+        &[(
+            "extra.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,2,3\n"),
+        )],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "extra.csv",
+        ],
+        &["extra.csv", "line 3", "expected 2 columns", "found 3"],
+    ),
+    with_files(
+        "missing column",
+        &[(
+            "short.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1\n"),
+        )],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "short.csv",
+        ],
+        &["short.csv", "line 3", "found 1"],
+    ),
+    with_files(
+        "non-numeric cell",
+        &[(
+            "text.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,x\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "text.csv"],
+        &["text.csv", "line 3", "command `x` is not a number"],
+    ),
+    with_files(
+        "NaN cell",
+        &[(
+            "nan.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,NaN\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "nan.csv"],
+        &["nan.csv", "line 3", "not finite"],
+    ),
+    with_files(
+        "infinite time",
+        &[(
+            "inf.csv",
+            Text("time_s,rod_position_command_mm\n0,0\ninf,1\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "inf.csv"],
+        &["inf.csv", "line 3", "time `inf` is not finite"],
+    ),
+    with_files(
+        "time going back",
+        &[(
+            "back.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,1\n0.5,2\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "back.csv"],
+        &["back.csv", "line 4", "does not increase"],
+    ),
+    with_files(
+        "repeated time",
+        &[(
+            "same.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,1\n1,2\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "same.csv"],
+        &["same.csv", "line 4", "does not increase"],
+    ),
+    with_files(
+        "one row",
+        &[("one.csv", Text("time_s,rod_position_command_mm\n0,0\n"))],
+        &["simulate", "--scenario", "profile", "--profile", "one.csv"],
+        &["one.csv", "at least two data rows, found 1"],
+    ),
+    with_files(
+        "header only",
+        &[("header.csv", Text(HEADER))],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "header.csv",
+        ],
+        &["header.csv", "found 0"],
+    ),
+    with_files(
+        "empty file",
+        &[("empty.csv", Text(""))],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "empty.csv",
+        ],
+        &["empty.csv", "the file is empty"],
+    ),
+    with_files(
+        "binary file",
+        &[(
+            "binary.csv",
+            Bytes(b"time_s,rod_position_command_mm\n0,0\n\xff\xfe,1\n"),
+        )],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "binary.csv",
+        ],
+        &["binary.csv", "line 3", "not UTF-8"],
+    ),
+    with_files(
+        "times in ms (40 000 s)",
+        &[(
+            "ms.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n40000,1\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "ms.csv"],
+        &["profile end time", "40000 s", "at most 10000 s"],
+    ),
+    with_files(
+        "all times before the start",
+        &[(
+            "past.csv",
+            Text("time_s,rod_position_command_mm\n-2,0\n-1,1\n"),
+        )],
+        &["simulate", "--scenario", "profile", "--profile", "past.csv"],
+        &["profile end time", "-1 s", "> 0 s"],
+    ),
+    with_files(
+        "2 000 000 rows (25 MB)",
+        &[("huge.csv", ProfileRows(2_000_000))],
+        &["simulate", "--scenario", "profile", "--profile", "huge.csv"],
+        &["huge.csv", "line 1000002", "more than 1000000 data rows"],
+    ),
+    // ---- solver budgets and failures --------------------------------------------------------
+    case(
+        "step budget",
+        &["simulate", "--scenario", "step", "--max-steps", "10"],
+        &[
+            "step budget of 10 steps exceeded",
+            "raise the budget with --max-steps",
+        ],
+    ),
+    Case {
+        volatile: true,
+        ..case(
+            "wall-clock budget",
+            &["simulate", "--scenario", "profile", "--time-limit", "0.001"],
+            &["wall-clock budget of 0.001 s exceeded", "--time-limit"],
+        )
+    },
+    case(
+        "fixed step too large: diverges",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "1e-3",
+        ],
+        &[
+            "non-finite value in state `motor_speed` at t = ",
+            "smaller --fixed-step",
+        ],
+    ),
+    case(
+        "fixed step too small for the budget",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "1e-9",
+        ],
+        &["step budget of 50000000 steps exceeded at t = 0 s"],
+    ),
+    case(
+        "tolerances below round-off",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--rtol",
+            "1e-300",
+            "--atol",
+            "1e-300",
+        ],
+        &[
+            "step size underflow at t = ",
+            "state `current`",
+            "loosen --rtol/--atol",
+        ],
+    ),
+    case(
+        "1 g nut on a 1e12 N/m contact, small budget",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--set",
+            "structure.nut_mass=1e-3",
+            "--set",
+            "prsm.contact_stiffness=1e12",
+            "--max-steps",
+            "20000",
+        ],
+        &["step budget of 20000 steps exceeded"],
+    ),
+    case(
+        "zero step budget",
+        &["simulate", "--scenario", "step", "--max-steps", "0"],
+        &["`--max-steps` = 0", ">= 1"],
+    ),
+    case(
+        "negative time limit",
+        &["simulate", "--scenario", "step", "--time-limit", "-1"],
+        &["`--time-limit` = -1", "> 0 s"],
+    ),
+    case(
+        "zero time limit",
+        &["simulate", "--scenario", "step", "--time-limit", "0"],
+        &["`--time-limit` = 0"],
+    ),
+    case(
+        "zero relative tolerance",
+        &["simulate", "--scenario", "step", "--rtol", "0"],
+        &["`--rtol` = 0", "finite and > 0"],
+    ),
+    case(
+        "negative absolute tolerance",
+        &["simulate", "--scenario", "step", "--atol", "-1e-9"],
+        &["`--atol` = -1e-9"],
+    ),
+    case(
+        "negative fixed step",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "-1",
+        ],
+        &["`--fixed-step` = -1"],
+    ),
+    case(
+        "unknown method",
+        &["simulate", "--scenario", "step", "--method", "euler"],
+        &["`--method` = euler", "adaptive | rk4"],
+    ),
+    case(
+        "unknown scenario",
+        &["simulate", "--scenario", "ramp"],
+        &["`scenario` = ramp", "step | profile"],
+    ),
+    // ---- output files -----------------------------------------------------------------------
+    case(
+        "missing output directory",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--out",
+            "no/such/dir/out.csv",
+        ],
+        &[
+            "no/such/dir/out.csv",
+            "directory no/such/dir does not exist",
+        ],
+    ),
+    case(
+        "output is a directory",
+        &["simulate", "--scenario", "step", "--out", "."],
+        &["is a directory"],
+    ),
+    with_files(
+        "output under a file",
+        &[("plain.txt", Text("not a directory"))],
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--out",
+            "plain.txt/out.csv",
+        ],
+        &["plain.txt is not a directory"],
+    ),
+    case(
+        "unwritable directory",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--out",
+            "/sys/ema-out.csv",
+        ],
+        &[
+            "/sys/ema-out.csv",
+            "cannot create a file in /sys",
+            "Permission denied",
+        ],
+    ),
+    // ---- bode -------------------------------------------------------------------------------
+    case(
+        "unknown output",
+        &["bode", "--input", "position_command", "--output", "speed"],
+        &["`--output` = speed", "rod_position | surface_position"],
+    ),
+    case(
+        "unknown input",
+        &["bode", "--input", "force", "--output", "rod_position"],
+        &["`--input` = force", "position_command | external_force"],
+    ),
+    case(
+        "f_min ≥ f_max",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--f-min",
+            "10",
+            "--f-max",
+            "1",
+        ],
+        &["invalid frequency range [10 Hz, 1 Hz]", "0 < f_min < f_max"],
+    ),
+    case(
+        "f_min = 0",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--f-min",
+            "0",
+        ],
+        &["invalid frequency range [0 Hz, 100 Hz]"],
+    ),
+    case(
+        "negative f_min",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--f-min",
+            "-1",
+        ],
+        &["invalid frequency range [-1 Hz, 100 Hz]"],
+    ),
+    case(
+        "zero points",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--points",
+            "0",
+        ],
+        &["`--points` = 0", "2 to 100000"],
+    ),
+    case(
+        "a billion points",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--points",
+            "1000000000",
+        ],
+        &["`--points` = 1000000000"],
+    ),
+    case(
+        "negative frequency",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--frequencies",
+            "-1,2",
+        ],
+        &["invalid frequency -1 Hz", "finite value ≥ 0"],
+    ),
+    case(
+        "NaN frequency",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--frequencies",
+            "nan",
+        ],
+        &["invalid frequency NaN Hz"],
+    ),
+    // ---- sweep ------------------------------------------------------------------------------
+    case(
+        "values not numbers",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "a,b",
+            "--scenario",
+            "step",
+        ],
+        &["values of prsm.clearance", "`a` is not one"],
+    ),
+    case(
+        "range without a count",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "lin:1e-6:1e-5",
+            "--scenario",
+            "step",
+        ],
+        &["lin:START:STOP:COUNT"],
+    ),
+    case(
+        "range of one point",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "lin:0:1e-5:1",
+            "--scenario",
+            "step",
+        ],
+        &["COUNT between 2 and 100000"],
+    ),
+    case(
+        "log range from 0",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "log:0:1e-5:5",
+            "--scenario",
+            "step",
+        ],
+        &["log ranges need START > 0"],
+    ),
+    case(
+        "misspelt swept key",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearence",
+            "--values",
+            "1e-5",
+            "--scenario",
+            "step",
+        ],
+        &["did you mean `prsm.clearance`"],
+    ),
+    case(
+        "swept key not a number",
+        &[
+            "sweep",
+            "--param",
+            "controller.position_sensor",
+            "--values",
+            "1",
+            "--scenario",
+            "step",
+        ],
+        &["controller.position_sensor", "is not a number"],
+    ),
+    case(
+        "unknown sweep scenario",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "1e-5",
+            "--scenario",
+            "ramp",
+        ],
+        &["step | profile | modes"],
+    ),
+    case(
+        "every value out of range",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "-1,-2",
+            "--scenario",
+            "step",
+            "--quiet",
+        ],
+        &["all 2 sweep points failed", "prsm.clearance = -1", ">= 0 m"],
+    ),
+    case(
+        "ten million points",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "lin:0:1e-5:100000",
+            "--param2",
+            "structure.nut_mass",
+            "--values2",
+            "lin:1:3:100",
+            "--scenario",
+            "step",
+        ],
+        &["10000000", "at most 100000 runs"],
+    ),
+    case(
+        "zero threads",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "1e-5",
+            "--scenario",
+            "step",
+            "--threads",
+            "0",
+        ],
+        &["`--threads` = 0", "1 to 1024"],
+    ),
+    // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
+    Case {
+        code: 2,
+        ..case(
+            "missing required option",
+            &["simulate"],
+            &["the following required arguments were not provided"],
+        )
+    },
+    Case {
+        code: 2,
+        ..case(
+            "unknown option",
+            &["simulate", "--scenario", "step", "--tolerance", "1e-6"],
+            &["unexpected argument '--tolerance'"],
+        )
+    },
+    Case {
+        code: 2,
+        ..case(
+            "text for a count",
+            &["simulate", "--scenario", "step", "--max-steps", "many"],
+            &["invalid value 'many' for '--max-steps <MAX_STEPS>'"],
+        )
+    },
+];
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ema-robustness-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn ema_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+fn write_file(dir: &Path, name: &str, content: Content) {
+    let path = dir.join(name);
+    match content {
+        Text(text) => std::fs::write(path, text).unwrap(),
+        Bytes(bytes) => std::fs::write(path, bytes).unwrap(),
+        ProfileRows(rows) => {
+            let mut file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+            file.write_all(HEADER.as_bytes()).unwrap();
+            for k in 0..rows {
+                writeln!(file, "{}.{:03},0", k / 1000, k % 1000).unwrap();
+            }
+            file.flush().unwrap();
+        }
+    }
+}
+
+/// Replaces the number after each of `markers` by `…`.
+fn mask_numbers(message: &str) -> String {
+    let mut out = message.to_owned();
+    for marker in ["at t = ", "(last step "] {
+        if let Some(start) = out.find(marker).map(|p| p + marker.len()) {
+            let end = out[start..]
+                .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | '-' | '+')))
+                .map_or(out.len(), |p| start + p);
+            out.replace_range(start..end, "…");
+        }
+    }
+    out
+}
+
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
+fn describe_file(name: &str, content: Content) -> String {
+    match content {
+        Text("") => format!("`{name}`: (empty)"),
+        Text(text) => {
+            let shown: String = text.replace('\n', "⏎");
+            format!("`{name}`: `{}`", cell(&shown))
+        }
+        Bytes(bytes) => {
+            let shown = String::from_utf8_lossy(bytes).replace('\n', "⏎");
+            format!("`{name}`: `{}` (invalid UTF-8)", cell(&shown))
+        }
+        ProfileRows(rows) => format!("`{name}`: header + {rows} valid rows"),
+    }
+}
+
+fn quote_arg(arg: &str) -> String {
+    if arg.is_empty() || arg.contains([' ', '[', ']', '*', '\'']) {
+        format!("'{arg}'")
+    } else {
+        arg.to_owned()
+    }
+}
+
+const TABLE_BEGIN: &str = "<!-- BEGIN GENERATED CASES (crates/ema-cli/tests/robustness.rs) -->";
+const TABLE_END: &str = "<!-- END GENERATED CASES -->";
+
+#[test]
+fn bad_inputs_are_refused_with_one_line_each() {
+    assert!(CASES.len() >= 40);
+    let dir = scratch("cases");
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    for (number, case) in CASES.iter().enumerate() {
+        for (name, content) in case.files {
+            write_file(&dir, name, *content);
+        }
+        let out = ema_in(&dir, case.args);
+        let code = out.status.code().unwrap_or(-1);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let first = stderr.lines().next().unwrap_or("").to_owned();
+        let mut problems = Vec::new();
+        if code != case.code {
+            problems.push(format!("exit code {code}, expected {}", case.code));
+        }
+        if !out.stdout.is_empty() {
+            problems.push(format!(
+                "stdout not empty: {}",
+                String::from_utf8_lossy(&out.stdout)
+            ));
+        }
+        if !first.starts_with("error: ") {
+            problems.push("stderr does not start with `error: `".to_owned());
+        }
+        if case.code == 1 && stderr.trim_end().lines().count() != 1 {
+            problems.push("stderr is not one line".to_owned());
+        }
+        for expected in case.expect {
+            if !first.contains(expected) {
+                problems.push(format!("message lacks `{expected}`"));
+            }
+        }
+        if !problems.is_empty() {
+            failures.push(format!(
+                "case {} ({}), `ema {}`: {}\n  stderr: {stderr}",
+                number + 1,
+                case.what,
+                case.args.join(" "),
+                problems.join("; ")
+            ));
+        }
+        let message = first.trim_start_matches("error: ");
+        let message = if case.volatile {
+            mask_numbers(message)
+        } else {
+            message.to_owned()
+        };
+        let mut input = case.what.to_owned();
+        for (name, content) in case.files {
+            input.push_str("; ");
+            input.push_str(&describe_file(name, *content));
+        }
+        let command: Vec<String> = case.args.iter().map(|a| quote_arg(a)).collect();
+        rows.push(format!(
+            "| {} | {} | `ema {}` | {} | {} |",
+            number + 1,
+            cell(&input),
+            cell(&command.join(" ")),
+            code,
+            cell(&message)
+        ));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+
+    let table = format!(
+        "{TABLE_BEGIN}\n| # | bad input | command | exit | message (the one line on stderr, after \
+         `error: `) |\n|---|---|---|---|---|\n{}\n{TABLE_END}",
+        rows.join("\n")
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/robustness.md");
+    let document = std::fs::read_to_string(&path).unwrap_or_default();
+    let (Some(begin), Some(end)) = (document.find(TABLE_BEGIN), document.find(TABLE_END)) else {
+        panic!(
+            "{} has no generated-table markers `{TABLE_BEGIN}` … `{TABLE_END}`",
+            path.display()
+        );
+    };
+    let current = &document[begin..end + TABLE_END.len()];
+    if std::env::var("EMA_WRITE_DOCS").as_deref() == Ok("1") {
+        let updated = document.replacen(current, &table, 1);
+        std::fs::write(&path, updated).unwrap();
+    } else {
+        assert!(
+            current == table,
+            "docs/robustness.md is stale: rerun with EMA_WRITE_DOCS=1 \
+             (cargo test -p ema-cli --test robustness)"
+        );
+    }
+}
+
+#[test]
+fn verbose_adds_the_chain_of_causes() {
+    let dir = scratch("verbose");
+    std::fs::write(dir.join("p.toml"), "[prsm]\nclearance = -1\n").unwrap();
+    let out = ema_in(&dir, &["--verbose", "params", "--config", "p.toml"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(lines.len() >= 2, "{stderr}");
+    assert!(lines[0].starts_with("error: parameter file p.toml, line 2"));
+    assert!(lines[1].starts_with("  caused by: parameter `prsm.clearance`"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.ends_with(".tmp"))
+        .collect()
+}
+
+#[test]
+fn a_run_that_fails_mid_way_leaves_the_old_file_untouched_and_no_temporary() {
+    let dir = scratch("failed-run");
+    std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
+    // The budget runs out at t ≈ 0.5 s, after thousands of rows have been written.
+    let out = ema_in(
+        &dir,
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--max-steps",
+            "3000",
+            "--out",
+            "out.csv",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("step budget of 3000 steps"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out.csv")).unwrap(),
+        "the previous result\n"
+    );
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+
+    // A successful run replaces it with a whole file.
+    let out = ema_in(
+        &dir,
+        &["simulate", "--scenario", "step", "--out", "out.csv"],
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let text = std::fs::read_to_string(dir.join("out.csv")).unwrap();
+    assert_eq!(text.lines().count(), 20_002);
+    assert!(text.lines().nth(20_001).unwrap().starts_with("2.000000,"));
+    assert!(temporaries(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_killed_run_never_touches_the_destination() {
+    let dir = scratch("killed-run");
+    std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
+    // About four seconds of work: killed well before the end.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args([
+            "simulate",
+            "--scenario",
+            "profile",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "1e-5",
+            "--out",
+            "out.csv",
+        ])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the run is writing (its temporary file exists), then kill it.
+    let started = std::time::Instant::now();
+    while temporaries(&dir).is_empty() && started.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out.csv")).unwrap(),
+        "the previous result\n"
+    );
+    // SIGKILL cannot be caught: its half-written temporary file may stay behind, under a
+    // hidden name that no reader takes for the result.
+    for name in temporaries(&dir) {
+        assert!(
+            name.starts_with(".out.csv.") && name.ends_with(".tmp"),
+            "{name}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn metrics_json(dir: &Path, args: &[&str]) -> serde_json::Map<String, serde_json::Value> {
+    let out = ema_in(dir, args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    value.as_object().unwrap().clone()
+}
+
+/// Relative agreement required between the adaptive and the fixed-step solutions: 0.5 %, the
+/// convergence criterion of the default tolerances (tightening them tenfold moves no metric
+/// by more than 0.5 %, `crates/ema-system/tests/convergence.rs`). RK4 at 1e-4 s has a global
+/// error of order h⁴, far below that, so a larger gap would mean that one of the solvers is
+/// wrong, not merely less accurate. The observed gaps are about 1e-5 (see
+/// docs/robustness.md).
+const CROSS_CHECK_TOLERANCE: f64 = 5e-3;
+
+#[test]
+fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
+    let dir = scratch("cross-check");
+    for (scenario, metrics) in [
+        (
+            "step",
+            &[
+                "overshoot_percent",
+                "residual_p2p_m",
+                "rise_time_s",
+                "settling_time_s",
+            ][..],
+        ),
+        (
+            "profile",
+            &[
+                "max_error_m",
+                "relative_error",
+                "rms_error_m",
+                "peak_current_a",
+                "peak_speed_rad_s",
+            ][..],
+        ),
+    ] {
+        let adaptive = metrics_json(&dir, &["simulate", "--scenario", scenario, "--json"]);
+        let fixed = metrics_json(
+            &dir,
+            &[
+                "simulate",
+                "--scenario",
+                scenario,
+                "--json",
+                "--method",
+                "rk4",
+                "--fixed-step",
+                "1e-4",
+            ],
+        );
+        for name in metrics {
+            match (adaptive[*name].as_f64(), fixed[*name].as_f64()) {
+                (Some(a), Some(f)) => {
+                    let gap = (a - f).abs() / a.abs().max(f.abs());
+                    eprintln!("{scenario} {name}: adaptive {a:.9e}, rk4 {f:.9e}, gap {gap:.2e}");
+                    assert!(
+                        gap <= CROSS_CHECK_TOLERANCE,
+                        "{scenario} {name}: {a} vs {f}"
+                    );
+                }
+                // A metric not reached (null) must be unreached by both.
+                (a, f) => assert_eq!(a, f, "{scenario} {name}"),
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_same_input_gives_the_same_bytes() {
+    let dir = scratch("determinism");
+    let args = |out: &'static str| {
+        [
+            "simulate",
+            "--scenario",
+            "step",
+            "--set",
+            "prsm.clearance=1e-5",
+            "--json",
+            "--out",
+            out,
+        ]
+    };
+    let mut first = metrics_json(&dir, &args("a.csv"));
+    let mut second = metrics_json(&dir, &args("b.csv"));
+    assert_eq!(
+        std::fs::read(dir.join("a.csv")).unwrap(),
+        std::fs::read(dir.join("b.csv")).unwrap()
+    );
+    assert!(first.remove("wall_time_s").is_some());
+    assert!(second.remove("wall_time_s").is_some());
+    assert_eq!(first, second);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Step scenario with the small budgets of a test: either a result with finite metrics, or a
+/// solver error that names the limit.
+fn solve_or_name_the_limit(setting: &[(&str, f64)], max_steps: usize) -> Result<f64, String> {
+    let mut parameters = EmaParameters::default();
+    for (key, value) in setting {
+        parameters.set_number(key, *value).unwrap();
+    }
+    let options = SimulationOptions {
+        max_steps,
+        wall_clock_limit_s: Some(20.0),
+        ..SimulationOptions::default()
+    };
+    match run_scenario(&parameters, Scenario::Step, None, &options, &mut NoTrace) {
+        Ok(report) => {
+            let Metrics::Step(m) = report.metrics else {
+                panic!("step metrics expected")
+            };
+            assert!(m.overshoot_percent.is_finite() && m.residual_p2p_m.is_finite());
+            Ok(m.overshoot_percent)
+        }
+        Err(error) => {
+            let text = error.to_string();
+            match error {
+                EmaError::Solver(
+                    SolverError::StepBudgetExceeded { .. }
+                    | SolverError::WallClockExceeded { .. }
+                    | SolverError::StepSizeUnderflow { .. }
+                    | SolverError::NonFiniteState { .. },
+                ) => Err(text),
+                other => panic!("{setting:?}: not a solver limit: {other}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn extreme_parameters_solve_or_fail_with_the_limit_named() {
+    let cases: Vec<Vec<(&str, f64)>> = vec![
+        vec![("prsm.contact_stiffness", 1e4)],
+        vec![("prsm.contact_stiffness", 1e12)],
+        vec![("structure.nut_rod_stiffness", 1e4)],
+        vec![("structure.nut_rod_stiffness", 1e12)],
+        vec![("structure.anchorage_stiffness", 1e4)],
+        vec![("structure.anchorage_stiffness", 1e12)],
+        vec![("structure.transmission_stiffness", 1e4)],
+        vec![("structure.transmission_stiffness", 1e12)],
+        vec![("prsm.clearance", 1e-3)],
+        vec![("structure.nut_mass", 1e-3)],
+        vec![("structure.rod_mass", 1e-3)],
+        vec![("structure.housing_mass", 1e-3)],
+        // J = 1e-5 kg·m² on the 0.1 m arm: a 1 g surface.
+        vec![("structure.surface_inertia", 1e-5)],
+        vec![
+            ("structure.nut_mass", 1e-3),
+            ("prsm.contact_stiffness", 1e12),
+        ],
+    ];
+    // Two threads (the machine's two cores), each case with a 100 000-step budget.
+    let run = |part: &[Vec<(&str, f64)>]| {
+        part.iter()
+            .map(|c| (format!("{c:?}"), solve_or_name_the_limit(c, 100_000)))
+            .collect::<Vec<_>>()
+    };
+    let (left, right) = cases.split_at(cases.len() / 2);
+    let results: Vec<(String, Result<f64, String>)> = std::thread::scope(|scope| {
+        let a = scope.spawn(|| run(left));
+        let b = scope.spawn(|| run(right));
+        let mut all = a.join().unwrap();
+        all.extend(b.join().unwrap());
+        all
+    });
+    for (case, result) in &results {
+        eprintln!("{case}: {result:?}");
+        if let Err(message) = result {
+            assert!(
+                message.contains("step budget of 100000 steps"),
+                "{case}: {message}"
+            );
+        }
+    }
+    // The soft ones and the wide clearance solve within the budget.
+    assert!(results.iter().filter(|(_, r)| r.is_ok()).count() >= 5);
+    // And a stiff one solves when given the budget it needs (about 0.9 million steps, accepted + rejected).
+    assert!(solve_or_name_the_limit(&[("prsm.contact_stiffness", 1e12)], 2_000_000).is_ok());
+}
+
+#[test]
+fn a_wall_clock_budget_stops_a_run_that_would_take_long() {
+    let mut parameters = EmaParameters::default();
+    parameters.set_number("structure.nut_mass", 1e-3).unwrap();
+    parameters
+        .set_number("prsm.contact_stiffness", 1e12)
+        .unwrap();
+    let options = SimulationOptions {
+        wall_clock_limit_s: Some(0.2),
+        ..SimulationOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let error =
+        run_scenario(&parameters, Scenario::Step, None, &options, &mut NoTrace).unwrap_err();
+    assert!(started.elapsed().as_secs_f64() < 5.0);
+    assert!(
+        matches!(
+            error,
+            EmaError::Solver(SolverError::WallClockExceeded { limit_s, .. }) if limit_s == 0.2
+        ),
+        "{error}"
+    );
+    // The fixed-step method refuses at once a step count over its budget.
+    let options = SimulationOptions {
+        method: Method::FixedStep(1e-8),
+        ..SimulationOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let error = run_scenario(
+        &EmaParameters::default(),
+        Scenario::Step,
+        None,
+        &options,
+        &mut NoTrace,
+    )
+    .unwrap_err();
+    assert!(started.elapsed().as_secs_f64() < 1.0);
+    assert!(matches!(
+        error,
+        EmaError::Solver(SolverError::StepBudgetExceeded { time, .. }) if time == 0.0
+    ));
+}
