@@ -50,7 +50,7 @@ pub struct ParamsArgs {
 /// Prints the parameter set as commented TOML.
 pub fn params(args: &ParamsArgs) -> Result<(), CliError> {
     let parameters = args.parameters.load()?;
-    print!("{}", parameters.to_commented_toml()?);
+    out!("{}", parameters.to_commented_toml()?);
     Ok(())
 }
 
@@ -262,9 +262,9 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         .map_err(|e| with_hint(e, &options))?,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report_json(&report))?);
+        outln!("{}", serde_json::to_string_pretty(&report_json(&report))?);
     } else {
-        print!("{}", report_text(scenario, &report));
+        out!("{}", report_text(scenario, &report));
     }
     Ok(())
 }

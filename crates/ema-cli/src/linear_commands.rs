@@ -138,14 +138,14 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
             },
             "series_formula_hz": report.series_formula_hz,
         });
-        println!("{}", serde_json::to_string_pretty(&object)?);
+        outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
-        print!(
+        out!(
             "{}",
             table("structural modes (motor shaft clamped)", &report.structural)
         );
-        print!("{}", table("closed-loop modes", &report.closed_loop));
-        println!(
+        out!("{}", table("closed-loop modes", &report.closed_loop));
+        outln!(
             "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {:.3} Hz",
             report.series_formula_hz
         );
@@ -252,10 +252,10 @@ pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
             "input": report.input, "output": report.output,
             "points": points, "bandwidth_hz": report.bandwidth_hz,
         });
-        println!("{}", serde_json::to_string_pretty(&object)?);
+        outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         if !args.csv {
-            println!(
+            outln!(
                 "# {} -> {}, -3 dB bandwidth: {}",
                 report.input,
                 report.output,
@@ -264,11 +264,14 @@ pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
                     .map_or("not reached".into(), |b| format!("{b:.4} Hz"))
             );
         }
-        println!("freq_hz,magnitude,magnitude_db,phase_deg");
+        outln!("freq_hz,magnitude,magnitude_db,phase_deg");
         for p in &report.points {
-            println!(
+            outln!(
                 "{},{:e},{},{}",
-                p.freq_hz, p.magnitude, p.magnitude_db, p.phase_deg
+                p.freq_hz,
+                p.magnitude,
+                p.magnitude_db,
+                p.phase_deg
             );
         }
     }
@@ -298,18 +301,18 @@ pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
             "crossover_hz": m.crossover_hz,
             "phase_crossover_hz": m.phase_crossover_hz,
         });
-        println!("{}", serde_json::to_string_pretty(&object)?);
+        outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         let show = |v: Option<f64>, unit: &str| {
             v.map_or("none in range".to_owned(), |v| format!("{v:.3} {unit}"))
         };
-        println!("position loop (broken at the position error, unity negative feedback)");
-        println!(
+        outln!("position loop (broken at the position error, unity negative feedback)");
+        outln!(
             "  gain margin      {} at {}",
             show(m.gain_margin_db, "dB"),
             show(m.phase_crossover_hz, "Hz")
         );
-        println!(
+        outln!(
             "  phase margin     {} at {}",
             show(m.phase_margin_deg, "deg"),
             show(m.crossover_hz, "Hz")

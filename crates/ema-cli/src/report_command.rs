@@ -618,7 +618,7 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     document.write_html(&args.out_dir.join("index.html"), &args.out_dir)?;
     document.write_markdown(&args.out_dir.join("summary.md"))?;
     if !args.quiet {
-        println!(
+        outln!(
             "report written to {} (index.html, summary.md, figures/) in {:.1} s",
             args.out_dir.display(),
             started.elapsed().as_secs_f64()

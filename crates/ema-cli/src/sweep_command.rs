@@ -144,7 +144,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         if let (Some(map), Some(key)) = (object.as_object_mut(), &args.param2) {
             map.insert("param2".into(), json!(key));
         }
-        println!("{}", serde_json::to_string_pretty(&object)?);
+        outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         // CSV (also the readable default): a header from the first successful row.
         let names: Vec<&str> = rows
@@ -158,7 +158,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         }
         header.extend(names.iter().map(|n| (*n).to_owned()));
         header.push("error".into());
-        println!("{}", header.join(","));
+        outln!("{}", header.join(","));
         for row in &rows {
             let mut cells: Vec<String> = row.values.iter().map(|v| format!("{v:e}")).collect();
             match &row.outcome {
@@ -175,7 +175,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
                     cells.push(format!("\"{}\"", message.replace('"', "'")));
                 }
             }
-            println!("{}", cells.join(","));
+            outln!("{}", cells.join(","));
         }
     }
     Ok(())
