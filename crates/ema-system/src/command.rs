@@ -385,8 +385,7 @@ impl ProfileTable {
         if time >= last_time {
             return (last, 0.0);
         }
-        // First index whose time exceeds `time`: the segment is [upper − 1, upper].
-        let upper = self.times.partition_point(|&t| t <= time);
+        let upper = self.segment_end(time, first_time, last_time);
         let (Some(lower), Some(&t1), Some(&x1)) = (
             upper.checked_sub(1),
             self.times.get(upper),
@@ -399,6 +398,32 @@ impl ProfileTable {
         };
         let rate = (x1 - x0) / (t1 - t0);
         (x0 + rate * (time - t0), rate)
+    }
+}
+
+impl ProfileTable {
+    /// The first index whose time exceeds `time` (`first_time < time < last_time`): the segment
+    /// is `[upper − 1, upper]`. Profiles are sampled (nearly) uniformly, so the index is first
+    /// guessed from the mean spacing and corrected by a few steps; only a strongly non-uniform
+    /// table falls back to the binary search. The answer is the same either way — this runs at
+    /// every evaluation of the right-hand side, where a binary search over a 4000-row table
+    /// cost a third of a profile run (cache misses, see docs/performance.md).
+    fn segment_end(&self, time: f64, first_time: f64, last_time: f64) -> usize {
+        const MAX_WALK: usize = 4;
+        let n = self.times.len();
+        let guess = ((time - first_time) / (last_time - first_time) * (n - 1) as f64) as usize;
+        let mut upper = guess.clamp(1, n - 1);
+        for _ in 0..MAX_WALK {
+            match (self.times.get(upper - 1), self.times.get(upper)) {
+                (Some(&t0), _) if t0 > time => upper -= 1,
+                (_, Some(&t1)) if t1 <= time => upper += 1,
+                _ => return upper,
+            }
+            if upper == 0 || upper >= n {
+                break;
+            }
+        }
+        self.times.partition_point(|&t| t <= time)
     }
 }
 
@@ -433,6 +458,29 @@ mod tests {
         assert_eq!(p.value_and_rate(1.0), (2.0, -2.0));
         assert_eq!(p.value_and_rate(-1.0), (0.0, 0.0));
         assert_eq!(p.value_and_rate(5.0), (-2.0, 0.0));
+    }
+
+    #[test]
+    fn guessed_segment_equals_the_binary_search_on_uniform_and_uneven_tables() {
+        let uniform = ProfileTable::builtin().unwrap();
+        let uneven = ProfileTable::new(
+            (0..200).map(|i| (i as f64).powi(3) * 1e-4).collect(),
+            (0..200).map(|i| (i as f64).sin()).collect(),
+        )
+        .unwrap();
+        for table in [&uniform, &uneven] {
+            let (t0, t1) = (table.times()[0], table.end_time());
+            for k in 1..20_000 {
+                let time = t0 + (t1 - t0) * k as f64 / 20_000.0;
+                let expected = table.times().partition_point(|&t| t <= time);
+                assert_eq!(table.segment_end(time, t0, t1), expected, "t = {time}");
+            }
+            // Exactly on the nodes too.
+            for &time in &table.times()[1..table.times().len() - 1] {
+                let expected = table.times().partition_point(|&t| t <= time);
+                assert_eq!(table.segment_end(time, t0, t1), expected, "node {time}");
+            }
+        }
     }
 
     #[test]
