@@ -10,10 +10,7 @@ use ema_solver::integrate::{
     AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution, SolverError,
 };
 use ema_solver::system::OdeSystem;
-use ema_system::scenario::{
-    PROFILE_SAMPLE_INTERVAL, STEP_AMPLITUDE, STEP_DURATION, STEP_SAMPLE_INTERVAL, STEP_TIME,
-};
-use ema_system::{Command, EmaError, ProfileTable, Scenario, SimulationOptions, StateIndex};
+use ema_system::{Command, EmaError, Scenario, SimulationOptions, StateIndex};
 
 /// The command, end time and metric grid of a scenario, as `run_scenario` sets them up
 /// (the built-in profile for [`Scenario::Profile`]).
@@ -21,33 +18,13 @@ use ema_system::{Command, EmaError, ProfileTable, Scenario, SimulationOptions, S
 /// # Errors
 /// [`EmaError`] when the built-in profile does not load.
 pub fn scenario_setup(scenario: Scenario) -> Result<(Command, f64, f64), EmaError> {
-    Ok(match scenario {
-        Scenario::Step => (
-            Command::Step {
-                time: STEP_TIME,
-                amplitude: STEP_AMPLITUDE,
-            },
-            STEP_DURATION,
-            STEP_SAMPLE_INTERVAL,
-        ),
-        Scenario::Profile => {
-            let table = ProfileTable::builtin()?;
-            let end = table.end_time();
-            (Command::Profile(table), end, PROFILE_SAMPLE_INTERVAL)
-        }
-    })
+    let setup = ema_system::scenario::scenario_setup(scenario, None)?;
+    Ok((setup.command, setup.end_time, setup.sample_interval))
 }
 
 /// The adaptive options `run_scenario` derives from `options`.
 pub fn adaptive_options(options: &SimulationOptions) -> AdaptiveOptions {
-    AdaptiveOptions {
-        relative_tolerance: options.relative_tolerance,
-        absolute_tolerance: options.absolute_tolerance,
-        max_step: options.max_step,
-        initial_step: None,
-        max_steps: options.max_steps,
-        wall_clock_limit_s: options.wall_clock_limit_s,
-    }
+    options.adaptive_options()
 }
 
 /// Solves `system` from rest over `[0, end_time]` with `command`'s breakpoints, by the

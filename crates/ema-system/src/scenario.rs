@@ -9,9 +9,10 @@ use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use crate::state::StateIndex;
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Problem, Rk4, Sampling,
-    SolverError, Statistics,
+    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4, Sampling,
+    Solution, SolverError, Statistics,
 };
+use ema_solver::system::OdeSystem;
 use std::time::Instant;
 
 /// Time of the step command, s.
@@ -186,47 +187,83 @@ impl TraceSink for NoTrace {
     fn record(&mut self, _time: f64, _state: &[f64], _signals: &Signals) {}
 }
 
-/// Runs `scenario` on `parameters`; `profile` replaces the built-in profile. Every metric sample
-/// goes to `trace`.
-pub fn run_scenario(
-    parameters: &EmaParameters,
+/// What a scenario integrates: its command, its end time and its metric grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioSetup {
+    /// The rod-position command.
+    pub command: Command,
+    /// End of the run (it starts at 0 s from rest), s.
+    pub end_time: f64,
+    /// Interval of the metric grid, s.
+    pub sample_interval: f64,
+}
+
+/// The setup of `scenario`; `profile` replaces the built-in profile.
+pub fn scenario_setup(
     scenario: Scenario,
     profile: Option<&ProfileTable>,
-    options: &SimulationOptions,
-    trace: &mut dyn TraceSink,
-) -> Result<RunReport, EmaError> {
-    let (command, end_time, interval) = match scenario {
-        Scenario::Step => (
-            Command::Step {
+) -> Result<ScenarioSetup, EmaError> {
+    let setup = match scenario {
+        Scenario::Step => ScenarioSetup {
+            command: Command::Step {
                 time: STEP_TIME,
                 amplitude: STEP_AMPLITUDE,
             },
-            STEP_DURATION,
-            STEP_SAMPLE_INTERVAL,
-        ),
+            end_time: STEP_DURATION,
+            sample_interval: STEP_SAMPLE_INTERVAL,
+        },
         Scenario::Profile => {
             let table = match profile {
                 Some(table) => table.clone(),
                 None => ProfileTable::builtin()?,
             };
-            let end = table.end_time();
-            (Command::Profile(table), end, PROFILE_SAMPLE_INTERVAL)
+            let end_time = table.end_time();
+            ScenarioSetup {
+                command: Command::Profile(table),
+                end_time,
+                sample_interval: PROFILE_SAMPLE_INTERVAL,
+            }
         }
     };
-    let actuator = Actuator::new(parameters, command)?;
-    let breakpoints = actuator.command().breakpoints();
-    let initial = actuator.initial_state();
-    let start_time = 0.0;
-    if !(end_time > start_time && end_time <= MAX_PROFILE_DURATION_S) {
+    if !(setup.end_time > 0.0 && setup.end_time <= MAX_PROFILE_DURATION_S) {
         return Err(EmaError::InvalidOption {
             name: "profile end time".into(),
-            value: format!("{} s", format_number(end_time)),
+            value: format!("{} s", format_number(setup.end_time)),
             allowed: format!(
                 "> 0 s and at most {} s (the run starts at 0 s; are the times in seconds?)",
                 format_number(MAX_PROFILE_DURATION_S)
             ),
         });
     }
+    Ok(setup)
+}
+
+impl SimulationOptions {
+    /// The Dormand–Prince options these simulation options describe.
+    pub fn adaptive_options(&self) -> AdaptiveOptions {
+        AdaptiveOptions {
+            relative_tolerance: self.relative_tolerance,
+            absolute_tolerance: self.absolute_tolerance,
+            max_step: self.max_step,
+            initial_step: None,
+            max_steps: self.max_steps,
+            wall_clock_limit_s: self.wall_clock_limit_s,
+        }
+    }
+}
+
+/// Solves `system` from rest over the setup's span, with the command's breakpoints, by the
+/// method of `options`, showing `observer` the setup's uniform metric grid. `run_scenario`
+/// does this for the [`Actuator`]; any other system of the same states (a variant, a
+/// reference implementation) is solved exactly the same way.
+pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    system: &S,
+    setup: &ScenarioSetup,
+    options: &SimulationOptions,
+    observer: &mut O,
+) -> Result<Solution, EmaError> {
+    let start_time = 0.0;
+    let end_time = setup.end_time;
     if let Method::FixedStep(step) = options.method {
         // The fixed-step method's step count is known: refuse at once rather than after
         // spending the whole budget.
@@ -239,44 +276,48 @@ pub fn run_scenario(
             }));
         }
     }
+    let breakpoints = setup.command.breakpoints();
+    let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,
         end_time,
         initial_state: &initial,
         breakpoints: &breakpoints,
     };
-    let sampling = Sampling::Uniform { interval };
-
-    let mut accumulator = match scenario {
-        Scenario::Step => Accumulator::Step(StepAccumulator::new()),
-        Scenario::Profile => {
-            Accumulator::Profile(ProfileAccumulator::new(actuator.command().range()))
-        }
+    let sampling = Sampling::Uniform {
+        interval: setup.sample_interval,
     };
-    let mut observer = |time: f64, state: &[f64]| {
-        let signals = actuator.signals(time, state);
-        accumulator.add(time, state, &signals);
-        trace.record(time, state, &signals);
-    };
-
-    let started = Instant::now();
-    let solution = match options.method {
-        Method::Adaptive => DormandPrince::new(AdaptiveOptions {
-            relative_tolerance: options.relative_tolerance,
-            absolute_tolerance: options.absolute_tolerance,
-            max_step: options.max_step,
-            initial_step: None,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-        })?
-        .solve(&actuator, &problem, &sampling, &mut observer)?,
+    Ok(match options.method {
+        Method::Adaptive => DormandPrince::new(options.adaptive_options())?
+            .solve(system, &problem, &sampling, observer)?,
         Method::FixedStep(step) => Rk4::new(FixedStepOptions {
             step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
         })?
-        .solve(&actuator, &problem, &sampling, &mut observer)?,
+        .solve(system, &problem, &sampling, observer)?,
+    })
+}
+
+/// Runs `scenario` on `parameters`; `profile` replaces the built-in profile. Every metric sample
+/// goes to `trace`.
+pub fn run_scenario(
+    parameters: &EmaParameters,
+    scenario: Scenario,
+    profile: Option<&ProfileTable>,
+    options: &SimulationOptions,
+    trace: &mut dyn TraceSink,
+) -> Result<RunReport, EmaError> {
+    let setup = scenario_setup(scenario, profile)?;
+    let actuator = Actuator::new(parameters, setup.command.clone())?;
+    let mut accumulator = MetricAccumulator::new(scenario, &setup.command);
+    let mut observer = |time: f64, state: &[f64]| {
+        let signals = actuator.signals(time, state);
+        accumulator.add(time, state, signals.position_command);
+        trace.record(time, state, &signals);
     };
+    let started = Instant::now();
+    let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(RunReport {
         metrics: accumulator.finish(),
@@ -285,29 +326,43 @@ pub fn run_scenario(
     })
 }
 
-enum Accumulator {
+/// A scenario's metrics, accumulated sample by sample from the metric grid (constant memory).
+pub enum MetricAccumulator {
+    /// Of `step`.
     Step(StepAccumulator),
+    /// Of `profile`.
     Profile(ProfileAccumulator),
 }
 
-impl Accumulator {
-    fn add(&mut self, time: f64, state: &[f64], signals: &Signals) {
-        match self {
-            Accumulator::Step(a) => a.add(time, state[StateIndex::SurfacePosition.index()]),
-            Accumulator::Profile(a) => a.add(state, signals),
+impl MetricAccumulator {
+    /// An empty accumulator for `scenario` following `command`.
+    pub fn new(scenario: Scenario, command: &Command) -> Self {
+        match scenario {
+            Scenario::Step => Self::Step(StepAccumulator::new()),
+            Scenario::Profile => Self::Profile(ProfileAccumulator::new(command.range())),
         }
     }
 
-    fn finish(self) -> Metrics {
+    /// One sample: the state at `time` and the command there (m).
+    pub fn add(&mut self, time: f64, state: &[f64], position_command: f64) {
         match self {
-            Accumulator::Step(a) => Metrics::Step(a.finish()),
-            Accumulator::Profile(a) => Metrics::Profile(a.finish()),
+            Self::Step(a) => a.add(time, state[StateIndex::SurfacePosition.index()]),
+            Self::Profile(a) => a.add(state, position_command),
+        }
+    }
+
+    /// The metrics.
+    pub fn finish(self) -> Metrics {
+        match self {
+            Self::Step(a) => Metrics::Step(a.finish()),
+            Self::Profile(a) => Metrics::Profile(a.finish()),
         }
     }
 }
 
 /// Step metrics from the surface travel, sample by sample.
-struct StepAccumulator {
+#[derive(Debug, Clone)]
+pub struct StepAccumulator {
     maximum: f64,
     residual_min: f64,
     residual_max: f64,
@@ -372,7 +427,8 @@ impl StepAccumulator {
 }
 
 /// Profile metrics from the rod position, current and speed, sample by sample.
-struct ProfileAccumulator {
+#[derive(Debug, Clone)]
+pub struct ProfileAccumulator {
     command_range: f64,
     max_error: f64,
     sum_squared_error: f64,
@@ -393,8 +449,8 @@ impl ProfileAccumulator {
         }
     }
 
-    fn add(&mut self, state: &[f64], signals: &Signals) {
-        let error = signals.position_command - state[StateIndex::RodPosition.index()];
+    fn add(&mut self, state: &[f64], position_command: f64) {
+        let error = position_command - state[StateIndex::RodPosition.index()];
         self.max_error = self.max_error.max(error.abs());
         self.sum_squared_error += error * error;
         self.samples += 1;
