@@ -61,6 +61,7 @@ impl CascadeController {
 
     /// The position that closes the outer loop, m: the resolver's `r·θm` or the LVDT's
     /// `xr − xh`, per [`ControllerParameters::position_sensor`].
+    #[inline]
     pub fn measured_position(&self, measurements: &ControllerMeasurements) -> f64 {
         match self.parameters.position_sensor {
             PositionSensor::Motor => measurements.motor_position,
@@ -72,6 +73,7 @@ impl CascadeController {
     /// rad/s.
     ///
     /// Public so that a linear analysis can break the loop at the position error.
+    #[inline]
     pub fn speed_demand(&self, measurements: &ControllerMeasurements) -> f64 {
         let position_error = measurements.position_command - self.measured_position(measurements);
         let feedback = self.parameters.position_gain * position_error;
@@ -99,6 +101,7 @@ impl CascadeController {
     /// An integrator is winding up when its loop's pre-clamp output is beyond the limit and its
     /// rate would push it further in that direction; its rate is then zero. It still moves when
     /// the rate reverses, so it unwinds as soon as the error changes sign.
+    #[inline(always)]
     pub fn inner_loops(
         &self,
         state: &[f64],
@@ -154,6 +157,7 @@ impl CascadeController {
 }
 
 /// `value` limited to `[−limit, limit]`; a NaN stays NaN so that a broken signal is not hidden.
+#[inline]
 fn clamp_symmetric(value: f64, limit: f64) -> f64 {
     // `f64::clamp` only panics if the bounds are NaN or reversed; `limit` is a validated,
     // finite, positive parameter, so neither can happen.
@@ -162,6 +166,7 @@ fn clamp_symmetric(value: f64, limit: f64) -> f64 {
 
 /// Clamping anti-windup: the integrator's `rate`, or zero while the loop output before the
 /// clamp is beyond `limit` and the rate points further out.
+#[inline]
 fn unless_winding_up(pre_clamp: f64, limit: f64, rate: f64) -> f64 {
     let winding_up = (pre_clamp > limit && rate > 0.0) || (pre_clamp < -limit && rate < 0.0);
     if winding_up { 0.0 } else { rate }
@@ -177,6 +182,7 @@ impl Controller for CascadeController {
 
     /// The full cascade: [`CascadeController::speed_demand`] feeding
     /// [`CascadeController::inner_loops`].
+    #[inline]
     fn evaluate(
         &self,
         state: &[f64],

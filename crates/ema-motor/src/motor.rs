@@ -59,11 +59,13 @@ impl Motor {
     }
 
     /// The electromagnetic torque Tm = Kt·i, N·m.
+    #[inline]
     pub fn torque(&self, current: Current) -> Torque {
         Torque(self.parameters.torque_constant * current.value())
     }
 
     /// The back-EMF Ke·ωm, V, at the rotor speed `speed` (rad/s).
+    #[inline]
     pub fn back_emf(&self, speed: f64) -> Voltage {
         Voltage(self.parameters.back_emf_constant * speed)
     }
@@ -78,6 +80,7 @@ impl Inertial for Motor {
     }
 
     /// Reads the shaft motion and the current from `state` (length [`Motor::STATE_COUNT`]).
+    #[inline]
     fn ports(&self, state: &[f64]) -> MotorPorts {
         MotorPorts {
             shaft: RotationalMotion {
@@ -89,6 +92,7 @@ impl Inertial for Motor {
     }
 
     /// `L di/dt = V − R i − Ke ωm`, `dθm/dt = ωm`, `Jm dωm/dt = Kt i − Bm ωm − T_load`.
+    #[inline]
     fn derivatives(&self, state: &[f64], efforts: &MotorEfforts, derivative: &mut [f64]) {
         let p = &self.parameters;
         let current = Current(state[Self::CURRENT]);

@@ -30,6 +30,7 @@ use ema_solver::ports::{Force, TranslationalMotion};
 /// assert_eq!(dead_zone(-0.5, 1.0), 0.0);
 /// assert_eq!(dead_zone(-3.0, 1.0), -2.0);
 /// ```
+#[inline]
 pub fn dead_zone(deflection: f64, half_gap: f64) -> f64 {
     let alpha = half_gap.max(0.0);
     if deflection > alpha {
@@ -78,6 +79,7 @@ impl ClearanceContact {
 
     /// The deflection `δ = xh + u − xn` and its rate, where `u` is the kinematic nut travel
     /// `r·θm` from [`crate::RollerScrew::nut_travel`] (relative to the housing).
+    #[inline]
     pub fn deflection(
         housing: TranslationalMotion,
         kinematic_travel: TranslationalMotion,
@@ -93,6 +95,7 @@ impl Compliant for ClearanceContact {
 
     /// The contact force `Fc` on the nut for the deflection `δ` (position) and its rate
     /// `δ'` (velocity).
+    #[inline]
     fn effort(&self, deflection: &TranslationalMotion) -> Force {
         let delta = deflection.position;
         let elastic = self.contact_stiffness * dead_zone(delta, self.half_gap);

@@ -51,6 +51,7 @@ impl ScrewFriction {
 
     /// The friction torque `Tf` on the screw for the motor speed `ωm` (rad/s) and the load
     /// torque `TL` (N·m) the contact force demands; it has the sign of `ωm`.
+    #[inline]
     pub fn torque(&self, motor_speed: f64, load_torque: Torque) -> Torque {
         let speed_sign = regularized_sign(motor_speed, self.sign_regularization_speed);
         self.torque_with_speed_sign(motor_speed, speed_sign, load_torque)
@@ -58,6 +59,7 @@ impl ScrewFriction {
 
     /// [`ScrewFriction::torque`] with the regularised speed sign `tanh(ωm/ε)` already computed:
     /// the gear needs the same one, and a system evaluating both computes it once.
+    #[inline]
     pub fn torque_with_speed_sign(
         &self,
         motor_speed: f64,

@@ -153,6 +153,7 @@ impl Gear {
     }
 
     /// The screw's motion: motor angle and speed divided by N.
+    #[inline]
     pub fn screw_motion(&self, motor: RotationalMotion) -> RotationalMotion {
         RotationalMotion {
             angle: motor.angle / self.ratio,
@@ -162,6 +163,7 @@ impl Gear {
 
     /// The blend factor `½(1+s)/η + ½(1−s)·η` with `s = sign(Tsc)·tanh(ωm/ε)`: 1/η when the
     /// motor drives, η when the load back-drives.
+    #[inline]
     pub fn efficiency_factor(&self, screw_torque: Torque, motor_speed: f64) -> f64 {
         self.efficiency_factor_with_speed_sign(
             screw_torque,
@@ -171,12 +173,14 @@ impl Gear {
 
     /// [`Gear::efficiency_factor`] with the regularised speed sign `tanh(ωm/ε)` already
     /// computed (the friction needs the same one).
+    #[inline]
     pub fn efficiency_factor_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> f64 {
         let s = strict_sign(screw_torque.value()) * speed_sign;
         0.5 * (1.0 + s) / self.efficiency + 0.5 * (1.0 - s) * self.efficiency
     }
 
     /// [`Gear::motor_torque`] with the regularised speed sign `tanh(ωm/ε)` already computed.
+    #[inline]
     pub fn motor_torque_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> Torque {
         Torque(
             screw_torque.value() / self.ratio
@@ -187,6 +191,7 @@ impl Gear {
     /// The torque `Tin` the motor sees for the screw torque demand `Tsc` at motor speed `ωm`
     /// (rad/s): `Tin = (Tsc/N)·(½(1+s)/η + ½(1−s)·η)`, exactly the spec. See the module docs
     /// for the tiny band near zero speed where this blend is not passive.
+    #[inline]
     pub fn motor_torque(&self, screw_torque: Torque, motor_speed: f64) -> Torque {
         Torque(
             screw_torque.value() / self.ratio * self.efficiency_factor(screw_torque, motor_speed),

@@ -48,13 +48,18 @@ pub fn travel_per_motor_radian(lead: f64, ratio: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RollerScrew {
     lead: f64,
+    /// `l / 2π`, m/rad, computed once (it is on the hot path of every evaluation).
+    travel_per_screw_radian: f64,
 }
 
 impl RollerScrew {
     /// A screw of lead `lead` (m per screw revolution, > 0; checked as `prsm.lead`).
     pub fn new(lead: f64) -> Result<Self, ParameterError> {
         check_positive("prsm.lead", lead, "m")?;
-        Ok(Self { lead })
+        Ok(Self {
+            lead,
+            travel_per_screw_radian: lead / TAU,
+        })
     }
 
     /// The lead l, m.
@@ -63,12 +68,14 @@ impl RollerScrew {
     }
 
     /// Travel per screw radian `l / 2π`, m/rad.
+    #[inline]
     pub fn travel_per_screw_radian(&self) -> f64 {
-        self.lead / TAU
+        self.travel_per_screw_radian
     }
 
     /// The kinematic nut travel (where a rigid, gap-free nut would be relative to the housing):
     /// `(l/2π)·θsc` and `(l/2π)·ωsc`.
+    #[inline]
     pub fn nut_travel(&self, screw: RotationalMotion) -> TranslationalMotion {
         let travel = self.travel_per_screw_radian();
         TranslationalMotion {
@@ -79,6 +86,7 @@ impl RollerScrew {
 
     /// The screw torque `TL = (l/2π)·F` that pushes the nut with the axial force F (before
     /// friction). Positive F (towards extension) demands positive torque.
+    #[inline]
     pub fn torque_for_force(&self, force: Force) -> Torque {
         Torque(self.travel_per_screw_radian() * force.value())
     }

@@ -18,6 +18,7 @@
 /// assert!((regularized_sign(1.0, 0.01) - 1.0).abs() < 1e-12);
 /// assert_eq!(regularized_sign(-0.2, 0.1), -regularized_sign(0.2, 0.1));
 /// ```
+#[inline]
 pub fn regularized_sign(x: f64, regularization: f64) -> f64 {
     (x / regularization).tanh()
 }
@@ -34,6 +35,7 @@ pub fn regularized_sign(x: f64, regularization: f64) -> f64 {
 /// assert_eq!(strict_sign(-3.0), -1.0);
 /// assert_eq!(strict_sign(2.5), 1.0);
 /// ```
+#[inline]
 pub fn strict_sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0

@@ -49,6 +49,7 @@ impl TranslationalMotion {
 impl Sub for TranslationalMotion {
     type Output = TranslationalMotion;
     /// Relative motion `self − other` (e.g. the deflection of a spring between two flanges).
+    #[inline]
     fn sub(self, other: Self) -> Self {
         Self {
             position: self.position - other.position,
@@ -59,6 +60,7 @@ impl Sub for TranslationalMotion {
 
 impl Add for TranslationalMotion {
     type Output = TranslationalMotion;
+    #[inline]
     fn add(self, other: Self) -> Self {
         Self {
             position: self.position + other.position,
@@ -78,6 +80,7 @@ macro_rules! effort {
             /// The zero value.
             pub const ZERO: Self = Self(0.0);
             /// The value in SI units.
+            #[inline]
             pub fn value(self) -> f64 {
                 self.0
             }
@@ -85,6 +88,7 @@ macro_rules! effort {
 
         impl Add for $name {
             type Output = $name;
+            #[inline]
             fn add(self, other: Self) -> Self {
                 Self(self.0 + other.0)
             }
@@ -92,6 +96,7 @@ macro_rules! effort {
 
         impl Sub for $name {
             type Output = $name;
+            #[inline]
             fn sub(self, other: Self) -> Self {
                 Self(self.0 - other.0)
             }
@@ -99,6 +104,7 @@ macro_rules! effort {
 
         impl Neg for $name {
             type Output = $name;
+            #[inline]
             fn neg(self) -> Self {
                 Self(-self.0)
             }

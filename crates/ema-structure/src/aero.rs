@@ -25,6 +25,7 @@ impl AerodynamicLoad {
     }
 
     /// `Faero = k_aero·xs + F_ext`: the load resisting the surface at `surface.position`.
+    #[inline]
     pub fn force(&self, surface: TranslationalMotion, external_force: Force) -> Force {
         Force(self.stiffness * surface.position) + external_force
     }

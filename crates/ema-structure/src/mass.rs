@@ -60,6 +60,7 @@ impl Inertial for Mass {
 
     /// Position and velocity from the part's slice; a slice shorter than two states (a wiring
     /// error) gives NaN, which the solver reports as a non-finite state rather than a panic.
+    #[inline]
     fn ports(&self, state: &[f64]) -> TranslationalMotion {
         match state {
             [position, velocity, ..] => TranslationalMotion {
@@ -74,6 +75,7 @@ impl Inertial for Mass {
     }
 
     /// `[v, F/m]`; slices shorter than two states are left untouched (see [`Mass::ports`]).
+    #[inline]
     fn derivatives(&self, state: &[f64], net_force: &Force, derivative: &mut [f64]) {
         if let ([_, velocity, ..], [position_rate, velocity_rate, ..]) = (state, derivative) {
             *position_rate = *velocity;

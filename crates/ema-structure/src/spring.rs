@@ -77,6 +77,7 @@ impl Compliant for SpringDamper {
 
     /// The transmitted compression force `F = k·Δx + c·Δv` for the relative motion
     /// `upstream − downstream`.
+    #[inline]
     fn effort(&self, relative_motion: &TranslationalMotion) -> Force {
         Force(self.stiffness * relative_motion.position + self.damping * relative_motion.velocity)
     }

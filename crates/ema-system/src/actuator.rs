@@ -77,6 +77,26 @@ pub struct Signals {
     pub anchorage_force: f64,
 }
 
+impl Signals {
+    /// Every signal NaN: what an evaluation on a state vector of the wrong length reports.
+    pub const NAN: Self = Self {
+        position_command: f64::NAN,
+        measured_position: f64::NAN,
+        speed_demand: f64::NAN,
+        current_demand: f64::NAN,
+        voltage: f64::NAN,
+        contact_deflection: f64::NAN,
+        contact_force: f64::NAN,
+        screw_torque: f64::NAN,
+        friction_torque: f64::NAN,
+        motor_load_torque: f64::NAN,
+        nut_rod_force: f64::NAN,
+        transmission_force: f64::NAN,
+        aerodynamic_force: f64::NAN,
+        anchorage_force: f64::NAN,
+    };
+}
+
 /// The reference EMA as one ODE system over [`StateIndex`]'s 14 states.
 #[derive(Debug, Clone)]
 pub struct Actuator {
@@ -194,21 +214,56 @@ impl Actuator {
         [0.0; STATE_COUNT]
     }
 
-    /// Evaluates the system at `time` with the command's inputs: writes `dx/dt` and returns
-    /// every algebraic signal.
-    pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64]) -> Signals {
+    /// The inputs at `time`: the command's value and slope, no extra load, the loop closed.
+    #[inline]
+    fn command_inputs(&self, time: f64) -> Inputs {
         let (position_command, command_rate) = self.command.value_and_rate(time);
-        let inputs = Inputs {
+        Inputs {
             position_command,
             command_rate,
             external_force: 0.0,
             position_error_override: None,
-        };
-        self.evaluate_with(state, &inputs, derivative)
+        }
     }
 
-    /// Evaluates the system with explicit inputs (the linear analysis uses this).
+    /// Evaluates the system at `time` with the command's inputs: writes `dx/dt` and returns
+    /// every algebraic signal.
+    ///
+    /// `state` and `derivative` must hold at least [`STATE_COUNT`] values (only the first
+    /// [`STATE_COUNT`] are used); shorter slices give NaN derivatives and NaN signals (which a
+    /// solver reports as a non-finite state) rather than a panic.
+    pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64]) -> Signals {
+        self.evaluate_with(state, &self.command_inputs(time), derivative)
+    }
+
+    /// Evaluates the system with explicit inputs (the linear analysis uses this); slice
+    /// lengths as for [`Actuator::evaluate`].
     pub fn evaluate_with(&self, state: &[f64], inputs: &Inputs, derivative: &mut [f64]) -> Signals {
+        match (
+            state.first_chunk::<STATE_COUNT>(),
+            derivative.first_chunk_mut::<STATE_COUNT>(),
+        ) {
+            (Some(state), Some(derivative)) => self.evaluate_fixed(state, inputs, derivative),
+            _ => {
+                derivative.fill(f64::NAN);
+                Signals::NAN
+            }
+        }
+    }
+
+    /// The one evaluation behind [`Actuator::evaluate_with`] and [`OdeSystem::rhs`], on the
+    /// fixed-size state vector: every block's slice is then at a position known at compile
+    /// time, so its bounds are checked by the compiler, not at run time.
+    ///
+    /// Always inlined, so that [`OdeSystem::rhs`], which discards the signals, does not build
+    /// them (nor compute what only they need, such as the measured position).
+    #[inline(always)]
+    fn evaluate_fixed(
+        &self,
+        state: &[f64; STATE_COUNT],
+        inputs: &Inputs,
+        derivative: &mut [f64; STATE_COUNT],
+    ) -> Signals {
         // 1. Kinematics of the parts with inertia.
         let motor = self.motor.ports(&state[MOTOR]);
         let housing = self.housing.ports(&state[HOUSING]);
@@ -259,7 +314,6 @@ impl Actuator {
             current: motor.current,
             transmission_force,
         };
-        let measured_position = self.controller.measured_position(&measurements);
         let speed_demand = match inputs.position_error_override {
             Some(error) => self.parameters.controller.position_gain * error,
             None => self.controller.speed_demand(&measurements),
@@ -303,7 +357,7 @@ impl Actuator {
 
         Signals {
             position_command: inputs.position_command,
-            measured_position,
+            measured_position: self.controller.measured_position(&measurements),
             speed_demand,
             current_demand: command.current_demand.value(),
             voltage: command.voltage.value(),
@@ -335,7 +389,80 @@ impl OdeSystem for Actuator {
         &STATE_NAMES
     }
 
+    /// Writes `f(t, x)` without building the [`Signals`] (slice lengths as for
+    /// [`Actuator::evaluate`]).
+    #[inline]
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
-        self.evaluate(time, state, derivative);
+        let inputs = self.command_inputs(time);
+        match (
+            state.first_chunk::<STATE_COUNT>(),
+            derivative.first_chunk_mut::<STATE_COUNT>(),
+        ) {
+            (Some(state), Some(derivative)) => {
+                // The signals are dead here: once inlined, none of them is computed.
+                let _ = self.evaluate_fixed(state, &inputs, derivative);
+            }
+            _ => derivative.fill(f64::NAN),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn actuator() -> Actuator {
+        Actuator::new(
+            &EmaParameters::default(),
+            Command::Step {
+                time: 0.1,
+                amplitude: 1e-3,
+            },
+        )
+        .unwrap()
+    }
+
+    /// `rhs` (which skips the signals) and `evaluate` write the same derivatives, to the bit.
+    #[test]
+    fn rhs_is_evaluate_without_the_signals() {
+        let actuator = actuator();
+        let mut state = [0.0; STATE_COUNT];
+        for k in 0..50 {
+            for (i, x) in state.iter_mut().enumerate() {
+                // Deterministic spread over signs and scales (positions ~mm, speeds ~100 rad/s).
+                let phase = (k * STATE_COUNT + i) as f64;
+                *x = (phase * 0.7).sin() * [30.0, 50.0, 300.0, 1e-4, 1e-2][i % 5];
+            }
+            let time = 0.004 * k as f64;
+            let mut from_rhs = [f64::NAN; STATE_COUNT];
+            let mut from_evaluate = [f64::NAN; STATE_COUNT];
+            actuator.rhs(time, &state, &mut from_rhs);
+            let _ = actuator.evaluate(time, &state, &mut from_evaluate);
+            for (a, b) in from_rhs.iter().zip(&from_evaluate) {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{from_rhs:?} vs {from_evaluate:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn short_slices_give_nan_not_a_panic() {
+        let actuator = actuator();
+        let state = [0.0; STATE_COUNT];
+        let mut short = [0.0; 5];
+        actuator.rhs(0.2, &state[..13], &mut short);
+        assert!(short.iter().all(|d| d.is_nan()));
+        let mut derivative = [0.0; STATE_COUNT];
+        let signals = actuator.evaluate(0.2, &state[..3], &mut derivative);
+        assert!(derivative.iter().all(|d| d.is_nan()));
+        assert!(signals.voltage.is_nan() && signals.measured_position.is_nan());
+        // A longer vector uses its first STATE_COUNT values, as the slicing did before.
+        let mut long = [f64::NAN; STATE_COUNT + 2];
+        actuator.rhs(0.2, &[0.0; STATE_COUNT + 2], &mut long);
+        assert!(long[..STATE_COUNT].iter().all(|d| d.is_finite()));
+        assert!(long[STATE_COUNT..].iter().all(|d| d.is_nan()));
     }
 }
