@@ -64,16 +64,18 @@ pub const DEFAULT_TIME_LIMIT_S: f64 = 300.0;
 /// Integrator options shared by the commands that simulate.
 #[derive(Debug, Args, Clone)]
 pub struct SolverArgs {
-    /// Integration method: `adaptive` (Dormand–Prince 5(4)) or `rk4` (fixed step).
+    /// Integration method: `adaptive` (Dormand–Prince 5(4)), `rosenbrock` (linearly implicit
+    /// ROS34PW2, fastest on long runs) or `rk4` (fixed step).
     #[arg(long, default_value = "adaptive")]
     pub method: String,
-    /// Relative tolerance of the adaptive method (default 1e-6).
+    /// Relative tolerance of the adaptive methods (default 1e-6; 3e-4 with rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance of the adaptive method, SI units of the states (default 1e-9).
+    /// Absolute tolerance of the adaptive methods, SI units of the states (default 1e-9; 3e-7
+    /// with rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
-    /// Largest step of the adaptive method, s (default 1e-3).
+    /// Largest step of the adaptive methods, s (default 1e-3; none with rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub max_step: Option<f64>,
     /// Step of the fixed-step method, s.
@@ -93,12 +95,16 @@ impl SolverArgs {
     /// The simulation options these arguments describe, unchecked (the solver checks them
     /// again); see [`SolverArgs::try_options`].
     pub fn options(&self) -> SimulationOptions {
-        let defaults = SimulationOptions::default();
+        let defaults = if self.method == "rosenbrock" {
+            SimulationOptions::rosenbrock()
+        } else {
+            SimulationOptions::default()
+        };
         SimulationOptions {
-            method: if self.method == "rk4" {
-                Method::FixedStep(self.fixed_step)
-            } else {
-                Method::Adaptive
+            method: match self.method.as_str() {
+                "rk4" => Method::FixedStep(self.fixed_step),
+                "rosenbrock" => Method::Rosenbrock,
+                _ => Method::Adaptive,
             },
             relative_tolerance: self.rtol.unwrap_or(defaults.relative_tolerance),
             absolute_tolerance: self.atol.unwrap_or(defaults.absolute_tolerance),
@@ -116,8 +122,12 @@ impl SolverArgs {
             value,
             allowed: allowed.to_owned(),
         };
-        if self.method != "adaptive" && self.method != "rk4" {
-            return Err(bad("--method", self.method.clone(), "adaptive | rk4"));
+        if !["adaptive", "rk4", "rosenbrock"].contains(&self.method.as_str()) {
+            return Err(bad(
+                "--method",
+                self.method.clone(),
+                "adaptive | rosenbrock | rk4",
+            ));
         }
         let positive = |name: &str, value: Option<f64>, allowed: &str| match value {
             Some(v) if !(v > 0.0 && v.is_finite()) => Err(bad(name, format_number(v), allowed)),
@@ -191,7 +201,7 @@ pub fn with_hint(error: EmaError, options: &SimulationOptions) -> CliError {
             Method::FixedStep(_) => "the fixed step is probably too large for this system: \
                                      use a smaller --fixed-step or --method adaptive"
                 .to_owned(),
-            Method::Adaptive => {
+            Method::Adaptive | Method::Rosenbrock => {
                 "the model diverged: check the parameters for extreme values".to_owned()
             }
         }),
@@ -295,6 +305,14 @@ pub fn report_json(report: &RunReport) -> Value {
         map.insert(
             "rhs_evaluations".into(),
             json!(report.statistics.rhs_evaluations),
+        );
+        map.insert(
+            "jacobian_evaluations".into(),
+            json!(report.statistics.jacobian_evaluations),
+        );
+        map.insert(
+            "factorisations".into(),
+            json!(report.statistics.factorisations),
         );
         map.insert("wall_time_s".into(), json!(report.wall_time_s));
     }

@@ -622,7 +622,7 @@ const CASES: &[Case] = &[
     case(
         "unknown method",
         &["simulate", "--scenario", "step", "--method", "euler"],
-        &["`--method` = euler", "adaptive | rk4"],
+        &["`--method` = euler", "adaptive | rosenbrock | rk4"],
     ),
     case(
         "unknown scenario",

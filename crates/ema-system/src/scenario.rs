@@ -9,8 +9,8 @@ use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use crate::state::StateIndex;
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4, Sampling,
-    Solution, SolverError, Statistics,
+    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4,
+    Rosenbrock, RosenbrockOptions, Sampling, Solution, SolverError, Statistics,
 };
 use ema_solver::system::OdeSystem;
 use std::time::Instant;
@@ -77,10 +77,16 @@ impl std::fmt::Display for Scenario {
 /// Which integrator runs the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
-    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`].
+    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`] (the default).
     Adaptive,
     /// Classical RK4 with a fixed step, s.
     FixedStep(f64),
+    /// The linearly implicit ROS34PW2 (L-stable W-method, order 3(2)) with the tolerances of
+    /// [`SimulationOptions`]: for runs whose step the nut mode (|λ| ≈ 9000 1/s) would limit
+    /// for an explicit method, such as the 40 s profile (≈ 3.5× faster than Dormand–Prince
+    /// there; see docs/performance.md). Its tolerances are those of
+    /// [`SimulationOptions::rosenbrock`].
+    Rosenbrock,
 }
 
 /// How a scenario is integrated.
@@ -239,6 +245,19 @@ pub fn scenario_setup(
 }
 
 impl SimulationOptions {
+    /// The options of [`Method::Rosenbrock`] at which every metric is converged (tightening
+    /// both tolerances tenfold changes none by more than 0.5 %, checked by a test): rtol 3e-4,
+    /// atol 3e-7, no largest step (the command's breakpoints bound it).
+    pub fn rosenbrock() -> Self {
+        Self {
+            method: Method::Rosenbrock,
+            relative_tolerance: 3e-4,
+            absolute_tolerance: 3e-7,
+            max_step: f64::INFINITY,
+            ..Self::default()
+        }
+    }
+
     /// The Dormand–Prince options these simulation options describe.
     pub fn adaptive_options(&self) -> AdaptiveOptions {
         AdaptiveOptions {
@@ -294,6 +313,14 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
+        })?
+        .solve(system, &problem, &sampling, observer)?,
+        Method::Rosenbrock => Rosenbrock::new(RosenbrockOptions {
+            // The scenarios' breakpoints are the command's nodes: the command enters the
+            // right-hand side additively, so ∂f/∂x does not change there and the Jacobian is
+            // kept across them.
+            refresh_jacobian_at_breakpoints: false,
+            ..RosenbrockOptions::from_adaptive(&options.adaptive_options())
         })?
         .solve(system, &problem, &sampling, observer)?,
     })

@@ -7,9 +7,9 @@ use ema_system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, r
 fn metrics(
     parameters: &EmaParameters,
     scenario: Scenario,
+    defaults: SimulationOptions,
     tighten: f64,
 ) -> Vec<(&'static str, f64)> {
-    let defaults = SimulationOptions::default();
     let options = SimulationOptions {
         relative_tolerance: defaults.relative_tolerance / tighten,
         absolute_tolerance: defaults.absolute_tolerance / tighten,
@@ -36,12 +36,16 @@ fn metrics(
 }
 
 fn assert_converged(settings: &[&str], scenario: Scenario) {
+    assert_converged_with(settings, scenario, SimulationOptions::default());
+}
+
+fn assert_converged_with(settings: &[&str], scenario: Scenario, defaults: SimulationOptions) {
     let mut parameters = EmaParameters::default();
     for s in settings {
         parameters.apply_setting(s).unwrap();
     }
-    let base = metrics(&parameters, scenario, 1.0);
-    let tight = metrics(&parameters, scenario, 10.0);
+    let base = metrics(&parameters, scenario, defaults, 1.0);
+    let tight = metrics(&parameters, scenario, defaults, 10.0);
     for ((name, a), (_, b)) in base.iter().zip(&tight) {
         if a.is_nan() && b.is_nan() {
             continue;
@@ -64,4 +68,31 @@ fn step_metrics_are_converged_at_default_tolerances() {
 #[test]
 fn profile_metrics_are_converged_at_default_tolerances() {
     assert_converged(&[], Scenario::Profile);
+}
+
+#[test]
+fn rosenbrock_metrics_are_converged_at_its_default_tolerances() {
+    assert_converged_with(&[], Scenario::Profile, SimulationOptions::rosenbrock());
+    assert_converged_with(&[], Scenario::Step, SimulationOptions::rosenbrock());
+    assert_converged_with(
+        &["prsm.clearance=5e-5"],
+        Scenario::Step,
+        SimulationOptions::rosenbrock(),
+    );
+}
+
+#[test]
+fn rosenbrock_and_dormand_prince_agree_on_every_metric() {
+    for scenario in [Scenario::Step, Scenario::Profile] {
+        let parameters = EmaParameters::default();
+        let explicit = metrics(&parameters, scenario, SimulationOptions::default(), 1.0);
+        let implicit = metrics(&parameters, scenario, SimulationOptions::rosenbrock(), 1.0);
+        for ((name, a), (_, b)) in explicit.iter().zip(&implicit) {
+            if a.is_nan() && b.is_nan() {
+                continue;
+            }
+            let difference = (a - b).abs() / a.abs();
+            assert!(difference <= 5e-3, "{scenario} {name}: {a:e} vs {b:e}");
+        }
+    }
 }

@@ -12,9 +12,11 @@ use thiserror::Error;
 
 mod dopri5;
 mod rk4;
+mod rosenbrock;
 
 pub use dopri5::{AdaptiveOptions, DormandPrince};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
+pub use rosenbrock::{OdeJacobian, Rosenbrock, RosenbrockOptions};
 
 /// What to integrate.
 #[derive(Debug, Clone, Copy)]
@@ -71,6 +73,11 @@ pub struct Statistics {
     pub rejected_steps: usize,
     /// Evaluations of the right-hand side.
     pub rhs_evaluations: usize,
+    /// Evaluations of the Jacobian (implicit methods only; those by finite differences also
+    /// count their right-hand-side evaluations in `rhs_evaluations`).
+    pub jacobian_evaluations: usize,
+    /// Factorisations of the iteration matrix `I − γhJ` (implicit methods only).
+    pub factorisations: usize,
 }
 
 /// The end of a successful solve.

@@ -1,0 +1,1328 @@
+//! ROS34PW2: an adaptive, L-stable, stiffly accurate Rosenbrock–W method of order 3 with an
+//! embedded method of order 2, for stiff systems.
+//!
+//! * Tableau: ROS34PW2 of J. Rang and L. Angermann, "New Rosenbrock W-methods of order 3 for
+//!   partial differential algebraic equations of index 1", BIT Numerical Mathematics 45
+//!   (2005) 761–787; four stages, γ = 0.435866521508459, nodes 0, 2γ, 0.7315799577888524, 1.
+//!   It is a *W-method*: it keeps order 3 (and its embedded solution order 2) whatever matrix
+//!   `T` stands in for the Jacobian in `W = I − γ·h·T`, so an old Jacobian costs stability
+//!   margin, never order. For the same reason no `∂f/∂t` is needed: a non-autonomous system
+//!   `x' = f(t, x)` is the autonomous one in `(x, t)`, and leaving the `∂f/∂t` column out of
+//!   `T` is one more admissible `T`, which the order conditions cover. With `T` the exact
+//!   Jacobian the method is L-stable (`R(∞) = 0`) and stiffly accurate (the new state is the
+//!   last stage's argument plus its increment), so stiff components are damped out, not
+//!   carried along. The tests check the order conditions of the W-method from this tableau.
+//! * Implementation: the transformed form of Hairer & Wanner ("Solving Ordinary Differential
+//!   Equations II", 2nd ed., section IV.7) with `uᵢ = Σⱼ γᵢⱼ kⱼ`, so that a stage costs one
+//!   evaluation of the right-hand side and one solve with `W`, and no product with the
+//!   Jacobian: `W·uᵢ = γh·f(t + αᵢh, x + Σⱼ aᵢⱼuⱼ) + γ·Σⱼ cᵢⱼuⱼ`, `x⁺ = x + Σⱼ a₄ⱼuⱼ + u₄`,
+//!   error estimate `Σⱼ eⱼuⱼ` (order 3 minus the embedded order 2).
+//! * Error and step-size control: the error estimate is measured as [`super::DormandPrince`]
+//!   measures it (root mean square of `err_i / (atol + rtol·max(|x_i|, |x⁺_i|))`, accepted at
+//!   most 1); a PI controller with exponents scaled to the estimate's order 3,
+//!   `h_new = h · 0.9 · err^(−α) · err_old^β` with β = 0.2/3, α = 1/3 − 0.75·β, the factor
+//!   kept within [0.2, 6], no growth right after a rejection, and `h · 0.9 · err^(−1/3)`
+//!   after a rejection. After a rejected step `h_r` whose error is over 100 times what the
+//!   last accepted step's error predicts for it (`err_prev·(h_r/h_prev)³`), steps stay below
+//!   `0.9·h_r` until the solution has advanced by `20·h_r`: a step that fails for a reason
+//!   the error model does not see (a stage reaching into another regime of a
+//!   piecewise-defined right-hand side, while the steps just below it are very accurate)
+//!   would otherwise be retried at once, and again after every breakpoint.
+//! * Jacobian: by forward differences, column `j` from a step
+//!   `δⱼ = √ε · max(|xⱼ|, scaleⱼ)` (the scales are [`RosenbrockOptions::state_scales`], 1 by
+//!   default), reusing the derivative at the step start, so one Jacobian costs `n`
+//!   evaluations of the right-hand side; or exact, from [`OdeJacobian::jacobian`] through
+//!   [`Rosenbrock::solve_with_jacobian`].
+//! * Linear algebra: `W` is inverted explicitly, by a hand-written Gauss–Jordan elimination
+//!   with partial pivoting for the small dense systems this is for (n up to a few tens), so
+//!   that each stage's solve is a matrix–vector product (see `DenseInverse` for why, and
+//!   measured). Nothing is allocated after the solve's set-up. A singular `W` is treated like
+//!   a rejected step: the step is halved.
+//! * Reuse of the Jacobian and of the factorisation (what makes the method cheap):
+//!   - *Factorisation, with hysteresis.* `W` factorised for a step `h_f` is reused for steps
+//!     in `[h_f / r, 1.01·h_f]` (`r` = [`RosenbrockOptions::refactor_ratio`], 1.2 by
+//!     default). When the controller asks for a step in `(h_f, r·h_f]` the step is *held* at
+//!     `h_f`: a small growth is not worth a factorisation. A step `h ≠ h_f` in that band (a
+//!     small decrease, the steps spread before a stop) is taken with the old factors:
+//!     `I − γ·h_f·J = I − γ·h·(s·J)` with `s = h_f/h`, which is the W-method with `T = s·J`,
+//!     `1/1.01 ≤ s ≤ r` — still of order 3, and A-stable (the tests check `|R| ≤ 1` in the
+//!     left half-plane at `s` = 1.2; `|R(∞)|` is then 0.34 instead of 0). Up to four
+//!     factorisations, each for its own step, are kept per Jacobian, so that step sizes that
+//!     come back find theirs; any other step is factorised afresh, and a new Jacobian drops
+//!     them all.
+//!   - *Steps spread evenly up to a stop.* The distance to the next stop (breakpoint or end
+//!     time) is divided into equal steps no longer than the one asked for (or by less than
+//!     1 % longer, to save a sliver of a step), so that a stop is landed on without a sliver
+//!     and the steps between stops a fixed distance apart take a few values over and over.
+//!   - *Jacobian.* A new one is taken at the start; after a rejected step whose Jacobian is
+//!     old (not taken at that step's start) when its error exceeds 4 or it is the second
+//!     step rejected with that Jacobian while old (the system may have changed regime: a
+//!     contact closing, a limiter engaging; a milder first failure only shrinks the step;
+//!     the second catches a Jacobian taken just before a switch, which then holds the step
+//!     down like an explicit method's with only the odd rejection); after an accepted step,
+//!     other than the first after the start or a breakpoint, whose error is above 0.2 and
+//!     ten times what the last accepted step's error predicts for it
+//!     (`err_prev·(h/h_prev)³`), with an old Jacobian; every
+//!     [`RosenbrockOptions::jacobian_max_age`] accepted steps; and after every breakpoint
+//!     unless [`RosenbrockOptions::refresh_jacobian_at_breakpoints`] is off.
+//! * Dense output: the cubic Hermite interpolant through the states and derivatives at both
+//!   ends of each accepted step (locally of order 3, like the method). The derivative at the
+//!   new point is evaluated after acceptance and is also the next step's first stage, so an
+//!   accepted step costs four evaluations of the right-hand side (three stages and that
+//!   derivative) and a rejected one three; every Jacobian by differences costs `n` more.
+//! * Breakpoints: as for [`super::DormandPrince`]: the steps land exactly on each; the stages
+//!   at the end of the step that ends there are evaluated just before it, the derivative is
+//!   evaluated afresh just after it, and the controller's memory is dropped there.
+//! * Cost accounting: [`Statistics::rhs_evaluations`] counts every evaluation, including
+//!   those spent on Jacobians, on the initial-step estimate and after breakpoints;
+//!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
+//!   Jacobians and the factorisations (inversions) of `W`.
+
+use super::{
+    AdaptiveOptions, Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling,
+    Solution, SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite,
+    just_after, just_before, start_evaluation_time,
+};
+use crate::system::OdeSystem;
+
+// ROS34PW2 (Rang & Angermann 2005), transformed (Hairer & Wanner, IV.7): aᵢⱼ = (α·Γ⁻¹)ᵢⱼ,
+// cᵢⱼ = (diag(1/γ) − Γ⁻¹)ᵢⱼ, e = (b − b̂)·Γ⁻¹; computed in exact rational arithmetic from
+// the published α, Γ, b, b̂ and rounded (the tests recompute them in floating point).
+/// Diagonal of Γ.
+const GAMMA: f64 = 0.435866521508459;
+// Nodes αᵢ = Σⱼ αᵢⱼ (α₁ = 0).
+const ALPHA2: f64 = 0.871733043016918;
+const ALPHA3: f64 = 0.7315799577888524;
+// α₄ = 1: the fourth stage is evaluated at the step end.
+const A21: f64 = 2.0;
+const A31: f64 = 1.4192173174557647;
+const A32: f64 = -0.2592322116729697;
+const A41: f64 = 4.18476048231916;
+const A42: f64 = -0.28519201735549593;
+const A43: f64 = 2.294280360279042;
+const C21: f64 = -4.588560720558084;
+const C31: f64 = -4.18476048231916;
+const C32: f64 = 0.28519201735549593;
+const C41: f64 = -6.368179200128358;
+const C42: f64 = -6.795620944466836;
+const C43: f64 = 2.870098604331056;
+// Stiffly accurate: the weights mᵢ = (b·Γ⁻¹)ᵢ are a₄₁, a₄₂, a₄₃, 1.
+const E1: f64 = 0.2777499476479681;
+const E2: f64 = -1.403239895175999;
+const E3: f64 = 1.7726301276675507;
+const E4: f64 = 0.5;
+
+// PI controller, exponents for an error estimate of order 3.
+const BETA: f64 = 0.2 / 3.0;
+const ALPHA: f64 = 1.0 / 3.0 - 0.75 * BETA;
+const REJECT_EXPONENT: f64 = 1.0 / 3.0;
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 6.0;
+/// Floor of the remembered error, so that one near-exact step does not inflate the next.
+const MIN_OLD_ERROR: f64 = 1e-4;
+/// An accepted error this many times what the previous step's error predicts for the step
+/// (`err_prev · (h/h_prev)³`), and at least [`GROWTH_MIN_ERROR`], calls for a new Jacobian
+/// when the current one is old.
+const ERROR_GROWTH: f64 = 10.0;
+const GROWTH_MIN_ERROR: f64 = 0.2;
+/// A rejected step with an old Jacobian calls for a new one when its error exceeds this, or
+/// when it is the second rejection with that Jacobian while old; a milder first failure only
+/// shrinks the step.
+const REFRESH_ERROR: f64 = 4.0;
+/// After a rejected step `h_r` whose error is `CEILING_SURPRISE` times what the last accepted
+/// step's error predicts for it, later steps are kept below `CEILING_FRACTION · h_r` until
+/// the solution has advanced by `CEILING_SPAN · h_r`: where a step fails for a reason the
+/// error model does not see (a stage reaching into another regime of a piecewise-defined
+/// right-hand side, while the steps just below are very accurate), the controller would
+/// otherwise grow straight back into the failure.
+const CEILING_FRACTION: f64 = 0.9;
+const CEILING_SURPRISE: f64 = 100.0;
+const CEILING_SPAN: f64 = 20.0;
+/// A stop may be reached with steps up to this much longer than asked for, to save a step.
+const STRETCH: f64 = 1.01;
+/// Absolute floor of the step size, for time spans around t = 0.
+const TINY_STEP: f64 = 1e-300;
+/// Factorisations kept per Jacobian, each for its own step.
+const FACTORISATION_SLOTS: usize = 4;
+
+/// Options of the Rosenbrock–W method: those of [`AdaptiveOptions`] and those of its Jacobian
+/// and factorisation reuse.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RosenbrockOptions {
+    /// Relative tolerance (finite, > 0).
+    pub relative_tolerance: f64,
+    /// Absolute tolerance, in the units of each state (finite, > 0).
+    pub absolute_tolerance: f64,
+    /// Largest step, s (> 0; may be infinite). Steps that spread the way to a stop evenly may
+    /// exceed it by up to 1 %.
+    pub max_step: f64,
+    /// First step, s (finite, > 0); `None` estimates it from the problem.
+    pub initial_step: Option<f64>,
+    /// Most steps, accepted plus rejected (≥ 1).
+    pub max_steps: usize,
+    /// Wall-clock budget, s (> 0); `None` for none.
+    pub wall_clock_limit_s: Option<f64>,
+    /// Typical size of each state (finite, > 0; one per state), setting the finite-difference
+    /// step of the Jacobian's column `j` to `√ε · max(|xⱼ|, scaleⱼ)`; `None` for 1 each.
+    pub state_scales: Option<Vec<f64>>,
+    /// Accepted steps after which the Jacobian is re-evaluated at the latest (≥ 1).
+    pub jacobian_max_age: usize,
+    /// Whether a new Jacobian is taken after every breakpoint. Turn it off for systems whose
+    /// breakpoints only change an input and not how the derivative depends on the state (a
+    /// piecewise-linear command): a stale Jacobian is still caught by the rejection rule.
+    pub refresh_jacobian_at_breakpoints: bool,
+    /// Hysteresis of the factorisation (finite, ≥ 1): `W` factorised for the step `h_f` is
+    /// reused for steps in `[h_f / refactor_ratio, 1.01·h_f]`, and a step the controller would
+    /// grow to at most `refactor_ratio · h_f` is held at `h_f`. 1 refactorises on every
+    /// change (but for the 1 % by which a step may be stretched to reach a stop).
+    pub refactor_ratio: f64,
+}
+
+impl Default for RosenbrockOptions {
+    fn default() -> Self {
+        Self::from_adaptive(&AdaptiveOptions::default())
+    }
+}
+
+impl RosenbrockOptions {
+    /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
+    /// defaults (unit state scales, a new Jacobian at least every 50 accepted steps and after
+    /// every breakpoint, a 20 % hysteresis of the factorisation).
+    pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
+        Self {
+            relative_tolerance: options.relative_tolerance,
+            absolute_tolerance: options.absolute_tolerance,
+            max_step: options.max_step,
+            initial_step: options.initial_step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+            state_scales: None,
+            jacobian_max_age: 50,
+            refresh_jacobian_at_breakpoints: true,
+            refactor_ratio: 1.2,
+        }
+    }
+
+    fn validate(&self) -> Result<(), SolverError> {
+        for (name, value) in [
+            ("relative_tolerance", self.relative_tolerance),
+            ("absolute_tolerance", self.absolute_tolerance),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SolverError::InvalidOption {
+                    name,
+                    value,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
+        if let Some(step) = self.initial_step {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(SolverError::InvalidOption {
+                    name: "initial_step",
+                    value: step,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        if self.max_steps == 0 {
+            return Err(SolverError::InvalidOption {
+                name: "max_steps",
+                value: 0.0,
+                allowed: ">= 1",
+            });
+        }
+        if let Some(limit) = self.wall_clock_limit_s {
+            check_positive("wall_clock_limit_s", limit, "> 0")?;
+        }
+        if let Some(scales) = &self.state_scales {
+            if let Some(&bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+                return Err(SolverError::InvalidOption {
+                    name: "state_scales",
+                    value: bad,
+                    allowed: "finite and > 0, one per state",
+                });
+            }
+        }
+        if self.jacobian_max_age == 0 {
+            return Err(SolverError::InvalidOption {
+                name: "jacobian_max_age",
+                value: 0.0,
+                allowed: ">= 1",
+            });
+        }
+        if !(self.refactor_ratio.is_finite() && self.refactor_ratio >= 1.0) {
+            return Err(SolverError::InvalidOption {
+                name: "refactor_ratio",
+                value: self.refactor_ratio,
+                allowed: "finite and >= 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A system that can supply its exact Jacobian `∂f/∂x` to [`Rosenbrock::solve_with_jacobian`].
+///
+/// Optional: the default supplies none, and [`Rosenbrock`] then uses finite differences (as it
+/// always does through [`Integrator::solve`]).
+pub trait OdeJacobian: OdeSystem {
+    /// Writes `∂fᵢ/∂xⱼ` at `(time, state)` into `out[i·n + j]` (row-major, `n = dimension()`,
+    /// `out.len() = n²`) and returns `true`; or returns `false`, leaving `out` unused, to have
+    /// it computed by finite differences.
+    fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let _ = (time, state, out);
+        false
+    }
+}
+
+/// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and cubic
+/// Hermite dense output (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Rosenbrock {
+    options: RosenbrockOptions,
+}
+
+impl Rosenbrock {
+    /// Checks `options` and builds the method.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first option out of range.
+    pub fn new(options: RosenbrockOptions) -> Result<Self, SolverError> {
+        options.validate()?;
+        Ok(Self { options })
+    }
+
+    /// The options the method was built with.
+    pub fn options(&self) -> &RosenbrockOptions {
+        &self.options
+    }
+
+    /// As [`Integrator::solve`], with the Jacobian from [`OdeJacobian::jacobian`] wherever the
+    /// system supplies it (finite differences elsewhere).
+    ///
+    /// # Errors
+    /// As [`Integrator::solve`]; a non-finite entry of a supplied Jacobian is reported as
+    /// [`SolverError::NonFiniteState`] naming the state of its row.
+    pub fn solve_with_jacobian<S: OdeJacobian + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        self.run(system, problem, sampling, observer, |time, state, out| {
+            system.jacobian(time, state, out)
+        })
+    }
+}
+
+impl Integrator for Rosenbrock {
+    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        self.run(system, problem, sampling, observer, |_, _, _| false)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dense inverse by Gauss–Jordan elimination with partial pivoting
+// ---------------------------------------------------------------------------------------------
+
+/// The inverse of `W = I − scale·J` for a small dense `J`, column-major.
+///
+/// Explicit, because the four solves of a step then are four matrix–vector products, which
+/// have no chain of dependent operations, where substitutions with LU factors wait at each of
+/// their 2n steps for the previous one. Measured for n = 14 (release build, 200 000
+/// repetitions): this inversion 1.3 µs and a product 70–100 ns; a hand-written LU with
+/// partial pivoting 0.52 µs and a pair of triangular solves 175 ns; faer 0.24's
+/// `partial_piv_lu` 1.5 µs and its solve 430 ns. With about one factorisation per four steps
+/// (the EMA's profile) the inverse is the cheapest. A slightly inexact inverse is harmless to a
+/// W-method: it is the exact inverse of `I − γhT` for a `T` near `J`, the same in every stage.
+#[derive(Debug, Clone)]
+struct DenseInverse {
+    n: usize,
+    /// Entry (i, j) of W⁻¹ at `j·n + i`.
+    inverse: Vec<f64>,
+    /// Row exchanged with row k at elimination step k.
+    pivots: Vec<usize>,
+}
+
+impl DenseInverse {
+    fn new(n: usize) -> Self {
+        Self {
+            n,
+            inverse: vec![0.0; n * n],
+            pivots: (0..n).collect(),
+        }
+    }
+
+    /// Inverts `I − scale·J` (`jacobian` column-major, n×n). `false` when a pivot is zero or
+    /// not finite (the matrix is singular to working precision, or J is not finite).
+    ///
+    /// The column-major array of W is the row-major array of Wᵀ; in-place Gauss–Jordan
+    /// elimination with row pivoting turns it into (Wᵀ)⁻¹ = (W⁻¹)ᵀ row-major, which is W⁻¹
+    /// column-major. Every update is a contiguous row operation.
+    fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
+        let n = self.n;
+        if n == 0 {
+            return true;
+        }
+        let a = &mut self.inverse;
+        for (w, &j) in a.iter_mut().zip(jacobian) {
+            *w = -scale * j;
+        }
+        for diagonal in a.iter_mut().step_by(n + 1) {
+            *diagonal += 1.0;
+        }
+        for k in 0..n {
+            let mut pivot_row = k;
+            let mut largest = 0.0;
+            for (i, row) in a.chunks_exact(n).enumerate().skip(k) {
+                if row[k].abs() > largest {
+                    largest = row[k].abs();
+                    pivot_row = i;
+                }
+            }
+            // Also false for a NaN pivot.
+            if !(largest > 0.0 && largest.is_finite()) {
+                return false;
+            }
+            self.pivots[k] = pivot_row;
+            if pivot_row != k {
+                let (upper, lower) = a.split_at_mut(pivot_row * n);
+                upper[k * n..(k + 1) * n].swap_with_slice(&mut lower[..n]);
+            }
+            let (before, rest) = a.split_at_mut(k * n);
+            let (row_k, after) = rest.split_at_mut(n);
+            let inverse = 1.0 / row_k[k];
+            row_k[k] = 1.0;
+            for value in row_k.iter_mut() {
+                *value *= inverse;
+            }
+            let row_k = &*row_k;
+            for row in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
+                let factor = row[k];
+                if factor != 0.0 {
+                    row[k] = 0.0;
+                    for (value, &pivot_value) in row.iter_mut().zip(row_k) {
+                        *value -= factor * pivot_value;
+                    }
+                }
+            }
+        }
+        // Undo the row exchanges as column exchanges, last first.
+        for (k, &p) in self.pivots.iter().enumerate().rev() {
+            if p != k {
+                for row in a.chunks_exact_mut(n) {
+                    row.swap(k, p);
+                }
+            }
+        }
+        true
+    }
+
+    /// Writes `W⁻¹·rhs` into `out`.
+    fn solve(&self, rhs: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
+        for (column, &value) in self.inverse.chunks_exact(self.n.max(1)).zip(rhs) {
+            if value != 0.0 {
+                for (entry, &w) in out.iter_mut().zip(column) {
+                    *entry += value * w;
+                }
+            }
+        }
+    }
+}
+
+/// The factorisations kept for the current Jacobian, each for its own step, so that a step
+/// size that comes back (the steps spread evenly between breakpoints a fixed distance apart
+/// take a few values over and over) finds its factorisation still there.
+#[derive(Debug, Clone)]
+struct Factorisations {
+    slots: Vec<DenseInverse>,
+    /// The step each slot was made for, if it holds one for the current Jacobian.
+    steps: Vec<Option<f64>>,
+    /// When each slot was last used (for replacing the least recently used).
+    used: Vec<u64>,
+    clock: u64,
+    /// The slot in use.
+    current: usize,
+}
+
+impl Factorisations {
+    fn new(n: usize) -> Self {
+        Self {
+            slots: (0..FACTORISATION_SLOTS)
+                .map(|_| DenseInverse::new(n))
+                .collect(),
+            steps: vec![None; FACTORISATION_SLOTS],
+            used: vec![0; FACTORISATION_SLOTS],
+            clock: 0,
+            current: 0,
+        }
+    }
+
+    /// Forgets every factorisation (the Jacobian changed).
+    fn clear(&mut self) {
+        self.steps.fill(None);
+    }
+
+    /// The step to take when `asked` is asked for: the largest factorised `h_f` with
+    /// `h_f ≤ asked ≤ ratio·h_f` (a small growth is held), or `asked`.
+    fn hold(&self, asked: f64, ratio: f64) -> f64 {
+        self.steps
+            .iter()
+            .flatten()
+            .filter(|&&held| held <= asked && asked <= ratio * held)
+            .fold(
+                asked,
+                |best, &held| if best == asked { held } else { best.max(held) },
+            )
+    }
+
+    /// Makes a factorisation usable for `step` current: one made for `h_f` with
+    /// `step / 1.01 ≤ h_f ≤ ratio·step` (the closest), or a new one in the least recently used
+    /// slot.
+    /// `Ok(true)` when a new one was made; `Err(())` when `W` is singular for `step`.
+    fn select(&mut self, jacobian: &[f64], step: f64, ratio: f64) -> Result<bool, ()> {
+        self.clock += 1;
+        let mut best: Option<(usize, f64)> = None;
+        for (index, held) in self.steps.iter().enumerate() {
+            if let Some(held) = *held {
+                if step <= held * STRETCH
+                    && held <= ratio * step
+                    && best.is_none_or(|(_, closest)| held < closest)
+                {
+                    best = Some((index, held));
+                }
+            }
+        }
+        if let Some((index, _)) = best {
+            self.current = index;
+            self.used[index] = self.clock;
+            return Ok(false);
+        }
+        let index = self
+            .steps
+            .iter()
+            .position(Option::is_none)
+            .or_else(|| (0..self.used.len()).min_by_key(|&index| self.used.get(index).copied()))
+            .unwrap_or(0);
+        self.steps[index] = None;
+        if !self.slots[index].factorise(jacobian, GAMMA * step) {
+            return Err(());
+        }
+        self.steps[index] = Some(step);
+        self.current = index;
+        self.used[index] = self.clock;
+        Ok(true)
+    }
+
+    /// Writes `W⁻¹·rhs` into `out` with the current factorisation.
+    fn solve(&self, rhs: &[f64], out: &mut [f64]) {
+        if let Some(inverse) = self.slots.get(self.current) {
+            inverse.solve(rhs, out);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// One solve
+// ---------------------------------------------------------------------------------------------
+
+/// The buffers of one solve, allocated once before the step loop.
+struct Work {
+    /// State at the start of the step.
+    x: Vec<f64>,
+    /// Derivative at the start of the step (the first stage).
+    f0: Vec<f64>,
+    /// State at the end of the step.
+    x_new: Vec<f64>,
+    /// Derivative at the end of the step: the next step's `f0`.
+    f1: Vec<f64>,
+    u1: Vec<f64>,
+    u2: Vec<f64>,
+    u3: Vec<f64>,
+    u4: Vec<f64>,
+    /// Argument of the stage being evaluated.
+    stage: Vec<f64>,
+    /// Derivative at the stage.
+    slope: Vec<f64>,
+    /// Jacobian, column-major.
+    jacobian: Vec<f64>,
+    /// A supplied Jacobian, row-major.
+    supplied: Vec<f64>,
+    /// Finite-difference scales.
+    scales: Vec<f64>,
+    /// Right-hand side of the stage being solved for.
+    rhs: Vec<f64>,
+    factorisations: Factorisations,
+}
+
+/// Outcome of one trial step: its weighted error norm and the component that dominates it.
+struct Trial {
+    error: f64,
+    worst: usize,
+}
+
+impl Work {
+    fn new(initial: &[f64], scales: Option<&[f64]>) -> Self {
+        let n = initial.len();
+        let zeros = vec![0.0; n];
+        Self {
+            x: initial.to_vec(),
+            f0: zeros.clone(),
+            x_new: zeros.clone(),
+            f1: zeros.clone(),
+            u1: zeros.clone(),
+            u2: zeros.clone(),
+            u3: zeros.clone(),
+            u4: zeros.clone(),
+            stage: zeros.clone(),
+            slope: zeros,
+            jacobian: vec![0.0; n * n],
+            supplied: vec![0.0; n * n],
+            scales: scales.map_or_else(|| vec![1.0; n], <[f64]>::to_vec),
+            rhs: vec![0.0; n],
+            factorisations: Factorisations::new(n),
+        }
+    }
+
+    /// The Jacobian at `(time, x)`, where `f0` is the derivative: supplied by `exact` or else
+    /// by forward differences (`n` evaluations, counted in `evaluations`).
+    fn jacobian<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        exact: &mut impl FnMut(f64, &[f64], &mut [f64]) -> bool,
+        evaluations: &mut usize,
+    ) -> Result<(), NonFinite> {
+        // `max(1)`: a zero-sized system has no columns, and chunks may not be empty.
+        let n = self.x.len().max(1);
+        if exact(time, &self.x, &mut self.supplied) {
+            for (i, row) in self.supplied.chunks_exact(n).enumerate() {
+                ensure_finite(row, time).map_err(|_| NonFinite { index: i, time })?;
+                for (j, &value) in row.iter().enumerate() {
+                    self.jacobian[j * n + i] = value;
+                }
+            }
+            return Ok(());
+        }
+        let Self {
+            x,
+            f0,
+            stage,
+            slope,
+            jacobian,
+            scales,
+            ..
+        } = self;
+        stage.copy_from_slice(x);
+        let root_epsilon = f64::EPSILON.sqrt();
+        for (j, column) in jacobian.chunks_exact_mut(n).enumerate() {
+            let original = x[j];
+            let perturbed = original + root_epsilon * original.abs().max(scales[j]);
+            stage[j] = perturbed;
+            // The step actually represented.
+            let delta = perturbed - original;
+            system.rhs(time, stage, slope);
+            *evaluations += 1;
+            ensure_finite(slope, time)?;
+            stage[j] = original;
+            let inverse = 1.0 / delta;
+            for ((entry, &perturbed_slope), &slope0) in column.iter_mut().zip(&*slope).zip(&*f0) {
+                *entry = (perturbed_slope - slope0) * inverse;
+            }
+        }
+        Ok(())
+    }
+
+    /// Computes the stages of a step of size `h` from `t`, the new state and the error
+    /// estimate; `f0` is the derivative at `(t, x)` and the current factorisation is that of
+    /// `I − γ·h_f·J` for an `h_f` within the reuse band of `h`. The last stage is evaluated at
+    /// `t_end_eval`, the step end or, when that is a breakpoint, just before it.
+    fn trial<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        options: &RosenbrockOptions,
+        evaluations: &mut usize,
+    ) -> Result<Trial, NonFinite> {
+        let Self {
+            x,
+            f0,
+            x_new,
+            u1,
+            u2,
+            u3,
+            u4,
+            stage,
+            slope,
+            rhs,
+            factorisations,
+            ..
+        } = self;
+        let gh = GAMMA * h;
+
+        for (r, &f) in rhs.iter_mut().zip(&*f0) {
+            *r = gh * f;
+        }
+        factorisations.solve(rhs, u1);
+
+        for ((s, &x), &v1) in stage.iter_mut().zip(&*x).zip(&*u1) {
+            *s = x + A21 * v1;
+        }
+        let time = t + ALPHA2 * h;
+        system.rhs(time, stage, slope);
+        *evaluations += 1;
+        ensure_finite(slope, time)?;
+        for ((r, &f), &v1) in rhs.iter_mut().zip(&*slope).zip(&*u1) {
+            *r = gh * f + (GAMMA * C21) * v1;
+        }
+        factorisations.solve(rhs, u2);
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + A31 * u1[i] + A32 * u2[i];
+        }
+        let time = t + ALPHA3 * h;
+        system.rhs(time, stage, slope);
+        *evaluations += 1;
+        ensure_finite(slope, time)?;
+        for (i, r) in rhs.iter_mut().enumerate() {
+            *r = gh * slope[i] + GAMMA * (C31 * u1[i] + C32 * u2[i]);
+        }
+        factorisations.solve(rhs, u3);
+
+        for (i, s) in stage.iter_mut().enumerate() {
+            *s = x[i] + A41 * u1[i] + A42 * u2[i] + A43 * u3[i];
+        }
+        system.rhs(t_end_eval, stage, slope);
+        *evaluations += 1;
+        ensure_finite(slope, t_end_eval)?;
+        for (i, r) in rhs.iter_mut().enumerate() {
+            *r = gh * slope[i] + GAMMA * (C41 * u1[i] + C42 * u2[i] + C43 * u3[i]);
+        }
+        factorisations.solve(rhs, u4);
+
+        for ((new, &s), &v4) in x_new.iter_mut().zip(&*stage).zip(&*u4) {
+            *new = s + v4;
+        }
+        ensure_finite(x_new, t + h)?;
+
+        let mut sum = 0.0;
+        let mut worst = 0;
+        let mut worst_ratio = -1.0;
+        for (i, &new) in x_new.iter().enumerate() {
+            let estimate = E1 * u1[i] + E2 * u2[i] + E3 * u3[i] + E4 * u4[i];
+            let scale =
+                options.absolute_tolerance + options.relative_tolerance * x[i].abs().max(new.abs());
+            let ratio = (estimate / scale).abs();
+            if ratio > worst_ratio {
+                worst_ratio = ratio;
+                worst = i;
+            }
+            sum += ratio * ratio;
+        }
+        let n = x_new.len().max(1) as f64;
+        Ok(Trial {
+            error: (sum / n).sqrt(),
+            worst,
+        })
+    }
+
+    /// Writes the cubic Hermite interpolant at `t + theta·h` of the step just taken into `out`.
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
+        let one_minus = 1.0 - theta;
+        for (i, o) in out.iter_mut().enumerate() {
+            let x0 = self.x[i];
+            let difference = self.x_new[i] - x0;
+            let b = h * self.f0[i] - difference;
+            let c = difference - h * self.f1[i] - b;
+            *o = x0 + theta * (difference + one_minus * (b + theta * c));
+        }
+    }
+}
+
+/// Root mean square of `values[i] / (atol + rtol·|reference[i]|)`.
+fn weighted_rms(values: &[f64], reference: &[f64], options: &RosenbrockOptions) -> f64 {
+    let sum: f64 = values
+        .iter()
+        .zip(reference)
+        .map(|(&v, &r)| {
+            let scaled = v / (options.absolute_tolerance + options.relative_tolerance * r.abs());
+            scaled * scaled
+        })
+        .sum();
+    (sum / values.len().max(1) as f64).sqrt()
+}
+
+/// Hairer's initial step for a method of order 3: a step for which an explicit Euler step
+/// would have a local error of about 1 % of the tolerance, judged from the first and an
+/// estimated second derivative. Uses `work.stage` and `work.slope` as scratch; one evaluation
+/// of the right-hand side.
+fn initial_step<S: OdeSystem + ?Sized>(
+    system: &S,
+    work: &mut Work,
+    t: f64,
+    room: f64,
+    options: &RosenbrockOptions,
+    evaluations: &mut usize,
+) -> f64 {
+    let state_size = weighted_rms(&work.x, &work.x, options);
+    let slope_size = weighted_rms(&work.f0, &work.x, options);
+    let mut h0 = if state_size < 1e-5 || slope_size < 1e-5 {
+        1e-6
+    } else {
+        0.01 * state_size / slope_size
+    };
+    h0 = h0.min(options.max_step).min(room);
+
+    for ((s, &x), &f) in work.stage.iter_mut().zip(&work.x).zip(&work.f0) {
+        *s = x + h0 * f;
+    }
+    system.rhs(t + h0, &work.stage, &mut work.slope);
+    *evaluations += 1;
+    for (d, &f) in work.slope.iter_mut().zip(&work.f0) {
+        *d -= f;
+    }
+    let curvature = weighted_rms(&work.slope, &work.x, options) / h0;
+    if !curvature.is_finite() {
+        return h0;
+    }
+    let size = curvature.max(slope_size);
+    let h1 = if size <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / size).cbrt()
+    };
+    (100.0 * h0).min(h1).min(options.max_step)
+}
+
+/// Whether `error` for a step of size `step` exceeds `factor` times what the error model
+/// predicts from the last accepted step (`(error, size)`): `error_prev · (step/size)³`.
+fn surprise(previous: Option<(f64, f64)>, error: f64, step: f64, factor: f64) -> bool {
+    previous.is_some_and(|(previous_error, size)| {
+        let predicted = previous_error.max(MIN_OLD_ERROR * 1e-6) * (step / size).powi(3);
+        error > factor * predicted
+    })
+}
+
+/// The step to take from `t` towards `stop`, `room = stop − t` away, when the controller asks
+/// for `wanted`: the room divided into equal steps no longer than `wanted`, or stretched by
+/// less than 1 % when that saves a step of less than 1 % of `wanted`. Returns the step and
+/// whether it lands on `stop`.
+fn spread(room: f64, wanted: f64) -> (f64, bool) {
+    let ratio = room / wanted;
+    if ratio <= STRETCH {
+        return (room, true);
+    }
+    let mut count = ratio.ceil();
+    // Less than 1 % of a step left over: stretch the others (each by less than 1 %).
+    if ratio - (count - 1.0) <= STRETCH - 1.0 {
+        count -= 1.0;
+    }
+    if count <= 1.0 {
+        (room, true)
+    } else {
+        (room / count, false)
+    }
+}
+
+impl Rosenbrock {
+    /// The solve, with `exact` supplying the Jacobian where it can (row-major; `false` for
+    /// finite differences).
+    fn run<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+        mut exact: impl FnMut(f64, &[f64], &mut [f64]) -> bool,
+    ) -> Result<Solution, SolverError> {
+        check_problem(system, problem)?;
+        let options = &self.options;
+        if let Some(scales) = &options.state_scales {
+            if scales.len() != problem.initial_state.len() {
+                return Err(SolverError::InvalidOption {
+                    name: "state_scales",
+                    value: scales.len() as f64,
+                    allowed: "one scale per state",
+                });
+            }
+        }
+        let end = problem.end_time;
+        let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
+        let clock = WallClock::new(options.wall_clock_limit_s);
+        let mut statistics = Statistics::default();
+        let mut work = Work::new(problem.initial_state, options.state_scales.as_deref());
+        let mut out = vec![0.0; work.x.len()];
+        let mut breakpoints = Breakpoints::new(problem.breakpoints);
+
+        let mut t = problem.start_time;
+        // Where `f0` was evaluated: the Jacobian is taken there too.
+        let mut t_f0 = start_evaluation_time(problem);
+        system.rhs(t_f0, &work.x, &mut work.f0);
+        statistics.rhs_evaluations += 1;
+        ensure_finite(&work.f0, t_f0).map_err(|bad| bad.into_error(system, 0.0))?;
+        samples.emit_start(observer, t, &work.x);
+
+        let mut h = match options.initial_step {
+            Some(step) => step.min(options.max_step),
+            None => {
+                let (stop, _) = breakpoints.next_stop(t, end);
+                initial_step(
+                    system,
+                    &mut work,
+                    t,
+                    stop - t,
+                    options,
+                    &mut statistics.rhs_evaluations,
+                )
+            }
+        };
+        let mut old_error = MIN_OLD_ERROR;
+        // Error and size of the last accepted step, to tell an error that grows as the error
+        // model says from a surprise; and whether no step has been accepted since the start
+        // or the last breakpoint (where a larger error is no surprise).
+        let mut previous: Option<(f64, f64)> = None;
+        let mut restarted = true;
+        let mut last_rejected = false;
+        let mut worst = 0;
+        // Jacobian state: whether one is due, whether the current one was taken at the
+        // current step's start, and how many steps it has been used for.
+        let mut jacobian_due = true;
+        let mut jacobian_fresh = false;
+        let mut jacobian_age = 0usize;
+        // Steps rejected with the current Jacobian while it was old.
+        let mut stale_rejections = 0usize;
+        let ratio = options.refactor_ratio;
+        // After a rejection, steps stay below a ceiling for a while (see CEILING_SPAN).
+        let mut ceiling = f64::INFINITY;
+        let mut ceiling_until = f64::NEG_INFINITY;
+
+        loop {
+            let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
+            let steps = statistics.accepted_steps + statistics.rejected_steps;
+            if steps >= options.max_steps {
+                return Err(SolverError::StepBudgetExceeded {
+                    time: t,
+                    step: h,
+                    max_steps: options.max_steps,
+                });
+            }
+            WallClock::check(clock.as_ref(), steps, t, h)?;
+            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
+                return Err(SolverError::StepSizeUnderflow {
+                    time: t,
+                    step: h,
+                    state: system.state_name(worst),
+                });
+            }
+
+            if jacobian_due {
+                work.jacobian(system, t_f0, &mut exact, &mut statistics.rhs_evaluations)
+                    .map_err(|bad| bad.into_error(system, h))?;
+                statistics.jacobian_evaluations += 1;
+                jacobian_due = false;
+                jacobian_fresh = true;
+                jacobian_age = 0;
+                stale_rejections = 0;
+                work.factorisations.clear();
+            }
+
+            if t >= ceiling_until {
+                ceiling = f64::INFINITY;
+            }
+            // Hold a small growth at the factorised step.
+            let wanted = work.factorisations.hold(h.min(ceiling), ratio);
+            let (step, landing) = spread(stop - t, wanted);
+            let t_new = if landing { stop } else { t + step };
+            let t_end_eval = if landing && at_breakpoint {
+                just_before(stop)
+            } else {
+                t_new
+            };
+
+            match work.factorisations.select(&work.jacobian, step, ratio) {
+                Ok(new) => statistics.factorisations += usize::from(new),
+                Err(()) => {
+                    // W is singular for this step: try a shorter one.
+                    statistics.factorisations += 1;
+                    statistics.rejected_steps += 1;
+                    h = 0.5 * step;
+                    last_rejected = true;
+                    continue;
+                }
+            }
+
+            let trial = work
+                .trial(
+                    system,
+                    t,
+                    step,
+                    t_end_eval,
+                    options,
+                    &mut statistics.rhs_evaluations,
+                )
+                .map_err(|bad| bad.into_error(system, step))?;
+            worst = trial.worst;
+
+            // A NaN error norm fails this test and goes to the rejection branch.
+            if trial.error <= 1.0 {
+                statistics.accepted_steps += 1;
+                system.rhs(t_end_eval, &work.x_new, &mut work.f1);
+                statistics.rhs_evaluations += 1;
+                ensure_finite(&work.f1, t_end_eval).map_err(|bad| bad.into_error(system, step))?;
+
+                let factor = (trial.error.powf(ALPHA) / old_error.powf(BETA) / SAFETY)
+                    .clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
+                let mut h_next = step / factor;
+                old_error = trial.error.max(MIN_OLD_ERROR);
+                if last_rejected {
+                    h_next = h_next.min(step);
+                }
+                if landing && step < wanted {
+                    // The step was cut short to land on a stop, which says nothing against
+                    // the step the controller had asked for: keep it.
+                    h_next = h_next.max(h);
+                }
+                h = h_next.min(options.max_step);
+                last_rejected = false;
+
+                // An error far above what the previous step's error predicts for this step,
+                // with an old Jacobian: the system may have changed regime since it was taken.
+                if !jacobian_fresh
+                    && !restarted
+                    && trial.error > GROWTH_MIN_ERROR
+                    && surprise(previous, trial.error, step, ERROR_GROWTH)
+                {
+                    jacobian_due = true;
+                }
+                previous = Some((trial.error, step));
+                restarted = false;
+                jacobian_fresh = false;
+                jacobian_age += 1;
+                if jacobian_age >= options.jacobian_max_age {
+                    jacobian_due = true;
+                }
+
+                samples.emit_step(observer, t_new, &work.x_new, &mut out, |time, o| {
+                    work.interpolate((time - t) / step, step, o);
+                });
+                std::mem::swap(&mut work.x, &mut work.x_new);
+                std::mem::swap(&mut work.f0, &mut work.f1);
+                t = t_new;
+                t_f0 = t_end_eval;
+
+                if landing {
+                    if !at_breakpoint {
+                        break;
+                    }
+                    // The right-hand side jumps here: the derivative carried over from the
+                    // step (evaluated before the jump) is replaced, and the controller's
+                    // memory of the old regime is dropped.
+                    t_f0 = just_after(t);
+                    system.rhs(t_f0, &work.x, &mut work.f0);
+                    statistics.rhs_evaluations += 1;
+                    ensure_finite(&work.f0, t_f0).map_err(|bad| bad.into_error(system, h))?;
+                    old_error = MIN_OLD_ERROR;
+                    restarted = true;
+                    if options.refresh_jacobian_at_breakpoints {
+                        jacobian_due = true;
+                    }
+                }
+            } else {
+                statistics.rejected_steps += 1;
+                h = step / (trial.error.powf(REJECT_EXPONENT) / SAFETY).min(1.0 / MIN_FACTOR);
+                if surprise(previous, trial.error, step, CEILING_SURPRISE) {
+                    ceiling = ceiling.min(CEILING_FRACTION * step);
+                    ceiling_until = t + CEILING_SPAN * step;
+                }
+                if !jacobian_fresh {
+                    stale_rejections += 1;
+                }
+                if !jacobian_fresh && (trial.error > REFRESH_ERROR || stale_rejections >= 2) {
+                    jacobian_due = true;
+                }
+                last_rejected = true;
+            }
+        }
+
+        Ok(Solution {
+            statistics,
+            final_time: t,
+            final_state: work.x,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The transformed coefficients, recomputed from the published tableau.
+    #[test]
+    // The tableau as published, with 17 significant digits; matrix formulas with indices.
+    #[allow(clippy::excessive_precision, clippy::needless_range_loop)]
+    fn transformed_coefficients_match_the_published_tableau() {
+        let g = GAMMA;
+        let alpha = [
+            [0.0, 0.0, 0.0, 0.0],
+            [0.87173304301691801, 0.0, 0.0, 0.0],
+            [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ];
+        let gamma = [
+            [g, 0.0, 0.0, 0.0],
+            [-0.87173304301691801, g, 0.0, 0.0],
+            [-0.90338057013044082, 0.054180672388095326, g, 0.0],
+            [
+                0.24212380706095346,
+                -1.2232505839045147,
+                0.54526025533510214,
+                g,
+            ],
+        ];
+        let b = [
+            0.24212380706095346,
+            -1.2232505839045147,
+            1.5452602553351020,
+            g,
+        ];
+        let b_hat = [
+            0.37810903145819369,
+            -0.096042292212423178,
+            0.5,
+            0.2179332607542295,
+        ];
+        // Γ⁻¹ by forward substitution.
+        let mut inverse = [[0.0f64; 4]; 4];
+        for i in 0..4 {
+            inverse[i][i] = 1.0 / gamma[i][i];
+            for j in 0..i {
+                let sum: f64 = (j..i).map(|k| gamma[i][k] * inverse[k][j]).sum();
+                inverse[i][j] = -sum / gamma[i][i];
+            }
+        }
+        let a = |i: usize, j: usize| (0..4).map(|k| alpha[i][k] * inverse[k][j]).sum::<f64>();
+        let c = |i: usize, j: usize| -inverse[i][j];
+        let m = |w: &[f64; 4], j: usize| (0..4).map(|k| w[k] * inverse[k][j]).sum::<f64>();
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-13 * y.abs().max(1.0);
+        for (value, expected) in [
+            (A21, a(1, 0)),
+            (A31, a(2, 0)),
+            (A32, a(2, 1)),
+            (A41, a(3, 0)),
+            (A42, a(3, 1)),
+            (A43, a(3, 2)),
+            (C21, c(1, 0)),
+            (C31, c(2, 0)),
+            (C32, c(2, 1)),
+            (C41, c(3, 0)),
+            (C42, c(3, 1)),
+            (C43, c(3, 2)),
+            (E1, m(&b, 0) - m(&b_hat, 0)),
+            (E2, m(&b, 1) - m(&b_hat, 1)),
+            (E3, m(&b, 2) - m(&b_hat, 2)),
+            (E4, m(&b, 3) - m(&b_hat, 3)),
+            // Stiffly accurate: the weights are the last row of a, and 1.
+            (A41, m(&b, 0)),
+            (A42, m(&b, 1)),
+            (A43, m(&b, 2)),
+            (1.0, m(&b, 3)),
+            (ALPHA2, alpha[1].iter().sum()),
+            (ALPHA3, alpha[2].iter().sum()),
+            (1.0, alpha[3].iter().sum()),
+        ] {
+            assert!(close(value, expected), "{value} vs {expected}");
+        }
+
+        // The order conditions of a W-method of order 3 (any T in W = I − γhT): with
+        // αᵢ = Σⱼ αᵢⱼ and γᵢ' = Σ_{j≤i} γᵢⱼ: Σbᵢ = 1, Σbᵢαᵢ = 1/2, Σbᵢγᵢ' = 0, Σbᵢαᵢ² = 1/3,
+        // Σbᵢαᵢⱼαⱼ = 1/6, Σbᵢαᵢⱼγⱼ' = 0, Σbᵢγᵢⱼαⱼ = 0, Σbᵢγᵢⱼγⱼ' = 0; the embedded weights
+        // satisfy the first three (order 2).
+        let nodes: Vec<f64> = alpha.iter().map(|row| row.iter().sum()).collect();
+        let gamma_sums: Vec<f64> = gamma.iter().map(|row| row.iter().sum()).collect();
+        let double = |w: &[f64; 4], left: &[[f64; 4]; 4], right: &[f64]| -> f64 {
+            (0..4)
+                .flat_map(|i| (0..4).map(move |j| (i, j)))
+                .map(|(i, j)| w[i] * left[i][j] * right[j])
+                .sum()
+        };
+        let single = |w: &[f64; 4], v: &dyn Fn(usize) -> f64| (0..4).map(|i| w[i] * v(i)).sum();
+        for w in [&b, &b_hat] {
+            assert!(close(w.iter().sum(), 1.0));
+            assert!(close(single(w, &|i| nodes[i]), 0.5));
+            assert!(single(w, &|i| gamma_sums[i]).abs() < 1e-14);
+        }
+        assert!(close(single(&b, &|i| nodes[i] * nodes[i]), 1.0 / 3.0));
+        assert!(close(double(&b, &alpha, &nodes), 1.0 / 6.0));
+        assert!(double(&b, &alpha, &gamma_sums).abs() < 1e-14);
+        assert!(double(&b, &gamma, &nodes).abs() < 1e-14);
+        assert!(double(&b, &gamma, &gamma_sums).abs() < 1e-14);
+    }
+
+    /// `I − J` for a row-major `W`, as the column-major Jacobian that `factorise` takes.
+    fn jacobian_for(w: &[f64], n: usize) -> Vec<f64> {
+        let mut jacobian = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let identity = if i == j { 1.0 } else { 0.0 };
+                jacobian[j * n + i] = identity - w[i * n + j];
+            }
+        }
+        jacobian
+    }
+
+    #[test]
+    fn dense_inverse_solves_systems_that_need_pivoting() {
+        // A zero in the top-left corner: no inverse without a row exchange.
+        let n = 3;
+        let w = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 4.0, -1.0, 3.0];
+        let mut inverse = DenseInverse::new(n);
+        assert!(inverse.factorise(&jacobian_for(&w, n), 1.0));
+        let x = [1.0, -2.0, 0.5];
+        let b: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| w[i * n + j] * x[j]).sum())
+            .collect();
+        let mut out = vec![0.0; n];
+        inverse.solve(&b, &mut out);
+        for (got, want) in out.iter().zip(x) {
+            assert!((got - want).abs() < 1e-14, "{out:?}");
+        }
+
+        // A 14×14 pseudo-random matrix with a weak diagonal, so that most steps exchange rows:
+        // W·W⁻¹ = I.
+        let n = 14;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut random = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
+        let mut inverse = DenseInverse::new(n);
+        assert!(inverse.factorise(&jacobian_for(&w, n), 1.0));
+        assert!(
+            inverse
+                .pivots
+                .iter()
+                .enumerate()
+                .filter(|(k, p)| *k != **p)
+                .count()
+                > 3
+        );
+        for j in 0..n {
+            let unit: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
+            let mut column = vec![0.0; n];
+            inverse.solve(&unit, &mut column);
+            for i in 0..n {
+                let product: f64 = (0..n).map(|k| w[i * n + k] * column[k]).sum();
+                let expected = if i == j { 1.0 } else { 0.0 };
+                assert!((product - expected).abs() < 1e-11, "({i}, {j}): {product}");
+            }
+        }
+
+        // Singular: W = I − J = 0; and a NaN in J.
+        let identity: Vec<f64> = (0..9).map(|k| if k % 4 == 0 { 1.0 } else { 0.0 }).collect();
+        let mut inverse = DenseInverse::new(3);
+        assert!(!inverse.factorise(&identity, 1.0));
+        let mut nan = identity.clone();
+        nan[1] = f64::NAN;
+        assert!(!inverse.factorise(&nan, 1.0));
+    }
+
+    /// `x' = M·x` with `M = [[a, −b], [b, a]]`: eigenvalues `a ± ib`; one step maps `(1, 0)` to
+    /// `(Re R, Im R)` of the stability function `R(z, s·z)` at `z = h·(a + ib)`.
+    struct Rotation {
+        a: f64,
+        b: f64,
+    }
+
+    impl OdeSystem for Rotation {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn state_names(&self) -> &[&'static str] {
+            &["re", "im"]
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = self.a * x[0] - self.b * x[1];
+            dx[1] = self.b * x[0] + self.a * x[1];
+        }
+    }
+
+    /// |R(z, s·z)|: one step of size 1 with the exact Jacobian, factorised for the step `s`.
+    fn amplification(z_re: f64, z_im: f64, s: f64) -> f64 {
+        let system = Rotation { a: z_re, b: z_im };
+        let options = RosenbrockOptions::default();
+        let mut work = Work::new(&[1.0, 0.0], None);
+        system.rhs(0.0, &work.x, &mut work.f0);
+        // Column-major M.
+        work.jacobian.copy_from_slice(&[z_re, z_im, -z_im, z_re]);
+        assert_eq!(work.factorisations.select(&work.jacobian, s, s), Ok(true));
+        let mut evaluations = 0;
+        let trial = work.trial(&system, 0.0, 1.0, 1.0, &options, &mut evaluations);
+        assert!(trial.is_ok());
+        assert_eq!(evaluations, 3);
+        work.x_new[0].hypot(work.x_new[1])
+    }
+
+    #[test]
+    fn the_method_is_l_stable_and_a_stable_with_the_reuse_band() {
+        // L-stable: R(z) → 0 as z → −∞ (R(z) = O(1/z)).
+        assert!(amplification(-1e4, 0.0, 1.0) < 1e-3);
+        assert!(amplification(-1e8, 0.0, 1.0) < 1e-7);
+        // Accurate for small z: R(z) ≈ e^z.
+        assert!((amplification(-0.01, 0.0, 1.0) - (-0.01f64).exp()).abs() < 1e-9);
+        // A-stable in the left half-plane, with T = J and with T = 1.2·J (a factorisation
+        // reused for a step 1.2 times shorter), where R(∞) = 0.34.
+        for s in [1.0, 1.2] {
+            for decade in -20..=60 {
+                let radius = 10f64.powf(f64::from(decade) / 10.0);
+                for degrees in (90..=270).step_by(5) {
+                    let (sin, cos) = f64::from(degrees).to_radians().sin_cos();
+                    let r = amplification(radius * cos, radius * sin, s);
+                    assert!(
+                        r <= 1.0 + 1e-9,
+                        "|R| = {r} at z = {radius}∠{degrees}°, s = {s}"
+                    );
+                }
+            }
+        }
+        let at_infinity = amplification(-1e9, 0.0, 1.2);
+        assert!((at_infinity - 0.3369).abs() < 1e-3, "{at_infinity}");
+    }
+
+    #[test]
+    fn steps_are_spread_evenly_to_a_stop() {
+        assert_eq!(spread(1.0, 2.0), (1.0, true));
+        assert_eq!(spread(1.005, 1.0), (1.005, true));
+        let (step, landing) = spread(10.0, 1.0);
+        assert!(!landing && (step - 1.0).abs() < 1e-15);
+        // A leftover under 1 % of a step is shared out; a larger one makes one more step.
+        let (step, landing) = spread(10.005, 1.0);
+        assert!(!landing && (step - 1.0005).abs() < 1e-12);
+        let (step, landing) = spread(10.000_000_001, 1.0);
+        assert!(!landing && step > 1.0 && step < 1.0 + 1e-9);
+        let (step, landing) = spread(10.05, 1.0);
+        assert!(!landing && (step - 10.05 / 11.0).abs() < 1e-12);
+        let (step, landing) = spread(1843.3, 1.0);
+        assert!(!landing && step < 1.0 && (step - 1843.3 / 1844.0).abs() < 1e-12);
+        let (step, landing) = spread(10.5, 1.0);
+        assert!(!landing && (step - 10.5 / 11.0).abs() < 1e-12);
+        let (step, landing) = spread(1.5, 1.0);
+        assert!(!landing && (step - 0.75).abs() < 1e-15);
+    }
+}
