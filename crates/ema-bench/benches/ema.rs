@@ -6,7 +6,8 @@
 //!   `MonolithicEma`, each with the profile command and with a step command (which isolates
 //!   the cost of the profile's table look-up), and the look-up alone;
 //! * `scenario/step`: the `step` scenario at default tolerances via `run_scenario`;
-//! * `scenario/profile_*`: the 40 s `profile` scenario via `run_scenario`, and the same profile
+//! * `scenario/profile_*`: the 40 s `profile` scenario via `run_scenario` (with Dormand–Prince
+//!   and with Rosenbrock, `scenario/*_rosenbrock`), and the same profile
 //!   solved by the same Dormand–Prince (same options, breakpoints and 1 ms sampling) on the
 //!   `Actuator` and on the `MonolithicEma` with a light observer (the profile metrics from the
 //!   state, no re-evaluation of the signals), so that the block/monolithic ratio of a whole
@@ -129,6 +130,31 @@ fn bench_scenarios(c: &mut Criterion) {
                 Scenario::Profile,
                 None,
                 &options,
+                &mut NoTrace,
+            )
+            .unwrap()
+        })
+    });
+    let rosenbrock = SimulationOptions::rosenbrock();
+    group.bench_function("profile_run_scenario_rosenbrock", |b| {
+        b.iter(|| {
+            run_scenario(
+                black_box(&parameters),
+                Scenario::Profile,
+                None,
+                &rosenbrock,
+                &mut NoTrace,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("step_rosenbrock", |b| {
+        b.iter(|| {
+            run_scenario(
+                black_box(&parameters),
+                Scenario::Step,
+                None,
+                &rosenbrock,
                 &mut NoTrace,
             )
             .unwrap()
