@@ -1,5 +1,6 @@
 //! The hot path allocates nothing: after construction, `Rk4Stepper::step` on the `Actuator`
-//! and a single `Actuator::rhs` call make no heap allocation.
+//! and a single `Actuator::rhs` call make no heap allocation, and a Rosenbrock solve allocates
+//! its buffers at set-up only, however long the run.
 //!
 //! A counting global allocator wraps the system allocator. It counts per thread (a
 //! `const`-initialised thread-local `Cell`, which needs no allocation and no destructor), so
@@ -148,4 +149,38 @@ fn actuator_rhs_does_not_allocate() {
     let allocations = thread_allocations() - before;
     assert_eq!(allocations, 0, "{allocations} allocations in one rhs call");
     assert!(derivative.iter().all(|d| d.is_finite()));
+}
+
+/// Allocations of one Rosenbrock solve of the profile over `[0, end]`, set-up included, with
+/// an observer that allocates nothing; and the solve's statistics.
+fn allocations_of_a_rosenbrock_solve(end: f64) -> (usize, ema_solver::integrate::Statistics) {
+    use ema_system::scenario::{Scenario, SimulationOptions, scenario_setup, solve_scenario};
+    let mut setup = scenario_setup(Scenario::Profile, None).unwrap();
+    setup.end_time = end;
+    let actuator = profile_actuator();
+    let options = SimulationOptions::rosenbrock();
+    let mut peak = 0.0f64;
+    let before = thread_allocations();
+    let solution = solve_scenario(&actuator, &setup, &options, &mut |_t: f64, x: &[f64]| {
+        peak = peak.max(x[0].abs());
+    })
+    .unwrap();
+    let allocations = thread_allocations() - before;
+    assert!(peak > 0.0);
+    (allocations, solution.statistics)
+}
+
+#[test]
+fn rosenbrock_allocates_only_at_set_up_whatever_the_length() {
+    positive_control();
+    let (short, short_statistics) = allocations_of_a_rosenbrock_solve(2.0);
+    let (long, long_statistics) = allocations_of_a_rosenbrock_solve(8.0);
+    eprintln!("allocations: {short} over 2 s, {long} over 8 s");
+    // The longer run does more of everything the step loop does...
+    assert!(long_statistics.accepted_steps > 2 * short_statistics.accepted_steps);
+    assert!(long_statistics.jacobian_evaluations > short_statistics.jacobian_evaluations);
+    assert!(long_statistics.factorisations > short_statistics.factorisations);
+    // ...with the same, small number of allocations: the buffers of the set-up.
+    assert_eq!(short, long);
+    assert!(short < 40, "{short} allocations");
 }

@@ -96,3 +96,22 @@ fn rosenbrock_and_dormand_prince_agree_on_every_metric() {
         }
     }
 }
+
+#[test]
+fn rosenbrock_runs_the_profile_with_a_fraction_of_the_evaluations() {
+    let parameters = EmaParameters::default();
+    let run = |options: &SimulationOptions| {
+        run_scenario(&parameters, Scenario::Profile, None, options, &mut NoTrace)
+            .unwrap()
+            .statistics
+    };
+    let explicit = run(&SimulationOptions::default());
+    let implicit = run(&SimulationOptions::rosenbrock());
+    // The explicit method is held at the nut mode's stability limit; the L-stable one is not.
+    assert!(
+        implicit.accepted_steps * 4 < explicit.accepted_steps,
+        "{implicit:?} vs {explicit:?}"
+    );
+    assert!(implicit.rhs_evaluations * 4 < explicit.rhs_evaluations);
+    assert!(implicit.jacobian_evaluations > 0 && implicit.factorisations > 0);
+}

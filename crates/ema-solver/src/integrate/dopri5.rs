@@ -24,8 +24,8 @@
 
 use super::{
     Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution,
-    SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite, just_after,
-    just_before, start_evaluation_time,
+    SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite,
+    hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
 use crate::system::OdeSystem;
 
@@ -338,22 +338,8 @@ impl Work {
     }
 }
 
-/// Root mean square of `values[i] / scale[i]`.
-fn weighted_rms(values: &[f64], reference: &[f64], options: &AdaptiveOptions) -> f64 {
-    let sum: f64 = values
-        .iter()
-        .zip(reference)
-        .map(|(&v, &r)| {
-            let scaled = v / (options.absolute_tolerance + options.relative_tolerance * r.abs());
-            scaled * scaled
-        })
-        .sum();
-    (sum / values.len().max(1) as f64).sqrt()
-}
-
-/// Hairer's initial step: a step for which an explicit Euler step would have a local error of
-/// about 1 % of the tolerance, judged from the first and an estimated second derivative. Uses
-/// `work.stage` and `work.k2` as scratch; one evaluation of the right-hand side.
+/// Hairer's initial step for this method (see `hairer_initial_step`); uses `work.stage` and
+/// `work.k2` as scratch, one evaluation of the right-hand side.
 fn initial_step<S: OdeSystem + ?Sized>(
     system: &S,
     work: &mut Work,
@@ -362,36 +348,20 @@ fn initial_step<S: OdeSystem + ?Sized>(
     options: &AdaptiveOptions,
     evaluations: &mut usize,
 ) -> f64 {
-    let state_size = weighted_rms(&work.x, &work.x, options);
-    let slope_size = weighted_rms(&work.k1, &work.x, options);
-    let mut h0 = if state_size < 1e-5 || slope_size < 1e-5 {
-        1e-6
-    } else {
-        0.01 * state_size / slope_size
-    };
-    h0 = h0.min(options.max_step).min(room);
-
-    for ((s, &x), &f) in work.stage.iter_mut().zip(&work.x).zip(&work.k1) {
-        *s = x + h0 * f;
-    }
-    system.rhs(t + h0, &work.stage, &mut work.k2);
-    *evaluations += 1;
-    for (d, &f) in work.k2.iter_mut().zip(&work.k1) {
-        *d -= f;
-    }
-    let curvature = weighted_rms(&work.k2, &work.x, options) / h0;
-    if !curvature.is_finite() {
-        // The probe left the domain of the right-hand side: start cautiously and let the
-        // controller (or the non-finite check) take over.
-        return h0;
-    }
-    let size = curvature.max(slope_size);
-    let h1 = if size <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / size).powf(0.2)
-    };
-    (100.0 * h0).min(h1).min(options.max_step)
+    hairer_initial_step(
+        system,
+        t,
+        (&work.x, &work.k1),
+        (&mut work.stage, &mut work.k2),
+        room,
+        (
+            options.relative_tolerance,
+            options.absolute_tolerance,
+            options.max_step,
+        ),
+        |v| v.powf(0.2),
+        evaluations,
+    )
 }
 
 impl Integrator for DormandPrince {

@@ -81,7 +81,7 @@
 use super::{
     AdaptiveOptions, Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling,
     Solution, SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite,
-    just_after, just_before, start_evaluation_time,
+    hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
 use crate::system::OdeSystem;
 
@@ -753,23 +753,8 @@ impl Work {
     }
 }
 
-/// Root mean square of `values[i] / (atol + rtol·|reference[i]|)`.
-fn weighted_rms(values: &[f64], reference: &[f64], options: &RosenbrockOptions) -> f64 {
-    let sum: f64 = values
-        .iter()
-        .zip(reference)
-        .map(|(&v, &r)| {
-            let scaled = v / (options.absolute_tolerance + options.relative_tolerance * r.abs());
-            scaled * scaled
-        })
-        .sum();
-    (sum / values.len().max(1) as f64).sqrt()
-}
-
-/// Hairer's initial step for a method of order 3: a step for which an explicit Euler step
-/// would have a local error of about 1 % of the tolerance, judged from the first and an
-/// estimated second derivative. Uses `work.stage` and `work.slope` as scratch; one evaluation
-/// of the right-hand side.
+/// Hairer's initial step for this method (see `hairer_initial_step`); uses `work.stage` and
+/// `work.slope` as scratch, one evaluation of the right-hand side.
 fn initial_step<S: OdeSystem + ?Sized>(
     system: &S,
     work: &mut Work,
@@ -778,34 +763,20 @@ fn initial_step<S: OdeSystem + ?Sized>(
     options: &RosenbrockOptions,
     evaluations: &mut usize,
 ) -> f64 {
-    let state_size = weighted_rms(&work.x, &work.x, options);
-    let slope_size = weighted_rms(&work.f0, &work.x, options);
-    let mut h0 = if state_size < 1e-5 || slope_size < 1e-5 {
-        1e-6
-    } else {
-        0.01 * state_size / slope_size
-    };
-    h0 = h0.min(options.max_step).min(room);
-
-    for ((s, &x), &f) in work.stage.iter_mut().zip(&work.x).zip(&work.f0) {
-        *s = x + h0 * f;
-    }
-    system.rhs(t + h0, &work.stage, &mut work.slope);
-    *evaluations += 1;
-    for (d, &f) in work.slope.iter_mut().zip(&work.f0) {
-        *d -= f;
-    }
-    let curvature = weighted_rms(&work.slope, &work.x, options) / h0;
-    if !curvature.is_finite() {
-        return h0;
-    }
-    let size = curvature.max(slope_size);
-    let h1 = if size <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / size).cbrt()
-    };
-    (100.0 * h0).min(h1).min(options.max_step)
+    hairer_initial_step(
+        system,
+        t,
+        (&work.x, &work.f0),
+        (&mut work.stage, &mut work.slope),
+        room,
+        (
+            options.relative_tolerance,
+            options.absolute_tolerance,
+            options.max_step,
+        ),
+        f64::cbrt,
+        evaluations,
+    )
 }
 
 /// Whether `error` for a step of size `step` exceeds `factor` times what the error model
