@@ -120,7 +120,8 @@ impl Default for AdaptiveOptions {
 }
 
 impl AdaptiveOptions {
-    fn validate(&self) -> Result<(), SolverError> {
+    /// Checks every option; the Rosenbrock method checks the options it shares the same way.
+    pub(super) fn validate(&self) -> Result<(), SolverError> {
         for (name, value) in [
             ("relative_tolerance", self.relative_tolerance),
             ("absolute_tolerance", self.absolute_tolerance),

@@ -80,7 +80,7 @@
 
 use super::{
     AdaptiveOptions, Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling,
-    Solution, SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite,
+    Solution, SolverError, Statistics, WallClock, check_problem, ensure_finite,
     hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
 use crate::system::OdeSystem;
@@ -205,38 +205,15 @@ impl RosenbrockOptions {
     }
 
     fn validate(&self) -> Result<(), SolverError> {
-        for (name, value) in [
-            ("relative_tolerance", self.relative_tolerance),
-            ("absolute_tolerance", self.absolute_tolerance),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(SolverError::InvalidOption {
-                    name,
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+        AdaptiveOptions {
+            relative_tolerance: self.relative_tolerance,
+            absolute_tolerance: self.absolute_tolerance,
+            max_step: self.max_step,
+            initial_step: self.initial_step,
+            max_steps: self.max_steps,
+            wall_clock_limit_s: self.wall_clock_limit_s,
         }
-        check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
-        if let Some(step) = self.initial_step {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(SolverError::InvalidOption {
-                    name: "initial_step",
-                    value: step,
-                    allowed: "finite and > 0",
-                });
-            }
-        }
-        if self.max_steps == 0 {
-            return Err(SolverError::InvalidOption {
-                name: "max_steps",
-                value: 0.0,
-                allowed: ">= 1",
-            });
-        }
-        if let Some(limit) = self.wall_clock_limit_s {
-            check_positive("wall_clock_limit_s", limit, "> 0")?;
-        }
+        .validate()?;
         if let Some(scales) = &self.state_scales {
             if let Some(&bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
                 return Err(SolverError::InvalidOption {
