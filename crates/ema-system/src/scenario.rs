@@ -178,6 +178,12 @@ pub struct RunReport {
 pub trait TraceSink {
     /// One sample.
     fn record(&mut self, time: f64, state: &[f64], signals: &Signals);
+
+    /// Whether the sink reads the signals: computing them costs one evaluation of the
+    /// right-hand side per sample, which a sink that drops everything does not need.
+    fn wants_signals(&self) -> bool {
+        true
+    }
 }
 
 impl<F: FnMut(f64, &[f64], &Signals)> TraceSink for F {
@@ -191,6 +197,10 @@ pub struct NoTrace;
 
 impl TraceSink for NoTrace {
     fn record(&mut self, _time: f64, _state: &[f64], _signals: &Signals) {}
+
+    fn wants_signals(&self) -> bool {
+        false
+    }
 }
 
 /// What a scenario integrates: its command, its end time and its metric grid.
@@ -338,10 +348,17 @@ pub fn run_scenario(
     let setup = scenario_setup(scenario, profile)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;
     let mut accumulator = MetricAccumulator::new(scenario, &setup.command);
+    let wants_signals = trace.wants_signals();
     let mut observer = |time: f64, state: &[f64]| {
-        let signals = actuator.signals(time, state);
-        accumulator.add(time, state, signals.position_command);
-        trace.record(time, state, &signals);
+        if wants_signals {
+            let signals = actuator.signals(time, state);
+            accumulator.add(time, state, signals.position_command);
+            trace.record(time, state, &signals);
+        } else {
+            // The metrics need only the command; the signals' extra evaluation is skipped.
+            let (position_command, _) = setup.command.value_and_rate(time);
+            accumulator.add(time, state, position_command);
+        }
     };
     let started = Instant::now();
     let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;

@@ -24,8 +24,8 @@
 
 use super::{
     Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution,
-    SolverError, Statistics, WallClock, check_positive, check_problem, ensure_finite,
-    hairer_initial_step, just_after, just_before, start_evaluation_time,
+    SolverError, Statistics, WallClock, check_budgets, check_positive, check_problem,
+    ensure_finite, hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
 use crate::system::OdeSystem;
 
@@ -144,17 +144,7 @@ impl AdaptiveOptions {
                 });
             }
         }
-        if self.max_steps == 0 {
-            return Err(SolverError::InvalidOption {
-                name: "max_steps",
-                value: 0.0,
-                allowed: ">= 1",
-            });
-        }
-        if let Some(limit) = self.wall_clock_limit_s {
-            check_positive("wall_clock_limit_s", limit, "> 0")?;
-        }
-        Ok(())
+        check_budgets(self.max_steps, self.wall_clock_limit_s)
     }
 }
 

@@ -565,3 +565,18 @@ fn hairer_initial_step<S: OdeSystem + ?Sized>(
     };
     (100.0 * h0).min(h1).min(max_step)
 }
+
+/// The budgets every method takes: at least one step, and a positive wall-clock limit if any.
+fn check_budgets(max_steps: usize, wall_clock_limit_s: Option<f64>) -> Result<(), SolverError> {
+    if max_steps == 0 {
+        return Err(SolverError::InvalidOption {
+            name: "max_steps",
+            value: 0.0,
+            allowed: ">= 1",
+        });
+    }
+    if let Some(limit) = wall_clock_limit_s {
+        check_positive("wall_clock_limit_s", limit, "> 0")?;
+    }
+    Ok(())
+}
