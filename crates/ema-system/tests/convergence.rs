@@ -115,3 +115,21 @@ fn rosenbrock_runs_the_profile_with_a_fraction_of_the_evaluations() {
     assert!(implicit.rhs_evaluations * 4 < explicit.rhs_evaluations);
     assert!(implicit.jacobian_evaluations > 0 && implicit.factorisations > 0);
 }
+
+#[test]
+fn metrics_are_the_same_whether_or_not_the_trace_reads_the_signals() {
+    let parameters = EmaParameters::default();
+    for scenario in [Scenario::Step, Scenario::Profile] {
+        let options = SimulationOptions::rosenbrock();
+        let without = run_scenario(&parameters, scenario, None, &options, &mut NoTrace).unwrap();
+        let mut samples = 0usize;
+        let mut counting = |_t: f64, _x: &[f64], _s: &ema_system::Signals| samples += 1;
+        let with = run_scenario(&parameters, scenario, None, &options, &mut counting).unwrap();
+        assert!(samples > 1000);
+        assert_eq!(
+            format!("{:?}", without.metrics),
+            format!("{:?}", with.metrics)
+        );
+        assert_eq!(without.statistics, with.statistics);
+    }
+}
