@@ -2,15 +2,15 @@
 //! anti-windup and the optional force feedback.
 
 use ema_solver::ParameterError;
-use ema_solver::block::Controller;
 use ema_solver::ports::{Current, Voltage};
+use ema_solver::scalar::{Scalar, clamp_symmetric, constant};
 
 use crate::parameters::{ControllerParameters, PlantScaling};
 use crate::sensor::PositionSensor;
 use crate::signals::{ControllerCommand, ControllerMeasurements};
 
 /// The state names, in the order of the controller's slice of the state vector.
-const STATE_NAMES: [&str; CascadeController::STATE_COUNT] =
+pub const STATE_NAMES: [&str; CascadeController::STATE_COUNT] =
     ["speed_integrator", "current_integrator", "filtered_force"];
 
 /// The position/speed/current cascade with validated tuning and plant scaling.
@@ -62,7 +62,7 @@ impl CascadeController {
     /// The position that closes the outer loop, m: the resolver's `r·θm` or the LVDT's
     /// `xr − xh`, per [`ControllerParameters::position_sensor`].
     #[inline]
-    pub fn measured_position(&self, measurements: &ControllerMeasurements) -> f64 {
+    pub fn measured_position<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
         match self.parameters.position_sensor {
             PositionSensor::Motor => measurements.motor_position,
             PositionSensor::Lvdt => measurements.lvdt_position,
@@ -74,14 +74,41 @@ impl CascadeController {
     ///
     /// Public so that a linear analysis can break the loop at the position error.
     #[inline]
-    pub fn speed_demand(&self, measurements: &ControllerMeasurements) -> f64 {
-        let position_error = measurements.position_command - self.measured_position(measurements);
-        let feedback = self.parameters.position_gain * position_error;
+    pub fn speed_demand<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
+        self.speed_demand_for_error(
+            self.position_error(measurements),
+            measurements.command_rate,
+        )
+    }
+
+    /// The position error `x_cmd − xm`, m.
+    #[inline(always)]
+    pub fn position_error<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
+        measurements.position_command - self.measured_position(measurements)
+    }
+
+    /// The speed demand for a given position error and command slope: `Kp·e`, plus
+    /// `ẋ_cmd / r` with velocity feed-forward, rad/s.
+    #[inline(always)]
+    pub fn speed_demand_for_error<S: Scalar>(&self, position_error: S, command_rate: S) -> S {
+        let feedback = position_error * self.parameters.position_gain;
         if self.parameters.velocity_feedforward {
             // The motor speed at which the nut would follow the command's slope exactly.
-            feedback + measurements.command_rate / self.scaling.travel_per_radian
+            feedback + command_rate / self.scaling.travel_per_radian
         } else {
             feedback
+        }
+    }
+
+    /// The same controller with its current and voltage limits removed (the linear model's),
+    /// keeping every other constant.
+    pub fn unsaturated(&self) -> Self {
+        let mut parameters = self.parameters;
+        parameters.current_limit = f64::MAX;
+        parameters.voltage_limit = f64::MAX;
+        Self {
+            parameters,
+            scaling: self.scaling,
         }
     }
 
@@ -102,13 +129,13 @@ impl CascadeController {
     /// rate would push it further in that direction; its rate is then zero. It still moves when
     /// the rate reverses, so it unwinds as soon as the error changes sign.
     #[inline(always)]
-    pub fn inner_loops(
+    pub fn inner_loops<S: Scalar>(
         &self,
-        state: &[f64],
-        measurements: &ControllerMeasurements,
-        speed_demand: f64,
-        derivative: &mut [f64],
-    ) -> ControllerCommand {
+        state: &[S],
+        measurements: &ControllerMeasurements<S>,
+        speed_demand: S,
+        derivative: &mut [S],
+    ) -> ControllerCommand<S> {
         let p = &self.parameters;
         let speed_integrator = state[Self::SPEED_INTEGRATOR];
         let current_integrator = state[Self::CURRENT_INTEGRATOR];
@@ -119,21 +146,21 @@ impl CascadeController {
         let force_compensation = if p.force_feedback {
             filtered_force * self.scaling.force_to_current
         } else {
-            0.0
+            constant(0.0)
         };
-        let current_pre_clamp = p.speed_kp * speed_error + speed_integrator + force_compensation;
+        let current_pre_clamp = speed_error * p.speed_kp + speed_integrator + force_compensation;
         let current_demand = clamp_symmetric(current_pre_clamp, p.current_limit);
         let speed_integrator_rate =
-            unless_winding_up(current_pre_clamp, p.current_limit, p.speed_ki * speed_error);
+            unless_winding_up(current_pre_clamp, p.current_limit, speed_error * p.speed_ki);
 
         // Current loop (output: motor voltage, V).
         let current_error = current_demand - measurements.current.value();
-        let voltage_pre_clamp = p.current_kp * current_error + current_integrator;
+        let voltage_pre_clamp = current_error * p.current_kp + current_integrator;
         let voltage = clamp_symmetric(voltage_pre_clamp, p.voltage_limit);
         let current_integrator_rate = unless_winding_up(
             voltage_pre_clamp,
             p.voltage_limit,
-            p.current_ki * current_error,
+            current_error * p.current_ki,
         );
 
         // Force filter: the article's b0/(a1·s + a0) with b0 = 1, a1 = 1/(2π f_F), a0 = 1.
@@ -141,7 +168,7 @@ impl CascadeController {
             (measurements.transmission_force.value() - filtered_force)
                 * p.force_filter_angular_frequency()
         } else {
-            0.0
+            constant(0.0)
         };
 
         derivative[Self::SPEED_INTEGRATOR] = speed_integrator_rate;
@@ -152,43 +179,20 @@ impl CascadeController {
             voltage: Voltage(voltage),
             current_demand: Current(current_demand),
             speed_demand,
+            current_pre_clamp,
+            voltage_pre_clamp,
         }
     }
-}
 
-/// `value` limited to `[−limit, limit]`; a NaN stays NaN so that a broken signal is not hidden.
-#[inline]
-fn clamp_symmetric(value: f64, limit: f64) -> f64 {
-    // `f64::clamp` only panics if the bounds are NaN or reversed; `limit` is a validated,
-    // finite, positive parameter, so neither can happen.
-    value.clamp(-limit, limit)
-}
-
-/// Clamping anti-windup: the integrator's `rate`, or zero while the loop output before the
-/// clamp is beyond `limit` and the rate points further out.
-#[inline]
-fn unless_winding_up(pre_clamp: f64, limit: f64, rate: f64) -> f64 {
-    let winding_up = (pre_clamp > limit && rate > 0.0) || (pre_clamp < -limit && rate < 0.0);
-    if winding_up { 0.0 } else { rate }
-}
-
-impl Controller for CascadeController {
-    type Measurements = ControllerMeasurements;
-    type Command = ControllerCommand;
-
-    fn state_names(&self) -> &'static [&'static str] {
-        &STATE_NAMES
-    }
-
-    /// The full cascade: [`CascadeController::speed_demand`] feeding
-    /// [`CascadeController::inner_loops`].
+    /// The position loop feeding the inner loops: the command and the derivatives of the
+    /// controller's states (`state` and `derivative` hold [`Self::STATE_COUNT`] values).
     #[inline]
-    fn evaluate(
+    pub fn evaluate<S: Scalar>(
         &self,
-        state: &[f64],
-        measurements: &ControllerMeasurements,
-        derivative: &mut [f64],
-    ) -> ControllerCommand {
+        state: &[S],
+        measurements: &ControllerMeasurements<S>,
+        derivative: &mut [S],
+    ) -> ControllerCommand<S> {
         self.inner_loops(
             state,
             measurements,
@@ -196,4 +200,14 @@ impl Controller for CascadeController {
             derivative,
         )
     }
+}
+
+/// `value` limited to `[−limit, limit]`; a NaN stays NaN so that a broken signal is not hidden.
+/// The integrator's rate, or zero while the output it feeds is beyond its limit in the
+/// direction the rate would push it further (clamping anti-windup).
+#[inline(always)]
+fn unless_winding_up<S: Scalar>(pre_clamp: S, limit: f64, rate: S) -> S {
+    let (pre, r) = (pre_clamp.re(), rate.re());
+    let winding_up = (pre > limit && r > 0.0) || (pre < -limit && r < 0.0);
+    if winding_up { constant(0.0) } else { rate }
 }

@@ -1,6 +1,6 @@
 //! # ema-control — the cascade position controller of an electro-mechanical actuator
 //!
-//! One [`Controller`](ema_solver::block::Controller) block, [`CascadeController`], with three
+//! One block, [`CascadeController`], with three
 //! loops nested from the outside in (model spec, section 3; the article's position, speed and
 //! current loops with the ±250 V and ±70 A limits):
 //!
@@ -52,7 +52,6 @@
 //!
 //! ```
 //! use ema_control::{CascadeController, ControllerMeasurements, ControllerParameters, PlantScaling};
-//! use ema_solver::block::Controller;
 //!
 //! let scaling = PlantScaling::from_drivetrain(0.002, 3.33, 0.98, 0.179)?;
 //! let controller = CascadeController::new(ControllerParameters::default(), scaling)?;
@@ -78,11 +77,13 @@
 #![warn(missing_docs)]
 
 pub mod cascade;
+pub mod part;
 pub mod parameters;
 pub mod sensor;
 pub mod signals;
 
 pub use cascade::CascadeController;
+pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
 pub use parameters::{ControllerParameters, PlantScaling};
 pub use sensor::PositionSensor;
 pub use signals::{ControllerCommand, ControllerMeasurements};

@@ -11,7 +11,6 @@ use ema_control::{
     CascadeController, ControllerCommand, ControllerMeasurements, ControllerParameters,
     PlantScaling, PositionSensor,
 };
-use ema_solver::block::Controller;
 use ema_solver::ports::{Current, Force};
 
 const ZV: usize = CascadeController::SPEED_INTEGRATOR;

@@ -3,7 +3,6 @@
 use ema_control::{
     CascadeController, ControllerMeasurements, ControllerParameters, PlantScaling, PositionSensor,
 };
-use ema_solver::block::Controller;
 use ema_solver::ports::{Current, Force};
 use proptest::prelude::*;
 

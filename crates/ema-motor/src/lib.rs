@@ -1,7 +1,8 @@
 //! # ema-motor — the permanent-magnet DC motor of an electro-mechanical actuator
 //!
-//! The motor is one [`Inertial`](ema_solver::block::Inertial) block with three states: the
-//! winding current, the rotor angle and the rotor speed. Its physics (model spec, section 3,
+//! The motor is one block with three states: the winding current, the rotor angle and the rotor
+//! speed. Declared in a model ([`ema_solver::model`]) it owns a rotor node, is fed by a voltage
+//! signal and turns the torques applied to its rotor into its acceleration. Its physics (model spec, section 3,
 //! the article's equations for the electrical part Ge and the motor torque Tm):
 //!
 //! ```text
@@ -12,9 +13,9 @@
 //!
 //! | symbol | meaning | unit | parameter key |
 //! |---|---|---|---|
-//! | i | winding current | A | state `current` |
-//! | θm | rotor angle | rad | state `motor_angle` |
-//! | ωm | rotor speed | rad/s | state `motor_speed` |
+//! | i | winding current | A | state `{name}_current` |
+//! | θm | rotor angle | rad | state `{name}_angle` |
+//! | ωm | rotor speed | rad/s | state `{name}_speed` |
 //! | V | terminal voltage (from the controller) | V | effort |
 //! | T_load | torque the gear demands from the shaft (Tin) | N·m | effort |
 //! | R | winding resistance | Ω | `motor.resistance` |
@@ -41,17 +42,14 @@
 //!
 //! ```
 //! use ema_motor::{Motor, MotorEfforts, MotorParameters};
-//! use ema_solver::block::Inertial;
 //! use ema_solver::ports::{Torque, Voltage};
 //!
 //! let motor = Motor::new(MotorParameters::default())?;
-//! assert_eq!(motor.state_names(), ["current", "motor_angle", "motor_speed"]);
 //!
 //! // At rest, 10 V applied, no load: the current starts rising at V/L = 1000 A/s.
 //! let state = [0.0, 0.0, 0.0];
 //! let efforts = MotorEfforts { voltage: Voltage(10.0), load_torque: Torque::ZERO };
-//! let mut derivative = [0.0; Motor::STATE_COUNT];
-//! motor.derivatives(&state, &efforts, &mut derivative);
+//! let derivative = motor.derivatives(&state, &efforts);
 //! assert!((derivative[Motor::CURRENT] - 1000.0).abs() < 1e-9);
 //! assert_eq!(derivative[Motor::ANGLE], 0.0);
 //! assert_eq!(derivative[Motor::SPEED], 0.0);
@@ -67,7 +65,7 @@
 pub mod motor;
 pub mod parameters;
 
-pub use motor::{Motor, MotorEfforts, MotorPorts};
+pub use motor::{Motor, MotorEfforts, MotorHandle, MotorPart, MotorPorts};
 pub use parameters::{
     ARTICLE_VISCOUS_FRICTION_NM_PER_RPM, MotorParameters, viscous_friction_from_nm_per_rpm,
     viscous_friction_to_nm_per_rpm,

@@ -1,29 +1,34 @@
-//! The motor block: winding and rotor dynamics as an [`Inertial`] part.
+//! The motor block: winding and rotor dynamics; declared in a model, the owner of a rotor
+//! node and of the winding current.
 
 use ema_solver::ParameterError;
-use ema_solver::block::Inertial;
+use ema_solver::model::{
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
+    Signal, StateId,
+};
 use ema_solver::ports::{Current, RotationalMotion, Torque, Voltage};
+use ema_solver::scalar::Scalar;
 
 use crate::parameters::MotorParameters;
 
 /// The kinematics the motor shows to its neighbours, read from its states.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct MotorPorts {
+pub struct MotorPorts<S = f64> {
     /// The rotor shaft: angle θm (rad) and speed ωm (rad/s), positive in the direction that
     /// extends the rod.
-    pub shaft: RotationalMotion,
+    pub shaft: RotationalMotion<S>,
     /// The winding current i, A (positive produces positive torque).
-    pub current: Current,
+    pub current: Current<S>,
 }
 
 /// The efforts the motor takes to compute its derivatives.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct MotorEfforts {
+pub struct MotorEfforts<S = f64> {
     /// The terminal voltage V applied by the drive, V.
-    pub voltage: Voltage,
+    pub voltage: Voltage<S>,
     /// The torque the gear demands from the shaft (Tin), N·m. It acts *against* positive
     /// rotation: a positive value brakes a rotor that turns in the positive direction.
-    pub load_torque: Torque,
+    pub load_torque: Torque<S>,
 }
 
 /// A permanent-magnet DC motor with validated parameters.
@@ -35,7 +40,6 @@ pub struct Motor {
 }
 
 /// The state names, in the order of the motor's slice of the state vector.
-const STATE_NAMES: [&str; Motor::STATE_COUNT] = ["current", "motor_angle", "motor_speed"];
 
 impl Motor {
     /// The number of states (current, angle, speed).
@@ -60,28 +64,21 @@ impl Motor {
 
     /// The electromagnetic torque Tm = Kt·i, N·m.
     #[inline]
-    pub fn torque(&self, current: Current) -> Torque {
-        Torque(self.parameters.torque_constant * current.value())
+    pub fn torque<S: Scalar>(&self, current: Current<S>) -> Torque<S> {
+        Torque(current.value() * self.parameters.torque_constant)
     }
 
     /// The back-EMF Ke·ωm, V, at the rotor speed `speed` (rad/s).
     #[inline]
-    pub fn back_emf(&self, speed: f64) -> Voltage {
-        Voltage(self.parameters.back_emf_constant * speed)
+    pub fn back_emf<S: Scalar>(&self, speed: S) -> Voltage<S> {
+        Voltage(speed * self.parameters.back_emf_constant)
     }
 }
 
-impl Inertial for Motor {
-    type Ports = MotorPorts;
-    type Efforts = MotorEfforts;
-
-    fn state_names(&self) -> &'static [&'static str] {
-        &STATE_NAMES
-    }
-
-    /// Reads the shaft motion and the current from `state` (length [`Motor::STATE_COUNT`]).
-    #[inline]
-    fn ports(&self, state: &[f64]) -> MotorPorts {
+impl Motor {
+    /// The kinematics it shows, from its states `[i, θm, ωm]`.
+    #[inline(always)]
+    pub fn ports<S: Scalar>(&self, state: &[S; Self::STATE_COUNT]) -> MotorPorts<S> {
         MotorPorts {
             shaft: RotationalMotion {
                 angle: state[Self::ANGLE],
@@ -91,21 +88,112 @@ impl Inertial for Motor {
         }
     }
 
-    /// `L di/dt = V − R i − Ke ωm`, `dθm/dt = ωm`, `Jm dωm/dt = Kt i − Bm ωm − T_load`.
-    #[inline]
-    fn derivatives(&self, state: &[f64], efforts: &MotorEfforts, derivative: &mut [f64]) {
+    /// The derivatives of `[i, θm, ωm]`: `L di/dt = V − R i − Ke ωm`, `dθm/dt = ωm`,
+    /// `Jm dωm/dt = Kt i − Bm ωm − Tin`.
+    #[inline(always)]
+    pub fn derivatives<S: Scalar>(
+        &self,
+        state: &[S; Self::STATE_COUNT],
+        efforts: &MotorEfforts<S>,
+    ) -> [S; Self::STATE_COUNT] {
         let p = &self.parameters;
         let current = Current(state[Self::CURRENT]);
         let speed = state[Self::SPEED];
 
         let winding_voltage =
-            efforts.voltage.value() - p.resistance * current.value() - self.back_emf(speed).value();
+            efforts.voltage.value() - current.value() * p.resistance - self.back_emf(speed).value();
         let net_torque =
-            self.torque(current).value() - p.viscous_friction * speed - efforts.load_torque.value();
+            self.torque(current).value() - speed * p.viscous_friction - efforts.load_torque.value();
 
+        let mut derivative = *state;
         derivative[Self::CURRENT] = winding_voltage / p.inductance;
         derivative[Self::ANGLE] = speed;
         derivative[Self::SPEED] = net_torque / p.rotor_inertia;
+        derivative
+    }
+}
+
+/// What a motor gives a model: its rotor node and its winding current.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MotorHandle {
+    /// The rotor: states `{name}_angle`, `{name}_speed`.
+    pub rotor: RotationalNode,
+    /// The winding current, state `{name}_current`.
+    pub current: StateId,
+}
+
+/// A [`Motor`] in a model, fed by a voltage signal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotorPart {
+    motor: Motor,
+    handle: MotorHandle,
+    voltage: Signal<Voltage>,
+}
+
+impl Part for MotorPart {
+    fn role(&self) -> Role {
+        Role::Body
+    }
+
+    fn signals_read(&self) -> Vec<usize> {
+        vec![self.voltage.index()]
+    }
+
+    #[inline]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let rotor = self.handle.rotor;
+        let state = [
+            frame.state(self.handle.current),
+            frame.state(rotor.angle_state()),
+            frame.state(rotor.speed_state()),
+        ];
+        // The elements applied their torques to the rotor; the gear's demand Tin is their
+        // negative sum.
+        let efforts = MotorEfforts {
+            voltage: Voltage(frame.signal(self.voltage)),
+            load_torque: -frame.net_torque(rotor),
+        };
+        let derivative = self.motor.derivatives(&state, &efforts);
+        frame.set_derivative(self.handle.current, derivative[Motor::CURRENT]);
+        frame.set_derivative(rotor.angle_state(), derivative[Motor::ANGLE]);
+        frame.set_derivative(rotor.speed_state(), derivative[Motor::SPEED]);
+    }
+
+    fn energy(&self) -> Vec<Energy> {
+        vec![Energy {
+            name: "",
+            store: EnergyStore::Kinetic {
+                inertia: self.motor.parameters.rotor_inertia,
+                velocity: self.handle.rotor.speed_state(),
+            },
+        }]
+    }
+}
+
+/// Declared fed by the voltage signal `connections`; owns the states `{name}_current`,
+/// `{name}_angle`, `{name}_speed`, in that order.
+impl Component for Motor {
+    type Connections = Signal<Voltage>;
+    type Handle = MotorHandle;
+
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        voltage: Signal<Voltage>,
+    ) -> Result<MotorHandle, ModelError> {
+        let current = model.state(name, "current");
+        let rotor = model.rotational_node(name);
+        let handle = MotorHandle { rotor, current };
+        model.part(
+            name,
+            MotorPart {
+                motor: self,
+                handle,
+                voltage,
+            },
+        );
+        Ok(handle)
     }
 }
 
@@ -129,10 +217,16 @@ mod tests {
     }
 
     #[test]
-    fn state_names_are_the_contract() {
-        let m = motor();
-        assert_eq!(m.state_names(), ["current", "motor_angle", "motor_speed"]);
-        assert_eq!(m.state_names().len(), Motor::STATE_COUNT);
+    fn declared_names_and_order() {
+        let mut model = ModelBuilder::new();
+        let voltage = model.signal::<Voltage>("", "voltage");
+        let handle = model.add("motor", motor(), voltage).unwrap();
+        assert_eq!(handle.current.index(), Motor::CURRENT);
+        assert_eq!(handle.rotor.angle_state().index(), Motor::ANGLE);
+        assert_eq!(handle.rotor.speed_state().index(), Motor::SPEED);
+        // The voltage has no writer yet: the declaration is refused, naming it.
+        let err = model.build().unwrap_err().to_string();
+        assert!(err.contains("voltage"), "{err}");
     }
 
     #[test]
@@ -155,14 +249,13 @@ mod tests {
         let m = motor();
         let p = *m.parameters();
         let (i, theta, omega, v, tl) = (4.0, 0.3, 120.0, 48.0, 0.2);
-        let mut d = [0.0; 3];
-        m.derivatives(
+        let mut d;
+        d = m.derivatives(
             &[i, theta, omega],
             &MotorEfforts {
                 voltage: Voltage(v),
                 load_torque: Torque(tl),
             },
-            &mut d,
         );
         assert_relative_eq!(
             d[0],
@@ -182,25 +275,23 @@ mod tests {
         let m = motor();
         let p = *m.parameters();
         let v = 24.0;
-        let mut d = [0.0; 3];
+        let mut d;
         // At standstill with i = V/R, the winding is in equilibrium.
-        m.derivatives(
+        d = m.derivatives(
             &[v / p.resistance, 0.0, 0.0],
             &MotorEfforts {
                 voltage: Voltage(v),
                 load_torque: Torque(p.torque_constant * v / p.resistance),
             },
-            &mut d,
         );
         assert_eq!(d, [0.0, 0.0, 0.0]);
         // At i = 0 the slope is V/L, the start of the exponential V/R·(1 − exp(−t R/L)).
-        m.derivatives(
+        d = m.derivatives(
             &[0.0, 0.0, 0.0],
             &MotorEfforts {
                 voltage: Voltage(v),
                 load_torque: Torque::ZERO,
             },
-            &mut d,
         );
         assert_relative_eq!(d[0], v / p.inductance, max_relative = 1e-15);
     }

@@ -2,21 +2,17 @@
 
 use approx::assert_relative_eq;
 use ema_motor::{Motor, MotorEfforts, MotorParameters};
-use ema_solver::block::Inertial;
 use ema_solver::ports::{Torque, Voltage};
 use proptest::prelude::*;
 
 fn derivatives(motor: &Motor, state: &[f64; 3], voltage: f64, load_torque: f64) -> [f64; 3] {
-    let mut d = [0.0; 3];
     motor.derivatives(
         state,
         &MotorEfforts {
             voltage: Voltage(voltage),
             load_torque: Torque(load_torque),
         },
-        &mut d,
-    );
-    d
+    )
 }
 
 /// Locked rotor: the shaft is held, so the holding torque equals Kt·i and ωm stays zero. The

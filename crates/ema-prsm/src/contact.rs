@@ -17,8 +17,8 @@
 
 use crate::params::PrsmParameters;
 use ema_solver::ParameterError;
-use ema_solver::block::Compliant;
 use ema_solver::ports::{Force, TranslationalMotion};
+use ema_solver::scalar::{Scalar, constant, max_with, min_with};
 
 /// The dead-zone function `D(x)` of half gap `α`: `x − α` above the gap, `x + α` below it, 0
 /// inside. It is odd, 1-Lipschitz and zero on `[−α, α]`. A negative `half_gap` is treated as
@@ -31,18 +31,18 @@ use ema_solver::ports::{Force, TranslationalMotion};
 /// assert_eq!(dead_zone(-3.0, 1.0), -2.0);
 /// ```
 #[inline]
-pub fn dead_zone(deflection: f64, half_gap: f64) -> f64 {
+pub fn dead_zone<S: Scalar>(deflection: S, half_gap: f64) -> S {
     let alpha = half_gap.max(0.0);
     if deflection > alpha {
         deflection - alpha
     } else if deflection < -alpha {
         deflection + alpha
     } else {
-        0.0
+        constant(0.0)
     }
 }
 
-/// The screw–nut contact with clearance; a [`Compliant`] part taking the deflection
+/// The screw–nut contact with clearance, taking the deflection
 /// (`δ`, `δ'` as a [`TranslationalMotion`]) and giving the contact force `Fc` on the nut.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClearanceContact {
@@ -80,33 +80,38 @@ impl ClearanceContact {
     /// The deflection `δ = xh + u − xn` and its rate, where `u` is the kinematic nut travel
     /// `r·θm` from [`crate::RollerScrew::nut_travel`] (relative to the housing).
     #[inline]
-    pub fn deflection(
-        housing: TranslationalMotion,
-        kinematic_travel: TranslationalMotion,
-        nut: TranslationalMotion,
-    ) -> TranslationalMotion {
+    pub fn deflection<S: Scalar>(
+        housing: TranslationalMotion<S>,
+        kinematic_travel: TranslationalMotion<S>,
+        nut: TranslationalMotion<S>,
+    ) -> TranslationalMotion<S> {
         housing + kinematic_travel - nut
     }
 }
 
-impl Compliant for ClearanceContact {
-    type Kinematics = TranslationalMotion;
-    type Effort = Force;
-
-    /// The contact force `Fc` on the nut for the deflection `δ` (position) and its rate
-    /// `δ'` (velocity).
-    #[inline]
-    fn effort(&self, deflection: &TranslationalMotion) -> Force {
+impl ClearanceContact {
+    /// The contact force on the nut for the deflection `δ, δ'` (see the module documentation):
+    /// zero inside the gap, `max(kc·(δ − α) + cc·δ', 0)` beyond `+α`, `min(kc·(δ + α) + cc·δ', 0)`
+    /// beyond `−α`, N.
+    #[inline(always)]
+    pub fn effort<S: Scalar>(&self, deflection: TranslationalMotion<S>) -> Force<S> {
         let delta = deflection.position;
-        let elastic = self.contact_stiffness * dead_zone(delta, self.half_gap);
-        let damped = elastic + self.contact_damping * deflection.velocity;
+        let elastic = dead_zone(delta, self.half_gap) * self.contact_stiffness;
+        let damped = elastic + deflection.velocity * self.contact_damping;
         if delta > self.half_gap {
-            Force(damped.max(0.0))
+            Force(max_with(damped, 0.0))
         } else if delta < -self.half_gap {
-            Force(damped.min(0.0))
+            Force(min_with(damped, 0.0))
         } else {
-            Force::ZERO
+            Force(constant(0.0))
         }
+    }
+
+    /// The bilateral linear spring-damper `kc·δ + cc·δ'` of the closed contact (the linear
+    /// model's, with the clearance closed), N.
+    #[inline(always)]
+    pub fn bilateral_effort<S: Scalar>(&self, deflection: TranslationalMotion<S>) -> Force<S> {
+        Force(deflection.position * self.contact_stiffness + deflection.velocity * self.contact_damping)
     }
 }
 
@@ -145,21 +150,21 @@ mod tests {
         let c = contact(2e-6);
         // δ = 3 µm, δ' = 1 mm/s: kc·2 µm + cc·1e-3 = 200 + 8.944 N.
         assert_relative_eq!(
-            c.effort(&motion(3e-6, 1e-3)).value(),
+            c.effort(motion(3e-6, 1e-3)).value(),
             208.944,
             max_relative = 1e-12
         );
         assert_relative_eq!(
-            c.effort(&motion(-3e-6, -1e-3)).value(),
+            c.effort(motion(-3e-6, -1e-3)).value(),
             -208.944,
             max_relative = 1e-12
         );
         // Inside the gap nothing is transmitted, whatever the rate.
-        assert_eq!(c.effort(&motion(0.9e-6, 10.0)).value(), 0.0);
-        assert_eq!(c.effort(&motion(-1e-6, -10.0)).value(), 0.0);
+        assert_eq!(c.effort(motion(0.9e-6, 10.0)).value(), 0.0);
+        assert_eq!(c.effort(motion(-1e-6, -10.0)).value(), 0.0);
         // Separating fast: the damper would pull, the clamp says 0.
-        assert_eq!(c.effort(&motion(3e-6, -1.0)).value(), 0.0);
-        assert_eq!(c.effort(&motion(-3e-6, 1.0)).value(), 0.0);
+        assert_eq!(c.effort(motion(3e-6, -1.0)).value(), 0.0);
+        assert_eq!(c.effort(motion(-3e-6, 1.0)).value(), 0.0);
     }
 
     #[test]
@@ -172,7 +177,7 @@ mod tests {
     fn no_gap_is_a_linear_spring_damper_while_pushing() {
         let c = contact(0.0);
         assert_relative_eq!(
-            c.effort(&motion(1e-6, 0.0)).value(),
+            c.effort(motion(1e-6, 0.0)).value(),
             100.0,
             max_relative = 1e-12
         );
@@ -205,7 +210,7 @@ mod tests {
             clearance in 0.0f64..1e-4,
         ) {
             let c = contact(clearance);
-            let force = c.effort(&motion(delta, rate)).value();
+            let force = c.effort(motion(delta, rate)).value();
             if delta > c.half_gap() {
                 prop_assert!(force >= 0.0);
             } else if delta < -c.half_gap() {

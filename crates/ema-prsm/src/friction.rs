@@ -18,6 +18,7 @@ use crate::params::PrsmParameters;
 use crate::sign::{regularized_sign, strict_sign};
 use ema_solver::ParameterError;
 use ema_solver::ports::Torque;
+use ema_solver::scalar::Scalar;
 
 /// The screw friction torque model; built from validated [`PrsmParameters`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +53,7 @@ impl ScrewFriction {
     /// The friction torque `Tf` on the screw for the motor speed `ωm` (rad/s) and the load
     /// torque `TL` (N·m) the contact force demands; it has the sign of `ωm`.
     #[inline]
-    pub fn torque(&self, motor_speed: f64, load_torque: Torque) -> Torque {
+    pub fn torque<S: Scalar>(&self, motor_speed: S, load_torque: Torque<S>) -> Torque<S> {
         let speed_sign = regularized_sign(motor_speed, self.sign_regularization_speed);
         self.torque_with_speed_sign(motor_speed, speed_sign, load_torque)
     }
@@ -60,19 +61,39 @@ impl ScrewFriction {
     /// [`ScrewFriction::torque`] with the regularised speed sign `tanh(ωm/ε)` already computed:
     /// the gear needs the same one, and a system evaluating both computes it once.
     #[inline]
-    pub fn torque_with_speed_sign(
+    pub fn torque_with_speed_sign<S: Scalar>(
         &self,
-        motor_speed: f64,
-        speed_sign: f64,
-        load_torque: Torque,
-    ) -> Torque {
+        motor_speed: S,
+        speed_sign: S,
+        load_torque: Torque<S>,
+    ) -> Torque<S> {
         let load = load_torque.value();
         // sgnε(ωm·TL) = sign(TL)·sgnε(ωm): driving (+) or back-driving (−) the load.
-        let power_flow_sign = strict_sign(load) * speed_sign;
-        let bracket = self.coulomb_torque
-            + self.stribeck_torque * (-(motor_speed / self.stribeck_speed).abs()).exp()
-            + load.abs() * (self.load_friction_c + self.load_friction_d * power_flow_sign);
+        let power_flow_sign = speed_sign * strict_sign(load);
+        let bracket = (-(motor_speed / self.stribeck_speed).abs()).exp() * self.stribeck_torque
+            + self.coulomb_torque
+            + load.abs() * (power_flow_sign * self.load_friction_d + self.load_friction_c);
         Torque(bracket * speed_sign)
+    }
+
+    /// The same screw without friction (the linear model's: the regularised terms' slope at
+    /// zero speed is an artefact of ε, not a damping).
+    pub fn frictionless(&self) -> Self {
+        Self {
+            coulomb_torque: 0.0,
+            stribeck_torque: 0.0,
+            load_friction_c: 0.0,
+            load_friction_d: 0.0,
+            ..*self
+        }
+    }
+
+    /// Whether any friction term is present.
+    pub fn is_frictionless(&self) -> bool {
+        self.coulomb_torque == 0.0
+            && self.stribeck_torque == 0.0
+            && self.load_friction_c == 0.0
+            && self.load_friction_d == 0.0
     }
 }
 

@@ -64,6 +64,7 @@ use crate::sign::{regularized_sign, strict_sign};
 use ema_solver::ParameterError;
 use ema_solver::params::{check_in_left_open, check_positive};
 use ema_solver::ports::{RotationalMotion, Torque};
+use ema_solver::scalar::{Scalar, constant};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the reduction gear; TOML section `[gear]`, keys `gear.<field>`.
@@ -154,7 +155,7 @@ impl Gear {
 
     /// The screw's motion: motor angle and speed divided by N.
     #[inline]
-    pub fn screw_motion(&self, motor: RotationalMotion) -> RotationalMotion {
+    pub fn screw_motion<S: Scalar>(&self, motor: RotationalMotion<S>) -> RotationalMotion<S> {
         RotationalMotion {
             angle: motor.angle / self.ratio,
             speed: motor.speed / self.ratio,
@@ -164,7 +165,7 @@ impl Gear {
     /// The blend factor `½(1+s)/η + ½(1−s)·η` with `s = sign(Tsc)·tanh(ωm/ε)`: 1/η when the
     /// motor drives, η when the load back-drives.
     #[inline]
-    pub fn efficiency_factor(&self, screw_torque: Torque, motor_speed: f64) -> f64 {
+    pub fn efficiency_factor<S: Scalar>(&self, screw_torque: Torque<S>, motor_speed: S) -> S {
         self.efficiency_factor_with_speed_sign(
             screw_torque,
             regularized_sign(motor_speed, self.sign_regularization_speed),
@@ -174,14 +175,22 @@ impl Gear {
     /// [`Gear::efficiency_factor`] with the regularised speed sign `tanh(ωm/ε)` already
     /// computed (the friction needs the same one).
     #[inline]
-    pub fn efficiency_factor_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> f64 {
-        let s = strict_sign(screw_torque.value()) * speed_sign;
-        0.5 * (1.0 + s) / self.efficiency + 0.5 * (1.0 - s) * self.efficiency
+    pub fn efficiency_factor_with_speed_sign<S: Scalar>(
+        &self,
+        screw_torque: Torque<S>,
+        speed_sign: S,
+    ) -> S {
+        let s = speed_sign * strict_sign(screw_torque.value());
+        (s + 1.0) * 0.5 / self.efficiency + (constant::<S>(1.0) - s) * 0.5 * self.efficiency
     }
 
     /// [`Gear::motor_torque`] with the regularised speed sign `tanh(ωm/ε)` already computed.
     #[inline]
-    pub fn motor_torque_with_speed_sign(&self, screw_torque: Torque, speed_sign: f64) -> Torque {
+    pub fn motor_torque_with_speed_sign<S: Scalar>(
+        &self,
+        screw_torque: Torque<S>,
+        speed_sign: S,
+    ) -> Torque<S> {
         Torque(
             screw_torque.value() / self.ratio
                 * self.efficiency_factor_with_speed_sign(screw_torque, speed_sign),
@@ -192,10 +201,18 @@ impl Gear {
     /// (rad/s): `Tin = (Tsc/N)·(½(1+s)/η + ½(1−s)·η)`, exactly the spec. See the module docs
     /// for the tiny band near zero speed where this blend is not passive.
     #[inline]
-    pub fn motor_torque(&self, screw_torque: Torque, motor_speed: f64) -> Torque {
+    pub fn motor_torque<S: Scalar>(&self, screw_torque: Torque<S>, motor_speed: S) -> Torque<S> {
         Torque(
             screw_torque.value() / self.ratio * self.efficiency_factor(screw_torque, motor_speed),
         )
+    }
+
+    /// The same gear with efficiency 1 (the ideal gear of the linear model).
+    pub fn ideal(&self) -> Self {
+        Self {
+            efficiency: 1.0,
+            ..*self
+        }
     }
 
     /// `ω_band = ε·atanh((1−η)/(1+η))`, rad/s of motor speed: for back-driving at

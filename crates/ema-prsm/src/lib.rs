@@ -46,7 +46,6 @@
 //! ```
 //! use ema_prsm::{ClearanceContact, Gear, GearParameters, PrsmParameters, RollerScrew,
 //!     ScrewFriction, travel_per_motor_radian};
-//! use ema_solver::block::Compliant;
 //! use ema_solver::ports::{RotationalMotion, TranslationalMotion};
 //!
 //! let prsm = PrsmParameters::default();
@@ -64,7 +63,7 @@
 //! let nut = TranslationalMotion { position: travel.position - 5e-6, velocity: travel.velocity };
 //!
 //! let deflection = ClearanceContact::deflection(TranslationalMotion::GROUND, travel, nut);
-//! let contact_force = contact.effort(&deflection);            // kc·(5 µm − 1 µm) = 400 N
+//! let contact_force = contact.effort(deflection);             // kc·(5 µm − 1 µm) = 400 N
 //! assert!((contact_force.value() - 400.0).abs() < 1e-6);
 //!
 //! let load_torque = screw.torque_for_force(contact_force);    // (l/2π)·400 N ≈ 0.127 N·m
@@ -79,6 +78,7 @@
 #![warn(missing_docs)]
 
 pub mod contact;
+pub mod drive;
 pub mod friction;
 pub mod gear;
 pub mod params;
@@ -86,6 +86,7 @@ pub mod screw;
 pub mod sign;
 
 pub use contact::{ClearanceContact, dead_zone};
+pub use drive::{ContactModel, DriveConnections, DriveSignals, ScrewDrive, ScrewDrivePart};
 pub use friction::ScrewFriction;
 pub use gear::{Gear, GearParameters};
 pub use params::PrsmParameters;

@@ -31,6 +31,7 @@ use core::f64::consts::TAU;
 use ema_solver::ParameterError;
 use ema_solver::params::check_positive;
 use ema_solver::ports::{Force, RotationalMotion, Torque, TranslationalMotion};
+use ema_solver::scalar::Scalar;
 
 /// Nut travel per radian of *motor* angle, `r = l / (2π N)`, in m/rad (9.558e-5 m/rad for
 /// l = 2 mm, N = 3.33). No validation: a non-positive ratio gives a meaningless value.
@@ -76,19 +77,19 @@ impl RollerScrew {
     /// The kinematic nut travel (where a rigid, gap-free nut would be relative to the housing):
     /// `(l/2π)·θsc` and `(l/2π)·ωsc`.
     #[inline]
-    pub fn nut_travel(&self, screw: RotationalMotion) -> TranslationalMotion {
+    pub fn nut_travel<S: Scalar>(&self, screw: RotationalMotion<S>) -> TranslationalMotion<S> {
         let travel = self.travel_per_screw_radian();
         TranslationalMotion {
-            position: travel * screw.angle,
-            velocity: travel * screw.speed,
+            position: screw.angle * travel,
+            velocity: screw.speed * travel,
         }
     }
 
     /// The screw torque `TL = (l/2π)·F` that pushes the nut with the axial force F (before
     /// friction). Positive F (towards extension) demands positive torque.
     #[inline]
-    pub fn torque_for_force(&self, force: Force) -> Torque {
-        Torque(self.travel_per_screw_radian() * force.value())
+    pub fn torque_for_force<S: Scalar>(&self, force: Force<S>) -> Torque<S> {
+        Torque(force.value() * self.travel_per_screw_radian())
     }
 }
 

@@ -6,6 +6,8 @@
 //! the spec writes them: they only ever multiply a regularised speed sign or a quantity that
 //! vanishes with them, so they do not create a discontinuity in the torques themselves.
 
+use ema_solver::scalar::Scalar;
+
 /// The regularised sign `tanh(x / regularization)`, in (−1, 1).
 ///
 /// `regularization` is the width ε of the smooth band, in the unit of `x` (for a motor speed,
@@ -18,9 +20,9 @@
 /// assert!((regularized_sign(1.0, 0.01) - 1.0).abs() < 1e-12);
 /// assert_eq!(regularized_sign(-0.2, 0.1), -regularized_sign(0.2, 0.1));
 /// ```
-#[inline]
-pub fn regularized_sign(x: f64, regularization: f64) -> f64 {
-    (x / regularization).tanh()
+#[inline(always)]
+pub fn regularized_sign<S: Scalar>(x: S, regularization: f64) -> S {
+    (x / regularization).stable_tanh()
 }
 
 /// The strict sign with `sign(0) = 0` (and `sign(−0) = 0`, `sign(NaN) = 0`).
@@ -36,7 +38,8 @@ pub fn regularized_sign(x: f64, regularization: f64) -> f64 {
 /// assert_eq!(strict_sign(2.5), 1.0);
 /// ```
 #[inline]
-pub fn strict_sign(x: f64) -> f64 {
+pub fn strict_sign<S: Scalar>(x: S) -> f64 {
+    let x = x.re();
     if x > 0.0 {
         1.0
     } else if x < 0.0 {

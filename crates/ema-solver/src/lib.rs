@@ -7,9 +7,12 @@
 //!   `TranslationalMotion { position [m], velocity [m/s] }`, `Current [A]`) flow out of parts
 //!   with inertia; efforts (`Torque [N·m]`, `Force [N]`, `Voltage [V]`) flow into them. A
 //!   rotational port cannot meet a translational one without a screw: that is a type error.
-//! * [`block`] — the block traits, one per causal role: [`block::Inertial`] (states, outputs
-//!   read from states), [`block::Compliant`] (no states, kinematics → effort),
-//!   [`block::Controller`] (states with direct feedthrough).
+//! * [`scalar`] — the scalar every block equation is generic over: `f64` for simulation,
+//!   [`scalar::Dual64`] for exact derivatives.
+//! * [`model`] — the modelling layer: parts declared under instance names and connected at
+//!   typed nodes; the layer allocates and names the states, sums efforts at nodes, fixes the
+//!   causal order (elements, then bodies), and derives exact Jacobians, energy terms, the
+//!   structural states and linear models from the declaration.
 //! * [`system`] — [`system::OdeSystem`], `dx/dt = f(t, x)` over a flat state vector with named
 //!   states, and [`system::InputOutputSystem`], `dx/dt = f(x, u)`, `y = g(x, u)`.
 //! * [`integrate`] — adaptive Dormand–Prince 5(4) with PI step control and dense output, and
@@ -46,11 +49,15 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod block;
 pub mod integrate;
 pub mod linear;
+pub mod model;
 pub mod params;
 pub mod ports;
+pub mod scalar;
 pub mod system;
+
+/// The dense matrix type of the linear analyses' public fields (faer's).
+pub use faer::Mat;
 
 pub use params::ParameterError;

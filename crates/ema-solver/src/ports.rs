@@ -16,26 +16,27 @@
 //!
 //! All values are SI: rad, rad/s, N·m, m, m/s, N, V, A.
 
-use core::ops::{Add, Neg, Sub};
+use crate::scalar::{Scalar, constant};
+use core::ops::{Add, Mul, Neg, Sub};
 
 /// Kinematics of a rotational flange: angle in rad, speed in rad/s (positive = the direction
 /// that extends the rod).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RotationalMotion {
+pub struct RotationalMotion<S = f64> {
     /// Angle, rad.
-    pub angle: f64,
+    pub angle: S,
     /// Angular speed, rad/s.
-    pub speed: f64,
+    pub speed: S,
 }
 
 /// Kinematics of a translational flange: position in m, velocity in m/s (positive = rod
 /// extension).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TranslationalMotion {
+pub struct TranslationalMotion<S = f64> {
     /// Position, m.
-    pub position: f64,
+    pub position: S,
     /// Velocity, m/s.
-    pub velocity: f64,
+    pub velocity: S,
 }
 
 impl TranslationalMotion {
@@ -46,10 +47,41 @@ impl TranslationalMotion {
     };
 }
 
-impl Sub for TranslationalMotion {
-    type Output = TranslationalMotion;
+impl<S: Scalar> TranslationalMotion<S> {
+    /// A flange at rest at the origin, in any scalar.
+    #[inline(always)]
+    pub fn ground() -> Self {
+        Self {
+            position: constant(0.0),
+            velocity: constant(0.0),
+        }
+    }
+
+    /// Both components scaled by `factor` (a lever, a screw's travel per radian).
+    #[inline(always)]
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            position: self.position * factor,
+            velocity: self.velocity * factor,
+        }
+    }
+}
+
+impl<S: Scalar> RotationalMotion<S> {
+    /// Both components scaled by `factor` (a gear's 1/N).
+    #[inline(always)]
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            angle: self.angle * factor,
+            speed: self.speed * factor,
+        }
+    }
+}
+
+impl<S: Scalar> Sub for TranslationalMotion<S> {
+    type Output = TranslationalMotion<S>;
     /// Relative motion `self − other` (e.g. the deflection of a spring between two flanges).
-    #[inline]
+    #[inline(always)]
     fn sub(self, other: Self) -> Self {
         Self {
             position: self.position - other.position,
@@ -58,9 +90,9 @@ impl Sub for TranslationalMotion {
     }
 }
 
-impl Add for TranslationalMotion {
-    type Output = TranslationalMotion;
-    #[inline]
+impl<S: Scalar> Add for TranslationalMotion<S> {
+    type Output = TranslationalMotion<S>;
+    #[inline(always)]
     fn add(self, other: Self) -> Self {
         Self {
             position: self.position + other.position,
@@ -74,39 +106,56 @@ macro_rules! effort {
         $(#[$doc])*
         #[doc = concat!("\n\nUnit: ", $unit, ".")]
         #[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Default)]
-        pub struct $name(pub f64);
+        pub struct $name<S = f64>(pub S);
 
         impl $name {
             /// The zero value.
             pub const ZERO: Self = Self(0.0);
+        }
+
+        impl<S: Scalar> $name<S> {
             /// The value in SI units.
-            #[inline]
-            pub fn value(self) -> f64 {
+            #[inline(always)]
+            pub fn value(self) -> S {
                 self.0
+            }
+
+            /// The zero value, in any scalar.
+            #[inline(always)]
+            pub fn zero() -> Self {
+                Self(constant(0.0))
             }
         }
 
-        impl Add for $name {
-            type Output = $name;
-            #[inline]
+        impl<S: Scalar> Add for $name<S> {
+            type Output = $name<S>;
+            #[inline(always)]
             fn add(self, other: Self) -> Self {
                 Self(self.0 + other.0)
             }
         }
 
-        impl Sub for $name {
-            type Output = $name;
-            #[inline]
+        impl<S: Scalar> Sub for $name<S> {
+            type Output = $name<S>;
+            #[inline(always)]
             fn sub(self, other: Self) -> Self {
                 Self(self.0 - other.0)
             }
         }
 
-        impl Neg for $name {
-            type Output = $name;
-            #[inline]
+        impl<S: Scalar> Neg for $name<S> {
+            type Output = $name<S>;
+            #[inline(always)]
             fn neg(self) -> Self {
                 Self(-self.0)
+            }
+        }
+
+        impl<S: Scalar> Mul<f64> for $name<S> {
+            type Output = $name<S>;
+            #[inline(always)]
+            fn mul(self, factor: f64) -> Self {
+                Self(self.0 * factor)
             }
         }
     };

@@ -6,15 +6,27 @@ pub trait OdeSystem {
     /// Number of states.
     fn dimension(&self) -> usize;
 
-    /// Name of every state, in state-vector order (`dimension()` of them).
-    fn state_names(&self) -> &[&'static str];
+    /// Names of the states in state-vector order, for systems whose names are fixed at
+    /// compile time (the default has none: such a system overrides [`OdeSystem::state_name`]).
+    fn state_names(&self) -> &[&'static str] {
+        &[]
+    }
 
     /// Writes `f(t, x)` into `derivative` (both of length `dimension()`).
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]);
 
-    /// Name of state `index`, or `"?"` outside the range (for error messages).
-    fn state_name(&self, index: usize) -> &'static str {
+    /// Name of state `index`, or `"?"` outside the range (for error messages). A declared
+    /// model's names are owned (`left.motor_current`), so this is the method to call.
+    fn state_name(&self, index: usize) -> &str {
         self.state_names().get(index).copied().unwrap_or("?")
+    }
+
+    /// Writes ∂fᵢ/∂xⱼ at `(time, state)` into `out[i·n + j]` (row-major, `n = dimension()`,
+    /// `out.len() = n²`) and returns `true`; or returns `false`, leaving `out` unused, so that
+    /// the caller uses finite differences (the default).
+    fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let _ = (time, state, out);
+        false
     }
 }
 

@@ -1,8 +1,13 @@
 //! The aerodynamic hinge load on the control surface, referred to the rod travel.
 
 use ema_solver::ParameterError;
+use ema_solver::model::{
+    Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal,
+    TranslationalNode,
+};
 use ema_solver::params::check_non_negative;
 use ema_solver::ports::{Force, TranslationalMotion};
+use ema_solver::scalar::Scalar;
 
 /// The hinge load `Faero = k_aero·xs + F_ext` (N) that resists the surface's travel: it acts
 /// on the surface as `−Faero` (`ms·vs' = Ft − Faero`). A positive `F_ext` resists extension.
@@ -25,14 +30,94 @@ impl AerodynamicLoad {
     }
 
     /// `Faero = k_aero·xs + F_ext`: the load resisting the surface at `surface.position`.
-    #[inline]
-    pub fn force(&self, surface: TranslationalMotion, external_force: Force) -> Force {
-        Force(self.stiffness * surface.position) + external_force
+    #[inline(always)]
+    pub fn force<S: Scalar>(
+        &self,
+        surface: TranslationalMotion<S>,
+        external_force: Force<S>,
+    ) -> Force<S> {
+        Force(surface.position * self.stiffness) + external_force
     }
 
     /// Energy stored in the aerodynamic spring, `½·k_aero·xs²`, J.
     pub fn strain_energy(&self, surface_position: f64) -> f64 {
         0.5 * self.stiffness * surface_position * surface_position
+    }
+}
+
+/// What an [`AerodynamicLoad`] attaches to in a model: the surface's node, an external-force
+/// input, and a constant external force (N) added to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AerodynamicConnections {
+    /// The surface's node (travel at the arm).
+    pub surface: TranslationalNode,
+    /// The external hinge force input, N.
+    pub external_force: Input<Force>,
+    /// A constant external force added to the input, N (the parameter `load.external_force`).
+    pub constant_external_force: f64,
+}
+
+/// An [`AerodynamicLoad`] on a surface of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AerodynamicPart {
+    load: AerodynamicLoad,
+    connections: AerodynamicConnections,
+    force: Signal<Force>,
+}
+
+impl Part for AerodynamicPart {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        vec![self.force.index()]
+    }
+
+    #[inline]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let c = &self.connections;
+        let external = Force(frame.input(c.external_force) + c.constant_external_force);
+        let force = self.load.force(frame.motion(c.surface), external);
+        frame.apply_force(c.surface, -force);
+        frame.set_signal(self.force, force.value());
+    }
+
+    fn energy(&self) -> Vec<Energy> {
+        match self.connections.surface.position_state() {
+            Some(position) => vec![Energy {
+                name: "",
+                store: EnergyStore::Strain {
+                    stiffness: self.load.stiffness,
+                    deflection: vec![(position, 1.0)],
+                },
+            }],
+            None => Vec::new(),
+        }
+    }
+}
+
+/// Declared on a surface; gives the hinge force `{name}_force` (N).
+impl Component for AerodynamicLoad {
+    type Connections = AerodynamicConnections;
+    type Handle = Signal<Force>;
+
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        connections: AerodynamicConnections,
+    ) -> Result<Signal<Force>, ModelError> {
+        let force = model.signal(name, "force");
+        model.part(
+            name,
+            AerodynamicPart {
+                load: self,
+                connections,
+                force,
+            },
+        );
+        Ok(force)
     }
 }
 
@@ -48,6 +133,7 @@ mod tests {
             velocity: 5.0,
         };
         assert_eq!(load.force(surface, Force(-50.0)).value(), 150.0);
+        assert_eq!(load.force(surface, Force(0.0)).value(), 200.0);
         assert_eq!(
             load.force(TranslationalMotion::GROUND, Force::ZERO).value(),
             0.0

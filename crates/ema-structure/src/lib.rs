@@ -8,11 +8,11 @@
 //!          ── aerodynamic hinge load k_aero·xs + F_ext
 //! ```
 //!
-//! * [`Mass`] — a translating mass with states `[position, velocity]` (an
-//!   [`ema_solver::block::Inertial`] part);
-//! * [`SpringDamper`] — a spring with a parallel damper between two flanges (an
-//!   [`ema_solver::block::Compliant`] part);
-//! * [`AerodynamicLoad`] — the hinge load on the surface;
+//! * [`Mass`] — a translating mass; declared in a model it owns a node with states
+//!   `{name}_position`, `{name}_velocity` (a body);
+//! * [`SpringDamper`] — a spring with a parallel damper between two nodes (an element that
+//!   writes `{name}_force`);
+//! * [`AerodynamicLoad`] — the hinge load on the surface (an element);
 //! * [`series_stiffness`], [`resonance_estimate_hz`] — the article's one-mass estimate of the
 //!   first structural mode;
 //! * [`StructureParameters`], [`LoadParameters`] — the `[structure]` and `[load]` sections.
@@ -54,13 +54,12 @@
 //! ## Example: the rod's acceleration and the first-mode estimate
 //!
 //! ```
-//! use ema_solver::block::Inertial;
 //! use ema_solver::ports::TranslationalMotion;
 //! use ema_structure::{Mass, SpringDamper, StructureParameters, resonance_estimate_hz,
 //!     series_stiffness};
 //!
 //! let p = StructureParameters::default();
-//! let rod = Mass::new(p.rod_mass, "structure.rod_mass", &["rod_position", "rod_velocity"])?;
+//! let rod = Mass::new(p.rod_mass, "structure.rod_mass")?;
 //! let nut_rod = SpringDamper::new(p.nut_rod_stiffness, p.nut_rod_damping,
 //!     "structure.nut_rod")?;
 //! let transmission = SpringDamper::new(p.transmission_stiffness, p.transmission_damping,
@@ -68,14 +67,11 @@
 //!
 //! // The nut is 1 µm ahead of the rod; the surface has not moved yet.
 //! let nut = TranslationalMotion { position: 1e-6, velocity: 0.0 };
-//! let rod_state = [0.0, 0.0];
 //! let surface = TranslationalMotion::GROUND;
-//! let rod_motion = rod.ports(&rod_state);
+//! let rod_motion = TranslationalMotion::GROUND;
 //! let net = nut_rod.flange_forces(nut, rod_motion).downstream
 //!     + transmission.flange_forces(rod_motion, surface).upstream;
-//! let mut derivative = [0.0; 2];
-//! rod.derivatives(&rod_state, &net, &mut derivative);
-//! assert!((derivative[1] - 100.0 / 5.0).abs() < 1e-9); // knr·1 µm = 100 N on 5 kg
+//! assert!((rod.acceleration(net) - 100.0 / 5.0).abs() < 1e-9); // knr·1 µm = 100 N on 5 kg
 //!
 //! let keq = series_stiffness(&[1e7, 1e7, p.nut_rod_stiffness]).map_err(|e| e.to_string());
 //! let f = resonance_estimate_hz(keq.unwrap_or(f64::NAN), p.surface_mass());
@@ -90,8 +86,8 @@ pub mod params;
 pub mod series;
 pub mod spring;
 
-pub use aero::AerodynamicLoad;
-pub use mass::Mass;
+pub use aero::{AerodynamicConnections, AerodynamicLoad, AerodynamicPart};
+pub use mass::{Mass, MassPart};
 pub use params::{LoadParameters, StructureParameters};
 pub use series::{SeriesStiffnessError, resonance_estimate_hz, series_stiffness};
-pub use spring::{FlangeForces, SpringDamper};
+pub use spring::{FlangeForces, SpringDamper, SpringPart};

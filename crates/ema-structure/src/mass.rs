@@ -1,42 +1,36 @@
-//! A rigid translating mass: two states, position and velocity.
+//! A rigid translating mass: the owner of a translational node, `m·dv/dt = ΣF`.
 
 use ema_solver::ParameterError;
-use ema_solver::block::Inertial;
+use ema_solver::model::{
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, TranslationalNode,
+};
 use ema_solver::params::check_positive;
-use ema_solver::ports::{Force, TranslationalMotion};
+use ema_solver::ports::Force;
+use ema_solver::scalar::Scalar;
 
-/// A point mass on the actuator axis, states `[position (m), velocity (m/s)]`:
-/// `dx/dt = v`, `dv/dt = F/m` with F the net force on it (N).
+/// A point mass on the actuator axis: `dx/dt = v`, `dv/dt = F/m` with F the net force on it (N).
 ///
-/// As an [`Inertial`] part it shows its [`TranslationalMotion`] read from its states and takes
-/// the net [`Force`] that the system has summed from its neighbours.
+/// Declared in a model, it owns a translational node (states `{name}_position` in m and
+/// `{name}_velocity` in m/s) and accelerates with the sum of the forces the elements apply
+/// there.
 ///
 /// ```
-/// use ema_solver::block::Inertial;
 /// use ema_solver::ports::Force;
 /// use ema_structure::Mass;
-/// let nut = Mass::new(3.0, "structure.nut_mass", &["nut_position", "nut_velocity"])?;
-/// let mut derivative = [0.0; 2];
-/// nut.derivatives(&[0.0, 0.5], &Force(6.0), &mut derivative);
-/// assert_eq!(derivative, [0.5, 2.0]);
+/// let nut = Mass::new(3.0, "structure.nut_mass")?;
+/// assert_eq!(nut.acceleration(Force(6.0)), 2.0);
 /// # Ok::<(), ema_solver::ParameterError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mass {
     mass: f64,
-    state_names: &'static [&'static str; 2],
 }
 
 impl Mass {
-    /// A mass of `mass` kg (> 0, checked under `key`, e.g. `structure.nut_mass`) whose states
-    /// are called `state_names` (position first, then velocity).
-    pub fn new(
-        mass: f64,
-        key: &str,
-        state_names: &'static [&'static str; 2],
-    ) -> Result<Self, ParameterError> {
+    /// A mass of `mass` kg (> 0, checked under `key`, e.g. `structure.nut_mass`).
+    pub fn new(mass: f64, key: &str) -> Result<Self, ParameterError> {
         check_positive(key, mass, "kg")?;
-        Ok(Self { mass, state_names })
+        Ok(Self { mass })
     }
 
     /// The mass, kg.
@@ -44,43 +38,76 @@ impl Mass {
         self.mass
     }
 
-    /// Kinetic energy `½·m·v²`, J, at velocity `velocity` (m/s).
+    /// Newton's second law: the acceleration under the net force, m/s².
+    #[inline(always)]
+    pub fn acceleration<S: Scalar>(&self, net_force: Force<S>) -> S {
+        net_force.value() / self.mass
+    }
+
+    /// Kinetic energy `½·m·v²` at velocity `v` (m/s), J.
     pub fn kinetic_energy(&self, velocity: f64) -> f64 {
         0.5 * self.mass * velocity * velocity
     }
 }
 
-impl Inertial for Mass {
-    type Ports = TranslationalMotion;
-    type Efforts = Force;
+/// A [`Mass`] on its node in a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MassPart {
+    mass: Mass,
+    node: TranslationalNode,
+    position: ema_solver::model::StateId,
+    velocity: ema_solver::model::StateId,
+}
 
-    fn state_names(&self) -> &'static [&'static str] {
-        self.state_names
+impl Part for MassPart {
+    fn role(&self) -> Role {
+        Role::Body
     }
 
-    /// Position and velocity from the part's slice; a slice shorter than two states (a wiring
-    /// error) gives NaN, which the solver reports as a non-finite state rather than a panic.
     #[inline]
-    fn ports(&self, state: &[f64]) -> TranslationalMotion {
-        match state {
-            [position, velocity, ..] => TranslationalMotion {
-                position: *position,
-                velocity: *velocity,
-            },
-            _ => TranslationalMotion {
-                position: f64::NAN,
-                velocity: f64::NAN,
-            },
-        }
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let velocity = frame.motion(self.node).velocity;
+        let acceleration = self.mass.acceleration(frame.net_force(self.node));
+        frame.set_derivative(self.position, velocity);
+        frame.set_derivative(self.velocity, acceleration);
     }
 
-    /// `[v, F/m]`; slices shorter than two states are left untouched (see [`Mass::ports`]).
-    #[inline]
-    fn derivatives(&self, state: &[f64], net_force: &Force, derivative: &mut [f64]) {
-        if let ([_, velocity, ..], [position_rate, velocity_rate, ..]) = (state, derivative) {
-            *position_rate = *velocity;
-            *velocity_rate = net_force.value() / self.mass;
-        }
+    fn energy(&self) -> Vec<Energy> {
+        vec![Energy {
+            name: "",
+            store: EnergyStore::Kinetic {
+                inertia: self.mass.mass,
+                velocity: self.velocity,
+            },
+        }]
+    }
+}
+
+impl Component for Mass {
+    type Connections = ();
+    type Handle = TranslationalNode;
+
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        _connections: (),
+    ) -> Result<TranslationalNode, ModelError> {
+        let node = model.translational_node(name);
+        let (Some(position), Some(velocity)) = (node.position_state(), node.velocity_state())
+        else {
+            return Err(ModelError::DuplicateName { name: name.into() });
+        };
+        model.part(
+            name,
+            MassPart {
+                mass: self,
+                node,
+                position,
+                velocity,
+            },
+        );
+        Ok(node)
     }
 }
 
@@ -88,41 +115,36 @@ impl Inertial for Mass {
 mod tests {
     use super::*;
 
-    const NAMES: &[&str; 2] = &["x", "v"];
-
     #[test]
     fn invalid_mass_names_the_key() {
         for bad in [0.0, -3.0, f64::NAN] {
-            let err = Mass::new(bad, "structure.rod_mass", NAMES).unwrap_err();
+            let err = Mass::new(bad, "structure.rod_mass").unwrap_err();
             assert_eq!(err.key, "structure.rod_mass");
         }
     }
 
     #[test]
-    fn ports_states_and_energy() {
-        let m = Mass::new(4.0, "m", NAMES).unwrap();
-        assert_eq!(m.state_names(), ["x", "v"]);
-        let ports = m.ports(&[1.5, -2.0]);
-        assert_eq!(ports.position, 1.5);
-        assert_eq!(ports.velocity, -2.0);
-        assert_eq!(m.kinetic_energy(-2.0), 8.0);
-        assert_eq!(m.mass(), 4.0);
+    fn newton_second_law_and_energy() {
+        let m = Mass::new(2.0, "m").unwrap();
+        assert_eq!(m.acceleration(Force(-5.0)), -2.5);
+        assert_eq!(m.kinetic_energy(-2.0), 4.0);
     }
 
     #[test]
-    fn newton_second_law() {
-        let m = Mass::new(2.0, "m", NAMES).unwrap();
-        let mut d = [f64::NAN; 2];
-        m.derivatives(&[0.3, -0.7], &Force(-5.0), &mut d);
-        assert_eq!(d, [-0.7, -2.5]);
-    }
-
-    #[test]
-    fn short_slices_do_not_panic() {
-        let m = Mass::new(2.0, "m", NAMES).unwrap();
-        assert!(m.ports(&[1.0]).velocity.is_nan());
-        let mut d = [7.0];
-        m.derivatives(&[1.0], &Force(1.0), &mut d);
-        assert_eq!(d, [7.0]);
+    fn a_declared_mass_owns_its_node_and_its_kinetic_energy() {
+        let mut model = ModelBuilder::new();
+        let node = model
+            .add("rod", Mass::new(5.0, "structure.rod_mass").unwrap(), ())
+            .unwrap();
+        let model = model.build().unwrap();
+        assert_eq!(model.state_names(), ["rod_position", "rod_velocity"]);
+        assert_eq!(node.velocity_state().map(|s| s.index()), Some(1));
+        let mut derivative = [f64::NAN; 2];
+        model.derivatives(&[0.3, -0.7], &[], &mut derivative);
+        // No force acts: the mass coasts.
+        assert_eq!(derivative, [-0.7, 0.0]);
+        let stores = model.energy_stores();
+        assert_eq!(stores.len(), 1);
+        assert_eq!(stores[0].0, "rod");
     }
 }

@@ -1,18 +1,22 @@
 //! A linear spring with a parallel viscous damper between two flanges.
 
 use ema_solver::ParameterError;
-use ema_solver::block::Compliant;
+use ema_solver::model::{
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, Signal,
+    TranslationalNode,
+};
 use ema_solver::params::{check_non_negative, check_positive};
 use ema_solver::ports::{Force, TranslationalMotion};
+use ema_solver::scalar::Scalar;
 
 /// The forces a two-flange element applies to its flanges (Newton's third law: they sum to
 /// zero).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlangeForces {
+pub struct FlangeForces<S = f64> {
     /// Force on the upstream flange, `−F`, N.
-    pub upstream: Force,
+    pub upstream: Force<S>,
     /// Force on the downstream flange, `+F`, N.
-    pub downstream: Force,
+    pub downstream: Force<S>,
 }
 
 /// A spring–damper `F = k·Δx + c·Δv` between an upstream and a downstream flange, with
@@ -58,28 +62,91 @@ impl SpringDamper {
     }
 
     /// The forces on both flanges: `−F` upstream and `+F` downstream.
-    pub fn flange_forces(
+    pub fn flange_forces<S: Scalar>(
         &self,
-        upstream: TranslationalMotion,
-        downstream: TranslationalMotion,
-    ) -> FlangeForces {
-        let force = self.effort(&(upstream - downstream));
+        upstream: TranslationalMotion<S>,
+        downstream: TranslationalMotion<S>,
+    ) -> FlangeForces<S> {
+        let force = self.effort(upstream - downstream);
         FlangeForces {
             upstream: -force,
             downstream: force,
         }
     }
+
+    /// The transmitted force `F = k·Δx + c·Δv` for the relative motion `Δ = upstream −
+    /// downstream`, N.
+    #[inline(always)]
+    pub fn effort<S: Scalar>(&self, relative_motion: TranslationalMotion<S>) -> Force<S> {
+        Force(relative_motion.position * self.stiffness + relative_motion.velocity * self.damping)
+    }
 }
 
-impl Compliant for SpringDamper {
-    type Kinematics = TranslationalMotion;
-    type Effort = Force;
+/// A [`SpringDamper`] between two nodes of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringPart {
+    spring: SpringDamper,
+    upstream: TranslationalNode,
+    downstream: TranslationalNode,
+    force: Signal<Force>,
+}
 
-    /// The transmitted compression force `F = k·Δx + c·Δv` for the relative motion
-    /// `upstream − downstream`.
+impl Part for SpringPart {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        vec![self.force.index()]
+    }
+
     #[inline]
-    fn effort(&self, relative_motion: &TranslationalMotion) -> Force {
-        Force(self.stiffness * relative_motion.position + self.damping * relative_motion.velocity)
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let forces = self
+            .spring
+            .flange_forces(frame.motion(self.upstream), frame.motion(self.downstream));
+        frame.apply_force(self.upstream, forces.upstream);
+        frame.apply_force(self.downstream, forces.downstream);
+        frame.set_signal(self.force, forces.downstream.value());
+    }
+
+    fn energy(&self) -> Vec<Energy> {
+        let deflection = [(self.upstream, 1.0), (self.downstream, -1.0)]
+            .into_iter()
+            .filter_map(|(node, weight)| node.position_state().map(|s| (s, weight)))
+            .collect();
+        vec![Energy {
+            name: "",
+            store: EnergyStore::Strain {
+                stiffness: self.spring.stiffness,
+                deflection,
+            },
+        }]
+    }
+}
+
+/// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`.
+impl Component for SpringDamper {
+    type Connections = (TranslationalNode, TranslationalNode);
+    type Handle = Signal<Force>;
+
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        (upstream, downstream): Self::Connections,
+    ) -> Result<Signal<Force>, ModelError> {
+        let force = model.signal(name, "force");
+        model.part(
+            name,
+            SpringPart {
+                spring: self,
+                upstream,
+                downstream,
+                force,
+            },
+        );
+        Ok(force)
     }
 }
 
@@ -134,7 +201,7 @@ mod tests {
             let (up, down) = (motion(xu, vu), motion(xd, vd));
             let forces = spring.flange_forces(up, down);
             prop_assert_eq!((forces.upstream + forces.downstream).value(), 0.0);
-            prop_assert_eq!(forces.downstream, spring.effort(&(up - down)));
+            prop_assert_eq!(forces.downstream, spring.effort(up - down));
             let pure = SpringDamper::new(k, 0.0, "s").unwrap().flange_forces(up, down);
             prop_assert!(pure.downstream.value() * (xu - xd) >= 0.0);
             prop_assert!(spring.dissipated_power(vu - vd) >= 0.0);

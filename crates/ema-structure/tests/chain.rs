@@ -1,16 +1,19 @@
-//! The structural blocks wired into small systems: a single oscillator and the passive chain
-//! of the spec (housing–anchorage to ground, nut, rod, surface, with the clearance contact
-//! replaced by a linear spring and the motor clamped), integrated with a hand-written RK4
-//! (the solver crate's integrators are not used here, so these tests check the blocks alone).
+//! The structural blocks declared into small models: a single oscillator and the passive
+//! chain of the spec (housing–anchorage to ground, nut, rod, surface, with the clearance
+//! contact replaced by a linear spring and the motor clamped), integrated with a hand-written
+//! RK4 (the solver crate's integrators are not used here). The chain's energy is computed from
+//! the energy stores the model derives from its declaration.
 
 // The helpers below are test code outside `#[test]` functions; a failed construction there is
 // a test failure, so unwrap is what we want.
 #![allow(clippy::unwrap_used)]
 
 use approx::assert_relative_eq;
-use ema_solver::block::{Compliant, Inertial};
-use ema_solver::ports::{Force, TranslationalMotion};
-use ema_structure::{AerodynamicLoad, Mass, SpringDamper, StructureParameters};
+use ema_solver::model::{EnergyStore, Model, ModelBuilder, TranslationalNode};
+use ema_solver::ports::TranslationalMotion;
+use ema_structure::{
+    AerodynamicConnections, AerodynamicLoad, Mass, SpringDamper, StructureParameters,
+};
 use proptest::prelude::*;
 
 /// One classical fourth-order Runge–Kutta step of `dx/dt = f(x)`.
@@ -38,25 +41,23 @@ fn rk4_step(f: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64], h: f64) {
 
 /// A mass on an undamped spring to ground.
 struct Oscillator {
-    mass: Mass,
-    spring: SpringDamper,
+    model: Model,
 }
 
 impl Oscillator {
     fn new(mass: f64, stiffness: f64) -> Self {
+        let mut m = ModelBuilder::new();
+        let node = m.add("mass", Mass::new(mass, "m").unwrap(), ()).unwrap();
+        let spring = SpringDamper::new(stiffness, 0.0, "k").unwrap();
+        m.add("spring", spring, (node, TranslationalNode::GROUND))
+            .unwrap();
         Self {
-            mass: Mass::new(mass, "m", &["x", "v"]).unwrap(),
-            spring: SpringDamper::new(stiffness, 0.0, "k").unwrap(),
+            model: m.build().unwrap(),
         }
     }
 
     fn rhs(&self, x: &[f64], dx: &mut [f64]) {
-        let motion = self.mass.ports(x);
-        let force = self
-            .spring
-            .flange_forces(motion, TranslationalMotion::GROUND)
-            .upstream;
-        self.mass.derivatives(x, &force, dx);
+        self.model.derivatives(x, &[], dx);
     }
 }
 
@@ -96,126 +97,125 @@ fn oscillator_follows_the_cosine_over_one_period() {
 
 /// The passive chain, state `[xh, vh, xn, vn, xr, vr, xs, vs]`.
 struct Chain {
-    housing: Mass,
-    nut: Mass,
-    rod: Mass,
-    surface: Mass,
-    anchorage: SpringDamper,
-    /// The clearance contact with its gap closed and its clamp removed: a linear spring–damper
-    /// from the housing (screw clamped, r·θm = 0) to the nut.
-    contact: SpringDamper,
-    nut_rod: SpringDamper,
-    transmission: SpringDamper,
-    aero: AerodynamicLoad,
+    model: Model,
+    /// The dampers, for the dissipation: (damping, upstream velocity index, downstream one).
+    dampers: Vec<(f64, Option<usize>, usize)>,
 }
 
 impl Chain {
     fn new(p: &StructureParameters) -> Self {
+        Self::with_contact_damping(p, 8944.0)
+    }
+
+    fn with_contact_damping(p: &StructureParameters, contact_damping: f64) -> Self {
+        let mut m = ModelBuilder::new();
+        let mass = |kg: f64, key: &str| Mass::new(kg, key).unwrap();
+        let housing = m.add("housing", mass(p.housing_mass, "h"), ()).unwrap();
+        let nut = m.add("nut", mass(p.nut_mass, "n"), ()).unwrap();
+        let rod = m.add("rod", mass(p.rod_mass, "r"), ()).unwrap();
+        let surface = m.add("surface", mass(p.surface_mass(), "s"), ()).unwrap();
+        let springs = [
+            ("anchorage", p.anchorage_stiffness, p.anchorage_damping, housing, TranslationalNode::GROUND),
+            ("contact", 1e8, contact_damping, housing, nut),
+            ("nut_rod", p.nut_rod_stiffness, p.nut_rod_damping, nut, rod),
+            ("transmission", p.transmission_stiffness, p.transmission_damping, rod, surface),
+        ];
+        let mut dampers = Vec::new();
+        for (name, k, c, up, down) in springs {
+            m.add(name, SpringDamper::new(k, c, name).unwrap(), (up, down))
+                .unwrap();
+            let index = |node: TranslationalNode| node.velocity_state().map(|s| s.index());
+            dampers.push((c, index(up), index(down).unwrap()));
+        }
+        let external_force = m.input("external_force");
+        let aero = AerodynamicLoad::new(p.aero_stiffness).unwrap();
+        m.add(
+            "aero",
+            aero,
+            AerodynamicConnections {
+                surface,
+                external_force,
+                constant_external_force: 0.0,
+            },
+        )
+        .unwrap();
         Self {
-            housing: Mass::new(p.housing_mass, "structure.housing_mass", &["xh", "vh"]).unwrap(),
-            nut: Mass::new(p.nut_mass, "structure.nut_mass", &["xn", "vn"]).unwrap(),
-            rod: Mass::new(p.rod_mass, "structure.rod_mass", &["xr", "vr"]).unwrap(),
-            surface: Mass::new(p.surface_mass(), "structure.surface_inertia", &["xs", "vs"])
-                .unwrap(),
-            anchorage: SpringDamper::new(
-                p.anchorage_stiffness,
-                p.anchorage_damping,
-                "structure.anchorage",
-            )
-            .unwrap(),
-            contact: SpringDamper::new(1e8, 8944.0, "prsm.contact").unwrap(),
-            nut_rod: SpringDamper::new(p.nut_rod_stiffness, p.nut_rod_damping, "structure.nut_rod")
-                .unwrap(),
-            transmission: SpringDamper::new(
-                p.transmission_stiffness,
-                p.transmission_damping,
-                "structure.transmission",
-            )
-            .unwrap(),
-            aero: AerodynamicLoad::new(p.aero_stiffness).unwrap(),
+            model: m.build().unwrap(),
+            dampers,
         }
     }
 
-    fn motions(&self, x: &[f64]) -> [TranslationalMotion; 4] {
-        [
-            self.housing.ports(&x[0..2]),
-            self.nut.ports(&x[2..4]),
-            self.rod.ports(&x[4..6]),
-            self.surface.ports(&x[6..8]),
-        ]
-    }
-
-    /// Each block sees only its slice; the chain sums the flange forces per mass.
     fn rhs(&self, x: &[f64], dx: &mut [f64]) {
-        let [housing, nut, rod, surface] = self.motions(x);
-        let anchorage = self
-            .anchorage
-            .flange_forces(housing, TranslationalMotion::GROUND);
-        let contact = self.contact.flange_forces(housing, nut);
-        let nut_rod = self.nut_rod.flange_forces(nut, rod);
-        let transmission = self.transmission.flange_forces(rod, surface);
-        let aero = self.aero.force(surface, Force::ZERO);
-        self.housing.derivatives(
-            &x[0..2],
-            &(anchorage.upstream + contact.upstream),
-            &mut dx[0..2],
-        );
-        self.nut.derivatives(
-            &x[2..4],
-            &(contact.downstream + nut_rod.upstream),
-            &mut dx[2..4],
-        );
-        self.rod.derivatives(
-            &x[4..6],
-            &(nut_rod.downstream + transmission.upstream),
-            &mut dx[4..6],
-        );
-        self.surface
-            .derivatives(&x[6..8], &(transmission.downstream - aero), &mut dx[6..8]);
+        self.model.derivatives(x, &[0.0], dx);
     }
 
-    /// Kinetic plus strain energy, J.
+    /// Kinetic plus strain energy from the model's energy stores, J.
     fn energy(&self, x: &[f64]) -> f64 {
-        let [h, n, r, s] = self.motions(x);
-        self.housing.kinetic_energy(h.velocity)
-            + self.nut.kinetic_energy(n.velocity)
-            + self.rod.kinetic_energy(r.velocity)
-            + self.surface.kinetic_energy(s.velocity)
-            + self.anchorage.strain_energy(h.position)
-            + self.contact.strain_energy(h.position - n.position)
-            + self.nut_rod.strain_energy(n.position - r.position)
-            + self.transmission.strain_energy(r.position - s.position)
-            + self.aero.strain_energy(s.position)
+        self.model
+            .energy_stores()
+            .iter()
+            .map(|(_, store)| match store {
+                EnergyStore::Kinetic { inertia, velocity } => {
+                    0.5 * inertia * x[velocity.index()].powi(2)
+                }
+                EnergyStore::Strain {
+                    stiffness,
+                    deflection,
+                } => {
+                    let d: f64 = deflection.iter().map(|(s, w)| w * x[s.index()]).sum();
+                    0.5 * stiffness * d * d
+                }
+            })
+            .sum()
     }
 
-    /// dE/dt from the blocks' derivatives (chain rule over the energy's terms), and the sum of
+    /// dE/dt from the model's derivatives (chain rule over the energy's terms), and the sum of
     /// the magnitudes of those terms (the scale for rounding).
     fn energy_rate(&self, x: &[f64]) -> (f64, f64) {
         let mut dx = [0.0; 8];
         self.rhs(x, &mut dx);
-        let [h, n, r, s] = self.motions(x);
-        let terms = [
-            self.housing.mass() * h.velocity * dx[1],
-            self.nut.mass() * n.velocity * dx[3],
-            self.rod.mass() * r.velocity * dx[5],
-            self.surface.mass() * s.velocity * dx[7],
-            self.anchorage.stiffness() * h.position * dx[0],
-            self.contact.stiffness() * (h.position - n.position) * (dx[0] - dx[2]),
-            self.nut_rod.stiffness() * (n.position - r.position) * (dx[2] - dx[4]),
-            self.transmission.stiffness() * (r.position - s.position) * (dx[4] - dx[6]),
-            self.aero.stiffness() * s.position * dx[6],
-        ];
+        let terms: Vec<f64> = self
+            .model
+            .energy_stores()
+            .iter()
+            .map(|(_, store)| match store {
+                EnergyStore::Kinetic { inertia, velocity } => {
+                    inertia * x[velocity.index()] * dx[velocity.index()]
+                }
+                EnergyStore::Strain {
+                    stiffness,
+                    deflection,
+                } => {
+                    let d: f64 = deflection.iter().map(|(s, w)| w * x[s.index()]).sum();
+                    let rate: f64 = deflection.iter().map(|(s, w)| w * dx[s.index()]).sum();
+                    stiffness * d * rate
+                }
+            })
+            .collect();
         (terms.iter().sum(), terms.iter().map(|t| t.abs()).sum())
     }
 
     /// Σ c·Δv² over the four dampers, W.
     fn dissipation(&self, x: &[f64]) -> f64 {
-        let [h, n, r, s] = self.motions(x);
-        self.anchorage.dissipated_power(h.velocity)
-            + self.contact.dissipated_power(h.velocity - n.velocity)
-            + self.nut_rod.dissipated_power(n.velocity - r.velocity)
-            + self.transmission.dissipated_power(r.velocity - s.velocity)
+        self.dampers
+            .iter()
+            .map(|&(c, up, down)| {
+                let relative = up.map_or(0.0, |u| x[u]) - x[down];
+                c * relative * relative
+            })
+            .sum()
     }
+}
+
+#[test]
+fn the_chain_declares_every_mass_and_spring_as_an_energy_store() {
+    let chain = Chain::new(&StructureParameters::default());
+    let names: Vec<String> = chain.model.energy_stores().into_iter().map(|(n, _)| n).collect();
+    assert_eq!(
+        names,
+        ["housing", "nut", "rod", "surface", "anchorage", "contact", "nut_rod", "transmission", "aero"]
+    );
+    assert_eq!(chain.model.structural_states(), (0..8).collect::<Vec<_>>());
 }
 
 proptest! {
@@ -277,8 +277,7 @@ fn lossless_chain_conserves_energy_to_integration_accuracy() {
         transmission_damping: 0.0,
         ..StructureParameters::default()
     };
-    let mut chain = Chain::new(&p);
-    chain.contact = SpringDamper::new(1e8, 0.0, "prsm.contact").unwrap();
+    let chain = Chain::with_contact_damping(&p, 0.0);
     let mut x = [2e-4, 0.0, -1e-4, 0.05, 3e-4, -0.02, 1e-3, 0.1];
     let initial = chain.energy(&x);
     let rhs = |state: &[f64], dx: &mut [f64]| chain.rhs(state, dx);
@@ -292,7 +291,7 @@ fn lossless_chain_conserves_energy_to_integration_accuracy() {
     let mut dx = [0.0; 8];
     chain.rhs(&[1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut dx);
     assert!(dx[3] > 0.0 && dx[1] < 0.0);
-    let contact_force = chain.contact.effort(&TranslationalMotion {
+    let contact_force = SpringDamper::new(1e8, 0.0, "c").unwrap().effort(TranslationalMotion {
         position: 1e-6,
         velocity: 0.0,
     });

@@ -111,6 +111,23 @@ pub enum EmaError {
     /// Writing CSV output failed.
     #[error("writing CSV: {0}")]
     Csv(#[from] csv::Error),
+    /// Declaring, evaluating or linearising a model failed (a name it does not have, a point
+    /// where it is not differentiable, …).
+    #[error("model: {0}")]
+    Model(ema_solver::model::ModelError),
+}
+
+impl From<ema_solver::model::ModelError> for EmaError {
+    /// A parameter error stays a parameter error (with its scoped key); a linear-analysis error
+    /// stays one; the rest are model errors.
+    fn from(error: ema_solver::model::ModelError) -> Self {
+        use ema_solver::model::ModelError;
+        match error {
+            ModelError::Parameter(p) => EmaError::Parameter(p),
+            ModelError::Linear(l) => EmaError::Linear(l),
+            other => EmaError::Model(other),
+        }
+    }
 }
 
 impl EmaError {

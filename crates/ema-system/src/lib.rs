@@ -2,7 +2,9 @@
 //!
 //! This crate is the thin wiring of the component crates (`ema-motor`, `ema-control`,
 //! `ema-prsm`, `ema-structure`) into the reference actuator of the model spec: its parameter
-//! file, its 14 named states, its scenarios and their metrics.
+//! file, its 14 named states, its scenarios and their metrics. The actuator is a declaration
+//! ([`reference_model`]): one [`DriveChain`] owning its surface, and the aerodynamic load;
+//! [`ema_solver::model`] derives its state layout, names, Jacobians and energy terms.
 //!
 //! ## The model
 //! Topology: voltage → motor (R, L, Ke, Kt, Jm, Bm) → gear (N, η) → roller screw (lead l,
@@ -37,22 +39,22 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod chain;
 pub mod command;
 pub mod error;
 pub mod linear;
 pub mod output;
 pub mod parameters;
 pub mod scenario;
-pub mod state;
 pub mod studies;
 pub mod sweep;
 
-pub use actuator::{Actuator, ContactModel, Inputs, Signals};
+pub use actuator::{Actuator, reference_model};
+pub use chain::{ChainConnections, ChainHandle, DriveChain};
 pub use command::{Command, ProfileTable};
 pub use error::EmaError;
 pub use parameters::EmaParameters;
 pub use scenario::{
-    Method, Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics,
-    TraceSink, run_scenario,
+    Method, MetricNames, Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions,
+    StepMetrics, TraceSink, run_scenario,
 };
-pub use state::{STATE_COUNT, STATE_NAMES, StateIndex};

@@ -1,25 +1,14 @@
 //! Writing results: time series as CSV, and files that appear whole or not at all.
 
-use crate::actuator::Signals;
 use crate::error::EmaError;
 use crate::scenario::TraceSink;
-use crate::state::STATE_NAMES;
+use ema_solver::model::Model;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Columns after the states: the algebraic signals worth plotting (SI units).
-pub const SIGNAL_COLUMNS: [&str; 7] = [
-    "position_command",
-    "measured_position",
-    "current_demand",
-    "voltage",
-    "contact_force",
-    "friction_torque",
-    "transmission_force",
-];
-
-/// A CSV time series: `time`, every state by name, then [`SIGNAL_COLUMNS`].
+/// A CSV time series: `time`, every state, every input and every signal of the model by name
+/// (SI units), the header written when the run begins ([`TraceSink::begin`]).
 ///
 /// It streams: each sample is written as it comes, so memory stays constant whatever the
 /// length of the run. The first write error is kept and returned by [`CsvTrace::finish`].
@@ -30,18 +19,12 @@ pub struct CsvTrace<W: Write> {
 }
 
 impl<W: Write> CsvTrace<W> {
-    /// A trace writing to `sink`, header first.
+    /// A trace writing to `sink`; the header follows from the model the run begins with.
     pub fn new(sink: W) -> Result<Self, EmaError> {
-        let mut writer = csv::Writer::from_writer(sink);
-        let header: Vec<&str> = std::iter::once("time")
-            .chain(STATE_NAMES.iter().copied())
-            .chain(SIGNAL_COLUMNS.iter().copied())
-            .collect();
-        writer.write_record(&header)?;
         Ok(Self {
-            writer,
+            writer: csv::Writer::from_writer(sink),
             error: None,
-            row: Vec::with_capacity(header.len()),
+            row: Vec::new(),
         })
     }
 
@@ -62,24 +45,31 @@ impl<W: Write> CsvTrace<W> {
 }
 
 impl<W: Write> TraceSink for CsvTrace<W> {
-    fn record(&mut self, time: f64, state: &[f64], signals: &Signals) {
+    fn begin(&mut self, model: &Model) {
+        let header: Vec<&str> = std::iter::once("time")
+            .chain(model.state_names().iter().map(String::as_str))
+            .chain(model.input_names().iter().map(String::as_str))
+            .chain(model.signal_names().iter().map(String::as_str))
+            .collect();
+        if let Err(e) = self.writer.write_record(&header) {
+            self.error = Some(e);
+        }
+        self.row = Vec::with_capacity(header.len());
+    }
+
+    fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], signals: &[f64]) {
         if self.error.is_some() {
             return;
         }
         self.row.clear();
         self.row.push(format!("{time:.6}"));
-        self.row.extend(state.iter().map(|v| format!("{v:e}")));
-        for v in [
-            signals.position_command,
-            signals.measured_position,
-            signals.current_demand,
-            signals.voltage,
-            signals.contact_force,
-            signals.friction_torque,
-            signals.transmission_force,
-        ] {
-            self.row.push(format!("{v:e}"));
-        }
+        self.row.extend(
+            state
+                .iter()
+                .chain(inputs)
+                .chain(signals)
+                .map(|v| format!("{v:e}")),
+        );
         if let Err(e) = self.writer.write_record(&self.row) {
             self.error = Some(e);
         }

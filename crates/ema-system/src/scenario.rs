@@ -3,11 +3,11 @@
 //! Metrics are evaluated while the solver runs, from its dense output on a uniform grid
 //! (0.1 ms for `step`, 1 ms for `profile`), so a run of any length needs constant memory.
 
-use crate::actuator::{Actuator, Signals};
+use crate::actuator::Actuator;
 use crate::command::{Command, ProfileTable};
 use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
-use crate::state::StateIndex;
+use ema_solver::model::Model;
 use ema_solver::integrate::{
     AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4,
     Rosenbrock, RosenbrockOptions, Sampling, Solution, SolverError, Statistics,
@@ -173,11 +173,17 @@ pub struct RunReport {
     pub wall_time_s: f64,
 }
 
-/// Receives every metric sample of a run (time, state, algebraic signals): a CSV writer, a
-/// plot, a test.
+/// Receives every metric sample of a run (time, state, inputs, signals): a CSV writer, a
+/// plot, a test. The names of all three come from the model, given once by
+/// [`TraceSink::begin`].
 pub trait TraceSink {
-    /// One sample.
-    fn record(&mut self, time: f64, state: &[f64], signals: &Signals);
+    /// The run's model, before the first sample (its state, input and signal names).
+    fn begin(&mut self, model: &Model) {
+        let _ = model;
+    }
+
+    /// One sample: `inputs` and `signals` in the order of the model's names.
+    fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], signals: &[f64]);
 
     /// Whether the sink reads the signals: computing them costs one evaluation of the
     /// right-hand side per sample, which a sink that drops everything does not need.
@@ -186,9 +192,9 @@ pub trait TraceSink {
     }
 }
 
-impl<F: FnMut(f64, &[f64], &Signals)> TraceSink for F {
-    fn record(&mut self, time: f64, state: &[f64], signals: &Signals) {
-        self(time, state, signals)
+impl<F: FnMut(f64, &[f64], &[f64], &[f64])> TraceSink for F {
+    fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], signals: &[f64]) {
+        self(time, state, inputs, signals)
     }
 }
 
@@ -196,10 +202,59 @@ impl<F: FnMut(f64, &[f64], &Signals)> TraceSink for F {
 pub struct NoTrace;
 
 impl TraceSink for NoTrace {
-    fn record(&mut self, _time: f64, _state: &[f64], _signals: &Signals) {}
+    fn record(&mut self, _time: f64, _state: &[f64], _inputs: &[f64], _signals: &[f64]) {}
 
     fn wants_signals(&self) -> bool {
         false
+    }
+}
+
+/// Which states the metrics read, by name: the reference EMA's by default; a variant names
+/// its own (`left.rod_position`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MetricNames {
+    /// The surface travel of the step metrics.
+    pub surface_position: String,
+    /// The rod position of the tracking error.
+    pub rod_position: String,
+    /// The motor current of the peak current.
+    pub current: String,
+    /// The motor speed of the peak speed.
+    pub motor_speed: String,
+}
+
+impl Default for MetricNames {
+    fn default() -> Self {
+        Self {
+            surface_position: "surface_position".into(),
+            rod_position: "rod_position".into(),
+            current: "motor_current".into(),
+            motor_speed: "motor_speed".into(),
+        }
+    }
+}
+
+/// [`MetricNames`] resolved to state indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MetricStates {
+    surface_position: usize,
+    rod_position: usize,
+    current: usize,
+    motor_speed: usize,
+}
+
+impl MetricNames {
+    /// The states of `model` these names denote.
+    ///
+    /// # Errors
+    /// [`EmaError::Model`] naming a state the model does not have (with the nearest name).
+    pub fn resolve(&self, model: &Model) -> Result<MetricStates, EmaError> {
+        Ok(MetricStates {
+            surface_position: model.state_index(&self.surface_position)?,
+            rod_position: model.state_index(&self.rod_position)?,
+            current: model.state_index(&self.current)?,
+            motor_speed: model.state_index(&self.motor_speed)?,
+        })
     }
 }
 
@@ -283,8 +338,8 @@ impl SimulationOptions {
 
 /// Solves `system` from rest over the setup's span, with the command's breakpoints, by the
 /// method of `options`, showing `observer` the setup's uniform metric grid. `run_scenario`
-/// does this for the [`Actuator`]; any other system of the same states (a variant, a
-/// reference implementation) is solved exactly the same way.
+/// does this for the [`Actuator`]; any other system (a declared variant, a reference
+/// implementation) is solved exactly the same way, its metrics read by [`MetricNames`].
 pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     system: &S,
     setup: &ScenarioSetup,
@@ -347,17 +402,20 @@ pub fn run_scenario(
 ) -> Result<RunReport, EmaError> {
     let setup = scenario_setup(scenario, profile)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;
-    let mut accumulator = MetricAccumulator::new(scenario, &setup.command);
+    let model = actuator.model();
+    let mut accumulator =
+        MetricAccumulator::new(scenario, &setup.command, MetricNames::default().resolve(model)?);
     let wants_signals = trace.wants_signals();
+    trace.begin(model);
+    let mut derivative = vec![0.0; model.state_count()];
+    let mut signals = vec![0.0; model.signal_count()];
     let mut observer = |time: f64, state: &[f64]| {
+        let inputs = actuator.inputs_at(time);
+        accumulator.add(time, state, inputs[crate::actuator::inputs::POSITION_COMMAND]);
         if wants_signals {
-            let signals = actuator.signals(time, state);
-            accumulator.add(time, state, signals.position_command);
-            trace.record(time, state, &signals);
-        } else {
-            // The metrics need only the command; the signals' extra evaluation is skipped.
-            let (position_command, _) = setup.command.value_and_rate(time);
-            accumulator.add(time, state, position_command);
+            // The metrics need only the command; the signals' extra evaluation is for the trace.
+            model.evaluate(state, &inputs, &mut derivative, &mut signals);
+            trace.record(time, state, &inputs, &signals);
         }
     };
     let started = Instant::now();
@@ -371,35 +429,45 @@ pub fn run_scenario(
 }
 
 /// A scenario's metrics, accumulated sample by sample from the metric grid (constant memory).
-pub enum MetricAccumulator {
-    /// Of `step`.
+pub struct MetricAccumulator {
+    states: MetricStates,
+    kind: AccumulatorKind,
+}
+
+enum AccumulatorKind {
     Step(StepAccumulator),
-    /// Of `profile`.
     Profile(ProfileAccumulator),
 }
 
 impl MetricAccumulator {
-    /// An empty accumulator for `scenario` following `command`.
-    pub fn new(scenario: Scenario, command: &Command) -> Self {
-        match scenario {
-            Scenario::Step => Self::Step(StepAccumulator::new()),
-            Scenario::Profile => Self::Profile(ProfileAccumulator::new(command.range())),
-        }
+    /// An empty accumulator for `scenario` following `command`, reading `states`.
+    pub fn new(scenario: Scenario, command: &Command, states: MetricStates) -> Self {
+        let kind = match scenario {
+            Scenario::Step => AccumulatorKind::Step(StepAccumulator::new()),
+            Scenario::Profile => AccumulatorKind::Profile(ProfileAccumulator::new(command.range())),
+        };
+        Self { states, kind }
     }
 
     /// One sample: the state at `time` and the command there (m).
     pub fn add(&mut self, time: f64, state: &[f64], position_command: f64) {
-        match self {
-            Self::Step(a) => a.add(time, state[StateIndex::SurfacePosition.index()]),
-            Self::Profile(a) => a.add(state, position_command),
+        let read = |i: usize| state.get(i).copied().unwrap_or(f64::NAN);
+        let s = self.states;
+        match &mut self.kind {
+            AccumulatorKind::Step(a) => a.add(time, read(s.surface_position)),
+            AccumulatorKind::Profile(a) => a.add(
+                position_command - read(s.rod_position),
+                read(s.current),
+                read(s.motor_speed),
+            ),
         }
     }
 
     /// The metrics.
     pub fn finish(self) -> Metrics {
-        match self {
-            Self::Step(a) => Metrics::Step(a.finish()),
-            Self::Profile(a) => Metrics::Profile(a.finish()),
+        match self.kind {
+            AccumulatorKind::Step(a) => Metrics::Step(a.finish()),
+            AccumulatorKind::Profile(a) => Metrics::Profile(a.finish()),
         }
     }
 }
@@ -493,17 +561,12 @@ impl ProfileAccumulator {
         }
     }
 
-    fn add(&mut self, state: &[f64], position_command: f64) {
-        let error = position_command - state[StateIndex::RodPosition.index()];
+    fn add(&mut self, error: f64, current: f64, speed: f64) {
         self.max_error = self.max_error.max(error.abs());
         self.sum_squared_error += error * error;
         self.samples += 1;
-        self.peak_current = self
-            .peak_current
-            .max(state[StateIndex::Current.index()].abs());
-        self.peak_speed = self
-            .peak_speed
-            .max(state[StateIndex::MotorSpeed.index()].abs());
+        self.peak_current = self.peak_current.max(current.abs());
+        self.peak_speed = self.peak_speed.max(speed.abs());
     }
 
     fn finish(self) -> ProfileMetrics {

@@ -2,7 +2,6 @@
 //! traces worth plotting and the metrics, and [`claims`] compares every numbered claim of the
 //! article with our figure. Rendering is left to the caller (`ema report`).
 
-use crate::actuator::Signals;
 use crate::error::EmaError;
 use crate::linear::{
     BodeReport, LinearOptions, ModesReport, frequency_response, modes, position_loop_margins,
@@ -12,7 +11,7 @@ use crate::scenario::{
     Metrics, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics, TraceSink,
     run_scenario,
 };
-use crate::state::StateIndex;
+use ema_solver::model::Model;
 use ema_solver::linear::{StabilityMargins, log_space};
 use rayon::prelude::*;
 
@@ -63,6 +62,9 @@ impl TracedRun {
 struct Decimator {
     stride: usize,
     count: usize,
+    /// The rod's and the surface's state indices, from the model's names.
+    rod_index: usize,
+    surface_index: usize,
     surface: Trace,
     rod: Trace,
     command: Trace,
@@ -70,14 +72,23 @@ struct Decimator {
 }
 
 impl TraceSink for Decimator {
-    fn record(&mut self, time: f64, state: &[f64], signals: &Signals) {
+    fn begin(&mut self, model: &Model) {
+        self.rod_index = model.state_index("rod_position").unwrap_or(usize::MAX);
+        self.surface_index = model.state_index("surface_position").unwrap_or(usize::MAX);
+    }
+
+    fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], _signals: &[f64]) {
         if self.count % self.stride == 0 {
-            let rod = state[StateIndex::RodPosition.index()];
-            self.surface
-                .push((time, state[StateIndex::SurfacePosition.index()]));
+            let read = |i: usize| state.get(i).copied().unwrap_or(f64::NAN);
+            let rod = read(self.rod_index);
+            let command = inputs
+                .get(crate::actuator::inputs::POSITION_COMMAND)
+                .copied()
+                .unwrap_or(f64::NAN);
+            self.surface.push((time, read(self.surface_index)));
             self.rod.push((time, rod));
-            self.command.push((time, signals.position_command));
-            self.error.push((time, signals.position_command - rod));
+            self.command.push((time, command));
+            self.error.push((time, command - rod));
         }
         self.count += 1;
     }
@@ -93,6 +104,8 @@ pub fn traced_run(
     let mut sink = Decimator {
         stride: stride.max(1),
         count: 0,
+        rod_index: usize::MAX,
+        surface_index: usize::MAX,
         surface: Vec::new(),
         rod: Vec::new(),
         command: Vec::new(),

@@ -413,7 +413,7 @@ impl Integrator for DormandPrince {
                 return Err(SolverError::StepSizeUnderflow {
                     time: t,
                     step: h,
-                    state: system.state_name(worst),
+                    state: system.state_name(worst).to_owned(),
                 });
             }
 

@@ -123,7 +123,7 @@ pub enum SolverError {
         /// The step size that was too small, s.
         step: f64,
         /// The state with the largest weighted error.
-        state: &'static str,
+        state: String,
     },
     /// A state or a derivative became NaN or infinite.
     #[error("non-finite value in state `{state}` at t = {time} s (step {step} s)")]
@@ -134,7 +134,7 @@ pub enum SolverError {
         /// The step size, s.
         step: f64,
         /// The first non-finite state.
-        state: &'static str,
+        state: String,
     },
     /// More steps were needed than allowed.
     #[error("step budget of {max_steps} steps exceeded at t = {time} s (last step {step} s)")]
@@ -218,7 +218,7 @@ fn check_problem<S: OdeSystem + ?Sized>(
         return Err(SolverError::NonFiniteState {
             time: problem.start_time,
             step: 0.0,
-            state: system.state_name(index),
+            state: system.state_name(index).to_owned(),
         });
     }
     Ok(())
@@ -251,7 +251,7 @@ impl NonFinite {
         SolverError::NonFiniteState {
             time: self.time,
             step,
-            state: system.state_name(self.index),
+            state: system.state_name(self.index).to_owned(),
         }
     }
 }

@@ -291,7 +291,7 @@ impl Rosenbrock {
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
         self.run(system, problem, sampling, observer, |time, state, out| {
-            system.jacobian(time, state, out)
+            OdeJacobian::jacobian(system, time, state, out)
         })
     }
 }
@@ -304,7 +304,9 @@ impl Integrator for Rosenbrock {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
-        self.run(system, problem, sampling, observer, |_, _, _| false)
+        self.run(system, problem, sampling, observer, |time, state, out| {
+            OdeSystem::jacobian(system, time, state, out)
+        })
     }
 }
 
@@ -873,7 +875,7 @@ impl Rosenbrock {
                 return Err(SolverError::StepSizeUnderflow {
                     time: t,
                     step: h,
-                    state: system.state_name(worst),
+                    state: system.state_name(worst).to_owned(),
                 });
             }
 

@@ -1,0 +1,249 @@
+//! The cascade controller in a model: two parts, the position sensing (sensor and error) and
+//! the loops, with the position error as the signal between them, so that the loop can be cut
+//! there for the margins.
+//!
+//! ```text
+//! sensing:  motor_position = r·θm,  measured_position = motor_position | xr − xh,
+//!           position_error = x_cmd − measured_position
+//! loops:    speed_demand = Kp·position_error (+ ẋ_cmd/r),  current_demand, voltage;
+//!           derivatives of speed_integrator, current_integrator, filtered_force
+//! ```
+
+use crate::cascade::{CascadeController, STATE_NAMES};
+use crate::sensor::PositionSensor;
+use crate::signals::ControllerMeasurements;
+use ema_solver::model::{
+    Component, Frame, Input, Length, ModelBuilder, ModelError, Part, Role, RotationalNode, Signal,
+    Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
+};
+use ema_solver::ports::{Current, Force, Voltage};
+use ema_solver::scalar::{Scalar, constant};
+
+/// What the controller reads and where its voltage goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ControllerConnections {
+    /// The rod-position command, m.
+    pub position_command: Input<Length>,
+    /// Its slope, m/s (velocity feed-forward).
+    pub command_rate: Input<Velocity>,
+    /// The motor's rotor (resolver and speed sensor).
+    pub rotor: RotationalNode,
+    /// The winding current state (current sensor).
+    pub current: StateId,
+    /// The rod and the housing (LVDT: `xr − xh`).
+    pub rod: TranslationalNode,
+    /// See `rod`.
+    pub housing: TranslationalNode,
+    /// The transmission force (force feedback).
+    pub transmission_force: Signal<Force>,
+    /// The motor voltage the controller writes (declared before the motor that reads it).
+    pub voltage: Signal<Voltage>,
+}
+
+/// The controller's signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ControllerSignals {
+    /// The resolver's position `r·θm`, m.
+    pub motor_position: Signal<Length>,
+    /// The position that closes the loop (resolver or LVDT), m.
+    pub measured_position: Signal<Length>,
+    /// `x_cmd − measured_position`, m (the analysis point of the margins).
+    pub position_error: Signal<Length>,
+    /// The speed demand, rad/s.
+    pub speed_demand: Signal<ema_solver::model::AngularSpeed>,
+    /// The current demand after the limit, A.
+    pub current_demand: Signal<Current>,
+}
+
+/// The sensing part: resolver, LVDT, the selected measurement and the error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PositionSensing {
+    sensor: PositionSensor,
+    travel_per_radian: f64,
+    connections: ControllerConnections,
+    signals: ControllerSignals,
+}
+
+impl Part for PositionSensing {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        let s = &self.signals;
+        vec![
+            s.motor_position.index(),
+            s.measured_position.index(),
+            s.position_error.index(),
+        ]
+    }
+
+    #[inline]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let c = &self.connections;
+        let motor_position = frame.rotation(c.rotor).angle * self.travel_per_radian;
+        let measured = match self.sensor {
+            PositionSensor::Motor => motor_position,
+            PositionSensor::Lvdt => frame.motion(c.rod).position - frame.motion(c.housing).position,
+        };
+        let error = frame.input(c.position_command) - measured;
+        frame.set_signal(self.signals.motor_position, motor_position);
+        frame.set_signal(self.signals.measured_position, measured);
+        frame.set_signal(self.signals.position_error, error);
+    }
+}
+
+/// The loops part: speed and current loops with anti-windup and the force filter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CascadeLoops {
+    controller: CascadeController,
+    connections: ControllerConnections,
+    signals: ControllerSignals,
+    states: [StateId; CascadeController::STATE_COUNT],
+}
+
+impl CascadeLoops {
+    fn measurements<S: Scalar>(&self, frame: &Frame<'_, S>) -> ControllerMeasurements<S> {
+        let c = &self.connections;
+        let measured = frame.signal(self.signals.measured_position);
+        ControllerMeasurements {
+            position_command: frame.input(c.position_command),
+            command_rate: frame.input(c.command_rate),
+            motor_position: measured,
+            lvdt_position: measured,
+            motor_speed: frame.rotation(c.rotor).speed,
+            current: Current(frame.state(c.current)),
+            transmission_force: Force(frame.signal(c.transmission_force)),
+        }
+    }
+}
+
+impl Part for CascadeLoops {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+
+    fn signals_read(&self) -> Vec<usize> {
+        vec![
+            self.signals.measured_position.index(),
+            self.signals.position_error.index(),
+            self.connections.transmission_force.index(),
+        ]
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        vec![
+            self.signals.speed_demand.index(),
+            self.signals.current_demand.index(),
+            self.connections.voltage.index(),
+        ]
+    }
+
+    #[inline]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let measurements = self.measurements(frame);
+        let speed_demand = self.controller.speed_demand_for_error(
+            frame.signal(self.signals.position_error),
+            measurements.command_rate,
+        );
+        let state = self.states.map(|id| frame.state(id));
+        let mut derivative = [constant::<S>(0.0); CascadeController::STATE_COUNT];
+        let command =
+            self.controller
+                .inner_loops(&state, &measurements, speed_demand, &mut derivative);
+        for (id, rate) in self.states.iter().zip(derivative) {
+            frame.set_derivative(*id, rate);
+        }
+        frame.set_signal(self.signals.speed_demand, speed_demand);
+        frame.set_signal(self.signals.current_demand, command.current_demand.value());
+        frame.set_signal(self.connections.voltage, command.voltage.value());
+    }
+
+    fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {
+        simplifications.saturations_inactive.then(|| Self {
+            controller: self.controller.unsaturated(),
+            ..self.clone()
+        })
+    }
+
+    fn smoothness(&self, frame: &Frame<'_, f64>) -> Vec<SmoothnessNote> {
+        let measurements = self.measurements(frame);
+        let speed_demand = self.controller.speed_demand_for_error(
+            frame.signal(self.signals.position_error),
+            measurements.command_rate,
+        );
+        let state = self.states.map(|id| frame.state(id));
+        let mut derivative = [0.0; CascadeController::STATE_COUNT];
+        let command =
+            self.controller
+                .inner_loops(&state, &measurements, speed_demand, &mut derivative);
+        let p = self.controller.parameters();
+        let mut notes = Vec::new();
+        for (what, value, limit) in [
+            ("current", command.current_pre_clamp, p.current_limit),
+            ("voltage", command.voltage_pre_clamp, p.voltage_limit),
+        ] {
+            if value.abs() == limit {
+                notes.push(SmoothnessNote {
+                    severity: Smoothness::Kink,
+                    reason: format!(
+                        "the {what} demand {value:e} sits exactly on its limit ±{limit:e}, \
+                         where the clamp has no derivative"
+                    ),
+                });
+            } else if value.abs() > limit {
+                notes.push(SmoothnessNote {
+                    severity: Smoothness::Caution,
+                    reason: format!(
+                        "the {what} demand {value:e} is beyond its limit ±{limit:e}: the loop \
+                         is saturated, so the linear model has it open"
+                    ),
+                });
+            }
+        }
+        notes
+    }
+}
+
+/// Declared with empty name, its states are `speed_integrator`, `current_integrator`,
+/// `filtered_force` and its signals `motor_position`, `measured_position`, `position_error`,
+/// `speed_demand`, `current_demand` in the current scope; it writes `connections.voltage`.
+impl Component for CascadeController {
+    type Connections = ControllerConnections;
+    type Handle = ControllerSignals;
+
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        connections: ControllerConnections,
+    ) -> Result<ControllerSignals, ModelError> {
+        let states = STATE_NAMES.map(|local| model.state(name, local));
+        let signals = ControllerSignals {
+            motor_position: model.signal(name, "motor_position"),
+            measured_position: model.signal(name, "measured_position"),
+            position_error: model.signal(name, "position_error"),
+            speed_demand: model.signal(name, "speed_demand"),
+            current_demand: model.signal(name, "current_demand"),
+        };
+        model.part(
+            name,
+            PositionSensing {
+                sensor: self.parameters().position_sensor,
+                travel_per_radian: self.scaling().travel_per_radian,
+                connections,
+                signals,
+            },
+        );
+        model.part(
+            name,
+            CascadeLoops {
+                controller: self,
+                connections,
+                signals,
+                states,
+            },
+        );
+        Ok(signals)
+    }
+}

@@ -1,0 +1,286 @@
+//! Declaring a model: parts under instance names, connected at typed nodes.
+//!
+//! The builder allocates the state vector (each node's states where its owner is added), the
+//! signal and input vectors, and the hierarchical names: a variable of instance `motor` in
+//! scope `left` is `left.motor_current`. [`ModelBuilder::build`] checks the declaration (one
+//! writer per signal, no name twice, no algebraic loop) and fixes the causal order.
+
+use super::error::ModelError;
+use super::handles::{Input, Quantity, RotationalNode, Signal, StateId, TranslationalNode};
+use super::model::{Model, StateInfo, StateKind};
+use super::part::{DynPart, Part, Role};
+use crate::ParameterError;
+
+/// A reusable piece of a model: a block with its connections, or a composite of several.
+pub trait Component {
+    /// What it attaches to (nodes, signals, inputs of the model).
+    type Connections;
+    /// What it gives back (its nodes and signals, for others to connect to).
+    type Handle;
+
+    /// Adds itself to `model` under the instance name `name`.
+    ///
+    /// # Errors
+    /// A parameter out of range (its key prefixed with the scope), or a name already taken.
+    fn declare(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        connections: Self::Connections,
+    ) -> Result<Self::Handle, ModelError>;
+}
+
+/// A part as declared: its full instance name and the part.
+#[derive(Debug, Clone)]
+pub(crate) struct Declared {
+    pub(crate) name: String,
+    pub(crate) part: Box<dyn DynPart>,
+    /// Position in the declaration (the evaluation order may differ).
+    pub(crate) declared_at: usize,
+}
+
+/// The declaration of a model (see the module documentation).
+#[derive(Debug, Default)]
+pub struct ModelBuilder {
+    scope: Vec<String>,
+    states: Vec<StateInfo>,
+    signals: Vec<String>,
+    inputs: Vec<String>,
+    parts: Vec<Declared>,
+    aliases: Vec<(String, String)>,
+    duplicate: Option<String>,
+}
+
+impl ModelBuilder {
+    /// An empty declaration.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `component` under the instance name `name` (in the current scope).
+    ///
+    /// # Errors
+    /// As [`Component::declare`].
+    pub fn add<C: Component>(
+        &mut self,
+        name: &str,
+        component: C,
+        connections: C::Connections,
+    ) -> Result<C::Handle, ModelError> {
+        component.declare(self, name, connections)
+    }
+
+    /// Runs `declare` with every name inside the scope `scope` (`left` makes `motor_current`
+    /// into `left.motor_current`; parameter errors become `left.prsm.lead`).
+    ///
+    /// # Errors
+    /// What `declare` returns, with parameter keys prefixed by the scope.
+    pub fn scoped<R>(
+        &mut self,
+        scope: &str,
+        declare: impl FnOnce(&mut Self) -> Result<R, ModelError>,
+    ) -> Result<R, ModelError> {
+        self.scope.push(scope.to_owned());
+        let result = declare(self).map_err(|error| match error {
+            ModelError::Parameter(p) => ModelError::Parameter(ParameterError {
+                key: format!("{scope}.{}", p.key),
+                ..p
+            }),
+            other => other,
+        });
+        self.scope.pop();
+        result
+    }
+
+    /// The full name of variable `local` of instance `instance` in the current scope
+    /// (`instance` empty: the variable is named at the scope's level).
+    pub fn full_name(&self, instance: &str, local: &str) -> String {
+        let leaf = match (instance.is_empty(), local.is_empty()) {
+            (true, _) => local.to_owned(),
+            (false, true) => instance.to_owned(),
+            (false, false) => format!("{instance}_{local}"),
+        };
+        let mut name = String::new();
+        for part in &self.scope {
+            name.push_str(part);
+            name.push('.');
+        }
+        name.push_str(&leaf);
+        name
+    }
+
+    fn claim(&mut self, name: &str) {
+        let taken = self.states.iter().any(|s| s.name == name)
+            || self.signals.iter().any(|s| s == name)
+            || self.inputs.iter().any(|s| s == name);
+        if taken && self.duplicate.is_none() {
+            self.duplicate = Some(name.to_owned());
+        }
+    }
+
+    fn add_state(&mut self, instance: &str, local: &str, kind: StateKind) -> u32 {
+        let name = self.full_name(instance, local);
+        self.claim(&name);
+        self.states.push(StateInfo { name, kind });
+        (self.states.len() - 1) as u32
+    }
+
+    /// A translational node owned by `instance`: states `{instance}_position` (m) and
+    /// `{instance}_velocity` (m/s).
+    pub fn translational_node(&mut self, instance: &str) -> TranslationalNode {
+        let position = self.add_state(instance, "position", StateKind::Position);
+        let velocity = self.add_state(instance, "velocity", StateKind::Velocity);
+        TranslationalNode { position, velocity }
+    }
+
+    /// A rotational node owned by `instance`: states `{instance}_angle` (rad) and
+    /// `{instance}_speed` (rad/s).
+    pub fn rotational_node(&mut self, instance: &str) -> RotationalNode {
+        let angle = self.add_state(instance, "angle", StateKind::Angle);
+        let speed = self.add_state(instance, "speed", StateKind::AngularSpeed);
+        RotationalNode { angle, speed }
+    }
+
+    /// Any other state of `instance` (a current, an integrator, a filter).
+    pub fn state(&mut self, instance: &str, local: &str) -> StateId {
+        StateId(self.add_state(instance, local, StateKind::Other))
+    }
+
+    /// A signal `{instance}_{local}` that one part will write.
+    pub fn signal<Q>(&mut self, instance: &str, local: &str) -> Signal<Q> {
+        let name = self.full_name(instance, local);
+        self.claim(&name);
+        self.signals.push(name);
+        Signal::new((self.signals.len() - 1) as u32)
+    }
+
+    /// An external input, named in the current scope.
+    pub fn input<Q>(&mut self, name: &str) -> Input<Q> {
+        let name = self.full_name("", name);
+        self.claim(&name);
+        self.inputs.push(name);
+        Input::new((self.inputs.len() - 1) as u32)
+    }
+
+    /// Adds the part `part` of instance `instance`.
+    pub fn part<P: Part>(&mut self, instance: &str, part: P) {
+        let name = self.full_name(instance, "");
+        let declared_at = self.parts.len();
+        self.parts.push(Declared {
+            name,
+            part: Box::new(part),
+            declared_at,
+        });
+    }
+
+    /// A second name `alias` for the quantity named `target` (resolved at build).
+    pub fn alias(&mut self, alias: &str, target: &str) {
+        let alias = self.full_name("", alias);
+        let target = self.full_name("", target);
+        self.aliases.push((alias, target));
+    }
+
+    /// Checks the declaration and fixes the evaluation order.
+    ///
+    /// # Errors
+    /// [`ModelError::DuplicateName`], [`ModelError::SignalWriters`] (a signal written by no
+    /// part, or by two), [`ModelError::AlgebraicLoop`], [`ModelError::UnknownName`] (an alias
+    /// to nothing).
+    pub fn build(self) -> Result<Model, ModelError> {
+        if let Some(name) = self.duplicate {
+            return Err(ModelError::DuplicateName { name });
+        }
+        let mut writer: Vec<Option<usize>> = vec![None; self.signals.len()];
+        for (p, declared) in self.parts.iter().enumerate() {
+            let written = declared.part.signals_written();
+            if declared.part.role() == Role::Body && !written.is_empty() {
+                return Err(ModelError::SignalWriters {
+                    signal: self.signals.get(written[0]).cloned().unwrap_or_default(),
+                    reason: format!(
+                        "written by the body `{}`: bodies run last, so only elements write signals",
+                        declared.name
+                    ),
+                });
+            }
+            for s in written {
+                match writer.get_mut(s) {
+                    Some(slot @ None) => *slot = Some(p),
+                    Some(Some(first)) => {
+                        return Err(ModelError::SignalWriters {
+                            signal: self.signals[s].clone(),
+                            reason: format!(
+                                "written by both `{}` and `{}`",
+                                self.parts[*first].name, declared.name
+                            ),
+                        });
+                    }
+                    None => {
+                        return Err(ModelError::SignalWriters {
+                            signal: format!("#{s}"),
+                            reason: format!("written by `{}` but never declared", declared.name),
+                        });
+                    }
+                }
+            }
+        }
+        if let Some(s) = writer.iter().position(Option::is_none) {
+            return Err(ModelError::SignalWriters {
+                signal: self.signals[s].clone(),
+                reason: "declared but written by no part".into(),
+            });
+        }
+        let order = causal_order(&self.parts, &writer)?;
+        let mut aliases = Vec::with_capacity(self.aliases.len());
+        let mut parts = Vec::with_capacity(self.parts.len());
+        let mut slots: Vec<Option<Declared>> = self.parts.into_iter().map(Some).collect();
+        for p in order {
+            if let Some(declared) = slots[p].take() {
+                parts.push(declared);
+            }
+        }
+        let model = Model::assemble(self.states, self.signals, self.inputs, parts, Vec::new());
+        for (alias, target) in self.aliases {
+            let quantity: Quantity = model.quantity(&target)?;
+            aliases.push((alias, quantity));
+        }
+        Ok(model.with_aliases(aliases))
+    }
+}
+
+/// Elements first, each after the writers of the signals it reads (declaration order where
+/// free), then bodies in declaration order.
+fn causal_order(parts: &[Declared], writer: &[Option<usize>]) -> Result<Vec<usize>, ModelError> {
+    let count = parts.len();
+    let mut placed = vec![false; count];
+    let mut order = Vec::with_capacity(count);
+    let is_body = |p: usize| parts[p].part.role() == Role::Body;
+    let ready = |p: usize, placed: &[bool]| {
+        parts[p].part.signals_read().iter().all(|&s| {
+            writer
+                .get(s)
+                .copied()
+                .flatten()
+                .is_some_and(|w| w == p || placed[w])
+        })
+    };
+    let elements = (0..count).filter(|&p| !is_body(p)).count();
+    while order.len() < elements {
+        let next = (0..count).find(|&p| !placed[p] && !is_body(p) && ready(p, &placed));
+        match next {
+            Some(p) => {
+                placed[p] = true;
+                order.push(p);
+            }
+            None => {
+                let stuck: Vec<String> = (0..count)
+                    .filter(|&p| !placed[p] && !is_body(p))
+                    .map(|p| parts[p].name.clone())
+                    .collect();
+                return Err(ModelError::AlgebraicLoop { parts: stuck });
+            }
+        }
+    }
+    // A body reads only signals of elements (all placed by now) and its own node's efforts.
+    order.extend((0..count).filter(|&p| is_body(p)));
+    Ok(order)
+}

@@ -1,0 +1,73 @@
+//! What can go wrong declaring, evaluating or linearising a model.
+
+use crate::ParameterError;
+use crate::linear::LinearError;
+use thiserror::Error;
+
+/// An error of the modelling layer; each says which name or part it concerns.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ModelError {
+    /// A block parameter is out of range (the key carries the instance's scope:
+    /// `right.prsm.lead`).
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// Two variables of the declaration have the same full name.
+    #[error("the name `{name}` is declared twice: give the instances distinct names or scopes")]
+    DuplicateName {
+        /// The name.
+        name: String,
+    },
+    /// A name the model does not have.
+    #[error("the model has no quantity `{name}`{}", suggestion_text(.suggestion))]
+    UnknownName {
+        /// The name asked for.
+        name: String,
+        /// The nearest name the model has.
+        suggestion: Option<String>,
+    },
+    /// A signal has no writer, or two.
+    #[error("signal `{signal}` is {reason}")]
+    SignalWriters {
+        /// The signal.
+        signal: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Elements that read each other's signals with no state in between.
+    #[error(
+        "algebraic loop: no evaluation order puts every signal before its readers among {}",
+        .parts.join(", ")
+    )]
+    AlgebraicLoop {
+        /// The elements that could not be ordered.
+        parts: Vec<String>,
+    },
+    /// A vector of the wrong length.
+    #[error("{what} has {given} entries but the model has {expected}")]
+    DimensionMismatch {
+        /// Which vector.
+        what: &'static str,
+        /// The model's count.
+        expected: usize,
+        /// The given length.
+        given: usize,
+    },
+    /// The operating point sits where the model has no derivative.
+    #[error("cannot linearise at this operating point: part `{part}`: {reason}")]
+    NotDifferentiable {
+        /// The part.
+        part: String,
+        /// Why.
+        reason: String,
+    },
+    /// The linear analysis failed.
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+}
+
+fn suggestion_text(suggestion: &Option<String>) -> String {
+    match suggestion {
+        Some(s) => format!(" (did you mean `{s}`?)"),
+        None => String::new(),
+    }
+}

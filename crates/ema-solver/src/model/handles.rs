@@ -1,0 +1,184 @@
+//! Typed handles: what a declaration gives back, and what parts hold to reach their
+//! neighbours in the state and signal vectors.
+//!
+//! A node is a flange with inertia behind it: a translational node owns a position and a
+//! velocity state, a rotational node an angle and a speed. Compliant parts connect nodes and
+//! add their efforts there; the node's owner (a mass, a rotor) turns the sum into its
+//! acceleration. A [`Signal`] is an algebraic quantity one part writes and others read; its
+//! type parameter says what it carries, so a force cannot be wired where a voltage is read.
+
+use core::marker::PhantomData;
+
+/// Marks an index that points nowhere (the ground node's states).
+const NONE: u32 = u32::MAX;
+
+/// A translational flange with inertia (or the ground, which never moves).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TranslationalNode {
+    pub(crate) position: u32,
+    pub(crate) velocity: u32,
+}
+
+impl TranslationalNode {
+    /// The airframe: at rest at the origin; efforts applied to it go nowhere.
+    pub const GROUND: Self = Self {
+        position: NONE,
+        velocity: NONE,
+    };
+
+    /// Whether this is the ground.
+    pub fn is_ground(self) -> bool {
+        self.position == NONE
+    }
+
+    /// The position state, `None` for the ground.
+    pub fn position_state(self) -> Option<StateId> {
+        (!self.is_ground()).then_some(StateId(self.position))
+    }
+
+    /// The velocity state, `None` for the ground.
+    pub fn velocity_state(self) -> Option<StateId> {
+        (!self.is_ground()).then_some(StateId(self.velocity))
+    }
+}
+
+/// A rotational flange with inertia (a rotor).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RotationalNode {
+    pub(crate) angle: u32,
+    pub(crate) speed: u32,
+}
+
+impl RotationalNode {
+    /// The angle state.
+    pub fn angle_state(self) -> StateId {
+        StateId(self.angle)
+    }
+
+    /// The speed state.
+    pub fn speed_state(self) -> StateId {
+        StateId(self.speed)
+    }
+}
+
+/// One entry of the state vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct StateId(pub(crate) u32);
+
+impl StateId {
+    /// Its index in the state vector.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// An algebraic quantity of type `Q` (a port type such as `Force` or `Voltage`, or one of the
+/// markers of this module) that one part writes and others read.
+#[derive(Debug)]
+pub struct Signal<Q> {
+    pub(crate) index: u32,
+    quantity: PhantomData<fn() -> Q>,
+}
+
+impl<Q> Clone for Signal<Q> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<Q> Copy for Signal<Q> {}
+
+impl<Q> PartialEq for Signal<Q> {
+    fn eq(&self, other: &Self) -> bool {
+        self.index == other.index
+    }
+}
+
+impl<Q> Eq for Signal<Q> {}
+
+impl<Q> core::hash::Hash for Signal<Q> {
+    fn hash<H: core::hash::Hasher>(&self, state: &mut H) {
+        self.index.hash(state)
+    }
+}
+
+impl<Q> Signal<Q> {
+    pub(crate) fn new(index: u32) -> Self {
+        Self {
+            index,
+            quantity: PhantomData,
+        }
+    }
+
+    /// Its index among the model's signals.
+    pub fn index(self) -> usize {
+        self.index as usize
+    }
+}
+
+/// An external input of type `Q` (a command, a disturbance).
+#[derive(Debug)]
+pub struct Input<Q> {
+    pub(crate) index: u32,
+    quantity: PhantomData<fn() -> Q>,
+}
+
+impl<Q> Clone for Input<Q> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<Q> Copy for Input<Q> {}
+
+impl<Q> PartialEq for Input<Q> {
+    fn eq(&self, other: &Self) -> bool {
+        self.index == other.index
+    }
+}
+
+impl<Q> Eq for Input<Q> {}
+
+impl<Q> core::hash::Hash for Input<Q> {
+    fn hash<H: core::hash::Hasher>(&self, state: &mut H) {
+        self.index.hash(state)
+    }
+}
+
+impl<Q> Input<Q> {
+    pub(crate) fn new(index: u32) -> Self {
+        Self {
+            index,
+            quantity: PhantomData,
+        }
+    }
+
+    /// Its index among the model's inputs.
+    pub fn index(self) -> usize {
+        self.index as usize
+    }
+}
+
+/// Marker: a length, m.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Length;
+/// Marker: a translational velocity, m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Velocity;
+/// Marker: an angular speed, rad/s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AngularSpeed;
+/// Marker: an angle, rad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Angle;
+
+/// What a named quantity of a model is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// A state, by index.
+    State(usize),
+    /// A signal, by index.
+    Signal(usize),
+    /// An input, by index.
+    Input(usize),
+}
