@@ -12,6 +12,9 @@
 //!   `Actuator` and on the `MonolithicEma` with a light observer (the profile metrics from the
 //!   state, no re-evaluation of the signals), so that the block/monolithic ratio of a whole
 //!   run is measured like for like;
+//! * `jacobian/*`: the profile by Rosenbrock with the model's exact Jacobian (dual numbers)
+//!   against the same solve with the Jacobian by finite differences (the system hides its
+//!   Jacobian), and one exact Jacobian against one by forward differences;
 //! * `rk4_step/*`: one `Rk4Stepper::step` of 1e-4 s;
 //! * `linear/modes`: both eigen-analyses with participation (what `ema modes` computes);
 //!   `linear/bode_1000`: linearisation and a 1000-point frequency response;
@@ -23,13 +26,14 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use ema_bench::monolithic::STATE_COUNT;
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::{Rk4Stepper, Sampling};
 use ema_solver::system::OdeSystem;
 use ema_system::{
-    Actuator, Command, EmaParameters, NoTrace, STATE_COUNT, Scenario, SimulationOptions,
-    run_scenario,
+    Actuator, Command, EmaParameters, NoTrace, Scenario, SimulationOptions, run_scenario,
 };
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -283,10 +287,98 @@ fn bench_sweep(c: &mut Criterion) {
     group.finish();
 }
 
+/// The actuator with its Jacobian hidden: the stiff method then takes finite differences.
+struct FiniteDifferences<'a>(&'a Actuator);
+
+impl OdeSystem for FiniteDifferences<'_> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn state_name(&self, index: usize) -> &str {
+        self.0.state_name(index)
+    }
+    fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
+        self.0.rhs(time, state, derivative)
+    }
+}
+
+fn bench_jacobian(c: &mut Criterion) {
+    let parameters = EmaParameters::default();
+    let setup = ema_system::scenario::scenario_setup(Scenario::Profile, None).unwrap();
+    let actuator = Actuator::new(&parameters, setup.command.clone()).unwrap();
+    let hidden = FiniteDifferences(&actuator);
+    let rosenbrock = SimulationOptions::rosenbrock();
+    let mut group = c.benchmark_group("jacobian");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    let solve = |system: &dyn OdeSystem| {
+        ema_system::scenario::solve_scenario(
+            system,
+            &setup,
+            &rosenbrock,
+            &mut |_: f64, _: &[f64]| {},
+        )
+        .unwrap()
+        .statistics
+    };
+    for (name, system) in [
+        ("profile_rosenbrock_exact", &actuator as &dyn OdeSystem),
+        (
+            "profile_rosenbrock_finite_differences",
+            &hidden as &dyn OdeSystem,
+        ),
+    ] {
+        let statistics = solve(system);
+        eprintln!(
+            "{name}: {} steps, {} rejected, {} rhs evaluations, {} Jacobians, {} factorisations",
+            statistics.accepted_steps,
+            statistics.rejected_steps,
+            statistics.rhs_evaluations,
+            statistics.jacobian_evaluations,
+            statistics.factorisations
+        );
+        group.bench_function(name, |b| b.iter(|| solve(black_box(system))));
+    }
+    let state = mid_profile_state();
+    let mut jacobian = vec![0.0; STATE_COUNT * STATE_COUNT];
+    group.bench_function("one_exact", |b| {
+        b.iter(|| {
+            actuator.jacobian(
+                black_box(MID_PROFILE_TIME),
+                black_box(&state),
+                &mut jacobian,
+            )
+        })
+    });
+    group.bench_function("one_forward_difference", |b| {
+        let mut f0 = [0.0; STATE_COUNT];
+        let mut f1 = [0.0; STATE_COUNT];
+        b.iter(|| {
+            actuator.rhs(MID_PROFILE_TIME, &state, &mut f0);
+            let mut x = state;
+            for j in 0..STATE_COUNT {
+                let h = 1.5e-8 * x[j].abs().max(1.0);
+                x[j] += h;
+                actuator.rhs(MID_PROFILE_TIME, &x, &mut f1);
+                x[j] = state[j];
+                for i in 0..STATE_COUNT {
+                    jacobian[i * STATE_COUNT + j] = (f1[i] - f0[i]) / h;
+                }
+            }
+            black_box(&jacobian);
+        })
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_rhs,
     bench_scenarios,
+    bench_jacobian,
     bench_rk4,
     bench_linear,
     bench_sweep

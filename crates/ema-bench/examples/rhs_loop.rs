@@ -18,10 +18,12 @@
 //! per call.
 #![allow(clippy::unwrap_used)]
 
+use ema_bench::monolithic::STATE_COUNT;
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::Sampling;
 use ema_solver::system::OdeSystem;
-use ema_system::{Actuator, EmaParameters, STATE_COUNT, Scenario, SimulationOptions};
+use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
+
 use std::hint::black_box;
 
 /// Time of the representative state, s (as in `benches/ema.rs`).

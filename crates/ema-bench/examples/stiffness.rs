@@ -17,10 +17,12 @@
 //! Run: `cargo run --release -p ema-bench --example stiffness`.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+use ema_bench::monolithic::{STATE_COUNT, STATE_NAMES};
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::{AdaptiveOptions, Sampling, Statistics};
 use ema_solver::system::OdeSystem;
-use ema_system::{Actuator, EmaParameters, STATE_COUNT, STATE_NAMES, Scenario, SimulationOptions};
+use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
+
 use nalgebra::{Complex, DMatrix, DVector};
 use std::time::Instant;
 

@@ -6,11 +6,12 @@
 //! the same for a system of the caller's choice, so that the block-assembled actuator and the
 //! monolithic twin are solved by exactly the same method with exactly the same stops.
 
+use crate::monolithic::layout;
 use ema_solver::integrate::{
     AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution, SolverError,
 };
 use ema_solver::system::OdeSystem;
-use ema_system::{Command, EmaError, Scenario, SimulationOptions, StateIndex};
+use ema_system::{Command, EmaError, Scenario, SimulationOptions};
 
 /// The command, end time and metric grid of a scenario, as `run_scenario` sets them up
 /// (the built-in profile for [`Scenario::Profile`]).
@@ -73,24 +74,21 @@ impl ProfileSummary {
     /// Adds the sample `state` at `time` of a run following `command`.
     pub fn add(&mut self, command: &Command, time: f64, state: &[f64]) {
         let (x_cmd, _) = command.value_and_rate(time);
-        let rod = state
-            .get(StateIndex::RodPosition.index())
-            .copied()
-            .unwrap_or(f64::NAN);
+        let rod = state.get(layout::ROD_POSITION).copied().unwrap_or(f64::NAN);
         let error = x_cmd - rod;
         self.max_error_m = self.max_error_m.max(error.abs());
         self.sum_squared_error += error * error;
         self.samples += 1;
         self.peak_current_a = self.peak_current_a.max(
             state
-                .get(StateIndex::Current.index())
+                .get(layout::CURRENT)
                 .copied()
                 .unwrap_or(f64::NAN)
                 .abs(),
         );
         self.peak_speed_rad_s = self.peak_speed_rad_s.max(
             state
-                .get(StateIndex::MotorSpeed.index())
+                .get(layout::MOTOR_SPEED)
                 .copied()
                 .unwrap_or(f64::NAN)
                 .abs(),

@@ -1,7 +1,7 @@
 //! The reference EMA's right-hand side written by hand as one flat function.
 //!
 //! [`MonolithicEma`] evaluates exactly the equations of the model spec (section 3) over the
-//! same 14-state layout as [`ema_system::Actuator`] (see [`ema_system::StateIndex`]), but with
+//! same 14-state layout as [`ema_system::Actuator`] (see [`STATE_NAMES`]), but with
 //! no blocks, no ports and no traits in the way: every parameter is pre-computed into a plain
 //! `f64` field at construction and one function computes all fourteen derivatives. It is the
 //! floor that the block-assembled `Actuator` is measured against.
@@ -22,7 +22,41 @@
 
 use ema_control::PositionSensor;
 use ema_solver::system::OdeSystem;
-use ema_system::{Command, EmaError, EmaParameters, STATE_COUNT, STATE_NAMES};
+use ema_system::{Command, EmaError, EmaParameters};
+
+/// Number of states of the reference EMA.
+pub const STATE_COUNT: usize = 14;
+
+/// The oracle's own state layout, written out by hand: the declared model must allocate the
+/// same (the cross-check compares the names).
+pub const STATE_NAMES: [&str; STATE_COUNT] = [
+    "motor_current",
+    "motor_angle",
+    "motor_speed",
+    "housing_position",
+    "housing_velocity",
+    "nut_position",
+    "nut_velocity",
+    "rod_position",
+    "rod_velocity",
+    "surface_position",
+    "surface_velocity",
+    "speed_integrator",
+    "current_integrator",
+    "filtered_force",
+];
+
+/// Indices into [`STATE_NAMES`] that the bench's metrics read.
+pub mod layout {
+    /// Motor current.
+    pub const CURRENT: usize = 0;
+    /// Motor speed.
+    pub const MOTOR_SPEED: usize = 2;
+    /// Rod position.
+    pub const ROD_POSITION: usize = 7;
+    /// Surface position.
+    pub const SURFACE_POSITION: usize = 9;
+}
 
 /// The reference EMA as one flat right-hand side; a drop-in [`OdeSystem`] twin of
 /// [`ema_system::Actuator`] (with its default clearance contact model).

@@ -14,9 +14,11 @@
 #![allow(unsafe_code)]
 #![allow(clippy::unwrap_used)]
 
+use ema_bench::monolithic::STATE_COUNT;
 use ema_solver::integrate::Rk4Stepper;
 use ema_solver::system::OdeSystem;
-use ema_system::{Actuator, Command, EmaParameters, ProfileTable, STATE_COUNT};
+use ema_system::{Actuator, Command, EmaParameters, ProfileTable};
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::hint::black_box;

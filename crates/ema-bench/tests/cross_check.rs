@@ -9,11 +9,12 @@
 //! * One whole `step` scenario solved by the same Dormand–Prince gives the same trajectory.
 #![allow(clippy::unwrap_used)]
 
+use ema_bench::monolithic::STATE_COUNT;
 use ema_bench::{MonolithicEma, drive};
 use ema_control::PositionSensor;
 use ema_solver::integrate::Sampling;
 use ema_solver::system::OdeSystem;
-use ema_system::{Actuator, Command, EmaParameters, STATE_COUNT, Scenario, SimulationOptions};
+use ema_system::{Actuator, Command, EmaParameters, Scenario, SimulationOptions};
 
 /// SplitMix64: a small, seeded, reproducible generator.
 struct Rng(u64);
@@ -128,6 +129,22 @@ fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
+fn the_declaration_allocates_the_oracles_layout() {
+    let actuator = Actuator::new(
+        &EmaParameters::default(),
+        Command::Step {
+            time: 0.1,
+            amplitude: 1e-3,
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        actuator.model().state_names(),
+        ema_bench::monolithic::STATE_NAMES
+    );
+}
+
+#[test]
 fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
     let profile = drive::scenario_setup(Scenario::Profile).unwrap().0;
     let mut rng = Rng(0x5EED_0E0A_2026);
@@ -168,7 +185,16 @@ fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
             let position_command = command.value_and_rate(time).0;
             let state = random_state(&mut rng, &parameters, position_command, class);
             let mut expected = [0.0; STATE_COUNT];
-            let signals = actuator.evaluate(time, &state, &mut expected);
+            let mut signals = vec![0.0; actuator.model().signal_count()];
+            actuator.evaluate(time, &state, &mut expected, &mut signals);
+            let signal = |name: &str| {
+                let index = actuator
+                    .model()
+                    .signal_names()
+                    .iter()
+                    .position(|n| n == name);
+                signals[index.unwrap()]
+            };
             let mut got = [f64::NAN; STATE_COUNT];
             monolithic.rhs(time, &state, &mut got);
 
@@ -187,7 +213,7 @@ fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
             components += STATE_COUNT;
 
             let alpha = 0.5 * parameters.prsm.clearance;
-            let d = signals.contact_deflection;
+            let d = signal("contact_deflection");
             contact[if d > alpha {
                 1
             } else if d < -alpha {
@@ -195,12 +221,12 @@ fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
             } else {
                 0
             }] += 1;
-            if signals.current_demand.abs() == c.current_limit {
+            if signal("current_demand").abs() == c.current_limit {
                 current_clamped += 1;
             } else {
                 current_free += 1;
             }
-            if signals.voltage.abs() == c.voltage_limit {
+            if signal("voltage").abs() == c.voltage_limit {
                 voltage_clamped += 1;
             } else {
                 voltage_free += 1;

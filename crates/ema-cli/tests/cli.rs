@@ -94,7 +94,7 @@ fn simulate_writes_a_complete_csv_and_config_files_apply() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for column in [
         "time",
-        "current",
+        "motor_current",
         "rod_position",
         "surface_position",
         "position_command",

@@ -562,7 +562,7 @@ const CASES: &[Case] = &[
         ],
         &[
             "step size underflow at t = ",
-            "state `current`",
+            "state `motor_current`",
             "loosen --rtol/--atol",
         ],
     ),

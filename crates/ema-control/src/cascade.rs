@@ -75,10 +75,7 @@ impl CascadeController {
     /// Public so that a linear analysis can break the loop at the position error.
     #[inline]
     pub fn speed_demand<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
-        self.speed_demand_for_error(
-            self.position_error(measurements),
-            measurements.command_rate,
-        )
+        self.speed_demand_for_error(self.position_error(measurements), measurements.command_rate)
     }
 
     /// The position error `x_cmd − xm`, m.

@@ -55,7 +55,7 @@
 //!
 //! let scaling = PlantScaling::from_drivetrain(0.002, 3.33, 0.98, 0.179)?;
 //! let controller = CascadeController::new(ControllerParameters::default(), scaling)?;
-//! assert_eq!(controller.state_names(), ["speed_integrator", "current_integrator", "filtered_force"]);
+//! assert_eq!(ema_control::cascade::STATE_NAMES, ["speed_integrator", "current_integrator", "filtered_force"]);
 //!
 //! // 10 µm of error at rest: ωd = 1.43e5 · 1e-5 = 1.43 rad/s, id = 0.5 · 1.43 = 0.715 A,
 //! // V = 20 · 0.715 = 14.3 V.
@@ -77,13 +77,13 @@
 #![warn(missing_docs)]
 
 pub mod cascade;
-pub mod part;
 pub mod parameters;
+pub mod part;
 pub mod sensor;
 pub mod signals;
 
 pub use cascade::CascadeController;
-pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
 pub use parameters::{ControllerParameters, PlantScaling};
+pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
 pub use sensor::PositionSensor;
 pub use signals::{ControllerCommand, ControllerMeasurements};

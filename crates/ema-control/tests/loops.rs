@@ -39,12 +39,14 @@ fn inner(
 
 #[test]
 fn state_names_are_the_contract() {
-    let c = controller(ControllerParameters::default());
     assert_eq!(
-        c.state_names(),
+        ema_control::cascade::STATE_NAMES,
         ["speed_integrator", "current_integrator", "filtered_force"]
     );
-    assert_eq!(c.state_names().len(), CascadeController::STATE_COUNT);
+    assert_eq!(
+        ema_control::cascade::STATE_NAMES.len(),
+        CascadeController::STATE_COUNT
+    );
 }
 
 #[test]

@@ -249,8 +249,7 @@ mod tests {
         let m = motor();
         let p = *m.parameters();
         let (i, theta, omega, v, tl) = (4.0, 0.3, 120.0, 48.0, 0.2);
-        let mut d;
-        d = m.derivatives(
+        let d = m.derivatives(
             &[i, theta, omega],
             &MotorEfforts {
                 voltage: Voltage(v),

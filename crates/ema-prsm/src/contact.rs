@@ -111,7 +111,10 @@ impl ClearanceContact {
     /// model's, with the clearance closed), N.
     #[inline(always)]
     pub fn bilateral_effort<S: Scalar>(&self, deflection: TranslationalMotion<S>) -> Force<S> {
-        Force(deflection.position * self.contact_stiffness + deflection.velocity * self.contact_damping)
+        Force(
+            deflection.position * self.contact_stiffness
+                + deflection.velocity * self.contact_damping,
+        )
     }
 }
 

@@ -69,7 +69,10 @@ mod tests {
     #[test]
     fn stable_tanh_stays_finite_where_sinh_over_cosh_does_not() {
         let x = Dual64::new(3.0e4, 1.0);
-        assert!(x.tanh().eps.is_nan(), "num-dual's tanh changed: the guard may go");
+        assert!(
+            x.tanh().eps.is_nan(),
+            "num-dual's tanh changed: the guard may go"
+        );
         let y = x.stable_tanh();
         assert_eq!((y.re, y.eps), (1.0, 0.0));
         let z = Dual64::new(0.3, 2.0).stable_tanh();
@@ -80,7 +83,7 @@ mod tests {
     #[test]
     fn dual_numbers_carry_the_derivative_through_branches() {
         let x = Dual64::new(2.0, 1.0);
-        let y = (x * x).tanh();
+        let y = (x * x).stable_tanh();
         assert_eq!(y.re, 4.0f64.tanh());
         let expected = 4.0 * (1.0 - 4.0f64.tanh().powi(2));
         assert!((y.eps - expected).abs() < 1e-15);

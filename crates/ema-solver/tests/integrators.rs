@@ -767,7 +767,7 @@ fn a_nan_derivative_is_reported_with_its_state_and_time() {
         run(&adaptive, &system, &problem, &Sampling::EveryStep).unwrap_err(),
         run(&rk4(0.01), &system, &problem, &Sampling::EveryStep).unwrap_err(),
     ] {
-        let SolverError::NonFiniteState { time, step, state } = error else {
+        let SolverError::NonFiniteState { time, step, state } = error.clone() else {
             panic!("expected NonFiniteState, got {error:?}");
         };
         assert_eq!(state, "speed");
@@ -792,10 +792,10 @@ fn a_non_finite_initial_state_is_reported() {
         matches!(
             error,
             SolverError::NonFiniteState {
-                state: "velocity",
+                ref state,
                 time: 0.0,
                 ..
-            }
+            } if state == "velocity"
         ),
         "{error:?}"
     );
@@ -814,7 +814,7 @@ fn a_finite_time_blow_up_underflows_the_step_size() {
         )
         .unwrap_err();
         eprintln!("blow-up at rtol {tolerance:e}: {error}");
-        let SolverError::StepSizeUnderflow { time, step, state } = error else {
+        let SolverError::StepSizeUnderflow { time, step, state } = error.clone() else {
             panic!("expected StepSizeUnderflow, got {error:?}");
         };
         assert_eq!(state, "x");

@@ -7,9 +7,9 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use ema_solver::linear::{
-    EnergyKind, EnergyTerm, Jacobians, LinearError, LinearizationOptions, SignalKind, StateSpace,
-    bandwidth_hz, bode, dc_gain, frequency_response, linearize, linearize_exact_or_numeric,
-    log_space, modal_analysis, stability_margins, static_gain,
+    EnergyKind, EnergyTerm, LinearError, LinearisationOptions, SignalKind, StateSpace,
+    bandwidth_hz, bode, dc_gain, frequency_response, linearise, log_space, modal_analysis,
+    stability_margins, static_gain,
 };
 use ema_solver::system::InputOutputSystem;
 use faer::prelude::*;
@@ -149,7 +149,7 @@ impl Chain {
 #[test]
 fn two_mass_chain_undamped_frequencies_match_the_closed_form() {
     let chain = Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4);
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let modal = modal_analysis(&ss, &chain.energy()).unwrap();
     assert!(modal.real_poles.is_empty(), "{:?}", modal.real_poles);
     assert_eq!(modal.modes.len(), 2);
@@ -174,7 +174,7 @@ fn two_mass_chain_with_light_damping_satisfies_the_characteristic_equation() {
         c2: 3.0,
         ..Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4)
     };
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let modal = modal_analysis(&ss, &[]).unwrap();
     assert_eq!(modal.modes.len(), 2);
     let (w1, w2) = chain.omega_squared();
@@ -208,7 +208,7 @@ fn two_mass_chain_with_light_damping_satisfies_the_characteristic_equation() {
 fn participation_of_a_heavy_outer_mass() {
     // m2 ≫ m1: the first mode is the surface bouncing on the two springs in series.
     let chain = Chain::undamped(1.0, 1000.0, 1.0e4, 1.0e4);
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let modal = modal_analysis(&ss, &chain.energy()).unwrap();
     let (w1, _) = chain.omega_squared();
     for mode in &modal.modes {
@@ -256,7 +256,7 @@ fn badly_scaled_coordinates_change_nothing() {
         c2: 3.0,
         ..Chain::undamped(1.0, 1000.0, 1.0e4, 1.0e4)
     };
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let t = [3e-7, 70.0, 1.1e-5, 9e3];
     let scaled = StateSpace {
         a: Mat::from_fn(4, 4, |i, j| ss.a[(i, j)] * t[j] / t[i]),
@@ -299,7 +299,7 @@ fn badly_scaled_coordinates_change_nothing() {
 #[test]
 fn clamping_a_mass_leaves_the_other_on_its_spring() {
     let chain = Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4);
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let clamped = ss.restrict_states(&[2, 3]).unwrap();
     assert_eq!(clamped.state_names, vec!["x2", "v2"]);
     assert_eq!(clamped.a[(1, 0)], ss.a[(3, 2)]);
@@ -336,7 +336,7 @@ fn inert_states_are_removed_and_nothing_else_changes() {
         c2: 3.0,
         ..Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4)
     };
-    let core = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let core = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     let n = 6;
     let a = Mat::from_fn(n, n, |i, j| match (i, j) {
         (i, j) if i < 4 && j < 4 => core.a[(i, j)],
@@ -386,7 +386,7 @@ fn inert_states_are_removed_and_nothing_else_changes() {
 #[test]
 fn unknown_names_list_the_valid_ones() {
     let chain = Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4);
-    let ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     assert_eq!(ss.input_index("force").unwrap(), 0);
     assert_eq!(ss.output_index("x2").unwrap(), 1);
     assert_eq!(ss.state_index("v2").unwrap(), 3);
@@ -461,7 +461,8 @@ impl InputOutputSystem for Pendulum {
     }
 }
 
-impl Jacobians for Pendulum {
+impl Pendulum {
+    /// The analytic Jacobians: the reference the central differences are checked against.
     fn jacobians(&self, x: &[f64], u: &[f64]) -> Option<StateSpace> {
         let (theta, omega) = (x[0], x[1]);
         Some(StateSpace {
@@ -481,36 +482,6 @@ impl Jacobians for Pendulum {
         })
     }
 }
-
-/// The same pendulum without exact Jacobians (the trait's default).
-struct NumericPendulum;
-impl InputOutputSystem for NumericPendulum {
-    fn state_count(&self) -> usize {
-        2
-    }
-    fn input_count(&self) -> usize {
-        2
-    }
-    fn output_count(&self) -> usize {
-        2
-    }
-    fn state_labels(&self) -> Vec<String> {
-        Pendulum.state_labels()
-    }
-    fn input_labels(&self) -> Vec<String> {
-        Pendulum.input_labels()
-    }
-    fn output_labels(&self) -> Vec<String> {
-        Pendulum.output_labels()
-    }
-    fn dynamics(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        Pendulum.dynamics(x, u, dx);
-    }
-    fn outputs(&self, x: &[f64], u: &[f64], y: &mut [f64]) {
-        Pendulum.outputs(x, u, y);
-    }
-}
-impl Jacobians for NumericPendulum {}
 
 const X0: [f64; 2] = [0.7, 0.3];
 const U0: [f64; 2] = [0.5, 0.2];
@@ -535,24 +506,13 @@ fn max_relative_error(numeric: &StateSpace, exact: &StateSpace) -> f64 {
 
 #[test]
 fn central_differences_match_the_exact_jacobian() {
-    let exact =
-        linearize_exact_or_numeric(&Pendulum, &X0, &U0, &LinearizationOptions::default()).unwrap();
-    // The exact path really is exact, and carries the system's names.
-    let reference = Pendulum.jacobians(&X0, &U0).unwrap();
-    assert_eq!(exact.a, reference.a);
-    assert_eq!(exact.d, reference.d);
-    assert_eq!(exact.input_names, vec!["torque", "gust"]);
+    let exact = Pendulum.jacobians(&X0, &U0).unwrap();
 
-    let numeric = linearize(&Pendulum, &X0, &U0, &LinearizationOptions::default()).unwrap();
+    let numeric = linearise(&Pendulum, &X0, &U0, &LinearisationOptions::default()).unwrap();
     let error = max_relative_error(&numeric, &exact);
     println!("central differences vs exact Jacobian: worst relative error {error:.2e}");
     assert!(error < 1e-7, "{error:e}");
-
-    // Without exact Jacobians the fallback is the numeric linearisation, names included.
-    let fallback =
-        linearize_exact_or_numeric(&NumericPendulum, &X0, &U0, &LinearizationOptions::default())
-            .unwrap();
-    assert_eq!(fallback, numeric);
+    assert_eq!(numeric.input_names, vec!["torque", "gust"]);
 }
 
 #[test]
@@ -566,11 +526,11 @@ fn central_difference_error_scales_as_h_squared() {
     let steps = [1e-2, 5e-3, 2.5e-3, 1.25e-3];
     for &h in &steps {
         // |θ| < 1 and the default scale is 1, so the step is exactly `relative_step`.
-        let options = LinearizationOptions {
+        let options = LinearisationOptions {
             relative_step: h,
-            ..LinearizationOptions::default()
+            ..LinearisationOptions::default()
         };
-        let numeric = linearize(&Pendulum, &X0, &U0, &options).unwrap();
+        let numeric = linearise(&Pendulum, &X0, &U0, &options).unwrap();
         errors.push(numeric.a[(1, 0)] - exact.a[(1, 0)]);
     }
     for (k, pair) in errors.windows(2).enumerate() {
@@ -627,24 +587,24 @@ fn per_state_scales_give_each_state_its_own_step() {
     // Operating point: gap 2 µm, force 0. Exact: ∂ẋ/∂x = 3 (x/1e-6)² / 1e-6 = 1.2e7,
     // ∂Ḟ/∂F = 0 at F = 0.
     let x0 = [2e-6, 0.0];
-    let scaled = LinearizationOptions {
+    let scaled = LinearisationOptions {
         state_scales: Some(vec![1e-6, 1e4]),
-        ..LinearizationOptions::default()
+        ..LinearisationOptions::default()
     };
-    let good = linearize(&Mixed, &x0, &[0.0], &scaled).unwrap();
+    let good = linearise(&Mixed, &x0, &[0.0], &scaled).unwrap();
     assert!(rel(good.a[(0, 0)], 1.2e7) < 1e-9, "{}", good.a[(0, 0)]);
     assert!(good.a[(1, 1)].abs() < 1e-12);
     // Without scales the gap's step is 6e-6 m ≫ 2 µm: badly wrong, which is why scales exist.
-    let unscaled = linearize(&Mixed, &x0, &[0.0], &LinearizationOptions::default()).unwrap();
+    let unscaled = linearise(&Mixed, &x0, &[0.0], &LinearisationOptions::default()).unwrap();
     assert!(rel(unscaled.a[(0, 0)], 1.2e7) > 1.0);
     // Wrong-length scales are an error naming the problem.
-    let bad = LinearizationOptions {
+    let bad = LinearisationOptions {
         state_scales: Some(vec![1.0]),
-        ..LinearizationOptions::default()
+        ..LinearisationOptions::default()
     };
-    let err = linearize(&Mixed, &x0, &[0.0], &bad).unwrap_err();
+    let err = linearise(&Mixed, &x0, &[0.0], &bad).unwrap_err();
     assert!(matches!(err, LinearError::InvalidOptions { .. }), "{err}");
-    let err = linearize(&Mixed, &[0.0], &[0.0], &scaled).unwrap_err();
+    let err = linearise(&Mixed, &[0.0], &[0.0], &scaled).unwrap_err();
     assert!(matches!(
         err,
         LinearError::DimensionMismatch {
@@ -653,7 +613,7 @@ fn per_state_scales_give_each_state_its_own_step() {
             ..
         }
     ));
-    let err = linearize(&Mixed, &[f64::NAN, 0.0], &[0.0], &scaled).unwrap_err();
+    let err = linearise(&Mixed, &[f64::NAN, 0.0], &[0.0], &scaled).unwrap_err();
     assert!(err.to_string().contains("`gap`"), "{err}");
 }
 
@@ -788,7 +748,7 @@ fn dc_gain_matches_the_static_gain() {
         c2: 3.0,
         ..Chain::undamped(2.0, 5.0, 3.0e4, 1.0e4)
     };
-    let mut ss = linearize(&chain, &[0.0; 4], &[0.0], &LinearizationOptions::default()).unwrap();
+    let mut ss = linearise(&chain, &[0.0; 4], &[0.0], &LinearisationOptions::default()).unwrap();
     ss.d[(1, 0)] = 2.5e-5;
     let gain = static_gain(&ss).unwrap();
     // −C A⁻¹ B + D directly with faer's real LU.

@@ -1023,7 +1023,7 @@ fn a_nan_derivative_is_reported_with_its_state_and_time() {
         &Sampling::EveryStep,
     )
     .unwrap_err();
-    let SolverError::NonFiniteState { time, step, state } = error else {
+    let SolverError::NonFiniteState { time, step, state } = error.clone() else {
         panic!("expected NonFiniteState, got {error:?}");
     };
     assert_eq!(state, "speed");
@@ -1046,10 +1046,10 @@ fn a_non_finite_initial_state_is_reported() {
         matches!(
             error,
             SolverError::NonFiniteState {
-                state: "velocity",
+                ref state,
                 time: 0.0,
                 ..
-            }
+            } if state == "velocity"
         ),
         "{error:?}"
     );

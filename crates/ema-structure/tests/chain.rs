@@ -98,8 +98,9 @@ fn oscillator_follows_the_cosine_over_one_period() {
 /// The passive chain, state `[xh, vh, xn, vn, xr, vr, xs, vs]`.
 struct Chain {
     model: Model,
-    /// The dampers, for the dissipation: (damping, upstream velocity index, downstream one).
-    dampers: Vec<(f64, Option<usize>, usize)>,
+    /// The dampers, for the dissipation: (damping, upstream and downstream velocity indices,
+    /// `None` for the ground).
+    dampers: Vec<(f64, Option<usize>, Option<usize>)>,
 }
 
 impl Chain {
@@ -115,17 +116,29 @@ impl Chain {
         let rod = m.add("rod", mass(p.rod_mass, "r"), ()).unwrap();
         let surface = m.add("surface", mass(p.surface_mass(), "s"), ()).unwrap();
         let springs = [
-            ("anchorage", p.anchorage_stiffness, p.anchorage_damping, housing, TranslationalNode::GROUND),
+            (
+                "anchorage",
+                p.anchorage_stiffness,
+                p.anchorage_damping,
+                housing,
+                TranslationalNode::GROUND,
+            ),
             ("contact", 1e8, contact_damping, housing, nut),
             ("nut_rod", p.nut_rod_stiffness, p.nut_rod_damping, nut, rod),
-            ("transmission", p.transmission_stiffness, p.transmission_damping, rod, surface),
+            (
+                "transmission",
+                p.transmission_stiffness,
+                p.transmission_damping,
+                rod,
+                surface,
+            ),
         ];
         let mut dampers = Vec::new();
         for (name, k, c, up, down) in springs {
             m.add(name, SpringDamper::new(k, c, name).unwrap(), (up, down))
                 .unwrap();
             let index = |node: TranslationalNode| node.velocity_state().map(|s| s.index());
-            dampers.push((c, index(up), index(down).unwrap()));
+            dampers.push((c, index(up), index(down)));
         }
         let external_force = m.input("external_force");
         let aero = AerodynamicLoad::new(p.aero_stiffness).unwrap();
@@ -200,7 +213,7 @@ impl Chain {
         self.dampers
             .iter()
             .map(|&(c, up, down)| {
-                let relative = up.map_or(0.0, |u| x[u]) - x[down];
+                let relative = up.map_or(0.0, |u| x[u]) - down.map_or(0.0, |d| x[d]);
                 c * relative * relative
             })
             .sum()
@@ -210,10 +223,25 @@ impl Chain {
 #[test]
 fn the_chain_declares_every_mass_and_spring_as_an_energy_store() {
     let chain = Chain::new(&StructureParameters::default());
-    let names: Vec<String> = chain.model.energy_stores().into_iter().map(|(n, _)| n).collect();
+    let names: Vec<String> = chain
+        .model
+        .energy_stores()
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
     assert_eq!(
         names,
-        ["housing", "nut", "rod", "surface", "anchorage", "contact", "nut_rod", "transmission", "aero"]
+        [
+            "housing",
+            "nut",
+            "rod",
+            "surface",
+            "anchorage",
+            "contact",
+            "nut_rod",
+            "transmission",
+            "aero"
+        ]
     );
     assert_eq!(chain.model.structural_states(), (0..8).collect::<Vec<_>>());
 }
@@ -291,10 +319,12 @@ fn lossless_chain_conserves_energy_to_integration_accuracy() {
     let mut dx = [0.0; 8];
     chain.rhs(&[1e-6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], &mut dx);
     assert!(dx[3] > 0.0 && dx[1] < 0.0);
-    let contact_force = SpringDamper::new(1e8, 0.0, "c").unwrap().effort(TranslationalMotion {
-        position: 1e-6,
-        velocity: 0.0,
-    });
+    let contact_force = SpringDamper::new(1e8, 0.0, "c")
+        .unwrap()
+        .effort(TranslationalMotion {
+            position: 1e-6,
+            velocity: 0.0,
+        });
     assert_relative_eq!(
         dx[3],
         contact_force.value() / p.nut_mass,

@@ -231,7 +231,14 @@ mod tests {
     fn a_bad_parameter_is_named() {
         let mut p = EmaParameters::default();
         p.prsm.lead = -1.0;
-        let err = Actuator::new(&p, Command::Step { time: 0.1, amplitude: 1e-3 }).unwrap_err();
+        let err = Actuator::new(
+            &p,
+            Command::Step {
+                time: 0.1,
+                amplitude: 1e-3,
+            },
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("prsm.lead"), "{err}");
     }
 }

@@ -26,9 +26,7 @@
 //! (when the chain owns it), then the controller's three: the reference EMA's order.
 
 use crate::parameters::EmaParameters;
-use ema_control::{
-    CascadeController, ControllerConnections, ControllerSignals, PlantScaling,
-};
+use ema_control::{CascadeController, ControllerConnections, ControllerSignals, PlantScaling};
 use ema_motor::{Motor, MotorHandle};
 use ema_prsm::{
     ClearanceContact, DriveConnections, DriveSignals, Gear, RollerScrew, ScrewDrive, ScrewFriction,
@@ -170,8 +168,16 @@ impl Component for DriveChain {
             mass(s.housing_mass, "structure.housing_mass")?,
             (),
         )?;
-        let nut = m.add(&prefixed("nut"), mass(s.nut_mass, "structure.nut_mass")?, ())?;
-        let rod = m.add(&prefixed("rod"), mass(s.rod_mass, "structure.rod_mass")?, ())?;
+        let nut = m.add(
+            &prefixed("nut"),
+            mass(s.nut_mass, "structure.nut_mass")?,
+            (),
+        )?;
+        let rod = m.add(
+            &prefixed("rod"),
+            mass(s.rod_mass, "structure.rod_mass")?,
+            (),
+        )?;
         let surface = match connections.surface {
             Some(surface) => surface,
             None => m.add(

@@ -3,8 +3,9 @@
 use crate::error::{EmaError, format_number, shown};
 use std::io::Read;
 
-/// The command profile shipped with `ema` (`data/command-profile.csv`: time in s, command in mm).
-pub const DEFAULT_PROFILE_CSV: &str = include_str!("../../../data/command-profile.csv");
+/// The command profile shipped with `ema` (`crates/ema-system/data/command-profile.csv`: time in
+/// s, command in mm).
+pub const DEFAULT_PROFILE_CSV: &str = include_str!("../data/command-profile.csv");
 
 /// Most data rows a profile file may have by default: a 40 s profile at 1 ms is 40 001 rows,
 /// so one million (1000 s at 1 ms, 16 MB of samples) is far beyond any sensible command;

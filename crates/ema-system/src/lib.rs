@@ -48,6 +48,7 @@ pub mod parameters;
 pub mod scenario;
 pub mod studies;
 pub mod sweep;
+pub mod variant;
 
 pub use actuator::{Actuator, reference_model};
 pub use chain::{ChainConnections, ChainHandle, DriveChain};
@@ -56,5 +57,5 @@ pub use error::EmaError;
 pub use parameters::EmaParameters;
 pub use scenario::{
     Method, MetricNames, Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions,
-    StepMetrics, TraceSink, run_scenario,
+    StepMetrics, TraceSink, run_model_scenario, run_scenario,
 };

@@ -113,7 +113,9 @@ pub fn simplified_model(
     let model = model.simplified(&options.simplifications());
     Ok(match configuration {
         LoopConfiguration::Closed => model,
-        LoopConfiguration::OpenAtPositionError => model.with_cut("position_error", OPEN_LOOP_INPUT)?,
+        LoopConfiguration::OpenAtPositionError => {
+            model.with_cut("position_error", OPEN_LOOP_INPUT)?
+        }
     })
 }
 

@@ -7,11 +7,11 @@ use crate::actuator::Actuator;
 use crate::command::{Command, ProfileTable};
 use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
-use ema_solver::model::Model;
 use ema_solver::integrate::{
     AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4,
     Rosenbrock, RosenbrockOptions, Sampling, Solution, SolverError, Statistics,
 };
+use ema_solver::model::Model;
 use ema_solver::system::OdeSystem;
 use std::time::Instant;
 
@@ -403,15 +403,22 @@ pub fn run_scenario(
     let setup = scenario_setup(scenario, profile)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;
     let model = actuator.model();
-    let mut accumulator =
-        MetricAccumulator::new(scenario, &setup.command, MetricNames::default().resolve(model)?);
+    let mut accumulator = MetricAccumulator::new(
+        scenario,
+        &setup.command,
+        MetricNames::default().resolve(model)?,
+    );
     let wants_signals = trace.wants_signals();
     trace.begin(model);
     let mut derivative = vec![0.0; model.state_count()];
     let mut signals = vec![0.0; model.signal_count()];
     let mut observer = |time: f64, state: &[f64]| {
         let inputs = actuator.inputs_at(time);
-        accumulator.add(time, state, inputs[crate::actuator::inputs::POSITION_COMMAND]);
+        accumulator.add(
+            time,
+            state,
+            inputs[crate::actuator::inputs::POSITION_COMMAND],
+        );
         if wants_signals {
             // The metrics need only the command; the signals' extra evaluation is for the trace.
             model.evaluate(state, &inputs, &mut derivative, &mut signals);
@@ -420,6 +427,39 @@ pub fn run_scenario(
     };
     let started = Instant::now();
     let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    Ok(RunReport {
+        metrics: accumulator.finish(),
+        statistics: solution.statistics,
+        wall_time_s,
+    })
+}
+
+/// Runs `scenario` on any declared `model` (a variant of the reference: a redundant pair, a
+/// direct drive): `inputs(x_cmd, ẋ_cmd, u)` fills the model's inputs from the scenario's
+/// command at each instant, and the metrics read the states `names` gives.
+///
+/// # Errors
+/// A name the model does not have; a solver failure.
+pub fn run_model_scenario(
+    model: &Model,
+    scenario: Scenario,
+    names: &MetricNames,
+    options: &SimulationOptions,
+    inputs: impl Fn(f64, f64, &mut [f64]),
+) -> Result<RunReport, EmaError> {
+    let setup = scenario_setup(scenario, None)?;
+    let mut accumulator = MetricAccumulator::new(scenario, &setup.command, names.resolve(model)?);
+    let command = setup.command.clone();
+    let system = ema_solver::model::Driven::new(model, |time: f64, u: &mut [f64]| {
+        let (position, rate) = command.value_and_rate(time);
+        inputs(position, rate, u);
+    });
+    let mut observer = |time: f64, state: &[f64]| {
+        accumulator.add(time, state, setup.command.value_and_rate(time).0);
+    };
+    let started = Instant::now();
+    let solution = solve_scenario(&system, &setup, options, &mut observer)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(RunReport {
         metrics: accumulator.finish(),

@@ -11,8 +11,8 @@ use crate::scenario::{
     Metrics, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics, TraceSink,
     run_scenario,
 };
-use ema_solver::model::Model;
 use ema_solver::linear::{StabilityMargins, log_space};
+use ema_solver::model::Model;
 use rayon::prelude::*;
 
 /// Clearances of the article's sweep (total axial gap), m: 0.002, 0.01, 0.02, 0.05 mm.

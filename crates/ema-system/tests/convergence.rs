@@ -123,7 +123,7 @@ fn metrics_are_the_same_whether_or_not_the_trace_reads_the_signals() {
         let options = SimulationOptions::rosenbrock();
         let without = run_scenario(&parameters, scenario, None, &options, &mut NoTrace).unwrap();
         let mut samples = 0usize;
-        let mut counting = |_t: f64, _x: &[f64], _s: &ema_system::Signals| samples += 1;
+        let mut counting = |_t: f64, _x: &[f64], _u: &[f64], _s: &[f64]| samples += 1;
         let with = run_scenario(&parameters, scenario, None, &options, &mut counting).unwrap();
         assert!(samples > 1000);
         assert_eq!(

@@ -27,13 +27,18 @@ impl Rng {
 fn random_state(rng: &mut Rng, actuator: &Actuator) -> Vec<f64> {
     let model = actuator.model();
     let mut x = vec![0.0; model.state_count()];
-    let set = |x: &mut Vec<f64>, name: &str, value: f64| x[model.state_index(name).unwrap()] = value;
+    let set =
+        |x: &mut Vec<f64>, name: &str, value: f64| x[model.state_index(name).unwrap()] = value;
     let r = actuator.parameters().travel_per_motor_radian();
     let angle = rng.uniform(-5.0, 5.0);
     let housing = rng.uniform(-1e-5, 1e-5);
     // Deflection of ±(3..20) µm against a half-gap of 5 µm.
     let magnitude = rng.uniform(8e-6, 2.5e-5);
-    let deflection = if rng.unit() < 0.5 { magnitude } else { -magnitude };
+    let deflection = if rng.unit() < 0.5 {
+        magnitude
+    } else {
+        -magnitude
+    };
     let nut = housing + r * angle - deflection;
     let speed = if rng.unit() < 0.5 { 1.0 } else { -1.0 } * rng.uniform(0.5, 300.0);
     set(&mut x, "motor_current", rng.uniform(-60.0, 60.0));
@@ -46,7 +51,11 @@ fn random_state(rng: &mut Rng, actuator: &Actuator) -> Vec<f64> {
     set(&mut x, "rod_position", nut + rng.uniform(-1e-5, 1e-5));
     set(&mut x, "rod_velocity", r * speed + rng.uniform(-1e-3, 1e-3));
     set(&mut x, "surface_position", nut + rng.uniform(-1e-4, 1e-4));
-    set(&mut x, "surface_velocity", r * speed + rng.uniform(-1e-2, 1e-2));
+    set(
+        &mut x,
+        "surface_velocity",
+        r * speed + rng.uniform(-1e-2, 1e-2),
+    );
     set(&mut x, "speed_integrator", rng.uniform(-5.0, 5.0));
     set(&mut x, "current_integrator", rng.uniform(-20.0, 20.0));
     set(&mut x, "filtered_force", rng.uniform(-1e3, 1e3));
@@ -59,7 +68,14 @@ fn exact_jacobian_matches_central_differences_at_100_random_states() {
     p.prsm.clearance = 1e-5;
     p.controller.force_feedback = true;
     p.controller.speed_ki = 5.0;
-    let actuator = Actuator::new(&p, Command::Step { time: 0.0, amplitude: 1e-3 }).unwrap();
+    let actuator = Actuator::new(
+        &p,
+        Command::Step {
+            time: 0.0,
+            amplitude: 1e-3,
+        },
+    )
+    .unwrap();
     let n = actuator.dimension();
     let mut rng = Rng(7);
     let mut worst: f64 = 0.0;

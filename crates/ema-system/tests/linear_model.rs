@@ -2,13 +2,16 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
-use ema_solver::linear::{dc_gain, frequency_response as response, linearize, log_space};
-use ema_solver::system::OdeSystem;
-use ema_system::linear::{
-    EmaLinearSystem, LinearOptions, LoopConfiguration, finite_difference_options, linear_model,
-    modes, position_loop_margins, series_formula_hz,
+use ema_solver::linear::{
+    LinearisationOptions, dc_gain, frequency_response as response, linearise, log_space,
 };
-use ema_system::{Actuator, Command, EmaParameters, STATE_COUNT, StateIndex};
+use ema_solver::model::{Model, StateKind};
+use ema_solver::system::{InputOutputSystem, OdeSystem};
+use ema_system::linear::{
+    LinearOptions, LoopConfiguration, OUTPUTS, linear_model, linearisation, modes,
+    position_loop_margins, series_formula_hz,
+};
+use ema_system::{Actuator, Command, EmaParameters};
 use faer::Mat;
 
 fn with(settings: &[&str]) -> EmaParameters {
@@ -37,6 +40,42 @@ fn max_relative_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
     worst
 }
 
+/// A declared model seen as `dx/dt = f(x, u)`, `y = g(x, u)` by its plain `f64` evaluation, for
+/// central differences.
+struct Numeric<'a>(&'a Model);
+
+impl InputOutputSystem for Numeric<'_> {
+    fn state_count(&self) -> usize {
+        self.0.state_count()
+    }
+    fn input_count(&self) -> usize {
+        self.0.input_count()
+    }
+    fn output_count(&self) -> usize {
+        OUTPUTS.len()
+    }
+    fn state_labels(&self) -> Vec<String> {
+        self.0.state_names().to_vec()
+    }
+    fn input_labels(&self) -> Vec<String> {
+        self.0.input_names().to_vec()
+    }
+    fn output_labels(&self) -> Vec<String> {
+        OUTPUTS.iter().map(|s| (*s).to_owned()).collect()
+    }
+    fn dynamics(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.0.derivatives(x, u, dx);
+    }
+    fn outputs(&self, x: &[f64], u: &[f64], y: &mut [f64]) {
+        let mut dx = vec![0.0; x.len()];
+        let mut signals = vec![0.0; self.0.signal_count()];
+        self.0.evaluate(x, u, &mut dx, &mut signals);
+        for (out, name) in y.iter_mut().zip(OUTPUTS) {
+            *out = Model::value(self.0.quantity(name).unwrap(), x, u, &signals);
+        }
+    }
+}
+
 #[test]
 fn exact_jacobians_match_central_differences_of_the_nonlinear_rhs() {
     for settings in [
@@ -49,17 +88,30 @@ fn exact_jacobians_match_central_differences_of_the_nonlinear_rhs() {
             LoopConfiguration::OpenAtPositionError,
         ] {
             let p = with(settings);
-            let system =
-                EmaLinearSystem::new(&p, &LinearOptions::default(), configuration).unwrap();
-            let exact =
-                ema_solver::linear::Jacobians::jacobians(&system, &[0.0; STATE_COUNT], &[0.0, 0.0])
-                    .expect("linear configuration has exact Jacobians");
-            let inputs = vec![0.0; exact.input_count()];
-            let numeric = linearize(
-                &system,
-                &[0.0; STATE_COUNT],
+            let (exact, model) =
+                linearisation(&p, &LinearOptions::default(), configuration).unwrap();
+            let exact = exact.model;
+            // Steps suited to each state's size: µm for positions, mm/s for velocities.
+            let scales = model
+                .states()
+                .iter()
+                .map(|s| match s.kind {
+                    StateKind::Position => 1e-6,
+                    StateKind::Velocity => 1e-3,
+                    _ => 1.0,
+                })
+                .collect();
+            let zero_state = vec![0.0; model.state_count()];
+            let inputs = vec![0.0; model.input_count()];
+            let numeric = linearise(
+                &Numeric(&model),
+                &zero_state,
                 &inputs,
-                &finite_difference_options(configuration),
+                &LinearisationOptions {
+                    state_scales: Some(scales),
+                    input_scales: Some(vec![1e-6; model.input_count()]),
+                    ..LinearisationOptions::default()
+                },
             )
             .unwrap();
             for (name, a, b) in [
@@ -83,15 +135,15 @@ struct LinearStep {
     a: Mat<f64>,
     b: Mat<f64>,
     amplitude: f64,
-    names: Vec<&'static str>,
+    names: Vec<String>,
 }
 
 impl OdeSystem for LinearStep {
     fn dimension(&self) -> usize {
         self.a.nrows()
     }
-    fn state_names(&self) -> &[&'static str] {
-        &self.names
+    fn state_name(&self, index: usize) -> &str {
+        self.names.get(index).map_or("?", String::as_str)
     }
     fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
         for (i, d) in dx.iter_mut().enumerate() {
@@ -124,7 +176,7 @@ fn linear_small_step_matches_the_nonlinear_simulation() {
         a: model.a.clone(),
         b: model.b.clone(),
         amplitude,
-        names: ema_system::STATE_NAMES.to_vec(),
+        names: model.state_names.clone(),
     };
     let nonlinear = Actuator::new(
         &p,
@@ -143,10 +195,10 @@ fn linear_small_step_matches_the_nonlinear_simulation() {
     let problem = Problem {
         start_time: 0.0,
         end_time: 1.0,
-        initial_state: &[0.0; STATE_COUNT],
+        initial_state: &[0.0; 14],
         breakpoints: &[],
     };
-    let surface = StateIndex::SurfacePosition.index();
+    let surface = nonlinear.model().state_index("surface_position").unwrap();
     let mut linear_trace = Vec::new();
     solver
         .solve(

@@ -10,7 +10,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ema_solver::system::OdeSystem;
-use ema_system::{Actuator, Command, EmaError, EmaParameters, ProfileTable, STATE_COUNT};
+use ema_system::{Actuator, Command, EmaError, EmaParameters, ProfileTable};
+const STATE_COUNT: usize = 14;
+
 use proptest::prelude::*;
 
 /// An error's message must be one non-empty line.

@@ -1,5 +1,7 @@
-//! Linearisation of an [`InputOutputSystem`] about an operating point: exact Jacobians when
-//! the system provides them ([`Jacobians`]), central differences otherwise.
+//! Linearisation of any [`InputOutputSystem`] about an operating point by central
+//! differences. A declared model ([`crate::model::Model::linearise`]) has exact Jacobians
+//! instead; this is the tool for systems written by hand, and the cross-check of the exact
+//! ones.
 
 use faer::Mat;
 
@@ -29,7 +31,7 @@ use crate::system::InputOutputSystem;
 /// The step actually used is `(v + h) − (v − h)`, the exactly representable difference, so
 /// the division does not add error of its own.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LinearizationOptions {
+pub struct LinearisationOptions {
     /// Step relative to `max(|v_i|, scale_i)`; must be positive and finite.
     pub relative_step: f64,
     /// Lower bound on every step, in the variable's own unit; `0.0` (the default) means no
@@ -43,7 +45,7 @@ pub struct LinearizationOptions {
     pub input_scales: Option<Vec<f64>>,
 }
 
-impl Default for LinearizationOptions {
+impl Default for LinearisationOptions {
     fn default() -> Self {
         Self {
             relative_step: f64::EPSILON.cbrt(),
@@ -54,39 +56,20 @@ impl Default for LinearizationOptions {
     }
 }
 
-/// An [`InputOutputSystem`] that may know its own partial derivatives.
-///
-/// This is the layering of diffsol's `NonLinearOp` / `Jacobian` split: the system always
-/// provides `f` and `g`; providing the Jacobians is optional, and
-/// [`linearize_exact_or_numeric`] falls back to central differences when they are absent.
-/// Implement it with the default body (`impl Jacobians for MySystem {}`) to opt in to the
-/// fallback only.
-pub trait Jacobians: InputOutputSystem {
-    /// The exact `A = ∂f/∂x`, `B = ∂f/∂u`, `C = ∂g/∂x`, `D = ∂g/∂u` at `(state, input)`, or
-    /// `None` if the system does not know them (the default).
-    ///
-    /// The names in the returned model are ignored and replaced by the system's labels, so an
-    /// implementation may leave them empty; the matrix sizes are checked.
-    fn jacobians(&self, state: &[f64], input: &[f64]) -> Option<StateSpace> {
-        let _ = (state, input);
-        None
-    }
-}
-
 /// Linearises `system` about `(state, input)` by central differences.
 ///
 /// Column `j` of A and C is `(f(x + h_j e_j, u) − f(x − h_j e_j, u)) / (2 h_j)` and likewise
 /// for `g`; B and D perturb the inputs. The steps are chosen by `options` (see
-/// [`LinearizationOptions`]). Costs `2·(n + m)` evaluations of each of `f` and `g`.
+/// [`LinearisationOptions`]). Costs `2·(n + m)` evaluations of each of `f` and `g`.
 ///
 /// Errors on a wrong-length operating point or scale vector, a non-finite operating point, a
 /// step that is not positive, and a non-finite Jacobian entry (named by matrix, row and
 /// column, with the state/input names).
-pub fn linearize<S: InputOutputSystem + ?Sized>(
+pub fn linearise<S: InputOutputSystem + ?Sized>(
     system: &S,
     state: &[f64],
     input: &[f64],
-    options: &LinearizationOptions,
+    options: &LinearisationOptions,
 ) -> Result<StateSpace, LinearError> {
     let labels = Labels::of(system);
     let (n, m, p) = (
@@ -177,43 +160,6 @@ pub fn linearize<S: InputOutputSystem + ?Sized>(
     Ok(model)
 }
 
-/// Linearises `system` about `(state, input)` with its exact Jacobians when
-/// [`Jacobians::jacobians`] returns them, and by [`linearize`] (central differences with
-/// `options`) when it returns `None`.
-///
-/// The exact model's matrix sizes and finiteness are checked and its names are replaced by
-/// the system's labels.
-pub fn linearize_exact_or_numeric<S: Jacobians + ?Sized>(
-    system: &S,
-    state: &[f64],
-    input: &[f64],
-    options: &LinearizationOptions,
-) -> Result<StateSpace, LinearError> {
-    let labels = Labels::of(system);
-    check_len(
-        "operating-point state vector",
-        labels.states.len(),
-        state.len(),
-    )?;
-    check_len(
-        "operating-point input vector",
-        labels.inputs.len(),
-        input.len(),
-    )?;
-    let Some(exact) = system.jacobians(state, input) else {
-        return linearize(system, state, input, options);
-    };
-    let model = StateSpace {
-        state_names: labels.states,
-        input_names: labels.inputs,
-        output_names: labels.outputs,
-        ..exact
-    };
-    model.validate()?;
-    check_finite_jacobian(&model)?;
-    Ok(model)
-}
-
 /// The three label lists of a system, fetched once.
 struct Labels {
     states: Vec<String>,
@@ -281,13 +227,13 @@ fn check_finite_point(
     }
 }
 
-/// The step of every variable of one kind, per [`LinearizationOptions`].
+/// The step of every variable of one kind, per [`LinearisationOptions`].
 fn steps(
     kind: SignalKind,
     names: &[String],
     values: &[f64],
     scales: Option<&[f64]>,
-    options: &LinearizationOptions,
+    options: &LinearisationOptions,
 ) -> Result<Vec<f64>, LinearError> {
     if !(options.relative_step.is_finite() && options.relative_step > 0.0) {
         return Err(LinearError::InvalidOptions {
@@ -432,7 +378,7 @@ mod tests {
 
     #[test]
     fn non_finite_entry_is_named() {
-        let err = linearize(&Sqrt, &[0.0], &[0.0], &LinearizationOptions::default()).unwrap_err();
+        let err = linearise(&Sqrt, &[0.0], &[0.0], &LinearisationOptions::default()).unwrap_err();
         match &err {
             LinearError::NonFiniteJacobian {
                 matrix: StateSpaceMatrix::A,
@@ -452,11 +398,11 @@ mod tests {
 
     #[test]
     fn zero_scale_at_zero_is_an_invalid_step() {
-        let options = LinearizationOptions {
+        let options = LinearisationOptions {
             state_scales: Some(vec![0.0]),
-            ..LinearizationOptions::default()
+            ..LinearisationOptions::default()
         };
-        let err = linearize(&Sqrt, &[0.0], &[0.0], &options).unwrap_err();
+        let err = linearise(&Sqrt, &[0.0], &[0.0], &options).unwrap_err();
         assert!(matches!(
             err,
             LinearError::InvalidStep {
@@ -468,10 +414,10 @@ mod tests {
 
     #[test]
     fn scale_sets_the_step() {
-        let options = LinearizationOptions {
+        let options = LinearisationOptions {
             relative_step: 1e-3,
             state_scales: Some(vec![1e-6]),
-            ..LinearizationOptions::default()
+            ..LinearisationOptions::default()
         };
         let h = steps(
             SignalKind::State,

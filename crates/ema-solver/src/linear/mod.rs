@@ -5,15 +5,16 @@
 //!
 //! ## Method
 //!
-//! **Linearisation** ([`linearize`], [`linearize_exact_or_numeric`]). About an operating point
+//! **Linearisation** ([`linearise`]). About an operating point
 //! `(x₀, u₀)` the model is `dx/dt = A δx + B δu`, `δy = C δx + D δu` with
-//! `A = ∂f/∂x`, `B = ∂f/∂u`, `C = ∂g/∂x`, `D = ∂g/∂u`. A system implementing [`Jacobians`]
-//! can supply them exactly; otherwise each column is a central difference
+//! `A = ∂f/∂x`, `B = ∂f/∂u`, `C = ∂g/∂x`, `D = ∂g/∂u`. A declared model
+//! ([`crate::model::Model::linearise`]) has them exactly, by dual numbers; for any other
+//! system each column is a central difference
 //! `(f(v + h e_j) − f(v − h e_j)) / 2h` with error `O(h²)`. The step is
 //! `h_j = max(ρ · max(|v_j|, s_j), h_abs)` with `ρ = ε^(1/3) ≈ 6e-6` (balancing truncation
 //! `∝ h²` against rounding `∝ ε/h`) and `s_j` a per-variable scale (default 1 in SI units) so
 //! that micrometre positions, amperes and 10⁴ N forces each get a step suited to their size —
-//! see [`LinearizationOptions`].
+//! see [`LinearisationOptions`].
 //!
 //! **Eigen-analysis** ([`modal_analysis`]). A is balanced (diagonal similarity by powers of
 //! two) and decomposed with faer's real non-symmetric eigen-solver. Each complex-conjugate
@@ -41,7 +42,7 @@
 //!
 //! ```
 //! use ema_solver::linear::{
-//!     EnergyTerm, LinearizationOptions, bode, linearize, log_space, modal_analysis,
+//!     EnergyTerm, LinearisationOptions, bode, linearise, log_space, modal_analysis,
 //! };
 //! use ema_solver::system::InputOutputSystem;
 //!
@@ -62,7 +63,7 @@
 //! }
 //!
 //! let plant = Oscillator { m: 2.0, c: 4.0, k: 2.0e4 };
-//! let ss = linearize(&plant, &[0.0, 0.0], &[0.0], &LinearizationOptions::default())?;
+//! let ss = linearise(&plant, &[0.0, 0.0], &[0.0], &LinearisationOptions::default())?;
 //!
 //! // One mode at √(k/m)/2π ≈ 15.9 Hz with ζ = c / (2√(km)) = 0.01.
 //! let energy = [
@@ -97,7 +98,7 @@ pub use frequency::{
     BodePoint, TransferEvaluator, bandwidth_hz, bode, dc_gain, frequency_response, log_space,
     static_gain,
 };
-pub use jacobian::{Jacobians, LinearizationOptions, linearize, linearize_exact_or_numeric};
+pub use jacobian::{LinearisationOptions, linearise};
 pub use margins::{StabilityMargins, stability_margins};
 pub use modes::{EnergyKind, EnergyTerm, ModalAnalysis, Mode, RealPole, modal_analysis};
 pub use state_space::StateSpace;

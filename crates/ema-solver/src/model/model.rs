@@ -43,6 +43,8 @@ pub struct StateInfo {
 
 /// Signals evaluated on the stack up to this count (the hot path allocates nothing).
 const STACK_SIGNALS: usize = 48;
+/// States of the Jacobian's dual-number work vectors on the stack up to this count.
+const STACK_STATES: usize = 32;
 /// Inputs held on the stack up to this count.
 pub(crate) const STACK_INPUTS: usize = 8;
 
@@ -310,25 +312,63 @@ impl Model {
     }
 
     /// Writes the exact `∂f/∂x` at `(state, inputs)` row-major into `out` (`n²` entries); the
-    /// stiff integrators call this through [`crate::system::OdeSystem::jacobian`].
+    /// stiff integrators call this through [`crate::system::OdeSystem::jacobian`]. Allocates
+    /// nothing for models of up to 32 states, 48 signals and 8 inputs.
     pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
-        let n = self.state_count();
-        if state.len() != n || inputs.len() != self.input_count() || out.len() != n * n {
+        let (n, m, k) = (self.state_count(), self.input_count(), self.signal_count());
+        if state.len() != n || inputs.len() != m || out.len() != n * n {
             return false;
         }
-        let mut x: Vec<Dual64> = state.iter().map(|&v| Dual64::from_re(v)).collect();
-        let u: Vec<Dual64> = inputs.iter().map(|&v| Dual64::from_re(v)).collect();
-        let mut dx = vec![Dual64::from_re(0.0); n];
-        let mut s = vec![Dual64::from_re(0.0); self.signal_count()];
+        let zero = Dual64::from_re(0.0);
+        if n <= STACK_STATES && m <= STACK_INPUTS && k <= STACK_SIGNALS {
+            let mut x = [zero; STACK_STATES];
+            let mut u = [zero; STACK_INPUTS];
+            let mut dx = [zero; STACK_STATES];
+            let mut s = [zero; STACK_SIGNALS];
+            self.state_columns(
+                state,
+                inputs,
+                &mut x[..n],
+                &mut u[..m],
+                &mut dx[..n],
+                &mut s[..k],
+                out,
+            );
+        } else {
+            let (mut x, mut u, mut dx, mut s) =
+                (vec![zero; n], vec![zero; m], vec![zero; n], vec![zero; k]);
+            self.state_columns(state, inputs, &mut x, &mut u, &mut dx, &mut s, out);
+        }
+        true
+    }
+
+    /// One dual-number pass per state column of `∂f/∂x`, in the given work vectors.
+    #[allow(clippy::too_many_arguments)]
+    fn state_columns(
+        &self,
+        state: &[f64],
+        inputs: &[f64],
+        x: &mut [Dual64],
+        u: &mut [Dual64],
+        dx: &mut [Dual64],
+        s: &mut [Dual64],
+        out: &mut [f64],
+    ) {
+        let n = state.len();
+        for (xi, &v) in x.iter_mut().zip(state) {
+            *xi = Dual64::from_re(v);
+        }
+        for (ui, &v) in u.iter_mut().zip(inputs) {
+            *ui = Dual64::from_re(v);
+        }
         for j in 0..n {
             x[j].eps = 1.0;
-            self.evaluate(&x, &u, &mut dx, &mut s);
+            self.evaluate(x, u, dx, s);
             x[j].eps = 0.0;
             for (i, d) in dx.iter().enumerate() {
                 out[i * n + j] = d.eps;
             }
         }
-        true
     }
 
     fn check_lengths(&self, state: &[f64], inputs: &[f64]) -> Result<(), ModelError> {
