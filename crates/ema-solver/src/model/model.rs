@@ -293,18 +293,18 @@ impl Model {
             self.evaluate(&x, &u, &mut dx, &mut s);
             let seeded = if j < n { &mut x[j] } else { &mut u[j - n] };
             seeded.eps = 0.0;
-            for i in 0..n {
+            for (i, d) in dx.iter().enumerate() {
                 if j < n {
-                    jacobians.state[(i, j)] = dx[i].eps;
+                    jacobians.state[(i, j)] = d.eps;
                 } else {
-                    jacobians.input[(i, j - n)] = dx[i].eps;
+                    jacobians.input[(i, j - n)] = d.eps;
                 }
             }
-            for i in 0..k {
+            for (i, signal) in s.iter().enumerate() {
                 if j < n {
-                    jacobians.signal_state[(i, j)] = s[i].eps;
+                    jacobians.signal_state[(i, j)] = signal.eps;
                 } else {
-                    jacobians.signal_input[(i, j - n)] = s[i].eps;
+                    jacobians.signal_input[(i, j - n)] = signal.eps;
                 }
             }
         }
