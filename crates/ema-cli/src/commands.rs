@@ -2,8 +2,9 @@
 
 use clap::Args;
 use ema_solver::integrate::SolverError;
-use ema_system::error::format_number;
-use ema_system::output::{AtomicFile, CsvTrace};
+use ema_system::error::{format_number, shown};
+use ema_system::output::{AtomicFile, CsvTrace, refuse_overwriting_inputs};
+use ema_system::sanity::relative_error_undefined_reason;
 use ema_system::{
     EmaError, EmaParameters, Method, Metrics, NoTrace, ProfileTable, RunReport, Scenario,
     SimulationOptions, TraceSink, run_scenario,
@@ -27,16 +28,9 @@ pub struct ParameterArgs {
 }
 
 impl ParameterArgs {
-    /// The defaults, then the file, then each setting in order.
+    /// The defaults, then the file, then each setting in order, validated as a whole.
     pub fn load(&self) -> Result<EmaParameters, EmaError> {
-        let mut parameters = EmaParameters::default();
-        if let Some(path) = &self.config {
-            parameters.merge_toml_file(path)?;
-        }
-        for setting in &self.settings {
-            parameters.apply_setting(setting)?;
-        }
-        Ok(parameters)
+        EmaParameters::from_layers(self.config.as_deref(), &self.settings)
     }
 }
 
@@ -181,9 +175,44 @@ impl std::error::Error for Hinted {
     }
 }
 
-/// `error`, with a hint when it is a solver failure that an option can do something about.
+/// `error`, with a hint when it is a solver failure that an option can do something about,
+/// and the library's names of the solver options replaced by their flags.
 pub fn with_hint(error: EmaError, options: &SimulationOptions) -> CliError {
+    let error = match error {
+        EmaError::InvalidOption {
+            name,
+            value,
+            allowed,
+        } => EmaError::InvalidOption {
+            name: match name.as_str() {
+                "max_step" => "--max-step".to_owned(),
+                "fixed_step" => "--fixed-step".to_owned(),
+                _ => name,
+            },
+            value,
+            allowed,
+        },
+        other => other,
+    };
+    if let EmaError::Diverged { .. } = error.root() {
+        let hint = match options.method {
+            Method::FixedStep(_) => "use a smaller --fixed-step, or --method rosenbrock",
+            Method::Adaptive | Method::Rosenbrock => {
+                "tighten --rtol/--atol, or try --method rosenbrock; check the parameters for \
+                 extreme values"
+            }
+        };
+        return Box::new(Hinted {
+            error,
+            hint: hint.to_owned(),
+        });
+    }
     let hint = match error.solver_error() {
+        Some(stall) if ema_system::sanity::is_round_off_stall(stall) => Some(
+            "raising --max-steps will not help: loosen --rtol/--atol, or check the parameters \
+             for an extreme stiffness or mass"
+                .to_owned(),
+        ),
         Some(SolverError::StepBudgetExceeded { .. }) => Some(format!(
             "raise the budget with --max-steps (now {})",
             options.max_steps
@@ -237,6 +266,25 @@ pub struct SimulateArgs {
 /// Runs a scenario and prints its metrics.
 pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
     let scenario: Scenario = args.scenario.parse()?;
+    if let (Scenario::Step, Some(_)) = (scenario, &args.profile) {
+        return Err(EmaError::InvalidOption {
+            name: "--profile".into(),
+            value: shown(&args.profile.as_deref().map(|p| p.display().to_string()).unwrap_or_default()),
+            allowed: "only with --scenario profile (the step scenario does not read a profile)"
+                .into(),
+        }
+        .into());
+    }
+    if let Some(out) = &args.out {
+        let mut inputs = Vec::new();
+        if let Some(config) = &args.parameters.config {
+            inputs.push(("parameter file", config.as_path()));
+        }
+        if let Some(profile) = &args.profile {
+            inputs.push(("command profile", profile.as_path()));
+        }
+        refuse_overwriting_inputs(out, &inputs)?;
+    }
     let parameters = args.parameters.load()?;
     let profile = args
         .profile
@@ -290,13 +338,16 @@ pub fn report_json(report: &RunReport) -> Value {
         }),
         Metrics::Profile(m) => json!({
             "max_error_m": m.max_error_m,
-            "relative_error": m.relative_error,
+            "relative_error": m.relative_error.is_finite().then_some(m.relative_error),
             "rms_error_m": m.rms_error_m,
             "peak_current_a": m.peak_current_a,
             "peak_speed_rad_s": m.peak_speed_rad_s,
         }),
     };
     if let Value::Object(map) = &mut object {
+        if let Some(reason) = relative_error_undefined_reason(&report.metrics) {
+            map.insert("relative_error_undefined".into(), json!(reason));
+        }
         map.insert("steps".into(), json!(report.statistics.accepted_steps));
         map.insert(
             "rejected_steps".into(),
@@ -346,7 +397,10 @@ fn report_text(scenario: Scenario, report: &RunReport) -> String {
         }
         Metrics::Profile(m) => {
             text += &format!("  max error            {:.4} mm\n", m.max_error_m * 1e3);
-            text += &format!("  relative error       {:.3} %\n", m.relative_error * 100.0);
+            text += &match relative_error_undefined_reason(&report.metrics) {
+                Some(reason) => format!("  relative error       undefined: {reason}\n"),
+                None => format!("  relative error       {:.3} %\n", m.relative_error * 100.0),
+            };
             text += &format!("  RMS error            {:.4} mm\n", m.rms_error_m * 1e3);
             text += &format!("  peak current         {:.2} A\n", m.peak_current_a);
             text += &format!(

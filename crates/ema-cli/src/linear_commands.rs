@@ -2,10 +2,12 @@
 
 use crate::commands::{CliError, ParameterArgs};
 use clap::Args;
-use ema_solver::linear::{ModalAnalysis, Mode, log_space};
+use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, closed_loop_stability, log_space};
 use ema_system::EmaError;
+use ema_system::error::format_number;
 use ema_system::linear::{
-    LinearOptions, OUTPUTS, frequency_response, modes as modal_report, position_loop_margins,
+    BodeReport, LinearOptions, LoopConfiguration, OPEN_LOOP_INPUT, OUTPUTS, frequency_response,
+    linear_model, modes as modal_report, position_loop_margins,
 };
 use serde_json::{Value, json};
 
@@ -99,6 +101,54 @@ fn where_it_lives(mode: &Mode) -> String {
     )
 }
 
+/// `value` with `decimals` decimals when that stays short, in scientific notation otherwise:
+/// an absurd parameter set must not print a 144-digit frequency.
+fn compact(value: f64, decimals: usize) -> String {
+    if value == 0.0 || (1e-3..1e6).contains(&value.abs()) {
+        format!("{value:.decimals$}")
+    } else {
+        format!("{value:.decimals$e}")
+    }
+}
+
+/// `a ± bi` for an eigenvalue, 1/s.
+fn eigenvalue_text(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        format_number(re)
+    } else {
+        format!("{} ± {}i", format_number(re), format_number(im.abs()))
+    }
+}
+
+/// "1 pole", "2 poles", …, from the imaginary parts of the unstable eigenvalues, counting a
+/// complex pair (given by its `Im λ > 0` member) as two.
+fn count_poles(imaginary_parts: impl Iterator<Item = f64>) -> String {
+    let count: usize = imaginary_parts
+        .map(|im| if im == 0.0 { 1 } else { 2 })
+        .sum();
+    if count == 1 {
+        "1 pole".to_owned()
+    } else {
+        format!("{count} poles")
+    }
+}
+
+/// The statement that an analysis is unstable, naming the growing eigenvalues; `None` when it
+/// is stable.
+fn instability(what: &str, analysis: &ModalAnalysis) -> Option<String> {
+    let unstable = analysis.unstable_eigenvalues();
+    if unstable.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = unstable.iter().map(|l| eigenvalue_text(l.re, l.im)).collect();
+    Some(format!(
+        "{what} is UNSTABLE: {} with Re λ > 0 ({} 1/s) grow without bound; damping ratios \
+         there are negative and the modes are not vibrations about rest",
+        count_poles(unstable.iter().map(|l| l.im)),
+        list.join(", ")
+    ))
+}
+
 fn table(title: &str, analysis: &ModalAnalysis) -> String {
     let mut text = format!(
         "{title}\n  {:>10} {:>9} {:>12}  where it lives\n",
@@ -106,10 +156,10 @@ fn table(title: &str, analysis: &ModalAnalysis) -> String {
     );
     for mode in &analysis.modes {
         text += &format!(
-            "  {:>10.3} {:>9.4} {:>12.3}  {}\n",
-            mode.freq_hz,
-            mode.damping_ratio,
-            mode.damped_freq_hz,
+            "  {:>10} {:>9} {:>12}  {}\n",
+            compact(mode.freq_hz, 3),
+            compact(mode.damping_ratio, 4),
+            compact(mode.damped_freq_hz, 3),
             where_it_lives(mode)
         );
     }
@@ -129,6 +179,13 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
     let parameters = args.parameters.load()?;
     let report = modal_report(&parameters, &args.linear.options())?;
     if args.json {
+        let unstable = |analysis: &ModalAnalysis| -> Vec<Value> {
+            analysis
+                .unstable_eigenvalues()
+                .iter()
+                .map(|l| json!({"re": l.re, "im": l.im}))
+                .collect()
+        };
         let object = json!({
             "structural": report.structural.modes.iter().map(mode_json).collect::<Vec<_>>(),
             "closed_loop": report.closed_loop.modes.iter().map(mode_json).collect::<Vec<_>>(),
@@ -137,6 +194,12 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
                 "closed_loop": poles_json(&report.closed_loop),
             },
             "series_formula_hz": report.series_formula_hz,
+            "structural_stable": report.structural.is_stable(),
+            "closed_loop_stable": report.closed_loop.is_stable(),
+            "unstable_poles": {
+                "structural": unstable(&report.structural),
+                "closed_loop": unstable(&report.closed_loop),
+            },
         });
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
@@ -146,9 +209,18 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
         );
         out!("{}", table("closed-loop modes", &report.closed_loop));
         outln!(
-            "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {:.3} Hz",
-            report.series_formula_hz
+            "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {} Hz",
+            compact(report.series_formula_hz, 3)
         );
+        for statement in [
+            instability("the structure (motor shaft clamped)", &report.structural),
+            instability("the closed loop", &report.closed_loop),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            outln!("{statement}");
+        }
     }
     Ok(())
 }
@@ -223,6 +295,42 @@ fn check_bode_args(args: &BodeArgs) -> Result<(), EmaError> {
     }
 }
 
+/// Refuses a response that has a non-finite number in it: an output the input cannot reach
+/// (a gain of exactly 0, −inf dB) or a frequency where the gain leaves the floating-point range.
+fn check_bode_points(report: &BodeReport) -> Result<(), EmaError> {
+    // A gain of exactly 0 at an ordinary frequency is structural (no path from the input);
+    // at 1e300 Hz it is underflow, reported below as a non-finite dB value.
+    let ordinary = |p: &&BodePoint| p.freq_hz < 1e9;
+    if report.points.iter().any(|p| ordinary(&p))
+        && report.points.iter().filter(ordinary).all(|p| p.magnitude == 0.0)
+    {
+        return Err(EmaError::InvalidOption {
+            name: "--output".into(),
+            value: report.output.clone(),
+            allowed: format!(
+                "an output that input `{}` reaches: the gain to `{}` is exactly 0 at every \
+                 frequency asked (−inf dB), so there is no response to report",
+                report.input, report.output
+            ),
+        });
+    }
+    for p in &report.points {
+        for (quantity, value) in [
+            ("magnitude", p.magnitude),
+            ("magnitude_db", p.magnitude_db),
+            ("phase_deg", p.phase_deg),
+        ] {
+            if !value.is_finite() {
+                return Err(EmaError::NonFiniteResult {
+                    quantity: format!("{quantity} at {} Hz", format_number(p.freq_hz)),
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Prints a closed-loop frequency response.
 pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
     check_bode_args(args)?;
@@ -239,6 +347,7 @@ pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
         &frequencies,
         (args.f_min, args.f_max),
     )?;
+    check_bode_points(&report)?;
     if args.json {
         let points: Vec<Value> = report
             .points
@@ -293,7 +402,43 @@ pub struct MarginsArgs {
 /// Prints the position loop's stability margins.
 pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
     let parameters = args.parameters.load()?;
-    let m = position_loop_margins(&parameters, &args.linear.options())?;
+    let options = args.linear.options();
+    // Margins are a distance to instability only from a stable closed loop: check it first.
+    let open_loop = linear_model(&parameters, &options, LoopConfiguration::OpenAtPositionError)?;
+    let stability = closed_loop_stability(
+        &open_loop,
+        open_loop.input_index(OPEN_LOOP_INPUT)?,
+        open_loop.output_index("measured_position")?,
+    )?;
+    if !stability.is_stable() {
+        let poles: Vec<String> = stability
+            .unstable_poles
+            .iter()
+            .map(|l| eigenvalue_text(l.re, l.im))
+            .collect();
+        return Err(format!(
+            "the closed position loop is unstable: {} with Re λ > 0 ({} 1/s), so gain and \
+             phase margins are not meaningful (see `ema modes`)",
+            count_poles(stability.unstable_poles.iter().map(|l| l.im)),
+            poles.join(", ")
+        )
+        .into());
+    }
+    let m = position_loop_margins(&parameters, &options)?;
+    for (quantity, value) in [
+        ("gain_margin_db", m.gain_margin_db),
+        ("phase_margin_deg", m.phase_margin_deg),
+        ("crossover_hz", m.crossover_hz),
+        ("phase_crossover_hz", m.phase_crossover_hz),
+    ] {
+        if let Some(value) = value.filter(|v| !v.is_finite()) {
+            return Err(EmaError::NonFiniteResult {
+                quantity: quantity.into(),
+                value,
+            }
+            .into());
+        }
+    }
     if args.json {
         let object = json!({
             "gain_margin_db": m.gain_margin_db,

@@ -24,6 +24,7 @@ macro_rules! outln {
 mod commands;
 mod linear_commands;
 mod report_command;
+mod signals;
 mod sweep_command;
 
 use clap::{Parser, Subcommand};
@@ -69,7 +70,8 @@ fn main() -> ExitCode {
                     | ErrorKind::DisplayVersion
                     | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
             ) {
-                // --help, --version and a bare `ema`: clap's full text is the answer.
+                // --help, --version and a bare `ema`: clap's full text is the answer (and an
+                // unwritable stream is ignored, as for every message).
                 let _ = error.print();
                 return if error.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
                     ExitCode::from(2)
@@ -85,10 +87,11 @@ fn main() -> ExitCode {
                 .take_while(|line| !line.trim().is_empty() && !line.starts_with("Usage:"))
                 .map(str::trim)
                 .collect();
-            eprintln!("{} (see `ema --help`)", message.join(" "));
+            report(&format!("{} (see `ema --help`)", message.join(" ")));
             return ExitCode::from(2);
         }
     };
+    signals::install();
     let result = match cli.command {
         Command::Params(args) => commands::params(&args),
         Command::Simulate(args) => commands::simulate(&args),
@@ -102,17 +105,35 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) if is_broken_pipe(error.as_ref()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error}");
+            report(&format!("error: {error}"));
             if cli.verbose {
                 let mut source = std::error::Error::source(error.as_ref());
                 while let Some(cause) = source {
-                    eprintln!("  caused by: {cause}");
+                    report(&format!("  caused by: {cause}"));
                     source = cause.source();
                 }
             }
             ExitCode::FAILURE
         }
     }
+}
+
+/// Writes one line to stderr, with every control character escaped (a path or a value
+/// quoted in a message cannot break the line or send an escape sequence to the terminal).
+/// A stderr that cannot be written (`2>/dev/full`, a closed descriptor) is ignored: the exit
+/// code still says what happened.
+fn report(line: &str) {
+    use std::io::Write as _;
+    let mut text = String::with_capacity(line.len() + 1);
+    for c in line.chars() {
+        if c.is_control() {
+            text.extend(c.escape_default());
+        } else {
+            text.push(c);
+        }
+    }
+    text.push('\n');
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
 /// Whether the error is stdout closed by the reader (`ema … | head`): not a failure of `ema`.

@@ -588,6 +588,14 @@ fn build(studies: &Studies, directory: &Path, elapsed_s: f64) -> Result<Document
 /// Runs every study and writes the report.
 pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     let base = args.parameters.load()?;
+    if let Some(config) = &args.parameters.config {
+        for name in ["index.html", "summary.md"] {
+            ema_system::output::refuse_overwriting_inputs(
+                &args.out_dir.join(name),
+                &[("parameter file", config.as_path())],
+            )?;
+        }
+    }
     std::fs::create_dir_all(args.out_dir.join("figures")).map_err(|e| {
         format!(
             "cannot create output directory {}: {e}",
@@ -605,7 +613,7 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     };
     let started = Instant::now();
     let options = StudyOptions {
-        simulation: args.solver.options(),
+        simulation: args.solver.try_options()?,
         ..StudyOptions::default()
     };
     let studies = run_studies(&base, &options, &|done, total| {

@@ -166,7 +166,11 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
                     cells.extend(
                         row_metrics(result)
                             .into_iter()
-                            .map(|(_, v)| v.map_or(String::new(), |v| format!("{v:e}"))),
+                            // An undefined metric (NaN) is an empty cell, never "NaN".
+                            .map(|(_, v)| {
+                                v.filter(|v| v.is_finite())
+                                    .map_or(String::new(), |v| format!("{v:e}"))
+                            }),
                     );
                     cells.push(String::new());
                 }

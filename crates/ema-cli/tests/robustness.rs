@@ -25,6 +25,10 @@ enum Content {
     Bytes(&'static [u8]),
     /// A valid profile header followed by this many rows (streamed to disk).
     ProfileRows(usize),
+    /// A symbolic link to this path (relative to the link).
+    Link(&'static str),
+    /// A FIFO (named pipe) that nobody writes to.
+    Fifo,
 }
 
 /// One bad input: the arguments, the files it reads, what it must give.
@@ -75,7 +79,7 @@ const fn with_files(
     }
 }
 
-use Content::{Bytes, ProfileRows, Text};
+use Content::{Bytes, Fifo, Link, ProfileRows, Text};
 
 const HEADER: &str = "time_s,rod_position_command_mm\n";
 
@@ -531,10 +535,7 @@ const CASES: &[Case] = &[
             "--fixed-step",
             "1e-3",
         ],
-        &[
-            "non-finite value in state `motor_speed` at t = ",
-            "smaller --fixed-step",
-        ],
+        &["`--fixed-step` = 0.001 s", "RK4 is unstable beyond it"],
     ),
     case(
         "fixed step too small for the budget",
@@ -918,6 +919,269 @@ const CASES: &[Case] = &[
         ],
         &["`--threads` = 0", "1 to 1024"],
     ),
+    // ---- data loss: an output that is an input of the same run --------------------------------
+    with_files(
+        "output is the parameter file",
+        &[("p.toml", Text("[prsm]\nclearance = 1e-5\n"))],
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--config",
+            "p.toml",
+            "--out",
+            "p.toml",
+        ],
+        &["p.toml: is the parameter file p.toml", "refusing to overwrite"],
+    ),
+    with_files(
+        "output is the parameter file, spelt another way",
+        &[("p.toml", Text("[prsm]\nclearance = 1e-5\n"))],
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--config",
+            "./p.toml",
+            "--out",
+            "p.toml",
+        ],
+        &["is the parameter file ./p.toml"],
+    ),
+    with_files(
+        "output is a link to the parameter file",
+        &[
+            ("p.toml", Text("[prsm]\nclearance = 1e-5\n")),
+            ("link.csv", Link("p.toml")),
+        ],
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--config",
+            "p.toml",
+            "--out",
+            "link.csv",
+        ],
+        &["link.csv: is the parameter file p.toml"],
+    ),
+    with_files(
+        "output is the command profile",
+        &[("p.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1\n"))],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "p.csv",
+            "--out",
+            "p.csv",
+        ],
+        &["p.csv: is the command profile p.csv", "refusing to overwrite"],
+    ),
+    with_files(
+        "report over its parameter file",
+        &[("summary.md", Text("[prsm]\nclearance = 1e-5\n"))],
+        &["report", "--config", "summary.md", "--out-dir", "."],
+        &["summary.md: is the parameter file summary.md"],
+    ),
+    // ---- inputs that are not regular files (they would block or never end) -------------------
+    with_files(
+        "FIFO as the parameter file",
+        &[("fifo.toml", Fifo)],
+        &["params", "--config", "fifo.toml"],
+        &["parameter file fifo.toml", "a FIFO (named pipe), not a regular file"],
+    ),
+    with_files(
+        "FIFO as the profile",
+        &[("fifo.csv", Fifo)],
+        &["simulate", "--scenario", "profile", "--profile", "fifo.csv"],
+        &["command profile fifo.csv", "a FIFO (named pipe), not a regular file"],
+    ),
+    case(
+        "device as the parameter file",
+        &["params", "--config", "/dev/zero"],
+        &["parameter file /dev/zero", "a character device"],
+    ),
+    case(
+        "device as the profile",
+        &["simulate", "--scenario", "profile", "--profile", "/dev/null"],
+        &["command profile /dev/null", "a character device"],
+    ),
+    // ---- an input the scenario would ignore ---------------------------------------------------
+    with_files(
+        "profile given to the step scenario",
+        &[("p.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1\n"))],
+        &["simulate", "--scenario", "step", "--profile", "p.csv"],
+        &["`--profile` = p.csv", "only with --scenario profile"],
+    ),
+    // ---- values whose results would not be numbers --------------------------------------------
+    with_files(
+        "command near the float range",
+        &[("big.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1e300\n"))],
+        &["simulate", "--scenario", "profile", "--profile", "big.csv"],
+        &["line 3", "command 1e300 mm is beyond ±10000 mm"],
+    ),
+    with_files(
+        "command of 20 m",
+        &[("far.csv", Text("time_s,rod_position_command_mm\n0,0\n1,-20000\n"))],
+        &["simulate", "--scenario", "profile", "--profile", "far.csv"],
+        &["line 3", "command -20000 mm"],
+    ),
+    case(
+        "Bode at 1e300 Hz",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--frequencies",
+            "1e300",
+        ],
+        &["at 1e300 Hz", "is not finite"],
+    ),
+    case(
+        "Bode up to 1e300 Hz",
+        &[
+            "bode",
+            "--input",
+            "position_command",
+            "--output",
+            "rod_position",
+            "--f-max",
+            "1e300",
+        ],
+        &["is not finite", "floating-point range"],
+    ),
+    // ---- steps that cannot give a result ------------------------------------------------------
+    case(
+        "fixed step of 3 s",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "3",
+        ],
+        &["`--fixed-step` = 3 s", "RK4 is unstable beyond it"],
+    ),
+    case(
+        "fixed step just beyond RK4's limit",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--method",
+            "rk4",
+            "--fixed-step",
+            "4e-4",
+        ],
+        &["`--fixed-step` = 0.0004 s", "RK4 is unstable beyond it"],
+    ),
+    case(
+        "largest step below round-off",
+        &["simulate", "--scenario", "step", "--max-step", "1e-300"],
+        &["`--max-step` = 1e-300 s", "round-off"],
+    ),
+    case(
+        "largest step beyond the budget",
+        &["simulate", "--scenario", "step", "--max-step", "1e-9"],
+        &["`--max-step` = 1e-9 s", "more than the step budget of 50000000"],
+    ),
+    case(
+        "largest step beyond a small budget",
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--max-step",
+            "1e-3",
+            "--max-steps",
+            "1000",
+        ],
+        &["`--max-step` = 0.001 s", "the 40 s run needs at least 40000 steps"],
+    ),
+    // ---- cross-field rules across several --set ----------------------------------------------
+    case(
+        "two settings invalid together",
+        &[
+            "params",
+            "--set",
+            "prsm.load_friction_c=0.01",
+            "--set",
+            "prsm.load_friction_d=0.05",
+        ],
+        &["prsm.load_friction_d", "|d| <= c = 0.01"],
+    ),
+    with_files(
+        "file and setting invalid together",
+        &[("c.toml", Text("[prsm]\nload_friction_d = 0.05\n"))],
+        &[
+            "params",
+            "--config",
+            "c.toml",
+            "--set",
+            "prsm.load_friction_c=0.04",
+        ],
+        &["parameter file c.toml, line 2, column 1", "prsm.load_friction_d"],
+    ),
+    case(
+        "linear range that overflows",
+        &[
+            "sweep",
+            "--param",
+            "prsm.clearance",
+            "--values",
+            "lin:-1e308:1e308:5",
+            "--scenario",
+            "step",
+        ],
+        &["lin:-1e308:1e308:5", "overflows"],
+    ),
+    case(
+        "reversed linear range that overflows",
+        &[
+            "sweep",
+            "--param",
+            "structure.nut_mass",
+            "--values",
+            "lin:1.7e308:-1.7e308:3",
+            "--scenario",
+            "modes",
+        ],
+        &["overflows"],
+    ),
+    // ---- paths with control characters are escaped ---------------------------------------------
+    case(
+        "escape sequence in the output path",
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--out",
+            "no\u{1b}[31m/out.csv",
+        ],
+        &["no\\u{1b}[31m/out.csv: directory no\\u{1b}[31m does not exist"],
+    ),
+    case(
+        "newline in the output path",
+        &["simulate", "--scenario", "step", "--out", "a\nb/out.csv"],
+        &["a\\nb/out.csv: directory a\\nb does not exist"],
+    ),
+    with_files(
+        "newline in the report directory",
+        &[("plain.txt", Text("not a directory"))],
+        &["report", "--out-dir", "plain.txt/a\nb", "--quiet"],
+        &["cannot create output directory plain.txt/a\\nb"],
+    ),
+    case(
+        "newline in the parameter file name",
+        &["params", "--config", "a\nb.toml"],
+        &["parameter file a\\nb.toml"],
+    ),
     // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
     Case {
         code: 2,
@@ -974,6 +1238,15 @@ fn write_file(dir: &Path, name: &str, content: Content) {
             }
             file.flush().unwrap();
         }
+        Link(target) => {
+            let _ = std::fs::remove_file(&path);
+            std::os::unix::fs::symlink(target, &path).unwrap();
+        }
+        Fifo => {
+            let _ = std::fs::remove_file(&path);
+            let status = Command::new("mkfifo").arg(&path).status().unwrap();
+            assert!(status.success(), "mkfifo failed");
+        }
     }
 }
 
@@ -1007,11 +1280,25 @@ fn describe_file(name: &str, content: Content) -> String {
             format!("`{name}`: `{}` (invalid UTF-8)", cell(&shown))
         }
         ProfileRows(rows) => format!("`{name}`: header + {rows} valid rows"),
+        Link(target) => format!("`{name}`: a symbolic link to `{target}`"),
+        Fifo => format!("`{name}`: a FIFO (named pipe)"),
     }
 }
 
 fn quote_arg(arg: &str) -> String {
-    if arg.is_empty() || arg.contains([' ', '[', ']', '*', '\'']) {
+    if arg.contains(char::is_control) {
+        // As a shell would take it, with the control characters spelt out.
+        let escaped: String = arg
+            .chars()
+            .map(|c| match c {
+                '\n' => "\\n".to_owned(),
+                '\u{1b}' => "\\e".to_owned(),
+                c if c.is_control() => format!("\\x{:02x}", c as u32),
+                c => c.to_string(),
+            })
+            .collect();
+        format!("$'{escaped}'")
+    } else if arg.is_empty() || arg.contains([' ', '[', ']', '*', '\'']) {
         format!("'{arg}'")
     } else {
         arg.to_owned()
@@ -1451,4 +1738,166 @@ fn a_wall_clock_budget_stops_a_run_that_would_take_long() {
         error,
         EmaError::Solver(SolverError::StepBudgetExceeded { time, .. }) if time == 0.0
     ));
+}
+
+#[test]
+fn an_unwritable_stderr_or_stdout_is_an_exit_code_not_a_panic() {
+    let dir = scratch("full");
+    let full = || {
+        std::process::Stdio::from(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap(),
+        )
+    };
+    let run = |args: &[&str], stdout_full: bool| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_ema"));
+        command.args(args).current_dir(&dir);
+        if stdout_full {
+            command.stdout(full());
+        } else {
+            command.stderr(full()).stdout(std::process::Stdio::null());
+        }
+        command.output().unwrap().status.code()
+    };
+    // A refusal (exit 1) and a usage error (exit 2) whose message cannot be written.
+    assert_eq!(run(&["params", "--set", "prsm.clearance=-1"], false), Some(1));
+    assert_eq!(run(&["simulate", "--tolerance", "1"], false), Some(2));
+    assert_eq!(
+        run(&["--verbose", "params", "--config", "absent.toml"], false),
+        Some(1)
+    );
+    // Output that cannot be written is a failure of the command, not a panic.
+    assert_eq!(run(&["params"], true), Some(1));
+    assert_eq!(run(&["margins"], true), Some(1));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_constant_command_has_an_undefined_relative_error_not_nan() {
+    let dir = scratch("constant");
+    std::fs::write(
+        dir.join("flat.csv"),
+        "time_s,rod_position_command_mm\n0,0.5\n0.2,0.5\n",
+    )
+    .unwrap();
+    let args = ["simulate", "--scenario", "profile", "--profile", "flat.csv"];
+    let json = metrics_json(&dir, &[&args[..], &["--json"]].concat());
+    assert!(json["relative_error"].is_null(), "{json:?}");
+    let reason = json["relative_error_undefined"].as_str().unwrap();
+    assert!(reason.contains("constant"), "{reason}");
+    assert!(json["max_error_m"].as_f64().unwrap().is_finite());
+    let out = ema_in(&dir, &args);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("relative error       undefined: the command is constant"));
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn two_settings_valid_only_together_are_accepted_in_either_order() {
+    let dir = scratch("together");
+    for settings in [
+        ["prsm.load_friction_c=0.01", "prsm.load_friction_d=0.005"],
+        ["prsm.load_friction_d=0.005", "prsm.load_friction_c=0.01"],
+    ] {
+        let out = ema_in(
+            &dir,
+            &["params", "--set", settings[0], "--set", settings[1]],
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("load_friction_c = 0.01"), "{text}");
+        assert!(text.contains("load_friction_d = 0.005"), "{text}");
+    }
+    // A file whose value only a later --set makes valid.
+    std::fs::write(dir.join("d.toml"), "[prsm]\nload_friction_d = 0.1\n").unwrap();
+    let out = ema_in(
+        &dir,
+        &[
+            "params",
+            "--config",
+            "d.toml",
+            "--set",
+            "prsm.load_friction_c=0.2",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
+    for (signal, code) in [("TERM", 143), ("INT", 130), ("HUP", 129)] {
+        let dir = scratch(&format!("signal-{signal}"));
+        std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+            .args([
+                "simulate",
+                "--scenario",
+                "profile",
+                "--method",
+                "rk4",
+                "--fixed-step",
+                "1e-5",
+                "--out",
+                "out.csv",
+            ])
+            .current_dir(&dir)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while temporaries(&dir).is_empty() && started.elapsed().as_secs() < 20 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        assert_eq!(temporaries(&dir).len(), 1, "the run never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let sent = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+        assert_eq!(
+            std::fs::read_to_string(dir.join("out.csv")).unwrap(),
+            "the previous result\n"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn links_are_kept_and_long_names_work() {
+    let dir = scratch("links");
+    // A dangling link: its target is created, the link stays a link.
+    std::os::unix::fs::symlink("target.csv", dir.join("link.csv")).unwrap();
+    let out = ema_in(&dir, &["simulate", "--scenario", "step", "--out", "link.csv"]);
+    assert_eq!(out.status.code(), Some(0));
+    let link = std::fs::symlink_metadata(dir.join("link.csv")).unwrap();
+    assert!(link.file_type().is_symlink());
+    let text = std::fs::read_to_string(dir.join("target.csv")).unwrap();
+    assert!(text.starts_with("time,"));
+    // A 254-byte name: its temporary name must not exceed the 255-byte limit.
+    let name = format!("{}.csv", "n".repeat(250));
+    let out = ema_in(&dir, &["simulate", "--scenario", "step", "--out", &name]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join(&name).is_file());
+    assert!(temporaries(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

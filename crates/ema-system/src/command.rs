@@ -15,6 +15,11 @@ pub const MAX_PROFILE_ROWS: usize = 1_000_000;
 /// a file without line breaks (`/dev/zero`) is refused rather than buffered without bound.
 pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
 
+/// Largest |command| in a profile, mm (10 m): beyond the stroke of any aircraft actuator, so a
+/// larger value is a file in other units, and a command near the floating-point range would
+/// only give infinite error metrics.
+pub const MAX_PROFILE_COMMAND_MM: f64 = 1e4;
+
 /// The limits under which a profile file is read: whatever the file, memory stays bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ProfileLimits {
@@ -311,6 +316,17 @@ impl ProfileTable {
             };
             let time = cell(0, "time")?;
             let command_mm = cell(1, "command")?;
+            if command_mm.abs() > MAX_PROFILE_COMMAND_MM {
+                return Err(bad(
+                    line,
+                    format!(
+                        "command {} mm is beyond ±{} mm, more than the stroke of any actuator \
+                         (is the file in µm?)",
+                        format_number(command_mm),
+                        format_number(MAX_PROFILE_COMMAND_MM)
+                    ),
+                ));
+            }
             if let Some(previous) = times.last() {
                 if time <= *previous {
                     return Err(bad(
@@ -335,14 +351,13 @@ impl ProfileTable {
         Ok(Self { times, positions })
     }
 
-    /// Reads a profile file (see [`ProfileTable::from_csv_reader`]).
+    /// Reads a profile file (see [`ProfileTable::from_csv_reader`]): a regular file only (a
+    /// FIFO or a device is refused before it is opened), read within
+    /// [`crate::input::MAX_READ_SECONDS`].
     pub fn from_path(path: &std::path::Path) -> Result<Self, EmaError> {
-        let file = std::fs::File::open(path).map_err(|source| EmaError::Io {
-            path: format!("command profile {}", path.display()),
-            source,
-        })?;
+        let file = crate::input::open_regular_file(path, "command profile")?;
         Self::from_csv_reader(
-            std::io::BufReader::new(file),
+            std::io::BufReader::new(crate::input::DeadlineReader::new(file)),
             Some(&path.display().to_string()),
         )
     }

@@ -82,6 +82,44 @@ pub enum EmaError {
     /// non-finite. The message says which, when, and in which state.
     #[error("simulation failed: {}", solver_message(.0))]
     Solver(#[from] SolverError),
+    /// A run whose state left every plausible bound ([`crate::sanity::state_bounds`]): a
+    /// numerical divergence (a step too large for the method), not a result.
+    #[error(
+        "simulation diverged: state `{}` = {} {unit} at t = {} s, beyond the plausible bound \
+         of {} {unit} ({}); a smaller step or the stiff method (rosenbrock) may help",
+        shown(state),
+        format_number(*value),
+        format_number(*time),
+        format_number(*bound),
+        one_line(basis)
+    )]
+    Diverged {
+        /// The state.
+        state: String,
+        /// When it crossed its bound, s.
+        time: f64,
+        /// Its value there, SI.
+        value: f64,
+        /// The bound, SI.
+        bound: f64,
+        /// The state's unit.
+        unit: &'static str,
+        /// What the bound is made of.
+        basis: String,
+    },
+    /// A computed result that is not a finite number.
+    #[error(
+        "result `{}` is not finite ({}): it is beyond the floating-point range, so there is \
+         no result to report",
+        shown(quantity),
+        format_number(*value)
+    )]
+    NonFiniteResult {
+        /// The quantity, by its reported name.
+        quantity: String,
+        /// Its value (NaN or ±inf).
+        value: f64,
+    },
     /// An option of a scenario or analysis out of range.
     #[error(
         "option `{}` = {} is out of range: allowed {}",
@@ -206,6 +244,17 @@ fn solver_message(error: &SolverError) -> String {
         ),
         SolverError::NonFiniteState { time, step, state } => format!(
             "non-finite value in state `{state}` at t = {} s (step {} s)",
+            n(*time),
+            n(*step)
+        ),
+        SolverError::StepBudgetExceeded {
+            time,
+            step,
+            max_steps,
+        } if crate::sanity::is_round_off_stall(error) => format!(
+            "step size underflow at t = {} s: the step {} s is at the round-off of t, so the \
+             run could not advance (it stopped when the step budget of {max_steps} steps ran \
+             out)",
             n(*time),
             n(*step)
         ),

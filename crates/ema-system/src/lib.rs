@@ -39,9 +39,11 @@
 pub mod actuator;
 pub mod command;
 pub mod error;
+pub mod input;
 pub mod linear;
 pub mod output;
 pub mod parameters;
+pub mod sanity;
 pub mod scenario;
 pub mod state;
 pub mod studies;

@@ -7,6 +7,7 @@ use crate::state::STATE_NAMES;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// Columns after the states: the algebraic signals worth plotting (SI units).
 pub const SIGNAL_COLUMNS: [&str; 7] = [
@@ -93,11 +94,13 @@ impl<W: Write> TraceSink for CsvTrace<W> {
 /// * The destination's directory must exist: it is not created (a mistyped directory is more
 ///   likely than a wanted new one), and the refusal comes before any work is done.
 /// * A destination that exists and is not a regular file (a directory, a device, a FIFO) is
-///   refused rather than replaced. A symbolic link is followed: its target is replaced.
-/// * The temporary file, `.NAME.PID.N.tmp` in the same directory, is removed when the
-///   `AtomicFile` is dropped without [`AtomicFile::commit`] (an error, a panic that unwinds).
-///   Only a process killed outright (SIGKILL, or SIGINT, which is not caught) can leave it
-///   behind; the destination is untouched even then.
+///   refused rather than replaced. A symbolic link is followed, dangling or not: its target
+///   is written and the link is kept.
+/// * The temporary file, `.NAME.PID.N.tmp` in the same directory (NAME shortened when the
+///   whole would exceed [`MAX_FILE_NAME_BYTES`]), is removed when the `AtomicFile` is
+///   dropped without [`AtomicFile::commit`] (an error, a panic that unwinds), or by
+///   [`remove_pending_temporaries`], which a signal handler calls. Only a process killed
+///   outright (SIGKILL) can leave it behind; the destination is untouched even then.
 pub struct AtomicFile {
     destination: PathBuf,
     temporary: PathBuf,
@@ -113,11 +116,9 @@ impl AtomicFile {
             path: shown.clone(),
             source: std::io::Error::new(kind, message),
         };
-        // Follow a symbolic link to the file it names, so that the link survives.
-        let destination = match std::fs::canonicalize(destination) {
-            Ok(target) if destination.is_symlink() => target,
-            _ => destination.to_path_buf(),
-        };
+        // Follow symbolic links to the file they name, so that the links survive; a dangling
+        // link names the file to create.
+        let destination = resolve_links(destination)?;
         if let Ok(metadata) = std::fs::metadata(&destination) {
             if metadata.is_dir() {
                 return Err(fail(
@@ -145,27 +146,28 @@ impl AtomicFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        let shown_parent = crate::error::shown(&parent.display().to_string());
         match std::fs::metadata(&parent) {
             Ok(metadata) if metadata.is_dir() => {}
             Ok(_) => {
                 return Err(fail(
                     std::io::ErrorKind::NotADirectory,
-                    format!("{} is not a directory", parent.display()),
+                    format!("{shown_parent} is not a directory"),
                 ));
             }
             Err(_) => {
                 return Err(fail(
                     std::io::ErrorKind::NotFound,
                     format!(
-                        "directory {} does not exist (it is not created: create it first)",
-                        parent.display()
+                        "directory {shown_parent} does not exist (it is not created: create it \
+                         first)"
                     ),
                 ));
             }
         }
         let mut attempt = 0u32;
         let (temporary, file) = loop {
-            let temporary = parent.join(format!(".{name}.{}.{attempt}.tmp", std::process::id()));
+            let temporary = parent.join(temporary_name(&name, std::process::id(), attempt));
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -179,11 +181,12 @@ impl AtomicFile {
                 Err(e) => {
                     return Err(fail(
                         e.kind(),
-                        format!("cannot create a file in {}: {e}", parent.display()),
+                        format!("cannot create a file in {shown_parent}: {e}"),
                     ));
                 }
             }
         };
+        register_temporary(&temporary);
         Ok(Self {
             destination,
             temporary,
@@ -211,14 +214,16 @@ impl AtomicFile {
                 .and_then(|file| file.sync_all());
             if let Err(e) = result {
                 let _ = std::fs::remove_file(&self.temporary);
+                unregister_temporary(&self.temporary);
                 return Err(io(e));
             }
         }
-        if let Err(e) = std::fs::rename(&self.temporary, &self.destination) {
+        let renamed = std::fs::rename(&self.temporary, &self.destination);
+        if renamed.is_err() {
             let _ = std::fs::remove_file(&self.temporary);
-            return Err(io(e));
         }
-        Ok(())
+        unregister_temporary(&self.temporary);
+        renamed.map_err(io)
     }
 }
 
@@ -242,7 +247,126 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.writer.take().is_some() {
             let _ = std::fs::remove_file(&self.temporary);
+            unregister_temporary(&self.temporary);
         }
+    }
+}
+
+/// Longest file name, bytes, on the file systems `ema` writes to (ext4, XFS, Btrfs, tmpfs,
+/// APFS and NTFS all stop at 255).
+pub const MAX_FILE_NAME_BYTES: usize = 255;
+
+/// `.NAME.PID.N.tmp`, with `NAME` shortened (at a character boundary) so that the whole stays
+/// within [`MAX_FILE_NAME_BYTES`] whenever the destination's own name does.
+fn temporary_name(name: &str, process: u32, attempt: u32) -> String {
+    let suffix = format!(".{process}.{attempt}.tmp");
+    let room = MAX_FILE_NAME_BYTES.saturating_sub(1 + suffix.len());
+    let mut end = name.len().min(room);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!(".{}{suffix}", name.get(..end).unwrap_or(""))
+}
+
+/// Most symbolic links followed from an output path, as the kernel's own limit (ELOOP).
+const MAX_LINK_HOPS: usize = 40;
+
+/// `path` with every symbolic link in its last component followed, dangling or not: the file
+/// that writing through the link would reach.
+fn resolve_links(path: &Path) -> Result<PathBuf, EmaError> {
+    let mut current = path.to_path_buf();
+    for _ in 0..MAX_LINK_HOPS {
+        match std::fs::symlink_metadata(&current) {
+            Ok(metadata) if metadata.file_type().is_symlink() => {
+                let target = std::fs::read_link(&current).map_err(|source| EmaError::Io {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+                current = match current.parent() {
+                    Some(parent) if target.is_relative() => parent.join(target),
+                    _ => target,
+                };
+            }
+            _ => return Ok(current),
+        }
+    }
+    Err(EmaError::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(format!(
+            "more than {MAX_LINK_HOPS} symbolic links in a chain: a loop?"
+        )),
+    })
+}
+
+/// Refuses `destination` when it is, or resolves to, one of `inputs` (a description such as
+/// "parameter file" and the path): writing the output would destroy an input of the same run.
+/// Files are compared by identity (device and inode), so hard links and symbolic links to an
+/// input are caught too.
+pub fn refuse_overwriting_inputs(
+    destination: &Path,
+    inputs: &[(&str, &Path)],
+) -> Result<(), EmaError> {
+    let Ok(output) = std::fs::metadata(destination) else {
+        // Nothing there yet (or a dangling link): it cannot be an input that was read.
+        return Ok(());
+    };
+    for (what, input) in inputs {
+        let Ok(input_metadata) = std::fs::metadata(input) else {
+            continue;
+        };
+        if same_file(&output, &input_metadata) {
+            return Err(EmaError::Io {
+                path: destination.display().to_string(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    format!(
+                        "is the {what} {} of this run: refusing to overwrite an input (give \
+                         another output name)",
+                        crate::error::shown(&input.display().to_string())
+                    ),
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    a.len() == b.len() && a.modified().ok() == b.modified().ok() && a.created().ok() == b.created().ok()
+}
+
+/// Temporary files of this process not yet committed or removed: what a signal handler must
+/// delete before the process exits ([`remove_pending_temporaries`]).
+static PENDING_TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while the list was held leaves it intact: a poisoned lock is still usable.
+    PENDING_TEMPORARIES
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn register_temporary(path: &Path) {
+    pending().push(path.to_path_buf());
+}
+
+fn unregister_temporary(path: &Path) {
+    pending().retain(|p| p != path);
+}
+
+/// Removes every temporary file of an [`AtomicFile`] not yet committed or dropped. A program
+/// that exits on a signal (SIGINT, SIGTERM, SIGHUP) calls it first, since no destructor runs
+/// then; the destinations are untouched.
+pub fn remove_pending_temporaries() {
+    for path in pending().drain(..) {
+        let _ = std::fs::remove_file(path);
     }
 }
 
@@ -318,6 +442,83 @@ mod tests {
         write_atomically(&path, b"whole").unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "whole");
         assert_eq!(std::fs::read_to_string(&stale).unwrap(), "stale");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_dangling_link_is_kept_and_its_target_written() {
+        let dir = scratch("dangling");
+        let link = dir.join("link.csv");
+        std::os::unix::fs::symlink("target.csv", &link).unwrap();
+        write_atomically(&link, b"through the link").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("target.csv")).unwrap(),
+            "through the link"
+        );
+        // A chain of links ends at the same file.
+        let outer = dir.join("outer.csv");
+        std::os::unix::fs::symlink("link.csv", &outer).unwrap();
+        write_atomically(&outer, b"twice").unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("target.csv")).unwrap(),
+            "twice"
+        );
+        // A loop is refused, not followed for ever.
+        std::os::unix::fs::symlink("loop_b", dir.join("loop_a")).unwrap();
+        std::os::unix::fs::symlink("loop_a", dir.join("loop_b")).unwrap();
+        let err = AtomicFile::create(&dir.join("loop_a")).err().unwrap();
+        assert!(err.to_string().contains("symbolic links"), "{err}");
+        assert!(leftovers(&dir).is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_temporary_name_fits_whenever_the_destination_does() {
+        for length in [1, 200, 240, 254, 255] {
+            let name = "é".repeat(length / 2) + &"x".repeat(length % 2);
+            assert_eq!(name.len(), length);
+            let temporary = temporary_name(&name, u32::MAX, 100);
+            assert!(temporary.len() <= MAX_FILE_NAME_BYTES, "{length}");
+            assert!(temporary.starts_with('.') && temporary.ends_with(".tmp"));
+        }
+        let dir = scratch("long");
+        let path = dir.join("y".repeat(254));
+        write_atomically(&path, b"long name").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "long name");
+        assert!(leftovers(&dir).is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_output_that_is_an_input_is_refused() {
+        let dir = scratch("input");
+        let input = dir.join("p.toml");
+        std::fs::write(&input, "[prsm]\n").unwrap();
+        let inputs = [("parameter file", input.as_path())];
+        let err = refuse_overwriting_inputs(&input, &inputs).unwrap_err();
+        assert!(err.to_string().contains("parameter file"), "{err}");
+        // The same file by another spelling, a hard link and a symbolic link.
+        let spelled = dir.join(".").join("p.toml");
+        assert!(refuse_overwriting_inputs(&spelled, &inputs).is_err());
+        std::fs::hard_link(&input, dir.join("hard.toml")).unwrap();
+        assert!(refuse_overwriting_inputs(&dir.join("hard.toml"), &inputs).is_err());
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink("p.toml", dir.join("soft.toml")).unwrap();
+            assert!(refuse_overwriting_inputs(&dir.join("soft.toml"), &inputs).is_err());
+        }
+        // Another file, or one that does not exist yet, is fine.
+        std::fs::write(dir.join("other.csv"), "x").unwrap();
+        refuse_overwriting_inputs(&dir.join("other.csv"), &inputs).unwrap();
+        refuse_overwriting_inputs(&dir.join("new.csv"), &inputs).unwrap();
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), "[prsm]\n");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -8,6 +8,7 @@ use ema_prsm::{GearParameters, PrsmParameters};
 use ema_solver::ParameterError;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
 
@@ -124,33 +125,45 @@ impl EmaParameters {
     /// Overlays a (partial) TOML document on these parameters and validates the result. On
     /// error the parameters are left unchanged.
     pub fn merge_toml_str(&mut self, text: &str) -> Result<(), EmaError> {
+        let candidate = self.overlay_toml_str(text)?;
+        candidate
+            .validate()
+            .map_err(|error| KeyLocations::new(text).locate_parameter_error(error))?;
+        *self = candidate;
+        Ok(())
+    }
+
+    /// These parameters with a TOML document's keys applied, each checked for its name, its
+    /// type and its choices but not for its range, which [`EmaParameters::validate`] then
+    /// checks on the whole. Linear in the size of the document (plus the sort of its keys).
+    fn overlay_toml_str(&self, text: &str) -> Result<Self, EmaError> {
         let overlay: toml::Table = toml::from_str(text).map_err(|e| syntax_error(text, &e))?;
         let locations = KeyLocations::new(text);
         let at = |key: &str, error: EmaError| locations.locate(key, error);
 
         // Keys in the order they appear, so that the first error reported is the first in
         // the file.
-        let mut entries: Vec<(String, Option<String>, toml::Value)> = Vec::new();
+        let mut entries: Vec<(usize, String, Option<String>, toml::Value)> = Vec::new();
         for (section, value) in overlay {
             match value {
                 toml::Value::Table(fields) => {
                     for (field, item) in fields {
-                        entries.push((section.clone(), Some(field), item));
+                        let offset = locations
+                            .offset(&format!("{section}.{field}"))
+                            .unwrap_or(usize::MAX);
+                        entries.push((offset, section.clone(), Some(field), item));
                     }
                 }
-                other => entries.push((section, None, other)),
+                other => {
+                    let offset = locations.offset(&section).unwrap_or(usize::MAX);
+                    entries.push((offset, section, None, other));
+                }
             }
         }
-        entries.sort_by_key(|(section, field, _)| {
-            let key = match field {
-                Some(field) => format!("{section}.{field}"),
-                None => section.clone(),
-            };
-            locations.offset(&key).unwrap_or(usize::MAX)
-        });
+        entries.sort_by_key(|(offset, ..)| *offset);
 
         let mut base = self.to_table()?;
-        for (section, field, item) in entries {
+        for (_, section, field, item) in entries {
             let Some(field) = field else {
                 let error = if SECTIONS.contains(&section.as_str()) {
                     EmaError::Setting {
@@ -181,77 +194,61 @@ impl EmaParameters {
                 ));
             }
         }
-        let candidate =
-            Self::from_table(base).map_err(|message| at("", EmaError::Toml { message }))?;
-        candidate.validate().map_err(|error| {
-            let key = match &error {
-                EmaError::Parameter(p) => p.key.clone(),
-                _ => String::new(),
-            };
-            at(&key, error)
-        })?;
-        *self = candidate;
-        Ok(())
+        Self::from_table(base).map_err(|message| at("", EmaError::Toml { message }))
     }
 
     /// Reads a (partial) TOML parameter file of at most [`MAX_PARAMETER_FILE_BYTES`] and
-    /// overlays it (see [`EmaParameters::merge_toml_str`]); errors name the file.
+    /// overlays it (see [`EmaParameters::merge_toml_str`]); errors name the file. Only a
+    /// regular file is read (a FIFO or a device is refused before it is opened), within
+    /// [`crate::input::MAX_READ_SECONDS`].
     pub fn merge_toml_file(&mut self, path: &Path) -> Result<(), EmaError> {
-        let name = path.display().to_string();
-        let io = |source| EmaError::Io {
-            path: format!("parameter file {name}"),
-            source,
-        };
-        let file = std::fs::File::open(path).map_err(io)?;
-        let mut bytes = Vec::new();
-        file.take(MAX_PARAMETER_FILE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(io)?;
-        if bytes.len() as u64 > MAX_PARAMETER_FILE_BYTES {
-            return Err(io(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!(
-                    "larger than {MAX_PARAMETER_FILE_BYTES} bytes, the limit for a parameter \
-                     file (a complete one is about 4 kB)"
-                ),
-            )));
-        }
-        let text = match String::from_utf8(bytes) {
-            Ok(text) => text,
-            Err(e) => {
-                let valid = e.utf8_error().valid_up_to();
-                let prefix =
-                    String::from_utf8_lossy(e.as_bytes().get(..valid).unwrap_or(&[])).into_owned();
-                let (line, column) = line_column(&prefix, prefix.len());
-                return Err(EmaError::ParameterFile {
-                    path: Some(name),
-                    line: Some(line),
-                    column: Some(column),
-                    error: Box::new(EmaError::Toml {
-                        message: "the file is not UTF-8 text".into(),
-                    }),
-                });
+        let text = read_parameter_file(path)?;
+        self.merge_toml_str(&text)
+            .map_err(|error| in_file(path, error))
+    }
+
+    /// The defaults, then the parameter file `config` (when given), then each `KEY=VALUE`
+    /// of `settings` in order, with the ranges and the cross-field rules (`|d| <= c`, the
+    /// derived quantities) checked once, on the result: two settings that are only valid
+    /// together (`prsm.load_friction_c=0.01` and `prsm.load_friction_d=0.005`) are accepted
+    /// in either order. Names, types and choices are still checked key by key, so that an
+    /// error points at its key. A range error of a key that the file sets and no setting
+    /// overrides gives the file's line and column.
+    pub fn from_layers<S: AsRef<str>>(
+        config: Option<&Path>,
+        settings: &[S],
+    ) -> Result<Self, EmaError> {
+        let defaults = Self::default();
+        let (mut parameters, file) = match config {
+            Some(path) => {
+                let text = read_parameter_file(path)?;
+                let parameters = defaults
+                    .overlay_toml_str(&text)
+                    .map_err(|error| in_file(path, error))?;
+                (parameters, Some((path, text)))
             }
+            None => (defaults, None),
         };
-        self.merge_toml_str(&text).map_err(|error| match error {
-            EmaError::ParameterFile {
-                path: None,
-                line,
-                column,
-                error,
-            } => EmaError::ParameterFile {
-                path: Some(name.clone()),
-                line,
-                column,
-                error,
-            },
-            other => EmaError::ParameterFile {
-                path: Some(name.clone()),
-                line: None,
-                column: None,
-                error: Box::new(other),
-            },
-        })
+        for setting in settings {
+            parameters = parameters.overlay_setting(setting.as_ref())?;
+        }
+        parameters.validate().map_err(|error| {
+            let overridden = match &error {
+                EmaError::Parameter(p) => settings.iter().any(|s| {
+                    s.as_ref()
+                        .split_once('=')
+                        .is_some_and(|(k, _)| k.trim() == p.key)
+                }),
+                _ => false,
+            };
+            match file {
+                Some((path, text)) if !overridden => {
+                    in_file(path, KeyLocations::new(&text).locate_parameter_error(error))
+                }
+                _ => error,
+            }
+        })?;
+        Ok(parameters)
     }
 
     /// Applies one `KEY=VALUE` setting with a dotted key (`prsm.clearance=5e-5`,
@@ -261,6 +258,15 @@ impl EmaParameters {
     /// The value is read as TOML (numbers, booleans, quoted strings), else as a number in
     /// Rust's syntax (`.5`, `1e400` → inf, refused by validation), else as a bare string.
     pub fn apply_setting(&mut self, setting: &str) -> Result<(), EmaError> {
+        let candidate = self.overlay_setting(setting)?;
+        candidate.validate()?;
+        *self = candidate;
+        Ok(())
+    }
+
+    /// These parameters with one `KEY=VALUE` setting applied, checked for its key, type and
+    /// choice but not for its range.
+    fn overlay_setting(&self, setting: &str) -> Result<Self, EmaError> {
         let bad = |reason: String| EmaError::Setting {
             setting: setting.to_owned(),
             reason,
@@ -284,10 +290,7 @@ impl EmaParameters {
         let value = parse_value(raw);
         let mut table = self.to_table()?;
         set_in_table(&mut table, key, value, setting)?;
-        let candidate = Self::from_table(table).map_err(bad)?;
-        candidate.validate()?;
-        *self = candidate;
-        Ok(())
+        Self::from_table(table).map_err(bad)
     }
 
     /// Sets a numeric parameter by its dotted key (used by sweeps), then validates. On error
@@ -363,6 +366,69 @@ impl EmaParameters {
     /// The parameters a table describes, or the deserialiser's message.
     fn from_table(table: toml::Table) -> Result<Self, String> {
         Self::deserialize(table).map_err(|e| e.message().trim_end().to_owned())
+    }
+}
+
+/// The text of a parameter file: a regular file of at most [`MAX_PARAMETER_FILE_BYTES`], read
+/// within [`crate::input::MAX_READ_SECONDS`], in UTF-8.
+fn read_parameter_file(path: &Path) -> Result<String, EmaError> {
+    let name = path.display().to_string();
+    let io = |source| EmaError::Io {
+        path: format!("parameter file {name}"),
+        source,
+    };
+    let file = crate::input::open_regular_file(path, "parameter file")?;
+    let mut bytes = Vec::new();
+    crate::input::DeadlineReader::new(file)
+        .take(MAX_PARAMETER_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_PARAMETER_FILE_BYTES {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than {MAX_PARAMETER_FILE_BYTES} bytes, the limit for a parameter \
+                 file (a complete one is about 4 kB)"
+            ),
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = e.utf8_error().valid_up_to();
+        let prefix = String::from_utf8_lossy(e.as_bytes().get(..valid).unwrap_or(&[])).into_owned();
+        let (line, column) = line_column(&prefix, prefix.len());
+        EmaError::ParameterFile {
+            path: Some(name.clone()),
+            line: Some(line),
+            column: Some(column),
+            error: Box::new(EmaError::Toml {
+                message: "the file is not UTF-8 text".into(),
+            }),
+        }
+    })
+}
+
+/// `error` of the document read from `path`, naming the file.
+fn in_file(path: &Path, error: EmaError) -> EmaError {
+    let name = path.display().to_string();
+    match error {
+        EmaError::ParameterFile {
+            path: None,
+            line,
+            column,
+            error,
+        } => EmaError::ParameterFile {
+            path: Some(name),
+            line,
+            column,
+            error,
+        },
+        other @ EmaError::ParameterFile { .. } => other,
+        other => EmaError::ParameterFile {
+            path: Some(name),
+            line: None,
+            column: None,
+            error: Box::new(other),
+        },
     }
 }
 
@@ -535,19 +601,23 @@ fn syntax_error(text: &str, error: &toml::de::Error) -> EmaError {
 /// Where each key of a TOML document is (byte offset of the key), for locating errors.
 struct KeyLocations<'t> {
     text: &'t str,
-    offsets: Vec<(String, usize)>,
+    /// Byte offset of each key's first appearance: a map, so that locating every key of a
+    /// document of n keys costs O(n), not O(n²).
+    offsets: HashMap<String, usize>,
 }
 
 impl<'t> KeyLocations<'t> {
     fn new(text: &'t str) -> Self {
-        let mut offsets = Vec::new();
+        let mut offsets = HashMap::new();
         if let Ok(document) = toml::de::DeTable::parse(text) {
             for (section, value) in document.get_ref() {
                 let name = section.get_ref().to_string();
-                offsets.push((name.clone(), section.span().start));
+                offsets.entry(name.clone()).or_insert(section.span().start);
                 if let toml::de::DeValue::Table(fields) = value.get_ref() {
                     for (field, _) in fields {
-                        offsets.push((format!("{name}.{}", field.get_ref()), field.span().start));
+                        offsets
+                            .entry(format!("{name}.{}", field.get_ref()))
+                            .or_insert(field.span().start);
                     }
                 }
             }
@@ -556,10 +626,16 @@ impl<'t> KeyLocations<'t> {
     }
 
     fn offset(&self, key: &str) -> Option<usize> {
-        self.offsets
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, offset)| *offset)
+        self.offsets.get(key).copied()
+    }
+
+    /// A validation error located at the key it names (none for other errors).
+    fn locate_parameter_error(&self, error: EmaError) -> EmaError {
+        let key = match &error {
+            EmaError::Parameter(p) => p.key.clone(),
+            _ => String::new(),
+        };
+        self.locate(&key, error)
     }
 
     /// `error` wrapped with the line and column of `key` (none when the key is not in the

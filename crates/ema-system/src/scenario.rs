@@ -346,10 +346,11 @@ pub fn run_scenario(
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
     let setup = scenario_setup(scenario, profile)?;
+    crate::sanity::check_before_run(parameters, &setup, options)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;
     let mut accumulator = MetricAccumulator::new(scenario, &setup.command);
     let wants_signals = trace.wants_signals();
-    let mut observer = |time: f64, state: &[f64]| {
+    let observer = |time: f64, state: &[f64]| {
         if wants_signals {
             let signals = actuator.signals(time, state);
             accumulator.add(time, state, signals.position_command);
@@ -360,11 +361,16 @@ pub fn run_scenario(
             accumulator.add(time, state, position_command);
         }
     };
+    let bounds = crate::sanity::state_bounds(&actuator, parameters, &setup.command);
+    let mut observer = crate::sanity::DivergenceWatch::new(bounds, observer);
     let started = Instant::now();
-    let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;
+    let solved = solve_scenario(&actuator, &setup, options, &mut observer);
+    let solution = observer.verdict(solved)?;
     let wall_time_s = started.elapsed().as_secs_f64();
+    let metrics = accumulator.finish();
+    crate::sanity::check_metrics(&metrics)?;
     Ok(RunReport {
-        metrics: accumulator.finish(),
+        metrics,
         statistics: solution.statistics,
         wall_time_s,
     })

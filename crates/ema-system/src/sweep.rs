@@ -113,6 +113,9 @@ impl SweepAxis {
         if values.is_empty() {
             return Err(bad("at least one value".into()));
         }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(bad("a range whose span STOP − START is finite (it overflows)".into()));
+        }
         Ok(Self {
             key: key.to_owned(),
             values,

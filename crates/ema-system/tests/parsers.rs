@@ -453,3 +453,89 @@ fn a_profile_of_many_rows_streams_to_the_limit() {
         "{error}"
     );
 }
+
+/// A document of 10⁵ keys: locating each key is a hash lookup, so merging is linear in the
+/// size of the document (a linear search per key was quadratic: minutes for 0.8 MB).
+#[test]
+fn a_document_of_a_hundred_thousand_keys_merges_in_under_a_second() {
+    let mut text = String::from("[prsm]\nclearance = 1e-5\n[extra]\n");
+    for k in 0..100_000 {
+        text.push_str(&format!("key_{k:06} = {k}\n"));
+    }
+    assert!(text.len() > 1_000_000);
+    let started = std::time::Instant::now();
+    let err = EmaParameters::from_toml_str(&text).unwrap_err();
+    let elapsed = started.elapsed();
+    // The first unknown key in file order, on line 4.
+    let message = err.to_string();
+    assert!(message.starts_with("parameter file, line 4, column 1: "), "{message}");
+    assert!(message.contains("extra.key_000000"), "{message}");
+    assert!(elapsed.as_secs_f64() < 1.0, "took {elapsed:?}");
+    println!("10^5-key merge: {:.3} s", elapsed.as_secs_f64());
+}
+
+#[test]
+fn layers_are_validated_together_once_all_are_applied() {
+    let together = ["prsm.load_friction_c=0.01", "prsm.load_friction_d=0.005"];
+    let p = EmaParameters::from_layers(None, &together).unwrap();
+    assert_eq!(p.prsm.load_friction_c, 0.01);
+    assert_eq!(p.prsm.load_friction_d, 0.005);
+    // Applied one at a time, the first is refused (d = 0.02 > c = 0.01 in between).
+    assert!(EmaParameters::default().apply_setting(together[0]).is_err());
+    let reversed = [together[1], together[0]];
+    assert_eq!(EmaParameters::from_layers(None, &reversed).unwrap(), p);
+    // Still refused when the result breaks the rule, naming the key.
+    let err = EmaParameters::from_layers(None, &["prsm.load_friction_d=0.5"]).unwrap_err();
+    assert!(matches!(err.root(), EmaError::Parameter(e) if e.key == "prsm.load_friction_d"));
+    // Names and types are still checked setting by setting.
+    let err = EmaParameters::from_layers(None, &["prsm.clearence=1"]).unwrap_err();
+    assert!(matches!(err, EmaError::UnknownKey { .. }), "{err}");
+    let none: [&str; 0] = [];
+    assert_eq!(
+        EmaParameters::from_layers(None, &none).unwrap(),
+        EmaParameters::default()
+    );
+}
+
+#[test]
+fn a_range_error_from_a_file_is_located_unless_a_setting_overrides_it() {
+    let dir = std::env::temp_dir().join(format!("ema-layers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("p.toml");
+    std::fs::write(&path, "[structure]\nnut_mass = 1\n[prsm]\nload_friction_d = 0.05\n").unwrap();
+    let err = EmaParameters::from_layers(Some(&path), &["prsm.load_friction_c=0.04"]).unwrap_err();
+    let message = err.to_string();
+    assert!(message.contains("line 4, column 1"), "{message}");
+    assert!(message.contains("prsm.load_friction_d"), "{message}");
+    // The setting that fixes it.
+    let p = EmaParameters::from_layers(Some(&path), &["prsm.load_friction_c=0.06"]).unwrap();
+    assert_eq!(p.structure.nut_mass, 1.0);
+    // The setting's own value out of range: reported as the setting's, without a location.
+    let err = EmaParameters::from_layers(Some(&path), &["prsm.load_friction_d=0.5"]).unwrap_err();
+    assert!(!err.to_string().contains("line"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn pending_temporaries_are_removed_on_request() {
+    use std::io::Write as _;
+    let dir = std::env::temp_dir().join(format!("ema-pending-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("out.csv");
+    std::fs::write(&path, "old").unwrap();
+    let temporaries = || {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".tmp"))
+            .count()
+    };
+    let mut file = ema_system::output::AtomicFile::create(&path).unwrap();
+    file.write_all(b"partial").unwrap();
+    assert_eq!(temporaries(), 1);
+    ema_system::output::remove_pending_temporaries();
+    assert_eq!(temporaries(), 0);
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+    drop(file);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,6 +9,7 @@ use super::frequency::{
     BISECTION_ITERATIONS, SEARCH_POINTS_PER_DECADE, Scratch, TransferEvaluator, dense_grid,
     principal_phase_deg, unwrap_towards,
 };
+use super::modes::modal_analysis;
 use super::state_space::StateSpace;
 
 /// Classical stability margins of a loop `L(s)` closed as `y = L (r − y)`.
@@ -24,6 +25,58 @@ pub struct StabilityMargins {
     pub crossover_hz: Option<f64>,
     /// Phase-crossover frequency (`∠L = −180° mod 360°`) of the reported gain margin, Hz.
     pub phase_crossover_hz: Option<f64>,
+}
+
+/// Whether the loop closed with unity negative feedback is stable, and which poles are not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopStability {
+    /// The closed loop's eigenvalues with a positive real part, fastest growth first (one per
+    /// complex pair, its `Im λ > 0` member). Empty when the closed loop is stable.
+    pub unstable_poles: Vec<c64>,
+}
+
+impl LoopStability {
+    /// Whether the closed loop is stable: only then are its margins a distance to
+    /// instability. For an unstable closed loop, margins computed from the open loop's
+    /// crossings are numbers without that meaning.
+    pub fn is_stable(&self) -> bool {
+        self.unstable_poles.is_empty()
+    }
+}
+
+/// The poles of the loop `L` from `input` to `output` of `open_loop` closed with unity
+/// negative feedback, `u = r − y`: with `y = C_o x + D_oi u`, the closed loop's state matrix
+/// is `A − B_i (1 + D_oi)⁻¹ C_o`. Errors when `1 + D_oi = 0` (the loop is algebraic and has no
+/// closed-loop state model), on bad indices and on non-finite entries.
+pub fn closed_loop_stability(
+    open_loop: &StateSpace,
+    input: usize,
+    output: usize,
+) -> Result<LoopStability, LinearError> {
+    open_loop.validate_finite()?;
+    TransferEvaluator::new(open_loop)?.check_indices(input, output)?;
+    let n = open_loop.state_count();
+    let denominator = 1.0 + open_loop.d[(output, input)];
+    if denominator == 0.0 {
+        return Err(LinearError::SingularMatrix {
+            what: "1 + D of the loop (the feedback loop is algebraic)".to_owned(),
+        });
+    }
+    let a = faer::Mat::from_fn(n, n, |i, j| {
+        open_loop.a[(i, j)] - open_loop.b[(i, input)] * open_loop.c[(output, j)] / denominator
+    });
+    let closed = StateSpace::new(
+        a,
+        faer::Mat::zeros(n, 0),
+        faer::Mat::zeros(0, n),
+        faer::Mat::zeros(0, 0),
+        open_loop.state_names.clone(),
+        Vec::new(),
+        Vec::new(),
+    )?;
+    Ok(LoopStability {
+        unstable_poles: modal_analysis(&closed, &[])?.unstable_eigenvalues(),
+    })
 }
 
 /// Gain and phase margins of the open loop `L` from `input` to `output` of `open_loop`,
@@ -43,8 +96,8 @@ pub struct StabilityMargins {
 /// touches the level without passing through it is not counted.
 ///
 /// Margins only describe stability if the closed loop is known to be stable by other means
-/// (e.g. [`super::modal_analysis`] of the closed loop, or a stable open loop and a Nyquist
-/// argument); they do not count encirclements.
+/// ([`closed_loop_stability`], or a stable open loop and a Nyquist argument); they do not
+/// count encirclements. On an unstable closed loop they are not meaningful: check first.
 pub fn stability_margins(
     open_loop: &StateSpace,
     input: usize,
@@ -198,5 +251,41 @@ mod tests {
         assert_eq!(wrap_180(-180.0), 180.0);
         assert_eq!(wrap_180(45.0), 45.0);
         assert_eq!(wrap_180(-400.0), -40.0);
+    }
+
+    /// `L(s) = K/(s − 1)`: one state, `ẋ = x + K u`, `y = x`. Closed with unity negative
+    /// feedback its pole is `1 − K`: unstable for K < 1, stable for K > 1.
+    fn unstable_plant(gain: f64) -> StateSpace {
+        StateSpace::new(
+            faer::Mat::from_fn(1, 1, |_, _| 1.0),
+            faer::Mat::from_fn(1, 1, |_, _| gain),
+            faer::Mat::from_fn(1, 1, |_, _| 1.0),
+            faer::Mat::zeros(1, 1),
+            vec!["x".into()],
+            vec!["u".into()],
+            vec!["y".into()],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_closed_loop_pole_is_one_minus_the_gain() {
+        let weak = closed_loop_stability(&unstable_plant(0.5), 0, 0).unwrap();
+        assert!(!weak.is_stable());
+        assert_eq!(weak.unstable_poles.len(), 1);
+        assert!((weak.unstable_poles[0].re - 0.5).abs() < 1e-12);
+        let strong = closed_loop_stability(&unstable_plant(3.0), 0, 0).unwrap();
+        assert!(strong.is_stable(), "{:?}", strong.unstable_poles);
+        assert!(closed_loop_stability(&unstable_plant(3.0), 1, 0).is_err());
+    }
+
+    #[test]
+    fn feedthrough_of_minus_one_is_an_algebraic_loop() {
+        let mut plant = unstable_plant(1.0);
+        plant.d[(0, 0)] = -1.0;
+        assert!(matches!(
+            closed_loop_stability(&plant, 0, 0),
+            Err(LinearError::SingularMatrix { .. })
+        ));
     }
 }

@@ -98,6 +98,6 @@ pub use frequency::{
     static_gain,
 };
 pub use jacobian::{Jacobians, LinearizationOptions, linearize, linearize_exact_or_numeric};
-pub use margins::{StabilityMargins, stability_margins};
+pub use margins::{LoopStability, StabilityMargins, closed_loop_stability, stability_margins};
 pub use modes::{EnergyKind, EnergyTerm, ModalAnalysis, Mode, RealPole, modal_analysis};
 pub use state_space::StateSpace;

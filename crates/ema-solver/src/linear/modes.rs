@@ -139,6 +139,42 @@ pub struct ModalAnalysis {
     pub real_poles: Vec<RealPole>,
 }
 
+/// A growth rate is taken as zero up to this fraction of the largest `|λ|`: the real part of a
+/// computed eigenvalue carries round-off of about `ε‖A‖`, and a rigid-body or integrator pole
+/// at zero must not read as unstable.
+const GROWTH_TOLERANCE: f64 = 1e-9;
+
+impl ModalAnalysis {
+    /// The eigenvalues with a positive real part (beyond round-off): motions that grow as
+    /// `e^{Re λ·t}`. One entry per oscillatory mode (its `Im λ > 0` member) and per real pole,
+    /// fastest growth first.
+    pub fn unstable_eigenvalues(&self) -> Vec<c64> {
+        let largest = self
+            .modes
+            .iter()
+            .map(|m| m.eigenvalue.norm())
+            .chain(self.real_poles.iter().map(|p| p.eigenvalue.abs()))
+            .fold(0.0_f64, f64::max);
+        let tolerance = GROWTH_TOLERANCE * largest;
+        let mut unstable: Vec<c64> = self
+            .modes
+            .iter()
+            .map(|m| m.eigenvalue)
+            .chain(self.real_poles.iter().map(|p| c64::new(p.eigenvalue, 0.0)))
+            .filter(|lambda| lambda.re > tolerance || !lambda.re.is_finite())
+            .collect();
+        unstable.sort_by(|a, b| b.re.total_cmp(&a.re));
+        unstable
+    }
+
+    /// Whether no eigenvalue has a positive real part ([`ModalAnalysis::unstable_eigenvalues`]
+    /// is empty): only then do damping ratios, time constants and stability margins describe
+    /// motions that stay bounded.
+    pub fn is_stable(&self) -> bool {
+        self.unstable_eigenvalues().is_empty()
+    }
+}
+
 /// An eigenvalue is taken as real when `|Im λ| ≤ PAIR_TOLERANCE · |λ|`: a damping ratio within
 /// 1e-18 of 1 is critical damping, and round-off can split such a pair either way.
 const PAIR_TOLERANCE: f64 = 1e-9;
@@ -372,6 +408,31 @@ mod tests {
         assert!((poles[1].time_constant_s.unwrap() - 0.5).abs() < 1e-14);
         assert!((poles[2].eigenvalue - 3.0).abs() < 1e-14);
         assert_eq!(poles[2].time_constant_s, None);
+        // Only the growing pole is unstable; the integrator at zero is not.
+        let unstable = result.unstable_eigenvalues();
+        assert_eq!(unstable.len(), 1);
+        assert!((unstable[0].re - 3.0).abs() < 1e-14);
+        assert!(!result.is_stable());
+    }
+
+    #[test]
+    fn a_growing_oscillation_is_unstable_and_a_decaying_one_is_not() {
+        // λ = σ ± i: x' = σx + v, v' = −x + σv.
+        for (sigma, stable) in [(-0.1, true), (0.0, true), (0.2, false)] {
+            let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+                (0, 0) | (1, 1) => sigma,
+                (0, 1) => 1.0,
+                _ => -1.0,
+            });
+            let result = modal_analysis(&model(a), &[]).unwrap();
+            assert_eq!(result.is_stable(), stable, "σ = {sigma}");
+            if !stable {
+                let unstable = result.unstable_eigenvalues();
+                assert_eq!(unstable.len(), 1);
+                assert!((unstable[0].re - sigma).abs() < 1e-12);
+                assert!((unstable[0].im - 1.0).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,28 @@
+//! SIGINT, SIGTERM and SIGHUP: remove the temporary output files, then exit with the
+//! conventional code `128 + signal` (130, 143, 129).
+//!
+//! No destructor runs when a signal ends the process, so without this an interrupted
+//! `ema simulate --out` would leave its multi-megabyte `.NAME.PID.N.tmp` behind. The handler
+//! is `signal-hook`'s iterator: a plain thread woken by the signal, so the clean-up is
+//! ordinary code, not code restricted to what is async-signal-safe.
+
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+use signal_hook::iterator::Signals;
+
+/// Starts the thread that waits for the signals. If they cannot be registered the defaults
+/// stay in force: the process still ends on them, only its temporary file may stay behind.
+pub fn install() {
+    let Ok(mut signals) = Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    let spawned = std::thread::Builder::new()
+        .name("ema-signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                ema_system::output::remove_pending_temporaries();
+                std::process::exit(128 + signal);
+            }
+        });
+    // Without the thread the default actions stay, as above.
+    drop(spawned);
+}

@@ -1,0 +1,523 @@
+//! Physical sanity of a run: what is refused before it starts (a fixed step that cannot be
+//! stable, a largest step that cannot finish), what stops it as *diverged* (a state far beyond
+//! any plausible bound), and which results are not results (non-finite metrics).
+//!
+//! The bounds are looked up by state name ([`OdeSystem::state_names`]), not by position, so
+//! that they follow the model's layout whatever it becomes; a state whose name has no bound
+//! is not checked.
+
+use crate::command::Command;
+use crate::error::{EmaError, format_number};
+use crate::linear::{LinearOptions, LoopConfiguration, linear_model};
+use crate::parameters::EmaParameters;
+use crate::scenario::{Method, Metrics, ScenarioSetup, SimulationOptions};
+use ema_solver::integrate::{Observer, SolverError};
+use ema_solver::linear::modal_analysis;
+use ema_solver::system::OdeSystem;
+use faer::c64;
+
+/// How far beyond its physical scale a state must go before the run is declared diverged: a
+/// hundred times. A run that is merely aggressive (a current at its limit, a position
+/// overshooting by 50 %) stays far inside; a numerical divergence grows without bound and
+/// crosses it within a few steps.
+pub const DIVERGENCE_FACTOR: f64 = 100.0;
+
+/// Smallest position scale, m: the bound on positions is [`DIVERGENCE_FACTOR`] times the
+/// larger of the command's peak and this (1 m is beyond the stroke of any aircraft actuator).
+pub const MIN_POSITION_SCALE_M: f64 = 0.01;
+
+/// A plausible bound on one state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateBound {
+    /// Index in the state vector.
+    pub index: usize,
+    /// The state's name.
+    pub name: String,
+    /// Largest plausible |value|, SI.
+    pub bound: f64,
+    /// Unit of the state, for messages.
+    pub unit: &'static str,
+    /// What the bound is made of, for messages.
+    pub basis: String,
+}
+
+/// The bounds that a sane run of `system` (the actuator of `parameters`, following `command`)
+/// stays within: the winding current, the motor speed and angle, and every position.
+///
+/// * `current`: [`DIVERGENCE_FACTOR`] × the larger of the current limit and the stall current
+///   `voltage_limit / resistance` (with the limits, no larger current can be driven);
+/// * `motor_speed`: × the no-load speed `voltage_limit / Ke`;
+/// * `*_position`: × the larger of the command's peak |x_cmd| and [`MIN_POSITION_SCALE_M`];
+/// * `motor_angle`: that position bound over the travel per motor radian.
+pub fn state_bounds<S: OdeSystem + ?Sized>(
+    system: &S,
+    parameters: &EmaParameters,
+    command: &Command,
+) -> Vec<StateBound> {
+    let motor = &parameters.motor;
+    let controller = &parameters.controller;
+    let (low, high) = command.range();
+    let position_scale = low.abs().max(high.abs()).max(MIN_POSITION_SCALE_M);
+    let position_bound = DIVERGENCE_FACTOR * position_scale;
+    let stall_current = controller.voltage_limit / motor.resistance;
+    let current_bound = DIVERGENCE_FACTOR * controller.current_limit.max(stall_current);
+    let speed_bound = DIVERGENCE_FACTOR * controller.voltage_limit / motor.back_emf_constant;
+    let angle_bound = position_bound / parameters.travel_per_motor_radian();
+    let factor = format_number(DIVERGENCE_FACTOR);
+    let mut bounds = Vec::new();
+    for (index, name) in system.state_names().iter().enumerate() {
+        let (bound, unit, basis) = match *name {
+            "current" => (
+                current_bound,
+                "A",
+                format!(
+                    "{factor} × the larger of the current limit and the stall current \
+                     voltage_limit/resistance"
+                ),
+            ),
+            "motor_speed" => (
+                speed_bound,
+                "rad/s",
+                format!("{factor} × the no-load speed voltage_limit/Ke"),
+            ),
+            "motor_angle" => (
+                angle_bound,
+                "rad",
+                format!("{factor} × the command's peak over the travel per motor radian"),
+            ),
+            other if other.ends_with("_position") => (
+                position_bound,
+                "m",
+                format!(
+                    "{factor} × the larger of the command's peak and {} m",
+                    format_number(MIN_POSITION_SCALE_M)
+                ),
+            ),
+            _ => continue,
+        };
+        if bound.is_finite() && bound > 0.0 {
+            bounds.push(StateBound {
+                index,
+                name: (*name).to_owned(),
+                bound,
+                unit,
+                basis,
+            });
+        }
+    }
+    bounds
+}
+
+/// The first state seen beyond its bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// The bound crossed.
+    pub bound: StateBound,
+    /// When, s.
+    pub time: f64,
+    /// The value there, SI.
+    pub value: f64,
+}
+
+impl Divergence {
+    /// The error reporting it.
+    pub fn into_error(self) -> EmaError {
+        EmaError::Diverged {
+            state: self.bound.name,
+            time: self.time,
+            value: self.value,
+            bound: self.bound.bound,
+            unit: self.bound.unit,
+            basis: self.bound.basis,
+        }
+    }
+}
+
+/// An observer that passes every sample on to `inner` and remembers the first state beyond
+/// its [`StateBound`]; [`DivergenceWatch::verdict`] then turns a run that diverged into
+/// [`EmaError::Diverged`], whether the solver finished or stopped on a non-finite value.
+pub struct DivergenceWatch<O> {
+    inner: O,
+    bounds: Vec<StateBound>,
+    divergence: Option<Divergence>,
+}
+
+impl<O: Observer> DivergenceWatch<O> {
+    /// Watches the states of `bounds` ([`state_bounds`]) while `inner` observes.
+    pub fn new(bounds: Vec<StateBound>, inner: O) -> Self {
+        Self {
+            inner,
+            bounds,
+            divergence: None,
+        }
+    }
+
+    /// The first divergence seen, if any.
+    pub fn divergence(&self) -> Option<&Divergence> {
+        self.divergence.as_ref()
+    }
+
+    /// `result`, unless a state left its bound: then the divergence, which explains a later
+    /// non-finite state better than the solver can.
+    pub fn verdict<T>(self, result: Result<T, EmaError>) -> Result<T, EmaError> {
+        match self.divergence {
+            Some(divergence) => match &result {
+                Ok(_) => Err(divergence.into_error()),
+                Err(error) if matches!(error.root(), EmaError::Solver(_)) => {
+                    Err(divergence.into_error())
+                }
+                Err(_) => result,
+            },
+            None => result,
+        }
+    }
+}
+
+impl<O: Observer> Observer for DivergenceWatch<O> {
+    fn observe(&mut self, time: f64, state: &[f64]) {
+        if self.divergence.is_none() {
+            for bound in &self.bounds {
+                let Some(&value) = state.get(bound.index) else {
+                    continue;
+                };
+                // NaN is beyond every bound too: the solver stops on it, and the divergence
+                // names the state first.
+                if !(value.abs() <= bound.bound) {
+                    self.divergence = Some(Divergence {
+                        bound: bound.clone(),
+                        time,
+                        value,
+                    });
+                    break;
+                }
+            }
+        }
+        self.inner.observe(time, state);
+    }
+}
+
+/// `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`, the stability function of the classical RK4: a linear
+/// mode `λ` stepped with `h` is multiplied by `R(hλ)` each step.
+pub fn rk4_amplification(z: c64) -> c64 {
+    let one = c64::new(1.0, 0.0);
+    one + z * (one + z * (c64::new(0.5, 0.0) + z * (c64::new(1.0 / 6.0, 0.0) + z / 24.0)))
+}
+
+/// The fastest decaying eigenvalue, in the sense of RK4's stability, of the linearised closed
+/// loop of `parameters` at rest, with the gear losses and the regularised friction kept (they
+/// add the stiffest terms of the nonlinear model) and the contact closed.
+fn closed_loop_eigenvalues(parameters: &EmaParameters) -> Result<Vec<c64>, EmaError> {
+    let options = LinearOptions {
+        ideal_gear: false,
+        remove_friction: false,
+        ..LinearOptions::default()
+    };
+    let model = linear_model(parameters, &options, LoopConfiguration::Closed)?;
+    let analysis = modal_analysis(&model, &[])?;
+    Ok(analysis
+        .modes
+        .iter()
+        .map(|mode| mode.eigenvalue)
+        .chain(analysis.real_poles.iter().map(|p| c64::new(p.eigenvalue, 0.0)))
+        .collect())
+}
+
+/// Largest step for which RK4 is stable on the decaying eigenvalue `lambda` (`|R(hλ)| ≤ 1`),
+/// found by bisection along the ray `hλ` from the origin, s; `None` when it does not decay.
+fn rk4_step_limit_for(lambda: c64) -> Option<f64> {
+    if !(lambda.re < 0.0) || !lambda.norm().is_finite() {
+        return None;
+    }
+    // |R| > 1 beyond |z| = 3 on every ray into the left half-plane (the region's farthest
+    // point, on the real axis, is at 2.785).
+    let mut stable = 0.0;
+    let mut unstable = 3.0 / lambda.norm();
+    for _ in 0..60 {
+        let h = 0.5 * (stable + unstable);
+        if rk4_amplification(lambda * h).norm() <= 1.0 {
+            stable = h;
+        } else {
+            unstable = h;
+        }
+    }
+    Some(stable)
+}
+
+/// The eigenvalue of `eigenvalues` that limits RK4's stable step most, with that limit, s;
+/// `None` when no eigenvalue decays (stability sets no limit).
+fn rk4_limiting_eigenvalue(eigenvalues: &[c64]) -> Option<(c64, f64)> {
+    eigenvalues
+        .iter()
+        .filter_map(|&lambda| rk4_step_limit_for(lambda).map(|limit| (lambda, limit)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Largest step for which RK4 is stable on every decaying eigenvalue of `eigenvalues`
+/// (`|R(hλ)| ≤ 1`), s; `None` when no eigenvalue decays (no limit from stability).
+pub fn rk4_stable_step_limit(eigenvalues: &[c64]) -> Option<f64> {
+    rk4_limiting_eigenvalue(eigenvalues).map(|(_, limit)| limit)
+}
+
+/// Refuses a fixed step that RK4 cannot keep stable on this actuator: one beyond the largest
+/// stable step of some decaying eigenvalue λ of the linearised closed loop (`|R(hλ)| > 1`).
+/// Such a run grows geometrically from the first step and ends in currents of 1e11 A or a
+/// non-finite state. Unstable eigenvalues of the model itself (Re λ > 0) are not the step's
+/// fault and are left to the run.
+pub fn check_fixed_step(parameters: &EmaParameters, step: f64) -> Result<(), EmaError> {
+    let eigenvalues = closed_loop_eigenvalues(parameters)?;
+    let Some((lambda, limit)) = rk4_limiting_eigenvalue(&eigenvalues) else {
+        return Ok(());
+    };
+    let amplification = rk4_amplification(lambda * step).norm();
+    if step <= limit || amplification <= 1.0 {
+        return Ok(());
+    }
+    Err(EmaError::InvalidOption {
+        name: "fixed_step".into(),
+        value: format!("{} s", format_number(step)),
+        allowed: format!(
+            "at most {} s: the classical RK4 is unstable beyond it on this system (its \
+             eigenvalue λ = {}{}{}i 1/s, {} Hz, grows by |R(hλ)| = {} per step at this step); \
+             use a smaller step or an adaptive method (rosenbrock for stiff systems)",
+            format_number(limit),
+            format_number(lambda.re),
+            if lambda.im < 0.0 { " − " } else { " + " },
+            format_number(lambda.im.abs()),
+            format_number(lambda.norm() / std::f64::consts::TAU),
+            format_number(amplification)
+        ),
+    })
+}
+
+/// Refuses a largest step that could never finish the run: `end_time / max_step` steps beyond
+/// the step budget, or a step below the round-off of the time at the end of the run (there
+/// `t + h == t`, and the run would stall until the budget is spent).
+pub fn check_step_limits(options: &SimulationOptions, end_time: f64) -> Result<(), EmaError> {
+    if matches!(options.method, Method::FixedStep(_)) || !options.max_step.is_finite() {
+        return Ok(());
+    }
+    let max_step = options.max_step;
+    let bad = |allowed: String| EmaError::InvalidOption {
+        name: "max_step".into(),
+        value: format!("{} s", format_number(max_step)),
+        allowed,
+    };
+    let round_off = 4.0 * f64::EPSILON * end_time.abs();
+    if max_step <= round_off {
+        return Err(bad(format!(
+            "> {} s: a smaller step is below the round-off of t = {} s, so the run could not \
+             advance",
+            format_number(round_off),
+            format_number(end_time)
+        )));
+    }
+    let needed = end_time / max_step;
+    if needed > options.max_steps as f64 {
+        return Err(bad(format!(
+            ">= {} s: the {} s run needs at least {} steps of this size, more than the step \
+             budget of {} steps",
+            format_number(end_time / options.max_steps as f64),
+            format_number(end_time),
+            format_number(needed.ceil()),
+            options.max_steps
+        )));
+    }
+    Ok(())
+}
+
+/// Every check that can be made before a scenario starts: the largest step against the run's
+/// length and the budget, and a fixed step against the fastest eigenvalue.
+pub fn check_before_run(
+    parameters: &EmaParameters,
+    setup: &ScenarioSetup,
+    options: &SimulationOptions,
+) -> Result<(), EmaError> {
+    check_step_limits(options, setup.end_time)?;
+    if let Method::FixedStep(step) = options.method {
+        if step.is_finite() && step > 0.0 {
+            check_fixed_step(parameters, step)?;
+        }
+    }
+    Ok(())
+}
+
+/// Why the relative error of a profile run is undefined, when it is: its command is constant,
+/// so there is no range to relate the error to (the metric is NaN).
+pub fn relative_error_undefined_reason(metrics: &Metrics) -> Option<&'static str> {
+    match metrics {
+        Metrics::Profile(m) if m.relative_error.is_nan() && m.max_error_m.is_finite() => Some(
+            "the command is constant (its range is 0 m), so there is no range to relate the \
+             error to",
+        ),
+        _ => None,
+    }
+}
+
+/// Refuses metrics that are not numbers: every reported quantity must be finite, except a
+/// relative error that is undefined ([`relative_error_undefined_reason`]).
+pub fn check_metrics(metrics: &Metrics) -> Result<(), EmaError> {
+    let quantities: Vec<(&str, Option<f64>)> = match metrics {
+        Metrics::Step(m) => vec![
+            ("overshoot_percent", Some(m.overshoot_percent)),
+            ("residual_p2p_m", Some(m.residual_p2p_m)),
+            ("rise_time_s", m.rise_time_s),
+            ("settling_time_s", m.settling_time_s),
+        ],
+        Metrics::Profile(m) => vec![
+            ("max_error_m", Some(m.max_error_m)),
+            (
+                "relative_error",
+                relative_error_undefined_reason(metrics)
+                    .is_none()
+                    .then_some(m.relative_error),
+            ),
+            ("rms_error_m", Some(m.rms_error_m)),
+            ("peak_current_a", Some(m.peak_current_a)),
+            ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
+        ],
+    };
+    for (quantity, value) in quantities {
+        if let Some(value) = value {
+            if !value.is_finite() {
+                return Err(EmaError::NonFiniteResult {
+                    quantity: quantity.to_owned(),
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The solver's step-budget error when the last step had shrunk to the round-off of the time
+/// reached: then the run was not short of steps, it could not advance.
+pub fn is_round_off_stall(error: &SolverError) -> bool {
+    match error {
+        SolverError::StepBudgetExceeded { time, step, .. } => {
+            *step <= ROUND_OFF_STEPS * f64::EPSILON * time.abs().max(f64::MIN_POSITIVE)
+        }
+        _ => false,
+    }
+}
+
+/// A step within this many units of round-off of `t` cannot advance the run in any useful way.
+const ROUND_OFF_STEPS: f64 = 16.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::Actuator;
+
+    #[test]
+    fn rk4_stability_limit_on_the_real_and_imaginary_axes() {
+        // Known boundary points of RK4's stability region: −2.785293563 on the real axis and
+        // ±2√2 on the imaginary axis.
+        let real = rk4_stable_step_limit(&[c64::new(-1.0, 0.0)]).unwrap();
+        assert!((real - 2.785_293_563).abs() < 1e-8, "{real}");
+        // A lightly damped pair just left of the imaginary axis: close to 2√2/|λ|.
+        let lambda = c64::new(-1e-9, 1000.0);
+        let limit = rk4_stable_step_limit(&[lambda]).unwrap();
+        assert!((limit * 1000.0 - 2.0 * 2f64.sqrt()).abs() < 1e-3, "{limit}");
+        // The tightest eigenvalue decides; growing ones do not count.
+        let both = rk4_stable_step_limit(&[c64::new(-1.0, 0.0), c64::new(-10.0, 0.0)]).unwrap();
+        assert!((both - 0.278_529_356_3).abs() < 1e-9);
+        assert_eq!(rk4_stable_step_limit(&[c64::new(5.0, 1.0)]), None);
+    }
+
+    #[test]
+    fn the_default_fixed_step_passes_and_a_large_one_is_refused() {
+        let parameters = EmaParameters::default();
+        check_fixed_step(&parameters, 1e-4).unwrap();
+        let err = check_fixed_step(&parameters, 3.0).unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("fixed_step") && text.contains("unstable"), "{text}");
+    }
+
+    #[test]
+    fn a_largest_step_that_cannot_finish_is_refused() {
+        let mut options = SimulationOptions {
+            max_step: 1e-300,
+            ..SimulationOptions::default()
+        };
+        let err = check_step_limits(&options, 2.0).unwrap_err();
+        assert!(err.to_string().contains("round-off"), "{err}");
+        options.max_step = 1e-9;
+        let err = check_step_limits(&options, 2.0).unwrap_err();
+        assert!(err.to_string().contains("step budget"), "{err}");
+        // 2 s / 1e-7 s = 2e7 steps: within the default budget of 5e7.
+        options.max_step = 1e-7;
+        check_step_limits(&options, 2.0).unwrap();
+        options.max_step = f64::INFINITY;
+        check_step_limits(&options, 2.0).unwrap();
+    }
+
+    #[test]
+    fn bounds_follow_the_state_names_and_catch_a_runaway_state() {
+        let parameters = EmaParameters::default();
+        let command = Command::Step {
+            time: 0.1,
+            amplitude: 1e-3,
+        };
+        let actuator = Actuator::new(&parameters, command.clone()).unwrap();
+        let bounds = state_bounds(&actuator, &parameters, &command);
+        let names: Vec<&str> = bounds.iter().map(|b| b.name.as_str()).collect();
+        for name in ["current", "motor_speed", "motor_angle", "rod_position"] {
+            assert!(names.contains(&name), "{name} has no bound: {names:?}");
+        }
+        let current = bounds.iter().find(|b| b.name == "current").unwrap();
+        let limit = parameters.controller.current_limit;
+        assert!(current.bound >= DIVERGENCE_FACTOR * limit);
+
+        let mut seen = 0;
+        let mut watch = DivergenceWatch::new(bounds.clone(), |_: f64, _: &[f64]| seen += 1);
+        let mut state = vec![0.0; actuator.dimension()];
+        watch.observe(0.0, &state);
+        state[current.index] = 0.5 * current.bound;
+        watch.observe(0.1, &state);
+        assert!(watch.divergence().is_none());
+        state[current.index] = -2.0 * current.bound;
+        watch.observe(0.2, &state);
+        let divergence = watch.divergence().unwrap().clone();
+        assert_eq!(divergence.bound.name, "current");
+        assert_eq!(divergence.time, 0.2);
+        let err = watch.verdict(Ok(())).unwrap_err();
+        assert!(err.to_string().contains("diverged"), "{err}");
+        assert!(err.to_string().contains("`current`"), "{err}");
+        assert_eq!(seen, 3);
+    }
+
+    #[test]
+    fn undefined_and_non_finite_metrics() {
+        let profile = |relative_error: f64, rms_error_m: f64| {
+            Metrics::Profile(crate::scenario::ProfileMetrics {
+                max_error_m: 1e-3,
+                relative_error,
+                rms_error_m,
+                peak_current_a: 1.0,
+                peak_speed_rad_s: 1.0,
+            })
+        };
+        let constant = profile(f64::NAN, 1e-4);
+        assert!(relative_error_undefined_reason(&constant).is_some());
+        check_metrics(&constant).unwrap();
+        let err = check_metrics(&profile(0.1, f64::INFINITY)).unwrap_err();
+        assert!(err.to_string().contains("rms_error_m"), "{err}");
+        assert!(relative_error_undefined_reason(&profile(0.1, 1e-4)).is_none());
+    }
+
+    #[test]
+    fn a_step_at_the_round_off_of_t_is_a_stall() {
+        let stall = SolverError::StepBudgetExceeded {
+            time: 0.1,
+            step: 1e-17,
+            max_steps: 10,
+        };
+        assert!(is_round_off_stall(&stall));
+        let short = SolverError::StepBudgetExceeded {
+            time: 0.1,
+            step: 1e-6,
+            max_steps: 10,
+        };
+        assert!(!is_round_off_stall(&short));
+    }
+}
