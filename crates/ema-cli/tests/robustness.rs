@@ -1089,7 +1089,10 @@ const CASES: &[Case] = &[
     case(
         "largest step beyond the budget",
         &["simulate", "--scenario", "step", "--max-step", "1e-9"],
-        &["`--max-step` = 1e-9 s", "more than the step budget of 50000000"],
+        &[
+            "step budget of 50000000 steps exceeded at t = 0 s (last step 1e-9 s)",
+            "raise the budget with --max-steps",
+        ],
     ),
     case(
         "largest step beyond a small budget",
@@ -1102,7 +1105,7 @@ const CASES: &[Case] = &[
             "--max-steps",
             "1000",
         ],
-        &["`--max-step` = 0.001 s", "the 40 s run needs at least 40000 steps"],
+        &["step budget of 1000 steps exceeded at t = 0 s (last step 0.001 s)"],
     ),
     // ---- cross-field rules across several --set ----------------------------------------------
     case(
@@ -1181,6 +1184,15 @@ const CASES: &[Case] = &[
         "newline in the parameter file name",
         &["params", "--config", "a\nb.toml"],
         &["parameter file a\\nb.toml"],
+    ),
+    // ---- results of an unstable loop ------------------------------------------------------------
+    case(
+        "margins of an unstable loop",
+        &["margins", "--set", "controller.position_gain=1e8"],
+        &[
+            "the closed position loop is unstable: 2 poles with Re λ > 0",
+            "margins are not meaningful",
+        ],
     ),
     // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
     Case {
@@ -1899,5 +1911,40 @@ fn links_are_kept_and_long_names_work() {
     );
     assert!(dir.join(&name).is_file());
     assert!(temporaries(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn modes_say_when_the_loop_is_unstable() {
+    let dir = scratch("unstable-modes");
+    let args = ["modes", "--set", "controller.position_gain=1e8"];
+    let out = ema_in(&dir, &args);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let statement = text
+        .lines()
+        .find(|l| l.starts_with("the closed loop is UNSTABLE: 2 poles with Re λ > 0"))
+        .unwrap_or_else(|| panic!("no instability statement in:\n{text}"));
+    assert!(statement.contains("grow without bound"), "{statement}");
+    let json = metrics_json(&dir, &[&args[..], &["--json"]].concat());
+    assert_eq!(json["closed_loop_stable"], serde_json::Value::Bool(false));
+    assert_eq!(json["structural_stable"], serde_json::Value::Bool(true));
+    let poles = json["unstable_poles"]["closed_loop"].as_array().unwrap();
+    assert_eq!(poles.len(), 1);
+    assert!(poles[0]["re"].as_f64().unwrap() > 0.0);
+    // The defaults are stable, and say nothing of the kind.
+    let out = ema_in(&dir, &["modes"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("UNSTABLE"));
+    let json = metrics_json(&dir, &["modes", "--json"]);
+    assert_eq!(json["closed_loop_stable"], serde_json::Value::Bool(true));
+    // Absurd but accepted parameters: no number is printed with more than a dozen digits.
+    let out = ema_in(&dir, &["modes", "--set", "prsm.contact_stiffness=1e300"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let longest = text
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 12, "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -182,7 +182,7 @@ impl<O: Observer> Observer for DivergenceWatch<O> {
                 };
                 // NaN is beyond every bound too: the solver stops on it, and the divergence
                 // names the state first.
-                if !(value.abs() <= bound.bound) {
+                if value.is_nan() || value.abs() > bound.bound {
                     self.divergence = Some(Divergence {
                         bound: bound.clone(),
                         time,
@@ -225,7 +225,7 @@ fn closed_loop_eigenvalues(parameters: &EmaParameters) -> Result<Vec<c64>, EmaEr
 /// Largest step for which RK4 is stable on the decaying eigenvalue `lambda` (`|R(hλ)| ≤ 1`),
 /// found by bisection along the ray `hλ` from the origin, s; `None` when it does not decay.
 fn rk4_step_limit_for(lambda: c64) -> Option<f64> {
-    if !(lambda.re < 0.0) || !lambda.norm().is_finite() {
+    if lambda.re.is_nan() || lambda.re >= 0.0 || !lambda.norm().is_finite() {
         return None;
     }
     // |R| > 1 beyond |z| = 3 on every ray into the left half-plane (the region's farthest
@@ -289,9 +289,10 @@ pub fn check_fixed_step(parameters: &EmaParameters, step: f64) -> Result<(), Ema
     })
 }
 
-/// Refuses a largest step that could never finish the run: `end_time / max_step` steps beyond
-/// the step budget, or a step below the round-off of the time at the end of the run (there
-/// `t + h == t`, and the run would stall until the budget is spent).
+/// Refuses a largest step that could never finish the run: a step below the round-off of the
+/// time at the end of the run (there `t + h == t`, and the run would stall until the budget
+/// is spent), or one that needs more than the step budget (`end_time / max_step` steps at
+/// least): that is [`SolverError::StepBudgetExceeded`] at t = 0, as for a fixed step.
 pub fn check_step_limits(options: &SimulationOptions, end_time: f64) -> Result<(), EmaError> {
     if matches!(options.method, Method::FixedStep(_)) || !options.max_step.is_finite() {
         return Ok(());
@@ -311,16 +312,14 @@ pub fn check_step_limits(options: &SimulationOptions, end_time: f64) -> Result<(
             format_number(end_time)
         )));
     }
-    let needed = end_time / max_step;
-    if needed > options.max_steps as f64 {
-        return Err(bad(format!(
-            ">= {} s: the {} s run needs at least {} steps of this size, more than the step \
-             budget of {} steps",
-            format_number(end_time / options.max_steps as f64),
-            format_number(end_time),
-            format_number(needed.ceil()),
-            options.max_steps
-        )));
+    // Each step is at most `max_step`, so the run needs at least this many: when the budget
+    // is smaller, refuse now (as for the fixed step) instead of after spending it.
+    if end_time / max_step > options.max_steps as f64 {
+        return Err(EmaError::Solver(SolverError::StepBudgetExceeded {
+            time: 0.0,
+            step: max_step,
+            max_steps: options.max_steps,
+        }));
     }
     Ok(())
 }
@@ -443,7 +442,13 @@ mod tests {
         assert!(err.to_string().contains("round-off"), "{err}");
         options.max_step = 1e-9;
         let err = check_step_limits(&options, 2.0).unwrap_err();
-        assert!(err.to_string().contains("step budget"), "{err}");
+        assert!(
+            matches!(
+                err.solver_error(),
+                Some(SolverError::StepBudgetExceeded { time, .. }) if *time == 0.0
+            ),
+            "{err}"
+        );
         // 2 s / 1e-7 s = 2e7 steps: within the default budget of 5e7.
         options.max_step = 1e-7;
         check_step_limits(&options, 2.0).unwrap();
