@@ -269,7 +269,13 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
     if let (Scenario::Step, Some(_)) = (scenario, &args.profile) {
         return Err(EmaError::InvalidOption {
             name: "--profile".into(),
-            value: shown(&args.profile.as_deref().map(|p| p.display().to_string()).unwrap_or_default()),
+            value: shown(
+                &args
+                    .profile
+                    .as_deref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default(),
+            ),
             allowed: "only with --scenario profile (the step scenario does not read a profile)"
                 .into(),
         }

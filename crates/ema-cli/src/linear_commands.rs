@@ -140,7 +140,10 @@ fn instability(what: &str, analysis: &ModalAnalysis) -> Option<String> {
     if unstable.is_empty() {
         return None;
     }
-    let list: Vec<String> = unstable.iter().map(|l| eigenvalue_text(l.re, l.im)).collect();
+    let list: Vec<String> = unstable
+        .iter()
+        .map(|l| eigenvalue_text(l.re, l.im))
+        .collect();
     Some(format!(
         "{what} is UNSTABLE: {} with Re λ > 0 ({} 1/s) grow without bound; damping ratios \
          there are negative and the modes are not vibrations about rest",
@@ -302,7 +305,11 @@ fn check_bode_points(report: &BodeReport) -> Result<(), EmaError> {
     // at 1e300 Hz it is underflow, reported below as a non-finite dB value.
     let ordinary = |p: &&BodePoint| p.freq_hz < 1e9;
     if report.points.iter().any(|p| ordinary(&p))
-        && report.points.iter().filter(ordinary).all(|p| p.magnitude == 0.0)
+        && report
+            .points
+            .iter()
+            .filter(ordinary)
+            .all(|p| p.magnitude == 0.0)
     {
         return Err(EmaError::InvalidOption {
             name: "--output".into(),
@@ -404,7 +411,11 @@ pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
     let parameters = args.parameters.load()?;
     let options = args.linear.options();
     // Margins are a distance to instability only from a stable closed loop: check it first.
-    let open_loop = linear_model(&parameters, &options, LoopConfiguration::OpenAtPositionError)?;
+    let open_loop = linear_model(
+        &parameters,
+        &options,
+        LoopConfiguration::OpenAtPositionError,
+    )?;
     let stability = closed_loop_stability(
         &open_loop,
         open_loop.input_index(OPEN_LOOP_INPUT)?,

@@ -932,7 +932,10 @@ const CASES: &[Case] = &[
             "--out",
             "p.toml",
         ],
-        &["p.toml: is the parameter file p.toml", "refusing to overwrite"],
+        &[
+            "p.toml: is the parameter file p.toml",
+            "refusing to overwrite",
+        ],
     ),
     with_files(
         "output is the parameter file, spelt another way",
@@ -977,7 +980,10 @@ const CASES: &[Case] = &[
             "--out",
             "p.csv",
         ],
-        &["p.csv: is the command profile p.csv", "refusing to overwrite"],
+        &[
+            "p.csv: is the command profile p.csv",
+            "refusing to overwrite",
+        ],
     ),
     with_files(
         "report over its parameter file",
@@ -990,13 +996,19 @@ const CASES: &[Case] = &[
         "FIFO as the parameter file",
         &[("fifo.toml", Fifo)],
         &["params", "--config", "fifo.toml"],
-        &["parameter file fifo.toml", "a FIFO (named pipe), not a regular file"],
+        &[
+            "parameter file fifo.toml",
+            "a FIFO (named pipe), not a regular file",
+        ],
     ),
     with_files(
         "FIFO as the profile",
         &[("fifo.csv", Fifo)],
         &["simulate", "--scenario", "profile", "--profile", "fifo.csv"],
-        &["command profile fifo.csv", "a FIFO (named pipe), not a regular file"],
+        &[
+            "command profile fifo.csv",
+            "a FIFO (named pipe), not a regular file",
+        ],
     ),
     case(
         "device as the parameter file",
@@ -1005,7 +1017,13 @@ const CASES: &[Case] = &[
     ),
     case(
         "device as the profile",
-        &["simulate", "--scenario", "profile", "--profile", "/dev/null"],
+        &[
+            "simulate",
+            "--scenario",
+            "profile",
+            "--profile",
+            "/dev/null",
+        ],
         &["command profile /dev/null", "a character device"],
     ),
     // ---- an input the scenario would ignore ---------------------------------------------------
@@ -1018,13 +1036,19 @@ const CASES: &[Case] = &[
     // ---- values whose results would not be numbers --------------------------------------------
     with_files(
         "command near the float range",
-        &[("big.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1e300\n"))],
+        &[(
+            "big.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,1e300\n"),
+        )],
         &["simulate", "--scenario", "profile", "--profile", "big.csv"],
         &["line 3", "command 1e300 mm is beyond ±10000 mm"],
     ),
     with_files(
         "command of 20 m",
-        &[("far.csv", Text("time_s,rod_position_command_mm\n0,0\n1,-20000\n"))],
+        &[(
+            "far.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n1,-20000\n"),
+        )],
         &["simulate", "--scenario", "profile", "--profile", "far.csv"],
         &["line 3", "command -20000 mm"],
     ),
@@ -1129,7 +1153,10 @@ const CASES: &[Case] = &[
             "--set",
             "prsm.load_friction_c=0.04",
         ],
-        &["parameter file c.toml, line 2, column 1", "prsm.load_friction_d"],
+        &[
+            "parameter file c.toml, line 2, column 1",
+            "prsm.load_friction_d",
+        ],
     ),
     case(
         "linear range that overflows",
@@ -1774,7 +1801,10 @@ fn an_unwritable_stderr_or_stdout_is_an_exit_code_not_a_panic() {
         command.output().unwrap().status.code()
     };
     // A refusal (exit 1) and a usage error (exit 2) whose message cannot be written.
-    assert_eq!(run(&["params", "--set", "prsm.clearance=-1"], false), Some(1));
+    assert_eq!(
+        run(&["params", "--set", "prsm.clearance=-1"], false),
+        Some(1)
+    );
     assert_eq!(run(&["simulate", "--tolerance", "1"], false), Some(2));
     assert_eq!(
         run(&["--verbose", "params", "--config", "absent.toml"], false),
@@ -1894,7 +1924,10 @@ fn links_are_kept_and_long_names_work() {
     let dir = scratch("links");
     // A dangling link: its target is created, the link stays a link.
     std::os::unix::fs::symlink("target.csv", dir.join("link.csv")).unwrap();
-    let out = ema_in(&dir, &["simulate", "--scenario", "step", "--out", "link.csv"]);
+    let out = ema_in(
+        &dir,
+        &["simulate", "--scenario", "step", "--out", "link.csv"],
+    );
     assert_eq!(out.status.code(), Some(0));
     let link = std::fs::symlink_metadata(dir.join("link.csv")).unwrap();
     assert!(link.file_type().is_symlink());

@@ -137,35 +137,50 @@ impl EmaParameters {
     /// type and its choices but not for its range, which [`EmaParameters::validate`] then
     /// checks on the whole. Linear in the size of the document (plus the sort of its keys).
     fn overlay_toml_str(&self, text: &str) -> Result<Self, EmaError> {
-        let overlay: toml::Table = toml::from_str(text).map_err(|e| syntax_error(text, &e))?;
-        let locations = KeyLocations::new(text);
-        let at = |key: &str, error: EmaError| locations.locate(key, error);
+        // One parse gives the key locations and the values; a value is converted only when
+        // its key is reached, so a document of many unknown keys stops at its first.
+        let document = toml::de::DeTable::parse(text).map_err(|e| syntax_error(text, &e))?;
+        let at = |offset: usize, error: EmaError| {
+            let (line, column) = line_column(text, offset);
+            EmaError::ParameterFile {
+                path: None,
+                line: Some(line),
+                column: Some(column),
+                error: Box::new(error),
+            }
+        };
 
         // Keys in the order they appear, so that the first error reported is the first in
         // the file.
-        let mut entries: Vec<(usize, String, Option<String>, toml::Value)> = Vec::new();
-        for (section, value) in overlay {
-            match value {
-                toml::Value::Table(fields) => {
+        type Entry<'d, 'i> = (
+            usize,
+            &'d str,
+            Option<&'d str>,
+            &'d toml::Spanned<toml::de::DeValue<'i>>,
+        );
+        let mut entries: Vec<Entry<'_, '_>> = Vec::new();
+        for (section, value) in document.get_ref() {
+            let name: &str = section.get_ref();
+            match value.get_ref() {
+                toml::de::DeValue::Table(fields) => {
                     for (field, item) in fields {
-                        let offset = locations
-                            .offset(&format!("{section}.{field}"))
-                            .unwrap_or(usize::MAX);
-                        entries.push((offset, section.clone(), Some(field), item));
+                        entries.push((field.span().start, name, Some(field.get_ref()), item));
                     }
                 }
-                other => {
-                    let offset = locations.offset(&section).unwrap_or(usize::MAX);
-                    entries.push((offset, section, None, other));
-                }
+                _ => entries.push((section.span().start, name, None, value)),
             }
         }
         entries.sort_by_key(|(offset, ..)| *offset);
+        let value_of = |item: &toml::Spanned<toml::de::DeValue<'_>>| {
+            toml::Value::deserialize(toml::de::ValueDeserializer::from(item.clone()))
+                .map_err(|e| syntax_error(text, &e))
+        };
 
         let mut base = self.to_table()?;
-        for (_, section, field, item) in entries {
+        for (offset, section, field, item) in entries {
+            let item = value_of(item)?;
             let Some(field) = field else {
-                let error = if SECTIONS.contains(&section.as_str()) {
+                let error = if SECTIONS.contains(&section) {
                     EmaError::Setting {
                         setting: format!("{section} = {item}"),
                         reason: format!(
@@ -175,18 +190,18 @@ impl EmaParameters {
                         ),
                     }
                 } else {
-                    unknown_key(&section)
+                    unknown_key(section)
                 };
-                return Err(at(&section, error));
+                return Err(at(offset, error));
             };
             let key = format!("{section}.{field}");
             let setting = format!("{key} = {item}");
-            set_in_table(&mut base, &key, item, &setting).map_err(|e| at(&key, e))?;
+            set_in_table(&mut base, &key, item, &setting).map_err(|e| at(offset, e))?;
             // A value of the right TOML type may still not be one of the choices
             // (`position_sensor = "hall"`): check each key as it is set, to name it.
             if let Err(message) = Self::from_table(base.clone()) {
                 return Err(at(
-                    &key,
+                    offset,
                     EmaError::Setting {
                         setting,
                         reason: message,
@@ -194,7 +209,12 @@ impl EmaParameters {
                 ));
             }
         }
-        Self::from_table(base).map_err(|message| at("", EmaError::Toml { message }))
+        Self::from_table(base).map_err(|message| EmaError::ParameterFile {
+            path: None,
+            line: None,
+            column: None,
+            error: Box::new(EmaError::Toml { message }),
+        })
     }
 
     /// Reads a (partial) TOML parameter file of at most [`MAX_PARAMETER_FILE_BYTES`] and
@@ -608,17 +628,25 @@ struct KeyLocations<'t> {
 
 impl<'t> KeyLocations<'t> {
     fn new(text: &'t str) -> Self {
+        match toml::de::DeTable::parse(text) {
+            Ok(document) => Self::from_document(text, &document),
+            Err(_) => Self {
+                text,
+                offsets: HashMap::new(),
+            },
+        }
+    }
+
+    fn from_document(text: &'t str, document: &toml::Spanned<toml::de::DeTable<'_>>) -> Self {
         let mut offsets = HashMap::new();
-        if let Ok(document) = toml::de::DeTable::parse(text) {
-            for (section, value) in document.get_ref() {
-                let name = section.get_ref().to_string();
-                offsets.entry(name.clone()).or_insert(section.span().start);
-                if let toml::de::DeValue::Table(fields) = value.get_ref() {
-                    for (field, _) in fields {
-                        offsets
-                            .entry(format!("{name}.{}", field.get_ref()))
-                            .or_insert(field.span().start);
-                    }
+        for (section, value) in document.get_ref() {
+            let name = section.get_ref().to_string();
+            offsets.entry(name.clone()).or_insert(section.span().start);
+            if let toml::de::DeValue::Table(fields) = value.get_ref() {
+                for (field, _) in fields {
+                    offsets
+                        .entry(format!("{name}.{}", field.get_ref()))
+                        .or_insert(field.span().start);
                 }
             }
         }

@@ -218,7 +218,12 @@ fn closed_loop_eigenvalues(parameters: &EmaParameters) -> Result<Vec<c64>, EmaEr
         .modes
         .iter()
         .map(|mode| mode.eigenvalue)
-        .chain(analysis.real_poles.iter().map(|p| c64::new(p.eigenvalue, 0.0)))
+        .chain(
+            analysis
+                .real_poles
+                .iter()
+                .map(|p| c64::new(p.eigenvalue, 0.0)),
+        )
         .collect())
 }
 
@@ -429,7 +434,10 @@ mod tests {
         check_fixed_step(&parameters, 1e-4).unwrap();
         let err = check_fixed_step(&parameters, 3.0).unwrap_err();
         let text = err.to_string();
-        assert!(text.contains("fixed_step") && text.contains("unstable"), "{text}");
+        assert!(
+            text.contains("fixed_step") && text.contains("unstable"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -114,7 +114,9 @@ impl SweepAxis {
             return Err(bad("at least one value".into()));
         }
         if values.iter().any(|v| !v.is_finite()) {
-            return Err(bad("a range whose span STOP − START is finite (it overflows)".into()));
+            return Err(bad(
+                "a range whose span STOP − START is finite (it overflows)".into(),
+            ));
         }
         Ok(Self {
             key: key.to_owned(),

@@ -468,7 +468,10 @@ fn a_document_of_a_hundred_thousand_keys_merges_in_under_a_second() {
     let elapsed = started.elapsed();
     // The first unknown key in file order, on line 4.
     let message = err.to_string();
-    assert!(message.starts_with("parameter file, line 4, column 1: "), "{message}");
+    assert!(
+        message.starts_with("parameter file, line 4, column 1: "),
+        "{message}"
+    );
     assert!(message.contains("extra.key_000000"), "{message}");
     assert!(elapsed.as_secs_f64() < 1.0, "took {elapsed:?}");
     println!("10^5-key merge: {:.3} s", elapsed.as_secs_f64());
@@ -502,7 +505,11 @@ fn a_range_error_from_a_file_is_located_unless_a_setting_overrides_it() {
     let dir = std::env::temp_dir().join(format!("ema-layers-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("p.toml");
-    std::fs::write(&path, "[structure]\nnut_mass = 1\n[prsm]\nload_friction_d = 0.05\n").unwrap();
+    std::fs::write(
+        &path,
+        "[structure]\nnut_mass = 1\n[prsm]\nload_friction_d = 0.05\n",
+    )
+    .unwrap();
     let err = EmaParameters::from_layers(Some(&path), &["prsm.load_friction_c=0.04"]).unwrap_err();
     let message = err.to_string();
     assert!(message.contains("line 4, column 1"), "{message}");
@@ -527,7 +534,13 @@ fn pending_temporaries_are_removed_on_request() {
     let temporaries = || {
         std::fs::read_dir(&dir)
             .unwrap()
-            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".tmp"))
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".tmp")
+            })
             .count()
     };
     let mut file = ema_system::output::AtomicFile::create(&path).unwrap();
