@@ -500,6 +500,34 @@ mod tests {
     }
 
     #[test]
+    fn a_run_past_the_step_limit_is_stopped_as_diverged_naming_the_state() {
+        // RK4 at 1 ms, beyond the 0.3 ms limit: without the watch the solver stops on a
+        // non-finite motor speed at t ≈ 0.235 s; the watch names the first state that
+        // leaves its bound, earlier.
+        let parameters = EmaParameters::default();
+        let setup = crate::scenario::scenario_setup(crate::scenario::Scenario::Step, None).unwrap();
+        let actuator = Actuator::new(&parameters, setup.command.clone()).unwrap();
+        let options = SimulationOptions {
+            method: Method::FixedStep(1e-3),
+            ..SimulationOptions::default()
+        };
+        assert!(check_before_run(&parameters, &setup, &options).is_err());
+        let bounds = state_bounds(&actuator, &parameters, &setup.command);
+        let mut watch = DivergenceWatch::new(bounds, |_: f64, _: &[f64]| {});
+        let solved = crate::scenario::solve_scenario(&actuator, &setup, &options, &mut watch);
+        let err = watch.verdict(solved).unwrap_err();
+        let EmaError::Diverged {
+            state, time, value, ..
+        } = &err
+        else {
+            panic!("{err}");
+        };
+        assert!(*time < 0.235, "{err}");
+        assert!(!state.is_empty() && value.abs() > 0.0, "{err}");
+        assert!(err.to_string().contains("smaller step"), "{err}");
+    }
+
+    #[test]
     fn undefined_and_non_finite_metrics() {
         let profile = |relative_error: f64, rms_error_m: f64| {
             Metrics::Profile(crate::scenario::ProfileMetrics {
