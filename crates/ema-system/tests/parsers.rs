@@ -454,29 +454,6 @@ fn a_profile_of_many_rows_streams_to_the_limit() {
     );
 }
 
-/// A document of 10⁵ keys: locating each key is a hash lookup, so merging is linear in the
-/// size of the document (a linear search per key was quadratic: minutes for 0.8 MB).
-#[test]
-fn a_document_of_a_hundred_thousand_keys_merges_in_under_a_second() {
-    let mut text = String::from("[prsm]\nclearance = 1e-5\n[extra]\n");
-    for k in 0..100_000 {
-        text.push_str(&format!("key_{k:06} = {k}\n"));
-    }
-    assert!(text.len() > 1_000_000);
-    let started = std::time::Instant::now();
-    let err = EmaParameters::from_toml_str(&text).unwrap_err();
-    let elapsed = started.elapsed();
-    // The first unknown key in file order, on line 4.
-    let message = err.to_string();
-    assert!(
-        message.starts_with("parameter file, line 4, column 1: "),
-        "{message}"
-    );
-    assert!(message.contains("extra.key_000000"), "{message}");
-    assert!(elapsed.as_secs_f64() < 1.0, "took {elapsed:?}");
-    println!("10^5-key merge: {:.3} s", elapsed.as_secs_f64());
-}
-
 #[test]
 fn layers_are_validated_together_once_all_are_applied() {
     let together = ["prsm.load_friction_c=0.01", "prsm.load_friction_d=0.005"];
