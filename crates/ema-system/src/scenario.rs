@@ -401,6 +401,7 @@ pub fn run_scenario(
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
     let setup = scenario_setup(scenario, profile)?;
+    crate::sanity::check_before_run(parameters, &setup, options)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;
     let model = actuator.model();
     let mut accumulator = MetricAccumulator::new(
@@ -412,7 +413,7 @@ pub fn run_scenario(
     trace.begin(model);
     let mut derivative = vec![0.0; model.state_count()];
     let mut signals = vec![0.0; model.signal_count()];
-    let mut observer = |time: f64, state: &[f64]| {
+    let observer = |time: f64, state: &[f64]| {
         let inputs = actuator.inputs_at(time);
         accumulator.add(
             time,
@@ -425,11 +426,16 @@ pub fn run_scenario(
             trace.record(time, state, &inputs, &signals);
         }
     };
+    let bounds = crate::sanity::state_bounds(&actuator, parameters, &setup.command);
+    let mut observer = crate::sanity::DivergenceWatch::new(bounds, observer);
     let started = Instant::now();
-    let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;
+    let solved = solve_scenario(&actuator, &setup, options, &mut observer);
+    let solution = observer.verdict(solved)?;
     let wall_time_s = started.elapsed().as_secs_f64();
+    let metrics = accumulator.finish();
+    crate::sanity::check_metrics(&metrics)?;
     Ok(RunReport {
-        metrics: accumulator.finish(),
+        metrics,
         statistics: solution.statistics,
         wall_time_s,
     })

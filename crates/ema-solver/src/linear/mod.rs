@@ -99,6 +99,6 @@ pub use frequency::{
     static_gain,
 };
 pub use jacobian::{LinearisationOptions, linearise};
-pub use margins::{StabilityMargins, stability_margins};
+pub use margins::{LoopStability, StabilityMargins, closed_loop_stability, stability_margins};
 pub use modes::{EnergyKind, EnergyTerm, ModalAnalysis, Mode, RealPole, modal_analysis};
 pub use state_space::StateSpace;
