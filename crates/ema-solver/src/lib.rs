@@ -57,7 +57,8 @@ pub mod ports;
 pub mod scalar;
 pub mod system;
 
-/// The dense matrix type of the linear analyses' public fields (faer's).
-pub use faer::Mat;
+/// faer's types that appear in public fields (`StateSpace::a`, `Mode::eigenvalue`), so that a
+/// user needs no faer dependency of their own to read them.
+pub use faer::{Mat, c64};
 
 pub use params::ParameterError;

@@ -14,7 +14,7 @@ use crate::scenario::{Method, Metrics, ScenarioSetup, SimulationOptions};
 use ema_solver::integrate::{Observer, SolverError};
 use ema_solver::linear::modal_analysis;
 use ema_solver::system::OdeSystem;
-use faer::c64;
+use ema_solver::c64;
 
 /// How far beyond its physical scale a state must go before the run is declared diverged: a
 /// hundred times. A run that is merely aggressive (a current at its limit, a position

@@ -12,7 +12,7 @@ use ema_system::linear::{
     position_loop_margins, series_formula_hz,
 };
 use ema_system::{Actuator, Command, EmaParameters};
-use faer::Mat;
+use ema_solver::Mat;
 
 fn with(settings: &[&str]) -> EmaParameters {
     let mut p = EmaParameters::default();
