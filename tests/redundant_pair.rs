@@ -158,3 +158,29 @@ fn identical_chains_move_identically_to_the_bit() {
         .unwrap();
     assert_eq!(samples, 501);
 }
+
+#[path = "../examples/tandem_panels.rs"]
+#[allow(dead_code)]
+mod tandem_panels;
+
+#[test]
+fn split_panels_share_the_pairs_symmetric_mode() {
+    // Two panels of half the surface each, half the aerodynamic stiffness each, one chain
+    // each: in the symmetric mode the strut between them is not strained, so its frequency
+    // and damping are the pair's on the whole surface.
+    let p = EmaParameters::default();
+    let first_mode = |model: &ema::solver::model::Model, output: &str| {
+        let linear = model
+            .simplified(&Simplifications::ALL)
+            .linearise(&vec![0.0; model.state_count()], &[0.0; 3], &[output])
+            .unwrap()
+            .model;
+        let structural = linear.restrict_states(&model.structural_states()).unwrap();
+        let analysis = modal_analysis(&structural, &model.energy_terms(&structural)).unwrap();
+        (analysis.modes[0].freq_hz, analysis.modes[0].damping_ratio)
+    };
+    let pair = first_mode(&redundant_pair::declare(&p, false).unwrap(), "surface_position");
+    let tandem = first_mode(&tandem_panels::declare(&p).unwrap(), "inboard_position");
+    assert!((tandem.0 / pair.0 - 1.0).abs() < 1e-9, "{tandem:?} vs {pair:?}");
+    assert!((tandem.1 / pair.1 - 1.0).abs() < 1e-9, "{tandem:?} vs {pair:?}");
+}
