@@ -1,11 +1,82 @@
 //! Report documents: a title, an introduction and sections of paragraphs, figures, tables and
 //! code, written as one self-contained HTML file or as Markdown.
+//!
+//! A figure is either a chart held in the document ([`Block::Chart`], rendered when the
+//! document is written: building a document does no I/O) or files already rendered
+//! ([`Block::Figure`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::ReportError;
 use crate::output::write_file_atomically;
+use crate::{BodeChart, HeatMap, LineChart, ReportError};
+
+/// A chart of any kind this crate draws.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Chart {
+    /// Series of (x, y) points.
+    Line(LineChart),
+    /// A value per category cell.
+    Heat(HeatMap),
+    /// Magnitude and phase over frequency.
+    Bode(BodeChart),
+}
+
+impl Chart {
+    /// The chart's title.
+    pub fn title(&self) -> &str {
+        match self {
+            Self::Line(c) => &c.title,
+            Self::Heat(c) => &c.title,
+            Self::Bode(c) => &c.title,
+        }
+    }
+
+    /// Writes the chart as SVG and PNG, each atomically.
+    ///
+    /// # Errors
+    /// As [`LineChart::render`].
+    pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
+        match self {
+            Self::Line(c) => c.render(svg_path, png_path),
+            Self::Heat(c) => c.render(svg_path, png_path),
+            Self::Bode(c) => c.render(svg_path, png_path),
+        }
+    }
+
+    /// The chart as an SVG document.
+    ///
+    /// # Errors
+    /// As [`LineChart::render_svg_string`].
+    pub fn render_svg_string(&self) -> Result<String, ReportError> {
+        match self {
+            Self::Line(c) => c.render_svg_string(),
+            Self::Heat(c) => c.render_svg_string(),
+            Self::Bode(c) => c.render_svg_string(),
+        }
+    }
+}
+
+impl From<LineChart> for Chart {
+    fn from(chart: LineChart) -> Self {
+        Self::Line(chart)
+    }
+}
+
+impl From<HeatMap> for Chart {
+    fn from(chart: HeatMap) -> Self {
+        Self::Heat(chart)
+    }
+}
+
+impl From<BodeChart> for Chart {
+    fn from(chart: BodeChart) -> Self {
+        Self::Bode(chart)
+    }
+}
+
+/// The directory, relative to the report's, where [`Document::write`] puts chart files.
+pub const FIGURE_DIRECTORY: &str = "figures";
 
 /// A report.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -39,6 +110,16 @@ pub enum Block {
         svg_file: String,
         /// PNG file, linked from the Markdown.
         png_file: String,
+        /// Caption (shown as "Figure N: caption").
+        caption: String,
+    },
+    /// A chart held in the document, written by [`Document::write`] as
+    /// `figures/{name}.svg` and `figures/{name}.png`; numbered with the other figures.
+    Chart {
+        /// File stem (letters, digits, `_` and `-`).
+        name: String,
+        /// The chart.
+        chart: Chart,
         /// Caption (shown as "Figure N: caption").
         caption: String,
     },
@@ -209,6 +290,13 @@ impl Document {
                         let _ = writeln!(md, "![{cap}]({})\n", markdown_target(png_file));
                         let _ = writeln!(md, "*Figure {figure}: {cap}*\n");
                     }
+                    Block::Chart { name, caption, .. } => {
+                        figure += 1;
+                        let cap = escape_markdown(caption);
+                        let png = chart_file(name, "png");
+                        let _ = writeln!(md, "![{cap}]({})\n", markdown_target(&png));
+                        let _ = writeln!(md, "*Figure {figure}: {cap}*\n");
+                    }
                     Block::Table(t) => md.push_str(&table_markdown(t)),
                     Block::Code(c) => {
                         let longest = longest_run(c, '`');
@@ -223,11 +311,12 @@ impl Document {
     }
 
     /// The document as one self-contained HTML file: each figure's SVG (read from
-    /// `figure_dir.join(svg_file)`) is inlined, the CSS is embedded, all text is escaped.
+    /// `figure_dir.join(svg_file)`, or rendered in memory for a [`Block::Chart`]) is inlined,
+    /// the CSS is embedded, all text is escaped.
     ///
     /// # Errors
     /// [`ReportError::Io`] if a figure's SVG cannot be read; [`ReportError::InvalidSvg`] if it
-    /// is not an `<svg>` document or contains a script.
+    /// is not an `<svg>` document or contains a script; a chart's rendering error.
     pub fn to_html(&self, figure_dir: &Path) -> Result<String, ReportError> {
         let mut h = String::new();
         let title = escape_html(&self.title);
@@ -269,7 +358,24 @@ impl Document {
                         svg_file, caption, ..
                     } => {
                         figure += 1;
-                        let svg = inline_svg(&figure_dir.join(svg_file), caption)?;
+                        let path = figure_dir.join(svg_file);
+                        let text = std::fs::read_to_string(&path)
+                            .map_err(|e| ReportError::io("read figure", &path, e))?;
+                        let svg = inline_svg(&text, &path, caption)?;
+                        let _ = writeln!(
+                            h,
+                            "<figure id=\"figure-{figure}\">\n{svg}\n<figcaption>Figure {figure}: {}</figcaption>\n</figure>",
+                            escape_html(caption)
+                        );
+                    }
+                    Block::Chart {
+                        name,
+                        chart,
+                        caption,
+                    } => {
+                        figure += 1;
+                        let text = chart.render_svg_string()?;
+                        let svg = inline_svg(&text, Path::new(&chart_file(name, "svg")), caption)?;
                         let _ = writeln!(
                             h,
                             "<figure id=\"figure-{figure}\">\n{svg}\n<figcaption>Figure {figure}: {}</figcaption>\n</figure>",
@@ -303,6 +409,80 @@ impl Document {
     pub fn write_markdown(&self, path: &Path) -> Result<(), ReportError> {
         write_file_atomically(path, self.to_markdown().as_bytes())
     }
+
+    /// Writes the whole report into `directory`: every [`Block::Chart`] as
+    /// `figures/{name}.svg` and `.png`, then `index.html` (self-contained) and `summary.md`
+    /// (linking the PNGs). Every file is written atomically.
+    ///
+    /// # Errors
+    /// [`ReportError::InvalidFigure`] for a chart name that is not a plain file stem or is used
+    /// twice; a chart's rendering error; [`ReportError::Io`] if a file cannot be written.
+    pub fn write(&self, directory: &Path) -> Result<(), ReportError> {
+        let mut names = std::collections::BTreeSet::new();
+        for (name, chart) in self.charts() {
+            let plain = !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !plain || !names.insert(name) {
+                return Err(ReportError::invalid(
+                    chart.title(),
+                    format!(
+                        "chart name {name:?} must be a unique, non-empty stem of letters, \
+                         digits, `_` and `-`"
+                    ),
+                ));
+            }
+        }
+        let mut rendered = self.clone();
+        for section in &mut rendered.sections {
+            for block in &mut section.blocks {
+                if let Block::Chart {
+                    name,
+                    chart,
+                    caption,
+                } = block
+                {
+                    let (svg_file, png_file) = (chart_file(name, "svg"), chart_file(name, "png"));
+                    chart.render(&directory.join(&svg_file), &directory.join(&png_file))?;
+                    *block = Block::Figure {
+                        svg_file,
+                        png_file,
+                        caption: std::mem::take(caption),
+                    };
+                }
+            }
+        }
+        rendered.write_html(&directory.join("index.html"), directory)?;
+        rendered.write_markdown(&directory.join("summary.md"))
+    }
+
+    /// Every chart held in the document, with its name, in order.
+    pub fn charts(&self) -> impl Iterator<Item = (&str, &Chart)> {
+        self.sections
+            .iter()
+            .flat_map(|s| &s.blocks)
+            .filter_map(|b| match b {
+                Block::Chart { name, chart, .. } => Some((name.as_str(), chart)),
+                _ => None,
+            })
+    }
+
+    /// Every table of the document, in order.
+    pub fn tables(&self) -> impl Iterator<Item = &Table> {
+        self.sections
+            .iter()
+            .flat_map(|s| &s.blocks)
+            .filter_map(|b| match b {
+                Block::Table(t) => Some(t),
+                _ => None,
+            })
+    }
+}
+
+/// The path of a chart's file relative to the report's directory.
+fn chart_file(name: &str, extension: &str) -> String {
+    format!("{FIGURE_DIRECTORY}/{name}.{extension}")
 }
 
 fn longest_run(text: &str, c: char) -> usize {
@@ -370,12 +550,10 @@ fn table_html(t: &Table) -> String {
     h
 }
 
-/// Reads an SVG file and prepares it for inlining: prolog removed, `role="img"` and the
-/// caption as accessible label added. Scripts and event-handler attributes are refused (the
-/// figures this crate writes have none).
-fn inline_svg(path: &Path, caption: &str) -> Result<String, ReportError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| ReportError::io("read figure", path, e))?;
+/// Prepares an SVG document (read from `path`) for inlining: prolog removed, `role="img"` and
+/// the caption as accessible label added. Scripts and event-handler attributes are refused
+/// (the figures this crate writes have none).
+fn inline_svg(text: &str, path: &Path, caption: &str) -> Result<String, ReportError> {
     let invalid = |reason: &str| ReportError::InvalidSvg {
         path: path.to_path_buf(),
         reason: reason.to_owned(),

@@ -67,10 +67,11 @@ pub mod font;
 pub mod heatmap;
 mod legend;
 mod output;
+pub mod studies;
 
 pub use bode::{BodeChart, BodeSeries};
 pub use chart::{LegendPosition, LineChart, LineStyle, Scale, Series};
-pub use document::{Block, Document, Section, Table, escape_html};
+pub use document::{Block, Chart, Document, FIGURE_DIRECTORY, Section, Table, escape_html};
 pub use error::ReportError;
 pub use heatmap::{HeatMap, ValueFormat};
 pub use output::write_file_atomically;

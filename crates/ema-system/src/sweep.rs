@@ -4,11 +4,37 @@
 //! Every point is an independent, deterministic run, and the rows come back in grid order, so
 //! the results are bit-identical whatever the number of threads. A point that fails (a solver
 //! limit, a parameter out of range) does not stop the sweep: its row carries the error.
+//!
+//! Two entry points share one runner:
+//! - [`run_typed_sweep`] fixes the scenario by the metrics type it returns
+//!   ([`StepMetrics`], [`ProfileMetrics`], [`ModeMetrics`]), so the caller reads fields:
+//!
+//! ```
+//! use ema_system::{EmaParameters, StepMetrics};
+//! use ema_system::sweep::{SweepAxis, SweepOptions, run_typed_sweep};
+//!
+//! let clearance = SweepAxis::parse("prsm.clearance", "2e-6,5e-5")?;
+//! let points = run_typed_sweep::<StepMetrics>(
+//!     &EmaParameters::default(), &[clearance], &SweepOptions::default(), &|_, _| {})?;
+//! let overshoot: Vec<f64> = points
+//!     .iter()
+//!     .map(|p| p.outcome.as_ref().map_or(f64::NAN, |m| m.overshoot_percent))
+//!     .collect();
+//! assert!(overshoot[1] > overshoot[0]);
+//! # Ok::<(), ema_system::EmaError>(())
+//! ```
+//! - [`run_sweep`] takes the scenario at run time (the `ema sweep` command) and returns
+//!   [`PointResult`]s, whose typed accessors ([`PointResult::step`], …) give the same structs;
+//!   [`row_metrics`] names their fields for CSV and JSON output.
 
 use crate::error::EmaError;
 use crate::linear::{LinearOptions, modes};
 use crate::parameters::EmaParameters;
-use crate::scenario::{Metrics, NoTrace, RunReport, Scenario, SimulationOptions, run_scenario};
+use crate::scenario::{
+    Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics,
+    run_scenario,
+};
+use ema_solver::integrate::Statistics;
 use ema_solver::linear::Mode;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -140,6 +166,109 @@ pub enum PointResult {
     Modes(ModeMetrics),
 }
 
+impl PointResult {
+    /// The step metrics, if this point ran the step scenario.
+    pub fn step(&self) -> Option<&StepMetrics> {
+        match self {
+            Self::Run(RunReport {
+                metrics: Metrics::Step(m),
+                ..
+            }) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// The profile metrics, if this point ran the profile scenario.
+    pub fn profile(&self) -> Option<&ProfileMetrics> {
+        match self {
+            Self::Run(RunReport {
+                metrics: Metrics::Profile(m),
+                ..
+            }) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// The first modes, if this point ran the modes analysis.
+    pub fn modes(&self) -> Option<&ModeMetrics> {
+        match self {
+            Self::Modes(m) => Some(m),
+            Self::Run(_) => None,
+        }
+    }
+
+    /// What the solver did, for a step or profile point.
+    pub fn statistics(&self) -> Option<&Statistics> {
+        match self {
+            Self::Run(report) => Some(&report.statistics),
+            Self::Modes(_) => None,
+        }
+    }
+}
+
+/// The metrics one scenario of a sweep produces per point; the type chooses the scenario in
+/// [`run_typed_sweep`].
+pub trait SweepMetrics: Sized {
+    /// The scenario every point runs.
+    const SCENARIO: SweepScenario;
+    /// These metrics out of a point's result (`None` if it ran another scenario).
+    fn from_point(result: &PointResult) -> Option<Self>;
+}
+
+impl SweepMetrics for StepMetrics {
+    const SCENARIO: SweepScenario = SweepScenario::Step;
+    fn from_point(result: &PointResult) -> Option<Self> {
+        result.step().copied()
+    }
+}
+
+impl SweepMetrics for ProfileMetrics {
+    const SCENARIO: SweepScenario = SweepScenario::Profile;
+    fn from_point(result: &PointResult) -> Option<Self> {
+        result.profile().copied()
+    }
+}
+
+impl SweepMetrics for ModeMetrics {
+    const SCENARIO: SweepScenario = SweepScenario::Modes;
+    fn from_point(result: &PointResult) -> Option<Self> {
+        result.modes().cloned()
+    }
+}
+
+/// One point of a typed sweep: the swept values and the scenario's metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPoint<M> {
+    /// The swept values, one per axis, SI.
+    pub values: Vec<f64>,
+    /// The metrics, or the error's message.
+    pub outcome: Result<M, String>,
+}
+
+/// [`run_sweep`] with the scenario fixed by the metrics type `M`: every point's outcome is an
+/// `M` (or the point's error).
+///
+/// # Errors
+/// As [`run_sweep`].
+pub fn run_typed_sweep<M: SweepMetrics>(
+    base: &EmaParameters,
+    axes: &[SweepAxis],
+    options: &SweepOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<SweepPoint<M>>, EmaError> {
+    let rows = run_sweep(base, axes, M::SCENARIO, options, progress)?;
+    Ok(rows
+        .into_iter()
+        .map(|row| SweepPoint {
+            outcome: row.outcome.and_then(|result| {
+                M::from_point(&result)
+                    .ok_or_else(|| format!("the point did not run {:?}", M::SCENARIO))
+            }),
+            values: row.values,
+        })
+        .collect())
+}
+
 /// One point of a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {
@@ -163,6 +292,10 @@ pub struct SweepOptions {
 /// Runs `scenario` at every point of the grid spanned by `axes` (one or two), starting each
 /// from `base`. `progress(done, total)` is called after each point (from worker threads).
 /// Rows come in grid order: the first axis varies slowest.
+///
+/// # Errors
+/// [`EmaError::InvalidOption`] for no axis or more than two, or a thread pool that cannot
+/// start. A failing point is not an error of the sweep: its row carries the message.
 pub fn run_sweep(
     base: &EmaParameters,
     axes: &[SweepAxis],
@@ -247,7 +380,8 @@ fn run_point(
 }
 
 /// The metrics of a sweep row under the CLI's names (`overshoot_percent`, `first_mode_hz`, …),
-/// in a fixed order: what a CSV or a JSON row holds.
+/// in a fixed order: what a CSV or a JSON row holds. Code that reads a metric uses the typed
+/// accessors ([`PointResult::step`], …) or [`run_typed_sweep`] instead.
 pub fn row_metrics(result: &PointResult) -> Vec<(&'static str, Option<f64>)> {
     match result {
         PointResult::Run(report) => {

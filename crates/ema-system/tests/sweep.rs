@@ -1,10 +1,11 @@
 //! Sweeps: value parsing, grid order, determinism across thread counts, failing points.
-#![allow(clippy::unwrap_used, clippy::panic)]
+#![allow(clippy::unwrap_used)]
 
-use ema_system::EmaParameters;
 use ema_system::sweep::{
-    PointResult, SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep,
+    ModeMetrics, PointResult, SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep,
+    run_typed_sweep,
 };
+use ema_system::{EmaParameters, StepMetrics};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[test]
@@ -52,21 +53,32 @@ fn grid_rows_come_in_order_and_count_progress() {
     assert_eq!(values[2], vec![1e7, 1e8]);
     assert_eq!(values[3], vec![1e8, 1e7]);
     // The first mode rises along each axis.
-    let first = |i: usize| match rows[i].outcome.as_ref().unwrap() {
-        PointResult::Modes(m) => m.structural.as_ref().unwrap().freq_hz,
-        other => panic!("{other:?}"),
+    let first = |i: usize| {
+        let result: &PointResult = rows[i].outcome.as_ref().unwrap();
+        result.modes().unwrap().structural.as_ref().unwrap().freq_hz
     };
     assert!(first(1) > first(0) && first(2) > first(1) && first(3) > first(0));
 }
 
+/// Every field of a step point as bits, so that equality means bit-identical.
+fn step_bits(m: &StepMetrics) -> [Option<u64>; 4] {
+    [
+        Some(m.overshoot_percent.to_bits()),
+        Some(m.residual_p2p_m.to_bits()),
+        m.rise_time_s.map(f64::to_bits),
+        m.settling_time_s.map(f64::to_bits),
+    ]
+}
+
 #[test]
 fn results_are_bit_identical_whatever_the_thread_count() {
-    let axes = [SweepAxis::parse("prsm.clearance", "2e-6,1e-5,2e-5,5e-5").unwrap()];
+    // Six points, so that 8 threads leave some idle and 2 threads each take several: any
+    // dependence on scheduling or on shared state between points would show.
+    let axes = [SweepAxis::parse("prsm.clearance", "2e-6,5e-6,1e-5,2e-5,3e-5,5e-5").unwrap()];
     let run = |threads| {
-        run_sweep(
+        run_typed_sweep::<StepMetrics>(
             &EmaParameters::default(),
             &axes,
-            SweepScenario::Step,
             &SweepOptions {
                 threads: Some(threads),
                 ..SweepOptions::default()
@@ -75,15 +87,79 @@ fn results_are_bit_identical_whatever_the_thread_count() {
         )
         .unwrap()
         .iter()
-        .map(|r| {
-            row_metrics(r.outcome.as_ref().unwrap())
-                .into_iter()
-                .map(|(_, v)| v.map(f64::to_bits))
-                .collect::<Vec<_>>()
+        .map(|p| {
+            (
+                p.values[0].to_bits(),
+                step_bits(p.outcome.as_ref().unwrap()),
+            )
         })
         .collect::<Vec<_>>()
     };
-    assert_eq!(run(1), run(2));
+    let one = run(1);
+    assert_eq!(one.len(), 6);
+    assert_eq!(one, run(2), "1 vs 2 threads");
+    assert_eq!(one, run(8), "1 vs 8 threads");
+    // The untyped rows carry the same numbers as the typed points.
+    let rows = run_sweep(
+        &EmaParameters::default(),
+        &axes,
+        SweepScenario::Step,
+        &SweepOptions {
+            threads: Some(8),
+            ..SweepOptions::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    let untyped: Vec<_> = rows
+        .iter()
+        .map(|r| {
+            let result = r.outcome.as_ref().unwrap();
+            assert_eq!(
+                row_metrics(result)[0].1.map(f64::to_bits),
+                Some(result.step().unwrap().overshoot_percent.to_bits())
+            );
+            (r.values[0].to_bits(), step_bits(result.step().unwrap()))
+        })
+        .collect();
+    assert_eq!(one, untyped);
+}
+
+#[test]
+fn typed_sweeps_return_the_metrics_of_their_scenario() {
+    let axes = [SweepAxis::parse("structure.anchorage_stiffness", "1e7,5e8").unwrap()];
+    let points = run_typed_sweep::<ModeMetrics>(
+        &EmaParameters::default(),
+        &axes,
+        &SweepOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    let structural = |i: usize| {
+        points[i]
+            .outcome
+            .as_ref()
+            .unwrap()
+            .structural
+            .as_ref()
+            .unwrap()
+            .freq_hz
+    };
+    // A stiffer anchorage raises the first structural mode.
+    assert!(structural(1) > structural(0));
+    // The accessors of another scenario give nothing.
+    let rows = run_sweep(
+        &EmaParameters::default(),
+        &axes,
+        SweepScenario::Modes,
+        &SweepOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    let result = rows[0].outcome.as_ref().unwrap();
+    assert!(result.step().is_none() && result.profile().is_none());
+    assert!(result.statistics().is_none());
+    assert_eq!(result.modes(), points[0].outcome.as_ref().ok());
 }
 
 #[test]
