@@ -3,20 +3,20 @@
 use std::path::Path;
 
 use plotters::backend::DrawingBackend;
+use plotters::coord::Shift;
+use plotters::drawing::DrawingArea;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, RGBColor};
 
 use crate::ReportError;
 use crate::axis::{StepKind, with_margin};
-use crate::canvas::{
-    self, Canvas, Figure, FrameSpec, Mapping, Rect, TextOpts, dash_polyline, draw_axes, draw_grid,
-    draw_title, max_label_width, series_colour, x_axis_height, y_axis_width,
-};
-use crate::chart::{
-    LegendPosition, LineStyle, Scale, Traced, draw_traced, finite_extent, samples_of, trace,
-    x_ticks, y_ticks,
-};
+use crate::chart::{LegendPosition, LineStyle, Scale, finite_extent};
 use crate::font::size;
-use crate::legend::{AUTO_CORNERS, LegendEntry, corner_box, draw_legend, legend_size, overlap};
+use crate::panel::{
+    self, AUTO_CORNERS, Axes, Corner, Curve, LegendSpot, corner_box, curve_samples, legend_size,
+    margin_bottom, overlap, x_area_height, y_area_width, y_ticks_for,
+};
+use crate::render::{self, Figure, Style, draw_title, series_colour, text_size};
 
 /// One frequency response of a [`BodeChart`].
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -67,7 +67,7 @@ impl BodeChart {
     /// [`ReportError::InvalidFigure`] if a series' three vectors differ in length,
     /// [`ReportError::Io`] if a file cannot be written.
     pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        canvas::render_files(self, svg_path, png_path)
+        render::render_files(self, svg_path, png_path)
     }
 
     /// The chart as an SVG document.
@@ -75,7 +75,7 @@ impl BodeChart {
     /// # Errors
     /// As [`BodeChart::render`], without the I/O errors.
     pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        canvas::render_svg_string(self)
+        render::render_svg_string(self)
     }
 
     /// Writes only the PNG, atomically.
@@ -83,17 +83,17 @@ impl BodeChart {
     /// # Errors
     /// As [`BodeChart::render`].
     pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        canvas::write_png(self, png_path)
+        render::write_png(self, png_path)
     }
 }
 
 const MARKER: RGBColor = RGBColor(0x55, 0x55, 0x55);
 
-type Curve = Vec<(f64, f64)>;
+type Curve2 = Vec<(f64, f64)>;
 
 impl BodeChart {
-    /// (magnitude, phase) curves in (log10 f, value) units.
-    fn curves(&self) -> Result<Vec<(Curve, Curve)>, ReportError> {
+    /// (magnitude, phase) curves as (frequency Hz, value), checked.
+    fn curves(&self) -> Result<Vec<(Curve2, Curve2)>, ReportError> {
         self.series
             .iter()
             .map(|s| {
@@ -110,26 +110,14 @@ impl BodeChart {
                         ),
                     ));
                 }
-                let point = |f: f64, v: f64| {
-                    if f > 0.0 && f.is_finite() && v.is_finite() {
-                        (f.log10(), v)
-                    } else {
-                        (f64::NAN, f64::NAN)
-                    }
+                let pair = |values: &[f64]| -> Curve2 {
+                    s.freq_hz
+                        .iter()
+                        .copied()
+                        .zip(values.iter().copied())
+                        .collect()
                 };
-                let mag = s
-                    .freq_hz
-                    .iter()
-                    .zip(&s.magnitude_db)
-                    .map(|(&f, &v)| point(f, v))
-                    .collect();
-                let ph = s
-                    .freq_hz
-                    .iter()
-                    .zip(&s.phase_deg)
-                    .map(|(&f, &v)| point(f, v))
-                    .collect();
-                Ok((mag, ph))
+                Ok((pair(&s.magnitude_db), pair(&s.phase_deg)))
             })
             .collect()
     }
@@ -163,20 +151,15 @@ impl Figure for BodeChart {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, canvas: &Canvas<'_, DB>) -> Result<(), ReportError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        style: &Style,
+    ) -> Result<(), ReportError> {
         let curves = self.curves()?;
-        let all_mag = || {
-            curves
-                .iter()
-                .flat_map(|c| c.0.iter())
-                .filter(|p| p.0.is_finite())
-        };
-        let all_ph = || {
-            curves
-                .iter()
-                .flat_map(|c| c.1.iter())
-                .filter(|p| p.0.is_finite())
-        };
+        let usable = |p: &&(f64, f64)| p.0 > 0.0 && p.0.is_finite() && p.1.is_finite();
+        let all_mag = || curves.iter().flat_map(|c| c.0.iter()).filter(usable);
+        let all_ph = || curves.iter().flat_map(|c| c.1.iter()).filter(usable);
         if all_mag().next().is_none() && all_ph().next().is_none() {
             return Err(ReportError::EmptyChart {
                 title: self.title.clone(),
@@ -186,7 +169,7 @@ impl Figure for BodeChart {
             .markers
             .iter()
             .filter(|(f, _)| *f > 0.0 && f.is_finite())
-            .map(|(f, l)| (f.log10(), l.as_str()))
+            .map(|(f, l)| (*f, l.as_str()))
             .collect();
         let x = {
             let (a, b) = finite_extent(
@@ -195,211 +178,235 @@ impl Figure for BodeChart {
                     .map(|p| p.0)
                     .chain(markers.iter().map(|m| m.0)),
             )
-            .unwrap_or((0.0, 1.0));
-            if b > a { (a, b) } else { (a - 0.5, b + 0.5) }
+            .unwrap_or((1.0, 10.0));
+            if b > a {
+                (a, b)
+            } else {
+                (a / 10f64.sqrt(), b * 10f64.sqrt())
+            }
         };
-        let y_of = |pts: &mut dyn Iterator<Item = &(f64, f64)>| {
-            let (a, b) = finite_extent(pts.map(|p| p.1)).unwrap_or((0.0, 1.0));
+        let y_of = |values: &mut dyn Iterator<Item = &(f64, f64)>| {
+            let (a, b) = finite_extent(values.map(|p| p.1)).unwrap_or((0.0, 1.0));
             with_margin(a, b, 0.06)
         };
-        let y_mag = y_of(&mut all_mag());
-        let y_ph = y_of(&mut all_ph());
-
-        let top = draw_title(canvas, &self.title)?;
-        // Marker labels in rows above the magnitude panel.
-        let mopts = TextOpts::new(canvas.font(size::TICK));
-        let mrow_h = mopts.size * 1.3;
-        let widths: Vec<f64> = markers
-            .iter()
-            .map(|m| canvas.text_size(m.1, &mopts).0)
-            .collect();
-
-        let entries: Vec<LegendEntry<'_>> = self
-            .series
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| !s.name.trim().is_empty())
-            .map(|(i, s)| LegendEntry {
-                name: s.name.as_str(),
-                colour: series_colour(i),
-                style: LineStyle::Solid,
-            })
-            .collect();
-        let legend_wh = (!entries.is_empty() && self.legend != LegendPosition::Hidden)
-            .then(|| legend_size(canvas, &entries));
-
-        let bottom = canvas.height - x_axis_height(canvas, true, true);
-        let gap = canvas.em(16.0);
-        struct Layout {
-            mag: Mapping,
-            ph: Mapping,
-            x_t: crate::axis::Ticks,
-            mag_t: crate::axis::Ticks,
-            ph_t: crate::axis::Ticks,
-            label_rows: Vec<usize>,
-            label_x: Vec<f64>,
-        }
-        let layout = |reserve_right: f64, top: f64| {
-            // Marker label rows depend on the x mapping, which depends on the left margin,
-            // which depends on the tick labels, which depend on the panel height: iterate once.
-            let estimate = |rows: usize| {
-                let strip = if markers.is_empty() {
-                    0.0
-                } else {
-                    rows as f64 * mrow_h + canvas.em(4.0)
-                };
-                let panel_h = (bottom - top - strip - gap) / 2.0;
-                let mag_t = y_ticks(canvas, y_mag, StepKind::Decimal, panel_h);
-                let ph_t = y_ticks(canvas, y_ph, StepKind::Degrees, panel_h);
-                let tick_w = max_label_width(canvas, &mag_t).max(max_label_width(canvas, &ph_t));
-                let left = y_axis_width(canvas, tick_w, true);
-                let right = canvas.width - canvas.em(24.0) - reserve_right;
-                let map_x = |u: f64| left + (u - x.0) / (x.1 - x.0) * (right - left);
-                let label_x: Vec<f64> = markers
-                    .iter()
-                    .zip(&widths)
-                    .map(|(m, w)| {
-                        map_x(m.0).clamp(
-                            w / 2.0 + canvas.em(4.0),
-                            canvas.width - w / 2.0 - canvas.em(4.0),
-                        )
-                    })
-                    .collect();
-                let spans: Vec<(f64, f64)> = label_x
-                    .iter()
-                    .zip(&widths)
-                    .map(|(c, w)| (c - w / 2.0, c + w / 2.0))
-                    .collect();
-                let label_rows = marker_rows(&spans, canvas.em(12.0));
-                let mag_top = top + strip;
-                let mag = Mapping {
-                    rect: Rect {
-                        left,
-                        right,
-                        top: mag_top,
-                        bottom: mag_top + panel_h,
-                    },
-                    x,
-                    y: y_mag,
-                };
-                let ph = Mapping {
-                    rect: Rect {
-                        left,
-                        right,
-                        top: mag_top + panel_h + gap,
-                        bottom,
-                    },
-                    x,
-                    y: y_ph,
-                };
-                let x_t = x_ticks(canvas, x, Scale::Log10, right - left);
-                Layout {
-                    mag,
-                    ph,
-                    x_t,
-                    mag_t,
-                    ph_t,
-                    label_rows,
-                    label_x,
-                }
-            };
-            let first = estimate(1);
-            let rows = first.label_rows.iter().map(|r| r + 1).max().unwrap_or(0);
-            if rows > 1 { estimate(rows) } else { first }
-        };
-        let trace_all = |l: &Layout| -> Vec<(Traced, Traced)> {
-            curves
-                .iter()
-                .map(|c| {
-                    (
-                        trace(&c.0, &l.mag, LineStyle::Solid),
-                        trace(&c.1, &l.ph, LineStyle::Solid),
-                    )
-                })
-                .collect()
-        };
-        let mut l = layout(0.0, top);
-        let mut traced = trace_all(&l);
-        let mut legend_box = None;
-        if let Some(wh) = legend_wh {
-            let mag_samples = samples_of(traced.iter().map(|t| &t.0));
-            let ph_samples = samples_of(traced.iter().map(|t| &t.1));
-            let chosen = match self.legend {
-                LegendPosition::Auto => {
-                    let mut found = None;
-                    'panels: for (m, s) in [(&l.mag, &mag_samples), (&l.ph, &ph_samples)] {
-                        for c in AUTO_CORNERS {
-                            let b = corner_box(canvas, &m.rect, wh, c);
-                            if overlap(&b, s, 4.0) == 0 {
-                                found = Some(b);
-                                break 'panels;
-                            }
-                        }
-                    }
-                    found
-                }
-                LegendPosition::OutsideRight => None,
-                corner => Some(corner_box(canvas, &l.mag.rect, wh, corner)),
-            };
-            legend_box = match chosen {
-                Some(b) => Some(b),
-                None => {
-                    l = layout(wh.0 + canvas.em(12.0), top);
-                    traced = trace_all(&l);
-                    let left = l.mag.rect.right + canvas.em(12.0);
-                    Some(Rect {
-                        left,
-                        right: left + wh.0,
-                        top: l.mag.rect.top,
-                        bottom: l.mag.rect.top + wh.1,
-                    })
-                }
-            };
-        }
-
-        let mag_spec = FrameSpec {
-            x_ticks: &l.x_t,
-            y_ticks: &l.mag_t,
+        let mag_axes = Axes {
+            x,
+            x_scale: Scale::Log10,
+            y: y_of(&mut all_mag()),
+            y_kind: StepKind::Decimal,
             x_label: None,
             y_label: Some("Magnitude (dB)"),
             x_tick_labels: false,
-            y_axis_left: 0.0,
         };
-        let ph_spec = FrameSpec {
-            x_ticks: &l.x_t,
-            y_ticks: &l.ph_t,
+        let ph_axes = Axes {
+            x,
+            x_scale: Scale::Log10,
+            y: y_of(&mut all_ph()),
+            y_kind: StepKind::Degrees,
             x_label: Some("Frequency (Hz)"),
             y_label: Some("Phase (deg)"),
             x_tick_labels: true,
-            y_axis_left: 0.0,
         };
-        draw_grid(canvas, &l.mag, &mag_spec)?;
-        draw_grid(canvas, &l.ph, &ph_spec)?;
-        let marker_colour = MARKER.mix(1.0);
-        for (u, _) in &markers {
-            let px = l.mag.x_px(*u);
-            for r in [&l.mag.rect, &l.ph.rect] {
-                for d in dash_polyline(&[(px, r.top), (px, r.bottom)], 7.0, 5.0) {
-                    canvas.line(&d, marker_colour, 1.5)?;
+        let named = |i: usize, s: &BodeSeries| {
+            let _ = i;
+            (!s.name.trim().is_empty()).then_some(s.name.clone())
+        };
+        let names: Vec<Option<String>> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| named(i, s))
+            .collect();
+        let make_curves = |pick: &dyn Fn(&(Curve2, Curve2)) -> &Curve2| -> Vec<Curve<'_>> {
+            curves
+                .iter()
+                .enumerate()
+                .map(|(i, c)| Curve {
+                    points: pick(c),
+                    style: LineStyle::Solid,
+                    colour: series_colour(i),
+                    name: names[i].as_deref(),
+                })
+                .collect()
+        };
+        let mag_curves = make_curves(&|c| &c.0);
+        let ph_curves = make_curves(&|c| &c.1);
+        let legend_names: Vec<&str> = names.iter().filter_map(|n| n.as_deref()).collect();
+        let legend_wh =
+            (!legend_names.is_empty() && self.legend != LegendPosition::Hidden).then(|| {
+                let area = root;
+                legend_size(area, style, &legend_names)
+            });
+
+        let area = draw_title(root, style, &self.title)?;
+        let label_text = {
+            let mut t = style
+                .text(size::TICK)
+                .pos(Pos::new(HPos::Center, VPos::Center));
+            t.color = MARKER.to_backend_color();
+            t
+        };
+        let label_widths: Vec<i32> = markers
+            .iter()
+            .map(|m| text_size(&area, m.1, &label_text).0)
+            .collect();
+        let row_height = (style.font_size(size::TICK) * 1.3).round() as i32;
+        let gap = style.em(16.0);
+        let (area_w, area_h) = area.dim_in_pixel();
+        let (area_w, area_h) = (
+            i32::try_from(area_w).unwrap_or(0),
+            i32::try_from(area_h).unwrap_or(0),
+        );
+        let (base_x, base_y) = area.get_base_pixel();
+        struct Stack<A> {
+            mag_area: A,
+            ph_area: A,
+            mag: panel::Layout,
+            ph: panel::Layout,
+            label_x: Vec<f64>,
+            label_rows: Vec<usize>,
+        }
+        // Marker labels sit in rows above the magnitude panel; their number depends on where
+        // the labels land, which depends on the x mapping: lay out, count rows, lay out again.
+        let stack = |rows: usize, reserve: i32| {
+            let strip = if markers.is_empty() {
+                0
+            } else {
+                i32::try_from(rows).unwrap_or(1) * row_height + style.em(4.0)
+            };
+            let (xa_mag, xa_ph) = (
+                x_area_height(style, &mag_axes),
+                x_area_height(style, &ph_axes),
+            );
+            let margins = 2 * (style.em(2.0) + margin_bottom(style));
+            let plot_h = (area_h - strip - gap - margins - xa_mag - xa_ph) / 2;
+            let mag_h = strip + style.em(2.0) + plot_h + xa_mag + margin_bottom(style);
+            let (upper, lower) = area.split_vertically(mag_h);
+            let mag_area = upper.margin(strip, 0, 0, 0);
+            let ph_area = lower.margin(gap, 0, 0, 0);
+            let y_area = y_area_width(
+                &area,
+                style,
+                &mag_axes,
+                &y_ticks_for(style, &mag_axes, plot_h),
+            )
+            .max(y_area_width(
+                &area,
+                style,
+                &ph_axes,
+                &y_ticks_for(style, &ph_axes, plot_h),
+            ));
+            let mag = panel::layout(&mag_area, style, &mag_axes, Some(y_area), reserve);
+            let ph = panel::layout(&ph_area, style, &ph_axes, Some(y_area), reserve);
+            let label_x: Vec<f64> = markers
+                .iter()
+                .zip(&label_widths)
+                .map(|(m, w)| {
+                    let half = f64::from(*w) / 2.0 + f64::from(style.em(4.0));
+                    let lo = f64::from(base_x) + half;
+                    let hi = f64::from(base_x + area_w) - half;
+                    mag.x_px(&mag_axes, m.0).clamp(lo, hi.max(lo))
+                })
+                .collect();
+            let spans: Vec<(f64, f64)> = label_x
+                .iter()
+                .zip(&label_widths)
+                .map(|(c, w)| (c - f64::from(*w) / 2.0, c + f64::from(*w) / 2.0))
+                .collect();
+            let label_rows = marker_rows(&spans, f64::from(style.em(12.0)));
+            Stack {
+                mag_area,
+                ph_area,
+                mag,
+                ph,
+                label_x,
+                label_rows,
+            }
+        };
+        let settle = |reserve: i32| {
+            let first = stack(1, reserve);
+            let rows = first.label_rows.iter().map(|r| r + 1).max().unwrap_or(0);
+            if rows > 1 {
+                stack(rows, reserve)
+            } else {
+                first
+            }
+        };
+        let mut s = settle(0);
+        let mut spots = (LegendSpot::None, LegendSpot::None);
+        let mut outside = None;
+        if let Some(wh) = legend_wh {
+            let clearance = f64::from(style.px(4.0));
+            let free_corner = |axes: &Axes<'_>, layout: &panel::Layout, cs: &[Curve<'_>]| {
+                let samples = curve_samples(axes, layout, cs);
+                AUTO_CORNERS
+                    .iter()
+                    .map(|c| corner_box(style, layout, wh, *c))
+                    .find(|b| overlap(b, &samples, clearance) == 0)
+                    .map(|b| LegendSpot::At(b.x.0 as i32, b.y.0 as i32))
+            };
+            match self.legend {
+                LegendPosition::Auto => {
+                    if let Some(spot) = free_corner(&mag_axes, &s.mag, &mag_curves) {
+                        spots.0 = spot;
+                    } else if let Some(spot) = free_corner(&ph_axes, &s.ph, &ph_curves) {
+                        spots.1 = spot;
+                    } else {
+                        outside = Some(wh);
+                    }
+                }
+                LegendPosition::OutsideRight => outside = Some(wh),
+                LegendPosition::Hidden => {}
+                fixed => {
+                    let corner = match fixed {
+                        LegendPosition::UpperLeft => Corner::UpperLeft,
+                        LegendPosition::LowerRight => Corner::LowerRight,
+                        LegendPosition::LowerLeft => Corner::LowerLeft,
+                        _ => Corner::UpperRight,
+                    };
+                    let b = corner_box(style, &s.mag, wh, corner);
+                    spots.0 = LegendSpot::At(b.x.0 as i32, b.y.0 as i32);
                 }
             }
+            if let Some((w, _)) = outside {
+                s = settle(w + style.em(12.0));
+            }
         }
-        for (i, p) in traced.iter().enumerate() {
-            draw_traced(canvas, &p.0, LineStyle::Solid, series_colour(i))?;
-            draw_traced(canvas, &p.1, LineStyle::Solid, series_colour(i))?;
-        }
-        draw_axes(canvas, &l.mag, &mag_spec)?;
-        draw_axes(canvas, &l.ph, &ph_spec)?;
-        // Marker labels.
-        let rows = l.label_rows.iter().map(|r| r + 1).max().unwrap_or(0);
+        let marker_x: Vec<f64> = markers
+            .iter()
+            .map(|m| m.0)
+            .filter(|f| *f >= x.0 && *f <= x.1)
+            .collect();
+        panel::draw(
+            &s.mag_area,
+            style,
+            &mag_axes,
+            &s.mag,
+            &mag_curves,
+            &marker_x,
+            &spots.0,
+        )?;
+        panel::draw(
+            &s.ph_area, style, &ph_axes, &s.ph, &ph_curves, &marker_x, &spots.1,
+        )?;
+        let rows = s.label_rows.iter().map(|r| r + 1).max().unwrap_or(0);
         for (i, (_, text)) in markers.iter().enumerate() {
-            let row = l.label_rows.get(i).copied().unwrap_or(0);
-            let y = l.mag.rect.top - canvas.em(4.0) - (rows - row) as f64 * mrow_h + mrow_h / 2.0;
-            let x = l.label_x.get(i).copied().unwrap_or(0.0);
-            canvas.text(text, (x, y), &mopts.colour(MARKER))?;
+            let row = s.label_rows.get(i).copied().unwrap_or(0);
+            let y = f64::from(s.mag.plot.1 - style.em(4.0))
+                - (rows - row) as f64 * f64::from(row_height)
+                + f64::from(row_height) / 2.0;
+            let x = s.label_x.get(i).copied().unwrap_or(0.0);
+            area.draw_text(
+                text,
+                &label_text,
+                ((x.round() as i32) - base_x, (y.round() as i32) - base_y),
+            )
+            .map_err(ReportError::render)?;
         }
-        if let Some(b) = legend_box {
-            draw_legend(canvas, &entries, &b)?;
+        if outside.is_some() {
+            let strip_left = s.mag.plot.2 + style.em(12.0) - base_x;
+            let strip = area.margin(0, 0, strip_left, 0);
+            panel::draw_outside_legend(&strip, style, &mag_curves, (0, s.mag.plot.1 - base_y))?;
         }
         Ok(())
     }

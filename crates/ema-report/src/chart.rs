@@ -3,17 +3,16 @@
 use std::path::Path;
 
 use plotters::backend::DrawingBackend;
-use plotters::style::Color;
+use plotters::coord::Shift;
+use plotters::drawing::DrawingArea;
 
 use crate::ReportError;
-use crate::axis::{StepKind, Tick, Ticks, linear_ticks, log_ticks, with_margin};
-use crate::canvas::{
-    self, Canvas, Figure, FrameSpec, LINE_WIDTH, Mapping, Polyline, Rect, TextOpts, clip_polylines,
-    dash_polyline, draw_axes, draw_grid, draw_title, max_label_width, sample_polyline,
-    series_colour, x_axis_height, y_axis_width,
+use crate::axis::{StepKind, with_margin};
+use crate::panel::{
+    self, AUTO_CORNERS, Axes, Corner, Curve, LegendSpot, corner_box, curve_samples, legend_size,
+    overlap,
 };
-use crate::font::size;
-use crate::legend::{AUTO_CORNERS, LegendEntry, corner_box, draw_legend, legend_size, overlap};
+use crate::render::{self, Figure, Style, draw_title, series_colour};
 
 /// Scale of the x axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -159,7 +158,7 @@ impl LineChart {
     /// [`ReportError::InvalidFigure`] for an unusable range or size, [`ReportError::Io`] if a
     /// file cannot be written. Nothing is written on a data error.
     pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        canvas::render_files(self, svg_path, png_path)
+        render::render_files(self, svg_path, png_path)
     }
 
     /// The chart as an SVG document (for inlining in HTML).
@@ -167,7 +166,7 @@ impl LineChart {
     /// # Errors
     /// As [`LineChart::render`], without the I/O errors.
     pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        canvas::render_svg_string(self)
+        render::render_svg_string(self)
     }
 
     /// Writes only the PNG, atomically.
@@ -175,7 +174,7 @@ impl LineChart {
     /// # Errors
     /// As [`LineChart::render`].
     pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        canvas::write_png(self, png_path)
+        render::write_png(self, png_path)
     }
 }
 
@@ -213,85 +212,17 @@ pub(crate) fn finite_extent(values: impl Iterator<Item = f64>) -> Option<(f64, f
         })
 }
 
-/// Ticks for an x axis spanning `range` (axis units) over `width` logical pixels, with labels
-/// that do not overlap.
-pub(crate) fn x_ticks<DB: DrawingBackend>(
-    canvas: &Canvas<'_, DB>,
-    range: (f64, f64),
-    scale: Scale,
-    width: f64,
-) -> Ticks {
-    let opts = TextOpts::new(canvas.font(size::TICK));
-    let gap = canvas.em(14.0);
-    let span = range.1 - range.0;
-    let fits = |ticks: &[Tick]| {
-        ticks.windows(2).all(|w| {
-            let d = (w[1].pos - w[0].pos) / span * width;
-            let half = (canvas.text_size(&w[0].label, &opts).0
-                + canvas.text_size(&w[1].label, &opts).0)
-                / 2.0;
-            d >= half + gap
-        })
-    };
-    match scale {
-        Scale::Linear => {
-            let max = ((width / canvas.em(60.0)) as usize).clamp(3, 14);
-            linear_ticks(range.0, range.1, max, StepKind::Decimal, &fits)
-        }
-        Scale::Log10 => log_ticks(range.0, range.1, &fits),
-    }
-}
-
-/// Ticks for a y axis over `height` logical pixels.
-pub(crate) fn y_ticks<DB: DrawingBackend>(
-    canvas: &Canvas<'_, DB>,
-    range: (f64, f64),
-    kind: StepKind,
-    height: f64,
-) -> Ticks {
-    let max = ((height / (canvas.font(size::TICK) * 2.3)) as usize).clamp(3, 12);
-    linear_ticks(range.0, range.1, max, kind, &|_| true)
-}
-
-/// Series in axis units, with their styles.
-struct Prepared<'c> {
-    entries: Vec<LegendEntry<'c>>,
-    curves: Vec<(Polyline, LineStyle, plotters::style::RGBColor)>,
-    x: (f64, f64),
-    y: (f64, f64),
-}
-
 impl LineChart {
-    fn prepare(&self) -> Result<Prepared<'_>, ReportError> {
-        let curves: Vec<_> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let pts: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .map(|&(x, y)| {
-                        let u = match self.x_scale {
-                            Scale::Linear => x,
-                            Scale::Log10 if x > 0.0 => x.log10(),
-                            Scale::Log10 => f64::NAN,
-                        };
-                        if u.is_finite() && y.is_finite() {
-                            (u, y)
-                        } else {
-                            (f64::NAN, f64::NAN)
-                        }
-                    })
-                    .collect();
-                (pts, s.style, series_colour(i))
-            })
-            .collect();
+    /// The x and y ranges (x in data units, positive on a log axis), checked.
+    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), ReportError> {
+        let usable = |&(x, y): &(f64, f64)| {
+            x.is_finite() && y.is_finite() && (self.x_scale == Scale::Linear || x > 0.0)
+        };
         let all = || {
-            curves
+            self.series
                 .iter()
-                .flat_map(|c| c.0.iter())
-                .filter(|p| p.0.is_finite())
+                .flat_map(|s| s.points.iter())
+                .filter(|p| usable(p))
         };
         if all().next().is_none() {
             return Err(ReportError::EmptyChart {
@@ -299,13 +230,16 @@ impl LineChart {
             });
         }
         let x = match self.x_range {
-            Some(r) => axis_range(&self.title, "x", r, self.x_scale)?,
+            Some(r) => {
+                axis_range(&self.title, "x", r, self.x_scale)?;
+                r
+            }
             None => {
                 let (a, b) = finite_extent(all().map(|p| p.0)).unwrap_or((0.0, 1.0));
                 match self.x_scale {
                     Scale::Linear => with_margin(a, b, 0.02),
                     Scale::Log10 if b > a => (a, b),
-                    Scale::Log10 => (a - 0.5, b + 0.5),
+                    Scale::Log10 => (a / 10f64.sqrt(), b * 10f64.sqrt()),
                 }
             }
         };
@@ -319,82 +253,8 @@ impl LineChart {
                 with_margin(a, b, 0.05)
             }
         };
-        let entries = self
-            .series
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| !s.name.trim().is_empty())
-            .map(|(i, s)| LegendEntry {
-                name: s.name.as_str(),
-                colour: series_colour(i),
-                style: s.style,
-            })
-            .collect();
-        Ok(Prepared {
-            entries,
-            curves,
-            x,
-            y,
-        })
+        Ok((x, y))
     }
-}
-
-/// Clipped pixel polylines, isolated points and marker points of one curve.
-pub(crate) struct Traced {
-    pub lines: Vec<Vec<(f64, f64)>>,
-    pub dots: Vec<(f64, f64)>,
-}
-
-pub(crate) fn trace(points: &[(f64, f64)], m: &Mapping, style: LineStyle) -> Traced {
-    let px: Vec<(f64, f64)> = points.iter().map(|&p| m.px(p)).collect();
-    match style {
-        LineStyle::Markers => Traced {
-            lines: Vec::new(),
-            dots: px.into_iter().filter(|p| m.rect.contains(*p)).collect(),
-        },
-        _ => {
-            let (lines, dots) = clip_polylines(&px, &m.rect);
-            Traced { lines, dots }
-        }
-    }
-}
-
-pub(crate) fn samples_of<'t>(traced: impl IntoIterator<Item = &'t Traced>) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for t in traced {
-        for l in &t.lines {
-            sample_polyline(l, 3.0, &mut out);
-        }
-        out.extend_from_slice(&t.dots);
-    }
-    out
-}
-
-pub(crate) fn draw_traced<DB: DrawingBackend>(
-    canvas: &Canvas<'_, DB>,
-    t: &Traced,
-    style: LineStyle,
-    colour: plotters::style::RGBColor,
-) -> Result<(), ReportError> {
-    let c = colour.mix(1.0);
-    for line in &t.lines {
-        if style == LineStyle::Dashed {
-            for d in dash_polyline(line, 9.0, 5.0) {
-                canvas.line(&d, c, LINE_WIDTH)?;
-            }
-        } else {
-            canvas.line(line, c, LINE_WIDTH)?;
-        }
-    }
-    let r = if style == LineStyle::Markers {
-        3.5
-    } else {
-        3.0
-    };
-    for &p in &t.dots {
-        canvas.dot(p, r, c)?;
-    }
-    Ok(())
 }
 
 impl Figure for LineChart {
@@ -406,81 +266,93 @@ impl Figure for LineChart {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, canvas: &Canvas<'_, DB>) -> Result<(), ReportError> {
-        let p = self.prepare()?;
-        let top = draw_title(canvas, &self.title)?;
-        let legend_wh = if p.entries.is_empty() || self.legend == LegendPosition::Hidden {
-            None
-        } else {
-            Some(legend_size(canvas, &p.entries))
-        };
-        let has_x = !self.x_label.is_empty();
-        let has_y = !self.y_label.is_empty();
-        let bottom = canvas.height - x_axis_height(canvas, true, has_x);
-        let layout = |reserve_right: f64| {
-            let y_t = y_ticks(canvas, p.y, StepKind::Decimal, bottom - top);
-            let left = y_axis_width(canvas, max_label_width(canvas, &y_t), has_y);
-            // Room for the last x tick label to overhang the plot.
-            let right = canvas.width - canvas.em(24.0) - reserve_right;
-            let x_t = x_ticks(canvas, p.x, self.x_scale, right - left);
-            let m = Mapping {
-                rect: Rect {
-                    left,
-                    top,
-                    right,
-                    bottom,
-                },
-                x: p.x,
-                y: p.y,
-            };
-            (m, x_t, y_t)
-        };
-        let outside = |wh: (f64, f64)| wh.0 + canvas.em(12.0);
-        let mut legend_box = None;
-        let (mut m, mut x_t, mut y_t) = layout(0.0);
-        let mut traced: Vec<Traced> = p.curves.iter().map(|c| trace(&c.0, &m, c.1)).collect();
-        if let Some(wh) = legend_wh {
-            let corner = match self.legend {
-                LegendPosition::Auto => {
-                    let samples = samples_of(&traced);
-                    AUTO_CORNERS
-                        .iter()
-                        .copied()
-                        .find(|c| overlap(&corner_box(canvas, &m.rect, wh, *c), &samples, 4.0) == 0)
-                        .unwrap_or(LegendPosition::OutsideRight)
-                }
-                other => other,
-            };
-            if corner == LegendPosition::OutsideRight {
-                (m, x_t, y_t) = layout(outside(wh));
-                traced = p.curves.iter().map(|c| trace(&c.0, &m, c.1)).collect();
-                let left = m.rect.right + canvas.em(12.0);
-                legend_box = Some(Rect {
-                    left,
-                    top: m.rect.top,
-                    right: left + wh.0,
-                    bottom: m.rect.top + wh.1,
-                });
-            } else {
-                legend_box = Some(corner_box(canvas, &m.rect, wh, corner));
-            }
-        }
-        let spec = FrameSpec {
-            x_ticks: &x_t,
-            y_ticks: &y_t,
-            x_label: has_x.then_some(self.x_label.as_str()),
-            y_label: has_y.then_some(self.y_label.as_str()),
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        style: &Style,
+    ) -> Result<(), ReportError> {
+        let (x, y) = self.ranges()?;
+        let area = draw_title(root, style, &self.title)?;
+        let axes = Axes {
+            x,
+            x_scale: self.x_scale,
+            y,
+            y_kind: StepKind::Decimal,
+            x_label: (!self.x_label.is_empty()).then_some(self.x_label.as_str()),
+            y_label: (!self.y_label.is_empty()).then_some(self.y_label.as_str()),
             x_tick_labels: true,
-            y_axis_left: 0.0,
         };
-        draw_grid(canvas, &m, &spec)?;
-        for (t, c) in traced.iter().zip(&p.curves) {
-            draw_traced(canvas, t, c.1, c.2)?;
+        let curves: Vec<Curve<'_>> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Curve {
+                points: &s.points,
+                style: s.style,
+                colour: series_colour(i),
+                name: (!s.name.trim().is_empty()).then_some(s.name.as_str()),
+            })
+            .collect();
+        let names: Vec<&str> = curves.iter().filter_map(|c| c.name).collect();
+        let legend_wh = (!names.is_empty() && self.legend != LegendPosition::Hidden)
+            .then(|| legend_size(&area, style, &names));
+        let layout = panel::layout(&area, style, &axes, None, 0);
+        let corner = |c: Corner, wh| corner_box(style, &layout, wh, c);
+        let spot = match (legend_wh, self.legend) {
+            (None, _) => Some(LegendSpot::None),
+            (Some(wh), LegendPosition::Auto) => {
+                let samples = curve_samples(&axes, &layout, &curves);
+                AUTO_CORNERS
+                    .iter()
+                    .map(|c| corner(*c, wh))
+                    .find(|b| overlap(b, &samples, f64::from(style.px(4.0))) == 0)
+                    .map(|b| LegendSpot::At(b.x.0 as i32, b.y.0 as i32))
+            }
+            (Some(wh), fixed) => {
+                let c = match fixed {
+                    LegendPosition::UpperLeft => Some(Corner::UpperLeft),
+                    LegendPosition::LowerRight => Some(Corner::LowerRight),
+                    LegendPosition::LowerLeft => Some(Corner::LowerLeft),
+                    LegendPosition::OutsideRight => None,
+                    _ => Some(Corner::UpperRight),
+                };
+                c.map(|c| {
+                    let b = corner(c, wh);
+                    LegendSpot::At(b.x.0 as i32, b.y.0 as i32)
+                })
+            }
+        };
+        match (spot, legend_wh) {
+            (Some(spot), _) => panel::draw(&area, style, &axes, &layout, &curves, &[], &spot),
+            (None, Some((w, _))) => {
+                // Outside on the right: the plot narrows, the legend goes in the strip.
+                let reserve = w + style.em(12.0);
+                let layout = panel::layout(&area, style, &axes, None, reserve);
+                panel::draw(
+                    &area,
+                    style,
+                    &axes,
+                    &layout,
+                    &curves,
+                    &[],
+                    &LegendSpot::None,
+                )?;
+                let (base_x, base_y) = area.get_base_pixel();
+                let (aw, _) = area.dim_in_pixel();
+                let strip_left = layout.plot.2 + style.em(12.0) - base_x;
+                let strip = area.margin(0, 0, strip_left, 0);
+                let _ = aw;
+                panel::draw_outside_legend(&strip, style, &curves, (0, layout.plot.1 - base_y))
+            }
+            (None, None) => panel::draw(
+                &area,
+                style,
+                &axes,
+                &layout,
+                &curves,
+                &[],
+                &LegendSpot::None,
+            ),
         }
-        draw_axes(canvas, &m, &spec)?;
-        if let Some(b) = legend_box {
-            draw_legend(canvas, &p.entries, &b)?;
-        }
-        Ok(())
     }
 }

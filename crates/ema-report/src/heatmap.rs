@@ -4,15 +4,22 @@
 use std::path::Path;
 
 use plotters::backend::DrawingBackend;
-use plotters::style::{Color, RGBColor};
+use plotters::chart::ChartBuilder;
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::drawing::DrawingArea;
+use plotters::element::{Rectangle, Text};
+use plotters::series::LineSeries;
+use plotters::style::colors::colormaps::ViridisRGB;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{Color, FontTransform, RGBColor};
 
 use crate::ReportError;
-use crate::axis::{StepKind, format_fixed, format_significant, with_margin};
-use crate::canvas::{
-    self, AXIS, Align, Canvas, Figure, Rect, TEXT, TextOpts, draw_title, max_label_width,
-};
-use crate::chart::{finite_extent, y_ticks};
+use crate::axis::{StepKind, Ticks, format_fixed, format_significant, linear_ticks, with_margin};
+use crate::chart::finite_extent;
 use crate::font::size;
+use crate::panel::{TickedAxis, label_of, margin_bottom, tick_len};
+use crate::render::{self, AXIS, Figure, Style, TEXT, WHITE, draw_title, text_size};
 
 /// How numbers printed in heat-map cells are formatted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -95,7 +102,7 @@ impl HeatMap {
     /// rows are ragged or the tick lists do not match the values, [`ReportError::Io`] if a file
     /// cannot be written.
     pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        canvas::render_files(self, svg_path, png_path)
+        render::render_files(self, svg_path, png_path)
     }
 
     /// The map as an SVG document.
@@ -103,7 +110,7 @@ impl HeatMap {
     /// # Errors
     /// As [`HeatMap::render`], without the I/O errors.
     pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        canvas::render_svg_string(self)
+        render::render_svg_string(self)
     }
 
     /// Writes only the PNG, atomically.
@@ -111,7 +118,7 @@ impl HeatMap {
     /// # Errors
     /// As [`HeatMap::render`].
     pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        canvas::write_png(self, png_path)
+        render::write_png(self, png_path)
     }
 
     fn shape(&self) -> Result<(usize, usize), ReportError> {
@@ -164,34 +171,14 @@ impl HeatMap {
     }
 }
 
-/// viridis, sampled at 0, 0.1, ..., 1.
-const VIRIDIS: [(u8, u8, u8); 11] = [
-    (0x44, 0x01, 0x54),
-    (0x48, 0x24, 0x75),
-    (0x41, 0x44, 0x87),
-    (0x35, 0x5f, 0x8d),
-    (0x2a, 0x78, 0x8e),
-    (0x21, 0x91, 0x8c),
-    (0x22, 0xa8, 0x84),
-    (0x44, 0xbf, 0x70),
-    (0x7a, 0xd1, 0x51),
-    (0xbd, 0xdf, 0x26),
-    (0xfd, 0xe7, 0x25),
-];
-
-/// The viridis colour at `t` in [0, 1] (clamped).
+/// The viridis colour (plotters' `ViridisRGB`) at `t` in [0, 1] (clamped; NaN at 0).
 fn viridis(t: f64) -> RGBColor {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let x = t * (VIRIDIS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let mix = |p: u8, q: u8| (f64::from(p) + f * (f64::from(q) - f64::from(p))).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    ViridisRGB::get_color(t)
 }
 
 /// Text colour readable on `bg`.
@@ -205,14 +192,20 @@ fn text_on(bg: RGBColor) -> RGBColor {
         }
     };
     let lum = 0.2126 * lin(bg.0) + 0.7152 * lin(bg.1) + 0.0722 * lin(bg.2);
-    if lum < 0.25 {
-        RGBColor(0xff, 0xff, 0xff)
-    } else {
-        TEXT
-    }
+    if lum < 0.25 { WHITE } else { TEXT }
 }
 
 const NA_FILL: RGBColor = RGBColor(0xe4, 0xe4, 0xe4);
+
+/// The label of category `value` (a cell centre) among `labels`.
+fn category(labels: &[String], value: f64) -> String {
+    let i = value.floor();
+    if i >= 0.0 {
+        labels.get(i as usize).cloned().unwrap_or_default()
+    } else {
+        String::new()
+    }
+}
 
 impl Figure for HeatMap {
     fn title(&self) -> &str {
@@ -223,214 +216,270 @@ impl Figure for HeatMap {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, canvas: &Canvas<'_, DB>) -> Result<(), ReportError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        style: &Style,
+    ) -> Result<(), ReportError> {
         let (rows, cols) = self.shape()?;
         let (vmin, vmax) = self.colour_range()?;
-        let top = draw_title(canvas, &self.title)?;
-        let tick = TextOpts::new(canvas.font(size::TICK));
-        let label = TextOpts::new(canvas.font(size::LABEL));
-        let has_x = !self.x_label.is_empty();
-        let has_y = !self.y_label.is_empty();
-        let has_v = !self.value_label.is_empty();
+        let area = draw_title(root, style, &self.title)?;
+        let tick = style.text(size::TICK);
+        let label_size = style.font_size(size::LABEL).round() as i32;
+        let (has_x, has_y, has_v) = (
+            !self.x_label.is_empty(),
+            !self.y_label.is_empty(),
+            !self.value_label.is_empty(),
+        );
+        let widest = |labels: &[String]| {
+            labels
+                .iter()
+                .map(|t| text_size(&area, t, &tick).0)
+                .max()
+                .unwrap_or(0)
+        };
+        let (area_w, area_h) = area.dim_in_pixel();
+        let (area_w, area_h) = (
+            i32::try_from(area_w).unwrap_or(0),
+            i32::try_from(area_h).unwrap_or(0),
+        );
+        let ticks_gap = 2 * tick_len(style);
+        let margin_left = style.em(12.0);
+        let margin_top = style.em(2.0);
+        let y_area = if has_y {
+            label_size + style.em(10.0)
+        } else {
+            0
+        } + widest(&self.y_ticks)
+            + ticks_gap;
 
-        // Left: row labels.
-        let y_lab_w = self
-            .y_ticks
-            .iter()
-            .map(|t| canvas.text_size(t, &tick).0)
-            .fold(0.0, f64::max);
-        let left = canvas.em(12.0)
-            + if has_y {
-                label.size + canvas.em(10.0)
-            } else {
-                0.0
-            }
-            + y_lab_w
-            + canvas.em(8.0);
-        let x_lab_w = self
-            .x_ticks
-            .iter()
-            .map(|t| canvas.text_size(t, &tick).0)
-            .fold(0.0, f64::max);
-        // Right: the colour bar, whose tick labels depend on its height; two passes.
-        let bar_w = canvas.em(22.0);
-        let layout = |bar_tick_w: f64| {
-            let right_reserve = canvas.em(28.0)
-                + bar_w
-                + canvas.em(10.0)
-                + bar_tick_w
+        // The colour bar's ticks depend on its height, which depends on the column labels'
+        // height, which depends on the column width, which depends on the bar's width: the
+        // bar's tick labels are measured at a first estimate of the height.
+        let bar_w = style.em(22.0);
+        let bar_gap = style.em(28.0);
+        let bar_ticks_for = |height: i32| -> Ticks {
+            let max =
+                ((f64::from(height) / (style.font_size(size::TICK) * 2.3)) as usize).clamp(3, 12);
+            linear_ticks(vmin, vmax, max, StepKind::Decimal, &|_| true)
+        };
+        let bar_label_area = |ticks: &Ticks| {
+            let widest_tick = ticks
+                .major
+                .iter()
+                .map(|t| text_size(&area, &t.label, &tick).0)
+                .max()
+                .unwrap_or(0);
+            ticks_gap
+                + widest_tick
                 + if has_v {
-                    canvas.em(12.0) + label.size
+                    style.em(12.0) + label_size
                 } else {
-                    0.0
+                    0
                 }
-                + canvas.em(12.0);
-            let right = canvas.width - right_reserve;
-            let col_w = (right - left) / cols as f64;
-            // Bottom: column labels, vertical if they do not fit side by side.
-            let vertical_x = x_lab_w > col_w - canvas.em(8.0);
+        };
+        let x_lab_w = widest(&self.x_ticks);
+        let layout = |bar_ticks: &Ticks| {
+            let margin_right = bar_gap + bar_w + bar_label_area(bar_ticks) + style.em(12.0);
+            let plot_w = area_w - margin_left - y_area - margin_right;
+            let col_w = plot_w / i32::try_from(cols).unwrap_or(1).max(1);
+            let vertical_x = x_lab_w > col_w - style.em(8.0);
             let x_lab_h = if self.x_ticks.is_empty() {
-                0.0
+                0
             } else if vertical_x {
                 x_lab_w
             } else {
-                tick.size
+                style.font_size(size::TICK).round() as i32
             };
-            let bottom = canvas.height
-                - canvas.em(8.0)
-                - x_lab_h
-                - if has_x {
-                    canvas.em(10.0) + label.size
+            let x_area = tick_len(style)
+                + x_lab_h
+                + if has_x {
+                    style.em(10.0) + label_size
                 } else {
-                    0.0
-                }
-                - canvas.em(10.0);
-            let plot = Rect {
-                left,
-                top,
-                right,
-                bottom,
-            };
-            let bar_ticks = y_ticks(canvas, (vmin, vmax), StepKind::Decimal, plot.height());
-            (plot, col_w, vertical_x, x_lab_h, bar_ticks)
+                    0
+                };
+            (margin_right, vertical_x, x_area)
         };
-        let first = layout(canvas.em(40.0));
-        let (plot, col_w, vertical_x, x_lab_h, bar_ticks) =
-            layout(max_label_width(canvas, &first.4));
-        let row_h = plot.height() / rows as f64;
+        let estimate = bar_ticks_for(area_h - margin_top - style.em(60.0));
+        let (_, _, x_area) = layout(&estimate);
+        let bar_ticks = bar_ticks_for(area_h - margin_top - x_area);
+        let (margin_right, vertical_x, x_area) = layout(&bar_ticks);
 
-        // Cells.
-        let span = vmax - vmin;
-        for (i, row) in self.values.iter().enumerate() {
-            for (j, &v) in row.iter().enumerate() {
-                let cell = Rect {
-                    left: plot.left + col_w * j as f64,
-                    right: plot.left + col_w * (j + 1) as f64,
-                    top: plot.bottom - row_h * (i + 1) as f64,
-                    bottom: plot.bottom - row_h * i as f64,
-                };
-                let fill = if v.is_finite() {
-                    viridis((v - vmin) / span)
-                } else {
-                    NA_FILL
-                };
-                canvas.fill_rect(&cell, fill.mix(1.0))?;
-                if self.annotate {
-                    let text = self.value_format.format(v);
-                    let mut opts =
-                        TextOpts::new(canvas.font(size::ANNOTATION)).colour(if v.is_finite() {
-                            text_on(fill)
-                        } else {
-                            RGBColor(0x66, 0x66, 0x66)
-                        });
-                    let avail_w = col_w - canvas.em(8.0);
-                    let avail_h = row_h - canvas.em(4.0);
-                    let w = canvas.text_size(&text, &opts).0;
-                    let shrink = (avail_w / w.max(1e-9)).min(avail_h / opts.size).min(1.0);
-                    opts.size *= shrink;
-                    if opts.size >= canvas.font(size::MIN_ANNOTATION) {
-                        let c = (
-                            (cell.left + cell.right) / 2.0,
-                            (cell.top + cell.bottom) / 2.0,
-                        );
-                        canvas.text(&text, c, &opts)?;
-                    }
-                }
-            }
-        }
-        // Thin white separators between cells, and a frame.
-        let sep = RGBColor(0xff, 0xff, 0xff).mix(1.0);
-        for j in 1..cols {
-            let x = plot.left + col_w * j as f64;
-            canvas.line(&[(x, plot.top), (x, plot.bottom)], sep, 1.5)?;
-        }
-        for i in 1..rows {
-            let y = plot.bottom - row_h * i as f64;
-            canvas.line(&[(plot.left, y), (plot.right, y)], sep, 1.5)?;
-        }
-        canvas.stroke_rect(&plot, AXIS.mix(1.0), 1.0)?;
-
-        // Row and column labels.
-        for (i, t) in self.y_ticks.iter().enumerate() {
-            let y = plot.bottom - row_h * (i as f64 + 0.5);
-            canvas.text(
-                t,
-                (plot.left - canvas.em(8.0), y),
-                &tick.align(Align::Right),
-            )?;
-        }
-        for (j, t) in self.x_ticks.iter().enumerate() {
-            let x = plot.left + col_w * (j as f64 + 0.5);
-            if vertical_x {
-                let w = canvas.text_size(t, &tick).0;
-                let y = plot.bottom + canvas.em(8.0) + w / 2.0;
-                canvas.text(t, (x, y), &tick.vertical())?;
-            } else {
-                canvas.text(
-                    t,
-                    (x, plot.bottom + canvas.em(8.0) + tick.size * 0.5),
-                    &tick,
-                )?;
-            }
-        }
+        let (cols_f, rows_f) = (cols as f64, rows as f64);
+        let centres = |n: usize| (0..n).map(|i| i as f64 + 0.5).collect::<Vec<f64>>();
+        let mut chart = ChartBuilder::on(&area)
+            .margin_left(margin_left)
+            .margin_top(margin_top)
+            .margin_right(margin_right)
+            .margin_bottom(margin_bottom(style))
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_area)
+            .build_cartesian_2d(
+                TickedAxis::linear((0.0, cols_f), centres(cols)),
+                TickedAxis::linear((0.0, rows_f), centres(rows)),
+            )
+            .map_err(ReportError::render)?;
+        let x_label = |v: &f64| category(&self.x_ticks, *v);
+        let y_label = |v: &f64| category(&self.y_ticks, *v);
+        let x_tick_style = if vertical_x {
+            tick.transform(FontTransform::Rotate270)
+        } else {
+            tick.clone()
+        };
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_mesh()
+            .x_label_formatter(&x_label)
+            .y_label_formatter(&y_label)
+            .label_style(tick.clone())
+            .x_label_style(x_tick_style)
+            .axis_desc_style(style.text(size::LABEL))
+            .axis_style(style.stroke(AXIS, 1.0))
+            .set_all_tick_mark_size(tick_len(style) / 2);
         if has_x {
-            let y = plot.bottom + canvas.em(8.0) + x_lab_h + canvas.em(10.0) + label.size * 0.5;
-            canvas.text(&self.x_label, ((plot.left + plot.right) / 2.0, y), &label)?;
+            mesh.x_desc(self.x_label.as_str());
         }
         if has_y {
-            let x = canvas.em(12.0) + label.size * 0.5;
-            canvas.text(
-                &self.y_label,
-                (x, (plot.top + plot.bottom) / 2.0),
-                &label.vertical(),
-            )?;
+            mesh.y_desc(self.y_label.as_str());
         }
+        mesh.draw().map_err(ReportError::render)?;
 
-        // Colour bar.
-        let bar = Rect {
-            left: plot.right + canvas.em(28.0),
-            right: plot.right + canvas.em(28.0) + bar_w,
-            top: plot.top,
-            bottom: plot.bottom,
-        };
-        let strips = 128;
-        for k in 0..strips {
-            let t0 = k as f64 / strips as f64;
-            let t1 = (k + 1) as f64 / strips as f64;
-            let strip = Rect {
-                left: bar.left,
-                right: bar.right,
-                top: bar.bottom - t1 * bar.height() - 0.5,
-                bottom: bar.bottom - t0 * bar.height(),
-            };
-            canvas.fill_rect(&strip, viridis((t0 + t1) / 2.0).mix(1.0))?;
-        }
-        canvas.stroke_rect(&bar, AXIS.mix(1.0), 1.0)?;
-        let mut tick_w: f64 = 0.0;
-        for t in &bar_ticks.major {
-            let y = bar.bottom - (t.pos - vmin) / span * bar.height();
-            if y < bar.top - 0.5 || y > bar.bottom + 0.5 {
-                continue;
+        let span = vmax - vmin;
+        let fill_of = |v: f64| {
+            if v.is_finite() {
+                viridis((v - vmin) / span)
+            } else {
+                NA_FILL
             }
-            canvas.line(
-                &[(bar.right, y), (bar.right + canvas.em(5.0), y)],
-                AXIS.mix(1.0),
-                1.2,
-            )?;
-            canvas.text(
-                &t.label,
-                (bar.right + canvas.em(9.0), y),
-                &tick.align(Align::Left),
-            )?;
-            tick_w = tick_w.max(canvas.text_size(&t.label, &tick).0);
+        };
+        let cells = self.values.iter().enumerate().flat_map(|(i, row)| {
+            row.iter()
+                .enumerate()
+                .map(move |(j, &v)| (i as f64, j as f64, v))
+        });
+        chart
+            .draw_series(cells.clone().map(|(i, j, v)| {
+                Rectangle::new([(j, i), (j + 1.0, i + 1.0)], style.fill(fill_of(v)))
+            }))
+            .map_err(ReportError::render)?;
+        // Thin white separators between cells.
+        let separator = style.stroke(WHITE, 1.5);
+        for j in 1..cols {
+            let x = j as f64;
+            chart
+                .draw_series(LineSeries::new([(x, 0.0), (x, rows_f)], separator))
+                .map_err(ReportError::render)?;
         }
+        for i in 1..rows {
+            let y = i as f64;
+            chart
+                .draw_series(LineSeries::new([(0.0, y), (cols_f, y)], separator))
+                .map_err(ReportError::render)?;
+        }
+        if self.annotate {
+            let (l, t, r, b) = {
+                let (x_px, y_px) = chart.plotting_area().get_pixel_range();
+                (x_px.start, y_px.start, x_px.end, y_px.end)
+            };
+            let col_w = f64::from(r - l) / cols_f;
+            let row_h = f64::from(b - t) / rows_f;
+            for (i, j, v) in cells {
+                let text = self.value_format.format(v);
+                let colour = if v.is_finite() {
+                    text_on(fill_of(v))
+                } else {
+                    RGBColor(0x66, 0x66, 0x66)
+                };
+                let nominal = size::ANNOTATION;
+                let probe = style.text(nominal);
+                let w = f64::from(text_size(&area, &text, &probe).0.max(1));
+                let avail_w = col_w - f64::from(style.em(8.0));
+                let avail_h = row_h - f64::from(style.em(4.0));
+                let shrink = (avail_w / w)
+                    .min(avail_h / style.font_size(nominal))
+                    .min(1.0);
+                if nominal * shrink < size::MIN_ANNOTATION {
+                    continue;
+                }
+                let mut text_style = style
+                    .text(nominal * shrink)
+                    .pos(Pos::new(HPos::Center, VPos::Center));
+                text_style.color = colour.to_backend_color();
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        text,
+                        (j + 0.5, i + 0.5),
+                        text_style,
+                    )))
+                    .map_err(ReportError::render)?;
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, rows_f), (cols_f, 0.0)],
+                style.stroke(AXIS, 1.0),
+            )))
+            .map_err(ReportError::render)?;
+
+        // The colour bar: a chart of its own right of the map, same height.
+        let bar_left = area_w - margin_right + bar_gap;
+        let bar_area = area.margin(0, 0, bar_left, 0);
+        let mut bar = ChartBuilder::on(&bar_area)
+            .margin_top(margin_top)
+            .margin_right(style.em(12.0))
+            .margin_bottom(margin_bottom(style))
+            .x_label_area_size(x_area)
+            .right_y_label_area_size(bar_label_area(&bar_ticks))
+            .build_cartesian_2d(
+                RangedCoordf64::from(0.0..1.0),
+                TickedAxis::linear(
+                    (vmin, vmax),
+                    bar_ticks.major.iter().map(|t| t.pos).collect(),
+                ),
+            )
+            .map_err(ReportError::render)?;
+        let bar_label = |v: &f64| label_of(&bar_ticks, *v);
+        let mut mesh = bar.configure_mesh();
+        mesh.disable_mesh()
+            .disable_x_axis()
+            .y_label_formatter(&bar_label)
+            .label_style(tick.clone())
+            .axis_desc_style(style.text(size::LABEL))
+            .axis_style(style.stroke(AXIS, 1.2))
+            .set_all_tick_mark_size(style.em(5.0));
+        mesh.draw().map_err(ReportError::render)?;
+        let strips = 128;
+        bar.draw_series((0..strips).map(|k| {
+            let (t0, t1) = (k as f64 / strips as f64, (k + 1) as f64 / strips as f64);
+            Rectangle::new(
+                [(0.0, vmin + t1 * span), (1.0, vmin + t0 * span)],
+                style.fill(viridis((t0 + t1) / 2.0)),
+            )
+        }))
+        .map_err(ReportError::render)?;
+        bar.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, vmax), (1.0, vmin)],
+            style.stroke(AXIS, 1.0),
+        )))
+        .map_err(ReportError::render)?;
         if has_v {
-            let x = bar.right + canvas.em(10.0) + tick_w + canvas.em(12.0) + label.size * 0.5;
-            canvas.text(
-                &self.value_label,
-                (x, (bar.top + bar.bottom) / 2.0),
-                &label.vertical(),
-            )?;
+            // Read bottom to top, as the map's y label; plotters' right-hand axis label reads
+            // top to bottom.
+            let (xs, ys) = bar.plotting_area().get_pixel_range();
+            let widest_tick = bar_ticks
+                .major
+                .iter()
+                .map(|t| text_size(&area, &t.label, &tick).0)
+                .max()
+                .unwrap_or(0);
+            let (base_x, base_y) = area.get_base_pixel();
+            let x = xs.end + ticks_gap + widest_tick + style.em(12.0) + label_size / 2 - base_x;
+            let y = (ys.start + ys.end) / 2 - base_y;
+            let text = style
+                .text(size::LABEL)
+                .transform(FontTransform::Rotate270)
+                .pos(Pos::new(HPos::Center, VPos::Center));
+            area.draw_text(&self.value_label, &text, (x, y))
+                .map_err(ReportError::render)?;
         }
         Ok(())
     }
@@ -441,10 +490,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn viridis_ends() {
-        assert_eq!(viridis(0.0), RGBColor(0x44, 0x01, 0x54));
-        assert_eq!(viridis(1.0), RGBColor(0xfd, 0xe7, 0x25));
-        assert_eq!(viridis(f64::NAN), RGBColor(0x44, 0x01, 0x54));
+    fn viridis_ends_are_plotters_viridis_ends() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(254, 232, 37));
+        assert_eq!(viridis(f64::NAN), RGBColor(68, 1, 84));
+        assert_eq!(viridis(2.0), viridis(1.0));
     }
 
     #[test]
@@ -454,5 +504,14 @@ mod tests {
         assert_eq!(ValueFormat::Fixed(0).format(-0.3), "0");
         assert_eq!(ValueFormat::Significant(2).format(1234.0), "1200");
         assert_eq!(ValueFormat::Auto.format(f64::NAN), "n/a");
+    }
+
+    #[test]
+    fn categories_are_found_from_cell_centres() {
+        let labels = ["a".to_owned(), "b".to_owned()];
+        assert_eq!(category(&labels, 0.5), "a");
+        assert_eq!(category(&labels, 1.5), "b");
+        assert_eq!(category(&labels, 2.5), "");
+        assert_eq!(category(&labels, -0.5), "");
     }
 }

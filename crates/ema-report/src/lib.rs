@@ -59,14 +59,14 @@
 
 mod axis;
 pub mod bode;
-mod canvas;
 pub mod chart;
 pub mod document;
 pub mod error;
 pub mod font;
 pub mod heatmap;
-mod legend;
 mod output;
+mod panel;
+mod render;
 pub mod studies;
 
 pub use bode::{BodeChart, BodeSeries};

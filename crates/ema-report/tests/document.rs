@@ -170,3 +170,76 @@ fn markdown_shows_text_literally() {
     );
     assert!(md.contains("1\\. not numbered"), "{md}");
 }
+
+#[test]
+fn a_document_holding_charts_writes_them_and_links_them() {
+    let dir = temp_dir("charts");
+    let chart = LineChart::new("Ramp", "x (s)", "y (m)")
+        .with_series(Series::new("ramp", vec![(0.0, 0.0), (1.0, 1.0)]));
+    let document = Document {
+        title: "Charts".into(),
+        intro: Vec::new(),
+        sections: vec![Section {
+            heading: "One".into(),
+            blocks: vec![Block::Chart {
+                name: "ramp".into(),
+                chart: chart.clone().into(),
+                caption: "A ramp".into(),
+            }],
+        }],
+    };
+    // Building and printing the document does no I/O: the chart is rendered in memory.
+    let markdown = document.to_markdown();
+    assert!(
+        markdown.contains("![A ramp](figures/ramp.png)"),
+        "{markdown}"
+    );
+    assert!(markdown.contains("*Figure 1: A ramp*"));
+    let html = document.to_html(&dir).unwrap();
+    assert_eq!(html.matches("<svg").count(), 1);
+    assert!(!dir.join("figures").exists());
+    document.write(&dir).unwrap();
+    for file in [
+        "index.html",
+        "summary.md",
+        "figures/ramp.svg",
+        "figures/ramp.png",
+    ] {
+        assert!(dir.join(file).is_file(), "{file}");
+    }
+    let written = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert_eq!(written.matches("<svg").count(), 1);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("figures/ramp.svg")).unwrap(),
+        chart.render_svg_string().unwrap()
+    );
+    assert_eq!(document.charts().count(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn chart_names_must_be_plain_and_unique() {
+    let dir = temp_dir("names");
+    let chart = LineChart::new("Ramp", "x (s)", "y (m)")
+        .with_series(Series::new("ramp", vec![(0.0, 0.0), (1.0, 1.0)]));
+    let block = |name: &str| Block::Chart {
+        name: name.into(),
+        chart: chart.clone().into(),
+        caption: String::new(),
+    };
+    for names in [vec!["../escape"], vec![""], vec!["a", "a"], vec!["a b"]] {
+        let document = Document {
+            sections: vec![Section {
+                heading: "S".into(),
+                blocks: names.iter().map(|n| block(n)).collect(),
+            }],
+            ..Document::default()
+        };
+        assert!(
+            matches!(document.write(&dir), Err(ReportError::InvalidFigure { .. })),
+            "{names:?}"
+        );
+    }
+    assert!(!dir.join("index.html").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
