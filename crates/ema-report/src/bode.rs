@@ -207,15 +207,10 @@ impl Figure for BodeChart {
             y_label: Some("Phase (deg)"),
             x_tick_labels: true,
         };
-        let named = |i: usize, s: &BodeSeries| {
-            let _ = i;
-            (!s.name.trim().is_empty()).then_some(s.name.clone())
-        };
-        let names: Vec<Option<String>> = self
+        let names: Vec<Option<&str>> = self
             .series
             .iter()
-            .enumerate()
-            .map(|(i, s)| named(i, s))
+            .map(|s| (!s.name.trim().is_empty()).then_some(s.name.as_str()))
             .collect();
         let make_curves = |pick: &dyn Fn(&(Curve2, Curve2)) -> &Curve2| -> Vec<Curve<'_>> {
             curves
@@ -225,7 +220,7 @@ impl Figure for BodeChart {
                     points: pick(c),
                     style: LineStyle::Solid,
                     colour: series_colour(i),
-                    name: names[i].as_deref(),
+                    name: names[i],
                 })
                 .collect()
         };

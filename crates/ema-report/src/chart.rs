@@ -212,9 +212,12 @@ pub(crate) fn finite_extent(values: impl Iterator<Item = f64>) -> Option<(f64, f
         })
 }
 
+/// (low, high) of an axis, in data units.
+type Span = (f64, f64);
+
 impl LineChart {
     /// The x and y ranges (x in data units, positive on a log axis), checked.
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), ReportError> {
+    fn ranges(&self) -> Result<(Span, Span), ReportError> {
         let usable = |&(x, y): &(f64, f64)| {
             x.is_finite() && y.is_finite() && (self.x_scale == Scale::Linear || x > 0.0)
         };
@@ -338,10 +341,8 @@ impl Figure for LineChart {
                     &LegendSpot::None,
                 )?;
                 let (base_x, base_y) = area.get_base_pixel();
-                let (aw, _) = area.dim_in_pixel();
                 let strip_left = layout.plot.2 + style.em(12.0) - base_x;
                 let strip = area.margin(0, 0, strip_left, 0);
-                let _ = aw;
                 panel::draw_outside_legend(&strip, style, &curves, (0, layout.plot.1 - base_y))
             }
             (None, None) => panel::draw(
