@@ -15,7 +15,33 @@
 //!
 //! Every figure renders to SVG and PNG with `render(svg_path, png_path)`, or to an SVG string
 //! with `render_svg_string()`. Every file is written atomically
-//! ([`write_file_atomically`]). The crate is generic: it knows nothing of actuators.
+//! ([`write_file_atomically`]). The figure and document layer is generic: it knows nothing of
+//! actuators. The one exception is [`studies`], which builds the report of the article's
+//! studies from `ema-system`'s results (the dependency runs from this crate to the model,
+//! never back, so the model crates do not pull in plotters).
+//!
+//! ## plotters, and what this crate adds to it
+//! Figures are drawn with plotters' own chart layer: `ChartBuilder` (margins, label areas),
+//! `configure_mesh` (grid, ticks, tick and axis labels), its linear and `log_scale`
+//! coordinates, `LineSeries` / `DashedLineSeries` / `Circle` series, `configure_series_labels`
+//! for legends and its `ViridisRGB` colour map. What is kept here is only what plotters lacks
+//! for a report:
+//! - **tick values and labels** that never overlap (chosen from the measured label widths),
+//!   without binary noise (`0.30000000000000004`), in engineering notation for large and small
+//!   values, with a typographic minus and angle steps for phases: plotters chooses ticks by a
+//!   maximum count, not by the labels' widths, and has neither notation; ours are handed to its
+//!   mesh as key points with their labels;
+//! - **legend placement** in the first corner where the legend hides no data (plotters'
+//!   positions are fixed), or outside the plot;
+//! - **clipping**: plotters clamps points outside the axis ranges onto the border, which draws
+//!   false lines along it; segments are cut at the border first;
+//! - **resolution**: plotters' backends take integer pixels and its bitmap lines are not
+//!   anti-aliased, so the SVG is drawn on a 4× finer grid (its `viewBox` scaled back) and the
+//!   PNG at 2× and averaged down;
+//! - **text placement**: plotters' bitmap text renderer puts glyphs about 0.2 × size higher
+//!   than its SVG writer; a thin backend adapter moves bitmap text so that PNG and SVG agree;
+//! - **a bundled font** ([`font`]), wrapped titles, marker labels stacked in rows above a Bode
+//!   chart, a colour bar beside a heat map, and the report documents ([`Document`]).
 //!
 //! ## Example
 //! ```
