@@ -16,7 +16,7 @@ use crate::panel::{
     self, AUTO_CORNERS, Axes, Corner, Curve, LegendSpot, corner_box, curve_samples, legend_size,
     margin_bottom, overlap, x_area_height, y_area_width, y_ticks_for,
 };
-use crate::render::{self, Figure, Style, draw_title, series_colour, text_size};
+use crate::render::{Figure, Style, draw_title, render_methods, series_colour, text_size};
 
 /// One frequency response of a [`BodeChart`].
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -56,34 +56,6 @@ impl Default for BodeChart {
             size: (900, 720),
             legend: LegendPosition::Auto,
         }
-    }
-}
-
-impl BodeChart {
-    /// Writes the chart as SVG to `svg_path` and as PNG to `png_path`, each atomically.
-    ///
-    /// # Errors
-    /// [`ReportError::EmptyChart`] if no series has a point with a positive frequency,
-    /// [`ReportError::InvalidFigure`] if a series' three vectors differ in length,
-    /// [`ReportError::Io`] if a file cannot be written.
-    pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        render::render_files(self, svg_path, png_path)
-    }
-
-    /// The chart as an SVG document.
-    ///
-    /// # Errors
-    /// As [`BodeChart::render`], without the I/O errors.
-    pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        render::render_svg_string(self)
-    }
-
-    /// Writes only the PNG, atomically.
-    ///
-    /// # Errors
-    /// As [`BodeChart::render`].
-    pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        render::write_png(self, png_path)
     }
 }
 
@@ -142,13 +114,11 @@ fn marker_rows(spans: &[(f64, f64)], gap: f64) -> Vec<usize> {
         .collect()
 }
 
-impl Figure for BodeChart {
-    fn title(&self) -> &str {
-        &self.title
-    }
+render_methods!(BodeChart);
 
-    fn size(&self) -> (u32, u32) {
-        self.size
+impl Figure for BodeChart {
+    fn frame(&self) -> (&str, (u32, u32)) {
+        (&self.title, self.size)
     }
 
     fn draw<DB: DrawingBackend>(

@@ -12,7 +12,7 @@ use crate::panel::{
     self, AUTO_CORNERS, Axes, Corner, Curve, LegendSpot, corner_box, curve_samples, legend_size,
     overlap,
 };
-use crate::render::{self, Figure, Style, draw_title, series_colour};
+use crate::render::{Figure, Style, draw_title, render_methods, series_colour};
 
 /// Scale of the x axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -150,32 +150,6 @@ impl LineChart {
         self.series.push(series);
         self
     }
-
-    /// Writes the chart as SVG to `svg_path` and as PNG to `png_path`, each atomically.
-    ///
-    /// # Errors
-    /// [`ReportError::EmptyChart`] if no series has a finite point,
-    /// [`ReportError::InvalidFigure`] for an unusable range or size, [`ReportError::Io`] if a
-    /// file cannot be written. Nothing is written on a data error.
-    pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        render::render_files(self, svg_path, png_path)
-    }
-
-    /// The chart as an SVG document (for inlining in HTML).
-    ///
-    /// # Errors
-    /// As [`LineChart::render`], without the I/O errors.
-    pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        render::render_svg_string(self)
-    }
-
-    /// Writes only the PNG, atomically.
-    ///
-    /// # Errors
-    /// As [`LineChart::render`].
-    pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        render::write_png(self, png_path)
-    }
 }
 
 /// Checks a user range; returns it in axis units.
@@ -260,13 +234,11 @@ impl LineChart {
     }
 }
 
-impl Figure for LineChart {
-    fn title(&self) -> &str {
-        &self.title
-    }
+render_methods!(LineChart);
 
-    fn size(&self) -> (u32, u32) {
-        self.size
+impl Figure for LineChart {
+    fn frame(&self) -> (&str, (u32, u32)) {
+        (&self.title, self.size)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -325,27 +297,11 @@ impl Figure for LineChart {
                 })
             }
         };
-        match (spot, legend_wh) {
-            (Some(spot), _) => panel::draw(&area, style, &axes, &layout, &curves, &[], &spot),
-            (None, Some((w, _))) => {
-                // Outside on the right: the plot narrows, the legend goes in the strip.
-                let reserve = w + style.em(12.0);
-                let layout = panel::layout(&area, style, &axes, None, reserve);
-                panel::draw(
-                    &area,
-                    style,
-                    &axes,
-                    &layout,
-                    &curves,
-                    &[],
-                    &LegendSpot::None,
-                )?;
-                let (base_x, base_y) = area.get_base_pixel();
-                let strip_left = layout.plot.2 + style.em(12.0) - base_x;
-                let strip = area.margin(0, 0, strip_left, 0);
-                panel::draw_outside_legend(&strip, style, &curves, (0, layout.plot.1 - base_y))
-            }
-            (None, None) => panel::draw(
+        let Some(spot) = spot else {
+            // Outside on the right: the plot narrows, the legend goes in the strip.
+            let reserve = legend_wh.map_or(0, |(w, _)| w + style.em(12.0));
+            let layout = panel::layout(&area, style, &axes, None, reserve);
+            panel::draw(
                 &area,
                 style,
                 &axes,
@@ -353,7 +309,12 @@ impl Figure for LineChart {
                 &curves,
                 &[],
                 &LegendSpot::None,
-            ),
-        }
+            )?;
+            let (base_x, base_y) = area.get_base_pixel();
+            let strip_left = layout.plot.2 + style.em(12.0) - base_x;
+            let strip = area.margin(0, 0, strip_left, 0);
+            return panel::draw_outside_legend(&strip, style, &curves, (0, layout.plot.1 - base_y));
+        };
+        panel::draw(&area, style, &axes, &layout, &curves, &[], &spot)
     }
 }

@@ -19,7 +19,7 @@ use crate::axis::{StepKind, Ticks, format_fixed, format_significant, linear_tick
 use crate::chart::finite_extent;
 use crate::font::size;
 use crate::panel::{TickedAxis, label_of, margin_bottom, tick_len};
-use crate::render::{self, AXIS, Figure, Style, TEXT, WHITE, draw_title, text_size};
+use crate::render::{AXIS, Figure, Style, TEXT, WHITE, draw_title, render_methods, text_size};
 
 /// How numbers printed in heat-map cells are formatted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -95,32 +95,6 @@ impl Default for HeatMap {
 }
 
 impl HeatMap {
-    /// Writes the map as SVG to `svg_path` and as PNG to `png_path`, each atomically.
-    ///
-    /// # Errors
-    /// [`ReportError::EmptyChart`] without any cell, [`ReportError::InvalidFigure`] if the
-    /// rows are ragged or the tick lists do not match the values, [`ReportError::Io`] if a file
-    /// cannot be written.
-    pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
-        render::render_files(self, svg_path, png_path)
-    }
-
-    /// The map as an SVG document.
-    ///
-    /// # Errors
-    /// As [`HeatMap::render`], without the I/O errors.
-    pub fn render_svg_string(&self) -> Result<String, ReportError> {
-        render::render_svg_string(self)
-    }
-
-    /// Writes only the PNG, atomically.
-    ///
-    /// # Errors
-    /// As [`HeatMap::render`].
-    pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
-        render::write_png(self, png_path)
-    }
-
     fn shape(&self) -> Result<(usize, usize), ReportError> {
         let rows = self.values.len();
         let cols = self.values.first().map_or(0, Vec::len);
@@ -207,13 +181,11 @@ fn category(labels: &[String], value: f64) -> String {
     }
 }
 
-impl Figure for HeatMap {
-    fn title(&self) -> &str {
-        &self.title
-    }
+render_methods!(HeatMap);
 
-    fn size(&self) -> (u32, u32) {
-        self.size
+impl Figure for HeatMap {
+    fn frame(&self) -> (&str, (u32, u32)) {
+        (&self.title, self.size)
     }
 
     fn draw<DB: DrawingBackend>(

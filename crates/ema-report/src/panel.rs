@@ -10,8 +10,9 @@
 
 use std::ops::Range;
 
-use plotters::chart::{ChartBuilder, SeriesAnno, SeriesLabelPosition};
+use plotters::chart::{ChartBuilder, ChartContext, SeriesAnno, SeriesLabelPosition};
 use plotters::coord::Shift;
+use plotters::coord::cartesian::Cartesian2d;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::drawing::DrawingArea;
@@ -636,18 +637,28 @@ pub(crate) fn draw<DB: DrawingBackend>(
 
     if let LegendSpot::At(x, y) = *legend {
         let (px, py) = (layout.plot.0, layout.plot.1);
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::Coordinate(x - px, y - py))
-            .margin(legend_margin(style))
-            .legend_area_size(legend_sample_area(style))
-            .label_font(style.text(size::LEGEND))
-            .background_style(WHITE.mix(0.92).filled())
-            .border_style(style.stroke(RGBColor(0x99, 0x99, 0x99), 1.0))
-            .draw()
-            .map_err(ReportError::render)?;
+        draw_legend(&mut chart, style, (x - px, y - py))?;
     }
     Ok(())
+}
+
+/// Draws the series labels of `chart` with the legend's top-left corner at `corner` of its
+/// plotting area.
+fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    style: &Style,
+    (x, y): (i32, i32),
+) -> Result<(), ReportError> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::Coordinate(x, y))
+        .margin(legend_margin(style))
+        .legend_area_size(legend_sample_area(style))
+        .label_font(style.text(size::LEGEND))
+        .background_style(WHITE.mix(0.92).filled())
+        .border_style(style.stroke(RGBColor(0x99, 0x99, 0x99), 1.0))
+        .draw()
+        .map_err(ReportError::render)
 }
 
 /// Draws a legend alone (outside any plot) with its top-left corner at `(x, y)` of `area`,
@@ -671,14 +682,5 @@ pub(crate) fn draw_outside_legend<DB: DrawingBackend>(
             .map_err(ReportError::render)?;
         annotate(anno, c, style);
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::Coordinate(x, y))
-        .margin(legend_margin(style))
-        .legend_area_size(legend_sample_area(style))
-        .label_font(style.text(size::LEGEND))
-        .background_style(WHITE.mix(0.92).filled())
-        .border_style(style.stroke(RGBColor(0x99, 0x99, 0x99), 1.0))
-        .draw()
-        .map_err(ReportError::render)
+    draw_legend(&mut chart, style, (x, y))
 }

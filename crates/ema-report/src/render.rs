@@ -78,10 +78,8 @@ pub(crate) fn series_colour(i: usize) -> RGBColor {
 
 /// A figure drawn with plotters on a root drawing area.
 pub(crate) trait Figure {
-    /// Title, for error messages.
-    fn title(&self) -> &str;
-    /// Requested size in pixels.
-    fn size(&self) -> (u32, u32);
+    /// Title (for error messages) and requested size in pixels.
+    fn frame(&self) -> (&str, (u32, u32));
     /// Checks the data and draws everything on `root` (backend pixels, see [`Style`]).
     fn draw<DB: DrawingBackend>(
         &self,
@@ -229,10 +227,10 @@ pub(crate) fn draw_title<DB: DrawingBackend>(
 }
 
 fn check_size(figure: &impl Figure) -> Result<(u32, u32), ReportError> {
-    let (w, h) = figure.size();
+    let (title, (w, h)) = figure.frame();
     if w < 200 || h < 150 || w > MAX_SIDE || h > MAX_SIDE {
         return Err(ReportError::invalid(
-            figure.title(),
+            title,
             format!("size {w}×{h} px is outside 200×150 ..= {MAX_SIDE}×{MAX_SIDE}"),
         ));
     }
@@ -247,6 +245,58 @@ fn text_scale((w, h): (u32, u32)) -> f64 {
         .clamp(1.0, 4.0)
 }
 
+/// Draws a figure of `size` logical pixels on a white `root` of `scale` backend pixels per
+/// logical pixel.
+fn draw_figure<DB: DrawingBackend>(
+    figure: &impl Figure,
+    root: &DrawingArea<DB, Shift>,
+    scale: u32,
+    size: (u32, u32),
+) -> Result<(), ReportError> {
+    root.fill(&WHITE).map_err(ReportError::render)?;
+    let style = Style {
+        scale: f64::from(scale),
+        text_scale: text_scale(size),
+    };
+    figure.draw(root, &style)?;
+    root.present().map_err(ReportError::render)
+}
+
+/// The public render methods of a figure type (the same for every figure).
+macro_rules! render_methods {
+    ($figure:ty) => {
+        impl $figure {
+            /// Writes the figure as SVG to `svg_path` and as PNG to `png_path`, each atomically
+            /// (SVG first: nothing is written if the figure is invalid).
+            ///
+            /// # Errors
+            /// [`ReportError::EmptyChart`] with nothing to plot, [`ReportError::InvalidFigure`]
+            /// for inconsistent data, an unusable range or size (see the type's fields),
+            /// [`ReportError::Io`] if a file cannot be written.
+            pub fn render(&self, svg_path: &Path, png_path: &Path) -> Result<(), ReportError> {
+                $crate::render::render_files(self, svg_path, png_path)
+            }
+
+            /// The figure as an SVG document (for inlining in HTML).
+            ///
+            /// # Errors
+            /// As `render`, without the I/O errors.
+            pub fn render_svg_string(&self) -> Result<String, ReportError> {
+                $crate::render::render_svg_string(self)
+            }
+
+            /// Writes only the PNG, atomically.
+            ///
+            /// # Errors
+            /// As `render`.
+            pub fn render_png(&self, png_path: &Path) -> Result<(), ReportError> {
+                $crate::render::write_png(self, png_path)
+            }
+        }
+    };
+}
+pub(crate) use render_methods;
+
 /// Renders a figure to an SVG document in memory.
 pub(crate) fn render_svg_string(figure: &impl Figure) -> Result<String, ReportError> {
     font::register_bundled_fonts()?;
@@ -255,13 +305,7 @@ pub(crate) fn render_svg_string(figure: &impl Figure) -> Result<String, ReportEr
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (w * k, h * k)).into_drawing_area();
-        root.fill(&WHITE).map_err(ReportError::render)?;
-        let style = Style {
-            scale: f64::from(k),
-            text_scale: text_scale((w, h)),
-        };
-        figure.draw(&root, &style)?;
-        root.present().map_err(ReportError::render)?;
+        draw_figure(figure, &root, k, (w, h))?;
     }
     // Display size = the requested pixels; drawing units stay in the viewBox.
     let drawn = format!("<svg width=\"{}\" height=\"{}\"", w * k, h * k);
@@ -289,13 +333,7 @@ pub(crate) fn render_rgb(figure: &impl Figure) -> Result<(u32, u32, Vec<u8>), Re
         let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(&mut big, (bw, bh))
             .map_err(ReportError::render)?;
         let root = TextShift::new(backend).into_drawing_area();
-        root.fill(&WHITE).map_err(ReportError::render)?;
-        let style = Style {
-            scale: f64::from(k),
-            text_scale: text_scale((w, h)),
-        };
-        figure.draw(&root, &style)?;
-        root.present().map_err(ReportError::render)?;
+        draw_figure(figure, &root, k, (w, h))?;
     }
     Ok((w, h, downsample(&big, w as usize, h as usize, k as usize)))
 }
