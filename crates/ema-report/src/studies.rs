@@ -209,8 +209,8 @@ pub fn study_report(studies: &Studies, elapsed_s: f64) -> Document {
             table = table.with_row([
                 stiffness_label(p.anchorage),
                 stiffness_label(p.transmission),
-                format!("{:.2}", p.first_mode.0),
-                format!("{:.4}", p.first_mode.1),
+                format!("{:.2}", p.first_mode.freq_hz),
+                format!("{:.4}", p.first_mode.damping_ratio),
                 format!("{:.2}", p.series_formula_hz),
                 format!("{:.2}", m.overshoot_percent),
                 format!("{:.1}", m.residual_p2p_m * 1e6),
@@ -231,7 +231,7 @@ pub fn study_report(studies: &Studies, elapsed_s: f64) -> Document {
                 heat(
                     "First closed-loop mode frequency",
                     "Frequency (Hz)",
-                    grid(&|p| p.first_mode.0),
+                    grid(&|p| p.first_mode.freq_hz),
                     ValueFormat::Fixed(2),
                 ),
                 "First closed-loop mode (Hz) over the anchorage × transmission grid",
@@ -241,7 +241,7 @@ pub fn study_report(studies: &Studies, elapsed_s: f64) -> Document {
                 heat(
                     "First closed-loop mode damping ratio",
                     "Damping ratio ζ",
-                    grid(&|p| p.first_mode.1),
+                    grid(&|p| p.first_mode.damping_ratio),
                     ValueFormat::Fixed(4),
                 ),
                 "Damping ratio of the first closed-loop mode: a stiff anchorage moves the \

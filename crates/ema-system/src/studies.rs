@@ -1,6 +1,7 @@
 //! The article's studies as data: each study runs its scenarios (in parallel), keeps the
 //! traces worth plotting and the metrics, and [`claims`] compares every numbered claim of the
-//! article with our figure. Rendering is left to the caller (`ema report`).
+//! article with our figure. The report document is built from these results by
+//! `ema_report::studies::study_report`; `ema report` writes it.
 
 use crate::actuator::Signals;
 use crate::error::EmaError;
@@ -136,12 +137,21 @@ pub struct StiffnessPoint {
     pub transmission: f64,
     /// The step run.
     pub step: TracedRun,
-    /// Lowest closed-loop mode: (Hz, damping ratio).
-    pub first_mode: (f64, f64),
-    /// Lowest structural mode: (Hz, damping ratio).
-    pub structural_mode: (f64, f64),
+    /// Lowest closed-loop mode.
+    pub first_mode: ModeEstimate,
+    /// Lowest structural mode (motor shaft clamped).
+    pub structural_mode: ModeEstimate,
     /// The series-formula estimate, Hz.
     pub series_formula_hz: f64,
+}
+
+/// Natural frequency and damping of one mode (NaN for both if the analysis found none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeEstimate {
+    /// Natural frequency, Hz.
+    pub freq_hz: f64,
+    /// Damping ratio ζ.
+    pub damping_ratio: f64,
 }
 
 /// The stiffness study: anchorage × transmission.
@@ -223,11 +233,17 @@ pub struct StudyOptions {
     pub linear: LinearOptions,
 }
 
-fn first_mode(analysis: &ema_solver::linear::ModalAnalysis) -> (f64, f64) {
-    analysis
-        .modes
-        .first()
-        .map_or((f64::NAN, f64::NAN), |m| (m.freq_hz, m.damping_ratio))
+fn first_mode(analysis: &ema_solver::linear::ModalAnalysis) -> ModeEstimate {
+    analysis.modes.first().map_or(
+        ModeEstimate {
+            freq_hz: f64::NAN,
+            damping_ratio: f64::NAN,
+        },
+        |m| ModeEstimate {
+            freq_hz: m.freq_hz,
+            damping_ratio: m.damping_ratio,
+        },
+    )
 }
 
 /// Runs every study on `base`, in parallel; `progress(done, total)` after each run.
@@ -469,10 +485,10 @@ pub fn claims(studies: &Studies) -> Vec<Claim> {
                      anchorage 1e7/transmission 5e8: overshoot {:.2} %, residual {:.0} µm, ζ₁ = {:.4}",
                     a.overshoot_percent,
                     a.residual_p2p_m * 1e6,
-                    anchorage.first_mode.1,
+                    anchorage.first_mode.damping_ratio,
                     t.overshoot_percent,
                     t.residual_p2p_m * 1e6,
-                    transmission.first_mode.1
+                    transmission.first_mode.damping_ratio
                 ),
                 holds: a.overshoot_percent < t.overshoot_percent && a.residual_p2p_m < t.residual_p2p_m,
             });
