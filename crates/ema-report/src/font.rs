@@ -4,7 +4,7 @@
 //! with `include_bytes!` and registered with plotters' `ab_glyph` text renderer under the family
 //! name [`FAMILY`] (`"sans-serif"`), which is also the family an SVG viewer falls back to. The
 //! font files and their license (Bitstream Vera / DejaVu, free to redistribute) live in
-//! `assets/fonts/` at the workspace root.
+//! `crates/ema-report/assets/fonts/` (inside the crate, so that it packages).
 
 use std::sync::OnceLock;
 
@@ -13,10 +13,10 @@ use plotters::style::{FontStyle, register_font};
 use crate::ReportError;
 
 /// DejaVu Sans (Book), version 2.37 as packaged by Debian's `fonts-dejavu-core`.
-pub static DEJAVU_SANS: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+pub static DEJAVU_SANS: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// DejaVu Sans Bold, same origin as [`DEJAVU_SANS`]; used for figure titles.
-pub static DEJAVU_SANS_BOLD: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans-Bold.ttf");
+pub static DEJAVU_SANS_BOLD: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-Bold.ttf");
 
 /// The font family name the bundled font is registered under, and written into SVG files.
 pub const FAMILY: &str = "sans-serif";
