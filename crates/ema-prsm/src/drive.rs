@@ -17,7 +17,7 @@ use crate::contact::ClearanceContact;
 use crate::friction::ScrewFriction;
 use crate::gear::Gear;
 use crate::screw::RollerScrew;
-use crate::sign::regularized_sign;
+use crate::sign::regularised_sign;
 use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
     Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
@@ -172,7 +172,7 @@ impl Part for ScrewDrivePart {
             ContactModel::Bilateral => d.contact.bilateral_effort(deflection),
         };
         let screw_torque = d.screw.torque_for_force(contact_force);
-        let speed_sign = regularized_sign(shaft.speed, d.sign_regularization_speed);
+        let speed_sign = regularised_sign(shaft.speed, d.sign_regularization_speed);
         let friction_torque =
             d.friction
                 .torque_with_speed_sign(shaft.speed, speed_sign, screw_torque);

@@ -15,7 +15,7 @@
 //! (`ωm·TL > 0`, coefficient c + d) than when the load back-drives (c − d).
 
 use crate::params::PrsmParameters;
-use crate::sign::{regularized_sign, strict_sign};
+use crate::sign::{regularised_sign, strict_sign};
 use ema_solver::ParameterError;
 use ema_solver::ports::Torque;
 use ema_solver::scalar::Scalar;
@@ -54,7 +54,7 @@ impl ScrewFriction {
     /// torque `TL` (N·m) the contact force demands; it has the sign of `ωm`.
     #[inline]
     pub fn torque<S: Scalar>(&self, motor_speed: S, load_torque: Torque<S>) -> Torque<S> {
-        let speed_sign = regularized_sign(motor_speed, self.sign_regularization_speed);
+        let speed_sign = regularised_sign(motor_speed, self.sign_regularization_speed);
         self.torque_with_speed_sign(motor_speed, speed_sign, load_torque)
     }
 

@@ -60,7 +60,7 @@
 //! document the defect; [`Gear::non_passive_speed_band`] and [`Gear::max_created_power`] give
 //! the numbers for any parameter set.
 
-use crate::sign::{regularized_sign, strict_sign};
+use crate::sign::{regularised_sign, strict_sign};
 use ema_solver::ParameterError;
 use ema_solver::params::{check_in_left_open, check_positive};
 use ema_solver::ports::{RotationalMotion, Torque};
@@ -168,7 +168,7 @@ impl Gear {
     pub fn efficiency_factor<S: Scalar>(&self, screw_torque: Torque<S>, motor_speed: S) -> S {
         self.efficiency_factor_with_speed_sign(
             screw_torque,
-            regularized_sign(motor_speed, self.sign_regularization_speed),
+            regularised_sign(motor_speed, self.sign_regularization_speed),
         )
     }
 

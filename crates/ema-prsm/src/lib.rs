@@ -91,7 +91,7 @@ pub use friction::ScrewFriction;
 pub use gear::{Gear, GearParameters};
 pub use params::PrsmParameters;
 pub use screw::{RollerScrew, travel_per_motor_radian};
-pub use sign::{regularized_sign, strict_sign};
+pub use sign::{regularised_sign, strict_sign};
 
 #[cfg(test)]
 mod tests {

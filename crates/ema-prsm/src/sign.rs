@@ -8,21 +8,21 @@
 
 use ema_solver::scalar::Scalar;
 
-/// The regularised sign `tanh(x / regularization)`, in (−1, 1).
+/// The regularised sign `tanh(x / regularisation)`, in (−1, 1).
 ///
-/// `regularization` is the width ε of the smooth band, in the unit of `x` (for a motor speed,
+/// `regularisation` is the width ε of the smooth band, in the unit of `x` (for a motor speed,
 /// rad/s); at |x| = 3ε the value is within 0.5 % of ±1. A non-positive ε gives NaN or ±1
 /// (the constructors of this crate reject it, so the blocks never see one).
 ///
 /// ```
-/// use ema_prsm::regularized_sign;
-/// assert_eq!(regularized_sign(0.0, 0.01), 0.0);
-/// assert!((regularized_sign(1.0, 0.01) - 1.0).abs() < 1e-12);
-/// assert_eq!(regularized_sign(-0.2, 0.1), -regularized_sign(0.2, 0.1));
+/// use ema_prsm::regularised_sign;
+/// assert_eq!(regularised_sign(0.0, 0.01), 0.0);
+/// assert!((regularised_sign(1.0, 0.01) - 1.0).abs() < 1e-12);
+/// assert_eq!(regularised_sign(-0.2, 0.1), -regularised_sign(0.2, 0.1));
 /// ```
 #[inline(always)]
-pub fn regularized_sign<S: Scalar>(x: S, regularization: f64) -> S {
-    (x / regularization).stable_tanh()
+pub fn regularised_sign<S: Scalar>(x: S, regularisation: f64) -> S {
+    (x / regularisation).stable_tanh()
 }
 
 /// The strict sign with `sign(0) = 0` (and `sign(−0) = 0`, `sign(NaN) = 0`).
@@ -55,20 +55,20 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn regularized_sign_reaches_its_limits() {
-        assert!(regularized_sign(3.0, 1.0) > 0.995);
-        assert!(regularized_sign(-3.0, 1.0) < -0.995);
-        assert!(regularized_sign(1e-6, 0.01).abs() < 1e-3);
+    fn regularised_sign_reaches_its_limits() {
+        assert!(regularised_sign(3.0, 1.0) > 0.995);
+        assert!(regularised_sign(-3.0, 1.0) < -0.995);
+        assert!(regularised_sign(1e-6, 0.01).abs() < 1e-3);
     }
 
     proptest! {
         #[test]
-        fn regularized_sign_is_odd_bounded_and_agrees_with_strict_sign(
+        fn regularised_sign_is_odd_bounded_and_agrees_with_strict_sign(
             x in -10.0f64..10.0, eps in 1e-4f64..1.0
         ) {
-            let s = regularized_sign(x, eps);
+            let s = regularised_sign(x, eps);
             prop_assert!(s.abs() <= 1.0);
-            prop_assert_eq!(regularized_sign(-x, eps), -s);
+            prop_assert_eq!(regularised_sign(-x, eps), -s);
             prop_assert!(s * strict_sign(x) >= 0.0);
         }
     }
