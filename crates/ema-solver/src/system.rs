@@ -12,6 +12,17 @@ pub trait OdeSystem {
     /// Writes `f(t, x)` into `derivative` (both of length `dimension()`).
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]);
 
+    /// Writes ∂fᵢ/∂xⱼ at (time, state) into out[i·n + j] (row-major, n = dimension(),
+    /// out.len() = n²) and returns true; or returns false, leaving `out` unused, so that the
+    /// caller uses finite differences.
+    ///
+    /// Every implicit integrator calls this wherever it needs the Jacobian; the default
+    /// supplies none.
+    fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let _ = (time, state, out);
+        false
+    }
+
     /// Name of state `index`, or `"?"` outside the range (for error messages).
     fn state_name(&self, index: usize) -> &'static str {
         self.state_names().get(index).copied().unwrap_or("?")

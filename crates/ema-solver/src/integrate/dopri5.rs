@@ -22,10 +22,10 @@
 //!   step are evaluated just before it, and the derivative is evaluated afresh just after it,
 //!   so no stage straddles the jump of the right-hand side.
 
+use super::driver::{Attempt, Controller, Limits, StepMethod, drive};
 use super::{
-    Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution,
-    SolverError, Statistics, WallClock, check_budgets, check_positive, check_problem,
-    ensure_finite, hairer_initial_step, just_after, just_before, start_evaluation_time,
+    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
+    check_budgets, check_positive, ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 
@@ -80,13 +80,6 @@ const ALPHA: f64 = 0.2 - 0.75 * BETA;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
-/// Floor of the remembered error, so that one near-exact step does not inflate the next.
-const MIN_OLD_ERROR: f64 = 1e-4;
-/// A step that would leave less than this fraction of itself before a stop is stretched to
-/// land on the stop, rather than leaving a sliver of a step behind.
-const STRETCH: f64 = 1.01;
-/// Absolute floor of the step size, for time spans around t = 0.
-const TINY_STEP: f64 = 1e-300;
 
 /// Options of the adaptive method.
 #[derive(Debug, Clone, PartialEq)]
@@ -329,32 +322,6 @@ impl Work {
     }
 }
 
-/// Hairer's initial step for this method (see `hairer_initial_step`); uses `work.stage` and
-/// `work.k2` as scratch, one evaluation of the right-hand side.
-fn initial_step<S: OdeSystem + ?Sized>(
-    system: &S,
-    work: &mut Work,
-    t: f64,
-    room: f64,
-    options: &AdaptiveOptions,
-    evaluations: &mut usize,
-) -> f64 {
-    hairer_initial_step(
-        system,
-        t,
-        (&work.x, &work.k1),
-        (&mut work.stage, &mut work.k2),
-        room,
-        (
-            options.relative_tolerance,
-            options.absolute_tolerance,
-            options.max_step,
-        ),
-        |v| v.powf(0.2),
-        evaluations,
-    )
-}
-
 impl Integrator for DormandPrince {
     fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         &self,
@@ -363,130 +330,133 @@ impl Integrator for DormandPrince {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
-        check_problem(system, problem)?;
         let options = &self.options;
-        let end = problem.end_time;
-        let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-        let clock = WallClock::new(options.wall_clock_limit_s);
-        let mut statistics = Statistics::default();
-        let mut work = Work::new(problem.initial_state);
-        let mut out = vec![0.0; work.x.len()];
-        let mut breakpoints = Breakpoints::new(problem.breakpoints);
-
-        let mut t = problem.start_time;
-        let first = start_evaluation_time(problem);
-        system.rhs(first, &work.x, &mut work.k1);
-        statistics.rhs_evaluations += 1;
-        ensure_finite(&work.k1, first).map_err(|bad| bad.into_error(system, 0.0))?;
-        samples.emit_start(observer, t, &work.x);
-
-        let mut h = match options.initial_step {
-            Some(step) => step.min(options.max_step),
-            None => {
-                let (stop, _) = breakpoints.next_stop(t, end);
-                initial_step(
-                    system,
-                    &mut work,
-                    t,
-                    stop - t,
-                    options,
-                    &mut statistics.rhs_evaluations,
-                )
-            }
+        let mut method = Method {
+            work: Work::new(problem.initial_state),
+            options,
         };
-        let mut old_error = MIN_OLD_ERROR;
-        let mut last_rejected = false;
-        let mut worst = 0;
+        let limits = Limits {
+            max_step: options.max_step,
+            initial_step: options.initial_step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        };
+        drive(&mut method, limits, system, problem, sampling, observer)
+    }
+}
 
-        loop {
-            let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-            let steps = statistics.accepted_steps + statistics.rejected_steps;
-            if steps >= options.max_steps {
-                return Err(SolverError::StepBudgetExceeded {
-                    time: t,
-                    step: h,
-                    max_steps: options.max_steps,
-                });
-            }
-            WallClock::check(clock.as_ref(), steps, t, h)?;
-            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
-                return Err(SolverError::StepSizeUnderflow {
-                    time: t,
-                    step: h,
-                    state: system.state_name(worst),
-                });
-            }
+/// The method as the shared loop drives it: its buffers and its tolerances.
+struct Method<'o> {
+    work: Work,
+    options: &'o AdaptiveOptions,
+}
 
-            let room = stop - t;
-            let landing = room <= STRETCH * h;
-            let (step, t_new) = if landing { (room, stop) } else { (h, t + h) };
-            let t_end_eval = if landing && at_breakpoint {
-                just_before(stop)
-            } else {
-                t_new
-            };
-            let trial = work
-                .trial(
-                    system,
-                    t,
-                    step,
-                    t_end_eval,
-                    options,
-                    &mut statistics.rhs_evaluations,
-                )
-                .map_err(|bad| bad.into_error(system, step))?;
-            worst = trial.worst;
-            let growth = trial.error.powf(ALPHA);
+impl StepMethod for Method<'_> {
+    fn start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        initial: &[f64],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        self.work.x.copy_from_slice(initial);
+        self.restart(system, time, statistics)
+    }
 
-            // A NaN error norm fails this test and goes to the rejection branch.
-            if trial.error <= 1.0 {
-                statistics.accepted_steps += 1;
-                let factor = (growth / old_error.powf(BETA) / SAFETY)
-                    .clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
-                let mut h_next = step / factor;
-                old_error = trial.error.max(MIN_OLD_ERROR);
-                if last_rejected {
-                    h_next = h_next.min(step);
-                }
-                if step < h {
-                    // The step was cut short to land on a stop, which says nothing against
-                    // the step the controller had proposed: keep it.
-                    h_next = h_next.max(h);
-                }
-                h = h_next.min(options.max_step);
-                last_rejected = false;
+    fn state(&self) -> &[f64] {
+        &self.work.x
+    }
 
-                samples.emit_step(observer, t_new, &work.x_new, &mut out, |time, o| {
-                    work.interpolate((time - t) / step, step, o);
-                });
-                std::mem::swap(&mut work.x, &mut work.x_new);
-                std::mem::swap(&mut work.k1, &mut work.k7);
-                t = t_new;
+    fn new_state(&self) -> &[f64] {
+        &self.work.x_new
+    }
 
-                if landing {
-                    if !at_breakpoint {
-                        break;
-                    }
-                    // The right-hand side jumps here: the derivative carried over from the
-                    // step (evaluated before the jump) is replaced, and the controller's
-                    // memory of the old regime is dropped.
-                    let after = just_after(t);
-                    system.rhs(after, &work.x, &mut work.k1);
-                    statistics.rhs_evaluations += 1;
-                    ensure_finite(&work.k1, after).map_err(|bad| bad.into_error(system, h))?;
-                    old_error = MIN_OLD_ERROR;
-                }
-            } else {
-                statistics.rejected_steps += 1;
-                h = step / (growth / SAFETY).min(1.0 / MIN_FACTOR);
-                last_rejected = true;
-            }
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        room: f64,
+        max_step: f64,
+        statistics: &mut Statistics,
+    ) -> f64 {
+        let work = &mut self.work;
+        hairer_initial_step(
+            system,
+            time,
+            (&work.x, &work.k1),
+            (&mut work.stage, &mut work.k2),
+            room,
+            (
+                self.options.relative_tolerance,
+                self.options.absolute_tolerance,
+                max_step,
+            ),
+            |v| v.powf(0.2),
+            &mut statistics.rhs_evaluations,
+        )
+    }
+
+    fn controller(&self) -> Controller {
+        Controller {
+            alpha: ALPHA,
+            beta: BETA,
+            // DOPRI5 retries with the same exponent as it grows.
+            reject_exponent: ALPHA,
+            safety: SAFETY,
+            min_factor: MIN_FACTOR,
+            max_factor: MAX_FACTOR,
         }
+    }
 
-        Ok(Solution {
-            statistics,
-            final_time: t,
-            final_state: work.x,
+    fn attempt<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<Attempt, NonFinite> {
+        let trial = self.work.trial(
+            system,
+            t,
+            h,
+            t_end_eval,
+            self.options,
+            &mut statistics.rhs_evaluations,
+        )?;
+        Ok(Attempt::Computed {
+            error: trial.error,
+            worst: trial.worst,
         })
+    }
+
+    fn complete<S: OdeSystem + ?Sized>(
+        &mut self,
+        _system: &S,
+        _t_end_eval: f64,
+        _statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        // FSAL: the derivative at the new point is the seventh stage, already evaluated.
+        Ok(())
+    }
+
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
+        self.work.interpolate(theta, h, out);
+    }
+
+    fn advance(&mut self) {
+        std::mem::swap(&mut self.work.x, &mut self.work.x_new);
+        std::mem::swap(&mut self.work.k1, &mut self.work.k7);
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        system.rhs(time, &self.work.x, &mut self.work.k1);
+        statistics.rhs_evaluations += 1;
+        ensure_finite(&self.work.k1, time)
     }
 }

@@ -10,13 +10,17 @@
 use crate::system::OdeSystem;
 use thiserror::Error;
 
+mod dense;
 mod dopri5;
+mod driver;
 mod rk4;
 mod rosenbrock;
+mod trbdf2;
 
 pub use dopri5::{AdaptiveOptions, DormandPrince};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
-pub use rosenbrock::{OdeJacobian, Rosenbrock, RosenbrockOptions};
+pub use rosenbrock::{Rosenbrock, RosenbrockOptions};
+pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options};
 
 /// What to integrate.
 #[derive(Debug, Clone, Copy)]

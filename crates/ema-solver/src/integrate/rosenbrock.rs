@@ -31,13 +31,13 @@
 //! * Jacobian: by forward differences, column `j` from a step
 //!   `δⱼ = √ε · max(|xⱼ|, scaleⱼ)` (the scales are [`RosenbrockOptions::state_scales`], 1 by
 //!   default), reusing the derivative at the step start, so one Jacobian costs `n`
-//!   evaluations of the right-hand side; or exact, from [`OdeJacobian::jacobian`] through
-//!   [`Rosenbrock::solve_with_jacobian`].
-//! * Linear algebra: `W` is inverted explicitly, by a hand-written Gauss–Jordan elimination
-//!   with partial pivoting for the small dense systems this is for (n up to a few tens), so
-//!   that each stage's solve is a matrix–vector product (see `DenseInverse` for why, and
-//!   measured). Nothing is allocated after the solve's set-up. A singular `W` is treated like
-//!   a rejected step: the step is halved.
+//!   evaluations of the right-hand side; or exact, from [`OdeSystem::jacobian`] when the
+//!   system supplies it.
+//! * Linear algebra: `W` is factorised by nalgebra's LU with partial pivoting and inverted
+//!   explicitly, so that each stage's solve is a matrix–vector product (see the `dense`
+//!   module for why). The solves allocate nothing; a factorisation makes two small heap
+//!   allocations (nalgebra's LU owns its matrix and permutation). A singular `W` is treated
+//!   like a rejected step: the step is halved.
 //! * Reuse of the Jacobian and of the factorisation (what makes the method cheap):
 //!   - *Factorisation, with hysteresis.* `W` factorised for a step `h_f` is reused for steps
 //!     in `[h_f / r, 1.01·h_f]` (`r` = [`RosenbrockOptions::refactor_ratio`], 1.2 by
@@ -83,6 +83,7 @@ use super::{
     Solution, SolverError, Statistics, WallClock, check_problem, ensure_finite,
     hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
+use super::dense::{IterationMatrix, JacobianWork};
 use crate::system::OdeSystem;
 
 // ROS34PW2 (Rang & Angermann 2005), transformed (Hairer & Wanner, IV.7): aᵢⱼ = (α·Γ⁻¹)ᵢⱼ,
@@ -241,20 +242,6 @@ impl RosenbrockOptions {
     }
 }
 
-/// A system that can supply its exact Jacobian `∂f/∂x` to [`Rosenbrock::solve_with_jacobian`].
-///
-/// Optional: the default supplies none, and [`Rosenbrock`] then uses finite differences (as it
-/// always does through [`Integrator::solve`]).
-pub trait OdeJacobian: OdeSystem {
-    /// Writes `∂fᵢ/∂xⱼ` at `(time, state)` into `out[i·n + j]` (row-major, `n = dimension()`,
-    /// `out.len() = n²`) and returns `true`; or returns `false`, leaving `out` unused, to have
-    /// it computed by finite differences.
-    fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        let _ = (time, state, out);
-        false
-    }
-}
-
 /// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and cubic
 /// Hermite dense output (see the module documentation).
 #[derive(Debug, Clone)]
@@ -277,23 +264,6 @@ impl Rosenbrock {
         &self.options
     }
 
-    /// As [`Integrator::solve`], with the Jacobian from [`OdeJacobian::jacobian`] wherever the
-    /// system supplies it (finite differences elsewhere).
-    ///
-    /// # Errors
-    /// As [`Integrator::solve`]; a non-finite entry of a supplied Jacobian is reported as
-    /// [`SolverError::NonFiniteState`] naming the state of its row.
-    pub fn solve_with_jacobian<S: OdeJacobian + ?Sized, O: Observer + ?Sized>(
-        &self,
-        system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        self.run(system, problem, sampling, observer, |time, state, out| {
-            system.jacobian(time, state, out)
-        })
-    }
 }
 
 impl Integrator for Rosenbrock {
@@ -304,118 +274,7 @@ impl Integrator for Rosenbrock {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
-        self.run(system, problem, sampling, observer, |_, _, _| false)
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Dense inverse by Gauss–Jordan elimination with partial pivoting
-// ---------------------------------------------------------------------------------------------
-
-/// The inverse of `W = I − scale·J` for a small dense `J`, column-major.
-///
-/// Explicit, because the four solves of a step then are four matrix–vector products, which
-/// have no chain of dependent operations, where substitutions with LU factors wait at each of
-/// their 2n steps for the previous one. Measured for n = 14 (release build, 200 000
-/// repetitions): this inversion 1.3 µs and a product 70–100 ns; a hand-written LU with
-/// partial pivoting 0.52 µs and a pair of triangular solves 175 ns; faer 0.24's
-/// `partial_piv_lu` 1.5 µs and its solve 430 ns. With about one factorisation per four steps
-/// (the EMA's profile) the inverse is the cheapest. A slightly inexact inverse is harmless to a
-/// W-method: it is the exact inverse of `I − γhT` for a `T` near `J`, the same in every stage.
-#[derive(Debug, Clone)]
-struct DenseInverse {
-    n: usize,
-    /// Entry (i, j) of W⁻¹ at `j·n + i`.
-    inverse: Vec<f64>,
-    /// Row exchanged with row k at elimination step k.
-    pivots: Vec<usize>,
-}
-
-impl DenseInverse {
-    fn new(n: usize) -> Self {
-        Self {
-            n,
-            inverse: vec![0.0; n * n],
-            pivots: (0..n).collect(),
-        }
-    }
-
-    /// Inverts `I − scale·J` (`jacobian` column-major, n×n). `false` when a pivot is zero or
-    /// not finite (the matrix is singular to working precision, or J is not finite).
-    ///
-    /// The column-major array of W is the row-major array of Wᵀ; in-place Gauss–Jordan
-    /// elimination with row pivoting turns it into (Wᵀ)⁻¹ = (W⁻¹)ᵀ row-major, which is W⁻¹
-    /// column-major. Every update is a contiguous row operation.
-    fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
-        let n = self.n;
-        if n == 0 {
-            return true;
-        }
-        let a = &mut self.inverse;
-        for (w, &j) in a.iter_mut().zip(jacobian) {
-            *w = -scale * j;
-        }
-        for diagonal in a.iter_mut().step_by(n + 1) {
-            *diagonal += 1.0;
-        }
-        for k in 0..n {
-            let mut pivot_row = k;
-            let mut largest = 0.0;
-            for (i, row) in a.chunks_exact(n).enumerate().skip(k) {
-                if row[k].abs() > largest {
-                    largest = row[k].abs();
-                    pivot_row = i;
-                }
-            }
-            // Also false for a NaN pivot.
-            if !(largest > 0.0 && largest.is_finite()) {
-                return false;
-            }
-            self.pivots[k] = pivot_row;
-            if pivot_row != k {
-                let (upper, lower) = a.split_at_mut(pivot_row * n);
-                upper[k * n..(k + 1) * n].swap_with_slice(&mut lower[..n]);
-            }
-            let (before, rest) = a.split_at_mut(k * n);
-            let (row_k, after) = rest.split_at_mut(n);
-            let inverse = 1.0 / row_k[k];
-            row_k[k] = 1.0;
-            for value in row_k.iter_mut() {
-                *value *= inverse;
-            }
-            let row_k = &*row_k;
-            for row in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
-                let factor = row[k];
-                if factor != 0.0 {
-                    row[k] = 0.0;
-                    for (value, &pivot_value) in row.iter_mut().zip(row_k) {
-                        *value -= factor * pivot_value;
-                    }
-                }
-            }
-        }
-        // Undo the row exchanges as column exchanges, last first.
-        for (k, &p) in self.pivots.iter().enumerate().rev() {
-            if p != k {
-                for row in a.chunks_exact_mut(n) {
-                    row.swap(k, p);
-                }
-            }
-        }
-        true
-    }
-
-    /// Writes `W⁻¹·rhs` into `out`.
-    fn solve(&self, rhs: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
-        for (column, &value) in self.inverse.chunks_exact(self.n.max(1)).zip(rhs) {
-            if value != 0.0 {
-                for (entry, &w) in out.iter_mut().zip(column) {
-                    *entry += value * w;
-                }
-            }
-        }
+        self.run(system, problem, sampling, observer)
     }
 }
 
@@ -424,7 +283,7 @@ impl DenseInverse {
 /// take a few values over and over) finds its factorisation still there.
 #[derive(Debug, Clone)]
 struct Factorisations {
-    slots: Vec<DenseInverse>,
+    slots: Vec<IterationMatrix>,
     /// The step each slot was made for, if it holds one for the current Jacobian.
     steps: Vec<Option<f64>>,
     /// When each slot was last used (for replacing the least recently used).
@@ -438,7 +297,7 @@ impl Factorisations {
     fn new(n: usize) -> Self {
         Self {
             slots: (0..FACTORISATION_SLOTS)
-                .map(|_| DenseInverse::new(n))
+                .map(|_| IterationMatrix::new(n))
                 .collect(),
             steps: vec![None; FACTORISATION_SLOTS],
             used: vec![0; FACTORISATION_SLOTS],
@@ -533,12 +392,8 @@ struct Work {
     stage: Vec<f64>,
     /// Derivative at the stage.
     slope: Vec<f64>,
-    /// Jacobian, column-major.
-    jacobian: Vec<f64>,
-    /// A supplied Jacobian, row-major.
-    supplied: Vec<f64>,
-    /// Finite-difference scales.
-    scales: Vec<f64>,
+    /// The Jacobian and its scratch.
+    jacobian: JacobianWork,
     /// Right-hand side of the stage being solved for.
     rhs: Vec<f64>,
     factorisations: Factorisations,
@@ -565,61 +420,10 @@ impl Work {
             u4: zeros.clone(),
             stage: zeros.clone(),
             slope: zeros,
-            jacobian: vec![0.0; n * n],
-            supplied: vec![0.0; n * n],
-            scales: scales.map_or_else(|| vec![1.0; n], <[f64]>::to_vec),
+            jacobian: JacobianWork::new(n, scales),
             rhs: vec![0.0; n],
             factorisations: Factorisations::new(n),
         }
-    }
-
-    /// The Jacobian at `(time, x)`, where `f0` is the derivative: supplied by `exact` or else
-    /// by forward differences (`n` evaluations, counted in `evaluations`).
-    fn jacobian<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        time: f64,
-        exact: &mut impl FnMut(f64, &[f64], &mut [f64]) -> bool,
-        evaluations: &mut usize,
-    ) -> Result<(), NonFinite> {
-        // `max(1)`: a zero-sized system has no columns, and chunks may not be empty.
-        let n = self.x.len().max(1);
-        if exact(time, &self.x, &mut self.supplied) {
-            for (i, row) in self.supplied.chunks_exact(n).enumerate() {
-                ensure_finite(row, time).map_err(|_| NonFinite { index: i, time })?;
-                for (j, &value) in row.iter().enumerate() {
-                    self.jacobian[j * n + i] = value;
-                }
-            }
-            return Ok(());
-        }
-        let Self {
-            x,
-            f0,
-            stage,
-            slope,
-            jacobian,
-            scales,
-            ..
-        } = self;
-        stage.copy_from_slice(x);
-        let root_epsilon = f64::EPSILON.sqrt();
-        for (j, column) in jacobian.chunks_exact_mut(n).enumerate() {
-            let original = x[j];
-            let perturbed = original + root_epsilon * original.abs().max(scales[j]);
-            stage[j] = perturbed;
-            // The step actually represented.
-            let delta = perturbed - original;
-            system.rhs(time, stage, slope);
-            *evaluations += 1;
-            ensure_finite(slope, time)?;
-            stage[j] = original;
-            let inverse = 1.0 / delta;
-            for ((entry, &perturbed_slope), &slope0) in column.iter_mut().zip(&*slope).zip(&*f0) {
-                *entry = (perturbed_slope - slope0) * inverse;
-            }
-        }
-        Ok(())
     }
 
     /// Computes the stages of a step of size `h` from `t`, the new state and the error
@@ -787,15 +591,14 @@ fn spread(room: f64, wanted: f64) -> (f64, bool) {
 }
 
 impl Rosenbrock {
-    /// The solve, with `exact` supplying the Jacobian where it can (row-major; `false` for
-    /// finite differences).
+    /// The solve, with the Jacobian from [`OdeSystem::jacobian`] where the system supplies it
+    /// and by forward differences elsewhere.
     fn run<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         &self,
         system: &S,
         problem: &Problem<'_>,
         sampling: &Sampling,
         observer: &mut O,
-        mut exact: impl FnMut(f64, &[f64], &mut [f64]) -> bool,
     ) -> Result<Solution, SolverError> {
         check_problem(system, problem)?;
         let options = &self.options;
@@ -878,7 +681,14 @@ impl Rosenbrock {
             }
 
             if jacobian_due {
-                work.jacobian(system, t_f0, &mut exact, &mut statistics.rhs_evaluations)
+                work.jacobian
+                    .evaluate(
+                        system,
+                        t_f0,
+                        &work.x,
+                        &work.f0,
+                        &mut statistics.rhs_evaluations,
+                    )
                     .map_err(|bad| bad.into_error(system, h))?;
                 statistics.jacobian_evaluations += 1;
                 jacobian_due = false;
@@ -901,7 +711,7 @@ impl Rosenbrock {
                 t_new
             };
 
-            match work.factorisations.select(&work.jacobian, step, ratio) {
+            match work.factorisations.select(&work.jacobian.matrix, step, ratio) {
                 Ok(new) => statistics.factorisations += usize::from(new),
                 Err(()) => {
                     // W is singular for this step: try a shorter one.
@@ -1120,77 +930,6 @@ mod tests {
         assert!(double(&b, &gamma, &gamma_sums).abs() < 1e-14);
     }
 
-    /// `I − J` for a row-major `W`, as the column-major Jacobian that `factorise` takes.
-    fn jacobian_for(w: &[f64], n: usize) -> Vec<f64> {
-        let mut jacobian = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..n {
-                let identity = if i == j { 1.0 } else { 0.0 };
-                jacobian[j * n + i] = identity - w[i * n + j];
-            }
-        }
-        jacobian
-    }
-
-    #[test]
-    fn dense_inverse_solves_systems_that_need_pivoting() {
-        // A zero in the top-left corner: no inverse without a row exchange.
-        let n = 3;
-        let w = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 4.0, -1.0, 3.0];
-        let mut inverse = DenseInverse::new(n);
-        assert!(inverse.factorise(&jacobian_for(&w, n), 1.0));
-        let x = [1.0, -2.0, 0.5];
-        let b: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| w[i * n + j] * x[j]).sum())
-            .collect();
-        let mut out = vec![0.0; n];
-        inverse.solve(&b, &mut out);
-        for (got, want) in out.iter().zip(x) {
-            assert!((got - want).abs() < 1e-14, "{out:?}");
-        }
-
-        // A 14×14 pseudo-random matrix with a weak diagonal, so that most steps exchange rows:
-        // W·W⁻¹ = I.
-        let n = 14;
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut random = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
-        let mut inverse = DenseInverse::new(n);
-        assert!(inverse.factorise(&jacobian_for(&w, n), 1.0));
-        assert!(
-            inverse
-                .pivots
-                .iter()
-                .enumerate()
-                .filter(|(k, p)| *k != **p)
-                .count()
-                > 3
-        );
-        for j in 0..n {
-            let unit: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
-            let mut column = vec![0.0; n];
-            inverse.solve(&unit, &mut column);
-            for i in 0..n {
-                let product: f64 = (0..n).map(|k| w[i * n + k] * column[k]).sum();
-                let expected = if i == j { 1.0 } else { 0.0 };
-                assert!((product - expected).abs() < 1e-11, "({i}, {j}): {product}");
-            }
-        }
-
-        // Singular: W = I − J = 0; and a NaN in J.
-        let identity: Vec<f64> = (0..9).map(|k| if k % 4 == 0 { 1.0 } else { 0.0 }).collect();
-        let mut inverse = DenseInverse::new(3);
-        assert!(!inverse.factorise(&identity, 1.0));
-        let mut nan = identity.clone();
-        nan[1] = f64::NAN;
-        assert!(!inverse.factorise(&nan, 1.0));
-    }
-
     /// `x' = M·x` with `M = [[a, −b], [b, a]]`: eigenvalues `a ± ib`; one step maps `(1, 0)` to
     /// `(Re R, Im R)` of the stability function `R(z, s·z)` at `z = h·(a + ib)`.
     struct Rotation {
@@ -1218,8 +957,13 @@ mod tests {
         let mut work = Work::new(&[1.0, 0.0], None);
         system.rhs(0.0, &work.x, &mut work.f0);
         // Column-major M.
-        work.jacobian.copy_from_slice(&[z_re, z_im, -z_im, z_re]);
-        assert_eq!(work.factorisations.select(&work.jacobian, s, s), Ok(true));
+        work.jacobian
+            .matrix
+            .copy_from_slice(&[z_re, z_im, -z_im, z_re]);
+        assert_eq!(
+            work.factorisations.select(&work.jacobian.matrix, s, s),
+            Ok(true)
+        );
         let mut evaluations = 0;
         let trial = work.trial(&system, 0.0, 1.0, 1.0, &options, &mut evaluations);
         assert!(trial.is_ok());

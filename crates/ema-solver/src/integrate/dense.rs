@@ -1,0 +1,241 @@
+//! The linear algebra of the implicit methods: the Jacobian (exact from
+//! [`OdeSystem::jacobian`] or by forward differences) and the iteration matrix
+//! `W = I − γ·h·J`, factorised by nalgebra's LU with partial pivoting.
+
+use super::{NonFinite, ensure_finite};
+use crate::system::OdeSystem;
+use nalgebra::{DMatrix, LU};
+
+/// The Jacobian `∂f/∂x` of the current step and the scratch to compute it.
+#[derive(Debug, Clone)]
+pub(super) struct JacobianWork {
+    /// ∂fᵢ/∂xⱼ at `j·n + i` (column-major, nalgebra's storage order).
+    pub(super) matrix: Vec<f64>,
+    /// A supplied Jacobian, row-major, as [`OdeSystem::jacobian`] writes it.
+    supplied: Vec<f64>,
+    /// Finite-difference scales: column `j` is taken with a step `√ε·max(|xⱼ|, scaleⱼ)`.
+    scales: Vec<f64>,
+    probe_state: Vec<f64>,
+    probe_slope: Vec<f64>,
+}
+
+impl JacobianWork {
+    pub(super) fn new(n: usize, scales: Option<&[f64]>) -> Self {
+        Self {
+            matrix: vec![0.0; n * n],
+            supplied: vec![0.0; n * n],
+            scales: scales.map_or_else(|| vec![1.0; n], <[f64]>::to_vec),
+            probe_state: vec![0.0; n],
+            probe_slope: vec![0.0; n],
+        }
+    }
+
+    /// The Jacobian at `(time, x)`, where `f0` is the derivative: from the system when it
+    /// supplies one, or else by forward differences (`n` evaluations, counted in
+    /// `evaluations`). Returns whether it was supplied.
+    pub(super) fn evaluate<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        x: &[f64],
+        f0: &[f64],
+        evaluations: &mut usize,
+    ) -> Result<bool, NonFinite> {
+        // `max(1)`: a zero-sized system has no columns, and chunks may not be empty.
+        let n = x.len().max(1);
+        if system.jacobian(time, x, &mut self.supplied) {
+            for (i, row) in self.supplied.chunks_exact(n).enumerate() {
+                ensure_finite(row, time).map_err(|_| NonFinite { index: i, time })?;
+                for (j, &value) in row.iter().enumerate() {
+                    self.matrix[j * n + i] = value;
+                }
+            }
+            return Ok(true);
+        }
+        let Self {
+            matrix,
+            scales,
+            probe_state,
+            probe_slope,
+            ..
+        } = self;
+        probe_state.copy_from_slice(x);
+        let root_epsilon = f64::EPSILON.sqrt();
+        for (j, column) in matrix.chunks_exact_mut(n).enumerate() {
+            let original = x[j];
+            let perturbed = original + root_epsilon * original.abs().max(scales[j]);
+            probe_state[j] = perturbed;
+            // The step actually represented in floating point.
+            let delta = perturbed - original;
+            system.rhs(time, probe_state, probe_slope);
+            *evaluations += 1;
+            ensure_finite(probe_slope, time)?;
+            probe_state[j] = original;
+            let inverse = 1.0 / delta;
+            for ((entry, &perturbed_slope), &slope0) in column.iter_mut().zip(&*probe_slope).zip(f0)
+            {
+                *entry = (perturbed_slope - slope0) * inverse;
+            }
+        }
+        Ok(false)
+    }
+}
+
+/// `W⁻¹` for `W = I − scale·J`: factorised by nalgebra's LU with partial pivoting, then
+/// inverted explicitly into a preallocated matrix.
+///
+/// The explicit inverse makes each of the several solves per step one matrix–vector product,
+/// which has no chain of dependent operations, where a pair of triangular substitutions waits
+/// at each of its 2n steps for the previous one; the methods here solve with one matrix three
+/// to eight times per factorisation. A slightly inexact inverse is harmless to a W-method or to
+/// a simplified Newton iteration: it is the exact inverse of `I − γhT` for a `T` near `J`.
+///
+/// nalgebra's LU takes its matrix by value and allocates its permutation, so a factorisation
+/// makes two heap allocations (the copy of `W` and the permutation); the solves make none.
+#[derive(Debug, Clone)]
+pub(super) struct IterationMatrix {
+    n: usize,
+    /// `W`, column-major.
+    matrix: DMatrix<f64>,
+    /// `W⁻¹`, column-major.
+    inverse: DMatrix<f64>,
+}
+
+impl IterationMatrix {
+    pub(super) fn new(n: usize) -> Self {
+        Self {
+            n,
+            matrix: DMatrix::zeros(n, n),
+            inverse: DMatrix::zeros(n, n),
+        }
+    }
+
+    /// Factorises `I − scale·J` (`jacobian` column-major, n×n). `false` when it is singular to
+    /// working precision or not finite.
+    pub(super) fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
+        if self.n == 0 {
+            return true;
+        }
+        for (w, &j) in self.matrix.as_mut_slice().iter_mut().zip(jacobian) {
+            *w = -scale * j;
+        }
+        for k in 0..self.n {
+            self.matrix[(k, k)] += 1.0;
+        }
+        if self.matrix.iter().any(|value| !value.is_finite()) {
+            return false;
+        }
+        let lu = LU::new(self.matrix.clone());
+        if !lu.is_invertible() || !lu.try_inverse_to(&mut self.inverse) {
+            return false;
+        }
+        self.inverse.iter().all(|value| value.is_finite())
+    }
+
+    /// Writes `W⁻¹·rhs` into `out`.
+    pub(super) fn solve(&self, rhs: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
+        for (column, &value) in self.inverse.as_slice().chunks_exact(self.n.max(1)).zip(rhs) {
+            if value != 0.0 {
+                for (entry, &w) in out.iter_mut().zip(column) {
+                    *entry += value * w;
+                }
+            }
+        }
+    }
+}
+
+/// Writes `J·v` into `out` for a column-major `jacobian`.
+pub(super) fn multiply(jacobian: &[f64], v: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (column, &value) in jacobian.chunks_exact(v.len().max(1)).zip(v) {
+        if value != 0.0 {
+            for (entry, &j) in out.iter_mut().zip(column) {
+                *entry += value * j;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DVector;
+
+    /// `I − J` for a row-major `W`, as the column-major Jacobian that `factorise` takes.
+    fn jacobian_for(w: &[f64], n: usize) -> Vec<f64> {
+        let mut jacobian = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let identity = if i == j { 1.0 } else { 0.0 };
+                jacobian[j * n + i] = identity - w[i * n + j];
+            }
+        }
+        jacobian
+    }
+
+    #[test]
+    fn the_iteration_matrix_solves_systems_that_need_pivoting() {
+        // A zero in the top-left corner: no solution without a row exchange.
+        let n = 3;
+        let w = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 4.0, -1.0, 3.0];
+        let mut matrix = IterationMatrix::new(n);
+        assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
+        let x = [1.0, -2.0, 0.5];
+        let b: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| w[i * n + j] * x[j]).sum())
+            .collect();
+        let mut out = vec![0.0; n];
+        matrix.solve(&b, &mut out);
+        for (got, want) in out.iter().zip(x) {
+            assert!((got - want).abs() < 1e-14, "{out:?}");
+        }
+
+        // A 14×14 pseudo-random matrix with a weak diagonal: W·W⁻¹ = I, column by column,
+        // against nalgebra's own LU solve.
+        let n = 14;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut random = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
+        let mut matrix = IterationMatrix::new(n);
+        assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
+        let reference = DMatrix::from_row_slice(n, n, &w).lu();
+        for j in 0..n {
+            let unit: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
+            let mut column = vec![0.0; n];
+            matrix.solve(&unit, &mut column);
+            let expected = reference
+                .solve(&DVector::from_column_slice(&unit))
+                .unwrap_or_else(|| DVector::zeros(n));
+            for i in 0..n {
+                let product: f64 = (0..n).map(|k| w[i * n + k] * column[k]).sum();
+                let identity = if i == j { 1.0 } else { 0.0 };
+                assert!((product - identity).abs() < 1e-11, "({i}, {j}): {product}");
+                assert!((column[i] - expected[i]).abs() < 1e-10);
+            }
+        }
+
+        // Singular: W = I − J = 0; and a NaN in J.
+        let identity: Vec<f64> = (0..9).map(|k| if k % 4 == 0 { 1.0 } else { 0.0 }).collect();
+        let mut matrix = IterationMatrix::new(3);
+        assert!(!matrix.factorise(&identity, 1.0));
+        let mut nan = identity.clone();
+        nan[1] = f64::NAN;
+        assert!(!matrix.factorise(&nan, 1.0));
+    }
+
+    #[test]
+    fn multiply_is_the_column_major_product() {
+        // J = [[1, 2], [3, 4]] column-major.
+        let jacobian = [1.0, 3.0, 2.0, 4.0];
+        let mut out = [0.0; 2];
+        multiply(&jacobian, &[1.0, -1.0], &mut out);
+        assert_eq!(out, [-1.0, -1.0]);
+    }
+}

@@ -1,0 +1,348 @@
+//! The one stepping loop of every adaptive one-step method, and the parts it is built from.
+//!
+//! A method is a [`StepMethod`]: it owns its tableau, its work buffers and its Jacobian and
+//! factorisation policy, and knows how to attempt one step, to accept it and to interpolate
+//! inside it. Everything else is here, once: the problem checks, the sampling of the dense
+//! output, the breakpoints (land on each, evaluate the end stages just before it, restart just
+//! after it), the step and wall-clock budgets, step-size underflow, the typed errors naming
+//! time, step and state, and the error-per-step controller ([`Controller`]).
+//!
+//! The split follows diffsol's `OdeSolverMethod` (a method object with `step`, `interpolate`
+//! and a state, driven from outside) and rapier's one type spread over several files.
+
+use super::{
+    Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
+    Statistics, WallClock, check_problem, just_after, just_before, start_evaluation_time,
+};
+use crate::system::OdeSystem;
+
+/// Floor of the remembered error, so that one near-exact step does not inflate the next.
+pub(super) const MIN_OLD_ERROR: f64 = 1e-4;
+/// A stop may be reached with a step up to this much longer than asked for, to save a sliver.
+pub(super) const STRETCH: f64 = 1.01;
+/// Absolute floor of the step size, for time spans around t = 0.
+const TINY_STEP: f64 = 1e-300;
+
+/// The error norm and step-size controller: a PI controller (Gustafsson) on the weighted RMS
+/// error, `h_new = h · safety · err^(−α) · err_old^β`, the factor within
+/// `[min_factor, max_factor]`, no growth right after a rejection, and
+/// `h · min(safety · err^(−reject_exponent), 1/min_factor)` after a rejection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Controller {
+    pub(super) alpha: f64,
+    pub(super) beta: f64,
+    pub(super) reject_exponent: f64,
+    pub(super) safety: f64,
+    pub(super) min_factor: f64,
+    pub(super) max_factor: f64,
+}
+
+impl Controller {
+    /// The controller for an error estimate of order `order` (local error `O(h^order)`), with
+    /// `β = 0.2/order`-scaled exponents as in DOPRI5 and the I controller after a rejection.
+    pub(super) fn for_order(order: f64, beta: f64, max_factor: f64) -> Self {
+        Self {
+            alpha: 1.0 / order - 0.75 * beta,
+            beta,
+            reject_exponent: 1.0 / order,
+            safety: 0.9,
+            min_factor: 0.2,
+            max_factor,
+        }
+    }
+
+    /// The next step after an accepted step `step` with error `error`.
+    fn accepted(&self, step: f64, error: f64, old_error: f64) -> f64 {
+        let factor = (error.powf(self.alpha) / old_error.powf(self.beta) / self.safety)
+            .clamp(1.0 / self.max_factor, 1.0 / self.min_factor);
+        step / factor
+    }
+
+    /// The step to retry with after a rejected step `step` with error `error`.
+    fn rejected(&self, step: f64, error: f64) -> f64 {
+        step / (error.powf(self.reject_exponent) / self.safety).min(1.0 / self.min_factor)
+    }
+}
+
+/// The outcome of an attempted step.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Attempt {
+    /// The step was computed: its weighted error norm (accepted at most 1) and the component
+    /// that dominates it.
+    Computed { error: f64, worst: usize },
+    /// The step could not be computed (a singular iteration matrix, a Newton iteration that
+    /// does not converge); retry with the step times `factor` (< 1), or the same step when
+    /// the method changed something (a new Jacobian) and says so with `factor = 1`.
+    Failed { factor: f64 },
+}
+
+/// The budgets and step limits the loop enforces.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Limits {
+    pub(super) max_step: f64,
+    pub(super) initial_step: Option<f64>,
+    pub(super) max_steps: usize,
+    pub(super) wall_clock_limit_s: Option<f64>,
+}
+
+/// One adaptive one-step method, as the loop drives it.
+pub(super) trait StepMethod {
+    /// Sets the state to `initial` and evaluates the derivative there at `time` (one
+    /// evaluation, counted).
+    fn start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        initial: &[f64],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite>;
+
+    /// The state at the start of the current step.
+    fn state(&self) -> &[f64];
+
+    /// The state at the end of the step just attempted.
+    fn new_state(&self) -> &[f64];
+
+    /// The first step when none is given, with `room` to the next stop.
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        room: f64,
+        max_step: f64,
+        statistics: &mut Statistics,
+    ) -> f64;
+
+    /// The step-size controller.
+    fn controller(&self) -> Controller;
+
+    /// The step to take towards a stop `room` away when `wanted` is asked for, and whether it
+    /// lands there. By default the step is stretched by up to 1 % to land, else `wanted`.
+    fn plan(&self, room: f64, wanted: f64) -> (f64, bool) {
+        if room <= STRETCH * wanted {
+            (room, true)
+        } else {
+            (wanted, false)
+        }
+    }
+
+    /// The step the method wants from `time` when the controller asks for `asked`, after any
+    /// bookkeeping due before a step (a new Jacobian); by default `asked`.
+    fn prepare<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        asked: f64,
+        statistics: &mut Statistics,
+    ) -> Result<f64, NonFinite> {
+        let _ = (system, time, statistics);
+        Ok(asked)
+    }
+
+    /// Attempts a step of size `h` from `t`; the stages at the step end are evaluated at
+    /// `t_end_eval` (the end, or just before it when it is a breakpoint).
+    fn attempt<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<Attempt, NonFinite>;
+
+    /// Completes an accepted step whose end stages were evaluated at `t_end_eval`: whatever
+    /// the method needs at the new point (the derivative, when it is not a stage).
+    fn complete<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite>;
+
+    /// Writes the dense output at `t + theta·h` of the step just completed into `out`.
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]);
+
+    /// Makes the new state the current one (after [`StepMethod::complete`] and sampling).
+    fn advance(&mut self);
+
+    /// Re-evaluates the derivative at `time`, just after a breakpoint where the right-hand
+    /// side jumps (one evaluation, counted).
+    fn restart<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite>;
+
+    /// Told of every accepted step `step` with error `error`; may cap the next step
+    /// (returned). By default it does not.
+    fn accepted(&mut self, time: f64, step: f64, error: f64, next: f64) -> f64 {
+        let _ = (time, step, error);
+        next
+    }
+
+    /// Told of every rejected step; may cap the retry (returned). By default it does not.
+    fn rejected(&mut self, time: f64, step: f64, error: f64, retry: f64) -> f64 {
+        let _ = (time, step, error);
+        retry
+    }
+}
+
+/// Integrates `system` over `problem` with `method`, showing `observer` the `sampling`
+/// times: the one loop every adaptive method runs.
+pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    method: &mut M,
+    limits: Limits,
+    system: &S,
+    problem: &Problem<'_>,
+    sampling: &Sampling,
+    observer: &mut O,
+) -> Result<Solution, SolverError> {
+    check_problem(system, problem)?;
+    let end = problem.end_time;
+    let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
+    let clock = WallClock::new(limits.wall_clock_limit_s);
+    let mut statistics = Statistics::default();
+    let mut breakpoints = Breakpoints::new(problem.breakpoints);
+    let mut out = vec![0.0; problem.initial_state.len()];
+    let controller = method.controller();
+
+    let mut t = problem.start_time;
+    let first = start_evaluation_time(problem);
+    method
+        .start(system, first, problem.initial_state, &mut statistics)
+        .map_err(|bad| bad.into_error(system, 0.0))?;
+    samples.emit_start(observer, t, method.state());
+
+    let mut h = match limits.initial_step {
+        Some(step) => step.min(limits.max_step),
+        None => {
+            let (stop, _) = breakpoints.next_stop(t, end);
+            method.initial_step(system, t, stop - t, limits.max_step, &mut statistics)
+        }
+    };
+    let mut old_error = MIN_OLD_ERROR;
+    let mut last_rejected = false;
+    let mut worst = 0;
+
+    loop {
+        let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
+        let steps = statistics.accepted_steps + statistics.rejected_steps;
+        if steps >= limits.max_steps {
+            return Err(SolverError::StepBudgetExceeded {
+                time: t,
+                step: h,
+                max_steps: limits.max_steps,
+            });
+        }
+        WallClock::check(clock.as_ref(), steps, t, h)?;
+        if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
+            return Err(SolverError::StepSizeUnderflow {
+                time: t,
+                step: h,
+                state: system.state_name(worst),
+            });
+        }
+
+        let wanted = method
+            .prepare(system, t, h, &mut statistics)
+            .map_err(|bad| bad.into_error(system, h))?;
+        let (step, landing) = method.plan(stop - t, wanted);
+        let t_new = if landing { stop } else { t + step };
+        let t_end_eval = if landing && at_breakpoint {
+            just_before(stop)
+        } else {
+            t_new
+        };
+
+        let attempt = method
+            .attempt(system, t, step, t_end_eval, &mut statistics)
+            .map_err(|bad| bad.into_error(system, step))?;
+        let (error, dominant) = match attempt {
+            Attempt::Computed { error, worst } => (error, worst),
+            Attempt::Failed { factor } => {
+                statistics.rejected_steps += 1;
+                h = factor * step;
+                last_rejected = true;
+                continue;
+            }
+        };
+        worst = dominant;
+
+        // A NaN error norm fails this test and goes to the rejection branch.
+        if error <= 1.0 {
+            statistics.accepted_steps += 1;
+            method
+                .complete(system, t_end_eval, &mut statistics)
+                .map_err(|bad| bad.into_error(system, step))?;
+            let mut h_next = controller.accepted(step, error, old_error);
+            old_error = error.max(MIN_OLD_ERROR);
+            if last_rejected {
+                h_next = h_next.min(step);
+            }
+            if landing && step < wanted {
+                // The step was cut short to land on a stop, which says nothing against the
+                // step the controller had asked for: keep it.
+                h_next = h_next.max(h);
+            }
+            h = method
+                .accepted(t, step, error, h_next)
+                .min(limits.max_step);
+            last_rejected = false;
+
+            samples.emit_step(observer, t_new, method.new_state(), &mut out, |time, o| {
+                method.interpolate((time - t) / step, step, o);
+            });
+            method.advance();
+            t = t_new;
+
+            if landing {
+                if !at_breakpoint {
+                    break;
+                }
+                // The right-hand side jumps here: the derivative carried over from the step
+                // (evaluated before the jump) is replaced, and the controller's memory of the
+                // old regime is dropped.
+                let after = just_after(t);
+                method
+                    .restart(system, after, &mut statistics)
+                    .map_err(|bad| bad.into_error(system, h))?;
+                old_error = MIN_OLD_ERROR;
+            }
+        } else {
+            statistics.rejected_steps += 1;
+            h = method.rejected(t, step, error, controller.rejected(step, error));
+            last_rejected = true;
+        }
+    }
+
+    Ok(Solution {
+        statistics,
+        final_time: t,
+        final_state: method.state().to_vec(),
+    })
+}
+
+/// The weighted RMS norm of `estimate` with the scale `atol + rtol·max(|x|, |x_new|)`, and
+/// the component that dominates it.
+pub(super) fn error_norm(
+    estimate: impl Iterator<Item = f64>,
+    x: &[f64],
+    x_new: &[f64],
+    relative: f64,
+    absolute: f64,
+) -> (f64, usize) {
+    let mut sum = 0.0;
+    let mut worst = 0;
+    let mut worst_ratio = -1.0;
+    for (i, ((e, &old), &new)) in estimate.zip(x).zip(x_new).enumerate() {
+        let scale = absolute + relative * old.abs().max(new.abs());
+        let ratio = (e / scale).abs();
+        if ratio > worst_ratio {
+            worst_ratio = ratio;
+            worst = i;
+        }
+        sum += ratio * ratio;
+    }
+    ((sum / x.len().max(1) as f64).sqrt(), worst)
+}

@@ -1,0 +1,640 @@
+//! TR-BDF2: an adaptive, L-stable, stiffly accurate one-step method of order 2 with an
+//! embedded estimate of order 3, solved by a simplified Newton iteration.
+//!
+//! * Method: a trapezoidal step to `t + γh` followed by a BDF2 step to `t + h`, with
+//!   `γ = 2 − √2` so that both stages share one iteration matrix (M. E. Hosea and
+//!   L. F. Shampine, "Analysis and implementation of TR-BDF2", Applied Numerical Mathematics 20
+//!   (1996) 21–37). As a three-stage ESDIRK with an explicit first stage: nodes `0, γ, 1`,
+//!   `a = [[0], [d, d], [w, w, d]]` with `d = γ/2`, `w = √2/4`, weights `b = (w, w, d)` (the
+//!   last row: stiffly accurate), embedded third-order weights
+//!   `b̂ = ((1 − w)/3, (3w + 1)/3, d/3)`. Its stability function is L-stable (`R(∞) = 0`).
+//!   The tests check the order conditions and `R` from these coefficients.
+//! * Stages: each implicit stage `z = base + d·h·f(t + c·h, z)` is solved by simplified Newton
+//!   with `W = I − d·h_W·J`, starting from `base + d·h·k_prev` (the previous stage's slope).
+//!   The stage slope is then taken as `k = (z − base)/(d·h)`, which satisfies the stage
+//!   equation to the Newton tolerance without another evaluation of `f`, and does not
+//!   amplify the Newton error by the stiffness the way `f(z)` would. The last stage's slope is
+//!   the derivative at the new point (FSAL). Convergence is judged as in Hairer & Wanner
+//!   ("Solving ODEs II", IV.8): with the contraction rate `θ` of successive increments, the
+//!   iteration stops when `θ/(1 − θ)·‖Δ‖ ≤ κ` (κ = 0.03 in the error norm), and fails when
+//!   `θ ≥ 0.9` or after [`MAX_NEWTON_ITERATIONS`].
+//! * Error estimate: `h·Σ(bᵢ − b̂ᵢ)kᵢ`, filtered through the iteration matrix,
+//!   `W⁻¹·h·Σ(bᵢ − b̂ᵢ)kᵢ` (Shampine), so that stiff components, which the method damps,
+//!   do not inflate it; measured as DOPRI5 measures its own (weighted RMS, accepted at most 1),
+//!   with a PI controller for an estimate of order 3.
+//! * Jacobian and factorisation reuse: the Jacobian (exact from [`OdeSystem::jacobian`] or by
+//!   forward differences, `n` evaluations) is taken at the start and kept until a Newton
+//!   iteration fails or converges slowly (`θ > 0.3`) with it, a step is rejected for its error
+//!   while it is old, or [`TrBdf2Options::jacobian_max_age`] accepted steps have used it.
+//!   `W` factorised for `h_W` serves every step in `[h_W/r, r·h_W]`
+//!   (`r` = [`TrBdf2Options::refactor_ratio`]): a simplified Newton iteration with the `W` of
+//!   a slightly different step converges to the same stage values, only a little slower.
+//!   A singular `W` or a failed iteration retries the step at half its size (or at the same
+//!   size with a fresh Jacobian when the old one was to blame).
+//! * Dense output: the cubic Hermite interpolant through the states and derivatives at both
+//!   ends of each step (locally of order 3, above the method's order 2).
+//! * Breakpoints, sampling, budgets and errors: the shared loop (see the `driver` module).
+//!   The Jacobian is kept across breakpoints, where the right-hand side jumps in time but
+//!   rarely in how it depends on the state; a stale one is caught by the rules above.
+
+use super::dense::{IterationMatrix, JacobianWork};
+use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm};
+use super::{
+    AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
+    Statistics, ensure_finite, hairer_initial_step,
+};
+use crate::system::OdeSystem;
+
+/// `γ = 2 − √2`: the node of the trapezoidal stage.
+const GAMMA: f64 = 2.0 - std::f64::consts::SQRT_2;
+/// `d = γ/2`: the diagonal of the tableau.
+const D: f64 = GAMMA / 2.0;
+/// `w = √2/4 = (1 − d)/2`.
+const W: f64 = std::f64::consts::SQRT_2 / 4.0;
+/// `b − b̂`: the error weights.
+const E1: f64 = W - (1.0 - W) / 3.0;
+const E2: f64 = W - (3.0 * W + 1.0) / 3.0;
+const E3: f64 = D - D / 3.0;
+
+/// Most simplified Newton iterations per stage.
+pub const MAX_NEWTON_ITERATIONS: usize = 7;
+/// The Newton iteration stops when its estimated error is below this, in the error norm.
+const NEWTON_TOLERANCE: f64 = 0.03;
+/// A contraction rate above this fails the iteration.
+const DIVERGENCE_RATE: f64 = 0.9;
+/// A contraction rate above this calls for a new Jacobian.
+const SLOW_RATE: f64 = 0.3;
+
+/// Options of [`TrBdf2`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrBdf2Options {
+    /// Relative tolerance (finite, > 0).
+    pub relative_tolerance: f64,
+    /// Absolute tolerance, in the units of each state (finite, > 0).
+    pub absolute_tolerance: f64,
+    /// Largest step, s (> 0; may be infinite).
+    pub max_step: f64,
+    /// First step, s (finite, > 0); `None` estimates it from the problem.
+    pub initial_step: Option<f64>,
+    /// Most steps, accepted plus rejected (≥ 1).
+    pub max_steps: usize,
+    /// Wall-clock budget, s (> 0); `None` for none.
+    pub wall_clock_limit_s: Option<f64>,
+    /// Typical size of each state for the finite-difference Jacobian (finite, > 0; one per
+    /// state); `None` for 1 each.
+    pub state_scales: Option<Vec<f64>>,
+    /// Accepted steps after which the Jacobian is re-evaluated at the latest (≥ 1).
+    pub jacobian_max_age: usize,
+    /// `W` factorised for `h_W` is kept for steps in `[h_W/ratio, ratio·h_W]` (finite, ≥ 1).
+    pub refactor_ratio: f64,
+}
+
+impl Default for TrBdf2Options {
+    fn default() -> Self {
+        Self::from_adaptive(&AdaptiveOptions::default())
+    }
+}
+
+impl TrBdf2Options {
+    /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
+    /// defaults (unit state scales, a Jacobian kept for at most 100 accepted steps, `W` kept
+    /// within a factor 1.5 of its step).
+    pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
+        Self {
+            relative_tolerance: options.relative_tolerance,
+            absolute_tolerance: options.absolute_tolerance,
+            max_step: options.max_step,
+            initial_step: options.initial_step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+            state_scales: None,
+            jacobian_max_age: 100,
+            refactor_ratio: 1.5,
+        }
+    }
+
+    fn validate(&self) -> Result<(), SolverError> {
+        AdaptiveOptions {
+            relative_tolerance: self.relative_tolerance,
+            absolute_tolerance: self.absolute_tolerance,
+            max_step: self.max_step,
+            initial_step: self.initial_step,
+            max_steps: self.max_steps,
+            wall_clock_limit_s: self.wall_clock_limit_s,
+        }
+        .validate()?;
+        if let Some(scales) = &self.state_scales {
+            if let Some(&bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+                return Err(SolverError::InvalidOption {
+                    name: "state_scales",
+                    value: bad,
+                    allowed: "finite and > 0, one per state",
+                });
+            }
+        }
+        if self.jacobian_max_age == 0 {
+            return Err(SolverError::InvalidOption {
+                name: "jacobian_max_age",
+                value: 0.0,
+                allowed: ">= 1",
+            });
+        }
+        if !(self.refactor_ratio.is_finite() && self.refactor_ratio >= 1.0) {
+            return Err(SolverError::InvalidOption {
+                name: "refactor_ratio",
+                value: self.refactor_ratio,
+                allowed: "finite and >= 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The adaptive TR-BDF2 method (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct TrBdf2 {
+    options: TrBdf2Options,
+}
+
+impl TrBdf2 {
+    /// Checks `options` and builds the method.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first option out of range.
+    pub fn new(options: TrBdf2Options) -> Result<Self, SolverError> {
+        options.validate()?;
+        Ok(Self { options })
+    }
+
+    /// The options the method was built with.
+    pub fn options(&self) -> &TrBdf2Options {
+        &self.options
+    }
+}
+
+impl Integrator for TrBdf2 {
+    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        let options = &self.options;
+        if let Some(scales) = &options.state_scales {
+            if scales.len() != problem.initial_state.len() {
+                return Err(SolverError::InvalidOption {
+                    name: "state_scales",
+                    value: scales.len() as f64,
+                    allowed: "one scale per state",
+                });
+            }
+        }
+        let mut method = Method::new(problem.initial_state.len(), options);
+        let limits = Limits {
+            max_step: options.max_step,
+            initial_step: options.initial_step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        };
+        drive(&mut method, limits, system, problem, sampling, observer)
+    }
+}
+
+/// The outcome of one stage's Newton iteration.
+enum Newton {
+    Converged { rate: f64 },
+    Failed,
+}
+
+/// The method's buffers and its Jacobian and factorisation state.
+struct Method<'o> {
+    options: &'o TrBdf2Options,
+    /// State at the start of the step, and the derivative there.
+    x: Vec<f64>,
+    f0: Vec<f64>,
+    /// Where `f0` was evaluated (the Jacobian is taken there too).
+    t_f0: f64,
+    /// The trapezoidal stage and its slope.
+    z2: Vec<f64>,
+    k2: Vec<f64>,
+    /// The new state and its slope (the derivative at the new point).
+    x_new: Vec<f64>,
+    k3: Vec<f64>,
+    /// Scratch: a stage's base, the Newton residual and increment, the derivative at an
+    /// iterate, the error estimate.
+    base: Vec<f64>,
+    residual: Vec<f64>,
+    increment: Vec<f64>,
+    slope: Vec<f64>,
+    estimate: Vec<f64>,
+    jacobian: JacobianWork,
+    iteration: IterationMatrix,
+    /// The step `W` was factorised for, with the current Jacobian.
+    factorised_for: Option<f64>,
+    jacobian_due: bool,
+    /// Whether the Jacobian was taken at the current step's start.
+    jacobian_fresh: bool,
+    jacobian_age: usize,
+    /// Contraction rate of the last Newton iteration to converge.
+    last_rate: f64,
+}
+
+impl<'o> Method<'o> {
+    fn new(n: usize, options: &'o TrBdf2Options) -> Self {
+        let zeros = vec![0.0; n];
+        Self {
+            options,
+            x: zeros.clone(),
+            f0: zeros.clone(),
+            t_f0: 0.0,
+            z2: zeros.clone(),
+            k2: zeros.clone(),
+            x_new: zeros.clone(),
+            k3: zeros.clone(),
+            base: zeros.clone(),
+            residual: zeros.clone(),
+            increment: zeros.clone(),
+            slope: zeros.clone(),
+            estimate: zeros,
+            jacobian: JacobianWork::new(n, options.state_scales.as_deref()),
+            iteration: IterationMatrix::new(n),
+            factorised_for: None,
+            jacobian_due: true,
+            jacobian_fresh: false,
+            jacobian_age: 0,
+            last_rate: 0.0,
+        }
+    }
+
+    /// Solves `z = base + d·h·f(time, z)` for `z` (holding its start value) by simplified
+    /// Newton, leaving the slope `(z − base)/(d·h)` in `slope_out`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_stage<S: OdeSystem + ?Sized>(
+        system: &S,
+        time: f64,
+        dh: f64,
+        options: &TrBdf2Options,
+        (x, base, z): (&[f64], &[f64], &mut [f64]),
+        (residual, increment, slope): (&mut [f64], &mut [f64], &mut [f64]),
+        iteration: &IterationMatrix,
+        slope_out: &mut [f64],
+        statistics: &mut Statistics,
+    ) -> Result<Newton, NonFinite> {
+        let mut previous_norm = f64::INFINITY;
+        let mut rate: f64 = 0.0;
+        for iteration_count in 0..MAX_NEWTON_ITERATIONS {
+            system.rhs(time, z, slope);
+            statistics.rhs_evaluations += 1;
+            ensure_finite(slope, time)?;
+            for i in 0..z.len() {
+                residual[i] = base[i] + dh * slope[i] - z[i];
+            }
+            iteration.solve(residual, increment);
+            let mut sum = 0.0;
+            for i in 0..z.len() {
+                z[i] += increment[i];
+                let scale = options.absolute_tolerance + options.relative_tolerance * x[i].abs();
+                let scaled = increment[i] / scale;
+                sum += scaled * scaled;
+            }
+            let norm = (sum / z.len().max(1) as f64).sqrt();
+            if !norm.is_finite() {
+                return Ok(Newton::Failed);
+            }
+            if iteration_count > 0 {
+                rate = norm / previous_norm;
+                if rate >= DIVERGENCE_RATE {
+                    return Ok(Newton::Failed);
+                }
+            }
+            let converged = if iteration_count == 0 {
+                // No rate yet: a first increment far below the tolerance is converged.
+                norm <= 0.1 * NEWTON_TOLERANCE
+            } else {
+                rate / (1.0 - rate) * norm <= NEWTON_TOLERANCE
+            };
+            if converged || norm == 0.0 {
+                let inverse = 1.0 / dh;
+                for i in 0..z.len() {
+                    slope_out[i] = (z[i] - base[i]) * inverse;
+                }
+                return Ok(Newton::Converged { rate });
+            }
+            previous_norm = norm;
+        }
+        Ok(Newton::Failed)
+    }
+
+    /// A failed stage: the retry, with a fresh Jacobian at the same step if the old one may
+    /// be to blame, else at half the step.
+    fn failure(&mut self) -> Attempt {
+        self.factorised_for = None;
+        if self.jacobian_fresh {
+            Attempt::Failed { factor: 0.5 }
+        } else {
+            self.jacobian_due = true;
+            Attempt::Failed { factor: 1.0 }
+        }
+    }
+}
+
+impl StepMethod for Method<'_> {
+    fn start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        initial: &[f64],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        self.x.copy_from_slice(initial);
+        self.restart(system, time, statistics)
+    }
+
+    fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    fn new_state(&self) -> &[f64] {
+        &self.x_new
+    }
+
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        room: f64,
+        max_step: f64,
+        statistics: &mut Statistics,
+    ) -> f64 {
+        hairer_initial_step(
+            system,
+            time,
+            (&self.x, &self.f0),
+            (&mut self.z2, &mut self.slope),
+            room,
+            (
+                self.options.relative_tolerance,
+                self.options.absolute_tolerance,
+                max_step,
+            ),
+            f64::cbrt,
+            &mut statistics.rhs_evaluations,
+        )
+    }
+
+    fn controller(&self) -> Controller {
+        Controller::for_order(3.0, 0.2 / 3.0, 5.0)
+    }
+
+    fn prepare<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        _time: f64,
+        asked: f64,
+        statistics: &mut Statistics,
+    ) -> Result<f64, NonFinite> {
+        if self.jacobian_due {
+            self.jacobian.evaluate(
+                system,
+                self.t_f0,
+                &self.x,
+                &self.f0,
+                &mut statistics.rhs_evaluations,
+            )?;
+            statistics.jacobian_evaluations += 1;
+            self.jacobian_due = false;
+            self.jacobian_fresh = true;
+            self.jacobian_age = 0;
+            self.factorised_for = None;
+        }
+        Ok(asked)
+    }
+
+    fn attempt<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<Attempt, NonFinite> {
+        let ratio = self.options.refactor_ratio;
+        let usable = self
+            .factorised_for
+            .is_some_and(|h_w| h <= ratio * h_w && h_w <= ratio * h);
+        if !usable {
+            statistics.factorisations += 1;
+            if !self.iteration.factorise(&self.jacobian.matrix, D * h) {
+                self.factorised_for = None;
+                return Ok(Attempt::Failed { factor: 0.5 });
+            }
+            self.factorised_for = Some(h);
+        }
+        let dh = D * h;
+        let n = self.x.len();
+
+        // The trapezoidal stage to t + γh.
+        for i in 0..n {
+            self.base[i] = self.x[i] + dh * self.f0[i];
+            self.z2[i] = self.base[i] + dh * self.f0[i];
+        }
+        let stage = Method::solve_stage(
+            system,
+            t + GAMMA * h,
+            dh,
+            self.options,
+            (&self.x, &self.base, &mut self.z2),
+            (&mut self.residual, &mut self.increment, &mut self.slope),
+            &self.iteration,
+            &mut self.k2,
+            statistics,
+        )?;
+        let rate_2 = match stage {
+            Newton::Converged { rate } => rate,
+            Newton::Failed => return Ok(self.failure()),
+        };
+
+        // The BDF2 stage to t + h.
+        let wh = W * h;
+        for i in 0..n {
+            self.base[i] = self.x[i] + wh * (self.f0[i] + self.k2[i]);
+            self.x_new[i] = self.base[i] + dh * self.k2[i];
+        }
+        let stage = Method::solve_stage(
+            system,
+            t_end_eval,
+            dh,
+            self.options,
+            (&self.x, &self.base, &mut self.x_new),
+            (&mut self.residual, &mut self.increment, &mut self.slope),
+            &self.iteration,
+            &mut self.k3,
+            statistics,
+        )?;
+        let rate_3 = match stage {
+            Newton::Converged { rate } => rate,
+            Newton::Failed => return Ok(self.failure()),
+        };
+        self.last_rate = rate_2.max(rate_3);
+        ensure_finite(&self.x_new, t + h)?;
+
+        for i in 0..n {
+            self.residual[i] = h * (E1 * self.f0[i] + E2 * self.k2[i] + E3 * self.k3[i]);
+        }
+        self.iteration.solve(&self.residual, &mut self.estimate);
+        let (error, worst) = error_norm(
+            self.estimate.iter().copied(),
+            &self.x,
+            &self.x_new,
+            self.options.relative_tolerance,
+            self.options.absolute_tolerance,
+        );
+        Ok(Attempt::Computed { error, worst })
+    }
+
+    fn complete<S: OdeSystem + ?Sized>(
+        &mut self,
+        _system: &S,
+        t_end_eval: f64,
+        _statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        // Stiffly accurate: the last stage's slope is the derivative at the new point.
+        self.t_f0 = t_end_eval;
+        Ok(())
+    }
+
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
+        let one_minus = 1.0 - theta;
+        for (i, o) in out.iter_mut().enumerate() {
+            let x0 = self.x[i];
+            let difference = self.x_new[i] - x0;
+            let b = h * self.f0[i] - difference;
+            let c = difference - h * self.k3[i] - b;
+            *o = x0 + theta * (difference + one_minus * (b + theta * c));
+        }
+    }
+
+    fn advance(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.x_new);
+        std::mem::swap(&mut self.f0, &mut self.k3);
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        system.rhs(time, &self.x, &mut self.f0);
+        statistics.rhs_evaluations += 1;
+        self.t_f0 = time;
+        ensure_finite(&self.f0, time)
+    }
+
+    fn accepted(&mut self, _time: f64, _step: f64, _error: f64, next: f64) -> f64 {
+        self.jacobian_age += 1;
+        self.jacobian_fresh = false;
+        if self.last_rate > SLOW_RATE || self.jacobian_age >= self.options.jacobian_max_age {
+            self.jacobian_due = true;
+        }
+        next
+    }
+
+    fn rejected(&mut self, _time: f64, _step: f64, error: f64, retry: f64) -> f64 {
+        // An old Jacobian may have let the error through a poorly filtered estimate.
+        if !self.jacobian_fresh && error > 2.0 {
+            self.jacobian_due = true;
+        }
+        retry
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tableau_has_order_two_and_its_embedded_weights_order_three() {
+        let nodes = [0.0, GAMMA, 1.0];
+        let a = [[0.0, 0.0, 0.0], [D, D, 0.0], [W, W, D]];
+        let b = [W, W, D];
+        let b_hat = [(1.0 - W) / 3.0, (3.0 * W + 1.0) / 3.0, D / 3.0];
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-15;
+        for (row, &c) in a.iter().zip(&nodes) {
+            assert!(close(row.iter().sum(), c));
+        }
+        // Stiffly accurate.
+        assert_eq!(a[2], b);
+        let dot = |w: &[f64; 3], v: &dyn Fn(usize) -> f64| (0..3).map(|i| w[i] * v(i)).sum();
+        let ac = |i: usize| (0..3).map(|j| a[i][j] * nodes[j]).sum::<f64>();
+        for w in [&b, &b_hat] {
+            assert!(close(dot(w, &|_| 1.0), 1.0));
+            assert!(close(dot(w, &|i| nodes[i]), 0.5));
+        }
+        // Order 3 of the embedded weights only: the main weights miss Σbc² = 1/3.
+        assert!(close(dot(&b_hat, &|i| nodes[i] * nodes[i]), 1.0 / 3.0));
+        assert!(close(dot(&b_hat, &ac), 1.0 / 6.0));
+        assert!((dot(&b, &|i| nodes[i] * nodes[i]) - 1.0 / 3.0).abs() > 1e-3);
+        for (e, (bi, bh)) in [E1, E2, E3].iter().zip(b.iter().zip(&b_hat)) {
+            assert!(close(*e, bi - bh));
+        }
+    }
+
+    /// The stability function R(z) of the tableau, from the stage equations of `y' = λy`.
+    fn stability(z: (f64, f64)) -> f64 {
+        use std::ops::{Add, Div, Mul, Sub};
+        #[derive(Clone, Copy)]
+        struct C(f64, f64);
+        impl Add for C {
+            type Output = C;
+            fn add(self, o: C) -> C {
+                C(self.0 + o.0, self.1 + o.1)
+            }
+        }
+        impl Sub for C {
+            type Output = C;
+            fn sub(self, o: C) -> C {
+                C(self.0 - o.0, self.1 - o.1)
+            }
+        }
+        impl Mul for C {
+            type Output = C;
+            fn mul(self, o: C) -> C {
+                C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
+            }
+        }
+        impl Div for C {
+            type Output = C;
+            fn div(self, o: C) -> C {
+                let norm = o.0 * o.0 + o.1 * o.1;
+                C(
+                    (self.0 * o.0 + self.1 * o.1) / norm,
+                    (self.1 * o.0 - self.0 * o.1) / norm,
+                )
+            }
+        }
+        let z = C(z.0, z.1);
+        let one = C(1.0, 0.0);
+        let d = C(D, 0.0);
+        let w = C(W, 0.0);
+        // Y2 = 1 + d z (1 + Y2); Y3 = 1 + z (w + w Y2 + d Y3).
+        let y2 = (one + d * z) / (one - d * z);
+        let y3 = (one + z * w * (one + y2)) / (one - d * z);
+        (y3.0 * y3.0 + y3.1 * y3.1).sqrt()
+    }
+
+    #[test]
+    fn the_method_is_l_stable() {
+        assert!(stability((-1e8, 0.0)) < 1e-7);
+        assert!((stability((-0.01, 0.0)) - (-0.01f64).exp()).abs() < 1e-6);
+        for decade in -20..=60 {
+            let radius = 10f64.powf(f64::from(decade) / 10.0);
+            for degrees in (90..=270).step_by(5) {
+                let (sin, cos) = f64::from(degrees).to_radians().sin_cos();
+                let r = stability((radius * cos, radius * sin));
+                assert!(r <= 1.0 + 1e-12, "|R| = {r} at {radius}∠{degrees}°");
+            }
+        }
+    }
+}
