@@ -64,21 +64,24 @@ pub const DEFAULT_TIME_LIMIT_S: f64 = 300.0;
 /// Integrator options shared by the commands that simulate.
 #[derive(Debug, Args, Clone)]
 pub struct SolverArgs {
-    /// Integration method: `adaptive` (Dormand–Prince 5(4)), `rosenbrock` (linearly implicit
-    /// ROS34PW2, fastest on long runs) or `rk4` (fixed step).
-    #[arg(long, default_value = "adaptive")]
+    /// Integration method: `auto` (chosen per run: TR-BDF2 when the run is stiff, else
+    /// Dormand–Prince), `adaptive` (Dormand–Prince 5(4)), `trbdf2` (L-stable TR-BDF2),
+    /// `rosenbrock` (linearly implicit ROS34PW2), `rk4` (fixed step) or `ros2` (fixed-step,
+    /// linearly implicit, L-stable; stable at a 1 ms step).
+    #[arg(long, default_value = "auto")]
     pub method: String,
-    /// Relative tolerance of the adaptive methods (default 1e-6; 3e-4 with rosenbrock).
+    /// Relative tolerance of the adaptive methods (default 1e-5; 1e-6 with adaptive, 3e-4 with
+    /// rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance of the adaptive methods, SI units of the states (default 1e-9; 3e-7
-    /// with rosenbrock).
+    /// Absolute tolerance of the adaptive methods, SI units of the states (default 1e-8; 1e-9
+    /// with adaptive, 3e-7 with rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
-    /// Largest step of the adaptive methods, s (default 1e-3; none with rosenbrock).
+    /// Largest step of the adaptive methods, s (default none; 1e-3 with adaptive).
     #[arg(long, allow_hyphen_values = true)]
     pub max_step: Option<f64>,
-    /// Step of the fixed-step method, s.
+    /// Step of the fixed-step methods (`rk4`, `ros2`), s.
     #[arg(long, default_value_t = 1e-4, allow_hyphen_values = true)]
     pub fixed_step: f64,
     /// Step budget, accepted + rejected steps (default 50000000); the run fails with an error
@@ -95,22 +98,26 @@ impl SolverArgs {
     /// The simulation options these arguments describe, unchecked (the solver checks them
     /// again); see [`SolverArgs::try_options`].
     pub fn options(&self) -> SimulationOptions {
-        let defaults = if self.method == "rosenbrock" {
-            SimulationOptions::rosenbrock()
-        } else {
-            SimulationOptions::default()
+        let defaults = match self.method.as_str() {
+            "rosenbrock" => SimulationOptions::rosenbrock(),
+            "adaptive" => SimulationOptions::dormand_prince(),
+            _ => SimulationOptions::default(),
         };
         SimulationOptions {
             method: match self.method.as_str() {
                 "rk4" => Method::FixedStep(self.fixed_step),
+                "ros2" => Method::LinearlyImplicit(self.fixed_step),
                 "rosenbrock" => Method::Rosenbrock,
-                _ => Method::Adaptive,
+                "trbdf2" => Method::TrBdf2,
+                "adaptive" => Method::Adaptive,
+                _ => Method::Auto,
             },
             relative_tolerance: self.rtol.unwrap_or(defaults.relative_tolerance),
             absolute_tolerance: self.atol.unwrap_or(defaults.absolute_tolerance),
             max_step: self.max_step.unwrap_or(defaults.max_step),
             max_steps: self.max_steps.unwrap_or(defaults.max_steps),
             wall_clock_limit_s: Some(self.time_limit.unwrap_or(DEFAULT_TIME_LIMIT_S)),
+            ..defaults
         }
     }
 
@@ -122,11 +129,13 @@ impl SolverArgs {
             value,
             allowed: allowed.to_owned(),
         };
-        if !["adaptive", "rk4", "rosenbrock"].contains(&self.method.as_str()) {
+        if !["auto", "adaptive", "trbdf2", "rosenbrock", "rk4", "ros2"]
+            .contains(&self.method.as_str())
+        {
             return Err(bad(
                 "--method",
                 self.method.clone(),
-                "adaptive | rosenbrock | rk4",
+                "auto | adaptive | trbdf2 | rosenbrock | rk4 | ros2",
             ));
         }
         let positive = |name: &str, value: Option<f64>, allowed: &str| match value {
@@ -198,10 +207,12 @@ pub fn with_hint(error: EmaError, options: &SimulationOptions) -> CliError {
                 .to_owned(),
         ),
         Some(SolverError::NonFiniteState { .. }) => Some(match options.method {
-            Method::FixedStep(_) => "the fixed step is probably too large for this system: \
-                                     use a smaller --fixed-step or --method adaptive"
-                .to_owned(),
-            Method::Adaptive | Method::Rosenbrock => {
+            Method::FixedStep(_) | Method::LinearlyImplicit(_) => {
+                "the fixed step is probably too large for this system: use a smaller \
+                 --fixed-step or --method auto"
+                    .to_owned()
+            }
+            Method::Auto | Method::Adaptive | Method::Rosenbrock | Method::TrBdf2 => {
                 "the model diverged: check the parameters for extreme values".to_owned()
             }
         }),

@@ -98,11 +98,24 @@ impl Command {
         }
     }
 
-    /// Times where the command or its slope jumps: the solver restarts there.
+    /// Times where the command or its slope jumps (a profile's slope jumps at every node).
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
             Command::Step { time, .. } => vec![*time],
             Command::Profile(table) => table.times.clone(),
+        }
+    }
+
+    /// Times where a right-hand side that reads the command jumps: where the command jumps,
+    /// and, if `rate_used` (the slope enters the right-hand side, as with velocity
+    /// feed-forward), where its slope jumps too. A profile is continuous, so without
+    /// `rate_used` its nodes are only kinks (C0), which an adaptive method steps across at
+    /// the cost of a slightly smaller step, and none is returned.
+    pub fn discontinuities(&self, rate_used: bool) -> Vec<f64> {
+        match self {
+            Command::Step { time, .. } => vec![*time],
+            Command::Profile(_) if rate_used => self.breakpoints(),
+            Command::Profile(_) => Vec::new(),
         }
     }
 

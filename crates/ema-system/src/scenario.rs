@@ -9,8 +9,9 @@ use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use crate::state::StateIndex;
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4,
-    Rosenbrock, RosenbrockOptions, Sampling, Solution, SolverError, Statistics,
+    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
+    LinearlyImplicitOptions, Observer, Problem, Rk4, Rosenbrock, RosenbrockOptions, Sampling,
+    Solution, SolverError, Statistics, TrBdf2, TrBdf2Options,
 };
 use ema_solver::system::OdeSystem;
 use std::time::Instant;
@@ -77,16 +78,27 @@ impl std::fmt::Display for Scenario {
 /// Which integrator runs the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
-    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`] (the default).
+    /// The method is chosen per run (the default, [`ema_solver::integrate::Automatic`]):
+    /// TR-BDF2 when the Jacobian at the start makes the run stiff over its span (the EMA's
+    /// nut and contact modes do, for the step and the profile alike), Dormand–Prince
+    /// otherwise; with the tolerances of [`SimulationOptions`].
+    Auto,
+    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`]; its converged
+    /// tolerances are those of [`SimulationOptions::dormand_prince`].
     Adaptive,
     /// Classical RK4 with a fixed step, s.
     FixedStep(f64),
     /// The linearly implicit ROS34PW2 (L-stable W-method, order 3(2)) with the tolerances of
-    /// [`SimulationOptions`]: for runs whose step the nut mode (|λ| ≈ 9000 1/s) would limit
-    /// for an explicit method, such as the 40 s profile (≈ 3.5× faster than Dormand–Prince
-    /// there; see docs/performance.md). Its tolerances are those of
+    /// [`SimulationOptions`]; its converged tolerances are those of
     /// [`SimulationOptions::rosenbrock`].
     Rosenbrock,
+    /// TR-BDF2 (L-stable, order 2 with an embedded order-3 estimate, simplified Newton) with
+    /// the tolerances of [`SimulationOptions`].
+    TrBdf2,
+    /// The fixed-step, linearly implicit, L-stable ROS2 with a frozen Jacobian, with a fixed
+    /// step, s: one step per metric sample (1 ms for the profile) stays stable where RK4 needs
+    /// 0.1 ms.
+    LinearlyImplicit(f64),
 }
 
 /// How a scenario is integrated.
@@ -106,21 +118,29 @@ pub struct SimulationOptions {
     /// hits either budget fails with [`ema_solver::integrate::SolverError::StepBudgetExceeded`]
     /// or [`ema_solver::integrate::SolverError::WallClockExceeded`].
     pub wall_clock_limit_s: Option<f64>,
+    /// Whether the right-hand side reads the command's slope (velocity feed-forward). Then the
+    /// nodes of a profile are jumps of the right-hand side and the solver stops at each;
+    /// otherwise they are kinks of a continuous command and it steps across them, stopping
+    /// only where the command itself jumps. `true` by default (always correct);
+    /// [`run_scenario`] sets it from the controller's parameters.
+    pub command_rate_used: bool,
 }
 
 impl Default for SimulationOptions {
-    /// Tolerances at which every reported metric is converged: tightening both tenfold
-    /// changes none by more than 0.5 % (checked by a test). Step budget
-    /// [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds does not
-    /// depend on the machine (the `ema` command adds one).
+    /// The automatic method at tolerances at which every reported metric is converged:
+    /// tightening both tenfold changes none by more than 0.1 % (checked by a test): rtol 1e-5,
+    /// atol 1e-8, no largest step (breakpoints and the metric grid's dense output need none).
+    /// Step budget [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds
+    /// does not depend on the machine (the `ema` command adds one).
     fn default() -> Self {
         Self {
-            method: Method::Adaptive,
-            relative_tolerance: 1e-6,
-            absolute_tolerance: 1e-9,
-            max_step: 1e-3,
+            method: Method::Auto,
+            relative_tolerance: 1e-5,
+            absolute_tolerance: 1e-8,
+            max_step: f64::INFINITY,
             max_steps: DEFAULT_MAX_STEPS,
             wall_clock_limit_s: None,
+            command_rate_used: true,
         }
     }
 }
@@ -255,6 +275,27 @@ pub fn scenario_setup(
 }
 
 impl SimulationOptions {
+    /// The options of [`Method::Adaptive`] (Dormand–Prince) at which every metric is converged
+    /// (tightening both tolerances tenfold changes none by more than 0.5 %, checked by a
+    /// test): rtol 1e-6, atol 1e-9, largest step 1 ms.
+    pub fn dormand_prince() -> Self {
+        Self {
+            method: Method::Adaptive,
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_step: 1e-3,
+            ..Self::default()
+        }
+    }
+
+    /// The options of [`Method::TrBdf2`]: those of the default, with the method named.
+    pub fn trbdf2() -> Self {
+        Self {
+            method: Method::TrBdf2,
+            ..Self::default()
+        }
+    }
+
     /// The options of [`Method::Rosenbrock`] at which every metric is converged (tightening
     /// both tolerances tenfold changes none by more than 0.5 %, checked by a test): rtol 3e-4,
     /// atol 3e-7, no largest step (the command's breakpoints bound it).
@@ -293,8 +334,8 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
 ) -> Result<Solution, EmaError> {
     let start_time = 0.0;
     let end_time = setup.end_time;
-    if let Method::FixedStep(step) = options.method {
-        // The fixed-step method's step count is known: refuse at once rather than after
+    if let Method::FixedStep(step) | Method::LinearlyImplicit(step) = options.method {
+        // The fixed-step methods' step count is known: refuse at once rather than after
         // spending the whole budget.
         let needed = ((end_time - start_time) / step).ceil();
         if step.is_finite() && step > 0.0 && needed > options.max_steps as f64 {
@@ -305,7 +346,9 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             }));
         }
     }
-    let breakpoints = setup.command.breakpoints();
+    let breakpoints = setup
+        .command
+        .discontinuities(options.command_rate_used);
     let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,
@@ -316,13 +359,25 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     let sampling = Sampling::Uniform {
         interval: setup.sample_interval,
     };
+    let adaptive = options.adaptive_options();
     Ok(match options.method {
-        Method::Adaptive => DormandPrince::new(options.adaptive_options())?
-            .solve(system, &problem, &sampling, observer)?,
+        Method::Auto => {
+            Automatic::new(adaptive)?.solve(system, &problem, &sampling, observer)?
+        }
+        Method::Adaptive => {
+            DormandPrince::new(adaptive)?.solve(system, &problem, &sampling, observer)?
+        }
         Method::FixedStep(step) => Rk4::new(FixedStepOptions {
             step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
+        })?
+        .solve(system, &problem, &sampling, observer)?,
+        Method::LinearlyImplicit(step) => LinearlyImplicit::new(LinearlyImplicitOptions {
+            step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+            jacobian_interval: None,
         })?
         .solve(system, &problem, &sampling, observer)?,
         Method::Rosenbrock => Rosenbrock::new(RosenbrockOptions {
@@ -330,9 +385,11 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             // right-hand side additively, so ∂f/∂x does not change there and the Jacobian is
             // kept across them.
             refresh_jacobian_at_breakpoints: false,
-            ..RosenbrockOptions::from_adaptive(&options.adaptive_options())
+            ..RosenbrockOptions::from_adaptive(&adaptive)
         })?
         .solve(system, &problem, &sampling, observer)?,
+        Method::TrBdf2 => TrBdf2::new(TrBdf2Options::from_adaptive(&adaptive))?
+            .solve(system, &problem, &sampling, observer)?,
     })
 }
 
@@ -360,8 +417,12 @@ pub fn run_scenario(
             accumulator.add(time, state, position_command);
         }
     };
+    let options = SimulationOptions {
+        command_rate_used: parameters.controller.velocity_feedforward,
+        ..*options
+    };
     let started = Instant::now();
-    let solution = solve_scenario(&actuator, &setup, options, &mut observer)?;
+    let solution = solve_scenario(&actuator, &setup, &options, &mut observer)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(RunReport {
         metrics: accumulator.finish(),

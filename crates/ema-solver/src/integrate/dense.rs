@@ -30,15 +30,20 @@ impl JacobianWork {
         }
     }
 
-    /// The Jacobian at `(time, x)`, where `f0` is the derivative: from the system when it
-    /// supplies one, or else by forward differences (`n` evaluations, counted in
-    /// `evaluations`). Returns whether it was supplied.
+    /// The Jacobian at `(time, x)`: from the system when it supplies one, or else by forward
+    /// differences (`n` evaluations, counted in `evaluations`) from `f0`, the derivative at
+    /// `(time, x)` if known exactly, else evaluated here (one more). Returns whether it was
+    /// supplied.
+    ///
+    /// `f0` must be `f(time, x)` to the last bit: a difference quotient divides its error by
+    /// the perturbation (about 1e-8), so a slope that only satisfies a stage equation (the
+    /// derived slope of an implicit method) would wreck the Jacobian.
     pub(super) fn evaluate<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         time: f64,
         x: &[f64],
-        f0: &[f64],
+        f0: Option<&[f64]>,
         evaluations: &mut usize,
     ) -> Result<bool, NonFinite> {
         // `max(1)`: a zero-sized system has no columns, and chunks may not be empty.
@@ -54,11 +59,22 @@ impl JacobianWork {
         }
         let Self {
             matrix,
+            supplied,
             scales,
             probe_state,
             probe_slope,
-            ..
         } = self;
+        // The unsupplied Jacobian's row-major buffer holds the reference derivative instead.
+        let f0 = match f0 {
+            Some(f0) => f0,
+            None => {
+                let reference = &mut supplied[..x.len()];
+                system.rhs(time, x, reference);
+                *evaluations += 1;
+                ensure_finite(reference, time)?;
+                &*reference
+            }
+        };
         probe_state.copy_from_slice(x);
         let root_epsilon = f64::EPSILON.sqrt();
         for (j, column) in matrix.chunks_exact_mut(n).enumerate() {
@@ -146,18 +162,6 @@ impl IterationMatrix {
     }
 }
 
-/// Writes `J·v` into `out` for a column-major `jacobian`.
-pub(super) fn multiply(jacobian: &[f64], v: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for (column, &value) in jacobian.chunks_exact(v.len().max(1)).zip(v) {
-        if value != 0.0 {
-            for (entry, &j) in out.iter_mut().zip(column) {
-                *entry += value * j;
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -228,14 +232,5 @@ mod tests {
         let mut nan = identity.clone();
         nan[1] = f64::NAN;
         assert!(!matrix.factorise(&nan, 1.0));
-    }
-
-    #[test]
-    fn multiply_is_the_column_major_product() {
-        // J = [[1, 2], [3, 4]] column-major.
-        let jacobian = [1.0, 3.0, 2.0, 4.0];
-        let mut out = [0.0; 2];
-        multiply(&jacobian, &[1.0, -1.0], &mut out);
-        assert_eq!(out, [-1.0, -1.0]);
     }
 }

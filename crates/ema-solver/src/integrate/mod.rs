@@ -10,14 +10,18 @@
 use crate::system::OdeSystem;
 use thiserror::Error;
 
+mod automatic;
 mod dense;
 mod dopri5;
 mod driver;
+mod fixed;
 mod rk4;
 mod rosenbrock;
 mod trbdf2;
 
 pub use dopri5::{AdaptiveOptions, DormandPrince};
+pub use automatic::{Automatic, Choice, STIFF_STEP_THRESHOLD};
+pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, Ros2Stepper};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
 pub use rosenbrock::{Rosenbrock, RosenbrockOptions};
 pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options};
@@ -54,12 +58,26 @@ pub enum Sampling {
     Times(Vec<f64>),
     /// At the start and after every accepted step.
     EveryStep,
+    /// The uniform grid of [`Sampling::Uniform`] through [`Observer::observe`], and the end of
+    /// every accepted step that is not a grid point through [`Observer::observe_step`]: for
+    /// metrics such as maxima that must see every accepted step as well as the grid.
+    UniformAndSteps {
+        /// Sampling interval of the grid, s (> 0).
+        interval: f64,
+    },
 }
 
 /// Receives the sampled trajectory.
 pub trait Observer {
     /// Called once per sample with the time and the state there.
     fn observe(&mut self, time: f64, state: &[f64]);
+
+    /// Called, with [`Sampling::UniformAndSteps`] only, with the end of every accepted step
+    /// that is not also a grid point (so no time is shown twice). By default it is ignored:
+    /// an observer that wants the step ends overrides it.
+    fn observe_step(&mut self, time: f64, state: &[f64]) {
+        let _ = (time, state);
+    }
 }
 
 impl<F: FnMut(f64, &[f64])> Observer for F {
@@ -327,6 +345,8 @@ enum SampleCursor<'s> {
         /// Index of the last grid point (`start + last·interval ≲ end`).
         last: u64,
         next: u64,
+        /// Whether every accepted step end is shown too ([`Sampling::UniformAndSteps`]).
+        steps: bool,
     },
     Times {
         times: &'s [f64],
@@ -338,7 +358,7 @@ enum SampleCursor<'s> {
 impl<'s> SampleCursor<'s> {
     fn new(sampling: &'s Sampling, start: f64, end: f64) -> Result<Self, SolverError> {
         match sampling {
-            Sampling::Uniform { interval } => {
+            Sampling::Uniform { interval } | Sampling::UniformAndSteps { interval } => {
                 let interval = *interval;
                 let points = (end - start) / interval + GRID_END_SLACK;
                 // The grid index is kept exact in f64 arithmetic (≤ 2^53).
@@ -356,6 +376,7 @@ impl<'s> SampleCursor<'s> {
                     // `points` is finite, non-negative and below 2^53: the cast is exact.
                     last: points.floor() as u64,
                     next: 0,
+                    steps: matches!(sampling, Sampling::UniformAndSteps { .. }),
                 })
             }
             Sampling::Times(times) => {
@@ -385,6 +406,7 @@ impl<'s> SampleCursor<'s> {
                 interval,
                 last,
                 next,
+                ..
             } => {
                 if next > last {
                     return None;
@@ -439,6 +461,7 @@ impl<'s> SampleCursor<'s> {
             observer.observe(end, state);
             return;
         }
+        let mut end_shown = false;
         while let Some(sample) = self.peek() {
             if sample > end {
                 break;
@@ -446,11 +469,15 @@ impl<'s> SampleCursor<'s> {
             if sample == end {
                 // The step end itself is exact: no interpolation round-off.
                 observer.observe(end, state);
+                end_shown = true;
             } else {
                 interpolate(sample, out);
                 observer.observe(sample, out);
             }
             self.advance();
+        }
+        if !end_shown && matches!(self, Self::Uniform { steps: true, .. }) {
+            observer.observe_step(end, state);
         }
     }
 }

@@ -12,16 +12,12 @@
 //!   before it, and the first stage of the next step just after it, so that no step mixes the
 //!   right-hand side from both sides of the jump.
 
+use super::fixed::{FixedLimits, FixedStepMethod, drive_fixed};
 use super::{
-    Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution,
-    SolverError, Statistics, WallClock, check_budgets, check_problem, ensure_finite, just_after,
-    just_before, start_evaluation_time,
+    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
+    check_budgets, ensure_finite,
 };
 use crate::system::OdeSystem;
-
-/// A grid point this close (as a fraction of the step) before a stop is taken to be the stop,
-/// so that round-off in `start + k·h` does not leave a sliver of a step.
-const LANDING_SLACK: f64 = 1e-9;
 
 /// Options of the fixed-step method.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,7 +103,7 @@ impl Scratch {
     /// Advances `state` from `t` by `h`, given `k1 = f(t, state)`; the last stage is evaluated
     /// at `t_end_eval` (the step end, or just before it when it is a breakpoint). Three
     /// evaluations of the right-hand side.
-    fn advance<S: OdeSystem + ?Sized>(
+    fn advance_state<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
@@ -186,19 +182,24 @@ impl Rk4Stepper {
         }
         system.rhs(time, state, &mut self.k1);
         self.scratch
-            .advance(system, time, step, time + step, state, &self.k1);
+            .advance_state(system, time, step, time + step, state, &self.k1);
     }
 }
 
-/// Cubic Hermite interpolation at `t0 + theta·h` between `(x0, f0)` and `(x1, f1)`.
-fn hermite(x0: &[f64], f0: &[f64], x1: &[f64], f1: &[f64], h: f64, theta: f64, out: &mut [f64]) {
-    let one_minus = 1.0 - theta;
-    let w_x0 = (1.0 + 2.0 * theta) * one_minus * one_minus;
-    let w_f0 = h * theta * one_minus * one_minus;
-    let w_x1 = theta * theta * (3.0 - 2.0 * theta);
-    let w_f1 = -h * theta * theta * one_minus;
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = w_x0 * x0[i] + w_f0 * f0[i] + w_x1 * x1[i] + w_f1 * f1[i];
+impl FixedStepMethod for Scratch {
+    fn advance<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        x: &mut [f64],
+        f0: &[f64],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        self.advance_state(system, t, h, t_end_eval, x, f0);
+        statistics.rhs_evaluations += 3;
+        self.check(t, h, t_end_eval, x)
     }
 }
 
@@ -210,94 +211,13 @@ impl Integrator for Rk4 {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
-        check_problem(system, problem)?;
         let options = &self.options;
-        let h = options.step;
-        let end = problem.end_time;
-        let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-        let clock = WallClock::new(options.wall_clock_limit_s);
-        let mut statistics = Statistics::default();
-        let mut breakpoints = Breakpoints::new(problem.breakpoints);
-
-        let n = problem.initial_state.len();
-        let mut x = problem.initial_state.to_vec();
-        let mut x_old = vec![0.0; n];
-        let mut f_old = vec![0.0; n];
-        let mut f_new = vec![0.0; n];
-        let mut out = vec![0.0; n];
-        let mut scratch = Scratch::new(n);
-
-        let mut t = problem.start_time;
-        let first = start_evaluation_time(problem);
-        system.rhs(first, &x, &mut f_old);
-        statistics.rhs_evaluations += 1;
-        ensure_finite(&f_old, first).map_err(|bad| bad.into_error(system, 0.0))?;
-        samples.emit_start(observer, t, &x);
-
-        // The grid is `segment_start + k·h`, multiplied rather than accumulated; a breakpoint
-        // starts a new segment.
-        let mut segment_start = t;
-        let mut segment_steps: u64 = 0;
-        loop {
-            let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-            let steps = statistics.accepted_steps;
-            if steps >= options.max_steps {
-                return Err(SolverError::StepBudgetExceeded {
-                    time: t,
-                    step: h,
-                    max_steps: options.max_steps,
-                });
-            }
-            WallClock::check(clock.as_ref(), steps, t, h)?;
-
-            let grid = segment_start + (segment_steps + 1) as f64 * h;
-            let landing = grid >= stop - LANDING_SLACK * h;
-            let t_new = if landing { stop } else { grid };
-            let step = t_new - t;
-            let t_end_eval = if landing && at_breakpoint {
-                just_before(stop)
-            } else {
-                t_new
-            };
-
-            x_old.copy_from_slice(&x);
-            scratch.advance(system, t, step, t_end_eval, &mut x, &f_old);
-            statistics.rhs_evaluations += 3;
-            scratch
-                .check(t, step, t_end_eval, &x)
-                .map_err(|bad| bad.into_error(system, step))?;
-            system.rhs(t_end_eval, &x, &mut f_new);
-            statistics.rhs_evaluations += 1;
-            ensure_finite(&f_new, t_end_eval).map_err(|bad| bad.into_error(system, step))?;
-            statistics.accepted_steps += 1;
-
-            samples.emit_step(observer, t_new, &x, &mut out, |time, o| {
-                hermite(&x_old, &f_old, &x, &f_new, step, (time - t) / step, o);
-            });
-            t = t_new;
-            segment_steps += 1;
-
-            if landing {
-                if !at_breakpoint {
-                    break;
-                }
-                // The derivative just computed is the one before the jump: the next step
-                // starts from the one after it.
-                segment_start = t;
-                segment_steps = 0;
-                let after = just_after(t);
-                system.rhs(after, &x, &mut f_old);
-                statistics.rhs_evaluations += 1;
-                ensure_finite(&f_old, after).map_err(|bad| bad.into_error(system, h))?;
-            } else {
-                std::mem::swap(&mut f_old, &mut f_new);
-            }
-        }
-
-        Ok(Solution {
-            statistics,
-            final_time: t,
-            final_state: x,
-        })
+        let limits = FixedLimits {
+            step: options.step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        };
+        let mut scratch = Scratch::new(problem.initial_state.len());
+        drive_fixed(&mut scratch, limits, system, problem, sampling, observer)
     }
 }

@@ -686,7 +686,7 @@ impl Rosenbrock {
                         system,
                         t_f0,
                         &work.x,
-                        &work.f0,
+                        Some(&work.f0),
                         &mut statistics.rhs_evaluations,
                     )
                     .map_err(|bad| bad.into_error(system, h))?;

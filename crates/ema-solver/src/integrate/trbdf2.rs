@@ -399,7 +399,8 @@ impl StepMethod for Method<'_> {
                 system,
                 self.t_f0,
                 &self.x,
-                &self.f0,
+                // `f0` is a derived slope: the differences need the derivative itself.
+                None,
                 &mut statistics.rhs_evaluations,
             )?;
             statistics.jacobian_evaluations += 1;

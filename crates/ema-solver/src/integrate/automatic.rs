@@ -1,0 +1,117 @@
+//! The automatic choice of method: Dormand–Prince for a problem that is not stiff over its
+//! span, TR-BDF2 for one that is.
+//!
+//! The choice is made once, at the start, from the Jacobian there (exact from
+//! [`OdeSystem::jacobian`] or by forward differences) and the length of the run: an explicit
+//! method's step is bounded by its stability region, about `3.3/ρ` for DOPRI5 along the
+//! negative real axis (ρ the largest modulus of the Jacobian's eigenvalues), so it needs at
+//! least `ρ·(end − start)/3.3` steps whatever the tolerance. When that bound exceeds
+//! [`STIFF_STEP_THRESHOLD`] steps the run is stiff and the L-stable method, whose step is set
+//! by accuracy alone, is chosen. A system that changes character during the run (a contact
+//! that closes later) is judged at its start; the Jacobian there is what is known then.
+
+use super::dense::JacobianWork;
+use super::{
+    AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution,
+    SolverError, TrBdf2, TrBdf2Options, check_problem,
+};
+use crate::system::OdeSystem;
+use faer::Mat;
+
+/// Below this many stability-bound explicit steps over the span, the explicit method is
+/// chosen: its steps are then set by accuracy, and cost no linear algebra.
+pub const STIFF_STEP_THRESHOLD: f64 = 2000.0;
+/// The extent of DOPRI5's stability region along the negative real axis.
+const DOPRI5_STABILITY_BOUNDARY: f64 = 3.3;
+
+/// The method [`Automatic`] chose, and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Choice {
+    /// Whether the stiff method was chosen.
+    pub stiff: bool,
+    /// Largest modulus of the Jacobian's eigenvalues at the start, 1/s.
+    pub spectral_radius: f64,
+    /// The explicit steps the stability bound alone would need over the span.
+    pub explicit_steps: f64,
+}
+
+/// Chooses DOPRI5 or TR-BDF2 per problem (see the module documentation), with the same
+/// tolerances, step limit and budgets for either.
+#[derive(Debug, Clone)]
+pub struct Automatic {
+    explicit: DormandPrince,
+    stiff: TrBdf2,
+}
+
+impl Automatic {
+    /// Checks `options` and builds both methods.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first option out of range.
+    pub fn new(options: AdaptiveOptions) -> Result<Self, SolverError> {
+        Ok(Self {
+            stiff: TrBdf2::new(TrBdf2Options::from_adaptive(&options))?,
+            explicit: DormandPrince::new(options)?,
+        })
+    }
+
+    /// The choice for `problem`: the Jacobian at its start and the stability bound over its
+    /// span.
+    ///
+    /// # Errors
+    /// As [`Integrator::solve`] for a bad problem; [`SolverError::NonFiniteState`] for a
+    /// non-finite derivative or Jacobian at the start.
+    pub fn choose<S: OdeSystem + ?Sized>(
+        system: &S,
+        problem: &Problem<'_>,
+    ) -> Result<Choice, SolverError> {
+        check_problem(system, problem)?;
+        let n = problem.initial_state.len();
+        let time = super::start_evaluation_time(problem);
+        let mut f0 = vec![0.0; n];
+        system.rhs(time, problem.initial_state, &mut f0);
+        super::ensure_finite(&f0, time).map_err(|bad| bad.into_error(system, 0.0))?;
+        let mut jacobian = JacobianWork::new(n, None);
+        let mut evaluations = 0;
+        jacobian
+            .evaluate(system, time, problem.initial_state, Some(&f0), &mut evaluations)
+            .map_err(|bad| bad.into_error(system, 0.0))?;
+        let spectral_radius = spectral_radius(&jacobian.matrix, n);
+        let explicit_steps =
+            spectral_radius * (problem.end_time - problem.start_time) / DOPRI5_STABILITY_BOUNDARY;
+        Ok(Choice {
+            stiff: !(explicit_steps < STIFF_STEP_THRESHOLD),
+            spectral_radius,
+            explicit_steps,
+        })
+    }
+}
+
+/// Largest modulus of the eigenvalues of the column-major `n×n` matrix; infinite when the
+/// decomposition fails (treated as stiff: the implicit method is the safe one).
+fn spectral_radius(matrix: &[f64], n: usize) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let a = Mat::<f64>::from_fn(n, n, |i, j| matrix[j * n + i]);
+    match a.eigenvalues() {
+        Ok(values) => values.iter().map(|v| v.norm()).fold(0.0, f64::max),
+        Err(_) => f64::INFINITY,
+    }
+}
+
+impl Integrator for Automatic {
+    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        if Self::choose(system, problem)?.stiff {
+            self.stiff.solve(system, problem, sampling, observer)
+        } else {
+            self.explicit.solve(system, problem, sampling, observer)
+        }
+    }
+}
