@@ -70,11 +70,11 @@ pub struct SolverArgs {
     /// linearly implicit, L-stable; stable at a 1 ms step).
     #[arg(long, default_value = "auto")]
     pub method: String,
-    /// Relative tolerance of the adaptive methods (default 1e-5; 1e-6 with adaptive, 3e-4 with
+    /// Relative tolerance of the adaptive methods (default 1e-3; 1e-6 with adaptive, 3e-4 with
     /// rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance of the adaptive methods, SI units of the states (default 1e-8; 1e-9
+    /// Absolute tolerance of the adaptive methods, SI units of the states (default 1e-6; 1e-9
     /// with adaptive, 3e-7 with rosenbrock).
     #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
@@ -135,7 +135,7 @@ impl SolverArgs {
             return Err(bad(
                 "--method",
                 self.method.clone(),
-                "auto | adaptive | trbdf2 | rosenbrock | rk4 | ros2",
+                "adaptive | rosenbrock | rk4 | auto | trbdf2 | ros2",
             ));
         }
         let positive = |name: &str, value: Option<f64>, allowed: &str| match value {

@@ -1,10 +1,16 @@
 //! Integration tests of the time integrators: accuracy against closed-form solutions, measured
-//! orders of convergence, breakpoints, sampling, typed failures and cost accounting.
-#![allow(clippy::unwrap_used)]
+//! orders of convergence, breakpoints, sampling, typed failures and cost accounting; the
+//! conformance suite that every integrator runs by one call (`conformance`); and, in the
+//! `rosenbrock` module, the tests particular to ROS34PW2.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+#[path = "integrators/rosenbrock.rs"]
+mod rosenbrock;
 
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Problem, Rk4, Rk4Stepper,
-    Sampling, Solution, SolverError,
+    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
+    LinearlyImplicitOptions, Observer, Problem, Rk4, Rk4Stepper, Rosenbrock, RosenbrockOptions,
+    STIFF_STEP_THRESHOLD, Sampling, Solution, SolverError, TrBdf2, TrBdf2Options,
 };
 use ema_solver::system::OdeSystem;
 use std::f64::consts::PI;
@@ -1240,4 +1246,342 @@ fn rk4_stepper_reproduces_the_solver() {
     let z: f64 = 0.2;
     let factor = 1.0 - z + z * z / 2.0 - z.powi(3) / 6.0 + z.powi(4) / 24.0;
     assert!((x[0] - factor).abs() < 1e-15);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The conformance suite: every integrator runs it by one call
+// ---------------------------------------------------------------------------------------------
+
+/// How the suite builds an integrator.
+#[derive(Debug, Clone, Copy)]
+enum Setting {
+    /// A constant step `h` (adaptive methods: tolerances so loose that nothing is rejected, and
+    /// the first and largest step both `h`).
+    Step(f64),
+    /// A step budget of `n`, with the method's usual accuracy.
+    Budget(usize),
+}
+
+/// One method under test: how to build it, and the orders it must show at a constant step.
+struct Subject<I> {
+    name: &'static str,
+    make: fn(Setting) -> I,
+    /// Order of the error at the step ends.
+    order: f64,
+    /// Order of the dense output between step ends.
+    dense_order: f64,
+}
+
+/// Errors at `t = 1` and at mid-step samples of `x' = −x` over [0, 1] for steps 1/10 … 1/80.
+fn decay_errors<I: Integrator>(make: fn(Setting) -> I) -> (Vec<f64>, Vec<f64>) {
+    let (mut ends, mut dense) = (Vec::new(), Vec::new());
+    for steps in [10u32, 20, 40, 80] {
+        let h = 1.0 / f64::from(steps);
+        let mids: Vec<f64> = (0..steps).map(|k| (f64::from(k) + 0.5) * h).collect();
+        let (solution, samples) = run(
+            &make(Setting::Step(h)),
+            &Decay { rate: 1.0 },
+            &span(0.0, 1.0, &[1.0]),
+            &Sampling::Times(mids),
+        )
+        .unwrap();
+        assert_eq!(solution.statistics.accepted_steps, steps as usize);
+        assert_eq!(solution.statistics.rejected_steps, 0);
+        ends.push((solution.final_state[0] - (-1.0f64).exp()).abs());
+        dense.push(max_error(&samples, |t| vec![(-t).exp()]));
+    }
+    (ends, dense)
+}
+
+/// Order, dense output, breakpoints, sampling, budgets and typed errors of `subject`.
+fn conformance<I: Integrator>(subject: &Subject<I>) {
+    let name = subject.name;
+
+    // Orders at the step ends and of the dense output (the mean of the three measured).
+    let (ends, dense) = decay_errors(subject.make);
+    let mean = |values: Vec<f64>| values.iter().sum::<f64>() / values.len() as f64;
+    let end_order = mean(orders(&ends));
+    let dense_order = mean(orders(&dense));
+    eprintln!("{name}: order {end_order:.2} ({ends:?}), dense {dense_order:.2} ({dense:?})");
+    assert!(
+        (end_order - subject.order).abs() < 0.3,
+        "{name}: order {end_order} ≠ {}",
+        subject.order
+    );
+    assert!(
+        dense_order > subject.dense_order - 0.3,
+        "{name}: dense output order {dense_order} < {}",
+        subject.dense_order
+    );
+
+    // Breakpoints: a ramp that starts at 0.5 is integrated exactly by landing there, whichever
+    // side of the jump the system puts 0.5 itself; a sample at the breakpoint appears once.
+    for inclusive in [false, true] {
+        let problem = Problem {
+            breakpoints: &[0.5],
+            ..span(0.0, 1.0, &[0.0])
+        };
+        let (solution, samples) = run(
+            &(subject.make)(Setting::Step(0.3)),
+            &Ramp { at: 0.5, inclusive },
+            &problem,
+            &Sampling::Uniform { interval: 0.25 },
+        )
+        .unwrap();
+        let times: Vec<f64> = samples.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, [0.0, 0.25, 0.5, 0.75, 1.0], "{name}");
+        for (t, x) in &samples {
+            assert!((x[0] - ramp_exact(*t)).abs() < 1e-12, "{name}: x({t}) = {x:?}");
+        }
+        assert!((solution.final_state[0] - 0.5).abs() < 1e-12, "{name}");
+    }
+
+    // The grid and every accepted step end, told apart: disjoint, together ascending, the
+    // steps those of an every-step run.
+    let samples = std::cell::RefCell::new(Vec::new());
+    struct Both<'a>(&'a std::cell::RefCell<Vec<(f64, bool)>>);
+    impl Observer for Both<'_> {
+        fn observe(&mut self, time: f64, _state: &[f64]) {
+            self.0.borrow_mut().push((time, true));
+        }
+        fn observe_step(&mut self, time: f64, _state: &[f64]) {
+            self.0.borrow_mut().push((time, false));
+        }
+    }
+    let solver = (subject.make)(Setting::Step(0.033));
+    let problem = span(0.0, 1.0, &[1.0]);
+    let solution = solver
+        .solve(
+            &Decay { rate: 1.0 },
+            &problem,
+            &Sampling::UniformAndSteps { interval: 0.1 },
+            &mut Both(&samples),
+        )
+        .unwrap();
+    let samples = samples.into_inner();
+    let grid: Vec<f64> = samples.iter().filter(|s| s.1).map(|s| s.0).collect();
+    assert_eq!(grid.len(), 11, "{name}: {grid:?}");
+    let steps = samples.iter().filter(|s| !s.1).count();
+    // Every step end but the last, which is the grid's end point.
+    assert_eq!(steps, solution.statistics.accepted_steps - 1, "{name}");
+    assert!(samples.windows(2).all(|w| w[1].0 > w[0].0), "{name}");
+
+    // Budgets: the step budget, named with the time reached.
+    let result = (subject.make)(Setting::Budget(5)).solve(
+        &Oscillator::free(2.0 * PI),
+        &span(0.0, 100.0, &[1.0, 0.0]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    match result {
+        Err(SolverError::StepBudgetExceeded {
+            max_steps, time, ..
+        }) => {
+            assert_eq!(max_steps, 5, "{name}");
+            assert!(time > 0.0 && time < 100.0, "{name}");
+        }
+        other => panic!("{name}: {other:?}"),
+    }
+
+    // Errors: a NaN derivative names the state and a time inside the step; a wrong initial
+    // length; an empty time span.
+    let result = (subject.make)(Setting::Step(0.01)).solve(
+        &NanAfter { after: 0.5 },
+        &span(0.0, 1.0, &[1.0, 0.0]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    match result {
+        Err(SolverError::NonFiniteState { state, time, .. }) => {
+            assert_eq!(state, "speed", "{name}");
+            assert!(time >= 0.5 && time <= 0.52, "{name}: t = {time}");
+        }
+        other => panic!("{name}: {other:?}"),
+    }
+    let result = (subject.make)(Setting::Step(0.01)).solve(
+        &Decay { rate: 1.0 },
+        &span(0.0, 1.0, &[1.0, 2.0]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    assert!(
+        matches!(
+            result,
+            Err(SolverError::DimensionMismatch {
+                expected: 1,
+                given: 2
+            })
+        ),
+        "{name}: {result:?}"
+    );
+    let result = (subject.make)(Setting::Step(0.01)).solve(
+        &Decay { rate: 1.0 },
+        &span(1.0, 1.0, &[1.0]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    assert!(
+        matches!(
+            result,
+            Err(SolverError::InvalidOption {
+                name: "end_time",
+                ..
+            })
+        ),
+        "{name}: {result:?}"
+    );
+}
+
+/// The options of an adaptive method for a `setting`, from its own defaults.
+fn adaptive_setting(setting: Setting) -> AdaptiveOptions {
+    match setting {
+        Setting::Step(h) => AdaptiveOptions {
+            relative_tolerance: 1e6,
+            absolute_tolerance: 1e6,
+            max_step: h,
+            initial_step: Some(h),
+            ..AdaptiveOptions::default()
+        },
+        Setting::Budget(n) => AdaptiveOptions {
+            max_steps: n,
+            ..AdaptiveOptions::default()
+        },
+    }
+}
+
+fn fixed_setting(setting: Setting) -> FixedStepOptions {
+    match setting {
+        Setting::Step(h) => FixedStepOptions {
+            step: h,
+            ..FixedStepOptions::default()
+        },
+        Setting::Budget(n) => FixedStepOptions {
+            step: 0.01,
+            max_steps: n,
+            ..FixedStepOptions::default()
+        },
+    }
+}
+
+#[test]
+fn dormand_prince_conforms() {
+    conformance(&Subject {
+        name: "DOPRI5",
+        make: |s| DormandPrince::new(adaptive_setting(s)).unwrap(),
+        order: 5.0,
+        dense_order: 4.0,
+    });
+}
+
+#[test]
+fn rk4_conforms() {
+    conformance(&Subject {
+        name: "RK4",
+        make: |s| Rk4::new(fixed_setting(s)).unwrap(),
+        order: 4.0,
+        dense_order: 4.0,
+    });
+}
+
+#[test]
+fn rosenbrock_conforms() {
+    conformance(&Subject {
+        name: "ROS34PW2",
+        make: |s| Rosenbrock::new(RosenbrockOptions::from_adaptive(&adaptive_setting(s))).unwrap(),
+        order: 3.0,
+        dense_order: 3.0,
+    });
+}
+
+#[test]
+fn trbdf2_conforms() {
+    conformance(&Subject {
+        name: "TR-BDF2",
+        make: |s| TrBdf2::new(TrBdf2Options::from_adaptive(&adaptive_setting(s))).unwrap(),
+        order: 2.0,
+        dense_order: 2.0,
+    });
+}
+
+#[test]
+fn linearly_implicit_ros2_conforms() {
+    conformance(&Subject {
+        name: "ROS2",
+        make: |s| {
+            let fixed = fixed_setting(s);
+            LinearlyImplicit::new(LinearlyImplicitOptions {
+                step: fixed.step,
+                max_steps: fixed.max_steps,
+                ..LinearlyImplicitOptions::default()
+            })
+            .unwrap()
+        },
+        order: 2.0,
+        dense_order: 2.0,
+    });
+}
+
+#[test]
+fn automatic_conforms_and_picks_the_explicit_method_for_a_mild_problem() {
+    conformance(&Subject {
+        name: "automatic",
+        make: |s| Automatic::new(adaptive_setting(s)).unwrap(),
+        order: 5.0,
+        dense_order: 4.0,
+    });
+    let mild = Automatic::choose(&Decay { rate: 1.0 }, &span(0.0, 1.0, &[1.0])).unwrap();
+    assert!(!mild.stiff && (mild.spectral_radius - 1.0).abs() < 1e-6, "{mild:?}");
+    // ρ·T/3.3 = 1e6·1/3.3 ≫ 2000 explicit steps: stiff.
+    let stiff = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1.0, &[1.0])).unwrap();
+    assert!(stiff.stiff && stiff.explicit_steps > STIFF_STEP_THRESHOLD, "{stiff:?}");
+    // The same system over a span short enough for the stability bound: explicit.
+    let short = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1e-4, &[1.0])).unwrap();
+    assert!(!short.stiff, "{short:?}");
+}
+
+/// TR-BDF2 on a stiff problem: far fewer steps than DOPRI5 at the same tolerance, the same
+/// answer, and an L-stable damping of the fast component.
+#[test]
+fn trbdf2_is_efficient_on_a_stiff_problem() {
+    struct StiffPair;
+    impl OdeSystem for StiffPair {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn state_names(&self) -> &[&'static str] {
+            &["fast", "slow"]
+        }
+        fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            // The fast state follows cos t closely: x1 ≈ cos t + O(1e-6).
+            dx[0] = -1e6 * (x[0] - t.cos());
+            dx[1] = -x[1];
+        }
+    }
+    let problem = span(0.0, 2.0, &[0.0, 1.0]);
+    let options = AdaptiveOptions {
+        relative_tolerance: 1e-6,
+        absolute_tolerance: 1e-9,
+        ..AdaptiveOptions::default()
+    };
+    let stiff = TrBdf2::new(TrBdf2Options::from_adaptive(&options)).unwrap();
+    let (implicit, _) = run(&stiff, &StiffPair, &problem, &Sampling::EveryStep).unwrap();
+    let (explicit, _) = run(
+        &DormandPrince::new(options).unwrap(),
+        &StiffPair,
+        &problem,
+        &Sampling::EveryStep,
+    )
+    .unwrap();
+    let s = implicit.statistics;
+    eprintln!("stiff pair: TR-BDF2 {s:?}, DOPRI5 {:?}", explicit.statistics);
+    assert!(10 * s.accepted_steps < explicit.statistics.accepted_steps);
+    assert!((implicit.final_state[0] - 2f64.cos()).abs() < 1e-5);
+    assert!((implicit.final_state[1] - (-2f64).exp()).abs() < 1e-5);
+    // A linear system: the finite-difference Jacobian is exact and Newton converges at once,
+    // so a new one is taken only after a rejection and every 100 steps (its largest age).
+    assert!(
+        s.jacobian_evaluations <= 1 + s.rejected_steps + s.accepted_steps / 100,
+        "{s:?}"
+    );
+    assert!(s.factorisations < s.accepted_steps, "{s:?}");
 }

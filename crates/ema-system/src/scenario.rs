@@ -128,15 +128,15 @@ pub struct SimulationOptions {
 
 impl Default for SimulationOptions {
     /// The automatic method at tolerances at which every reported metric is converged:
-    /// tightening both tenfold changes none by more than 0.1 % (checked by a test): rtol 1e-5,
-    /// atol 1e-8, no largest step (breakpoints and the metric grid's dense output need none).
+    /// tightening both tenfold changes none by more than 0.1 % (checked by a test): rtol 1e-3,
+    /// atol 1e-6, no largest step (breakpoints and the metric grid's dense output need none).
     /// Step budget [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds
     /// does not depend on the machine (the `ema` command adds one).
     fn default() -> Self {
         Self {
             method: Method::Auto,
-            relative_tolerance: 1e-5,
-            absolute_tolerance: 1e-8,
+            relative_tolerance: 1e-3,
+            absolute_tolerance: 1e-6,
             max_step: f64::INFINITY,
             max_steps: DEFAULT_MAX_STEPS,
             wall_clock_limit_s: None,

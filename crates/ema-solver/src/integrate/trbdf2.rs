@@ -23,8 +23,8 @@
 //!   do not inflate it; measured as DOPRI5 measures its own (weighted RMS, accepted at most 1),
 //!   with a PI controller for an estimate of order 3.
 //! * Jacobian and factorisation reuse: the Jacobian (exact from [`OdeSystem::jacobian`] or by
-//!   forward differences, `n` evaluations) is taken at the start and kept until a Newton
-//!   iteration fails or converges slowly (`θ > 0.3`) with it, a step is rejected for its error
+//!   forward differences, `n + 1` evaluations) is taken at the start and kept until a Newton
+//!   iteration fails or converges slowly (`θ > 0.5`) with it, a step is rejected for its error
 //!   while it is old, or [`TrBdf2Options::jacobian_max_age`] accepted steps have used it.
 //!   `W` factorised for `h_W` serves every step in `[h_W/r, r·h_W]`
 //!   (`r` = [`TrBdf2Options::refactor_ratio`]): a simplified Newton iteration with the `W` of
@@ -63,7 +63,7 @@ const NEWTON_TOLERANCE: f64 = 0.03;
 /// A contraction rate above this fails the iteration.
 const DIVERGENCE_RATE: f64 = 0.9;
 /// A contraction rate above this calls for a new Jacobian.
-const SLOW_RATE: f64 = 0.3;
+const SLOW_RATE: f64 = 0.5;
 
 /// Options of [`TrBdf2`].
 #[derive(Debug, Clone, PartialEq)]

@@ -2,15 +2,29 @@
 //! measured orders (also with a wrong Jacobian: a W-method keeps its order), stiff problems
 //! against Dormand–Prince, L-stability, Jacobian reuse across a regime switch, breakpoints,
 //! sampling, typed failures and cost accounting.
-#![allow(clippy::unwrap_used)]
 
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, Integrator, OdeJacobian, Problem, Rosenbrock,
+    AdaptiveOptions, DormandPrince, Integrator, Problem, Rosenbrock,
     RosenbrockOptions, Sampling, Solution, SolverError,
 };
 use ema_solver::system::OdeSystem;
 use std::cell::Cell;
 use std::f64::consts::PI;
+
+/// `system` without its Jacobian: the integrators fall back to finite differences.
+struct WithoutJacobian<'a, S>(&'a S);
+
+impl<S: OdeSystem> OdeSystem for WithoutJacobian<'_, S> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn state_names(&self) -> &[&'static str] {
+        self.0.state_names()
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.0.rhs(t, x, dx);
+    }
+}
 
 // ---------------------------------------------------------------------------------------------
 // Systems
@@ -82,14 +96,12 @@ impl OdeSystem for ExpSinWrongJacobian {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         ExpSin.rhs(t, x, dx);
     }
-}
-
-impl OdeJacobian for ExpSinWrongJacobian {
     fn jacobian(&self, time: f64, _state: &[f64], out: &mut [f64]) -> bool {
         out[0] = self.factor * time.cos();
         true
     }
 }
+
 
 fn exp_sin(t: f64) -> f64 {
     t.sin().exp()
@@ -112,9 +124,6 @@ impl OdeSystem for VanDerPol {
         dy[0] = y[1];
         dy[1] = ((1.0 - y[0] * y[0]) * y[1] - y[0]) / self.epsilon;
     }
-}
-
-impl OdeJacobian for VanDerPol {
     fn jacobian(&self, _time: f64, y: &[f64], out: &mut [f64]) -> bool {
         out[0] = 0.0;
         out[1] = 1.0;
@@ -123,6 +132,7 @@ impl OdeJacobian for VanDerPol {
         true
     }
 }
+
 
 /// A fast and a slow decay: x1' = −10⁶·x1, x2' = −x2.
 struct StiffPair;
@@ -259,14 +269,12 @@ impl<S: OdeSystem> OdeSystem for Counted<S> {
         self.calls.set(self.calls.get() + 1);
         self.inner.rhs(t, x, dx);
     }
-}
-
-impl<S: OdeSystem> OdeJacobian for Counted<S> {
     fn jacobian(&self, _time: f64, _state: &[f64], _out: &mut [f64]) -> bool {
         self.jacobian_calls.set(self.jacobian_calls.get() + 1);
         false
     }
 }
+
 
 /// The oscillator with its exact Jacobian.
 struct ExactOscillator(Oscillator);
@@ -281,14 +289,12 @@ impl OdeSystem for ExactOscillator {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.0.rhs(t, x, dx);
     }
-}
-
-impl OdeJacobian for ExactOscillator {
     fn jacobian(&self, _time: f64, _state: &[f64], out: &mut [f64]) -> bool {
         out.copy_from_slice(&[0.0, 1.0, -self.0.omega * self.0.omega, 0.0]);
         true
     }
 }
+
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -450,7 +456,7 @@ fn global_error_follows_the_tolerance() {
 // Measured orders
 // ---------------------------------------------------------------------------------------------
 
-fn fixed_step_errors<S: OdeJacobian>(system: &S, exact_jacobian: bool) -> Vec<f64> {
+fn fixed_step_errors<S: OdeSystem>(system: &S, exact_jacobian: bool) -> Vec<f64> {
     ORDER_STEPS
         .iter()
         .map(|&h| {
@@ -458,7 +464,7 @@ fn fixed_step_errors<S: OdeJacobian>(system: &S, exact_jacobian: bool) -> Vec<f6
             let problem = span(0.0, 1.0, &[1.0]);
             let solution = if exact_jacobian {
                 solver
-                    .solve_with_jacobian(
+                    .solve(
                         system,
                         &problem,
                         &Sampling::EveryStep,
@@ -468,7 +474,7 @@ fn fixed_step_errors<S: OdeJacobian>(system: &S, exact_jacobian: bool) -> Vec<f6
             } else {
                 solver
                     .solve(
-                        system,
+                        &WithoutJacobian(system),
                         &problem,
                         &Sampling::EveryStep,
                         &mut |_, _: &[f64]| {},
@@ -555,10 +561,15 @@ fn stiff_van_der_pol_takes_few_steps_and_matches_a_tight_dopri5_reference() {
     let (explicit, _) = run(&dopri(1e-6, 1e-6), &system, &problem, &every).unwrap();
     let solver = rosenbrock(1e-6, 1e-6);
     let implicit = solver
-        .solve_with_jacobian(&system, &problem, &every, &mut |_, _: &[f64]| {})
+        .solve(&system, &problem, &every, &mut |_, _: &[f64]| {})
         .unwrap();
     let finite_differences = solver
-        .solve(&system, &problem, &every, &mut |_, _: &[f64]| {})
+        .solve(
+            &WithoutJacobian(&system),
+            &problem,
+            &every,
+            &mut |_, _: &[f64]| {},
+        )
         .unwrap();
     eprintln!(
         "Van der Pol ε = 1e-6: DOPRI5 {:?}\nROS34PW2 exact J {:?}\nROS34PW2 finite differences \
@@ -738,7 +749,7 @@ fn an_exact_jacobian_gives_the_same_solution_without_difference_evaluations() {
     )
     .unwrap();
     let exact = solver
-        .solve_with_jacobian(
+        .solve(
             &ExactOscillator(Oscillator { omega }),
             &problem,
             &Sampling::EveryStep,
@@ -764,7 +775,7 @@ fn an_exact_jacobian_gives_the_same_solution_without_difference_evaluations() {
 fn a_system_that_declines_the_hook_falls_back_to_finite_differences() {
     let system = Counted::new(Oscillator { omega: 3.0 });
     let solution = rosenbrock(1e-6, 1e-9)
-        .solve_with_jacobian(
+        .solve(
             &system,
             &span(0.0, 2.0, &[1.0, 0.0]),
             &Sampling::EveryStep,
