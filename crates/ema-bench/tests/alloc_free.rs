@@ -1,6 +1,8 @@
-//! The hot path allocates nothing: after construction, `Rk4Stepper::step` on the `Actuator`
-//! and a single `Actuator::rhs` call make no heap allocation, and a Rosenbrock solve allocates
-//! its buffers at set-up only, however long the run.
+//! The hot path allocates nothing: after construction, `Rk4Stepper::step` and
+//! `Ros2Stepper::step` on the `Actuator` and a single `Actuator::rhs` call make no heap
+//! allocation, and a Rosenbrock or TR-BDF2 solve allocates its buffers at set-up and two small
+//! blocks per factorisation (nalgebra's LU owns its matrix and permutation), however long the
+//! run.
 //!
 //! A counting global allocator wraps the system allocator. It counts per thread (a
 //! `const`-initialised thread-local `Cell`, which needs no allocation and no destructor), so
@@ -14,7 +16,7 @@
 #![allow(unsafe_code)]
 #![allow(clippy::unwrap_used)]
 
-use ema_solver::integrate::Rk4Stepper;
+use ema_solver::integrate::{Rk4Stepper, Ros2Stepper};
 use ema_solver::system::OdeSystem;
 use ema_system::{Actuator, Command, EmaParameters, ProfileTable, STATE_COUNT};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -151,17 +153,19 @@ fn actuator_rhs_does_not_allocate() {
     assert!(derivative.iter().all(|d| d.is_finite()));
 }
 
-/// Allocations of one Rosenbrock solve of the profile over `[0, end]`, set-up included, with
-/// an observer that allocates nothing; and the solve's statistics.
-fn allocations_of_a_rosenbrock_solve(end: f64) -> (usize, ema_solver::integrate::Statistics) {
-    use ema_system::scenario::{Scenario, SimulationOptions, scenario_setup, solve_scenario};
+/// Allocations of one solve of the profile over `[0, end]` with `options`, set-up included,
+/// with an observer that allocates nothing; and the solve's statistics.
+fn allocations_of_a_solve(
+    end: f64,
+    options: &ema_system::SimulationOptions,
+) -> (usize, ema_solver::integrate::Statistics) {
+    use ema_system::scenario::{Scenario, scenario_setup, solve_scenario};
     let mut setup = scenario_setup(Scenario::Profile, None).unwrap();
     setup.end_time = end;
     let actuator = profile_actuator();
-    let options = SimulationOptions::rosenbrock();
     let mut peak = 0.0f64;
     let before = thread_allocations();
-    let solution = solve_scenario(&actuator, &setup, &options, &mut |_t: f64, x: &[f64]| {
+    let solution = solve_scenario(&actuator, &setup, options, &mut |_t: f64, x: &[f64]| {
         peak = peak.max(x[0].abs());
     })
     .unwrap();
@@ -170,17 +174,59 @@ fn allocations_of_a_rosenbrock_solve(end: f64) -> (usize, ema_solver::integrate:
     (allocations, solution.statistics)
 }
 
-#[test]
-fn rosenbrock_allocates_only_at_set_up_whatever_the_length() {
+/// A longer run allocates only two blocks per extra factorisation, nothing per step.
+fn assert_allocations_per_factorisation_only(options: &ema_system::SimulationOptions) {
     positive_control();
-    let (short, short_statistics) = allocations_of_a_rosenbrock_solve(2.0);
-    let (long, long_statistics) = allocations_of_a_rosenbrock_solve(8.0);
-    eprintln!("allocations: {short} over 2 s, {long} over 8 s");
+    let (short, short_statistics) = allocations_of_a_solve(2.0, options);
+    let (long, long_statistics) = allocations_of_a_solve(8.0, options);
+    eprintln!(
+        "{:?}: allocations {short} over 2 s ({short_statistics:?}), {long} over 8 s \
+         ({long_statistics:?})",
+        options.method
+    );
     // The longer run does more of everything the step loop does...
     assert!(long_statistics.accepted_steps > 2 * short_statistics.accepted_steps);
     assert!(long_statistics.jacobian_evaluations > short_statistics.jacobian_evaluations);
     assert!(long_statistics.factorisations > short_statistics.factorisations);
-    // ...with the same, small number of allocations: the buffers of the set-up.
-    assert_eq!(short, long);
-    assert!(short < 40, "{short} allocations");
+    // ...with, beyond two per factorisation, the same small number of allocations: the
+    // buffers of the set-up.
+    let set_up = |allocations: usize, factorisations: usize| {
+        allocations.checked_sub(2 * factorisations)
+    };
+    let short_set_up = set_up(short, short_statistics.factorisations);
+    assert!(short_set_up.is_some());
+    assert_eq!(
+        short_set_up,
+        set_up(long, long_statistics.factorisations)
+    );
+    assert!(short_set_up < Some(60), "{short_set_up:?} allocations at set-up");
+}
+
+#[test]
+fn rosenbrock_allocates_only_at_set_up_and_per_factorisation() {
+    assert_allocations_per_factorisation_only(&ema_system::SimulationOptions::rosenbrock());
+}
+
+#[test]
+fn trbdf2_allocates_only_at_set_up_and_per_factorisation() {
+    assert_allocations_per_factorisation_only(&ema_system::SimulationOptions::trbdf2());
+}
+
+#[test]
+fn ros2_stepper_step_does_not_allocate() {
+    positive_control();
+    let actuator = profile_actuator();
+    let mut state = actuator.initial_state();
+    let h = 1e-3;
+    let start = 1.5;
+    let mut stepper = Ros2Stepper::new(&actuator, start, &state, h).unwrap();
+    let before = thread_allocations();
+    for k in 0..2_000u32 {
+        stepper.step(&actuator, start + f64::from(k) * h, black_box(&mut state));
+    }
+    let allocations = thread_allocations() - before;
+    assert_eq!(allocations, 0, "{allocations} allocations in 2000 ROS2 steps");
+    // 2 s of the profile at 1 ms, ten times RK4's stable step: nothing blew up, the rod moved.
+    assert!(state.iter().all(|x| x.is_finite()));
+    assert!(state[7].abs() > 1e-4, "rod at {} m", state[7]);
 }

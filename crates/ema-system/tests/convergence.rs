@@ -1,5 +1,6 @@
 //! The default tolerances give converged metrics: tightening rtol and atol tenfold changes no
-//! reported metric by more than 0.5 %.
+//! reported metric by more than 0.1 % with the default (automatic) method, and by more than
+//! 0.5 % with Dormand–Prince and Rosenbrock at their own defaults.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario};
@@ -35,11 +36,21 @@ fn metrics(
     }
 }
 
+/// Largest change of a metric when the default method's tolerances are tightened tenfold.
+const DEFAULT_LIMIT: f64 = 1e-3;
+/// The same for Dormand–Prince and Rosenbrock at their own defaults.
+const OTHER_LIMIT: f64 = 5e-3;
+
 fn assert_converged(settings: &[&str], scenario: Scenario) {
-    assert_converged_with(settings, scenario, SimulationOptions::default());
+    assert_converged_with(settings, scenario, SimulationOptions::default(), DEFAULT_LIMIT);
 }
 
-fn assert_converged_with(settings: &[&str], scenario: Scenario, defaults: SimulationOptions) {
+fn assert_converged_with(
+    settings: &[&str],
+    scenario: Scenario,
+    defaults: SimulationOptions,
+    limit: f64,
+) {
     let mut parameters = EmaParameters::default();
     for s in settings {
         parameters.apply_setting(s).unwrap();
@@ -55,7 +66,7 @@ fn assert_converged_with(settings: &[&str], scenario: Scenario, defaults: Simula
             "{scenario} {settings:?} {name}: {a:e} vs {b:e} ({:.4} %)",
             change * 100.0
         );
-        assert!(change <= 5e-3, "{name} changed by {:.3} %", change * 100.0);
+        assert!(change <= limit, "{name} changed by {:.3} %", change * 100.0);
     }
 }
 
@@ -71,28 +82,74 @@ fn profile_metrics_are_converged_at_default_tolerances() {
 }
 
 #[test]
-fn rosenbrock_metrics_are_converged_at_its_default_tolerances() {
-    assert_converged_with(&[], Scenario::Profile, SimulationOptions::rosenbrock());
-    assert_converged_with(&[], Scenario::Step, SimulationOptions::rosenbrock());
-    assert_converged_with(
-        &["prsm.clearance=5e-5"],
-        Scenario::Step,
-        SimulationOptions::rosenbrock(),
-    );
+fn dormand_prince_metrics_are_converged_at_its_default_tolerances() {
+    let options = SimulationOptions::dormand_prince();
+    assert_converged_with(&[], Scenario::Step, options, OTHER_LIMIT);
+    assert_converged_with(&[], Scenario::Profile, options, OTHER_LIMIT);
 }
 
 #[test]
-fn rosenbrock_and_dormand_prince_agree_on_every_metric() {
+fn rosenbrock_metrics_are_converged_at_its_default_tolerances() {
+    let options = SimulationOptions::rosenbrock();
+    assert_converged_with(&[], Scenario::Profile, options, OTHER_LIMIT);
+    assert_converged_with(&[], Scenario::Step, options, OTHER_LIMIT);
+    assert_converged_with(&["prsm.clearance=5e-5"], Scenario::Step, options, OTHER_LIMIT);
+}
+
+#[test]
+fn the_default_method_is_the_stiff_one_for_both_scenarios() {
+    let parameters = EmaParameters::default();
+    for scenario in [Scenario::Step, Scenario::Profile] {
+        let auto = run_scenario(
+            &parameters,
+            scenario,
+            None,
+            &SimulationOptions::default(),
+            &mut NoTrace,
+        )
+        .unwrap()
+        .statistics;
+        let named = run_scenario(
+            &parameters,
+            scenario,
+            None,
+            &SimulationOptions::trbdf2(),
+            &mut NoTrace,
+        )
+        .unwrap()
+        .statistics;
+        // The nut mode (|λ| ≈ 7400 1/s at rest) makes both runs stiff over their span.
+        assert_eq!(auto, named, "{scenario}");
+        assert!(auto.factorisations > 0, "{scenario}");
+    }
+}
+
+#[test]
+fn every_adaptive_method_agrees_with_dormand_prince_on_every_metric() {
     for scenario in [Scenario::Step, Scenario::Profile] {
         let parameters = EmaParameters::default();
-        let explicit = metrics(&parameters, scenario, SimulationOptions::default(), 1.0);
-        let implicit = metrics(&parameters, scenario, SimulationOptions::rosenbrock(), 1.0);
-        for ((name, a), (_, b)) in explicit.iter().zip(&implicit) {
-            if a.is_nan() && b.is_nan() {
-                continue;
+        let explicit = metrics(
+            &parameters,
+            scenario,
+            SimulationOptions::dormand_prince(),
+            1.0,
+        );
+        for (options, limit) in [
+            (SimulationOptions::rosenbrock(), OTHER_LIMIT),
+            (SimulationOptions::default(), DEFAULT_LIMIT + OTHER_LIMIT),
+        ] {
+            let other = metrics(&parameters, scenario, options, 1.0);
+            for ((name, a), (_, b)) in explicit.iter().zip(&other) {
+                if a.is_nan() && b.is_nan() {
+                    continue;
+                }
+                let difference = (a - b).abs() / a.abs();
+                assert!(
+                    difference <= limit,
+                    "{scenario} {name} {:?}: {a:e} vs {b:e}",
+                    options.method
+                );
             }
-            let difference = (a - b).abs() / a.abs();
-            assert!(difference <= 5e-3, "{scenario} {name}: {a:e} vs {b:e}");
         }
     }
 }
@@ -105,7 +162,7 @@ fn rosenbrock_runs_the_profile_with_a_fraction_of_the_evaluations() {
             .unwrap()
             .statistics
     };
-    let explicit = run(&SimulationOptions::default());
+    let explicit = run(&SimulationOptions::dormand_prince());
     let implicit = run(&SimulationOptions::rosenbrock());
     // The explicit method is held at the nut mode's stability limit; the L-stable one is not.
     assert!(
