@@ -5,13 +5,15 @@
 //!   i = −23.8 A, contact closed), block-assembled `Actuator` vs hand-written
 //!   `MonolithicEma`, each with the profile command and with a step command (which isolates
 //!   the cost of the profile's table look-up), and the look-up alone;
-//! * `scenario/step`: the `step` scenario at default tolerances via `run_scenario`;
+//! * `scenario/step`: the `step` scenario with the default options via `run_scenario`;
 //! * `scenario/profile_*`: the 40 s `profile` scenario via `run_scenario` (with Dormand–Prince
 //!   and with Rosenbrock, `scenario/*_rosenbrock`), and the same profile
 //!   solved by the same Dormand–Prince (same options, breakpoints and 1 ms sampling) on the
 //!   `Actuator` and on the `MonolithicEma` with a light observer (the profile metrics from the
 //!   state, no re-evaluation of the signals), so that the block/monolithic ratio of a whole
 //!   run is measured like for like;
+//! * `solvers/{step,profile}/*`: every method through `run_scenario` at its converged
+//!   tolerances in one group (the default, DOPRI5, ROS34PW2, TR-BDF2, ROS2 at 1 ms);
 //! * `rk4_step/*`: one `Rk4Stepper::step` of 1e-4 s;
 //! * `linear/modes`: both eigen-analyses with participation (what `ema modes` computes);
 //!   `linear/bode_1000`: linearisation and a 1000-point frequency response;
@@ -49,7 +51,7 @@ fn mid_profile_state() -> [f64; STATE_COUNT] {
         &actuator,
         &command,
         MID_PROFILE_TIME,
-        &drive::adaptive_options(&SimulationOptions::default()),
+        &drive::adaptive_options(&SimulationOptions::dormand_prince()),
         &Sampling::Times(vec![MID_PROFILE_TIME]),
         &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
     )
@@ -161,7 +163,7 @@ fn bench_scenarios(c: &mut Criterion) {
         })
     });
     let (command, end, interval) = profile_command();
-    let adaptive = drive::adaptive_options(&options);
+    let adaptive = drive::adaptive_options(&SimulationOptions::dormand_prince());
     let sampling = Sampling::Uniform { interval };
     let actuator = Actuator::new(&parameters, command.clone()).unwrap();
     let monolithic = MonolithicEma::new(&parameters, command.clone()).unwrap();
@@ -195,6 +197,47 @@ fn bench_scenarios(c: &mut Criterion) {
             summary
         })
     });
+    group.finish();
+}
+
+/// Every method on both scenarios through `run_scenario`, each at its converged tolerances, in
+/// one group so that one run prints the ratios: the default (automatic: TR-BDF2 here),
+/// Dormand–Prince, ROS34PW2, TR-BDF2 named, and the fixed-step ROS2 at the profile's 1 ms grid.
+fn bench_solvers(c: &mut Criterion) {
+    use ema_system::Method;
+    let parameters = EmaParameters::default();
+    let mut group = c.benchmark_group("solvers");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    let ros2 = SimulationOptions {
+        method: Method::LinearlyImplicit(1e-3),
+        ..SimulationOptions::default()
+    };
+    for (name, options, scenarios) in [
+        ("default", SimulationOptions::default(), &[Scenario::Step, Scenario::Profile][..]),
+        ("dopri5", SimulationOptions::dormand_prince(), &[Scenario::Step, Scenario::Profile]),
+        ("ros34pw2", SimulationOptions::rosenbrock(), &[Scenario::Step, Scenario::Profile]),
+        ("trbdf2", SimulationOptions::trbdf2(), &[Scenario::Step, Scenario::Profile]),
+        ("ros2_1ms", ros2, &[Scenario::Profile]),
+    ] {
+        for &scenario in scenarios {
+            group.bench_function(format!("{scenario}/{name}"), |b| {
+                b.iter(|| {
+                    run_scenario(
+                        black_box(&parameters),
+                        scenario,
+                        None,
+                        &options,
+                        &mut NoTrace,
+                    )
+                    .unwrap()
+                })
+            });
+        }
+    }
     group.finish();
 }
 
@@ -286,6 +329,7 @@ fn bench_sweep(c: &mut Criterion) {
 criterion_group!(
     benches,
     bench_rhs,
+    bench_solvers,
     bench_scenarios,
     bench_rk4,
     bench_linear,

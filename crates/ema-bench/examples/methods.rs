@@ -2,7 +2,7 @@
 //! solver statistics, the best-of-`repeat` wall time, and which method `auto` picks.
 //!
 //! Run: `cargo run --release -p ema-bench --example methods -- METHOD RTOL ATOL [REPEAT]
-//! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`; e.g.
+//! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`, `ros2` (at 1 ms); e.g.
 //! `methods trbdf2 1e-5 1e-8 5`. A PROFILE_SECONDS beyond 40 repeats the built-in profile
 //! end to end that many seconds long (the 400 s profile of issue 10).
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
@@ -40,6 +40,7 @@ fn main() {
         Some("adaptive") => Method::Adaptive,
         Some("trbdf2") => Method::TrBdf2,
         Some("rosenbrock") => Method::Rosenbrock,
+        Some("ros2") => Method::LinearlyImplicit(1e-3),
         _ => Method::Auto,
     };
     let number = |index: usize, default: f64| {
