@@ -13,7 +13,8 @@
 //!   state, no re-evaluation of the signals), so that the block/monolithic ratio of a whole
 //!   run is measured like for like;
 //! * `solvers/{step,profile}/*`: every method through `run_scenario` at its converged
-//!   tolerances in one group (the default, DOPRI5, ROS34PW2, TR-BDF2, ROS2 at 1 ms);
+//!   tolerances in one group (the default, DOPRI5, ROS34PW2, TR-BDF2, ROS2 at 1 ms), and
+//!   diffsol's TR-BDF2, ESDIRK34 and BDF on the monolithic model (`peers/diffsol.rs`);
 //! * `rk4_step/*`: one `Rk4Stepper::step` of 1e-4 s;
 //! * `linear/modes`: both eigen-analyses with participation (what `ema modes` computes);
 //!   `linear/bode_1000`: linearisation and a 1000-point frequency response;
@@ -23,6 +24,9 @@
 //! Sample counts and times are small so that `cargo bench -p ema-bench` takes a few minutes on
 //! two cores.
 #![allow(clippy::unwrap_used, missing_docs)]
+
+#[path = "peers/diffsol.rs"]
+mod diffsol_peer;
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use ema_bench::{MonolithicEma, drive};
@@ -235,6 +239,16 @@ fn bench_solvers(c: &mut Criterion) {
                     )
                     .unwrap()
                 })
+            });
+        }
+    }
+    // diffsol's methods, each at the loosest tolerances (of the decades tried) at which it
+    // meets the accuracy rule (docs/performance.md).
+    for peer in diffsol_peer::Peer::ALL {
+        for scenario in [Scenario::Step, Scenario::Profile] {
+            let (rtol, atol) = diffsol_peer::tolerances(peer);
+            group.bench_function(format!("{scenario}/{}", peer.name()), |b| {
+                b.iter(|| diffsol_peer::run(peer, black_box(scenario), rtol, atol))
             });
         }
     }

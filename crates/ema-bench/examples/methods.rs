@@ -3,7 +3,8 @@
 //!
 //! Run: `cargo run --release -p ema-bench --example methods -- METHOD RTOL ATOL [REPEAT]
 //! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`, `ros2` (at 1 ms); e.g.
-//! `methods trbdf2 1e-5 1e-8 5`. A PROFILE_SECONDS beyond 40 repeats the built-in profile
+//! `methods trbdf2 1e-5 1e-8 5`; `methods ros2-sweep` runs ROS2 at 1 ms with several Jacobian
+//! intervals. A PROFILE_SECONDS beyond 40 repeats the built-in profile
 //! end to end that many seconds long (the 400 s profile of issue 10).
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
@@ -36,6 +37,20 @@ fn long_profile(seconds: f64) -> ProfileTable {
 
 fn main() {
     let arguments: Vec<String> = std::env::args().skip(1).collect();
+    // `ros2-sweep`: ROS2 at 1 ms with a new Jacobian every 1, 5, 20, 100 steps or never.
+    if arguments.first().map(String::as_str) == Some("ros2-sweep") {
+        for interval in [Some(1), Some(5), Some(20), Some(100), None] {
+            for scenario in [Scenario::Step, Scenario::Profile] {
+                let started = std::time::Instant::now();
+                let result = ros2_metrics(scenario, 1e-3, interval);
+                println!(
+                    "ros2 1 ms, Jacobian every {interval:?} steps, {scenario} ({:.1} ms): {result:?}",
+                    started.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        }
+        return;
+    }
     let method = match arguments.first().map(String::as_str) {
         Some("adaptive") => Method::Adaptive,
         Some("trbdf2") => Method::TrBdf2,
@@ -59,13 +74,19 @@ fn main() {
     let parameters = EmaParameters::default();
     let table = (profile_seconds > 40.0).then(|| long_profile(profile_seconds));
     for scenario in [Scenario::Step, Scenario::Profile] {
-        let best: RunReport = (0..repeat.max(1))
-            .map(|_| {
-                run_scenario(&parameters, scenario, table.as_ref(), &options, &mut NoTrace)
-                    .unwrap()
-            })
-            .min_by(|a, b| a.wall_time_s.total_cmp(&b.wall_time_s))
-            .unwrap();
+        let runs: Result<Vec<RunReport>, _> = (0..repeat.max(1))
+            .map(|_| run_scenario(&parameters, scenario, table.as_ref(), &options, &mut NoTrace))
+            .collect();
+        let best = match runs {
+            Ok(runs) => runs
+                .into_iter()
+                .min_by(|a, b| a.wall_time_s.total_cmp(&b.wall_time_s))
+                .unwrap(),
+            Err(error) => {
+                println!("== {scenario} {method:?}: {error}");
+                continue;
+            }
+        };
         let setup = ema_system::scenario::scenario_setup(scenario, table.as_ref()).unwrap();
         let actuator = Actuator::new(&parameters, setup.command.clone()).unwrap();
         let initial = vec![0.0; 14];
@@ -107,4 +128,46 @@ fn main() {
             }
         }
     }
+}
+
+/// The fixed-step ROS2 at `step` with a new Jacobian every `interval` steps (`None`: frozen)
+/// on `scenario`: its metrics, or the error that stopped it.
+pub fn ros2_metrics(
+    scenario: Scenario,
+    step: f64,
+    interval: Option<usize>,
+) -> Result<(ema_system::Metrics, ema_solver::integrate::Statistics), String> {
+    use ema_solver::integrate::{
+        Integrator, LinearlyImplicit, LinearlyImplicitOptions, Sampling,
+    };
+    use ema_system::scenario::{MetricAccumulator, scenario_setup};
+    let setup = scenario_setup(scenario, None).map_err(|e| e.to_string())?;
+    let actuator =
+        Actuator::new(&EmaParameters::default(), setup.command.clone()).map_err(|e| e.to_string())?;
+    let initial = vec![0.0; 14];
+    let breakpoints = setup.command.discontinuities(false);
+    let problem = Problem {
+        start_time: 0.0,
+        end_time: setup.end_time,
+        initial_state: &initial,
+        breakpoints: &breakpoints,
+    };
+    let solver = LinearlyImplicit::new(LinearlyImplicitOptions {
+        step,
+        jacobian_interval: interval,
+        ..LinearlyImplicitOptions::default()
+    })
+    .map_err(|e| e.to_string())?;
+    let mut accumulator = MetricAccumulator::new(scenario, &setup.command);
+    let solution = solver
+        .solve(
+            &actuator,
+            &problem,
+            &Sampling::Uniform {
+                interval: setup.sample_interval,
+            },
+            &mut |t: f64, x: &[f64]| accumulator.add(t, x, setup.command.value_and_rate(t).0),
+        )
+        .map_err(|e| e.to_string())?;
+    Ok((accumulator.finish(), solution.statistics))
 }

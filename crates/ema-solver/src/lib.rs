@@ -12,8 +12,9 @@
 //!   [`block::Controller`] (states with direct feedthrough).
 //! * [`system`] — [`system::OdeSystem`], `dx/dt = f(t, x)` over a flat state vector with named
 //!   states, and [`system::InputOutputSystem`], `dx/dt = f(x, u)`, `y = g(x, u)`.
-//! * [`integrate`] — adaptive Dormand–Prince 5(4) with PI step control and dense output, and
-//!   fixed-step RK4; failures are typed errors naming the time, the step and the state.
+//! * [`integrate`] — adaptive Dormand–Prince 5(4), the L-stable TR-BDF2 and ROS34PW2, the
+//!   automatic choice between explicit and stiff, fixed-step RK4 and ROS2, all with dense
+//!   output; failures are typed errors naming the time, the step and the state.
 //! * [`linear`] — linearisation, eigen-analysis and frequency response (with faer).
 //! * [`params`] — the parameter error every block returns from validation.
 //!

@@ -1531,7 +1531,7 @@ fn automatic_conforms_and_picks_the_explicit_method_for_a_mild_problem() {
     });
     let mild = Automatic::choose(&Decay { rate: 1.0 }, &span(0.0, 1.0, &[1.0])).unwrap();
     assert!(!mild.stiff && (mild.spectral_radius - 1.0).abs() < 1e-6, "{mild:?}");
-    // ρ·T/3.3 = 1e6·1/3.3 ≫ 2000 explicit steps: stiff.
+    // ρ·T/3.3 = 1e6·1/3.3 explicit steps, far above the threshold: stiff.
     let stiff = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1.0, &[1.0])).unwrap();
     assert!(stiff.stiff && stiff.explicit_steps > STIFF_STEP_THRESHOLD, "{stiff:?}");
     // The same system over a span short enough for the stability bound: explicit.

@@ -80,8 +80,8 @@ impl std::fmt::Display for Scenario {
 pub enum Method {
     /// The method is chosen per run (the default, [`ema_solver::integrate::Automatic`]):
     /// TR-BDF2 when the Jacobian at the start makes the run stiff over its span (the EMA's
-    /// nut and contact modes do, for the step and the profile alike), Dormand–Prince
-    /// otherwise; with the tolerances of [`SimulationOptions`].
+    /// nut mode does for the 40 s profile), Dormand–Prince otherwise (the 2 s step); with
+    /// the tolerances of [`SimulationOptions`].
     Auto,
     /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`]; its converged
     /// tolerances are those of [`SimulationOptions::dormand_prince`].
@@ -95,9 +95,9 @@ pub enum Method {
     /// TR-BDF2 (L-stable, order 2 with an embedded order-3 estimate, simplified Newton) with
     /// the tolerances of [`SimulationOptions`].
     TrBdf2,
-    /// The fixed-step, linearly implicit, L-stable ROS2 with a frozen Jacobian, with a fixed
-    /// step, s: one step per metric sample (1 ms for the profile) stays stable where RK4 needs
-    /// 0.1 ms.
+    /// The fixed-step, linearly implicit, L-stable ROS2 with a new Jacobian every step, with a
+    /// fixed step, s: one step per metric sample (1 ms for the profile) stays stable where RK4
+    /// needs 0.1 ms.
     LinearlyImplicit(f64),
 }
 
@@ -377,7 +377,9 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
-            jacobian_interval: None,
+            // A Jacobian kept for 5 or more 1 ms steps lets the EMA diverge (the contact and
+            // the friction band change it): a new one every step.
+            jacobian_interval: Some(1),
         })?
         .solve(system, &problem, &sampling, observer)?,
         Method::Rosenbrock => Rosenbrock::new(RosenbrockOptions {

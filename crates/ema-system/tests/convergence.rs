@@ -3,7 +3,9 @@
 //! 0.5 % with Dormand–Prince and Rosenbrock at their own defaults.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use ema_system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario};
+use ema_system::{
+    EmaParameters, Method, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario,
+};
 
 fn metrics(
     parameters: &EmaParameters,
@@ -97,30 +99,23 @@ fn rosenbrock_metrics_are_converged_at_its_default_tolerances() {
 }
 
 #[test]
-fn the_default_method_is_the_stiff_one_for_both_scenarios() {
+fn the_default_method_is_explicit_for_the_step_and_stiff_for_the_profile() {
     let parameters = EmaParameters::default();
-    for scenario in [Scenario::Step, Scenario::Profile] {
-        let auto = run_scenario(
-            &parameters,
-            scenario,
-            None,
-            &SimulationOptions::default(),
-            &mut NoTrace,
-        )
-        .unwrap()
-        .statistics;
-        let named = run_scenario(
-            &parameters,
-            scenario,
-            None,
-            &SimulationOptions::trbdf2(),
-            &mut NoTrace,
-        )
-        .unwrap()
-        .statistics;
-        // The nut mode (|λ| ≈ 7400 1/s at rest) makes both runs stiff over their span.
+    for (scenario, stiff) in [(Scenario::Step, false), (Scenario::Profile, true)] {
+        let statistics = |options: SimulationOptions| {
+            run_scenario(&parameters, scenario, None, &options, &mut NoTrace)
+                .unwrap()
+                .statistics
+        };
+        let auto = statistics(SimulationOptions::default());
+        let named = statistics(SimulationOptions {
+            method: if stiff { Method::TrBdf2 } else { Method::Adaptive },
+            ..SimulationOptions::default()
+        });
+        // The nut mode (|λ| ≈ 7400 1/s at rest) bounds an explicit method to about 4 500
+        // steps over the 2 s step and 89 000 over the 40 s profile.
         assert_eq!(auto, named, "{scenario}");
-        assert!(auto.factorisations > 0, "{scenario}");
+        assert_eq!(auto.factorisations > 0, stiff, "{scenario}");
     }
 }
 

@@ -14,7 +14,7 @@
 //! exact one, so a Jacobian taken once (frozen) keeps order 2 and, as long as it describes the
 //! stiff modes, damps them at any step. A step costs two evaluations of the right-hand side
 //! and two matrix–vector products with `W⁻¹`; the Jacobian and `W` are made at the start and
-//! every [`LinearlyImplicitOptions::jacobian_interval`] steps if given.
+//! every [`LinearlyImplicitOptions::jacobian_interval`] steps (every step by default).
 
 use super::dense::{IterationMatrix, JacobianWork};
 use super::{
@@ -201,7 +201,9 @@ pub struct LinearlyImplicitOptions {
     /// Wall-clock budget, s (> 0); `None` for none.
     pub wall_clock_limit_s: Option<f64>,
     /// Steps after which the Jacobian is taken again (≥ 1); `None` keeps the one taken at the
-    /// start for the whole run (frozen).
+    /// start for the whole run (frozen), which is stable only while the Jacobian describes the
+    /// stiff modes (on the EMA, whose contact and friction change it, a Jacobian kept for five
+    /// 1 ms steps or more diverges).
     pub jacobian_interval: Option<usize>,
 }
 
@@ -211,7 +213,7 @@ impl Default for LinearlyImplicitOptions {
             step: 1e-3,
             max_steps: 100_000_000,
             wall_clock_limit_s: None,
-            jacobian_interval: None,
+            jacobian_interval: Some(1),
         }
     }
 }

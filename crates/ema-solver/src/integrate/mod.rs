@@ -1,11 +1,30 @@
 //! Time integration of an [`OdeSystem`]: the problem, the sampling, the observer, the errors,
-//! and the methods — an adaptive Dormand–Prince 5(4) with PI step-size control and dense output
-//! ([`DormandPrince`]), and a classical fixed-step Runge–Kutta 4 ([`Rk4`]).
+//! and the methods.
 //!
 //! Problems are kept apart from solvers: a [`Problem`] says what to integrate (time span,
 //! initial state, breakpoints where the right-hand side is discontinuous); an [`Integrator`]
 //! says how; a [`Sampling`] says when the [`Observer`] is shown the state. Samples come from the
 //! method's interpolant, so they cost no extra steps and their accuracy matches the method.
+//!
+//! Each method is a struct of parts driven by one shared loop: the adaptive ones
+//! ([`DormandPrince`], [`TrBdf2`]) implement the `driver` module's `StepMethod` (tableau and
+//! work buffers, one attempted step, its acceptance, its dense output; the implicit ones add
+//! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
+//! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
+//! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
+//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] keeps its own
+//! loop, whose step spreading, factorisation hold and step ceiling the shared loop does not
+//! have. The `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by
+//! forward differences) and the iteration matrix `I − γhJ`, factorised by nalgebra's LU.
+//!
+//! | method | kind | order | use |
+//! |---|---|---|---|
+//! | [`Automatic`] | DOPRI5 or TR-BDF2, chosen from the Jacobian at the start and the span | – | the default |
+//! | [`DormandPrince`] | explicit, adaptive | 5(4) | non-stiff runs |
+//! | [`TrBdf2`] | L-stable ESDIRK, simplified Newton, adaptive | 2(3) | stiff runs |
+//! | [`Rosenbrock`] | L-stable Rosenbrock–W (ROS34PW2), adaptive | 3(2) | stiff runs |
+//! | [`Rk4`] / [`Rk4Stepper`] | explicit, fixed step | 4 | hardware in the loop, small steps |
+//! | [`LinearlyImplicit`] / [`Ros2Stepper`] | L-stable Rosenbrock–W (ROS2), fixed step, frozen Jacobian | 2 | hardware in the loop, stiff plant at a large step |
 
 use crate::system::OdeSystem;
 use thiserror::Error;
