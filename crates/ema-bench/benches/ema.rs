@@ -23,7 +23,7 @@
 //!
 //! Sample counts and times are small so that `cargo bench -p ema-bench` takes a few minutes on
 //! two cores.
-#![allow(clippy::unwrap_used, missing_docs)]
+#![allow(clippy::unwrap_used, missing_docs, dead_code)]
 
 #[path = "peers/diffsol.rs"]
 mod diffsol_peer;
@@ -221,10 +221,26 @@ fn bench_solvers(c: &mut Criterion) {
         ..SimulationOptions::default()
     };
     for (name, options, scenarios) in [
-        ("default", SimulationOptions::default(), &[Scenario::Step, Scenario::Profile][..]),
-        ("dopri5", SimulationOptions::dormand_prince(), &[Scenario::Step, Scenario::Profile]),
-        ("ros34pw2", SimulationOptions::rosenbrock(), &[Scenario::Step, Scenario::Profile]),
-        ("trbdf2", SimulationOptions::trbdf2(), &[Scenario::Step, Scenario::Profile]),
+        (
+            "default",
+            SimulationOptions::default(),
+            &[Scenario::Step, Scenario::Profile][..],
+        ),
+        (
+            "dopri5",
+            SimulationOptions::dormand_prince(),
+            &[Scenario::Step, Scenario::Profile],
+        ),
+        (
+            "ros34pw2",
+            SimulationOptions::rosenbrock(),
+            &[Scenario::Step, Scenario::Profile],
+        ),
+        (
+            "trbdf2",
+            SimulationOptions::trbdf2(),
+            &[Scenario::Step, Scenario::Profile],
+        ),
         ("ros2_1ms", ros2, &[Scenario::Profile]),
     ] {
         for &scenario in scenarios {

@@ -75,7 +75,15 @@ fn main() {
     let table = (profile_seconds > 40.0).then(|| long_profile(profile_seconds));
     for scenario in [Scenario::Step, Scenario::Profile] {
         let runs: Result<Vec<RunReport>, _> = (0..repeat.max(1))
-            .map(|_| run_scenario(&parameters, scenario, table.as_ref(), &options, &mut NoTrace))
+            .map(|_| {
+                run_scenario(
+                    &parameters,
+                    scenario,
+                    table.as_ref(),
+                    &options,
+                    &mut NoTrace,
+                )
+            })
             .collect();
         let best = match runs {
             Ok(runs) => runs
@@ -137,13 +145,11 @@ pub fn ros2_metrics(
     step: f64,
     interval: Option<usize>,
 ) -> Result<(ema_system::Metrics, ema_solver::integrate::Statistics), String> {
-    use ema_solver::integrate::{
-        Integrator, LinearlyImplicit, LinearlyImplicitOptions, Sampling,
-    };
+    use ema_solver::integrate::{Integrator, LinearlyImplicit, LinearlyImplicitOptions, Sampling};
     use ema_system::scenario::{MetricAccumulator, scenario_setup};
     let setup = scenario_setup(scenario, None).map_err(|e| e.to_string())?;
-    let actuator =
-        Actuator::new(&EmaParameters::default(), setup.command.clone()).map_err(|e| e.to_string())?;
+    let actuator = Actuator::new(&EmaParameters::default(), setup.command.clone())
+        .map_err(|e| e.to_string())?;
     let initial = vec![0.0; 14];
     let breakpoints = setup.command.discontinuities(false);
     let problem = Problem {

@@ -7,7 +7,9 @@
 //! `OUT_DIR/steps_before.csv` and `OUT_DIR/steps_after.csv`.
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
-use ema_solver::integrate::{Integrator, Observer, Problem, Rosenbrock, RosenbrockOptions, Sampling};
+use ema_solver::integrate::{
+    Integrator, Observer, Problem, Rosenbrock, RosenbrockOptions, Sampling,
+};
 use ema_solver::integrate::{TrBdf2, TrBdf2Options};
 use ema_system::scenario::scenario_setup;
 use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
@@ -36,7 +38,12 @@ fn history<I: Integrator>(solver: &I, breakpoints: &[f64]) -> Vec<f64> {
     let mut ends = StepEnds(vec![0.0]);
     // A grid coarser than any step, so that nearly every step end is a step sample.
     solver
-        .solve(&actuator, &problem, &Sampling::UniformAndSteps { interval: 40.0 }, &mut ends)
+        .solve(
+            &actuator,
+            &problem,
+            &Sampling::UniformAndSteps { interval: 40.0 },
+            &mut ends,
+        )
         .unwrap();
     ends.0
 }

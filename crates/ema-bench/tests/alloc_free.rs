@@ -190,16 +190,15 @@ fn assert_allocations_per_factorisation_only(options: &ema_system::SimulationOpt
     assert!(long_statistics.factorisations > short_statistics.factorisations);
     // ...with, beyond two per factorisation, the same small number of allocations: the
     // buffers of the set-up.
-    let set_up = |allocations: usize, factorisations: usize| {
-        allocations.checked_sub(2 * factorisations)
-    };
+    let set_up =
+        |allocations: usize, factorisations: usize| allocations.checked_sub(2 * factorisations);
     let short_set_up = set_up(short, short_statistics.factorisations);
     assert!(short_set_up.is_some());
-    assert_eq!(
-        short_set_up,
-        set_up(long, long_statistics.factorisations)
+    assert_eq!(short_set_up, set_up(long, long_statistics.factorisations));
+    assert!(
+        short_set_up < Some(60),
+        "{short_set_up:?} allocations at set-up"
     );
-    assert!(short_set_up < Some(60), "{short_set_up:?} allocations at set-up");
 }
 
 #[test]
@@ -225,7 +224,10 @@ fn ros2_stepper_step_does_not_allocate() {
         stepper.step(&actuator, start + f64::from(k) * h, black_box(&mut state));
     }
     let allocations = thread_allocations() - before;
-    assert_eq!(allocations, 0, "{allocations} allocations in 2000 ROS2 steps");
+    assert_eq!(
+        allocations, 0,
+        "{allocations} allocations in 2000 ROS2 steps"
+    );
     // 2 s of the profile at 1 ms, ten times RK4's stable step: nothing blew up, the rod moved.
     assert!(state.iter().all(|x| x.is_finite()));
     assert!(state[7].abs() > 1e-4, "rod at {} m", state[7]);

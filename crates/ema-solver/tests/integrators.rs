@@ -1331,7 +1331,10 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
         let times: Vec<f64> = samples.iter().map(|(t, _)| *t).collect();
         assert_eq!(times, [0.0, 0.25, 0.5, 0.75, 1.0], "{name}");
         for (t, x) in &samples {
-            assert!((x[0] - ramp_exact(*t)).abs() < 1e-12, "{name}: x({t}) = {x:?}");
+            assert!(
+                (x[0] - ramp_exact(*t)).abs() < 1e-12,
+                "{name}: x({t}) = {x:?}"
+            );
         }
         assert!((solution.final_state[0] - 0.5).abs() < 1e-12, "{name}");
     }
@@ -1394,7 +1397,7 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
     match result {
         Err(SolverError::NonFiniteState { state, time, .. }) => {
             assert_eq!(state, "speed", "{name}");
-            assert!(time >= 0.5 && time <= 0.52, "{name}: t = {time}");
+            assert!((0.5..=0.52).contains(&time), "{name}: t = {time}");
         }
         other => panic!("{name}: {other:?}"),
     }
@@ -1530,10 +1533,16 @@ fn automatic_conforms_and_picks_the_explicit_method_for_a_mild_problem() {
         dense_order: 4.0,
     });
     let mild = Automatic::choose(&Decay { rate: 1.0 }, &span(0.0, 1.0, &[1.0])).unwrap();
-    assert!(!mild.stiff && (mild.spectral_radius - 1.0).abs() < 1e-6, "{mild:?}");
+    assert!(
+        !mild.stiff && (mild.spectral_radius - 1.0).abs() < 1e-6,
+        "{mild:?}"
+    );
     // ρ·T/3.3 = 1e6·1/3.3 explicit steps, far above the threshold: stiff.
     let stiff = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1.0, &[1.0])).unwrap();
-    assert!(stiff.stiff && stiff.explicit_steps > STIFF_STEP_THRESHOLD, "{stiff:?}");
+    assert!(
+        stiff.stiff && stiff.explicit_steps > STIFF_STEP_THRESHOLD,
+        "{stiff:?}"
+    );
     // The same system over a span short enough for the stability bound: explicit.
     let short = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1e-4, &[1.0])).unwrap();
     assert!(!short.stiff, "{short:?}");
@@ -1573,7 +1582,10 @@ fn trbdf2_is_efficient_on_a_stiff_problem() {
     )
     .unwrap();
     let s = implicit.statistics;
-    eprintln!("stiff pair: TR-BDF2 {s:?}, DOPRI5 {:?}", explicit.statistics);
+    eprintln!(
+        "stiff pair: TR-BDF2 {s:?}, DOPRI5 {:?}",
+        explicit.statistics
+    );
     assert!(10 * s.accepted_steps < explicit.statistics.accepted_steps);
     assert!((implicit.final_state[0] - 2f64.cos()).abs() < 1e-5);
     assert!((implicit.final_state[1] - (-2f64).exp()).abs() < 1e-5);

@@ -346,9 +346,7 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             }));
         }
     }
-    let breakpoints = setup
-        .command
-        .discontinuities(options.command_rate_used);
+    let breakpoints = setup.command.discontinuities(options.command_rate_used);
     let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,
@@ -361,9 +359,7 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     };
     let adaptive = options.adaptive_options();
     Ok(match options.method {
-        Method::Auto => {
-            Automatic::new(adaptive)?.solve(system, &problem, &sampling, observer)?
-        }
+        Method::Auto => Automatic::new(adaptive)?.solve(system, &problem, &sampling, observer)?,
         Method::Adaptive => {
             DormandPrince::new(adaptive)?.solve(system, &problem, &sampling, observer)?
         }

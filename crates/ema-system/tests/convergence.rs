@@ -44,7 +44,12 @@ const DEFAULT_LIMIT: f64 = 1e-3;
 const OTHER_LIMIT: f64 = 5e-3;
 
 fn assert_converged(settings: &[&str], scenario: Scenario) {
-    assert_converged_with(settings, scenario, SimulationOptions::default(), DEFAULT_LIMIT);
+    assert_converged_with(
+        settings,
+        scenario,
+        SimulationOptions::default(),
+        DEFAULT_LIMIT,
+    );
 }
 
 fn assert_converged_with(
@@ -95,7 +100,12 @@ fn rosenbrock_metrics_are_converged_at_its_default_tolerances() {
     let options = SimulationOptions::rosenbrock();
     assert_converged_with(&[], Scenario::Profile, options, OTHER_LIMIT);
     assert_converged_with(&[], Scenario::Step, options, OTHER_LIMIT);
-    assert_converged_with(&["prsm.clearance=5e-5"], Scenario::Step, options, OTHER_LIMIT);
+    assert_converged_with(
+        &["prsm.clearance=5e-5"],
+        Scenario::Step,
+        options,
+        OTHER_LIMIT,
+    );
 }
 
 #[test]
@@ -109,7 +119,11 @@ fn the_default_method_is_explicit_for_the_step_and_stiff_for_the_profile() {
         };
         let auto = statistics(SimulationOptions::default());
         let named = statistics(SimulationOptions {
-            method: if stiff { Method::TrBdf2 } else { Method::Adaptive },
+            method: if stiff {
+                Method::TrBdf2
+            } else {
+                Method::Adaptive
+            },
             ..SimulationOptions::default()
         });
         // The nut mode (|λ| ≈ 7400 1/s at rest) bounds an explicit method to about 4 500

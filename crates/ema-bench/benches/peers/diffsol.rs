@@ -68,7 +68,7 @@ pub fn run(peer: Peer, scenario: Scenario, rtol: f64, atol: f64) -> PeerRun {
     let n = model.dimension();
     let rhs_count = Cell::new(0usize);
     let jvp_count = Cell::new(0usize);
-    let problem = OdeBuilder::<M>::new()
+    let mut problem = OdeBuilder::<M>::new()
         .rtol(rtol)
         .atol([atol])
         .rhs_implicit(
@@ -98,6 +98,8 @@ pub fn run(peer: Peer, scenario: Scenario, rtol: f64, atol: f64) -> PeerRun {
         .init(|_p: &[f64], _t: f64, y: &mut [f64]| y.fill(0.0), n)
         .build()
         .unwrap();
+    // diffsol's default budget (5000 steps) is below what the 40 s profile needs.
+    problem.ode_options.max_number_timesteps = 50_000_000;
     let stops: Vec<f64> = match &setup.command {
         Command::Step { time, .. } => vec![*time, setup.end_time],
         Command::Profile(_) => vec![setup.end_time],
@@ -127,7 +129,9 @@ pub fn run(peer: Peer, scenario: Scenario, rtol: f64, atol: f64) -> PeerRun {
                 loop {
                     let reason = solver.step().unwrap();
                     let reached = solver.state().t;
-                    sample(reached, &|time: f64| to_vec(&solver.interpolate(time).unwrap()));
+                    sample(reached, &|time: f64| {
+                        to_vec(&solver.interpolate(time).unwrap())
+                    });
                     if matches!(reason, OdeSolverStopReason::TstopReached) {
                         break;
                     }

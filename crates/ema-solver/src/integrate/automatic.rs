@@ -12,8 +12,8 @@
 
 use super::dense::JacobianWork;
 use super::{
-    AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution,
-    SolverError, TrBdf2, TrBdf2Options, check_problem,
+    AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution, SolverError,
+    TrBdf2, TrBdf2Options, check_problem,
 };
 use crate::system::OdeSystem;
 use faer::Mat;
@@ -78,13 +78,20 @@ impl Automatic {
         let mut jacobian = JacobianWork::new(n, None);
         let mut evaluations = 0;
         jacobian
-            .evaluate(system, time, problem.initial_state, Some(&f0), &mut evaluations)
+            .evaluate(
+                system,
+                time,
+                problem.initial_state,
+                Some(&f0),
+                &mut evaluations,
+            )
             .map_err(|bad| bad.into_error(system, 0.0))?;
         let spectral_radius = spectral_radius(&jacobian.matrix, n);
         let explicit_steps =
             spectral_radius * (problem.end_time - problem.start_time) / DOPRI5_STABILITY_BOUNDARY;
         Ok(Choice {
-            stiff: !(explicit_steps < STIFF_STEP_THRESHOLD),
+            // A NaN count (a non-finite Jacobian entry) counts as stiff: the safe choice.
+            stiff: explicit_steps >= STIFF_STEP_THRESHOLD || explicit_steps.is_nan(),
             spectral_radius,
             explicit_steps,
         })

@@ -285,9 +285,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
                 // step the controller had asked for: keep it.
                 h_next = h_next.max(h);
             }
-            h = method
-                .accepted(t, step, error, h_next)
-                .min(limits.max_step);
+            h = method.accepted(t, step, error, h_next).min(limits.max_step);
             last_rejected = false;
 
             samples.emit_step(observer, t_new, method.new_state(), &mut out, |time, o| {

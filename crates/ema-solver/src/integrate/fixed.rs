@@ -46,6 +46,7 @@ pub(super) trait FixedStepMethod {
 
     /// Advances `x` in place by a step `h` from `t`, given `f0 = f(t, x)`; the stages at the
     /// step end are evaluated at `t_end_eval`. Counts its evaluations; checks its stages.
+    #[allow(clippy::too_many_arguments)]
     fn advance<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -304,7 +305,10 @@ impl FixedStepMethod for Ros2 {
         f0: &[f64],
         statistics: &mut Statistics,
     ) -> Result<(), SolverError> {
-        let due = !self.ready || self.interval.is_some_and(|every| self.since_jacobian >= every);
+        let due = !self.ready
+            || self
+                .interval
+                .is_some_and(|every| self.since_jacobian >= every);
         if due {
             self.engine
                 .linearise_at(system, t, x, f0, self.step, statistics)?;
@@ -315,6 +319,7 @@ impl FixedStepMethod for Ros2 {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn advance<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -418,7 +423,10 @@ impl Ros2Stepper {
             .map_err(|bad| bad.into_error(system, step))?;
         statistics.jacobian_evaluations += 1;
         statistics.factorisations += 1;
-        if !self.iteration.factorise(&self.jacobian.matrix, ROS2_GAMMA * step) {
+        if !self
+            .iteration
+            .factorise(&self.jacobian.matrix, ROS2_GAMMA * step)
+        {
             return Err(SolverError::StepSizeUnderflow {
                 time,
                 step,

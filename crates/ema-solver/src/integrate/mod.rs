@@ -38,8 +38,8 @@ mod rk4;
 mod rosenbrock;
 mod trbdf2;
 
-pub use dopri5::{AdaptiveOptions, DormandPrince};
 pub use automatic::{Automatic, Choice, STIFF_STEP_THRESHOLD};
+pub use dopri5::{AdaptiveOptions, DormandPrince};
 pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, Ros2Stepper};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
 pub use rosenbrock::{Rosenbrock, RosenbrockOptions};

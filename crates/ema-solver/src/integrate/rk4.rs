@@ -187,6 +187,7 @@ impl Rk4Stepper {
 }
 
 impl FixedStepMethod for Scratch {
+    #[allow(clippy::too_many_arguments)]
     fn advance<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,

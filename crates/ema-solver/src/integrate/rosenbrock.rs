@@ -78,12 +78,12 @@
 //!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
 //!   Jacobians and the factorisations (inversions) of `W`.
 
+use super::dense::{IterationMatrix, JacobianWork};
 use super::{
     AdaptiveOptions, Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling,
     Solution, SolverError, Statistics, WallClock, check_problem, ensure_finite,
     hairer_initial_step, just_after, just_before, start_evaluation_time,
 };
-use super::dense::{IterationMatrix, JacobianWork};
 use crate::system::OdeSystem;
 
 // ROS34PW2 (Rang & Angermann 2005), transformed (Hairer & Wanner, IV.7): aᵢⱼ = (α·Γ⁻¹)ᵢⱼ,
@@ -263,7 +263,6 @@ impl Rosenbrock {
     pub fn options(&self) -> &RosenbrockOptions {
         &self.options
     }
-
 }
 
 impl Integrator for Rosenbrock {
@@ -711,7 +710,10 @@ impl Rosenbrock {
                 t_new
             };
 
-            match work.factorisations.select(&work.jacobian.matrix, step, ratio) {
+            match work
+                .factorisations
+                .select(&work.jacobian.matrix, step, ratio)
+            {
                 Ok(new) => statistics.factorisations += usize::from(new),
                 Err(()) => {
                     // W is singular for this step: try a shorter one.

@@ -4,8 +4,8 @@
 //! sampling, typed failures and cost accounting.
 
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, Integrator, Problem, Rosenbrock,
-    RosenbrockOptions, Sampling, Solution, SolverError,
+    AdaptiveOptions, DormandPrince, Integrator, Problem, Rosenbrock, RosenbrockOptions, Sampling,
+    Solution, SolverError,
 };
 use ema_solver::system::OdeSystem;
 use std::cell::Cell;
@@ -102,7 +102,6 @@ impl OdeSystem for ExpSinWrongJacobian {
     }
 }
 
-
 fn exp_sin(t: f64) -> f64 {
     t.sin().exp()
 }
@@ -132,7 +131,6 @@ impl OdeSystem for VanDerPol {
         true
     }
 }
-
 
 /// A fast and a slow decay: x1' = −10⁶·x1, x2' = −x2.
 struct StiffPair;
@@ -275,7 +273,6 @@ impl<S: OdeSystem> OdeSystem for Counted<S> {
     }
 }
 
-
 /// The oscillator with its exact Jacobian.
 struct ExactOscillator(Oscillator);
 
@@ -294,7 +291,6 @@ impl OdeSystem for ExactOscillator {
         true
     }
 }
-
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
