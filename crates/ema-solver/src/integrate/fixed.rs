@@ -30,8 +30,9 @@ const LANDING_SLACK: f64 = 1e-9;
 
 /// One fixed-step method, as the loop drives it.
 pub(super) trait FixedStepMethod {
-    /// Called before every step from `(t, x)` with derivative `f0` there: whatever the method
-    /// must refresh (a Jacobian, a factorisation).
+    /// Called before every step from `x` with derivative `f0`, evaluated at `t` (just after
+    /// the step start when that is a breakpoint): whatever the method must refresh (a
+    /// Jacobian, a factorisation).
     fn prepare<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -94,6 +95,8 @@ pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer
 
     let mut t = problem.start_time;
     let first = start_evaluation_time(problem);
+    // Where `f_old` was evaluated: a Jacobian by differences must probe at the same time.
+    let mut t_f_old = first;
     system.rhs(first, &x, &mut f_old);
     statistics.rhs_evaluations += 1;
     ensure_finite(&f_old, first).map_err(|bad| bad.into_error(system, 0.0))?;
@@ -125,7 +128,7 @@ pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer
             t_new
         };
 
-        method.prepare(system, t, &x, &f_old, &mut statistics)?;
+        method.prepare(system, t_f_old, &x, &f_old, &mut statistics)?;
         x_old.copy_from_slice(&x);
         method
             .advance(system, t, step, t_end_eval, &mut x, &f_old, &mut statistics)
@@ -153,8 +156,10 @@ pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer
             system.rhs(after, &x, &mut f_old);
             statistics.rhs_evaluations += 1;
             ensure_finite(&f_old, after).map_err(|bad| bad.into_error(system, h))?;
+            t_f_old = after;
         } else {
             std::mem::swap(&mut f_old, &mut f_new);
+            t_f_old = t_end_eval;
         }
     }
 
