@@ -39,12 +39,13 @@ impl Peer {
     }
 }
 
-/// The tolerances `(rtol, atol)` at which `peer` meets the accuracy rule.
+/// The tolerances `(rtol, atol)` at which `peer` meets the accuracy rule, the loosest of the
+/// decades tried (1e-3/1e-6 and 1e-4/1e-7 with the `peers` example): ESDIRK34 and BDF miss
+/// the step overshoot by 0.17 % and 0.18 % at 1e-3.
 pub fn tolerances(peer: Peer) -> (f64, f64) {
     match peer {
-        Peer::TrBdf2 => (1e-4, 1e-7),
-        Peer::Esdirk34 => (1e-4, 1e-7),
-        Peer::Bdf => (1e-4, 1e-7),
+        Peer::TrBdf2 => (1e-3, 1e-6),
+        Peer::Esdirk34 | Peer::Bdf => (1e-4, 1e-7),
     }
 }
 
