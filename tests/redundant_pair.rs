@@ -179,8 +179,17 @@ fn split_panels_share_the_pairs_symmetric_mode() {
         let analysis = modal_analysis(&structural, &model.energy_terms(&structural)).unwrap();
         (analysis.modes[0].freq_hz, analysis.modes[0].damping_ratio)
     };
-    let pair = first_mode(&redundant_pair::declare(&p, false).unwrap(), "surface_position");
+    let pair = first_mode(
+        &redundant_pair::declare(&p, false).unwrap(),
+        "surface_position",
+    );
     let tandem = first_mode(&tandem_panels::declare(&p).unwrap(), "inboard_position");
-    assert!((tandem.0 / pair.0 - 1.0).abs() < 1e-9, "{tandem:?} vs {pair:?}");
-    assert!((tandem.1 / pair.1 - 1.0).abs() < 1e-9, "{tandem:?} vs {pair:?}");
+    assert!(
+        (tandem.0 / pair.0 - 1.0).abs() < 1e-9,
+        "{tandem:?} vs {pair:?}"
+    );
+    assert!(
+        (tandem.1 / pair.1 - 1.0).abs() < 1e-9,
+        "{tandem:?} vs {pair:?}"
+    );
 }

@@ -23,7 +23,8 @@ pub trait OdeSystem {
 
     /// Writes ∂fᵢ/∂xⱼ at `(time, state)` into `out[i·n + j]` (row-major, `n = dimension()`,
     /// `out.len() = n²`) and returns `true`; or returns `false`, leaving `out` unused, so that
-    /// the caller uses finite differences (the default).
+    /// the caller uses finite differences (the default). Every implicit integrator calls this
+    /// wherever it needs the Jacobian; a declared model supplies the exact one.
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let _ = (time, state, out);
         false

@@ -11,10 +11,10 @@ use crate::error::{EmaError, format_number};
 use crate::linear::{LinearOptions, LoopConfiguration, linear_model};
 use crate::parameters::EmaParameters;
 use crate::scenario::{Method, Metrics, ScenarioSetup, SimulationOptions};
+use ema_solver::c64;
 use ema_solver::integrate::{Observer, SolverError};
 use ema_solver::linear::modal_analysis;
 use ema_solver::system::OdeSystem;
-use ema_solver::c64;
 
 /// How far beyond its physical scale a state must go before the run is declared diverged: a
 /// hundred times. A run that is merely aggressive (a current at its limit, a position
@@ -475,7 +475,12 @@ mod tests {
         let actuator = Actuator::new(&parameters, command.clone()).unwrap();
         let bounds = state_bounds(&actuator, &parameters, &command);
         let names: Vec<&str> = bounds.iter().map(|b| b.name.as_str()).collect();
-        for name in ["motor_current", "motor_speed", "motor_angle", "rod_position"] {
+        for name in [
+            "motor_current",
+            "motor_speed",
+            "motor_angle",
+            "rod_position",
+        ] {
             assert!(names.contains(&name), "{name} has no bound: {names:?}");
         }
         let current = bounds.iter().find(|b| b.name == "motor_current").unwrap();

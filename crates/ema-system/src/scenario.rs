@@ -8,8 +8,9 @@ use crate::command::{Command, ProfileTable};
 use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, FixedStepOptions, Integrator, Observer, Problem, Rk4,
-    Rosenbrock, RosenbrockOptions, Sampling, Solution, SolverError, Statistics,
+    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
+    LinearlyImplicitOptions, Observer, Problem, Rk4, Rosenbrock, RosenbrockOptions, Sampling,
+    Solution, SolverError, Statistics, TrBdf2, TrBdf2Options,
 };
 use ema_solver::model::Model;
 use ema_solver::system::OdeSystem;
@@ -77,16 +78,27 @@ impl std::fmt::Display for Scenario {
 /// Which integrator runs the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
-    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`] (the default).
+    /// The method is chosen per run (the default, [`ema_solver::integrate::Automatic`]):
+    /// TR-BDF2 when the Jacobian at the start makes the run stiff over its span (the EMA's
+    /// nut mode does for the 40 s profile), Dormand–Prince otherwise (the 2 s step); with
+    /// the tolerances of [`SimulationOptions`].
+    Auto,
+    /// Dormand–Prince 5(4) with the tolerances of [`SimulationOptions`]; its converged
+    /// tolerances are those of [`SimulationOptions::dormand_prince`].
     Adaptive,
     /// Classical RK4 with a fixed step, s.
     FixedStep(f64),
     /// The linearly implicit ROS34PW2 (L-stable W-method, order 3(2)) with the tolerances of
-    /// [`SimulationOptions`]: for runs whose step the nut mode (|λ| ≈ 9000 1/s) would limit
-    /// for an explicit method, such as the 40 s profile (≈ 3.5× faster than Dormand–Prince
-    /// there; see docs/performance.md). Its tolerances are those of
+    /// [`SimulationOptions`]; its converged tolerances are those of
     /// [`SimulationOptions::rosenbrock`].
     Rosenbrock,
+    /// TR-BDF2 (L-stable, order 2 with an embedded order-3 estimate, simplified Newton) with
+    /// the tolerances of [`SimulationOptions`].
+    TrBdf2,
+    /// The fixed-step, linearly implicit, L-stable ROS2 with a new Jacobian every step, with a
+    /// fixed step, s: one step per metric sample (1 ms for the profile) stays stable where RK4
+    /// needs 0.1 ms.
+    LinearlyImplicit(f64),
 }
 
 /// How a scenario is integrated.
@@ -106,21 +118,29 @@ pub struct SimulationOptions {
     /// hits either budget fails with [`ema_solver::integrate::SolverError::StepBudgetExceeded`]
     /// or [`ema_solver::integrate::SolverError::WallClockExceeded`].
     pub wall_clock_limit_s: Option<f64>,
+    /// Whether the right-hand side reads the command's slope (velocity feed-forward). Then the
+    /// nodes of a profile are jumps of the right-hand side and the solver stops at each;
+    /// otherwise they are kinks of a continuous command and it steps across them, stopping
+    /// only where the command itself jumps. `true` by default (always correct);
+    /// [`run_scenario`] sets it from the controller's parameters.
+    pub command_rate_used: bool,
 }
 
 impl Default for SimulationOptions {
-    /// Tolerances at which every reported metric is converged: tightening both tenfold
-    /// changes none by more than 0.5 % (checked by a test). Step budget
-    /// [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds does not
-    /// depend on the machine (the `ema` command adds one).
+    /// The automatic method at tolerances at which every reported metric is converged:
+    /// tightening both tenfold changes none by more than 0.1 % (checked by a test): rtol 1e-3,
+    /// atol 1e-6, no largest step (breakpoints and the metric grid's dense output need none).
+    /// Step budget [`DEFAULT_MAX_STEPS`]; no wall-clock budget, so that whether a run succeeds
+    /// does not depend on the machine (the `ema` command adds one).
     fn default() -> Self {
         Self {
-            method: Method::Adaptive,
-            relative_tolerance: 1e-6,
-            absolute_tolerance: 1e-9,
-            max_step: 1e-3,
+            method: Method::Auto,
+            relative_tolerance: 1e-3,
+            absolute_tolerance: 1e-6,
+            max_step: f64::INFINITY,
             max_steps: DEFAULT_MAX_STEPS,
             wall_clock_limit_s: None,
+            command_rate_used: true,
         }
     }
 }
@@ -244,6 +264,32 @@ pub struct MetricStates {
 }
 
 impl MetricNames {
+    /// The states of any `system` these names denote, looked up by its state names (for a
+    /// system written by hand, such as a reference implementation).
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] naming a state the system does not have.
+    pub fn resolve_system<S: OdeSystem + ?Sized>(
+        &self,
+        system: &S,
+    ) -> Result<MetricStates, EmaError> {
+        let find = |name: &str| {
+            (0..system.dimension())
+                .find(|&i| system.state_name(i) == name)
+                .ok_or_else(|| EmaError::InvalidOption {
+                    name: "metric state".into(),
+                    value: name.into(),
+                    allowed: "a state of the system".into(),
+                })
+        };
+        Ok(MetricStates {
+            surface_position: find(&self.surface_position)?,
+            rod_position: find(&self.rod_position)?,
+            current: find(&self.current)?,
+            motor_speed: find(&self.motor_speed)?,
+        })
+    }
+
     /// The states of `model` these names denote.
     ///
     /// # Errors
@@ -310,6 +356,27 @@ pub fn scenario_setup(
 }
 
 impl SimulationOptions {
+    /// The options of [`Method::Adaptive`] (Dormand–Prince) at which every metric is converged
+    /// (tightening both tolerances tenfold changes none by more than 0.5 %, checked by a
+    /// test): rtol 1e-6, atol 1e-9, largest step 1 ms.
+    pub fn dormand_prince() -> Self {
+        Self {
+            method: Method::Adaptive,
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_step: 1e-3,
+            ..Self::default()
+        }
+    }
+
+    /// The options of [`Method::TrBdf2`]: those of the default, with the method named.
+    pub fn trbdf2() -> Self {
+        Self {
+            method: Method::TrBdf2,
+            ..Self::default()
+        }
+    }
+
     /// The options of [`Method::Rosenbrock`] at which every metric is converged (tightening
     /// both tolerances tenfold changes none by more than 0.5 %, checked by a test): rtol 3e-4,
     /// atol 3e-7, no largest step (the command's breakpoints bound it).
@@ -348,8 +415,8 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
 ) -> Result<Solution, EmaError> {
     let start_time = 0.0;
     let end_time = setup.end_time;
-    if let Method::FixedStep(step) = options.method {
-        // The fixed-step method's step count is known: refuse at once rather than after
+    if let Method::FixedStep(step) | Method::LinearlyImplicit(step) = options.method {
+        // The fixed-step methods' step count is known: refuse at once rather than after
         // spending the whole budget.
         let needed = ((end_time - start_time) / step).ceil();
         if step.is_finite() && step > 0.0 && needed > options.max_steps as f64 {
@@ -360,7 +427,7 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             }));
         }
     }
-    let breakpoints = setup.command.breakpoints();
+    let breakpoints = setup.command.discontinuities(options.command_rate_used);
     let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,
@@ -371,13 +438,25 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     let sampling = Sampling::Uniform {
         interval: setup.sample_interval,
     };
+    let adaptive = options.adaptive_options();
     Ok(match options.method {
-        Method::Adaptive => DormandPrince::new(options.adaptive_options())?
-            .solve(system, &problem, &sampling, observer)?,
+        Method::Auto => Automatic::new(adaptive)?.solve(system, &problem, &sampling, observer)?,
+        Method::Adaptive => {
+            DormandPrince::new(adaptive)?.solve(system, &problem, &sampling, observer)?
+        }
         Method::FixedStep(step) => Rk4::new(FixedStepOptions {
             step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
+        })?
+        .solve(system, &problem, &sampling, observer)?,
+        Method::LinearlyImplicit(step) => LinearlyImplicit::new(LinearlyImplicitOptions {
+            step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+            // A Jacobian kept for 5 or more 1 ms steps lets the EMA diverge (the contact and
+            // the friction band change it): a new one every step.
+            jacobian_interval: Some(1),
         })?
         .solve(system, &problem, &sampling, observer)?,
         Method::Rosenbrock => Rosenbrock::new(RosenbrockOptions {
@@ -385,9 +464,11 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             // right-hand side additively, so ∂f/∂x does not change there and the Jacobian is
             // kept across them.
             refresh_jacobian_at_breakpoints: false,
-            ..RosenbrockOptions::from_adaptive(&options.adaptive_options())
+            ..RosenbrockOptions::from_adaptive(&adaptive)
         })?
         .solve(system, &problem, &sampling, observer)?,
+        Method::TrBdf2 => TrBdf2::new(TrBdf2Options::from_adaptive(&adaptive))?
+            .solve(system, &problem, &sampling, observer)?,
     })
 }
 
@@ -428,8 +509,14 @@ pub fn run_scenario(
     };
     let bounds = crate::sanity::state_bounds(&actuator, parameters, &setup.command);
     let mut observer = crate::sanity::DivergenceWatch::new(bounds, observer);
+    // The profile's nodes are jumps of the right-hand side only when it reads the command's
+    // slope (velocity feed-forward); otherwise the solver steps across them.
+    let options = SimulationOptions {
+        command_rate_used: parameters.controller.velocity_feedforward,
+        ..*options
+    };
     let started = Instant::now();
-    let solved = solve_scenario(&actuator, &setup, options, &mut observer);
+    let solved = solve_scenario(&actuator, &setup, &options, &mut observer);
     let solution = observer.verdict(solved)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     let metrics = accumulator.finish();

@@ -1,6 +1,7 @@
 //! The EMA's linear model against physics and against the nonlinear simulation.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+use ema_solver::Mat;
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::linear::{
     LinearisationOptions, dc_gain, frequency_response as response, linearise, log_space,
@@ -12,7 +13,6 @@ use ema_system::linear::{
     position_loop_margins, series_formula_hz,
 };
 use ema_system::{Actuator, Command, EmaParameters};
-use ema_solver::Mat;
 
 fn with(settings: &[&str]) -> EmaParameters {
     let mut p = EmaParameters::default();

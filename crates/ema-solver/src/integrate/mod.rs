@@ -1,22 +1,49 @@
 //! Time integration of an [`OdeSystem`]: the problem, the sampling, the observer, the errors,
-//! and the methods — an adaptive Dormand–Prince 5(4) with PI step-size control and dense output
-//! ([`DormandPrince`]), and a classical fixed-step Runge–Kutta 4 ([`Rk4`]).
+//! and the methods.
 //!
 //! Problems are kept apart from solvers: a [`Problem`] says what to integrate (time span,
 //! initial state, breakpoints where the right-hand side is discontinuous); an [`Integrator`]
 //! says how; a [`Sampling`] says when the [`Observer`] is shown the state. Samples come from the
 //! method's interpolant, so they cost no extra steps and their accuracy matches the method.
+//!
+//! Each method is a struct of parts driven by one shared loop: the adaptive ones
+//! ([`DormandPrince`], [`TrBdf2`]) implement the `driver` module's `StepMethod` (tableau and
+//! work buffers, one attempted step, its acceptance, its dense output; the implicit ones add
+//! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
+//! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
+//! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
+//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] keeps its own
+//! loop, whose step spreading, factorisation hold and step ceiling the shared loop does not
+//! have. The `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by
+//! forward differences) and the iteration matrix `I − γhJ`, factorised by nalgebra's LU.
+//!
+//! | method | kind | order | use |
+//! |---|---|---|---|
+//! | [`Automatic`] | DOPRI5 or TR-BDF2, chosen from the Jacobian at the start and the span | – | the default |
+//! | [`DormandPrince`] | explicit, adaptive | 5(4) | non-stiff runs |
+//! | [`TrBdf2`] | L-stable ESDIRK, simplified Newton, adaptive | 2(3) | stiff runs |
+//! | [`Rosenbrock`] | L-stable Rosenbrock–W (ROS34PW2), adaptive | 3(2) | stiff runs |
+//! | [`Rk4`] / [`Rk4Stepper`] | explicit, fixed step | 4 | hardware in the loop, small steps |
+//! | [`LinearlyImplicit`] / [`Ros2Stepper`] | L-stable Rosenbrock–W (ROS2), fixed step, frozen Jacobian | 2 | hardware in the loop, stiff plant at a large step |
 
 use crate::system::OdeSystem;
 use thiserror::Error;
 
+mod automatic;
+mod dense;
 mod dopri5;
+mod driver;
+mod fixed;
 mod rk4;
 mod rosenbrock;
+mod trbdf2;
 
+pub use automatic::{Automatic, Choice, STIFF_STEP_THRESHOLD};
 pub use dopri5::{AdaptiveOptions, DormandPrince};
+pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, Ros2Stepper};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
-pub use rosenbrock::{OdeJacobian, Rosenbrock, RosenbrockOptions};
+pub use rosenbrock::{Rosenbrock, RosenbrockOptions};
+pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options};
 
 /// What to integrate.
 #[derive(Debug, Clone, Copy)]
@@ -50,12 +77,26 @@ pub enum Sampling {
     Times(Vec<f64>),
     /// At the start and after every accepted step.
     EveryStep,
+    /// The uniform grid of [`Sampling::Uniform`] through [`Observer::observe`], and the end of
+    /// every accepted step that is not a grid point through [`Observer::observe_step`]: for
+    /// metrics such as maxima that must see every accepted step as well as the grid.
+    UniformAndSteps {
+        /// Sampling interval of the grid, s (> 0).
+        interval: f64,
+    },
 }
 
 /// Receives the sampled trajectory.
 pub trait Observer {
     /// Called once per sample with the time and the state there.
     fn observe(&mut self, time: f64, state: &[f64]);
+
+    /// Called, with [`Sampling::UniformAndSteps`] only, with the end of every accepted step
+    /// that is not also a grid point (so no time is shown twice). By default it is ignored:
+    /// an observer that wants the step ends overrides it.
+    fn observe_step(&mut self, time: f64, state: &[f64]) {
+        let _ = (time, state);
+    }
 }
 
 impl<F: FnMut(f64, &[f64])> Observer for F {
@@ -323,6 +364,8 @@ enum SampleCursor<'s> {
         /// Index of the last grid point (`start + last·interval ≲ end`).
         last: u64,
         next: u64,
+        /// Whether every accepted step end is shown too ([`Sampling::UniformAndSteps`]).
+        steps: bool,
     },
     Times {
         times: &'s [f64],
@@ -334,7 +377,7 @@ enum SampleCursor<'s> {
 impl<'s> SampleCursor<'s> {
     fn new(sampling: &'s Sampling, start: f64, end: f64) -> Result<Self, SolverError> {
         match sampling {
-            Sampling::Uniform { interval } => {
+            Sampling::Uniform { interval } | Sampling::UniformAndSteps { interval } => {
                 let interval = *interval;
                 let points = (end - start) / interval + GRID_END_SLACK;
                 // The grid index is kept exact in f64 arithmetic (≤ 2^53).
@@ -352,6 +395,7 @@ impl<'s> SampleCursor<'s> {
                     // `points` is finite, non-negative and below 2^53: the cast is exact.
                     last: points.floor() as u64,
                     next: 0,
+                    steps: matches!(sampling, Sampling::UniformAndSteps { .. }),
                 })
             }
             Sampling::Times(times) => {
@@ -381,6 +425,7 @@ impl<'s> SampleCursor<'s> {
                 interval,
                 last,
                 next,
+                ..
             } => {
                 if next > last {
                     return None;
@@ -435,6 +480,7 @@ impl<'s> SampleCursor<'s> {
             observer.observe(end, state);
             return;
         }
+        let mut end_shown = false;
         while let Some(sample) = self.peek() {
             if sample > end {
                 break;
@@ -442,11 +488,15 @@ impl<'s> SampleCursor<'s> {
             if sample == end {
                 // The step end itself is exact: no interpolation round-off.
                 observer.observe(end, state);
+                end_shown = true;
             } else {
                 interpolate(sample, out);
                 observer.observe(sample, out);
             }
             self.advance();
+        }
+        if !end_shown && matches!(self, Self::Uniform { steps: true, .. }) {
+            observer.observe_step(end, state);
         }
     }
 }
