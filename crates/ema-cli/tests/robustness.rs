@@ -563,16 +563,18 @@ const CASES: &[Case] = &[
         ],
         &[
             "step size underflow at t = ",
-            "state `motor_current`",
+            "the error is dominated by state `",
             "loosen --rtol/--atol",
         ],
     ),
     case(
-        "1 g nut on a 1e12 N/m contact, small budget",
+        "1 g nut on a 1e12 N/m contact, small budget, explicit method",
         &[
             "simulate",
             "--scenario",
             "step",
+            "--method",
+            "adaptive",
             "--set",
             "structure.nut_mass=1e-3",
             "--set",
@@ -1743,9 +1745,11 @@ fn a_wall_clock_budget_stops_a_run_that_would_take_long() {
     parameters
         .set_number("prsm.contact_stiffness", 1e12)
         .unwrap();
+    // The explicit method needs some 22 million steps here (the stiff default takes a few
+    // thousand, well within the budget): it is the run that would take long.
     let options = SimulationOptions {
         wall_clock_limit_s: Some(0.2),
-        ..SimulationOptions::default()
+        ..SimulationOptions::dormand_prince()
     };
     let started = std::time::Instant::now();
     let error =

@@ -195,6 +195,10 @@ impl<O: Observer> Observer for DivergenceWatch<O> {
         }
         self.inner.observe(time, state);
     }
+
+    fn observe_step(&mut self, time: f64, state: &[f64]) {
+        self.inner.observe_step(time, state);
+    }
 }
 
 /// `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`, the stability function of the classical RK4: a linear

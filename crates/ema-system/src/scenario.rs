@@ -435,7 +435,10 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         initial_state: &initial,
         breakpoints: &breakpoints,
     };
-    let sampling = Sampling::Uniform {
+    // The grid for every metric, and every accepted step's end for the maxima (spec §6: a
+    // peak between two grid points is not missed). An observer that ignores step ends sees
+    // the grid alone.
+    let sampling = Sampling::UniformAndSteps {
         interval: setup.sample_interval,
     };
     let adaptive = options.adaptive_options();
@@ -492,20 +495,13 @@ pub fn run_scenario(
     );
     let wants_signals = trace.wants_signals();
     trace.begin(model);
-    let mut derivative = vec![0.0; model.state_count()];
-    let mut signals = vec![0.0; model.signal_count()];
-    let observer = |time: f64, state: &[f64]| {
-        let inputs = actuator.inputs_at(time);
-        accumulator.add(
-            time,
-            state,
-            inputs[crate::actuator::inputs::POSITION_COMMAND],
-        );
-        if wants_signals {
-            // The metrics need only the command; the signals' extra evaluation is for the trace.
-            model.evaluate(state, &inputs, &mut derivative, &mut signals);
-            trace.record(time, state, &inputs, &signals);
-        }
+    let observer = ScenarioObserver {
+        actuator: &actuator,
+        accumulator: &mut accumulator,
+        trace,
+        wants_signals,
+        derivative: vec![0.0; model.state_count()],
+        signals: vec![0.0; model.signal_count()],
     };
     let bounds = crate::sanity::state_bounds(&actuator, parameters, &setup.command);
     let mut observer = crate::sanity::DivergenceWatch::new(bounds, observer);
@@ -528,6 +524,56 @@ pub fn run_scenario(
     })
 }
 
+/// What `run_scenario` shows the solver: the metric grid feeds the metrics and the trace, the
+/// step ends between grid points feed the maxima.
+struct ScenarioObserver<'a> {
+    actuator: &'a Actuator,
+    accumulator: &'a mut MetricAccumulator,
+    trace: &'a mut dyn TraceSink,
+    wants_signals: bool,
+    derivative: Vec<f64>,
+    signals: Vec<f64>,
+}
+
+impl Observer for ScenarioObserver<'_> {
+    fn observe(&mut self, time: f64, state: &[f64]) {
+        let inputs = self.actuator.inputs_at(time);
+        let command = inputs[crate::actuator::inputs::POSITION_COMMAND];
+        self.accumulator.add(time, state, command);
+        if self.wants_signals {
+            // The metrics need only the command; the signals' extra evaluation is for the
+            // trace.
+            self.actuator
+                .model()
+                .evaluate(state, &inputs, &mut self.derivative, &mut self.signals);
+            self.trace.record(time, state, &inputs, &self.signals);
+        }
+    }
+
+    fn observe_step(&mut self, time: f64, state: &[f64]) {
+        let command = self.actuator.inputs_at(time)[crate::actuator::inputs::POSITION_COMMAND];
+        self.accumulator.add_peaks(time, state, command);
+    }
+}
+
+/// The metrics of a run that follows `command`: the grid feeds them all, step ends the maxima.
+struct CommandMetrics<'a> {
+    accumulator: &'a mut MetricAccumulator,
+    command: &'a Command,
+}
+
+impl Observer for CommandMetrics<'_> {
+    fn observe(&mut self, time: f64, state: &[f64]) {
+        let command = self.command.value_and_rate(time).0;
+        self.accumulator.add(time, state, command);
+    }
+
+    fn observe_step(&mut self, time: f64, state: &[f64]) {
+        let command = self.command.value_and_rate(time).0;
+        self.accumulator.add_peaks(time, state, command);
+    }
+}
+
 /// Runs `scenario` on any declared `model` (a variant of the reference: a redundant pair, a
 /// direct drive): `inputs(x_cmd, ẋ_cmd, u)` fills the model's inputs from the scenario's
 /// command at each instant, and the metrics read the states `names` gives.
@@ -548,8 +594,9 @@ pub fn run_model_scenario(
         let (position, rate) = command.value_and_rate(time);
         inputs(position, rate, u);
     });
-    let mut observer = |time: f64, state: &[f64]| {
-        accumulator.add(time, state, setup.command.value_and_rate(time).0);
+    let mut observer = CommandMetrics {
+        accumulator: &mut accumulator,
+        command: &setup.command,
     };
     let started = Instant::now();
     let solution = solve_scenario(&system, &setup, options, &mut observer)?;
@@ -596,6 +643,22 @@ impl MetricAccumulator {
         }
     }
 
+    /// The end of an accepted step between grid points: only the maxima see it (overshoot,
+    /// the residual window's extremes, max error, peak current and speed), not the grid's
+    /// crossings, settling or RMS.
+    pub fn add_peaks(&mut self, time: f64, state: &[f64], position_command: f64) {
+        let read = |i: usize| state.get(i).copied().unwrap_or(f64::NAN);
+        let s = self.states;
+        match &mut self.kind {
+            AccumulatorKind::Step(a) => a.add_peak(time, read(s.surface_position)),
+            AccumulatorKind::Profile(a) => a.add_peaks(
+                position_command - read(s.rod_position),
+                read(s.current),
+                read(s.motor_speed),
+            ),
+        }
+    }
+
     /// The metrics.
     pub fn finish(self) -> Metrics {
         match self.kind {
@@ -628,6 +691,14 @@ impl StepAccumulator {
             rise_start: None,
             rise_end: None,
             settled_since: None,
+        }
+    }
+
+    fn add_peak(&mut self, time: f64, surface: f64) {
+        self.maximum = self.maximum.max(surface);
+        if time >= RESIDUAL_WINDOW.0 - 1e-12 && time <= RESIDUAL_WINDOW.1 + 1e-12 {
+            self.residual_min = self.residual_min.min(surface);
+            self.residual_max = self.residual_max.max(surface);
         }
     }
 
@@ -695,9 +766,13 @@ impl ProfileAccumulator {
     }
 
     fn add(&mut self, error: f64, current: f64, speed: f64) {
-        self.max_error = self.max_error.max(error.abs());
         self.sum_squared_error += error * error;
         self.samples += 1;
+        self.add_peaks(error, current, speed);
+    }
+
+    fn add_peaks(&mut self, error: f64, current: f64, speed: f64) {
+        self.max_error = self.max_error.max(error.abs());
         self.peak_current = self.peak_current.max(current.abs());
         self.peak_speed = self.peak_speed.max(speed.abs());
     }
@@ -746,6 +821,36 @@ mod tests {
         assert!((m.rise_time_s.unwrap() - tau * 9f64.ln()).abs() < 2e-6);
         assert!((m.settling_time_s.unwrap() - tau * 20f64.ln()).abs() < 1.1e-4);
         assert!(m.residual_p2p_m < 1e-15);
+    }
+
+    #[test]
+    fn maxima_see_the_step_ends_between_grid_points_and_nothing_else_does() {
+        // A surface that peaks between two grid samples: the grid alone misses the peak.
+        let mut grid_only = StepAccumulator::new();
+        let mut with_steps = StepAccumulator::new();
+        for (t, x) in [(0.0, 0.0), (1.6, STEP_AMPLITUDE), (1.7, STEP_AMPLITUDE)] {
+            grid_only.add(t, x);
+            with_steps.add(t, x);
+        }
+        with_steps.add_peak(1.65, 1.2 * STEP_AMPLITUDE);
+        let (a, b) = (grid_only.finish(), with_steps.finish());
+        assert!(a.overshoot_percent.abs() < 1e-9);
+        assert!((b.overshoot_percent - 20.0).abs() < 1e-9);
+        assert!((b.residual_p2p_m - 0.2 * STEP_AMPLITUDE).abs() < 1e-15);
+        // Crossings and settling come from the grid alone.
+        assert_eq!(a.rise_time_s, b.rise_time_s);
+        assert_eq!(a.settling_time_s, b.settling_time_s);
+
+        let mut profile = ProfileAccumulator::new((0.0, 1.0));
+        profile.add(0.1, 2.0, 3.0);
+        profile.add_peaks(-0.4, -5.0, 1.0);
+        let m = profile.finish();
+        assert_eq!(
+            (m.max_error_m, m.peak_current_a, m.peak_speed_rad_s),
+            (0.4, 5.0, 3.0)
+        );
+        // The RMS is over the grid: one sample of 0.1.
+        assert!((m.rms_error_m - 0.1).abs() < 1e-15);
     }
 
     #[test]

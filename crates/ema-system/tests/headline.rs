@@ -19,7 +19,9 @@ use ema_system::{
 };
 
 /// Relative tolerance of the nonlinear pins (overshoot, max error, peak current) against their
-/// reference values at the default DOPRI5 tolerances (rtol 1e-6, atol 1e-9).
+/// reference values at DOPRI5's converged tolerances (rtol 1e-6, atol 1e-9,
+/// `SimulationOptions::dormand_prince()`): the pins fix the model; the automatic default's
+/// agreement with them within 0.1 % is `convergence.rs`'s.
 ///
 /// Measured with `crates/ema-system/tests/convergence.rs`'s method (tolerances divided by 10,
 /// then by 100), DOPRI5:
@@ -129,7 +131,7 @@ fn step() -> StepMetrics {
         &EmaParameters::default(),
         Scenario::Step,
         None,
-        &SimulationOptions::default(),
+        &SimulationOptions::dormand_prince(),
         &mut NoTrace,
     )
     .unwrap();
@@ -144,7 +146,7 @@ fn profile() -> ProfileMetrics {
         &EmaParameters::default(),
         Scenario::Profile,
         None,
-        &SimulationOptions::default(),
+        &SimulationOptions::dormand_prince(),
         &mut NoTrace,
     )
     .unwrap();
