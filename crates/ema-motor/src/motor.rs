@@ -39,8 +39,6 @@ pub struct Motor {
     parameters: MotorParameters,
 }
 
-/// The state names, in the order of the motor's slice of the state vector.
-
 impl Motor {
     /// The number of states (current, angle, speed).
     pub const STATE_COUNT: usize = 3;
