@@ -72,92 +72,65 @@ impl StateId {
     }
 }
 
-/// An algebraic quantity of type `Q` (a port type such as `Force` or `Voltage`, or one of the
-/// markers of this module) that one part writes and others read.
-#[derive(Debug)]
-pub struct Signal<Q> {
-    pub(crate) index: u32,
-    quantity: PhantomData<fn() -> Q>,
-}
-
-impl<Q> Clone for Signal<Q> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-
-impl<Q> Copy for Signal<Q> {}
-
-impl<Q> PartialEq for Signal<Q> {
-    fn eq(&self, other: &Self) -> bool {
-        self.index == other.index
-    }
-}
-
-impl<Q> Eq for Signal<Q> {}
-
-impl<Q> core::hash::Hash for Signal<Q> {
-    fn hash<H: core::hash::Hasher>(&self, state: &mut H) {
-        self.index.hash(state)
-    }
-}
-
-impl<Q> Signal<Q> {
-    pub(crate) fn new(index: u32) -> Self {
-        Self {
-            index,
-            quantity: PhantomData,
+/// A typed index handle: copyable, comparable and hashable whatever its quantity type.
+macro_rules! typed_handle {
+    ($(#[$doc:meta])* $name:ident, $what:literal) => {
+        $(#[$doc])*
+        #[derive(Debug)]
+        pub struct $name<Q> {
+            pub(crate) index: u32,
+            quantity: PhantomData<fn() -> Q>,
         }
-    }
 
-    /// Its index among the model's signals.
-    pub fn index(self) -> usize {
-        self.index as usize
-    }
-}
-
-/// An external input of type `Q` (a command, a disturbance).
-#[derive(Debug)]
-pub struct Input<Q> {
-    pub(crate) index: u32,
-    quantity: PhantomData<fn() -> Q>,
-}
-
-impl<Q> Clone for Input<Q> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-
-impl<Q> Copy for Input<Q> {}
-
-impl<Q> PartialEq for Input<Q> {
-    fn eq(&self, other: &Self) -> bool {
-        self.index == other.index
-    }
-}
-
-impl<Q> Eq for Input<Q> {}
-
-impl<Q> core::hash::Hash for Input<Q> {
-    fn hash<H: core::hash::Hasher>(&self, state: &mut H) {
-        self.index.hash(state)
-    }
-}
-
-impl<Q> Input<Q> {
-    pub(crate) fn new(index: u32) -> Self {
-        Self {
-            index,
-            quantity: PhantomData,
+        impl<Q> Clone for $name<Q> {
+            fn clone(&self) -> Self {
+                *self
+            }
         }
-    }
 
-    /// Its index among the model's inputs.
-    pub fn index(self) -> usize {
-        self.index as usize
-    }
+        impl<Q> Copy for $name<Q> {}
+
+        impl<Q> PartialEq for $name<Q> {
+            fn eq(&self, other: &Self) -> bool {
+                self.index == other.index
+            }
+        }
+
+        impl<Q> Eq for $name<Q> {}
+
+        impl<Q> core::hash::Hash for $name<Q> {
+            fn hash<H: core::hash::Hasher>(&self, state: &mut H) {
+                self.index.hash(state)
+            }
+        }
+
+        impl<Q> $name<Q> {
+            pub(crate) fn new(index: u32) -> Self {
+                Self {
+                    index,
+                    quantity: PhantomData,
+                }
+            }
+
+            #[doc = concat!("Its index among the model's ", $what, ".")]
+            pub fn index(self) -> usize {
+                self.index as usize
+            }
+        }
+    };
 }
+
+typed_handle!(
+    /// An algebraic quantity of type `Q` (a port type such as `Force` or `Voltage`, or one of
+    /// the markers of this module) that one part writes and others read.
+    Signal,
+    "signals"
+);
+typed_handle!(
+    /// An external input of type `Q` (a command, a disturbance).
+    Input,
+    "inputs"
+);
 
 /// Marker: a length, m.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
