@@ -78,7 +78,8 @@ impl Part for PositionSensing {
         ]
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let c = &self.connections;
         let motor_position = frame.rotation(c.rotor).angle * self.travel_per_radian;
@@ -103,6 +104,7 @@ pub struct CascadeLoops {
 }
 
 impl CascadeLoops {
+    #[inline(always)]
     fn measurements<S: Scalar>(&self, frame: &Frame<'_, S>) -> ControllerMeasurements<S> {
         let c = &self.connections;
         let measured = frame.signal(self.signals.measured_position);
@@ -139,7 +141,8 @@ impl Part for CascadeLoops {
         ]
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let measurements = self.measurements(frame);
         let speed_demand = self.controller.speed_demand_for_error(

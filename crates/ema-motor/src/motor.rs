@@ -137,7 +137,8 @@ impl Part for MotorPart {
         vec![self.voltage.index()]
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let rotor = self.handle.rotor;
         let state = [

@@ -151,7 +151,8 @@ impl Part for ScrewDrivePart {
         self.signal_indices()
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let d = &self.drive;
         let c = &self.connections;

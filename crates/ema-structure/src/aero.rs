@@ -74,7 +74,8 @@ impl Part for AerodynamicPart {
         vec![self.force.index()]
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let c = &self.connections;
         let external = Force(frame.input(c.external_force) + c.constant_external_force);

@@ -64,7 +64,8 @@ impl Part for MassPart {
         Role::Body
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let velocity = frame.motion(self.node).velocity;
         let acceleration = self.mass.acceleration(frame.net_force(self.node));

@@ -100,7 +100,8 @@ impl Part for SpringPart {
         vec![self.force.index()]
     }
 
-    #[inline]
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let forces = self
             .spring

@@ -12,9 +12,14 @@ use crate::chain::{ChainConnections, ChainHandle, DriveChain};
 use crate::command::Command;
 use crate::error::EmaError;
 use crate::parameters::EmaParameters;
-use ema_solver::model::{Model, ModelBuilder};
+use ema_control::{CascadeLoops, PositionSensing};
+use ema_motor::MotorPart;
+use ema_prsm::ScrewDrivePart;
+use ema_solver::model::{Compiled, Model, ModelBuilder};
 use ema_solver::system::OdeSystem;
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
+use ema_structure::{
+    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
+};
 
 /// Index of each input of the reference model.
 pub mod inputs {
@@ -57,23 +62,52 @@ pub fn reference_model(parameters: &EmaParameters) -> Result<(Model, ChainHandle
     Ok((m.build()?, chain))
 }
 
+/// The parts of [`reference_model`] in its evaluation order: the chain's elements (anchorage,
+/// screw drive, nut–rod, transmission, sensing, loops), the aerodynamic load, then the bodies
+/// (rotor, housing, nut, rod, surface). [`Actuator`] evaluates through this list, so its
+/// right-hand side and Jacobian are single monomorphised functions.
+pub type ReferenceParts = (
+    (
+        SpringPart,
+        ScrewDrivePart,
+        SpringPart,
+        SpringPart,
+        PositionSensing,
+        CascadeLoops,
+    ),
+    AerodynamicPart,
+    (MotorPart, MassPart, MassPart, MassPart, MassPart),
+);
+
+/// How the actuator evaluates its model: through the reference part list, or part by part
+/// for a declaration with other parts.
+#[derive(Debug, Clone)]
+enum Evaluation {
+    Compiled(Box<Compiled<ReferenceParts>>),
+    Declared(Model),
+}
+
 /// The reference EMA following a command: `dx/dt = f(x, u(t))` with
 /// `u = [x_cmd(t), ẋ_cmd(t), 0]`, and the model's exact Jacobian.
 #[derive(Debug, Clone)]
 pub struct Actuator {
     parameters: EmaParameters,
     command: Command,
-    model: Model,
+    evaluation: Evaluation,
 }
 
 impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
+        let evaluation = match Compiled::new(model.clone()) {
+            Ok(compiled) => Evaluation::Compiled(Box::new(compiled)),
+            Err(_) => Evaluation::Declared(model),
+        };
         Ok(Self {
             parameters: *parameters,
             command,
-            model,
+            evaluation,
         })
     }
 
@@ -89,12 +123,20 @@ impl Actuator {
 
     /// The declared model.
     pub fn model(&self) -> &Model {
-        &self.model
+        match &self.evaluation {
+            Evaluation::Compiled(compiled) => compiled.model(),
+            Evaluation::Declared(model) => model,
+        }
+    }
+
+    /// Whether the evaluation goes through [`ReferenceParts`] (statically dispatched).
+    pub fn is_compiled(&self) -> bool {
+        matches!(self.evaluation, Evaluation::Compiled(_))
     }
 
     /// The initial state: everything at rest at zero.
     pub fn initial_state(&self) -> Vec<f64> {
-        vec![0.0; self.model.state_count()]
+        vec![0.0; self.model().state_count()]
     }
 
     /// The inputs at `time`: the command's value and slope, no extra load.
@@ -107,14 +149,17 @@ impl Actuator {
     /// Evaluates the system at `time`: writes `dx/dt` and every signal (in the order of
     /// [`Model::signal_names`]). Vectors of the wrong length give NaN, not a panic.
     pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
-        self.model
-            .evaluate(state, &self.inputs_at(time), derivative, signals);
+        let inputs = self.inputs_at(time);
+        match &self.evaluation {
+            Evaluation::Compiled(c) => c.evaluate(state, &inputs, derivative, signals),
+            Evaluation::Declared(m) => m.evaluate(state, &inputs, derivative, signals),
+        }
     }
 
     /// Every signal at `time` and `state` (one evaluation).
     pub fn signals(&self, time: f64, state: &[f64]) -> Vec<f64> {
-        let mut derivative = vec![0.0; self.model.state_count()];
-        let mut signals = vec![0.0; self.model.signal_count()];
+        let mut derivative = vec![0.0; self.model().state_count()];
+        let mut signals = vec![0.0; self.model().signal_count()];
         self.evaluate(time, state, &mut derivative, &mut signals);
         signals
     }
@@ -122,11 +167,11 @@ impl Actuator {
 
 impl OdeSystem for Actuator {
     fn dimension(&self) -> usize {
-        self.model.state_count()
+        self.model().state_count()
     }
 
     fn state_name(&self, index: usize) -> &str {
-        self.model
+        self.model()
             .state_names()
             .get(index)
             .map_or("?", String::as_str)
@@ -134,13 +179,19 @@ impl OdeSystem for Actuator {
 
     #[inline]
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
-        self.model
-            .derivatives(state, &self.inputs_at(time), derivative);
+        let inputs = self.inputs_at(time);
+        match &self.evaluation {
+            Evaluation::Compiled(c) => c.derivatives(state, &inputs, derivative),
+            Evaluation::Declared(m) => m.derivatives(state, &inputs, derivative),
+        }
     }
 
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        self.model
-            .state_jacobian_into(state, &self.inputs_at(time), out)
+        let inputs = self.inputs_at(time);
+        match &self.evaluation {
+            Evaluation::Compiled(c) => c.state_jacobian_into(state, &inputs, out),
+            Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
+        }
     }
 }
 
@@ -214,6 +265,67 @@ mod tests {
                 assert_eq!(a.to_bits(), b.to_bits());
             }
         }
+    }
+
+    /// The compiled evaluation is the declared model's, to the bit: derivatives, signals and
+    /// the exact Jacobian, at states with the clearance open and closed and the friction
+    /// inside and outside its band.
+    #[test]
+    fn the_compiled_evaluation_is_the_declared_one() {
+        let actuator = actuator();
+        assert!(actuator.is_compiled());
+        let model = actuator.model().clone();
+        let n = actuator.dimension();
+        let mut state = vec![0.0; n];
+        for k in 0..50 {
+            for (i, x) in state.iter_mut().enumerate() {
+                let phase = (k * n + i) as f64;
+                *x = (phase * 0.37).sin() * [30.0, 50.0, 0.02, 1e-5, 1e-2][i % 5];
+            }
+            let time = 0.004 * k as f64;
+            let inputs = actuator.inputs_at(time);
+            let (mut compiled, mut declared) = (vec![0.0; n], vec![0.0; n]);
+            let mut compiled_signals = vec![0.0; model.signal_count()];
+            let mut declared_signals = compiled_signals.clone();
+            actuator.evaluate(time, &state, &mut compiled, &mut compiled_signals);
+            model.evaluate(&state, &inputs, &mut declared, &mut declared_signals);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&compiled), bits(&declared));
+            assert_eq!(bits(&compiled_signals), bits(&declared_signals));
+            let (mut compiled_jacobian, mut declared_jacobian) =
+                (vec![0.0; n * n], vec![0.0; n * n]);
+            assert!(actuator.jacobian(time, &state, &mut compiled_jacobian));
+            assert!(model.state_jacobian_into(&state, &inputs, &mut declared_jacobian));
+            assert_eq!(bits(&compiled_jacobian), bits(&declared_jacobian));
+        }
+    }
+
+    #[test]
+    fn a_list_that_does_not_name_the_parts_is_refused_with_the_part() {
+        let (model, _) = reference_model(&EmaParameters::default()).unwrap();
+        let error = Compiled::<(MassPart, ReferenceParts)>::new(model.clone()).unwrap_err();
+        assert!(
+            error.to_string().contains("13 parts and the model has 12"),
+            "{error}"
+        );
+        type Swapped = (
+            (
+                SpringPart,
+                SpringPart,
+                ScrewDrivePart,
+                SpringPart,
+                PositionSensing,
+                CascadeLoops,
+            ),
+            AerodynamicPart,
+            (MotorPart, MassPart, MassPart, MassPart, MassPart),
+        );
+        let error = Compiled::<Swapped>::new(model).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.contains("position 1") && text.contains("SpringPart"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! writer per signal, no name twice, no algebraic loop) and fixes the causal order.
 
 use super::error::ModelError;
+use super::frame::{MAX_INPUTS, MAX_SIGNALS, MAX_STATES};
 use super::handles::{Input, Quantity, RotationalNode, Signal, StateId, TranslationalNode};
 use super::model::{Model, StateInfo, StateKind};
 use super::part::{DynPart, Part, Role};
@@ -189,6 +190,19 @@ impl ModelBuilder {
     pub fn build(self) -> Result<Model, ModelError> {
         if let Some(name) = self.duplicate {
             return Err(ModelError::DuplicateName { name });
+        }
+        for (what, count, capacity) in [
+            ("states", self.states.len(), MAX_STATES),
+            ("signals", self.signals.len(), MAX_SIGNALS),
+            ("inputs", self.inputs.len(), MAX_INPUTS),
+        ] {
+            if count > capacity {
+                return Err(ModelError::TooLarge {
+                    what,
+                    count,
+                    capacity,
+                });
+            }
         }
         let mut writer: Vec<Option<usize>> = vec![None; self.signals.len()];
         for (p, declared) in self.parts.iter().enumerate() {

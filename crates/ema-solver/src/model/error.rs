@@ -60,6 +60,36 @@ pub enum ModelError {
         /// Why.
         reason: String,
     },
+    /// More states, signals or inputs than an evaluation's workspace holds.
+    #[error(
+        "the model declares {count} {what}; a model holds at most {capacity} (split it into \
+         models coupled through inputs)"
+    )]
+    TooLarge {
+        /// Which vector.
+        what: &'static str,
+        /// How many the declaration has.
+        count: usize,
+        /// How many fit.
+        capacity: usize,
+    },
+    /// A compiled part list that does not name the model's parts.
+    #[error(
+        "the part list names {list_parts} parts and the model has {model_parts}; at position \
+         {position} (part `{part}`) it expects `{expected}`"
+    )]
+    PartListMismatch {
+        /// Position in the evaluation order.
+        position: usize,
+        /// The model's part there.
+        part: String,
+        /// The type the list names there.
+        expected: String,
+        /// Parts in the model.
+        model_parts: usize,
+        /// Parts in the list.
+        list_parts: usize,
+    },
     /// The linear analysis failed.
     #[error(transparent)]
     Linear(#[from] LinearError),

@@ -49,6 +49,7 @@
 //! # Ok::<(), ModelError>(())
 //! ```
 
+mod compiled;
 mod declare;
 mod driven;
 mod error;
@@ -58,10 +59,11 @@ mod handles;
 mod model;
 mod part;
 
+pub use compiled::{Compiled, PartList};
 pub use declare::{Component, ModelBuilder};
 pub use driven::{Driven, InputSignal};
 pub use error::ModelError;
-pub use frame::Frame;
+pub use frame::{Frame, MAX_INPUTS, MAX_SIGNALS, MAX_STATES, Workspace};
 pub use handles::{
     Angle, AngularSpeed, Input, Length, Quantity, RotationalNode, Signal, StateId,
     TranslationalNode, Velocity,

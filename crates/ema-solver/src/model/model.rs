@@ -11,7 +11,9 @@ use super::declare::Declared;
 use super::error::ModelError;
 use super::frame::Frame;
 use super::handles::{Input, Quantity, Signal};
-use super::part::{Energy, EnergyStore, ModelScalar, Part, Role, Simplifications, Smoothness};
+use super::part::{
+    DynPart, Energy, EnergyStore, ModelScalar, Part, Role, Simplifications, Smoothness,
+};
 use crate::linear::{EnergyTerm, StateSpace};
 use crate::scalar::{Dual64, Scalar, constant};
 use faer::Mat;
@@ -41,8 +43,6 @@ pub struct StateInfo {
     pub kind: StateKind,
 }
 
-/// Signals evaluated on the stack up to this count (the hot path allocates nothing).
-const STACK_SIGNALS: usize = 48;
 /// States of the Jacobian's dual-number work vectors on the stack up to this count.
 const STACK_STATES: usize = 32;
 /// Inputs held on the stack up to this count.
@@ -98,6 +98,34 @@ pub struct Linearisation {
     pub model: StateSpace,
     /// Differentiable, but worth knowing (a part, and why).
     pub cautions: Vec<(String, String)>,
+}
+
+/// Dual-number work vectors: states, inputs, derivatives.
+type DualWork<'w> = (&'w mut [Dual64], &'w mut [Dual64], &'w mut [Dual64]);
+
+/// One dual-number pass per state column of `∂f/∂x`, in the given work vectors.
+fn state_columns(
+    state: &[f64],
+    inputs: &[f64],
+    (x, u, dx): DualWork<'_>,
+    out: &mut [f64],
+    evaluate: impl Fn(&[Dual64], &[Dual64], &mut [Dual64]),
+) {
+    let n = state.len();
+    for (xi, &v) in x.iter_mut().zip(state) {
+        *xi = Dual64::from_re(v);
+    }
+    for (ui, &v) in u.iter_mut().zip(inputs) {
+        *ui = Dual64::from_re(v);
+    }
+    for j in 0..n {
+        x[j].eps = 1.0;
+        evaluate(x, u, dx);
+        x[j].eps = 0.0;
+        for (i, d) in dx.iter().enumerate() {
+            out[i * n + j] = d.eps;
+        }
+    }
 }
 
 impl Model {
@@ -157,6 +185,13 @@ impl Model {
     /// The inputs' names, in vector order.
     pub fn input_names(&self) -> &[String] {
         &self.inputs
+    }
+
+    /// The parts, in evaluation order.
+    pub(crate) fn parts_in_order(&self) -> impl ExactSizeIterator<Item = (&str, &dyn DynPart)> {
+        self.parts
+            .iter()
+            .map(|p| (p.name.as_str(), p.part.as_ref()))
     }
 
     /// The parts' instance names, in evaluation order.
@@ -229,35 +264,62 @@ impl Model {
         derivative: &mut [S],
         signals: &mut [S],
     ) {
-        let n = self.states.len();
-        if state.len() != n
-            || derivative.len() != n
-            || inputs.len() != self.inputs.len()
-            || signals.len() != self.signals.len()
-        {
-            derivative.fill(constant(f64::NAN));
-            signals.fill(constant(f64::NAN));
-            return;
-        }
-        derivative.fill(constant(0.0));
-        let mut frame = Frame::new(state, inputs, derivative, signals);
+        self.evaluate_with(state, inputs, derivative, Some(signals), |frame| {
+            self.run_parts(frame)
+        });
+    }
+
+    /// Every part on `frame`, in order, dispatched dynamically.
+    #[inline(always)]
+    fn run_parts<S: ModelScalar>(&self, frame: &mut Frame<'_, S>) {
         for declared in &self.parts {
-            S::run(declared.part.as_ref(), &mut frame);
+            S::run(declared.part.as_ref(), frame);
         }
     }
 
-    /// `f(x, u)` alone, with the signals in a scratch buffer (on the stack for up to 48
-    /// signals).
+    /// One evaluation in this thread's workspace: lengths checked, state and inputs copied in,
+    /// `run` (the parts, in order, dispatched dynamically or statically), derivatives and (if
+    /// asked) signals copied out.
+    #[inline(always)]
+    pub(crate) fn evaluate_with<S: ModelScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+        signals: Option<&mut [S]>,
+        run: impl FnOnce(&mut Frame<'_, S>),
+    ) {
+        let n = self.states.len();
+        let signals_fit = signals
+            .as_ref()
+            .is_none_or(|s| s.len() == self.signals.len());
+        if state.len() != n
+            || derivative.len() != n
+            || inputs.len() != self.inputs.len()
+            || !signals_fit
+        {
+            derivative.fill(constant(f64::NAN));
+            if let Some(signals) = signals {
+                signals.fill(constant(f64::NAN));
+            }
+            return;
+        }
+        S::with_workspace(|work| {
+            let mut frame = work.frame(state, inputs);
+            run(&mut frame);
+            frame.copy_derivatives(derivative);
+            if let Some(signals) = signals {
+                frame.copy_signals(signals);
+            }
+        });
+    }
+
+    /// `f(x, u)` alone (the signals stay in the workspace).
     #[inline]
     pub fn derivatives(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) {
-        let count = self.signals.len();
-        if count <= STACK_SIGNALS {
-            let mut scratch = [0.0; STACK_SIGNALS];
-            self.evaluate(state, inputs, derivative, &mut scratch[..count]);
-        } else {
-            let mut scratch = vec![0.0; count];
-            self.evaluate(state, inputs, derivative, &mut scratch);
-        }
+        self.evaluate_with(state, inputs, derivative, None, |frame| {
+            self.run_parts(frame)
+        });
     }
 
     /// The value of `quantity` given the state, inputs and signals of one evaluation.
@@ -313,62 +375,42 @@ impl Model {
 
     /// Writes the exact `∂f/∂x` at `(state, inputs)` row-major into `out` (`n²` entries); the
     /// stiff integrators call this through [`crate::system::OdeSystem::jacobian`]. Allocates
-    /// nothing for models of up to 32 states, 48 signals and 8 inputs.
+    /// nothing for models of up to 32 states and 8 inputs.
     pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
-        let (n, m, k) = (self.state_count(), self.input_count(), self.signal_count());
+        self.state_jacobian_with(state, inputs, out, |x, u, dx| {
+            self.evaluate_with(x, u, dx, None, |frame| self.run_parts(frame))
+        })
+    }
+
+    /// [`Self::state_jacobian_into`] through the dual-number evaluation `evaluate`.
+    pub(crate) fn state_jacobian_with(
+        &self,
+        state: &[f64],
+        inputs: &[f64],
+        out: &mut [f64],
+        evaluate: impl Fn(&[Dual64], &[Dual64], &mut [Dual64]),
+    ) -> bool {
+        let (n, m) = (self.state_count(), self.input_count());
         if state.len() != n || inputs.len() != m || out.len() != n * n {
             return false;
         }
         let zero = Dual64::from_re(0.0);
-        if n <= STACK_STATES && m <= STACK_INPUTS && k <= STACK_SIGNALS {
+        if n <= STACK_STATES && m <= STACK_INPUTS {
             let mut x = [zero; STACK_STATES];
             let mut u = [zero; STACK_INPUTS];
             let mut dx = [zero; STACK_STATES];
-            let mut s = [zero; STACK_SIGNALS];
-            self.state_columns(
+            state_columns(
                 state,
                 inputs,
-                &mut x[..n],
-                &mut u[..m],
-                &mut dx[..n],
-                &mut s[..k],
+                (&mut x[..n], &mut u[..m], &mut dx[..n]),
                 out,
+                evaluate,
             );
         } else {
-            let (mut x, mut u, mut dx, mut s) =
-                (vec![zero; n], vec![zero; m], vec![zero; n], vec![zero; k]);
-            self.state_columns(state, inputs, &mut x, &mut u, &mut dx, &mut s, out);
+            let (mut x, mut u, mut dx) = (vec![zero; n], vec![zero; m], vec![zero; n]);
+            state_columns(state, inputs, (&mut x, &mut u, &mut dx), out, evaluate);
         }
         true
-    }
-
-    /// One dual-number pass per state column of `∂f/∂x`, in the given work vectors.
-    #[allow(clippy::too_many_arguments)]
-    fn state_columns(
-        &self,
-        state: &[f64],
-        inputs: &[f64],
-        x: &mut [Dual64],
-        u: &mut [Dual64],
-        dx: &mut [Dual64],
-        s: &mut [Dual64],
-        out: &mut [f64],
-    ) {
-        let n = state.len();
-        for (xi, &v) in x.iter_mut().zip(state) {
-            *xi = Dual64::from_re(v);
-        }
-        for (ui, &v) in u.iter_mut().zip(inputs) {
-            *ui = Dual64::from_re(v);
-        }
-        for j in 0..n {
-            x[j].eps = 1.0;
-            self.evaluate(x, u, dx, s);
-            x[j].eps = 0.0;
-            for (i, d) in dx.iter().enumerate() {
-                out[i * n + j] = d.eps;
-            }
-        }
     }
 
     fn check_lengths(&self, state: &[f64], inputs: &[f64]) -> Result<(), ModelError> {
@@ -516,19 +558,20 @@ impl Model {
         inputs: &[f64],
     ) -> Result<Vec<(String, super::SmoothnessNote)>, ModelError> {
         self.check_lengths(state, inputs)?;
-        let mut derivative = vec![0.0; self.state_count()];
-        let mut signals = vec![0.0; self.signal_count()];
-        self.evaluate(state, inputs, &mut derivative, &mut signals);
-        // The parts inspect the evaluated frame: efforts at the nodes are the sums again.
+        // The parts inspect the evaluated frame (its signals), and the efforts at the nodes
+        // are summed again up to each part.
         let mut notes = Vec::new();
-        derivative.fill(0.0);
-        let mut frame = Frame::new(state, inputs, &mut derivative, &mut signals);
-        for declared in &self.parts {
-            for note in declared.part.smoothness(&frame) {
-                notes.push((declared.name.clone(), note));
+        f64::with_workspace(|work| {
+            let mut frame = work.frame(state, inputs);
+            self.run_parts(&mut frame);
+            frame.clear_derivatives(state.len());
+            for declared in &self.parts {
+                for note in declared.part.smoothness(&frame) {
+                    notes.push((declared.name.clone(), note));
+                }
+                declared.part.evaluate_real(&mut frame);
             }
-            declared.part.evaluate_real(&mut frame);
-        }
+        });
         Ok(notes)
     }
 

@@ -7,9 +7,11 @@
 //! participation, the simplified variant for linearisation, where it is not differentiable —
 //! is stated by the part once, so the model derives them instead of restating physics.
 
-use super::frame::Frame;
+use super::frame::{Frame, Workspace};
 use super::handles::StateId;
 use crate::scalar::{Dual64, Scalar};
+use core::any::Any;
+use core::cell::Cell;
 use core::fmt::Debug;
 
 /// When a part runs in an evaluation.
@@ -162,6 +164,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn smoothness(&self, frame: &Frame<'_, f64>) -> Vec<SmoothnessNote>;
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn DynPart>;
+    /// The part as `Any`, for [`super::Compiled`] to recover its type.
+    fn as_any(&self) -> &dyn Any;
 }
 
 impl<P: Part> DynPart for P {
@@ -192,6 +196,9 @@ impl<P: Part> DynPart for P {
     fn clone_box(&self) -> Box<dyn DynPart> {
         Box::new(self.clone())
     }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
 }
 
 impl Clone for Box<dyn DynPart> {
@@ -204,6 +211,32 @@ impl Clone for Box<dyn DynPart> {
 pub trait ModelScalar: Scalar {
     /// Runs `part` on `frame` in this scalar.
     fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>);
+    /// Calls `with` on this thread's workspace for this scalar (a fresh one if that is in use
+    /// or gone, as during a thread's teardown).
+    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R;
+}
+
+thread_local! {
+    static REAL_WORKSPACE: Cell<Option<Box<Workspace<f64>>>> = const { Cell::new(None) };
+    static DUAL_WORKSPACE: Cell<Option<Box<Workspace<Dual64>>>> = const { Cell::new(None) };
+}
+
+/// `with` on the workspace taken from `cell` (a fresh one if none is there: the first use on
+/// this thread, a nested evaluation, a thread's teardown), which is put back after.
+#[inline(always)]
+fn in_workspace<S: Scalar, R>(
+    cell: &'static std::thread::LocalKey<Cell<Option<Box<Workspace<S>>>>>,
+    with: impl FnOnce(&mut Workspace<S>) -> R,
+) -> R {
+    let mut work = cell
+        .try_with(Cell::take)
+        .ok()
+        .flatten()
+        .unwrap_or_else(|| Box::new(Workspace::new()));
+    let result = with(&mut work);
+    // Gone only during the thread's teardown, when nothing evaluates again.
+    let _ = cell.try_with(|slot| slot.set(Some(work)));
+    result
 }
 
 impl ModelScalar for f64 {
@@ -211,11 +244,19 @@ impl ModelScalar for f64 {
     fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>) {
         part.evaluate_real(frame)
     }
+    #[inline(always)]
+    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R {
+        in_workspace(&REAL_WORKSPACE, with)
+    }
 }
 
 impl ModelScalar for Dual64 {
     #[inline(always)]
     fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>) {
         part.evaluate_dual(frame)
+    }
+    #[inline(always)]
+    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R {
+        in_workspace(&DUAL_WORKSPACE, with)
     }
 }

@@ -1,0 +1,316 @@
+//! A model whose parts' types are named, in evaluation order, so that one evaluation is one
+//! monomorphised function: no dynamic dispatch, every part's equations inlined into the next.
+//!
+//! The declaration stays the single source of the model: [`Compiled::new`] takes the built
+//! [`Model`] and recovers each part's concrete type from it (in the model's causal order), so
+//! the compiled form evaluates exactly the parts the declaration holds, with the same handles,
+//! in the same order, and returns the same numbers to the bit. Naming a type list that does
+//! not match the declaration is a [`ModelError::PartListMismatch`], never a different model.
+//!
+//! The part list is a tuple `(P₁, P₂, …)` of up to 12 [`Part`] types (the largest tuple the standard library gives `Debug` and `Clone`) (nest tuples for more:
+//! a tuple of part lists is a part list).
+
+use super::error::ModelError;
+use super::frame::Frame;
+use super::model::Model;
+use super::part::{DynPart, ModelScalar, Part};
+use crate::scalar::Scalar;
+use core::fmt::Debug;
+
+/// Parts of known types in evaluation order (see the module documentation).
+pub trait PartList: Clone + Debug + Send + Sync + 'static {
+    /// How many parts the list holds.
+    const LEN: usize;
+
+    /// The list's parts taken, in order, from `parts` (which must hold exactly `LEN` of them,
+    /// after `offset` already taken); on a mismatch, the position and the type expected there.
+    fn take(parts: &[&dyn DynPart], offset: usize) -> Result<Self, (usize, &'static str)>;
+
+    /// Every part's equations, in order.
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>);
+}
+
+impl<P: Part> PartList for P {
+    const LEN: usize = 1;
+
+    fn take(parts: &[&dyn DynPart], offset: usize) -> Result<Self, (usize, &'static str)> {
+        parts
+            .get(offset)
+            .and_then(|part| part.as_any().downcast_ref::<P>())
+            .cloned()
+            .ok_or((offset, core::any::type_name::<P>()))
+    }
+
+    #[inline(always)]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        Part::evaluate(self, frame);
+    }
+}
+
+macro_rules! part_list_for_tuples {
+    ($($list:ident),+) => {
+        impl<$($list: PartList),+> PartList for ($($list,)+) {
+            const LEN: usize = 0 $(+ $list::LEN)+;
+
+            #[allow(non_snake_case, unused_assignments)]
+            fn take(
+                parts: &[&dyn DynPart],
+                offset: usize,
+            ) -> Result<Self, (usize, &'static str)> {
+                let mut at = offset;
+                $(
+                    let $list = $list::take(parts, at)?;
+                    at += $list::LEN;
+                )+
+                Ok(($($list,)+))
+            }
+
+            #[inline(always)]
+            #[allow(non_snake_case)]
+            fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+                let ($($list,)+) = self;
+                $( $list.evaluate(frame); )+
+            }
+        }
+    };
+}
+
+part_list_for_tuples!(A);
+part_list_for_tuples!(A, B);
+part_list_for_tuples!(A, B, C);
+part_list_for_tuples!(A, B, C, D);
+part_list_for_tuples!(A, B, C, D, E);
+part_list_for_tuples!(A, B, C, D, E, F);
+part_list_for_tuples!(A, B, C, D, E, F, G);
+part_list_for_tuples!(A, B, C, D, E, F, G, H);
+part_list_for_tuples!(A, B, C, D, E, F, G, H, I);
+part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J);
+part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
+part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);
+
+/// A [`Model`] evaluated through the part list `L` (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Compiled<L> {
+    model: Model,
+    parts: L,
+}
+
+impl<L: PartList> Compiled<L> {
+    /// `model` with its parts recovered as `L`.
+    ///
+    /// # Errors
+    /// [`ModelError::PartListMismatch`] when the model's parts, in evaluation order, are not
+    /// of the types `L` names (which part, and what was expected there).
+    pub fn new(model: Model) -> Result<Self, ModelError> {
+        let parts: Vec<(&str, &dyn DynPart)> = model.parts_in_order().collect();
+        let dyn_parts: Vec<&dyn DynPart> = parts.iter().map(|(_, p)| *p).collect();
+        let mismatch = |position: usize, expected: &'static str| ModelError::PartListMismatch {
+            position,
+            part: parts
+                .get(position)
+                .map_or_else(|| "(none)".to_owned(), |(name, _)| (*name).to_owned()),
+            expected: expected.to_owned(),
+            model_parts: parts.len(),
+            list_parts: L::LEN,
+        };
+        if parts.len() != L::LEN {
+            return Err(mismatch(
+                parts.len().min(L::LEN),
+                "a list of the model's length",
+            ));
+        }
+        let list = L::take(&dyn_parts, 0).map_err(|(at, expected)| mismatch(at, expected))?;
+        Ok(Self { model, parts: list })
+    }
+
+    /// The declared model (names, linearisation, energy terms).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// As [`Model::evaluate`], dispatched statically.
+    #[inline]
+    pub fn evaluate<S: ModelScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+        signals: &mut [S],
+    ) {
+        self.model
+            .evaluate_with(state, inputs, derivative, Some(signals), |frame| {
+                self.parts.evaluate(frame)
+            });
+    }
+
+    /// As [`Model::derivatives`], dispatched statically.
+    #[inline]
+    pub fn derivatives(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) {
+        self.model
+            .evaluate_with(state, inputs, derivative, None, |frame| {
+                self.parts.evaluate(frame)
+            });
+    }
+
+    /// As [`Model::state_jacobian_into`], dispatched statically.
+    pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
+        self.model
+            .state_jacobian_with(state, inputs, out, |x, u, dx| {
+                self.model
+                    .evaluate_with(x, u, dx, None, |frame| self.parts.evaluate(frame))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ModelBuilder, Role, Signal, TranslationalNode};
+    use crate::ports::Force;
+
+    #[derive(Debug, Clone)]
+    struct PointMass {
+        node: TranslationalNode,
+        mass: f64,
+    }
+    impl Part for PointMass {
+        fn role(&self) -> Role {
+            Role::Body
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let motion = frame.motion(self.node);
+            let force = frame.net_force(self.node);
+            if let (Some(x), Some(v)) = (self.node.position_state(), self.node.velocity_state()) {
+                frame.set_derivative(x, motion.velocity);
+                frame.set_derivative(v, force.value() / self.mass);
+            }
+        }
+    }
+
+    /// A spring-damper between two nodes, either of which may be the ground.
+    #[derive(Debug, Clone)]
+    struct Spring {
+        a: TranslationalNode,
+        b: TranslationalNode,
+        stiffness: f64,
+        force: Signal<Force>,
+    }
+    impl Part for Spring {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_written(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let stretch = frame.motion(self.a).position - frame.motion(self.b).position;
+            let f = Force(stretch * self.stiffness + frame.motion(self.a).velocity * 0.1);
+            frame.apply_force(self.a, -f);
+            frame.apply_force(self.b, f);
+            frame.set_signal(self.force, f.value());
+        }
+    }
+
+    /// Ground — spring — mass — spring — mass.
+    fn two_masses() -> Model {
+        let mut m = ModelBuilder::new();
+        let first = m.translational_node("first");
+        let second = m.translational_node("second");
+        m.part(
+            "first",
+            PointMass {
+                node: first,
+                mass: 2.0,
+            },
+        );
+        m.part(
+            "second",
+            PointMass {
+                node: second,
+                mass: 0.5,
+            },
+        );
+        for (name, a, b, stiffness) in [
+            ("ground_spring", first, TranslationalNode::GROUND, 3.0),
+            ("coupling", second, first, 7.0),
+        ] {
+            let force = m.signal(name, "force");
+            m.part(
+                name,
+                Spring {
+                    a,
+                    b,
+                    stiffness,
+                    force,
+                },
+            );
+        }
+        m.build().unwrap()
+    }
+
+    type TwoMasses = ((Spring, Spring), (PointMass, PointMass));
+
+    #[test]
+    fn compiled_and_declared_agree_to_the_bit_and_the_ground_takes_nothing() {
+        let model = two_masses();
+        let compiled = Compiled::<TwoMasses>::new(model.clone()).unwrap();
+        let state = [0.3, -1.2, -0.7, 2.5];
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        let (mut sa, mut sb) = ([0.0; 2], [0.0; 2]);
+        compiled.evaluate(&state, &[], &mut a, &mut sa);
+        model.evaluate(&state, &[], &mut b, &mut sb);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        assert_eq!(sa.map(f64::to_bits), sb.map(f64::to_bits));
+        // The hand-written equations: the ground spring's force reaches the first mass only.
+        let ground_force = 3.0 * 0.3 + 0.1 * -1.2;
+        let coupling = 7.0 * (-0.7 - 0.3) + 0.1 * 2.5;
+        assert_eq!(sa, [ground_force, coupling]);
+        assert!((a[1] - (-ground_force + coupling) / 2.0).abs() < 1e-15);
+        assert!((a[3] - -coupling / 0.5).abs() < 1e-15);
+        // Evaluated again, nothing accumulates in the ground's slot or the derivatives.
+        compiled.evaluate(&state, &[], &mut a, &mut sa);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        let (mut ja, mut jb) = ([0.0; 16], [0.0; 16]);
+        assert!(compiled.state_jacobian_into(&state, &[], &mut ja));
+        assert!(model.state_jacobian_into(&state, &[], &mut jb));
+        assert_eq!(ja.map(f64::to_bits), jb.map(f64::to_bits));
+        assert_eq!(ja[4 + 2], 7.0 / 2.0);
+    }
+
+    #[test]
+    fn a_list_of_other_types_or_length_is_refused() {
+        let model = two_masses();
+        let error = Compiled::<(Spring, PointMass, Spring, PointMass)>::new(model.clone());
+        assert!(matches!(
+            error,
+            Err(ModelError::PartListMismatch { position: 1, .. })
+        ));
+        let error = Compiled::<(Spring, Spring, PointMass)>::new(model).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("names 3 parts and the model has 4")
+        );
+    }
+
+    #[test]
+    fn a_model_beyond_the_workspace_is_refused_at_build() {
+        let mut m = ModelBuilder::new();
+        for i in 0..=crate::model::MAX_STATES / 2 {
+            let node = m.translational_node(&format!("mass{i}"));
+            m.part(&format!("mass{i}"), PointMass { node, mass: 1.0 });
+        }
+        let error = m.build().unwrap_err();
+        assert!(
+            matches!(
+                error,
+                ModelError::TooLarge {
+                    what: "states",
+                    capacity: 127,
+                    ..
+                }
+            ),
+            "{error}"
+        );
+    }
+}
