@@ -22,6 +22,7 @@ macro_rules! outln {
 }
 
 mod commands;
+mod fmu_command;
 mod linear_commands;
 mod report_command;
 mod signals;
@@ -57,6 +58,8 @@ enum Command {
     Sweep(sweep_command::SweepArgs),
     /// Every study of the article: figures, index.html and summary.md.
     Report(report_command::ReportArgs),
+    /// Write the actuator as an FMI 3.0 FMU (Model Exchange and Co-Simulation).
+    Fmu(fmu_command::FmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -100,6 +103,7 @@ fn main() -> ExitCode {
         Command::Margins(args) => linear_commands::margins(&args),
         Command::Sweep(args) => sweep_command::sweep(&args),
         Command::Report(args) => report_command::report(&args),
+        Command::Fmu(args) => fmu_command::fmu(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

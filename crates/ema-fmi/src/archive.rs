@@ -1,0 +1,85 @@
+//! Writing the `.fmu` archive: `modelDescription.xml`, the shared library under
+//! `binaries/x86_64-linux/ema.so`, and the parameter file in `resources/`.
+
+use crate::error::FmuError;
+use crate::instance::PARAMETER_FILE;
+use crate::variables::{Catalogue, MODEL_IDENTIFIER};
+use ema_system::EmaParameters;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The platform folder of the binary (FMI 3.0 platform tuple).
+pub const PLATFORM: &str = "x86_64-linux";
+
+/// The file name cargo gives the FMU's shared library.
+pub const LIBRARY_FILE: &str = "libema_fmi.so";
+
+/// Where `ema fmu` looks for the shared library when none is given: beside the running
+/// executable, and in its `deps/` folder (where cargo leaves it when it builds `ema-fmi` as
+/// a dependency of `ema-cli`).
+pub fn library_candidates(executable: &Path) -> Vec<PathBuf> {
+    let Some(dir) = executable.parent() else {
+        return Vec::new();
+    };
+    vec![dir.join(LIBRARY_FILE), dir.join("deps").join(LIBRARY_FILE)]
+}
+
+/// The first existing candidate, or the error that names where it looked and how to build it.
+pub fn find_library(candidates: &[PathBuf]) -> Result<PathBuf, FmuError> {
+    candidates
+        .iter()
+        .find(|path| path.is_file())
+        .cloned()
+        .ok_or_else(|| FmuError::LibraryMissing {
+            searched: candidates
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" or "),
+        })
+}
+
+/// Writes the FMU for `parameters` (its parameters' start values) to `out`, with the shared
+/// library read from `library`. The archive is written whole under a temporary name first.
+///
+/// # Errors
+/// [`FmuError::Model`] if the parameters are refused, [`FmuError::Io`] or [`FmuError::Zip`]
+/// if a file cannot be read or written.
+pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Result<(), FmuError> {
+    let catalogue = Catalogue::new(parameters)?;
+    let description = catalogue.model_description();
+    let parameter_file = parameters.to_commented_toml()?;
+    let binary = std::fs::read(library).map_err(|source| FmuError::Io {
+        path: library.display().to_string(),
+        source,
+    })?;
+    let temporary = out.with_extension("fmu.part");
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| FmuError::Io { path, source }
+    };
+    let zip_error = |source| FmuError::Zip {
+        path: out.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::create(&temporary).map_err(io(&temporary))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .unix_permissions(0o644);
+    let entries: [(String, &[u8]); 3] = [
+        ("modelDescription.xml".into(), description.as_bytes()),
+        (
+            format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"),
+            binary.as_slice(),
+        ),
+        (format!("resources/{PARAMETER_FILE}"), parameter_file.as_bytes()),
+    ];
+    for (name, bytes) in entries {
+        zip.start_file(name, options).map_err(zip_error)?;
+        zip.write_all(bytes).map_err(io(&temporary))?;
+    }
+    zip.finish().map_err(zip_error)?;
+    std::fs::rename(&temporary, out).map_err(io(out))?;
+    Ok(())
+}

@@ -1,0 +1,956 @@
+//! The FMI 3.0 C API: every function of the standard, exported unmangled. Each converts its
+//! pointers, calls [`Instance`] inside `catch_unwind`, and turns an error into `fmi3Error`
+//! with a message through the host's logger. Functions for what this FMU does not provide
+//! (Scheduled Execution, clocks, FMU state, directional derivatives, variables of other types)
+//! log why and return `fmi3Error`.
+//!
+//! The only `unsafe` code of the workspace outside one test lives here: dereferencing the
+//! pointers the host passes, each block with the reason it is sound.
+
+use crate::error::FmuError;
+use crate::instance::{Instance, Interface};
+use crate::variables::INSTANTIATION_TOKEN;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+type Status = c_int;
+const OK: Status = 0;
+const WARNING: Status = 1;
+const ERROR: Status = 3;
+const FATAL: Status = 4;
+
+type ValueReference = u32;
+type Instance3 = *mut c_void;
+type LogMessage = Option<
+    unsafe extern "C" fn(
+        environment: *mut c_void,
+        status: Status,
+        category: *const c_char,
+        message: *const c_char,
+    ),
+>;
+
+/// What an `fmi3Instance` points to.
+struct Component {
+    instance: Instance,
+    environment: *mut c_void,
+    logger: LogMessage,
+    logging_on: bool,
+    /// Keeps the strings of the last `fmi3GetString` alive for the host.
+    strings: Vec<CString>,
+}
+
+/// A C string for a message: interior NULs become spaces.
+fn c_string(text: &str) -> CString {
+    CString::new(text.replace('\0', " ")).unwrap_or_default()
+}
+
+fn log_to(logger: LogMessage, environment: *mut c_void, status: Status, message: &str) {
+    let Some(logger) = logger else { return };
+    let category = c_string(match status {
+        OK => "logEvents",
+        WARNING => "logStatusWarning",
+        _ => "logStatusError",
+    });
+    let message = c_string(message);
+    // SAFETY: `logger` is the host's non-null fmi3LogMessageCallback given at instantiation,
+    // called with the environment it gave and two NUL-terminated strings that outlive the
+    // call.
+    unsafe { logger(environment, status, category.as_ptr(), message.as_ptr()) };
+}
+
+impl Component {
+    fn log(&self, status: Status, message: &str) {
+        if status == OK && !self.logging_on {
+            return;
+        }
+        log_to(self.logger, self.environment, status, message);
+    }
+}
+
+/// Runs `body` on the component behind `instance`, catching panics and turning errors into
+/// `fmi3Error` with a log message.
+fn with_component(
+    instance: Instance3,
+    function: &'static str,
+    body: impl FnOnce(&mut Component) -> Result<Status, FmuError>,
+) -> Status {
+    if instance.is_null() {
+        return ERROR;
+    }
+    // SAFETY: a non-null fmi3Instance is one that fmi3Instantiate* returned (from
+    // `Box::into_raw` of a `Component`) and fmi3FreeInstance has not freed: the standard
+    // allows no other, and allows no concurrent calls on one instance.
+    let component = unsafe { &mut *instance.cast::<Component>() };
+    match catch_unwind(AssertUnwindSafe(|| body(component))) {
+        Ok(Ok(status)) => status,
+        Ok(Err(error)) => {
+            component.log(ERROR, &format!("{function}: {error}"));
+            ERROR
+        }
+        Err(_) => {
+            component.log(FATAL, &format!("{function}: internal error (panic caught)"));
+            FATAL
+        }
+    }
+}
+
+/// A slice from a host pointer and length; `None` for a null pointer with a non-zero length.
+///
+/// # Safety
+/// A non-null `pointer` must point to `length` initialised values that stay valid and
+/// unaliased for `'a`.
+unsafe fn slice<'a, T>(pointer: *const T, length: usize) -> Option<&'a [T]> {
+    if length == 0 {
+        return Some(&[]);
+    }
+    if pointer.is_null() {
+        return None;
+    }
+    // SAFETY: the caller guarantees `length` valid values behind a non-null pointer.
+    Some(unsafe { std::slice::from_raw_parts(pointer, length) })
+}
+
+/// A mutable slice from a host pointer and length; `None` for a null pointer with a
+/// non-zero length.
+///
+/// # Safety
+/// A non-null `pointer` must point to `length` writable values, valid and unaliased for `'a`.
+unsafe fn slice_mut<'a, T>(pointer: *mut T, length: usize) -> Option<&'a mut [T]> {
+    if length == 0 {
+        return Some(&mut []);
+    }
+    if pointer.is_null() {
+        return None;
+    }
+    // SAFETY: the caller guarantees `length` writable values behind a non-null pointer.
+    Some(unsafe { std::slice::from_raw_parts_mut(pointer, length) })
+}
+
+fn null_argument(function: &'static str, what: &'static str) -> FmuError {
+    FmuError::WrongLength {
+        function,
+        what,
+        given: 0,
+        expected: 1,
+    }
+}
+
+/// Writes `value` through an optional host pointer.
+///
+/// # Safety
+/// A non-null `pointer` must be valid for a write of `T`.
+unsafe fn write<T>(pointer: *mut T, value: T) {
+    if !pointer.is_null() {
+        // SAFETY: the caller guarantees a non-null pointer is valid for writes.
+        unsafe { pointer.write(value) };
+    }
+}
+
+/// A host string, or `None` for a null pointer.
+///
+/// # Safety
+/// A non-null `pointer` must point to a NUL-terminated string valid for `'a`.
+unsafe fn host_str<'a>(pointer: *const c_char) -> Option<&'a str> {
+    if pointer.is_null() {
+        return None;
+    }
+    // SAFETY: the caller guarantees a NUL-terminated string.
+    unsafe { CStr::from_ptr(pointer) }.to_str().ok()
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetVersion`.
+pub extern "C" fn fmi3GetVersion() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetDebugLogging`.
+pub extern "C" fn fmi3SetDebugLogging(
+    instance: Instance3,
+    logging_on: bool,
+    _n_categories: usize,
+    _categories: *const *const c_char,
+) -> Status {
+    with_component(instance, "fmi3SetDebugLogging", |c| {
+        c.logging_on = logging_on;
+        Ok(OK)
+    })
+}
+
+fn instantiate(
+    interface: Interface,
+    name: *const c_char,
+    token: *const c_char,
+    resource_path: *const c_char,
+    logging_on: bool,
+    environment: *mut c_void,
+    logger: LogMessage,
+) -> Instance3 {
+    let made = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the standard passes NUL-terminated strings (or null) that outlive the call.
+        let (name, token, resources) =
+            unsafe { (host_str(name), host_str(token), host_str(resource_path)) };
+        let label = name.unwrap_or("ema");
+        if let Some(token) = token {
+            if token != INSTANTIATION_TOKEN {
+                return Err(format!(
+                    "{label}: instantiation token {token} does not match this FMU's \
+                     {INSTANTIATION_TOKEN} (the binary and the model description come from \
+                     different builds)"
+                ));
+            }
+        }
+        let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
+        Instance::new(interface, resources.as_deref())
+            .map_err(|error| format!("{label}: {error}"))
+    }));
+    match made {
+        Ok(Ok(instance)) => Box::into_raw(Box::new(Component {
+            instance,
+            environment,
+            logger,
+            logging_on,
+            strings: Vec::new(),
+        }))
+        .cast(),
+        Ok(Err(message)) => {
+            log_to(logger, environment, ERROR, &message);
+            std::ptr::null_mut()
+        }
+        Err(_) => {
+            log_to(logger, environment, FATAL, "instantiation: internal error (panic caught)");
+            std::ptr::null_mut()
+        }
+    }
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3InstantiateModelExchange`.
+pub extern "C" fn fmi3InstantiateModelExchange(
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
+    resource_path: *const c_char,
+    _visible: bool,
+    logging_on: bool,
+    instance_environment: *mut c_void,
+    log_message: LogMessage,
+) -> Instance3 {
+    instantiate(
+        Interface::ModelExchange,
+        instance_name,
+        instantiation_token,
+        resource_path,
+        logging_on,
+        instance_environment,
+        log_message,
+    )
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3InstantiateCoSimulation` (no Event Mode, no early return, no intermediate update).
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn fmi3InstantiateCoSimulation(
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
+    resource_path: *const c_char,
+    _visible: bool,
+    logging_on: bool,
+    event_mode_used: bool,
+    _early_return_allowed: bool,
+    _required_intermediate_variables: *const ValueReference,
+    _n_required_intermediate_variables: usize,
+    instance_environment: *mut c_void,
+    log_message: LogMessage,
+    _intermediate_update: *const c_void,
+) -> Instance3 {
+    if event_mode_used {
+        log_to(
+            log_message,
+            instance_environment,
+            ERROR,
+            "fmi3InstantiateCoSimulation: this FMU has no Event Mode in Co-Simulation \
+             (hasEventMode=\"false\"); instantiate with eventModeUsed = false",
+        );
+        return std::ptr::null_mut();
+    }
+    instantiate(
+        Interface::CoSimulation,
+        instance_name,
+        instantiation_token,
+        resource_path,
+        logging_on,
+        instance_environment,
+        log_message,
+    )
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3InstantiateScheduledExecution`: not provided.
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn fmi3InstantiateScheduledExecution(
+    _instance_name: *const c_char,
+    _instantiation_token: *const c_char,
+    _resource_path: *const c_char,
+    _visible: bool,
+    _logging_on: bool,
+    instance_environment: *mut c_void,
+    log_message: LogMessage,
+    _clock_update: *const c_void,
+    _lock_preemption: *const c_void,
+    _unlock_preemption: *const c_void,
+) -> Instance3 {
+    log_to(
+        log_message,
+        instance_environment,
+        ERROR,
+        "fmi3InstantiateScheduledExecution: this FMU provides Model Exchange and \
+         Co-Simulation only",
+    );
+    std::ptr::null_mut()
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3FreeInstance`.
+pub extern "C" fn fmi3FreeInstance(instance: Instance3) {
+    if instance.is_null() {
+        return;
+    }
+    let _ = catch_unwind(|| {
+        // SAFETY: a non-null instance came from `Box::into_raw` in `instantiate` and is freed
+        // once: the standard allows no call on it after this one.
+        drop(unsafe { Box::from_raw(instance.cast::<Component>()) });
+    });
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3EnterInitializationMode`.
+pub extern "C" fn fmi3EnterInitializationMode(
+    instance: Instance3,
+    tolerance_defined: bool,
+    tolerance: f64,
+    start_time: f64,
+    _stop_time_defined: bool,
+    _stop_time: f64,
+) -> Status {
+    with_component(instance, "fmi3EnterInitializationMode", |c| {
+        c.instance
+            .enter_initialization(tolerance_defined.then_some(tolerance), start_time)?;
+        Ok(OK)
+    })
+}
+
+macro_rules! simple {
+    ($(#[$doc:meta])* $name:ident => $method:ident) => {
+        #[unsafe(no_mangle)]
+        $(#[$doc])*
+        pub extern "C" fn $name(instance: Instance3) -> Status {
+            with_component(instance, stringify!($name), |c| {
+                c.instance.$method()?;
+                Ok(OK)
+            })
+        }
+    };
+}
+
+simple!(
+    /// `fmi3ExitInitializationMode`: the parameters are validated together here.
+    fmi3ExitInitializationMode => exit_initialization
+);
+simple!(
+    /// `fmi3EnterEventMode`.
+    fmi3EnterEventMode => enter_event_mode
+);
+simple!(
+    /// `fmi3Terminate`.
+    fmi3Terminate => terminate
+);
+simple!(
+    /// `fmi3Reset`.
+    fmi3Reset => reset
+);
+simple!(
+    /// `fmi3EnterContinuousTimeMode`.
+    fmi3EnterContinuousTimeMode => enter_continuous_time_mode
+);
+simple!(
+    /// `fmi3EnterStepMode`.
+    fmi3EnterStepMode => enter_step_mode
+);
+
+/// The value references and values of a get or set call, checked for null and length.
+///
+/// # Safety
+/// Non-null pointers must point to the given numbers of elements.
+unsafe fn references<'a>(
+    function: &'static str,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    n_values: usize,
+) -> Result<&'a [ValueReference], FmuError> {
+    if n_values != n_value_references {
+        return Err(FmuError::WrongLength {
+            function,
+            what: "values",
+            given: n_values,
+            expected: n_value_references,
+        });
+    }
+    // SAFETY: the caller passes the host's array of `n_value_references` references.
+    unsafe { slice(value_references, n_value_references) }
+        .ok_or_else(|| null_argument(function, "valueReferences"))
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetFloat64`.
+pub extern "C" fn fmi3GetFloat64(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *mut f64,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3GetFloat64", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives (FMI 3.0, 2.2.6.2).
+        let refs = unsafe {
+            references("fmi3GetFloat64", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above; the values array is the host's, writable, of `n_values`.
+        let out = unsafe { slice_mut(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3GetFloat64", "values"))?;
+        for (slot, &vr) in out.iter_mut().zip(refs) {
+            *slot = c.instance.get_float64(vr)?;
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetFloat64`: a non-finite value, or a parameter of the wrong mode, is refused.
+pub extern "C" fn fmi3SetFloat64(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *const f64,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3SetFloat64", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives.
+        let refs = unsafe {
+            references("fmi3SetFloat64", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above.
+        let given = unsafe { slice(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3SetFloat64", "values"))?;
+        for (&vr, &value) in refs.iter().zip(given) {
+            c.instance.set_float64(vr, value)?;
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetBoolean`.
+pub extern "C" fn fmi3GetBoolean(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *mut bool,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3GetBoolean", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives.
+        let refs = unsafe {
+            references("fmi3GetBoolean", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above.
+        let out = unsafe { slice_mut(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3GetBoolean", "values"))?;
+        for (slot, &vr) in out.iter_mut().zip(refs) {
+            *slot = c.instance.get_boolean(vr)?;
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetBoolean`.
+pub extern "C" fn fmi3SetBoolean(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *const bool,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3SetBoolean", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives.
+        let refs = unsafe {
+            references("fmi3SetBoolean", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above.
+        let given = unsafe { slice(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3SetBoolean", "values"))?;
+        for (&vr, &value) in refs.iter().zip(given) {
+            c.instance.set_boolean(vr, value)?;
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetString`: the strings stay valid until the next `fmi3GetString` on the instance.
+pub extern "C" fn fmi3GetString(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *mut *const c_char,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3GetString", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives.
+        let refs = unsafe {
+            references("fmi3GetString", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above.
+        let out = unsafe { slice_mut(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3GetString", "values"))?;
+        let mut strings = Vec::with_capacity(refs.len());
+        for &vr in refs {
+            strings.push(c_string(&c.instance.get_string(vr)?));
+        }
+        for (slot, string) in out.iter_mut().zip(&strings) {
+            *slot = string.as_ptr();
+        }
+        c.strings = strings;
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetString`.
+pub extern "C" fn fmi3SetString(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    values: *const *const c_char,
+    n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3SetString", |c| {
+        // SAFETY: the host passes arrays of the lengths it gives.
+        let refs = unsafe {
+            references("fmi3SetString", value_references, n_value_references, n_values)
+        }?;
+        // SAFETY: as above.
+        let given = unsafe { slice(values, n_values) }
+            .ok_or_else(|| null_argument("fmi3SetString", "values"))?;
+        for (&vr, &pointer) in refs.iter().zip(given) {
+            // SAFETY: each entry is a NUL-terminated string of the host, or null.
+            let text = unsafe { host_str(pointer) }
+                .ok_or_else(|| null_argument("fmi3SetString", "values (a UTF-8 string)"))?;
+            c.instance.set_string(vr, text)?;
+        }
+        Ok(OK)
+    })
+}
+
+/// Get and set functions of types the FMU has no variable of: an empty call succeeds, any
+/// reference is unknown.
+macro_rules! no_variables_of_type {
+    ($($get:ident, $set:ident, $t:ty;)*) => {$(
+        #[unsafe(no_mangle)]
+        /// No variable of this type: any reference is refused.
+        pub extern "C" fn $get(
+            instance: Instance3,
+            value_references: *const ValueReference,
+            n_value_references: usize,
+            _values: *mut $t,
+            _n_values: usize,
+        ) -> Status {
+            with_component(instance, stringify!($get), |_| {
+                first_unknown(value_references, n_value_references)
+            })
+        }
+
+        #[unsafe(no_mangle)]
+        /// No variable of this type: any reference is refused.
+        pub extern "C" fn $set(
+            instance: Instance3,
+            value_references: *const ValueReference,
+            n_value_references: usize,
+            _values: *const $t,
+            _n_values: usize,
+        ) -> Status {
+            with_component(instance, stringify!($set), |_| {
+                first_unknown(value_references, n_value_references)
+            })
+        }
+    )*};
+}
+
+/// `Ok` for no references, else the first as unknown.
+fn first_unknown(
+    value_references: *const ValueReference,
+    n_value_references: usize,
+) -> Result<Status, FmuError> {
+    if n_value_references == 0 {
+        return Ok(OK);
+    }
+    // SAFETY: the host passes an array of `n_value_references` references.
+    let refs = unsafe { slice(value_references, n_value_references) };
+    Err(FmuError::UnknownReference {
+        value_reference: refs.and_then(|r| r.first().copied()).unwrap_or(0),
+    })
+}
+
+no_variables_of_type! {
+    fmi3GetFloat32, fmi3SetFloat32, f32;
+    fmi3GetInt8, fmi3SetInt8, i8;
+    fmi3GetUInt8, fmi3SetUInt8, u8;
+    fmi3GetInt16, fmi3SetInt16, i16;
+    fmi3GetUInt16, fmi3SetUInt16, u16;
+    fmi3GetInt32, fmi3SetInt32, i32;
+    fmi3GetUInt32, fmi3SetUInt32, u32;
+    fmi3GetInt64, fmi3SetInt64, i64;
+    fmi3GetUInt64, fmi3SetUInt64, u64;
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetBinary`: no Binary variable.
+pub extern "C" fn fmi3GetBinary(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    _value_sizes: *mut usize,
+    _values: *mut *const u8,
+    _n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3GetBinary", |_| {
+        first_unknown(value_references, n_value_references)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetBinary`: no Binary variable.
+pub extern "C" fn fmi3SetBinary(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    _value_sizes: *const usize,
+    _values: *const *const u8,
+    _n_values: usize,
+) -> Status {
+    with_component(instance, "fmi3SetBinary", |_| {
+        first_unknown(value_references, n_value_references)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetClock`: no clock.
+pub extern "C" fn fmi3GetClock(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    _values: *mut bool,
+) -> Status {
+    with_component(instance, "fmi3GetClock", |_| {
+        first_unknown(value_references, n_value_references)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetClock`: no clock.
+pub extern "C" fn fmi3SetClock(
+    instance: Instance3,
+    value_references: *const ValueReference,
+    n_value_references: usize,
+    _values: *const bool,
+) -> Status {
+    with_component(instance, "fmi3SetClock", |_| {
+        first_unknown(value_references, n_value_references)
+    })
+}
+
+/// Functions the FMU does not provide: they log why and return `fmi3Error`.
+macro_rules! unsupported {
+    ($($name:ident($($arg:ident: $t:ty),*) => $reason:expr;)*) => {$(
+        #[unsafe(no_mangle)]
+        /// Not provided by this FMU: logs why and returns `fmi3Error`.
+        pub extern "C" fn $name(instance: Instance3, $($arg: $t),*) -> Status {
+            $(let _ = $arg;)*
+            with_component(instance, stringify!($name), |_| {
+                Err(FmuError::Unsupported { function: stringify!($name), reason: $reason })
+            })
+        }
+    )*};
+}
+
+const NO_FMU_STATE: &str = "canGetAndSetFMUState=\"false\": restart the instance instead";
+const NO_CLOCKS: &str = "the model has no clocks";
+const NO_DEPENDENCIES: &str = "the model description lists no dependencies: every output \
+                               depends on every state and input";
+
+unsupported! {
+    fmi3GetNumberOfVariableDependencies(_vr: ValueReference, _n: *mut usize)
+        => NO_DEPENDENCIES;
+    fmi3GetVariableDependencies(_dependent: ValueReference, _element_indices: *mut usize,
+        _independents: *mut ValueReference, _independent_indices: *mut usize,
+        _kinds: *mut c_int, _n: usize) => NO_DEPENDENCIES;
+    fmi3GetFMUState(_state: *mut *mut c_void) => NO_FMU_STATE;
+    fmi3SetFMUState(_state: *mut c_void) => NO_FMU_STATE;
+    fmi3FreeFMUState(_state: *mut *mut c_void) => NO_FMU_STATE;
+    fmi3SerializedFMUStateSize(_state: *mut c_void, _size: *mut usize) => NO_FMU_STATE;
+    fmi3SerializeFMUState(_state: *mut c_void, _bytes: *mut u8, _size: usize) => NO_FMU_STATE;
+    fmi3DeserializeFMUState(_bytes: *const u8, _size: usize, _state: *mut *mut c_void)
+        => NO_FMU_STATE;
+    fmi3GetDirectionalDerivative(_unknowns: *const ValueReference, _n_unknowns: usize,
+        _knowns: *const ValueReference, _n_knowns: usize, _seed: *const f64, _n_seed: usize,
+        _sensitivity: *mut f64, _n_sensitivity: usize)
+        => "providesDirectionalDerivatives=\"false\"";
+    fmi3GetAdjointDerivative(_unknowns: *const ValueReference, _n_unknowns: usize,
+        _knowns: *const ValueReference, _n_knowns: usize, _seed: *const f64, _n_seed: usize,
+        _sensitivity: *mut f64, _n_sensitivity: usize)
+        => "providesAdjointDerivatives=\"false\"";
+    fmi3EnterConfigurationMode() => "the model has no structural parameters";
+    fmi3ExitConfigurationMode() => "the model has no structural parameters";
+    fmi3GetIntervalDecimal(_vrs: *const ValueReference, _n: usize, _intervals: *mut f64,
+        _qualifiers: *mut c_int) => NO_CLOCKS;
+    fmi3GetIntervalFraction(_vrs: *const ValueReference, _n: usize, _counters: *mut u64,
+        _resolutions: *mut u64, _qualifiers: *mut c_int) => NO_CLOCKS;
+    fmi3GetShiftDecimal(_vrs: *const ValueReference, _n: usize, _shifts: *mut f64)
+        => NO_CLOCKS;
+    fmi3GetShiftFraction(_vrs: *const ValueReference, _n: usize, _counters: *mut u64,
+        _resolutions: *mut u64) => NO_CLOCKS;
+    fmi3SetIntervalDecimal(_vrs: *const ValueReference, _n: usize, _intervals: *const f64)
+        => NO_CLOCKS;
+    fmi3SetIntervalFraction(_vrs: *const ValueReference, _n: usize, _counters: *const u64,
+        _resolutions: *const u64) => NO_CLOCKS;
+    fmi3SetShiftDecimal(_vrs: *const ValueReference, _n: usize, _shifts: *const f64)
+        => NO_CLOCKS;
+    fmi3SetShiftFraction(_vrs: *const ValueReference, _n: usize, _counters: *const u64,
+        _resolutions: *const u64) => NO_CLOCKS;
+    fmi3EvaluateDiscreteStates() => "the model has no discrete states";
+    fmi3GetOutputDerivatives(_vrs: *const ValueReference, _n: usize, _orders: *const i32,
+        _values: *mut f64, _n_values: usize) => "maxOutputDerivativeOrder is 0";
+    fmi3ActivateModelPartition(_clock: ValueReference, _time: f64)
+        => "this FMU provides Model Exchange and Co-Simulation only";
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3UpdateDiscreteStates`: nothing to update, no time event.
+pub extern "C" fn fmi3UpdateDiscreteStates(
+    instance: Instance3,
+    discrete_states_need_update: *mut bool,
+    terminate_simulation: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_event_time_defined: *mut bool,
+    next_event_time: *mut f64,
+) -> Status {
+    with_component(instance, "fmi3UpdateDiscreteStates", |c| {
+        c.instance.update_discrete_states()?;
+        // SAFETY: each pointer is the host's output argument, or null (then skipped).
+        unsafe {
+            write(discrete_states_need_update, false);
+            write(terminate_simulation, false);
+            write(nominals_changed, false);
+            write(values_changed, false);
+            write(next_event_time_defined, false);
+            write(next_event_time, 0.0);
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3CompletedIntegratorStep`: never asks for an event.
+pub extern "C" fn fmi3CompletedIntegratorStep(
+    instance: Instance3,
+    _no_set_fmu_state_prior: bool,
+    enter_event_mode: *mut bool,
+    terminate_simulation: *mut bool,
+) -> Status {
+    with_component(instance, "fmi3CompletedIntegratorStep", |_| {
+        // SAFETY: each pointer is the host's output argument, or null (then skipped).
+        unsafe {
+            write(enter_event_mode, false);
+            write(terminate_simulation, false);
+        }
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetTime`.
+pub extern "C" fn fmi3SetTime(instance: Instance3, time: f64) -> Status {
+    with_component(instance, "fmi3SetTime", |c| {
+        c.instance.set_time(time)?;
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3SetContinuousStates`.
+pub extern "C" fn fmi3SetContinuousStates(
+    instance: Instance3,
+    continuous_states: *const f64,
+    n_continuous_states: usize,
+) -> Status {
+    with_component(instance, "fmi3SetContinuousStates", |c| {
+        // SAFETY: the host passes an array of `n_continuous_states` values.
+        let states = unsafe { slice(continuous_states, n_continuous_states) }
+            .ok_or_else(|| null_argument("fmi3SetContinuousStates", "continuousStates"))?;
+        c.instance.set_continuous_states(states)?;
+        Ok(OK)
+    })
+}
+
+/// Copies `values` into the host's array of `n` entries, which must match.
+fn copy_out(
+    function: &'static str,
+    what: &'static str,
+    values: &[f64],
+    out: *mut f64,
+    n: usize,
+) -> Result<Status, FmuError> {
+    if n != values.len() {
+        return Err(FmuError::WrongLength {
+            function,
+            what,
+            given: n,
+            expected: values.len(),
+        });
+    }
+    // SAFETY: the host passes a writable array of `n` values.
+    let out = unsafe { slice_mut(out, n) }.ok_or_else(|| null_argument(function, what))?;
+    out.copy_from_slice(values);
+    Ok(OK)
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetContinuousStateDerivatives`.
+pub extern "C" fn fmi3GetContinuousStateDerivatives(
+    instance: Instance3,
+    derivatives: *mut f64,
+    n_continuous_states: usize,
+) -> Status {
+    with_component(instance, "fmi3GetContinuousStateDerivatives", |c| {
+        copy_out(
+            "fmi3GetContinuousStateDerivatives",
+            "derivatives",
+            c.instance.derivatives(),
+            derivatives,
+            n_continuous_states,
+        )
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetContinuousStates`.
+pub extern "C" fn fmi3GetContinuousStates(
+    instance: Instance3,
+    continuous_states: *mut f64,
+    n_continuous_states: usize,
+) -> Status {
+    with_component(instance, "fmi3GetContinuousStates", |c| {
+        copy_out(
+            "fmi3GetContinuousStates",
+            "continuousStates",
+            c.instance.continuous_states(),
+            continuous_states,
+            n_continuous_states,
+        )
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetNominalsOfContinuousStates`.
+pub extern "C" fn fmi3GetNominalsOfContinuousStates(
+    instance: Instance3,
+    nominals: *mut f64,
+    n_continuous_states: usize,
+) -> Status {
+    with_component(instance, "fmi3GetNominalsOfContinuousStates", |c| {
+        copy_out(
+            "fmi3GetNominalsOfContinuousStates",
+            "nominals",
+            c.instance.nominals(),
+            nominals,
+            n_continuous_states,
+        )
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetEventIndicators`: the model has none.
+pub extern "C" fn fmi3GetEventIndicators(
+    instance: Instance3,
+    event_indicators: *mut f64,
+    n_event_indicators: usize,
+) -> Status {
+    with_component(instance, "fmi3GetEventIndicators", |_| {
+        copy_out(
+            "fmi3GetEventIndicators",
+            "eventIndicators",
+            &[],
+            event_indicators,
+            n_event_indicators,
+        )
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetNumberOfEventIndicators`: 0.
+pub extern "C" fn fmi3GetNumberOfEventIndicators(
+    instance: Instance3,
+    n_event_indicators: *mut usize,
+) -> Status {
+    with_component(instance, "fmi3GetNumberOfEventIndicators", |_| {
+        // SAFETY: the host's output argument, or null (then skipped).
+        unsafe { write(n_event_indicators, 0) };
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3GetNumberOfContinuousStates`.
+pub extern "C" fn fmi3GetNumberOfContinuousStates(
+    instance: Instance3,
+    n_continuous_states: *mut usize,
+) -> Status {
+    with_component(instance, "fmi3GetNumberOfContinuousStates", |c| {
+        // SAFETY: the host's output argument, or null (then skipped).
+        unsafe { write(n_continuous_states, c.instance.continuous_states().len()) };
+        Ok(OK)
+    })
+}
+
+#[unsafe(no_mangle)]
+/// `fmi3DoStep`: ema's TR-BDF2 over the communication step, inputs held.
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn fmi3DoStep(
+    instance: Instance3,
+    current_communication_point: f64,
+    communication_step_size: f64,
+    _no_set_fmu_state_prior: bool,
+    event_handling_needed: *mut bool,
+    terminate_simulation: *mut bool,
+    early_return: *mut bool,
+    last_successful_time: *mut f64,
+) -> Status {
+    with_component(instance, "fmi3DoStep", |c| {
+        let result = c
+            .instance
+            .do_step(current_communication_point, communication_step_size);
+        // SAFETY: each pointer is the host's output argument, or null (then skipped).
+        unsafe {
+            write(event_handling_needed, false);
+            write(terminate_simulation, false);
+            write(early_return, false);
+            write(last_successful_time, c.instance.time());
+        }
+        result?;
+        Ok(OK)
+    })
+}

@@ -1,0 +1,645 @@
+//! The FMU's variables, named and numbered from the model and the parameter set, and the
+//! `modelDescription.xml` that lists them.
+//!
+//! Value references: 0 is `time`; 1.. the model's inputs; 100.. the states; 200.. their
+//! derivatives; 300.. the signals; 1000.. every parameter of `ema params` under its dotted
+//! key, in file order; 2000.. the Co-Simulation integrator's settings.
+
+use crate::error::FmuError;
+use ema_solver::model::StateKind;
+use ema_system::{EmaParameters, SimulationOptions, reference_model};
+
+/// The model identifier: the shared library is `binaries/x86_64-linux/ema.so`.
+pub const MODEL_IDENTIFIER: &str = "ema";
+
+/// The instantiation token the library checks.
+pub const INSTANTIATION_TOKEN: &str = "{6d1c0f5e-ema-fmi-3-0-reference-actuator}";
+
+/// First value reference of each group.
+pub mod reference {
+    /// `time`.
+    pub const TIME: u32 = 0;
+    /// The model's inputs.
+    pub const INPUTS: u32 = 1;
+    /// The states.
+    pub const STATES: u32 = 100;
+    /// The state derivatives.
+    pub const DERIVATIVES: u32 = 200;
+    /// The signals.
+    pub const SIGNALS: u32 = 300;
+    /// The parameters of `ema params`.
+    pub const PARAMETERS: u32 = 1000;
+    /// The Co-Simulation integrator's settings.
+    pub const SOLVER: u32 = 2000;
+}
+
+/// The FMI type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ValueType {
+    /// `Float64`.
+    Float64,
+    /// `Boolean`.
+    Boolean,
+    /// `String`.
+    String,
+}
+
+impl ValueType {
+    /// The element name in the model description.
+    pub fn name(self) -> &'static str {
+        match self {
+            ValueType::Float64 => "Float64",
+            ValueType::Boolean => "Boolean",
+            ValueType::String => "String",
+        }
+    }
+}
+
+/// The settings of the Co-Simulation integrator, exposed as fixed parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverSetting {
+    /// Relative tolerance of TR-BDF2 inside `fmi3DoStep`.
+    RelativeTolerance,
+    /// Absolute tolerance of TR-BDF2 inside `fmi3DoStep` (states are SI).
+    AbsoluteTolerance,
+}
+
+/// What a variable stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The independent variable.
+    Time,
+    /// Model input `i`.
+    Input(usize),
+    /// State `i`.
+    State(usize),
+    /// Derivative of state `i`.
+    Derivative(usize),
+    /// Signal `i`.
+    Signal(usize),
+    /// Parameter `i` of [`EmaParameters::keys`].
+    Parameter(usize),
+    /// An integrator setting.
+    Solver(SolverSetting),
+}
+
+/// FMI variability of a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    /// Set before initialisation only.
+    Fixed,
+    /// May also change in Event Mode (ME) or Step Mode (CS).
+    Tunable,
+    /// Changes continuously in time.
+    Continuous,
+}
+
+impl Variability {
+    /// The attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// One variable of the model description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// Its name (`rod_position`, `prsm.clearance`).
+    pub name: String,
+    /// Its value reference.
+    pub value_reference: u32,
+    /// What it stands for.
+    pub role: Role,
+    /// Its FMI type.
+    pub value_type: ValueType,
+    /// `independent`, `input`, `output`, `local` or `parameter`.
+    pub causality: &'static str,
+    /// Its variability.
+    pub variability: Variability,
+    /// Its unit (`m`, `N/m`), if it has one.
+    pub unit: Option<String>,
+    /// What it is.
+    pub description: String,
+    /// The start value as written in the model description.
+    pub start: Option<String>,
+    /// Smallest allowed value (inclusive), where the model's validation has one.
+    pub min: Option<f64>,
+    /// Largest allowed value (inclusive), where the model's validation has one.
+    pub max: Option<f64>,
+    /// A typical magnitude (states: the solver's scale).
+    pub nominal: Option<f64>,
+}
+
+/// Every variable, in value-reference order within each group.
+#[derive(Debug, Clone)]
+pub struct Catalogue {
+    variables: Vec<Variable>,
+    keys: Vec<String>,
+    state_count: usize,
+    nominals: Vec<f64>,
+}
+
+/// The controller's gains and switches and the external force may change during a run; the
+/// hardware (motor, gear, screw, structure) and the sensor choice are fixed.
+fn is_tunable(key: &str) -> bool {
+    (key.starts_with("controller.") && key != "controller.position_sensor")
+        || key == "load.external_force"
+}
+
+/// A state's typical magnitude for the 1 mm class of motion the actuator makes: the host's
+/// solver scales its absolute tolerance by it (FMPy: `atol = rtol · nominal`).
+fn state_nominal(kind: StateKind, name: &str, parameters: &EmaParameters) -> f64 {
+    let travel = 1e-3;
+    match kind {
+        StateKind::Position => travel,
+        StateKind::Velocity => travel * 10.0,
+        StateKind::Angle => travel / parameters.travel_per_motor_radian(),
+        StateKind::AngularSpeed => 10.0 * travel / parameters.travel_per_motor_radian(),
+        _ if name.ends_with("current") => 10.0,
+        _ if name.ends_with("force") => 1e3,
+        _ => 1.0,
+    }
+}
+
+/// The unit of a state, from its kind and name.
+fn state_unit(kind: StateKind, name: &str) -> Option<&'static str> {
+    match kind {
+        StateKind::Position => Some("m"),
+        StateKind::Velocity => Some("m/s"),
+        StateKind::Angle => Some("rad"),
+        StateKind::AngularSpeed => Some("rad/s"),
+        _ => signal_unit(name),
+    }
+}
+
+/// The unit of a signal (or of a state of kind `Other`), from its name's ending.
+pub fn signal_unit(name: &str) -> Option<&'static str> {
+    let endings: [(&str, &str); 12] = [
+        ("_force", "N"),
+        ("_torque", "N·m"),
+        ("_position", "m"),
+        ("_deflection", "m"),
+        ("position_error", "m"),
+        ("speed_demand", "rad/s"),
+        ("current_demand", "A"),
+        ("motor_current", "A"),
+        ("voltage", "V"),
+        // The speed loop's integrator state is the integral of a speed error.
+        ("speed_integrator", "rad"),
+        // The current loop's integrator state is the integral of a current error.
+        ("current_integrator", "A·s"),
+        ("_velocity", "m/s"),
+    ];
+    endings
+        .iter()
+        .find(|(ending, _)| name.ends_with(ending))
+        .map(|(_, unit)| *unit)
+}
+
+/// The unit at the head of a parameter's description (`"N/m; axial …"`, `"Ω, winding …"`);
+/// none for dimensionless (`-`), boolean and choice parameters.
+fn parameter_unit(description: &str) -> Option<String> {
+    let head = description.split([';', ',']).next().unwrap_or("").trim();
+    let dimensionless = head.is_empty()
+        || head == "-"
+        || head.contains('"')
+        || head.contains(' ')
+        || head.starts_with("true");
+    (!dimensionless).then(|| head.to_owned())
+}
+
+/// Formats an `f64` so that it reads back to the same bits (XML `xs:double`).
+pub fn format_f64(value: f64) -> String {
+    if value.is_nan() {
+        "NaN".into()
+    } else if value.is_infinite() {
+        if value > 0.0 { "INF".into() } else { "-INF".into() }
+    } else {
+        format!("{value:?}")
+    }
+}
+
+/// Escapes text for an XML attribute.
+fn xml_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The value of every parameter key, typed as the parameter file types it, with the
+/// file's comment (unit and meaning).
+pub(crate) fn parameter_values(
+    parameters: &EmaParameters,
+) -> Result<Vec<(String, toml::Value, String)>, FmuError> {
+    let text = parameters.to_commented_toml()?;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        FmuError::Model(ema_system::EmaError::Toml {
+            message: e.to_string(),
+        })
+    })?;
+    let mut comments = std::collections::HashMap::new();
+    let mut section = String::new();
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            section = name.to_owned();
+        } else if let Some((assignment, comment)) = line.split_once("  # ") {
+            if let Some((field, _)) = assignment.split_once(" = ") {
+                comments.insert(format!("{section}.{}", field.trim()), comment.to_owned());
+            }
+        }
+    }
+    EmaParameters::keys()
+        .into_iter()
+        .map(|key| {
+            let value = key
+                .split_once('.')
+                .and_then(|(s, f)| table.get(s)?.get(f))
+                .cloned()
+                .ok_or_else(|| {
+                    FmuError::Model(ema_system::EmaError::Toml {
+                        message: format!("parameter `{key}` is missing from the parameter file"),
+                    })
+                })?;
+            let comment = comments.get(&key).cloned().unwrap_or_default();
+            Ok((key, value, comment))
+        })
+        .collect()
+}
+
+/// The inclusive bounds the model's validation enforces on `key`, found by asking it:
+/// `min = 0` where 0 is accepted and the smallest negative number is not, `max = 1` where
+/// 1 is accepted and the next number above is not (an efficiency).
+fn probed_bounds(parameters: &EmaParameters, key: &str) -> (Option<f64>, Option<f64>) {
+    let accepts = |value: f64| {
+        let mut candidate = *parameters;
+        candidate.set_number(key, value).is_ok()
+    };
+    let min = (accepts(0.0) && !accepts(-f64::MIN_POSITIVE)).then_some(0.0);
+    let max = (accepts(1.0) && !accepts(1.0 + f64::EPSILON)).then_some(1.0);
+    (min, max)
+}
+
+impl Catalogue {
+    /// The variables of the reference EMA with `parameters` as the start values.
+    ///
+    /// # Errors
+    /// [`FmuError::Model`] if the parameters are refused.
+    pub fn new(parameters: &EmaParameters) -> Result<Self, FmuError> {
+        let (model, _) = reference_model(parameters)?;
+        let mut variables = vec![Variable {
+            name: "time".into(),
+            value_reference: reference::TIME,
+            role: Role::Time,
+            value_type: ValueType::Float64,
+            causality: "independent",
+            variability: Variability::Continuous,
+            unit: Some("s".into()),
+            description: "Simulation time".into(),
+            start: None,
+            min: None,
+            max: None,
+            nominal: None,
+        }];
+        for (i, name) in model.input_names().iter().enumerate() {
+            let (unit, description) = match name.as_str() {
+                "position_command" => ("m", "Rod-position command (positive: rod extension)"),
+                "command_rate" => (
+                    "m/s",
+                    "Slope of the position command, read by the velocity feed-forward only \
+                     (controller.velocity_feedforward); 0 unless the host gives it",
+                ),
+                "external_force" => (
+                    "N",
+                    "External hinge force at the rod, added to load.external_force \
+                     (positive resists extension)",
+                ),
+                _ => ("", "Model input"),
+            };
+            variables.push(Variable {
+                name: name.clone(),
+                value_reference: reference::INPUTS + i as u32,
+                role: Role::Input(i),
+                value_type: ValueType::Float64,
+                causality: "input",
+                variability: Variability::Continuous,
+                unit: (!unit.is_empty()).then(|| unit.to_owned()),
+                description: description.into(),
+                start: Some("0.0".into()),
+                min: None,
+                max: None,
+                nominal: None,
+            });
+        }
+        let mut nominals = Vec::new();
+        for (i, state) in model.states().iter().enumerate() {
+            let nominal = state_nominal(state.kind, &state.name, parameters);
+            nominals.push(nominal);
+            let unit = state_unit(state.kind, &state.name).map(str::to_owned);
+            variables.push(Variable {
+                name: state.name.clone(),
+                value_reference: reference::STATES + i as u32,
+                role: Role::State(i),
+                value_type: ValueType::Float64,
+                causality: "output",
+                variability: Variability::Continuous,
+                unit: unit.clone(),
+                description: format!("State {}: {} (at rest at 0)", i + 1, state.name),
+                start: Some("0.0".into()),
+                min: None,
+                max: None,
+                nominal: Some(nominal),
+            });
+        }
+        for (i, state) in model.states().iter().enumerate() {
+            let unit = state_unit(state.kind, &state.name).map(|u| match u {
+                "m" => "m/s".to_owned(),
+                "m/s" => "m/s2".to_owned(),
+                "rad" => "rad/s".to_owned(),
+                "rad/s" => "rad/s2".to_owned(),
+                "A·s" => "A".to_owned(),
+                other => format!("{other}/s"),
+            });
+            variables.push(Variable {
+                name: format!("der({})", state.name),
+                value_reference: reference::DERIVATIVES + i as u32,
+                role: Role::Derivative(i),
+                value_type: ValueType::Float64,
+                causality: "local",
+                variability: Variability::Continuous,
+                unit,
+                description: format!("Time derivative of {}", state.name),
+                start: None,
+                min: None,
+                max: None,
+                nominal: None,
+            });
+        }
+        for (i, name) in model.signal_names().iter().enumerate() {
+            variables.push(Variable {
+                name: name.clone(),
+                value_reference: reference::SIGNALS + i as u32,
+                role: Role::Signal(i),
+                value_type: ValueType::Float64,
+                causality: "output",
+                variability: Variability::Continuous,
+                unit: signal_unit(name).map(str::to_owned),
+                description: format!("Model signal {name}"),
+                start: None,
+                min: None,
+                max: None,
+                nominal: None,
+            });
+        }
+        let values = parameter_values(parameters)?;
+        let keys: Vec<String> = values.iter().map(|(k, _, _)| k.clone()).collect();
+        for (i, (key, value, comment)) in values.into_iter().enumerate() {
+            let (value_type, start, bounds) = match &value {
+                toml::Value::Boolean(b) => (ValueType::Boolean, b.to_string(), (None, None)),
+                toml::Value::String(s) => (ValueType::String, s.clone(), (None, None)),
+                toml::Value::Integer(n) => (
+                    ValueType::Float64,
+                    format_f64(*n as f64),
+                    probed_bounds(parameters, &key),
+                ),
+                toml::Value::Float(x) => (
+                    ValueType::Float64,
+                    format_f64(*x),
+                    probed_bounds(parameters, &key),
+                ),
+                other => (ValueType::String, other.to_string(), (None, None)),
+            };
+            let variability = if is_tunable(&key) {
+                Variability::Tunable
+            } else {
+                Variability::Fixed
+            };
+            variables.push(Variable {
+                unit: parameter_unit(&comment),
+                name: key,
+                value_reference: reference::PARAMETERS + i as u32,
+                role: Role::Parameter(i),
+                value_type,
+                causality: "parameter",
+                variability,
+                description: comment,
+                start: Some(start),
+                min: bounds.0,
+                max: bounds.1,
+                nominal: None,
+            });
+        }
+        let defaults = SimulationOptions::default();
+        for (offset, (name, setting, value, description)) in [
+            (
+                "solver.relative_tolerance",
+                SolverSetting::RelativeTolerance,
+                defaults.relative_tolerance,
+                "Relative tolerance of ema's TR-BDF2 inside fmi3DoStep (Co-Simulation); \
+                 a tolerance given to fmi3EnterInitializationMode replaces it",
+            ),
+            (
+                "solver.absolute_tolerance",
+                SolverSetting::AbsoluteTolerance,
+                defaults.absolute_tolerance,
+                "Absolute tolerance of ema's TR-BDF2 inside fmi3DoStep (Co-Simulation; \
+                 states are SI); a tolerance given to fmi3EnterInitializationMode sets it \
+                 to that tolerance times solver.absolute_tolerance / solver.relative_tolerance",
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            variables.push(Variable {
+                name: name.into(),
+                value_reference: reference::SOLVER + offset as u32,
+                role: Role::Solver(setting),
+                value_type: ValueType::Float64,
+                causality: "parameter",
+                variability: Variability::Fixed,
+                unit: None,
+                description: description.into(),
+                start: Some(format_f64(value)),
+                min: None,
+                max: None,
+                nominal: None,
+            });
+        }
+        Ok(Self {
+            variables,
+            keys,
+            state_count: model.state_count(),
+            nominals,
+        })
+    }
+
+    /// Every variable.
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// The variable with this value reference.
+    pub fn find(&self, value_reference: u32) -> Result<&Variable, FmuError> {
+        self.variables
+            .iter()
+            .find(|v| v.value_reference == value_reference)
+            .ok_or(FmuError::UnknownReference { value_reference })
+    }
+
+    /// The variable called `name`.
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The parameter keys, in value-reference order.
+    pub fn keys(&self) -> &[String] {
+        &self.keys
+    }
+
+    /// How many continuous states.
+    pub fn state_count(&self) -> usize {
+        self.state_count
+    }
+
+    /// The states' nominal values.
+    pub fn nominals(&self) -> &[f64] {
+        &self.nominals
+    }
+
+    /// `modelDescription.xml` (FMI 3.0, Model Exchange and Co-Simulation).
+    pub fn model_description(&self) -> String {
+        let mut units: Vec<&str> = self
+            .variables
+            .iter()
+            .filter_map(|v| v.unit.as_deref())
+            .collect();
+        units.sort_unstable();
+        units.dedup();
+        let mut xml = String::new();
+        xml.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        xml.push_str(&format!(
+            "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"ema\" \
+             description=\"Aircraft electro-mechanical actuator with a planetary roller screw: \
+             motor, cascade controller, gear, roller screw with friction and clearance, \
+             structure and aerodynamic load ({} states)\" \
+             instantiationToken=\"{INSTANTIATION_TOKEN}\" generationTool=\"ema-fmi {}\" \
+             version=\"{}\" variableNamingConvention=\"flat\">\n",
+            self.state_count,
+            env!("CARGO_PKG_VERSION"),
+            env!("CARGO_PKG_VERSION"),
+        ));
+        xml.push_str(&format!(
+            "  <ModelExchange modelIdentifier=\"{MODEL_IDENTIFIER}\" \
+             canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" \
+             providesDirectionalDerivatives=\"false\"/>\n  \
+             <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" \
+             canHandleVariableCommunicationStepSize=\"true\" \
+             canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" \
+             hasEventMode=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" \
+             providesIntermediateUpdate=\"false\"/>\n"
+        ));
+        xml.push_str("  <UnitDefinitions>\n");
+        for unit in &units {
+            xml.push_str(&format!("    <Unit name=\"{}\"/>\n", xml_escape(unit)));
+        }
+        xml.push_str("  </UnitDefinitions>\n");
+        xml.push_str(
+            "  <DefaultExperiment startTime=\"0.0\" stopTime=\"2.0\" tolerance=\"1e-6\" \
+             stepSize=\"0.001\"/>\n",
+        );
+        xml.push_str("  <ModelVariables>\n");
+        for v in &self.variables {
+            xml.push_str(&format!(
+                "    <{} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"",
+                v.value_type.name(),
+                xml_escape(&v.name),
+                v.value_reference,
+                v.causality,
+                v.variability.name(),
+            ));
+            if !v.description.is_empty() {
+                xml.push_str(&format!(" description=\"{}\"", xml_escape(&v.description)));
+            }
+            match v.role {
+                Role::Input(_) => {}
+                Role::State(_) | Role::Parameter(_) | Role::Solver(_) => {
+                    xml.push_str(" initial=\"exact\"");
+                }
+                Role::Derivative(_) | Role::Signal(_) => {
+                    xml.push_str(" initial=\"calculated\"");
+                }
+                Role::Time => {}
+            }
+            if let Some(unit) = &v.unit {
+                xml.push_str(&format!(" unit=\"{}\"", xml_escape(unit)));
+            }
+            if let Some(min) = v.min {
+                xml.push_str(&format!(" min=\"{}\"", format_f64(min)));
+            }
+            if let Some(max) = v.max {
+                xml.push_str(&format!(" max=\"{}\"", format_f64(max)));
+            }
+            if let Some(nominal) = v.nominal {
+                xml.push_str(&format!(" nominal=\"{}\"", format_f64(nominal)));
+            }
+            if let Role::Derivative(i) = v.role {
+                xml.push_str(&format!(
+                    " derivative=\"{}\"",
+                    reference::STATES + i as u32
+                ));
+            }
+            match (&v.start, v.value_type) {
+                (Some(start), ValueType::String) => {
+                    xml.push_str(&format!(
+                        ">\n      <Start value=\"{}\"/>\n    </String>\n",
+                        xml_escape(start)
+                    ));
+                }
+                (Some(start), _) => {
+                    xml.push_str(&format!(" start=\"{}\"/>\n", xml_escape(start)));
+                }
+                (None, _) => xml.push_str("/>\n"),
+            }
+        }
+        xml.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+        for v in &self.variables {
+            if v.causality == "output" {
+                xml.push_str(&format!(
+                    "    <Output valueReference=\"{}\"/>\n",
+                    v.value_reference
+                ));
+            }
+        }
+        for v in &self.variables {
+            if let Role::Derivative(_) = v.role {
+                xml.push_str(&format!(
+                    "    <ContinuousStateDerivative valueReference=\"{}\"/>\n",
+                    v.value_reference
+                ));
+            }
+        }
+        for v in &self.variables {
+            if matches!(v.role, Role::Derivative(_) | Role::Signal(_)) {
+                xml.push_str(&format!(
+                    "    <InitialUnknown valueReference=\"{}\"/>\n",
+                    v.value_reference
+                ));
+            }
+        }
+        xml.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+        xml
+    }
+}
