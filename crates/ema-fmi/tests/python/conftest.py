@@ -1,0 +1,63 @@
+"""Fixtures: the FMU and the `ema` binary, built by .ci/fmi (paths from the environment)."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[4]
+
+
+def _path(variable, default):
+    return Path(os.environ.get(variable, ROOT / default))
+
+
+@pytest.fixture(scope="session")
+def ema_binary():
+    path = _path("EMA_BIN", "target/debug/ema")
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    path = _path("EMA_FMU", "target/fmi/ema.fmu")
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def library_path():
+    return _path("EMA_FMI_LIBRARY", "target/fmi/libema_fmi.so")
+
+
+@pytest.fixture(scope="session")
+def profile_signal():
+    """The 40 s command profile as an FMPy input signal (time in s, command in m)."""
+    table = np.genfromtxt(
+        ROOT / "crates/ema-system/data/command-profile.csv", delimiter=",", skip_header=1
+    )
+    signal = np.zeros(len(table), dtype=[("time", np.float64), ("position_command", np.float64)])
+    signal["time"] = table[:, 0]
+    signal["position_command"] = table[:, 1] * 1e-3
+    return signal
+
+
+def run_ema(ema_binary, tmp_path, scenario, *extra):
+    """`ema simulate --json --out CSV` at tight TR-BDF2 tolerances: its JSON metrics and the
+    samples of its 1 ms grid as a structured array."""
+    csv = tmp_path / f"{scenario}.csv"
+    result = subprocess.run(
+        [str(ema_binary), "simulate", "--scenario", scenario, "--json", "--out", str(csv),
+         "--method", "trbdf2", "--rtol", "1e-7", "--atol", "1e-10", *extra],
+        check=True, capture_output=True, text=True,
+    )
+    rows = np.genfromtxt(csv, delimiter=",", names=True)
+    # The trace also holds the end of every accepted step: keep the 1 ms grid.
+    on_grid = np.abs(rows["time"] * 1e3 - np.round(rows["time"] * 1e3)) < 1e-6
+    return json.loads(result.stdout), rows[on_grid]
