@@ -61,3 +61,32 @@ def run_ema(ema_binary, tmp_path, scenario, *extra):
     # The trace also holds the end of every accepted step: keep the 1 ms grid.
     on_grid = np.abs(rows["time"] * 1e3 - np.round(rows["time"] * 1e3)) < 1e-6
     return json.loads(result.stdout), rows[on_grid]
+
+
+def held_profile_csv(profile_signal, path, interval=1e-3, ramp=1e-6):
+    """The profile as a host holding it over each communication step sees it: the value at
+    each step's start, held, with a `ramp` s ramp to the next (a profile file needs strictly
+    increasing times). For `ema simulate --profile`: time in s, command in mm."""
+    end = profile_signal["time"][-1]
+    starts = np.arange(0.0, end + interval / 2, interval)
+    values = np.interp(starts, profile_signal["time"], profile_signal["position_command"])
+    with open(path, "w") as out:
+        out.write("time_s,rod_position_command_mm\n")
+        for k, (t, x) in enumerate(zip(starts, values)):
+            out.write(f"{t:.9f},{x * 1e3:.12g}\n")
+            if k + 1 < len(starts):
+                out.write(f"{starts[k + 1] - ramp:.9f},{x * 1e3:.12g}\n")
+    return path
+
+
+@pytest.fixture(scope="session")
+def ema_profile(ema_binary, profile_signal, tmp_path_factory):
+    """`ema simulate --scenario profile` on the built-in profile (linear interpolation), and
+    on that profile held over 1 ms steps as FMPy gives it to the FMU: (JSON, grid) each."""
+    directory = tmp_path_factory.mktemp("ema-profile")
+    linear = run_ema(ema_binary, directory, "profile")
+    held_file = held_profile_csv(profile_signal, directory / "held-profile.csv")
+    held_directory = directory / "held"
+    held_directory.mkdir()
+    held = run_ema(ema_binary, held_directory, "profile", "--profile", str(held_file))
+    return {"linear": linear, "held": held}

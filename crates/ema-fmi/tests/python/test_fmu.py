@@ -77,28 +77,40 @@ def test_step_matches_ema_simulate(fmu_path, ema_binary, tmp_path, fmi_type):
 
 
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
-def test_profile_matches_ema_simulate(fmu_path, ema_binary, tmp_path, profile_signal,
-                                      fmi_type):
+def test_profile_matches_ema_simulate(fmu_path, ema_profile, profile_signal, fmi_type):
     started = clock.perf_counter()
     result = simulate(fmu_path, fmi_type, 40.0, profile_signal)
     elapsed = clock.perf_counter() - started
     command_time = profile_signal["time"]
     command = profile_signal["position_command"]
-    host = profile_metrics(result["time"], result["rod_position"], result["motor_current"],
-                           command_time, command)
-    summary, grid = run_ema(ema_binary, tmp_path, "profile")
-    on_grid = profile_metrics(grid["time"], grid["rod_position"], grid["motor_current"],
-                              command_time, command)
-    print(f"\n{fmi_type} profile ({elapsed:.1f} s in FMPy): FMPy {host}\n  ema grid {on_grid}"
-          f"\n  ema --json max_error {summary['max_error_m']} peak_current "
-          f"{summary['peak_current_a']}")
-    # Model Exchange: FMPy interpolates the input inside CVODE's right-hand side, as ema does.
-    # Co-Simulation: the command is held over each 1 ms step, a lag of up to 1 ms on a ramp
-    # (the profile's steepest slope times 1 ms, against a tracking error of that order).
-    bound = 1e-3 if fmi_type == "ModelExchange" else 5e-2
+
+    def metrics(run):
+        return profile_metrics(run["time"], run["rod_position"], run["motor_current"],
+                               command_time, command)
+
+    host = metrics(result)
+    summary, linear_grid = ema_profile["linear"]
+    _, held_grid = ema_profile["held"]
+    linear, held = metrics(linear_grid), metrics(held_grid)
+    print(f"\n{fmi_type} profile, {elapsed:.1f} s in FMPy: FMPy {host}"
+          f"\n  ema, held command (grid) {held}\n  ema, linear command (grid) {linear}"
+          f"\n  ema --json max_error_m {summary['max_error_m']} "
+          f"peak_current_a {summary['peak_current_a']}")
     for name in host:
-        assert relative_difference(host[name], on_grid[name]) < bound, name
-        assert relative_difference(host[name], summary[name]) < bound, name
+        print(f"  {name}: relative difference to ema held {relative_difference(host[name], held[name]):.2e}, "
+              f"linear {relative_difference(host[name], linear[name]):.2e}, "
+              f"--json {relative_difference(host[name], summary[name]):.2e}")
+    # FMPy sets the input at each 1 ms communication point and holds it (in Model Exchange
+    # too: its CVODE right-hand side does not re-apply the input), where ema interpolates the
+    # ramp: the held command is a lag of up to 1 ms on a tracking error of ~2.5 ms of travel
+    # at the steepest slope, so a fraction of a per cent against the linear command.
+    for name in host:
+        assert relative_difference(host[name], linear[name]) < 2e-2, name
+        assert relative_difference(host[name], summary[name]) < 2e-2, name
+    if fmi_type == "CoSimulation":
+        # ema's own integrator on the command the FMU received: tolerances only.
+        for name in host:
+            assert relative_difference(host[name], held[name]) < 1e-4, name
 
 
 def test_clearance_set_through_fmi(fmu_path, ema_binary, tmp_path):
