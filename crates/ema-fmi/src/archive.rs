@@ -73,7 +73,10 @@ pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Resu
             format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"),
             binary.as_slice(),
         ),
-        (format!("resources/{PARAMETER_FILE}"), parameter_file.as_bytes()),
+        (
+            format!("resources/{PARAMETER_FILE}"),
+            parameter_file.as_bytes(),
+        ),
     ];
     for (name, bytes) in entries {
         zip.start_file(name, options).map_err(zip_error)?;

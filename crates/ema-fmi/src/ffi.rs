@@ -204,8 +204,7 @@ fn instantiate(
             }
         }
         let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
-        Instance::new(interface, resources.as_deref())
-            .map_err(|error| format!("{label}: {error}"))
+        Instance::new(interface, resources.as_deref()).map_err(|error| format!("{label}: {error}"))
     }));
     match made {
         Ok(Ok(instance)) => Box::into_raw(Box::new(Component {
@@ -221,7 +220,12 @@ fn instantiate(
             std::ptr::null_mut()
         }
         Err(_) => {
-            log_to(logger, environment, FATAL, "instantiation: internal error (panic caught)");
+            log_to(
+                logger,
+                environment,
+                FATAL,
+                "instantiation: internal error (panic caught)",
+            );
             std::ptr::null_mut()
         }
     }
@@ -415,7 +419,12 @@ pub extern "C" fn fmi3GetFloat64(
     with_component(instance, "fmi3GetFloat64", |c| {
         // SAFETY: the host passes arrays of the lengths it gives (FMI 3.0, 2.2.6.2).
         let refs = unsafe {
-            references("fmi3GetFloat64", value_references, n_value_references, n_values)
+            references(
+                "fmi3GetFloat64",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above; the values array is the host's, writable, of `n_values`.
         let out = unsafe { slice_mut(values, n_values) }
@@ -439,7 +448,12 @@ pub extern "C" fn fmi3SetFloat64(
     with_component(instance, "fmi3SetFloat64", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
         let refs = unsafe {
-            references("fmi3SetFloat64", value_references, n_value_references, n_values)
+            references(
+                "fmi3SetFloat64",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above.
         let given = unsafe { slice(values, n_values) }
@@ -463,7 +477,12 @@ pub extern "C" fn fmi3GetBoolean(
     with_component(instance, "fmi3GetBoolean", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
         let refs = unsafe {
-            references("fmi3GetBoolean", value_references, n_value_references, n_values)
+            references(
+                "fmi3GetBoolean",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above.
         let out = unsafe { slice_mut(values, n_values) }
@@ -487,7 +506,12 @@ pub extern "C" fn fmi3SetBoolean(
     with_component(instance, "fmi3SetBoolean", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
         let refs = unsafe {
-            references("fmi3SetBoolean", value_references, n_value_references, n_values)
+            references(
+                "fmi3SetBoolean",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above.
         let given = unsafe { slice(values, n_values) }
@@ -511,7 +535,12 @@ pub extern "C" fn fmi3GetString(
     with_component(instance, "fmi3GetString", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
         let refs = unsafe {
-            references("fmi3GetString", value_references, n_value_references, n_values)
+            references(
+                "fmi3GetString",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above.
         let out = unsafe { slice_mut(values, n_values) }
@@ -540,7 +569,12 @@ pub extern "C" fn fmi3SetString(
     with_component(instance, "fmi3SetString", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
         let refs = unsafe {
-            references("fmi3SetString", value_references, n_value_references, n_values)
+            references(
+                "fmi3SetString",
+                value_references,
+                n_value_references,
+                n_values,
+            )
         }?;
         // SAFETY: as above.
         let given = unsafe { slice(values, n_values) }
@@ -569,7 +603,8 @@ macro_rules! no_variables_of_type {
             _n_values: usize,
         ) -> Status {
             with_component(instance, stringify!($get), |_| {
-                first_unknown(value_references, n_value_references)
+                // SAFETY: the host passes an array of `n_value_references` references.
+                unsafe { first_unknown(value_references, n_value_references) }
             })
         }
 
@@ -583,14 +618,18 @@ macro_rules! no_variables_of_type {
             _n_values: usize,
         ) -> Status {
             with_component(instance, stringify!($set), |_| {
-                first_unknown(value_references, n_value_references)
+                // SAFETY: the host passes an array of `n_value_references` references.
+                unsafe { first_unknown(value_references, n_value_references) }
             })
         }
     )*};
 }
 
 /// `Ok` for no references, else the first as unknown.
-fn first_unknown(
+///
+/// # Safety
+/// A non-null `value_references` must point to `n_value_references` references.
+unsafe fn first_unknown(
     value_references: *const ValueReference,
     n_value_references: usize,
 ) -> Result<Status, FmuError> {
@@ -627,7 +666,8 @@ pub extern "C" fn fmi3GetBinary(
     _n_values: usize,
 ) -> Status {
     with_component(instance, "fmi3GetBinary", |_| {
-        first_unknown(value_references, n_value_references)
+        // SAFETY: the host passes an array of `n_value_references` references.
+        unsafe { first_unknown(value_references, n_value_references) }
     })
 }
 
@@ -642,7 +682,8 @@ pub extern "C" fn fmi3SetBinary(
     _n_values: usize,
 ) -> Status {
     with_component(instance, "fmi3SetBinary", |_| {
-        first_unknown(value_references, n_value_references)
+        // SAFETY: the host passes an array of `n_value_references` references.
+        unsafe { first_unknown(value_references, n_value_references) }
     })
 }
 
@@ -655,7 +696,8 @@ pub extern "C" fn fmi3GetClock(
     _values: *mut bool,
 ) -> Status {
     with_component(instance, "fmi3GetClock", |_| {
-        first_unknown(value_references, n_value_references)
+        // SAFETY: the host passes an array of `n_value_references` references.
+        unsafe { first_unknown(value_references, n_value_references) }
     })
 }
 
@@ -668,7 +710,8 @@ pub extern "C" fn fmi3SetClock(
     _values: *const bool,
 ) -> Status {
     with_component(instance, "fmi3SetClock", |_| {
-        first_unknown(value_references, n_value_references)
+        // SAFETY: the host passes an array of `n_value_references` references.
+        unsafe { first_unknown(value_references, n_value_references) }
     })
 }
 
@@ -807,7 +850,10 @@ pub extern "C" fn fmi3SetContinuousStates(
 }
 
 /// Copies `values` into the host's array of `n` entries, which must match.
-fn copy_out(
+///
+/// # Safety
+/// A non-null `out` must point to `n` writable values.
+unsafe fn copy_out(
     function: &'static str,
     what: &'static str,
     values: &[f64],
@@ -836,13 +882,16 @@ pub extern "C" fn fmi3GetContinuousStateDerivatives(
     n_continuous_states: usize,
 ) -> Status {
     with_component(instance, "fmi3GetContinuousStateDerivatives", |c| {
-        copy_out(
-            "fmi3GetContinuousStateDerivatives",
-            "derivatives",
-            c.instance.derivatives(),
-            derivatives,
-            n_continuous_states,
-        )
+        // SAFETY: the host passes a writable array of the length it gives.
+        unsafe {
+            copy_out(
+                "fmi3GetContinuousStateDerivatives",
+                "derivatives",
+                c.instance.derivatives(),
+                derivatives,
+                n_continuous_states,
+            )
+        }
     })
 }
 
@@ -854,13 +903,16 @@ pub extern "C" fn fmi3GetContinuousStates(
     n_continuous_states: usize,
 ) -> Status {
     with_component(instance, "fmi3GetContinuousStates", |c| {
-        copy_out(
-            "fmi3GetContinuousStates",
-            "continuousStates",
-            c.instance.continuous_states(),
-            continuous_states,
-            n_continuous_states,
-        )
+        // SAFETY: the host passes a writable array of the length it gives.
+        unsafe {
+            copy_out(
+                "fmi3GetContinuousStates",
+                "continuousStates",
+                c.instance.continuous_states(),
+                continuous_states,
+                n_continuous_states,
+            )
+        }
     })
 }
 
@@ -872,13 +924,16 @@ pub extern "C" fn fmi3GetNominalsOfContinuousStates(
     n_continuous_states: usize,
 ) -> Status {
     with_component(instance, "fmi3GetNominalsOfContinuousStates", |c| {
-        copy_out(
-            "fmi3GetNominalsOfContinuousStates",
-            "nominals",
-            c.instance.nominals(),
-            nominals,
-            n_continuous_states,
-        )
+        // SAFETY: the host passes a writable array of the length it gives.
+        unsafe {
+            copy_out(
+                "fmi3GetNominalsOfContinuousStates",
+                "nominals",
+                c.instance.nominals(),
+                nominals,
+                n_continuous_states,
+            )
+        }
     })
 }
 
@@ -890,13 +945,16 @@ pub extern "C" fn fmi3GetEventIndicators(
     n_event_indicators: usize,
 ) -> Status {
     with_component(instance, "fmi3GetEventIndicators", |_| {
-        copy_out(
-            "fmi3GetEventIndicators",
-            "eventIndicators",
-            &[],
-            event_indicators,
-            n_event_indicators,
-        )
+        // SAFETY: the host passes a writable array of the length it gives.
+        unsafe {
+            copy_out(
+                "fmi3GetEventIndicators",
+                "eventIndicators",
+                &[],
+                event_indicators,
+                n_event_indicators,
+            )
+        }
     })
 }
 

@@ -223,7 +223,11 @@ impl Instance {
         }
     }
 
-    fn require_interface(&self, function: &'static str, interface: Interface) -> Result<(), FmuError> {
+    fn require_interface(
+        &self,
+        function: &'static str,
+        interface: Interface,
+    ) -> Result<(), FmuError> {
         if self.interface == interface {
             Ok(())
         } else {
@@ -238,7 +242,11 @@ impl Instance {
     }
 
     /// `fmi3EnterInitializationMode`.
-    pub fn enter_initialization(&mut self, tolerance: Option<f64>, start_time: f64) -> Result<(), FmuError> {
+    pub fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+    ) -> Result<(), FmuError> {
         self.require("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
         if !start_time.is_finite() {
             return Err(FmuError::InvalidArgument {
@@ -368,7 +376,10 @@ impl Instance {
     /// `fmi3SetContinuousStates`: a non-finite state is refused, naming it.
     pub fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), FmuError> {
         self.require_interface("fmi3SetContinuousStates", Interface::ModelExchange)?;
-        self.require("fmi3SetContinuousStates", &[Mode::Event, Mode::ContinuousTime])?;
+        self.require(
+            "fmi3SetContinuousStates",
+            &[Mode::Event, Mode::ContinuousTime],
+        )?;
         self.check_length("fmi3SetContinuousStates", "continuousStates", states.len())?;
         if let Some((i, &x)) = states.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(FmuError::NotFinite {
@@ -382,7 +393,12 @@ impl Instance {
         Ok(())
     }
 
-    fn check_length(&self, function: &'static str, what: &'static str, given: usize) -> Result<(), FmuError> {
+    fn check_length(
+        &self,
+        function: &'static str,
+        what: &'static str,
+        given: usize,
+    ) -> Result<(), FmuError> {
         if given == self.state.len() {
             Ok(())
         } else {
@@ -533,7 +549,13 @@ impl Instance {
         } else {
             // Type and choice are checked now, ranges and cross-field rules with the rest.
             if let Some(key) = self.catalogue.keys().get(index) {
-                let setting = format!("{key}={}", values.get(index).map(ParameterValue::setting).unwrap_or_default());
+                let setting = format!(
+                    "{key}={}",
+                    values
+                        .get(index)
+                        .map(ParameterValue::setting)
+                        .unwrap_or_default()
+                );
                 let mut probe = self.parameters;
                 if let Err(error) = probe.apply_setting(&setting) {
                     if !matches!(error, ema_system::EmaError::Parameter(_)) {

@@ -217,7 +217,11 @@ pub fn format_f64(value: f64) -> String {
     if value.is_nan() {
         "NaN".into()
     } else if value.is_infinite() {
-        if value > 0.0 { "INF".into() } else { "-INF".into() }
+        if value > 0.0 {
+            "INF".into()
+        } else {
+            "-INF".into()
+        }
     } else {
         format!("{value:?}")
     }
@@ -596,10 +600,7 @@ impl Catalogue {
                 xml.push_str(&format!(" nominal=\"{}\"", format_f64(nominal)));
             }
             if let Role::Derivative(i) = v.role {
-                xml.push_str(&format!(
-                    " derivative=\"{}\"",
-                    reference::STATES + i as u32
-                ));
+                xml.push_str(&format!(" derivative=\"{}\"", reference::STATES + i as u32));
             }
             match (&v.start, v.value_type) {
                 (Some(start), ValueType::String) => {

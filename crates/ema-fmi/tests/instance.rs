@@ -32,10 +32,18 @@ fn every_parameter_state_and_signal_is_a_variable_with_a_unit_where_it_has_one()
     assert_eq!(catalogue.by_name("gear.efficiency").unwrap().max, Some(1.0));
     let xml = catalogue.model_description();
     assert_eq!(xml.matches("<ContinuousStateDerivative ").count(), 14);
-    let references: Vec<u32> = catalogue.variables().iter().map(|v| v.value_reference).collect();
+    let references: Vec<u32> = catalogue
+        .variables()
+        .iter()
+        .map(|v| v.value_reference)
+        .collect();
     let mut unique = references.clone();
     unique.dedup();
-    assert_eq!(unique.len(), references.len(), "value references are unique");
+    assert_eq!(
+        unique.len(),
+        references.len(),
+        "value references are unique"
+    );
 }
 
 /// The 1 mm step by Co-Simulation steps of 1 ms: the step lands on a communication point,
@@ -46,8 +54,10 @@ fn co_simulation_reproduces_the_step() {
     let parameters = EmaParameters::default();
     let mut fmu = Instance::with_parameters(Interface::CoSimulation, parameters).unwrap();
     let rtol = 1e-7;
-    fmu.set_float64(vr(&fmu, "solver.relative_tolerance"), rtol).unwrap();
-    fmu.set_float64(vr(&fmu, "solver.absolute_tolerance"), 1e-10).unwrap();
+    fmu.set_float64(vr(&fmu, "solver.relative_tolerance"), rtol)
+        .unwrap();
+    fmu.set_float64(vr(&fmu, "solver.absolute_tolerance"), 1e-10)
+        .unwrap();
     fmu.enter_initialization(None, 0.0).unwrap();
     fmu.exit_initialization().unwrap();
     assert_eq!(fmu.mode(), Mode::Step);
@@ -67,7 +77,9 @@ fn co_simulation_reproduces_the_step() {
         ..SimulationOptions::trbdf2()
     };
     let run = run_scenario(&parameters, Scenario::Step, None, &options, &mut NoTrace).unwrap();
-    let Metrics::Step(step) = run.metrics else { panic!() };
+    let Metrics::Step(step) = run.metrics else {
+        panic!()
+    };
     let overshoot = (peak - 1e-3) / 1e-3 * 100.0;
     // The run's maximum is over every accepted step, the FMU's over the 1 ms grid: the
     // grid can only miss some of the peak, by less than a 1 ms sample spacing allows.
@@ -92,7 +104,12 @@ fn model_exchange_derivatives_are_the_models() {
     let mut expected = vec![0.0; 14];
     model.derivatives(&state, &[1e-3, 0.0, 0.0], &mut expected);
     assert_eq!(fmu.derivatives(), expected.as_slice());
-    let der = fmu.catalogue().variables().iter().find(|v| v.role == Role::Derivative(7)).unwrap();
+    let der = fmu
+        .catalogue()
+        .variables()
+        .iter()
+        .find(|v| v.role == Role::Derivative(7))
+        .unwrap();
     let value = fmu.get_float64(der.value_reference).unwrap();
     assert_eq!(value, expected[7]);
 }
@@ -108,7 +125,10 @@ fn bad_input_is_an_error_naming_it() {
     assert!(error.contains("prsm.lead"), "{error}");
     let mut fmu =
         Instance::with_parameters(Interface::CoSimulation, EmaParameters::default()).unwrap();
-    let error = fmu.set_float64(vr(&fmu, "position_command"), f64::NAN).unwrap_err().to_string();
+    let error = fmu
+        .set_float64(vr(&fmu, "position_command"), f64::NAN)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("position_command"), "{error}");
     let error = fmu
         .set_string(vr(&fmu, "controller.position_sensor"), "laser")
@@ -120,7 +140,12 @@ fn bad_input_is_an_error_naming_it() {
     // A fixed parameter cannot change during the run; a tunable one can, and is checked.
     assert!(fmu.set_float64(vr(&fmu, "prsm.clearance"), 5e-5).is_err());
     let gain = vr(&fmu, "controller.position_gain");
-    assert!(fmu.set_float64(gain, -1.0).unwrap_err().to_string().contains("position_gain"));
+    assert!(
+        fmu.set_float64(gain, -1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("position_gain")
+    );
     fmu.set_float64(gain, 1e5).unwrap();
     assert_eq!(fmu.parameters().controller.position_gain, 1e5);
     assert!(fmu.do_step(0.0, -1.0).is_err());

@@ -42,7 +42,9 @@ def profile_signal():
     table = np.genfromtxt(
         ROOT / "crates/ema-system/data/command-profile.csv", delimiter=",", skip_header=1
     )
-    signal = np.zeros(len(table), dtype=[("time", np.float64), ("position_command", np.float64)])
+    signal = np.zeros(len(table), dtype=[("time", np.float64), ("position_command", np.float64),
+                                         ("command_rate", np.float64),
+                                         ("external_force", np.float64)])
     signal["time"] = table[:, 0]
     signal["position_command"] = table[:, 1] * 1e-3
     return signal
