@@ -607,7 +607,8 @@ impl Instance {
             }
             Role::Parameter(i) => self.set_parameter(i, ParameterValue::Number(value)),
             Role::Solver(setting) => {
-                if !(value > 0.0) {
+                // `value` is finite here.
+                if value <= 0.0 {
                     return Err(FmuError::InvalidArgument {
                         name: match setting {
                             SolverSetting::RelativeTolerance => "solver.relative_tolerance",
@@ -678,7 +679,7 @@ impl Instance {
             });
         }
         let tolerance = 1e-9 * self.time.abs().max(step);
-        if !((current_time - self.time).abs() <= tolerance) {
+        if !current_time.is_finite() || (current_time - self.time).abs() > tolerance {
             return Err(FmuError::InvalidArgument {
                 name: "currentCommunicationPoint",
                 value: current_time,
