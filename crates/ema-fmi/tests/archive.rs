@@ -42,7 +42,9 @@ fn the_archive_holds_the_description_the_binary_and_the_start_values() {
 #[test]
 fn a_missing_library_says_how_to_build_it() {
     let missing = std::env::temp_dir().join("ema-fmi-no-such-dir/libema_fmi.so");
-    let error = find_library(std::slice::from_ref(&missing)).unwrap_err().to_string();
+    let error = find_library(std::slice::from_ref(&missing))
+        .unwrap_err()
+        .to_string();
     assert!(error.contains(&missing.display().to_string()), "{error}");
     assert!(
         error.contains("cargo build --release -p ema-fmi"),
