@@ -1418,27 +1418,35 @@ fn bad_inputs_are_refused_with_one_line_each() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 
     let table = format!(
-        "{TABLE_BEGIN}\n| # | bad input | command | exit | message (the one line on stderr, after \
-         `error: `) |\n|---|---|---|---|---|\n{}\n{TABLE_END}",
+        "| # | bad input | command | exit | message (the one line on stderr, after `error: `) \
+         |\n|---|---|---|---|---|\n{}",
         rows.join("\n")
     );
+    sync_generated_table(TABLE_BEGIN, TABLE_END, &table);
+}
+
+/// Writes `table` between the markers `begin` and `end` of docs/robustness.md with
+/// `EMA_WRITE_DOCS=1`; otherwise asserts that it stands there already, so that the document
+/// states what the tests measured.
+fn sync_generated_table(begin: &str, end: &str, table: &str) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/robustness.md");
     let document = std::fs::read_to_string(&path).unwrap_or_default();
-    let (Some(begin), Some(end)) = (document.find(TABLE_BEGIN), document.find(TABLE_END)) else {
+    let (Some(from), Some(to)) = (document.find(begin), document.find(end)) else {
         panic!(
-            "{} has no generated-table markers `{TABLE_BEGIN}` … `{TABLE_END}`",
+            "{} has no generated-table markers `{begin}` … `{end}`",
             path.display()
         );
     };
-    let current = &document[begin..end + TABLE_END.len()];
+    let current = &document[from..to + end.len()];
+    let generated = format!("{begin}\n{table}\n{end}");
     if std::env::var("EMA_WRITE_DOCS").as_deref() == Ok("1") {
-        let updated = document.replacen(current, &table, 1);
+        let updated = document.replacen(current, &generated, 1);
         std::fs::write(&path, updated).unwrap();
     } else {
         assert!(
-            current == table,
-            "docs/robustness.md is stale: rerun with EMA_WRITE_DOCS=1 \
-             (cargo test -p ema-cli --test robustness)"
+            current == generated,
+            "docs/robustness.md is stale between `{begin}` and `{end}`: rerun with \
+             EMA_WRITE_DOCS=1 (cargo test -p ema-cli --test robustness)"
         );
     }
 }
@@ -1572,6 +1580,7 @@ const CROSS_CHECK_TOLERANCE: f64 = 5e-3;
 #[test]
 fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
     let dir = scratch("cross-check");
+    let mut rows = Vec::new();
     for (scenario, metrics) in [
         (
             "step",
@@ -1616,13 +1625,62 @@ fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
                         gap <= CROSS_CHECK_TOLERANCE,
                         "{scenario} {name}: {a} vs {f}"
                     );
+                    rows.push(format!(
+                        "| {scenario} {} | {} | {} | {gap:.1e} |",
+                        name.replace('_', " "),
+                        with_unit(name, a),
+                        with_unit(name, f)
+                    ));
                 }
                 // A metric not reached (null) must be unreached by both.
-                (a, f) => assert_eq!(a, f, "{scenario} {name}"),
+                (a, f) => {
+                    assert_eq!(a, f, "{scenario} {name}");
+                    rows.push(format!(
+                        "| {scenario} {} | not reached | not reached | (both) |",
+                        name.replace('_', " ")
+                    ));
+                }
             }
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
+    let table = format!(
+        "| metric | default method | rk4, h = 1e-4 s | relative gap |\n|---|---|---|---|\n{}",
+        rows.join("\n")
+    );
+    sync_generated_table(AGREEMENT_BEGIN, AGREEMENT_END, &table);
+}
+
+const AGREEMENT_BEGIN: &str =
+    "<!-- BEGIN GENERATED AGREEMENT (crates/ema-cli/tests/robustness.rs) -->";
+const AGREEMENT_END: &str = "<!-- END GENERATED AGREEMENT -->";
+const EXTREME_BEGIN: &str = "<!-- BEGIN GENERATED EXTREMES (crates/ema-cli/tests/robustness.rs) -->";
+const EXTREME_END: &str = "<!-- END GENERATED EXTREMES -->";
+
+/// A metric of the `--json` output, by its key's unit suffix, with seven significant digits
+/// in the unit a reader expects.
+fn with_unit(name: &str, value: f64) -> String {
+    let (scaled, unit) = if name.ends_with("_percent") {
+        (value, "%")
+    } else if name == "relative_error" {
+        (100.0 * value, "%")
+    } else if name.ends_with("_s") && !name.ends_with("_rad_s") {
+        (1e3 * value, "ms")
+    } else if name.ends_with("_m") {
+        if name.starts_with("residual") {
+            (1e6 * value, "µm")
+        } else {
+            (1e3 * value, "mm")
+        }
+    } else if name.ends_with("_a") {
+        (value, "A")
+    } else if name.ends_with("_rad_s") {
+        (value, "rad/s")
+    } else {
+        (value, "")
+    };
+    let digits = 6 - (scaled.abs().log10().floor() as i32).clamp(-6, 6);
+    format!("{scaled:.*} {unit}", digits.max(0) as usize)
 }
 
 #[test]
@@ -1654,7 +1712,10 @@ fn the_same_input_gives_the_same_bytes() {
 
 /// Step scenario with the small budgets of a test: either a result with finite metrics, or a
 /// solver error that names the limit.
-fn solve_or_name_the_limit(setting: &[(&str, f64)], max_steps: usize) -> Result<f64, String> {
+fn solve_or_name_the_limit(
+    setting: &[(&str, f64)],
+    max_steps: usize,
+) -> Result<(f64, usize), String> {
     let mut parameters = EmaParameters::default();
     for (key, value) in setting {
         parameters.set_number(key, *value).unwrap();
@@ -1670,7 +1731,8 @@ fn solve_or_name_the_limit(setting: &[(&str, f64)], max_steps: usize) -> Result<
                 panic!("step metrics expected")
             };
             assert!(m.overshoot_percent.is_finite() && m.residual_p2p_m.is_finite());
-            Ok(m.overshoot_percent)
+            let s = report.statistics;
+            Ok((m.overshoot_percent, s.accepted_steps + s.rejected_steps))
         }
         Err(error) => {
             let text = error.to_string();
@@ -1716,22 +1778,43 @@ fn extreme_parameters_solve_or_fail_with_the_limit_named() {
             .collect::<Vec<_>>()
     };
     let (left, right) = cases.split_at(cases.len() / 2);
-    let results: Vec<(String, Result<f64, String>)> = std::thread::scope(|scope| {
+    let results: Vec<(String, Result<(f64, usize), String>)> = std::thread::scope(|scope| {
         let a = scope.spawn(|| run(left));
         let b = scope.spawn(|| run(right));
         let mut all = a.join().unwrap();
         all.extend(b.join().unwrap());
         all
     });
-    for (case, result) in &results {
+    let mut rows = Vec::new();
+    for ((case, result), setting) in results.iter().zip(&cases) {
         eprintln!("{case}: {result:?}");
-        if let Err(message) = result {
-            assert!(
-                message.contains("step budget of 100000 steps"),
-                "{case}: {message}"
-            );
+        let keys: Vec<String> = setting.iter().map(|(k, v)| format!("`{k} = {v:e}`")).collect();
+        match result {
+            Ok((overshoot, steps)) => rows.push(format!(
+                "| {} | {steps} | {overshoot:.2} % |",
+                keys.join(" and ")
+            )),
+            Err(message) => {
+                assert!(
+                    message.contains("step budget of 100000 steps"),
+                    "{case}: {message}"
+                );
+                rows.push(format!(
+                    "| {} | over the 100 000-step test budget | – |",
+                    keys.join(" and ")
+                ));
+            }
         }
     }
+    sync_generated_table(
+        EXTREME_BEGIN,
+        EXTREME_END,
+        &format!(
+            "| step scenario with (default method) | steps (accepted + rejected) | overshoot \
+             |\n|---|---|---|\n{}",
+            rows.join("\n")
+        ),
+    );
     // The soft ones and the wide clearance solve within the budget.
     assert!(results.iter().filter(|(_, r)| r.is_ok()).count() >= 5);
     // And a stiff one solves when given the budget it needs (about 0.9 million steps, accepted + rejected).

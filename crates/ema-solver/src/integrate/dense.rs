@@ -1,15 +1,67 @@
 //! The linear algebra of the implicit methods: the Jacobian (exact from
 //! [`OdeSystem::jacobian`] or by forward differences) and the iteration matrix
-//! `W = I − γ·h·J`, factorised by nalgebra's LU with partial pivoting.
+//! `W = I − γ·h·J`, inverted in place by Gauss–Jordan elimination with partial pivoting.
 
-use super::{NonFinite, ensure_finite};
+use super::{AdaptiveOptions, NonFinite, SolverError, ensure_finite};
 use crate::system::OdeSystem;
-use nalgebra::{DMatrix, LU};
+
+/// Checks the options every implicit method has: those shared with [`AdaptiveOptions`], the
+/// finite-difference scales, the Jacobian's largest age and the factorisation's reuse ratio.
+pub(super) fn validate_implicit_options(
+    shared: &AdaptiveOptions,
+    state_scales: Option<&[f64]>,
+    jacobian_max_age: usize,
+    refactor_ratio: f64,
+) -> Result<(), SolverError> {
+    shared.validate()?;
+    if let Some(&bad) = state_scales
+        .unwrap_or_default()
+        .iter()
+        .find(|s| !(s.is_finite() && **s > 0.0))
+    {
+        return Err(SolverError::InvalidOption {
+            name: "state_scales",
+            value: bad,
+            allowed: "finite and > 0, one per state",
+        });
+    }
+    if jacobian_max_age == 0 {
+        return Err(SolverError::InvalidOption {
+            name: "jacobian_max_age",
+            value: 0.0,
+            allowed: ">= 1",
+        });
+    }
+    if !(refactor_ratio.is_finite() && refactor_ratio >= 1.0) {
+        return Err(SolverError::InvalidOption {
+            name: "refactor_ratio",
+            value: refactor_ratio,
+            allowed: "finite and >= 1",
+        });
+    }
+    Ok(())
+}
+
+/// Checks that the finite-difference scales, if given, number one per state of a problem with
+/// `states` states (the options alone cannot know it).
+pub(super) fn check_scale_count(
+    state_scales: Option<&[f64]>,
+    states: usize,
+) -> Result<(), SolverError> {
+    match state_scales {
+        Some(scales) if scales.len() != states => Err(SolverError::InvalidOption {
+            name: "state_scales",
+            value: scales.len() as f64,
+            allowed: "one scale per state",
+        }),
+        _ => Ok(()),
+    }
+}
 
 /// The Jacobian `∂f/∂x` of the current step and the scratch to compute it.
 #[derive(Debug, Clone)]
 pub(super) struct JacobianWork {
-    /// ∂fᵢ/∂xⱼ at `j·n + i` (column-major, nalgebra's storage order).
+    /// ∂fᵢ/∂xⱼ at `j·n + i` (column-major).
     pub(super) matrix: Vec<f64>,
     /// A supplied Jacobian, row-major, as [`OdeSystem::jacobian`] writes it.
     supplied: Vec<f64>,
@@ -97,66 +149,110 @@ impl JacobianWork {
     }
 }
 
-/// `W⁻¹` for `W = I − scale·J`: factorised by nalgebra's LU with partial pivoting, then
-/// inverted explicitly into a preallocated matrix.
+/// `W⁻¹` for `W = I − scale·J`, inverted in place by Gauss–Jordan elimination with partial
+/// pivoting into a matrix allocated once: a factorisation and a solve allocate nothing.
 ///
-/// The explicit inverse makes each of the several solves per step one matrix–vector product,
-/// which has no chain of dependent operations, where a pair of triangular substitutions waits
-/// at each of its 2n steps for the previous one; the methods here solve with one matrix three
-/// to eight times per factorisation. A slightly inexact inverse is harmless to a W-method or to
-/// a simplified Newton iteration: it is the exact inverse of `I − γhT` for a `T` near `J`.
-///
-/// nalgebra's LU takes its matrix by value and allocates its permutation, so a factorisation
-/// makes two heap allocations (the copy of `W` and the permutation); the solves make none.
+/// The explicit inverse makes each solve one matrix–vector product down contiguous columns,
+/// where a pair of triangular substitutions on a 14×14 matrix spends most of its time on the
+/// set-up of 28 short, dependent column updates; the methods here solve three to eight times
+/// per factorisation. Gauss–Jordan costs `n³` multiply–adds, every one in a full-length column
+/// loop. A slightly inexact inverse is harmless to a W-method or to a simplified Newton
+/// iteration: it is the exact inverse of `I − γhT` for a `T` near `J`.
 #[derive(Debug, Clone)]
 pub(super) struct IterationMatrix {
     n: usize,
-    /// `W`, column-major.
-    matrix: DMatrix<f64>,
-    /// `W⁻¹`, column-major.
-    inverse: DMatrix<f64>,
+    /// `W`, then `W⁻¹`, column-major.
+    inverse: Vec<f64>,
+    /// Row exchanged with row `k` at elimination step `k`.
+    pivots: Vec<usize>,
+    /// The pivot column's multipliers at the current elimination step.
+    multipliers: Vec<f64>,
 }
 
 impl IterationMatrix {
     pub(super) fn new(n: usize) -> Self {
         Self {
             n,
-            matrix: DMatrix::zeros(n, n),
-            inverse: DMatrix::zeros(n, n),
+            inverse: vec![0.0; n * n],
+            pivots: (0..n).collect(),
+            multipliers: vec![0.0; n],
         }
     }
 
-    /// Factorises `I − scale·J` (`jacobian` column-major, n×n). `false` when it is singular to
+    /// Inverts `I − scale·J` (`jacobian` column-major, n×n). `false` when it is singular to
     /// working precision or not finite.
     pub(super) fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
-        if self.n == 0 {
-            return true;
-        }
-        for (w, &j) in self.matrix.as_mut_slice().iter_mut().zip(jacobian) {
+        let n = self.n;
+        let Self {
+            inverse,
+            pivots,
+            multipliers,
+            ..
+        } = self;
+        for (w, &j) in inverse.iter_mut().zip(jacobian) {
             *w = -scale * j;
         }
-        for k in 0..self.n {
-            self.matrix[(k, k)] += 1.0;
+        for k in 0..n {
+            inverse[k * n + k] += 1.0;
         }
-        if self.matrix.iter().any(|value| !value.is_finite()) {
+        if inverse.iter().any(|value| !value.is_finite()) {
             return false;
         }
-        let lu = LU::new(self.matrix.clone());
-        if !lu.is_invertible() || !lu.try_inverse_to(&mut self.inverse) {
-            return false;
+        for k in 0..n {
+            let column = &inverse[k * n..(k + 1) * n];
+            let (mut pivot_row, mut largest) = (k, column[k].abs());
+            for (i, value) in column.iter().enumerate().skip(k + 1) {
+                if value.abs() > largest {
+                    (pivot_row, largest) = (i, value.abs());
+                }
+            }
+            pivots[k] = pivot_row;
+            if pivot_row != k {
+                for j in 0..n {
+                    inverse.swap(j * n + k, j * n + pivot_row);
+                }
+            }
+            let inverse_pivot = 1.0 / inverse[k * n + k];
+            // A zero or subnormal pivot: singular to working precision.
+            if largest == 0.0 || !inverse_pivot.is_finite() {
+                return false;
+            }
+            multipliers.copy_from_slice(&inverse[k * n..(k + 1) * n]);
+            multipliers[k] = 0.0;
+            for (j, column) in inverse.chunks_exact_mut(n).enumerate() {
+                if j == k {
+                    for (entry, &m) in column.iter_mut().zip(&*multipliers) {
+                        *entry = -m * inverse_pivot;
+                    }
+                    column[k] = inverse_pivot;
+                } else {
+                    let scaled = column[k] * inverse_pivot;
+                    for (entry, &m) in column.iter_mut().zip(&*multipliers) {
+                        *entry -= m * scaled;
+                    }
+                    column[k] = scaled;
+                }
+            }
         }
-        self.inverse.iter().all(|value| value.is_finite())
+        // The rows were exchanged on the way: W⁻¹ has the columns exchanged back, in reverse.
+        for k in (0..n).rev() {
+            let pivot_row = pivots[k];
+            if pivot_row != k {
+                for i in 0..n {
+                    inverse.swap(k * n + i, pivot_row * n + i);
+                }
+            }
+        }
+        inverse.iter().all(|value| value.is_finite())
     }
 
     /// Writes `W⁻¹·rhs` into `out`.
     pub(super) fn solve(&self, rhs: &[f64], out: &mut [f64]) {
         out.fill(0.0);
         // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
-        for (column, &value) in self.inverse.as_slice().chunks_exact(self.n.max(1)).zip(rhs) {
-            if value != 0.0 {
-                for (entry, &w) in out.iter_mut().zip(column) {
-                    *entry += value * w;
-                }
+        for (column, &value) in self.inverse.chunks_exact(self.n.max(1)).zip(rhs) {
+            for (entry, &w) in out.iter_mut().zip(column) {
+                *entry += value * w;
             }
         }
     }
@@ -165,7 +261,7 @@ impl IterationMatrix {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::DVector;
+    use nalgebra::{DMatrix, DVector};
 
     /// `I − J` for a row-major `W`, as the column-major Jacobian that `factorise` takes.
     fn jacobian_for(w: &[f64], n: usize) -> Vec<f64> {

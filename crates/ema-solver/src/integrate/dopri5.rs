@@ -335,13 +335,14 @@ impl Integrator for DormandPrince {
             work: Work::new(problem.initial_state),
             options,
         };
-        let limits = Limits {
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-        };
-        drive(&mut method, limits, system, problem, sampling, observer)
+        drive(
+            &mut method,
+            Limits::of(options),
+            system,
+            problem,
+            sampling,
+            observer,
+        )
     }
 }
 

@@ -12,7 +12,7 @@
 
 use super::{
     Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
-    Statistics, WallClock, check_problem, just_after, just_before, start_evaluation_time,
+    Statistics, StepOutcome, WallClock, check_problem, just_after, just_before, start_evaluation_time,
 };
 use crate::system::OdeSystem;
 
@@ -83,6 +83,18 @@ pub(super) struct Limits {
     pub(super) initial_step: Option<f64>,
     pub(super) max_steps: usize,
     pub(super) wall_clock_limit_s: Option<f64>,
+}
+
+impl Limits {
+    /// The limits set by `options`.
+    pub(super) fn of(options: &super::AdaptiveOptions) -> Self {
+        Self {
+            max_step: options.max_step,
+            initial_step: options.initial_step,
+            max_steps: options.max_steps,
+            wall_clock_limit_s: options.wall_clock_limit_s,
+        }
+    }
 }
 
 /// One adaptive one-step method, as the loop drives it.
@@ -261,6 +273,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         let (error, dominant) = match attempt {
             Attempt::Computed { error, worst } => (error, worst),
             Attempt::Failed { factor } => {
+                observer.observe_attempt(t, step, StepOutcome::NotSolved);
                 statistics.rejected_steps += 1;
                 h = factor * step;
                 last_rejected = true;
@@ -271,6 +284,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
 
         // A NaN error norm fails this test and goes to the rejection branch.
         if error <= 1.0 {
+            observer.observe_attempt(t, step, StepOutcome::Accepted { error, dominant });
             statistics.accepted_steps += 1;
             method
                 .complete(system, t_end_eval, &mut statistics)
@@ -308,6 +322,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
                 old_error = MIN_OLD_ERROR;
             }
         } else {
+            observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
             statistics.rejected_steps += 1;
             h = method.rejected(t, step, error, controller.rejected(step, error));
             last_rejected = true;
@@ -343,4 +358,23 @@ pub(super) fn error_norm(
         sum += ratio * ratio;
     }
     ((sum / x.len().max(1) as f64).sqrt(), worst)
+}
+
+/// The cubic Hermite interpolant at `t + theta·h` through the states `x0`, `x1` and the
+/// derivatives `f0`, `f1` at both ends of a step of size `h`, written into `out` (locally of
+/// order 3: the dense output of the methods whose own order does not exceed it).
+pub(super) fn hermite(
+    (x0, x1): (&[f64], &[f64]),
+    (f0, f1): (&[f64], &[f64]),
+    theta: f64,
+    h: f64,
+    out: &mut [f64],
+) {
+    let one_minus = 1.0 - theta;
+    for (i, o) in out.iter_mut().enumerate() {
+        let difference = x1[i] - x0[i];
+        let b = h * f0[i] - difference;
+        let c = difference - h * f1[i] - b;
+        *o = x0[i] + theta * (difference + one_minus * (b + theta * c));
+    }
 }

@@ -17,6 +17,7 @@
 //! every [`LinearlyImplicitOptions::jacobian_interval`] steps (every step by default).
 
 use super::dense::{IterationMatrix, JacobianWork};
+use super::driver::hermite;
 use super::{
     Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
     Statistics, WallClock, check_budgets, check_problem, ensure_finite, just_after, just_before,
@@ -139,7 +140,7 @@ pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer
         statistics.accepted_steps += 1;
 
         samples.emit_step(observer, t_new, &x, &mut out, |time, o| {
-            hermite(&x_old, &f_old, &x, &f_new, step, (time - t) / step, o);
+            hermite((&x_old, &x), (&f_old, &f_new), (time - t) / step, step, o);
         });
         t = t_new;
         segment_steps += 1;
@@ -168,26 +169,6 @@ pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer
         final_time: t,
         final_state: x,
     })
-}
-
-/// Cubic Hermite interpolation at `t0 + theta·h` between `(x0, f0)` and `(x1, f1)`.
-pub(super) fn hermite(
-    x0: &[f64],
-    f0: &[f64],
-    x1: &[f64],
-    f1: &[f64],
-    h: f64,
-    theta: f64,
-    out: &mut [f64],
-) {
-    let one_minus = 1.0 - theta;
-    let w_x0 = (1.0 + 2.0 * theta) * one_minus * one_minus;
-    let w_f0 = h * theta * one_minus * one_minus;
-    let w_x1 = theta * theta * (3.0 - 2.0 * theta);
-    let w_f1 = -h * theta * theta * one_minus;
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = w_x0 * x0[i] + w_f0 * f0[i] + w_x1 * x1[i] + w_f1 * f1[i];
-    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -78,11 +78,13 @@
 //!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
 //!   Jacobians and the factorisations (inversions) of `W`.
 
-use super::dense::{IterationMatrix, JacobianWork};
+use super::dense::{IterationMatrix, JacobianWork, check_scale_count, validate_implicit_options};
+use super::driver::{
+    Attempt, Controller, Limits, MIN_OLD_ERROR, STRETCH, StepMethod, drive, error_norm, hermite,
+};
 use super::{
-    AdaptiveOptions, Breakpoints, Integrator, NonFinite, Observer, Problem, SampleCursor, Sampling,
-    Solution, SolverError, Statistics, WallClock, check_problem, ensure_finite,
-    hairer_initial_step, just_after, just_before, start_evaluation_time,
+    AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
+    Statistics, ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 
@@ -113,15 +115,6 @@ const E2: f64 = -1.403239895175999;
 const E3: f64 = 1.7726301276675507;
 const E4: f64 = 0.5;
 
-// PI controller, exponents for an error estimate of order 3.
-const BETA: f64 = 0.2 / 3.0;
-const ALPHA: f64 = 1.0 / 3.0 - 0.75 * BETA;
-const REJECT_EXPONENT: f64 = 1.0 / 3.0;
-const SAFETY: f64 = 0.9;
-const MIN_FACTOR: f64 = 0.2;
-const MAX_FACTOR: f64 = 6.0;
-/// Floor of the remembered error, so that one near-exact step does not inflate the next.
-const MIN_OLD_ERROR: f64 = 1e-4;
 /// An accepted error this many times what the previous step's error predicts for the step
 /// (`err_prev · (h/h_prev)³`), and at least [`GROWTH_MIN_ERROR`], calls for a new Jacobian
 /// when the current one is old.
@@ -140,10 +133,6 @@ const REFRESH_ERROR: f64 = 4.0;
 const CEILING_FRACTION: f64 = 0.9;
 const CEILING_SURPRISE: f64 = 100.0;
 const CEILING_SPAN: f64 = 20.0;
-/// A stop may be reached with steps up to this much longer than asked for, to save a step.
-const STRETCH: f64 = 1.01;
-/// Absolute floor of the step size, for time spans around t = 0.
-const TINY_STEP: f64 = 1e-300;
 /// Factorisations kept per Jacobian, each for its own step.
 const FACTORISATION_SLOTS: usize = 4;
 
@@ -205,7 +194,8 @@ impl RosenbrockOptions {
         }
     }
 
-    fn validate(&self) -> Result<(), SolverError> {
+    /// The options shared with [`AdaptiveOptions`].
+    fn shared(&self) -> AdaptiveOptions {
         AdaptiveOptions {
             relative_tolerance: self.relative_tolerance,
             absolute_tolerance: self.absolute_tolerance,
@@ -214,31 +204,15 @@ impl RosenbrockOptions {
             max_steps: self.max_steps,
             wall_clock_limit_s: self.wall_clock_limit_s,
         }
-        .validate()?;
-        if let Some(scales) = &self.state_scales {
-            if let Some(&bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-                return Err(SolverError::InvalidOption {
-                    name: "state_scales",
-                    value: bad,
-                    allowed: "finite and > 0, one per state",
-                });
-            }
-        }
-        if self.jacobian_max_age == 0 {
-            return Err(SolverError::InvalidOption {
-                name: "jacobian_max_age",
-                value: 0.0,
-                allowed: ">= 1",
-            });
-        }
-        if !(self.refactor_ratio.is_finite() && self.refactor_ratio >= 1.0) {
-            return Err(SolverError::InvalidOption {
-                name: "refactor_ratio",
-                value: self.refactor_ratio,
-                allowed: "finite and >= 1",
-            });
-        }
-        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), SolverError> {
+        validate_implicit_options(
+            &self.shared(),
+            self.state_scales.as_deref(),
+            self.jacobian_max_age,
+            self.refactor_ratio,
+        )
     }
 }
 
@@ -273,7 +247,18 @@ impl Integrator for Rosenbrock {
         sampling: &Sampling,
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
-        self.run(system, problem, sampling, observer)
+        let options = &self.options;
+        let n = problem.initial_state.len();
+        check_scale_count(options.state_scales.as_deref(), n)?;
+        let mut method = Method::new(n, options);
+        drive(
+            &mut method,
+            Limits::of(&options.shared()),
+            system,
+            problem,
+            sampling,
+            observer,
+        )
     }
 }
 
@@ -499,64 +484,21 @@ impl Work {
         }
         ensure_finite(x_new, t + h)?;
 
-        let mut sum = 0.0;
-        let mut worst = 0;
-        let mut worst_ratio = -1.0;
-        for (i, &new) in x_new.iter().enumerate() {
-            let estimate = E1 * u1[i] + E2 * u2[i] + E3 * u3[i] + E4 * u4[i];
-            let scale =
-                options.absolute_tolerance + options.relative_tolerance * x[i].abs().max(new.abs());
-            let ratio = (estimate / scale).abs();
-            if ratio > worst_ratio {
-                worst_ratio = ratio;
-                worst = i;
-            }
-            sum += ratio * ratio;
-        }
-        let n = x_new.len().max(1) as f64;
-        Ok(Trial {
-            error: (sum / n).sqrt(),
-            worst,
-        })
+        let estimate = (0..x.len()).map(|i| E1 * u1[i] + E2 * u2[i] + E3 * u3[i] + E4 * u4[i]);
+        let (error, worst) = error_norm(
+            estimate,
+            x,
+            x_new,
+            options.relative_tolerance,
+            options.absolute_tolerance,
+        );
+        Ok(Trial { error, worst })
     }
 
     /// Writes the cubic Hermite interpolant at `t + theta·h` of the step just taken into `out`.
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
-        let one_minus = 1.0 - theta;
-        for (i, o) in out.iter_mut().enumerate() {
-            let x0 = self.x[i];
-            let difference = self.x_new[i] - x0;
-            let b = h * self.f0[i] - difference;
-            let c = difference - h * self.f1[i] - b;
-            *o = x0 + theta * (difference + one_minus * (b + theta * c));
-        }
+        hermite((&self.x, &self.x_new), (&self.f0, &self.f1), theta, h, out);
     }
-}
-
-/// Hairer's initial step for this method (see `hairer_initial_step`); uses `work.stage` and
-/// `work.slope` as scratch, one evaluation of the right-hand side.
-fn initial_step<S: OdeSystem + ?Sized>(
-    system: &S,
-    work: &mut Work,
-    t: f64,
-    room: f64,
-    options: &RosenbrockOptions,
-    evaluations: &mut usize,
-) -> f64 {
-    hairer_initial_step(
-        system,
-        t,
-        (&work.x, &work.f0),
-        (&mut work.stage, &mut work.slope),
-        room,
-        (
-            options.relative_tolerance,
-            options.absolute_tolerance,
-            options.max_step,
-        ),
-        f64::cbrt,
-        evaluations,
-    )
 }
 
 /// Whether `error` for a step of size `step` exceeds `factor` times what the error model
@@ -589,240 +531,239 @@ fn spread(room: f64, wanted: f64) -> (f64, bool) {
     }
 }
 
-impl Rosenbrock {
-    /// The solve, with the Jacobian from [`OdeSystem::jacobian`] where the system supplies it
-    /// and by forward differences elsewhere.
-    fn run<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
+/// The method as the shared loop drives it: the buffers and the Jacobian state of one solve.
+struct Method<'o> {
+    options: &'o RosenbrockOptions,
+    work: Work,
+    /// Where `f0` was evaluated: the Jacobian is taken there too.
+    t_f0: f64,
+    /// Whether a Jacobian is due, whether the current one was taken at the current step's
+    /// start, how many accepted steps have used it, and how many steps it rejected while old.
+    jacobian_due: bool,
+    jacobian_fresh: bool,
+    jacobian_age: usize,
+    stale_rejections: usize,
+    /// Error and size of the last accepted step, to tell an error that grows as the error
+    /// model says from a surprise; and whether no step has been accepted since the start or
+    /// the last breakpoint (where a larger error is no surprise).
+    previous: Option<(f64, f64)>,
+    restarted: bool,
+    /// After a surprising rejection, steps stay below `ceiling` until `ceiling_until` (see
+    /// [`CEILING_SPAN`]).
+    ceiling: f64,
+    ceiling_until: f64,
+}
+
+impl<'o> Method<'o> {
+    fn new(n: usize, options: &'o RosenbrockOptions) -> Self {
+        Self {
+            options,
+            work: Work::new(&vec![0.0; n], options.state_scales.as_deref()),
+            t_f0: 0.0,
+            jacobian_due: true,
+            jacobian_fresh: false,
+            jacobian_age: 0,
+            stale_rejections: 0,
+            previous: None,
+            restarted: true,
+            ceiling: f64::INFINITY,
+            ceiling_until: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl StepMethod for Method<'_> {
+    fn start<S: OdeSystem + ?Sized>(
+        &mut self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        check_problem(system, problem)?;
-        let options = &self.options;
-        if let Some(scales) = &options.state_scales {
-            if scales.len() != problem.initial_state.len() {
-                return Err(SolverError::InvalidOption {
-                    name: "state_scales",
-                    value: scales.len() as f64,
-                    allowed: "one scale per state",
-                });
+        time: f64,
+        initial: &[f64],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        self.work.x.copy_from_slice(initial);
+        self.restart(system, time, statistics)
+    }
+
+    fn state(&self) -> &[f64] {
+        &self.work.x
+    }
+
+    fn new_state(&self) -> &[f64] {
+        &self.work.x_new
+    }
+
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        room: f64,
+        max_step: f64,
+        statistics: &mut Statistics,
+    ) -> f64 {
+        let work = &mut self.work;
+        hairer_initial_step(
+            system,
+            time,
+            (&work.x, &work.f0),
+            (&mut work.stage, &mut work.slope),
+            room,
+            (
+                self.options.relative_tolerance,
+                self.options.absolute_tolerance,
+                max_step,
+            ),
+            f64::cbrt,
+            &mut statistics.rhs_evaluations,
+        )
+    }
+
+    fn controller(&self) -> Controller {
+        Controller::for_order(3.0, 0.2 / 3.0, 6.0)
+    }
+
+    fn plan(&self, room: f64, wanted: f64) -> (f64, bool) {
+        spread(room, wanted)
+    }
+
+    fn prepare<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        asked: f64,
+        statistics: &mut Statistics,
+    ) -> Result<f64, NonFinite> {
+        if self.jacobian_due {
+            let work = &mut self.work;
+            work.jacobian.evaluate(
+                system,
+                self.t_f0,
+                &work.x,
+                Some(&work.f0),
+                &mut statistics.rhs_evaluations,
+            )?;
+            statistics.jacobian_evaluations += 1;
+            self.jacobian_due = false;
+            self.jacobian_fresh = true;
+            self.jacobian_age = 0;
+            self.stale_rejections = 0;
+            work.factorisations.clear();
+        }
+        if time >= self.ceiling_until {
+            self.ceiling = f64::INFINITY;
+        }
+        // Hold a small growth at the factorised step.
+        Ok(self
+            .work
+            .factorisations
+            .hold(asked.min(self.ceiling), self.options.refactor_ratio))
+    }
+
+    fn attempt<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<Attempt, NonFinite> {
+        let work = &mut self.work;
+        match work
+            .factorisations
+            .select(&work.jacobian.matrix, h, self.options.refactor_ratio)
+        {
+            Ok(new) => statistics.factorisations += usize::from(new),
+            Err(()) => {
+                // W is singular for this step: try a shorter one.
+                statistics.factorisations += 1;
+                return Ok(Attempt::Failed { factor: 0.5 });
             }
         }
-        let end = problem.end_time;
-        let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-        let clock = WallClock::new(options.wall_clock_limit_s);
-        let mut statistics = Statistics::default();
-        let mut work = Work::new(problem.initial_state, options.state_scales.as_deref());
-        let mut out = vec![0.0; work.x.len()];
-        let mut breakpoints = Breakpoints::new(problem.breakpoints);
-
-        let mut t = problem.start_time;
-        // Where `f0` was evaluated: the Jacobian is taken there too.
-        let mut t_f0 = start_evaluation_time(problem);
-        system.rhs(t_f0, &work.x, &mut work.f0);
-        statistics.rhs_evaluations += 1;
-        ensure_finite(&work.f0, t_f0).map_err(|bad| bad.into_error(system, 0.0))?;
-        samples.emit_start(observer, t, &work.x);
-
-        let mut h = match options.initial_step {
-            Some(step) => step.min(options.max_step),
-            None => {
-                let (stop, _) = breakpoints.next_stop(t, end);
-                initial_step(
-                    system,
-                    &mut work,
-                    t,
-                    stop - t,
-                    options,
-                    &mut statistics.rhs_evaluations,
-                )
-            }
-        };
-        let mut old_error = MIN_OLD_ERROR;
-        // Error and size of the last accepted step, to tell an error that grows as the error
-        // model says from a surprise; and whether no step has been accepted since the start
-        // or the last breakpoint (where a larger error is no surprise).
-        let mut previous: Option<(f64, f64)> = None;
-        let mut restarted = true;
-        let mut last_rejected = false;
-        let mut worst = 0;
-        // Jacobian state: whether one is due, whether the current one was taken at the
-        // current step's start, and how many steps it has been used for.
-        let mut jacobian_due = true;
-        let mut jacobian_fresh = false;
-        let mut jacobian_age = 0usize;
-        // Steps rejected with the current Jacobian while it was old.
-        let mut stale_rejections = 0usize;
-        let ratio = options.refactor_ratio;
-        // After a rejection, steps stay below a ceiling for a while (see CEILING_SPAN).
-        let mut ceiling = f64::INFINITY;
-        let mut ceiling_until = f64::NEG_INFINITY;
-
-        loop {
-            let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-            let steps = statistics.accepted_steps + statistics.rejected_steps;
-            if steps >= options.max_steps {
-                return Err(SolverError::StepBudgetExceeded {
-                    time: t,
-                    step: h,
-                    max_steps: options.max_steps,
-                });
-            }
-            WallClock::check(clock.as_ref(), steps, t, h)?;
-            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
-                return Err(SolverError::StepSizeUnderflow {
-                    time: t,
-                    step: h,
-                    state: system.state_name(worst).to_owned(),
-                });
-            }
-
-            if jacobian_due {
-                work.jacobian
-                    .evaluate(
-                        system,
-                        t_f0,
-                        &work.x,
-                        Some(&work.f0),
-                        &mut statistics.rhs_evaluations,
-                    )
-                    .map_err(|bad| bad.into_error(system, h))?;
-                statistics.jacobian_evaluations += 1;
-                jacobian_due = false;
-                jacobian_fresh = true;
-                jacobian_age = 0;
-                stale_rejections = 0;
-                work.factorisations.clear();
-            }
-
-            if t >= ceiling_until {
-                ceiling = f64::INFINITY;
-            }
-            // Hold a small growth at the factorised step.
-            let wanted = work.factorisations.hold(h.min(ceiling), ratio);
-            let (step, landing) = spread(stop - t, wanted);
-            let t_new = if landing { stop } else { t + step };
-            let t_end_eval = if landing && at_breakpoint {
-                just_before(stop)
-            } else {
-                t_new
-            };
-
-            match work
-                .factorisations
-                .select(&work.jacobian.matrix, step, ratio)
-            {
-                Ok(new) => statistics.factorisations += usize::from(new),
-                Err(()) => {
-                    // W is singular for this step: try a shorter one.
-                    statistics.factorisations += 1;
-                    statistics.rejected_steps += 1;
-                    h = 0.5 * step;
-                    last_rejected = true;
-                    continue;
-                }
-            }
-
-            let trial = work
-                .trial(
-                    system,
-                    t,
-                    step,
-                    t_end_eval,
-                    options,
-                    &mut statistics.rhs_evaluations,
-                )
-                .map_err(|bad| bad.into_error(system, step))?;
-            worst = trial.worst;
-
-            // A NaN error norm fails this test and goes to the rejection branch.
-            if trial.error <= 1.0 {
-                statistics.accepted_steps += 1;
-                system.rhs(t_end_eval, &work.x_new, &mut work.f1);
-                statistics.rhs_evaluations += 1;
-                ensure_finite(&work.f1, t_end_eval).map_err(|bad| bad.into_error(system, step))?;
-
-                let factor = (trial.error.powf(ALPHA) / old_error.powf(BETA) / SAFETY)
-                    .clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
-                let mut h_next = step / factor;
-                old_error = trial.error.max(MIN_OLD_ERROR);
-                if last_rejected {
-                    h_next = h_next.min(step);
-                }
-                if landing && step < wanted {
-                    // The step was cut short to land on a stop, which says nothing against
-                    // the step the controller had asked for: keep it.
-                    h_next = h_next.max(h);
-                }
-                h = h_next.min(options.max_step);
-                last_rejected = false;
-
-                // An error far above what the previous step's error predicts for this step,
-                // with an old Jacobian: the system may have changed regime since it was taken.
-                if !jacobian_fresh
-                    && !restarted
-                    && trial.error > GROWTH_MIN_ERROR
-                    && surprise(previous, trial.error, step, ERROR_GROWTH)
-                {
-                    jacobian_due = true;
-                }
-                previous = Some((trial.error, step));
-                restarted = false;
-                jacobian_fresh = false;
-                jacobian_age += 1;
-                if jacobian_age >= options.jacobian_max_age {
-                    jacobian_due = true;
-                }
-
-                samples.emit_step(observer, t_new, &work.x_new, &mut out, |time, o| {
-                    work.interpolate((time - t) / step, step, o);
-                });
-                std::mem::swap(&mut work.x, &mut work.x_new);
-                std::mem::swap(&mut work.f0, &mut work.f1);
-                t = t_new;
-                t_f0 = t_end_eval;
-
-                if landing {
-                    if !at_breakpoint {
-                        break;
-                    }
-                    // The right-hand side jumps here: the derivative carried over from the
-                    // step (evaluated before the jump) is replaced, and the controller's
-                    // memory of the old regime is dropped.
-                    t_f0 = just_after(t);
-                    system.rhs(t_f0, &work.x, &mut work.f0);
-                    statistics.rhs_evaluations += 1;
-                    ensure_finite(&work.f0, t_f0).map_err(|bad| bad.into_error(system, h))?;
-                    old_error = MIN_OLD_ERROR;
-                    restarted = true;
-                    if options.refresh_jacobian_at_breakpoints {
-                        jacobian_due = true;
-                    }
-                }
-            } else {
-                statistics.rejected_steps += 1;
-                h = step / (trial.error.powf(REJECT_EXPONENT) / SAFETY).min(1.0 / MIN_FACTOR);
-                if surprise(previous, trial.error, step, CEILING_SURPRISE) {
-                    ceiling = ceiling.min(CEILING_FRACTION * step);
-                    ceiling_until = t + CEILING_SPAN * step;
-                }
-                if !jacobian_fresh {
-                    stale_rejections += 1;
-                }
-                if !jacobian_fresh && (trial.error > REFRESH_ERROR || stale_rejections >= 2) {
-                    jacobian_due = true;
-                }
-                last_rejected = true;
-            }
-        }
-
-        Ok(Solution {
-            statistics,
-            final_time: t,
-            final_state: work.x,
+        let trial = work.trial(
+            system,
+            t,
+            h,
+            t_end_eval,
+            self.options,
+            &mut statistics.rhs_evaluations,
+        )?;
+        Ok(Attempt::Computed {
+            error: trial.error,
+            worst: trial.worst,
         })
+    }
+
+    fn complete<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t_end_eval: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        let work = &mut self.work;
+        system.rhs(t_end_eval, &work.x_new, &mut work.f1);
+        statistics.rhs_evaluations += 1;
+        self.t_f0 = t_end_eval;
+        ensure_finite(&work.f1, t_end_eval)
+    }
+
+    fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
+        self.work.interpolate(theta, h, out);
+    }
+
+    fn advance(&mut self) {
+        let work = &mut self.work;
+        std::mem::swap(&mut work.x, &mut work.x_new);
+        std::mem::swap(&mut work.f0, &mut work.f1);
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        let work = &mut self.work;
+        system.rhs(time, &work.x, &mut work.f0);
+        statistics.rhs_evaluations += 1;
+        self.t_f0 = time;
+        self.restarted = true;
+        if self.options.refresh_jacobian_at_breakpoints {
+            self.jacobian_due = true;
+        }
+        ensure_finite(&work.f0, time)
+    }
+
+    fn accepted(&mut self, _time: f64, step: f64, error: f64, next: f64) -> f64 {
+        // An error far above what the previous step's error predicts for this step, with an
+        // old Jacobian: the system may have changed regime since it was taken.
+        if !self.jacobian_fresh
+            && !self.restarted
+            && error > GROWTH_MIN_ERROR
+            && surprise(self.previous, error, step, ERROR_GROWTH)
+        {
+            self.jacobian_due = true;
+        }
+        self.previous = Some((error, step));
+        self.restarted = false;
+        self.jacobian_fresh = false;
+        self.jacobian_age += 1;
+        if self.jacobian_age >= self.options.jacobian_max_age {
+            self.jacobian_due = true;
+        }
+        next
+    }
+
+    fn rejected(&mut self, time: f64, step: f64, error: f64, retry: f64) -> f64 {
+        if surprise(self.previous, error, step, CEILING_SURPRISE) {
+            self.ceiling = self.ceiling.min(CEILING_FRACTION * step);
+            self.ceiling_until = time + CEILING_SPAN * step;
+        }
+        if !self.jacobian_fresh {
+            self.stale_rejections += 1;
+            if error > REFRESH_ERROR || self.stale_rejections >= 2 {
+                self.jacobian_due = true;
+            }
+        }
+        retry
     }
 }
 

@@ -37,8 +37,8 @@
 //!   The Jacobian is kept across breakpoints, where the right-hand side jumps in time but
 //!   rarely in how it depends on the state; a stale one is caught by the rules above.
 
-use super::dense::{IterationMatrix, JacobianWork};
-use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm};
+use super::dense::{IterationMatrix, JacobianWork, check_scale_count, validate_implicit_options};
+use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm, hermite};
 use super::{
     AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
     Statistics, ensure_finite, hairer_initial_step,
@@ -113,7 +113,8 @@ impl TrBdf2Options {
         }
     }
 
-    fn validate(&self) -> Result<(), SolverError> {
+    /// The options shared with [`AdaptiveOptions`].
+    fn shared(&self) -> AdaptiveOptions {
         AdaptiveOptions {
             relative_tolerance: self.relative_tolerance,
             absolute_tolerance: self.absolute_tolerance,
@@ -122,31 +123,15 @@ impl TrBdf2Options {
             max_steps: self.max_steps,
             wall_clock_limit_s: self.wall_clock_limit_s,
         }
-        .validate()?;
-        if let Some(scales) = &self.state_scales {
-            if let Some(&bad) = scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-                return Err(SolverError::InvalidOption {
-                    name: "state_scales",
-                    value: bad,
-                    allowed: "finite and > 0, one per state",
-                });
-            }
-        }
-        if self.jacobian_max_age == 0 {
-            return Err(SolverError::InvalidOption {
-                name: "jacobian_max_age",
-                value: 0.0,
-                allowed: ">= 1",
-            });
-        }
-        if !(self.refactor_ratio.is_finite() && self.refactor_ratio >= 1.0) {
-            return Err(SolverError::InvalidOption {
-                name: "refactor_ratio",
-                value: self.refactor_ratio,
-                allowed: "finite and >= 1",
-            });
-        }
-        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), SolverError> {
+        validate_implicit_options(
+            &self.shared(),
+            self.state_scales.as_deref(),
+            self.jacobian_max_age,
+            self.refactor_ratio,
+        )
     }
 }
 
@@ -181,23 +166,17 @@ impl Integrator for TrBdf2 {
         observer: &mut O,
     ) -> Result<Solution, SolverError> {
         let options = &self.options;
-        if let Some(scales) = &options.state_scales {
-            if scales.len() != problem.initial_state.len() {
-                return Err(SolverError::InvalidOption {
-                    name: "state_scales",
-                    value: scales.len() as f64,
-                    allowed: "one scale per state",
-                });
-            }
-        }
-        let mut method = Method::new(problem.initial_state.len(), options);
-        let limits = Limits {
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-        };
-        drive(&mut method, limits, system, problem, sampling, observer)
+        let n = problem.initial_state.len();
+        check_scale_count(options.state_scales.as_deref(), n)?;
+        let mut method = Method::new(n, options);
+        drive(
+            &mut method,
+            Limits::of(&options.shared()),
+            system,
+            problem,
+            sampling,
+            observer,
+        )
     }
 }
 
@@ -238,6 +217,9 @@ struct Method<'o> {
     jacobian_age: usize,
     /// Contraction rate of the last Newton iteration to converge.
     last_rate: f64,
+    /// The error factor `θ/(1 − θ)` of the last Newton iteration (1 after a failure or a new
+    /// Jacobian), from which the next iteration judges its first increment.
+    contraction: f64,
 }
 
 impl<'o> Method<'o> {
@@ -264,6 +246,7 @@ impl<'o> Method<'o> {
             jacobian_fresh: false,
             jacobian_age: 0,
             last_rate: 0.0,
+            contraction: 1.0,
         }
     }
 
@@ -277,12 +260,15 @@ impl<'o> Method<'o> {
         options: &TrBdf2Options,
         (x, base, z): (&[f64], &[f64], &mut [f64]),
         (residual, increment, slope): (&mut [f64], &mut [f64], &mut [f64]),
-        iteration: &IterationMatrix,
+        (iteration, contraction): (&IterationMatrix, &mut f64),
         slope_out: &mut [f64],
         statistics: &mut Statistics,
     ) -> Result<Newton, NonFinite> {
         let mut previous_norm = f64::INFINITY;
         let mut rate: f64 = 0.0;
+        // The error factor θ/(1 − θ) of the last iteration, carried over from the previous
+        // stage so that a first increment can be judged before a rate is known.
+        let mut factor = contraction.max(f64::EPSILON).powf(0.8);
         for iteration_count in 0..MAX_NEWTON_ITERATIONS {
             system.rhs(time, z, slope);
             statistics.rhs_evaluations += 1;
@@ -305,16 +291,20 @@ impl<'o> Method<'o> {
             if iteration_count > 0 {
                 rate = norm / previous_norm;
                 if rate >= DIVERGENCE_RATE {
+                    *contraction = 1.0;
+                    return Ok(Newton::Failed);
+                }
+                // The error predicted after the iterations left: give up now rather than
+                // spend them on an iteration that cannot converge in time.
+                let left = (MAX_NEWTON_ITERATIONS - 1 - iteration_count) as i32;
+                factor = rate / (1.0 - rate);
+                if factor * rate.powi(left) * norm > NEWTON_TOLERANCE {
+                    *contraction = 1.0;
                     return Ok(Newton::Failed);
                 }
             }
-            let converged = if iteration_count == 0 {
-                // No rate yet: a first increment far below the tolerance is converged.
-                norm <= 0.1 * NEWTON_TOLERANCE
-            } else {
-                rate / (1.0 - rate) * norm <= NEWTON_TOLERANCE
-            };
-            if converged || norm == 0.0 {
+            if factor * norm <= NEWTON_TOLERANCE || norm == 0.0 {
+                *contraction = factor;
                 let inverse = 1.0 / dh;
                 for i in 0..z.len() {
                     slope_out[i] = (z[i] - base[i]) * inverse;
@@ -323,6 +313,7 @@ impl<'o> Method<'o> {
             }
             previous_norm = norm;
         }
+        *contraction = 1.0;
         Ok(Newton::Failed)
     }
 
@@ -447,7 +438,7 @@ impl StepMethod for Method<'_> {
             self.options,
             (&self.x, &self.base, &mut self.z2),
             (&mut self.residual, &mut self.increment, &mut self.slope),
-            &self.iteration,
+            (&self.iteration, &mut self.contraction),
             &mut self.k2,
             statistics,
         )?;
@@ -469,7 +460,7 @@ impl StepMethod for Method<'_> {
             self.options,
             (&self.x, &self.base, &mut self.x_new),
             (&mut self.residual, &mut self.increment, &mut self.slope),
-            &self.iteration,
+            (&self.iteration, &mut self.contraction),
             &mut self.k3,
             statistics,
         )?;
@@ -506,14 +497,7 @@ impl StepMethod for Method<'_> {
     }
 
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
-        let one_minus = 1.0 - theta;
-        for (i, o) in out.iter_mut().enumerate() {
-            let x0 = self.x[i];
-            let difference = self.x_new[i] - x0;
-            let b = h * self.f0[i] - difference;
-            let c = difference - h * self.k3[i] - b;
-            *o = x0 + theta * (difference + one_minus * (b + theta * c));
-        }
+        hermite((&self.x, &self.x_new), (&self.f0, &self.k3), theta, h, out);
     }
 
     fn advance(&mut self) {
