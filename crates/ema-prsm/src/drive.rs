@@ -266,16 +266,18 @@ impl Part for ScrewDrivePart {
         }
         let screw_demand =
             frame.signal(self.signals.screw_torque) + frame.signal(self.signals.friction_torque);
-        if let Some(gear) = &d.gear {
-            if gear.efficiency() < 1.0 && screw_demand == 0.0 && speed != 0.0 {
-                notes.push(SmoothnessNote {
-                    severity: Smoothness::Kink,
-                    reason: "the gear's screw torque is zero while the motor turns: its \
-                             efficiency switches between η and 1/η there (no derivative); use \
-                             the ideal gear for the linear model"
-                        .into(),
-                });
-            }
+        if let Some(gear) = &d.gear
+            && gear.efficiency() < 1.0
+            && screw_demand == 0.0
+            && speed != 0.0
+        {
+            notes.push(SmoothnessNote {
+                severity: Smoothness::Kink,
+                reason: "the gear's screw torque is zero while the motor turns: its \
+                         efficiency switches between η and 1/η there (no derivative); use the \
+                         ideal gear for the linear model"
+                    .into(),
+            });
         }
         notes
     }

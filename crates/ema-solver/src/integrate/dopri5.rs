@@ -128,14 +128,14 @@ impl AdaptiveOptions {
             }
         }
         check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
-        if let Some(step) = self.initial_step {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(SolverError::InvalidOption {
-                    name: "initial_step",
-                    value: step,
-                    allowed: "finite and > 0",
-                });
-            }
+        if let Some(step) = self.initial_step
+            && !(step.is_finite() && step > 0.0)
+        {
+            return Err(SolverError::InvalidOption {
+                name: "initial_step",
+                value: step,
+                allowed: "finite and > 0",
+            });
         }
         check_budgets(self.max_steps, self.wall_clock_limit_s)
     }

@@ -552,7 +552,7 @@ impl WallClock {
     fn check(clock: Option<&Self>, steps: usize, time: f64, step: f64) -> Result<(), SolverError> {
         match clock {
             Some(clock)
-                if steps % Self::CHECK_EVERY == 0
+                if steps.is_multiple_of(Self::CHECK_EVERY)
                     && clock.started.elapsed().as_secs_f64() > clock.limit_s =>
             {
                 Err(SolverError::WallClockExceeded {

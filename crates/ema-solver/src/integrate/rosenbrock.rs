@@ -316,13 +316,12 @@ impl Factorisations {
         self.clock += 1;
         let mut best: Option<(usize, f64)> = None;
         for (index, held) in self.steps.iter().enumerate() {
-            if let Some(held) = *held {
-                if step <= held * STRETCH
-                    && held <= ratio * step
-                    && best.is_none_or(|(_, closest)| held < closest)
-                {
-                    best = Some((index, held));
-                }
+            if let Some(held) = *held
+                && step <= held * STRETCH
+                && held <= ratio * step
+                && best.is_none_or(|(_, closest)| held < closest)
+            {
+                best = Some((index, held));
             }
         }
         if let Some((index, _)) = best {
