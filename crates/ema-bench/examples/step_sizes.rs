@@ -11,11 +11,11 @@
 //! the command when velocity feed-forward is off).
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
-use ema_solver::system::OdeSystem;
 use ema_solver::integrate::{
     Integrator, Observer, Problem, Rosenbrock, RosenbrockOptions, Sampling, Statistics,
     StepOutcome, TrBdf2, TrBdf2Options,
 };
+use ema_solver::system::OdeSystem;
 use ema_system::scenario::scenario_setup;
 use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
 use std::collections::BTreeMap;
@@ -108,7 +108,13 @@ fn summary<I: Integrator>(label: &str, solver: &I, breakpoints: &[f64]) -> Vec<f
         statistics.factorisations,
         median(steps.iter().map(|s| s.1).collect()),
     );
-    for (from, to) in [(0.0, 10.0), (10.0, 20.0), (20.0, 30.0), (30.0, 37.0), (37.0, 40.0)] {
+    for (from, to) in [
+        (0.0, 10.0),
+        (10.0, 20.0),
+        (20.0, 30.0),
+        (30.0, 37.0),
+        (37.0, 40.0),
+    ] {
         let inside: Vec<f64> = steps
             .iter()
             .filter(|(t, _)| *t > from && *t <= to)
@@ -155,7 +161,7 @@ fn summary<I: Integrator>(label: &str, solver: &I, breakpoints: &[f64]) -> Vec<f
     );
     let ranked = |map: &BTreeMap<&str, usize>| {
         let mut list: Vec<(&str, usize)> = map.iter().map(|(k, v)| (*k, *v)).collect();
-        list.sort_by(|a, b| b.1.cmp(&a.1));
+        list.sort_by_key(|entry| std::cmp::Reverse(entry.1));
         list.iter()
             .take(4)
             .map(|(k, v)| format!("{k} {v}"))

@@ -143,22 +143,22 @@ impl SolverArgs {
             "finite and > 0 (SI units of the states)",
         )?;
         positive("--fixed-step", Some(self.fixed_step), "finite and > 0 s")?;
-        if let Some(v) = self.max_step {
-            if v.is_nan() || v <= 0.0 {
-                return Err(bad("--max-step", format_number(v), "> 0 s (may be inf)"));
-            }
+        if let Some(v) = self.max_step
+            && (v.is_nan() || v <= 0.0)
+        {
+            return Err(bad("--max-step", format_number(v), "> 0 s (may be inf)"));
         }
         if self.max_steps == Some(0) {
             return Err(bad("--max-steps", "0".into(), ">= 1"));
         }
-        if let Some(v) = self.time_limit {
-            if v.is_nan() || v <= 0.0 {
-                return Err(bad(
-                    "--time-limit",
-                    format_number(v),
-                    "> 0 s (inf for no limit)",
-                ));
-            }
+        if let Some(v) = self.time_limit
+            && (v.is_nan() || v <= 0.0)
+        {
+            return Err(bad(
+                "--time-limit",
+                format_number(v),
+                "> 0 s (inf for no limit)",
+            ));
         }
         Ok(self.options())
     }

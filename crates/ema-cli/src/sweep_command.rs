@@ -71,15 +71,15 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         }
         .into());
     }
-    if let Some(threads) = args.threads {
-        if !(1..=MAX_THREADS).contains(&threads) {
-            return Err(EmaError::InvalidOption {
-                name: "--threads".into(),
-                value: threads.to_string(),
-                allowed: format!("1 to {MAX_THREADS}"),
-            }
-            .into());
+    if let Some(threads) = args.threads
+        && !(1..=MAX_THREADS).contains(&threads)
+    {
+        return Err(EmaError::InvalidOption {
+            name: "--threads".into(),
+            value: threads.to_string(),
+            allowed: format!("1 to {MAX_THREADS}"),
         }
+        .into());
     }
     let simulation = args.solver.try_options()?;
     let bar = if args.quiet || !std::io::stdout().is_terminal() {
@@ -104,20 +104,20 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     // A sweep where every point failed has no result to print: it fails, with the first
     // point's error (the rows of a partly failed sweep carry theirs).
-    if let Some(first) = rows.first() {
-        if let (Err(message), true) = (&first.outcome, rows.iter().all(|r| r.outcome.is_err())) {
-            let point: Vec<String> = axes
-                .iter()
-                .zip(&first.values)
-                .map(|(a, v)| format!("{} = {}", a.key, format_number(*v)))
-                .collect();
-            return Err(format!(
-                "all {} sweep points failed; the first ({}): {message}",
-                rows.len(),
-                point.join(", ")
-            )
-            .into());
-        }
+    if let Some(first) = rows.first()
+        && let (Err(message), true) = (&first.outcome, rows.iter().all(|r| r.outcome.is_err()))
+    {
+        let point: Vec<String> = axes
+            .iter()
+            .zip(&first.values)
+            .map(|(a, v)| format!("{} = {}", a.key, format_number(*v)))
+            .collect();
+        return Err(format!(
+            "all {} sweep points failed; the first ({}): {message}",
+            rows.len(),
+            point.join(", ")
+        )
+        .into());
     }
 
     let mut json_rows = Vec::with_capacity(rows.len());

@@ -1654,7 +1654,8 @@ fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
 const AGREEMENT_BEGIN: &str =
     "<!-- BEGIN GENERATED AGREEMENT (crates/ema-cli/tests/robustness.rs) -->";
 const AGREEMENT_END: &str = "<!-- END GENERATED AGREEMENT -->";
-const EXTREME_BEGIN: &str = "<!-- BEGIN GENERATED EXTREMES (crates/ema-cli/tests/robustness.rs) -->";
+const EXTREME_BEGIN: &str =
+    "<!-- BEGIN GENERATED EXTREMES (crates/ema-cli/tests/robustness.rs) -->";
 const EXTREME_END: &str = "<!-- END GENERATED EXTREMES -->";
 
 /// A metric of the `--json` output, by its key's unit suffix, with seven significant digits
@@ -1778,7 +1779,9 @@ fn extreme_parameters_solve_or_fail_with_the_limit_named() {
             .collect::<Vec<_>>()
     };
     let (left, right) = cases.split_at(cases.len() / 2);
-    let results: Vec<(String, Result<(f64, usize), String>)> = std::thread::scope(|scope| {
+    // Per case: its description and the overshoot and step count, or the limit it hit.
+    type Outcome = (String, Result<(f64, usize), String>);
+    let results: Vec<Outcome> = std::thread::scope(|scope| {
         let a = scope.spawn(|| run(left));
         let b = scope.spawn(|| run(right));
         let mut all = a.join().unwrap();
@@ -1788,7 +1791,10 @@ fn extreme_parameters_solve_or_fail_with_the_limit_named() {
     let mut rows = Vec::new();
     for ((case, result), setting) in results.iter().zip(&cases) {
         eprintln!("{case}: {result:?}");
-        let keys: Vec<String> = setting.iter().map(|(k, v)| format!("`{k} = {v:e}`")).collect();
+        let keys: Vec<String> = setting
+            .iter()
+            .map(|(k, v)| format!("`{k} = {v:e}`"))
+            .collect();
         match result {
             Ok((overshoot, steps)) => rows.push(format!(
                 "| {} | {steps} | {overshoot:.2} % |",

@@ -341,17 +341,17 @@ impl ProfileTable {
                     ),
                 ));
             }
-            if let Some(previous) = times.last() {
-                if time <= *previous {
-                    return Err(bad(
-                        line,
-                        format!(
-                            "time {} s does not increase (previous {} s)",
-                            format_number(time),
-                            format_number(*previous)
-                        ),
-                    ));
-                }
+            if let Some(previous) = times.last()
+                && time <= *previous
+            {
+                return Err(bad(
+                    line,
+                    format!(
+                        "time {} s does not increase (previous {} s)",
+                        format_number(time),
+                        format_number(*previous)
+                    ),
+                ));
             }
             times.push(time);
             positions.push(command_mm * 1e-3);

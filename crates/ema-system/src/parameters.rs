@@ -456,12 +456,11 @@ fn in_file(path: &Path, error: EmaError) -> EmaError {
 /// strings), else a number in Rust's syntax (`.5`, `1e400`), else a bare string (so
 /// `controller.position_sensor=lvdt` needs no quotes).
 fn parse_value(raw: &str) -> toml::Value {
-    if let Ok(mut table) = toml::from_str::<toml::Table>(&format!("value = {raw}")) {
-        if table.len() == 1 {
-            if let Some(value) = table.remove("value") {
-                return value;
-            }
-        }
+    if let Ok(mut table) = toml::from_str::<toml::Table>(&format!("value = {raw}"))
+        && table.len() == 1
+        && let Some(value) = table.remove("value")
+    {
+        return value;
     }
     match raw.parse::<f64>() {
         Ok(number) => toml::Value::Float(number),

@@ -342,10 +342,11 @@ pub fn check_before_run(
     options: &SimulationOptions,
 ) -> Result<(), EmaError> {
     check_step_limits(options, setup.end_time)?;
-    if let Method::FixedStep(step) = options.method {
-        if step.is_finite() && step > 0.0 {
-            check_fixed_step(parameters, step)?;
-        }
+    if let Method::FixedStep(step) = options.method
+        && step.is_finite()
+        && step > 0.0
+    {
+        check_fixed_step(parameters, step)?;
     }
     Ok(())
 }
@@ -386,13 +387,13 @@ pub fn check_metrics(metrics: &Metrics) -> Result<(), EmaError> {
         ],
     };
     for (quantity, value) in quantities {
-        if let Some(value) = value {
-            if !value.is_finite() {
-                return Err(EmaError::NonFiniteResult {
-                    quantity: quantity.to_owned(),
-                    value,
-                });
-            }
+        if let Some(value) = value
+            && !value.is_finite()
+        {
+            return Err(EmaError::NonFiniteResult {
+                quantity: quantity.to_owned(),
+                value,
+            });
         }
     }
     Ok(())

@@ -79,7 +79,7 @@ impl TraceSink for Decimator {
     }
 
     fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], _signals: &[f64]) {
-        if self.count % self.stride == 0 {
+        if self.count.is_multiple_of(self.stride) {
             let read = |i: usize| state.get(i).copied().unwrap_or(f64::NAN);
             let rod = read(self.rod_index);
             let command = inputs
@@ -469,28 +469,28 @@ pub fn claims(studies: &Studies) -> Vec<Claim> {
         });
     }
     let st = &studies.stiffness;
-    if let (Some(soft), Some(stiff)) = (st.at(1e7, 1e7), st.at(5e8, 5e8)) {
-        if let (Some(a), Some(b)) = (soft.step.step(), stiff.step.step()) {
-            list.push(Claim {
-                claim:
-                    "Raising both stiffnesses from 1e7 to 5e8 N/m gives a smoother step response"
-                        .into(),
-                article: "qualitative".into(),
-                ours: format!(
-                    "overshoot {:.2} % → {:.2} %, residual p2p {:.0} µm → {:.1} µm",
-                    a.overshoot_percent,
-                    b.overshoot_percent,
-                    a.residual_p2p_m * 1e6,
-                    b.residual_p2p_m * 1e6
-                ),
-                holds: b.overshoot_percent < a.overshoot_percent
-                    && b.residual_p2p_m < 0.5 * a.residual_p2p_m,
-            });
-        }
+    if let (Some(soft), Some(stiff)) = (st.at(1e7, 1e7), st.at(5e8, 5e8))
+        && let (Some(a), Some(b)) = (soft.step.step(), stiff.step.step())
+    {
+        list.push(Claim {
+            claim: "Raising both stiffnesses from 1e7 to 5e8 N/m gives a smoother step response"
+                .into(),
+            article: "qualitative".into(),
+            ours: format!(
+                "overshoot {:.2} % → {:.2} %, residual p2p {:.0} µm → {:.1} µm",
+                a.overshoot_percent,
+                b.overshoot_percent,
+                a.residual_p2p_m * 1e6,
+                b.residual_p2p_m * 1e6
+            ),
+            holds: b.overshoot_percent < a.overshoot_percent
+                && b.residual_p2p_m < 0.5 * a.residual_p2p_m,
+        });
     }
-    if let (Some(anchorage), Some(transmission)) = (st.at(5e8, 1e7), st.at(1e7, 5e8)) {
-        if let (Some(a), Some(t)) = (anchorage.step.step(), transmission.step.step()) {
-            list.push(Claim {
+    if let (Some(anchorage), Some(transmission)) = (st.at(5e8, 1e7), st.at(1e7, 5e8))
+        && let (Some(a), Some(t)) = (anchorage.step.step(), transmission.step.step())
+    {
+        list.push(Claim {
                 claim: "Stiffening the anchorage improves the transient more than stiffening the transmission".into(),
                 article: "qualitative".into(),
                 ours: format!(
@@ -505,7 +505,6 @@ pub fn claims(studies: &Studies) -> Vec<Claim> {
                 ),
                 holds: a.overshoot_percent < t.overshoot_percent && a.residual_p2p_m < t.residual_p2p_m,
             });
-        }
     }
     if let (Some(off), Some(on)) = (
         studies.friction.without.profile(),

@@ -12,7 +12,8 @@
 
 use super::{
     Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
-    Statistics, StepOutcome, WallClock, check_problem, just_after, just_before, start_evaluation_time,
+    Statistics, StepOutcome, WallClock, check_problem, just_after, just_before,
+    start_evaluation_time,
 };
 use crate::system::OdeSystem;
 
