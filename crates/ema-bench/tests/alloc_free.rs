@@ -1,8 +1,8 @@
 //! The hot path allocates nothing: after construction, `Rk4Stepper::step` and
 //! `Ros2Stepper::step` on the `Actuator` and a single `Actuator::rhs` call make no heap
-//! allocation, and a Rosenbrock or TR-BDF2 solve allocates its buffers at set-up and two small
-//! blocks per factorisation (nalgebra's LU owns its matrix and permutation), however long the
-//! run.
+//! allocation, and a Rosenbrock or TR-BDF2 solve allocates its buffers at set-up only (the
+//! iteration matrix is inverted in place), however long the run and however many
+//! factorisations it makes.
 //!
 //! A counting global allocator wraps the system allocator. It counts per thread (a
 //! `const`-initialised thread-local `Cell`, which needs no allocation and no destructor), so
@@ -176,8 +176,8 @@ fn allocations_of_a_solve(
     (allocations, solution.statistics)
 }
 
-/// A longer run allocates only two blocks per extra factorisation, nothing per step.
-fn assert_allocations_per_factorisation_only(options: &ema_system::SimulationOptions) {
+/// A longer run allocates nothing more: not per step, not per factorisation.
+fn assert_allocations_at_set_up_only(options: &ema_system::SimulationOptions) {
     positive_control();
     let (short, short_statistics) = allocations_of_a_solve(2.0, options);
     let (long, long_statistics) = allocations_of_a_solve(8.0, options);
@@ -190,27 +190,19 @@ fn assert_allocations_per_factorisation_only(options: &ema_system::SimulationOpt
     assert!(long_statistics.accepted_steps > 2 * short_statistics.accepted_steps);
     assert!(long_statistics.jacobian_evaluations > short_statistics.jacobian_evaluations);
     assert!(long_statistics.factorisations > short_statistics.factorisations);
-    // ...with, beyond two per factorisation, the same small number of allocations: the
-    // buffers of the set-up.
-    let set_up =
-        |allocations: usize, factorisations: usize| allocations.checked_sub(2 * factorisations);
-    let short_set_up = set_up(short, short_statistics.factorisations);
-    assert!(short_set_up.is_some());
-    assert_eq!(short_set_up, set_up(long, long_statistics.factorisations));
-    assert!(
-        short_set_up < Some(60),
-        "{short_set_up:?} allocations at set-up"
-    );
+    // ...with the same small number of allocations: the buffers of the set-up.
+    assert_eq!(short, long);
+    assert!(short < 60, "{short} allocations at set-up");
 }
 
 #[test]
-fn rosenbrock_allocates_only_at_set_up_and_per_factorisation() {
-    assert_allocations_per_factorisation_only(&ema_system::SimulationOptions::rosenbrock());
+fn rosenbrock_allocates_only_at_set_up() {
+    assert_allocations_at_set_up_only(&ema_system::SimulationOptions::rosenbrock());
 }
 
 #[test]
-fn trbdf2_allocates_only_at_set_up_and_per_factorisation() {
-    assert_allocations_per_factorisation_only(&ema_system::SimulationOptions::trbdf2());
+fn trbdf2_allocates_only_at_set_up() {
+    assert_allocations_at_set_up_only(&ema_system::SimulationOptions::trbdf2());
 }
 
 #[test]

@@ -1569,13 +1569,13 @@ fn metrics_json(dir: &Path, args: &[&str]) -> serde_json::Map<String, serde_json
     value.as_object().unwrap().clone()
 }
 
-/// Relative agreement required between the adaptive and the fixed-step solutions: 0.5 %, the
-/// convergence criterion of the default tolerances (tightening them tenfold moves no metric
-/// by more than 0.5 %, `crates/ema-system/tests/convergence.rs`). RK4 at 1e-4 s has a global
-/// error of order h⁴, far below that, so a larger gap would mean that one of the solvers is
-/// wrong, not merely less accurate. The observed gaps are about 1e-5 (see
-/// docs/robustness.md).
-const CROSS_CHECK_TOLERANCE: f64 = 5e-3;
+/// Relative agreement required between the default and the fixed-step solutions: 0.1 %, the
+/// accuracy rule of the default method (every metric within 0.1 % of its converged value;
+/// tightening the tolerances tenfold moves none by more than 0.1 %,
+/// `crates/ema-system/tests/convergence.rs`). RK4 at 1e-4 s has a global error of order h⁴,
+/// far below that, so a larger gap would mean that one of the solvers is wrong, not merely
+/// less accurate. The observed gaps are in docs/robustness.md.
+const CROSS_CHECK_TOLERANCE: f64 = 1e-3;
 
 #[test]
 fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
@@ -1627,7 +1627,7 @@ fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
                     );
                     rows.push(format!(
                         "| {scenario} {} | {} | {} | {gap:.1e} |",
-                        name.replace('_', " "),
+                        label(name),
                         with_unit(name, a),
                         with_unit(name, f)
                     ));
@@ -1637,7 +1637,7 @@ fn adaptive_and_fixed_step_solvers_agree_on_every_metric() {
                     assert_eq!(a, f, "{scenario} {name}");
                     rows.push(format!(
                         "| {scenario} {} | not reached | not reached | (both) |",
-                        name.replace('_', " ")
+                        label(name)
                     ));
                 }
             }
@@ -1657,6 +1657,15 @@ const AGREEMENT_END: &str = "<!-- END GENERATED AGREEMENT -->";
 const EXTREME_BEGIN: &str =
     "<!-- BEGIN GENERATED EXTREMES (crates/ema-cli/tests/robustness.rs) -->";
 const EXTREME_END: &str = "<!-- END GENERATED EXTREMES -->";
+
+/// A metric's `--json` key without its unit suffix, in words.
+fn label(name: &str) -> String {
+    let bare = ["_percent", "_rad_s", "_m", "_s", "_a"]
+        .iter()
+        .find_map(|suffix| name.strip_suffix(suffix))
+        .unwrap_or(name);
+    bare.replace('_', " ").replace("rms", "RMS")
+}
 
 /// A metric of the `--json` output, by its key's unit suffix, with seven significant digits
 /// in the unit a reader expects.

@@ -12,10 +12,11 @@
 //! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
 //! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
 //! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
-//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] keeps its own
-//! loop, whose step spreading, factorisation hold and step ceiling the shared loop does not
-//! have. The `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by
-//! forward differences) and the iteration matrix `I − γhJ`, factorised by nalgebra's LU.
+//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] adds its step
+//! spreading, factorisation hold and step ceiling through the shared loop's hooks. The
+//! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by forward
+//! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
+//! elimination; [`Observer::observe_attempt`] shows every attempted step and what limited it.
 //!
 //! | method | kind | order | use |
 //! |---|---|---|---|

@@ -33,11 +33,13 @@
 //!   default), reusing the derivative at the step start, so one Jacobian costs `n`
 //!   evaluations of the right-hand side; or exact, from [`OdeSystem::jacobian`] when the
 //!   system supplies it.
-//! * Linear algebra: `W` is factorised by nalgebra's LU with partial pivoting and inverted
-//!   explicitly, so that each stage's solve is a matrix–vector product (see the `dense`
-//!   module for why). The solves allocate nothing; a factorisation makes two small heap
-//!   allocations (nalgebra's LU owns its matrix and permutation). A singular `W` is treated
-//!   like a rejected step: the step is halved.
+//! * Linear algebra: `W` is inverted in place by Gauss–Jordan elimination with partial
+//!   pivoting, so that each stage's solve is a matrix–vector product (see the `dense` module
+//!   for why); neither allocates. A singular `W` is treated like a rejected step: the step is
+//!   halved.
+//! * Stepping loop: the shared one of the `driver` module; this method adds to it, through
+//!   its hooks, the even spreading of steps to a stop, the factorisation hold and the step
+//!   ceiling below.
 //! * Reuse of the Jacobian and of the factorisation (what makes the method cheap):
 //!   - *Factorisation, with hysteresis.* `W` factorised for a step `h_f` is reused for steps
 //!     in `[h_f / r, 1.01·h_f]` (`r` = [`RosenbrockOptions::refactor_ratio`], 1.2 by

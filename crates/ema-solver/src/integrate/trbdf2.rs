@@ -15,9 +15,12 @@
 //!   equation to the Newton tolerance without another evaluation of `f`, and does not
 //!   amplify the Newton error by the stiffness the way `f(z)` would. The last stage's slope is
 //!   the derivative at the new point (FSAL). Convergence is judged as in Hairer & Wanner
-//!   ("Solving ODEs II", IV.8): with the contraction rate `θ` of successive increments, the
-//!   iteration stops when `θ/(1 − θ)·‖Δ‖ ≤ κ` (κ = 0.03 in the error norm), and fails when
-//!   `θ ≥ 0.9` or after [`MAX_NEWTON_ITERATIONS`].
+//!   ("Solving ODEs II", IV.8, as RADAU5 does): with the contraction rate `θ` of successive
+//!   increments, the iteration stops when `θ/(1 − θ)·‖Δ‖ ≤ κ` (κ = 0.03 in the error norm),
+//!   the first increment judged with the factor `θ/(1 − θ)` of the previous iteration to
+//!   converge raised to 0.8 (1 after a failure), so that a stage whose predictor is already
+//!   good costs one evaluation; it fails when `θ ≥ 0.9`, when `θ/(1 − θ)·θ^(k_max − k)·‖Δ‖ > κ`
+//!   predicts that the iterations left cannot converge, or after [`MAX_NEWTON_ITERATIONS`].
 //! * Error estimate: `h·Σ(bᵢ − b̂ᵢ)kᵢ`, filtered through the iteration matrix,
 //!   `W⁻¹·h·Σ(bᵢ − b̂ᵢ)kᵢ` (Shampine), so that stiff components, which the method damps,
 //!   do not inflate it; measured as DOPRI5 measures its own (weighted RMS, accepted at most 1),
