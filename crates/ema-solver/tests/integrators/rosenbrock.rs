@@ -8,6 +8,12 @@ use ema_solver::integrate::{
     Solution, SolverError,
 };
 use ema_solver::system::OdeSystem;
+
+// The systems and helpers this module shares with the parent suite.
+use super::{
+    BlowUp, Decay, ExpSin, NanAfter, Ramp, Samples, assert_invalid, dopri, exp_sin, max_error,
+    ORDER_STEPS, orders, ramp_exact, run, span,
+};
 use std::cell::Cell;
 use std::f64::consts::PI;
 
@@ -30,23 +36,6 @@ impl<S: OdeSystem> OdeSystem for WithoutJacobian<'_, S> {
 // Systems
 // ---------------------------------------------------------------------------------------------
 
-/// dx/dt = −λx.
-struct Decay {
-    rate: f64,
-}
-
-impl OdeSystem for Decay {
-    fn dimension(&self) -> usize {
-        1
-    }
-    fn state_names(&self) -> &[&'static str] {
-        &["x"]
-    }
-    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = -self.rate * x[0];
-    }
-}
-
 /// x'' + ω² x = 0.
 struct Oscillator {
     omega: f64,
@@ -68,18 +57,6 @@ impl OdeSystem for Oscillator {
 /// dx/dt = x·cos t, x(0) = 1: x = exp(sin t). Non-autonomous.
 struct ExpSin;
 
-impl OdeSystem for ExpSin {
-    fn dimension(&self) -> usize {
-        1
-    }
-    fn state_names(&self) -> &[&'static str] {
-        &["x"]
-    }
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = x[0] * t.cos();
-    }
-}
-
 /// Supplies a deliberately wrong Jacobian: `factor` times the true one, 0 for an explicit
 /// method. A W-method keeps its order with any matrix.
 struct ExpSinWrongJacobian {
@@ -100,10 +77,6 @@ impl OdeSystem for ExpSinWrongJacobian {
         out[0] = self.factor * time.cos();
         true
     }
-}
-
-fn exp_sin(t: f64) -> f64 {
-    t.sin().exp()
 }
 
 /// Van der Pol in Hairer & Wanner's stiff scaling: y1' = y2, y2' = ((1 − y1²)·y2 − y1)/ε; with
@@ -182,62 +155,6 @@ impl OdeSystem for Switching {
     }
 }
 
-/// dx/dt = 0 before `at`, 1 after; `inclusive` says on which side `at` itself lies.
-struct Ramp {
-    at: f64,
-    inclusive: bool,
-}
-
-impl OdeSystem for Ramp {
-    fn dimension(&self) -> usize {
-        1
-    }
-    fn state_names(&self) -> &[&'static str] {
-        &["x"]
-    }
-    fn rhs(&self, t: f64, _x: &[f64], dx: &mut [f64]) {
-        let before = if self.inclusive {
-            t <= self.at
-        } else {
-            t < self.at
-        };
-        dx[0] = if before { 0.0 } else { 1.0 };
-    }
-}
-
-/// An oscillator whose acceleration turns NaN after `after`.
-struct NanAfter {
-    after: f64,
-}
-
-impl OdeSystem for NanAfter {
-    fn dimension(&self) -> usize {
-        2
-    }
-    fn state_names(&self) -> &[&'static str] {
-        &["position", "speed"]
-    }
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = x[1];
-        dx[1] = if t > self.after { f64::NAN } else { -x[0] };
-    }
-}
-
-/// dx/dt = x², x(0) = 1: x = 1/(1 − t), singular at t = 1.
-struct BlowUp;
-
-impl OdeSystem for BlowUp {
-    fn dimension(&self) -> usize {
-        1
-    }
-    fn state_names(&self) -> &[&'static str] {
-        &["x"]
-    }
-    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = x[0] * x[0];
-    }
-}
-
 /// Counts the evaluations of its right-hand side and Jacobian; supplies the Jacobian of the
 /// inner system when it has one (`exact`), else declines (finite differences).
 struct Counted<S> {
@@ -296,30 +213,6 @@ impl OdeSystem for ExactOscillator {
 // Helpers
 // ---------------------------------------------------------------------------------------------
 
-type Samples = Vec<(f64, Vec<f64>)>;
-
-fn run<I: Integrator, S: OdeSystem>(
-    solver: &I,
-    system: &S,
-    problem: &Problem<'_>,
-    sampling: &Sampling,
-) -> Result<(Solution, Samples), SolverError> {
-    let mut samples = Vec::new();
-    let solution = solver.solve(system, problem, sampling, &mut |t: f64, x: &[f64]| {
-        samples.push((t, x.to_vec()));
-    })?;
-    Ok((solution, samples))
-}
-
-fn span(start: f64, end: f64, initial: &[f64]) -> Problem<'_> {
-    Problem {
-        start_time: start,
-        end_time: end,
-        initial_state: initial,
-        breakpoints: &[],
-    }
-}
-
 fn options(relative: f64, absolute: f64) -> RosenbrockOptions {
     RosenbrockOptions {
         relative_tolerance: relative,
@@ -344,34 +237,6 @@ fn fixed_options(h: f64) -> RosenbrockOptions {
     }
 }
 
-fn dopri(relative: f64, absolute: f64) -> DormandPrince {
-    DormandPrince::new(AdaptiveOptions {
-        relative_tolerance: relative,
-        absolute_tolerance: absolute,
-        ..AdaptiveOptions::default()
-    })
-    .unwrap()
-}
-
-/// Orders measured between successive errors of step sizes halved each time.
-fn orders(errors: &[f64]) -> Vec<f64> {
-    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
-}
-
-fn max_error(samples: &Samples, exact: impl Fn(f64) -> Vec<f64>) -> f64 {
-    samples
-        .iter()
-        .flat_map(|(t, x)| {
-            let reference = exact(*t);
-            x.iter()
-                .zip(reference)
-                .map(|(a, b)| (a - b).abs())
-                .collect::<Vec<_>>()
-        })
-        .fold(0.0, f64::max)
-}
-
-const ORDER_STEPS: [f64; 5] = [0.2, 0.1, 0.05, 0.025, 0.0125];
 
 // ---------------------------------------------------------------------------------------------
 // Accuracy against closed forms
@@ -792,10 +657,6 @@ fn a_system_that_declines_the_hook_falls_back_to_finite_differences() {
 // Breakpoints
 // ---------------------------------------------------------------------------------------------
 
-fn ramp_exact(t: f64) -> f64 {
-    (t - 0.5).max(0.0)
-}
-
 #[test]
 fn lands_on_a_breakpoint_and_is_exact() {
     for inclusive in [false, true] {
@@ -1123,18 +984,6 @@ fn the_step_and_wall_clock_budgets_are_enforced() {
         matches!(error, SolverError::WallClockExceeded { limit_s, time, .. }
             if limit_s == 1e-9 && time < 1.0),
         "{error:?}"
-    );
-}
-
-fn assert_invalid(result: Result<impl std::fmt::Debug, SolverError>, expected: &str) {
-    let name = match &result {
-        Err(SolverError::InvalidOption { name, .. }) => Some(*name),
-        _ => None,
-    };
-    assert_eq!(
-        name,
-        Some(expected),
-        "expected InvalidOption, got {result:?}"
     );
 }
 
