@@ -128,14 +128,14 @@ impl AdaptiveOptions {
             }
         }
         check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
-        if let Some(step) = self.initial_step {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(SolverError::InvalidOption {
-                    name: "initial_step",
-                    value: step,
-                    allowed: "finite and > 0",
-                });
-            }
+        if let Some(step) = self.initial_step
+            && !(step.is_finite() && step > 0.0)
+        {
+            return Err(SolverError::InvalidOption {
+                name: "initial_step",
+                value: step,
+                allowed: "finite and > 0",
+            });
         }
         check_budgets(self.max_steps, self.wall_clock_limit_s)
     }
@@ -335,13 +335,14 @@ impl Integrator for DormandPrince {
             work: Work::new(problem.initial_state),
             options,
         };
-        let limits = Limits {
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-        };
-        drive(&mut method, limits, system, problem, sampling, observer)
+        drive(
+            &mut method,
+            Limits::of(options),
+            system,
+            problem,
+            sampling,
+            observer,
+        )
     }
 }
 

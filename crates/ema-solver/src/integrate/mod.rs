@@ -12,10 +12,11 @@
 //! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
 //! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
 //! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
-//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] keeps its own
-//! loop, whose step spreading, factorisation hold and step ceiling the shared loop does not
-//! have. The `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by
-//! forward differences) and the iteration matrix `I − γhJ`, factorised by nalgebra's LU.
+//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] adds its step
+//! spreading, factorisation hold and step ceiling through the shared loop's hooks. The
+//! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by forward
+//! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
+//! elimination; [`Observer::observe_attempt`] shows every attempted step and what limited it.
 //!
 //! | method | kind | order | use |
 //! |---|---|---|---|
@@ -97,6 +98,35 @@ pub trait Observer {
     fn observe_step(&mut self, time: f64, state: &[f64]) {
         let _ = (time, state);
     }
+
+    /// Called by the adaptive methods after every attempted step from `time` of size `step`,
+    /// with its outcome: what limits the step size, for diagnostics. By default it is ignored.
+    fn observe_attempt(&mut self, time: f64, step: f64, outcome: StepOutcome) {
+        let _ = (time, step, outcome);
+    }
+}
+
+/// What became of an attempted step of an adaptive method (see [`Observer::observe_attempt`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepOutcome {
+    /// Accepted with the weighted error norm `error` (at most 1), dominated by state
+    /// `dominant` (its index).
+    Accepted {
+        /// The weighted RMS error norm.
+        error: f64,
+        /// The state with the largest weighted error.
+        dominant: usize,
+    },
+    /// Rejected for its error (above 1, or NaN), dominated by state `dominant`.
+    Rejected {
+        /// The weighted RMS error norm.
+        error: f64,
+        /// The state with the largest weighted error.
+        dominant: usize,
+    },
+    /// Not computed: the implicit stages did not converge or the iteration matrix was
+    /// singular.
+    NotSolved,
 }
 
 impl<F: FnMut(f64, &[f64])> Observer for F {
@@ -523,7 +553,7 @@ impl WallClock {
     fn check(clock: Option<&Self>, steps: usize, time: f64, step: f64) -> Result<(), SolverError> {
         match clock {
             Some(clock)
-                if steps % Self::CHECK_EVERY == 0
+                if steps.is_multiple_of(Self::CHECK_EVERY)
                     && clock.started.elapsed().as_secs_f64() > clock.limit_s =>
             {
                 Err(SolverError::WallClockExceeded {
