@@ -44,6 +44,7 @@ pub mod command;
 pub mod error;
 pub mod input;
 pub mod linear;
+pub mod monte_carlo;
 pub mod output;
 pub mod parameters;
 pub mod sanity;
