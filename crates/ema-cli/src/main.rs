@@ -23,6 +23,7 @@ macro_rules! outln {
 
 mod commands;
 mod linear_commands;
+mod monte_carlo_command;
 mod report_command;
 mod signals;
 mod sweep_command;
@@ -55,6 +56,8 @@ enum Command {
     Margins(linear_commands::MarginsArgs),
     /// Sweep one or two parameters over a scenario, in parallel.
     Sweep(sweep_command::SweepArgs),
+    /// Tolerance Monte Carlo: parameters drawn from their distributions, one run per sample.
+    Montecarlo(monte_carlo_command::MonteCarloArgs),
     /// Every study of the article: figures, index.html and summary.md.
     Report(report_command::ReportArgs),
 }
@@ -99,6 +102,7 @@ fn main() -> ExitCode {
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),
         Command::Sweep(args) => sweep_command::sweep(&args),
+        Command::Montecarlo(args) => monte_carlo_command::montecarlo(&args),
         Command::Report(args) => report_command::report(&args),
     };
     match result {

@@ -27,7 +27,7 @@ use crate::error::{EmaError, format_number};
 use crate::linear::{LinearOptions, modes};
 use crate::parameters::EmaParameters;
 use crate::scenario::{Metrics, NoTrace, RunReport, Scenario, SimulationOptions, run_scenario};
-use ema_solver::linear::{Mode, ModalAnalysis};
+use ema_solver::linear::{ModalAnalysis, Mode};
 use rayon::prelude::*;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -117,7 +117,12 @@ fn finite(key: &str, what: &str, value: f64) -> Result<f64, EmaError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(invalid(key, what, format_number(value), "a finite number (SI)"))
+        Err(invalid(
+            key,
+            what,
+            format_number(value),
+            "a finite number (SI)",
+        ))
     }
 }
 
@@ -472,8 +477,7 @@ pub fn surface_mode(analysis: &ModalAnalysis) -> Option<&Mode> {
                 .iter()
                 .zip(&mode.participation_kinds)
                 .find(|((part, _), kind)| {
-                    part == SURFACE_PART
-                        && matches!(kind, ema_solver::linear::EnergyKind::Kinetic)
+                    part == SURFACE_PART && matches!(kind, ema_solver::linear::EnergyKind::Kinetic)
                 })
                 .map(|((_, share), _)| *share)?;
             (share > 0.0).then_some((mode, share))
@@ -622,18 +626,26 @@ mod tests {
 
     #[test]
     fn draws_are_a_pure_function_of_seed_index_and_key() {
-        let tolerances = set("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
+        let tolerances = set(
+            "[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
              upper = 1e-5\n[\"structure.nut_mass\"]\ndistribution = \"normal\"\n\
-             relative_sigma = 0.05\n");
+             relative_sigma = 0.05\n",
+        );
         let a = tolerances.draw(7, 12).unwrap();
         assert_eq!(a, tolerances.draw(7, 12).unwrap());
         assert_ne!(a, tolerances.draw(7, 13).unwrap());
         assert_ne!(a, tolerances.draw(8, 12).unwrap());
         // The two keys are not drawn from the same uniform numbers.
         let u = a[0] / 1e-5;
-        let other = set("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
-             upper = 1e-5\n");
-        assert_eq!(other.draw(7, 12).unwrap()[0], a[0], "a key's draw ignores other keys");
+        let other = set(
+            "[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
+             upper = 1e-5\n",
+        );
+        assert_eq!(
+            other.draw(7, 12).unwrap()[0],
+            a[0],
+            "a key's draw ignores other keys"
+        );
         assert!(u > 0.0 && u < 1.0);
     }
 
@@ -661,9 +673,11 @@ mod tests {
 
     #[test]
     fn uniform_and_truncated_draws_stay_in_their_bounds() {
-        let tolerances = set("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 1e-6\n\
+        let tolerances = set(
+            "[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 1e-6\n\
              upper = 3e-6\n[\"structure.nut_mass\"]\ndistribution = \"normal\"\nmean = 2.0\n\
-             sigma = 1.0\ntruncate = [1.9, 2.3]\n");
+             sigma = 1.0\ntruncate = [1.9, 2.3]\n",
+        );
         let mut below_mid = 0;
         for i in 0..4000 {
             let v = tolerances.draw(1, i).unwrap();
@@ -674,15 +688,23 @@ mod tests {
             }
         }
         // Uniform: half below the midpoint, within 4 binomial sd (√(4000/4) ≈ 31.6).
-        assert!((below_mid as f64 - 2000.0).abs() < 4.0 * 31.7, "{below_mid}");
+        assert!(
+            (below_mid as f64 - 2000.0).abs() < 4.0 * 31.7,
+            "{below_mid}"
+        );
     }
 
     #[test]
     fn a_truncation_holding_nothing_fails_the_draw_with_its_bounds() {
-        let tolerances = set("[\"structure.nut_mass\"]\ndistribution = \"normal\"\nmean = 2.0\n\
-             sigma = 0.01\ntruncate = [5.0, 6.0]\n");
+        let tolerances = set(
+            "[\"structure.nut_mass\"]\ndistribution = \"normal\"\nmean = 2.0\n\
+             sigma = 0.01\ntruncate = [5.0, 6.0]\n",
+        );
         let message = tolerances.draw(0, 0).unwrap_err().to_string();
-        assert!(message.contains("structure.nut_mass") && message.contains("[5, 6]"), "{message}");
+        assert!(
+            message.contains("structure.nut_mass") && message.contains("[5, 6]"),
+            "{message}"
+        );
     }
 
     #[test]
@@ -734,9 +756,11 @@ mod tests {
     #[test]
     fn samples_do_not_depend_on_the_range_or_the_threads_they_ran_in() {
         let base = EmaParameters::default();
-        let tolerances = set("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
+        let tolerances = set(
+            "[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0.0\n\
              upper = 2e-5\n[\"structure.transmission_stiffness\"]\ndistribution = \"normal\"\n\
-             relative_sigma = 0.1\n");
+             relative_sigma = 0.1\n",
+        );
         let options = MonteCarloOptions {
             scenario: Scenario::Step,
             seed: 42,
@@ -760,12 +784,18 @@ mod tests {
             samples
         };
         assert_eq!(timeless(&whole[2..]), timeless(&tail));
-        assert_eq!(whole.iter().map(|s| s.index).collect::<Vec<_>>(), [0, 1, 2, 3]);
+        assert_eq!(
+            whole.iter().map(|s| s.index).collect::<Vec<_>>(),
+            [0, 1, 2, 3]
+        );
         for sample in &whole {
             let metrics = sample.outcome.as_ref().unwrap();
             let mode = metrics.surface_mode.as_ref().unwrap();
             assert!(mode.damping_ratio > 0.0 && mode.damping_ratio < 1.0);
-            assert_eq!(sample_metrics(metrics).len(), metric_names(Scenario::Step).len());
+            assert_eq!(
+                sample_metrics(metrics).len(),
+                metric_names(Scenario::Step).len()
+            );
         }
     }
 
@@ -774,8 +804,10 @@ mod tests {
         // Half the draws of the nut mass are negative: those samples fail with the
         // validation message, the others run.
         let base = EmaParameters::default();
-        let tolerances = set("[\"structure.nut_mass\"]\ndistribution = \"normal\"\nmean = 0.0\n\
-             sigma = 1.0\n");
+        let tolerances = set(
+            "[\"structure.nut_mass\"]\ndistribution = \"normal\"\nmean = 0.0\n\
+             sigma = 1.0\n",
+        );
         let options = MonteCarloOptions {
             scenario: Scenario::Step,
             ..MonteCarloOptions::default()

@@ -1,0 +1,250 @@
+//! `ema montecarlo`: parameters drawn from their tolerances, one run per sample, in parallel.
+
+use crate::commands::{CliError, ParameterArgs, SolverArgs};
+use crate::sweep_command::MAX_THREADS;
+use clap::Args;
+use ema_system::EmaError;
+use ema_system::monte_carlo::{
+    MAX_SAMPLES, MonteCarloOptions, MonteCarloSample, ToleranceSet, metric_names, run_monte_carlo,
+    sample_metrics,
+};
+use ema_system::output::write_atomically;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Map, Value, json};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Options of `ema montecarlo`.
+#[derive(Debug, Args)]
+pub struct MonteCarloArgs {
+    /// The tolerance file: one quoted table per dotted key, e.g. `["prsm.clearance"]` with
+    /// `distribution = "uniform"`, `lower`, `upper`; or `distribution = "normal"` with `sigma`
+    /// (SI) or `relative_sigma`, optional `mean` (default: the nominal value) and
+    /// `truncate = [lower, upper]`.
+    #[arg(long, value_name = "FILE")]
+    tolerances: PathBuf,
+    /// Number of samples (indices 0 to N−1).
+    #[arg(long)]
+    samples: u64,
+    /// Seed of the draws: a sample's values depend only on (seed, index, key).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// What each sample runs: `profile` or `step` (plus the closed-loop modes).
+    #[arg(long, default_value = "profile")]
+    scenario: String,
+    /// Write `samples.csv` (one row per sample: index, drawn values, metrics, error) and
+    /// `summary.json` into this directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    parameters: ParameterArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+/// Mean, standard deviation, minimum and maximum of the finite values, with their count.
+fn statistics(values: impl Iterator<Item = f64>) -> Value {
+    let finite: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
+        return json!({"count": 0});
+    }
+    let n = finite.len() as f64;
+    let mean = finite.iter().sum::<f64>() / n;
+    let sd = if finite.len() > 1 {
+        (finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    json!({
+        "count": finite.len(),
+        "mean": mean,
+        "sd": sd,
+        "min": finite.iter().copied().fold(f64::INFINITY, f64::min),
+        "max": finite.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    })
+}
+
+fn csv_cell(value: f64) -> String {
+    if value.is_finite() {
+        format!("{value:e}")
+    } else {
+        String::new()
+    }
+}
+
+fn samples_csv(keys: &[String], names: &[&str], samples: &[MonteCarloSample]) -> String {
+    let mut text = String::from("index");
+    for column in keys.iter().map(String::as_str).chain(names.iter().copied()) {
+        text.push(',');
+        text.push_str(column);
+    }
+    text.push_str(",error\n");
+    for sample in samples {
+        let mut cells = vec![sample.index.to_string()];
+        cells.extend(sample.values.iter().map(|v| csv_cell(*v)));
+        match &sample.outcome {
+            Ok(metrics) => {
+                cells.extend(sample_metrics(metrics).into_iter().map(csv_cell));
+                cells.push(String::new());
+            }
+            Err(message) => {
+                cells.extend(names.iter().map(|_| String::new()));
+                cells.push(format!("\"{}\"", message.replace('"', "'")));
+            }
+        }
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+/// Runs the Monte Carlo study and prints its summary.
+pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
+    let base = args.parameters.load()?;
+    let tolerances = ToleranceSet::from_path(&args.tolerances, &base)
+        .map_err(|e| format!("tolerance file {}: {e}", args.tolerances.display()))?;
+    let scenario: ema_system::Scenario = args.scenario.parse()?;
+    if !(1..=MAX_SAMPLES).contains(&args.samples) {
+        return Err(EmaError::InvalidOption {
+            name: "--samples".into(),
+            value: args.samples.to_string(),
+            allowed: format!("1 to {MAX_SAMPLES}"),
+        }
+        .into());
+    }
+    if let Some(threads) = args.threads {
+        if !(1..=MAX_THREADS).contains(&threads) {
+            return Err(EmaError::InvalidOption {
+                name: "--threads".into(),
+                value: threads.to_string(),
+                allowed: format!("1 to {MAX_THREADS}"),
+            }
+            .into());
+        }
+    }
+    let options = MonteCarloOptions {
+        scenario,
+        seed: args.seed,
+        simulation: args.solver.try_options()?,
+        threads: args.threads,
+        ..MonteCarloOptions::default()
+    };
+    let bar = if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(args.samples);
+        if let Ok(style) = ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} samples  {elapsed} elapsed, ~{eta} left",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let started = std::time::Instant::now();
+    let samples = run_monte_carlo(&base, &tolerances, &options, 0..args.samples, &|done, _| {
+        bar.set_position(done as u64)
+    })?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
+    let keys = tolerances.keys();
+    let names = metric_names(scenario);
+    let rows: Vec<Vec<f64>> = samples
+        .iter()
+        .filter_map(|s| s.outcome.as_ref().ok().map(sample_metrics))
+        .collect();
+    let mut parameters = Map::new();
+    for (k, key) in keys.iter().enumerate() {
+        parameters.insert(key.clone(), statistics(samples.iter().map(|s| s.values[k])));
+    }
+    let mut metrics = Map::new();
+    for (m, name) in names.iter().enumerate() {
+        metrics.insert((*name).into(), statistics(rows.iter().map(|r| r[m])));
+    }
+    let failures: Vec<Value> = samples
+        .iter()
+        .filter_map(|s| {
+            s.outcome
+                .as_ref()
+                .err()
+                .map(|e| json!({"index": s.index, "error": e}))
+        })
+        .collect();
+    let summary = json!({
+        "scenario": args.scenario,
+        "seed": args.seed,
+        "samples": args.samples,
+        "failed": failures.len(),
+        "parameters": parameters,
+        "metrics": metrics,
+        "failures": failures,
+        "wall_time_s": wall_time_s,
+    });
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|source| EmaError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        write_atomically(
+            &dir.join("samples.csv"),
+            samples_csv(&keys, &names, &samples).as_bytes(),
+        )?;
+        write_atomically(
+            &dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
+    }
+    if args.json {
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
+    }
+    outln!(
+        "monte carlo: {} samples of `{}` (seed {}), {} failed, {:.1} s wall",
+        args.samples,
+        args.scenario,
+        args.seed,
+        failures.len(),
+        wall_time_s
+    );
+    outln!(
+        "  {:<34} {:>12} {:>12} {:>12} {:>12}",
+        "quantity",
+        "mean",
+        "sd",
+        "min",
+        "max"
+    );
+    let show = |v: &Value, field: &str| {
+        v.get(field)
+            .and_then(Value::as_f64)
+            .map_or("-".to_owned(), |x| format!("{x:.5e}"))
+    };
+    for (name, stats) in parameters.iter().chain(metrics.iter()) {
+        outln!(
+            "  {:<34} {:>12} {:>12} {:>12} {:>12}",
+            name,
+            show(stats, "mean"),
+            show(stats, "sd"),
+            show(stats, "min"),
+            show(stats, "max")
+        );
+    }
+    if let Some(first) = samples.iter().find(|s| s.outcome.is_err()) {
+        if let Err(message) = &first.outcome {
+            outln!("  first failure: sample {}: {message}", first.index);
+        }
+    }
+    if failures.len() == samples.len() {
+        return Err(format!("all {} samples failed", samples.len()).into());
+    }
+    Ok(())
+}

@@ -1,0 +1,287 @@
+"""Dynamics of an aircraft electro-mechanical actuator with a planetary roller screw.
+
+The reference actuator of the ``ema`` Rust workspace, from Python: parameters by dotted key,
+the ``step`` and ``profile`` scenarios with their time series as numpy arrays, the linear
+analyses (modes, Bode, margins), sweeps, and the tolerance Monte Carlo, locally on all cores
+or on a Dask cluster. Every computation runs in Rust with the interpreter released.
+
+>>> import ema
+>>> p = ema.Parameters()
+>>> p["prsm.clearance"] = 5e-5
+>>> run = ema.simulate(p, "step")
+>>> run.overshoot_percent > 0
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from ._ema import (
+    EmaError,
+    Parameters,
+    _monte_carlo_batch,
+    _simulate,
+    bode,
+    margins,
+    modes,
+    read_tolerances,
+    sweep,
+)
+
+__all__ = [
+    "EmaError",
+    "MonteCarloResult",
+    "Parameters",
+    "SimulationResult",
+    "bode",
+    "load_tolerances",
+    "margins",
+    "modes",
+    "monte_carlo",
+    "simulate",
+    "sweep",
+]
+
+
+class SimulationResult:
+    """One scenario run: its metrics and, unless ``trace=False``, its time series.
+
+    ``result.metrics`` is a dict (``max_error_m``, ``overshoot_percent``, ...; None where a
+    metric is undefined), each also an attribute (``result.max_error_m``);
+    ``result.statistics`` says what the solver did. ``result.time`` and ``result[name]``
+    are numpy arrays on the metric grid (0.1 ms for ``step``, 1 ms for ``profile``), one per
+    state, input and signal of the model (``result.names``), SI units.
+    """
+
+    def __init__(
+        self,
+        scenario: str,
+        metrics: Dict[str, Optional[float]],
+        statistics: Dict[str, float],
+        time: np.ndarray,
+        series: Dict[str, np.ndarray],
+    ) -> None:
+        self.scenario = scenario
+        self.metrics = metrics
+        self.statistics = statistics
+        self.time = time
+        self.series = series
+
+    @property
+    def names(self) -> List[str]:
+        """The series' names: every state, then every input, then every signal."""
+        return list(self.series)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self.series[name]
+        except KeyError:
+            raise KeyError(
+                f"no series `{name}`; the series are: time, {', '.join(self.series)}"
+            ) from None
+
+    def __getattr__(self, name: str) -> Any:
+        metrics = self.__dict__.get("metrics", {})
+        if name in metrics:
+            return metrics[name]
+        raise AttributeError(f"SimulationResult has no metric or attribute `{name}`")
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k}={v!r}" for k, v in self.metrics.items())
+        return f"SimulationResult({self.scenario!r}, {shown})"
+
+
+def simulate(
+    params: Optional[Parameters] = None,
+    scenario: str = "step",
+    command: Any = None,
+    method: Optional[str] = None,
+    *,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    fixed_step: float = 1e-4,
+    trace: bool = True,
+) -> SimulationResult:
+    """Runs ``scenario`` (``"step"`` or ``"profile"``) on ``params`` (default: the spec's).
+
+    ``command`` replaces the built-in profile: a path to a CSV (time in s, command in mm, as
+    ``ema simulate --profile``) or a pair ``(times_s, positions_m)``. ``method`` is the CLI's
+    ``--method`` (``auto``, ``adaptive``, ``trbdf2``, ``rosenbrock``, ``rk4``, ``ros2``);
+    ``rtol``/``atol`` override its tolerances, ``fixed_step`` is the step of ``rk4`` and
+    ``ros2`` (s). ``trace=False`` keeps the metrics only.
+
+    Raises ``EmaError`` with the library's message for bad input or a failed run.
+    """
+    if params is None:
+        params = Parameters()
+    if command is not None and not isinstance(command, (str, os.PathLike)):
+        times, positions = command
+        command = (
+            np.asarray(times, dtype=float).tolist(),
+            np.asarray(positions, dtype=float).tolist(),
+        )
+    metrics, statistics, time, series = _simulate(
+        params, scenario, command, method, rtol, atol, fixed_step, trace
+    )
+    return SimulationResult(scenario, metrics, statistics, time, series)
+
+
+def load_tolerances(path: Union[str, "os.PathLike[str]"]) -> Dict[str, Dict[str, Any]]:
+    """The tolerances of a TOML file (the format of ``ema montecarlo --tolerances``)."""
+    with open(path, encoding="utf-8") as file:
+        return read_tolerances(file.read())
+
+
+class MonteCarloResult:
+    """The samples of a Monte Carlo study, in index order.
+
+    ``index`` (int64 array); ``parameters``: ``{dotted key: drawn values}``; ``metrics``:
+    ``{name: values}`` with NaN for a failed sample or an undefined metric (each metric is also
+    an attribute); ``errors``: per sample, None or the error's message. ``to_records()``
+    gives one dict per sample, for ``pandas.DataFrame``.
+    """
+
+    def __init__(self, batch: Mapping[str, Any]) -> None:
+        self.index: np.ndarray = batch["index"]
+        self.keys: List[str] = list(batch["keys"])
+        self.parameters: Dict[str, np.ndarray] = dict(batch["values"])
+        self.metric_names: List[str] = list(batch["metric_names"])
+        self.metrics: Dict[str, np.ndarray] = dict(batch["metrics"])
+        self.errors: List[Optional[str]] = list(batch["errors"])
+
+    @classmethod
+    def concatenate(cls, batches: Sequence[Mapping[str, Any]]) -> "MonteCarloResult":
+        """The samples of several batches, in the order given."""
+        first = batches[0]
+        return cls(
+            {
+                "index": np.concatenate([b["index"] for b in batches]),
+                "keys": first["keys"],
+                "values": {
+                    k: np.concatenate([b["values"][k] for b in batches])
+                    for k in first["keys"]
+                },
+                "metric_names": first["metric_names"],
+                "metrics": {
+                    m: np.concatenate([b["metrics"][m] for b in batches])
+                    for m in first["metric_names"]
+                },
+                "errors": [e for b in batches for e in b["errors"]],
+            }
+        )
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def failed(self) -> np.ndarray:
+        """The indices of the samples that failed."""
+        return self.index[[e is not None for e in self.errors]]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        metrics = self.__dict__.get("metrics", {})
+        if name in metrics:
+            return metrics[name]
+        raise AttributeError(f"MonteCarloResult has no metric or attribute `{name}`")
+
+    def to_records(self) -> List[Dict[str, Any]]:
+        """One dict per sample: index, drawn values, metrics, error."""
+        records = []
+        for row, index in enumerate(self.index):
+            record: Dict[str, Any] = {"index": int(index)}
+            for key in self.keys:
+                record[key] = float(self.parameters[key][row])
+            for name in self.metric_names:
+                record[name] = float(self.metrics[name][row])
+            record["error"] = self.errors[row]
+            records.append(record)
+        return records
+
+    def __repr__(self) -> str:
+        return (
+            f"MonteCarloResult({len(self)} samples, {len(self.failed)} failed, "
+            f"keys={self.keys})"
+        )
+
+
+def _parameters_from_toml(text: str) -> Parameters:
+    """Unpickling of ``Parameters`` (a function of this module, so pickle finds it)."""
+    return Parameters.from_toml(text)
+
+
+def _run_batch(*args: Any) -> Dict[str, Any]:
+    """One Dask task: ``_monte_carlo_batch`` under a name pickle finds on the workers."""
+    return _monte_carlo_batch(*args)
+
+
+def _batches(n: int, batch_size: int) -> Iterator[range]:
+    for start in range(0, n, batch_size):
+        yield range(start, min(start + batch_size, n))
+
+
+def monte_carlo(
+    tolerances: Union[Mapping[str, Mapping[str, Any]], str, "os.PathLike[str]"],
+    n: int,
+    scenario: str = "profile",
+    seed: int = 0,
+    client: Any = None,
+    *,
+    params: Optional[Parameters] = None,
+    method: Optional[str] = None,
+    batch_size: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> MonteCarloResult:
+    """Draws ``n`` samples of ``tolerances`` over ``params`` and runs ``scenario`` and the
+    closed-loop modes on each.
+
+    ``tolerances`` maps dotted keys to distributions —
+    ``{"distribution": "normal", "sigma": ...}`` (or ``relative_sigma``; optional ``mean``,
+    default the nominal value, and ``truncate=(lower, upper)``) or
+    ``{"distribution": "uniform", "lower": ..., "upper": ...}`` — or is the path of a TOML
+    file of them. Sample ``i``'s values depend only on ``(seed, i, key)``.
+
+    Without ``client`` the samples run here on ``threads`` (default: every core). With a
+    ``dask.distributed.Client`` they run as tasks of ``batch_size`` samples (default: four
+    tasks per worker), one thread each; the result is bit for bit the local one (the wall
+    time of the runs aside, which is not reported). Dask is never imported by this package.
+    """
+    if params is None:
+        params = Parameters()
+    if isinstance(tolerances, (str, os.PathLike)):
+        tolerances = load_tolerances(tolerances)
+    tolerances = {str(k): dict(v) for k, v in tolerances.items()}
+    if not isinstance(n, int) or n < 1:
+        raise EmaError(f"option `n` = {n!r} is out of range: allowed an integer >= 1")
+    if client is None:
+        batch = _monte_carlo_batch(
+            params, tolerances, 0, n, scenario, seed, method, threads
+        )
+        return MonteCarloResult(batch)
+    # Checked here, before any task is sent, so that bad input fails at once.
+    _monte_carlo_batch(params, tolerances, 0, 0, scenario, seed, method, 1)
+    if batch_size is None:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        batch_size = max(1, math.ceil(n / (4 * workers)))
+    futures = [
+        client.submit(
+            _run_batch,
+            params,
+            tolerances,
+            r.start,
+            r.stop,
+            scenario,
+            seed,
+            method,
+            1,
+            pure=False,
+        )
+        for r in _batches(n, batch_size)
+    ]
+    return MonteCarloResult.concatenate(client.gather(futures))
