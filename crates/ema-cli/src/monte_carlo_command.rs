@@ -121,15 +121,15 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         }
         .into());
     }
-    if let Some(threads) = args.threads {
-        if !(1..=MAX_THREADS).contains(&threads) {
-            return Err(EmaError::InvalidOption {
-                name: "--threads".into(),
-                value: threads.to_string(),
-                allowed: format!("1 to {MAX_THREADS}"),
-            }
-            .into());
+    if let Some(threads) = args.threads
+        && !(1..=MAX_THREADS).contains(&threads)
+    {
+        return Err(EmaError::InvalidOption {
+            name: "--threads".into(),
+            value: threads.to_string(),
+            allowed: format!("1 to {MAX_THREADS}"),
         }
+        .into());
     }
     let options = MonteCarloOptions {
         scenario,
@@ -238,10 +238,10 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
             show(stats, "max")
         );
     }
-    if let Some(first) = samples.iter().find(|s| s.outcome.is_err()) {
-        if let Err(message) = &first.outcome {
-            outln!("  first failure: sample {}: {message}", first.index);
-        }
+    if let Some(first) = samples.iter().find(|s| s.outcome.is_err())
+        && let Err(message) = &first.outcome
+    {
+        outln!("  first failure: sample {}: {message}", first.index);
     }
     if failures.len() == samples.len() {
         return Err(format!("all {} samples failed", samples.len()).into());

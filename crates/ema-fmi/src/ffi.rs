@@ -194,14 +194,14 @@ fn instantiate(
         let (name, token, resources) =
             unsafe { (host_str(name), host_str(token), host_str(resource_path)) };
         let label = name.unwrap_or("ema");
-        if let Some(token) = token {
-            if token != INSTANTIATION_TOKEN {
-                return Err(format!(
-                    "{label}: instantiation token {token} does not match this FMU's \
+        if let Some(token) = token
+            && token != INSTANTIATION_TOKEN
+        {
+            return Err(format!(
+                "{label}: instantiation token {token} does not match this FMU's \
                      {INSTANTIATION_TOKEN} (the binary and the model description come from \
                      different builds)"
-                ));
-            }
+            ));
         }
         let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
         Instance::new(interface, resources.as_deref()).map_err(|error| format!("{label}: {error}"))

@@ -255,14 +255,14 @@ impl Instance {
                 allowed: "a finite time in s",
             });
         }
-        if let Some(tolerance) = tolerance {
-            if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
-                return Err(FmuError::InvalidArgument {
-                    name: "tolerance",
-                    value: tolerance,
-                    allowed: "in (0, 1)",
-                });
-            }
+        if let Some(tolerance) = tolerance
+            && !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0)
+        {
+            return Err(FmuError::InvalidArgument {
+                name: "tolerance",
+                value: tolerance,
+                allowed: "in (0, 1)",
+            });
         }
         self.host_tolerance = tolerance;
         self.time = start_time;
@@ -557,10 +557,10 @@ impl Instance {
                         .unwrap_or_default()
                 );
                 let mut probe = self.parameters;
-                if let Err(error) = probe.apply_setting(&setting) {
-                    if !matches!(error, ema_system::EmaError::Parameter(_)) {
-                        return Err(error.into());
-                    }
+                if let Err(error) = probe.apply_setting(&setting)
+                    && !matches!(error, ema_system::EmaError::Parameter(_))
+                {
+                    return Err(error.into());
                 }
             }
             self.values = values;

@@ -260,10 +260,10 @@ pub(crate) fn parameter_values(
     for line in text.lines() {
         if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
             section = name.to_owned();
-        } else if let Some((assignment, comment)) = line.split_once("  # ") {
-            if let Some((field, _)) = assignment.split_once(" = ") {
-                comments.insert(format!("{section}.{}", field.trim()), comment.to_owned());
-            }
+        } else if let Some((assignment, comment)) = line.split_once("  # ")
+            && let Some((field, _)) = assignment.split_once(" = ")
+        {
+            comments.insert(format!("{section}.{}", field.trim()), comment.to_owned());
         }
     }
     EmaParameters::keys()
