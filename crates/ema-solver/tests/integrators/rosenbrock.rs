@@ -4,15 +4,15 @@
 //! sampling, typed failures and cost accounting.
 
 use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, Integrator, Problem, Rosenbrock, RosenbrockOptions, Sampling,
-    Solution, SolverError,
+    AdaptiveOptions, Integrator, Problem, Rosenbrock, RosenbrockOptions, Sampling, Solution,
+    SolverError,
 };
 use ema_solver::system::OdeSystem;
 
 // The systems and helpers this module shares with the parent suite.
 use super::{
-    BlowUp, Decay, ExpSin, NanAfter, Ramp, Samples, assert_invalid, dopri, exp_sin, max_error,
-    ORDER_STEPS, orders, ramp_exact, run, span,
+    BlowUp, Decay, ExpSin, NanAfter, ORDER_STEPS, Ramp, assert_invalid, dopri, exp_sin, max_error,
+    orders, ramp_exact, run, span,
 };
 use std::cell::Cell;
 use std::f64::consts::PI;
@@ -53,9 +53,6 @@ impl OdeSystem for Oscillator {
         dx[1] = -self.omega * self.omega * x[0];
     }
 }
-
-/// dx/dt = x·cos t, x(0) = 1: x = exp(sin t). Non-autonomous.
-struct ExpSin;
 
 /// Supplies a deliberately wrong Jacobian: `factor` times the true one, 0 for an explicit
 /// method. A W-method keeps its order with any matrix.
@@ -236,7 +233,6 @@ fn fixed_options(h: f64) -> RosenbrockOptions {
         ..RosenbrockOptions::default()
     }
 }
-
 
 // ---------------------------------------------------------------------------------------------
 // Accuracy against closed forms
