@@ -110,8 +110,14 @@ fn samples_csv(keys: &[String], names: &[&str], samples: &[MonteCarloSample]) ->
 /// Runs the Monte Carlo study and prints its summary.
 pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
     let base = args.parameters.load()?;
-    let tolerances = ToleranceSet::from_path(&args.tolerances, &base)
-        .map_err(|e| format!("tolerance file {}: {e}", args.tolerances.display()))?;
+    // An I/O error names the file already; one about the content does not.
+    let tolerances =
+        ToleranceSet::from_path(&args.tolerances, &base).map_err(|error| -> CliError {
+            match error {
+                EmaError::Io { .. } => error.into(),
+                other => format!("tolerance file {}: {other}", args.tolerances.display()).into(),
+            }
+        })?;
     let scenario: ema_system::Scenario = args.scenario.parse()?;
     if !(1..=MAX_SAMPLES).contains(&args.samples) {
         return Err(EmaError::InvalidOption {
