@@ -5,6 +5,7 @@ use ema_solver::ParameterError;
 use ema_solver::ports::{Current, Voltage};
 use ema_solver::scalar::{Scalar, clamp_symmetric, constant};
 
+use crate::faults::SensorFaults;
 use crate::parameters::{ControllerParameters, PlantScaling};
 use crate::sensor::PositionSensor;
 use crate::signals::{ControllerCommand, ControllerMeasurements};
@@ -24,6 +25,7 @@ pub const STATE_NAMES: [&str; CascadeController::STATE_COUNT] =
 pub struct CascadeController {
     parameters: ControllerParameters,
     scaling: PlantScaling,
+    sensor_faults: SensorFaults,
 }
 
 impl CascadeController {
@@ -46,7 +48,19 @@ impl CascadeController {
         Ok(Self {
             parameters,
             scaling,
+            sensor_faults: SensorFaults::default(),
         })
+    }
+
+    /// The same controller with the position sensor's `faults` (declared with it).
+    pub fn with_sensor_faults(mut self, faults: SensorFaults) -> Self {
+        self.sensor_faults = faults;
+        self
+    }
+
+    /// The sensor faults it is declared with.
+    pub fn sensor_faults(&self) -> &SensorFaults {
+        &self.sensor_faults
     }
 
     /// The controller's tuning.
@@ -106,6 +120,7 @@ impl CascadeController {
         Self {
             parameters,
             scaling: self.scaling,
+            sensor_faults: self.sensor_faults,
         }
     }
 

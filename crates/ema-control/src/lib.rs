@@ -77,12 +77,14 @@
 #![warn(missing_docs)]
 
 pub mod cascade;
+pub mod faults;
 pub mod parameters;
 pub mod part;
 pub mod sensor;
 pub mod signals;
 
 pub use cascade::CascadeController;
+pub use faults::{Activation, SensorFaults};
 pub use parameters::{ControllerParameters, PlantScaling};
 pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
 pub use sensor::PositionSensor;

@@ -10,6 +10,7 @@
 //! ```
 
 use crate::cascade::{CascadeController, STATE_NAMES};
+use crate::faults::SensorFaults;
 use crate::sensor::PositionSensor;
 use crate::signals::ControllerMeasurements;
 use ema_solver::model::{
@@ -62,6 +63,9 @@ pub struct PositionSensing {
     travel_per_radian: f64,
     connections: ControllerConnections,
     signals: ControllerSignals,
+    faults: SensorFaults,
+    /// The frozen sensor's sample-and-hold state, when that fault is declared.
+    hold: Option<StateId>,
 }
 
 impl Part for PositionSensing {
@@ -86,10 +90,39 @@ impl Part for PositionSensing {
             PositionSensor::Motor => motor_position,
             PositionSensor::Lvdt => frame.motion(c.rod).position - frame.motion(c.housing).position,
         };
+        let measured = if self.faults.any() {
+            self.faulty_reading(frame, measured)
+        } else {
+            measured
+        };
         let error = frame.input(c.position_command) - measured;
         frame.set_signal(self.signals.motor_position, motor_position);
         frame.set_signal(self.signals.measured_position, measured);
         frame.set_signal(self.signals.position_error, error);
+    }
+}
+
+impl PositionSensing {
+    /// The reading under the declared faults (see [`crate::faults`]); sets the hold's rate.
+    fn faulty_reading<S: Scalar>(&self, frame: &mut Frame<'_, S>, reading: S) -> S {
+        let c = &self.connections;
+        let mut measured = reading;
+        if let Some(offset) = self.faults.position_offset {
+            measured += frame.input(offset);
+        }
+        if let (Some(frozen), Some(hold)) = (self.faults.position_frozen, self.hold) {
+            let activation = frame.input(frozen);
+            let rate = match self.sensor {
+                PositionSensor::Motor => frame.rotation(c.rotor).speed * self.travel_per_radian,
+                PositionSensor::Lvdt => {
+                    frame.motion(c.rod).velocity - frame.motion(c.housing).velocity
+                }
+            };
+            let held = frame.state(hold);
+            frame.set_derivative(hold, (constant::<S>(1.0) - activation) * rate);
+            measured += activation * (held - reading);
+        }
+        measured
     }
 }
 
@@ -219,6 +252,10 @@ impl Component for CascadeController {
         connections: ControllerConnections,
     ) -> Result<ControllerSignals, ModelError> {
         let states = STATE_NAMES.map(|local| model.state(name, local));
+        let faults = *self.sensor_faults();
+        let hold = faults
+            .position_frozen
+            .map(|_| model.state(name, "position_sensor_hold"));
         let signals = ControllerSignals {
             motor_position: model.signal(name, "motor_position"),
             measured_position: model.signal(name, "measured_position"),
@@ -233,6 +270,8 @@ impl Component for CascadeController {
                 travel_per_radian: self.scaling().travel_per_radian,
                 connections,
                 signals,
+                faults,
+                hold,
             },
         );
         model.part(

@@ -10,6 +10,7 @@ use ema_solver::ports::{Current, RotationalMotion, Torque, Voltage};
 use ema_solver::scalar::Scalar;
 
 use crate::parameters::MotorParameters;
+use crate::thermal::WindingSignals;
 
 /// The kinematics the motor shows to its neighbours, read from its states.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,6 +38,7 @@ pub struct MotorEfforts<S = f64> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motor {
     parameters: MotorParameters,
+    winding: Option<WindingSignals>,
 }
 
 impl Motor {
@@ -52,7 +54,17 @@ impl Motor {
     /// A motor with `parameters`, after checking them with [`MotorParameters::validate`].
     pub fn new(parameters: MotorParameters) -> Result<Self, ParameterError> {
         parameters.validate()?;
-        Ok(Self { parameters })
+        Ok(Self {
+            parameters,
+            winding: None,
+        })
+    }
+
+    /// The same motor reading its resistance and the factor on `Kt` and `Ke` from `winding`
+    /// (a [`crate::WindingCondition`]: hot resistance, phase loss) instead of its parameters.
+    pub fn with_winding_signals(mut self, winding: WindingSignals) -> Self {
+        self.winding = Some(winding);
+        self
     }
 
     /// The motor's parameters.
@@ -109,6 +121,32 @@ impl Motor {
         derivative[Self::SPEED] = net_torque / p.rotor_inertia;
         derivative
     }
+
+    /// [`Motor::derivatives`] with the winding resistance `resistance` (Ω) and `factor` on
+    /// `Kt` and `Ke` in place of the parameters' (a hot or faulty winding).
+    #[inline(always)]
+    pub fn derivatives_in_condition<S: Scalar>(
+        &self,
+        state: &[S; Self::STATE_COUNT],
+        efforts: &MotorEfforts<S>,
+        resistance: S,
+        factor: S,
+    ) -> [S; Self::STATE_COUNT] {
+        let p = &self.parameters;
+        let current = state[Self::CURRENT];
+        let speed = state[Self::SPEED];
+        let winding_voltage = efforts.voltage.value()
+            - current * resistance
+            - speed * factor * p.back_emf_constant;
+        let net_torque = current * factor * p.torque_constant
+            - speed * p.viscous_friction
+            - efforts.load_torque.value();
+        let mut derivative = *state;
+        derivative[Self::CURRENT] = winding_voltage / p.inductance;
+        derivative[Self::ANGLE] = speed;
+        derivative[Self::SPEED] = net_torque / p.rotor_inertia;
+        derivative
+    }
 }
 
 /// What a motor gives a model: its rotor node and its winding current.
@@ -134,7 +172,11 @@ impl Part for MotorPart {
     }
 
     fn signals_read(&self) -> Vec<usize> {
-        vec![self.voltage.index()]
+        let mut read = vec![self.voltage.index()];
+        if let Some(w) = self.motor.winding {
+            read.extend([w.resistance.index(), w.constant_factor.index()]);
+        }
+        read
     }
 
     #[inline]
@@ -151,7 +193,15 @@ impl Part for MotorPart {
             voltage: Voltage(frame.signal(self.voltage)),
             load_torque: -frame.net_torque(rotor),
         };
-        let derivative = self.motor.derivatives(&state, &efforts);
+        let derivative = match self.motor.winding {
+            None => self.motor.derivatives(&state, &efforts),
+            Some(w) => self.motor.derivatives_in_condition(
+                &state,
+                &efforts,
+                frame.signal(w.resistance),
+                frame.signal(w.constant_factor),
+            ),
+        };
         frame.set_derivative(self.handle.current, derivative[Motor::CURRENT]);
         frame.set_derivative(rotor.angle_state(), derivative[Motor::ANGLE]);
         frame.set_derivative(rotor.speed_state(), derivative[Motor::SPEED]);

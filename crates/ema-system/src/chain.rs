@@ -25,11 +25,17 @@
 //! The states come in the order motor (current, angle, speed), housing, nut, rod, the surface
 //! (when the chain owns it), then the controller's three: the reference EMA's order.
 
+use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
-use ema_control::{CascadeController, ControllerConnections, ControllerSignals, PlantScaling};
-use ema_motor::{Motor, MotorHandle};
+use ema_control::{
+    CascadeController, ControllerConnections, ControllerSignals, PlantScaling, SensorFaults,
+};
+use ema_motor::{
+    Motor, MotorHandle, WindingCondition, WindingConnections, WindingHandle, WindingSignals,
+};
 use ema_prsm::{
-    ClearanceContact, DriveConnections, DriveSignals, Gear, RollerScrew, ScrewDrive, ScrewFriction,
+    ClearanceContact, DriveConnections, DriveSignals, Gear, JamConnections, JamHandle, JamStop,
+    RollerScrew, ScrewDrive, ScrewFriction,
 };
 use ema_solver::model::{
     Component, Input, Length, ModelBuilder, ModelError, Signal, TranslationalNode, Velocity,
@@ -43,6 +49,7 @@ use ema_structure::{Mass, SpringDamper};
 pub struct DriveChain {
     parameters: EmaParameters,
     direct_drive: bool,
+    faults: FaultSchedule,
 }
 
 impl DriveChain {
@@ -51,7 +58,14 @@ impl DriveChain {
         Self {
             parameters: *parameters,
             direct_drive: false,
+            faults: FaultSchedule::none(),
         }
+    }
+
+    /// The same chain with the parts and inputs of `faults` (see [`crate::faults`]).
+    pub fn with_faults(mut self, faults: FaultSchedule) -> Self {
+        self.faults = faults;
+        self
     }
 
     /// The same chain with the motor on the screw and no gear (the `gear` section unused).
@@ -108,6 +122,10 @@ pub struct ChainHandle {
     pub nut_rod_force: Signal<Force>,
     /// See `anchorage_force`.
     pub transmission_force: Signal<Force>,
+    /// The winding's condition (hot resistance, phase loss), when the run models it.
+    pub winding: Option<WindingHandle>,
+    /// The jam's stop, when the run has a jam.
+    pub jam: Option<JamHandle>,
 }
 
 impl Component for DriveChain {
@@ -158,10 +176,27 @@ impl Component for DriveChain {
             travel_per_radian,
             force_to_current: travel_per_radian / (efficiency * p.motor.torque_constant),
         };
-        let controller = CascadeController::new(p.controller, scaling)?;
+        let faults = &self.faults;
+        let sensor_faults = SensorFaults {
+            position_offset: faults
+                .has_position_offset()
+                .then(|| m.input("position_sensor_offset")),
+            position_frozen: faults
+                .find("position_sensor.frozen")
+                .map(|_| m.input("position_sensor_frozen")),
+        };
+        let controller =
+            CascadeController::new(p.controller, scaling)?.with_sensor_faults(sensor_faults);
 
         let voltage = m.signal(name, "voltage");
-        let motor = m.add(&prefixed("motor"), Motor::new(p.motor)?, voltage)?;
+        let phase_loss = faults.find("winding.phase_loss").is_some();
+        let winding_signals = (p.thermal.enabled || phase_loss)
+            .then(|| WindingSignals::declare(m, &prefixed("winding")));
+        let mut motor_block = Motor::new(p.motor)?;
+        if let Some(signals) = winding_signals {
+            motor_block = motor_block.with_winding_signals(signals);
+        }
+        let motor = m.add(&prefixed("motor"), motor_block, voltage)?;
         let mass = |kg: f64, key: &str| Mass::new(kg, key);
         let housing = m.add(
             &prefixed("housing"),
@@ -233,6 +268,31 @@ impl Component for DriveChain {
                 voltage,
             },
         )?;
+        let phase_loss = phase_loss.then(|| m.input("winding_phase_loss"));
+        let winding = match winding_signals {
+            Some(signals) => Some(m.add(
+                &prefixed("winding"),
+                WindingCondition::new(&p.motor, &p.thermal)?,
+                WindingConnections {
+                    signals,
+                    current: motor.current,
+                    thermal: p.thermal.enabled,
+                    phase_loss,
+                },
+            )?),
+            None => None,
+        };
+        let jam = match faults.find("jam").map(|f| f.kind) {
+            Some(FaultKind::Jam { stiffness, damping }) => {
+                let activation = m.input("jam_activation");
+                let stop = JamStop::new(
+                    stiffness.unwrap_or(p.prsm.contact_stiffness),
+                    damping.unwrap_or(p.prsm.contact_damping),
+                )?;
+                Some(m.add(&prefixed("jam"), stop, JamConnections { nut, activation })?)
+            }
+            _ => None,
+        };
         Ok(ChainHandle {
             motor,
             housing,
@@ -245,6 +305,8 @@ impl Component for DriveChain {
             anchorage_force,
             nut_rod_force,
             transmission_force,
+            winding,
+            jam,
         })
     }
 }

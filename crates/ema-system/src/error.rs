@@ -9,7 +9,15 @@ use ema_solver::integrate::SolverError;
 use thiserror::Error;
 
 /// The sections of the parameter file, in file order.
-pub const SECTIONS: [&str; 6] = ["motor", "controller", "gear", "prsm", "structure", "load"];
+pub const SECTIONS: [&str; 7] = [
+    "motor",
+    "controller",
+    "gear",
+    "prsm",
+    "structure",
+    "load",
+    "thermal",
+];
 
 /// Everything that can go wrong while setting up or running the reference EMA.
 #[derive(Debug, Error)]

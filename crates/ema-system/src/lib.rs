@@ -42,6 +42,7 @@ pub mod actuator;
 pub mod chain;
 pub mod command;
 pub mod error;
+pub mod faults;
 pub mod input;
 pub mod linear;
 pub mod output;

@@ -3,7 +3,7 @@
 
 use crate::error::{EmaError, SECTIONS, format_number, shown};
 use ema_control::ControllerParameters;
-use ema_motor::MotorParameters;
+use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
 use ema_solver::ParameterError;
 use ema_structure::{LoadParameters, StructureParameters};
@@ -28,11 +28,13 @@ pub struct EmaParameters {
     pub structure: StructureParameters,
     /// `load.*`: the external hinge load.
     pub load: LoadParameters,
+    /// `thermal.*`: the winding's thermal network (off unless a run turns it on).
+    pub thermal: ThermalParameters,
 }
 
 /// The sections of the parameter file, each with the (field, unit and meaning) list of its
 /// crate.
-fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 6] {
+fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 7] {
     [
         ("motor", MotorParameters::describe()),
         ("controller", ControllerParameters::describe()),
@@ -40,6 +42,7 @@ fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 6] {
         ("prsm", PrsmParameters::describe()),
         ("structure", StructureParameters::describe()),
         ("load", LoadParameters::describe()),
+        ("thermal", ThermalParameters::describe()),
     ]
 }
 
@@ -61,6 +64,7 @@ impl EmaParameters {
         self.prsm.validate()?;
         self.structure.validate()?;
         self.load.validate()?;
+        self.thermal.validate()?;
         let r = self.travel_per_motor_radian();
         if !(r.is_finite() && r > 0.0) {
             return Err(ParameterError::new(
@@ -161,6 +165,10 @@ impl EmaParameters {
         let mut entries: Vec<Entry<'_, '_>> = Vec::new();
         for (section, value) in document.get_ref() {
             let name: &str = section.get_ref();
+            // The `[[fault]]` tables are a run's faults, read by `FaultSchedule`.
+            if name == crate::faults::FAULT_TABLE {
+                continue;
+            }
             match value.get_ref() {
                 toml::de::DeValue::Table(fields) => {
                     for (field, item) in fields {

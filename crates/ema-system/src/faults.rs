@@ -1,0 +1,359 @@
+//! A run's faults: what fails, from when, as `[[fault]]` tables of the parameter file or
+//! `--fault` options (`jam@0.5`, `position_sensor.frozen@1.2`, `position_sensor.bias=1e-4@1`).
+//!
+//! A fault does not make the model time-dependent: its activation (0 before its onset, 1 from
+//! it on; for an offset, `bias + rate·(t − onset)`) is an input the driver sets from time, and
+//! its onset is a breakpoint of the solver, so the first sample at or after the onset already
+//! shows it. The parts of a fault are declared only when the run has that fault: a run without
+//! faults is the spec's model, bit for bit.
+
+use crate::error::{EmaError, format_number};
+
+/// The name of the parameter file's fault tables (`[[fault]]`).
+pub const FAULT_TABLE: &str = "fault";
+
+/// The faults a run may hold, with the names of the parameter file and of `--fault`.
+pub const FAULT_KINDS: &str = "jam | winding.phase_loss | position_sensor.bias | \
+                               position_sensor.drift | position_sensor.frozen";
+
+/// What fails.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// The screw jams: the nut is held where it was by a stiff stop (`ema_prsm::jam`);
+    /// `None` takes the thread contact's stiffness (N/m) and damping (N·s/m).
+    Jam {
+        /// Stop stiffness, N/m.
+        stiffness: Option<f64>,
+        /// Stop damping, N·s/m.
+        damping: Option<f64>,
+    },
+    /// One of the motor's three phases is lost (`ema_motor::thermal`: Kt, Ke, R × 2/3).
+    PhaseLoss,
+    /// The position sensor reads `bias` (m) too much.
+    PositionBias {
+        /// m.
+        bias: f64,
+    },
+    /// The position sensor's reading drifts at `rate` (m/s) from the onset.
+    PositionDrift {
+        /// m/s.
+        rate: f64,
+    },
+    /// The position sensor freezes at its last value.
+    PositionFrozen,
+}
+
+impl FaultKind {
+    /// The name of the parameter file and of `--fault`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Jam { .. } => "jam",
+            Self::PhaseLoss => "winding.phase_loss",
+            Self::PositionBias { .. } => "position_sensor.bias",
+            Self::PositionDrift { .. } => "position_sensor.drift",
+            Self::PositionFrozen => "position_sensor.frozen",
+        }
+    }
+}
+
+/// One fault and its onset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// What fails.
+    pub kind: FaultKind,
+    /// From when, s (≥ 0).
+    pub onset: f64,
+}
+
+impl Fault {
+    /// Parses `--fault`'s `KIND[=VALUE]@ONSET`.
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] naming the option, its value and the allowed forms.
+    pub fn parse(text: &str) -> Result<Self, EmaError> {
+        let bad = |reason: &str| EmaError::InvalidOption {
+            name: "--fault".into(),
+            value: text.into(),
+            allowed: format!("KIND[=VALUE]@ONSET_S with KIND one of {FAULT_KINDS} ({reason})"),
+        };
+        let (head, onset) = text.rsplit_once('@').ok_or_else(|| bad("no `@ONSET`"))?;
+        let onset: f64 = onset
+            .trim()
+            .parse()
+            .map_err(|_| bad("the onset is not a number"))?;
+        let (kind, value) = match head.split_once('=') {
+            Some((kind, value)) => {
+                let value: f64 = value
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad("the value is not a number"))?;
+                (kind.trim(), Some(value))
+            }
+            None => (head.trim(), None),
+        };
+        let fault = Self {
+            kind: kind_from(kind, value).ok_or_else(|| bad("unknown kind, or a value missing"))?,
+            onset,
+        };
+        fault.validate()?;
+        Ok(fault)
+    }
+
+    /// Checks the onset and the values.
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] naming the fault.
+    pub fn validate(&self) -> Result<(), EmaError> {
+        let bad = |what: &str, value: f64, allowed: &str| EmaError::InvalidOption {
+            name: format!("fault {} {what}", self.kind.name()),
+            value: format_number(value),
+            allowed: allowed.into(),
+        };
+        if !(self.onset.is_finite() && self.onset >= 0.0) {
+            return Err(bad("onset", self.onset, "a finite time ≥ 0 s"));
+        }
+        match self.kind {
+            FaultKind::Jam { stiffness, damping } => {
+                if let Some(k) = stiffness.filter(|k| !(k.is_finite() && *k > 0.0)) {
+                    return Err(bad("stiffness", k, "> 0 N/m"));
+                }
+                if let Some(c) = damping.filter(|c| !(c.is_finite() && *c >= 0.0)) {
+                    return Err(bad("damping", c, "≥ 0 N·s/m"));
+                }
+            }
+            FaultKind::PositionBias { bias: v } | FaultKind::PositionDrift { rate: v } => {
+                if !v.is_finite() {
+                    return Err(bad("value", v, "finite (m, or m/s for a drift)"));
+                }
+            }
+            FaultKind::PhaseLoss | FaultKind::PositionFrozen => {}
+        }
+        Ok(())
+    }
+
+    /// Whether it is active at `time` (from its onset on).
+    #[inline]
+    pub fn active(&self, time: f64) -> bool {
+        time >= self.onset
+    }
+}
+
+fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
+    Some(match (kind, value) {
+        ("jam", None) => FaultKind::Jam {
+            stiffness: None,
+            damping: None,
+        },
+        ("winding.phase_loss", None) => FaultKind::PhaseLoss,
+        ("position_sensor.bias", Some(bias)) => FaultKind::PositionBias { bias },
+        ("position_sensor.drift", Some(rate)) => FaultKind::PositionDrift { rate },
+        ("position_sensor.frozen", None) => FaultKind::PositionFrozen,
+        _ => return None,
+    })
+}
+
+/// The faults of one run (at most one of each kind, a bias and a drift may be combined).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FaultSchedule {
+    faults: Vec<Fault>,
+}
+
+impl FaultSchedule {
+    /// No fault.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// The faults `faults`, checked.
+    ///
+    /// # Errors
+    /// A fault out of range, or a kind given twice.
+    pub fn new(faults: Vec<Fault>) -> Result<Self, EmaError> {
+        for (i, fault) in faults.iter().enumerate() {
+            fault.validate()?;
+            if faults[..i]
+                .iter()
+                .any(|f| f.kind.name() == fault.kind.name())
+            {
+                return Err(EmaError::InvalidOption {
+                    name: "fault".into(),
+                    value: fault.kind.name().into(),
+                    allowed: "each kind at most once per run".into(),
+                });
+            }
+        }
+        Ok(Self { faults })
+    }
+
+    /// The `[[fault]]` tables of a parameter file (`kind`, `onset`, and `value` for a bias (m)
+    /// or a drift (m/s), `stiffness` and `damping` for a jam); other sections are ignored.
+    ///
+    /// # Errors
+    /// Malformed TOML, an unknown key or kind, a value out of range.
+    pub fn from_toml_str(text: &str) -> Result<Self, EmaError> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| EmaError::Toml {
+            message: e.to_string(),
+        })?;
+        let Some(entries) = table.get(FAULT_TABLE) else {
+            return Ok(Self::none());
+        };
+        let bad = |reason: String| EmaError::Setting {
+            setting: "[[fault]]".into(),
+            reason,
+        };
+        let entries = entries
+            .as_array()
+            .ok_or_else(|| bad("`fault` must be an array of tables: write `[[fault]]`".into()))?;
+        let mut faults = Vec::with_capacity(entries.len());
+        for entry in entries {
+            let entry = entry
+                .as_table()
+                .ok_or_else(|| bad("each `[[fault]]` is a table".into()))?;
+            let number = |key: &str| -> Result<Option<f64>, EmaError> {
+                match entry.get(key) {
+                    None => Ok(None),
+                    Some(toml::Value::Float(v)) => Ok(Some(*v)),
+                    Some(toml::Value::Integer(v)) => Ok(Some(*v as f64)),
+                    Some(other) => Err(bad(format!("`{key}` = {other} is not a number"))),
+                }
+            };
+            for key in entry.keys() {
+                if !["kind", "onset", "value", "stiffness", "damping"].contains(&key.as_str()) {
+                    return Err(bad(format!(
+                        "unknown key `{key}` (allowed: kind, onset, value, stiffness, damping)"
+                    )));
+                }
+            }
+            let kind = entry
+                .get("kind")
+                .and_then(toml::Value::as_str)
+                .ok_or_else(|| bad(format!("`kind` missing: one of {FAULT_KINDS}")))?;
+            let onset = number("onset")?.ok_or_else(|| bad("`onset` (s) missing".into()))?;
+            let mut kind = kind_from(kind, number("value")?)
+                .ok_or_else(|| bad(format!("kind `{kind}` unknown or its `value` missing")))?;
+            if let FaultKind::Jam { stiffness, damping } = &mut kind {
+                *stiffness = number("stiffness")?;
+                *damping = number("damping")?;
+            }
+            faults.push(Fault { kind, onset });
+        }
+        Self::new(faults)
+    }
+
+    /// These faults and `more` (the command line's after the file's).
+    ///
+    /// # Errors
+    /// As [`FaultSchedule::new`].
+    pub fn with(&self, more: &[Fault]) -> Result<Self, EmaError> {
+        let mut faults = self.faults.clone();
+        faults.extend_from_slice(more);
+        Self::new(faults)
+    }
+
+    /// The faults.
+    pub fn faults(&self) -> &[Fault] {
+        &self.faults
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.faults.is_empty()
+    }
+
+    /// The earliest onset, s.
+    pub fn first_onset(&self) -> Option<f64> {
+        self.faults.iter().map(|f| f.onset).reduce(f64::min)
+    }
+
+    /// The onsets, sorted, without repeats: breakpoints of the solver.
+    pub fn onsets(&self) -> Vec<f64> {
+        let mut onsets: Vec<f64> = self.faults.iter().map(|f| f.onset).collect();
+        onsets.sort_by(f64::total_cmp);
+        onsets.dedup();
+        onsets
+    }
+
+    /// The fault of the kind named `name`.
+    pub fn find(&self, name: &str) -> Option<&Fault> {
+        self.faults.iter().find(|f| f.kind.name() == name)
+    }
+
+    /// The activation of the fault named `name` at `time` (0 or 1; 0 when the run has none).
+    #[inline]
+    pub fn activation(&self, name: &str, time: f64) -> f64 {
+        match self.find(name) {
+            Some(f) if f.active(time) => 1.0,
+            _ => 0.0,
+        }
+    }
+
+    /// The position sensor's offset at `time`, m: the bias from its onset plus the drift's
+    /// `rate·(t − onset)`.
+    #[inline]
+    pub fn position_offset(&self, time: f64) -> f64 {
+        self.faults
+            .iter()
+            .filter(|f| f.active(time))
+            .map(|f| match f.kind {
+                FaultKind::PositionBias { bias } => bias,
+                FaultKind::PositionDrift { rate } => rate * (time - f.onset),
+                _ => 0.0,
+            })
+            .sum()
+    }
+
+    /// Whether the position sensor has a bias or a drift.
+    pub fn has_position_offset(&self) -> bool {
+        self.find("position_sensor.bias").is_some() || self.find("position_sensor.drift").is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_line_forms_parse() {
+        let f = Fault::parse("jam@0.5").unwrap();
+        assert_eq!(f.onset, 0.5);
+        assert_eq!(f.kind.name(), "jam");
+        let f = Fault::parse("position_sensor.bias=1e-4@1").unwrap();
+        assert_eq!(f.kind, FaultKind::PositionBias { bias: 1e-4 });
+        for bad in ["jam", "jam@x", "position_sensor.bias@1", "gremlin@1", "jam@-1"] {
+            let err = Fault::parse(bad).unwrap_err().to_string();
+            assert!(err.contains("--fault") || err.contains("onset"), "{bad}: {err}");
+        }
+    }
+
+    #[test]
+    fn tables_parse_and_kinds_are_unique() {
+        let text = "[motor]\nresistance = 1.0\n\n[[fault]]\nkind = \"jam\"\nonset = 0.5\n\
+                    stiffness = 2e8\n\n[[fault]]\nkind = \"position_sensor.drift\"\n\
+                    onset = 1\nvalue = 1e-3\n";
+        let s = FaultSchedule::from_toml_str(text).unwrap();
+        assert_eq!(s.faults().len(), 2);
+        assert_eq!(
+            s.faults()[0].kind,
+            FaultKind::Jam {
+                stiffness: Some(2e8),
+                damping: None
+            }
+        );
+        assert_eq!(s.onsets(), [0.5, 1.0]);
+        assert!((s.position_offset(3.0) - 2e-3).abs() < 1e-15);
+        assert_eq!(s.position_offset(0.99), 0.0);
+        assert!(s.with(&[Fault::parse("jam@1").unwrap()]).is_err());
+        let err = FaultSchedule::from_toml_str("[[fault]]\nkind = \"jam\"\nonset = 1\nk = 2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown key `k`"), "{err}");
+    }
+
+    #[test]
+    fn activation_starts_at_the_onset_itself() {
+        let s = FaultSchedule::new(vec![Fault::parse("jam@0.5").unwrap()]).unwrap();
+        assert_eq!(s.activation("jam", 0.5), 1.0);
+        assert_eq!(s.activation("jam", 0.5 - 1e-12), 0.0);
+        assert_eq!(s.activation("winding.phase_loss", 9.0), 0.0);
+    }
+}
