@@ -274,6 +274,8 @@ pub struct SimulateArgs {
     parameters: ParameterArgs,
     #[command(flatten)]
     solver: SolverArgs,
+    #[command(flatten)]
+    mission: crate::fault_command::MissionArgs,
 }
 
 /// Runs a scenario and prints its metrics.
@@ -304,13 +306,44 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         }
         refuse_overwriting_inputs(out, &inputs)?;
     }
-    let parameters = args.parameters.load()?;
+    let mut parameters = args.parameters.load()?;
+    parameters.thermal.enabled |= args.mission.thermal;
     let profile = args
         .profile
         .as_deref()
         .map(ProfileTable::from_path)
         .transpose()?;
     let options = args.solver.try_options()?;
+    let config = args.parameters.config.as_deref();
+    if args.mission.is_mission(config)? {
+        let faults = args.mission.schedule(config)?;
+        let mission = args.mission.options();
+        let run = |trace: &mut dyn TraceSink| {
+            ema_system::mission::run_mission(
+                &parameters,
+                scenario,
+                profile.as_ref(),
+                &faults,
+                &options,
+                &mission,
+                trace,
+            )
+            .map_err(|e| with_hint(e, &options))
+        };
+        let report = match &args.out {
+            Some(path) => {
+                let file = AtomicFile::create(path)?;
+                let mut trace = CsvTrace::new(file)?;
+                let report = run(&mut trace)?;
+                trace.finish()?.commit()?;
+                report
+            }
+            None => run(&mut NoTrace)?,
+        };
+        let json = crate::fault_command::mission_json(&report);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
+        return Ok(());
+    }
     let report = match &args.out {
         Some(path) => {
             // Created before the run, so that an unusable path is refused before any work;

@@ -22,6 +22,7 @@ macro_rules! outln {
 }
 
 mod commands;
+mod fault_command;
 mod linear_commands;
 mod report_command;
 mod signals;

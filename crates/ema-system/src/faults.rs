@@ -240,6 +240,20 @@ impl FaultSchedule {
         Self::new(faults)
     }
 
+    /// The `[[fault]]` tables of the parameter file `path` (read as `--config` is).
+    ///
+    /// # Errors
+    /// The file cannot be read; as [`FaultSchedule::from_toml_str`], naming the file.
+    pub fn from_config_file(path: &std::path::Path) -> Result<Self, EmaError> {
+        let text = crate::parameters::read_parameter_file(path)?;
+        Self::from_toml_str(&text).map_err(|error| EmaError::ParameterFile {
+            path: Some(path.display().to_string()),
+            line: None,
+            column: None,
+            error: Box::new(error),
+        })
+    }
+
     /// These faults and `more` (the command line's after the file's).
     ///
     /// # Errors

@@ -41,10 +41,12 @@
 pub mod actuator;
 pub mod chain;
 pub mod command;
+pub mod energy;
 pub mod error;
 pub mod faults;
 pub mod input;
 pub mod linear;
+pub mod mission;
 pub mod output;
 pub mod parameters;
 pub mod sanity;

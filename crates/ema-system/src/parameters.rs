@@ -399,7 +399,7 @@ impl EmaParameters {
 
 /// The text of a parameter file: a regular file of at most [`MAX_PARAMETER_FILE_BYTES`], read
 /// within [`crate::input::MAX_READ_SECONDS`], in UTF-8.
-fn read_parameter_file(path: &Path) -> Result<String, EmaError> {
+pub(crate) fn read_parameter_file(path: &Path) -> Result<String, EmaError> {
     let name = path.display().to_string();
     let io = |source| EmaError::Io {
         path: format!("parameter file {name}"),

@@ -413,6 +413,18 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     options: &SimulationOptions,
     observer: &mut O,
 ) -> Result<Solution, EmaError> {
+    solve_scenario_with_breakpoints(system, setup, &[], options, observer)
+}
+
+/// [`solve_scenario`] with the instants `extra_breakpoints` (s; a fault's onset) where the
+/// right-hand side also jumps, besides the command's.
+pub fn solve_scenario_with_breakpoints<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    system: &S,
+    setup: &ScenarioSetup,
+    extra_breakpoints: &[f64],
+    options: &SimulationOptions,
+    observer: &mut O,
+) -> Result<Solution, EmaError> {
     let start_time = 0.0;
     let end_time = setup.end_time;
     if let Method::FixedStep(step) | Method::LinearlyImplicit(step) = options.method {
@@ -427,7 +439,16 @@ pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             }));
         }
     }
-    let breakpoints = setup.command.discontinuities(options.command_rate_used);
+    let mut breakpoints = setup.command.discontinuities(options.command_rate_used);
+    if !extra_breakpoints.is_empty() {
+        breakpoints.extend(
+            extra_breakpoints
+                .iter()
+                .filter(|&&t| t > start_time && t < end_time),
+        );
+        breakpoints.sort_by(f64::total_cmp);
+        breakpoints.dedup();
+    }
     let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,

@@ -1,0 +1,151 @@
+//! `ema simulate`'s fault and mission options: `--fault`, `--repeat`, `--detection-threshold`,
+//! `--thermal`, `--energy`. With any of them the run is a mission run
+//! (`ema_system::mission::run_mission`): the faults, the winding's thermal network and the
+//! energy audit on top of the spec's model.
+
+use crate::commands::CliError;
+use clap::Args;
+use ema_system::faults::{Fault, FaultSchedule};
+use ema_system::mission::{
+    DEFAULT_DETECTION_THRESHOLD, DEFAULT_DRIVE_EFFICIENCY, MissionOptions, MissionReport,
+};
+use ema_system::{EmaError, Metrics};
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// Fault and mission options of `ema simulate`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct MissionArgs {
+    /// A fault `KIND[=VALUE]@ONSET_S` (repeatable), KIND one of jam, winding.phase_loss,
+    /// position_sensor.bias (VALUE m), position_sensor.drift (VALUE m/s),
+    /// position_sensor.frozen; e.g. `--fault jam@0.5`. Added to the `[[fault]]` tables of
+    /// --config.
+    #[arg(long = "fault", value_name = "KIND@ONSET")]
+    pub faults: Vec<String>,
+    /// Run the profile N times back to back (a mission; the thermal network is on).
+    #[arg(long, value_name = "N")]
+    pub repeat: Option<usize>,
+    /// Tracking error |x_cmd − xr| that detects a fault, m (default 1e-3).
+    #[arg(long, value_name = "M")]
+    pub detection_threshold: Option<f64>,
+    /// Drive efficiency DC bus → motor terminals (default 0.95).
+    #[arg(long, value_name = "ETA")]
+    pub drive_efficiency: Option<f64>,
+    /// A mission run (thermal network and energy audit) even without faults or repeats.
+    #[arg(long)]
+    pub energy: bool,
+    /// Without --fault/--repeat/--energy: the thermal network in a plain run
+    /// (as `--set thermal.enabled=true`).
+    #[arg(long)]
+    pub thermal: bool,
+}
+
+impl MissionArgs {
+    /// Whether the run is a mission run.
+    pub fn is_mission(&self, config: Option<&Path>) -> Result<bool, CliError> {
+        Ok(!self.faults.is_empty()
+            || self.repeat.is_some()
+            || self.energy
+            || !self.schedule(config)?.is_empty())
+    }
+
+    /// The faults of `config`'s `[[fault]]` tables, then those of `--fault`.
+    pub fn schedule(&self, config: Option<&Path>) -> Result<FaultSchedule, EmaError> {
+        let from_file = match config {
+            Some(path) => FaultSchedule::from_config_file(path)?,
+            None => FaultSchedule::none(),
+        };
+        let given = self
+            .faults
+            .iter()
+            .map(|text| Fault::parse(text))
+            .collect::<Result<Vec<_>, _>>()?;
+        from_file.with(&given)
+    }
+
+    /// The mission options.
+    pub fn options(&self) -> MissionOptions {
+        MissionOptions {
+            detection_threshold: self
+                .detection_threshold
+                .unwrap_or(DEFAULT_DETECTION_THRESHOLD),
+            repeat: self.repeat.unwrap_or(1),
+            drive_efficiency: self.drive_efficiency.unwrap_or(DEFAULT_DRIVE_EFFICIENCY),
+            thermal: true,
+        }
+    }
+}
+
+/// A mission run's metrics as JSON: the scenario's, then `faults`, `thermal`, `energy`.
+pub fn mission_json(report: &MissionReport) -> Value {
+    let scenario = match report.metrics {
+        Metrics::Step(m) => json!({
+            "overshoot_percent": m.overshoot_percent,
+            "residual_p2p_m": m.residual_p2p_m,
+            "rise_time_s": m.rise_time_s,
+            "settling_time_s": m.settling_time_s,
+        }),
+        Metrics::Profile(m) => json!({
+            "max_error_m": m.max_error_m,
+            "relative_error": m.relative_error.is_finite().then_some(m.relative_error),
+            "rms_error_m": m.rms_error_m,
+            "peak_current_a": m.peak_current_a,
+            "peak_speed_rad_s": m.peak_speed_rad_s,
+        }),
+    };
+    let faults = report.faults.map(|f| {
+        json!({
+            "onset_s": f.onset_s,
+            "peak_contact_force_n": f.peak_contact_force_n,
+            "peak_anchorage_force_n": f.peak_anchorage_force_n,
+            "peak_transmission_force_n": f.peak_transmission_force_n,
+            "peak_jam_force_n": f.peak_jam_force_n,
+            "peak_current_a": f.peak_current_a,
+            "surface_excursion_m": f.surface_excursion_m,
+            "detection_time_s": f.detection_time_s,
+        })
+    });
+    let thermal = report.thermal.map(|t| {
+        json!({
+            "peak_winding_temperature_c": t.peak_winding_temperature_c,
+            "final_winding_temperature_c": t.final_winding_temperature_c,
+            "peak_housing_temperature_c": t.peak_housing_temperature_c,
+            "insulation_limit_c": t.insulation_limit_c,
+            "margin_k": t.margin_k,
+        })
+    });
+    let e = &report.energy;
+    json!({
+        "scenario": scenario,
+        "faults": faults,
+        "thermal": thermal,
+        "energy": {
+            "drawn_j": e.drawn_j,
+            "regenerated_j": e.regenerated_j,
+            "bus_drawn_j": e.bus_drawn_j,
+            "bus_returned_j": e.bus_returned_j,
+            "copper_j": e.copper_j,
+            "conversion_j": e.conversion_j,
+            "viscous_j": e.viscous_j,
+            "gear_j": e.gear_j,
+            "friction_j": e.friction_j,
+            "contact_j": e.contact_j,
+            "structural_damping_j": e.structural_damping_j,
+            "aerodynamic_work_j": e.aerodynamic_work_j,
+            "jam_work_j": e.jam_work_j,
+            "stored_change_j": e.stored_change_j,
+            "residual_j": e.residual_j,
+            "relative_residual": e.relative_residual,
+            "peak_current_a": e.peak_current_a,
+            "rms_current_a": e.rms_current_a,
+            "continuous_current_a": e.continuous_current_a,
+            "peak_terminal_power_w": e.peak_terminal_power_w,
+            "peak_surface_power_w": e.peak_surface_power_w,
+        },
+        "state_count": report.state_count,
+        "end_time_s": report.end_time_s,
+        "steps": report.statistics.accepted_steps,
+        "rejected_steps": report.statistics.rejected_steps,
+        "wall_time_s": report.wall_time_s,
+    })
+}
