@@ -15,10 +15,15 @@
 //! screw's mechanical advantage, pushes the nut (the clearance contact) against the stop, and
 //! the reaction returns through the screw's thrust bearing, the housing and the anchorage to
 //! the airframe. Once the loop has saturated the current at `I_max` and the motion has died
-//! out (ωm = 0), the contact force is the stall thrust `(2π/l)·N·Kt·I_max` divided by the
-//! gear's factor at standstill, `(1/η + η)/2` (the regularised gear cannot tell the direction
-//! of power flow at zero speed), i.e. `F = (2π/l)·N·Kt·I_max·2η/(1 + η²)`: the hand formula
-//! `η·N·(2π/l)·Kt·I_max` to within `(1 − η)²/(1 + η²)` (2·10⁻⁴ for η = 0.98).
+//! out (ωm = 0, so the regularised screw friction is zero), the contact force is the stall
+//! thrust `(2π/l)·N·Kt·I_max` over the gear's factor at standstill, `(1/η + η)/2` (the
+//! regularised gear cannot tell the direction of power flow at zero speed):
+//! `F = (2π/l)·N·Kt·I_max·2η/(1 + η²)`, which is the hand formula `η·N·(2π/l)·Kt·I_max`
+//! times `2/(1 + η²)` (2.0 % above it for η = 0.98). The hand formula takes the driving
+//! efficiency: the lower edge of the band `[η, 1/η]·stall` in which a real gear holds at
+//! standstill, where the regularised model settles in the middle. While the motor still
+//! drives into the stop (ωm ≫ ε), the screw friction `|TL|·(c + d)` takes its share as well,
+//! and the force is near `η·stall/(1 + c + d)`.
 //!
 //! Default stiffness and damping (`fault.stiffness`, `fault.damping`): those of the thread
 //! contact (`prsm.contact_stiffness`, `prsm.contact_damping`, the article's 1e8 N/m and
