@@ -18,8 +18,9 @@ use std::path::Path;
 pub struct MissionArgs {
     /// A fault `KIND[=VALUE]@ONSET_S` (repeatable), KIND one of jam, winding.phase_loss,
     /// position_sensor.bias (VALUE m), position_sensor.drift (VALUE m/s),
-    /// position_sensor.frozen; e.g. `--fault jam@0.5`. Added to the `[[fault]]` tables of
-    /// --config.
+    /// position_sensor.frozen, force_sensor.bias (VALUE N), current_limit.derating and
+    /// bus_voltage.sag (VALUE: fraction of the limit); e.g. `--fault jam@0.5`. Added to the
+    /// `[[fault]]` tables of --config.
     #[arg(long = "fault", value_name = "KIND@ONSET")]
     pub faults: Vec<String>,
     /// Run the profile N times back to back (a mission; the thermal network is on).

@@ -5,7 +5,7 @@ use ema_solver::ParameterError;
 use ema_solver::ports::{Current, Voltage};
 use ema_solver::scalar::{Scalar, clamp_symmetric, constant};
 
-use crate::faults::SensorFaults;
+use crate::faults::ControllerFaults;
 use crate::parameters::{ControllerParameters, PlantScaling};
 use crate::sensor::PositionSensor;
 use crate::signals::{ControllerCommand, ControllerMeasurements};
@@ -25,7 +25,7 @@ pub const STATE_NAMES: [&str; CascadeController::STATE_COUNT] =
 pub struct CascadeController {
     parameters: ControllerParameters,
     scaling: PlantScaling,
-    sensor_faults: SensorFaults,
+    faults: ControllerFaults,
 }
 
 impl CascadeController {
@@ -48,19 +48,19 @@ impl CascadeController {
         Ok(Self {
             parameters,
             scaling,
-            sensor_faults: SensorFaults::default(),
+            faults: ControllerFaults::default(),
         })
     }
 
-    /// The same controller with the position sensor's `faults` (declared with it).
-    pub fn with_sensor_faults(mut self, faults: SensorFaults) -> Self {
-        self.sensor_faults = faults;
+    /// The same controller with the `faults` of its sensors and limits (declared with it).
+    pub fn with_faults(mut self, faults: ControllerFaults) -> Self {
+        self.faults = faults;
         self
     }
 
-    /// The sensor faults it is declared with.
-    pub fn sensor_faults(&self) -> &SensorFaults {
-        &self.sensor_faults
+    /// The faults it is declared with.
+    pub fn faults(&self) -> &ControllerFaults {
+        &self.faults
     }
 
     /// The controller's tuning.
@@ -120,7 +120,7 @@ impl CascadeController {
         Self {
             parameters,
             scaling: self.scaling,
-            sensor_faults: self.sensor_faults,
+            faults: self.faults,
         }
     }
 
@@ -149,6 +149,30 @@ impl CascadeController {
         derivative: &mut [S],
     ) -> ControllerCommand<S> {
         let p = &self.parameters;
+        self.inner_loops_with_limits(
+            state,
+            measurements,
+            speed_demand,
+            derivative,
+            p.current_limit,
+            p.voltage_limit,
+        )
+    }
+
+    /// [`CascadeController::inner_loops`] with the current limit `current_limit` (A) and the
+    /// voltage limit `voltage_limit` (V) in place of the parameters' (a derated drive, a
+    /// sagging DC bus).
+    #[inline]
+    pub fn inner_loops_with_limits<S: Scalar>(
+        &self,
+        state: &[S],
+        measurements: &ControllerMeasurements<S>,
+        speed_demand: S,
+        derivative: &mut [S],
+        current_limit: f64,
+        voltage_limit: f64,
+    ) -> ControllerCommand<S> {
+        let p = &self.parameters;
         let speed_integrator = state[Self::SPEED_INTEGRATOR];
         let current_integrator = state[Self::CURRENT_INTEGRATOR];
         let filtered_force = state[Self::FILTERED_FORCE];
@@ -161,17 +185,17 @@ impl CascadeController {
             constant(0.0)
         };
         let current_pre_clamp = speed_error * p.speed_kp + speed_integrator + force_compensation;
-        let current_demand = clamp_symmetric(current_pre_clamp, p.current_limit);
+        let current_demand = clamp_symmetric(current_pre_clamp, current_limit);
         let speed_integrator_rate =
-            unless_winding_up(current_pre_clamp, p.current_limit, speed_error * p.speed_ki);
+            unless_winding_up(current_pre_clamp, current_limit, speed_error * p.speed_ki);
 
         // Current loop (output: motor voltage, V).
         let current_error = current_demand - measurements.current.value();
         let voltage_pre_clamp = current_error * p.current_kp + current_integrator;
-        let voltage = clamp_symmetric(voltage_pre_clamp, p.voltage_limit);
+        let voltage = clamp_symmetric(voltage_pre_clamp, voltage_limit);
         let current_integrator_rate = unless_winding_up(
             voltage_pre_clamp,
-            p.voltage_limit,
+            voltage_limit,
             current_error * p.current_ki,
         );
 

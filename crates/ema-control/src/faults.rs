@@ -1,5 +1,7 @@
-//! Faults of the position sensor, as the sensing part sees them: an offset (a bias step, a
-//! drift `bias + rate·(t − onset)`) and a freeze at the last value.
+//! Faults the controller sees: of the position sensor, an offset (a bias step, a drift
+//! `bias + rate·(t − onset)`) and a freeze at the last value; of the force sensor, an offset;
+//! of the drive, a derated current limit and a sagging DC bus (the voltage limit), each a
+//! factor on the parameter's limit.
 //!
 //! Both enter as inputs the driver sets from time (0 before the fault's onset), so the model
 //! stays time-invariant and the onset is a breakpoint of the solver. A frozen sensor is a
@@ -11,22 +13,33 @@
 //! ```
 
 use ema_solver::model::{Input, Length};
+use ema_solver::ports::Force;
 
 /// Marker: a fault's activation, 0 before its onset and 1 from it on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Activation;
 
-/// The position sensor's faults a run declares (none by default: the sensing is the spec's).
+/// Marker: a factor on a limit (1 healthy).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LimitFactor;
+
+/// The controller's faults a run declares (none by default: the controller is the spec's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SensorFaults {
-    /// An offset added to the reading, m (bias and drift).
+pub struct ControllerFaults {
+    /// An offset added to the position reading, m (bias and drift).
     pub position_offset: Option<Input<Length>>,
-    /// The activation of a freeze at the last value.
+    /// The activation of a freeze of the position reading at its last value.
     pub position_frozen: Option<Input<Activation>>,
+    /// An offset added to the force sensor's reading (force feedback), N.
+    pub force_offset: Option<Input<Force>>,
+    /// A factor on `controller.current_limit` (derating).
+    pub current_limit_factor: Option<Input<LimitFactor>>,
+    /// A factor on `controller.voltage_limit` (DC-bus sag).
+    pub voltage_limit_factor: Option<Input<LimitFactor>>,
 }
 
-impl SensorFaults {
-    /// Whether any fault is declared.
+impl ControllerFaults {
+    /// Whether the position sensor has a fault.
     pub fn any(&self) -> bool {
         self.position_offset.is_some() || self.position_frozen.is_some()
     }

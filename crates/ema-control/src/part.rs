@@ -10,7 +10,7 @@
 //! ```
 
 use crate::cascade::{CascadeController, STATE_NAMES};
-use crate::faults::SensorFaults;
+use crate::faults::{ControllerFaults, LimitFactor};
 use crate::sensor::PositionSensor;
 use crate::signals::ControllerMeasurements;
 use ema_solver::model::{
@@ -18,7 +18,7 @@ use ema_solver::model::{
     Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
 };
 use ema_solver::ports::{Current, Force, Voltage};
-use ema_solver::scalar::{Scalar, constant};
+use ema_solver::scalar::{Scalar, constant, value_of};
 
 /// What the controller reads and where its voltage goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,7 +63,7 @@ pub struct PositionSensing {
     travel_per_radian: f64,
     connections: ControllerConnections,
     signals: ControllerSignals,
-    faults: SensorFaults,
+    faults: ControllerFaults,
     /// The frozen sensor's sample-and-hold state, when that fault is declared.
     hold: Option<StateId>,
 }
@@ -146,8 +146,24 @@ impl CascadeLoops {
             lvdt_position: measured,
             motor_speed: frame.rotation(c.rotor).speed,
             current: Current(frame.state(c.current)),
-            transmission_force: Force(frame.signal(c.transmission_force)),
+            transmission_force: Force(match self.controller.faults().force_offset {
+                Some(offset) => frame.signal(c.transmission_force) + frame.input(offset),
+                None => frame.signal(c.transmission_force),
+            }),
         }
+    }
+
+    /// The current and voltage limits, A and V: the parameters' times the faults' factors.
+    fn limits<S: Scalar>(&self, frame: &Frame<'_, S>) -> (f64, f64) {
+        let p = self.controller.parameters();
+        let faults = self.controller.faults();
+        let factor = |input: Option<Input<LimitFactor>>| {
+            input.map_or(1.0, |input| value_of(frame.input(input)))
+        };
+        (
+            p.current_limit * factor(faults.current_limit_factor),
+            p.voltage_limit * factor(faults.voltage_limit_factor),
+        )
     }
 }
 
@@ -181,9 +197,15 @@ impl Part for CascadeLoops {
         );
         let state = self.states.map(|id| frame.state(id));
         let mut derivative = [constant::<S>(0.0); CascadeController::STATE_COUNT];
-        let command =
-            self.controller
-                .inner_loops(&state, &measurements, speed_demand, &mut derivative);
+        let (current_limit, voltage_limit) = self.limits(frame);
+        let command = self.controller.inner_loops_with_limits(
+            &state,
+            &measurements,
+            speed_demand,
+            &mut derivative,
+            current_limit,
+            voltage_limit,
+        );
         for (id, rate) in self.states.iter().zip(derivative) {
             frame.set_derivative(*id, rate);
         }
@@ -252,7 +274,7 @@ impl Component for CascadeController {
         connections: ControllerConnections,
     ) -> Result<ControllerSignals, ModelError> {
         let states = STATE_NAMES.map(|local| model.state(name, local));
-        let faults = *self.sensor_faults();
+        let faults = *self.faults();
         let hold = faults
             .position_frozen
             .map(|_| model.state(name, "position_sensor_hold"));

@@ -28,7 +28,7 @@
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
 use ema_control::{
-    CascadeController, ControllerConnections, ControllerSignals, PlantScaling, SensorFaults,
+    CascadeController, ControllerConnections, ControllerSignals, PlantScaling, ControllerFaults,
 };
 use ema_motor::{
     Motor, MotorHandle, WindingCondition, WindingConnections, WindingHandle, WindingSignals,
@@ -177,16 +177,25 @@ impl Component for DriveChain {
             force_to_current: travel_per_radian / (efficiency * p.motor.torque_constant),
         };
         let faults = &self.faults;
-        let sensor_faults = SensorFaults {
+        let controller_faults = ControllerFaults {
             position_offset: faults
                 .has_position_offset()
                 .then(|| m.input("position_sensor_offset")),
             position_frozen: faults
                 .find("position_sensor.frozen")
                 .map(|_| m.input("position_sensor_frozen")),
+            force_offset: faults
+                .find("force_sensor.bias")
+                .map(|_| m.input("force_sensor_offset")),
+            current_limit_factor: faults
+                .find("current_limit.derating")
+                .map(|_| m.input("current_limit_factor")),
+            voltage_limit_factor: faults
+                .find("bus_voltage.sag")
+                .map(|_| m.input("voltage_limit_factor")),
         };
         let controller =
-            CascadeController::new(p.controller, scaling)?.with_sensor_faults(sensor_faults);
+            CascadeController::new(p.controller, scaling)?.with_faults(controller_faults);
 
         let voltage = m.signal(name, "voltage");
         let phase_loss = faults.find("winding.phase_loss").is_some();

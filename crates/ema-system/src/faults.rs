@@ -14,7 +14,8 @@ pub const FAULT_TABLE: &str = "fault";
 
 /// The faults a run may hold, with the names of the parameter file and of `--fault`.
 pub const FAULT_KINDS: &str = "jam | winding.phase_loss | position_sensor.bias | \
-                               position_sensor.drift | position_sensor.frozen";
+                               position_sensor.drift | position_sensor.frozen | \
+                               force_sensor.bias | current_limit.derating | bus_voltage.sag";
 
 /// What fails.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +42,22 @@ pub enum FaultKind {
     },
     /// The position sensor freezes at its last value.
     PositionFrozen,
+    /// The force sensor (force feedback) reads `bias` (N) too much.
+    ForceBias {
+        /// N.
+        bias: f64,
+    },
+    /// The drive's current limit drops to `factor` (in (0, 1]) of `controller.current_limit`.
+    CurrentDerating {
+        /// Fraction of the limit.
+        factor: f64,
+    },
+    /// The DC bus sags: the voltage limit drops to `factor` (in (0, 1]) of
+    /// `controller.voltage_limit`.
+    VoltageSag {
+        /// Fraction of the limit.
+        factor: f64,
+    },
 }
 
 impl FaultKind {
@@ -52,6 +69,9 @@ impl FaultKind {
             Self::PositionBias { .. } => "position_sensor.bias",
             Self::PositionDrift { .. } => "position_sensor.drift",
             Self::PositionFrozen => "position_sensor.frozen",
+            Self::ForceBias { .. } => "force_sensor.bias",
+            Self::CurrentDerating { .. } => "current_limit.derating",
+            Self::VoltageSag { .. } => "bus_voltage.sag",
         }
     }
 }
@@ -126,6 +146,16 @@ impl Fault {
                     return Err(bad("value", v, "finite (m, or m/s for a drift)"));
                 }
             }
+            FaultKind::ForceBias { bias } => {
+                if !bias.is_finite() {
+                    return Err(bad("value", bias, "finite (N)"));
+                }
+            }
+            FaultKind::CurrentDerating { factor } | FaultKind::VoltageSag { factor } => {
+                if !(factor > 0.0 && factor <= 1.0) {
+                    return Err(bad("value", factor, "a fraction of the limit in (0, 1]"));
+                }
+            }
             FaultKind::PhaseLoss | FaultKind::PositionFrozen => {}
         }
         Ok(())
@@ -148,6 +178,9 @@ fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
         ("position_sensor.bias", Some(bias)) => FaultKind::PositionBias { bias },
         ("position_sensor.drift", Some(rate)) => FaultKind::PositionDrift { rate },
         ("position_sensor.frozen", None) => FaultKind::PositionFrozen,
+        ("force_sensor.bias", Some(bias)) => FaultKind::ForceBias { bias },
+        ("current_limit.derating", Some(factor)) => FaultKind::CurrentDerating { factor },
+        ("bus_voltage.sag", Some(factor)) => FaultKind::VoltageSag { factor },
         _ => return None,
     })
 }
@@ -314,6 +347,42 @@ impl FaultSchedule {
                 _ => 0.0,
             })
             .sum()
+    }
+
+    /// The force sensor's offset at `time`, N.
+    #[inline]
+    pub fn force_offset(&self, time: f64) -> f64 {
+        match self.find("force_sensor.bias") {
+            Some(Fault {
+                kind: FaultKind::ForceBias { bias },
+                onset,
+            }) if time >= *onset => *bias,
+            _ => 0.0,
+        }
+    }
+
+    /// The factor on the current limit at `time` (1 before a derating's onset).
+    #[inline]
+    pub fn current_limit_factor(&self, time: f64) -> f64 {
+        match self.find("current_limit.derating") {
+            Some(Fault {
+                kind: FaultKind::CurrentDerating { factor },
+                onset,
+            }) if time >= *onset => *factor,
+            _ => 1.0,
+        }
+    }
+
+    /// The factor on the voltage limit at `time` (1 before a sag's onset).
+    #[inline]
+    pub fn voltage_limit_factor(&self, time: f64) -> f64 {
+        match self.find("bus_voltage.sag") {
+            Some(Fault {
+                kind: FaultKind::VoltageSag { factor },
+                onset,
+            }) if time >= *onset => *factor,
+            _ => 1.0,
+        }
     }
 
     /// Whether the position sensor has a bias or a drift.

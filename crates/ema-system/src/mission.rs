@@ -232,6 +232,9 @@ enum InputRole {
     Frozen,
     Jam,
     PhaseLoss,
+    ForceOffset,
+    CurrentLimitFactor,
+    VoltageLimitFactor,
 }
 
 /// The inputs of a mission model: the command and each fault's activation, from time.
@@ -255,6 +258,9 @@ impl MissionInputs {
                 "position_sensor_frozen" => InputRole::Frozen,
                 "jam_activation" => InputRole::Jam,
                 "winding_phase_loss" => InputRole::PhaseLoss,
+                "force_sensor_offset" => InputRole::ForceOffset,
+                "current_limit_factor" => InputRole::CurrentLimitFactor,
+                "voltage_limit_factor" => InputRole::VoltageLimitFactor,
                 _ => InputRole::Zero,
             })
             .collect();
@@ -278,6 +284,9 @@ impl InputSignal for MissionInputs {
                 InputRole::Frozen => self.faults.activation("position_sensor.frozen", time),
                 InputRole::Jam => self.faults.activation("jam", time),
                 InputRole::PhaseLoss => self.faults.activation("winding.phase_loss", time),
+                InputRole::ForceOffset => self.faults.force_offset(time),
+                InputRole::CurrentLimitFactor => self.faults.current_limit_factor(time),
+                InputRole::VoltageLimitFactor => self.faults.voltage_limit_factor(time),
             };
         }
     }

@@ -355,3 +355,24 @@ fn faults_add_parts_only_when_declared() {
     assert!(model.quantity("jam_hold_position").is_ok());
     assert!(model.quantity("winding_temperature").is_err());
 }
+
+/// A derated drive clamps the current demand at the reduced limit from the onset, a sagging
+/// bus the voltage; before it, the step's demand goes beyond both.
+#[test]
+fn derating_and_sag_clamp_from_their_onset() {
+    let r = record(&["current_limit.derating=0.25@0.1", "bus_voltage.sag=0.1@0.3"]);
+    let (demand, voltage) = (r.column("current_demand"), r.column("voltage"));
+    let peak = |from: f64, to: f64, column: usize| {
+        r.rows
+            .iter()
+            .filter(|(t, _)| *t >= from - 1e-12 && *t < to)
+            .map(|(_, s)| s[column].abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(peak(0.1, 2.0, demand) <= 0.25 * 70.0 + 1e-12);
+    assert!(peak(0.1, 0.3, demand) > 0.2 * 70.0, "the derated limit is reached");
+    assert!(peak(0.3, 2.0, voltage) <= 0.1 * 250.0 + 1e-12);
+    assert!(peak(0.1, 0.3, voltage) > 0.1 * 250.0, "the voltage goes beyond the sag before it");
+    let (_, at) = r.around(0.1);
+    assert!(at.1[demand].abs() <= 17.5 + 1e-12);
+}
