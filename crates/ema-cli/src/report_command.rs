@@ -64,7 +64,12 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
         bar.set_position(done as u64);
     })?;
     bar.finish_and_clear();
-    let document = study_report(&studies, started.elapsed().as_secs_f64());
+    let fault_studies =
+        ema_system::fault_studies::run_fault_studies(&base, &options.simulation)?;
+    let mut document = study_report(&studies, started.elapsed().as_secs_f64());
+    document
+        .sections
+        .push(ema_report::fault_report::fault_section(&fault_studies));
     document.write(&args.out_dir)?;
     if !args.quiet {
         outln!(

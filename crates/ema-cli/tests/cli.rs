@@ -264,6 +264,10 @@ fn report_writes_html_markdown_and_every_figure_with_a_verdict_per_claim() {
         "profile_error",
         "bode_command_to_rod",
         "bode_force_to_surface",
+        "fault_jam_forces",
+        "fault_jam_current",
+        "fault_frozen_sensor",
+        "fault_winding_temperature",
     ] {
         for ext in ["svg", "png"] {
             assert!(figures.contains(&format!("{name}.{ext}")), "{name}.{ext}");
@@ -274,7 +278,7 @@ fn report_writes_html_markdown_and_every_figure_with_a_verdict_per_claim() {
         );
     }
     // Self-contained: every figure inlined, none referenced as a file.
-    assert_eq!(html.matches("<svg").count(), 10);
+    assert_eq!(html.matches("<svg").count(), 14);
     // Eight claims, each with a verdict.
     let verdicts = summary
         .lines()

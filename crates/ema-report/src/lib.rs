@@ -88,6 +88,7 @@ pub mod bode;
 pub mod chart;
 pub mod document;
 pub mod error;
+pub mod fault_report;
 pub mod font;
 pub mod heatmap;
 mod output;

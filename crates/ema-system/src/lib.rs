@@ -43,6 +43,7 @@ pub mod chain;
 pub mod command;
 pub mod energy;
 pub mod error;
+pub mod fault_studies;
 pub mod faults;
 pub mod input;
 pub mod linear;
