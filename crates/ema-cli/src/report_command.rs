@@ -64,8 +64,7 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
         bar.set_position(done as u64);
     })?;
     bar.finish_and_clear();
-    let fault_studies =
-        ema_system::fault_studies::run_fault_studies(&base, &options.simulation)?;
+    let fault_studies = ema_system::fault_studies::run_fault_studies(&base, &options.simulation)?;
     let mut document = study_report(&studies, started.elapsed().as_secs_f64());
     document
         .sections

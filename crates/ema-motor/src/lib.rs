@@ -67,11 +67,11 @@ pub mod parameters;
 pub mod thermal;
 
 pub use motor::{Motor, MotorEfforts, MotorHandle, MotorPart, MotorPorts};
-pub use thermal::{
-    ThermalParameters, WindingCondition, WindingConditionPart, WindingConnections, WindingHandle,
-    WindingSignals,
-};
 pub use parameters::{
     ARTICLE_VISCOUS_FRICTION_NM_PER_RPM, MotorParameters, viscous_friction_from_nm_per_rpm,
     viscous_friction_to_nm_per_rpm,
+};
+pub use thermal::{
+    ThermalParameters, WindingCondition, WindingConditionPart, WindingConnections, WindingHandle,
+    WindingSignals,
 };

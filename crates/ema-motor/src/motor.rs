@@ -135,9 +135,8 @@ impl Motor {
         let p = &self.parameters;
         let current = state[Self::CURRENT];
         let speed = state[Self::SPEED];
-        let winding_voltage = efforts.voltage.value()
-            - current * resistance
-            - speed * factor * p.back_emf_constant;
+        let winding_voltage =
+            efforts.voltage.value() - current * resistance - speed * factor * p.back_emf_constant;
         let net_torque = current * factor * p.torque_constant
             - speed * p.viscous_friction
             - efforts.load_torque.value();

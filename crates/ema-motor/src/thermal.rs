@@ -98,9 +98,21 @@ impl ThermalParameters {
     /// # Errors
     /// The first value out of range, named by its key.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_finite("thermal.ambient_temperature", self.ambient_temperature, "°C")?;
-        check_positive("thermal.winding_capacitance", self.winding_capacitance, "J/K")?;
-        check_positive("thermal.housing_capacitance", self.housing_capacitance, "J/K")?;
+        check_finite(
+            "thermal.ambient_temperature",
+            self.ambient_temperature,
+            "°C",
+        )?;
+        check_positive(
+            "thermal.winding_capacitance",
+            self.winding_capacitance,
+            "J/K",
+        )?;
+        check_positive(
+            "thermal.housing_capacitance",
+            self.housing_capacitance,
+            "J/K",
+        )?;
         check_positive(
             "thermal.winding_to_housing_resistance",
             self.winding_to_housing_resistance,
@@ -138,7 +150,10 @@ impl ThermalParameters {
                 "winding thermal network in the model (adds two states; on in fault and \
                  mission runs)",
             ),
-            ("ambient_temperature", "°C; ambient, and every temperature's start"),
+            (
+                "ambient_temperature",
+                "°C; ambient, and every temperature's start",
+            ),
             ("winding_capacitance", "J/K; winding heat capacity Cw"),
             ("housing_capacitance", "J/K; housing heat capacity Ch"),
             (
@@ -153,14 +168,18 @@ impl ThermalParameters {
                 "temperature_coefficient",
                 "1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393",
             ),
-            ("insulation_limit", "°C; insulation class limit (class F: 155)"),
+            (
+                "insulation_limit",
+                "°C; insulation class limit (class F: 155)",
+            ),
         ]
     }
 
     /// The winding resistance at `temperature` (°C) of a winding of `resistance_20` Ω at 20 °C.
     pub fn hot_resistance(&self, resistance_20: f64, temperature: f64) -> f64 {
         resistance_20
-            * (1.0 + self.temperature_coefficient * (temperature - RESISTANCE_REFERENCE_TEMPERATURE))
+            * (1.0
+                + self.temperature_coefficient * (temperature - RESISTANCE_REFERENCE_TEMPERATURE))
     }
 
     /// The RMS current the winding carries continuously with its temperature at the
@@ -209,7 +228,10 @@ impl WindingCondition {
     ///
     /// # Errors
     /// A parameter out of range.
-    pub fn new(motor: &MotorParameters, thermal: &ThermalParameters) -> Result<Self, ParameterError> {
+    pub fn new(
+        motor: &MotorParameters,
+        thermal: &ThermalParameters,
+    ) -> Result<Self, ParameterError> {
         motor.validate()?;
         thermal.validate()?;
         Ok(Self {
@@ -299,9 +321,13 @@ impl Part for WindingConditionPart {
         let current = frame.state(self.connections.current);
         let copper_loss = resistance * current * current;
         if let Some((w, h)) = self.handle.temperature_rises {
-            let to_housing = (winding_rise - housing_rise) * (1.0 / t.winding_to_housing_resistance);
+            let to_housing =
+                (winding_rise - housing_rise) * (1.0 / t.winding_to_housing_resistance);
             let to_ambient = housing_rise * (1.0 / t.housing_to_ambient_resistance);
-            frame.set_derivative(w, (copper_loss - to_housing) * (1.0 / t.winding_capacitance));
+            frame.set_derivative(
+                w,
+                (copper_loss - to_housing) * (1.0 / t.winding_capacitance),
+            );
             frame.set_derivative(h, (to_housing - to_ambient) * (1.0 / t.housing_capacitance));
         }
         let s = &self.handle.signals;
@@ -385,7 +411,10 @@ mod tests {
             winding_capacitance: 0.0,
             ..ThermalParameters::default()
         };
-        assert_eq!(bad.validate().unwrap_err().key, "thermal.winding_capacitance");
+        assert_eq!(
+            bad.validate().unwrap_err().key,
+            "thermal.winding_capacitance"
+        );
         let bad = ThermalParameters {
             insulation_limit: 10.0,
             ..ThermalParameters::default()

@@ -2,8 +2,8 @@
 //! current: steady state, time constants and the whole response.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use ema_motor::thermal::{ThermalParameters, WindingCondition, WindingConnections, WindingSignals};
 use ema_motor::MotorParameters;
+use ema_motor::thermal::{ThermalParameters, WindingCondition, WindingConnections, WindingSignals};
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::model::{Driven, Model, ModelBuilder};
 
@@ -30,9 +30,13 @@ fn network(thermal: &ThermalParameters) -> Model {
 /// `R20·(1 + α(Ta + θw − 20))·i²` is affine in θw.
 fn closed_form(t: &ThermalParameters, i: f64) -> ([[f64; 2]; 2], [f64; 2]) {
     let r20 = MotorParameters::default().resistance;
-    let loss_at_ambient = r20 * (1.0 + t.temperature_coefficient * (t.ambient_temperature - 20.0)) * i * i;
+    let loss_at_ambient =
+        r20 * (1.0 + t.temperature_coefficient * (t.ambient_temperature - 20.0)) * i * i;
     let loss_slope = r20 * t.temperature_coefficient * i * i;
-    let (rwh, rha) = (t.winding_to_housing_resistance, t.housing_to_ambient_resistance);
+    let (rwh, rha) = (
+        t.winding_to_housing_resistance,
+        t.housing_to_ambient_resistance,
+    );
     let (cw, ch) = (t.winding_capacitance, t.housing_capacitance);
     (
         [
@@ -59,8 +63,12 @@ fn response(a: [[f64; 2]; 2], b: [f64; 2], time: f64) -> [f64; 2] {
     let c1 = (-steady[0] * v[1][1] + steady[1] * v[1][0]) / vdet;
     let c2 = (-steady[1] * v[0][0] + steady[0] * v[0][1]) / vdet;
     [
-        steady[0] + c1 * v[0][0] * (lambdas[0] * time).exp() + c2 * v[1][0] * (lambdas[1] * time).exp(),
-        steady[1] + c1 * v[0][1] * (lambdas[0] * time).exp() + c2 * v[1][1] * (lambdas[1] * time).exp(),
+        steady[0]
+            + c1 * v[0][0] * (lambdas[0] * time).exp()
+            + c2 * v[1][0] * (lambdas[1] * time).exp(),
+        steady[1]
+            + c1 * v[0][1] * (lambdas[0] * time).exp()
+            + c2 * v[1][1] * (lambdas[1] * time).exp(),
     ]
 }
 
@@ -120,8 +128,16 @@ fn the_network_follows_the_closed_form() {
     assert_eq!(seen.len(), times.len());
     for (time, winding, housing) in seen {
         let expected = response(a, b, time);
-        assert!((winding - expected[0]).abs() < 1e-7 * expected[0].abs().max(1.0), "{time}: {winding} vs {}", expected[0]);
-        assert!((housing - expected[1]).abs() < 1e-7 * expected[1].abs().max(1.0), "{time}: {housing} vs {}", expected[1]);
+        assert!(
+            (winding - expected[0]).abs() < 1e-7 * expected[0].abs().max(1.0),
+            "{time}: {winding} vs {}",
+            expected[0]
+        );
+        assert!(
+            (housing - expected[1]).abs() < 1e-7 * expected[1].abs().max(1.0),
+            "{time}: {housing} vs {}",
+            expected[1]
+        );
     }
     // The rise at 20 000 s (about 7 housing time constants) is the steady one, with the hot
     // resistance: P0·(Rwh + Rha)/(1 − R20·α·i²·(Rwh + Rha)).

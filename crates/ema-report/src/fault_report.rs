@@ -44,7 +44,11 @@ pub fn fault_section(studies: &FaultStudies) -> Section {
             .with_row([
                 String::new(),
                 "peak current; detection at 1 mm".into(),
-                format!("{:.1} A; {}", f.peak_current_a, optional_s(f.detection_time_s)),
+                format!(
+                    "{:.1} A; {}",
+                    f.peak_current_a,
+                    optional_s(f.detection_time_s)
+                ),
             ]);
     }
     if let Some(f) = frozen.report.faults {

@@ -28,7 +28,7 @@
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
 use ema_control::{
-    CascadeController, ControllerConnections, ControllerSignals, PlantScaling, ControllerFaults,
+    CascadeController, ControllerConnections, ControllerFaults, ControllerSignals, PlantScaling,
 };
 use ema_motor::{
     Motor, MotorHandle, WindingCondition, WindingConnections, WindingHandle, WindingSignals,

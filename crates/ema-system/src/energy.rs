@@ -69,12 +69,18 @@ impl EnergyAudit {
         }
     }
 
-    fn springs(&self) -> Result<[(SpringDamper, TranslationalNode, TranslationalNode); 3], ModelError> {
+    fn springs(
+        &self,
+    ) -> Result<[(SpringDamper, TranslationalNode, TranslationalNode); 3], ModelError> {
         let s = &self.parameters.structure;
         let c = &self.chain;
         Ok([
             (
-                SpringDamper::new(s.anchorage_stiffness, s.anchorage_damping, "structure.anchorage")?,
+                SpringDamper::new(
+                    s.anchorage_stiffness,
+                    s.anchorage_damping,
+                    "structure.anchorage",
+                )?,
                 c.housing,
                 TranslationalNode::GROUND,
             ),
@@ -128,7 +134,9 @@ impl EnergyAuditPart {
     pub fn stored_energy(&self, state: &[f64]) -> f64 {
         let p = &self.audit.parameters;
         let c = &self.audit.chain;
-        let read = |id: Option<StateId>| id.map_or(0.0, |s| state.get(s.index()).copied().unwrap_or(f64::NAN));
+        let read = |id: Option<StateId>| {
+            id.map_or(0.0, |s| state.get(s.index()).copied().unwrap_or(f64::NAN))
+        };
         let current = read(Some(c.motor.current));
         let speed = read(Some(c.motor.rotor.speed_state()));
         let angle = read(Some(c.motor.rotor.angle_state()));
@@ -143,8 +151,8 @@ impl EnergyAuditPart {
             (s.rod_mass, c.rod),
             (self.audit.surface_mass, c.surface),
         ] {
-            stored += Mass::new(mass, "structure")
-                .map_or(f64::NAN, |m| m.kinetic_energy(velocity(node)));
+            stored +=
+                Mass::new(mass, "structure").map_or(f64::NAN, |m| m.kinetic_energy(velocity(node)));
         }
         let deflection = position(c.housing) + self.travel_per_radian * angle - position(c.nut);
         let engaged = dead_zone(deflection, self.contact.half_gap());
@@ -200,13 +208,22 @@ impl Part for EnergyAuditPart {
         };
         let electrical = frame.signal(c.voltage) * current;
         let zero = constant::<S>(0.0);
-        let drawn = if value_of(electrical) > 0.0 { electrical } else { zero };
-        let regenerated = if value_of(electrical) < 0.0 { -electrical } else { zero };
+        let drawn = if value_of(electrical) > 0.0 {
+            electrical
+        } else {
+            zero
+        };
+        let regenerated = if value_of(electrical) < 0.0 {
+            -electrical
+        } else {
+            zero
+        };
         let copper = resistance * current * current;
         let conversion = factor * current * speed * (m.back_emf_constant - m.torque_constant);
         let viscous = speed * speed * m.viscous_friction;
         let screw_speed = speed * (1.0 / self.gear_ratio);
-        let screw_demand = frame.signal(c.drive.screw_torque) + frame.signal(c.drive.friction_torque);
+        let screw_demand =
+            frame.signal(c.drive.screw_torque) + frame.signal(c.drive.friction_torque);
         let gear = frame.signal(c.drive.motor_load_torque) * speed - screw_demand * screw_speed;
         let friction = frame.signal(c.drive.friction_torque) * screw_speed;
 

@@ -402,9 +402,18 @@ mod tests {
         assert_eq!(f.kind.name(), "jam");
         let f = Fault::parse("position_sensor.bias=1e-4@1").unwrap();
         assert_eq!(f.kind, FaultKind::PositionBias { bias: 1e-4 });
-        for bad in ["jam", "jam@x", "position_sensor.bias@1", "gremlin@1", "jam@-1"] {
+        for bad in [
+            "jam",
+            "jam@x",
+            "position_sensor.bias@1",
+            "gremlin@1",
+            "jam@-1",
+        ] {
             let err = Fault::parse(bad).unwrap_err().to_string();
-            assert!(err.contains("--fault") || err.contains("onset"), "{bad}: {err}");
+            assert!(
+                err.contains("--fault") || err.contains("onset"),
+                "{bad}: {err}"
+            );
         }
     }
 

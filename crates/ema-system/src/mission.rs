@@ -12,8 +12,8 @@ use crate::error::EmaError;
 use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
-    MetricAccumulator, MetricNames, Metrics, Scenario, ScenarioSetup, SimulationOptions,
-    TraceSink, scenario_setup, solve_scenario_with_breakpoints,
+    MetricAccumulator, MetricNames, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
+    scenario_setup, solve_scenario_with_breakpoints,
 };
 use ema_solver::integrate::{Observer, Statistics};
 use ema_solver::model::{Driven, InputSignal, Model, ModelBuilder, Quantity};
@@ -65,7 +65,11 @@ impl MissionOptions {
             allowed: allowed.into(),
         };
         if !(self.detection_threshold.is_finite() && self.detection_threshold > 0.0) {
-            return Err(bad("detection threshold", self.detection_threshold, "> 0 m"));
+            return Err(bad(
+                "detection threshold",
+                self.detection_threshold,
+                "> 0 m",
+            ));
         }
         if !(1..=MAX_REPEAT).contains(&self.repeat) {
             return Err(bad(
@@ -217,7 +221,11 @@ pub fn mission_model(
             constant_external_force: parameters.load.external_force,
         },
     )?;
-    let (_, audit) = m.add("energy", EnergyAudit::new(parameters, chain, aero_force), ())?;
+    let (_, audit) = m.add(
+        "energy",
+        EnergyAudit::new(parameters, chain, aero_force),
+        (),
+    )?;
     m.alias("current", "motor_current");
     Ok((m.build()?, chain, audit))
 }
@@ -529,13 +537,8 @@ pub fn run_mission(
         ..*options
     };
     let started = Instant::now();
-    let solved = solve_scenario_with_breakpoints(
-        &system,
-        &setup,
-        &faults.onsets(),
-        &options,
-        &mut observer,
-    );
+    let solved =
+        solve_scenario_with_breakpoints(&system, &setup, &faults.onsets(), &options, &mut observer);
     let solution = observer.verdict(solved)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     let observer = tally;
@@ -562,7 +565,8 @@ pub fn run_mission(
         jam,
         current_squared,
     ] = terms;
-    let stored_change = audit.stored_energy(final_state) - audit.stored_energy(&vec![0.0; model.state_count()]);
+    let stored_change =
+        audit.stored_energy(final_state) - audit.stored_energy(&vec![0.0; model.state_count()]);
     let residual = drawn
         - regenerated
         - (copper + conversion + viscous + gear + friction + contact + structural)
@@ -589,11 +593,13 @@ pub fn run_mission(
         relative_residual: residual.abs() / drawn,
         peak_current_a: observer.peak_current,
         rms_current_a: (current_squared / end_time).sqrt(),
-        continuous_current_a: parameters.thermal.continuous_current(parameters.motor.resistance),
+        continuous_current_a: parameters
+            .thermal
+            .continuous_current(parameters.motor.resistance),
         peak_terminal_power_w: observer.peak_power,
         peak_surface_power_w: observer.peak_surface_power,
     };
-    let thermal = parameters.thermal.enabled.then(|| ThermalMetrics {
+    let thermal = parameters.thermal.enabled.then_some(ThermalMetrics {
         peak_winding_temperature_c: observer.peak_winding,
         final_winding_temperature_c: observer.final_winding,
         peak_housing_temperature_c: observer.peak_housing,

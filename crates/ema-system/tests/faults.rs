@@ -4,13 +4,13 @@
 
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::model::{Driven, Model, ModelBuilder};
+use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 use ema_system::command::Command;
 use ema_system::faults::{Fault, FaultSchedule};
 use ema_system::mission::{MissionInputs, MissionOptions, mission_model, run_mission};
 use ema_system::{
     ChainConnections, DriveChain, EmaParameters, Metrics, Scenario, SimulationOptions, TraceSink,
 };
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 
 fn schedule(faults: &[&str]) -> FaultSchedule {
     FaultSchedule::new(faults.iter().map(|f| Fault::parse(f).unwrap()).collect()).unwrap()
@@ -34,7 +34,12 @@ fn energy_balances_over_the_profile() {
     .unwrap();
     let e = run.energy;
     assert!(e.drawn_j > 1e3, "{e:?}");
-    assert!(e.relative_residual < 1e-6, "residual {:e} of {:e} J", e.residual_j, e.drawn_j);
+    assert!(
+        e.relative_residual < 1e-6,
+        "residual {:e} of {:e} J",
+        e.residual_j,
+        e.drawn_j
+    );
     // Every term is dissipative or at least present: none is silently zero.
     for (name, value) in [
         ("copper", e.copper_j),
@@ -47,7 +52,10 @@ fn energy_balances_over_the_profile() {
         assert!(value > 0.0, "{name} = {value}");
     }
     // Leaving out any term would break the balance: even the gear's is far above 1e-6.
-    assert!(e.gear_j > 1e-4 * e.drawn_j && e.friction_j > 1e-4 * e.drawn_j, "{e:?}");
+    assert!(
+        e.gear_j > 1e-4 * e.drawn_j && e.friction_j > 1e-4 * e.drawn_j,
+        "{e:?}"
+    );
     // The bus figures follow from the drive efficiency.
     assert!((e.bus_drawn_j * 0.95 - e.drawn_j).abs() < 1e-9 * e.drawn_j);
     assert!(run.thermal.unwrap().peak_winding_temperature_c > 20.0);
@@ -73,7 +81,12 @@ fn energy_balances_through_faults() {
     .unwrap();
     let e = run.energy;
     assert!(e.jam_work_j > 0.0, "{e:?}");
-    assert!(e.relative_residual < 1e-6, "residual {:e} of {:e} J", e.residual_j, e.drawn_j);
+    assert!(
+        e.relative_residual < 1e-6,
+        "residual {:e} of {:e} J",
+        e.residual_j,
+        e.drawn_j
+    );
 }
 
 /// The reference model with `faults` and no audit (the equilibrium has no quadrature state).
@@ -117,8 +130,9 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         b.swap(col, pivot);
         for row in col + 1..n {
             let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
+            let (upper, lower) = a.split_at_mut(row);
+            for (target, source) in lower[0][col..].iter_mut().zip(&upper[col][col..]) {
+                *target -= f * source;
             }
             b[row] -= f * b[col];
         }
@@ -171,7 +185,11 @@ fn jam_static_force_is_the_hand_formula() {
     let mut x = solution.final_state.clone();
     let index = |name: &str| model.state_index(name).unwrap();
     let current = index("motor_current");
-    assert!((x[current] - p.controller.current_limit).abs() < 1.0, "i = {}", x[current]);
+    assert!(
+        (x[current] - p.controller.current_limit).abs() < 1.0,
+        "i = {}",
+        x[current]
+    );
 
     // States whose derivative is identically zero once the jam holds (the hold, the unused
     // speed integrator and force filter) stay where the run left them.
@@ -221,25 +239,37 @@ fn jam_static_force_is_the_hand_formula() {
     let exact = stall * 2.0 * eta / (1.0 + eta * eta);
     let hand = eta * stall;
     let contact = signal("contact_force");
-    assert!((contact - exact).abs() < 1e-9 * exact, "{contact} vs {exact}");
+    assert!(
+        (contact - exact).abs() < 1e-9 * exact,
+        "{contact} vs {exact}"
+    );
     // At exact standstill the regularised gear's factor is the mean (1/η + η)/2 of its two
     // directions, so the force stands 2/(1 + η²) − 1 = 2.0 % above the hand formula, which
     // takes the driving efficiency η (the lower edge of the band [η, 1/η]·stall in which a
     // real gear holds at standstill).
-    assert!((contact / hand - 2.0 / (1.0 + eta * eta)).abs() < 1e-9, "{contact} vs {hand}");
+    assert!(
+        (contact / hand - 2.0 / (1.0 + eta * eta)).abs() < 1e-9,
+        "{contact} vs {hand}"
+    );
     assert!(contact > hand && contact < stall / eta);
     // The reaction goes to the airframe through the housing and the anchorage; the jam's stop
     // holds the nut against it (less what the surface's air load pulls on the rod).
     assert!((signal("anchorage_force").abs() - exact).abs() < 1e-6 * exact);
     let jam = signal("jam_force");
     let transmission = signal("transmission_force");
-    assert!((jam + transmission - contact).abs() < 1e-6 * exact, "{jam} {transmission}");
+    assert!(
+        (jam + transmission - contact).abs() < 1e-6 * exact,
+        "{jam} {transmission}"
+    );
 }
+
+/// A sample: its time and every signal.
+type Sample = (f64, Vec<f64>);
 
 /// Records every sample's time, inputs and signals.
 struct Recorder {
     names: Vec<String>,
-    rows: Vec<(f64, Vec<f64>)>,
+    rows: Vec<Sample>,
 }
 
 impl TraceSink for Recorder {
@@ -256,9 +286,16 @@ impl Recorder {
         self.names.iter().position(|n| n == name).unwrap()
     }
     /// The samples just before and at `onset`.
-    fn around(&self, onset: f64) -> (&(f64, Vec<f64>), &(f64, Vec<f64>)) {
-        let k = self.rows.iter().position(|(t, _)| *t >= onset - 1e-12).unwrap();
-        assert!((self.rows[k].0 - onset).abs() < 1e-9, "no sample at the onset");
+    fn around(&self, onset: f64) -> (&Sample, &Sample) {
+        let k = self
+            .rows
+            .iter()
+            .position(|(t, _)| *t >= onset - 1e-12)
+            .unwrap();
+        assert!(
+            (self.rows[k].0 - onset).abs() < 1e-9,
+            "no sample at the onset"
+        );
         (&self.rows[k - 1], &self.rows[k])
     }
 }
@@ -308,7 +345,11 @@ fn every_fault_acts_from_its_exact_onset() {
     // the motor moves on.
     let held = at.1[m];
     let after: Vec<_> = r.rows.iter().filter(|(t, _)| *t >= 1.2).collect();
-    assert!(after.iter().all(|(_, s)| (s[m] - held).abs() < 1e-12 * held.abs()));
+    assert!(
+        after
+            .iter()
+            .all(|(_, s)| (s[m] - held).abs() < 1e-12 * held.abs())
+    );
     assert!(after.iter().any(|(_, s)| (s[x] - held).abs() > 1e-9));
 
     let r = record(&["winding.phase_loss@0.3"]);
@@ -370,9 +411,15 @@ fn derating_and_sag_clamp_from_their_onset() {
             .fold(0.0, f64::max)
     };
     assert!(peak(0.1, 2.0, demand) <= 0.25 * 70.0 + 1e-12);
-    assert!(peak(0.1, 0.3, demand) > 0.2 * 70.0, "the derated limit is reached");
+    assert!(
+        peak(0.1, 0.3, demand) > 0.2 * 70.0,
+        "the derated limit is reached"
+    );
     assert!(peak(0.3, 2.0, voltage) <= 0.1 * 250.0 + 1e-12);
-    assert!(peak(0.1, 0.3, voltage) > 0.1 * 250.0, "the voltage goes beyond the sag before it");
+    assert!(
+        peak(0.1, 0.3, voltage) > 0.1 * 250.0,
+        "the voltage goes beyond the sag before it"
+    );
     let (_, at) = r.around(0.1);
     assert!(at.1[demand].abs() <= 17.5 + 1e-12);
 }
