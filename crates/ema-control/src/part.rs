@@ -10,6 +10,7 @@
 //! ```
 
 use crate::cascade::{CascadeController, STATE_NAMES};
+use crate::faults::{ControllerFaults, LimitFactor};
 use crate::sensor::PositionSensor;
 use crate::signals::ControllerMeasurements;
 use ema_solver::model::{
@@ -17,7 +18,7 @@ use ema_solver::model::{
     Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
 };
 use ema_solver::ports::{Current, Force, Voltage};
-use ema_solver::scalar::{Scalar, constant};
+use ema_solver::scalar::{Scalar, constant, value_of};
 
 /// What the controller reads and where its voltage goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +63,9 @@ pub struct PositionSensing {
     travel_per_radian: f64,
     connections: ControllerConnections,
     signals: ControllerSignals,
+    faults: ControllerFaults,
+    /// The frozen sensor's sample-and-hold state, when that fault is declared.
+    hold: Option<StateId>,
 }
 
 impl Part for PositionSensing {
@@ -87,10 +91,39 @@ impl Part for PositionSensing {
             PositionSensor::Motor => motor_position,
             PositionSensor::Lvdt => frame.motion(c.rod).position - frame.motion(c.housing).position,
         };
+        let measured = if self.faults.any() {
+            self.faulty_reading(frame, measured)
+        } else {
+            measured
+        };
         let error = frame.input(c.position_command) - measured;
         frame.set_signal(self.signals.motor_position, motor_position);
         frame.set_signal(self.signals.measured_position, measured);
         frame.set_signal(self.signals.position_error, error);
+    }
+}
+
+impl PositionSensing {
+    /// The reading under the declared faults (see [`crate::faults`]); sets the hold's rate.
+    fn faulty_reading<S: Scalar>(&self, frame: &mut Frame<'_, S>, reading: S) -> S {
+        let c = &self.connections;
+        let mut measured = reading;
+        if let Some(offset) = self.faults.position_offset {
+            measured += frame.input(offset);
+        }
+        if let (Some(frozen), Some(hold)) = (self.faults.position_frozen, self.hold) {
+            let activation = frame.input(frozen);
+            let rate = match self.sensor {
+                PositionSensor::Motor => frame.rotation(c.rotor).speed * self.travel_per_radian,
+                PositionSensor::Lvdt => {
+                    frame.motion(c.rod).velocity - frame.motion(c.housing).velocity
+                }
+            };
+            let held = frame.state(hold);
+            frame.set_derivative(hold, (constant::<S>(1.0) - activation) * rate);
+            measured += activation * (held - reading);
+        }
+        measured
     }
 }
 
@@ -115,8 +148,24 @@ impl CascadeLoops {
             lvdt_position: measured,
             motor_speed: frame.rotation(c.rotor).speed,
             current: Current(frame.state(c.current)),
-            transmission_force: Force(frame.signal(c.transmission_force)),
+            transmission_force: Force(match self.controller.faults().force_offset {
+                Some(offset) => frame.signal(c.transmission_force) + frame.input(offset),
+                None => frame.signal(c.transmission_force),
+            }),
         }
+    }
+
+    /// The current and voltage limits, A and V: the parameters' times the faults' factors.
+    fn limits<S: Scalar>(&self, frame: &Frame<'_, S>) -> (f64, f64) {
+        let p = self.controller.parameters();
+        let faults = self.controller.faults();
+        let factor = |input: Option<Input<LimitFactor>>| {
+            input.map_or(1.0, |input| value_of(frame.input(input)))
+        };
+        (
+            p.current_limit * factor(faults.current_limit_factor),
+            p.voltage_limit * factor(faults.voltage_limit_factor),
+        )
     }
 }
 
@@ -151,9 +200,15 @@ impl Part for CascadeLoops {
         );
         let state = self.states.map(|id| frame.state(id));
         let mut derivative = [constant::<S>(0.0); CascadeController::STATE_COUNT];
-        let command =
-            self.controller
-                .inner_loops(&state, &measurements, speed_demand, &mut derivative);
+        let (current_limit, voltage_limit) = self.limits(frame);
+        let command = self.controller.inner_loops_with_limits(
+            &state,
+            &measurements,
+            speed_demand,
+            &mut derivative,
+            current_limit,
+            voltage_limit,
+        );
         for (id, rate) in self.states.iter().zip(derivative) {
             frame.set_derivative(*id, rate);
         }
@@ -222,6 +277,10 @@ impl Component for CascadeController {
         connections: ControllerConnections,
     ) -> Result<ControllerSignals, ModelError> {
         let states = STATE_NAMES.map(|local| model.state(name, local));
+        let faults = *self.faults();
+        let hold = faults
+            .position_frozen
+            .map(|_| model.state(name, "position_sensor_hold"));
         let signals = ControllerSignals {
             motor_position: model.signal(name, "motor_position"),
             measured_position: model.signal(name, "measured_position"),
@@ -236,6 +295,8 @@ impl Component for CascadeController {
                 travel_per_radian: self.scaling().travel_per_radian,
                 connections,
                 signals,
+                faults,
+                hold,
             },
         );
         model.part(

@@ -41,9 +41,13 @@
 pub mod actuator;
 pub mod chain;
 pub mod command;
+pub mod energy;
 pub mod error;
+pub mod fault_studies;
+pub mod faults;
 pub mod input;
 pub mod linear;
+pub mod mission;
 pub mod monte_carlo;
 pub mod output;
 pub mod parameters;
