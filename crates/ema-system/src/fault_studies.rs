@@ -60,7 +60,7 @@ impl TraceSink for Keep {
 
     fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], signals: &[f64]) {
         self.seen += 1;
-        if (self.seen - 1) % self.every != 0 {
+        if !(self.seen - 1).is_multiple_of(self.every) {
             return;
         }
         let mut row = vec![time];
