@@ -11,7 +11,7 @@ use super::frame::{Frame, Workspace};
 use super::handles::StateId;
 use crate::scalar::{Dual64, Scalar};
 use core::any::Any;
-use core::cell::Cell;
+use core::cell::RefCell;
 use core::fmt::Debug;
 
 /// When a part runs in an evaluation.
@@ -213,30 +213,35 @@ pub trait ModelScalar: Scalar {
     fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>);
     /// Calls `with` on this thread's workspace for this scalar (a fresh one if that is in use
     /// or gone, as during a thread's teardown).
-    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R;
+    fn with_workspace(with: impl FnOnce(&mut Workspace<Self>));
 }
 
+// Inline in thread-local storage, not boxed: a type without drop glue needs neither a heap
+// allocation nor a destructor registration, so even a thread's first evaluation allocates
+// nothing.
 thread_local! {
-    static REAL_WORKSPACE: Cell<Option<Box<Workspace<f64>>>> = const { Cell::new(None) };
-    static DUAL_WORKSPACE: Cell<Option<Box<Workspace<Dual64>>>> = const { Cell::new(None) };
+    static REAL_WORKSPACE: RefCell<Workspace<f64>> = RefCell::new(Workspace::new());
+    static DUAL_WORKSPACE: RefCell<Workspace<Dual64>> = RefCell::new(Workspace::new());
 }
 
-/// `with` on the workspace taken from `cell` (a fresh one if none is there: the first use on
-/// this thread, a nested evaluation, a thread's teardown), which is put back after.
+/// `with` on the workspace in `cell`, or on a fresh one when that is borrowed (a nested
+/// evaluation) or gone (the thread's teardown).
 #[inline(always)]
-fn in_workspace<S: Scalar, R>(
-    cell: &'static std::thread::LocalKey<Cell<Option<Box<Workspace<S>>>>>,
-    with: impl FnOnce(&mut Workspace<S>) -> R,
-) -> R {
-    let mut work = cell
-        .try_with(Cell::take)
-        .ok()
-        .flatten()
-        .unwrap_or_else(|| Box::new(Workspace::new()));
-    let result = with(&mut work);
-    // Gone only during the thread's teardown, when nothing evaluates again.
-    let _ = cell.try_with(|slot| slot.set(Some(work)));
-    result
+fn in_workspace<S: Scalar>(
+    cell: &'static std::thread::LocalKey<RefCell<Workspace<S>>>,
+    with: impl FnOnce(&mut Workspace<S>),
+) {
+    let mut with = Some(with);
+    let _ = cell.try_with(|work| {
+        if let Ok(mut work) = work.try_borrow_mut()
+            && let Some(with) = with.take()
+        {
+            with(&mut work);
+        }
+    });
+    if let Some(with) = with.take() {
+        with(&mut Workspace::new());
+    }
 }
 
 impl ModelScalar for f64 {
@@ -245,7 +250,7 @@ impl ModelScalar for f64 {
         part.evaluate_real(frame)
     }
     #[inline(always)]
-    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R {
+    fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
         in_workspace(&REAL_WORKSPACE, with)
     }
 }
@@ -256,7 +261,7 @@ impl ModelScalar for Dual64 {
         part.evaluate_dual(frame)
     }
     #[inline(always)]
-    fn with_workspace<R>(with: impl FnOnce(&mut Workspace<Self>) -> R) -> R {
+    fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
         in_workspace(&DUAL_WORKSPACE, with)
     }
 }
