@@ -19,7 +19,9 @@ fn schedule(faults: &[&str]) -> FaultSchedule {
 /// Over the whole 40 s profile, the electrical energy drawn equals every loss, the
 /// aerodynamic work and the change of stored energy to 1e-6 of the energy drawn: each loss
 /// comes from its part's own efforts, so a wrong or missing term would leave a residual of
-/// the order of that term.
+/// the order of that term. The residual is then the integration error of the audit's
+/// quadratures: at the default tolerance (1e-3) it sits near 1e-6 and moves with the stepping,
+/// so the balance is checked at 1e-6.
 #[test]
 fn energy_balances_over_the_profile() {
     let run = run_mission(
@@ -27,7 +29,11 @@ fn energy_balances_over_the_profile() {
         Scenario::Profile,
         None,
         &FaultSchedule::none(),
-        &SimulationOptions::default(),
+        &SimulationOptions {
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            ..SimulationOptions::default()
+        },
         &MissionOptions::default(),
         &mut ema_system::NoTrace,
     )
