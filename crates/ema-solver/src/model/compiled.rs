@@ -306,7 +306,7 @@ mod tests {
                 error,
                 ModelError::TooLarge {
                     what: "states",
-                    capacity: 127,
+                    capacity: crate::model::MAX_STATES,
                     ..
                 }
             ),

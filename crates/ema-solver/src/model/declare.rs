@@ -7,7 +7,9 @@
 
 use super::error::ModelError;
 use super::frame::{MAX_INPUTS, MAX_SIGNALS, MAX_STATES};
-use super::handles::{Input, Quantity, RotationalNode, Signal, StateId, TranslationalNode};
+use super::handles::{
+    Input, Quantity, RotationalNode, Signal, Slot, StateId, TranslationalNode, slot,
+};
 use super::model::{Model, StateInfo, StateKind};
 use super::part::{DynPart, Part, Role};
 use crate::ParameterError;
@@ -119,11 +121,11 @@ impl ModelBuilder {
         }
     }
 
-    fn add_state(&mut self, instance: &str, local: &str, kind: StateKind) -> u32 {
+    fn add_state(&mut self, instance: &str, local: &str, kind: StateKind) -> Slot {
         let name = self.full_name(instance, local);
         self.claim(&name);
         self.states.push(StateInfo { name, kind });
-        (self.states.len() - 1) as u32
+        slot(self.states.len() - 1)
     }
 
     /// A translational node owned by `instance`: states `{instance}_position` (m) and
@@ -152,7 +154,7 @@ impl ModelBuilder {
         let name = self.full_name(instance, local);
         self.claim(&name);
         self.signals.push(name);
-        Signal::new((self.signals.len() - 1) as u32)
+        Signal::new(slot(self.signals.len() - 1))
     }
 
     /// An external input, named in the current scope.
@@ -160,7 +162,7 @@ impl ModelBuilder {
         let name = self.full_name("", name);
         self.claim(&name);
         self.inputs.push(name);
-        Input::new((self.inputs.len() - 1) as u32)
+        Input::new(slot(self.inputs.len() - 1))
     }
 
     /// Adds the part `part` of instance `instance`.

@@ -5,49 +5,55 @@
 //! The derivative vector is zeroed before the first part runs, so the slot holds exactly the
 //! sum of the efforts that parts applied.
 //!
-//! The vectors live in a fixed-capacity [`Workspace`], one per thread and scalar type, and
-//! every index is masked to the capacity: a part's access costs no bounds check, cannot
-//! panic, and the ground's index lands on a reserved slot that reads zero and swallows the
-//! efforts applied to it. The model copies its state and inputs in and the derivatives (and
-//! signals, when asked) out.
+//! The vectors live in a fixed-capacity [`Workspace`], one per thread and scalar type, of 256
+//! slots each, and every handle's index is one byte: a part's access costs no bounds check
+//! and no mask, and cannot panic. The ground's index (255) lands on a reserved slot that reads
+//! zero and swallows the efforts applied to it. The model copies its state and inputs in and
+//! the derivatives (and signals, when asked) out.
 
-use super::handles::{Input, RotationalNode, Signal, StateId, TranslationalNode};
+use super::handles::{Input, RotationalNode, Signal, Slot, StateId, TranslationalNode};
 use crate::ports::{Force, RotationalMotion, Torque, TranslationalMotion};
 use crate::scalar::{Scalar, constant};
 
-/// States a model can have (the last slot of the workspace's state vectors is the ground's).
-pub const MAX_STATES: usize = STATE_SLOTS - 1;
-/// Signals a model can have.
-pub const MAX_SIGNALS: usize = SIGNAL_SLOTS;
-/// Inputs a model can have.
-pub const MAX_INPUTS: usize = INPUT_SLOTS;
+/// Slots of each workspace vector: every value of a one-byte index.
+const SLOTS: usize = Slot::MAX as usize + 1;
+/// The slot every ground index lands on: the state there stays zero, and efforts applied
+/// there are never read.
+const GROUND_SLOT: usize = SLOTS - 1;
 
-const STATE_SLOTS: usize = 128;
-const SIGNAL_SLOTS: usize = 256;
-const INPUT_SLOTS: usize = 16;
-/// The slot every ground index (all ones) lands on: the state there stays zero, and efforts
-/// applied there are never read.
-const GROUND_SLOT: usize = STATE_SLOTS - 1;
+/// States a model can have (the last slot of the workspace's state vectors is the ground's).
+pub const MAX_STATES: usize = SLOTS - 1;
+/// Signals a model can have.
+pub const MAX_SIGNALS: usize = SLOTS;
+/// Inputs a model can have.
+pub const MAX_INPUTS: usize = SLOTS;
 
 /// The vectors of evaluations on one thread (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct Workspace<S> {
-    state: [S; STATE_SLOTS],
-    derivative: [S; STATE_SLOTS],
-    signals: [S; SIGNAL_SLOTS],
-    inputs: [S; INPUT_SLOTS],
+    state: [S; SLOTS],
+    derivative: [S; SLOTS],
+    signals: [S; SLOTS],
+    inputs: [S; SLOTS],
+}
+
+impl<S: Copy> Workspace<S> {
+    /// Every slot `zero` (a `const fn`, so a thread-local workspace needs no lazy
+    /// initialisation).
+    pub(crate) const fn filled(zero: S) -> Self {
+        Self {
+            state: [zero; SLOTS],
+            derivative: [zero; SLOTS],
+            signals: [zero; SLOTS],
+            inputs: [zero; SLOTS],
+        }
+    }
 }
 
 impl<S: Scalar> Workspace<S> {
     /// All zero.
     pub(crate) fn new() -> Self {
-        let zero = constant(0.0);
-        Self {
-            state: [zero; STATE_SLOTS],
-            derivative: [zero; STATE_SLOTS],
-            signals: [zero; SIGNAL_SLOTS],
-            inputs: [zero; INPUT_SLOTS],
-        }
+        Self::filled(constant(0.0))
     }
 
     /// A frame over `state` and `inputs` (lengths within the capacity, the model checks):
@@ -96,8 +102,8 @@ impl<S: Scalar> Frame<'_, S> {
     #[inline(always)]
     pub fn motion(&self, node: TranslationalNode) -> TranslationalMotion<S> {
         TranslationalMotion {
-            position: read(&self.work.state, node.position as usize),
-            velocity: read(&self.work.state, node.velocity as usize),
+            position: self.work.state[usize::from(node.position)],
+            velocity: self.work.state[usize::from(node.velocity)],
         }
     }
 
@@ -105,84 +111,62 @@ impl<S: Scalar> Frame<'_, S> {
     #[inline(always)]
     pub fn rotation(&self, node: RotationalNode) -> RotationalMotion<S> {
         RotationalMotion {
-            angle: read(&self.work.state, node.angle as usize),
-            speed: read(&self.work.state, node.speed as usize),
+            angle: self.work.state[usize::from(node.angle)],
+            speed: self.work.state[usize::from(node.speed)],
         }
     }
 
     /// A state's value.
     #[inline(always)]
     pub fn state(&self, id: StateId) -> S {
-        read(&self.work.state, id.index())
+        self.work.state[usize::from(id.0)]
     }
 
     /// Adds `force` to the efforts acting on `node` (nothing for the ground).
     #[inline(always)]
     pub fn apply_force(&mut self, node: TranslationalNode, force: Force<S>) {
-        self.work.derivative[state_slot(node.velocity as usize)] += force.value();
+        self.work.derivative[usize::from(node.velocity)] += force.value();
     }
 
     /// Adds `torque` to the efforts acting on `node`.
     #[inline(always)]
     pub fn apply_torque(&mut self, node: RotationalNode, torque: Torque<S>) {
-        self.work.derivative[state_slot(node.speed as usize)] += torque.value();
+        self.work.derivative[usize::from(node.speed)] += torque.value();
     }
 
     /// The sum of the forces applied to `node` so far (what its owner accelerates with).
     #[inline(always)]
     pub fn net_force(&self, node: TranslationalNode) -> Force<S> {
-        Force(read(&self.work.derivative, node.velocity as usize))
+        Force(self.work.derivative[usize::from(node.velocity)])
     }
 
     /// The sum of the torques applied to `node` so far.
     #[inline(always)]
     pub fn net_torque(&self, node: RotationalNode) -> Torque<S> {
-        Torque(read(&self.work.derivative, node.speed as usize))
+        Torque(self.work.derivative[usize::from(node.speed)])
     }
 
     /// Writes the time derivative of a state the part owns.
     #[inline(always)]
     pub fn set_derivative(&mut self, id: StateId, rate: S) {
-        self.work.derivative[state_slot(id.index())] = rate;
+        self.work.derivative[usize::from(id.0)] = rate;
     }
 
     /// A signal's value (written earlier in this evaluation, the model's order guarantees).
     #[inline(always)]
     pub fn signal<Q>(&self, signal: Signal<Q>) -> S {
-        read_signal(&self.work.signals, signal.index())
+        self.work.signals[usize::from(signal.index)]
     }
 
     /// Writes a signal the part owns.
     #[inline(always)]
     pub fn set_signal<Q>(&mut self, signal: Signal<Q>, value: S) {
-        self.work.signals[signal.index() % SIGNAL_SLOTS] = value;
+        self.work.signals[usize::from(signal.index)] = value;
     }
 
     /// An input's value.
     #[inline(always)]
     pub fn input<Q>(&self, input: Input<Q>) -> S {
-        read_input(&self.work.inputs, input.index())
+        self.work.inputs[usize::from(input.index)]
     }
-}
-
-/// A state slot: every index in the capacity maps to itself; the ground's (all ones) to the
-/// ground's slot.
-#[inline(always)]
-const fn state_slot(index: usize) -> usize {
-    index % STATE_SLOTS
-}
-
-#[inline(always)]
-fn read<S: Scalar>(values: &[S; STATE_SLOTS], index: usize) -> S {
-    values[state_slot(index)]
-}
-
-#[inline(always)]
-fn read_signal<S: Scalar>(values: &[S; SIGNAL_SLOTS], index: usize) -> S {
-    values[index % SIGNAL_SLOTS]
-}
-
-#[inline(always)]
-fn read_input<S: Scalar>(values: &[S; INPUT_SLOTS], index: usize) -> S {
-    values[index % INPUT_SLOTS]
 }

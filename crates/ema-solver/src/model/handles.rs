@@ -9,14 +9,24 @@
 
 use core::marker::PhantomData;
 
+/// A handle's index: one byte, so that it addresses a workspace vector of 256 slots with no
+/// bounds check and no mask (see [`super::frame`]).
+pub(crate) type Slot = u8;
+
 /// Marks an index that points nowhere (the ground node's states).
-const NONE: u32 = u32::MAX;
+const NONE: Slot = Slot::MAX;
+
+/// `index` as a [`Slot`]; beyond the range, the last slot (a model that large is refused at
+/// build, so such a handle is never evaluated).
+pub(crate) fn slot(index: usize) -> Slot {
+    Slot::try_from(index).unwrap_or(Slot::MAX)
+}
 
 /// A translational flange with inertia (or the ground, which never moves).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct TranslationalNode {
-    pub(crate) position: u32,
-    pub(crate) velocity: u32,
+    pub(crate) position: Slot,
+    pub(crate) velocity: Slot,
 }
 
 impl TranslationalNode {
@@ -45,8 +55,8 @@ impl TranslationalNode {
 /// A rotational flange with inertia (a rotor).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct RotationalNode {
-    pub(crate) angle: u32,
-    pub(crate) speed: u32,
+    pub(crate) angle: Slot,
+    pub(crate) speed: Slot,
 }
 
 impl RotationalNode {
@@ -63,12 +73,12 @@ impl RotationalNode {
 
 /// One entry of the state vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct StateId(pub(crate) u32);
+pub struct StateId(pub(crate) Slot);
 
 impl StateId {
     /// Its index in the state vector.
     pub fn index(self) -> usize {
-        self.0 as usize
+        usize::from(self.0)
     }
 }
 
@@ -78,7 +88,7 @@ macro_rules! typed_handle {
         $(#[$doc])*
         #[derive(Debug)]
         pub struct $name<Q> {
-            pub(crate) index: u32,
+            pub(crate) index: Slot,
             quantity: PhantomData<fn() -> Q>,
         }
 
@@ -105,7 +115,7 @@ macro_rules! typed_handle {
         }
 
         impl<Q> $name<Q> {
-            pub(crate) fn new(index: u32) -> Self {
+            pub(crate) fn new(index: Slot) -> Self {
                 Self {
                     index,
                     quantity: PhantomData,
@@ -114,7 +124,7 @@ macro_rules! typed_handle {
 
             #[doc = concat!("Its index among the model's ", $what, ".")]
             pub fn index(self) -> usize {
-                self.index as usize
+                usize::from(self.index)
             }
         }
     };

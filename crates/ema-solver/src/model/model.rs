@@ -9,8 +9,8 @@
 
 use super::declare::Declared;
 use super::error::ModelError;
-use super::frame::Frame;
-use super::handles::{Input, Quantity, Signal};
+use super::frame::{Frame, MAX_INPUTS};
+use super::handles::{Input, Quantity, Signal, slot};
 use super::part::{
     DynPart, Energy, EnergyStore, ModelScalar, Part, Role, Simplifications, Smoothness,
 };
@@ -448,7 +448,8 @@ impl Model {
     ///
     /// # Errors
     /// [`ModelError::UnknownName`] if `signal` is not a signal; [`ModelError::DuplicateName`]
-    /// if `input` is another name the model has.
+    /// if `input` is another name the model has; [`ModelError::TooLarge`] if the model
+    /// already has as many inputs as a model holds.
     pub fn with_cut(&self, signal: &str, input: &str) -> Result<Model, ModelError> {
         let index = match self.quantity(signal)? {
             Quantity::Signal(i) => i,
@@ -469,11 +470,18 @@ impl Model {
             .iter()
             .position(|p| p.part.signals_written().contains(&index))
             .unwrap_or(0);
+        if self.inputs.len() >= MAX_INPUTS {
+            return Err(ModelError::TooLarge {
+                what: "inputs",
+                count: self.inputs.len() + 1,
+                capacity: MAX_INPUTS,
+            });
+        }
         let mut model = self.clone();
         model.inputs.push(input.to_owned());
         let cut = Cut {
-            signal: Signal::new(index as u32),
-            input: Input::new((model.inputs.len() - 1) as u32),
+            signal: Signal::new(slot(index)),
+            input: Input::new(slot(model.inputs.len() - 1)),
         };
         model.parts.insert(
             writer + 1,

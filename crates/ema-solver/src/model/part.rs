@@ -218,10 +218,11 @@ pub trait ModelScalar: Scalar {
 
 // Inline in thread-local storage, not boxed: a type without drop glue needs neither a heap
 // allocation nor a destructor registration, so even a thread's first evaluation allocates
-// nothing.
+// nothing; initialised as constants, so an access needs no check for lazy initialisation.
 thread_local! {
-    static REAL_WORKSPACE: RefCell<Workspace<f64>> = RefCell::new(Workspace::new());
-    static DUAL_WORKSPACE: RefCell<Workspace<Dual64>> = RefCell::new(Workspace::new());
+    static REAL_WORKSPACE: RefCell<Workspace<f64>> = const { RefCell::new(Workspace::filled(0.0)) };
+    static DUAL_WORKSPACE: RefCell<Workspace<Dual64>> =
+        const { RefCell::new(Workspace::filled(Dual64 { re: 0.0, eps: 0.0 })) };
 }
 
 /// `with` on the workspace in `cell`, or on a fresh one when that is borrowed (a nested
@@ -240,8 +241,15 @@ fn in_workspace<S: Scalar>(
         }
     });
     if let Some(with) = with.take() {
-        with(&mut Workspace::new());
+        in_fresh_workspace(with);
     }
+}
+
+/// `with` on a fresh workspace: out of line, so the hot path does not reserve its stack.
+#[cold]
+#[inline(never)]
+fn in_fresh_workspace<S: Scalar>(with: impl FnOnce(&mut Workspace<S>)) {
+    with(&mut Workspace::new());
 }
 
 impl ModelScalar for f64 {
