@@ -35,8 +35,9 @@ enum Content {
 struct Case {
     /// What is wrong, for the table.
     what: &'static str,
-    /// Arguments after `ema`; paths are relative to the case's directory.
-    args: &'static [&'static str],
+    /// The arguments after `ema`, separated by single spaces (no argument holds a space);
+    /// paths are relative to the case's directory.
+    command: &'static str,
     /// Files to create first.
     files: &'static [(&'static str, Content)],
     /// Expected exit code: 1 for every refusal of ours, 2 for clap's usage errors.
@@ -48,14 +49,10 @@ struct Case {
     volatile: bool,
 }
 
-const fn case(
-    what: &'static str,
-    args: &'static [&'static str],
-    expect: &'static [&'static str],
-) -> Case {
+const fn case(what: &'static str, command: &'static str, expect: &'static [&'static str]) -> Case {
     Case {
         what,
-        args,
+        command,
         files: &[],
         code: 1,
         expect,
@@ -66,12 +63,12 @@ const fn case(
 const fn with_files(
     what: &'static str,
     files: &'static [(&'static str, Content)],
-    args: &'static [&'static str],
+    command: &'static str,
     expect: &'static [&'static str],
 ) -> Case {
     Case {
         what,
-        args,
+        command,
         files,
         code: 1,
         expect,
@@ -88,172 +85,162 @@ const CASES: &[Case] = &[
     // ---- parameters through --set -------------------------------------------------------
     case(
         "zero mass",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--set",
-            "structure.nut_mass=0",
-        ],
+        "simulate --scenario step --set structure.nut_mass=0",
         &["structure.nut_mass", "= 0", "finite and > 0 kg"],
     ),
     case(
         "negative mass",
-        &["params", "--set", "structure.rod_mass=-3"],
+        "params --set structure.rod_mass=-3",
         &["structure.rod_mass", "= -3", "> 0 kg"],
     ),
     case(
         "negative inertia",
-        &["params", "--set", "motor.rotor_inertia=-1e-3"],
+        "params --set motor.rotor_inertia=-1e-3",
         &["motor.rotor_inertia", "-0.001", "kg·m²"],
     ),
     case(
         "zero contact stiffness",
-        &["params", "--set", "prsm.contact_stiffness=0"],
+        "params --set prsm.contact_stiffness=0",
         &["prsm.contact_stiffness", "> 0 N/m"],
     ),
     case(
         "negative structural stiffness",
-        &["params", "--set", "structure.transmission_stiffness=-1e7"],
+        "params --set structure.transmission_stiffness=-1e7",
         &["structure.transmission_stiffness", "-1e7", "N/m"],
     ),
     case(
         "zero lead",
-        &["params", "--set", "prsm.lead=0"],
+        "params --set prsm.lead=0",
         &["prsm.lead", "> 0 m"],
     ),
     case(
         "negative gear ratio",
-        &["params", "--set", "gear.ratio=-3.33"],
+        "params --set gear.ratio=-3.33",
         &["gear.ratio", "-3.33"],
     ),
     case(
         "zero efficiency",
-        &["params", "--set", "gear.efficiency=0"],
+        "params --set gear.efficiency=0",
         &["gear.efficiency", "(0, 1]"],
     ),
     case(
         "efficiency above 1",
-        &["params", "--set", "gear.efficiency=1.2"],
+        "params --set gear.efficiency=1.2",
         &["gear.efficiency", "1.2", "(0, 1]"],
     ),
     case(
         "c < |d|",
-        &["params", "--set", "prsm.load_friction_d=0.1"],
+        "params --set prsm.load_friction_d=0.1",
         &["prsm.load_friction_d", "0.1", "|d| <= c = 0.08"],
     ),
     case(
         "negative clearance",
-        &["params", "--set", "prsm.clearance=-1e-6"],
+        "params --set prsm.clearance=-1e-6",
         &["prsm.clearance", "-1e-6", ">= 0 m"],
     ),
     case(
         "negative damping",
-        &["params", "--set", "prsm.contact_damping=-1"],
+        "params --set prsm.contact_damping=-1",
         &["prsm.contact_damping", ">= 0 N·s/m"],
     ),
     case(
         "zero current limit",
-        &["params", "--set", "controller.current_limit=0"],
+        "params --set controller.current_limit=0",
         &["controller.current_limit", "> 0 A"],
     ),
     case(
         "negative voltage limit",
-        &["params", "--set", "controller.voltage_limit=-250"],
+        "params --set controller.voltage_limit=-250",
         &["controller.voltage_limit", "> 0 V"],
     ),
     case(
         "filter cut-off 0",
-        &["params", "--set", "controller.force_filter_hz=0"],
+        "params --set controller.force_filter_hz=0",
         &["controller.force_filter_hz", "> 0 Hz"],
     ),
     case(
         "NaN",
-        &["params", "--set", "prsm.clearance=nan"],
+        "params --set prsm.clearance=nan",
         &["prsm.clearance", "NaN", "finite"],
     ),
     case(
         "infinity",
-        &["params", "--set", "structure.rod_mass=inf"],
+        "params --set structure.rod_mass=inf",
         &["structure.rod_mass", "inf", "finite"],
     ),
     case(
         "overflowing number",
-        &["params", "--set", "gear.ratio=1e400"],
+        "params --set gear.ratio=1e400",
         &["gear.ratio", "inf", "finite"],
     ),
     case(
         "-inf force",
-        &["params", "--set", "load.external_force=-inf"],
+        "params --set load.external_force=-inf",
         &["load.external_force", "-inf", "finite"],
     ),
     case(
         "misspelt key",
-        &["params", "--set", "prsm.clearence=1e-5"],
+        "params --set prsm.clearence=1e-5",
         &["prsm.clearence", "did you mean `prsm.clearance`"],
     ),
     case(
         "key without its section",
-        &["params", "--set", "nut_mass=3"],
+        "params --set nut_mass=3",
         &["did you mean `structure.nut_mass`"],
     ),
     case(
         "unknown key, nothing close",
-        &["params", "--set", "foo=1"],
+        "params --set foo=1",
         &["unknown parameter `foo`", "SECTION.FIELD"],
     ),
     case(
         "no `=`",
-        &["params", "--set", "prsm.clearance"],
+        "params --set prsm.clearance",
         &["expected KEY=VALUE"],
     ),
     case(
         "no value",
-        &["params", "--set", "prsm.clearance="],
+        "params --set prsm.clearance=",
         &["no value after `=`"],
     ),
-    case(
-        "no key",
-        &["params", "--set", "=3"],
-        &["key before `=` is empty"],
-    ),
+    case("no key", "params --set =3", &["key before `=` is empty"]),
     case(
         "text for a number",
-        &["params", "--set", "structure.nut_mass=heavy"],
+        "params --set structure.nut_mass=heavy",
         &["structure.nut_mass", "takes a number, not a string"],
     ),
     case(
         "number for a boolean",
-        &["params", "--set", "controller.force_feedback=3"],
+        "params --set controller.force_feedback=3",
         &["controller.force_feedback", "takes true or false"],
     ),
     case(
         "unknown choice",
-        &["params", "--set", "controller.position_sensor=hall"],
+        "params --set controller.position_sensor=hall",
         &["hall", "expected `motor` or `lvdt`"],
     ),
     case(
         "array for a number",
-        &["params", "--set", "structure.nut_mass=[1,2]"],
+        "params --set structure.nut_mass=[1,2]",
         &["structure.nut_mass", "not an array"],
     ),
     // ---- parameter files ------------------------------------------------------------------
     with_files(
         "malformed TOML",
         &[("syntax.toml", Text("[prsm]\nclearance = = 3\n"))],
-        &["params", "--config", "syntax.toml"],
+        "params --config syntax.toml",
         &["syntax.toml", "line 2, column 13", "invalid TOML"],
     ),
     with_files(
         "unclosed table header",
         &[("header.toml", Text("[prsm\nlead = 0.002\n"))],
-        &["modes", "--config", "header.toml"],
+        "modes --config header.toml",
         &["header.toml", "line 1", "invalid TOML"],
     ),
     with_files(
         "duplicate key",
         &[("twice.toml", Text("[prsm]\nlead = 0.002\nlead = 0.003\n"))],
-        &["params", "--config", "twice.toml"],
+        "params --config twice.toml",
         &["twice.toml", "line 3", "duplicate key"],
     ),
     with_files(
@@ -262,7 +249,7 @@ const CASES: &[Case] = &[
             "typo.toml",
             Text("[prsm]\nlead = 0.002\nclearence = 1e-5\n"),
         )],
-        &["params", "--config", "typo.toml"],
+        "params --config typo.toml",
         &[
             "typo.toml",
             "line 3, column 1",
@@ -275,13 +262,13 @@ const CASES: &[Case] = &[
             "range.toml",
             Text("[structure]\nnut_mass = 1\n\n[prsm]\nclearance = -1\n"),
         )],
-        &["params", "--config", "range.toml"],
+        "params --config range.toml",
         &["range.toml", "line 5", "prsm.clearance", ">= 0 m"],
     ),
     with_files(
         "wrong type in a file",
         &[("type.toml", Text("[prsm]\nlead = \"two\"\n"))],
-        &["params", "--config", "type.toml"],
+        "params --config type.toml",
         &["type.toml", "line 2", "takes a number, not a string"],
     ),
     with_files(
@@ -290,77 +277,59 @@ const CASES: &[Case] = &[
             "sensor.toml",
             Text("[controller]\nposition_sensor = \"hall\"\n"),
         )],
-        &["params", "--config", "sensor.toml"],
+        "params --config sensor.toml",
         &["sensor.toml", "line 2", "hall"],
     ),
     with_files(
         "key outside its section",
         &[("top.toml", Text("clearance = 1e-5\n"))],
-        &["params", "--config", "top.toml"],
+        "params --config top.toml",
         &["top.toml", "line 1", "did you mean `prsm.clearance`"],
     ),
     with_files(
         "section given a value",
         &[("section.toml", Text("prsm = 3\n"))],
-        &["params", "--config", "section.toml"],
+        "params --config section.toml",
         &["`prsm` is a section"],
     ),
     with_files(
         "c < |d| across the file and the defaults",
         &[("friction.toml", Text("[prsm]\nload_friction_c = 0.01\n"))],
-        &["params", "--config", "friction.toml"],
+        "params --config friction.toml",
         &["friction.toml", "prsm.load_friction_d", "|d| <= c = 0.01"],
     ),
     with_files(
         "binary file",
         &[("binary.toml", Bytes(b"[prsm]\nlead = \xff\xfe\n"))],
-        &["params", "--config", "binary.toml"],
+        "params --config binary.toml",
         &["binary.toml", "line 2", "not UTF-8"],
     ),
     case(
         "missing file",
-        &["params", "--config", "absent.toml"],
+        "params --config absent.toml",
         &["absent.toml", "No such file"],
     ),
     case(
         "a directory",
-        &["params", "--config", "."],
+        "params --config .",
         &["parameter file .", "directory"],
     ),
     // ---- command profiles -----------------------------------------------------------------
     case(
         "missing profile",
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "absent.csv",
-        ],
+        "simulate --scenario profile --profile absent.csv",
         &["absent.csv", "No such file"],
     ),
     with_files(
         "wrong header (metres)",
         &[("metres.csv", Text("time_s,position_m\n0,0\n1,0.001\n"))],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "metres.csv",
-        ],
+        "simulate --scenario profile --profile metres.csv",
         &["metres.csv", "line 1", "command in mm"],
     ),
     with_files(
         "no header",
         &[("noheader.csv", Text("0,0\n1,1\n"))],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "noheader.csv",
-        ],
+        "simulate --scenario profile --profile noheader.csv",
         &["noheader.csv", "line 1", "header must be two columns"],
     ),
     with_files(
@@ -369,13 +338,7 @@ const CASES: &[Case] = &[
             "extra.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,2,3\n"),
         )],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "extra.csv",
-        ],
+        "simulate --scenario profile --profile extra.csv",
         &["extra.csv", "line 3", "expected 2 columns", "found 3"],
     ),
     with_files(
@@ -384,13 +347,7 @@ const CASES: &[Case] = &[
             "short.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1\n"),
         )],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "short.csv",
-        ],
+        "simulate --scenario profile --profile short.csv",
         &["short.csv", "line 3", "found 1"],
     ),
     with_files(
@@ -399,7 +356,7 @@ const CASES: &[Case] = &[
             "text.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,x\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "text.csv"],
+        "simulate --scenario profile --profile text.csv",
         &["text.csv", "line 3", "command `x` is not a number"],
     ),
     with_files(
@@ -408,7 +365,7 @@ const CASES: &[Case] = &[
             "nan.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,NaN\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "nan.csv"],
+        "simulate --scenario profile --profile nan.csv",
         &["nan.csv", "line 3", "not finite"],
     ),
     with_files(
@@ -417,7 +374,7 @@ const CASES: &[Case] = &[
             "inf.csv",
             Text("time_s,rod_position_command_mm\n0,0\ninf,1\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "inf.csv"],
+        "simulate --scenario profile --profile inf.csv",
         &["inf.csv", "line 3", "time `inf` is not finite"],
     ),
     with_files(
@@ -426,7 +383,7 @@ const CASES: &[Case] = &[
             "back.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,1\n0.5,2\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "back.csv"],
+        "simulate --scenario profile --profile back.csv",
         &["back.csv", "line 4", "does not increase"],
     ),
     with_files(
@@ -435,37 +392,25 @@ const CASES: &[Case] = &[
             "same.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,1\n1,2\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "same.csv"],
+        "simulate --scenario profile --profile same.csv",
         &["same.csv", "line 4", "does not increase"],
     ),
     with_files(
         "one row",
         &[("one.csv", Text("time_s,rod_position_command_mm\n0,0\n"))],
-        &["simulate", "--scenario", "profile", "--profile", "one.csv"],
+        "simulate --scenario profile --profile one.csv",
         &["one.csv", "at least two data rows, found 1"],
     ),
     with_files(
         "header only",
         &[("header.csv", Text(HEADER))],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "header.csv",
-        ],
+        "simulate --scenario profile --profile header.csv",
         &["header.csv", "found 0"],
     ),
     with_files(
         "empty file",
         &[("empty.csv", Text(""))],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "empty.csv",
-        ],
+        "simulate --scenario profile --profile empty.csv",
         &["empty.csv", "the file is empty"],
     ),
     with_files(
@@ -474,13 +419,7 @@ const CASES: &[Case] = &[
             "binary.csv",
             Bytes(b"time_s,rod_position_command_mm\n0,0\n\xff\xfe,1\n"),
         )],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "binary.csv",
-        ],
+        "simulate --scenario profile --profile binary.csv",
         &["binary.csv", "line 3", "not UTF-8"],
     ),
     with_files(
@@ -489,7 +428,7 @@ const CASES: &[Case] = &[
             "ms.csv",
             Text("time_s,rod_position_command_mm\n0,0\n40000,1\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "ms.csv"],
+        "simulate --scenario profile --profile ms.csv",
         &["profile end time", "40000 s", "at most 10000 s"],
     ),
     with_files(
@@ -498,19 +437,19 @@ const CASES: &[Case] = &[
             "past.csv",
             Text("time_s,rod_position_command_mm\n-2,0\n-1,1\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "past.csv"],
+        "simulate --scenario profile --profile past.csv",
         &["profile end time", "-1 s", "> 0 s"],
     ),
     with_files(
         "2 000 000 rows (25 MB)",
         &[("huge.csv", ProfileRows(2_000_000))],
-        &["simulate", "--scenario", "profile", "--profile", "huge.csv"],
+        "simulate --scenario profile --profile huge.csv",
         &["huge.csv", "line 1000002", "more than 1000000 data rows"],
     ),
     // ---- solver budgets and failures --------------------------------------------------------
     case(
         "step budget",
-        &["simulate", "--scenario", "step", "--max-steps", "10"],
+        "simulate --scenario step --max-steps 10",
         &[
             "step budget of 10 steps exceeded",
             "raise the budget with --max-steps",
@@ -520,47 +459,23 @@ const CASES: &[Case] = &[
         volatile: true,
         ..case(
             "wall-clock budget",
-            &["simulate", "--scenario", "profile", "--time-limit", "0.001"],
+            "simulate --scenario profile --time-limit 0.001",
             &["wall-clock budget of 0.001 s exceeded", "--time-limit"],
         )
     },
     case(
         "fixed step too large: diverges",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "1e-3",
-        ],
+        "simulate --scenario step --method rk4 --fixed-step 1e-3",
         &["`--fixed-step` = 0.001 s", "RK4 is unstable beyond it"],
     ),
     case(
         "fixed step too small for the budget",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "1e-9",
-        ],
+        "simulate --scenario step --method rk4 --fixed-step 1e-9",
         &["step budget of 50000000 steps exceeded at t = 0 s"],
     ),
     case(
         "tolerances below round-off",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--rtol",
-            "1e-300",
-            "--atol",
-            "1e-300",
-        ],
+        "simulate --scenario step --rtol 1e-300 --atol 1e-300",
         &[
             "step size underflow at t = ",
             "the error is dominated by state `",
@@ -569,79 +484,53 @@ const CASES: &[Case] = &[
     ),
     case(
         "1 g nut on a 1e12 N/m contact, small budget, explicit method",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "adaptive",
-            "--set",
-            "structure.nut_mass=1e-3",
-            "--set",
-            "prsm.contact_stiffness=1e12",
-            "--max-steps",
-            "20000",
-        ],
+        "simulate --scenario step --method adaptive --set structure.nut_mass=1e-3 --set prsm.contact_stiffness=1e12 --max-steps 20000",
         &["step budget of 20000 steps exceeded"],
     ),
     case(
         "zero step budget",
-        &["simulate", "--scenario", "step", "--max-steps", "0"],
+        "simulate --scenario step --max-steps 0",
         &["`--max-steps` = 0", ">= 1"],
     ),
     case(
         "negative time limit",
-        &["simulate", "--scenario", "step", "--time-limit", "-1"],
+        "simulate --scenario step --time-limit -1",
         &["`--time-limit` = -1", "> 0 s"],
     ),
     case(
         "zero time limit",
-        &["simulate", "--scenario", "step", "--time-limit", "0"],
+        "simulate --scenario step --time-limit 0",
         &["`--time-limit` = 0"],
     ),
     case(
         "zero relative tolerance",
-        &["simulate", "--scenario", "step", "--rtol", "0"],
+        "simulate --scenario step --rtol 0",
         &["`--rtol` = 0", "finite and > 0"],
     ),
     case(
         "negative absolute tolerance",
-        &["simulate", "--scenario", "step", "--atol", "-1e-9"],
+        "simulate --scenario step --atol -1e-9",
         &["`--atol` = -1e-9"],
     ),
     case(
         "negative fixed step",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "-1",
-        ],
+        "simulate --scenario step --method rk4 --fixed-step -1",
         &["`--fixed-step` = -1"],
     ),
     case(
         "unknown method",
-        &["simulate", "--scenario", "step", "--method", "euler"],
+        "simulate --scenario step --method euler",
         &["`--method` = euler", "adaptive | rosenbrock | rk4"],
     ),
     case(
         "unknown scenario",
-        &["simulate", "--scenario", "ramp"],
+        "simulate --scenario ramp",
         &["`scenario` = ramp", "step | profile"],
     ),
     // ---- output files -----------------------------------------------------------------------
     case(
         "missing output directory",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--out",
-            "no/such/dir/out.csv",
-        ],
+        "simulate --scenario step --out no/such/dir/out.csv",
         &[
             "no/such/dir/out.csv",
             "directory no/such/dir does not exist",
@@ -649,30 +538,18 @@ const CASES: &[Case] = &[
     ),
     case(
         "output is a directory",
-        &["simulate", "--scenario", "step", "--out", "."],
+        "simulate --scenario step --out .",
         &["is a directory"],
     ),
     with_files(
         "output under a file",
         &[("plain.txt", Text("not a directory"))],
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--out",
-            "plain.txt/out.csv",
-        ],
+        "simulate --scenario step --out plain.txt/out.csv",
         &["plain.txt is not a directory"],
     ),
     case(
         "unwritable directory",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--out",
-            "/sys/ema-out.csv",
-        ],
+        "simulate --scenario step --out /sys/ema-out.csv",
         &[
             "/sys/ema-out.csv",
             "cannot create a file in /sys",
@@ -682,258 +559,105 @@ const CASES: &[Case] = &[
     // ---- bode -------------------------------------------------------------------------------
     case(
         "unknown output",
-        &["bode", "--input", "position_command", "--output", "speed"],
+        "bode --input position_command --output speed",
         &["`--output` = speed", "rod_position | surface_position"],
     ),
     case(
         "unknown input",
-        &["bode", "--input", "force", "--output", "rod_position"],
+        "bode --input force --output rod_position",
         &["`--input` = force", "position_command | external_force"],
     ),
     case(
         "f_min ≥ f_max",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--f-min",
-            "10",
-            "--f-max",
-            "1",
-        ],
+        "bode --input position_command --output rod_position --f-min 10 --f-max 1",
         &["invalid frequency range [10 Hz, 1 Hz]", "0 < f_min < f_max"],
     ),
     case(
         "f_min = 0",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--f-min",
-            "0",
-        ],
+        "bode --input position_command --output rod_position --f-min 0",
         &["invalid frequency range [0 Hz, 100 Hz]"],
     ),
     case(
         "negative f_min",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--f-min",
-            "-1",
-        ],
+        "bode --input position_command --output rod_position --f-min -1",
         &["invalid frequency range [-1 Hz, 100 Hz]"],
     ),
     case(
         "zero points",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--points",
-            "0",
-        ],
+        "bode --input position_command --output rod_position --points 0",
         &["`--points` = 0", "2 to 100000"],
     ),
     case(
         "a billion points",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--points",
-            "1000000000",
-        ],
+        "bode --input position_command --output rod_position --points 1000000000",
         &["`--points` = 1000000000"],
     ),
     case(
         "negative frequency",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--frequencies",
-            "-1,2",
-        ],
+        "bode --input position_command --output rod_position --frequencies -1,2",
         &["invalid frequency -1 Hz", "finite value ≥ 0"],
     ),
     case(
         "NaN frequency",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--frequencies",
-            "nan",
-        ],
+        "bode --input position_command --output rod_position --frequencies nan",
         &["invalid frequency NaN Hz"],
     ),
     // ---- sweep ------------------------------------------------------------------------------
     case(
         "values not numbers",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "a,b",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values a,b --scenario step",
         &["values of prsm.clearance", "`a` is not one"],
     ),
     case(
         "range without a count",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "lin:1e-6:1e-5",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values lin:1e-6:1e-5 --scenario step",
         &["lin:START:STOP:COUNT"],
     ),
     case(
         "range of one point",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "lin:0:1e-5:1",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values lin:0:1e-5:1 --scenario step",
         &["COUNT between 2 and 100000"],
     ),
     case(
         "log range from 0",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "log:0:1e-5:5",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values log:0:1e-5:5 --scenario step",
         &["log ranges need START > 0"],
     ),
     case(
         "misspelt swept key",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearence",
-            "--values",
-            "1e-5",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearence --values 1e-5 --scenario step",
         &["did you mean `prsm.clearance`"],
     ),
     case(
         "swept key not a number",
-        &[
-            "sweep",
-            "--param",
-            "controller.position_sensor",
-            "--values",
-            "1",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param controller.position_sensor --values 1 --scenario step",
         &["controller.position_sensor", "is not a number"],
     ),
     case(
         "unknown sweep scenario",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "1e-5",
-            "--scenario",
-            "ramp",
-        ],
+        "sweep --param prsm.clearance --values 1e-5 --scenario ramp",
         &["step | profile | modes"],
     ),
     case(
         "every value out of range",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "-1,-2",
-            "--scenario",
-            "step",
-            "--quiet",
-        ],
+        "sweep --param prsm.clearance --values -1,-2 --scenario step --quiet",
         &["all 2 sweep points failed", "prsm.clearance = -1", ">= 0 m"],
     ),
     case(
         "ten million points",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "lin:0:1e-5:100000",
-            "--param2",
-            "structure.nut_mass",
-            "--values2",
-            "lin:1:3:100",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values lin:0:1e-5:100000 --param2 structure.nut_mass --values2 lin:1:3:100 --scenario step",
         &["10000000", "at most 100000 runs"],
     ),
     case(
         "zero threads",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "1e-5",
-            "--scenario",
-            "step",
-            "--threads",
-            "0",
-        ],
+        "sweep --param prsm.clearance --values 1e-5 --scenario step --threads 0",
         &["`--threads` = 0", "1 to 1024"],
     ),
     // ---- data loss: an output that is an input of the same run --------------------------------
     with_files(
         "output is the parameter file",
         &[("p.toml", Text("[prsm]\nclearance = 1e-5\n"))],
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--config",
-            "p.toml",
-            "--out",
-            "p.toml",
-        ],
+        "simulate --scenario step --config p.toml --out p.toml",
         &[
             "p.toml: is the parameter file p.toml",
             "refusing to overwrite",
@@ -942,15 +666,7 @@ const CASES: &[Case] = &[
     with_files(
         "output is the parameter file, spelt another way",
         &[("p.toml", Text("[prsm]\nclearance = 1e-5\n"))],
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--config",
-            "./p.toml",
-            "--out",
-            "p.toml",
-        ],
+        "simulate --scenario step --config ./p.toml --out p.toml",
         &["is the parameter file ./p.toml"],
     ),
     with_files(
@@ -959,29 +675,13 @@ const CASES: &[Case] = &[
             ("p.toml", Text("[prsm]\nclearance = 1e-5\n")),
             ("link.csv", Link("p.toml")),
         ],
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--config",
-            "p.toml",
-            "--out",
-            "link.csv",
-        ],
+        "simulate --scenario step --config p.toml --out link.csv",
         &["link.csv: is the parameter file p.toml"],
     ),
     with_files(
         "output is the command profile",
         &[("p.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1\n"))],
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "p.csv",
-            "--out",
-            "p.csv",
-        ],
+        "simulate --scenario profile --profile p.csv --out p.csv",
         &[
             "p.csv: is the command profile p.csv",
             "refusing to overwrite",
@@ -990,14 +690,14 @@ const CASES: &[Case] = &[
     with_files(
         "report over its parameter file",
         &[("summary.md", Text("[prsm]\nclearance = 1e-5\n"))],
-        &["report", "--config", "summary.md", "--out-dir", "."],
+        "report --config summary.md --out-dir .",
         &["summary.md: is the parameter file summary.md"],
     ),
     // ---- inputs that are not regular files (they would block or never end) -------------------
     with_files(
         "FIFO as the parameter file",
         &[("fifo.toml", Fifo)],
-        &["params", "--config", "fifo.toml"],
+        "params --config fifo.toml",
         &[
             "parameter file fifo.toml",
             "a FIFO (named pipe), not a regular file",
@@ -1006,7 +706,7 @@ const CASES: &[Case] = &[
     with_files(
         "FIFO as the profile",
         &[("fifo.csv", Fifo)],
-        &["simulate", "--scenario", "profile", "--profile", "fifo.csv"],
+        "simulate --scenario profile --profile fifo.csv",
         &[
             "command profile fifo.csv",
             "a FIFO (named pipe), not a regular file",
@@ -1014,25 +714,19 @@ const CASES: &[Case] = &[
     ),
     case(
         "device as the parameter file",
-        &["params", "--config", "/dev/zero"],
+        "params --config /dev/zero",
         &["parameter file /dev/zero", "a character device"],
     ),
     case(
         "device as the profile",
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--profile",
-            "/dev/null",
-        ],
+        "simulate --scenario profile --profile /dev/null",
         &["command profile /dev/null", "a character device"],
     ),
     // ---- an input the scenario would ignore ---------------------------------------------------
     with_files(
         "profile given to the step scenario",
         &[("p.csv", Text("time_s,rod_position_command_mm\n0,0\n1,1\n"))],
-        &["simulate", "--scenario", "step", "--profile", "p.csv"],
+        "simulate --scenario step --profile p.csv",
         &["`--profile` = p.csv", "only with --scenario profile"],
     ),
     // ---- values whose results would not be numbers --------------------------------------------
@@ -1042,7 +736,7 @@ const CASES: &[Case] = &[
             "big.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,1e300\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "big.csv"],
+        "simulate --scenario profile --profile big.csv",
         &["line 3", "command 1e300 mm is beyond ±10000 mm"],
     ),
     with_files(
@@ -1051,70 +745,38 @@ const CASES: &[Case] = &[
             "far.csv",
             Text("time_s,rod_position_command_mm\n0,0\n1,-20000\n"),
         )],
-        &["simulate", "--scenario", "profile", "--profile", "far.csv"],
+        "simulate --scenario profile --profile far.csv",
         &["line 3", "command -20000 mm"],
     ),
     case(
         "Bode at 1e300 Hz",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--frequencies",
-            "1e300",
-        ],
+        "bode --input position_command --output rod_position --frequencies 1e300",
         &["at 1e300 Hz", "is not finite"],
     ),
     case(
         "Bode up to 1e300 Hz",
-        &[
-            "bode",
-            "--input",
-            "position_command",
-            "--output",
-            "rod_position",
-            "--f-max",
-            "1e300",
-        ],
+        "bode --input position_command --output rod_position --f-max 1e300",
         &["is not finite", "floating-point range"],
     ),
     // ---- steps that cannot give a result ------------------------------------------------------
     case(
         "fixed step of 3 s",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "3",
-        ],
+        "simulate --scenario step --method rk4 --fixed-step 3",
         &["`--fixed-step` = 3 s", "RK4 is unstable beyond it"],
     ),
     case(
         "fixed step just beyond RK4's limit",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "4e-4",
-        ],
+        "simulate --scenario step --method rk4 --fixed-step 4e-4",
         &["`--fixed-step` = 0.0004 s", "RK4 is unstable beyond it"],
     ),
     case(
         "largest step below round-off",
-        &["simulate", "--scenario", "step", "--max-step", "1e-300"],
+        "simulate --scenario step --max-step 1e-300",
         &["`--max-step` = 1e-300 s", "round-off"],
     ),
     case(
         "largest step beyond the budget",
-        &["simulate", "--scenario", "step", "--max-step", "1e-9"],
+        "simulate --scenario step --max-step 1e-9",
         &[
             "step budget of 50000000 steps exceeded at t = 0 s (last step 1e-9 s)",
             "raise the budget with --max-steps",
@@ -1122,39 +784,19 @@ const CASES: &[Case] = &[
     ),
     case(
         "largest step beyond a small budget",
-        &[
-            "simulate",
-            "--scenario",
-            "profile",
-            "--max-step",
-            "1e-3",
-            "--max-steps",
-            "1000",
-        ],
+        "simulate --scenario profile --max-step 1e-3 --max-steps 1000",
         &["step budget of 1000 steps exceeded at t = 0 s (last step 0.001 s)"],
     ),
     // ---- cross-field rules across several --set ----------------------------------------------
     case(
         "two settings invalid together",
-        &[
-            "params",
-            "--set",
-            "prsm.load_friction_c=0.01",
-            "--set",
-            "prsm.load_friction_d=0.05",
-        ],
+        "params --set prsm.load_friction_c=0.01 --set prsm.load_friction_d=0.05",
         &["prsm.load_friction_d", "|d| <= c = 0.01"],
     ),
     with_files(
         "file and setting invalid together",
         &[("c.toml", Text("[prsm]\nload_friction_d = 0.05\n"))],
-        &[
-            "params",
-            "--config",
-            "c.toml",
-            "--set",
-            "prsm.load_friction_c=0.04",
-        ],
+        "params --config c.toml --set prsm.load_friction_c=0.04",
         &[
             "parameter file c.toml, line 2, column 1",
             "prsm.load_friction_d",
@@ -1162,62 +804,40 @@ const CASES: &[Case] = &[
     ),
     case(
         "linear range that overflows",
-        &[
-            "sweep",
-            "--param",
-            "prsm.clearance",
-            "--values",
-            "lin:-1e308:1e308:5",
-            "--scenario",
-            "step",
-        ],
+        "sweep --param prsm.clearance --values lin:-1e308:1e308:5 --scenario step",
         &["lin:-1e308:1e308:5", "overflows"],
     ),
     case(
         "reversed linear range that overflows",
-        &[
-            "sweep",
-            "--param",
-            "structure.nut_mass",
-            "--values",
-            "lin:1.7e308:-1.7e308:3",
-            "--scenario",
-            "modes",
-        ],
+        "sweep --param structure.nut_mass --values lin:1.7e308:-1.7e308:3 --scenario modes",
         &["overflows"],
     ),
     // ---- paths with control characters are escaped ---------------------------------------------
     case(
         "escape sequence in the output path",
-        &[
-            "simulate",
-            "--scenario",
-            "step",
-            "--out",
-            "no\u{1b}[31m/out.csv",
-        ],
+        "simulate --scenario step --out no\u{1b}[31m/out.csv",
         &["no\\u{1b}[31m/out.csv: directory no\\u{1b}[31m does not exist"],
     ),
     case(
         "newline in the output path",
-        &["simulate", "--scenario", "step", "--out", "a\nb/out.csv"],
+        "simulate --scenario step --out a\nb/out.csv",
         &["a\\nb/out.csv: directory a\\nb does not exist"],
     ),
     with_files(
         "newline in the report directory",
         &[("plain.txt", Text("not a directory"))],
-        &["report", "--out-dir", "plain.txt/a\nb", "--quiet"],
+        "report --out-dir plain.txt/a\nb --quiet",
         &["cannot create output directory plain.txt/a\\nb"],
     ),
     case(
         "newline in the parameter file name",
-        &["params", "--config", "a\nb.toml"],
+        "params --config a\nb.toml",
         &["parameter file a\\nb.toml"],
     ),
     // ---- results of an unstable loop ------------------------------------------------------------
     case(
         "margins of an unstable loop",
-        &["margins", "--set", "controller.position_gain=1e8"],
+        "margins --set controller.position_gain=1e8",
         &[
             "the closed position loop is unstable: 2 poles with Re λ > 0",
             "margins are not meaningful",
@@ -1228,7 +848,7 @@ const CASES: &[Case] = &[
         code: 2,
         ..case(
             "missing required option",
-            &["simulate"],
+            "simulate",
             &["the following required arguments were not provided"],
         )
     },
@@ -1236,7 +856,7 @@ const CASES: &[Case] = &[
         code: 2,
         ..case(
             "unknown option",
-            &["simulate", "--scenario", "step", "--tolerance", "1e-6"],
+            "simulate --scenario step --tolerance 1e-6",
             &["unexpected argument '--tolerance'"],
         )
     },
@@ -1244,7 +864,7 @@ const CASES: &[Case] = &[
         code: 2,
         ..case(
             "text for a count",
-            &["simulate", "--scenario", "step", "--max-steps", "many"],
+            "simulate --scenario step --max-steps many",
             &["invalid value 'many' for '--max-steps <MAX_STEPS>'"],
         )
     },
@@ -1359,7 +979,8 @@ fn bad_inputs_are_refused_with_one_line_each() {
         for (name, content) in case.files {
             write_file(&dir, name, *content);
         }
-        let out = ema_in(&dir, case.args);
+        let args: Vec<&str> = case.command.split(' ').collect();
+        let out = ema_in(&dir, &args);
         let code = out.status.code().unwrap_or(-1);
         let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
         let first = stderr.lines().next().unwrap_or("").to_owned();
@@ -1389,7 +1010,7 @@ fn bad_inputs_are_refused_with_one_line_each() {
                 "case {} ({}), `ema {}`: {}\n  stderr: {stderr}",
                 number + 1,
                 case.what,
-                case.args.join(" "),
+                case.command,
                 problems.join("; ")
             ));
         }
@@ -1404,7 +1025,7 @@ fn bad_inputs_are_refused_with_one_line_each() {
             input.push_str("; ");
             input.push_str(&describe_file(name, *content));
         }
-        let command: Vec<String> = case.args.iter().map(|a| quote_arg(a)).collect();
+        let command: Vec<String> = args.iter().map(|a| quote_arg(a)).collect();
         rows.push(format!(
             "| {} | {} | `ema {}` | {} | {} |",
             number + 1,
@@ -1476,7 +1097,7 @@ fn temporaries(dir: &Path) -> Vec<String> {
 #[test]
 fn a_run_that_fails_mid_way_leaves_the_old_file_untouched_and_no_temporary() {
     let dir = scratch("failed-run");
-    std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
+    std::fs::write(dir.join("out.csv"), PREVIOUS_RESULT).unwrap();
     // The budget runs out at t ≈ 0.5 s, after thousands of rows have been written.
     let out = ema_in(
         &dir,
@@ -1492,10 +1113,7 @@ fn a_run_that_fails_mid_way_leaves_the_old_file_untouched_and_no_temporary() {
     );
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("step budget of 3000 steps"));
-    assert_eq!(
-        std::fs::read_to_string(dir.join("out.csv")).unwrap(),
-        "the previous result\n"
-    );
+    assert_previous_result_kept(&dir);
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
 
     // A successful run replaces it with a whole file.
@@ -1511,41 +1129,46 @@ fn a_run_that_fails_mid_way_leaves_the_old_file_untouched_and_no_temporary() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[test]
-fn a_killed_run_never_touches_the_destination() {
-    let dir = scratch("killed-run");
-    std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
-    // About four seconds of work: killed well before the end.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
-        .args([
-            "simulate",
-            "--scenario",
-            "profile",
-            "--method",
-            "rk4",
-            "--fixed-step",
-            "1e-5",
-            "--out",
-            "out.csv",
-        ])
-        .current_dir(&dir)
+/// What `out.csv` holds before a run that must leave it alone.
+const PREVIOUS_RESULT: &str = "the previous result\n";
+
+/// Asserts that `out.csv` in `dir` still holds [`PREVIOUS_RESULT`].
+fn assert_previous_result_kept(dir: &Path) {
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out.csv")).unwrap(),
+        PREVIOUS_RESULT
+    );
+}
+
+/// Starts about four seconds of work writing `out.csv` over [`PREVIOUS_RESULT`] in `dir`, and
+/// returns once it is writing (its temporary file exists) and has been for 200 ms, so that a
+/// signal sent then lands mid-write.
+fn start_a_long_run(dir: &Path) -> std::process::Child {
+    std::fs::write(dir.join("out.csv"), PREVIOUS_RESULT).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args("simulate --scenario profile --method rk4 --fixed-step 1e-5 --out out.csv".split(' '))
+        .current_dir(dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // Wait until the run is writing (its temporary file exists), then kill it.
     let started = std::time::Instant::now();
-    while temporaries(&dir).is_empty() && started.elapsed().as_secs() < 20 {
+    while temporaries(dir).is_empty() && started.elapsed().as_secs() < 20 {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
+    assert_eq!(temporaries(dir).len(), 1, "the run never started writing");
     std::thread::sleep(std::time::Duration::from_millis(200));
+    child
+}
+
+#[test]
+fn a_killed_run_never_touches_the_destination() {
+    let dir = scratch("killed-run");
+    let mut child = start_a_long_run(&dir);
     child.kill().unwrap();
     let status = child.wait().unwrap();
     assert!(!status.success());
-    assert_eq!(
-        std::fs::read_to_string(dir.join("out.csv")).unwrap(),
-        "the previous result\n"
-    );
+    assert_previous_result_kept(&dir);
     // SIGKILL cannot be caught: its half-written temporary file may stay behind, under a
     // hidden name that no reader takes for the result.
     for name in temporaries(&dir) {
@@ -1981,30 +1604,7 @@ fn two_settings_valid_only_together_are_accepted_in_either_order() {
 fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
     for (signal, code) in [("TERM", 143), ("INT", 130), ("HUP", 129)] {
         let dir = scratch(&format!("signal-{signal}"));
-        std::fs::write(dir.join("out.csv"), "the previous result\n").unwrap();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
-            .args([
-                "simulate",
-                "--scenario",
-                "profile",
-                "--method",
-                "rk4",
-                "--fixed-step",
-                "1e-5",
-                "--out",
-                "out.csv",
-            ])
-            .current_dir(&dir)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        let started = std::time::Instant::now();
-        while temporaries(&dir).is_empty() && started.elapsed().as_secs() < 20 {
-            std::thread::sleep(std::time::Duration::from_millis(10));
-        }
-        assert_eq!(temporaries(&dir).len(), 1, "the run never started writing");
-        std::thread::sleep(std::time::Duration::from_millis(200));
+        let mut child = start_a_long_run(&dir);
         let sent = Command::new("kill")
             .args([format!("-{signal}"), child.id().to_string()])
             .status()
@@ -2013,10 +1613,7 @@ fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
         let status = child.wait().unwrap();
         assert_eq!(status.code(), Some(code), "SIG{signal}");
         assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
-        assert_eq!(
-            std::fs::read_to_string(dir.join("out.csv")).unwrap(),
-            "the previous result\n"
-        );
+        assert_previous_result_kept(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
