@@ -407,120 +407,110 @@ unsafe fn references<'a>(
         .ok_or_else(|| null_argument(function, "valueReferences"))
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3GetFloat64`.
-pub extern "C" fn fmi3GetFloat64(
-    instance: Instance3,
+/// The value references of a get call and the host's array their values go to, checked
+/// for null and for equal lengths.
+///
+/// # Safety
+/// Non-null pointers must point to the given numbers of elements, the values writable, all
+/// valid and unaliased for `'a`.
+unsafe fn get_arrays<'a, T>(
+    function: &'static str,
     value_references: *const ValueReference,
     n_value_references: usize,
-    values: *mut f64,
+    values: *mut T,
     n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3GetFloat64", |c| {
-        // SAFETY: the host passes arrays of the lengths it gives (FMI 3.0, 2.2.6.2).
-        let refs = unsafe {
-            references(
-                "fmi3GetFloat64",
-                value_references,
-                n_value_references,
-                n_values,
-            )
-        }?;
-        // SAFETY: as above; the values array is the host's, writable, of `n_values`.
-        let out = unsafe { slice_mut(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3GetFloat64", "values"))?;
-        for (slot, &vr) in out.iter_mut().zip(refs) {
-            *slot = c.instance.get_float64(vr)?;
-        }
-        Ok(OK)
-    })
+) -> Result<(&'a [ValueReference], &'a mut [T]), FmuError> {
+    // SAFETY: the caller passes the host's array of `n_value_references` references.
+    let refs = unsafe { references(function, value_references, n_value_references, n_values) }?;
+    // SAFETY: the caller passes the host's writable array of `n_values` values.
+    let out =
+        unsafe { slice_mut(values, n_values) }.ok_or_else(|| null_argument(function, "values"))?;
+    Ok((refs, out))
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3SetFloat64`: a non-finite value, or a parameter of the wrong mode, is refused.
-pub extern "C" fn fmi3SetFloat64(
-    instance: Instance3,
+/// The value references of a set call and the host's array of their values, checked for
+/// null and for equal lengths.
+///
+/// # Safety
+/// Non-null pointers must point to the given numbers of elements, valid for `'a`.
+unsafe fn set_arrays<'a, T>(
+    function: &'static str,
     value_references: *const ValueReference,
     n_value_references: usize,
-    values: *const f64,
+    values: *const T,
     n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3SetFloat64", |c| {
-        // SAFETY: the host passes arrays of the lengths it gives.
-        let refs = unsafe {
-            references(
-                "fmi3SetFloat64",
-                value_references,
-                n_value_references,
-                n_values,
-            )
-        }?;
-        // SAFETY: as above.
-        let given = unsafe { slice(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3SetFloat64", "values"))?;
-        for (&vr, &value) in refs.iter().zip(given) {
-            c.instance.set_float64(vr, value)?;
-        }
-        Ok(OK)
-    })
+) -> Result<(&'a [ValueReference], &'a [T]), FmuError> {
+    // SAFETY: the caller passes the host's array of `n_value_references` references.
+    let refs = unsafe { references(function, value_references, n_value_references, n_values) }?;
+    // SAFETY: the caller passes the host's array of `n_values` values.
+    let given =
+        unsafe { slice(values, n_values) }.ok_or_else(|| null_argument(function, "values"))?;
+    Ok((refs, given))
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3GetBoolean`.
-pub extern "C" fn fmi3GetBoolean(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    values: *mut bool,
-    n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3GetBoolean", |c| {
-        // SAFETY: the host passes arrays of the lengths it gives.
-        let refs = unsafe {
-            references(
-                "fmi3GetBoolean",
-                value_references,
-                n_value_references,
-                n_values,
-            )
-        }?;
-        // SAFETY: as above.
-        let out = unsafe { slice_mut(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3GetBoolean", "values"))?;
-        for (slot, &vr) in out.iter_mut().zip(refs) {
-            *slot = c.instance.get_boolean(vr)?;
+/// The get and set functions of a type whose values cross the C API as they are.
+macro_rules! values_of_type {
+    ($(
+        $(#[$get_doc:meta])* $get:ident => $get_method:ident,
+        $(#[$set_doc:meta])* $set:ident => $set_method:ident,
+        $t:ty;
+    )*) => {$(
+        #[unsafe(no_mangle)]
+        $(#[$get_doc])*
+        pub extern "C" fn $get(
+            instance: Instance3,
+            value_references: *const ValueReference,
+            n_value_references: usize,
+            values: *mut $t,
+            n_values: usize,
+        ) -> Status {
+            with_component(instance, stringify!($get), |c| {
+                // SAFETY: the host passes arrays of the lengths it gives (FMI 3.0, 2.2.6.2),
+                // the values writable.
+                let (refs, out) = unsafe {
+                    get_arrays(stringify!($get), value_references, n_value_references, values, n_values)
+                }?;
+                for (slot, &vr) in out.iter_mut().zip(refs) {
+                    *slot = c.instance.$get_method(vr)?;
+                }
+                Ok(OK)
+            })
         }
-        Ok(OK)
-    })
+
+        #[unsafe(no_mangle)]
+        $(#[$set_doc])*
+        pub extern "C" fn $set(
+            instance: Instance3,
+            value_references: *const ValueReference,
+            n_value_references: usize,
+            values: *const $t,
+            n_values: usize,
+        ) -> Status {
+            with_component(instance, stringify!($set), |c| {
+                // SAFETY: the host passes arrays of the lengths it gives (FMI 3.0, 2.2.6.2).
+                let (refs, given) = unsafe {
+                    set_arrays(stringify!($set), value_references, n_value_references, values, n_values)
+                }?;
+                for (&vr, &value) in refs.iter().zip(given) {
+                    c.instance.$set_method(vr, value)?;
+                }
+                Ok(OK)
+            })
+        }
+    )*};
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3SetBoolean`.
-pub extern "C" fn fmi3SetBoolean(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    values: *const bool,
-    n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3SetBoolean", |c| {
-        // SAFETY: the host passes arrays of the lengths it gives.
-        let refs = unsafe {
-            references(
-                "fmi3SetBoolean",
-                value_references,
-                n_value_references,
-                n_values,
-            )
-        }?;
-        // SAFETY: as above.
-        let given = unsafe { slice(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3SetBoolean", "values"))?;
-        for (&vr, &value) in refs.iter().zip(given) {
-            c.instance.set_boolean(vr, value)?;
-        }
-        Ok(OK)
-    })
+values_of_type! {
+    /// `fmi3GetFloat64`.
+    fmi3GetFloat64 => get_float64,
+    /// `fmi3SetFloat64`: a non-finite value, or a parameter of the wrong mode, is refused.
+    fmi3SetFloat64 => set_float64,
+    f64;
+    /// `fmi3GetBoolean`.
+    fmi3GetBoolean => get_boolean,
+    /// `fmi3SetBoolean`.
+    fmi3SetBoolean => set_boolean,
+    bool;
 }
 
 #[unsafe(no_mangle)]
@@ -533,18 +523,16 @@ pub extern "C" fn fmi3GetString(
     n_values: usize,
 ) -> Status {
     with_component(instance, "fmi3GetString", |c| {
-        // SAFETY: the host passes arrays of the lengths it gives.
-        let refs = unsafe {
-            references(
+        // SAFETY: the host passes arrays of the lengths it gives, the values writable.
+        let (refs, out) = unsafe {
+            get_arrays(
                 "fmi3GetString",
                 value_references,
                 n_value_references,
+                values,
                 n_values,
             )
         }?;
-        // SAFETY: as above.
-        let out = unsafe { slice_mut(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3GetString", "values"))?;
         let mut strings = Vec::with_capacity(refs.len());
         for &vr in refs {
             strings.push(c_string(&c.instance.get_string(vr)?));
@@ -568,17 +556,15 @@ pub extern "C" fn fmi3SetString(
 ) -> Status {
     with_component(instance, "fmi3SetString", |c| {
         // SAFETY: the host passes arrays of the lengths it gives.
-        let refs = unsafe {
-            references(
+        let (refs, given) = unsafe {
+            set_arrays(
                 "fmi3SetString",
                 value_references,
                 n_value_references,
+                values,
                 n_values,
             )
         }?;
-        // SAFETY: as above.
-        let given = unsafe { slice(values, n_values) }
-            .ok_or_else(|| null_argument("fmi3SetString", "values"))?;
         for (&vr, &pointer) in refs.iter().zip(given) {
             // SAFETY: each entry is a NUL-terminated string of the host, or null.
             let text = unsafe { host_str(pointer) }
@@ -589,35 +575,20 @@ pub extern "C" fn fmi3SetString(
     })
 }
 
-/// Get and set functions of types the FMU has no variable of: an empty call succeeds, any
-/// reference is unknown.
+/// Get and set functions of variables the FMU has none of: an empty call succeeds, any
+/// reference is unknown. Each takes the instance and the value references, then the
+/// arguments listed.
 macro_rules! no_variables_of_type {
-    ($($get:ident, $set:ident, $t:ty;)*) => {$(
+    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
         #[unsafe(no_mangle)]
         /// No variable of this type: any reference is refused.
-        pub extern "C" fn $get(
+        pub extern "C" fn $name(
             instance: Instance3,
             value_references: *const ValueReference,
             n_value_references: usize,
-            _values: *mut $t,
-            _n_values: usize,
+            $($arg: $t),*
         ) -> Status {
-            with_component(instance, stringify!($get), |_| {
-                // SAFETY: the host passes an array of `n_value_references` references.
-                unsafe { first_unknown(value_references, n_value_references) }
-            })
-        }
-
-        #[unsafe(no_mangle)]
-        /// No variable of this type: any reference is refused.
-        pub extern "C" fn $set(
-            instance: Instance3,
-            value_references: *const ValueReference,
-            n_value_references: usize,
-            _values: *const $t,
-            _n_values: usize,
-        ) -> Status {
-            with_component(instance, stringify!($set), |_| {
+            with_component(instance, stringify!($name), |_| {
                 // SAFETY: the host passes an array of `n_value_references` references.
                 unsafe { first_unknown(value_references, n_value_references) }
             })
@@ -644,75 +615,28 @@ unsafe fn first_unknown(
 }
 
 no_variables_of_type! {
-    fmi3GetFloat32, fmi3SetFloat32, f32;
-    fmi3GetInt8, fmi3SetInt8, i8;
-    fmi3GetUInt8, fmi3SetUInt8, u8;
-    fmi3GetInt16, fmi3SetInt16, i16;
-    fmi3GetUInt16, fmi3SetUInt16, u16;
-    fmi3GetInt32, fmi3SetInt32, i32;
-    fmi3GetUInt32, fmi3SetUInt32, u32;
-    fmi3GetInt64, fmi3SetInt64, i64;
-    fmi3GetUInt64, fmi3SetUInt64, u64;
-}
-
-#[unsafe(no_mangle)]
-/// `fmi3GetBinary`: no Binary variable.
-pub extern "C" fn fmi3GetBinary(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    _value_sizes: *mut usize,
-    _values: *mut *const u8,
-    _n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3GetBinary", |_| {
-        // SAFETY: the host passes an array of `n_value_references` references.
-        unsafe { first_unknown(value_references, n_value_references) }
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi3SetBinary`: no Binary variable.
-pub extern "C" fn fmi3SetBinary(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    _value_sizes: *const usize,
-    _values: *const *const u8,
-    _n_values: usize,
-) -> Status {
-    with_component(instance, "fmi3SetBinary", |_| {
-        // SAFETY: the host passes an array of `n_value_references` references.
-        unsafe { first_unknown(value_references, n_value_references) }
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi3GetClock`: no clock.
-pub extern "C" fn fmi3GetClock(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    _values: *mut bool,
-) -> Status {
-    with_component(instance, "fmi3GetClock", |_| {
-        // SAFETY: the host passes an array of `n_value_references` references.
-        unsafe { first_unknown(value_references, n_value_references) }
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi3SetClock`: no clock.
-pub extern "C" fn fmi3SetClock(
-    instance: Instance3,
-    value_references: *const ValueReference,
-    n_value_references: usize,
-    _values: *const bool,
-) -> Status {
-    with_component(instance, "fmi3SetClock", |_| {
-        // SAFETY: the host passes an array of `n_value_references` references.
-        unsafe { first_unknown(value_references, n_value_references) }
-    })
+    fmi3GetFloat32(_values: *mut f32, _n_values: usize);
+    fmi3SetFloat32(_values: *const f32, _n_values: usize);
+    fmi3GetInt8(_values: *mut i8, _n_values: usize);
+    fmi3SetInt8(_values: *const i8, _n_values: usize);
+    fmi3GetUInt8(_values: *mut u8, _n_values: usize);
+    fmi3SetUInt8(_values: *const u8, _n_values: usize);
+    fmi3GetInt16(_values: *mut i16, _n_values: usize);
+    fmi3SetInt16(_values: *const i16, _n_values: usize);
+    fmi3GetUInt16(_values: *mut u16, _n_values: usize);
+    fmi3SetUInt16(_values: *const u16, _n_values: usize);
+    fmi3GetInt32(_values: *mut i32, _n_values: usize);
+    fmi3SetInt32(_values: *const i32, _n_values: usize);
+    fmi3GetUInt32(_values: *mut u32, _n_values: usize);
+    fmi3SetUInt32(_values: *const u32, _n_values: usize);
+    fmi3GetInt64(_values: *mut i64, _n_values: usize);
+    fmi3SetInt64(_values: *const i64, _n_values: usize);
+    fmi3GetUInt64(_values: *mut u64, _n_values: usize);
+    fmi3SetUInt64(_values: *const u64, _n_values: usize);
+    fmi3GetBinary(_value_sizes: *mut usize, _values: *mut *const u8, _n_values: usize);
+    fmi3SetBinary(_value_sizes: *const usize, _values: *const *const u8, _n_values: usize);
+    fmi3GetClock(_values: *mut bool);
+    fmi3SetClock(_values: *const bool);
 }
 
 /// Functions the FMU does not provide: they log why and return `fmi3Error`.
@@ -874,88 +798,35 @@ unsafe fn copy_out(
     Ok(OK)
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3GetContinuousStateDerivatives`.
-pub extern "C" fn fmi3GetContinuousStateDerivatives(
-    instance: Instance3,
-    derivatives: *mut f64,
-    n_continuous_states: usize,
-) -> Status {
-    with_component(instance, "fmi3GetContinuousStateDerivatives", |c| {
-        // SAFETY: the host passes a writable array of the length it gives.
-        unsafe {
-            copy_out(
-                "fmi3GetContinuousStateDerivatives",
-                "derivatives",
-                c.instance.derivatives(),
-                derivatives,
-                n_continuous_states,
-            )
+/// Functions that copy an array of the instance into the host's, named `what` in errors.
+macro_rules! copied_out {
+    ($($(#[$doc:meta])* $name:ident($what:literal) => $values:expr;)*) => {$(
+        #[unsafe(no_mangle)]
+        $(#[$doc])*
+        pub extern "C" fn $name(instance: Instance3, out: *mut f64, n: usize) -> Status {
+            with_component(instance, stringify!($name), |c| {
+                let values: &[f64] = $values(&mut c.instance);
+                // SAFETY: the host passes a writable array of the length it gives.
+                unsafe { copy_out(stringify!($name), $what, values, out, n) }
+            })
         }
-    })
+    )*};
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3GetContinuousStates`.
-pub extern "C" fn fmi3GetContinuousStates(
-    instance: Instance3,
-    continuous_states: *mut f64,
-    n_continuous_states: usize,
-) -> Status {
-    with_component(instance, "fmi3GetContinuousStates", |c| {
-        // SAFETY: the host passes a writable array of the length it gives.
-        unsafe {
-            copy_out(
-                "fmi3GetContinuousStates",
-                "continuousStates",
-                c.instance.continuous_states(),
-                continuous_states,
-                n_continuous_states,
-            )
-        }
-    })
+/// The model has no event indicators.
+fn no_event_indicators(_: &Instance) -> &'static [f64] {
+    &[]
 }
 
-#[unsafe(no_mangle)]
-/// `fmi3GetNominalsOfContinuousStates`.
-pub extern "C" fn fmi3GetNominalsOfContinuousStates(
-    instance: Instance3,
-    nominals: *mut f64,
-    n_continuous_states: usize,
-) -> Status {
-    with_component(instance, "fmi3GetNominalsOfContinuousStates", |c| {
-        // SAFETY: the host passes a writable array of the length it gives.
-        unsafe {
-            copy_out(
-                "fmi3GetNominalsOfContinuousStates",
-                "nominals",
-                c.instance.nominals(),
-                nominals,
-                n_continuous_states,
-            )
-        }
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi3GetEventIndicators`: the model has none.
-pub extern "C" fn fmi3GetEventIndicators(
-    instance: Instance3,
-    event_indicators: *mut f64,
-    n_event_indicators: usize,
-) -> Status {
-    with_component(instance, "fmi3GetEventIndicators", |_| {
-        // SAFETY: the host passes a writable array of the length it gives.
-        unsafe {
-            copy_out(
-                "fmi3GetEventIndicators",
-                "eventIndicators",
-                &[],
-                event_indicators,
-                n_event_indicators,
-            )
-        }
-    })
+copied_out! {
+    /// `fmi3GetContinuousStateDerivatives`.
+    fmi3GetContinuousStateDerivatives("derivatives") => Instance::derivatives;
+    /// `fmi3GetContinuousStates`.
+    fmi3GetContinuousStates("continuousStates") => Instance::continuous_states;
+    /// `fmi3GetNominalsOfContinuousStates`.
+    fmi3GetNominalsOfContinuousStates("nominals") => Instance::nominals;
+    /// `fmi3GetEventIndicators`: the model has none.
+    fmi3GetEventIndicators("eventIndicators") => no_event_indicators;
 }
 
 #[unsafe(no_mangle)]
