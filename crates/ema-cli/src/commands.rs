@@ -5,6 +5,7 @@ use ema_solver::integrate::SolverError;
 use ema_system::error::{format_number, shown};
 use ema_system::output::{AtomicFile, CsvTrace, refuse_overwriting_inputs};
 use ema_system::sanity::relative_error_undefined_reason;
+use ema_system::sweep::scenario_metrics;
 use ema_system::{
     EmaError, EmaParameters, Method, Metrics, NoTrace, ProfileTable, RunReport, Scenario,
     SimulationOptions, TraceSink, run_scenario,
@@ -379,44 +380,34 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The metrics of a run under the contract's names.
+/// A scenario's metrics under the contract's names; a metric not reached, or a relative
+/// error that is undefined, is `null`.
+pub fn metrics_json(metrics: &Metrics) -> Value {
+    Value::Object(
+        scenario_metrics(metrics)
+            .into_iter()
+            .map(|(name, value)| (name.to_owned(), json!(value.filter(|v| v.is_finite()))))
+            .collect(),
+    )
+}
+
+/// The metrics of a run under the contract's names, then its solver statistics.
 pub fn report_json(report: &RunReport) -> Value {
-    let mut object = match report.metrics {
-        Metrics::Step(m) => json!({
-            "overshoot_percent": m.overshoot_percent,
-            "residual_p2p_m": m.residual_p2p_m,
-            "rise_time_s": m.rise_time_s,
-            "settling_time_s": m.settling_time_s,
-        }),
-        Metrics::Profile(m) => json!({
-            "max_error_m": m.max_error_m,
-            "relative_error": m.relative_error.is_finite().then_some(m.relative_error),
-            "rms_error_m": m.rms_error_m,
-            "peak_current_a": m.peak_current_a,
-            "peak_speed_rad_s": m.peak_speed_rad_s,
-        }),
-    };
+    let mut object = metrics_json(&report.metrics);
     if let Value::Object(map) = &mut object {
         if let Some(reason) = relative_error_undefined_reason(&report.metrics) {
             map.insert("relative_error_undefined".into(), json!(reason));
         }
-        map.insert("steps".into(), json!(report.statistics.accepted_steps));
-        map.insert(
-            "rejected_steps".into(),
-            json!(report.statistics.rejected_steps),
-        );
-        map.insert(
-            "rhs_evaluations".into(),
-            json!(report.statistics.rhs_evaluations),
-        );
-        map.insert(
-            "jacobian_evaluations".into(),
-            json!(report.statistics.jacobian_evaluations),
-        );
-        map.insert(
-            "factorisations".into(),
-            json!(report.statistics.factorisations),
-        );
+        let statistics = report.statistics;
+        for (key, value) in [
+            ("steps", statistics.accepted_steps),
+            ("rejected_steps", statistics.rejected_steps),
+            ("rhs_evaluations", statistics.rhs_evaluations),
+            ("jacobian_evaluations", statistics.jacobian_evaluations),
+            ("factorisations", statistics.factorisations),
+        ] {
+            map.insert(key.into(), json!(value));
+        }
         map.insert("wall_time_s".into(), json!(report.wall_time_s));
     }
     object

@@ -1,8 +1,8 @@
 //! `ema`: simulate, linearise and report the reference electro-mechanical actuator.
 //!
 //! Argument parsing and printing only: everything the commands do is a library call into
-//! `ema-system` and `ema-solver`. Errors go to stderr as one line (`--verbose` adds the chain
-//! of causes) with a non-zero exit.
+//! `ema-system` and `ema-solver`, `ema-report` (`report`) or `ema-fmi` (`fmu`). Errors go to
+//! stderr as one line (`--verbose` adds the chain of causes) with a non-zero exit.
 #![warn(missing_docs)]
 
 /// `print!` that returns an error instead of panicking when stdout is closed (`ema … | head`).

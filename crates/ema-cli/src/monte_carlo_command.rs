@@ -1,7 +1,7 @@
 //! `ema montecarlo`: parameters drawn from their tolerances, one run per sample, in parallel.
 
 use crate::commands::{CliError, ParameterArgs, SolverArgs};
-use crate::sweep_command::MAX_THREADS;
+use crate::sweep_command::{check_threads, progress_bar};
 use clap::Args;
 use ema_system::EmaError;
 use ema_system::monte_carlo::{
@@ -9,7 +9,6 @@ use ema_system::monte_carlo::{
     sample_metrics,
 };
 use ema_system::output::write_atomically;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -127,16 +126,7 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         }
         .into());
     }
-    if let Some(threads) = args.threads
-        && !(1..=MAX_THREADS).contains(&threads)
-    {
-        return Err(EmaError::InvalidOption {
-            name: "--threads".into(),
-            value: threads.to_string(),
-            allowed: format!("1 to {MAX_THREADS}"),
-        }
-        .into());
-    }
+    check_threads(args.threads)?;
     let options = MonteCarloOptions {
         scenario,
         seed: args.seed,
@@ -144,17 +134,11 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         threads: args.threads,
         ..MonteCarloOptions::default()
     };
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(args.samples);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} samples  {elapsed} elapsed, ~{eta} left",
-        ) {
-            bar.set_style(style);
-        }
-        bar
-    };
+    let bar = progress_bar(
+        !args.quiet && std::io::stderr().is_terminal(),
+        args.samples,
+        "samples",
+    );
     let started = std::time::Instant::now();
     let samples = run_monte_carlo(&base, &tolerances, &options, 0..args.samples, &|done, _| {
         bar.set_position(done as u64)

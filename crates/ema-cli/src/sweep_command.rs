@@ -51,6 +51,32 @@ pub const MAX_SWEEP_POINTS: usize = 100_000;
 /// Most worker threads.
 pub const MAX_THREADS: usize = 1024;
 
+/// Refuses a `--threads` outside 1 to [`MAX_THREADS`].
+pub fn check_threads(threads: Option<usize>) -> Result<(), EmaError> {
+    match threads {
+        Some(threads) if !(1..=MAX_THREADS).contains(&threads) => Err(EmaError::InvalidOption {
+            name: "--threads".into(),
+            value: threads.to_string(),
+            allowed: format!("1 to {MAX_THREADS}"),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// A progress bar over `total` items called `unit` on stderr, or a hidden one unless `shown`.
+pub fn progress_bar(shown: bool, total: u64, unit: &str) -> ProgressBar {
+    if !shown {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed}} elapsed, ~{{eta}} left"
+    )) {
+        bar.set_style(style);
+    }
+    bar
+}
+
 /// Runs the sweep and prints its rows.
 pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let base = args.parameters.load()?;
@@ -71,28 +97,13 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         }
         .into());
     }
-    if let Some(threads) = args.threads
-        && !(1..=MAX_THREADS).contains(&threads)
-    {
-        return Err(EmaError::InvalidOption {
-            name: "--threads".into(),
-            value: threads.to_string(),
-            allowed: format!("1 to {MAX_THREADS}"),
-        }
-        .into());
-    }
+    check_threads(args.threads)?;
     let simulation = args.solver.try_options()?;
-    let bar = if args.quiet || !std::io::stdout().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(total as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} runs  {elapsed} elapsed, ~{eta} left",
-        ) {
-            bar.set_style(style);
-        }
-        bar
-    };
+    let bar = progress_bar(
+        !args.quiet && std::io::stdout().is_terminal(),
+        total as u64,
+        "runs",
+    );
     let options = SweepOptions {
         simulation,
         threads: args.threads,

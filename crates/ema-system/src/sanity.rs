@@ -366,26 +366,10 @@ pub fn relative_error_undefined_reason(metrics: &Metrics) -> Option<&'static str
 /// Refuses metrics that are not numbers: every reported quantity must be finite, except a
 /// relative error that is undefined ([`relative_error_undefined_reason`]).
 pub fn check_metrics(metrics: &Metrics) -> Result<(), EmaError> {
-    let quantities: Vec<(&str, Option<f64>)> = match metrics {
-        Metrics::Step(m) => vec![
-            ("overshoot_percent", Some(m.overshoot_percent)),
-            ("residual_p2p_m", Some(m.residual_p2p_m)),
-            ("rise_time_s", m.rise_time_s),
-            ("settling_time_s", m.settling_time_s),
-        ],
-        Metrics::Profile(m) => vec![
-            ("max_error_m", Some(m.max_error_m)),
-            (
-                "relative_error",
-                relative_error_undefined_reason(metrics)
-                    .is_none()
-                    .then_some(m.relative_error),
-            ),
-            ("rms_error_m", Some(m.rms_error_m)),
-            ("peak_current_a", Some(m.peak_current_a)),
-            ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
-        ],
-    };
+    let relative_error_defined = relative_error_undefined_reason(metrics).is_none();
+    let quantities = crate::sweep::scenario_metrics(metrics)
+        .into_iter()
+        .filter(|&(quantity, _)| quantity != "relative_error" || relative_error_defined);
     for (quantity, value) in quantities {
         if let Some(value) = value
             && !value.is_finite()

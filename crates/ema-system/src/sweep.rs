@@ -335,15 +335,7 @@ pub fn run_sweep(
             outcome,
         }
     };
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(threads) = options.threads {
-        builder = builder.num_threads(threads.max(1));
-    }
-    let pool = builder.build().map_err(|e| EmaError::InvalidOption {
-        name: "threads".into(),
-        value: format!("{:?}", options.threads),
-        allowed: format!("a thread pool that can start ({e})"),
-    })?;
+    let pool = thread_pool(options.threads)?;
     Ok(pool.install(|| points.par_iter().map(run_point).collect()))
 }
 
@@ -384,27 +376,47 @@ fn run_point(
     }
 }
 
+/// A scenario's metrics under the CLI's `--json` names, in the order of its output; `None`
+/// for a time not reached (a rise or settling that did not happen). The relative error is
+/// as computed, NaN where it is undefined ([`crate::sanity::relative_error_undefined_reason`]).
+pub fn scenario_metrics(metrics: &Metrics) -> Vec<(&'static str, Option<f64>)> {
+    match *metrics {
+        Metrics::Step(m) => vec![
+            ("overshoot_percent", Some(m.overshoot_percent)),
+            ("residual_p2p_m", Some(m.residual_p2p_m)),
+            ("rise_time_s", m.rise_time_s),
+            ("settling_time_s", m.settling_time_s),
+        ],
+        Metrics::Profile(m) => vec![
+            ("max_error_m", Some(m.max_error_m)),
+            ("relative_error", Some(m.relative_error)),
+            ("rms_error_m", Some(m.rms_error_m)),
+            ("peak_current_a", Some(m.peak_current_a)),
+            ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
+        ],
+    }
+}
+
+/// A rayon pool of `threads` workers (at least one), or one per core for `None`.
+pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, EmaError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = threads {
+        builder = builder.num_threads(threads.max(1));
+    }
+    builder.build().map_err(|e| EmaError::InvalidOption {
+        name: "threads".into(),
+        value: format!("{threads:?}"),
+        allowed: format!("a thread pool that can start ({e})"),
+    })
+}
+
 /// The metrics of a sweep row under the CLI's names (`overshoot_percent`, `first_mode_hz`, …),
 /// in a fixed order: what a CSV or a JSON row holds. Code that reads a metric uses the typed
 /// accessors ([`PointResult::step`], …) or [`run_typed_sweep`] instead.
 pub fn row_metrics(result: &PointResult) -> Vec<(&'static str, Option<f64>)> {
     match result {
         PointResult::Run(report) => {
-            let mut metrics = match report.metrics {
-                Metrics::Step(m) => vec![
-                    ("overshoot_percent", Some(m.overshoot_percent)),
-                    ("residual_p2p_m", Some(m.residual_p2p_m)),
-                    ("rise_time_s", m.rise_time_s),
-                    ("settling_time_s", m.settling_time_s),
-                ],
-                Metrics::Profile(m) => vec![
-                    ("max_error_m", Some(m.max_error_m)),
-                    ("relative_error", Some(m.relative_error)),
-                    ("rms_error_m", Some(m.rms_error_m)),
-                    ("peak_current_a", Some(m.peak_current_a)),
-                    ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
-                ],
-            };
+            let mut metrics = scenario_metrics(&report.metrics);
             metrics.push(("steps", Some(report.statistics.accepted_steps as f64)));
             metrics.push((
                 "rhs_evaluations",
