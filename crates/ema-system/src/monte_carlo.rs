@@ -546,15 +546,7 @@ pub fn run_monte_carlo(
     }
     let total = count as usize;
     let done = AtomicUsize::new(0);
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(threads) = options.threads {
-        builder = builder.num_threads(threads.max(1));
-    }
-    let pool = builder.build().map_err(|e| EmaError::InvalidOption {
-        name: "threads".into(),
-        value: format!("{:?}", options.threads),
-        allowed: format!("a thread pool that can start ({e})"),
-    })?;
+    let pool = crate::sweep::thread_pool(options.threads)?;
     let indices: Vec<u64> = indices.collect();
     Ok(pool.install(|| {
         indices
@@ -784,6 +776,14 @@ mod tests {
             samples
         };
         assert_eq!(timeless(&whole[2..]), timeless(&tail));
+        // Eight threads for four samples leave some idle: the same samples, bit for bit.
+        let eight_threads = MonteCarloOptions {
+            threads: Some(8),
+            ..options.clone()
+        };
+        let on_eight =
+            run_monte_carlo(&base, &tolerances, &eight_threads, 0..4, &|_, _| {}).unwrap();
+        assert_eq!(timeless(&whole), timeless(&on_eight));
         assert_eq!(
             whole.iter().map(|s| s.index).collect::<Vec<_>>(),
             [0, 1, 2, 3]
