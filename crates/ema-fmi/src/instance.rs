@@ -7,8 +7,7 @@ use crate::variables::{Catalogue, Role, SolverSetting, ValueType, Variability, f
 use ema_solver::integrate::{
     AdaptiveOptions, Integrator, Problem, Sampling, TrBdf2, TrBdf2Options,
 };
-use ema_solver::model::Model;
-use ema_solver::system::OdeSystem;
+use ema_solver::model::{Driven, Model};
 use ema_system::{EmaParameters, SimulationOptions, reference_model};
 use std::path::Path;
 
@@ -71,33 +70,6 @@ impl ParameterValue {
             ParameterValue::Switch(b) => b.to_string(),
             ParameterValue::Choice(s) => toml::Value::String(s.clone()).to_string(),
         }
-    }
-}
-
-/// The model with its inputs held over a communication step.
-struct HeldInputs<'a> {
-    model: &'a Model,
-    inputs: &'a [f64],
-}
-
-impl OdeSystem for HeldInputs<'_> {
-    fn dimension(&self) -> usize {
-        self.model.state_count()
-    }
-
-    fn state_name(&self, index: usize) -> &str {
-        self.model
-            .state_names()
-            .get(index)
-            .map_or("?", String::as_str)
-    }
-
-    fn rhs(&self, _time: f64, state: &[f64], derivative: &mut [f64]) {
-        self.model.derivatives(state, self.inputs, derivative);
-    }
-
-    fn jacobian(&self, _time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        self.model.state_jacobian_into(state, self.inputs, out)
     }
 }
 
@@ -701,10 +673,13 @@ impl Instance {
                 source,
             }
         })?;
-        let system = HeldInputs {
-            model: &self.model,
-            inputs: &self.inputs,
-        };
+        // The inputs are held over the communication step.
+        let held = &self.inputs;
+        let system = Driven::new(&self.model, |_: f64, inputs: &mut [f64]| {
+            for (input, value) in inputs.iter_mut().zip(held) {
+                *input = *value;
+            }
+        });
         let end_time = current_time + step;
         let problem = Problem {
             start_time: current_time,
