@@ -117,10 +117,6 @@ fn marker_rows(spans: &[(f64, f64)], gap: f64) -> Vec<usize> {
 render_methods!(BodeChart);
 
 impl Figure for BodeChart {
-    fn frame(&self) -> (&str, (u32, u32)) {
-        (&self.title, self.size)
-    }
-
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,

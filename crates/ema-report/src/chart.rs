@@ -237,10 +237,6 @@ impl LineChart {
 render_methods!(LineChart);
 
 impl Figure for LineChart {
-    fn frame(&self) -> (&str, (u32, u32)) {
-        (&self.title, self.size)
-    }
-
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,

@@ -184,10 +184,6 @@ fn category(labels: &[String], value: f64) -> String {
 render_methods!(HeatMap);
 
 impl Figure for HeatMap {
-    fn frame(&self) -> (&str, (u32, u32)) {
-        (&self.title, self.size)
-    }
-
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
@@ -235,15 +231,17 @@ impl Figure for HeatMap {
                 ((f64::from(height) / (style.font_size(size::TICK) * 2.3)) as usize).clamp(3, 12);
             linear_ticks(vmin, vmax, max, StepKind::Decimal, &|_| true)
         };
-        let bar_label_area = |ticks: &Ticks| {
-            let widest_tick = ticks
+        let widest_tick = |ticks: &Ticks| {
+            ticks
                 .major
                 .iter()
                 .map(|t| text_size(&area, &t.label, &tick).0)
                 .max()
-                .unwrap_or(0);
+                .unwrap_or(0)
+        };
+        let bar_label_area = |ticks: &Ticks| {
             ticks_gap
-                + widest_tick
+                + widest_tick(ticks)
                 + if has_v {
                     style.em(12.0) + label_size
                 } else {
@@ -437,14 +435,9 @@ impl Figure for HeatMap {
             // Read bottom to top, as the map's y label; plotters' right-hand axis label reads
             // top to bottom.
             let (xs, ys) = bar.plotting_area().get_pixel_range();
-            let widest_tick = bar_ticks
-                .major
-                .iter()
-                .map(|t| text_size(&area, &t.label, &tick).0)
-                .max()
-                .unwrap_or(0);
             let (base_x, base_y) = area.get_base_pixel();
-            let x = xs.end + ticks_gap + widest_tick + style.em(12.0) + label_size / 2 - base_x;
+            let x = xs.end + ticks_gap + widest_tick(&bar_ticks) + style.em(12.0) + label_size / 2
+                - base_x;
             let y = (ys.start + ys.end) / 2 - base_y;
             let text = style
                 .text(size::LABEL)

@@ -16,9 +16,10 @@
 //! Every figure renders to SVG and PNG with `render(svg_path, png_path)`, or to an SVG string
 //! with `render_svg_string()`. Every file is written atomically
 //! ([`write_file_atomically`]). The figure and document layer is generic: it knows nothing of
-//! actuators. The one exception is [`studies`], which builds the report of the article's
-//! studies from `ema-system`'s results (the dependency runs from this crate to the model,
-//! never back, so the model crates do not pull in plotters).
+//! actuators. The exceptions are [`studies`], which builds the report of the article's
+//! studies from `ema-system`'s results, and [`fault_report`], its section on the fault and
+//! heating studies (the dependency runs from this crate to the model, never back, so the
+//! model crates do not pull in plotters).
 //!
 //! ## plotters, and what this crate adds to it
 //! Figures are drawn with plotters' own chart layer: `ChartBuilder` (margins, label areas),

@@ -76,10 +76,15 @@ pub(crate) fn series_colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// A figure drawn with plotters on a root drawing area.
-pub(crate) trait Figure {
-    /// Title (for error messages) and requested size in pixels.
+/// A figure's title (for error messages) and requested size in pixels, which
+/// [`render_methods`] reads from its `title` and `size` fields.
+pub(crate) trait Frame {
+    /// Title and requested size in pixels.
     fn frame(&self) -> (&str, (u32, u32));
+}
+
+/// A figure drawn with plotters on a root drawing area.
+pub(crate) trait Figure: Frame {
     /// Checks the data and draws everything on `root` (backend pixels, see [`Style`]).
     fn draw<DB: DrawingBackend>(
         &self,
@@ -262,9 +267,16 @@ fn draw_figure<DB: DrawingBackend>(
     root.present().map_err(ReportError::render)
 }
 
-/// The public render methods of a figure type (the same for every figure).
+/// The public render methods of a figure type (the same for every figure), and its
+/// [`Frame`] from its fields `title: String` and `size: (u32, u32)`.
 macro_rules! render_methods {
     ($figure:ty) => {
+        impl $crate::render::Frame for $figure {
+            fn frame(&self) -> (&str, (u32, u32)) {
+                (&self.title, self.size)
+            }
+        }
+
         impl $figure {
             /// Writes the figure as SVG to `svg_path` and as PNG to `png_path`, each atomically
             /// (SVG first: nothing is written if the figure is invalid).

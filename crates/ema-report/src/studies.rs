@@ -1,8 +1,9 @@
 //! The report of the article's studies, built from their results
-//! ([`ema_system::studies::Studies`]) as a [`Document`]: the only module of this crate that
-//! knows the actuator. It lives here, not in `ema-system`, so that the model crates (and
-//! everything that depends on them: the benches, the root crate) never pull in plotters and
-//! the image encoders; the dependency runs from presentation to model, never back.
+//! ([`ema_system::studies::Studies`]) as a [`Document`]. This module and [`crate::fault_report`]
+//! are the only ones of this crate that know the actuator. They live here, not in
+//! `ema-system`, so that the model crates (and everything that depends on them: the benches,
+//! the root crate) never pull in plotters and the image encoders; the dependency runs from
+//! presentation to model, never back.
 
 use crate::{
     Block, BodeChart, BodeSeries, Chart, Document, HeatMap, LegendPosition, LineChart, LineStyle,

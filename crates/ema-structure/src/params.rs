@@ -199,55 +199,29 @@ mod tests {
         type Setter = fn(&mut StructureParameters, f64);
         let positive = [0.0, -1.0, f64::NAN, f64::INFINITY];
         let non_negative = [-1.0, f64::NAN, f64::INFINITY];
+        // The key is spelt from the field's name, so that the two cannot disagree.
+        macro_rules! field {
+            ($field:ident, $bad:expr) => {
+                (
+                    concat!("structure.", stringify!($field)),
+                    (|p: &mut StructureParameters, v: f64| p.$field = v) as Setter,
+                    &$bad[..],
+                )
+            };
+        }
         let cases: [(&str, Setter, &[f64]); 12] = [
-            ("structure.nut_mass", |p, v| p.nut_mass = v, &positive),
-            (
-                "structure.nut_rod_stiffness",
-                |p, v| p.nut_rod_stiffness = v,
-                &positive,
-            ),
-            (
-                "structure.nut_rod_damping",
-                |p, v| p.nut_rod_damping = v,
-                &non_negative,
-            ),
-            ("structure.rod_mass", |p, v| p.rod_mass = v, &positive),
-            (
-                "structure.anchorage_stiffness",
-                |p, v| p.anchorage_stiffness = v,
-                &positive,
-            ),
-            (
-                "structure.anchorage_damping",
-                |p, v| p.anchorage_damping = v,
-                &non_negative,
-            ),
-            (
-                "structure.housing_mass",
-                |p, v| p.housing_mass = v,
-                &positive,
-            ),
-            (
-                "structure.transmission_stiffness",
-                |p, v| p.transmission_stiffness = v,
-                &positive,
-            ),
-            (
-                "structure.transmission_damping",
-                |p, v| p.transmission_damping = v,
-                &non_negative,
-            ),
-            (
-                "structure.surface_inertia",
-                |p, v| p.surface_inertia = v,
-                &positive,
-            ),
-            ("structure.surface_arm", |p, v| p.surface_arm = v, &positive),
-            (
-                "structure.aero_stiffness",
-                |p, v| p.aero_stiffness = v,
-                &non_negative,
-            ),
+            field!(nut_mass, positive),
+            field!(nut_rod_stiffness, positive),
+            field!(nut_rod_damping, non_negative),
+            field!(rod_mass, positive),
+            field!(anchorage_stiffness, positive),
+            field!(anchorage_damping, non_negative),
+            field!(housing_mass, positive),
+            field!(transmission_stiffness, positive),
+            field!(transmission_damping, non_negative),
+            field!(surface_inertia, positive),
+            field!(surface_arm, positive),
+            field!(aero_stiffness, non_negative),
         ];
         for (key, set, bad_values) in cases {
             for &bad in bad_values {

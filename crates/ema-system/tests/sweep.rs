@@ -2,11 +2,23 @@
 #![allow(clippy::unwrap_used)]
 
 use ema_system::sweep::{
-    ModeMetrics, PointResult, SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep,
-    run_typed_sweep,
+    ModeMetrics, PointResult, SweepAxis, SweepOptions, SweepRow, SweepScenario, row_metrics,
+    run_sweep, run_typed_sweep,
 };
 use ema_system::{EmaParameters, StepMetrics};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The modes sweep over `axes` from the default parameters, with the default options.
+fn modes_from_defaults(axes: &[SweepAxis]) -> Vec<SweepRow> {
+    run_sweep(
+        &EmaParameters::default(),
+        axes,
+        SweepScenario::Modes,
+        &SweepOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap()
+}
 
 #[test]
 fn value_specifications_parse() {
@@ -148,14 +160,7 @@ fn typed_sweeps_return_the_metrics_of_their_scenario() {
     // A stiffer anchorage raises the first structural mode.
     assert!(structural(1) > structural(0));
     // The accessors of another scenario give nothing.
-    let rows = run_sweep(
-        &EmaParameters::default(),
-        &axes,
-        SweepScenario::Modes,
-        &SweepOptions::default(),
-        &|_, _| {},
-    )
-    .unwrap();
+    let rows = modes_from_defaults(&axes);
     let result = rows[0].outcome.as_ref().unwrap();
     assert!(result.step().is_none() && result.profile().is_none());
     assert!(result.statistics().is_none());
@@ -166,14 +171,7 @@ fn typed_sweeps_return_the_metrics_of_their_scenario() {
 fn a_failing_point_carries_its_error_and_the_others_run() {
     // A negative clearance is refused by validation: that row fails, the others succeed.
     let axes = [SweepAxis::parse("prsm.clearance", "2e-6,-1e-5").unwrap()];
-    let rows = run_sweep(
-        &EmaParameters::default(),
-        &axes,
-        SweepScenario::Modes,
-        &SweepOptions::default(),
-        &|_, _| {},
-    )
-    .unwrap();
+    let rows = modes_from_defaults(&axes);
     assert!(rows[0].outcome.is_ok());
     let message = rows[1].outcome.as_ref().unwrap_err();
     assert!(message.contains("prsm.clearance"), "{message}");
