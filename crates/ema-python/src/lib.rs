@@ -17,9 +17,11 @@ use ema_system::monte_carlo::{
     DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_monte_carlo,
     sample_metrics,
 };
-use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
+use ema_system::sweep::{
+    SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep, scenario_metrics,
+};
 use ema_system::{
-    EmaError as RustError, EmaParameters, Method, Metrics, ProfileTable, RunReport, Scenario,
+    EmaError as RustError, EmaParameters, Method, ProfileTable, RunReport, Scenario,
     SimulationOptions, TraceSink, run_scenario,
 };
 use numpy::{IntoPyArray, PyArray1};
@@ -291,25 +293,12 @@ impl TraceSink for Columns {
     }
 }
 
+/// The metrics under the names of `ema simulate --json`; a metric not reached, or a relative
+/// error that is undefined, is `None`.
 fn metrics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
-    match report.metrics {
-        Metrics::Step(m) => {
-            dict.set_item("overshoot_percent", m.overshoot_percent)?;
-            dict.set_item("residual_p2p_m", m.residual_p2p_m)?;
-            dict.set_item("rise_time_s", m.rise_time_s)?;
-            dict.set_item("settling_time_s", m.settling_time_s)?;
-        }
-        Metrics::Profile(m) => {
-            dict.set_item("max_error_m", m.max_error_m)?;
-            dict.set_item(
-                "relative_error",
-                m.relative_error.is_finite().then_some(m.relative_error),
-            )?;
-            dict.set_item("rms_error_m", m.rms_error_m)?;
-            dict.set_item("peak_current_a", m.peak_current_a)?;
-            dict.set_item("peak_speed_rad_s", m.peak_speed_rad_s)?;
-        }
+    for (name, value) in scenario_metrics(&report.metrics) {
+        dict.set_item(name, value.filter(|v| v.is_finite()))?;
     }
     Ok(dict)
 }
