@@ -4,8 +4,8 @@
 //! (Scheduled Execution, clocks, FMU state, directional derivatives, variables of other types)
 //! log why and return `fmi3Error`.
 //!
-//! The only `unsafe` code of the workspace outside one test lives here: dereferencing the
-//! pointers the host passes, each block with the reason it is sound.
+//! The only `unsafe` code of the workspace outside the counting allocators of two tests lives
+//! here: dereferencing the pointers the host passes, each block with the reason it is sound.
 
 use crate::error::FmuError;
 use crate::instance::{Instance, Interface};

@@ -38,6 +38,13 @@
 //! `Kt·i·ωm = Bm·ωm² + T_load·ωm + d/dt(½·Jm·ωm²)` for the rotor. With no load and a constant
 //! voltage, the rotor settles at `ω∞ = Kt·V / (R·Bm + Kt·Ke)`.
 //!
+//! ## The winding's condition and heating
+//!
+//! [`thermal`] holds what a fault or mission run adds to the motor: the resistance at the
+//! winding's temperature, the loss of one of three phases, and a two-node thermal network
+//! (winding → housing → ambient, two more states) with its `[thermal]` parameter section
+//! ([`ThermalParameters`]). The spec's model has none of it: it is declared only in those runs.
+//!
 //! ## Example
 //!
 //! ```

@@ -9,6 +9,10 @@
 //! * [`friction`] — Coulomb, Stribeck and load-dependent screw friction ([`ScrewFriction`]);
 //! * [`contact`] — the axial contact through the clearance ([`ClearanceContact`],
 //!   [`dead_zone`]);
+//! * [`drive`] — all of these as one part of a model between the rotor, the housing and the
+//!   nut ([`ScrewDrive`], [`ScrewDrivePart`]);
+//! * [`jam`] — the roller-screw jam of a fault run: a stiff stop that holds the nut from the
+//!   fault's onset ([`JamStop`]);
 //! * [`params`] and [`GearParameters`] — the `[prsm]` and `[gear]` parameter sections;
 //! * [`sign`] — strict and regularised signs.
 //!

@@ -1,10 +1,26 @@
-//! # ema-system — the reference EMA wired into one state-space system
+//! # ema-system — the reference EMA: its declaration, parameters, scenarios and studies
 //!
-//! This crate is the thin wiring of the component crates (`ema-motor`, `ema-control`,
-//! `ema-prsm`, `ema-structure`) into the reference actuator of the model spec: its parameter
-//! file, its 14 named states, its scenarios and their metrics. The actuator is a declaration
+//! This crate wires the component crates (`ema-motor`, `ema-control`, `ema-prsm`,
+//! `ema-structure`) into the reference actuator of the model spec, and runs it: its parameter
+//! file, its 14 named states, its scenarios and their metrics, and the studies, sweeps and
+//! fault runs built on them. The actuator is a declaration
 //! ([`reference_model`]): one [`DriveChain`] owning its surface, and the aerodynamic load;
 //! [`ema_solver::model`] derives its state layout, names, Jacobians and energy terms.
+//!
+//! ## What is where
+//! - the reference: [`chain`] (the drive-chain composite), [`actuator`] (the declaration and
+//!   the [`Actuator`] that drives it), [`parameters`], [`command`];
+//! - runs: [`scenario`] (the spec's `step` and `profile` and their metrics), [`sweep`] (one or
+//!   two parameters over values, typed results), [`monte_carlo`] (parameters drawn from their
+//!   tolerances), [`variant`] (the standard figures of any declared variant), [`linear`]
+//!   (modes, frequency responses, margins);
+//! - fault and mission runs, beyond the spec's 14 states: [`faults`] (what fails, from when),
+//!   [`mission`] (a scenario with faults, the winding's heating and the energy audit),
+//!   [`energy`] (the audit's power terms);
+//! - the report's data: [`studies`] (the article's studies and claims), [`fault_studies`];
+//! - bad input and meaningless results kept out: [`input`] (regular files only, bounded
+//!   reads), [`sanity`] (checks before, during and after a run), [`output`] (CSV and whole
+//!   files), [`error`].
 //!
 //! ## The model
 //! Topology: voltage → motor (R, L, Ke, Kt, Jm, Bm) → gear (N, η) → roller screw (lead l,
