@@ -1,6 +1,6 @@
 //! Robustness of the `ema` binary: every bad input is refused with one readable line and a
-//! non-zero exit, no run hangs, no output file is ever left truncated, the two integrators
-//! agree, and the same input gives the same bytes.
+//! non-zero exit, no run hangs, no output file is ever left truncated, the default and the
+//! fixed-step methods agree, and the same input gives the same bytes.
 //!
 //! [`CASES`] is the list of bad inputs; [`bad_inputs_are_refused_with_one_line_each`] runs each
 //! through the real binary, asserts its exit code and message, and renders the table of
