@@ -6,7 +6,7 @@
 //! `motor_speed`, `housing_position`, … `surface_velocity`, `speed_integrator`,
 //! `current_integrator`, `filtered_force`; signals such as `contact_force`,
 //! `transmission_force`, `voltage`, `measured_position`; and the alias `current` for
-//! `motor_current` (the name the linear outputs have always used).
+//! `motor_current` (the name among the linear model's outputs, `linear::OUTPUTS`).
 
 use crate::chain::{ChainConnections, ChainHandle, DriveChain};
 use crate::command::Command;
