@@ -2,8 +2,10 @@
 //! and what each run cost, to choose the tolerances at which each meets the accuracy rule of
 //! issue 10 (profile max error, step overshoot and residual within 0.1 % of converged).
 //!
-//! Run: `cargo run --release -p ema-bench --example peers -- RTOL ATOL [PEER]` with PEER one of
-//! `diffsol_trbdf2`, `diffsol_esdirk34`, `diffsol_bdf` (all by default).
+//! Run: `cargo run --release -p ema-bench --example peers -- RTOL ATOL [PEER [SCENARIO]]` with
+//! PEER one of
+//! `diffsol_trbdf2`, `diffsol_esdirk34`, `diffsol_bdf` (all by default) and SCENARIO `step` or
+//! `profile` (both by default), e.g. `peers 1e-3 1e-6 diffsol_trbdf2 profile` under callgrind.
 #![allow(clippy::unwrap_used, clippy::print_stdout, missing_docs, dead_code)]
 
 #[path = "../benches/peers/diffsol.rs"]
@@ -18,11 +20,18 @@ fn main() {
     let rtol: f64 = arguments.first().map_or(1e-4, |a| a.parse().unwrap());
     let atol: f64 = arguments.get(1).map_or(1e-7, |a| a.parse().unwrap());
     let only = arguments.get(2).cloned();
+    let only_scenario = arguments.get(3).cloned();
     for peer in Peer::ALL {
         if only.as_deref().is_some_and(|name| name != peer.name()) {
             continue;
         }
         for scenario in [Scenario::Step, Scenario::Profile] {
+            if only_scenario
+                .as_deref()
+                .is_some_and(|name| name != scenario.to_string())
+            {
+                continue;
+            }
             let started = std::time::Instant::now();
             let result = run(peer, scenario, rtol, atol);
             let wall = started.elapsed().as_secs_f64();

@@ -1,31 +1,51 @@
 //! Runs the `profile` scenario once (40 s simulated) through `run_scenario`, or with
 //! `monolithic` as the first argument the same solve on [`MonolithicEma`], and prints the
 //! solver statistics and the wall time: a small binary for `perf record` or callgrind. A
-//! second argument repeats the run that many times (for more profiler samples).
+//! second argument repeats the run that many times (for more profiler samples); a third, `step`,
+//! runs the step scenario instead, and a fourth names the method (`trbdf2`, `adaptive`,
+//! `rosenbrock`; the automatic default otherwise).
 #![allow(clippy::unwrap_used)]
 
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::Sampling;
-use ema_system::{EmaParameters, NoTrace, Scenario, SimulationOptions, run_scenario};
+use ema_system::{EmaParameters, Method, NoTrace, Scenario, SimulationOptions, run_scenario};
 use std::time::Instant;
 
 fn main() {
     let parameters = EmaParameters::default();
-    let options = SimulationOptions::default();
+    let method = match std::env::args().nth(4).as_deref() {
+        Some("trbdf2") => Method::TrBdf2,
+        Some("adaptive") => Method::Adaptive,
+        Some("rosenbrock") => Method::Rosenbrock,
+        _ => Method::Auto,
+    };
+    let options = SimulationOptions {
+        method,
+        ..SimulationOptions::default()
+    };
+    let scenario = match std::env::args().nth(3).as_deref() {
+        Some("step") => Scenario::Step,
+        _ => Scenario::Profile,
+    };
     let which = std::env::args().nth(1).unwrap_or_default();
     let repeat: usize = std::env::args()
         .nth(2)
         .and_then(|n| n.parse().ok())
         .unwrap_or(1);
     for _ in 0..repeat {
-        run_once(&which, &parameters, &options);
+        run_once(&which, scenario, &parameters, &options);
     }
 }
 
-fn run_once(which: &str, parameters: &EmaParameters, options: &SimulationOptions) {
+fn run_once(
+    which: &str,
+    scenario: Scenario,
+    parameters: &EmaParameters,
+    options: &SimulationOptions,
+) {
     let started = Instant::now();
     if which == "monolithic" {
-        let (command, end, interval) = drive::scenario_setup(Scenario::Profile).unwrap();
+        let (command, end, interval) = drive::scenario_setup(scenario).unwrap();
         let system = MonolithicEma::new(parameters, command.clone()).unwrap();
         let mut summary = drive::ProfileSummary::default();
         let solution = drive::solve(
@@ -43,8 +63,7 @@ fn run_once(which: &str, parameters: &EmaParameters, options: &SimulationOptions
             solution.statistics, summary.max_error_m
         );
     } else {
-        let report =
-            run_scenario(parameters, Scenario::Profile, None, options, &mut NoTrace).unwrap();
+        let report = run_scenario(parameters, scenario, None, options, &mut NoTrace).unwrap();
         let wall = started.elapsed().as_secs_f64();
         println!(
             "actuator: {:?} wall {wall:.4} s (solve {:.4} s), {:?}",

@@ -191,7 +191,14 @@ impl ProfileTable {
 
     /// The built-in profile (40 s, ±75 mm).
     pub fn builtin() -> Result<Self, EmaError> {
-        Self::from_csv_reader(DEFAULT_PROFILE_CSV.as_bytes(), Some("(built-in)"))
+        // Parsed once per process: every profile run and every point of a sweep asks for it,
+        // and reading its 4001 rows costs more than a TR-BDF2 run's linear algebra.
+        static BUILTIN: std::sync::OnceLock<ProfileTable> = std::sync::OnceLock::new();
+        if let Some(table) = BUILTIN.get() {
+            return Ok(table.clone());
+        }
+        let table = Self::from_csv_reader(DEFAULT_PROFILE_CSV.as_bytes(), Some("(built-in)"))?;
+        Ok(BUILTIN.get_or_init(|| table).clone())
     }
 
     /// Reads a CSV file with a header and two columns: time in s, rod-position command in mm,

@@ -372,10 +372,11 @@ pub(super) fn hermite(
     out: &mut [f64],
 ) {
     let one_minus = 1.0 - theta;
-    for (i, o) in out.iter_mut().enumerate() {
-        let difference = x1[i] - x0[i];
-        let b = h * f0[i] - difference;
-        let c = difference - h * f1[i] - b;
-        *o = x0[i] + theta * (difference + one_minus * (b + theta * c));
+    let ends = x0.iter().zip(x1).zip(f0.iter().zip(f1));
+    for (o, ((&start, &end), (&slope_start, &slope_end))) in out.iter_mut().zip(ends) {
+        let difference = end - start;
+        let b = h * slope_start - difference;
+        let c = difference - h * slope_end - b;
+        *o = start + theta * (difference + one_minus * (b + theta * c));
     }
 }

@@ -27,11 +27,15 @@
 //!   with a PI controller for an estimate of order 3.
 //! * Jacobian and factorisation reuse: the Jacobian (exact from [`OdeSystem::jacobian`] or by
 //!   forward differences, `n + 1` evaluations) is taken at the start and kept until a Newton
-//!   iteration fails or converges slowly (`θ > 0.5`) with it, a step is rejected for its error
-//!   while it is old, or [`TrBdf2Options::jacobian_max_age`] accepted steps have used it.
+//!   iteration fails or converges slowly (`θ > 0.5`) with it, or
+//!   [`TrBdf2Options::jacobian_max_age`] accepted steps have used it. A step rejected for its
+//!   error keeps it: the estimate is filtered through `W`, and a Jacobian that still lets the
+//!   Newton iteration converge filters it well enough (refreshing it after errors above 2
+//!   took 644 Jacobians instead of 433 on the EMA's profile, and more evaluations).
 //!   `W` factorised for `h_W` serves every step in `[h_W/r, r·h_W]`
 //!   (`r` = [`TrBdf2Options::refactor_ratio`]): a simplified Newton iteration with the `W` of
-//!   a slightly different step converges to the same stage values, only a little slower.
+//!   a different step converges to the same stage values, only more slowly, and the rate
+//!   monitoring fails it (a new factorisation, then a new Jacobian) when it is too slow.
 //!   A singular `W` or a failed iteration retries the step at half its size (or at the same
 //!   size with a fresh Jacobian when the old one was to blame).
 //! * Dense output: the cubic Hermite interpolant through the states and derivatives at both
@@ -62,7 +66,11 @@ const E3: f64 = D - D / 3.0;
 /// Most simplified Newton iterations per stage.
 pub const MAX_NEWTON_ITERATIONS: usize = 7;
 /// The Newton iteration stops when its estimated error is below this, in the error norm.
-const NEWTON_TOLERANCE: f64 = 0.03;
+/// The stage error it leaves is a third of the local error the step is allowed, and the
+/// iteration error of both stages enters the filtered estimate only through `W⁻¹`: on the
+/// EMA's profile, 0.3 instead of RADAU5's 0.03 saves a quarter of the evaluations and moves
+/// no metric by more than 0.05 % (docs/performance.md).
+const NEWTON_TOLERANCE: f64 = 0.3;
 /// A contraction rate above this fails the iteration.
 const DIVERGENCE_RATE: f64 = 0.9;
 /// A contraction rate above this calls for a new Jacobian.
@@ -101,7 +109,8 @@ impl Default for TrBdf2Options {
 impl TrBdf2Options {
     /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
     /// defaults (unit state scales, a Jacobian kept for at most 100 accepted steps, `W` kept
-    /// within a factor 1.5 of its step).
+    /// within a factor 5 of its step: the Newton iteration's rate monitoring catches a `W`
+    /// too far from the step's, and refactorising is the dearer part of a TR-BDF2 step).
     pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
         Self {
             relative_tolerance: options.relative_tolerance,
@@ -112,7 +121,7 @@ impl TrBdf2Options {
             wall_clock_limit_s: options.wall_clock_limit_s,
             state_scales: None,
             jacobian_max_age: 100,
-            refactor_ratio: 1.5,
+            refactor_ratio: 5.0,
         }
     }
 
@@ -203,6 +212,8 @@ struct Method<'o> {
     /// The new state and its slope (the derivative at the new point).
     x_new: Vec<f64>,
     k3: Vec<f64>,
+    /// The reciprocal error scales `1/(atol + rtol·|x|)` of the Newton norm, set per step.
+    weights: Vec<f64>,
     /// Scratch: a stage's base, the Newton residual and increment, the derivative at an
     /// iterate, the error estimate.
     base: Vec<f64>,
@@ -237,6 +248,7 @@ impl<'o> Method<'o> {
             k2: zeros.clone(),
             x_new: zeros.clone(),
             k3: zeros.clone(),
+            weights: zeros.clone(),
             base: zeros.clone(),
             residual: zeros.clone(),
             increment: zeros.clone(),
@@ -260,8 +272,7 @@ impl<'o> Method<'o> {
         system: &S,
         time: f64,
         dh: f64,
-        options: &TrBdf2Options,
-        (x, base, z): (&[f64], &[f64], &mut [f64]),
+        (weights, base, z): (&[f64], &[f64], &mut [f64]),
         (residual, increment, slope): (&mut [f64], &mut [f64], &mut [f64]),
         (iteration, contraction): (&IterationMatrix, &mut f64),
         slope_out: &mut [f64],
@@ -276,15 +287,14 @@ impl<'o> Method<'o> {
             system.rhs(time, z, slope);
             statistics.rhs_evaluations += 1;
             ensure_finite(slope, time)?;
-            for i in 0..z.len() {
-                residual[i] = base[i] + dh * slope[i] - z[i];
+            for (((r, &b), &s), &value) in residual.iter_mut().zip(base).zip(&*slope).zip(&*z) {
+                *r = b + dh * s - value;
             }
             iteration.solve(residual, increment);
             let mut sum = 0.0;
-            for i in 0..z.len() {
-                z[i] += increment[i];
-                let scale = options.absolute_tolerance + options.relative_tolerance * x[i].abs();
-                let scaled = increment[i] / scale;
+            for ((entry, &delta), &weight) in z.iter_mut().zip(&*increment).zip(weights) {
+                *entry += delta;
+                let scaled = delta * weight;
                 sum += scaled * scaled;
             }
             let norm = (sum / z.len().max(1) as f64).sqrt();
@@ -428,6 +438,13 @@ impl StepMethod for Method<'_> {
         }
         let dh = D * h;
         let n = self.x.len();
+        let (relative, absolute) = (
+            self.options.relative_tolerance,
+            self.options.absolute_tolerance,
+        );
+        for (weight, &value) in self.weights.iter_mut().zip(&self.x) {
+            *weight = 1.0 / (absolute + relative * value.abs());
+        }
 
         // The trapezoidal stage to t + γh.
         for i in 0..n {
@@ -438,8 +455,7 @@ impl StepMethod for Method<'_> {
             system,
             t + GAMMA * h,
             dh,
-            self.options,
-            (&self.x, &self.base, &mut self.z2),
+            (&self.weights, &self.base, &mut self.z2),
             (&mut self.residual, &mut self.increment, &mut self.slope),
             (&self.iteration, &mut self.contraction),
             &mut self.k2,
@@ -460,8 +476,7 @@ impl StepMethod for Method<'_> {
             system,
             t_end_eval,
             dh,
-            self.options,
-            (&self.x, &self.base, &mut self.x_new),
+            (&self.weights, &self.base, &mut self.x_new),
             (&mut self.residual, &mut self.increment, &mut self.slope),
             (&self.iteration, &mut self.contraction),
             &mut self.k3,
@@ -527,14 +542,6 @@ impl StepMethod for Method<'_> {
             self.jacobian_due = true;
         }
         next
-    }
-
-    fn rejected(&mut self, _time: f64, _step: f64, error: f64, retry: f64) -> f64 {
-        // An old Jacobian may have let the error through a poorly filtered estimate.
-        if !self.jacobian_fresh && error > 2.0 {
-            self.jacobian_due = true;
-        }
-        retry
     }
 }
 
