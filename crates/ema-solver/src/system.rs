@@ -29,6 +29,16 @@ pub trait OdeSystem {
         let _ = (time, state, out);
         false
     }
+
+    /// Writes, as [`OdeSystem::jacobian`] does, the Jacobian at `(time, state)` of the
+    /// system's stiffest regime, one it may enter later in the run (a contact open at rest
+    /// that closes under load), and returns `true`; or returns `false` (the default) when it
+    /// has none beyond the one at `state`. The automatic choice of method
+    /// ([`crate::integrate::Automatic`]) judges stiffness on both.
+    fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let _ = (time, state, out);
+        false
+    }
 }
 
 /// A system with explicit inputs `u` and outputs `y`:

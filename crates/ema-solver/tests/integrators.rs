@@ -1548,6 +1548,74 @@ fn automatic_conforms_and_picks_the_explicit_method_for_a_mild_problem() {
     assert!(!short.stiff, "{short:?}");
 }
 
+/// A mass that rests inside a clearance and meets a stiff one-sided spring beyond it:
+/// `x'' = −(k/m)·max(x − gap, 0)`. At rest the Jacobian is that of a free mass (eigenvalues
+/// 0); with the contact closed its eigenvalues are `±i·√(k/m)`.
+struct ClearanceContact {
+    stiffness_over_mass: f64,
+    gap: f64,
+    closed_jacobian: bool,
+}
+
+impl OdeSystem for ClearanceContact {
+    fn dimension(&self) -> usize {
+        2
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &["position", "velocity"]
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = -self.stiffness_over_mass * (x[0] - self.gap).max(0.0);
+    }
+    fn stiffest_jacobian(&self, _t: f64, _x: &[f64], out: &mut [f64]) -> bool {
+        if self.closed_jacobian {
+            out.copy_from_slice(&[0.0, 1.0, -self.stiffness_over_mass, 0.0]);
+        }
+        self.closed_jacobian
+    }
+}
+
+#[test]
+fn automatic_judges_stiffness_with_the_contact_closed() {
+    // ω = √(k/m) = 1e4 1/s: over 10 s the stability bound asks for 1e5/3.3 ≈ 30 000 explicit
+    // steps, though at rest, inside the clearance, the Jacobian has no eigenvalue but 0.
+    let problem = span(0.0, 10.0, &[0.0, 0.0]);
+    let system = |closed_jacobian| ClearanceContact {
+        stiffness_over_mass: 1e8,
+        gap: 1e-3,
+        closed_jacobian,
+    };
+    let at_rest = Automatic::choose(&system(false), &problem).unwrap();
+    assert!(
+        !at_rest.stiff && at_rest.spectral_radius < 1e-6,
+        "{at_rest:?}"
+    );
+    let closed = Automatic::choose(&system(true), &problem).unwrap();
+    assert!(closed.stiff, "{closed:?}");
+    assert!((closed.spectral_radius - 1e4).abs() < 1e-6, "{closed:?}");
+    assert!((closed.explicit_steps - 1e5 / 3.3).abs() < 1e-6, "{closed:?}");
+    // A non-finite stiffest Jacobian counts as stiff: the safe choice.
+    struct Broken;
+    impl OdeSystem for Broken {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn state_names(&self) -> &[&'static str] {
+            &["x"]
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0];
+        }
+        fn stiffest_jacobian(&self, _t: f64, _x: &[f64], out: &mut [f64]) -> bool {
+            out[0] = f64::NAN;
+            true
+        }
+    }
+    let broken = Automatic::choose(&Broken, &span(0.0, 1.0, &[1.0])).unwrap();
+    assert!(broken.stiff, "{broken:?}");
+}
+
 /// TR-BDF2 on a stiff problem: far fewer steps than DOPRI5 at the same tolerance, the same
 /// answer, and an L-stable damping of the fast component.
 #[test]

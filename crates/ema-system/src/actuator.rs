@@ -15,7 +15,7 @@ use crate::parameters::EmaParameters;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{Compiled, Model, ModelBuilder};
+use ema_solver::model::{Compiled, Model, ModelBuilder, Simplifications};
 use ema_solver::system::OdeSystem;
 use ema_structure::{
     AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
@@ -192,6 +192,18 @@ impl OdeSystem for Actuator {
             Evaluation::Compiled(c) => c.state_jacobian_into(state, &inputs, out),
             Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
         }
+    }
+
+    /// The Jacobian with the clearance closed: at rest the nut floats inside its clearance
+    /// and the contact's spring, which sets the fastest mode once the nut is loaded, is not
+    /// seen.
+    fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let closed = self.model().simplified(&Simplifications {
+            clearance_closed: true,
+            ..Simplifications::NONE
+        });
+        closed.state_count() == self.model().state_count()
+            && closed.state_jacobian_into(state, &self.inputs_at(time), out)
     }
 }
 

@@ -8,7 +8,8 @@
 //! least `ρ·(end − start)/3.3` steps whatever the tolerance. When that bound exceeds
 //! [`STIFF_STEP_THRESHOLD`] steps the run is stiff and the L-stable method, whose step is set
 //! by accuracy alone, is chosen. A system that changes character during the run (a contact
-//! that closes later) is judged at its start; the Jacobian there is what is known then.
+//! open at rest that closes under load) says so through [`OdeSystem::stiffest_jacobian`]:
+//! ρ is the larger of that Jacobian's and the start's, both taken at the initial state.
 
 use super::dense::JacobianWork;
 use super::{
@@ -33,7 +34,8 @@ const DOPRI5_STABILITY_BOUNDARY: f64 = 3.3;
 pub struct Choice {
     /// Whether the stiff method was chosen.
     pub stiff: bool,
-    /// Largest modulus of the Jacobian's eigenvalues at the start, 1/s.
+    /// Largest modulus of the eigenvalues of the Jacobian at the start or of the system's
+    /// stiffest regime ([`OdeSystem::stiffest_jacobian`]), whichever is larger, 1/s.
     pub spectral_radius: f64,
     /// The explicit steps the stability bound alone would need over the span.
     pub explicit_steps: f64,
@@ -59,8 +61,8 @@ impl Automatic {
         })
     }
 
-    /// The choice for `problem`: the Jacobian at its start and the stability bound over its
-    /// span.
+    /// The choice for `problem`: the Jacobians at its start (as it is, and in the system's
+    /// stiffest regime) and the stability bound over its span.
     ///
     /// # Errors
     /// As [`Integrator::solve`] for a bad problem; [`SolverError::NonFiniteState`] for a
@@ -86,7 +88,17 @@ impl Automatic {
                 &mut evaluations,
             )
             .map_err(|bad| bad.into_error(system, 0.0))?;
-        let spectral_radius = spectral_radius(&jacobian.matrix, n);
+        let mut radius = spectral_radius(&jacobian.matrix, n);
+        let mut stiffest = vec![0.0; n * n];
+        if system.stiffest_jacobian(time, problem.initial_state, &mut stiffest) {
+            // Row-major, as the system writes it: the transpose has the same eigenvalues.
+            let stiffest_radius = spectral_radius(&stiffest, n);
+            // A NaN on either side is kept, and chooses the stiff method below.
+            if stiffest_radius.is_nan() || stiffest_radius > radius {
+                radius = stiffest_radius;
+            }
+        }
+        let spectral_radius = radius;
         let explicit_steps =
             spectral_radius * (problem.end_time - problem.start_time) / DOPRI5_STABILITY_BOUNDARY;
         Ok(Choice {
