@@ -1594,7 +1594,10 @@ fn automatic_judges_stiffness_with_the_contact_closed() {
     let closed = Automatic::choose(&system(true), &problem).unwrap();
     assert!(closed.stiff, "{closed:?}");
     assert!((closed.spectral_radius - 1e4).abs() < 1e-6, "{closed:?}");
-    assert!((closed.explicit_steps - 1e5 / 3.3).abs() < 1e-6, "{closed:?}");
+    assert!(
+        (closed.explicit_steps - 1e5 / 3.3).abs() < 1e-6,
+        "{closed:?}"
+    );
     // A non-finite stiffest Jacobian counts as stiff: the safe choice.
     struct Broken;
     impl OdeSystem for Broken {

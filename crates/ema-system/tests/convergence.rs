@@ -126,11 +126,61 @@ fn the_default_method_is_explicit_for_the_step_and_stiff_for_the_profile() {
             },
             ..SimulationOptions::default()
         });
-        // The nut mode (|λ| ≈ 7400 1/s at rest) bounds an explicit method to about 4 500
-        // steps over the 2 s step and 89 000 over the 40 s profile.
+        // The nut mode (|λ| ≈ 9 000 1/s with the clearance closed) bounds an explicit method
+        // to about 5 400 steps over the 2 s step and 109 000 over the 40 s profile.
         assert_eq!(auto, named, "{scenario}");
         assert_eq!(auto.factorisations > 0, stiff, "{scenario}");
     }
+}
+
+#[test]
+fn the_default_method_judges_stiffness_with_the_contact_closed() {
+    use ema_solver::integrate::{Automatic, Problem};
+    // At rest the nut floats in its clearance and the contact's spring is not in the
+    // Jacobian. With the clearance closed the default's nut mode is |λ| ≈ 9 000 1/s (about
+    // 5 400 explicit steps over the 2 s step: explicit), and a 1e12 N/m contact puts it 100
+    // times higher (stiff).
+    let choice = |parameters: &EmaParameters| {
+        let setup = ema_system::scenario::scenario_setup(Scenario::Step, None).unwrap();
+        let actuator = ema_system::Actuator::new(parameters, setup.command.clone()).unwrap();
+        let initial = actuator.initial_state();
+        let problem = Problem {
+            start_time: 0.0,
+            end_time: setup.end_time,
+            initial_state: &initial,
+            breakpoints: &setup.command.discontinuities(true),
+        };
+        Automatic::choose(&actuator, &problem).unwrap()
+    };
+    let default = choice(&EmaParameters::default());
+    assert!(!default.stiff, "{default:?}");
+    assert!((8e3..1e4).contains(&default.spectral_radius), "{default:?}");
+    let mut parameters = EmaParameters::default();
+    parameters
+        .set_number("prsm.contact_stiffness", 1e12)
+        .unwrap();
+    let stiff = choice(&parameters);
+    assert!(stiff.stiff, "{stiff:?}");
+    assert!(
+        stiff.spectral_radius > 50.0 * default.spectral_radius,
+        "{stiff:?}"
+    );
+    // The run takes the stiff method, and fewer evaluations than the explicit method's
+    // stability bound alone would cost (six per step).
+    let report = run_scenario(
+        &parameters,
+        Scenario::Step,
+        None,
+        &SimulationOptions::default(),
+        &mut NoTrace,
+    )
+    .unwrap();
+    let statistics = report.statistics;
+    assert!(statistics.factorisations > 0, "{statistics:?}");
+    assert!(
+        (statistics.rhs_evaluations as f64) < 6.0 * stiff.explicit_steps,
+        "{statistics:?} against {stiff:?}"
+    );
 }
 
 #[test]

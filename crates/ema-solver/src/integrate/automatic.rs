@@ -23,8 +23,9 @@ use faer::Mat;
 /// chosen. An explicit step costs six evaluations and no linear algebra; a TR-BDF2 step about
 /// nine evaluations with its share of Jacobians and factorisations, and its steps are fewer
 /// only by the margin between the stability bound and the accuracy the run needs. Measured on
-/// the EMA (docs/performance.md): the 2 s step (bound 4 500 steps) is faster explicit, the
-/// 40 s profile (bound 89 000) three times faster with TR-BDF2.
+/// the EMA with the clearance closed (docs/performance.md): the 2 s step (bound 5 400
+/// steps) is faster explicit, the 40 s profile (bound 109 000) several times faster with
+/// TR-BDF2.
 pub const STIFF_STEP_THRESHOLD: f64 = 10_000.0;
 /// The extent of DOPRI5's stability region along the negative real axis.
 const DOPRI5_STABILITY_BOUNDARY: f64 = 3.3;
