@@ -761,75 +761,54 @@ fn sampling_at_given_times_is_honoured() {
 // ---------------------------------------------------------------------------------------------
 
 #[test]
-fn a_nan_derivative_is_reported_with_its_state_and_time() {
-    let system = NanAfter { after: 0.3 };
-    let problem = span(0.0, 1.0, &[1.0, 0.0]);
-    let adaptive = DormandPrince::new(AdaptiveOptions {
-        max_step: 0.01,
-        ..AdaptiveOptions::default()
-    })
-    .unwrap();
-    for error in [
-        run(&adaptive, &system, &problem, &Sampling::EveryStep).unwrap_err(),
-        run(&rk4(0.01), &system, &problem, &Sampling::EveryStep).unwrap_err(),
-    ] {
-        let SolverError::NonFiniteState { time, step, state } = error.clone() else {
-            panic!("expected NonFiniteState, got {error:?}");
-        };
-        assert_eq!(state, "speed");
-        assert!(time > 0.3 && time <= 0.31 + 1e-12, "time {time}");
-        assert!(step > 0.0 && step <= 0.01 + 1e-12, "step {step}");
-        let message = error.to_string();
-        assert!(message.contains("speed"), "{message}");
-        assert!(message.contains(&format!("{time}")), "{message}");
-    }
-}
-
-#[test]
-fn a_non_finite_initial_state_is_reported() {
-    let error = run(
-        &dopri(1e-6, 1e-9),
-        &Oscillator::free(1.0),
-        &span(0.0, 1.0, &[0.0, f64::INFINITY]),
-        &Sampling::EveryStep,
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            error,
-            SolverError::NonFiniteState {
-                ref state,
-                time: 0.0,
-                ..
-            } if state == "velocity"
-        ),
-        "{error:?}"
-    );
-}
-
-#[test]
 fn a_finite_time_blow_up_underflows_the_step_size() {
     // The numerical solution blows up where its own error puts the singularity: at t = 1 to
-    // within a small multiple of the tolerance.
-    for tolerance in [1e-6, 1e-10] {
-        let error = run(
-            &dopri(tolerance, tolerance),
-            &BlowUp,
-            &span(0.0, 2.0, &[1.0]),
-            &Sampling::EveryStep,
-        )
-        .unwrap_err();
-        eprintln!("blow-up at rtol {tolerance:e}: {error}");
-        let SolverError::StepSizeUnderflow { time, step, state } = error.clone() else {
-            panic!("expected StepSizeUnderflow, got {error:?}");
-        };
-        assert_eq!(state, "x");
-        assert!(time > 0.999 && time < 1.0 + 10.0 * tolerance, "time {time}");
-        assert!(step < 16.0 * f64::EPSILON * time.abs(), "step {step}");
-        let message = error.to_string();
-        assert!(message.contains("`x`"), "{message}");
-        assert!(message.contains(&format!("{time}")), "{message}");
+    // within a multiple of the tolerance that grows as the method's order falls.
+    fn check<I: Integrator>(name: &str, make: impl Fn(f64) -> I, lowest: f64, slack: f64) {
+        for tolerance in [1e-6, 1e-10] {
+            let error = run(
+                &make(tolerance),
+                &BlowUp,
+                &span(0.0, 2.0, &[1.0]),
+                &Sampling::EveryStep,
+            )
+            .unwrap_err();
+            eprintln!("{name}: blow-up at rtol {tolerance:e}: {error}");
+            let SolverError::StepSizeUnderflow { time, step, state } = error.clone() else {
+                panic!("{name}: expected StepSizeUnderflow, got {error:?}");
+            };
+            assert_eq!(state, "x", "{name}");
+            assert!(
+                time > lowest && time < 1.0 + slack * tolerance,
+                "{name}: time {time}"
+            );
+            assert!(
+                step < 16.0 * f64::EPSILON * time.abs(),
+                "{name}: step {step}"
+            );
+            let message = error.to_string();
+            assert!(message.contains("`x`"), "{name}: {message}");
+            assert!(message.contains(&format!("{time}")), "{name}: {message}");
+        }
     }
+    let tolerances = |t: f64| AdaptiveOptions {
+        relative_tolerance: t,
+        absolute_tolerance: t,
+        ..AdaptiveOptions::default()
+    };
+    check("DOPRI5", |t| dopri(t, t), 0.999, 10.0);
+    check(
+        "ROS34PW2",
+        |t| Rosenbrock::new(RosenbrockOptions::from_adaptive(&tolerances(t))).unwrap(),
+        0.99,
+        1e3,
+    );
+    check(
+        "TR-BDF2",
+        |t| TrBdf2::new(TrBdf2Options::from_adaptive(&tolerances(t))).unwrap(),
+        0.99,
+        1e3,
+    );
 }
 
 #[test]
@@ -1386,8 +1365,8 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
         other => panic!("{name}: {other:?}"),
     }
 
-    // Errors: a NaN derivative names the state and a time inside the step; a wrong initial
-    // length; an empty time span.
+    // Errors: a NaN derivative names the state, a time inside the step and the step, in the
+    // message too; a non-finite initial state; a wrong initial length; an empty time span.
     let result = (subject.make)(Setting::Step(0.01)).solve(
         &NanAfter { after: 0.5 },
         &span(0.0, 1.0, &[1.0, 0.0]),
@@ -1395,12 +1374,37 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
         &mut |_, _: &[f64]| {},
     );
     match result {
-        Err(SolverError::NonFiniteState { state, time, .. }) => {
+        Err(error @ SolverError::NonFiniteState { .. }) => {
+            let SolverError::NonFiniteState { time, step, state } = error.clone() else {
+                unreachable!()
+            };
             assert_eq!(state, "speed", "{name}");
             assert!((0.5..=0.52).contains(&time), "{name}: t = {time}");
+            assert!(step > 0.0 && step <= 0.0101, "{name}: step {step}");
+            let message = error.to_string();
+            assert!(message.contains("speed"), "{name}: {message}");
+            assert!(message.contains(&format!("{time}")), "{name}: {message}");
         }
         other => panic!("{name}: {other:?}"),
     }
+    // A non-finite initial state, named before any step.
+    let result = (subject.make)(Setting::Step(0.01)).solve(
+        &Oscillator::free(1.0),
+        &span(0.0, 1.0, &[0.0, f64::INFINITY]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    assert!(
+        matches!(
+            result,
+            Err(SolverError::NonFiniteState {
+                ref state,
+                time: 0.0,
+                ..
+            }) if state == "velocity"
+        ),
+        "{name}: {result:?}"
+    );
     let result = (subject.make)(Setting::Step(0.01)).solve(
         &Decay { rate: 1.0 },
         &span(0.0, 1.0, &[1.0, 2.0]),

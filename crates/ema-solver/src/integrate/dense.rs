@@ -5,6 +5,89 @@
 use super::{AdaptiveOptions, NonFinite, SolverError, ensure_finite};
 use crate::system::OdeSystem;
 
+/// Declares the options struct of an implicit method: the options it shares with
+/// [`AdaptiveOptions`] and the finite-difference scales, then its own fields with their
+/// defaults; with `Default`, `from_adaptive` (the shared options taken from an
+/// [`AdaptiveOptions`], the others at their defaults), `shared` and `validate`.
+macro_rules! implicit_options {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident;
+        $(#[$from_meta:meta])*
+        fn from_adaptive;
+        $( $(#[$field_meta:meta])* pub $field:ident: $type:ty = $default:expr, )*
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name {
+            /// Relative tolerance (finite, > 0).
+            pub relative_tolerance: f64,
+            /// Absolute tolerance, in the units of each state (finite, > 0).
+            pub absolute_tolerance: f64,
+            /// Largest step, s (> 0; may be infinite). A step that lands on a breakpoint or
+            /// on the end time may exceed it by up to 1 %, rather than leave a sliver of a step
+            /// behind.
+            pub max_step: f64,
+            /// First step, s (finite, > 0); `None` estimates it from the problem.
+            pub initial_step: Option<f64>,
+            /// Most steps, accepted plus rejected (≥ 1).
+            pub max_steps: usize,
+            /// Wall-clock budget, s (> 0); `None` for none.
+            pub wall_clock_limit_s: Option<f64>,
+            /// Typical size of each state (finite, > 0; one per state), setting the
+            /// finite-difference step of the Jacobian's column `j` to `√ε · max(|xⱼ|, scaleⱼ)`;
+            /// `None` for 1 each.
+            pub state_scales: Option<Vec<f64>>,
+            $( $(#[$field_meta])* pub $field: $type, )*
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self::from_adaptive(&$crate::integrate::AdaptiveOptions::default())
+            }
+        }
+
+        impl $name {
+            $(#[$from_meta])*
+            pub fn from_adaptive(options: &$crate::integrate::AdaptiveOptions) -> Self {
+                Self {
+                    relative_tolerance: options.relative_tolerance,
+                    absolute_tolerance: options.absolute_tolerance,
+                    max_step: options.max_step,
+                    initial_step: options.initial_step,
+                    max_steps: options.max_steps,
+                    wall_clock_limit_s: options.wall_clock_limit_s,
+                    state_scales: None,
+                    $( $field: $default, )*
+                }
+            }
+
+            /// The options shared with
+            /// [`AdaptiveOptions`](crate::integrate::AdaptiveOptions).
+            fn shared(&self) -> $crate::integrate::AdaptiveOptions {
+                $crate::integrate::AdaptiveOptions {
+                    relative_tolerance: self.relative_tolerance,
+                    absolute_tolerance: self.absolute_tolerance,
+                    max_step: self.max_step,
+                    initial_step: self.initial_step,
+                    max_steps: self.max_steps,
+                    wall_clock_limit_s: self.wall_clock_limit_s,
+                }
+            }
+
+            fn validate(&self) -> Result<(), $crate::integrate::SolverError> {
+                $crate::integrate::dense::validate_implicit_options(
+                    &self.shared(),
+                    self.state_scales.as_deref(),
+                    self.jacobian_max_age,
+                    self.refactor_ratio,
+                )
+            }
+        }
+    };
+}
+pub(super) use implicit_options;
+
 /// Checks the options every implicit method has: those shared with [`AdaptiveOptions`], the
 /// finite-difference scales, the Jacobian's largest age and the factorisation's reuse ratio.
 pub(super) fn validate_implicit_options(

@@ -80,13 +80,13 @@
 //!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
 //!   Jacobians and the factorisations (inversions) of `W`.
 
-use super::dense::{IterationMatrix, JacobianWork, check_scale_count, validate_implicit_options};
+use super::dense::{IterationMatrix, JacobianWork, check_scale_count, implicit_options};
 use super::driver::{
     Attempt, Controller, Limits, MIN_OLD_ERROR, STRETCH, StepMethod, drive, error_norm, hermite,
 };
 use super::{
-    AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
-    Statistics, ensure_finite, hairer_initial_step,
+    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
+    ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 
@@ -138,84 +138,27 @@ const CEILING_SPAN: f64 = 20.0;
 /// Factorisations kept per Jacobian, each for its own step.
 const FACTORISATION_SLOTS: usize = 4;
 
-/// Options of the Rosenbrock–W method: those of [`AdaptiveOptions`] and those of its Jacobian
-/// and factorisation reuse.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RosenbrockOptions {
-    /// Relative tolerance (finite, > 0).
-    pub relative_tolerance: f64,
-    /// Absolute tolerance, in the units of each state (finite, > 0).
-    pub absolute_tolerance: f64,
-    /// Largest step, s (> 0; may be infinite). Steps that spread the way to a stop evenly may
-    /// exceed it by up to 1 %.
-    pub max_step: f64,
-    /// First step, s (finite, > 0); `None` estimates it from the problem.
-    pub initial_step: Option<f64>,
-    /// Most steps, accepted plus rejected (≥ 1).
-    pub max_steps: usize,
-    /// Wall-clock budget, s (> 0); `None` for none.
-    pub wall_clock_limit_s: Option<f64>,
-    /// Typical size of each state (finite, > 0; one per state), setting the finite-difference
-    /// step of the Jacobian's column `j` to `√ε · max(|xⱼ|, scaleⱼ)`; `None` for 1 each.
-    pub state_scales: Option<Vec<f64>>,
+implicit_options! {
+    /// Options of the Rosenbrock–W method: those of
+    /// [`AdaptiveOptions`](crate::integrate::AdaptiveOptions) and those of its Jacobian and
+    /// factorisation reuse.
+    pub struct RosenbrockOptions;
+    /// The options shared with [`AdaptiveOptions`](crate::integrate::AdaptiveOptions) taken
+    /// from `options`, the others at their defaults (unit state scales, a new Jacobian at least
+    /// every 50 accepted steps and after every breakpoint, a 20 % hysteresis of the
+    /// factorisation).
+    fn from_adaptive;
     /// Accepted steps after which the Jacobian is re-evaluated at the latest (≥ 1).
-    pub jacobian_max_age: usize,
+    pub jacobian_max_age: usize = 50,
     /// Whether a new Jacobian is taken after every breakpoint. Turn it off for systems whose
     /// breakpoints only change an input and not how the derivative depends on the state (a
     /// piecewise-linear command): a stale Jacobian is still caught by the rejection rule.
-    pub refresh_jacobian_at_breakpoints: bool,
+    pub refresh_jacobian_at_breakpoints: bool = true,
     /// Hysteresis of the factorisation (finite, ≥ 1): `W` factorised for the step `h_f` is
     /// reused for steps in `[h_f / refactor_ratio, 1.01·h_f]`, and a step the controller would
     /// grow to at most `refactor_ratio · h_f` is held at `h_f`. 1 refactorises on every
     /// change (but for the 1 % by which a step may be stretched to reach a stop).
-    pub refactor_ratio: f64,
-}
-
-impl Default for RosenbrockOptions {
-    fn default() -> Self {
-        Self::from_adaptive(&AdaptiveOptions::default())
-    }
-}
-
-impl RosenbrockOptions {
-    /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
-    /// defaults (unit state scales, a new Jacobian at least every 50 accepted steps and after
-    /// every breakpoint, a 20 % hysteresis of the factorisation).
-    pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
-        Self {
-            relative_tolerance: options.relative_tolerance,
-            absolute_tolerance: options.absolute_tolerance,
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-            state_scales: None,
-            jacobian_max_age: 50,
-            refresh_jacobian_at_breakpoints: true,
-            refactor_ratio: 1.2,
-        }
-    }
-
-    /// The options shared with [`AdaptiveOptions`].
-    fn shared(&self) -> AdaptiveOptions {
-        AdaptiveOptions {
-            relative_tolerance: self.relative_tolerance,
-            absolute_tolerance: self.absolute_tolerance,
-            max_step: self.max_step,
-            initial_step: self.initial_step,
-            max_steps: self.max_steps,
-            wall_clock_limit_s: self.wall_clock_limit_s,
-        }
-    }
-
-    fn validate(&self) -> Result<(), SolverError> {
-        validate_implicit_options(
-            &self.shared(),
-            self.state_scales.as_deref(),
-            self.jacobian_max_age,
-            self.refactor_ratio,
-        )
-    }
+    pub refactor_ratio: f64 = 1.2,
 }
 
 /// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and cubic

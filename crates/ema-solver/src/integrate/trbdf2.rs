@@ -44,11 +44,11 @@
 //!   The Jacobian is kept across breakpoints, where the right-hand side jumps in time but
 //!   rarely in how it depends on the state; a stale one is caught by the rules above.
 
-use super::dense::{IterationMatrix, JacobianWork, check_scale_count, validate_implicit_options};
+use super::dense::{IterationMatrix, JacobianWork, check_scale_count, implicit_options};
 use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm, hermite};
 use super::{
-    AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
-    Statistics, ensure_finite, hairer_initial_step,
+    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
+    ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 
@@ -76,75 +76,19 @@ const DIVERGENCE_RATE: f64 = 0.9;
 /// A contraction rate above this calls for a new Jacobian.
 const SLOW_RATE: f64 = 0.5;
 
-/// Options of [`TrBdf2`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrBdf2Options {
-    /// Relative tolerance (finite, > 0).
-    pub relative_tolerance: f64,
-    /// Absolute tolerance, in the units of each state (finite, > 0).
-    pub absolute_tolerance: f64,
-    /// Largest step, s (> 0; may be infinite).
-    pub max_step: f64,
-    /// First step, s (finite, > 0); `None` estimates it from the problem.
-    pub initial_step: Option<f64>,
-    /// Most steps, accepted plus rejected (≥ 1).
-    pub max_steps: usize,
-    /// Wall-clock budget, s (> 0); `None` for none.
-    pub wall_clock_limit_s: Option<f64>,
-    /// Typical size of each state for the finite-difference Jacobian (finite, > 0; one per
-    /// state); `None` for 1 each.
-    pub state_scales: Option<Vec<f64>>,
+implicit_options! {
+    /// Options of [`TrBdf2`].
+    pub struct TrBdf2Options;
+    /// The options shared with [`AdaptiveOptions`](crate::integrate::AdaptiveOptions) taken
+    /// from `options`, the others at their defaults (unit state scales, a Jacobian kept for at
+    /// most 100 accepted steps, `W` kept within a factor 5 of its step: the Newton
+    /// iteration's rate monitoring catches a `W` too far from the step's, and refactorising is
+    /// the dearer part of a TR-BDF2 step).
+    fn from_adaptive;
     /// Accepted steps after which the Jacobian is re-evaluated at the latest (≥ 1).
-    pub jacobian_max_age: usize,
+    pub jacobian_max_age: usize = 100,
     /// `W` factorised for `h_W` is kept for steps in `[h_W/ratio, ratio·h_W]` (finite, ≥ 1).
-    pub refactor_ratio: f64,
-}
-
-impl Default for TrBdf2Options {
-    fn default() -> Self {
-        Self::from_adaptive(&AdaptiveOptions::default())
-    }
-}
-
-impl TrBdf2Options {
-    /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
-    /// defaults (unit state scales, a Jacobian kept for at most 100 accepted steps, `W` kept
-    /// within a factor 5 of its step: the Newton iteration's rate monitoring catches a `W`
-    /// too far from the step's, and refactorising is the dearer part of a TR-BDF2 step).
-    pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
-        Self {
-            relative_tolerance: options.relative_tolerance,
-            absolute_tolerance: options.absolute_tolerance,
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-            state_scales: None,
-            jacobian_max_age: 100,
-            refactor_ratio: 5.0,
-        }
-    }
-
-    /// The options shared with [`AdaptiveOptions`].
-    fn shared(&self) -> AdaptiveOptions {
-        AdaptiveOptions {
-            relative_tolerance: self.relative_tolerance,
-            absolute_tolerance: self.absolute_tolerance,
-            max_step: self.max_step,
-            initial_step: self.initial_step,
-            max_steps: self.max_steps,
-            wall_clock_limit_s: self.wall_clock_limit_s,
-        }
-    }
-
-    fn validate(&self) -> Result<(), SolverError> {
-        validate_implicit_options(
-            &self.shared(),
-            self.state_scales.as_deref(),
-            self.jacobian_max_age,
-            self.refactor_ratio,
-        )
-    }
+    pub refactor_ratio: f64 = 5.0,
 }
 
 /// The adaptive TR-BDF2 method (see the module documentation).

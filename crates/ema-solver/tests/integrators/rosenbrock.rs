@@ -11,8 +11,8 @@ use ema_solver::system::OdeSystem;
 
 // The systems and helpers this module shares with the parent suite.
 use super::{
-    BlowUp, Decay, ExpSin, NanAfter, ORDER_STEPS, Ramp, assert_invalid, dopri, exp_sin, max_error,
-    orders, ramp_exact, run, span,
+    Decay, ExpSin, ORDER_STEPS, Ramp, assert_invalid, dopri, exp_sin, max_error, orders,
+    ramp_exact, run, span,
 };
 use std::cell::Cell;
 use std::f64::consts::PI;
@@ -872,72 +872,6 @@ fn sampling_at_given_times_is_honoured() {
 // ---------------------------------------------------------------------------------------------
 // Failures
 // ---------------------------------------------------------------------------------------------
-
-#[test]
-fn a_nan_derivative_is_reported_with_its_state_and_time() {
-    let solver = Rosenbrock::new(RosenbrockOptions {
-        max_step: 0.01,
-        ..RosenbrockOptions::default()
-    })
-    .unwrap();
-    let error = run(
-        &solver,
-        &NanAfter { after: 0.3 },
-        &span(0.0, 1.0, &[1.0, 0.0]),
-        &Sampling::EveryStep,
-    )
-    .unwrap_err();
-    let SolverError::NonFiniteState { time, step, state } = error.clone() else {
-        panic!("expected NonFiniteState, got {error:?}");
-    };
-    assert_eq!(state, "speed");
-    assert!(time > 0.3 && time <= 0.31 + 1e-12, "time {time}");
-    assert!(step > 0.0 && step <= 0.0101, "step {step}");
-    let message = error.to_string();
-    assert!(message.contains("speed") && message.contains(&format!("{time}")));
-}
-
-#[test]
-fn a_non_finite_initial_state_is_reported() {
-    let error = run(
-        &rosenbrock(1e-6, 1e-9),
-        &Oscillator { omega: 1.0 },
-        &span(0.0, 1.0, &[0.0, f64::INFINITY]),
-        &Sampling::EveryStep,
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            error,
-            SolverError::NonFiniteState {
-                ref state,
-                time: 0.0,
-                ..
-            } if state == "velocity"
-        ),
-        "{error:?}"
-    );
-}
-
-#[test]
-fn a_finite_time_blow_up_underflows_the_step_size() {
-    for tolerance in [1e-6, 1e-10] {
-        let error = run(
-            &rosenbrock(tolerance, tolerance),
-            &BlowUp,
-            &span(0.0, 2.0, &[1.0]),
-            &Sampling::EveryStep,
-        )
-        .unwrap_err();
-        eprintln!("blow-up at rtol {tolerance:e}: {error}");
-        let SolverError::StepSizeUnderflow { time, step, state } = error else {
-            panic!("expected StepSizeUnderflow, got {error:?}");
-        };
-        assert_eq!(state, "x");
-        assert!(time > 0.99 && time < 1.0 + 1e3 * tolerance, "time {time}");
-        assert!(step < 16.0 * f64::EPSILON * time.abs(), "step {step}");
-    }
-}
 
 #[test]
 fn the_step_and_wall_clock_budgets_are_enforced() {
