@@ -88,6 +88,64 @@ macro_rules! implicit_options {
 }
 pub(super) use implicit_options;
 
+/// Declares an implicit method over its options type: the struct, `new` (which checks the
+/// options), `options`, and the [`Integrator`](crate::integrate::Integrator) that runs the
+/// calling module's `Method` (built by `Method::new(n, &options)`) on the shared loop.
+macro_rules! implicit_method {
+    ($(#[$meta:meta])* pub struct $name:ident($options:ty);) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone)]
+        pub struct $name {
+            options: $options,
+        }
+
+        impl $name {
+            /// Checks `options` and builds the method.
+            ///
+            /// # Errors
+            /// [`SolverError::InvalidOption`](crate::integrate::SolverError::InvalidOption)
+            /// naming the first option out of range.
+            pub fn new(options: $options) -> Result<Self, $crate::integrate::SolverError> {
+                options.validate()?;
+                Ok(Self { options })
+            }
+
+            /// The options the method was built with.
+            pub fn options(&self) -> &$options {
+                &self.options
+            }
+        }
+
+        impl $crate::integrate::Integrator for $name {
+            fn solve<S, O>(
+                &self,
+                system: &S,
+                problem: &$crate::integrate::Problem<'_>,
+                sampling: &$crate::integrate::Sampling,
+                observer: &mut O,
+            ) -> Result<$crate::integrate::Solution, $crate::integrate::SolverError>
+            where
+                S: $crate::system::OdeSystem + ?Sized,
+                O: $crate::integrate::Observer + ?Sized,
+            {
+                let options = &self.options;
+                let n = problem.initial_state.len();
+                $crate::integrate::dense::check_scale_count(options.state_scales.as_deref(), n)?;
+                let mut method = Method::new(n, options);
+                $crate::integrate::driver::drive(
+                    &mut method,
+                    $crate::integrate::driver::Limits::of(&options.shared()),
+                    system,
+                    problem,
+                    sampling,
+                    observer,
+                )
+            }
+        }
+    };
+}
+pub(super) use implicit_method;
+
 /// Checks the options every implicit method has: those shared with [`AdaptiveOptions`], the
 /// finite-difference scales, the Jacobian's largest age and the factorisation's reuse ratio.
 pub(super) fn validate_implicit_options(

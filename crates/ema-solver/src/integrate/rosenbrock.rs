@@ -80,14 +80,9 @@
 //!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
 //!   Jacobians and the factorisations (inversions) of `W`.
 
-use super::dense::{IterationMatrix, JacobianWork, check_scale_count, implicit_options};
-use super::driver::{
-    Attempt, Controller, Limits, MIN_OLD_ERROR, STRETCH, StepMethod, drive, error_norm, hermite,
-};
-use super::{
-    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
-    ensure_finite, hairer_initial_step,
-};
+use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
+use super::driver::{Attempt, Controller, MIN_OLD_ERROR, STRETCH, StepMethod, error_norm, hermite};
+use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
 
 // ROS34PW2 (Rang & Angermann 2005), transformed (Hairer & Wanner, IV.7): aᵢⱼ = (α·Γ⁻¹)ᵢⱼ,
@@ -161,50 +156,10 @@ implicit_options! {
     pub refactor_ratio: f64 = 1.2,
 }
 
-/// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and cubic
-/// Hermite dense output (see the module documentation).
-#[derive(Debug, Clone)]
-pub struct Rosenbrock {
-    options: RosenbrockOptions,
-}
-
-impl Rosenbrock {
-    /// Checks `options` and builds the method.
-    ///
-    /// # Errors
-    /// [`SolverError::InvalidOption`] naming the first option out of range.
-    pub fn new(options: RosenbrockOptions) -> Result<Self, SolverError> {
-        options.validate()?;
-        Ok(Self { options })
-    }
-
-    /// The options the method was built with.
-    pub fn options(&self) -> &RosenbrockOptions {
-        &self.options
-    }
-}
-
-impl Integrator for Rosenbrock {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
-        system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        let options = &self.options;
-        let n = problem.initial_state.len();
-        check_scale_count(options.state_scales.as_deref(), n)?;
-        let mut method = Method::new(n, options);
-        drive(
-            &mut method,
-            Limits::of(&options.shared()),
-            system,
-            problem,
-            sampling,
-            observer,
-        )
-    }
+implicit_method! {
+    /// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and
+    /// cubic Hermite dense output (see the module documentation).
+    pub struct Rosenbrock(RosenbrockOptions);
 }
 
 /// The factorisations kept for the current Jacobian, each for its own step, so that a step

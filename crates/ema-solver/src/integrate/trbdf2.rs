@@ -44,12 +44,9 @@
 //!   The Jacobian is kept across breakpoints, where the right-hand side jumps in time but
 //!   rarely in how it depends on the state; a stale one is caught by the rules above.
 
-use super::dense::{IterationMatrix, JacobianWork, check_scale_count, implicit_options};
-use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm, hermite};
-use super::{
-    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
-    ensure_finite, hairer_initial_step,
-};
+use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
+use super::driver::{Attempt, Controller, StepMethod, error_norm, hermite};
+use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
 
 /// `γ = 2 − √2`: the node of the trapezoidal stage.
@@ -91,49 +88,9 @@ implicit_options! {
     pub refactor_ratio: f64 = 5.0,
 }
 
-/// The adaptive TR-BDF2 method (see the module documentation).
-#[derive(Debug, Clone)]
-pub struct TrBdf2 {
-    options: TrBdf2Options,
-}
-
-impl TrBdf2 {
-    /// Checks `options` and builds the method.
-    ///
-    /// # Errors
-    /// [`SolverError::InvalidOption`] naming the first option out of range.
-    pub fn new(options: TrBdf2Options) -> Result<Self, SolverError> {
-        options.validate()?;
-        Ok(Self { options })
-    }
-
-    /// The options the method was built with.
-    pub fn options(&self) -> &TrBdf2Options {
-        &self.options
-    }
-}
-
-impl Integrator for TrBdf2 {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
-        system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        let options = &self.options;
-        let n = problem.initial_state.len();
-        check_scale_count(options.state_scales.as_deref(), n)?;
-        let mut method = Method::new(n, options);
-        drive(
-            &mut method,
-            Limits::of(&options.shared()),
-            system,
-            problem,
-            sampling,
-            observer,
-        )
-    }
+implicit_method! {
+    /// The adaptive TR-BDF2 method (see the module documentation).
+    pub struct TrBdf2(TrBdf2Options);
 }
 
 /// The outcome of one stage's Newton iteration.
