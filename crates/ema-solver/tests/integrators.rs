@@ -761,75 +761,54 @@ fn sampling_at_given_times_is_honoured() {
 // ---------------------------------------------------------------------------------------------
 
 #[test]
-fn a_nan_derivative_is_reported_with_its_state_and_time() {
-    let system = NanAfter { after: 0.3 };
-    let problem = span(0.0, 1.0, &[1.0, 0.0]);
-    let adaptive = DormandPrince::new(AdaptiveOptions {
-        max_step: 0.01,
-        ..AdaptiveOptions::default()
-    })
-    .unwrap();
-    for error in [
-        run(&adaptive, &system, &problem, &Sampling::EveryStep).unwrap_err(),
-        run(&rk4(0.01), &system, &problem, &Sampling::EveryStep).unwrap_err(),
-    ] {
-        let SolverError::NonFiniteState { time, step, state } = error.clone() else {
-            panic!("expected NonFiniteState, got {error:?}");
-        };
-        assert_eq!(state, "speed");
-        assert!(time > 0.3 && time <= 0.31 + 1e-12, "time {time}");
-        assert!(step > 0.0 && step <= 0.01 + 1e-12, "step {step}");
-        let message = error.to_string();
-        assert!(message.contains("speed"), "{message}");
-        assert!(message.contains(&format!("{time}")), "{message}");
-    }
-}
-
-#[test]
-fn a_non_finite_initial_state_is_reported() {
-    let error = run(
-        &dopri(1e-6, 1e-9),
-        &Oscillator::free(1.0),
-        &span(0.0, 1.0, &[0.0, f64::INFINITY]),
-        &Sampling::EveryStep,
-    )
-    .unwrap_err();
-    assert!(
-        matches!(
-            error,
-            SolverError::NonFiniteState {
-                ref state,
-                time: 0.0,
-                ..
-            } if state == "velocity"
-        ),
-        "{error:?}"
-    );
-}
-
-#[test]
 fn a_finite_time_blow_up_underflows_the_step_size() {
     // The numerical solution blows up where its own error puts the singularity: at t = 1 to
-    // within a small multiple of the tolerance.
-    for tolerance in [1e-6, 1e-10] {
-        let error = run(
-            &dopri(tolerance, tolerance),
-            &BlowUp,
-            &span(0.0, 2.0, &[1.0]),
-            &Sampling::EveryStep,
-        )
-        .unwrap_err();
-        eprintln!("blow-up at rtol {tolerance:e}: {error}");
-        let SolverError::StepSizeUnderflow { time, step, state } = error.clone() else {
-            panic!("expected StepSizeUnderflow, got {error:?}");
-        };
-        assert_eq!(state, "x");
-        assert!(time > 0.999 && time < 1.0 + 10.0 * tolerance, "time {time}");
-        assert!(step < 16.0 * f64::EPSILON * time.abs(), "step {step}");
-        let message = error.to_string();
-        assert!(message.contains("`x`"), "{message}");
-        assert!(message.contains(&format!("{time}")), "{message}");
+    // within a multiple of the tolerance that grows as the method's order falls.
+    fn check<I: Integrator>(name: &str, make: impl Fn(f64) -> I, lowest: f64, slack: f64) {
+        for tolerance in [1e-6, 1e-10] {
+            let error = run(
+                &make(tolerance),
+                &BlowUp,
+                &span(0.0, 2.0, &[1.0]),
+                &Sampling::EveryStep,
+            )
+            .unwrap_err();
+            eprintln!("{name}: blow-up at rtol {tolerance:e}: {error}");
+            let SolverError::StepSizeUnderflow { time, step, state } = error.clone() else {
+                panic!("{name}: expected StepSizeUnderflow, got {error:?}");
+            };
+            assert_eq!(state, "x", "{name}");
+            assert!(
+                time > lowest && time < 1.0 + slack * tolerance,
+                "{name}: time {time}"
+            );
+            assert!(
+                step < 16.0 * f64::EPSILON * time.abs(),
+                "{name}: step {step}"
+            );
+            let message = error.to_string();
+            assert!(message.contains("`x`"), "{name}: {message}");
+            assert!(message.contains(&format!("{time}")), "{name}: {message}");
+        }
     }
+    let tolerances = |t: f64| AdaptiveOptions {
+        relative_tolerance: t,
+        absolute_tolerance: t,
+        ..AdaptiveOptions::default()
+    };
+    check("DOPRI5", |t| dopri(t, t), 0.999, 10.0);
+    check(
+        "ROS34PW2",
+        |t| Rosenbrock::new(RosenbrockOptions::from_adaptive(&tolerances(t))).unwrap(),
+        0.99,
+        1e3,
+    );
+    check(
+        "TR-BDF2",
+        |t| TrBdf2::new(TrBdf2Options::from_adaptive(&tolerances(t))).unwrap(),
+        0.99,
+        1e3,
+    );
 }
 
 #[test]
@@ -1386,8 +1365,8 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
         other => panic!("{name}: {other:?}"),
     }
 
-    // Errors: a NaN derivative names the state and a time inside the step; a wrong initial
-    // length; an empty time span.
+    // Errors: a NaN derivative names the state, a time inside the step and the step, in the
+    // message too; a non-finite initial state; a wrong initial length; an empty time span.
     let result = (subject.make)(Setting::Step(0.01)).solve(
         &NanAfter { after: 0.5 },
         &span(0.0, 1.0, &[1.0, 0.0]),
@@ -1395,12 +1374,37 @@ fn conformance<I: Integrator>(subject: &Subject<I>) {
         &mut |_, _: &[f64]| {},
     );
     match result {
-        Err(SolverError::NonFiniteState { state, time, .. }) => {
+        Err(error @ SolverError::NonFiniteState { .. }) => {
+            let SolverError::NonFiniteState { time, step, state } = error.clone() else {
+                unreachable!()
+            };
             assert_eq!(state, "speed", "{name}");
             assert!((0.5..=0.52).contains(&time), "{name}: t = {time}");
+            assert!(step > 0.0 && step <= 0.0101, "{name}: step {step}");
+            let message = error.to_string();
+            assert!(message.contains("speed"), "{name}: {message}");
+            assert!(message.contains(&format!("{time}")), "{name}: {message}");
         }
         other => panic!("{name}: {other:?}"),
     }
+    // A non-finite initial state, named before any step.
+    let result = (subject.make)(Setting::Step(0.01)).solve(
+        &Oscillator::free(1.0),
+        &span(0.0, 1.0, &[0.0, f64::INFINITY]),
+        &Sampling::EveryStep,
+        &mut |_, _: &[f64]| {},
+    );
+    assert!(
+        matches!(
+            result,
+            Err(SolverError::NonFiniteState {
+                ref state,
+                time: 0.0,
+                ..
+            }) if state == "velocity"
+        ),
+        "{name}: {result:?}"
+    );
     let result = (subject.make)(Setting::Step(0.01)).solve(
         &Decay { rate: 1.0 },
         &span(0.0, 1.0, &[1.0, 2.0]),
@@ -1546,6 +1550,77 @@ fn automatic_conforms_and_picks_the_explicit_method_for_a_mild_problem() {
     // The same system over a span short enough for the stability bound: explicit.
     let short = Automatic::choose(&Decay { rate: 1e6 }, &span(0.0, 1e-4, &[1.0])).unwrap();
     assert!(!short.stiff, "{short:?}");
+}
+
+/// A mass that rests inside a clearance and meets a stiff one-sided spring beyond it:
+/// `x'' = −(k/m)·max(x − gap, 0)`. At rest the Jacobian is that of a free mass (eigenvalues
+/// 0); with the contact closed its eigenvalues are `±i·√(k/m)`.
+struct ClearanceContact {
+    stiffness_over_mass: f64,
+    gap: f64,
+    closed_jacobian: bool,
+}
+
+impl OdeSystem for ClearanceContact {
+    fn dimension(&self) -> usize {
+        2
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &["position", "velocity"]
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = -self.stiffness_over_mass * (x[0] - self.gap).max(0.0);
+    }
+    fn stiffest_jacobian(&self, _t: f64, _x: &[f64], out: &mut [f64]) -> bool {
+        if self.closed_jacobian {
+            out.copy_from_slice(&[0.0, 1.0, -self.stiffness_over_mass, 0.0]);
+        }
+        self.closed_jacobian
+    }
+}
+
+#[test]
+fn automatic_judges_stiffness_with_the_contact_closed() {
+    // ω = √(k/m) = 1e4 1/s: over 10 s the stability bound asks for 1e5/3.3 ≈ 30 000 explicit
+    // steps, though at rest, inside the clearance, the Jacobian has no eigenvalue but 0.
+    let problem = span(0.0, 10.0, &[0.0, 0.0]);
+    let system = |closed_jacobian| ClearanceContact {
+        stiffness_over_mass: 1e8,
+        gap: 1e-3,
+        closed_jacobian,
+    };
+    let at_rest = Automatic::choose(&system(false), &problem).unwrap();
+    assert!(
+        !at_rest.stiff && at_rest.spectral_radius < 1e-6,
+        "{at_rest:?}"
+    );
+    let closed = Automatic::choose(&system(true), &problem).unwrap();
+    assert!(closed.stiff, "{closed:?}");
+    assert!((closed.spectral_radius - 1e4).abs() < 1e-6, "{closed:?}");
+    assert!(
+        (closed.explicit_steps - 1e5 / 3.3).abs() < 1e-6,
+        "{closed:?}"
+    );
+    // A non-finite stiffest Jacobian counts as stiff: the safe choice.
+    struct Broken;
+    impl OdeSystem for Broken {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn state_names(&self) -> &[&'static str] {
+            &["x"]
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0];
+        }
+        fn stiffest_jacobian(&self, _t: f64, _x: &[f64], out: &mut [f64]) -> bool {
+            out[0] = f64::NAN;
+            true
+        }
+    }
+    let broken = Automatic::choose(&Broken, &span(0.0, 1.0, &[1.0])).unwrap();
+    assert!(broken.stiff, "{broken:?}");
 }
 
 /// TR-BDF2 on a stiff problem: far fewer steps than DOPRI5 at the same tolerance, the same

@@ -5,6 +5,147 @@
 use super::{AdaptiveOptions, NonFinite, SolverError, ensure_finite};
 use crate::system::OdeSystem;
 
+/// Declares the options struct of an implicit method: the options it shares with
+/// [`AdaptiveOptions`] and the finite-difference scales, then its own fields with their
+/// defaults; with `Default`, `from_adaptive` (the shared options taken from an
+/// [`AdaptiveOptions`], the others at their defaults), `shared` and `validate`.
+macro_rules! implicit_options {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident;
+        $(#[$from_meta:meta])*
+        fn from_adaptive;
+        $( $(#[$field_meta:meta])* pub $field:ident: $type:ty = $default:expr, )*
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name {
+            /// Relative tolerance (finite, > 0).
+            pub relative_tolerance: f64,
+            /// Absolute tolerance, in the units of each state (finite, > 0).
+            pub absolute_tolerance: f64,
+            /// Largest step, s (> 0; may be infinite). A step that lands on a breakpoint or
+            /// on the end time may exceed it by up to 1 %, rather than leave a sliver of a step
+            /// behind.
+            pub max_step: f64,
+            /// First step, s (finite, > 0); `None` estimates it from the problem.
+            pub initial_step: Option<f64>,
+            /// Most steps, accepted plus rejected (≥ 1).
+            pub max_steps: usize,
+            /// Wall-clock budget, s (> 0); `None` for none.
+            pub wall_clock_limit_s: Option<f64>,
+            /// Typical size of each state (finite, > 0; one per state), setting the
+            /// finite-difference step of the Jacobian's column `j` to `√ε · max(|xⱼ|, scaleⱼ)`;
+            /// `None` for 1 each.
+            pub state_scales: Option<Vec<f64>>,
+            $( $(#[$field_meta])* pub $field: $type, )*
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self::from_adaptive(&$crate::integrate::AdaptiveOptions::default())
+            }
+        }
+
+        impl $name {
+            $(#[$from_meta])*
+            pub fn from_adaptive(options: &$crate::integrate::AdaptiveOptions) -> Self {
+                Self {
+                    relative_tolerance: options.relative_tolerance,
+                    absolute_tolerance: options.absolute_tolerance,
+                    max_step: options.max_step,
+                    initial_step: options.initial_step,
+                    max_steps: options.max_steps,
+                    wall_clock_limit_s: options.wall_clock_limit_s,
+                    state_scales: None,
+                    $( $field: $default, )*
+                }
+            }
+
+            /// The options shared with
+            /// [`AdaptiveOptions`](crate::integrate::AdaptiveOptions).
+            fn shared(&self) -> $crate::integrate::AdaptiveOptions {
+                $crate::integrate::AdaptiveOptions {
+                    relative_tolerance: self.relative_tolerance,
+                    absolute_tolerance: self.absolute_tolerance,
+                    max_step: self.max_step,
+                    initial_step: self.initial_step,
+                    max_steps: self.max_steps,
+                    wall_clock_limit_s: self.wall_clock_limit_s,
+                }
+            }
+
+            fn validate(&self) -> Result<(), $crate::integrate::SolverError> {
+                $crate::integrate::dense::validate_implicit_options(
+                    &self.shared(),
+                    self.state_scales.as_deref(),
+                    self.jacobian_max_age,
+                    self.refactor_ratio,
+                )
+            }
+        }
+    };
+}
+pub(super) use implicit_options;
+
+/// Declares an implicit method over its options type: the struct, `new` (which checks the
+/// options), `options`, and the [`Integrator`](crate::integrate::Integrator) that runs the
+/// calling module's `Method` (built by `Method::new(n, &options)`) on the shared loop.
+macro_rules! implicit_method {
+    ($(#[$meta:meta])* pub struct $name:ident($options:ty);) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone)]
+        pub struct $name {
+            options: $options,
+        }
+
+        impl $name {
+            /// Checks `options` and builds the method.
+            ///
+            /// # Errors
+            /// [`SolverError::InvalidOption`](crate::integrate::SolverError::InvalidOption)
+            /// naming the first option out of range.
+            pub fn new(options: $options) -> Result<Self, $crate::integrate::SolverError> {
+                options.validate()?;
+                Ok(Self { options })
+            }
+
+            /// The options the method was built with.
+            pub fn options(&self) -> &$options {
+                &self.options
+            }
+        }
+
+        impl $crate::integrate::Integrator for $name {
+            fn solve<S, O>(
+                &self,
+                system: &S,
+                problem: &$crate::integrate::Problem<'_>,
+                sampling: &$crate::integrate::Sampling,
+                observer: &mut O,
+            ) -> Result<$crate::integrate::Solution, $crate::integrate::SolverError>
+            where
+                S: $crate::system::OdeSystem + ?Sized,
+                O: $crate::integrate::Observer + ?Sized,
+            {
+                let options = &self.options;
+                let n = problem.initial_state.len();
+                $crate::integrate::dense::check_scale_count(options.state_scales.as_deref(), n)?;
+                let mut method = Method::new(n, options);
+                $crate::integrate::driver::drive(
+                    &mut method,
+                    $crate::integrate::driver::Limits::of(&options.shared()),
+                    system,
+                    problem,
+                    sampling,
+                    observer,
+                )
+            }
+        }
+    };
+}
+pub(super) use implicit_method;
+
 /// Checks the options every implicit method has: those shared with [`AdaptiveOptions`], the
 /// finite-difference scales, the Jacobian's largest age and the factorisation's reuse ratio.
 pub(super) fn validate_implicit_options(

@@ -27,11 +27,15 @@
 //!   with a PI controller for an estimate of order 3.
 //! * Jacobian and factorisation reuse: the Jacobian (exact from [`OdeSystem::jacobian`] or by
 //!   forward differences, `n + 1` evaluations) is taken at the start and kept until a Newton
-//!   iteration fails or converges slowly (`θ > 0.5`) with it, a step is rejected for its error
-//!   while it is old, or [`TrBdf2Options::jacobian_max_age`] accepted steps have used it.
+//!   iteration fails or converges slowly (`θ > 0.5`) with it, or
+//!   [`TrBdf2Options::jacobian_max_age`] accepted steps have used it. A step rejected for its
+//!   error keeps it: the estimate is filtered through `W`, and a Jacobian that still lets the
+//!   Newton iteration converge filters it well enough (refreshing it after errors above 2
+//!   took 644 Jacobians instead of 433 on the EMA's profile, and more evaluations).
 //!   `W` factorised for `h_W` serves every step in `[h_W/r, r·h_W]`
 //!   (`r` = [`TrBdf2Options::refactor_ratio`]): a simplified Newton iteration with the `W` of
-//!   a slightly different step converges to the same stage values, only a little slower.
+//!   a different step converges to the same stage values, only more slowly, and the rate
+//!   monitoring fails it (a new factorisation, then a new Jacobian) when it is too slow.
 //!   A singular `W` or a failed iteration retries the step at half its size (or at the same
 //!   size with a fresh Jacobian when the old one was to blame).
 //! * Dense output: the cubic Hermite interpolant through the states and derivatives at both
@@ -40,12 +44,9 @@
 //!   The Jacobian is kept across breakpoints, where the right-hand side jumps in time but
 //!   rarely in how it depends on the state; a stale one is caught by the rules above.
 
-use super::dense::{IterationMatrix, JacobianWork, check_scale_count, validate_implicit_options};
-use super::driver::{Attempt, Controller, Limits, StepMethod, drive, error_norm, hermite};
-use super::{
-    AdaptiveOptions, Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError,
-    Statistics, ensure_finite, hairer_initial_step,
-};
+use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
+use super::driver::{Attempt, Controller, StepMethod, error_norm, hermite};
+use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
 
 /// `γ = 2 − √2`: the node of the trapezoidal stage.
@@ -62,125 +63,34 @@ const E3: f64 = D - D / 3.0;
 /// Most simplified Newton iterations per stage.
 pub const MAX_NEWTON_ITERATIONS: usize = 7;
 /// The Newton iteration stops when its estimated error is below this, in the error norm.
-const NEWTON_TOLERANCE: f64 = 0.03;
+/// The stage error it leaves is a third of the local error the step is allowed, and the
+/// iteration error of both stages enters the filtered estimate only through `W⁻¹`: on the
+/// EMA's profile, 0.3 instead of RADAU5's 0.03 saves a quarter of the evaluations and moves
+/// no metric by more than 0.05 % (docs/performance.md).
+const NEWTON_TOLERANCE: f64 = 0.3;
 /// A contraction rate above this fails the iteration.
 const DIVERGENCE_RATE: f64 = 0.9;
 /// A contraction rate above this calls for a new Jacobian.
 const SLOW_RATE: f64 = 0.5;
 
-/// Options of [`TrBdf2`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrBdf2Options {
-    /// Relative tolerance (finite, > 0).
-    pub relative_tolerance: f64,
-    /// Absolute tolerance, in the units of each state (finite, > 0).
-    pub absolute_tolerance: f64,
-    /// Largest step, s (> 0; may be infinite).
-    pub max_step: f64,
-    /// First step, s (finite, > 0); `None` estimates it from the problem.
-    pub initial_step: Option<f64>,
-    /// Most steps, accepted plus rejected (≥ 1).
-    pub max_steps: usize,
-    /// Wall-clock budget, s (> 0); `None` for none.
-    pub wall_clock_limit_s: Option<f64>,
-    /// Typical size of each state for the finite-difference Jacobian (finite, > 0; one per
-    /// state); `None` for 1 each.
-    pub state_scales: Option<Vec<f64>>,
+implicit_options! {
+    /// Options of [`TrBdf2`].
+    pub struct TrBdf2Options;
+    /// The options shared with [`AdaptiveOptions`](crate::integrate::AdaptiveOptions) taken
+    /// from `options`, the others at their defaults (unit state scales, a Jacobian kept for at
+    /// most 100 accepted steps, `W` kept within a factor 5 of its step: the Newton
+    /// iteration's rate monitoring catches a `W` too far from the step's, and refactorising is
+    /// the dearer part of a TR-BDF2 step).
+    fn from_adaptive;
     /// Accepted steps after which the Jacobian is re-evaluated at the latest (≥ 1).
-    pub jacobian_max_age: usize,
+    pub jacobian_max_age: usize = 100,
     /// `W` factorised for `h_W` is kept for steps in `[h_W/ratio, ratio·h_W]` (finite, ≥ 1).
-    pub refactor_ratio: f64,
+    pub refactor_ratio: f64 = 5.0,
 }
 
-impl Default for TrBdf2Options {
-    fn default() -> Self {
-        Self::from_adaptive(&AdaptiveOptions::default())
-    }
-}
-
-impl TrBdf2Options {
-    /// The options shared with [`AdaptiveOptions`] taken from `options`, the others at their
-    /// defaults (unit state scales, a Jacobian kept for at most 100 accepted steps, `W` kept
-    /// within a factor 1.5 of its step).
-    pub fn from_adaptive(options: &AdaptiveOptions) -> Self {
-        Self {
-            relative_tolerance: options.relative_tolerance,
-            absolute_tolerance: options.absolute_tolerance,
-            max_step: options.max_step,
-            initial_step: options.initial_step,
-            max_steps: options.max_steps,
-            wall_clock_limit_s: options.wall_clock_limit_s,
-            state_scales: None,
-            jacobian_max_age: 100,
-            refactor_ratio: 1.5,
-        }
-    }
-
-    /// The options shared with [`AdaptiveOptions`].
-    fn shared(&self) -> AdaptiveOptions {
-        AdaptiveOptions {
-            relative_tolerance: self.relative_tolerance,
-            absolute_tolerance: self.absolute_tolerance,
-            max_step: self.max_step,
-            initial_step: self.initial_step,
-            max_steps: self.max_steps,
-            wall_clock_limit_s: self.wall_clock_limit_s,
-        }
-    }
-
-    fn validate(&self) -> Result<(), SolverError> {
-        validate_implicit_options(
-            &self.shared(),
-            self.state_scales.as_deref(),
-            self.jacobian_max_age,
-            self.refactor_ratio,
-        )
-    }
-}
-
-/// The adaptive TR-BDF2 method (see the module documentation).
-#[derive(Debug, Clone)]
-pub struct TrBdf2 {
-    options: TrBdf2Options,
-}
-
-impl TrBdf2 {
-    /// Checks `options` and builds the method.
-    ///
-    /// # Errors
-    /// [`SolverError::InvalidOption`] naming the first option out of range.
-    pub fn new(options: TrBdf2Options) -> Result<Self, SolverError> {
-        options.validate()?;
-        Ok(Self { options })
-    }
-
-    /// The options the method was built with.
-    pub fn options(&self) -> &TrBdf2Options {
-        &self.options
-    }
-}
-
-impl Integrator for TrBdf2 {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
-        system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        let options = &self.options;
-        let n = problem.initial_state.len();
-        check_scale_count(options.state_scales.as_deref(), n)?;
-        let mut method = Method::new(n, options);
-        drive(
-            &mut method,
-            Limits::of(&options.shared()),
-            system,
-            problem,
-            sampling,
-            observer,
-        )
-    }
+implicit_method! {
+    /// The adaptive TR-BDF2 method (see the module documentation).
+    pub struct TrBdf2(TrBdf2Options);
 }
 
 /// The outcome of one stage's Newton iteration.
@@ -203,6 +113,8 @@ struct Method<'o> {
     /// The new state and its slope (the derivative at the new point).
     x_new: Vec<f64>,
     k3: Vec<f64>,
+    /// The reciprocal error scales `1/(atol + rtol·|x|)` of the Newton norm, set per step.
+    weights: Vec<f64>,
     /// Scratch: a stage's base, the Newton residual and increment, the derivative at an
     /// iterate, the error estimate.
     base: Vec<f64>,
@@ -237,6 +149,7 @@ impl<'o> Method<'o> {
             k2: zeros.clone(),
             x_new: zeros.clone(),
             k3: zeros.clone(),
+            weights: zeros.clone(),
             base: zeros.clone(),
             residual: zeros.clone(),
             increment: zeros.clone(),
@@ -260,8 +173,7 @@ impl<'o> Method<'o> {
         system: &S,
         time: f64,
         dh: f64,
-        options: &TrBdf2Options,
-        (x, base, z): (&[f64], &[f64], &mut [f64]),
+        (weights, base, z): (&[f64], &[f64], &mut [f64]),
         (residual, increment, slope): (&mut [f64], &mut [f64], &mut [f64]),
         (iteration, contraction): (&IterationMatrix, &mut f64),
         slope_out: &mut [f64],
@@ -276,15 +188,14 @@ impl<'o> Method<'o> {
             system.rhs(time, z, slope);
             statistics.rhs_evaluations += 1;
             ensure_finite(slope, time)?;
-            for i in 0..z.len() {
-                residual[i] = base[i] + dh * slope[i] - z[i];
+            for (((r, &b), &s), &value) in residual.iter_mut().zip(base).zip(&*slope).zip(&*z) {
+                *r = b + dh * s - value;
             }
             iteration.solve(residual, increment);
             let mut sum = 0.0;
-            for i in 0..z.len() {
-                z[i] += increment[i];
-                let scale = options.absolute_tolerance + options.relative_tolerance * x[i].abs();
-                let scaled = increment[i] / scale;
+            for ((entry, &delta), &weight) in z.iter_mut().zip(&*increment).zip(weights) {
+                *entry += delta;
+                let scaled = delta * weight;
                 sum += scaled * scaled;
             }
             let norm = (sum / z.len().max(1) as f64).sqrt();
@@ -428,6 +339,13 @@ impl StepMethod for Method<'_> {
         }
         let dh = D * h;
         let n = self.x.len();
+        let (relative, absolute) = (
+            self.options.relative_tolerance,
+            self.options.absolute_tolerance,
+        );
+        for (weight, &value) in self.weights.iter_mut().zip(&self.x) {
+            *weight = 1.0 / (absolute + relative * value.abs());
+        }
 
         // The trapezoidal stage to t + γh.
         for i in 0..n {
@@ -438,8 +356,7 @@ impl StepMethod for Method<'_> {
             system,
             t + GAMMA * h,
             dh,
-            self.options,
-            (&self.x, &self.base, &mut self.z2),
+            (&self.weights, &self.base, &mut self.z2),
             (&mut self.residual, &mut self.increment, &mut self.slope),
             (&self.iteration, &mut self.contraction),
             &mut self.k2,
@@ -460,8 +377,7 @@ impl StepMethod for Method<'_> {
             system,
             t_end_eval,
             dh,
-            self.options,
-            (&self.x, &self.base, &mut self.x_new),
+            (&self.weights, &self.base, &mut self.x_new),
             (&mut self.residual, &mut self.increment, &mut self.slope),
             (&self.iteration, &mut self.contraction),
             &mut self.k3,
@@ -527,14 +443,6 @@ impl StepMethod for Method<'_> {
             self.jacobian_due = true;
         }
         next
-    }
-
-    fn rejected(&mut self, _time: f64, _step: f64, error: f64, retry: f64) -> f64 {
-        // An old Jacobian may have let the error through a poorly filtered estimate.
-        if !self.jacobian_fresh && error > 2.0 {
-            self.jacobian_due = true;
-        }
-        retry
     }
 }
 
