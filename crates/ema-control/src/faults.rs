@@ -1,5 +1,6 @@
 //! Faults the controller sees: of the position sensor, an offset (a bias step, a drift
-//! `bias + rate·(t − onset)`) and a freeze at the last value; of the force sensor, an offset;
+//! `bias + rate·(t − onset)`) and a freeze at the last value; of the force sensor, an offset
+//! and a freeze;
 //! of the drive, a derated current limit and a sagging DC bus (the voltage limit), each a
 //! factor on the parameter's limit.
 //!
@@ -11,6 +12,11 @@
 //! ```text
 //! d(hold)/dt = (1 − a)·d(reading)/dt,   measured = reading + offset + a·(hold − reading)
 //! ```
+//!
+//! A frozen force sensor holds an input instead, the reading the driver sampled at the onset:
+//! the transmission force's rate involves the rod's and the surface's accelerations, which a
+//! part of the chain cannot know (other loads act on the surface). The reading is
+//! `(1 − a)·(Ft + offset) + a·held`, which for a = 1 is the held value to the bit.
 
 use ema_solver::model::{Input, Length};
 use ema_solver::ports::Force;
@@ -32,6 +38,9 @@ pub struct ControllerFaults {
     pub position_frozen: Option<Input<Activation>>,
     /// An offset added to the force sensor's reading (force feedback), N.
     pub force_offset: Option<Input<Force>>,
+    /// The activation of a freeze of the force reading, and the held reading (N) the driver
+    /// sampled at its onset.
+    pub force_frozen: Option<(Input<Activation>, Input<Force>)>,
     /// A factor on `controller.current_limit` (derating).
     pub current_limit_factor: Option<Input<LimitFactor>>,
     /// A factor on `controller.voltage_limit` (DC-bus sag).
@@ -42,5 +51,10 @@ impl ControllerFaults {
     /// Whether the position sensor has a fault.
     pub fn any(&self) -> bool {
         self.position_offset.is_some() || self.position_frozen.is_some()
+    }
+
+    /// Whether the force sensor has a fault (its reading is then the signal `measured_force`).
+    pub fn force_sensor(&self) -> bool {
+        self.force_offset.is_some() || self.force_frozen.is_some()
     }
 }

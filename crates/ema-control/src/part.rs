@@ -134,9 +134,30 @@ pub struct CascadeLoops {
     connections: ControllerConnections,
     signals: ControllerSignals,
     states: [StateId; CascadeController::STATE_COUNT],
+    /// The force sensor's reading, declared only when the force sensor has a fault.
+    measured_force: Option<Signal<Force>>,
 }
 
 impl CascadeLoops {
+    /// The force sensor's reading, N: the transmission force under the declared faults (see
+    /// [`crate::faults`]).
+    #[inline(always)]
+    fn force_reading<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
+        let faults = self.controller.faults();
+        let force = frame.signal(self.connections.transmission_force);
+        let reading = match faults.force_offset {
+            Some(offset) => force + frame.input(offset),
+            None => force,
+        };
+        match faults.force_frozen {
+            Some((frozen, held)) => {
+                let activation = frame.input(frozen);
+                (constant::<S>(1.0) - activation) * reading + activation * frame.input(held)
+            }
+            None => reading,
+        }
+    }
+
     #[inline(always)]
     fn measurements<S: Scalar>(&self, frame: &Frame<'_, S>) -> ControllerMeasurements<S> {
         let c = &self.connections;
@@ -148,10 +169,7 @@ impl CascadeLoops {
             lvdt_position: measured,
             motor_speed: frame.rotation(c.rotor).speed,
             current: Current(frame.state(c.current)),
-            transmission_force: Force(match self.controller.faults().force_offset {
-                Some(offset) => frame.signal(c.transmission_force) + frame.input(offset),
-                None => frame.signal(c.transmission_force),
-            }),
+            transmission_force: Force(self.force_reading(frame)),
         }
     }
 
@@ -183,11 +201,13 @@ impl Part for CascadeLoops {
     }
 
     fn signals_written(&self) -> Vec<usize> {
-        vec![
+        let mut written = vec![
             self.signals.speed_demand.index(),
             self.signals.current_demand.index(),
             self.connections.voltage.index(),
-        ]
+        ];
+        written.extend(self.measured_force.map(|s| s.index()));
+        written
     }
 
     // Always: a compiled model's evaluation is one function only if every part inlines.
@@ -215,6 +235,9 @@ impl Part for CascadeLoops {
         frame.set_signal(self.signals.speed_demand, speed_demand);
         frame.set_signal(self.signals.current_demand, command.current_demand.value());
         frame.set_signal(self.connections.voltage, command.voltage.value());
+        if let Some(signal) = self.measured_force {
+            frame.set_signal(signal, measurements.transmission_force.value());
+        }
     }
 
     fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {
@@ -265,7 +288,8 @@ impl Part for CascadeLoops {
 
 /// Declared with empty name, its states are `speed_integrator`, `current_integrator`,
 /// `filtered_force` and its signals `motor_position`, `measured_position`, `position_error`,
-/// `speed_demand`, `current_demand` in the current scope; it writes `connections.voltage`.
+/// `speed_demand`, `current_demand` (and `measured_force` with a force-sensor fault) in the
+/// current scope; it writes `connections.voltage`.
 impl Component for CascadeController {
     type Connections = ControllerConnections;
     type Handle = ControllerSignals;
@@ -288,6 +312,9 @@ impl Component for CascadeController {
             speed_demand: model.signal(name, "speed_demand"),
             current_demand: model.signal(name, "current_demand"),
         };
+        let measured_force = faults
+            .force_sensor()
+            .then(|| model.signal(name, "measured_force"));
         model.part(
             name,
             PositionSensing {
@@ -306,6 +333,7 @@ impl Component for CascadeController {
                 connections,
                 signals,
                 states,
+                measured_force,
             },
         );
         Ok(signals)

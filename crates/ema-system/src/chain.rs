@@ -187,6 +187,9 @@ impl Component for DriveChain {
             force_offset: faults
                 .find("force_sensor.bias")
                 .map(|_| m.input("force_sensor_offset")),
+            force_frozen: faults
+                .find("force_sensor.frozen")
+                .map(|_| (m.input("force_sensor_frozen"), m.input("force_sensor_held"))),
             current_limit_factor: faults
                 .find("current_limit.derating")
                 .map(|_| m.input("current_limit_factor")),

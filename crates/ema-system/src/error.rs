@@ -157,6 +157,9 @@ pub enum EmaError {
     /// Writing CSV output failed.
     #[error("writing CSV: {0}")]
     Csv(#[from] csv::Error),
+    /// A gust file that cannot be used (`crate::gust`).
+    #[error("{0}")]
+    Gust(#[from] crate::gust::GustFileError),
     /// Declaring, evaluating or linearising a model failed (a name it does not have, a point
     /// where it is not differentiable, …).
     #[error("model: {0}")]

@@ -6,8 +6,17 @@
 //! its onset is a breakpoint of the solver, so the first sample at or after the onset already
 //! shows it. The parts of a fault are declared only when the run has that fault: a run without
 //! faults is the spec's model, bit for bit.
+//!
+//! Two faults carry more than a number. A gust (`gust=FILE@ONSET`, or `kind = "gust"` with
+//! `file = "…"` in a table) is a force profile ([`crate::gust`]) on the external-force input. A
+//! frozen force sensor (`force_sensor.frozen@ONSET`) holds the reading the driver samples at
+//! the onset ([`crate::mission`]): the rate of the transmission force involves the rod's and
+//! the surface's accelerations, so unlike the position reading it cannot be tracked by a hold
+//! state from inside the chain, and the run is split at the onset instead.
 
 use crate::error::{EmaError, format_number};
+use crate::gust::Gust;
+use std::path::Path;
 
 /// The name of the parameter file's fault tables (`[[fault]]`).
 pub const FAULT_TABLE: &str = "fault";
@@ -15,7 +24,8 @@ pub const FAULT_TABLE: &str = "fault";
 /// The faults a run may hold, with the names of the parameter file and of `--fault`.
 pub const FAULT_KINDS: &str = "jam | winding.phase_loss | position_sensor.bias | \
                                position_sensor.drift | position_sensor.frozen | \
-                               force_sensor.bias | current_limit.derating | bus_voltage.sag";
+                               force_sensor.bias | force_sensor.frozen | \
+                               current_limit.derating | bus_voltage.sag | gust=FILE";
 
 /// What fails.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +57,10 @@ pub enum FaultKind {
         /// N.
         bias: f64,
     },
+    /// The force sensor freezes at its reading at the onset.
+    ForceFrozen,
+    /// A gust: the schedule's force profile ([`FaultSchedule::gust`]) on the surface.
+    Gust,
     /// The drive's current limit drops to `factor` (in (0, 1]) of `controller.current_limit`.
     CurrentDerating {
         /// Fraction of the limit.
@@ -70,6 +84,8 @@ impl FaultKind {
             Self::PositionDrift { .. } => "position_sensor.drift",
             Self::PositionFrozen => "position_sensor.frozen",
             Self::ForceBias { .. } => "force_sensor.bias",
+            Self::ForceFrozen => "force_sensor.frozen",
+            Self::Gust => "gust",
             Self::CurrentDerating { .. } => "current_limit.derating",
             Self::VoltageSag { .. } => "bus_voltage.sag",
         }
@@ -97,6 +113,11 @@ impl Fault {
             allowed: format!("KIND[=VALUE]@ONSET_S with KIND one of {FAULT_KINDS} ({reason})"),
         };
         let (head, onset) = text.rsplit_once('@').ok_or_else(|| bad("no `@ONSET`"))?;
+        if head.trim().starts_with("gust") {
+            return Err(bad(
+                "a gust reads its force from a CSV file: `gust=FILE@ONSET`",
+            ));
+        }
         let onset: f64 = onset
             .trim()
             .parse()
@@ -156,7 +177,10 @@ impl Fault {
                     return Err(bad("value", factor, "a fraction of the limit in (0, 1]"));
                 }
             }
-            FaultKind::PhaseLoss | FaultKind::PositionFrozen => {}
+            FaultKind::PhaseLoss
+            | FaultKind::PositionFrozen
+            | FaultKind::ForceFrozen
+            | FaultKind::Gust => {}
         }
         Ok(())
     }
@@ -166,6 +190,31 @@ impl Fault {
     pub fn active(&self, time: f64) -> bool {
         time >= self.onset
     }
+}
+
+/// `gust=FILE@ONSET` as (FILE, ONSET); `None` for any other kind.
+fn parse_gust_option(text: &str) -> Result<Option<(&str, f64)>, EmaError> {
+    let Some(rest) = text.trim().strip_prefix("gust") else {
+        return Ok(None);
+    };
+    let bad = |reason: &str| EmaError::InvalidOption {
+        name: "--fault".into(),
+        value: text.into(),
+        allowed: format!("gust=FILE@ONSET_S, FILE a CSV `time_s,force_n` ({reason})"),
+    };
+    let rest = rest
+        .trim_start()
+        .strip_prefix('=')
+        .ok_or_else(|| bad("no `=FILE`"))?;
+    let (path, onset) = rest.rsplit_once('@').ok_or_else(|| bad("no `@ONSET`"))?;
+    let onset: f64 = onset
+        .trim()
+        .parse()
+        .map_err(|_| bad("the onset is not a number"))?;
+    if path.trim().is_empty() {
+        return Err(bad("no file"));
+    }
+    Ok(Some((path.trim(), onset)))
 }
 
 fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
@@ -179,6 +228,7 @@ fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
         ("position_sensor.drift", Some(rate)) => FaultKind::PositionDrift { rate },
         ("position_sensor.frozen", None) => FaultKind::PositionFrozen,
         ("force_sensor.bias", Some(bias)) => FaultKind::ForceBias { bias },
+        ("force_sensor.frozen", None) => FaultKind::ForceFrozen,
         ("current_limit.derating", Some(factor)) => FaultKind::CurrentDerating { factor },
         ("bus_voltage.sag", Some(factor)) => FaultKind::VoltageSag { factor },
         _ => return None,
@@ -189,6 +239,8 @@ fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FaultSchedule {
     faults: Vec<Fault>,
+    /// The gust's force profile, exactly when `faults` holds a [`FaultKind::Gust`].
+    gust: Option<Gust>,
 }
 
 impl FaultSchedule {
@@ -202,6 +254,18 @@ impl FaultSchedule {
     /// # Errors
     /// A fault out of range, or a kind given twice.
     pub fn new(faults: Vec<Fault>) -> Result<Self, EmaError> {
+        Self::checked(faults, None)
+    }
+
+    fn checked(faults: Vec<Fault>, gust: Option<Gust>) -> Result<Self, EmaError> {
+        let gusts = faults.iter().filter(|f| f.kind == FaultKind::Gust).count();
+        if gusts != usize::from(gust.is_some()) && gusts <= 1 {
+            return Err(EmaError::InvalidOption {
+                name: "fault gust".into(),
+                value: "no force profile".into(),
+                allowed: "a gust read from its file (`gust=FILE@ONSET`, `file = \"…\"`)".into(),
+            });
+        }
         for (i, fault) in faults.iter().enumerate() {
             fault.validate()?;
             if faults[..i]
@@ -215,15 +279,61 @@ impl FaultSchedule {
                 });
             }
         }
-        Ok(Self { faults })
+        Ok(Self { faults, gust })
+    }
+
+    /// These faults and the gust `gust` from `onset` (s).
+    ///
+    /// # Errors
+    /// A bad onset, or a gust already there.
+    pub fn with_gust(&self, gust: Gust, onset: f64) -> Result<Self, EmaError> {
+        if self.gust.is_some() {
+            return Err(EmaError::InvalidOption {
+                name: "fault".into(),
+                value: "gust".into(),
+                allowed: "each kind at most once per run".into(),
+            });
+        }
+        let mut faults = self.faults.clone();
+        faults.push(Fault {
+            kind: FaultKind::Gust,
+            onset,
+        });
+        Self::checked(faults, Some(gust))
+    }
+
+    /// These faults and those of `--fault` options `texts` (`KIND[=VALUE]@ONSET`, and
+    /// `gust=FILE@ONSET` with FILE relative to the working directory).
+    ///
+    /// # Errors
+    /// As [`Fault::parse`], [`Gust::from_path`] and [`FaultSchedule::new`].
+    pub fn with_options<T: AsRef<str>>(&self, texts: &[T]) -> Result<Self, EmaError> {
+        let mut schedule = self.clone();
+        let mut more = Vec::new();
+        for text in texts {
+            let text = text.as_ref();
+            match parse_gust_option(text)? {
+                Some((path, onset)) => {
+                    schedule = schedule.with_gust(Gust::from_path(Path::new(path))?, onset)?;
+                }
+                None => more.push(Fault::parse(text)?),
+            }
+        }
+        schedule.with(&more)
     }
 
     /// The `[[fault]]` tables of a parameter file (`kind`, `onset`, and `value` for a bias (m)
-    /// or a drift (m/s), `stiffness` and `damping` for a jam); other sections are ignored.
+    /// or a drift (m/s), `stiffness` and `damping` for a jam, `file` for a gust, relative to
+    /// the working directory); other sections are ignored.
     ///
     /// # Errors
-    /// Malformed TOML, an unknown key or kind, a value out of range.
+    /// Malformed TOML, an unknown key or kind, a value out of range, an unusable gust file.
     pub fn from_toml_str(text: &str) -> Result<Self, EmaError> {
+        Self::from_toml_str_in(text, None)
+    }
+
+    /// As [`FaultSchedule::from_toml_str`], with a gust's `file` relative to `directory`.
+    fn from_toml_str_in(text: &str, directory: Option<&Path>) -> Result<Self, EmaError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| EmaError::Toml {
             message: e.to_string(),
         })?;
@@ -238,6 +348,7 @@ impl FaultSchedule {
             .as_array()
             .ok_or_else(|| bad("`fault` must be an array of tables: write `[[fault]]`".into()))?;
         let mut faults = Vec::with_capacity(entries.len());
+        let mut gust = None;
         for entry in entries {
             let entry = entry
                 .as_table()
@@ -251,9 +362,12 @@ impl FaultSchedule {
                 }
             };
             for key in entry.keys() {
-                if !["kind", "onset", "value", "stiffness", "damping"].contains(&key.as_str()) {
+                if !["kind", "onset", "value", "stiffness", "damping", "file"]
+                    .contains(&key.as_str())
+                {
                     return Err(bad(format!(
-                        "unknown key `{key}` (allowed: kind, onset, value, stiffness, damping)"
+                        "unknown key `{key}` (allowed: kind, onset, value, stiffness, damping, \
+                         file)"
                     )));
                 }
             }
@@ -262,6 +376,23 @@ impl FaultSchedule {
                 .and_then(toml::Value::as_str)
                 .ok_or_else(|| bad(format!("`kind` missing: one of {FAULT_KINDS}")))?;
             let onset = number("onset")?.ok_or_else(|| bad("`onset` (s) missing".into()))?;
+            if kind == "gust" {
+                let file = entry
+                    .get("file")
+                    .and_then(toml::Value::as_str)
+                    .ok_or_else(|| {
+                        bad("a gust needs `file = \"FILE.csv\"` (time_s,force_n)".into())
+                    })?;
+                let path = match directory {
+                    Some(directory) => directory.join(file),
+                    None => Path::new(file).to_path_buf(),
+                };
+                gust = Some((Gust::from_path(&path)?, onset));
+                continue;
+            }
+            if entry.contains_key("file") {
+                return Err(bad(format!("`file` is for a gust, not for `{kind}`")));
+            }
             let mut kind = kind_from(kind, number("value")?)
                 .ok_or_else(|| bad(format!("kind `{kind}` unknown or its `value` missing")))?;
             if let FaultKind::Jam { stiffness, damping } = &mut kind {
@@ -270,16 +401,21 @@ impl FaultSchedule {
             }
             faults.push(Fault { kind, onset });
         }
-        Self::new(faults)
+        let schedule = Self::new(faults)?;
+        match gust {
+            Some((gust, onset)) => schedule.with_gust(gust, onset),
+            None => Ok(schedule),
+        }
     }
 
-    /// The `[[fault]]` tables of the parameter file `path` (read as `--config` is).
+    /// The `[[fault]]` tables of the parameter file `path` (read as `--config` is); a gust's
+    /// `file` is relative to the parameter file's directory.
     ///
     /// # Errors
     /// The file cannot be read; as [`FaultSchedule::from_toml_str`], naming the file.
     pub fn from_config_file(path: &std::path::Path) -> Result<Self, EmaError> {
         let text = crate::parameters::read_parameter_file(path)?;
-        Self::from_toml_str(&text).map_err(|error| EmaError::ParameterFile {
+        Self::from_toml_str_in(&text, path.parent()).map_err(|error| EmaError::ParameterFile {
             path: Some(path.display().to_string()),
             line: None,
             column: None,
@@ -294,7 +430,21 @@ impl FaultSchedule {
     pub fn with(&self, more: &[Fault]) -> Result<Self, EmaError> {
         let mut faults = self.faults.clone();
         faults.extend_from_slice(more);
-        Self::new(faults)
+        Self::checked(faults, self.gust.clone())
+    }
+
+    /// The gust's force profile, when the run has one.
+    pub fn gust(&self) -> Option<&Gust> {
+        self.gust.as_ref()
+    }
+
+    /// The gust's force at `time`, N (zero before its onset and without a gust).
+    #[inline]
+    pub fn gust_force(&self, time: f64) -> f64 {
+        match (&self.gust, self.find("gust")) {
+            (Some(gust), Some(fault)) if fault.active(time) => gust.force_at(time - fault.onset),
+            _ => 0.0,
+        }
     }
 
     /// The faults.
@@ -312,9 +462,19 @@ impl FaultSchedule {
         self.faults.iter().map(|f| f.onset).reduce(f64::min)
     }
 
-    /// The onsets, sorted, without repeats: breakpoints of the solver.
+    /// The onsets where the right-hand side jumps, sorted, without repeats: breakpoints of the
+    /// solver. A gust whose force starts at zero is continuous at its onset and gives none.
     pub fn onsets(&self) -> Vec<f64> {
-        let mut onsets: Vec<f64> = self.faults.iter().map(|f| f.onset).collect();
+        let continuous_gust = self
+            .gust
+            .as_ref()
+            .is_some_and(|gust| gust.initial_force() == 0.0);
+        let mut onsets: Vec<f64> = self
+            .faults
+            .iter()
+            .filter(|f| !(f.kind == FaultKind::Gust && continuous_gust))
+            .map(|f| f.onset)
+            .collect();
         onsets.sort_by(f64::total_cmp);
         onsets.dedup();
         onsets

@@ -45,6 +45,7 @@ pub mod energy;
 pub mod error;
 pub mod fault_studies;
 pub mod faults;
+pub mod gust;
 pub mod input;
 pub mod linear;
 pub mod mission;

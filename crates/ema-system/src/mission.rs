@@ -13,7 +13,7 @@ use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
     MetricAccumulator, MetricNames, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
-    scenario_setup, solve_scenario_with_breakpoints,
+    scenario_setup, solve_scenario_span,
 };
 use ema_solver::integrate::{Observer, Statistics};
 use ema_solver::model::{Driven, InputSignal, Model, ModelBuilder, Quantity};
@@ -241,16 +241,21 @@ enum InputRole {
     Jam,
     PhaseLoss,
     ForceOffset,
+    ForceFrozen,
+    ForceHeld,
+    ExternalForce,
     CurrentLimitFactor,
     VoltageLimitFactor,
 }
 
-/// The inputs of a mission model: the command and each fault's activation, from time.
+/// The inputs of a mission model: the command, the gust's force on `external_force`, each
+/// fault's activation, from time; and the force reading a frozen sensor holds.
 #[derive(Debug, Clone)]
 pub struct MissionInputs {
     command: Command,
     faults: FaultSchedule,
     roles: Vec<InputRole>,
+    held_force: f64,
 }
 
 impl MissionInputs {
@@ -267,6 +272,9 @@ impl MissionInputs {
                 "jam_activation" => InputRole::Jam,
                 "winding_phase_loss" => InputRole::PhaseLoss,
                 "force_sensor_offset" => InputRole::ForceOffset,
+                "force_sensor_frozen" => InputRole::ForceFrozen,
+                "force_sensor_held" => InputRole::ForceHeld,
+                "external_force" => InputRole::ExternalForce,
                 "current_limit_factor" => InputRole::CurrentLimitFactor,
                 "voltage_limit_factor" => InputRole::VoltageLimitFactor,
                 _ => InputRole::Zero,
@@ -276,7 +284,15 @@ impl MissionInputs {
             command,
             faults,
             roles,
+            held_force: 0.0,
         }
+    }
+
+    /// The same inputs with the frozen force sensor holding `reading` (N), the reading sampled
+    /// at its onset.
+    pub fn with_held_force(mut self, reading: f64) -> Self {
+        self.held_force = reading;
+        self
     }
 }
 
@@ -293,6 +309,9 @@ impl InputSignal for MissionInputs {
                 InputRole::Jam => self.faults.activation("jam", time),
                 InputRole::PhaseLoss => self.faults.activation("winding.phase_loss", time),
                 InputRole::ForceOffset => self.faults.force_offset(time),
+                InputRole::ForceFrozen => self.faults.activation("force_sensor.frozen", time),
+                InputRole::ForceHeld => self.held_force,
+                InputRole::ExternalForce => self.faults.gust_force(time),
                 InputRole::CurrentLimitFactor => self.faults.current_limit_factor(time),
                 InputRole::VoltageLimitFactor => self.faults.voltage_limit_factor(time),
             };
@@ -325,6 +344,27 @@ pub fn repeated_profile(table: &ProfileTable, repeat: usize) -> Result<ProfileTa
     ProfileTable::new(all_times, all_positions)
 }
 
+/// The force sensor's reading at `time` and `state` as if it were not frozen, N: what a frozen
+/// sensor holds from its onset.
+fn force_reading(
+    model: &Model,
+    inputs: &MissionInputs,
+    time: f64,
+    state: &[f64],
+) -> Result<f64, EmaError> {
+    let mut u = vec![0.0; model.input_count()];
+    inputs.inputs_at(time, &mut u);
+    if let Some(Quantity::Input(frozen)) = model.quantity("force_sensor_frozen").ok()
+        && let Some(activation) = u.get_mut(frozen)
+    {
+        *activation = 0.0;
+    }
+    let mut derivative = vec![0.0; model.state_count()];
+    let mut signals = vec![0.0; model.signal_count()];
+    model.evaluate(state, &u, &mut derivative, &mut signals);
+    Ok(read(model.quantity("measured_force")?, state, &signals))
+}
+
 fn signal_or_state(model: &Model, name: &str) -> Result<Quantity, EmaError> {
     Ok(model.quantity(name)?)
 }
@@ -352,7 +392,10 @@ struct Watched {
 }
 
 struct MissionObserver<'a> {
-    system: &'a Driven<'a, MissionInputs>,
+    model: &'a Model,
+    signal_inputs: MissionInputs,
+    /// From this time on the samples are the next segment's (its inputs differ).
+    hidden_from: f64,
     watched: Watched,
     accumulator: MetricAccumulator,
     trace: &'a mut dyn TraceSink,
@@ -373,9 +416,11 @@ struct MissionObserver<'a> {
 
 impl MissionObserver<'_> {
     fn sample(&mut self, time: f64, state: &[f64], on_grid: bool) {
-        self.system.inputs_at(time, &mut self.inputs);
-        self.system
-            .model()
+        if time >= self.hidden_from {
+            return;
+        }
+        self.signal_inputs.inputs_at(time, &mut self.inputs);
+        self.model
             .evaluate(state, &self.inputs, &mut self.derivative, &mut self.signals);
         let w = &self.watched;
         let (s, g) = (state, &self.signals[..]);
@@ -489,8 +534,7 @@ pub fn run_mission(
     };
     crate::sanity::check_before_run(&parameters, &setup, options)?;
     let (model, _, audit) = mission_model(&parameters, faults)?;
-    let inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
-    let system = Driven::new(&model, inputs);
+    let mut inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
     let names = MetricNames::default();
     let watched = Watched {
         contact: signal_or_state(&model, "contact_force")?,
@@ -511,7 +555,9 @@ pub fn run_mission(
     };
     trace.begin(&model);
     let mut tally = MissionObserver {
-        system: &system,
+        model: &model,
+        signal_inputs: inputs.clone(),
+        hidden_from: f64::INFINITY,
         watched,
         accumulator: MetricAccumulator::new(scenario, &setup.command, names.resolve(&model)?),
         trace,
@@ -529,20 +575,64 @@ pub fn run_mission(
         derivative: vec![0.0; model.state_count()],
         signals: vec![0.0; model.signal_count()],
     };
-    let bounds = crate::sanity::state_bounds(&system, &parameters, &setup.command);
-    let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
     let options = SimulationOptions {
         command_rate_used: parameters.controller.velocity_feedforward,
         max_step: options.max_step.min(MISSION_MAX_STEP),
         ..*options
     };
+    // A frozen force sensor splits the run at its onset, where the driver samples the reading
+    // the sensor then holds (see `crate::faults`); the solver restarts there, as it does after
+    // any breakpoint.
+    let freeze = faults
+        .find("force_sensor.frozen")
+        .map(|f| f.onset)
+        .filter(|&onset| onset < setup.end_time);
+    let mut boundaries = vec![0.0];
+    boundaries.extend(freeze.filter(|&onset| onset > 0.0));
+    boundaries.push(setup.end_time);
+    let onsets = faults.onsets();
+    let mut state = vec![0.0; model.state_count()];
+    let mut statistics = Statistics::default();
     let started = Instant::now();
-    let solved =
-        solve_scenario_with_breakpoints(&system, &setup, &faults.onsets(), &options, &mut observer);
-    let solution = observer.verdict(solved)?;
+    for span in boundaries.windows(2) {
+        let [start, end] = [span[0], span[1]];
+        if freeze == Some(start) {
+            let reading = force_reading(&model, &inputs, start, &state)?;
+            inputs = inputs.with_held_force(reading);
+            tally.signal_inputs = inputs.clone();
+        }
+        // The segment's end is shown by the next one, which starts with the sample held.
+        tally.hidden_from = if end < setup.end_time {
+            end
+        } else {
+            f64::INFINITY
+        };
+        let system = Driven::new(&model, inputs.clone());
+        let bounds = crate::sanity::state_bounds(&system, &parameters, &setup.command);
+        let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
+        let solved = solve_scenario_span(
+            &system,
+            &setup,
+            (start, end),
+            &state,
+            &onsets,
+            &options,
+            &mut observer,
+        );
+        let solution = observer.verdict(solved)?;
+        let s = solution.statistics;
+        statistics = Statistics {
+            accepted_steps: statistics.accepted_steps + s.accepted_steps,
+            rejected_steps: statistics.rejected_steps + s.rejected_steps,
+            rhs_evaluations: statistics.rhs_evaluations + s.rhs_evaluations,
+            jacobian_evaluations: statistics.jacobian_evaluations + s.jacobian_evaluations,
+            factorisations: statistics.factorisations + s.factorisations,
+        };
+        state = solution.final_state;
+    }
     let wall_time_s = started.elapsed().as_secs_f64();
     let observer = tally;
-    let final_state = &solution.final_state;
+    let final_state = &state;
     let term = |name: &str| -> Result<f64, EmaError> {
         let index = model.state_index(&format!("energy_{name}"))?;
         Ok(final_state.get(index).copied().unwrap_or(f64::NAN))
@@ -613,7 +703,7 @@ pub fn run_mission(
         energy,
         state_count: model.state_count(),
         end_time_s: end_time,
-        statistics: solution.statistics,
+        statistics,
         wall_time_s,
     })
 }

@@ -425,8 +425,30 @@ pub fn solve_scenario_with_breakpoints<S: OdeSystem + ?Sized, O: Observer + ?Siz
     options: &SimulationOptions,
     observer: &mut O,
 ) -> Result<Solution, EmaError> {
-    let start_time = 0.0;
-    let end_time = setup.end_time;
+    let initial = vec![0.0; system.dimension()];
+    let span = (0.0, setup.end_time);
+    solve_scenario_span(
+        system,
+        setup,
+        span,
+        &initial,
+        extra_breakpoints,
+        options,
+        observer,
+    )
+}
+
+/// [`solve_scenario_with_breakpoints`] over `(start_time, end_time)` from `initial` (a run
+/// resumed at an instant where its driver changes an input, such as a sensor's sample).
+pub fn solve_scenario_span<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    system: &S,
+    setup: &ScenarioSetup,
+    (start_time, end_time): (f64, f64),
+    initial: &[f64],
+    extra_breakpoints: &[f64],
+    options: &SimulationOptions,
+    observer: &mut O,
+) -> Result<Solution, EmaError> {
     if let Method::FixedStep(step) | Method::LinearlyImplicit(step) = options.method {
         // The fixed-step methods' step count is known: refuse at once rather than after
         // spending the whole budget.
@@ -449,11 +471,10 @@ pub fn solve_scenario_with_breakpoints<S: OdeSystem + ?Sized, O: Observer + ?Siz
         breakpoints.sort_by(f64::total_cmp);
         breakpoints.dedup();
     }
-    let initial = vec![0.0; system.dimension()];
     let problem = Problem {
         start_time,
         end_time,
-        initial_state: &initial,
+        initial_state: initial,
         breakpoints: &breakpoints,
     };
     // The grid for every metric, and every accepted step's end for the maxima (spec §6: a

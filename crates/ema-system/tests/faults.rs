@@ -429,3 +429,326 @@ fn derating_and_sag_clamp_from_their_onset() {
     let (_, at) = r.around(0.1);
     assert!(at.1[demand].abs() <= 17.5 + 1e-12);
 }
+
+/// Records every sample's time and state, and the signals of `names`.
+struct StateRecorder {
+    names: Vec<String>,
+    signal_names: Vec<String>,
+    rows: Vec<(f64, Vec<f64>, Vec<f64>)>,
+}
+
+impl TraceSink for StateRecorder {
+    fn begin(&mut self, model: &Model) {
+        self.names = model.state_names().to_vec();
+        self.signal_names = model.signal_names().to_vec();
+    }
+    fn record(&mut self, time: f64, state: &[f64], _inputs: &[f64], signals: &[f64]) {
+        self.rows.push((time, state.to_vec(), signals.to_vec()));
+    }
+}
+
+impl StateRecorder {
+    fn new() -> Self {
+        Self {
+            names: Vec::new(),
+            signal_names: Vec::new(),
+            rows: Vec::new(),
+        }
+    }
+    fn state(&self, name: &str) -> usize {
+        self.names.iter().position(|n| n == name).unwrap()
+    }
+    fn signal(&self, name: &str) -> usize {
+        self.signal_names.iter().position(|n| n == name).unwrap()
+    }
+    fn at(&self, time: f64) -> &(f64, Vec<f64>, Vec<f64>) {
+        self.rows
+            .iter()
+            .find(|(t, _, _)| (*t - time).abs() < 1e-9)
+            .unwrap()
+    }
+}
+
+fn tight() -> SimulationOptions {
+    SimulationOptions {
+        method: ema_system::Method::Adaptive,
+        relative_tolerance: 1e-9,
+        absolute_tolerance: 1e-12,
+        ..SimulationOptions::default()
+    }
+}
+
+fn no_heating() -> MissionOptions {
+    MissionOptions {
+        thermal: false,
+        ..MissionOptions::default()
+    }
+}
+
+/// A gust of constant force F from its onset is a step of the external force: the same run as
+/// one whose `load.external_force` is 0 up to the onset and F from it on (two solves, the
+/// second from the first's end state, with the parameter instead of the gust), to the solver's
+/// tolerance. A gust applied with the wrong sign, size or time would differ by the whole
+/// deflection it causes.
+#[test]
+fn a_constant_gust_is_a_step_of_the_external_force() {
+    let (onset, force) = (0.6, 3000.0);
+    let p = EmaParameters::default();
+    let gust = ema_system::gust::Gust::new(vec![0.0, 1.0], vec![force, force]).unwrap();
+    let faults = FaultSchedule::none().with_gust(gust, onset).unwrap();
+    assert_eq!(faults.onsets(), [onset], "the force jumps at the onset");
+    let mut recorder = StateRecorder::new();
+    run_mission(
+        &p,
+        Scenario::Step,
+        None,
+        &faults,
+        &tight(),
+        &no_heating(),
+        &mut recorder,
+    )
+    .unwrap();
+
+    // The same physics with the parameter: rest to the onset, then F from it on.
+    let command = Command::Step {
+        time: 0.1,
+        amplitude: 1e-3,
+    };
+    let solver = DormandPrince::new(AdaptiveOptions {
+        relative_tolerance: 1e-9,
+        absolute_tolerance: 1e-12,
+        max_step: 1e-3,
+        ..AdaptiveOptions::default()
+    })
+    .unwrap();
+    let mut loaded = p;
+    loaded.load.external_force = force;
+    let mut state = vec![0.0; 0];
+    let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
+    for (parameters, start, end) in [(p, 0.0, onset), (loaded, onset, 2.0)] {
+        let (model, _, _) = mission_model(&parameters, &FaultSchedule::none()).unwrap();
+        let inputs = MissionInputs::new(&model, command.clone(), FaultSchedule::none());
+        let system = Driven::new(&model, inputs);
+        if state.is_empty() {
+            state = vec![0.0; model.state_count()];
+        }
+        let times: Vec<f64> = [0.3, 0.65, 1.0, 2.0]
+            .into_iter()
+            .filter(|t| *t > start && *t <= end)
+            .collect();
+        let solution = solver
+            .solve(
+                &system,
+                &Problem {
+                    start_time: start,
+                    end_time: end,
+                    initial_state: &state,
+                    breakpoints: &[0.1],
+                },
+                &Sampling::Times(times),
+                &mut |t: f64, x: &[f64]| samples.push((t, x.to_vec())),
+            )
+            .unwrap();
+        state = solution.final_state;
+    }
+    let surface = recorder.state("surface_position");
+    let rod = recorder.state("rod_position");
+    let (_, before, _) = recorder.at(0.3);
+    let (_, after, _) = recorder.at(2.0);
+    // The gust moves the surface by far more than the tolerance below.
+    let moved = (after[surface] - 1e-3).abs();
+    assert!(moved > 1e-5, "{moved}");
+    for (time, expected) in &samples {
+        let (_, x, _) = recorder.at(*time);
+        for index in [surface, rod] {
+            assert!(
+                (x[index] - expected[index]).abs() < 1e-6 * moved.max(1e-3),
+                "t = {time}: {} vs {}",
+                x[index],
+                expected[index]
+            );
+        }
+    }
+    assert!(before[surface] < 1.2e-3);
+}
+
+/// A gust ramped to F and held: at the static equilibrium (Newton on the exact Jacobian from
+/// the simulated state) the surface carries F through the transmission besides its air load,
+/// `Ft = k_aero·xs + F`, and the rod sits back from the screw's kinematic position by the
+/// series compliance of the anchorage, the thread contact and the nut–rod connection plus half
+/// the clearance: `xr − r·θm = −Ft·(1/Ka + 1/kc + 1/Knr) − b/2`, and the surface by the
+/// transmission's too: `xs − xr = −Ft/Kt`.
+#[test]
+fn a_ramp_gust_deflects_the_rod_by_the_chain_compliance() {
+    let p = EmaParameters::default();
+    let force = 5000.0;
+    let gust = ema_system::gust::Gust::new(vec![0.0, 0.5], vec![0.0, force]).unwrap();
+    let faults = FaultSchedule::none().with_gust(gust, 0.2).unwrap();
+    assert!(faults.onsets().is_empty(), "a ramp from zero has no jump");
+    let model = faulted_reference(&p, &faults);
+    let command = Command::Step {
+        time: 0.1,
+        amplitude: 1e-3,
+    };
+    let system = Driven::new(&model, MissionInputs::new(&model, command, faults.clone()));
+    let n = model.state_count();
+    let initial = vec![0.0; n];
+    let solution = DormandPrince::new(AdaptiveOptions {
+        relative_tolerance: 1e-7,
+        absolute_tolerance: 1e-10,
+        max_step: 1e-3,
+        ..AdaptiveOptions::default()
+    })
+    .unwrap()
+    .solve(
+        &system,
+        &Problem {
+            start_time: 0.0,
+            end_time: 1.5,
+            initial_state: &initial,
+            breakpoints: &[0.1],
+        },
+        &Sampling::Uniform { interval: 1.5 },
+        &mut |_t: f64, _x: &[f64]| {},
+    )
+    .unwrap();
+    let mut x = solution.final_state.clone();
+    let index = |name: &str| model.state_index(name).unwrap();
+    let fixed = [index("speed_integrator"), index("filtered_force")];
+    let free: Vec<usize> = (0..n).filter(|i| !fixed.contains(i)).collect();
+    let mut u = vec![0.0; model.input_count()];
+    system.inputs_at(1.5, &mut u);
+    let mut f = vec![0.0; n];
+    let mut jac = vec![0.0; n * n];
+    for _ in 0..40 {
+        model.derivatives(&x, &u, &mut f);
+        assert!(model.state_jacobian_into(&x, &u, &mut jac));
+        let a: Vec<Vec<f64>> = free
+            .iter()
+            .map(|&r| free.iter().map(|&c| jac[r * n + c]).collect())
+            .collect();
+        let b: Vec<f64> = free.iter().map(|&r| -f[r]).collect();
+        for (&i, d) in free.iter().zip(solve(a, b)) {
+            x[i] += d;
+        }
+    }
+    model.derivatives(&x, &u, &mut f);
+    let worst = free.iter().map(|&i| f[i].abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "not at equilibrium: |f| = {worst:e}");
+
+    let mut signals = vec![0.0; model.signal_count()];
+    model.evaluate(&x, &u, &mut f, &mut signals);
+    let ft = match model.quantity("transmission_force").unwrap() {
+        ema_solver::model::Quantity::Signal(i) => signals[i],
+        other => panic!("{other:?}"),
+    };
+    let s = &p.structure;
+    let (xs, xr) = (x[index("surface_position")], x[index("rod_position")]);
+    let screw = x[index("motor_angle")] * p.travel_per_motor_radian();
+    assert!(
+        (ft - (s.aero_stiffness * xs + force)).abs() < 1e-9 * force,
+        "{ft} vs {}",
+        s.aero_stiffness * xs + force
+    );
+    let compliance =
+        1.0 / s.anchorage_stiffness + 1.0 / p.prsm.contact_stiffness + 1.0 / s.nut_rod_stiffness;
+    let rod_deflection = -ft * compliance - 0.5 * p.prsm.clearance;
+    assert!(
+        ((xr - screw) - rod_deflection).abs() < 1e-9 * rod_deflection.abs(),
+        "{} vs {rod_deflection}",
+        xr - screw
+    );
+    assert!(((xs - xr) + ft / s.transmission_stiffness).abs() < 1e-12);
+    // The deflection is the load's, not the clearance's.
+    assert!(ft * compliance > 10.0 * p.prsm.clearance);
+}
+
+fn force_feedback() -> EmaParameters {
+    let mut p = EmaParameters::default();
+    p.controller.force_feedback = true;
+    p
+}
+
+/// A force sensor frozen at 0.6 s: before the onset the reading is the transmission force; at
+/// the onset sample it is that sample's transmission force to the bit (the driver samples it
+/// there), and from then on it stays that value to the bit while the force moves on. The
+/// force loop holds what it last read: the filter `zf' = ωf·(held − zf)` relaxes to the held
+/// reading as `held + (zf(t0) − held)·exp(−ωf·(t − t0))`.
+#[test]
+fn a_frozen_force_sensor_holds_its_reading_from_the_exact_onset() {
+    let p = force_feedback();
+    let onset = 0.6;
+    let mut r = StateRecorder::new();
+    run_mission(
+        &p,
+        Scenario::Step,
+        None,
+        &schedule(&["force_sensor.frozen@0.6"]),
+        &tight(),
+        &no_heating(),
+        &mut r,
+    )
+    .unwrap();
+    let (measured, true_force) = (r.signal("measured_force"), r.signal("transmission_force"));
+    let filtered = r.state("filtered_force");
+    let k = r.rows.iter().position(|(t, _, _)| *t >= onset).unwrap();
+    assert_eq!(r.rows[k].0, onset);
+    assert!(
+        r.rows[..k]
+            .iter()
+            .all(|(_, _, s)| s[measured] == s[true_force])
+    );
+    let (_, at_state, at) = &r.rows[k];
+    let held = at[measured];
+    assert_eq!(held, at[true_force], "sampled at the onset itself");
+    assert_ne!(held, r.rows[k - 1].2[true_force]);
+    assert!(r.rows[k..].iter().all(|(_, _, s)| s[measured] == held));
+    let spread = r.rows[k..]
+        .iter()
+        .map(|(_, _, s)| (s[true_force] - held).abs())
+        .fold(0.0, f64::max);
+    assert!(spread > 10.0, "the true force moves on: {spread} N");
+    let omega = p.controller.force_filter_angular_frequency();
+    let z0 = at_state[filtered];
+    assert!((z0 - held).abs() > 1.0, "the filter lags the reading");
+    for (t, x, _) in &r.rows[k..] {
+        let expected = held + (z0 - held) * (-omega * (t - onset)).exp();
+        assert!(
+            (x[filtered] - expected).abs() < 1e-6 * (z0 - held).abs(),
+            "t = {t}: {} vs {expected}",
+            x[filtered]
+        );
+    }
+}
+
+/// A frozen force sensor at the start holds the reading at rest (zero), and the run with it
+/// equals the run without force feedback: the loop then adds a constant zero.
+#[test]
+fn a_force_sensor_frozen_from_the_start_is_no_force_feedback() {
+    let run = |p: &EmaParameters, faults: &[&str]| {
+        let mut r = StateRecorder::new();
+        run_mission(
+            p,
+            Scenario::Step,
+            None,
+            &schedule(faults),
+            &tight(),
+            &no_heating(),
+            &mut r,
+        )
+        .unwrap();
+        r
+    };
+    let frozen = run(&force_feedback(), &["force_sensor.frozen@0"]);
+    let healthy = run(&EmaParameters::default(), &[]);
+    let rod = frozen.state("rod_position");
+    let (_, a, _) = frozen.at(1.0);
+    let (_, b, _) = healthy.at(1.0);
+    assert!((a[rod] - b[rod]).abs() < 1e-9, "{} vs {}", a[rod], b[rod]);
+    let feedback = run(&force_feedback(), &[]);
+    let (_, c, _) = feedback.at(1.0);
+    assert!(
+        (c[rod] - b[rod]).abs() > 1e-7,
+        "force feedback changes the run"
+    );
+}

@@ -1,0 +1,528 @@
+//! A gust: an external-force profile on the surface, from a CSV file, added to
+//! `load.external_force` from its onset.
+//!
+//! The file has a header and two columns, `time_s,force_n`: the time in s **from the gust's
+//! onset** (≥ 0, strictly increasing), so that one gust can be placed anywhere in a run, and the
+//! force in N, in the sign of `load.external_force` (it loads the surface as the aerodynamic
+//! hinge load does: `k_aero·xs + F_ext + F_gust`). Between rows the force is interpolated
+//! linearly (C0); before the first row it is the first value and after the last row the last
+//! value, as for the command profile; before the onset it is zero. The right-hand side therefore
+//! jumps only at the onset, and only when the first value is not zero: that instant is the one
+//! breakpoint a gust gives the solver. The rows are kinks, which the adaptive methods step
+//! across, as they do the command profile's nodes.
+//!
+//! ```
+//! use ema_system::gust::Gust;
+//! let gust = Gust::from_csv_str("time_s,force_n\n0,0\n0.1,2000\n0.2,0\n", "gust.csv")?;
+//! assert_eq!(gust.force_at(0.05), 1000.0);
+//! assert_eq!(gust.force_at(1.0), 0.0);
+//! # Ok::<(), ema_system::gust::GustFileError>(())
+//! ```
+
+use crate::command::ProfileTable;
+use crate::error::{EmaError, format_number};
+use std::io::Read;
+use std::path::Path;
+
+/// Most data rows a gust file may have (1000 s at 1 ms).
+pub const MAX_GUST_ROWS: usize = 1_000_000;
+/// Most bytes read from a gust file (64 MiB).
+pub const MAX_GUST_BYTES: u64 = 64 << 20;
+/// Largest |force| in a gust file, N (10 MN): far beyond any actuator's load, so a larger
+/// value is a file in other units.
+pub const MAX_GUST_FORCE_N: f64 = 1e7;
+/// The header a gust file is expected to have.
+pub const GUST_HEADER: &str = "time_s,force_n";
+
+/// What is wrong with a gust file: each names the file, and where there is one the line
+/// (1-based, the header is line 1), the column and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GustFileError {
+    /// No header, no rows.
+    #[error("gust file {file}: empty: expected the header `{GUST_HEADER}` and at least two rows")]
+    Empty {
+        /// The file.
+        file: String,
+    },
+    /// A header that is not `time…,force…`.
+    #[error(
+        "gust file {file}: line {line}: the header must be two columns, time in s from the \
+         onset and force in N (`{GUST_HEADER}`), found `{found}`"
+    )]
+    Header {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The header found.
+        found: String,
+    },
+    /// A row without its two cells (a column missing, or one too many).
+    #[error("gust file {file}: line {line}: expected 2 columns (time_s, force_n), found {found}")]
+    Columns {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Cells on that line.
+        found: usize,
+    },
+    /// A cell that is not a number.
+    #[error("gust file {file}: line {line}, column {column}: `{value}` is not a number")]
+    NotANumber {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// `time_s` or `force_n`.
+        column: &'static str,
+        /// The cell.
+        value: String,
+    },
+    /// NaN or infinite.
+    #[error("gust file {file}: line {line}, column {column}: `{value}` is not finite")]
+    NotFinite {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// `time_s` or `force_n`.
+        column: &'static str,
+        /// The cell.
+        value: String,
+    },
+    /// A time before the onset.
+    #[error(
+        "gust file {file}: line {line}, column time_s: {} s is negative: times count from the \
+         gust's onset, ≥ 0 s", format_number(*time)
+    )]
+    NegativeTime {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The time, s.
+        time: f64,
+    },
+    /// A time not after the one before.
+    #[error(
+        "gust file {file}: line {line}, column time_s: {} s does not increase (previous {} s)",
+        format_number(*time), format_number(*previous)
+    )]
+    TimeNotIncreasing {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The time, s.
+        time: f64,
+        /// The previous row's, s.
+        previous: f64,
+    },
+    /// A force beyond [`MAX_GUST_FORCE_N`].
+    #[error(
+        "gust file {file}: line {line}, column force_n: {} N is beyond ±{} N, more than any \
+         actuator carries (is the file in another unit?)",
+        format_number(*force), format_number(MAX_GUST_FORCE_N)
+    )]
+    ForceOutOfRange {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The force, N.
+        force: f64,
+    },
+    /// Fewer than two rows.
+    #[error("gust file {file}: needs at least two data rows, found {found}")]
+    TooFewRows {
+        /// The file.
+        file: String,
+        /// Rows found.
+        found: usize,
+    },
+    /// Beyond [`MAX_GUST_ROWS`] or [`MAX_GUST_BYTES`].
+    #[error("gust file {file}: larger than the limit of {limit}")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Which limit.
+        limit: String,
+    },
+    /// Not CSV text.
+    #[error("gust file {file}: line {line}: unreadable: {reason}")]
+    Unreadable {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A gust's force profile (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gust {
+    /// Times from the onset (s) and forces (N), with the command profile's interpolation.
+    table: ProfileTable,
+    source: String,
+}
+
+impl Gust {
+    /// A gust from times from the onset (s, ≥ 0, strictly increasing) and forces (N).
+    ///
+    /// # Errors
+    /// As for a file, naming the source `(table)`.
+    pub fn new(times: Vec<f64>, forces: Vec<f64>) -> Result<Self, GustFileError> {
+        let file = "(table)".to_owned();
+        if times.len() != forces.len() || times.len() < 2 {
+            return Err(GustFileError::TooFewRows {
+                file,
+                found: times.len().min(forces.len()),
+            });
+        }
+        let mut previous: Option<f64> = None;
+        for (row, (&time, &force)) in times.iter().zip(&forces).enumerate() {
+            check_row(&file, row as u64 + 1, time, force, previous)?;
+            previous = Some(time);
+        }
+        Self::checked(times, forces, file)
+    }
+
+    fn checked(times: Vec<f64>, forces: Vec<f64>, file: String) -> Result<Self, GustFileError> {
+        let found = times.len();
+        let table = ProfileTable::new(times, forces).map_err(|_| GustFileError::TooFewRows {
+            file: file.clone(),
+            found,
+        })?;
+        Ok(Self {
+            table,
+            source: file,
+        })
+    }
+
+    /// Parses the CSV `text` of the file `source` (see the module documentation).
+    ///
+    /// # Errors
+    /// A [`GustFileError`] naming `source`, the line, the column and the value.
+    pub fn from_csv_str(text: &str, source: &str) -> Result<Self, GustFileError> {
+        let file = source.to_owned();
+        let unreadable = |line: u64, e: &csv::Error| GustFileError::Unreadable {
+            file: file.clone(),
+            line: e.position().map_or(line, |p| p.line()),
+            reason: e.to_string(),
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let header = reader.headers().map_err(|e| unreadable(1, &e))?.clone();
+        let header_line = header.position().map_or(1, |p| p.line());
+        if header.iter().all(str::is_empty) {
+            return Err(GustFileError::Empty { file });
+        }
+        let names_ok = header.len() == 2
+            && header
+                .get(0)
+                .is_some_and(|h| h.to_ascii_lowercase().contains("time"))
+            && header
+                .get(1)
+                .is_some_and(|h| h.to_ascii_lowercase().contains("force"));
+        if !names_ok {
+            return Err(GustFileError::Header {
+                file,
+                line: header_line,
+                found: shorten(&header.iter().collect::<Vec<_>>().join(",")),
+            });
+        }
+        let (mut times, mut forces) = (Vec::new(), Vec::new());
+        let mut record = csv::StringRecord::new();
+        let mut last_line = header_line;
+        loop {
+            match reader.read_record(&mut record) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => return Err(unreadable(last_line + 1, &e)),
+            }
+            let line = record.position().map_or(last_line + 1, |p| p.line());
+            last_line = line;
+            if record.len() != 2 {
+                return Err(GustFileError::Columns {
+                    file,
+                    line,
+                    found: record.len(),
+                });
+            }
+            if times.len() >= MAX_GUST_ROWS {
+                return Err(GustFileError::TooLarge {
+                    file,
+                    limit: format!("{MAX_GUST_ROWS} data rows"),
+                });
+            }
+            let cell = |i: usize, column: &'static str| -> Result<f64, GustFileError> {
+                let text = record.get(i).unwrap_or("");
+                let value: f64 = text.parse().map_err(|_| GustFileError::NotANumber {
+                    file: file.clone(),
+                    line,
+                    column,
+                    value: shorten(text),
+                })?;
+                if value.is_finite() {
+                    Ok(value)
+                } else {
+                    Err(GustFileError::NotFinite {
+                        file: file.clone(),
+                        line,
+                        column,
+                        value: shorten(text),
+                    })
+                }
+            };
+            let time = cell(0, "time_s")?;
+            let force = cell(1, "force_n")?;
+            check_row(&file, line, time, force, times.last().copied())?;
+            times.push(time);
+            forces.push(force);
+        }
+        if times.len() < 2 {
+            return Err(GustFileError::TooFewRows {
+                file,
+                found: times.len(),
+            });
+        }
+        Self::checked(times, forces, file)
+    }
+
+    /// Reads the gust file `path`: a regular file only, within the size and time bounds of
+    /// every input ([`crate::input`]).
+    ///
+    /// # Errors
+    /// The file cannot be read ([`EmaError::Io`]) or is not a gust ([`EmaError::Gust`]).
+    pub fn from_path(path: &Path) -> Result<Self, EmaError> {
+        let file = crate::input::open_regular_file(path, "gust file")?;
+        let name = path.display().to_string();
+        let mut text = String::new();
+        crate::input::DeadlineReader::new(file)
+            .take(MAX_GUST_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(|e| match e.kind() {
+                std::io::ErrorKind::InvalidData => EmaError::Gust(GustFileError::Unreadable {
+                    file: name.clone(),
+                    line: 0,
+                    reason: "not UTF-8 text".into(),
+                }),
+                _ => EmaError::Io {
+                    path: format!("gust file {name}"),
+                    source: e,
+                },
+            })?;
+        if text.len() as u64 > MAX_GUST_BYTES {
+            return Err(EmaError::Gust(GustFileError::TooLarge {
+                file: name,
+                limit: format!("{MAX_GUST_BYTES} bytes"),
+            }));
+        }
+        Ok(Self::from_csv_str(&text, &name)?)
+    }
+
+    /// The force `time_since_onset` s after the onset, N (the first value before the first row,
+    /// the last after the last).
+    #[inline]
+    pub fn force_at(&self, time_since_onset: f64) -> f64 {
+        self.table.value_and_rate(time_since_onset).0
+    }
+
+    /// The force at the onset itself, N: the jump the solver must know about when not zero.
+    pub fn initial_force(&self) -> f64 {
+        self.force_at(0.0)
+    }
+
+    /// The largest |force|, N.
+    pub fn peak_force(&self) -> f64 {
+        self.table
+            .positions()
+            .iter()
+            .fold(0.0, |peak: f64, f| peak.max(f.abs()))
+    }
+
+    /// The rows' times from the onset, s.
+    pub fn times(&self) -> &[f64] {
+        self.table.times()
+    }
+
+    /// The rows' forces, N.
+    pub fn forces(&self) -> &[f64] {
+        self.table.positions()
+    }
+
+    /// Where it came from (the file, or `(table)`).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+}
+
+fn check_row(
+    file: &str,
+    line: u64,
+    time: f64,
+    force: f64,
+    previous: Option<f64>,
+) -> Result<(), GustFileError> {
+    let file = file.to_owned();
+    for (column, value) in [("time_s", time), ("force_n", force)] {
+        if !value.is_finite() {
+            return Err(GustFileError::NotFinite {
+                file,
+                line,
+                column,
+                value: format_number(value),
+            });
+        }
+    }
+    if time < 0.0 {
+        return Err(GustFileError::NegativeTime { file, line, time });
+    }
+    if let Some(previous) = previous.filter(|&p| time <= p) {
+        return Err(GustFileError::TimeNotIncreasing {
+            file,
+            line,
+            time,
+            previous,
+        });
+    }
+    if force.abs() > MAX_GUST_FORCE_N {
+        return Err(GustFileError::ForceOutOfRange { file, line, force });
+    }
+    Ok(())
+}
+
+/// At most 60 characters of `text`, control characters escaped, for quoting the file's text.
+fn shorten(text: &str) -> String {
+    let escaped: String = text.chars().flat_map(char::escape_default).collect();
+    match escaped.char_indices().nth(60) {
+        Some((cut, _)) => format!("{}…", &escaped[..cut]),
+        None => escaped,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Gust, GustFileError> {
+        Gust::from_csv_str(text, "g.csv")
+    }
+
+    #[test]
+    fn interpolates_linearly_and_holds_its_ends() {
+        let g = parse("time_s,force_n\n0.1,1000\n0.3,-1000\n").unwrap();
+        assert_eq!(g.force_at(0.0), 1000.0);
+        assert_eq!(g.force_at(0.2), 0.0);
+        assert_eq!(g.force_at(0.25), -500.0);
+        assert_eq!(g.force_at(5.0), -1000.0);
+        assert_eq!(g.initial_force(), 1000.0);
+        assert_eq!(g.peak_force(), 1000.0);
+    }
+
+    #[test]
+    fn bad_files_name_the_file_line_column_and_value() {
+        let cases: [(&str, GustFileError); 8] = [
+            (
+                "",
+                GustFileError::Empty {
+                    file: "g.csv".into(),
+                },
+            ),
+            (
+                "time_s,position_mm\n0,1\n1,2\n",
+                GustFileError::Header {
+                    file: "g.csv".into(),
+                    line: 1,
+                    found: "time_s,position_mm".into(),
+                },
+            ),
+            (
+                "time_s,force_n\n0,1\n1\n",
+                GustFileError::Columns {
+                    file: "g.csv".into(),
+                    line: 3,
+                    found: 1,
+                },
+            ),
+            (
+                "time_s,force_n\n0,1\n1,abc\n",
+                GustFileError::NotANumber {
+                    file: "g.csv".into(),
+                    line: 3,
+                    column: "force_n",
+                    value: "abc".into(),
+                },
+            ),
+            (
+                "time_s,force_n\n0,1\nNaN,2\n",
+                GustFileError::NotFinite {
+                    file: "g.csv".into(),
+                    line: 3,
+                    column: "time_s",
+                    value: "NaN".into(),
+                },
+            ),
+            (
+                "time_s,force_n\n0,1\n0.5,2\n0.5,3\n",
+                GustFileError::TimeNotIncreasing {
+                    file: "g.csv".into(),
+                    line: 4,
+                    time: 0.5,
+                    previous: 0.5,
+                },
+            ),
+            (
+                "time_s,force_n\n-0.1,1\n0.5,2\n",
+                GustFileError::NegativeTime {
+                    file: "g.csv".into(),
+                    line: 2,
+                    time: -0.1,
+                },
+            ),
+            (
+                "time_s,force_n\n0,1\n",
+                GustFileError::TooFewRows {
+                    file: "g.csv".into(),
+                    found: 1,
+                },
+            ),
+        ];
+        for (text, expected) in cases {
+            assert_eq!(parse(text).unwrap_err(), expected, "{text:?}");
+        }
+        let message = parse("time_s,force_n\n0,1\n1,inf\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("g.csv") && message.contains("line 3") && message.contains("force_n"),
+            "{message}"
+        );
+        let message = parse("time_s,force_n\n0,1\n1,2e8\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("line 3") && message.contains("2e8"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn tables_are_checked_as_files_are() {
+        assert!(Gust::new(vec![0.0, 1.0], vec![0.0, 1.0]).is_ok());
+        assert!(matches!(
+            Gust::new(vec![0.0, 0.0], vec![0.0, 1.0]),
+            Err(GustFileError::TimeNotIncreasing { line: 2, .. })
+        ));
+        assert!(matches!(
+            Gust::new(vec![0.0], vec![0.0]),
+            Err(GustFileError::TooFewRows { .. })
+        ));
+    }
+}
