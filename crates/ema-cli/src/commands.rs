@@ -340,8 +340,16 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             }
             None => run(&mut NoTrace)?,
         };
-        let json = crate::fault_command::mission_json(&report);
-        outln!("{}", serde_json::to_string_pretty(&json)?);
+        if args.json {
+            let json = crate::fault_command::mission_json(&report);
+            outln!("{}", serde_json::to_string_pretty(&json)?);
+        } else {
+            let threshold = mission.detection_threshold;
+            out!(
+                "{}",
+                crate::fault_command::mission_text(scenario, &report, threshold)
+            );
+        }
         return Ok(());
     }
     let report = match &args.out {
@@ -429,7 +437,7 @@ fn optional(value: Option<f64>, scale: f64, unit: &str) -> String {
     )
 }
 
-fn report_text(scenario: Scenario, report: &RunReport) -> String {
+pub(crate) fn report_text(scenario: Scenario, report: &RunReport) -> String {
     let mut text = format!("scenario {scenario}\n");
     match report.metrics {
         Metrics::Step(m) => {

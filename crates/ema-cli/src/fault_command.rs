@@ -5,11 +5,12 @@
 
 use crate::commands::CliError;
 use clap::Args;
-use ema_system::faults::{Fault, FaultSchedule};
+use ema_system::error::format_number;
+use ema_system::faults::FaultSchedule;
 use ema_system::mission::{
     DEFAULT_DETECTION_THRESHOLD, DEFAULT_DRIVE_EFFICIENCY, MissionOptions, MissionReport,
 };
-use ema_system::{EmaError, Metrics};
+use ema_system::{EmaError, Metrics, RunReport, Scenario};
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -18,8 +19,10 @@ use std::path::Path;
 pub struct MissionArgs {
     /// A fault `KIND[=VALUE]@ONSET_S` (repeatable), KIND one of jam, winding.phase_loss,
     /// position_sensor.bias (VALUE m), position_sensor.drift (VALUE m/s),
-    /// position_sensor.frozen, force_sensor.bias (VALUE N), current_limit.derating and
-    /// bus_voltage.sag (VALUE: fraction of the limit); e.g. `--fault jam@0.5`. Added to the
+    /// position_sensor.frozen, force_sensor.bias (VALUE N), force_sensor.frozen,
+    /// current_limit.derating and bus_voltage.sag (VALUE: fraction of the limit), and
+    /// gust=FILE (a CSV `time_s,force_n`, time from the onset, force in N added to
+    /// load.external_force); e.g. `--fault jam@0.5`, `--fault gust=gust.csv@0.5`. Added to the
     /// `[[fault]]` tables of --config.
     #[arg(long = "fault", value_name = "KIND@ONSET")]
     pub faults: Vec<String>,
@@ -35,8 +38,8 @@ pub struct MissionArgs {
     /// A mission run (thermal network and energy audit) even without faults or repeats.
     #[arg(long)]
     pub energy: bool,
-    /// Without --fault/--repeat/--energy: the thermal network in a plain run
-    /// (as `--set thermal.enabled=true`).
+    /// A mission run with the winding's thermal network (on by itself with --fault, --repeat
+    /// and --energy).
     #[arg(long)]
     pub thermal: bool,
 }
@@ -47,6 +50,7 @@ impl MissionArgs {
         Ok(!self.faults.is_empty()
             || self.repeat.is_some()
             || self.energy
+            || self.thermal
             || !self.schedule(config)?.is_empty())
     }
 
@@ -56,12 +60,7 @@ impl MissionArgs {
             Some(path) => FaultSchedule::from_config_file(path)?,
             None => FaultSchedule::none(),
         };
-        let given = self
-            .faults
-            .iter()
-            .map(|text| Fault::parse(text))
-            .collect::<Result<Vec<_>, _>>()?;
-        from_file.with(&given)
+        from_file.with_options(&self.faults)
     }
 
     /// The mission options.
@@ -141,6 +140,7 @@ pub fn mission_json(report: &MissionReport) -> Value {
             "rms_current_a": e.rms_current_a,
             "continuous_current_a": e.continuous_current_a,
             "peak_terminal_power_w": e.peak_terminal_power_w,
+            "peak_bus_power_w": e.peak_bus_power_w,
             "peak_surface_power_w": e.peak_surface_power_w,
         },
         "state_count": report.state_count,
@@ -149,4 +149,176 @@ pub fn mission_json(report: &MissionReport) -> Value {
         "rejected_steps": report.statistics.rejected_steps,
         "wall_time_s": report.wall_time_s,
     })
+}
+
+/// A mission run's metrics as text: the scenario's (as a plain run prints them), then the
+/// faults' after the first onset, the winding's temperatures and the energy and power, each
+/// figure named with its unit; `threshold` is the detection threshold, m.
+pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) -> String {
+    let plain = RunReport {
+        metrics: report.metrics,
+        statistics: report.statistics,
+        wall_time_s: report.wall_time_s,
+    };
+    let mut text = crate::commands::report_text(scenario, &plain);
+    let mut line = |name: &str, value: String| {
+        text += &format!("  {name:<26} {value}\n");
+    };
+    line(
+        "mission run",
+        format!(
+            "{} states, {} s",
+            report.state_count,
+            format_number(report.end_time_s)
+        ),
+    );
+    if let Some(f) = report.faults {
+        line("faults from", format!("{} s", format_number(f.onset_s)));
+        line("peak contact force", newtons(f.peak_contact_force_n));
+        line("peak anchorage force", newtons(f.peak_anchorage_force_n));
+        line(
+            "peak transmission force",
+            newtons(f.peak_transmission_force_n),
+        );
+        if let Some(jam) = f.peak_jam_force_n {
+            line("peak jam-stop force", newtons(jam));
+        }
+        line("peak current", format!("{:.2} A", f.peak_current_a));
+        line(
+            "surface excursion",
+            format!(
+                "{:.4} mm (largest |xs − x_cmd|)",
+                f.surface_excursion_m * 1e3
+            ),
+        );
+        line(
+            &format!("detection at {} mm", format_number(threshold * 1e3)),
+            match f.detection_time_s {
+                Some(t) => format!("{:.4} s after the onset", t),
+                None => "not detected before the end of the run".into(),
+            },
+        );
+    }
+    if let Some(t) = report.thermal {
+        let verdict = if t.margin_k >= 0.0 {
+            format!("{:.1} K below", t.margin_k)
+        } else {
+            format!("{:.1} K above", -t.margin_k)
+        };
+        line(
+            "peak winding temperature",
+            format!(
+                "{:.1} °C ({verdict} the insulation limit {:.0} °C)",
+                t.peak_winding_temperature_c, t.insulation_limit_c
+            ),
+        );
+        line(
+            "final winding temperature",
+            format!("{:.1} °C", t.final_winding_temperature_c),
+        );
+        line(
+            "peak housing temperature",
+            format!("{:.1} °C", t.peak_housing_temperature_c),
+        );
+    }
+    let e = &report.energy;
+    line(
+        "energy drawn",
+        format!(
+            "{} at the terminals, {} from the bus",
+            joules(e.drawn_j),
+            joules(e.bus_drawn_j)
+        ),
+    );
+    line(
+        "energy regenerated",
+        format!(
+            "{} at the terminals, {} to the bus",
+            joules(e.regenerated_j),
+            joules(e.bus_returned_j)
+        ),
+    );
+    line(
+        "losses",
+        format!(
+            "copper {}, conversion (Ke ≠ Kt) {}, viscous {}, gear {}, screw friction {}, \
+             contact {}, structural damping {}",
+            joules(e.copper_j),
+            joules(e.conversion_j),
+            joules(e.viscous_j),
+            joules(e.gear_j),
+            joules(e.friction_j),
+            joules(e.contact_j),
+            joules(e.structural_damping_j)
+        ),
+    );
+    line("aerodynamic work", joules(e.aerodynamic_work_j));
+    if e.jam_work_j != 0.0 {
+        line("work into the jam's stop", joules(e.jam_work_j));
+    }
+    line("stored energy change", joules(e.stored_change_j));
+    line(
+        "energy-balance residual",
+        format!(
+            "{} ({:.1e} of the energy drawn)",
+            joules(e.residual_j),
+            e.relative_residual
+        ),
+    );
+    let rating = if e.rms_current_a > e.continuous_current_a {
+        "above"
+    } else {
+        "within"
+    };
+    line(
+        "current",
+        format!(
+            "peak {:.2} A, RMS {:.2} A, {rating} the continuous rating {:.2} A",
+            e.peak_current_a, e.rms_current_a, e.continuous_current_a
+        ),
+    );
+    line(
+        "peak power",
+        format!(
+            "{} at the terminals, {} at the bus, {} to the surface",
+            watts(e.peak_terminal_power_w),
+            watts(e.peak_bus_power_w),
+            watts(e.peak_surface_power_w)
+        ),
+    );
+    text
+}
+
+/// `value` with an SI prefix and four significant figures.
+fn prefixed(value: f64, unit: &str) -> String {
+    let magnitude = value.abs();
+    let (scale, prefix) = if magnitude >= 1e6 {
+        (1e-6, "M")
+    } else if magnitude >= 1e3 {
+        (1e-3, "k")
+    } else if magnitude >= 1.0 || magnitude == 0.0 {
+        (1.0, "")
+    } else if magnitude >= 1e-3 {
+        (1e3, "m")
+    } else {
+        (1e6, "µ")
+    };
+    let scaled = value * scale;
+    let decimals = 3usize.saturating_sub(scaled.abs().log10().floor().max(0.0) as usize);
+    format!("{scaled:.decimals$} {prefix}{unit}")
+}
+
+fn joules(value: f64) -> String {
+    if value != 0.0 && value.abs() < 1e-6 {
+        return format!("{value:.2e} J");
+    }
+    prefixed(value, "J")
+}
+
+fn newtons(value: f64) -> String {
+    prefixed(value, "N")
+}
+
+fn watts(value: f64) -> String {
+    prefixed(value, "W")
 }

@@ -602,6 +602,76 @@ mod tests {
     }
 
     #[test]
+    fn gusts_come_from_files_in_options_and_tables() {
+        let dir = std::env::temp_dir().join(format!("ema-gust-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ramp = dir.join("ramp.csv");
+        std::fs::write(&ramp, "time_s,force_n\n0,0\n0.1,1000\n0.2,0\n").unwrap();
+        std::fs::write(dir.join("step.csv"), "time_s,force_n\n0,500\n1,500\n").unwrap();
+        let option = format!("gust={}@0.5", ramp.display());
+        let s = FaultSchedule::none()
+            .with_options(&[option.as_str(), "jam@1"])
+            .unwrap();
+        assert_eq!(s.gust_force(0.49), 0.0);
+        assert!((s.gust_force(0.55) - 500.0).abs() < 1e-9);
+        assert_eq!(s.gust_force(3.0), 0.0);
+        // The ramp starts at zero: no jump, so only the jam's onset is a breakpoint.
+        assert_eq!(s.onsets(), [1.0]);
+        assert_eq!(s.first_onset(), Some(0.5));
+        assert!(
+            s.with_options(&[option.as_str()]).is_err(),
+            "one gust per run"
+        );
+
+        // In a table, the file is relative to the parameter file's directory.
+        let config = dir.join("faults.toml");
+        std::fs::write(
+            &config,
+            "[[fault]]\nkind = \"gust\"\nfile = \"step.csv\"\nonset = 0.3\n",
+        )
+        .unwrap();
+        let s = FaultSchedule::from_config_file(&config).unwrap();
+        assert_eq!(
+            s.onsets(),
+            [0.3],
+            "a gust starting at 500 N jumps at its onset"
+        );
+        assert_eq!(s.gust_force(0.3), 500.0);
+        assert_eq!(s.gust_force(0.3 - 1e-12), 0.0);
+
+        let err = FaultSchedule::none()
+            .with_options(&[format!("gust={}@1", dir.join("none.csv").display())])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("gust file") && err.contains("none.csv"),
+            "{err}"
+        );
+        std::fs::write(&config, "[[fault]]\nkind = \"gust\"\nonset = 0.3\n").unwrap();
+        let err = FaultSchedule::from_config_file(&config)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("file"), "{err}");
+        for bad in ["gust@1", "gust=@1", "gust=a.csv"] {
+            let err = FaultSchedule::none()
+                .with_options(&[bad])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("gust=FILE@ONSET"), "{bad}: {err}");
+        }
+        assert!(Fault::parse("gust=a.csv@1").is_err());
+        assert!(
+            FaultSchedule::new(vec![Fault {
+                kind: FaultKind::Gust,
+                onset: 1.0
+            }])
+            .is_err(),
+            "a gust without its profile"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn activation_starts_at_the_onset_itself() {
         let s = FaultSchedule::new(vec![Fault::parse("jam@0.5").unwrap()]).unwrap();
         assert_eq!(s.activation("jam", 0.5), 1.0);

@@ -164,6 +164,9 @@ pub struct EnergyMetrics {
     pub continuous_current_a: f64,
     /// Peak electrical power at the terminals, W (negative peaks: regenerating).
     pub peak_terminal_power_w: f64,
+    /// Peak power at the DC bus, W: the terminal power over the drive efficiency while the
+    /// motor draws, times it while it regenerates (negative peaks: regenerating).
+    pub peak_bus_power_w: f64,
     /// Peak |Ft·vs|, mechanical power delivered to the surface, W.
     pub peak_surface_power_w: f64,
 }
@@ -408,6 +411,8 @@ struct MissionObserver<'a> {
     final_winding: f64,
     peak_current: f64,
     peak_power: f64,
+    peak_bus_power: f64,
+    drive_efficiency: f64,
     peak_surface_power: f64,
     inputs: Vec<f64>,
     derivative: Vec<f64>,
@@ -436,6 +441,14 @@ impl MissionObserver<'_> {
         let power = read(w.voltage, s, g) * current;
         if power.abs() > self.peak_power.abs() {
             self.peak_power = power;
+        }
+        let bus_power = if power > 0.0 {
+            power / self.drive_efficiency
+        } else {
+            power * self.drive_efficiency
+        };
+        if bus_power.abs() > self.peak_bus_power.abs() {
+            self.peak_bus_power = bus_power;
         }
         let surface_power = (read(w.transmission, s, g) * read(w.surface_velocity, s, g)).abs();
         self.peak_surface_power = self.peak_surface_power.max(surface_power);
@@ -570,6 +583,8 @@ pub fn run_mission(
         final_winding: f64::NAN,
         peak_current: 0.0,
         peak_power: 0.0,
+        peak_bus_power: 0.0,
+        drive_efficiency: mission.drive_efficiency,
         peak_surface_power: 0.0,
         inputs: vec![0.0; model.input_count()],
         derivative: vec![0.0; model.state_count()],
@@ -687,6 +702,7 @@ pub fn run_mission(
             .thermal
             .continuous_current(parameters.motor.resistance),
         peak_terminal_power_w: observer.peak_power,
+        peak_bus_power_w: observer.peak_bus_power,
         peak_surface_power_w: observer.peak_surface_power,
     };
     let thermal = parameters.thermal.enabled.then_some(ThermalMetrics {

@@ -1,0 +1,180 @@
+//! `ema simulate`'s mission runs (faults, gusts, heating, energy): the text and JSON figures
+//! and the errors of a bad gust file.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn ema(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = ema(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// A directory of its own under the system's temporary directory.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ema-mission-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Without `--json` a mission run prints every figure by name, and the figures are the JSON's.
+#[test]
+fn mission_text_names_every_figure_with_the_json_values() {
+    // Jammed during the step's rise, with the motor driving into the stop.
+    let args = ["simulate", "--scenario", "step", "--fault", "jam@0.12"];
+    let (code, text, err) = ema(&args);
+    assert_eq!(code, 0, "{err}");
+    for name in [
+        "overshoot",
+        "faults from",
+        "peak contact force",
+        "peak anchorage force",
+        "peak transmission force",
+        "peak jam-stop force",
+        "peak current",
+        "surface excursion",
+        "detection at 1 mm",
+        "peak winding temperature",
+        "insulation limit 155 °C",
+        "peak housing temperature",
+        "energy drawn",
+        "from the bus",
+        "energy regenerated",
+        "copper",
+        "work into the jam's stop",
+        "energy-balance residual",
+        "continuous rating",
+        "peak power",
+    ] {
+        assert!(text.contains(name), "`{name}` missing:\n{text}");
+    }
+    let mut with_json = args.to_vec();
+    with_json.push("--json");
+    let v = json(&with_json);
+    let line = |name: &str| {
+        text.lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap_or_else(|| panic!("{name}:\n{text}"))
+            .to_owned()
+    };
+    let kn = v["faults"]["peak_contact_force_n"].as_f64().unwrap() / 1e3;
+    assert!(kn > 5.0, "{v}");
+    // Four significant figures.
+    let decimals = 3 - kn.log10().floor() as usize;
+    let shown = format!("{kn:.decimals$} kN");
+    assert!(
+        line("peak contact force").contains(&shown),
+        "{shown}\n{text}"
+    );
+    let winding = v["thermal"]["peak_winding_temperature_c"].as_f64().unwrap();
+    assert!(
+        line("peak winding temperature").contains(&format!("{winding:.1} °C")),
+        "{text}"
+    );
+    let rms = v["energy"]["rms_current_a"].as_f64().unwrap();
+    assert!(
+        line("current").contains(&format!("RMS {rms:.2} A")),
+        "{text}"
+    );
+}
+
+/// The same gust from `--fault gust=FILE@ONSET` and from a `[[fault]]` table whose `file` is
+/// relative to the parameter file gives the same run; the gust loads the surface (its
+/// contact force after the onset is the gust's order), and `--thermal` alone is a mission run.
+#[test]
+fn a_gust_from_the_option_or_a_table_is_the_same_run() {
+    let dir = scratch("gust");
+    let gust = dir.join("gust.csv");
+    std::fs::write(&gust, "time_s,force_n\n0,0\n0.1,4000\n0.2,0\n").unwrap();
+    let option = format!("gust={}@0.5", gust.display());
+    let from_option = json(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--fault",
+        &option,
+        "--json",
+    ]);
+    let config = dir.join("faults.toml");
+    std::fs::write(
+        &config,
+        "[[fault]]\nkind = \"gust\"\nfile = \"gust.csv\"\nonset = 0.5\n",
+    )
+    .unwrap();
+    let config = config.display().to_string();
+    let from_table = json(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--config",
+        &config,
+        "--json",
+    ]);
+    assert_eq!(from_option["faults"], from_table["faults"]);
+    let contact = from_option["faults"]["peak_contact_force_n"]
+        .as_f64()
+        .unwrap();
+    assert!(contact > 2000.0 && contact < 12000.0, "{from_option}");
+    assert_eq!(from_option["faults"]["onset_s"].as_f64(), Some(0.5));
+
+    let thermal = json(&["simulate", "--scenario", "step", "--thermal", "--json"]);
+    assert!(
+        thermal["thermal"]["peak_winding_temperature_c"]
+            .as_f64()
+            .unwrap()
+            > 20.0
+    );
+    assert!(thermal["faults"].is_null());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A bad gust file is one line naming the file, the line, the column and the value.
+#[test]
+fn a_bad_gust_file_names_its_line_column_and_value() {
+    let dir = scratch("bad");
+    for (text, expected) in [
+        (
+            "time_s,force_n\n0,0\n0.1,abc\n",
+            ["line 3", "force_n", "`abc`"],
+        ),
+        (
+            "time_s,force_n\n0,0\n0.1,1\n0.1,2\n",
+            ["line 4", "time_s", "0.1 s does not increase"],
+        ),
+        (
+            "time_s,force_n\n0,0\nnan,2\n",
+            ["line 3", "time_s", "not finite"],
+        ),
+        ("time_s\n0\n1\n", ["line 1", "header", "time_s"]),
+        (
+            "time_s,force_n\n0,0\n1\n",
+            ["line 3", "2 columns", "found 1"],
+        ),
+        ("", ["empty", "time_s,force_n", "gust file"]),
+    ] {
+        let path = dir.join("gust.csv");
+        std::fs::write(&path, text).unwrap();
+        let option = format!("gust={}@0.5", path.display());
+        let (code, out, err) = ema(&["simulate", "--scenario", "step", "--fault", &option]);
+        assert_ne!(code, 0, "{text:?}: {out}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("gust.csv"), "{err}");
+        for word in expected {
+            assert!(err.contains(word), "{text:?}: `{word}` not in {err}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
