@@ -20,6 +20,10 @@
 //!
 //! The balance `drawn − regenerated = losses + aerodynamic work + jam work + Δstored` then
 //! holds pointwise: what remains after a run is integration error.
+//!
+//! The audit also writes the powers as signals (so they are in the trace): at the motor
+//! terminals `V·i`, at the DC bus `V·i/η_d` while drawing and `V·i·η_d` while regenerating
+//! (η_d the drive's efficiency), and delivered to the surface `Ft·vs`.
 
 use crate::chain::ChainHandle;
 use crate::parameters::EmaParameters;
@@ -55,6 +59,7 @@ pub struct EnergyAudit {
     chain: ChainHandle,
     aero_force: Signal<Force>,
     surface_mass: f64,
+    drive_efficiency: f64,
 }
 
 impl EnergyAudit {
@@ -66,7 +71,15 @@ impl EnergyAudit {
             chain,
             aero_force,
             surface_mass: parameters.structure.surface_mass(),
+            drive_efficiency: crate::mission::DEFAULT_DRIVE_EFFICIENCY,
         }
+    }
+
+    /// The same audit with the drive's efficiency `efficiency` (DC bus → terminals, in
+    /// (0, 1]) for the bus power.
+    pub fn with_drive_efficiency(mut self, efficiency: f64) -> Self {
+        self.drive_efficiency = efficiency;
+        self
     }
 
     fn springs(
@@ -109,10 +122,26 @@ pub struct AuditHandle {
     pub states: [StateId; 12],
 }
 
+/// The powers an [`EnergyAudit`] writes, W.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PowerSignals {
+    /// `V·i` at the motor terminals (`{name}_terminal_power`).
+    pub terminal: Signal<Power>,
+    /// At the DC bus (`{name}_bus_power`).
+    pub bus: Signal<Power>,
+    /// `Ft·vs` delivered to the surface (`{name}_surface_power`).
+    pub surface: Signal<Power>,
+}
+
+/// Marker: a power, W.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Power;
+
 /// The part of an [`EnergyAudit`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnergyAuditPart {
     audit: EnergyAudit,
+    powers: PowerSignals,
     springs: [(SpringDamper, TranslationalNode, TranslationalNode); 3],
     contact: ClearanceContact,
     travel_per_radian: f64,
@@ -178,6 +207,7 @@ impl Part for EnergyAuditPart {
             c.drive.friction_torque.index(),
             c.drive.motor_load_torque.index(),
             self.audit.aero_force.index(),
+            c.transmission_force.index(),
         ];
         if let Some(w) = self.winding() {
             read.extend([
@@ -189,6 +219,11 @@ impl Part for EnergyAuditPart {
             read.push(j.force.index());
         }
         read
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        let w = &self.powers;
+        vec![w.terminal.index(), w.bus.index(), w.surface.index()]
     }
 
     #[inline]
@@ -262,6 +297,12 @@ impl Part for EnergyAuditPart {
         for (id, rate) in self.states.iter().zip(rates) {
             frame.set_derivative(*id, rate);
         }
+        let efficiency = self.audit.drive_efficiency;
+        let bus = drawn * (1.0 / efficiency) - regenerated * efficiency;
+        let surface = frame.signal(c.transmission_force) * frame.motion(c.surface).velocity;
+        frame.set_signal(self.powers.terminal, electrical);
+        frame.set_signal(self.powers.bus, bus);
+        frame.set_signal(self.powers.surface, surface);
     }
 }
 
@@ -277,6 +318,11 @@ impl Component for EnergyAudit {
         _connections: (),
     ) -> Result<(AuditHandle, EnergyAuditPart), ModelError> {
         let states = AUDIT_TERMS.map(|term| model.state(name, term));
+        let powers = PowerSignals {
+            terminal: model.signal(name, "terminal_power"),
+            bus: model.signal(name, "bus_power"),
+            surface: model.signal(name, "surface_power"),
+        };
         let p = &self.parameters;
         let gear_ratio = p.gear.ratio;
         let part = EnergyAuditPart {
@@ -285,6 +331,7 @@ impl Component for EnergyAudit {
             travel_per_radian: p.travel_per_motor_radian(),
             gear_ratio,
             states,
+            powers,
             audit: self,
         };
         model.part(name, part.clone());

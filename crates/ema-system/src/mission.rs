@@ -201,6 +201,18 @@ pub fn mission_model(
     parameters: &EmaParameters,
     faults: &FaultSchedule,
 ) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
+    mission_model_with_drive(parameters, faults, DEFAULT_DRIVE_EFFICIENCY)
+}
+
+/// [`mission_model`] with the drive efficiency `drive_efficiency` for the bus power.
+///
+/// # Errors
+/// As [`mission_model`].
+pub fn mission_model_with_drive(
+    parameters: &EmaParameters,
+    faults: &FaultSchedule,
+    drive_efficiency: f64,
+) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
     parameters.validate()?;
     let mut m = ModelBuilder::new();
     let position_command = m.input("position_command");
@@ -226,7 +238,7 @@ pub fn mission_model(
     )?;
     let (_, audit) = m.add(
         "energy",
-        EnergyAudit::new(parameters, chain, aero_force),
+        EnergyAudit::new(parameters, chain, aero_force).with_drive_efficiency(drive_efficiency),
         (),
     )?;
     m.alias("current", "motor_current");
@@ -546,7 +558,8 @@ pub fn run_mission(
         _ => setup,
     };
     crate::sanity::check_before_run(&parameters, &setup, options)?;
-    let (model, _, audit) = mission_model(&parameters, faults)?;
+    let (model, _, audit) =
+        mission_model_with_drive(&parameters, faults, mission.drive_efficiency)?;
     let mut inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
     let names = MetricNames::default();
     let watched = Watched {

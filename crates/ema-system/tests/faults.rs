@@ -752,3 +752,74 @@ fn a_force_sensor_frozen_from_the_start_is_no_force_feedback() {
         "force feedback changes the run"
     );
 }
+
+/// The jam, the force sensor's bias and a gust that starts with a jump also act from the first
+/// sample at their onset, and not at the one before: the stop's force is `c_j·vn` at the
+/// onset itself (the hold has just taken the nut's position), the force reading is off by
+/// the bias, and the surface carries the gust's first value besides its air load.
+#[test]
+fn jam_force_bias_and_gust_act_from_their_exact_onset() {
+    let p = force_feedback();
+    let run = |faults: &FaultSchedule| {
+        let mut r = StateRecorder::new();
+        run_mission(
+            &p,
+            Scenario::Step,
+            None,
+            faults,
+            &SimulationOptions::default(),
+            &no_heating(),
+            &mut r,
+        )
+        .unwrap();
+        r
+    };
+    let split = |r: &StateRecorder, onset: f64| {
+        let k = r.rows.iter().position(|(t, _, _)| *t >= onset).unwrap();
+        // The grid's time k·Δt may sit an ulp after the onset.
+        assert!((r.rows[k].0 - onset).abs() < 1e-12, "a sample at the onset");
+        k
+    };
+
+    let r = run(&schedule(&["jam@0.15"]));
+    let (jam, nut) = (r.signal("jam_force"), r.state("nut_velocity"));
+    let k = split(&r, 0.15);
+    assert!(r.rows[..k].iter().all(|(_, _, s)| s[jam] == 0.0));
+    let (_, x, s) = &r.rows[k];
+    let expected = p.prsm.contact_damping * x[nut];
+    assert!(
+        expected.abs() > 1.0,
+        "the nut moves at the onset: {expected} N"
+    );
+    assert!(
+        (s[jam] - expected).abs() < 1e-9 * expected.abs(),
+        "{} vs {expected}",
+        s[jam]
+    );
+
+    let bias = 250.0;
+    let r = run(&schedule(&[&format!("force_sensor.bias={bias}@0.4")]));
+    let (measured, force) = (r.signal("measured_force"), r.signal("transmission_force"));
+    let k = split(&r, 0.4);
+    assert!(r.rows[..k].iter().all(|(_, _, s)| s[measured] == s[force]));
+    assert!(
+        r.rows[k..]
+            .iter()
+            .all(|(_, _, s)| (s[measured] - s[force] - bias).abs() < 1e-9)
+    );
+
+    let gust = ema_system::gust::Gust::new(vec![0.0, 0.1], vec![500.0, 0.0]).unwrap();
+    let r = run(&FaultSchedule::none().with_gust(gust, 0.7).unwrap());
+    let (aero, surface) = (r.signal("aero_force"), r.state("surface_position"));
+    let k = split(&r, 0.7);
+    let external =
+        |(_, x, s): &(f64, Vec<f64>, Vec<f64>)| s[aero] - p.structure.aero_stiffness * x[surface];
+    assert!(r.rows[..k].iter().all(|row| external(row).abs() < 1e-9));
+    assert!((external(&r.rows[k]) - 500.0).abs() < 1e-9);
+    let later = r.rows.iter().find(|(t, _, _)| *t >= 0.75 - 1e-12).unwrap();
+    assert!(
+        (external(later) - 250.0).abs() < 1e-6,
+        "{}",
+        external(later)
+    );
+}
