@@ -1,5 +1,6 @@
 //! `ema simulate`'s fault and mission options: `--fault`, `--repeat`, `--detection-threshold`,
-//! `--thermal`, `--energy`. With any of them the run is a mission run
+//! `--thermal`, `--energy`. With `--fault` (or `[[fault]]` tables), `--repeat`, `--thermal`
+//! or `--energy` the run is a mission run
 //! (`ema_system::mission::run_mission`): the faults, the winding's thermal network and the
 //! energy audit on top of the spec's model.
 

@@ -10,7 +10,7 @@
 //! inactive (so it equals the reading) and is zero from the onset on:
 //!
 //! ```text
-//! d(hold)/dt = (1 − a)·d(reading)/dt,   measured = reading + offset + a·(hold − reading)
+//! d(hold)/dt = (1 − a)·d(reading)/dt,   measured = (1 − a)·reading + a·hold + offset
 //! ```
 //!
 //! A frozen force sensor holds an input instead, the reading the driver sampled at the onset:

@@ -107,10 +107,10 @@ impl PositionSensing {
     /// The reading under the declared faults (see [`crate::faults`]); sets the hold's rate.
     fn faulty_reading<S: Scalar>(&self, frame: &mut Frame<'_, S>, reading: S) -> S {
         let c = &self.connections;
-        let mut measured = reading;
-        if let Some(offset) = self.faults.position_offset {
-            measured += frame.input(offset);
-        }
+        let offset = self
+            .faults
+            .position_offset
+            .map_or(constant::<S>(0.0), |offset| frame.input(offset));
         if let (Some(frozen), Some(hold)) = (self.faults.position_frozen, self.hold) {
             let activation = frame.input(frozen);
             let rate = match self.sensor {
@@ -121,9 +121,10 @@ impl PositionSensing {
             };
             let held = frame.state(hold);
             frame.set_derivative(hold, (constant::<S>(1.0) - activation) * rate);
-            measured += activation * (held - reading);
+            // For a = 1 exactly the held value, to the bit.
+            return (constant::<S>(1.0) - activation) * reading + activation * held + offset;
         }
-        measured
+        reading + offset
     }
 }
 

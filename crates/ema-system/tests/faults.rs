@@ -347,15 +347,11 @@ fn every_fault_acts_from_its_exact_onset() {
     let (m, x) = (r.column("measured_position"), r.column("motor_position"));
     let (before, at) = r.around(1.2);
     assert_eq!(before.1[m], before.1[x]);
-    // From the onset the reading holds: every later sample equals the one at the onset, while
-    // the motor moves on.
+    // From the onset the reading holds: every later sample equals the one at the onset to the
+    // bit, while the motor moves on.
     let held = at.1[m];
     let after: Vec<_> = r.rows.iter().filter(|(t, _)| *t >= 1.2).collect();
-    assert!(
-        after
-            .iter()
-            .all(|(_, s)| (s[m] - held).abs() < 1e-12 * held.abs())
-    );
+    assert!(after.iter().all(|(_, s)| s[m] == held));
     assert!(after.iter().any(|(_, s)| (s[x] - held).abs() > 1e-9));
 
     let r = record(&["winding.phase_loss@0.3"]);
