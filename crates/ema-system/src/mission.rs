@@ -270,7 +270,7 @@ pub struct MissionInputs {
     command: Command,
     faults: FaultSchedule,
     roles: Vec<InputRole>,
-    held_force: f64,
+    held_force: Option<f64>,
 }
 
 impl MissionInputs {
@@ -299,14 +299,14 @@ impl MissionInputs {
             command,
             faults,
             roles,
-            held_force: 0.0,
+            held_force: None,
         }
     }
 
     /// The same inputs with the frozen force sensor holding `reading` (N), the reading sampled
-    /// at its onset.
+    /// at its onset. Until a reading is held the freeze stays inactive, whatever the time.
     pub fn with_held_force(mut self, reading: f64) -> Self {
-        self.held_force = reading;
+        self.held_force = Some(reading);
         self
     }
 }
@@ -324,8 +324,11 @@ impl InputSignal for MissionInputs {
                 InputRole::Jam => self.faults.activation("jam", time),
                 InputRole::PhaseLoss => self.faults.activation("winding.phase_loss", time),
                 InputRole::ForceOffset => self.faults.force_offset(time),
-                InputRole::ForceFrozen => self.faults.activation("force_sensor.frozen", time),
-                InputRole::ForceHeld => self.held_force,
+                InputRole::ForceFrozen => match self.held_force {
+                    Some(_) => self.faults.activation("force_sensor.frozen", time),
+                    None => 0.0,
+                },
+                InputRole::ForceHeld => self.held_force.unwrap_or(0.0),
                 InputRole::ExternalForce => self.faults.gust_force(time),
                 InputRole::CurrentLimitFactor => self.faults.current_limit_factor(time),
                 InputRole::VoltageLimitFactor => self.faults.voltage_limit_factor(time),
