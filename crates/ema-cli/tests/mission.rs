@@ -178,3 +178,65 @@ fn a_bad_gust_file_names_its_line_column_and_value() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--out` of a mission run has the temperatures and the powers: at every row the bus power is
+/// the terminal power `V·i` over the drive efficiency while drawing and times it while
+/// regenerating, and the surface power is `Ft·vs`.
+#[test]
+fn a_mission_trace_has_the_temperatures_and_the_powers() {
+    let dir = scratch("trace");
+    let out = dir.join("run.csv");
+    let out_text = out.display().to_string();
+    let (code, _, err) = ema(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--energy",
+        "--drive-efficiency",
+        "0.9",
+        "--out",
+        &out_text,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name} not in {header:?}"))
+    };
+    let [v, i, terminal, bus, surface, force, velocity, winding] = [
+        "voltage",
+        "motor_current",
+        "energy_terminal_power",
+        "energy_bus_power",
+        "energy_surface_power",
+        "transmission_force",
+        "surface_velocity",
+        "winding_temperature",
+    ]
+    .map(column);
+    let (mut drawing, mut regenerating) = (0, 0);
+    for line in lines {
+        let row: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        let p = row[v] * row[i];
+        assert!(
+            (row[terminal] - p).abs() <= 1e-9 * p.abs().max(1.0),
+            "{line}"
+        );
+        let expected = if p > 0.0 { p / 0.9 } else { p * 0.9 };
+        assert!(
+            (row[bus] - expected).abs() <= 1e-9 * p.abs().max(1.0),
+            "{line}"
+        );
+        let mechanical = row[force] * row[velocity];
+        assert!((row[surface] - mechanical).abs() <= 1e-9 * mechanical.abs().max(1.0));
+        assert!(row[winding] >= 20.0 - 1e-9);
+        drawing += usize::from(p > 1.0);
+        regenerating += usize::from(p < 0.0);
+    }
+    assert!(drawing > 0 && regenerating > 0, "{drawing} {regenerating}");
+    std::fs::remove_dir_all(&dir).ok();
+}
