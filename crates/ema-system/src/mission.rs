@@ -13,7 +13,7 @@ use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
     MetricAccumulator, MetricNames, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
-    scenario_setup, solve_scenario_with_breakpoints,
+    scenario_setup, solve_scenario_span,
 };
 use ema_solver::integrate::{Observer, Statistics};
 use ema_solver::model::{Driven, InputSignal, Model, ModelBuilder, Quantity};
@@ -164,6 +164,9 @@ pub struct EnergyMetrics {
     pub continuous_current_a: f64,
     /// Peak electrical power at the terminals, W (negative peaks: regenerating).
     pub peak_terminal_power_w: f64,
+    /// Peak power at the DC bus, W: the terminal power over the drive efficiency while the
+    /// motor draws, times it while it regenerates (negative peaks: regenerating).
+    pub peak_bus_power_w: f64,
     /// Peak |Ft·vs|, mechanical power delivered to the surface, W.
     pub peak_surface_power_w: f64,
 }
@@ -198,6 +201,18 @@ pub fn mission_model(
     parameters: &EmaParameters,
     faults: &FaultSchedule,
 ) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
+    mission_model_with_drive(parameters, faults, DEFAULT_DRIVE_EFFICIENCY)
+}
+
+/// [`mission_model`] with the drive efficiency `drive_efficiency` for the bus power.
+///
+/// # Errors
+/// As [`mission_model`].
+pub fn mission_model_with_drive(
+    parameters: &EmaParameters,
+    faults: &FaultSchedule,
+    drive_efficiency: f64,
+) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
     parameters.validate()?;
     let mut m = ModelBuilder::new();
     let position_command = m.input("position_command");
@@ -223,7 +238,7 @@ pub fn mission_model(
     )?;
     let (_, audit) = m.add(
         "energy",
-        EnergyAudit::new(parameters, chain, aero_force),
+        EnergyAudit::new(parameters, chain, aero_force).with_drive_efficiency(drive_efficiency),
         (),
     )?;
     m.alias("current", "motor_current");
@@ -241,16 +256,21 @@ enum InputRole {
     Jam,
     PhaseLoss,
     ForceOffset,
+    ForceFrozen,
+    ForceHeld,
+    ExternalForce,
     CurrentLimitFactor,
     VoltageLimitFactor,
 }
 
-/// The inputs of a mission model: the command and each fault's activation, from time.
+/// The inputs of a mission model: the command, the gust's force on `external_force`, each
+/// fault's activation, from time; and the force reading a frozen sensor holds.
 #[derive(Debug, Clone)]
 pub struct MissionInputs {
     command: Command,
     faults: FaultSchedule,
     roles: Vec<InputRole>,
+    held_force: Option<f64>,
 }
 
 impl MissionInputs {
@@ -267,6 +287,9 @@ impl MissionInputs {
                 "jam_activation" => InputRole::Jam,
                 "winding_phase_loss" => InputRole::PhaseLoss,
                 "force_sensor_offset" => InputRole::ForceOffset,
+                "force_sensor_frozen" => InputRole::ForceFrozen,
+                "force_sensor_held" => InputRole::ForceHeld,
+                "external_force" => InputRole::ExternalForce,
                 "current_limit_factor" => InputRole::CurrentLimitFactor,
                 "voltage_limit_factor" => InputRole::VoltageLimitFactor,
                 _ => InputRole::Zero,
@@ -276,7 +299,15 @@ impl MissionInputs {
             command,
             faults,
             roles,
+            held_force: None,
         }
+    }
+
+    /// The same inputs with the frozen force sensor holding `reading` (N), the reading sampled
+    /// at its onset. Until a reading is held the freeze stays inactive, whatever the time.
+    pub fn with_held_force(mut self, reading: f64) -> Self {
+        self.held_force = Some(reading);
+        self
     }
 }
 
@@ -293,6 +324,12 @@ impl InputSignal for MissionInputs {
                 InputRole::Jam => self.faults.activation("jam", time),
                 InputRole::PhaseLoss => self.faults.activation("winding.phase_loss", time),
                 InputRole::ForceOffset => self.faults.force_offset(time),
+                InputRole::ForceFrozen => match self.held_force {
+                    Some(_) => self.faults.activation("force_sensor.frozen", time),
+                    None => 0.0,
+                },
+                InputRole::ForceHeld => self.held_force.unwrap_or(0.0),
+                InputRole::ExternalForce => self.faults.gust_force(time),
                 InputRole::CurrentLimitFactor => self.faults.current_limit_factor(time),
                 InputRole::VoltageLimitFactor => self.faults.voltage_limit_factor(time),
             };
@@ -325,6 +362,27 @@ pub fn repeated_profile(table: &ProfileTable, repeat: usize) -> Result<ProfileTa
     ProfileTable::new(all_times, all_positions)
 }
 
+/// The force sensor's reading at `time` and `state` as if it were not frozen, N: what a frozen
+/// sensor holds from its onset.
+fn force_reading(
+    model: &Model,
+    inputs: &MissionInputs,
+    time: f64,
+    state: &[f64],
+) -> Result<f64, EmaError> {
+    let mut u = vec![0.0; model.input_count()];
+    inputs.inputs_at(time, &mut u);
+    if let Some(Quantity::Input(frozen)) = model.quantity("force_sensor_frozen").ok()
+        && let Some(activation) = u.get_mut(frozen)
+    {
+        *activation = 0.0;
+    }
+    let mut derivative = vec![0.0; model.state_count()];
+    let mut signals = vec![0.0; model.signal_count()];
+    model.evaluate(state, &u, &mut derivative, &mut signals);
+    Ok(read(model.quantity("measured_force")?, state, &signals))
+}
+
 fn signal_or_state(model: &Model, name: &str) -> Result<Quantity, EmaError> {
     Ok(model.quantity(name)?)
 }
@@ -352,7 +410,10 @@ struct Watched {
 }
 
 struct MissionObserver<'a> {
-    system: &'a Driven<'a, MissionInputs>,
+    model: &'a Model,
+    signal_inputs: MissionInputs,
+    /// From this time on the samples are the next segment's (its inputs differ).
+    hidden_from: f64,
     watched: Watched,
     accumulator: MetricAccumulator,
     trace: &'a mut dyn TraceSink,
@@ -365,6 +426,8 @@ struct MissionObserver<'a> {
     final_winding: f64,
     peak_current: f64,
     peak_power: f64,
+    peak_bus_power: f64,
+    drive_efficiency: f64,
     peak_surface_power: f64,
     inputs: Vec<f64>,
     derivative: Vec<f64>,
@@ -373,9 +436,11 @@ struct MissionObserver<'a> {
 
 impl MissionObserver<'_> {
     fn sample(&mut self, time: f64, state: &[f64], on_grid: bool) {
-        self.system.inputs_at(time, &mut self.inputs);
-        self.system
-            .model()
+        if time >= self.hidden_from {
+            return;
+        }
+        self.signal_inputs.inputs_at(time, &mut self.inputs);
+        self.model
             .evaluate(state, &self.inputs, &mut self.derivative, &mut self.signals);
         let w = &self.watched;
         let (s, g) = (state, &self.signals[..]);
@@ -391,6 +456,14 @@ impl MissionObserver<'_> {
         let power = read(w.voltage, s, g) * current;
         if power.abs() > self.peak_power.abs() {
             self.peak_power = power;
+        }
+        let bus_power = if power > 0.0 {
+            power / self.drive_efficiency
+        } else {
+            power * self.drive_efficiency
+        };
+        if bus_power.abs() > self.peak_bus_power.abs() {
+            self.peak_bus_power = bus_power;
         }
         let surface_power = (read(w.transmission, s, g) * read(w.surface_velocity, s, g)).abs();
         self.peak_surface_power = self.peak_surface_power.max(surface_power);
@@ -488,9 +561,9 @@ pub fn run_mission(
         _ => setup,
     };
     crate::sanity::check_before_run(&parameters, &setup, options)?;
-    let (model, _, audit) = mission_model(&parameters, faults)?;
-    let inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
-    let system = Driven::new(&model, inputs);
+    let (model, _, audit) =
+        mission_model_with_drive(&parameters, faults, mission.drive_efficiency)?;
+    let mut inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
     let names = MetricNames::default();
     let watched = Watched {
         contact: signal_or_state(&model, "contact_force")?,
@@ -511,7 +584,9 @@ pub fn run_mission(
     };
     trace.begin(&model);
     let mut tally = MissionObserver {
-        system: &system,
+        model: &model,
+        signal_inputs: inputs.clone(),
+        hidden_from: f64::INFINITY,
         watched,
         accumulator: MetricAccumulator::new(scenario, &setup.command, names.resolve(&model)?),
         trace,
@@ -524,25 +599,71 @@ pub fn run_mission(
         final_winding: f64::NAN,
         peak_current: 0.0,
         peak_power: 0.0,
+        peak_bus_power: 0.0,
+        drive_efficiency: mission.drive_efficiency,
         peak_surface_power: 0.0,
         inputs: vec![0.0; model.input_count()],
         derivative: vec![0.0; model.state_count()],
         signals: vec![0.0; model.signal_count()],
     };
-    let bounds = crate::sanity::state_bounds(&system, &parameters, &setup.command);
-    let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
     let options = SimulationOptions {
         command_rate_used: parameters.controller.velocity_feedforward,
         max_step: options.max_step.min(MISSION_MAX_STEP),
         ..*options
     };
+    // A frozen force sensor splits the run at its onset, where the driver samples the reading
+    // the sensor then holds (see `crate::faults`); the solver restarts there, as it does after
+    // any breakpoint.
+    let freeze = faults
+        .find("force_sensor.frozen")
+        .map(|f| f.onset)
+        .filter(|&onset| onset < setup.end_time);
+    let mut boundaries = vec![0.0];
+    boundaries.extend(freeze.filter(|&onset| onset > 0.0));
+    boundaries.push(setup.end_time);
+    let onsets = faults.onsets();
+    let mut state = vec![0.0; model.state_count()];
+    let mut statistics = Statistics::default();
     let started = Instant::now();
-    let solved =
-        solve_scenario_with_breakpoints(&system, &setup, &faults.onsets(), &options, &mut observer);
-    let solution = observer.verdict(solved)?;
+    for span in boundaries.windows(2) {
+        let [start, end] = [span[0], span[1]];
+        if freeze == Some(start) {
+            let reading = force_reading(&model, &inputs, start, &state)?;
+            inputs = inputs.with_held_force(reading);
+            tally.signal_inputs = inputs.clone();
+        }
+        // The segment's end is shown by the next one, which starts with the sample held.
+        tally.hidden_from = if end < setup.end_time {
+            end
+        } else {
+            f64::INFINITY
+        };
+        let system = Driven::new(&model, inputs.clone());
+        let bounds = crate::sanity::state_bounds(&system, &parameters, &setup.command);
+        let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
+        let solved = solve_scenario_span(
+            &system,
+            &setup,
+            (start, end),
+            &state,
+            &onsets,
+            &options,
+            &mut observer,
+        );
+        let solution = observer.verdict(solved)?;
+        let s = solution.statistics;
+        statistics = Statistics {
+            accepted_steps: statistics.accepted_steps + s.accepted_steps,
+            rejected_steps: statistics.rejected_steps + s.rejected_steps,
+            rhs_evaluations: statistics.rhs_evaluations + s.rhs_evaluations,
+            jacobian_evaluations: statistics.jacobian_evaluations + s.jacobian_evaluations,
+            factorisations: statistics.factorisations + s.factorisations,
+        };
+        state = solution.final_state;
+    }
     let wall_time_s = started.elapsed().as_secs_f64();
     let observer = tally;
-    let final_state = &solution.final_state;
+    let final_state = &state;
     let term = |name: &str| -> Result<f64, EmaError> {
         let index = model.state_index(&format!("energy_{name}"))?;
         Ok(final_state.get(index).copied().unwrap_or(f64::NAN))
@@ -597,6 +718,7 @@ pub fn run_mission(
             .thermal
             .continuous_current(parameters.motor.resistance),
         peak_terminal_power_w: observer.peak_power,
+        peak_bus_power_w: observer.peak_bus_power,
         peak_surface_power_w: observer.peak_surface_power,
     };
     let thermal = parameters.thermal.enabled.then_some(ThermalMetrics {
@@ -613,7 +735,7 @@ pub fn run_mission(
         energy,
         state_count: model.state_count(),
         end_time_s: end_time,
-        statistics: solution.statistics,
+        statistics,
         wall_time_s,
     })
 }
