@@ -11,8 +11,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use ema_solver::integrate::{
-    Integrator, Problem, Rosenbrock, RosenbrockOptions, Sampling, Statistics, TrBdf2,
-    TrBdf2Options,
+    Integrator, Problem, Rosenbrock, RosenbrockOptions, Sampling, Statistics, TrBdf2, TrBdf2Options,
 };
 use ema_system::scenario::scenario_setup;
 use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
