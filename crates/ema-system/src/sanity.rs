@@ -140,17 +140,44 @@ impl Divergence {
 pub struct DivergenceWatch<O> {
     inner: O,
     bounds: Vec<StateBound>,
+    /// Each state's bound by state index (infinite where none): one pass over the state per
+    /// sample, which the compiler vectorises; `bounds` is read only when it fails.
+    limits: Vec<f64>,
     divergence: Option<Divergence>,
 }
 
 impl<O: Observer> DivergenceWatch<O> {
     /// Watches the states of `bounds` ([`state_bounds`]) while `inner` observes.
     pub fn new(bounds: Vec<StateBound>, inner: O) -> Self {
+        let size = bounds.iter().map(|b| b.index + 1).max().unwrap_or(0);
+        let mut limits = vec![f64::INFINITY; size];
+        for bound in &bounds {
+            if let Some(limit) = limits.get_mut(bound.index) {
+                *limit = limit.min(bound.bound);
+            }
+        }
         Self {
             inner,
             bounds,
+            limits,
             divergence: None,
         }
+    }
+
+    /// The first bound, in the order of `bounds`, that `state` is beyond (or NaN at).
+    fn first_crossed(&self, state: &[f64]) -> Option<(&StateBound, f64)> {
+        // NaN is beyond every bound too: `!(|x| ≤ b)` holds for it.
+        let within = state
+            .iter()
+            .zip(&self.limits)
+            .fold(true, |within, (x, limit)| within & (x.abs() <= *limit));
+        if within {
+            return None;
+        }
+        self.bounds.iter().find_map(|bound| {
+            let value = *state.get(bound.index)?;
+            (value.is_nan() || value.abs() > bound.bound).then_some((bound, value))
+        })
     }
 
     /// The first divergence seen, if any.
@@ -176,22 +203,15 @@ impl<O: Observer> DivergenceWatch<O> {
 
 impl<O: Observer> Observer for DivergenceWatch<O> {
     fn observe(&mut self, time: f64, state: &[f64]) {
-        if self.divergence.is_none() {
-            for bound in &self.bounds {
-                let Some(&value) = state.get(bound.index) else {
-                    continue;
-                };
-                // NaN is beyond every bound too: the solver stops on it, and the divergence
-                // names the state first.
-                if value.is_nan() || value.abs() > bound.bound {
-                    self.divergence = Some(Divergence {
-                        bound: bound.clone(),
-                        time,
-                        value,
-                    });
-                    break;
-                }
-            }
+        // A NaN stops the solver too; the divergence names the state first.
+        if self.divergence.is_none()
+            && let Some((bound, value)) = self.first_crossed(state)
+        {
+            self.divergence = Some(Divergence {
+                bound: bound.clone(),
+                time,
+                value,
+            });
         }
         self.inner.observe(time, state);
     }
