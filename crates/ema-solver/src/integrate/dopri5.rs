@@ -228,6 +228,19 @@ impl Work {
             k7,
             stage,
         } = self;
+        // Every vector cut to the state's length, so the indexed loops below need no bounds
+        // checks (the compiler sees `i < n` for each).
+        let n = x.len();
+        let (x, k1) = (&x[..n], &k1[..n]);
+        let (x_new, stage) = (&mut x_new[..n], &mut stage[..n]);
+        let (k2, k3, k4, k5, k6, k7) = (
+            &mut k2[..n],
+            &mut k3[..n],
+            &mut k4[..n],
+            &mut k5[..n],
+            &mut k6[..n],
+            &mut k7[..n],
+        );
 
         for (i, s) in stage.iter_mut().enumerate() {
             *s = x[i] + h * (A21 * k1[i]);
@@ -305,18 +318,17 @@ impl Work {
     /// Writes the continuous extension at `t + theta·h` of the step just computed into `out`.
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
         let one_minus = 1.0 - theta;
-        for (i, o) in out.iter_mut().enumerate() {
-            let x0 = self.x[i];
-            let difference = self.x_new[i] - x0;
-            let b = h * self.k1[i] - difference;
-            let c = difference - h * self.k7[i] - b;
-            let d = h
-                * (D1 * self.k1[i]
-                    + D3 * self.k3[i]
-                    + D4 * self.k4[i]
-                    + D5 * self.k5[i]
-                    + D6 * self.k6[i]
-                    + D7 * self.k7[i]);
+        // Zipped, not indexed: a sample is taken several times a step, and nine bounds
+        // checks per state were a third of its cost.
+        let stages = self.k3.iter().zip(&self.k4).zip(&self.k5).zip(&self.k6);
+        let ends = self.x.iter().zip(&self.x_new).zip(&self.k1).zip(&self.k7);
+        for ((o, (((&x0, &x1), &k1), &k7)), (((&k3, &k4), &k5), &k6)) in
+            out.iter_mut().zip(ends).zip(stages)
+        {
+            let difference = x1 - x0;
+            let b = h * k1 - difference;
+            let c = difference - h * k7 - b;
+            let d = h * (D1 * k1 + D3 * k3 + D4 * k4 + D5 * k5 + D6 * k6 + D7 * k7);
             *o = x0 + theta * (difference + one_minus * (b + theta * (c + one_minus * d)));
         }
     }
