@@ -2,7 +2,7 @@
 //! [`ema_system::fault_studies::FaultStudies`]: the jam's forces and current, the frozen
 //! sensor's surface excursion, and the winding temperature over the repeated profile.
 
-use crate::{Block, LineChart, Section, Series, Table};
+use crate::{Block, LineChart, LineStyle, Section, Series, Table};
 use ema_system::fault_studies::{FROZEN_ONSET, FaultStudies, HEATING_REPEATS, JAM_ONSET};
 
 fn scaled(points: Vec<(f64, f64)>, scale: f64) -> Vec<(f64, f64)> {
@@ -140,24 +140,34 @@ pub fn fault_section(studies: &FaultStudies) -> Section {
         excursion,
         "From the onset the loop sees a constant reading: the surface moves off the command.",
     ));
-    let temperature = LineChart::new(
+    let winding = heating.traces.series("winding_temperature");
+    let mut temperature = LineChart::new(
         format!("Winding temperature over the profile × {HEATING_REPEATS}"),
         "Time (s)",
         "Temperature (°C)",
     )
-    .with_series(Series::new(
-        "winding",
-        heating.traces.series("winding_temperature"),
-    ))
+    .with_series(Series::new("winding", winding.clone()))
     .with_series(Series::new(
         "housing",
         heating.traces.series("housing_temperature"),
     ));
+    // The insulation limit across the run, so the margin (or its lack) reads off the figure.
+    if let (Some(t), Some(&(start, _)), Some(&(end, _))) =
+        (heating.report.thermal, winding.first(), winding.last())
+    {
+        temperature = temperature.with_series(
+            Series::new(
+                format!("insulation limit {:.0} °C", t.insulation_limit_c),
+                vec![(start, t.insulation_limit_c), (end, t.insulation_limit_c)],
+            )
+            .with_style(LineStyle::Dashed),
+        );
+    }
     blocks.push(figure(
         "fault_winding_temperature",
         temperature,
-        "Two-node network winding → housing → ambient with the hot resistance; class F \
-         insulation is rated 155 °C.",
+        "Two-node network winding → housing → ambient with the hot resistance; the dashed \
+         line is the insulation class limit (class F, 155 °C, by default).",
     ));
     blocks.push(Block::Paragraph(
         "These runs add to the spec's 14 states the winding's thermal network, the energy \
