@@ -125,6 +125,36 @@ fn faulted_reference(parameters: &EmaParameters, faults: &FaultSchedule) -> Mode
     m.build().unwrap()
 }
 
+/// Newton on the `free` states of `model` from `x` (the others held) for `iterations` steps
+/// with the exact Jacobian; asserts the free derivatives vanish there and returns `f(x, u)`.
+fn equilibrium(
+    model: &Model,
+    x: &mut [f64],
+    u: &[f64],
+    free: &[usize],
+    iterations: usize,
+) -> Vec<f64> {
+    let n = x.len();
+    let mut f = vec![0.0; n];
+    let mut jac = vec![0.0; n * n];
+    for _ in 0..iterations {
+        model.derivatives(x, u, &mut f);
+        assert!(model.state_jacobian_into(x, u, &mut jac));
+        let a: Vec<Vec<f64>> = free
+            .iter()
+            .map(|&r| free.iter().map(|&c| jac[r * n + c]).collect())
+            .collect();
+        let b: Vec<f64> = free.iter().map(|&r| -f[r]).collect();
+        for (&i, d) in free.iter().zip(solve(a, b)) {
+            x[i] += d;
+        }
+    }
+    model.derivatives(x, u, &mut f);
+    let worst = free.iter().map(|&i| f[i].abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "not at equilibrium: |f| = {worst:e}");
+    f
+}
+
 /// Solves `A·x = b` by Gaussian elimination with partial pivoting.
 fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
@@ -210,24 +240,7 @@ fn jam_static_force_is_the_hand_formula() {
         system.inputs_at(1.0, &mut u);
         u
     };
-    let mut f = vec![0.0; n];
-    let mut jac = vec![0.0; n * n];
-    for _ in 0..60 {
-        model.derivatives(&x, &u, &mut f);
-        assert!(model.state_jacobian_into(&x, &u, &mut jac));
-        let a: Vec<Vec<f64>> = free
-            .iter()
-            .map(|&r| free.iter().map(|&c| jac[r * n + c]).collect())
-            .collect();
-        let b: Vec<f64> = free.iter().map(|&r| -f[r]).collect();
-        let dx = solve(a, b);
-        for (&i, d) in free.iter().zip(&dx) {
-            x[i] += d;
-        }
-    }
-    model.derivatives(&x, &u, &mut f);
-    let worst = free.iter().map(|&i| f[i].abs()).fold(0.0, f64::max);
-    assert!(worst < 1e-6, "not at equilibrium: |f| = {worst:e}");
+    let mut f = equilibrium(&model, &mut x, &u, &free, 60);
     assert!((x[current] - p.controller.current_limit).abs() < 1e-9);
     assert!(x[index("motor_speed")].abs() < 1e-9);
 
@@ -614,23 +627,7 @@ fn a_ramp_gust_deflects_the_rod_by_the_chain_compliance() {
     let free: Vec<usize> = (0..n).filter(|i| !fixed.contains(i)).collect();
     let mut u = vec![0.0; model.input_count()];
     system.inputs_at(1.5, &mut u);
-    let mut f = vec![0.0; n];
-    let mut jac = vec![0.0; n * n];
-    for _ in 0..40 {
-        model.derivatives(&x, &u, &mut f);
-        assert!(model.state_jacobian_into(&x, &u, &mut jac));
-        let a: Vec<Vec<f64>> = free
-            .iter()
-            .map(|&r| free.iter().map(|&c| jac[r * n + c]).collect())
-            .collect();
-        let b: Vec<f64> = free.iter().map(|&r| -f[r]).collect();
-        for (&i, d) in free.iter().zip(solve(a, b)) {
-            x[i] += d;
-        }
-    }
-    model.derivatives(&x, &u, &mut f);
-    let worst = free.iter().map(|&i| f[i].abs()).fold(0.0, f64::max);
-    assert!(worst < 1e-6, "not at equilibrium: |f| = {worst:e}");
+    let mut f = equilibrium(&model, &mut x, &u, &free, 40);
 
     let mut signals = vec![0.0; model.signal_count()];
     model.evaluate(&x, &u, &mut f, &mut signals);
