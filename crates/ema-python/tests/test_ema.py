@@ -224,7 +224,9 @@ def test_the_gil_is_released_while_a_profile_runs():
     running.wait()
     before = ticks
     started = time.perf_counter()
-    ema.simulate(ema.Parameters(), "profile", trace=False)
+    # Dormand–Prince at its converged tolerances: some hundred milliseconds, long enough for
+    # the counter to show whatever the default method's speed.
+    ema.simulate(ema.Parameters(), "profile", method="adaptive", trace=False)
     elapsed = time.perf_counter() - started
     during = ticks - before
     done.set()
