@@ -15,7 +15,8 @@ use crate::parameters::EmaParameters;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{Compiled, Model, ModelBuilder, Simplifications};
+use ema_solver::model::{Compiled, Model, ModelBuilder, Signal, Simplifications};
+use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
 use ema_structure::{
     AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
@@ -37,19 +38,36 @@ pub mod inputs {
 pub fn reference_model(parameters: &EmaParameters) -> Result<(Model, ChainHandle), EmaError> {
     parameters.validate()?;
     let mut m = ModelBuilder::new();
+    let (chain, _) = declare_reference(&mut m, parameters, DriveChain::new(parameters))?;
+    m.alias("current", "motor_current");
+    Ok((m.build()?, chain))
+}
+
+/// Declares the reference topology into `m`: the inputs `position_command`, `command_rate` and
+/// `external_force`, the drive chain `chain` (the reference's, or one with faults or heating)
+/// owning its surface, and the aerodynamic load on that surface. Gives the chain's handles and
+/// the aerodynamic force, for parts declared after it (an energy audit).
+///
+/// # Errors
+/// A parameter out of range; a declaration error.
+pub fn declare_reference(
+    m: &mut ModelBuilder,
+    parameters: &EmaParameters,
+    chain: DriveChain,
+) -> Result<(ChainHandle, Signal<Force>), EmaError> {
     let position_command = m.input("position_command");
     let command_rate = m.input("command_rate");
     let external_force = m.input("external_force");
     let chain = m.add(
         "",
-        DriveChain::new(parameters),
+        chain,
         ChainConnections {
             position_command,
             command_rate,
             surface: None,
         },
     )?;
-    m.add(
+    let aero_force = m.add(
         "aero",
         AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
         AerodynamicConnections {
@@ -58,8 +76,7 @@ pub fn reference_model(parameters: &EmaParameters) -> Result<(Model, ChainHandle
             constant_external_force: parameters.load.external_force,
         },
     )?;
-    m.alias("current", "motor_current");
-    Ok((m.build()?, chain))
+    Ok((chain, aero_force))
 }
 
 /// The parts of [`reference_model`] in its evaluation order: the chain's elements (anchorage,

@@ -5,7 +5,8 @@
 //! (its quadrature states, [`crate::energy`]) and each fault's parts are declared on top of
 //! the reference chain. The plain scenarios ([`crate::run_scenario`]) stay the spec's.
 
-use crate::chain::{ChainConnections, ChainHandle, DriveChain};
+use crate::actuator::declare_reference;
+use crate::chain::{ChainHandle, DriveChain};
 use crate::command::{Command, ProfileTable};
 use crate::energy::{AUDIT_TERMS, EnergyAudit, EnergyAuditPart};
 use crate::error::EmaError;
@@ -17,7 +18,6 @@ use crate::scenario::{
 };
 use ema_solver::integrate::{Observer, Statistics};
 use ema_solver::model::{Driven, InputSignal, Model, ModelBuilder, Quantity};
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 use std::time::Instant;
 
 /// Default detection threshold on the tracking error |x_cmd − xr|, m (1 mm).
@@ -215,26 +215,10 @@ pub fn mission_model_with_drive(
 ) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
     parameters.validate()?;
     let mut m = ModelBuilder::new();
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let chain = m.add(
-        "",
+    let (chain, aero_force) = declare_reference(
+        &mut m,
+        parameters,
         DriveChain::new(parameters).with_faults(faults.clone()),
-        ChainConnections {
-            position_command,
-            command_rate,
-            surface: None,
-        },
-    )?;
-    let aero_force = m.add(
-        "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
-        AerodynamicConnections {
-            surface: chain.surface,
-            external_force,
-            constant_external_force: parameters.load.external_force,
-        },
     )?;
     let (_, audit) = m.add(
         "energy",

@@ -4,13 +4,10 @@
 
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::model::{Driven, Model, ModelBuilder};
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 use ema_system::command::Command;
 use ema_system::faults::{Fault, FaultSchedule};
 use ema_system::mission::{MissionInputs, MissionOptions, mission_model, run_mission};
-use ema_system::{
-    ChainConnections, DriveChain, EmaParameters, Metrics, Scenario, SimulationOptions, TraceSink,
-};
+use ema_system::{DriveChain, EmaParameters, Metrics, Scenario, SimulationOptions, TraceSink};
 
 fn schedule(faults: &[&str]) -> FaultSchedule {
     FaultSchedule::new(faults.iter().map(|f| Fault::parse(f).unwrap()).collect()).unwrap()
@@ -98,28 +95,10 @@ fn energy_balances_through_faults() {
 /// The reference model with `faults` and no audit (the equilibrium has no quadrature state).
 fn faulted_reference(parameters: &EmaParameters, faults: &FaultSchedule) -> Model {
     let mut m = ModelBuilder::new();
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let chain = m
-        .add(
-            "",
-            DriveChain::new(parameters).with_faults(faults.clone()),
-            ChainConnections {
-                position_command,
-                command_rate,
-                surface: None,
-            },
-        )
-        .unwrap();
-    m.add(
-        "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness).unwrap(),
-        AerodynamicConnections {
-            surface: chain.surface,
-            external_force,
-            constant_external_force: 0.0,
-        },
+    ema_system::actuator::declare_reference(
+        &mut m,
+        parameters,
+        DriveChain::new(parameters).with_faults(faults.clone()),
     )
     .unwrap();
     m.build().unwrap()
