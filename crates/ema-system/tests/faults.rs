@@ -19,13 +19,14 @@ fn schedule(faults: &[&str]) -> FaultSchedule {
 /// the order of that term. The residual is then the integration error of the audit's
 /// quadratures: at the default tolerance (1e-3) it sits near 1e-6 and moves with the stepping,
 /// so the balance is checked at 1e-6.
-#[test]
-fn energy_balances_over_the_profile() {
-    let run = run_mission(
+/// A mission run of `scenario` with `faults` on the defaults, at the tolerances where the
+/// audit's integration error is below the 1e-6 the balance is checked to.
+fn audited_run(scenario: Scenario, faults: &FaultSchedule) -> ema_system::mission::MissionReport {
+    run_mission(
         &EmaParameters::default(),
-        Scenario::Profile,
+        scenario,
         None,
-        &FaultSchedule::none(),
+        faults,
         &SimulationOptions {
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-9,
@@ -34,7 +35,12 @@ fn energy_balances_over_the_profile() {
         &MissionOptions::default(),
         &mut ema_system::NoTrace,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn energy_balances_over_the_profile() {
+    let run = audited_run(Scenario::Profile, &FaultSchedule::none());
     let e = run.energy;
     assert!(e.drawn_j > 1e3, "{e:?}");
     assert!(
@@ -68,20 +74,10 @@ fn energy_balances_over_the_profile() {
 /// tight tolerances (at the default ones the stiff stop's ringing leaves 1.5e-6).
 #[test]
 fn energy_balances_through_faults() {
-    let run = run_mission(
-        &EmaParameters::default(),
+    let run = audited_run(
         Scenario::Step,
-        None,
         &schedule(&["jam@0.15", "winding.phase_loss@0.5"]),
-        &SimulationOptions {
-            relative_tolerance: 1e-6,
-            absolute_tolerance: 1e-9,
-            ..SimulationOptions::default()
-        },
-        &MissionOptions::default(),
-        &mut ema_system::NoTrace,
-    )
-    .unwrap();
+    );
     let e = run.energy;
     assert!(e.jam_work_j > 0.0, "{e:?}");
     assert!(
