@@ -4,6 +4,7 @@
 
 use super::{AdaptiveOptions, NonFinite, SolverError, ensure_finite};
 use crate::system::OdeSystem;
+use wide::f64x4;
 
 /// Declares the options struct of an implicit method: the options it shares with
 /// [`AdaptiveOptions`] and the finite-difference scales, then its own fields with their
@@ -293,30 +294,43 @@ impl JacobianWork {
 /// `W⁻¹` for `W = I − scale·J`, inverted in place by Gauss–Jordan elimination with partial
 /// pivoting into a matrix allocated once: a factorisation and a solve allocate nothing.
 ///
-/// The explicit inverse makes each solve one matrix–vector product down contiguous columns,
-/// where a pair of triangular substitutions on a 14×14 matrix spends most of its time on the
-/// set-up of 28 short, dependent column updates; the methods here solve three to eight times
-/// per factorisation. Gauss–Jordan costs `n³` multiply–adds, every one in a full-length column
-/// loop. A slightly inexact inverse is harmless to a W-method or to a simplified Newton
-/// iteration: it is the exact inverse of `I − γhT` for a `T` near `J`.
+/// The explicit inverse makes each solve one matrix–vector product, where a pair of triangular
+/// substitutions on a 14×14 matrix spends most of its time on the set-up of 28 short,
+/// dependent column updates; the methods here solve three to eight times per factorisation.
+/// Gauss–Jordan costs `n³` multiply–adds. A slightly inexact inverse is harmless to a W-method
+/// or to a simplified Newton iteration: it is the exact inverse of `I − γhT` for a `T` near `J`.
+///
+/// The matrix is stored in blocks of four consecutive rows of one column (the last block
+/// padded with zeros), each a SIMD vector: the inner loops of both kernels run over whole
+/// blocks, with no remainder loop, no bounds check and no reliance on the auto-vectoriser
+/// (which, on the row-by-row layout, left a third of a profile run's instructions in these two
+/// loops). Each entry sees the same operations in the same order as in the plain column
+/// layout, with no fused multiply–add, so the results are the same to the bit.
 #[derive(Debug, Clone)]
 pub(super) struct IterationMatrix {
     n: usize,
-    /// `W`, then `W⁻¹`, column-major.
-    inverse: Vec<f64>,
+    /// `W`, then `W⁻¹`: entry `(i, j)` is lane `i % 4` of block `(i / 4)·n + j`.
+    blocks: Vec<f64x4>,
     /// Row exchanged with row `k` at elimination step `k`.
     pivots: Vec<usize>,
-    /// The pivot column's multipliers at the current elimination step.
-    multipliers: Vec<f64>,
+    /// The pivot column's multipliers at the current elimination step, in blocks.
+    multipliers: Vec<f64x4>,
+    /// Row `k` divided by the pivot at the current elimination step.
+    scaled_row: Vec<f64>,
 }
+
+/// Rows per block of [`IterationMatrix`].
+const LANES: usize = 4;
 
 impl IterationMatrix {
     pub(super) fn new(n: usize) -> Self {
+        let chunks = n.div_ceil(LANES);
         Self {
             n,
-            inverse: vec![0.0; n * n],
+            blocks: vec![f64x4::ZERO; chunks * n],
             pivots: (0..n).collect(),
-            multipliers: vec![0.0; n],
+            multipliers: vec![f64x4::ZERO; chunks],
+            scaled_row: vec![0.0; n],
         }
     }
 
@@ -324,79 +338,155 @@ impl IterationMatrix {
     /// working precision or not finite.
     pub(super) fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
         let n = self.n;
+        if n == 0 {
+            return true;
+        }
         let Self {
-            inverse,
+            blocks,
             pivots,
             multipliers,
+            scaled_row,
             ..
         } = self;
-        for (w, &j) in inverse.iter_mut().zip(jacobian) {
-            *w = -scale * j;
+        for (c, chunk) in blocks.chunks_exact_mut(n).enumerate() {
+            for (j, (block, column)) in chunk.iter_mut().zip(jacobian.chunks_exact(n)).enumerate() {
+                let mut lanes = [0.0; LANES];
+                for (lane, (entry, &value)) in lanes
+                    .iter_mut()
+                    .zip(column.iter().skip(c * LANES))
+                    .enumerate()
+                {
+                    *entry = -scale * value;
+                    if c * LANES + lane == j {
+                        *entry += 1.0;
+                    }
+                }
+                *block = f64x4::new(lanes);
+            }
         }
-        for k in 0..n {
-            inverse[k * n + k] += 1.0;
-        }
-        if inverse.iter().any(|value| !value.is_finite()) {
+        if !all_finite(blocks) {
             return false;
         }
         for k in 0..n {
-            let column = &inverse[k * n..(k + 1) * n];
-            let (mut pivot_row, mut largest) = (k, column[k].abs());
-            for (i, value) in column.iter().enumerate().skip(k + 1) {
-                if value.abs() > largest {
-                    (pivot_row, largest) = (i, value.abs());
+            let (pivot_chunk, pivot_lane) = (k / LANES, k % LANES);
+            let mut pivot_row = k;
+            let mut largest = lane(blocks, n, k, k).abs();
+            for i in k + 1..n {
+                let value = lane(blocks, n, i, k).abs();
+                if value > largest {
+                    (pivot_row, largest) = (i, value);
                 }
             }
             pivots[k] = pivot_row;
             if pivot_row != k {
-                for j in 0..n {
-                    inverse.swap(j * n + k, j * n + pivot_row);
-                }
+                exchange_rows(blocks, n, k, pivot_row);
             }
-            let inverse_pivot = 1.0 / inverse[k * n + k];
+            let inverse_pivot = 1.0 / lane(blocks, n, k, k);
             // A zero or subnormal pivot: singular to working precision.
             if largest == 0.0 || !inverse_pivot.is_finite() {
                 return false;
             }
-            multipliers.copy_from_slice(&inverse[k * n..(k + 1) * n]);
-            multipliers[k] = 0.0;
-            for (j, column) in inverse.chunks_exact_mut(n).enumerate() {
-                if j == k {
-                    for (entry, &m) in column.iter_mut().zip(&*multipliers) {
-                        *entry = -m * inverse_pivot;
-                    }
-                    column[k] = inverse_pivot;
-                } else {
-                    let scaled = column[k] * inverse_pivot;
-                    for (entry, &m) in column.iter_mut().zip(&*multipliers) {
-                        *entry -= m * scaled;
-                    }
-                    column[k] = scaled;
-                }
+            for (multiplier, chunk) in multipliers.iter_mut().zip(blocks.chunks_exact(n)) {
+                *multiplier = chunk[k];
             }
+            multipliers[pivot_chunk].as_mut_array()[pivot_lane] = 0.0;
+            let pivot_blocks = &blocks[pivot_chunk * n..(pivot_chunk + 1) * n];
+            for (scaled, block) in scaled_row.iter_mut().zip(pivot_blocks) {
+                *scaled = block.as_array()[pivot_lane] * inverse_pivot;
+            }
+            // Every column loses its multiple of the pivot row (row k itself is untouched:
+            // its multiplier is zero), then the pivot column becomes the inverse's.
+            let negative_pivot = f64x4::splat(-inverse_pivot);
+            for (chunk, &multiplier) in blocks.chunks_exact_mut(n).zip(&*multipliers) {
+                for (block, &scaled) in chunk.iter_mut().zip(&*scaled_row) {
+                    *block -= multiplier * f64x4::splat(scaled);
+                }
+                // `−m·p` as `m·(−p)`: the same product to the bit.
+                chunk[k] = multiplier * negative_pivot;
+            }
+            let pivot_blocks = &mut blocks[pivot_chunk * n..(pivot_chunk + 1) * n];
+            for (block, &scaled) in pivot_blocks.iter_mut().zip(&*scaled_row) {
+                block.as_mut_array()[pivot_lane] = scaled;
+            }
+            pivot_blocks[k].as_mut_array()[pivot_lane] = inverse_pivot;
         }
         // The rows were exchanged on the way: W⁻¹ has the columns exchanged back, in reverse.
         for k in (0..n).rev() {
             let pivot_row = pivots[k];
             if pivot_row != k {
-                for i in 0..n {
-                    inverse.swap(k * n + i, pivot_row * n + i);
+                for chunk in blocks.chunks_exact_mut(n) {
+                    chunk.swap(k, pivot_row);
                 }
             }
         }
-        inverse.iter().all(|value| value.is_finite())
+        all_finite(blocks)
     }
 
     /// Writes `W⁻¹·rhs` into `out`.
     pub(super) fn solve(&self, rhs: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
         // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
-        for (column, &value) in self.inverse.chunks_exact(self.n.max(1)).zip(rhs) {
-            for (entry, &w) in out.iter_mut().zip(column) {
-                *entry += value * w;
+        for (chunk, out_rows) in self
+            .blocks
+            .chunks_exact(self.n.max(1))
+            .zip(out.chunks_mut(LANES))
+        {
+            let mut sum = f64x4::ZERO;
+            for (&block, &value) in chunk.iter().zip(rhs) {
+                sum += f64x4::splat(value) * block;
+            }
+            if out_rows.len() == LANES {
+                out_rows.copy_from_slice(sum.as_array());
+            } else {
+                for (entry, &lane) in out_rows.iter_mut().zip(sum.as_array()) {
+                    *entry = lane;
+                }
             }
         }
     }
+}
+
+/// Entry `(row, column)` of a block matrix of `n` columns.
+#[inline(always)]
+fn lane(blocks: &[f64x4], n: usize, row: usize, column: usize) -> f64 {
+    blocks[(row / LANES) * n + column].as_array()[row % LANES]
+}
+
+/// Exchanges rows `a` and `b` of a block matrix of `n` columns.
+fn exchange_rows(blocks: &mut [f64x4], n: usize, a: usize, b: usize) {
+    let (lane_a, lane_b) = (a % LANES, b % LANES);
+    let (chunk_a, chunk_b) = (a / LANES, b / LANES);
+    if chunk_a == chunk_b {
+        for block in &mut blocks[chunk_a * n..(chunk_a + 1) * n] {
+            block.as_mut_array().swap(lane_a, lane_b);
+        }
+        return;
+    }
+    let (low, high) = (chunk_a.min(chunk_b), chunk_a.max(chunk_b));
+    let (before, after) = blocks.split_at_mut(high * n);
+    let (low_lane, high_lane) = if chunk_a < chunk_b {
+        (lane_a, lane_b)
+    } else {
+        (lane_b, lane_a)
+    };
+    for (low_block, high_block) in before[low * n..(low + 1) * n]
+        .iter_mut()
+        .zip(&mut after[..n])
+    {
+        core::mem::swap(
+            &mut low_block.as_mut_array()[low_lane],
+            &mut high_block.as_mut_array()[high_lane],
+        );
+    }
+}
+
+/// Whether every entry of `blocks` is finite: `x·0` is zero for a finite `x` and NaN for
+/// an infinite or NaN one, so the sum of the products is zero exactly when all are finite.
+fn all_finite(blocks: &[f64x4]) -> bool {
+    let mut sum = f64x4::ZERO;
+    for &block in blocks {
+        sum += block * f64x4::ZERO;
+    }
+    sum.as_array().iter().all(|&lane| lane == 0.0)
 }
 
 #[cfg(test)]
@@ -433,9 +523,9 @@ mod tests {
             assert!((got - want).abs() < 1e-14, "{out:?}");
         }
 
-        // A 14×14 pseudo-random matrix with a weak diagonal: W·W⁻¹ = I, column by column,
-        // against nalgebra's own LU solve.
-        let n = 14;
+        // Pseudo-random matrices with a weak diagonal, so that rows are exchanged within and
+        // across blocks of four, of sizes below, at and past a block's: W·W⁻¹ = I, column by
+        // column, against nalgebra's own LU solve.
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut random = || {
             seed ^= seed << 13;
@@ -443,22 +533,27 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
-        let mut matrix = IterationMatrix::new(n);
-        assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
-        let reference = DMatrix::from_row_slice(n, n, &w).lu();
-        for j in 0..n {
-            let unit: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
-            let mut column = vec![0.0; n];
-            matrix.solve(&unit, &mut column);
-            let expected = reference
-                .solve(&DVector::from_column_slice(&unit))
-                .unwrap_or_else(|| DVector::zeros(n));
-            for i in 0..n {
-                let product: f64 = (0..n).map(|k| w[i * n + k] * column[k]).sum();
-                let identity = if i == j { 1.0 } else { 0.0 };
-                assert!((product - identity).abs() < 1e-11, "({i}, {j}): {product}");
-                assert!((column[i] - expected[i]).abs() < 1e-10);
+        for n in [1, 2, 4, 5, 8, 14, 17] {
+            let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
+            let mut matrix = IterationMatrix::new(n);
+            assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
+            let reference = DMatrix::from_row_slice(n, n, &w).lu();
+            for j in 0..n {
+                let unit: Vec<f64> = (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
+                let mut column = vec![0.0; n];
+                matrix.solve(&unit, &mut column);
+                let expected = reference
+                    .solve(&DVector::from_column_slice(&unit))
+                    .unwrap_or_else(|| DVector::zeros(n));
+                for i in 0..n {
+                    let product: f64 = (0..n).map(|k| w[i * n + k] * column[k]).sum();
+                    let identity = if i == j { 1.0 } else { 0.0 };
+                    assert!(
+                        (product - identity).abs() < 1e-11,
+                        "n {n} ({i}, {j}): {product}"
+                    );
+                    assert!((column[i] - expected[i]).abs() < 1e-10, "n {n}");
+                }
             }
         }
 
