@@ -139,6 +139,12 @@ impl Command {
 pub struct ProfileTable {
     times: Vec<f64>,
     positions: Vec<f64>,
+    /// Each segment's slope `(x₁ − x₀)/(t₁ − t₀)`, m/s: the lookup runs at every evaluation of
+    /// the right-hand side and every output sample, and a division there was a third of it.
+    slopes: Vec<f64>,
+    /// Segments per second on average, `(n − 1)/(t_last − t_first)`: the first guess of a
+    /// time's segment.
+    segments_per_second: f64,
 }
 
 impl ProfileTable {
@@ -186,7 +192,23 @@ impl ProfileTable {
             }
             previous = Some(t);
         }
-        Ok(Self { times, positions })
+        Ok(Self::from_checked(times, positions))
+    }
+
+    /// The table of checked rows (at least two, times strictly increasing, all finite).
+    fn from_checked(times: Vec<f64>, positions: Vec<f64>) -> Self {
+        let slopes = times
+            .windows(2)
+            .zip(positions.windows(2))
+            .map(|(t, x)| (x[1] - x[0]) / (t[1] - t[0]))
+            .collect();
+        let span = times.last().copied().unwrap_or(0.0) - times.first().copied().unwrap_or(0.0);
+        Self {
+            segments_per_second: times.len().saturating_sub(1) as f64 / span,
+            times,
+            positions,
+            slopes,
+        }
     }
 
     /// The built-in profile (40 s, ±75 mm).
@@ -369,7 +391,7 @@ impl ProfileTable {
                 format!("needs at least two data rows, found {}", times.len()),
             ));
         }
-        Ok(Self { times, positions })
+        Ok(Self::from_checked(times, positions))
     }
 
     /// Reads a profile file (see [`ProfileTable::from_csv_reader`]): a regular file only (a
@@ -413,53 +435,46 @@ impl ProfileTable {
         let (Some(&first_time), Some(&last_time)) = (self.times.first(), self.times.last()) else {
             return (0.0, 0.0);
         };
-        let first = self.positions.first().copied().unwrap_or(0.0);
         let last = self.positions.last().copied().unwrap_or(0.0);
         if time.is_nan() || time <= first_time {
-            return (first, 0.0);
+            return (self.positions.first().copied().unwrap_or(0.0), 0.0);
         }
         if time >= last_time {
             return (last, 0.0);
         }
-        let upper = self.segment_end(time, first_time, last_time);
-        let (Some(lower), Some(&t1), Some(&x1)) = (
-            upper.checked_sub(1),
-            self.times.get(upper),
-            self.positions.get(upper),
-        ) else {
-            return (last, 0.0);
-        };
-        let (Some(&t0), Some(&x0)) = (self.times.get(lower), self.positions.get(lower)) else {
-            return (first, 0.0);
-        };
-        let rate = (x1 - x0) / (t1 - t0);
-        (x0 + rate * (time - t0), rate)
+        let lower = self.segment_start(time, first_time);
+        match (
+            self.times.get(lower),
+            self.positions.get(lower),
+            self.slopes.get(lower),
+        ) {
+            (Some(&t0), Some(&x0), Some(&rate)) => (x0 + rate * (time - t0), rate),
+            _ => (last, 0.0),
+        }
     }
 }
 
 impl ProfileTable {
-    /// The first index whose time exceeds `time` (`first_time < time < last_time`): the segment
-    /// is `[upper − 1, upper]`. Profiles are sampled (nearly) uniformly, so the index is first
-    /// guessed from the mean spacing and corrected by a few steps; only a strongly non-uniform
-    /// table falls back to the binary search. The answer is the same either way — this runs at
-    /// every evaluation of the right-hand side, where a binary search over a 4000-row table
-    /// cost a third of a profile run (cache misses, see docs/performance.md).
-    fn segment_end(&self, time: f64, first_time: f64, last_time: f64) -> usize {
+    /// The segment `[k, k + 1]` with `times[k] ≤ time < times[k + 1]`, for
+    /// `first_time < time < last_time`. Profiles are sampled (nearly) uniformly, so the index
+    /// is first guessed from the mean spacing and corrected by a few steps; only a strongly
+    /// non-uniform table falls back to the binary search. The answer is the same either way —
+    /// this runs at every evaluation of the right-hand side, where a binary search over a
+    /// 4000-row table cost a third of a profile run (cache misses, see docs/performance.md).
+    #[inline]
+    fn segment_start(&self, time: f64, first_time: f64) -> usize {
         const MAX_WALK: usize = 4;
-        let n = self.times.len();
-        let guess = ((time - first_time) / (last_time - first_time) * (n - 1) as f64) as usize;
-        let mut upper = guess.clamp(1, n - 1);
+        let segments = self.slopes.len();
+        let mut lower = (((time - first_time) * self.segments_per_second) as usize)
+            .min(segments.saturating_sub(1));
         for _ in 0..MAX_WALK {
-            match (self.times.get(upper - 1), self.times.get(upper)) {
-                (Some(&t0), _) if t0 > time => upper -= 1,
-                (_, Some(&t1)) if t1 <= time => upper += 1,
-                _ => return upper,
-            }
-            if upper == 0 || upper >= n {
-                break;
+            match (self.times.get(lower), self.times.get(lower + 1)) {
+                (Some(&t0), _) if t0 > time && lower > 0 => lower -= 1,
+                (_, Some(&t1)) if t1 <= time && lower + 1 < segments => lower += 1,
+                _ => return lower,
             }
         }
-        self.times.partition_point(|&t| t <= time)
+        self.times.partition_point(|&t| t <= time).saturating_sub(1)
     }
 }
 
@@ -506,15 +521,26 @@ mod tests {
         .unwrap();
         for table in [&uniform, &uneven] {
             let (t0, t1) = (table.times()[0], table.end_time());
+            // The slope of each segment is that of its two nodes, as interpolated.
+            for (k, pair) in table.times().windows(2).enumerate() {
+                let middle = 0.5 * (pair[0] + pair[1]);
+                let (value, rate) = table.value_and_rate(middle);
+                let x = &table.positions[k..k + 2];
+                assert_eq!(rate, (x[1] - x[0]) / (pair[1] - pair[0]));
+                assert!(
+                    (value - 0.5 * (x[0] + x[1])).abs()
+                        <= 1e-12 * x[0].abs().max(x[1].abs()).max(1e-3)
+                );
+            }
             for k in 1..20_000 {
                 let time = t0 + (t1 - t0) * k as f64 / 20_000.0;
-                let expected = table.times().partition_point(|&t| t <= time);
-                assert_eq!(table.segment_end(time, t0, t1), expected, "t = {time}");
+                let expected = table.times().partition_point(|&t| t <= time) - 1;
+                assert_eq!(table.segment_start(time, t0), expected, "t = {time}");
             }
             // Exactly on the nodes too.
             for &time in &table.times()[1..table.times().len() - 1] {
-                let expected = table.times().partition_point(|&t| t <= time);
-                assert_eq!(table.segment_end(time, t0, t1), expected, "node {time}");
+                let expected = table.times().partition_point(|&t| t <= time) - 1;
+                assert_eq!(table.segment_start(time, t0), expected, "node {time}");
             }
         }
     }
