@@ -187,7 +187,6 @@ impl<'o> Method<'o> {
         for iteration_count in 0..MAX_NEWTON_ITERATIONS {
             system.rhs(time, z, slope);
             statistics.rhs_evaluations += 1;
-            ensure_finite(slope, time)?;
             for (((r, &b), &s), &value) in residual.iter_mut().zip(base).zip(&*slope).zip(&*z) {
                 *r = b + dh * s - value;
             }
@@ -200,6 +199,9 @@ impl<'o> Method<'o> {
             }
             let norm = (sum / z.len().max(1) as f64).sqrt();
             if !norm.is_finite() {
+                // A non-finite derivative makes the increment non-finite: checked only here,
+                // so that it is still reported as such (the state and the time).
+                ensure_finite(slope, time)?;
                 return Ok(Newton::Failed);
             }
             if iteration_count > 0 {
@@ -220,8 +222,8 @@ impl<'o> Method<'o> {
             if factor * norm <= NEWTON_TOLERANCE || norm == 0.0 {
                 *contraction = factor;
                 let inverse = 1.0 / dh;
-                for i in 0..z.len() {
-                    slope_out[i] = (z[i] - base[i]) * inverse;
+                for (out, (&value, &b)) in slope_out.iter_mut().zip(z.iter().zip(base)) {
+                    *out = (value - b) * inverse;
                 }
                 return Ok(Newton::Converged { rate });
             }
@@ -338,7 +340,6 @@ impl StepMethod for Method<'_> {
             self.factorised_for = Some(h);
         }
         let dh = D * h;
-        let n = self.x.len();
         let (relative, absolute) = (
             self.options.relative_tolerance,
             self.options.absolute_tolerance,
@@ -347,10 +348,12 @@ impl StepMethod for Method<'_> {
             *weight = 1.0 / (absolute + relative * value.abs());
         }
 
-        // The trapezoidal stage to t + γh.
-        for i in 0..n {
-            self.base[i] = self.x[i] + dh * self.f0[i];
-            self.z2[i] = self.base[i] + dh * self.f0[i];
+        // The trapezoidal stage to t + γh. (Zipped, not indexed, here and below: the loops
+        // then vectorise, with no bounds checks.)
+        let start = self.x.iter().zip(&self.f0);
+        for ((base, z2), (&x, &f0)) in self.base.iter_mut().zip(&mut self.z2).zip(start) {
+            *base = x + dh * f0;
+            *z2 = *base + dh * f0;
         }
         let stage = Method::solve_stage(
             system,
@@ -369,9 +372,12 @@ impl StepMethod for Method<'_> {
 
         // The BDF2 stage to t + h.
         let wh = W * h;
-        for i in 0..n {
-            self.base[i] = self.x[i] + wh * (self.f0[i] + self.k2[i]);
-            self.x_new[i] = self.base[i] + dh * self.k2[i];
+        let start = self.x.iter().zip(self.f0.iter().zip(&self.k2));
+        for ((base, x_new), (&x, (&f0, &k2))) in
+            self.base.iter_mut().zip(&mut self.x_new).zip(start)
+        {
+            *base = x + wh * (f0 + k2);
+            *x_new = *base + dh * k2;
         }
         let stage = Method::solve_stage(
             system,
@@ -390,8 +396,9 @@ impl StepMethod for Method<'_> {
         self.last_rate = rate_2.max(rate_3);
         ensure_finite(&self.x_new, t + h)?;
 
-        for i in 0..n {
-            self.residual[i] = h * (E1 * self.f0[i] + E2 * self.k2[i] + E3 * self.k3[i]);
+        let slopes = self.f0.iter().zip(self.k2.iter().zip(&self.k3));
+        for (residual, (&f0, (&k2, &k3))) in self.residual.iter_mut().zip(slopes) {
+            *residual = h * (E1 * f0 + E2 * k2 + E3 * k3);
         }
         self.iteration.solve(&self.residual, &mut self.estimate);
         let (error, worst) = error_norm(
