@@ -28,6 +28,7 @@ use super::{
     check_budgets, check_positive, ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
+use wide::f64x4;
 
 // Nodes.
 const C2: f64 = 1.0 / 5.0;
@@ -163,22 +164,41 @@ impl DormandPrince {
     }
 }
 
-/// The buffers of one solve, allocated once before the step loop.
+/// The buffers of one solve, allocated once before the step loop: each a vector of blocks
+/// of four states, the last block padded with zeros, so that the stage sums run over whole
+/// SIMD vectors with no remainder loop and no bounds check (each entry sees the same
+/// operations in the same order as one at a time, so the results are the same to the bit).
+/// The system sees the first `n` entries ([`states`]).
 struct Work {
+    /// Number of states.
+    n: usize,
     /// State at the start of the step.
-    x: Vec<f64>,
+    x: Vec<f64x4>,
     /// State at the end of the step (fifth order).
-    x_new: Vec<f64>,
-    k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
-    k5: Vec<f64>,
-    k6: Vec<f64>,
+    x_new: Vec<f64x4>,
+    k1: Vec<f64x4>,
+    k2: Vec<f64x4>,
+    k3: Vec<f64x4>,
+    k4: Vec<f64x4>,
+    k5: Vec<f64x4>,
+    k6: Vec<f64x4>,
     /// Derivative at the end of the step: the next step's `k1`.
-    k7: Vec<f64>,
+    k7: Vec<f64x4>,
     /// Argument of the stage being evaluated.
-    stage: Vec<f64>,
+    stage: Vec<f64x4>,
+}
+
+/// The first `n` entries of a vector of blocks.
+fn states(blocks: &[f64x4], n: usize) -> &[f64] {
+    let entries: &[f64] = bytemuck::cast_slice(blocks);
+    &entries[..n.min(entries.len())]
+}
+
+/// As [`states`], to write.
+fn states_mut(blocks: &mut [f64x4], n: usize) -> &mut [f64] {
+    let entries: &mut [f64] = bytemuck::cast_slice_mut(blocks);
+    let n = n.min(entries.len());
+    &mut entries[..n]
 }
 
 /// Outcome of one trial step: its weighted error norm and the component that dominates it.
@@ -189,9 +209,13 @@ struct Trial {
 
 impl Work {
     fn new(initial: &[f64]) -> Self {
-        let zeros = vec![0.0; initial.len()];
+        let n = initial.len();
+        let zeros = vec![f64x4::ZERO; n.div_ceil(4)];
+        let mut x = zeros.clone();
+        states_mut(&mut x, n).copy_from_slice(initial);
         Self {
-            x: initial.to_vec(),
+            n,
+            x,
             x_new: zeros.clone(),
             k1: zeros.clone(),
             k2: zeros.clone(),
@@ -217,6 +241,7 @@ impl Work {
         evaluations: &mut usize,
     ) -> Result<Trial, NonFinite> {
         let Self {
+            n,
             x,
             x_new,
             k1,
@@ -228,68 +253,72 @@ impl Work {
             k7,
             stage,
         } = self;
-        // Every vector cut to the state's length, so the indexed loops below need no bounds
-        // checks (the compiler sees `i < n` for each).
-        let n = x.len();
-        let (x, k1) = (&x[..n], &k1[..n]);
-        let (x_new, stage) = (&mut x_new[..n], &mut stage[..n]);
-        let (k2, k3, k4, k5, k6, k7) = (
-            &mut k2[..n],
-            &mut k3[..n],
-            &mut k4[..n],
-            &mut k5[..n],
-            &mut k6[..n],
-            &mut k7[..n],
-        );
+        let n = *n;
+        let (x, k1) = (&*x, &*k1);
+        let hv = f64x4::splat(h);
+        let a = f64x4::splat;
 
-        for (i, s) in stage.iter_mut().enumerate() {
-            *s = x[i] + h * (A21 * k1[i]);
+        for (s, (&x, &k1)) in stage.iter_mut().zip(x.iter().zip(k1)) {
+            *s = x + hv * (a(A21) * k1);
         }
-        let time = t + C2 * h;
-        system.rhs(time, stage, k2);
+        system.rhs(t + C2 * h, states(stage, n), states_mut(k2, n));
         *evaluations += 1;
 
-        for (i, s) in stage.iter_mut().enumerate() {
-            *s = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        for (s, (&x, (&k1, &k2))) in stage.iter_mut().zip(x.iter().zip(k1.iter().zip(&*k2))) {
+            *s = x + hv * (a(A31) * k1 + a(A32) * k2);
         }
-        let time = t + C3 * h;
-        system.rhs(time, stage, k3);
+        system.rhs(t + C3 * h, states(stage, n), states_mut(k3, n));
         *evaluations += 1;
 
-        for (i, s) in stage.iter_mut().enumerate() {
-            *s = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        let earlier = x.iter().zip(k1).zip(k2.iter().zip(&*k3));
+        for (s, ((&x, &k1), (&k2, &k3))) in stage.iter_mut().zip(earlier) {
+            *s = x + hv * (a(A41) * k1 + a(A42) * k2 + a(A43) * k3);
         }
-        let time = t + C4 * h;
-        system.rhs(time, stage, k4);
+        system.rhs(t + C4 * h, states(stage, n), states_mut(k4, n));
         *evaluations += 1;
 
-        for (i, s) in stage.iter_mut().enumerate() {
-            *s = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        let earlier = x.iter().zip(k1).zip(k2.iter().zip(&*k3).zip(&*k4));
+        for (s, ((&x, &k1), ((&k2, &k3), &k4))) in stage.iter_mut().zip(earlier) {
+            *s = x + hv * (a(A51) * k1 + a(A52) * k2 + a(A53) * k3 + a(A54) * k4);
         }
-        let time = t + C5 * h;
-        system.rhs(time, stage, k5);
+        system.rhs(t + C5 * h, states(stage, n), states_mut(k5, n));
         *evaluations += 1;
 
-        for (i, s) in stage.iter_mut().enumerate() {
-            *s = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        let earlier = x
+            .iter()
+            .zip(k1)
+            .zip(k2.iter().zip(&*k3).zip(k4.iter().zip(&*k5)));
+        for (s, ((&x, &k1), ((&k2, &k3), (&k4, &k5)))) in stage.iter_mut().zip(earlier) {
+            *s = x + hv * (a(A61) * k1 + a(A62) * k2 + a(A63) * k3 + a(A64) * k4 + a(A65) * k5);
         }
-        system.rhs(t_end_eval, stage, k6);
+        system.rhs(t_end_eval, states(stage, n), states_mut(k6, n));
         *evaluations += 1;
 
-        for (i, s) in x_new.iter_mut().enumerate() {
-            *s = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        let earlier = x
+            .iter()
+            .zip(k1)
+            .zip(k3.iter().zip(&*k4).zip(k5.iter().zip(&*k6)));
+        for (s, ((&x, &k1), ((&k3, &k4), (&k5, &k6)))) in x_new.iter_mut().zip(earlier) {
+            *s = x + hv * (a(A71) * k1 + a(A73) * k3 + a(A74) * k4 + a(A75) * k5 + a(A76) * k6);
         }
-        system.rhs(t_end_eval, x_new, k7);
+        system.rhs(t_end_eval, states(x_new, n), states_mut(k7, n));
         *evaluations += 1;
 
+        // The error estimate, in blocks into `stage` (free now), then judged entry by entry.
+        let slopes = k1
+            .iter()
+            .zip(k3.iter().zip(&*k4))
+            .zip(k5.iter().zip(&*k6).zip(&*k7));
+        for (e, ((&k1, (&k3, &k4)), ((&k5, &k6), &k7))) in stage.iter_mut().zip(slopes) {
+            *e = hv * (a(E1) * k1 + a(E3) * k3 + a(E4) * k4 + a(E5) * k5 + a(E6) * k6 + a(E7) * k7);
+        }
         let mut sum = 0.0;
         let mut worst = 0;
         let mut worst_ratio = -1.0;
-        for (i, &new) in x_new.iter().enumerate() {
-            let estimate =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        let entries = states(stage, n).iter().zip(states(x, n));
+        for (i, ((&estimate, &old), &new)) in entries.zip(states(x_new, n)).enumerate() {
             let scale =
-                options.absolute_tolerance + options.relative_tolerance * x[i].abs().max(new.abs());
+                options.absolute_tolerance + options.relative_tolerance * old.abs().max(new.abs());
             let ratio = (estimate / scale).abs();
             if ratio > worst_ratio {
                 worst_ratio = ratio;
@@ -297,20 +326,20 @@ impl Work {
             }
             sum += ratio * ratio;
         }
+        let x_new = states(x_new, n);
         if !sum.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
             // A NaN or infinity anywhere propagates into the new state or the error estimate;
             // only then are the stages searched, in order, for where it first appeared, so
             // the hot path checks once per step instead of once per stage.
             let nodes = [t + C2 * h, t + C3 * h, t + C4 * h, t + C5 * h, t_end_eval];
             for (stage, time) in [&*k2, &*k3, &*k4, &*k5, &*k6].into_iter().zip(nodes) {
-                ensure_finite(stage, time)?;
+                ensure_finite(states(stage, n), time)?;
             }
             ensure_finite(x_new, t + h)?;
-            ensure_finite(k7, t_end_eval)?;
+            ensure_finite(states(k7, n), t_end_eval)?;
         }
-        let n = x_new.len().max(1) as f64;
         Ok(Trial {
-            error: (sum / n).sqrt(),
+            error: (sum / n.max(1) as f64).sqrt(),
             worst,
         })
     }
@@ -318,10 +347,20 @@ impl Work {
     /// Writes the continuous extension at `t + theta·h` of the step just computed into `out`.
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]) {
         let one_minus = 1.0 - theta;
-        // Zipped, not indexed: a sample is taken several times a step, and nine bounds
-        // checks per state were a third of its cost.
-        let stages = self.k3.iter().zip(&self.k4).zip(&self.k5).zip(&self.k6);
-        let ends = self.x.iter().zip(&self.x_new).zip(&self.k1).zip(&self.k7);
+        let n = self.n;
+        // Zipped over the entries, not indexed: a sample is taken several times a step, and
+        // nine bounds checks per state were a third of its cost. (The compiler vectorises this
+        // loop itself; in blocks of four with the padding it cost twice as much.)
+        let stages = states(&self.k3, n)
+            .iter()
+            .zip(states(&self.k4, n))
+            .zip(states(&self.k5, n))
+            .zip(states(&self.k6, n));
+        let ends = states(&self.x, n)
+            .iter()
+            .zip(states(&self.x_new, n))
+            .zip(states(&self.k1, n))
+            .zip(states(&self.k7, n));
         for ((o, (((&x0, &x1), &k1), &k7)), (((&k3, &k4), &k5), &k6)) in
             out.iter_mut().zip(ends).zip(stages)
         {
@@ -372,16 +411,16 @@ impl StepMethod for Method<'_> {
         initial: &[f64],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
-        self.work.x.copy_from_slice(initial);
+        states_mut(&mut self.work.x, self.work.n).copy_from_slice(initial);
         self.restart(system, time, statistics)
     }
 
     fn state(&self) -> &[f64] {
-        &self.work.x
+        states(&self.work.x, self.work.n)
     }
 
     fn new_state(&self) -> &[f64] {
-        &self.work.x_new
+        states(&self.work.x_new, self.work.n)
     }
 
     fn initial_step<S: OdeSystem + ?Sized>(
@@ -393,11 +432,12 @@ impl StepMethod for Method<'_> {
         statistics: &mut Statistics,
     ) -> f64 {
         let work = &mut self.work;
+        let n = work.n;
         hairer_initial_step(
             system,
             time,
-            (&work.x, &work.k1),
-            (&mut work.stage, &mut work.k2),
+            (states(&work.x, n), states(&work.k1, n)),
+            (states_mut(&mut work.stage, n), states_mut(&mut work.k2, n)),
             room,
             (
                 self.options.relative_tolerance,
@@ -468,8 +508,13 @@ impl StepMethod for Method<'_> {
         time: f64,
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
-        system.rhs(time, &self.work.x, &mut self.work.k1);
+        let work = &mut self.work;
+        system.rhs(
+            time,
+            states(&work.x, work.n),
+            states_mut(&mut work.k1, work.n),
+        );
         statistics.rhs_evaluations += 1;
-        ensure_finite(&self.work.k1, time)
+        ensure_finite(states(&work.k1, work.n), time)
     }
 }
