@@ -425,21 +425,32 @@ impl IterationMatrix {
     /// Writes `W⁻¹·rhs` into `out`.
     pub(super) fn solve(&self, rhs: &[f64], out: &mut [f64]) {
         // `max(1)`: a zero-sized system has nothing to solve, and chunks may not be empty.
-        for (chunk, out_rows) in self
-            .blocks
-            .chunks_exact(self.n.max(1))
-            .zip(out.chunks_mut(LANES))
-        {
+        let n = self.n.max(1);
+        // Two blocks of rows at a time, so that two independent sums are in flight (one alone
+        // waits on its own additions); each entry is still summed in column order.
+        let mut pairs = self.blocks.chunks_exact(2 * n);
+        let mut rows = out.chunks_mut(2 * LANES);
+        for (pair, out_rows) in pairs.by_ref().zip(rows.by_ref()) {
+            let (first, second) = pair.split_at(n);
+            let (mut upper, mut lower) = (f64x4::ZERO, f64x4::ZERO);
+            for ((&a, &b), &value) in first.iter().zip(second).zip(rhs) {
+                let value = f64x4::splat(value);
+                upper += value * a;
+                lower += value * b;
+            }
+            let sums = upper.as_array().iter().chain(lower.as_array());
+            for (entry, &lane) in out_rows.iter_mut().zip(sums) {
+                *entry = lane;
+            }
+        }
+        // An odd block of rows left: its rows are the rest of `out`.
+        if let Some(out_rows) = rows.next() {
             let mut sum = f64x4::ZERO;
-            for (&block, &value) in chunk.iter().zip(rhs) {
+            for (&block, &value) in pairs.remainder().iter().zip(rhs) {
                 sum += f64x4::splat(value) * block;
             }
-            if out_rows.len() == LANES {
-                out_rows.copy_from_slice(sum.as_array());
-            } else {
-                for (entry, &lane) in out_rows.iter_mut().zip(sum.as_array()) {
-                    *entry = lane;
-                }
+            for (entry, &lane) in out_rows.iter_mut().zip(sum.as_array()) {
+                *entry = lane;
             }
         }
     }
