@@ -18,6 +18,7 @@
 //! part of the chain cannot know (other loads act on the surface). The reading is
 //! `(1 − a)·(Ft + offset) + a·held`, which for a = 1 is the held value to the bit.
 
+use core::fmt::Debug;
 use ema_solver::model::{Input, Length};
 use ema_solver::ports::Force;
 
@@ -56,5 +57,31 @@ impl ControllerFaults {
     /// Whether the force sensor has a fault (its reading is then the signal `measured_force`).
     pub fn force_sensor(&self) -> bool {
         self.force_offset.is_some() || self.force_frozen.is_some()
+    }
+}
+
+/// The faults a controller part is built for: none ([`NoFaults`], whose checks compile away,
+/// so the healthy controller evaluates as if faults did not exist), or those a run declares
+/// ([`ControllerFaults`]). The physics is the same code for both.
+pub trait FaultSet: Copy + Debug + PartialEq + Send + Sync + 'static {
+    /// The declared faults (`None`: a healthy controller).
+    fn declared(&self) -> Option<&ControllerFaults>;
+}
+
+/// A healthy controller: no fault can be declared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoFaults;
+
+impl FaultSet for NoFaults {
+    #[inline(always)]
+    fn declared(&self) -> Option<&ControllerFaults> {
+        None
+    }
+}
+
+impl FaultSet for ControllerFaults {
+    #[inline(always)]
+    fn declared(&self) -> Option<&ControllerFaults> {
+        Some(self)
     }
 }

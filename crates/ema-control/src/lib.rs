@@ -84,7 +84,7 @@ pub mod sensor;
 pub mod signals;
 
 pub use cascade::CascadeController;
-pub use faults::{Activation, ControllerFaults, LimitFactor};
+pub use faults::{Activation, ControllerFaults, FaultSet, LimitFactor, NoFaults};
 pub use parameters::{ControllerParameters, PlantScaling};
 pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
 pub use sensor::PositionSensor;

@@ -10,7 +10,7 @@
 //! ```
 
 use crate::cascade::{CascadeController, STATE_NAMES};
-use crate::faults::{ControllerFaults, LimitFactor};
+use crate::faults::{ControllerFaults, FaultSet, LimitFactor, NoFaults};
 use crate::sensor::PositionSensor;
 use crate::signals::ControllerMeasurements;
 use ema_solver::model::{
@@ -56,19 +56,20 @@ pub struct ControllerSignals {
     pub current_demand: Signal<Current>,
 }
 
-/// The sensing part: resolver, LVDT, the selected measurement and the error.
+/// The sensing part: resolver, LVDT, the selected measurement and the error; `F` the faults
+/// it is built for (healthy by default, see [`FaultSet`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PositionSensing {
+pub struct PositionSensing<F: FaultSet = NoFaults> {
     sensor: PositionSensor,
     travel_per_radian: f64,
     connections: ControllerConnections,
     signals: ControllerSignals,
-    faults: ControllerFaults,
+    faults: F,
     /// The frozen sensor's sample-and-hold state, when that fault is declared.
     hold: Option<StateId>,
 }
 
-impl Part for PositionSensing {
+impl<F: FaultSet> Part for PositionSensing<F> {
     fn role(&self) -> Role {
         Role::Element
     }
@@ -91,10 +92,9 @@ impl Part for PositionSensing {
             PositionSensor::Motor => motor_position,
             PositionSensor::Lvdt => frame.motion(c.rod).position - frame.motion(c.housing).position,
         };
-        let measured = if self.faults.any() {
-            self.faulty_reading(frame, measured)
-        } else {
-            measured
+        let measured = match self.faults.declared() {
+            Some(faults) if faults.any() => self.faulty_reading(frame, measured, faults),
+            _ => measured,
         };
         let error = frame.input(c.position_command) - measured;
         frame.set_signal(self.signals.motor_position, motor_position);
@@ -103,15 +103,19 @@ impl Part for PositionSensing {
     }
 }
 
-impl PositionSensing {
-    /// The reading under the declared faults (see [`crate::faults`]); sets the hold's rate.
-    fn faulty_reading<S: Scalar>(&self, frame: &mut Frame<'_, S>, reading: S) -> S {
+impl<F: FaultSet> PositionSensing<F> {
+    /// The reading under `faults` (see [`crate::faults`]); sets the hold's rate.
+    fn faulty_reading<S: Scalar>(
+        &self,
+        frame: &mut Frame<'_, S>,
+        reading: S,
+        faults: &ControllerFaults,
+    ) -> S {
         let c = &self.connections;
-        let offset = self
-            .faults
+        let offset = faults
             .position_offset
             .map_or(constant::<S>(0.0), |offset| frame.input(offset));
-        if let (Some(frozen), Some(hold)) = (self.faults.position_frozen, self.hold) {
+        if let (Some(frozen), Some(hold)) = (faults.position_frozen, self.hold) {
             let activation = frame.input(frozen);
             let rate = match self.sensor {
                 PositionSensor::Motor => frame.rotation(c.rotor).speed * self.travel_per_radian,
@@ -128,10 +132,13 @@ impl PositionSensing {
     }
 }
 
-/// The loops part: speed and current loops with anti-windup and the force filter.
+/// The loops part: speed and current loops with anti-windup and the force filter; `F` the
+/// faults it is built for (healthy by default, see [`FaultSet`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct CascadeLoops {
+pub struct CascadeLoops<F: FaultSet = NoFaults> {
     controller: CascadeController,
+    /// The controller's faults, as the part's type sees them.
+    faults: F,
     connections: ControllerConnections,
     signals: ControllerSignals,
     states: [StateId; CascadeController::STATE_COUNT],
@@ -139,13 +146,15 @@ pub struct CascadeLoops {
     measured_force: Option<Signal<Force>>,
 }
 
-impl CascadeLoops {
+impl<F: FaultSet> CascadeLoops<F> {
     /// The force sensor's reading, N: the transmission force under the declared faults (see
     /// [`crate::faults`]).
     #[inline(always)]
     fn force_reading<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
-        let faults = self.controller.faults();
         let force = frame.signal(self.connections.transmission_force);
+        let Some(faults) = self.faults.declared() else {
+            return force;
+        };
         let reading = match faults.force_offset {
             Some(offset) => force + frame.input(offset),
             None => force,
@@ -175,9 +184,12 @@ impl CascadeLoops {
     }
 
     /// The current and voltage limits, A and V: the parameters' times the faults' factors.
+    #[inline(always)]
     fn limits<S: Scalar>(&self, frame: &Frame<'_, S>) -> (f64, f64) {
         let p = self.controller.parameters();
-        let faults = self.controller.faults();
+        let Some(faults) = self.faults.declared() else {
+            return (p.current_limit, p.voltage_limit);
+        };
         let factor = |input: Option<Input<LimitFactor>>| {
             input.map_or(1.0, |input| value_of(frame.input(input)))
         };
@@ -188,7 +200,7 @@ impl CascadeLoops {
     }
 }
 
-impl Part for CascadeLoops {
+impl<F: FaultSet> Part for CascadeLoops<F> {
     fn role(&self) -> Role {
         Role::Element
     }
@@ -236,7 +248,9 @@ impl Part for CascadeLoops {
         frame.set_signal(self.signals.speed_demand, speed_demand);
         frame.set_signal(self.signals.current_demand, command.current_demand.value());
         frame.set_signal(self.connections.voltage, command.voltage.value());
-        if let Some(signal) = self.measured_force {
+        if self.faults.declared().is_some()
+            && let Some(signal) = self.measured_force
+        {
             frame.set_signal(signal, measurements.transmission_force.value());
         }
     }
@@ -316,27 +330,65 @@ impl Component for CascadeController {
         let measured_force = faults
             .force_sensor()
             .then(|| model.signal(name, "measured_force"));
+        let parts = ControllerParts {
+            sensor: self.parameters().position_sensor,
+            travel_per_radian: self.scaling().travel_per_radian,
+            connections,
+            signals,
+            states,
+            hold,
+            measured_force,
+        };
+        // A healthy controller's parts carry no fault checks (see [`FaultSet`]).
+        if faults == ControllerFaults::default() {
+            parts.declare(model, name, self, NoFaults);
+        } else {
+            parts.declare(model, name, self, faults);
+        }
+        Ok(signals)
+    }
+}
+
+/// What the two controller parts share, before the fault set picks their type.
+struct ControllerParts {
+    sensor: PositionSensor,
+    travel_per_radian: f64,
+    connections: ControllerConnections,
+    signals: ControllerSignals,
+    states: [StateId; CascadeController::STATE_COUNT],
+    hold: Option<StateId>,
+    measured_force: Option<Signal<Force>>,
+}
+
+impl ControllerParts {
+    fn declare<F: FaultSet>(
+        self,
+        model: &mut ModelBuilder,
+        name: &str,
+        controller: CascadeController,
+        faults: F,
+    ) {
         model.part(
             name,
             PositionSensing {
-                sensor: self.parameters().position_sensor,
-                travel_per_radian: self.scaling().travel_per_radian,
-                connections,
-                signals,
+                sensor: self.sensor,
+                travel_per_radian: self.travel_per_radian,
+                connections: self.connections,
+                signals: self.signals,
                 faults,
-                hold,
+                hold: self.hold,
             },
         );
         model.part(
             name,
             CascadeLoops {
-                controller: self,
-                connections,
-                signals,
-                states,
-                measured_force,
+                controller,
+                faults,
+                connections: self.connections,
+                signals: self.signals,
+                states: self.states,
+                measured_force: self.measured_force,
             },
         );
-        Ok(signals)
     }
 }

@@ -15,7 +15,7 @@ use crate::parameters::EmaParameters;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{Compiled, Model, ModelBuilder, Signal, Simplifications};
+use ema_solver::model::{Compiled, FixedCompiled, Model, ModelBuilder, Signal, Simplifications};
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
 use ema_structure::{
@@ -96,11 +96,17 @@ pub type ReferenceParts = (
     (MotorPart, MassPart, MassPart, MassPart, MassPart),
 );
 
+/// States of [`reference_model`] (the compiled evaluation's fixed size).
+const REFERENCE_STATES: usize = 14;
+
+/// The reference model compiled, with its state and input counts as constants.
+type FixedReference = FixedCompiled<ReferenceParts, REFERENCE_STATES, { inputs::COUNT }>;
+
 /// How the actuator evaluates its model: through the reference part list, or part by part
 /// for a declaration with other parts.
 #[derive(Debug, Clone)]
 enum Evaluation {
-    Compiled(Box<Compiled<ReferenceParts>>),
+    Compiled(Box<FixedReference>),
     Declared(Model),
 }
 
@@ -117,7 +123,7 @@ impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
-        let evaluation = match Compiled::new(model.clone()) {
+        let evaluation = match Compiled::new(model.clone()).and_then(FixedReference::new) {
             Ok(compiled) => Evaluation::Compiled(Box::new(compiled)),
             Err(_) => Evaluation::Declared(model),
         };
@@ -168,7 +174,7 @@ impl Actuator {
     pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c.evaluate(state, &inputs, derivative, signals),
+            Evaluation::Compiled(c) => c.compiled().evaluate(state, &inputs, derivative, signals),
             Evaluation::Declared(m) => m.evaluate(state, &inputs, derivative, signals),
         }
     }
@@ -198,7 +204,17 @@ impl OdeSystem for Actuator {
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c.derivatives(state, &inputs, derivative),
+            Evaluation::Compiled(c) => {
+                if let (Ok(state), Ok(derivative)) = (
+                    <&[f64; REFERENCE_STATES]>::try_from(state),
+                    <&mut [f64; REFERENCE_STATES]>::try_from(&mut *derivative),
+                ) {
+                    c.derivatives(state, &inputs, derivative);
+                } else {
+                    // Wrong lengths: the slice evaluation writes NaN.
+                    c.compiled().derivatives(state, &inputs, derivative);
+                }
+            }
             Evaluation::Declared(m) => m.derivatives(state, &inputs, derivative),
         }
     }
@@ -206,7 +222,7 @@ impl OdeSystem for Actuator {
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c.state_jacobian_into(state, &inputs, out),
+            Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, &inputs, out),
             Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
         }
     }

@@ -12,6 +12,7 @@
 
 use super::error::ModelError;
 use super::frame::Frame;
+use super::frame::{MAX_INPUTS, MAX_STATES};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar, Part};
 use crate::scalar::Scalar;
@@ -162,6 +163,64 @@ impl<L: PartList> Compiled<L> {
     }
 }
 
+/// A [`Compiled`] model whose state and input counts are the constants `STATES` and `INPUTS`,
+/// checked once at construction: an evaluation then needs no length check, and the workspace's
+/// copies in and out are a few vector moves instead of calls to `memcpy` and `memset`.
+#[derive(Debug, Clone)]
+pub struct FixedCompiled<L, const STATES: usize, const INPUTS: usize> {
+    compiled: Compiled<L>,
+}
+
+impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STATES, INPUTS> {
+    /// `compiled` with its counts checked against the constants.
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] when the model has not `STATES` states (`what:
+    /// "states"`) or not `INPUTS` inputs (`"inputs"`).
+    pub fn new(compiled: Compiled<L>) -> Result<Self, ModelError> {
+        let model = compiled.model();
+        for (what, expected, given, capacity) in [
+            ("states", model.state_count(), STATES, MAX_STATES),
+            ("inputs", model.input_count(), INPUTS, MAX_INPUTS),
+        ] {
+            // A model never exceeds the capacity, so a matching count is within it too.
+            if given != expected || given > capacity {
+                return Err(ModelError::DimensionMismatch {
+                    what,
+                    expected,
+                    given,
+                });
+            }
+        }
+        Ok(Self { compiled })
+    }
+
+    /// The compiled model (evaluations over slices, the Jacobian).
+    pub fn compiled(&self) -> &Compiled<L> {
+        &self.compiled
+    }
+
+    /// The declared model.
+    pub fn model(&self) -> &Model {
+        self.compiled.model()
+    }
+
+    /// As [`Compiled::derivatives`], on arrays.
+    #[inline]
+    pub fn derivatives(
+        &self,
+        state: &[f64; STATES],
+        inputs: &[f64; INPUTS],
+        derivative: &mut [f64; STATES],
+    ) {
+        <f64 as ModelScalar>::with_workspace(|work| {
+            let mut frame = work.fixed_frame(state, inputs);
+            self.compiled.parts.evaluate(&mut frame);
+            frame.copy_fixed_derivatives(derivative);
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,6 +334,38 @@ mod tests {
         assert!(model.state_jacobian_into(&state, &[], &mut jb));
         assert_eq!(ja.map(f64::to_bits), jb.map(f64::to_bits));
         assert_eq!(ja[4 + 2], 7.0 / 2.0);
+    }
+
+    #[test]
+    fn fixed_sizes_evaluate_as_slices_and_other_sizes_are_refused() {
+        let compiled = Compiled::<TwoMasses>::new(two_masses()).unwrap();
+        let fixed = FixedCompiled::<TwoMasses, 4, 0>::new(compiled.clone()).unwrap();
+        let state = [0.3, -1.2, -0.7, 2.5];
+        let (mut a, mut b) = ([f64::NAN; 4], [0.0; 4]);
+        fixed.derivatives(&state, &[], &mut a);
+        compiled.derivatives(&state, &[], &mut b);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        // The second mass accelerates under the coupling spring alone.
+        let coupling = 7.0 * (-0.7 - 0.3) + 0.1 * 2.5;
+        assert!((a[3] - -coupling / 0.5).abs() < 1e-15);
+        let error = FixedCompiled::<TwoMasses, 5, 0>::new(compiled.clone()).unwrap_err();
+        assert!(matches!(
+            error,
+            ModelError::DimensionMismatch {
+                what: "states",
+                expected: 4,
+                given: 5
+            }
+        ));
+        let error = FixedCompiled::<TwoMasses, 4, 1>::new(compiled).unwrap_err();
+        assert!(matches!(
+            error,
+            ModelError::DimensionMismatch {
+                what: "inputs",
+                expected: 0,
+                given: 1
+            }
+        ));
     }
 
     #[test]

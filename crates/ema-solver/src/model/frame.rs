@@ -69,6 +69,27 @@ impl<S: Scalar> Workspace<S> {
         self.derivative[GROUND_SLOT] = constant(0.0);
         Frame { work: self }
     }
+
+    /// As [`Self::frame`] for vectors whose lengths are constants (at most the capacity, the
+    /// caller checks): the copies become a few vector moves instead of calls to `memcpy`.
+    #[inline(always)]
+    pub(crate) fn fixed_frame<const STATES: usize, const INPUTS: usize>(
+        &mut self,
+        state: &[S; STATES],
+        inputs: &[S; INPUTS],
+    ) -> Frame<'_, S> {
+        if let Some(slots) = self.state.first_chunk_mut::<STATES>() {
+            *slots = *state;
+        }
+        if let Some(slots) = self.inputs.first_chunk_mut::<INPUTS>() {
+            *slots = *inputs;
+        }
+        if let Some(slots) = self.derivative.first_chunk_mut::<STATES>() {
+            *slots = [constant(0.0); STATES];
+        }
+        self.derivative[GROUND_SLOT] = constant(0.0);
+        Frame { work: self }
+    }
 }
 
 /// The vectors of one evaluation: states and inputs to read, derivatives and signals to write.
@@ -83,6 +104,14 @@ impl<S: Scalar> Frame<'_, S> {
     pub(crate) fn copy_derivatives(&self, into: &mut [S]) {
         let n = into.len().min(MAX_STATES);
         into[..n].copy_from_slice(&self.work.derivative[..n]);
+    }
+
+    /// The derivatives of the first `STATES` states, copied out (see [`Workspace::fixed_frame`]).
+    #[inline(always)]
+    pub(crate) fn copy_fixed_derivatives<const STATES: usize>(&self, into: &mut [S; STATES]) {
+        if let Some(slots) = self.work.derivative.first_chunk::<STATES>() {
+            *into = *slots;
+        }
     }
 
     /// The first `into.len()` signals, copied out.

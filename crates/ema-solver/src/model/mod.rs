@@ -59,7 +59,7 @@ mod handles;
 mod model;
 mod part;
 
-pub use compiled::{Compiled, PartList};
+pub use compiled::{Compiled, FixedCompiled, PartList};
 pub use declare::{Component, ModelBuilder};
 pub use driven::{Driven, InputSignal};
 pub use error::ModelError;
