@@ -74,6 +74,11 @@ impl Part for AerodynamicPart {
         vec![self.force.index()]
     }
 
+    // The load reaches the surface as a force; the signal is for observers.
+    fn output_signals(&self) -> Vec<usize> {
+        vec![self.force.index()]
+    }
+
     // Always: a compiled model's evaluation is one function only if every part inlines.
     #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
@@ -81,7 +86,7 @@ impl Part for AerodynamicPart {
         let external = Force(frame.input(c.external_force) + c.constant_external_force);
         let force = self.load.force(frame.motion(c.surface), external);
         frame.apply_force(c.surface, -force);
-        frame.set_signal(self.force, force.value());
+        frame.set_output(self.force, force.value());
     }
 
     fn energy(&self) -> Vec<Energy> {

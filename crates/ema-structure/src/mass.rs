@@ -55,7 +55,6 @@ impl Mass {
 pub struct MassPart {
     mass: Mass,
     node: TranslationalNode,
-    position: ema_solver::model::StateId,
     velocity: ema_solver::model::StateId,
 }
 
@@ -69,8 +68,7 @@ impl Part for MassPart {
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let velocity = frame.motion(self.node).velocity;
         let acceleration = self.mass.acceleration(frame.net_force(self.node));
-        frame.set_derivative(self.position, velocity);
-        frame.set_derivative(self.velocity, acceleration);
+        frame.set_translational_rates(self.node, velocity, acceleration);
     }
 
     fn energy(&self) -> Vec<Energy> {
@@ -95,8 +93,7 @@ impl Component for Mass {
         _connections: (),
     ) -> Result<TranslationalNode, ModelError> {
         let node = model.translational_node(name);
-        let (Some(position), Some(velocity)) = (node.position_state(), node.velocity_state())
-        else {
+        let (Some(_), Some(velocity)) = (node.position_state(), node.velocity_state()) else {
             return Err(ModelError::DuplicateName { name: name.into() });
         };
         model.part(
@@ -104,7 +101,6 @@ impl Component for Mass {
             MassPart {
                 mass: self,
                 node,
-                position,
                 velocity,
             },
         );

@@ -213,8 +213,13 @@ impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STA
         inputs: &[f64; INPUTS],
         derivative: &mut [f64; STATES],
     ) {
+        if self.compiled.model.outputs_read() {
+            // A part reads an observer's signal: every signal is written, as over slices.
+            self.compiled.derivatives(state, inputs, derivative);
+            return;
+        }
         <f64 as ModelScalar>::with_workspace(|work| {
-            let mut frame = work.fixed_frame(state, inputs);
+            let mut frame = work.fixed_frame(state, inputs, false);
             self.compiled.parts.evaluate(&mut frame);
             frame.copy_fixed_derivatives(derivative);
         });
@@ -366,6 +371,102 @@ mod tests {
                 given: 1
             }
         ));
+    }
+
+    /// A spring from a node to the ground whose force signal is for observers only.
+    #[derive(Debug, Clone)]
+    struct ObservedSpring {
+        node: TranslationalNode,
+        stiffness: f64,
+        force: Signal<Force>,
+    }
+    impl Part for ObservedSpring {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_written(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn output_signals(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let f = Force(frame.motion(self.node).position * self.stiffness);
+            frame.apply_force(self.node, -f);
+            frame.set_output(self.force, f.value());
+        }
+    }
+
+    /// Reads the spring's force anyway and pushes the node back with half of it.
+    #[derive(Debug, Clone)]
+    struct Follower {
+        node: TranslationalNode,
+        force: Signal<Force>,
+    }
+    impl Part for Follower {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_read(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let half = Force(frame.signal(self.force) * 0.5);
+            frame.apply_force(self.node, half);
+        }
+    }
+
+    /// A 2 kg mass on a 3 N/m spring to the ground, with or without the follower.
+    fn observed(follower: bool) -> Model {
+        let mut m = ModelBuilder::new();
+        let node = m.translational_node("mass");
+        m.part("mass", PointMass { node, mass: 2.0 });
+        let force = m.signal("spring", "force");
+        m.part(
+            "spring",
+            ObservedSpring {
+                node,
+                stiffness: 3.0,
+                force,
+            },
+        );
+        if follower {
+            m.part("follower", Follower { node, force });
+        }
+        m.build().unwrap()
+    }
+
+    #[test]
+    fn observers_signals_are_skipped_only_where_no_part_reads_them() {
+        let state = [0.4, 0.0];
+        for (follower, net_force) in [(false, -3.0 * 0.4), (true, -3.0 * 0.4 * 0.5)] {
+            let model = observed(follower);
+            assert_eq!(model.outputs_read(), follower);
+            let expected = net_force / 2.0;
+            let (mut with_signals, mut signals) = ([f64::NAN; 2], [f64::NAN; 1]);
+            model.evaluate(&state, &[], &mut with_signals, &mut signals);
+            assert_eq!(signals, [3.0 * 0.4], "the observers see the force");
+            let mut declared = [f64::NAN; 2];
+            model.derivatives(&state, &[], &mut declared);
+            let mut fixed = [f64::NAN; 2];
+            if follower {
+                type List = (ObservedSpring, Follower, PointMass);
+                let compiled = Compiled::<List>::new(model).unwrap();
+                FixedCompiled::<List, 2, 0>::new(compiled)
+                    .unwrap()
+                    .derivatives(&state, &[], &mut fixed);
+            } else {
+                type List = (ObservedSpring, PointMass);
+                let compiled = Compiled::<List>::new(model).unwrap();
+                FixedCompiled::<List, 2, 0>::new(compiled)
+                    .unwrap()
+                    .derivatives(&state, &[], &mut fixed);
+            }
+            for derivative in [with_signals, declared, fixed] {
+                assert!((derivative[1] - expected).abs() < 1e-15, "{derivative:?}");
+                assert_eq!(derivative.map(f64::to_bits), with_signals.map(f64::to_bits));
+            }
+        }
     }
 
     #[test]

@@ -58,16 +58,20 @@ impl<S: Scalar> Workspace<S> {
 
     /// A frame over `state` and `inputs` (lengths within the capacity, the model checks):
     /// copied in, derivatives zeroed. Signals keep stale values, which the causal order
-    /// guarantees no part reads before it is written.
+    /// guarantees no part reads before it is written. `outputs`: whether the parts write the
+    /// signals only observers read (see [`Frame::set_output`]).
     #[inline(always)]
-    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S]) -> Frame<'_, S> {
+    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S], outputs: bool) -> Frame<'_, S> {
         let n = state.len().min(MAX_STATES);
         let m = inputs.len().min(MAX_INPUTS);
         self.state[..n].copy_from_slice(&state[..n]);
         self.inputs[..m].copy_from_slice(&inputs[..m]);
         self.derivative[..n].fill(constant(0.0));
         self.derivative[GROUND_SLOT] = constant(0.0);
-        Frame { work: self }
+        Frame {
+            work: self,
+            outputs,
+        }
     }
 
     /// As [`Self::frame`] for vectors whose lengths are constants (at most the capacity, the
@@ -77,6 +81,7 @@ impl<S: Scalar> Workspace<S> {
         &mut self,
         state: &[S; STATES],
         inputs: &[S; INPUTS],
+        outputs: bool,
     ) -> Frame<'_, S> {
         if let Some(slots) = self.state.first_chunk_mut::<STATES>() {
             *slots = *state;
@@ -88,7 +93,10 @@ impl<S: Scalar> Workspace<S> {
             *slots = [constant(0.0); STATES];
         }
         self.derivative[GROUND_SLOT] = constant(0.0);
-        Frame { work: self }
+        Frame {
+            work: self,
+            outputs,
+        }
     }
 }
 
@@ -96,6 +104,9 @@ impl<S: Scalar> Workspace<S> {
 #[derive(Debug)]
 pub struct Frame<'a, S> {
     work: &'a mut Workspace<S>,
+    /// Whether [`Frame::set_output`] writes: a constant where the evaluation is inlined, so
+    /// a derivatives-only evaluation compiles the observers' signals away.
+    outputs: bool,
 }
 
 impl<S: Scalar> Frame<'_, S> {
@@ -181,6 +192,20 @@ impl<S: Scalar> Frame<'_, S> {
         self.work.derivative[usize::from(id.0)] = rate;
     }
 
+    /// Writes the rates of the two states of a translational node its owner (a mass)
+    /// integrates: `dx/dt = velocity`, `dv/dt = acceleration`. Through the node's own slots,
+    /// so a body reads no other handle.
+    #[inline(always)]
+    pub fn set_translational_rates(
+        &mut self,
+        node: TranslationalNode,
+        velocity: S,
+        acceleration: S,
+    ) {
+        self.work.derivative[usize::from(node.position)] = velocity;
+        self.work.derivative[usize::from(node.velocity)] = acceleration;
+    }
+
     /// A signal's value (written earlier in this evaluation, the model's order guarantees).
     #[inline(always)]
     pub fn signal<Q>(&self, signal: Signal<Q>) -> S {
@@ -191,6 +216,16 @@ impl<S: Scalar> Frame<'_, S> {
     #[inline(always)]
     pub fn set_signal<Q>(&mut self, signal: Signal<Q>, value: S) {
         self.work.signals[usize::from(signal.index)] = value;
+    }
+
+    /// Writes a signal the part owns that only observers read (listed in
+    /// [`super::Part::output_signals`]): skipped when the evaluation asks for derivatives
+    /// alone and no part of the model reads it.
+    #[inline(always)]
+    pub fn set_output<Q>(&mut self, signal: Signal<Q>, value: S) {
+        if self.outputs {
+            self.set_signal(signal, value);
+        }
     }
 
     /// An input's value.

@@ -58,6 +58,9 @@ pub struct Model {
     inputs: Vec<String>,
     parts: Vec<Declared>,
     aliases: Vec<(String, Quantity)>,
+    /// Whether a part reads a signal another part writes for observers only
+    /// ([`super::Part::output_signals`]): derivatives-only evaluations then write those too.
+    outputs_read: bool,
 }
 
 /// A part that replaces a signal by an input right after its writer: the loop it closes is
@@ -128,6 +131,16 @@ fn state_columns(
     }
 }
 
+/// Whether any part reads a signal that a part writes for observers only.
+fn outputs_read(parts: &[Declared]) -> bool {
+    let outputs: Vec<usize> = parts.iter().flat_map(|p| p.part.output_signals()).collect();
+    !outputs.is_empty()
+        && parts
+            .iter()
+            .flat_map(|p| p.part.signals_read())
+            .any(|read| outputs.contains(&read))
+}
+
 impl Model {
     pub(crate) fn assemble(
         states: Vec<StateInfo>,
@@ -137,6 +150,7 @@ impl Model {
         aliases: Vec<(String, Quantity)>,
     ) -> Self {
         let state_names = states.iter().map(|s| s.name.clone()).collect();
+        let outputs_read = outputs_read(&parts);
         Self {
             states,
             state_names,
@@ -144,7 +158,14 @@ impl Model {
             inputs,
             parts,
             aliases,
+            outputs_read,
         }
+    }
+
+    /// Whether derivatives-only evaluations must write the observers' signals too (see
+    /// [`super::Part::output_signals`]).
+    pub(crate) fn outputs_read(&self) -> bool {
+        self.outputs_read
     }
 
     pub(crate) fn with_aliases(mut self, aliases: Vec<(String, Quantity)>) -> Self {
@@ -304,8 +325,9 @@ impl Model {
             }
             return;
         }
+        let outputs = signals.is_some() || self.outputs_read;
         S::with_workspace(|work| {
-            let mut frame = work.frame(state, inputs);
+            let mut frame = work.frame(state, inputs, outputs);
             run(&mut frame);
             frame.copy_derivatives(derivative);
             if let Some(signals) = signals {
@@ -439,6 +461,7 @@ impl Model {
                 declared.part = part;
             }
         }
+        model.outputs_read = outputs_read(&model.parts);
         model
     }
 
@@ -491,6 +514,7 @@ impl Model {
                 declared_at: usize::MAX,
             },
         );
+        model.outputs_read = outputs_read(&model.parts);
         Ok(model)
     }
 
@@ -570,7 +594,7 @@ impl Model {
         // are summed again up to each part.
         let mut notes = Vec::new();
         f64::with_workspace(|work| {
-            let mut frame = work.frame(state, inputs);
+            let mut frame = work.frame(state, inputs, true);
             self.run_parts(&mut frame);
             frame.clear_derivatives(state.len());
             for declared in &self.parts {

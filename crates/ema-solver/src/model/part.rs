@@ -122,6 +122,13 @@ pub trait Part: Clone + Debug + Send + Sync + 'static {
         Vec::new()
     }
 
+    /// Of the signals it writes, those it writes with [`Frame::set_output`]: for observers, so
+    /// a derivatives-only evaluation may skip them (it does not when another part of the
+    /// model reads one).
+    fn output_signals(&self) -> Vec<usize> {
+        Vec::new()
+    }
+
     /// Its equations, on any scalar.
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>);
 
@@ -152,6 +159,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn signals_read(&self) -> Vec<usize>;
     /// As [`Part::signals_written`].
     fn signals_written(&self) -> Vec<usize>;
+    /// As [`Part::output_signals`].
+    fn output_signals(&self) -> Vec<usize>;
     /// [`Part::evaluate`] in `f64`.
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>);
     /// [`Part::evaluate`] in dual numbers.
@@ -177,6 +186,9 @@ impl<P: Part> DynPart for P {
     }
     fn signals_written(&self) -> Vec<usize> {
         Part::signals_written(self)
+    }
+    fn output_signals(&self) -> Vec<usize> {
+        Part::output_signals(self)
     }
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>) {
         self.evaluate(frame)
