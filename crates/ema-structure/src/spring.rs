@@ -7,7 +7,7 @@ use ema_solver::model::{
 };
 use ema_solver::params::{check_non_negative, check_positive};
 use ema_solver::ports::{Force, TranslationalMotion};
-use ema_solver::scalar::Scalar;
+use ema_solver::scalar::{Scalar, constant};
 
 /// The forces a two-flange element applies to its flanges (Newton's third law: they sum to
 /// zero).
@@ -126,7 +126,58 @@ impl Part for SpringPart {
     }
 }
 
-/// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`.
+/// A [`SpringDamper`] from a node of a model (upstream) to the ground (downstream): the same
+/// equations with the ground's motion a constant zero, so an evaluation reads no ground slot
+/// and applies nothing to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundedSpringPart {
+    spring: SpringDamper,
+    upstream: TranslationalNode,
+    force: Signal<Force>,
+}
+
+impl Part for GroundedSpringPart {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+
+    fn signals_written(&self) -> Vec<usize> {
+        vec![self.force.index()]
+    }
+
+    // Always: a compiled model's evaluation is one function only if every part inlines.
+    #[inline(always)]
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        let ground = TranslationalMotion {
+            position: constant(0.0),
+            velocity: constant(0.0),
+        };
+        let forces = self
+            .spring
+            .flange_forces(frame.motion(self.upstream), ground);
+        frame.apply_force(self.upstream, forces.upstream);
+        frame.set_signal(self.force, forces.downstream.value());
+    }
+
+    fn energy(&self) -> Vec<Energy> {
+        let deflection = self
+            .upstream
+            .position_state()
+            .map(|s| (s, 1.0))
+            .into_iter()
+            .collect();
+        vec![Energy {
+            name: "",
+            store: EnergyStore::Strain {
+                stiffness: self.spring.stiffness,
+                deflection,
+            },
+        }]
+    }
+}
+
+/// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`. A
+/// ground downstream gives a [`GroundedSpringPart`].
 impl Component for SpringDamper {
     type Connections = (TranslationalNode, TranslationalNode);
     type Handle = Signal<Force>;
@@ -138,15 +189,26 @@ impl Component for SpringDamper {
         (upstream, downstream): Self::Connections,
     ) -> Result<Signal<Force>, ModelError> {
         let force = model.signal(name, "force");
-        model.part(
-            name,
-            SpringPart {
-                spring: self,
-                upstream,
-                downstream,
-                force,
-            },
-        );
+        if downstream.is_ground() && !upstream.is_ground() {
+            model.part(
+                name,
+                GroundedSpringPart {
+                    spring: self,
+                    upstream,
+                    force,
+                },
+            );
+        } else {
+            model.part(
+                name,
+                SpringPart {
+                    spring: self,
+                    upstream,
+                    downstream,
+                    force,
+                },
+            );
+        }
         Ok(force)
     }
 }
@@ -180,6 +242,43 @@ mod tests {
         let forces = spring.flange_forces(motion(0.0, 0.0), motion(1e-3, 0.0));
         assert_eq!(forces.downstream.value(), -1.0);
         assert_eq!(forces.upstream.value(), 1.0);
+    }
+
+    /// A spring to the ground declares the grounded part, whose force, derivatives and strain
+    /// energy are the two-flange spring's with the ground at rest: `F = k·x + c·v`.
+    #[test]
+    fn a_spring_to_the_ground_is_the_grounded_part_with_the_same_physics() {
+        use crate::{Mass, MassPart};
+        use ema_solver::model::Compiled;
+        let mut m = ModelBuilder::new();
+        let rod = m.add("rod", Mass::new(2.0, "m").unwrap(), ()).unwrap();
+        let spring = SpringDamper::new(300.0, 5.0, "s").unwrap();
+        m.add("anchor", spring, (rod, TranslationalNode::GROUND))
+            .unwrap();
+        let model = m.build().unwrap();
+        let compiled = Compiled::<(GroundedSpringPart, MassPart)>::new(model.clone()).unwrap();
+        let state = [0.01, -0.2];
+        let force = 300.0 * 0.01 + 5.0 * -0.2;
+        let (mut derivative, mut signals) = ([f64::NAN; 2], [f64::NAN; 1]);
+        model.evaluate(&state, &[], &mut derivative, &mut signals);
+        assert_eq!(signals, [force]);
+        assert_eq!(derivative, [-0.2, -force / 2.0]);
+        let (mut compiled_derivative, mut compiled_signals) = ([f64::NAN; 2], [f64::NAN; 1]);
+        compiled.evaluate(&state, &[], &mut compiled_derivative, &mut compiled_signals);
+        assert_eq!(compiled_derivative, derivative);
+        assert_eq!(compiled_signals, signals);
+        let strain = EnergyStore::Strain {
+            stiffness: 300.0,
+            deflection: vec![(rod.position_state().unwrap(), 1.0)],
+        };
+        assert!(
+            model
+                .energy_stores()
+                .iter()
+                .any(|(name, store)| name == "anchor" && *store == strain),
+            "{:?}",
+            model.energy_stores()
+        );
     }
 
     #[test]

@@ -19,7 +19,8 @@ use ema_solver::model::{Compiled, FixedCompiled, Model, ModelBuilder, Signal, Si
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
 use ema_structure::{
-    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
+    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, GroundedSpringPart, MassPart,
+    SpringPart,
 };
 
 /// Index of each input of the reference model.
@@ -85,7 +86,7 @@ pub fn declare_reference(
 /// right-hand side and Jacobian are single monomorphised functions.
 pub type ReferenceParts = (
     (
-        SpringPart,
+        GroundedSpringPart,
         ScrewDrivePart,
         SpringPart,
         SpringPart,
@@ -355,7 +356,7 @@ mod tests {
         );
         type Swapped = (
             (
-                SpringPart,
+                GroundedSpringPart,
                 SpringPart,
                 ScrewDrivePart,
                 SpringPart,
