@@ -12,6 +12,7 @@
 
 use super::error::ModelError;
 use super::frame::Frame;
+use super::frame::{MAX_INPUTS, MAX_STATES};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar, Part};
 use crate::scalar::Scalar;
@@ -162,6 +163,69 @@ impl<L: PartList> Compiled<L> {
     }
 }
 
+/// A [`Compiled`] model whose state and input counts are the constants `STATES` and `INPUTS`,
+/// checked once at construction: an evaluation then needs no length check, and the workspace's
+/// copies in and out are a few vector moves instead of calls to `memcpy` and `memset`.
+#[derive(Debug, Clone)]
+pub struct FixedCompiled<L, const STATES: usize, const INPUTS: usize> {
+    compiled: Compiled<L>,
+}
+
+impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STATES, INPUTS> {
+    /// `compiled` with its counts checked against the constants.
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] when the model has not `STATES` states (`what:
+    /// "states"`) or not `INPUTS` inputs (`"inputs"`).
+    pub fn new(compiled: Compiled<L>) -> Result<Self, ModelError> {
+        let model = compiled.model();
+        for (what, expected, given, capacity) in [
+            ("states", model.state_count(), STATES, MAX_STATES),
+            ("inputs", model.input_count(), INPUTS, MAX_INPUTS),
+        ] {
+            // A model never exceeds the capacity, so a matching count is within it too.
+            if given != expected || given > capacity {
+                return Err(ModelError::DimensionMismatch {
+                    what,
+                    expected,
+                    given,
+                });
+            }
+        }
+        Ok(Self { compiled })
+    }
+
+    /// The compiled model (evaluations over slices, the Jacobian).
+    pub fn compiled(&self) -> &Compiled<L> {
+        &self.compiled
+    }
+
+    /// The declared model.
+    pub fn model(&self) -> &Model {
+        self.compiled.model()
+    }
+
+    /// As [`Compiled::derivatives`], on arrays.
+    #[inline]
+    pub fn derivatives(
+        &self,
+        state: &[f64; STATES],
+        inputs: &[f64; INPUTS],
+        derivative: &mut [f64; STATES],
+    ) {
+        if self.compiled.model.outputs_read() {
+            // A part reads an observer's signal: every signal is written, as over slices.
+            self.compiled.derivatives(state, inputs, derivative);
+            return;
+        }
+        <f64 as ModelScalar>::with_workspace(|work| {
+            let mut frame = work.fixed_frame(state, inputs, false);
+            self.compiled.parts.evaluate(&mut frame);
+            frame.copy_fixed_derivatives(derivative);
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,6 +339,134 @@ mod tests {
         assert!(model.state_jacobian_into(&state, &[], &mut jb));
         assert_eq!(ja.map(f64::to_bits), jb.map(f64::to_bits));
         assert_eq!(ja[4 + 2], 7.0 / 2.0);
+    }
+
+    #[test]
+    fn fixed_sizes_evaluate_as_slices_and_other_sizes_are_refused() {
+        let compiled = Compiled::<TwoMasses>::new(two_masses()).unwrap();
+        let fixed = FixedCompiled::<TwoMasses, 4, 0>::new(compiled.clone()).unwrap();
+        let state = [0.3, -1.2, -0.7, 2.5];
+        let (mut a, mut b) = ([f64::NAN; 4], [0.0; 4]);
+        fixed.derivatives(&state, &[], &mut a);
+        compiled.derivatives(&state, &[], &mut b);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        // The second mass accelerates under the coupling spring alone.
+        let coupling = 7.0 * (-0.7 - 0.3) + 0.1 * 2.5;
+        assert!((a[3] - -coupling / 0.5).abs() < 1e-15);
+        let error = FixedCompiled::<TwoMasses, 5, 0>::new(compiled.clone()).unwrap_err();
+        assert!(matches!(
+            error,
+            ModelError::DimensionMismatch {
+                what: "states",
+                expected: 4,
+                given: 5
+            }
+        ));
+        let error = FixedCompiled::<TwoMasses, 4, 1>::new(compiled).unwrap_err();
+        assert!(matches!(
+            error,
+            ModelError::DimensionMismatch {
+                what: "inputs",
+                expected: 0,
+                given: 1
+            }
+        ));
+    }
+
+    /// A spring from a node to the ground whose force signal is for observers only.
+    #[derive(Debug, Clone)]
+    struct ObservedSpring {
+        node: TranslationalNode,
+        stiffness: f64,
+        force: Signal<Force>,
+    }
+    impl Part for ObservedSpring {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_written(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn output_signals(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let f = Force(frame.motion(self.node).position * self.stiffness);
+            frame.apply_force(self.node, -f);
+            frame.set_output(self.force, f.value());
+        }
+    }
+
+    /// Reads the spring's force anyway and pushes the node back with half of it.
+    #[derive(Debug, Clone)]
+    struct Follower {
+        node: TranslationalNode,
+        force: Signal<Force>,
+    }
+    impl Part for Follower {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_read(&self) -> Vec<usize> {
+            vec![self.force.index()]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let half = Force(frame.signal(self.force) * 0.5);
+            frame.apply_force(self.node, half);
+        }
+    }
+
+    /// A 2 kg mass on a 3 N/m spring to the ground, with or without the follower.
+    fn observed(follower: bool) -> Model {
+        let mut m = ModelBuilder::new();
+        let node = m.translational_node("mass");
+        m.part("mass", PointMass { node, mass: 2.0 });
+        let force = m.signal("spring", "force");
+        m.part(
+            "spring",
+            ObservedSpring {
+                node,
+                stiffness: 3.0,
+                force,
+            },
+        );
+        if follower {
+            m.part("follower", Follower { node, force });
+        }
+        m.build().unwrap()
+    }
+
+    #[test]
+    fn observers_signals_are_skipped_only_where_no_part_reads_them() {
+        let state = [0.4, 0.0];
+        for (follower, net_force) in [(false, -3.0 * 0.4), (true, -3.0 * 0.4 * 0.5)] {
+            let model = observed(follower);
+            assert_eq!(model.outputs_read(), follower);
+            let expected = net_force / 2.0;
+            let (mut with_signals, mut signals) = ([f64::NAN; 2], [f64::NAN; 1]);
+            model.evaluate(&state, &[], &mut with_signals, &mut signals);
+            assert_eq!(signals, [3.0 * 0.4], "the observers see the force");
+            let mut declared = [f64::NAN; 2];
+            model.derivatives(&state, &[], &mut declared);
+            let mut fixed = [f64::NAN; 2];
+            if follower {
+                type List = (ObservedSpring, Follower, PointMass);
+                let compiled = Compiled::<List>::new(model).unwrap();
+                FixedCompiled::<List, 2, 0>::new(compiled)
+                    .unwrap()
+                    .derivatives(&state, &[], &mut fixed);
+            } else {
+                type List = (ObservedSpring, PointMass);
+                let compiled = Compiled::<List>::new(model).unwrap();
+                FixedCompiled::<List, 2, 0>::new(compiled)
+                    .unwrap()
+                    .derivatives(&state, &[], &mut fixed);
+            }
+            for derivative in [with_signals, declared, fixed] {
+                assert!((derivative[1] - expected).abs() < 1e-15, "{derivative:?}");
+                assert_eq!(derivative.map(f64::to_bits), with_signals.map(f64::to_bits));
+            }
+        }
     }
 
     #[test]
