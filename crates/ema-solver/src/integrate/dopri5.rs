@@ -75,8 +75,11 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-// PI controller (DOPRI5 defaults).
-const BETA: f64 = 0.04;
+// PI controller. Hairer's DOPRI5 uses β = 0.04 and suggests larger values, up to about 0.1,
+// where the step is held at the edge of the stability region: on the EMA's step (held there by
+// the nut's mode) 0.08 cut the rejected steps from 1 485 to 382 and the evaluations by 16 %,
+// and by 12–13 % at rtol 3e-4 and 1e-4 (docs/performance.md).
+const BETA: f64 = 0.08;
 const ALPHA: f64 = 0.2 - 0.75 * BETA;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
