@@ -65,9 +65,17 @@ def test_the_time_series_are_the_run_on_its_grid():
     assert np.all(command[run.time > 0.1] == 1e-3)
     surface = run["surface_position"]
     assert surface.dtype == np.float64 and surface.shape == run.time.shape
-    # The overshoot metric is the maximum of the series, as a percentage of the step.
+    # The overshoot metric is the maximum over the grid and every accepted step (model-spec,
+    # metric definitions), as a percentage of the step: at least the series' maximum, and
+    # above it by no more than the peak's curvature allows between two grid points,
+    # ½·|ẍ|·(Δt/2)² (10 % for the curvature's change over the interval).
+    peak = int(surface.argmax())
+    dt = 1e-4
+    curvature = abs(surface[peak + 1] - 2.0 * surface[peak] + surface[peak - 1]) / dt**2
+    shortfall = 0.5 * curvature * (dt / 2.0) ** 2 / 1e-3 * 100.0
     overshoot = (surface.max() - 1e-3) / 1e-3 * 100.0
-    assert math.isclose(overshoot, run.overshoot_percent, rel_tol=1e-6, abs_tol=1e-9)
+    assert overshoot <= run.overshoot_percent + 1e-12
+    assert run.overshoot_percent - overshoot <= 1.1 * shortfall + 1e-12
     assert "motor_current" in run.names and "voltage" in run.names
     with pytest.raises(KeyError, match="no series `nope`"):
         run["nope"]
