@@ -112,17 +112,7 @@ impl Part for SpringPart {
     }
 
     fn energy(&self) -> Vec<Energy> {
-        let deflection = [(self.upstream, 1.0), (self.downstream, -1.0)]
-            .into_iter()
-            .filter_map(|(node, weight)| node.position_state().map(|s| (s, weight)))
-            .collect();
-        vec![Energy {
-            name: "",
-            store: EnergyStore::Strain {
-                stiffness: self.spring.stiffness,
-                deflection,
-            },
-        }]
+        strain_energy(&self.spring, self.upstream, self.downstream)
     }
 }
 
@@ -160,20 +150,28 @@ impl Part for GroundedSpringPart {
     }
 
     fn energy(&self) -> Vec<Energy> {
-        let deflection = self
-            .upstream
-            .position_state()
-            .map(|s| (s, 1.0))
-            .into_iter()
-            .collect();
-        vec![Energy {
-            name: "",
-            store: EnergyStore::Strain {
-                stiffness: self.spring.stiffness,
-                deflection,
-            },
-        }]
+        strain_energy(&self.spring, self.upstream, TranslationalNode::GROUND)
     }
+}
+
+/// The strain energy `½·k·(x_upstream − x_downstream)²` of `spring`, the ground's position
+/// (zero) left out of the deflection.
+fn strain_energy(
+    spring: &SpringDamper,
+    upstream: TranslationalNode,
+    downstream: TranslationalNode,
+) -> Vec<Energy> {
+    let deflection = [(upstream, 1.0), (downstream, -1.0)]
+        .into_iter()
+        .filter_map(|(node, weight)| node.position_state().map(|s| (s, weight)))
+        .collect();
+    vec![Energy {
+        name: "",
+        store: EnergyStore::Strain {
+            stiffness: spring.stiffness,
+            deflection,
+        },
+    }]
 }
 
 /// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`. A
