@@ -12,15 +12,22 @@
 //!
 //! The first argument picks the system: `actuator`, `monolithic`, `both` (the default), or
 //! `dyn-actuator` / `dyn-monolithic` to call it through `&dyn OdeSystem` as the integrators do
-//! (toggle on `rhs_loop::dyn_loop`); the second the number of calls (default 10 000). Each
+//! (toggle on `rhs_loop::dyn_loop`), or `declared` for the actuator's model evaluated part by
+//! part (`rhs_loop::declared_loop`); the second the number of calls (default 10 000). Each
 //! loop is its own non-inlined function, so `--toggle-collect` counts exactly the calls (the
 //! set-up solve to t = 12 s is not counted); divide the inclusive count by N for instructions
 //! per call.
+//!
+//! `paired [ROUNDS]` times the two in alternation instead: each round times 200 000 calls of
+//! each, the order swapped every round, so that a change of the machine's load falls on both
+//! sides of a ratio; it prints the median time per call of each and the median over rounds of
+//! each round's ratio actuator/monolithic.
 #![allow(clippy::unwrap_used)]
 
 use ema_bench::monolithic::STATE_COUNT;
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::Sampling;
+use ema_solver::model::Model;
 use ema_solver::system::OdeSystem;
 use ema_system::{Actuator, EmaParameters, Scenario, SimulationOptions};
 
@@ -76,6 +83,23 @@ fn monolithic_loop(system: &MonolithicEma, state: &[f64; STATE_COUNT], n: usize)
     sum
 }
 
+/// The reference model's declaration evaluated part by part (each part dispatched
+/// dynamically, its handles read at run time), as a model without a compiled part list is.
+#[inline(never)]
+fn declared_loop(model: &Model, state: &[f64; STATE_COUNT], inputs: &[f64], n: usize) -> f64 {
+    let mut derivative = [0.0; STATE_COUNT];
+    let mut sum = 0.0;
+    for _ in 0..n {
+        model.derivatives(
+            black_box(state),
+            black_box(inputs),
+            black_box(&mut derivative),
+        );
+        sum += derivative[2];
+    }
+    sum
+}
+
 /// Through `&dyn OdeSystem`, as the integrators call it (never inlined into the loop).
 #[inline(never)]
 fn dyn_loop(system: &dyn OdeSystem, state: &[f64; STATE_COUNT], n: usize) -> f64 {
@@ -92,6 +116,49 @@ fn dyn_loop(system: &dyn OdeSystem, state: &[f64; STATE_COUNT], n: usize) -> f64
     sum
 }
 
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+/// Nanoseconds per call of `calls` calls of `run`.
+fn nanoseconds_per_call(calls: usize, run: impl FnOnce(usize) -> f64) -> f64 {
+    let started = std::time::Instant::now();
+    black_box(run(calls));
+    started.elapsed().as_secs_f64() * 1e9 / calls as f64
+}
+
+fn paired(actuator: &Actuator, monolithic: &MonolithicEma, state: &[f64; STATE_COUNT]) {
+    let rounds: usize = std::env::args()
+        .nth(2)
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(30);
+    const CALLS: usize = 200_000;
+    let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 0..rounds {
+        let time_actuator = || nanoseconds_per_call(CALLS, |n| actuator_loop(actuator, state, n));
+        let time_monolithic =
+            || nanoseconds_per_call(CALLS, |n| monolithic_loop(monolithic, state, n));
+        let (own, other) = if round % 2 == 0 {
+            let own = time_actuator();
+            (own, time_monolithic())
+        } else {
+            let other = time_monolithic();
+            (time_actuator(), other)
+        };
+        ours.push(own);
+        theirs.push(other);
+        ratios.push(own / other);
+    }
+    println!(
+        "actuator {:.1} ns, monolithic {:.1} ns per call (medians of {rounds} rounds); \
+         median ratio {:.3}",
+        median(ours),
+        median(theirs),
+        median(ratios)
+    );
+}
+
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "both".into());
     let n: usize = std::env::args()
@@ -103,12 +170,23 @@ fn main() {
     let state = mid_profile_state();
     let actuator = Actuator::new(&parameters, command.clone()).unwrap();
     let monolithic = MonolithicEma::new(&parameters, command).unwrap();
+    if which == "paired" {
+        paired(&actuator, &monolithic, &state);
+        return;
+    }
     let both = which == "both";
     if both || which == "actuator" {
         println!("actuator:   {:e}", actuator_loop(&actuator, &state, n));
     }
     if both || which == "monolithic" {
         println!("monolithic: {:e}", monolithic_loop(&monolithic, &state, n));
+    }
+    if which == "declared" {
+        let inputs = actuator.inputs_at(MID_PROFILE_TIME);
+        println!(
+            "declared:   {:e}",
+            declared_loop(actuator.model(), &state, &inputs, n)
+        );
     }
     if which == "dyn-actuator" {
         println!(

@@ -6,6 +6,8 @@
 //!   commands, external load), with states inside and outside the clearance, near zero motor
 //!   speed (the regularised signs) and with either limit of the controller active or not:
 //!   every derivative agrees to 1e-12 relative.
+//! * The actuator's `rhs` (its handles a constant table) gives `evaluate`'s derivatives to
+//!   the bit on every one of those states.
 //! * One whole `step` scenario solved by the same Dormand–Prince gives the same trajectory.
 #![allow(clippy::unwrap_used)]
 
@@ -164,6 +166,8 @@ fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
         let (parameters, command) = random_configuration(&mut rng, &profile);
         let actuator = Actuator::new(&parameters, command.clone()).unwrap();
         let monolithic = MonolithicEma::new(&parameters, command.clone()).unwrap();
+        // Every configuration has the reference's handles: `rhs` runs with the constant table.
+        assert!(actuator.is_compiled(), "{parameters:?}");
         let c = &parameters.controller;
         for (k, on) in [
             c.position_sensor == PositionSensor::Lvdt,
@@ -197,6 +201,13 @@ fn monolithic_rhs_agrees_with_the_actuator_on_random_states() {
             };
             let mut got = [f64::NAN; STATE_COUNT];
             monolithic.rhs(time, &state, &mut got);
+            let mut pinned = [f64::NAN; STATE_COUNT];
+            actuator.rhs(time, &state, &mut pinned);
+            assert_eq!(
+                pinned.map(f64::to_bits),
+                expected.map(f64::to_bits),
+                "rhs (pinned handles) against evaluate at t = {time}, state {state:?}"
+            );
 
             let difference = max_relative_difference(&expected, &got);
             assert!(

@@ -19,7 +19,7 @@
 //! `(1 − a)·(Ft + offset) + a·held`, which for a = 1 is the held value to the bit.
 
 use core::fmt::Debug;
-use ema_solver::model::{Input, Length};
+use ema_solver::model::{Handles, Input, Length, SlotVisitor};
 use ema_solver::ports::Force;
 
 /// Marker: a fault's activation, 0 before its onset and 1 from it on.
@@ -63,7 +63,7 @@ impl ControllerFaults {
 /// The faults a controller part is built for: none ([`NoFaults`], whose checks compile away,
 /// so the healthy controller evaluates as if faults did not exist), or those a run declares
 /// ([`ControllerFaults`]). The physics is the same code for both.
-pub trait FaultSet: Copy + Debug + PartialEq + Send + Sync + 'static {
+pub trait FaultSet: Copy + Debug + PartialEq + Send + Sync + Handles + 'static {
     /// The declared faults (`None`: a healthy controller).
     fn declared(&self) -> Option<&ControllerFaults>;
 }
@@ -72,10 +72,24 @@ pub trait FaultSet: Copy + Debug + PartialEq + Send + Sync + 'static {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct NoFaults;
 
+impl Handles for NoFaults {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, _visitor: &mut V) {}
+}
+
 impl FaultSet for NoFaults {
     #[inline(always)]
     fn declared(&self) -> Option<&ControllerFaults> {
         None
+    }
+}
+
+impl Handles for ControllerFaults {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor;
+            position_offset, position_frozen, force_offset, force_frozen,
+            current_limit_factor, voltage_limit_factor);
     }
 }
 

@@ -17,6 +17,7 @@ use ema_solver::model::{
     Component, Frame, Input, Length, ModelBuilder, ModelError, Part, Role, RotationalNode, Signal,
     Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Current, Force, Voltage};
 use ema_solver::scalar::{Scalar, constant, value_of};
 
@@ -41,6 +42,15 @@ pub struct ControllerConnections {
     pub voltage: Signal<Voltage>,
 }
 
+impl Handles for ControllerConnections {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor;
+            position_command, command_rate, rotor, current, rod, housing, transmission_force,
+            voltage);
+    }
+}
+
 /// The controller's signals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ControllerSignals {
@@ -56,6 +66,14 @@ pub struct ControllerSignals {
     pub current_demand: Signal<Current>,
 }
 
+impl Handles for ControllerSignals {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor;
+            motor_position, measured_position, position_error, speed_demand, current_demand);
+    }
+}
+
 /// The sensing part: resolver, LVDT, the selected measurement and the error; `F` the faults
 /// it is built for (healthy by default, see [`FaultSet`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -67,6 +85,13 @@ pub struct PositionSensing<F: FaultSet = NoFaults> {
     faults: F,
     /// The frozen sensor's sample-and-hold state, when that fault is declared.
     hold: Option<StateId>,
+}
+
+impl<F: FaultSet> Handles for PositionSensing<F> {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor; connections, signals, faults, hold);
+    }
 }
 
 impl<F: FaultSet> Part for PositionSensing<F> {
@@ -203,6 +228,14 @@ impl<F: FaultSet> CascadeLoops<F> {
             p.current_limit * factor(faults.current_limit_factor),
             p.voltage_limit * factor(faults.voltage_limit_factor),
         )
+    }
+}
+
+impl<F: FaultSet> Handles for CascadeLoops<F> {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor;
+            faults, connections, signals, states, measured_force);
     }
 }
 

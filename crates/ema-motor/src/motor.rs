@@ -6,6 +6,7 @@ use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
     Signal, StateId,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Current, RotationalMotion, Torque, Voltage};
 use ema_solver::scalar::Scalar;
 
@@ -163,6 +164,15 @@ pub struct MotorPart {
     motor: Motor,
     handle: MotorHandle,
     voltage: Signal<Voltage>,
+}
+
+impl Handles for MotorPart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self.handle, visitor; rotor, current);
+        ema_solver::visit_fields!(self.motor, visitor; winding);
+        ema_solver::visit_fields!(self, visitor; voltage);
+    }
 }
 
 impl Part for MotorPart {

@@ -22,6 +22,7 @@ use ema_solver::ParameterError;
 use ema_solver::model::{
     Component, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal, StateId,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::{check_finite, check_positive};
 use ema_solver::scalar::{Scalar, constant};
 use serde::{Deserialize, Serialize};
@@ -200,6 +201,13 @@ pub struct WindingSignals {
     pub constant_factor: Signal<Ratio>,
     /// The winding temperature, °C.
     pub temperature: Signal<Temperature>,
+}
+
+impl Handles for WindingSignals {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor; resistance, constant_factor, temperature);
+    }
 }
 
 impl WindingSignals {

@@ -22,6 +22,7 @@ use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
     Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Force, Torque};
 use ema_solver::scalar::Scalar;
 use ema_solver::{ParameterError, params::check_positive};
@@ -139,6 +140,15 @@ impl ScrewDrivePart {
             s.friction_torque.index(),
             s.motor_load_torque.index(),
         ]
+    }
+}
+
+impl Handles for ScrewDrivePart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self.connections, visitor; rotor, housing, nut);
+        ema_solver::visit_fields!(self.signals, visitor;
+            contact_deflection, contact_force, screw_torque, friction_torque, motor_load_torque);
     }
 }
 

@@ -5,6 +5,7 @@ use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal,
     TranslationalNode,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::check_non_negative;
 use ema_solver::ports::{Force, TranslationalMotion};
 use ema_solver::scalar::Scalar;
@@ -63,6 +64,14 @@ pub struct AerodynamicPart {
     load: AerodynamicLoad,
     connections: AerodynamicConnections,
     force: Signal<Force>,
+}
+
+impl Handles for AerodynamicPart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self.connections, visitor; surface, external_force);
+        ema_solver::visit_fields!(self, visitor; force);
+    }
 }
 
 impl Part for AerodynamicPart {

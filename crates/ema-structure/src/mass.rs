@@ -4,6 +4,7 @@ use ema_solver::ParameterError;
 use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, TranslationalNode,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::check_positive;
 use ema_solver::ports::Force;
 use ema_solver::scalar::Scalar;
@@ -56,6 +57,13 @@ pub struct MassPart {
     mass: Mass,
     node: TranslationalNode,
     velocity: ema_solver::model::StateId,
+}
+
+impl Handles for MassPart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor; node, velocity);
+    }
 }
 
 impl Part for MassPart {

@@ -5,6 +5,7 @@ use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, Signal,
     TranslationalNode,
 };
+use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::{check_non_negative, check_positive};
 use ema_solver::ports::{Force, TranslationalMotion};
 use ema_solver::scalar::{Scalar, constant};
@@ -151,6 +152,20 @@ impl Part for GroundedSpringPart {
 
     fn energy(&self) -> Vec<Energy> {
         strain_energy(&self.spring, self.upstream, TranslationalNode::GROUND)
+    }
+}
+
+impl Handles for SpringPart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor; upstream, downstream, force);
+    }
+}
+
+impl Handles for GroundedSpringPart {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self, visitor; upstream, force);
     }
 }
 

@@ -12,10 +12,13 @@ use crate::chain::{ChainConnections, ChainHandle, DriveChain};
 use crate::command::Command;
 use crate::error::EmaError;
 use crate::parameters::EmaParameters;
+use crate::reference_slots::ReferenceSlots;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{Compiled, FixedCompiled, Model, ModelBuilder, Signal, Simplifications};
+use ema_solver::model::{
+    Compiled, FixedCompiled, Model, ModelBuilder, PinnedSlots, Signal, Simplifications,
+};
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
 use ema_structure::{
@@ -100,14 +103,19 @@ pub type ReferenceParts = (
 /// States of [`reference_model`] (the compiled evaluation's fixed size).
 const REFERENCE_STATES: usize = 14;
 
-/// The reference model compiled, with its state and input counts as constants.
-type FixedReference = FixedCompiled<ReferenceParts, REFERENCE_STATES, { inputs::COUNT }>;
+/// The reference model compiled, with its state and input counts and its handle indices
+/// (the table generated from [`reference_model`]) as constants.
+type PinnedReference =
+    PinnedSlots<ReferenceParts, ReferenceSlots, REFERENCE_STATES, { inputs::COUNT }>;
 
 /// How the actuator evaluates its model: through the reference part list, or part by part
 /// for a declaration with other parts.
+// The compiled variant is held inline, not boxed: `rhs` then reaches the parts with no pointer
+// to follow (5 instructions of the 425 per call).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Evaluation {
-    Compiled(Box<FixedReference>),
+    Compiled(PinnedReference),
     Declared(Model),
 }
 
@@ -124,8 +132,11 @@ impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
-        let evaluation = match Compiled::new(model.clone()).and_then(FixedReference::new) {
-            Ok(compiled) => Evaluation::Compiled(Box::new(compiled)),
+        let evaluation = match Compiled::new(model.clone())
+            .and_then(FixedCompiled::new)
+            .and_then(PinnedReference::new)
+        {
+            Ok(compiled) => Evaluation::Compiled(compiled),
             Err(_) => Evaluation::Declared(model),
         };
         Ok(Self {
@@ -153,7 +164,8 @@ impl Actuator {
         }
     }
 
-    /// Whether the evaluation goes through [`ReferenceParts`] (statically dispatched).
+    /// Whether the evaluation goes through [`ReferenceParts`] (statically dispatched, every
+    /// handle index a constant).
     pub fn is_compiled(&self) -> bool {
         matches!(self.evaluation, Evaluation::Compiled(_))
     }
@@ -175,7 +187,10 @@ impl Actuator {
     pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c.compiled().evaluate(state, &inputs, derivative, signals),
+            Evaluation::Compiled(c) => c
+                .fixed()
+                .compiled()
+                .evaluate(state, &inputs, derivative, signals),
             Evaluation::Declared(m) => m.evaluate(state, &inputs, derivative, signals),
         }
     }
@@ -213,7 +228,7 @@ impl OdeSystem for Actuator {
                     c.derivatives(state, &inputs, derivative);
                 } else {
                     // Wrong lengths: the slice evaluation writes NaN.
-                    c.compiled().derivatives(state, &inputs, derivative);
+                    c.fixed().compiled().derivatives(state, &inputs, derivative);
                 }
             }
             Evaluation::Declared(m) => m.derivatives(state, &inputs, derivative),
@@ -223,7 +238,10 @@ impl OdeSystem for Actuator {
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, &inputs, out),
+            Evaluation::Compiled(c) => c
+                .fixed()
+                .compiled()
+                .state_jacobian_into(state, &inputs, out),
             Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
         }
     }
@@ -319,7 +337,15 @@ mod tests {
     #[test]
     fn the_compiled_evaluation_is_the_declared_one() {
         let actuator = actuator();
-        assert!(actuator.is_compiled());
+        let (model, _) = reference_model(&EmaParameters::default()).unwrap();
+        let pinned = Compiled::<ReferenceParts>::new(model)
+            .and_then(FixedCompiled::new)
+            .and_then(PinnedReference::new);
+        assert!(
+            actuator.is_compiled(),
+            "the reference model is not `ReferenceParts` with `ReferenceSlots`: {:?}",
+            pinned.err().map(|e| e.to_string())
+        );
         let model = actuator.model().clone();
         let n = actuator.dimension();
         let mut state = vec![0.0; n];
@@ -371,6 +397,55 @@ mod tests {
         assert!(
             text.contains("position 1") && text.contains("SpringPart"),
             "{text}"
+        );
+    }
+
+    /// The text of `src/reference_slots.rs` for `slots`.
+    fn slot_table_source(slots: &[u8]) -> String {
+        let rows: Vec<String> = slots
+            .chunks(16)
+            .map(|row| {
+                let row: Vec<String> = row.iter().map(u8::to_string).collect();
+                format!("        {},\n", row.join(", "))
+            })
+            .collect();
+        format!(
+            "//! Generated by `EMA_WRITE_SLOTS=1 cargo test -p ema-system slot_table` from\n\
+             //! [`crate::actuator::reference_model`]: the handle indices of\n\
+             //! [`crate::actuator::ReferenceParts`] in their visit order. The actuator checks them\n\
+             //! against the declaration it builds and evaluates with them only where they agree.\n\
+             \n\
+             use ema_solver::model::SlotTable;\n\
+             \n\
+             /// The reference model's handle indices.\n\
+             #[derive(Debug, Clone, Copy)]\n\
+             pub(crate) struct ReferenceSlots;\n\
+             \n\
+             impl SlotTable for ReferenceSlots {{\n    \
+                 #[rustfmt::skip]\n    \
+                 const SLOTS: &'static [u8] = &[\n{}    ];\n\
+             }}\n",
+            rows.concat()
+        )
+    }
+
+    /// `src/reference_slots.rs` is the table of the declaration's handle indices; with
+    /// `EMA_WRITE_SLOTS=1` this test writes it.
+    #[test]
+    fn the_slot_table_is_the_declarations() {
+        let (model, _) = reference_model(&EmaParameters::default()).unwrap();
+        let slots = Compiled::<ReferenceParts>::new(model)
+            .unwrap()
+            .handle_slots();
+        let text = slot_table_source(&slots);
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/reference_slots.rs");
+        if std::env::var_os("EMA_WRITE_SLOTS").is_some() {
+            std::fs::write(path, &text).unwrap();
+        }
+        assert_eq!(
+            std::fs::read_to_string(path).unwrap(),
+            text,
+            "the table is stale: EMA_WRITE_SLOTS=1 cargo test -p ema-system slot_table"
         );
     }
 

@@ -68,6 +68,7 @@ pub mod mission;
 pub mod monte_carlo;
 pub mod output;
 pub mod parameters;
+mod reference_slots;
 pub mod sanity;
 pub mod scenario;
 pub mod studies;

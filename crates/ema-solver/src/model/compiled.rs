@@ -12,11 +12,13 @@
 
 use super::error::ModelError;
 use super::frame::Frame;
-use super::frame::{MAX_INPUTS, MAX_STATES};
+use super::frame::{MAX_INPUTS, MAX_STATES, Workspace};
+use super::handles::{Handles, SlotRecorder, SlotWriter};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar, Part};
 use crate::scalar::Scalar;
 use core::fmt::Debug;
+use core::marker::PhantomData;
 
 /// Parts of known types in evaluation order (see the module documentation).
 pub trait PartList: Clone + Debug + Send + Sync + 'static {
@@ -226,6 +228,159 @@ impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STA
     }
 }
 
+/// A [`PartList`] evaluated part by part with its handle indices written from a table, each
+/// part copied just before its equations run, so that the copy's indices are constants the
+/// compiler folds into the part's code. (A copy of the whole list made up front is not
+/// folded: it stays in memory, and costs more than it saves; docs/performance.md.)
+pub trait PinnedPartList: PartList + Handles {
+    /// Every part's equations, in order, each on a copy with the table's indices.
+    fn evaluate_pinned<S: Scalar>(&self, frame: &mut Frame<'_, S>, table: &mut SlotWriter<'_>);
+}
+
+impl<P: Part + Handles> PinnedPartList for P {
+    #[inline(always)]
+    fn evaluate_pinned<S: Scalar>(&self, frame: &mut Frame<'_, S>, table: &mut SlotWriter<'_>) {
+        let mut part = self.clone();
+        part.visit_handles(table);
+        Part::evaluate(&part, frame);
+    }
+}
+
+macro_rules! pinned_part_list_for_tuples {
+    ($($list:ident),+) => {
+        impl<$($list: PinnedPartList),+> PinnedPartList for ($($list,)+) {
+            #[inline(always)]
+            #[allow(non_snake_case)]
+            fn evaluate_pinned<S: Scalar>(
+                &self,
+                frame: &mut Frame<'_, S>,
+                table: &mut SlotWriter<'_>,
+            ) {
+                let ($($list,)+) = self;
+                $( $list.evaluate_pinned(frame, table); )+
+            }
+        }
+    };
+}
+
+pinned_part_list_for_tuples!(A);
+pinned_part_list_for_tuples!(A, B);
+pinned_part_list_for_tuples!(A, B, C);
+pinned_part_list_for_tuples!(A, B, C, D);
+pinned_part_list_for_tuples!(A, B, C, D, E);
+pinned_part_list_for_tuples!(A, B, C, D, E, F);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
+pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);
+
+/// The handle indices of a part list, fixed when the program is compiled: the list's
+/// [`Handles`] visit order, generated from the declaration (see [`PinnedSlots`]).
+pub trait SlotTable: Clone + Copy + Debug + Send + Sync + 'static {
+    /// Every index, in visit order.
+    const SLOTS: &'static [u8];
+}
+
+impl<L: PartList + Handles> Compiled<L> {
+    /// Every handle index of the parts, in their visit order: the table a [`SlotTable`]
+    /// holds for this model.
+    pub fn handle_slots(&self) -> Vec<u8> {
+        let mut recorder = SlotRecorder::default();
+        self.parts.clone().visit_handles(&mut recorder);
+        recorder.slots
+    }
+}
+
+/// A [`FixedCompiled`] model whose handle indices are the table `T`, checked once at
+/// construction: each part is evaluated on a copy with the table's indices written in, so
+/// every index is a constant where the evaluation is compiled. The evaluation runs in a
+/// workspace on the stack: with constant indices the compiler keeps the slots used in
+/// registers and drops the rest, so the state is loaded once and each derivative stored once.
+///
+/// The numbers are those of [`FixedCompiled`] to the bit (the indices written are the ones
+/// the parts hold); only the code differs.
+#[derive(Debug, Clone)]
+pub struct PinnedSlots<L, T, const STATES: usize, const INPUTS: usize> {
+    fixed: FixedCompiled<L, STATES, INPUTS>,
+    table: PhantomData<T>,
+}
+
+impl<L, T, const STATES: usize, const INPUTS: usize> PinnedSlots<L, T, STATES, INPUTS>
+where
+    L: PinnedPartList,
+    T: SlotTable,
+{
+    /// `fixed` with its handles checked against the table.
+    ///
+    /// # Errors
+    /// [`ModelError::SlotTableMismatch`] when the parts' handles are not the table's (the
+    /// first index that differs, or the two lengths).
+    pub fn new(fixed: FixedCompiled<L, STATES, INPUTS>) -> Result<Self, ModelError> {
+        let slots = fixed.compiled().handle_slots();
+        let table = T::SLOTS;
+        let mismatch = |reason: String| ModelError::SlotTableMismatch {
+            table: core::any::type_name::<T>(),
+            reason,
+        };
+        if slots.len() != table.len() {
+            return Err(mismatch(format!(
+                "the parts hold {} handle indices and the table {}",
+                slots.len(),
+                table.len()
+            )));
+        }
+        if let Some((at, (held, listed))) = slots
+            .iter()
+            .zip(table)
+            .enumerate()
+            .find(|(_, (held, listed))| held != listed)
+        {
+            return Err(mismatch(format!(
+                "index {at} is {held} in the parts and {listed} in the table"
+            )));
+        }
+        Ok(Self {
+            fixed,
+            table: PhantomData,
+        })
+    }
+
+    /// The model with its counts as constants (evaluations over slices, the Jacobian).
+    pub fn fixed(&self) -> &FixedCompiled<L, STATES, INPUTS> {
+        &self.fixed
+    }
+
+    /// The declared model.
+    pub fn model(&self) -> &Model {
+        self.fixed.model()
+    }
+
+    /// As [`FixedCompiled::derivatives`], every index a constant.
+    #[inline]
+    pub fn derivatives(
+        &self,
+        state: &[f64; STATES],
+        inputs: &[f64; INPUTS],
+        derivative: &mut [f64; STATES],
+    ) {
+        let compiled = &self.fixed.compiled;
+        if compiled.model.outputs_read() {
+            compiled.derivatives(state, inputs, derivative);
+            return;
+        }
+        let mut work = Workspace::filled(0.0);
+        let mut frame = work.fixed_frame(state, inputs, false);
+        let mut table = SlotWriter {
+            slots: T::SLOTS,
+            at: 0,
+        };
+        compiled.parts.evaluate_pinned(&mut frame, &mut table);
+        frame.copy_fixed_derivatives(derivative);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -272,6 +427,18 @@ mod tests {
             frame.apply_force(self.a, -f);
             frame.apply_force(self.b, f);
             frame.set_signal(self.force, f.value());
+        }
+    }
+
+    impl Handles for PointMass {
+        fn visit_handles<V: crate::model::SlotVisitor>(&mut self, visitor: &mut V) {
+            crate::visit_fields!(self, visitor; node);
+        }
+    }
+
+    impl Handles for Spring {
+        fn visit_handles<V: crate::model::SlotVisitor>(&mut self, visitor: &mut V) {
+            crate::visit_fields!(self, visitor; a, b, force);
         }
     }
 
@@ -504,5 +671,85 @@ mod tests {
             ),
             "{error}"
         );
+    }
+
+    /// The two masses' handles as the declaration lays them out: the first mass's node owns
+    /// states 0 and 1, the second's 2 and 3, the ground is 255, and the springs' forces are
+    /// signals 0 and 1; in evaluation order (springs, then masses).
+    #[derive(Debug, Clone, Copy)]
+    struct TwoMassSlots;
+    impl SlotTable for TwoMassSlots {
+        const SLOTS: &'static [u8] = &[0, 1, 255, 255, 0, 2, 3, 0, 1, 1, 0, 1, 2, 3];
+    }
+
+    /// [`TwoMassSlots`] with the coupling spring's second node moved to the second mass.
+    #[derive(Debug, Clone, Copy)]
+    struct MovedSlots;
+    impl SlotTable for MovedSlots {
+        const SLOTS: &'static [u8] = &[0, 1, 255, 255, 0, 2, 3, 2, 3, 1, 0, 1, 2, 3];
+    }
+
+    /// [`TwoMassSlots`] without the second mass.
+    #[derive(Debug, Clone, Copy)]
+    struct ShortSlots;
+    impl SlotTable for ShortSlots {
+        const SLOTS: &'static [u8] = &[0, 1, 255, 255, 0, 2, 3, 0, 1, 1, 0, 1];
+    }
+
+    #[test]
+    fn pinned_slots_evaluate_as_the_declaration_and_other_tables_are_refused() {
+        let compiled = Compiled::<TwoMasses>::new(two_masses()).unwrap();
+        assert_eq!(compiled.handle_slots(), TwoMassSlots::SLOTS);
+        let fixed = FixedCompiled::<TwoMasses, 4, 0>::new(compiled.clone()).unwrap();
+        let pinned = PinnedSlots::<TwoMasses, TwoMassSlots, 4, 0>::new(fixed.clone()).unwrap();
+        for k in 0..20 {
+            let phase = f64::from(k);
+            let state = [
+                (phase * 0.3).sin(),
+                (phase * 0.7).cos(),
+                (phase * 1.1).sin() * 2.0,
+                -(phase * 0.5).cos(),
+            ];
+            let (mut a, mut b) = ([f64::NAN; 4], [f64::NAN; 4]);
+            pinned.derivatives(&state, &[], &mut a);
+            fixed.derivatives(&state, &[], &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+            let ground_force = 3.0 * state[0] + 0.1 * state[1];
+            let coupling = 7.0 * (state[2] - state[0]) + 0.1 * state[3];
+            assert!((a[1] - (-ground_force + coupling) / 2.0).abs() < 1e-14);
+            assert!((a[3] - -coupling / 0.5).abs() < 1e-14);
+        }
+        let moved = PinnedSlots::<TwoMasses, MovedSlots, 4, 0>::new(fixed.clone()).unwrap_err();
+        let text = moved.to_string();
+        assert!(
+            matches!(moved, ModelError::SlotTableMismatch { .. })
+                && text.contains("index 7 is 0 in the parts and 2 in the table"),
+            "{text}"
+        );
+        let short = PinnedSlots::<TwoMasses, ShortSlots, 4, 0>::new(fixed).unwrap_err();
+        assert!(
+            short
+                .to_string()
+                .contains("the parts hold 14 handle indices and the table 12"),
+            "{short}"
+        );
+    }
+
+    #[test]
+    fn an_optional_handle_visits_its_presence_and_a_table_can_remove_it() {
+        let signal = Signal::<Force>::new(9);
+        for (handle, slots) in [(Some(signal), vec![1, 9]), (None, vec![0])] {
+            let mut recorder = SlotRecorder::default();
+            handle.clone().visit_handles(&mut recorder);
+            assert_eq!(recorder.slots, slots);
+        }
+        let mut present = Some(signal);
+        present.visit_handles(&mut SlotWriter {
+            slots: &[1, 4],
+            at: 0,
+        });
+        assert_eq!(present, Some(Signal::new(4)));
+        present.visit_handles(&mut SlotWriter { slots: &[0], at: 0 });
+        assert_eq!(present, None);
     }
 }

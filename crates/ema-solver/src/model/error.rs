@@ -90,6 +90,17 @@ pub enum ModelError {
         /// Parts in the list.
         list_parts: usize,
     },
+    /// A table of handle indices ([`super::SlotTable`]) that is not the model's.
+    #[error(
+        "the slot table `{table}` does not match the model: {reason} (regenerate it from the \
+         declaration)"
+    )]
+    SlotTableMismatch {
+        /// The table's type.
+        table: &'static str,
+        /// Where it departs from the model's handles.
+        reason: String,
+    },
     /// The linear analysis failed.
     #[error(transparent)]
     Linear(#[from] LinearError),

@@ -9,7 +9,10 @@
 //! slots each, and every handle's index is one byte: a part's access costs no bounds check
 //! and no mask, and cannot panic. The ground's index (255) lands on a reserved slot that reads
 //! zero and swallows the efforts applied to it. The model copies its state and inputs in and
-//! the derivatives (and signals, when asked) out.
+//! the derivatives (and signals, when asked) out. A model whose indices are constants
+//! ([`super::PinnedSlots`]) evaluates in a workspace on its stack instead, which the compiler
+//! reduces to the slots used, held in registers: the copies become the loads of the state and
+//! the stores of the derivatives.
 
 use super::handles::{Input, RotationalNode, Signal, Slot, StateId, TranslationalNode};
 use crate::ports::{Force, RotationalMotion, Torque, TranslationalMotion};

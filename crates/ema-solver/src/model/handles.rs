@@ -165,3 +165,158 @@ pub enum Quantity {
     /// An input, by index.
     Input(usize),
 }
+
+/// A value that holds handles (a part, its connections, a handle itself), and visits the
+/// index of each, always in the same order.
+///
+/// What it is for: a part list whose handles are known when the program is compiled
+/// ([`super::PinnedSlots`]) evaluates with every index a constant. The visit order is the
+/// layout of such a table, and a table is only used after it has been checked against a visit
+/// of the declared parts, so a field left out of a visit costs speed, never correctness.
+pub trait Handles {
+    /// Visits each handle's index, in a fixed order.
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V);
+}
+
+mod sealed {
+    pub trait Sealed {}
+}
+
+/// What visits a handle's index: only this module's visitors (one records the indices, one
+/// writes them from a table), so no other code can move a handle.
+pub trait SlotVisitor: sealed::Sealed {
+    /// Visits one index.
+    #[doc(hidden)]
+    fn visit(&mut self, slot: &mut u8);
+}
+
+/// Records every index it visits.
+#[derive(Debug, Default)]
+pub(crate) struct SlotRecorder {
+    pub(crate) slots: Vec<Slot>,
+}
+
+impl sealed::Sealed for SlotRecorder {}
+
+impl SlotVisitor for SlotRecorder {
+    fn visit(&mut self, slot: &mut u8) {
+        self.slots.push(*slot);
+    }
+}
+
+/// Writes the indices of a table, in visit order (past the table's end, leaves them): what
+/// a [`super::PinnedSlots`] model evaluates its parts with.
+#[derive(Debug)]
+pub struct SlotWriter<'a> {
+    pub(crate) slots: &'a [Slot],
+    pub(crate) at: usize,
+}
+
+impl sealed::Sealed for SlotWriter<'_> {}
+
+impl SlotVisitor for SlotWriter<'_> {
+    #[inline(always)]
+    fn visit(&mut self, slot: &mut u8) {
+        if let Some(value) = self.slots.get(self.at) {
+            *slot = *value;
+        }
+        self.at += 1;
+    }
+}
+
+impl Handles for TranslationalNode {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        visitor.visit(&mut self.position);
+        visitor.visit(&mut self.velocity);
+    }
+}
+
+impl Handles for RotationalNode {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        visitor.visit(&mut self.angle);
+        visitor.visit(&mut self.speed);
+    }
+}
+
+impl Handles for StateId {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        visitor.visit(&mut self.0);
+    }
+}
+
+impl<Q> Handles for Signal<Q> {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        visitor.visit(&mut self.index);
+    }
+}
+
+impl<Q> Handles for Input<Q> {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        visitor.visit(&mut self.index);
+    }
+}
+
+/// An optional handle visits whether it is there (1 or 0), then its indices if it is: a
+/// table then fixes which handles a model has, and writing it makes an absent handle a
+/// constant `None`.
+impl<T: Handles> Handles for Option<T> {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        let mut present = u8::from(self.is_some());
+        visitor.visit(&mut present);
+        if present == 0 {
+            *self = None;
+        } else if let Some(handles) = self {
+            handles.visit_handles(visitor);
+        }
+    }
+}
+
+impl<T: Handles, const N: usize> Handles for [T; N] {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        for handles in self {
+            handles.visit_handles(visitor);
+        }
+    }
+}
+
+/// Visits the named fields of a value, in the order given: `visit_fields!(self, visitor;
+/// rotor, current)`.
+#[macro_export]
+macro_rules! visit_fields {
+    ($value:expr, $visitor:expr; $($field:ident),+ $(,)?) => {
+        $( $crate::model::Handles::visit_handles(&mut $value.$field, $visitor); )+
+    };
+}
+
+macro_rules! handles_for_tuples {
+    ($($item:ident),+) => {
+        impl<$($item: Handles),+> Handles for ($($item,)+) {
+            #[inline(always)]
+            #[allow(non_snake_case)]
+            fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+                let ($($item,)+) = self;
+                $( $item.visit_handles(visitor); )+
+            }
+        }
+    };
+}
+
+handles_for_tuples!(A);
+handles_for_tuples!(A, B);
+handles_for_tuples!(A, B, C);
+handles_for_tuples!(A, B, C, D);
+handles_for_tuples!(A, B, C, D, E);
+handles_for_tuples!(A, B, C, D, E, F);
+handles_for_tuples!(A, B, C, D, E, F, G);
+handles_for_tuples!(A, B, C, D, E, F, G, H);
+handles_for_tuples!(A, B, C, D, E, F, G, H, I);
+handles_for_tuples!(A, B, C, D, E, F, G, H, I, J);
+handles_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
+handles_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);

@@ -59,14 +59,14 @@ mod handles;
 mod model;
 mod part;
 
-pub use compiled::{Compiled, FixedCompiled, PartList};
+pub use compiled::{Compiled, FixedCompiled, PartList, PinnedPartList, PinnedSlots, SlotTable};
 pub use declare::{Component, ModelBuilder};
 pub use driven::{Driven, InputSignal};
 pub use error::ModelError;
 pub use frame::{Frame, MAX_INPUTS, MAX_SIGNALS, MAX_STATES, Workspace};
 pub use handles::{
-    Angle, AngularSpeed, Input, Length, Quantity, RotationalNode, Signal, StateId,
-    TranslationalNode, Velocity,
+    Angle, AngularSpeed, Handles, Input, Length, Quantity, RotationalNode, Signal, SlotVisitor,
+    SlotWriter, StateId, TranslationalNode, Velocity,
 };
 pub use model::{Jacobians, Linearisation, Model, StateInfo, StateKind};
 pub use part::{
