@@ -228,7 +228,9 @@ impl OdeSystem for Actuator {
                     c.derivatives(state, &inputs, derivative);
                 } else {
                     // Wrong lengths: the slice evaluation writes NaN.
-                    c.fixed().compiled().derivatives(state, &inputs, derivative);
+                    c.fixed()
+                        .compiled()
+                        .derivatives_out_of_line(state, &inputs, derivative);
                 }
             }
             Evaluation::Declared(m) => m.derivatives(state, &inputs, derivative),

@@ -155,6 +155,14 @@ impl<L: PartList> Compiled<L> {
             });
     }
 
+    /// As [`Self::derivatives`], never inlined: the rare paths of a fixed-size evaluation,
+    /// kept out of its code so the hot path stays small.
+    #[cold]
+    #[inline(never)]
+    pub fn derivatives_out_of_line(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) {
+        self.derivatives(state, inputs, derivative);
+    }
+
     /// As [`Model::state_jacobian_into`], dispatched statically.
     pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
         self.model
@@ -217,7 +225,8 @@ impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STA
     ) {
         if self.compiled.model.outputs_read() {
             // A part reads an observer's signal: every signal is written, as over slices.
-            self.compiled.derivatives(state, inputs, derivative);
+            self.compiled
+                .derivatives_out_of_line(state, inputs, derivative);
             return;
         }
         <f64 as ModelScalar>::with_workspace(|work| {
@@ -367,7 +376,7 @@ where
     ) {
         let compiled = &self.fixed.compiled;
         if compiled.model.outputs_read() {
-            compiled.derivatives(state, inputs, derivative);
+            compiled.derivatives_out_of_line(state, inputs, derivative);
             return;
         }
         let mut work = Workspace::filled(0.0);
@@ -751,5 +760,47 @@ mod tests {
         assert_eq!(present, Some(Signal::new(4)));
         present.visit_handles(&mut SlotWriter { slots: &[0], at: 0 });
         assert_eq!(present, None);
+    }
+
+    /// Pushes a node with the force an input gives.
+    #[derive(Debug, Clone)]
+    struct Push {
+        node: TranslationalNode,
+        force: crate::model::Input<Force>,
+    }
+    impl Part for Push {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let force = Force(frame.input(self.force));
+            frame.apply_force(self.node, force);
+        }
+    }
+
+    #[test]
+    fn a_node_sums_exactly_the_efforts_applied_even_a_negative_zero() {
+        let mut m = ModelBuilder::new();
+        let node = m.translational_node("mass");
+        m.part("mass", PointMass { node, mass: 2.0 });
+        let force = m.input("force");
+        m.part("push", Push { node, force });
+        let model = m.build().unwrap();
+        type List = (Push, PointMass);
+        let fixed =
+            FixedCompiled::<List, 2, 1>::new(Compiled::new(model.clone()).unwrap()).unwrap();
+        for applied in [-0.0, 0.0, 3.0, -5e-324] {
+            let (mut declared, mut compiled) = ([f64::NAN; 2], [f64::NAN; 2]);
+            model.derivatives(&[0.1, 0.0], &[applied], &mut declared);
+            fixed.derivatives(&[0.1, 0.0], &[applied], &mut compiled);
+            // One effort: its sum is the effort itself, sign of zero included.
+            for derivative in [declared, compiled] {
+                assert_eq!(
+                    derivative[1].to_bits(),
+                    (applied / 2.0).to_bits(),
+                    "{applied}"
+                );
+            }
+        }
     }
 }

@@ -2,8 +2,8 @@
 //!
 //! Efforts are summed where they act: a force applied to a translational node is added to the
 //! derivative slot of its velocity, which the node's owner (a mass) then divides by its mass.
-//! The derivative vector is zeroed before the first part runs, so the slot holds exactly the
-//! sum of the efforts that parts applied.
+//! The derivative vector is cleared before the first part runs (to −0, `NO_EFFORT`), so
+//! the slot holds exactly the sum of the efforts that parts applied.
 //!
 //! The vectors live in a fixed-capacity [`Workspace`], one per thread and scalar type, of 256
 //! slots each, and every handle's index is one byte: a part's access costs no bounds check
@@ -23,6 +23,11 @@ const SLOTS: usize = Slot::MAX as usize + 1;
 /// The slot every ground index lands on: the state there stays zero, and efforts applied
 /// there are never read.
 const GROUND_SLOT: usize = SLOTS - 1;
+
+/// What a derivative slot holds before any effort is added: −0, the exact identity of IEEE
+/// addition (`−0 + x = x` for every `x`, where `+0 + −0 = +0`), so the compiler may drop the
+/// first addition and a node's sum is exactly the efforts' sum, as a hand-written sum is.
+const NO_EFFORT: f64 = -0.0;
 
 /// States a model can have (the last slot of the workspace's state vectors is the ground's).
 pub const MAX_STATES: usize = SLOTS - 1;
@@ -60,7 +65,7 @@ impl<S: Scalar> Workspace<S> {
     }
 
     /// A frame over `state` and `inputs` (lengths within the capacity, the model checks):
-    /// copied in, derivatives zeroed. Signals keep stale values, which the causal order
+    /// copied in, derivatives cleared. Signals keep stale values, which the causal order
     /// guarantees no part reads before it is written. `outputs`: whether the parts write the
     /// signals only observers read (see [`Frame::set_output`]).
     #[inline(always)]
@@ -69,8 +74,8 @@ impl<S: Scalar> Workspace<S> {
         let m = inputs.len().min(MAX_INPUTS);
         self.state[..n].copy_from_slice(&state[..n]);
         self.inputs[..m].copy_from_slice(&inputs[..m]);
-        self.derivative[..n].fill(constant(0.0));
-        self.derivative[GROUND_SLOT] = constant(0.0);
+        self.derivative[..n].fill(constant(NO_EFFORT));
+        self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
             outputs,
@@ -93,9 +98,9 @@ impl<S: Scalar> Workspace<S> {
             *slots = *inputs;
         }
         if let Some(slots) = self.derivative.first_chunk_mut::<STATES>() {
-            *slots = [constant(0.0); STATES];
+            *slots = [constant(NO_EFFORT); STATES];
         }
-        self.derivative[GROUND_SLOT] = constant(0.0);
+        self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
             outputs,
@@ -135,10 +140,10 @@ impl<S: Scalar> Frame<'_, S> {
         into[..k].copy_from_slice(&self.work.signals[..k]);
     }
 
-    /// Zeroes the first `count` derivatives (to sum the efforts again).
+    /// Clears the first `count` derivatives (to sum the efforts again).
     pub(crate) fn clear_derivatives(&mut self, count: usize) {
         let n = count.min(MAX_STATES);
-        self.work.derivative[..n].fill(constant(0.0));
+        self.work.derivative[..n].fill(constant(NO_EFFORT));
     }
 
     /// The kinematics of a translational node (the ground's are zero).
