@@ -78,18 +78,7 @@ macro_rules! part_list_for_tuples {
     };
 }
 
-part_list_for_tuples!(A);
-part_list_for_tuples!(A, B);
-part_list_for_tuples!(A, B, C);
-part_list_for_tuples!(A, B, C, D);
-part_list_for_tuples!(A, B, C, D, E);
-part_list_for_tuples!(A, B, C, D, E, F);
-part_list_for_tuples!(A, B, C, D, E, F, G);
-part_list_for_tuples!(A, B, C, D, E, F, G, H);
-part_list_for_tuples!(A, B, C, D, E, F, G, H, I);
-part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J);
-part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
-part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);
+for_tuples_up_to_twelve!(part_list_for_tuples);
 
 /// A [`Model`] evaluated through the part list `L` (see the module documentation).
 #[derive(Debug, Clone)]
@@ -272,18 +261,7 @@ macro_rules! pinned_part_list_for_tuples {
     };
 }
 
-pinned_part_list_for_tuples!(A);
-pinned_part_list_for_tuples!(A, B);
-pinned_part_list_for_tuples!(A, B, C);
-pinned_part_list_for_tuples!(A, B, C, D);
-pinned_part_list_for_tuples!(A, B, C, D, E);
-pinned_part_list_for_tuples!(A, B, C, D, E, F);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
-pinned_part_list_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);
+for_tuples_up_to_twelve!(pinned_part_list_for_tuples);
 
 /// The handle indices of a part list, fixed when the program is compiled: the list's
 /// [`Handles`] visit order, generated from the declaration (see [`PinnedSlots`]).

@@ -308,15 +308,4 @@ macro_rules! handles_for_tuples {
     };
 }
 
-handles_for_tuples!(A);
-handles_for_tuples!(A, B);
-handles_for_tuples!(A, B, C);
-handles_for_tuples!(A, B, C, D);
-handles_for_tuples!(A, B, C, D, E);
-handles_for_tuples!(A, B, C, D, E, F);
-handles_for_tuples!(A, B, C, D, E, F, G);
-handles_for_tuples!(A, B, C, D, E, F, G, H);
-handles_for_tuples!(A, B, C, D, E, F, G, H, I);
-handles_for_tuples!(A, B, C, D, E, F, G, H, I, J);
-handles_for_tuples!(A, B, C, D, E, F, G, H, I, J, K);
-handles_for_tuples!(A, B, C, D, E, F, G, H, I, J, K, L);
+for_tuples_up_to_twelve!(handles_for_tuples);

@@ -49,6 +49,25 @@
 //! # Ok::<(), ModelError>(())
 //! ```
 
+/// Invokes `$impl!` for tuples of 1 to 12 type names (the largest tuple the standard library
+/// gives `Debug` and `Clone`): the part lists' and handles' impls for tuples.
+macro_rules! for_tuples_up_to_twelve {
+    ($impl:ident) => {
+        $impl!(A);
+        $impl!(A, B);
+        $impl!(A, B, C);
+        $impl!(A, B, C, D);
+        $impl!(A, B, C, D, E);
+        $impl!(A, B, C, D, E, F);
+        $impl!(A, B, C, D, E, F, G);
+        $impl!(A, B, C, D, E, F, G, H);
+        $impl!(A, B, C, D, E, F, G, H, I);
+        $impl!(A, B, C, D, E, F, G, H, I, J);
+        $impl!(A, B, C, D, E, F, G, H, I, J, K);
+        $impl!(A, B, C, D, E, F, G, H, I, J, K, L);
+    };
+}
+
 mod compiled;
 mod declare;
 mod driven;
