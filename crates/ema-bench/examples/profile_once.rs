@@ -1,5 +1,6 @@
 //! Runs the `profile` scenario once (40 s simulated) through `run_scenario`, or with
-//! `monolithic` as the first argument the same solve on [`MonolithicEma`], and prints the
+//! `monolithic` as the first argument the same solve on [`MonolithicEma`] (`actuator-solve`:
+//! that solve on the actuator, as the bench's `scenario/profile_dopri_*` pair), and prints the
 //! solver statistics and the wall time: a small binary for `perf record` or callgrind. A
 //! second argument repeats the run that many times (for more profiler samples); a third, `step`,
 //! runs the step scenario instead, and a fourth names the method (`trbdf2`, `adaptive`,
@@ -8,7 +9,10 @@
 
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::Sampling;
-use ema_system::{EmaParameters, Method, NoTrace, Scenario, SimulationOptions, run_scenario};
+use ema_solver::system::OdeSystem;
+use ema_system::{
+    Actuator, EmaParameters, Method, NoTrace, Scenario, SimulationOptions, run_scenario,
+};
 use std::time::Instant;
 
 fn main() {
@@ -44,12 +48,18 @@ fn run_once(
     options: &SimulationOptions,
 ) {
     let started = Instant::now();
-    if which == "monolithic" {
+    if which == "monolithic" || which == "actuator-solve" {
         let (command, end, interval) = drive::scenario_setup(scenario).unwrap();
-        let system = MonolithicEma::new(parameters, command.clone()).unwrap();
+        let monolithic = MonolithicEma::new(parameters, command.clone()).unwrap();
+        let actuator = Actuator::new(parameters, command.clone()).unwrap();
+        let system: &dyn OdeSystem = if which == "monolithic" {
+            &monolithic
+        } else {
+            &actuator
+        };
         let mut summary = drive::ProfileSummary::default();
         let solution = drive::solve(
-            &system,
+            system,
             &command,
             end,
             &drive::adaptive_options(options),
@@ -59,7 +69,7 @@ fn run_once(
         .unwrap();
         let wall = started.elapsed().as_secs_f64();
         println!(
-            "monolithic: {:?} wall {wall:.4} s, max error {:.4e} m",
+            "{which}: {:?} wall {wall:.4} s, max error {:.4e} m",
             solution.statistics, summary.max_error_m
         );
     } else {

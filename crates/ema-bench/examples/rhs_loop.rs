@@ -18,7 +18,8 @@
 //! set-up solve to t = 12 s is not counted); divide the inclusive count by N for instructions
 //! per call.
 //!
-//! `paired [ROUNDS]` times the two in alternation instead: each round times 200 000 calls of
+//! `paired [ROUNDS [profile]]` times the two in alternation instead (with the step's command,
+//! or the profile's): each round times 200 000 calls of
 //! each, the order swapped every round, so that a change of the machine's load falls on both
 //! sides of a ratio; it prints the median time per call of each and the median over rounds of
 //! each round's ratio actuator/monolithic.
@@ -166,7 +167,13 @@ fn main() {
         .and_then(|n| n.parse().ok())
         .unwrap_or(10_000);
     let parameters = EmaParameters::default();
-    let command = drive::scenario_setup(Scenario::Step).unwrap().0;
+    // `paired ROUNDS profile` follows the profile's command instead of the step's.
+    let scenario = if std::env::args().nth(3).as_deref() == Some("profile") {
+        Scenario::Profile
+    } else {
+        Scenario::Step
+    };
+    let command = drive::scenario_setup(scenario).unwrap().0;
     let state = mid_profile_state();
     let actuator = Actuator::new(&parameters, command.clone()).unwrap();
     let monolithic = MonolithicEma::new(&parameters, command).unwrap();
