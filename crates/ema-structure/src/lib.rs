@@ -90,4 +90,4 @@ pub use aero::{AerodynamicConnections, AerodynamicLoad, AerodynamicPart};
 pub use mass::{Mass, MassPart};
 pub use params::{LoadParameters, StructureParameters};
 pub use series::{SeriesStiffnessError, resonance_estimate_hz, series_stiffness};
-pub use spring::{FlangeForces, GroundedSpringPart, SpringDamper, SpringPart};
+pub use spring::{FlangeForces, SpringDamper, SpringPart};

@@ -8,7 +8,7 @@ use ema_solver::model::{
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::{check_non_negative, check_positive};
 use ema_solver::ports::{Force, TranslationalMotion};
-use ema_solver::scalar::{Scalar, constant};
+use ema_solver::scalar::Scalar;
 
 /// The forces a two-flange element applies to its flanges (Newton's third law: they sum to
 /// zero).
@@ -113,45 +113,18 @@ impl Part for SpringPart {
     }
 
     fn energy(&self) -> Vec<Energy> {
-        strain_energy(&self.spring, self.upstream, self.downstream)
-    }
-}
-
-/// A [`SpringDamper`] from a node of a model (upstream) to the ground (downstream): the same
-/// equations with the ground's motion a constant zero, so an evaluation reads no ground slot
-/// and applies nothing to it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GroundedSpringPart {
-    spring: SpringDamper,
-    upstream: TranslationalNode,
-    force: Signal<Force>,
-}
-
-impl Part for GroundedSpringPart {
-    fn role(&self) -> Role {
-        Role::Element
-    }
-
-    fn signals_written(&self) -> Vec<usize> {
-        vec![self.force.index()]
-    }
-
-    // Always: a compiled model's evaluation is one function only if every part inlines.
-    #[inline(always)]
-    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
-        let ground = TranslationalMotion {
-            position: constant(0.0),
-            velocity: constant(0.0),
-        };
-        let forces = self
-            .spring
-            .flange_forces(frame.motion(self.upstream), ground);
-        frame.apply_force(self.upstream, forces.upstream);
-        frame.set_signal(self.force, forces.downstream.value());
-    }
-
-    fn energy(&self) -> Vec<Energy> {
-        strain_energy(&self.spring, self.upstream, TranslationalNode::GROUND)
+        // The ground's position (zero) is left out of the deflection.
+        let deflection = [(self.upstream, 1.0), (self.downstream, -1.0)]
+            .into_iter()
+            .filter_map(|(node, weight)| node.position_state().map(|s| (s, weight)))
+            .collect();
+        vec![Energy {
+            name: "",
+            store: EnergyStore::Strain {
+                stiffness: self.spring.stiffness,
+                deflection,
+            },
+        }]
     }
 }
 
@@ -162,35 +135,7 @@ impl Handles for SpringPart {
     }
 }
 
-impl Handles for GroundedSpringPart {
-    #[inline(always)]
-    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        ema_solver::visit_fields!(self, visitor; upstream, force);
-    }
-}
-
-/// The strain energy `½·k·(x_upstream − x_downstream)²` of `spring`, the ground's position
-/// (zero) left out of the deflection.
-fn strain_energy(
-    spring: &SpringDamper,
-    upstream: TranslationalNode,
-    downstream: TranslationalNode,
-) -> Vec<Energy> {
-    let deflection = [(upstream, 1.0), (downstream, -1.0)]
-        .into_iter()
-        .filter_map(|(node, weight)| node.position_state().map(|s| (s, weight)))
-        .collect();
-    vec![Energy {
-        name: "",
-        store: EnergyStore::Strain {
-            stiffness: spring.stiffness,
-            deflection,
-        },
-    }]
-}
-
-/// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`. A
-/// ground downstream gives a [`GroundedSpringPart`].
+/// Declared between `(upstream, downstream)`; gives the transmitted force `{name}_force`.
 impl Component for SpringDamper {
     type Connections = (TranslationalNode, TranslationalNode);
     type Handle = Signal<Force>;
@@ -202,26 +147,15 @@ impl Component for SpringDamper {
         (upstream, downstream): Self::Connections,
     ) -> Result<Signal<Force>, ModelError> {
         let force = model.signal(name, "force");
-        if downstream.is_ground() && !upstream.is_ground() {
-            model.part(
-                name,
-                GroundedSpringPart {
-                    spring: self,
-                    upstream,
-                    force,
-                },
-            );
-        } else {
-            model.part(
-                name,
-                SpringPart {
-                    spring: self,
-                    upstream,
-                    downstream,
-                    force,
-                },
-            );
-        }
+        model.part(
+            name,
+            SpringPart {
+                spring: self,
+                upstream,
+                downstream,
+                force,
+            },
+        );
         Ok(force)
     }
 }
@@ -257,10 +191,10 @@ mod tests {
         assert_eq!(forces.upstream.value(), 1.0);
     }
 
-    /// A spring to the ground declares the grounded part, whose force, derivatives and strain
-    /// energy are the two-flange spring's with the ground at rest: `F = k·x + c·v`.
+    /// A spring to the ground: its force, derivatives and strain energy are the two-flange
+    /// spring's with the ground at rest, `F = k·x + c·v`, declared and compiled alike.
     #[test]
-    fn a_spring_to_the_ground_is_the_grounded_part_with_the_same_physics() {
+    fn a_spring_to_the_ground_has_the_ground_at_rest() {
         use crate::{Mass, MassPart};
         use ema_solver::model::Compiled;
         let mut m = ModelBuilder::new();
@@ -269,7 +203,7 @@ mod tests {
         m.add("anchor", spring, (rod, TranslationalNode::GROUND))
             .unwrap();
         let model = m.build().unwrap();
-        let compiled = Compiled::<(GroundedSpringPart, MassPart)>::new(model.clone()).unwrap();
+        let compiled = Compiled::<(SpringPart, MassPart)>::new(model.clone()).unwrap();
         let state = [0.01, -0.2];
         let force = 300.0 * 0.01 + 5.0 * -0.2;
         let (mut derivative, mut signals) = ([f64::NAN; 2], [f64::NAN; 1]);

@@ -22,8 +22,7 @@ use ema_solver::model::{
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
 use ema_structure::{
-    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, GroundedSpringPart, MassPart,
-    SpringPart,
+    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
 };
 
 /// Index of each input of the reference model.
@@ -89,7 +88,7 @@ pub fn declare_reference(
 /// right-hand side and Jacobian are single monomorphised functions.
 pub type ReferenceParts = (
     (
-        GroundedSpringPart,
+        SpringPart,
         ScrewDrivePart,
         SpringPart,
         SpringPart,
@@ -111,7 +110,7 @@ type PinnedReference =
 /// How the actuator evaluates its model: through the reference part list, or part by part
 /// for a declaration with other parts.
 // The compiled variant is held inline, not boxed: `rhs` then reaches the parts with no pointer
-// to follow (5 instructions of the 425 per call).
+// to follow (5 instructions a call).
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Evaluation {
@@ -187,10 +186,7 @@ impl Actuator {
     pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c
-                .fixed()
-                .compiled()
-                .evaluate(state, &inputs, derivative, signals),
+            Evaluation::Compiled(c) => c.compiled().evaluate(state, &inputs, derivative, signals),
             Evaluation::Declared(m) => m.evaluate(state, &inputs, derivative, signals),
         }
     }
@@ -228,8 +224,7 @@ impl OdeSystem for Actuator {
                     c.derivatives(state, &inputs, derivative);
                 } else {
                     // Wrong lengths: the slice evaluation writes NaN.
-                    c.fixed()
-                        .compiled()
+                    c.compiled()
                         .derivatives_out_of_line(state, &inputs, derivative);
                 }
             }
@@ -240,10 +235,7 @@ impl OdeSystem for Actuator {
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let inputs = self.inputs_at(time);
         match &self.evaluation {
-            Evaluation::Compiled(c) => c
-                .fixed()
-                .compiled()
-                .state_jacobian_into(state, &inputs, out),
+            Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, &inputs, out),
             Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
         }
     }
@@ -384,7 +376,7 @@ mod tests {
         );
         type Swapped = (
             (
-                GroundedSpringPart,
+                SpringPart,
                 SpringPart,
                 ScrewDrivePart,
                 SpringPart,

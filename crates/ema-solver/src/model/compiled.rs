@@ -7,8 +7,9 @@
 //! in the same order, and returns the same numbers to the bit. Naming a type list that does
 //! not match the declaration is a [`ModelError::PartListMismatch`], never a different model.
 //!
-//! The part list is a tuple `(P₁, P₂, …)` of up to 12 [`Part`] types (the largest tuple the standard library gives `Debug` and `Clone`) (nest tuples for more:
-//! a tuple of part lists is a part list).
+//! The part list is a tuple `(P₁, P₂, …)` of up to 12 [`Part`] types (the largest tuple the
+//! standard library gives `Debug` and `Clone`); nest tuples for more: a tuple of part lists is
+//! a part list.
 
 use super::error::ModelError;
 use super::frame::Frame;
@@ -334,9 +335,14 @@ where
         })
     }
 
-    /// The model with its counts as constants (evaluations over slices, the Jacobian).
+    /// The model with its counts as constants.
     pub fn fixed(&self) -> &FixedCompiled<L, STATES, INPUTS> {
         &self.fixed
+    }
+
+    /// The compiled model (evaluations over slices, with signals; the Jacobian).
+    pub fn compiled(&self) -> &Compiled<L> {
+        self.fixed.compiled()
     }
 
     /// The declared model.
