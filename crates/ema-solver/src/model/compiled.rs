@@ -304,8 +304,13 @@ where
     ///
     /// # Errors
     /// [`ModelError::SlotTableMismatch`] when the parts' handles are not the table's (the
-    /// first index that differs, or the two lengths).
+    /// first index that differs, or the two lengths); [`ModelError::OutputsRead`] when a part
+    /// reads an observer's signal.
     pub fn new(fixed: FixedCompiled<L, STATES, INPUTS>) -> Result<Self, ModelError> {
+        // Checked here so that the evaluation has no branch for it.
+        if fixed.model().outputs_read() {
+            return Err(ModelError::OutputsRead);
+        }
         let slots = fixed.compiled().handle_slots();
         let table = T::SLOTS;
         let mismatch = |reason: String| ModelError::SlotTableMismatch {
@@ -359,10 +364,6 @@ where
         derivative: &mut [f64; STATES],
     ) {
         let compiled = &self.fixed.compiled;
-        if compiled.model.outputs_read() {
-            compiled.derivatives_out_of_line(state, inputs, derivative);
-            return;
-        }
         let mut work = Workspace::filled(0.0);
         let mut frame = work.fixed_frame(state, inputs, false);
         let mut table = SlotWriter {
@@ -576,6 +577,25 @@ mod tests {
         }
     }
 
+    impl Handles for ObservedSpring {
+        fn visit_handles<V: crate::model::SlotVisitor>(&mut self, visitor: &mut V) {
+            crate::visit_fields!(self, visitor; node, force);
+        }
+    }
+
+    impl Handles for Follower {
+        fn visit_handles<V: crate::model::SlotVisitor>(&mut self, visitor: &mut V) {
+            crate::visit_fields!(self, visitor; node, force);
+        }
+    }
+
+    /// The observed models' handles (spring, follower, mass), as recorded.
+    #[derive(Debug, Clone, Copy)]
+    struct ObservedSlots;
+    impl SlotTable for ObservedSlots {
+        const SLOTS: &'static [u8] = &[0, 1, 0, 0, 1, 0, 0, 1];
+    }
+
     /// A 2 kg mass on a 3 N/m spring to the ground, with or without the follower.
     fn observed(follower: bool) -> Model {
         let mut m = ModelBuilder::new();
@@ -612,9 +632,13 @@ mod tests {
             if follower {
                 type List = (ObservedSpring, Follower, PointMass);
                 let compiled = Compiled::<List>::new(model).unwrap();
-                FixedCompiled::<List, 2, 0>::new(compiled)
-                    .unwrap()
-                    .derivatives(&state, &[], &mut fixed);
+                assert_eq!(compiled.handle_slots(), ObservedSlots::SLOTS);
+                let fixed_list = FixedCompiled::<List, 2, 0>::new(compiled).unwrap();
+                // The table matches, but the pinned evaluation writes no signal the
+                // follower could read: refused, so the actuator evaluates as declared.
+                let pinned = PinnedSlots::<List, ObservedSlots, 2, 0>::new(fixed_list.clone());
+                assert!(matches!(pinned, Err(ModelError::OutputsRead)), "{pinned:?}");
+                fixed_list.derivatives(&state, &[], &mut fixed);
             } else {
                 type List = (ObservedSpring, PointMass);
                 let compiled = Compiled::<List>::new(model).unwrap();

@@ -90,6 +90,13 @@ pub enum ModelError {
         /// Parts in the list.
         list_parts: usize,
     },
+    /// A model whose parts read an observer's signal, which an evaluation with constant
+    /// indices does not write ([`super::PinnedSlots`] evaluates the derivatives only).
+    #[error(
+        "the model cannot be pinned: a part reads another part's output signal, which only \
+         the evaluation with every signal writes"
+    )]
+    OutputsRead,
     /// A table of handle indices ([`super::SlotTable`]) that is not the model's.
     #[error(
         "the slot table `{table}` does not match the model: {reason} (regenerate it from the \
