@@ -213,22 +213,23 @@ impl OdeSystem for Actuator {
     }
 
     #[inline]
+    // The inputs are computed in each arm: computed before the match, they are stored to
+    // memory for the paths that take them by reference (3 instructions a call).
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
-        let inputs = self.inputs_at(time);
         match &self.evaluation {
             Evaluation::Compiled(c) => {
                 if let (Ok(state), Ok(derivative)) = (
                     <&[f64; REFERENCE_STATES]>::try_from(state),
                     <&mut [f64; REFERENCE_STATES]>::try_from(&mut *derivative),
                 ) {
-                    c.derivatives(state, &inputs, derivative);
+                    c.derivatives(state, &self.inputs_at(time), derivative);
                 } else {
                     // Wrong lengths: the slice evaluation writes NaN.
                     c.compiled()
-                        .derivatives_out_of_line(state, &inputs, derivative);
+                        .derivatives_out_of_line(state, &self.inputs_at(time), derivative);
                 }
             }
-            Evaluation::Declared(m) => m.derivatives(state, &inputs, derivative),
+            Evaluation::Declared(m) => m.derivatives(state, &self.inputs_at(time), derivative),
         }
     }
 
