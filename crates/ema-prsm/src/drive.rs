@@ -40,7 +40,11 @@ pub enum ContactModel {
 /// The drive's blocks, before they are connected.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScrewDrive {
-    gear: Option<Gear>,
+    // Whether there is a gear is a flag beside it, not an `Option`: a pinned evaluation
+    // (`PinnedSlots`) fixes the flag from its table like a handle, so the reference drive's
+    // code has no branch on it. A direct drive holds the unit gear here, never evaluated.
+    gear: Gear,
+    geared: bool,
     screw: RollerScrew,
     friction: ScrewFriction,
     contact: ClearanceContact,
@@ -64,7 +68,8 @@ impl ScrewDrive {
             "rad/s",
         )?;
         Ok(Self {
-            gear,
+            geared: gear.is_some(),
+            gear: gear.unwrap_or(Gear::unit(sign_regularization_speed)),
             screw,
             friction,
             contact,
@@ -75,13 +80,13 @@ impl ScrewDrive {
 
     /// Nut travel per radian of motor angle `r = l/(2π·N)` (N = 1 without a gear), m/rad.
     pub fn travel_per_motor_radian(&self) -> f64 {
-        let ratio = self.gear.map_or(1.0, |g| g.ratio());
+        let ratio = self.gear().map_or(1.0, Gear::ratio);
         crate::screw::travel_per_motor_radian(self.screw.lead(), ratio)
     }
 
     /// The gear, if any.
     pub fn gear(&self) -> Option<&Gear> {
-        self.gear.as_ref()
+        self.geared.then_some(&self.gear)
     }
 
     /// The contact model in use.
@@ -146,6 +151,7 @@ impl ScrewDrivePart {
 impl Handles for ScrewDrivePart {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        ema_solver::visit_fields!(self.drive, visitor; geared);
         ema_solver::visit_fields!(self.connections, visitor; rotor, housing, nut);
         ema_solver::visit_fields!(self.signals, visitor;
             contact_deflection, contact_force, screw_torque, friction_torque, motor_load_torque);
@@ -175,9 +181,10 @@ impl Part for ScrewDrivePart {
         let housing = frame.motion(c.housing);
         let nut = frame.motion(c.nut);
 
-        let screw_shaft = match &d.gear {
-            Some(gear) => gear.screw_motion(shaft),
-            None => shaft,
+        let screw_shaft = if d.geared {
+            d.gear.screw_motion(shaft)
+        } else {
+            shaft
         };
         // The thrust bearing sits in the housing: the kinematic nut is the housing's position
         // plus the screw's travel.
@@ -193,9 +200,11 @@ impl Part for ScrewDrivePart {
             d.friction
                 .torque_with_speed_sign(shaft.speed, speed_sign, screw_torque);
         let screw_demand = screw_torque + friction_torque;
-        let motor_load_torque = match &d.gear {
-            Some(gear) => gear.motor_torque_with_speed_sign(screw_demand, speed_sign),
-            None => screw_demand,
+        let motor_load_torque = if d.geared {
+            d.gear
+                .motor_torque_with_speed_sign(screw_demand, speed_sign)
+        } else {
+            screw_demand
         };
 
         frame.apply_force(c.housing, -contact_force);
@@ -230,7 +239,7 @@ impl Part for ScrewDrivePart {
             drive.contact_model = ContactModel::Bilateral;
         }
         if simplifications.ideal_gear {
-            drive.gear = drive.gear.map(|g| g.ideal());
+            drive.gear = drive.gear.ideal();
         }
         if simplifications.remove_friction {
             drive.friction = drive.friction.frictionless();
@@ -282,7 +291,7 @@ impl Part for ScrewDrivePart {
         }
         let screw_demand =
             frame.signal(self.signals.screw_torque) + frame.signal(self.signals.friction_torque);
-        if let Some(gear) = &d.gear
+        if let Some(gear) = d.gear()
             && gear.efficiency() < 1.0
             && screw_demand == 0.0
             && speed != 0.0

@@ -138,6 +138,16 @@ impl Gear {
         })
     }
 
+    /// The unit gear (N = 1, η = 1): what a direct drive holds in the gear's place, never
+    /// evaluated.
+    pub(crate) fn unit(sign_regularization_speed: f64) -> Self {
+        Self {
+            ratio: 1.0,
+            efficiency: 1.0,
+            sign_regularization_speed,
+        }
+    }
+
     /// Reduction ratio N.
     pub fn ratio(&self) -> f64 {
         self.ratio

@@ -770,6 +770,23 @@ mod tests {
         assert_eq!(present, None);
     }
 
+    #[test]
+    fn a_structural_flag_visits_as_one_or_zero_and_a_table_sets_it() {
+        for (flag, slot) in [(true, 1), (false, 0)] {
+            let mut recorder = SlotRecorder::default();
+            flag.clone().visit_handles(&mut recorder);
+            assert_eq!(recorder.slots, [slot]);
+            for (written, expected) in [(1, true), (0, false)] {
+                let mut pinned = flag;
+                pinned.visit_handles(&mut SlotWriter {
+                    slots: &[written],
+                    at: 0,
+                });
+                assert_eq!(pinned, expected);
+            }
+        }
+    }
+
     /// Pushes a node with the force an input gives.
     #[derive(Debug, Clone)]
     struct Push {

@@ -277,6 +277,18 @@ impl<T: Handles> Handles for Option<T> {
     }
 }
 
+/// A structural flag (whether a drive has its gear) visits as 1 or 0, like an optional
+/// handle's presence: a table then fixes it, and writing it makes the flag, and every branch
+/// on it, a constant.
+impl Handles for bool {
+    #[inline(always)]
+    fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
+        let mut flag = u8::from(*self);
+        visitor.visit(&mut flag);
+        *self = flag != 0;
+    }
+}
+
 impl<T: Handles, const N: usize> Handles for [T; N] {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
