@@ -178,6 +178,10 @@ impl Part for ScrewDrivePart {
         let d = &self.drive;
         let c = &self.connections;
         let shaft = frame.rotation(c.rotor);
+        // The terms of the speed alone first: they are the two calls to the maths library,
+        // and what is computed before a call and used after it is saved to memory around it.
+        let speed_sign = regularised_sign(shaft.speed, d.sign_regularization_speed);
+        let stribeck_decay = d.friction.stribeck_decay(shaft.speed);
         let housing = frame.motion(c.housing);
         let nut = frame.motion(c.nut);
 
@@ -195,10 +199,9 @@ impl Part for ScrewDrivePart {
             ContactModel::Bilateral => d.contact.bilateral_effort(deflection),
         };
         let screw_torque = d.screw.torque_for_force(contact_force);
-        let speed_sign = regularised_sign(shaft.speed, d.sign_regularization_speed);
         let friction_torque =
             d.friction
-                .torque_with_speed_sign(shaft.speed, speed_sign, screw_torque);
+                .torque_with_speed_terms(speed_sign, stribeck_decay, screw_torque);
         let screw_demand = screw_torque + friction_torque;
         let motor_load_torque = if d.geared {
             d.gear

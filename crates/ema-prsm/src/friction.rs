@@ -67,10 +67,30 @@ impl ScrewFriction {
         speed_sign: S,
         load_torque: Torque<S>,
     ) -> Torque<S> {
+        self.torque_with_speed_terms(speed_sign, self.stribeck_decay(motor_speed), load_torque)
+    }
+
+    /// The Stribeck term's decay `exp(−|ωm/ωs|)` at the motor speed `ωm` (rad/s).
+    #[inline]
+    pub fn stribeck_decay<S: Scalar>(&self, motor_speed: S) -> S {
+        (-(motor_speed / self.stribeck_speed).abs()).exp()
+    }
+
+    /// [`ScrewFriction::torque`] with both terms of the speed alone already computed: the
+    /// regularised sign `tanh(ωm/ε)` and the [`ScrewFriction::stribeck_decay`]. (A drive
+    /// computes them first: they are the evaluation's two calls to the maths library, and
+    /// every float still needed after a call is saved to memory around it.)
+    #[inline]
+    pub fn torque_with_speed_terms<S: Scalar>(
+        &self,
+        speed_sign: S,
+        stribeck_decay: S,
+        load_torque: Torque<S>,
+    ) -> Torque<S> {
         let load = load_torque.value();
         // sgnε(ωm·TL) = sign(TL)·sgnε(ωm): driving (+) or back-driving (−) the load.
         let power_flow_sign = speed_sign * strict_sign(load);
-        let bracket = (-(motor_speed / self.stribeck_speed).abs()).exp() * self.stribeck_torque
+        let bracket = stribeck_decay * self.stribeck_torque
             + self.coulomb_torque
             + load.abs() * (power_flow_sign * self.load_friction_d + self.load_friction_c);
         Torque(bracket * speed_sign)
