@@ -17,17 +17,29 @@ pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
     fn stable_tanh(self) -> Self;
 }
 
+/// Where `tanh` is ±1 to the last bit: `1 − tanh(22) ≈ 1.6e-19`, far below half an ulp of 1
+/// (`2⁻⁵⁴ ≈ 5.6e-17`), so every correctly rounded `tanh` returns ±1 from here on (glibc's
+/// returns it without computing, from the same bound).
+const TANH_SATURATED: f64 = 22.0;
+
 impl Scalar for f64 {
+    // The saturated sign without the call: a call costs its own time and the saving of every
+    // float still needed after it, and a regularised sign is saturated at every speed beyond
+    // 22·ε. The value is `tanh`'s to the bit (tested).
     #[inline(always)]
     fn stable_tanh(self) -> Self {
-        self.tanh()
+        if self.abs() >= TANH_SATURATED {
+            1.0f64.copysign(self)
+        } else {
+            self.tanh()
+        }
     }
 }
 
 impl Scalar for Dual64 {
     #[inline(always)]
     fn stable_tanh(self) -> Self {
-        let value = self.re.tanh();
+        let value = self.re.stable_tanh();
         Dual64::new(value, self.eps * (1.0 - value * value))
     }
 }
@@ -78,6 +90,23 @@ mod tests {
         let z = Dual64::new(0.3, 2.0).stable_tanh();
         assert!((z.eps - 2.0 * (1.0 - 0.3f64.tanh().powi(2))).abs() < 1e-15);
         assert_eq!(0.3f64.stable_tanh().to_bits(), 0.3f64.tanh().to_bits());
+    }
+
+    /// The shortcut beyond |x| = 22 is the maths library's `tanh` to the bit: on a sweep
+    /// across the bound (where a wrong bound would show as 1 − 2⁻⁵³), far beyond it, at the
+    /// infinities and NaN, and in the computed range below it.
+    #[test]
+    fn the_saturated_tanh_is_the_maths_librarys_to_the_bit() {
+        let mut arguments: Vec<f64> = (0..=40_000).map(|k| 15.0 + 1e-4 * f64::from(k)).collect();
+        arguments.extend([TANH_SATURATED, 1e3, 3.0e4, 1e300, f64::MAX, f64::INFINITY]);
+        arguments.extend((0..=2_000).map(|k| 1e-2 * f64::from(k)));
+        for x in arguments.iter().flat_map(|&x| [x, -x]) {
+            assert_eq!(x.stable_tanh().to_bits(), x.tanh().to_bits(), "tanh({x:e})");
+        }
+        assert!(f64::NAN.stable_tanh().is_nan());
+        // Below the bound the value is computed, not saturated.
+        let below = TANH_SATURATED - 4.0;
+        assert!(below.stable_tanh() < 1.0);
     }
 
     #[test]
