@@ -15,7 +15,7 @@ use ema::system::variant::summarise;
 use ema::system::{DriveChain, EmaParameters, MetricNames};
 use std::error::Error;
 
-// --- model code (20 lines) ---------------------------------------------------------------
+// --- model code (23 lines) ---------------------------------------------------------------
 /// The reference topology with the gear removed.
 pub fn declare(parameters: &EmaParameters) -> Result<Model, ModelError> {
     let mut m = ModelBuilder::new();

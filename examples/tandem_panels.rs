@@ -18,7 +18,7 @@ use std::error::Error;
 /// Interconnect strut stiffness (N/m) and damping (N·s/m).
 pub const STRUT: (f64, f64) = (5e6, 1000.0);
 
-// --- model code (30 lines) ---------------------------------------------------------------
+// --- model code (33 lines) ---------------------------------------------------------------
 /// Two panels, two chains, one strut.
 pub fn declare(parameters: &EmaParameters) -> Result<Model, ModelError> {
     let mut m = ModelBuilder::new();
