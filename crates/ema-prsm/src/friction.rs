@@ -55,18 +55,6 @@ impl ScrewFriction {
     #[inline]
     pub fn torque<S: Scalar>(&self, motor_speed: S, load_torque: Torque<S>) -> Torque<S> {
         let speed_sign = regularised_sign(motor_speed, self.sign_regularization_speed);
-        self.torque_with_speed_sign(motor_speed, speed_sign, load_torque)
-    }
-
-    /// [`ScrewFriction::torque`] with the regularised speed sign `tanh(ωm/ε)` already computed:
-    /// the gear needs the same one, and a system evaluating both computes it once.
-    #[inline]
-    pub fn torque_with_speed_sign<S: Scalar>(
-        &self,
-        motor_speed: S,
-        speed_sign: S,
-        load_torque: Torque<S>,
-    ) -> Torque<S> {
         self.torque_with_speed_terms(speed_sign, self.stribeck_decay(motor_speed), load_torque)
     }
 
@@ -77,9 +65,8 @@ impl ScrewFriction {
     }
 
     /// [`ScrewFriction::torque`] with both terms of the speed alone already computed: the
-    /// regularised sign `tanh(ωm/ε)` and the [`ScrewFriction::stribeck_decay`]. (A drive
-    /// computes them first: they are the evaluation's two calls to the maths library, and
-    /// every float still needed after a call is saved to memory around it.)
+    /// regularised sign `tanh(ωm/ε)`, which the gear needs too, and the
+    /// [`ScrewFriction::stribeck_decay`].
     #[inline]
     pub fn torque_with_speed_terms<S: Scalar>(
         &self,

@@ -773,8 +773,8 @@ mod tests {
     #[test]
     fn a_structural_flag_visits_as_one_or_zero_and_a_table_sets_it() {
         for (flag, slot) in [(true, 1), (false, 0)] {
-            let mut recorder = SlotRecorder::default();
-            flag.clone().visit_handles(&mut recorder);
+            let (mut recorder, mut visited) = (SlotRecorder::default(), flag);
+            visited.visit_handles(&mut recorder);
             assert_eq!(recorder.slots, [slot]);
             for (written, expected) in [(1, true), (0, false)] {
                 let mut pinned = flag;
