@@ -3,12 +3,12 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
-    Signal, StateId,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role,
+    RotationalNode, Signal, StateId,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Current, RotationalMotion, Torque, Voltage};
-use ema_solver::scalar::Scalar;
+use ema_solver::scalar::{Scalar, constant, value_of};
 
 use crate::parameters::MotorParameters;
 use crate::thermal::WindingSignals;
@@ -31,6 +31,18 @@ pub struct MotorEfforts<S = f64> {
     /// The torque the gear demands from the shaft (Tin), N·m. It acts *against* positive
     /// rotation: a positive value brakes a rotor that turns in the positive direction.
     pub load_torque: Torque<S>,
+}
+
+/// What a motor turns into heat, W.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MotorLosses<S = f64> {
+    /// Copper loss `R·i²`.
+    pub copper: S,
+    /// The conversion term `f·(Ke − Kt)·i·ωm`: the spec's `Ke` and `Kt` differ, so the winding
+    /// gives up `Ke·ωm·i` to make `Kt·i·ωm` at the shaft (negative where `Kt > Ke`).
+    pub conversion: S,
+    /// Viscous loss `Bm·ωm²`.
+    pub viscous: S,
 }
 
 /// A permanent-magnet DC motor with validated parameters.
@@ -83,6 +95,32 @@ impl Motor {
     #[inline]
     pub fn back_emf<S: Scalar>(&self, speed: S) -> Voltage<S> {
         Voltage(speed * self.parameters.back_emf_constant)
+    }
+
+    /// The losses at current `current` (A) and speed `speed` (rad/s), with the winding
+    /// resistance `resistance` (Ω) and `factor` on `Kt` and `Ke` (1 and the parameters'
+    /// resistance for a healthy winding at its reference temperature).
+    #[inline]
+    pub fn losses<S: Scalar>(
+        &self,
+        current: S,
+        speed: S,
+        resistance: S,
+        factor: S,
+    ) -> MotorLosses<S> {
+        let p = &self.parameters;
+        MotorLosses {
+            copper: resistance * current * current,
+            conversion: factor * current * speed * (p.back_emf_constant - p.torque_constant),
+            viscous: speed * speed * p.viscous_friction,
+        }
+    }
+
+    /// The energy it holds, `½·L·i² + ½·Jm·ωm²`, J.
+    #[inline]
+    pub fn stored_energy<S: Scalar>(&self, current: S, speed: S) -> S {
+        let p = &self.parameters;
+        current * current * (0.5 * p.inductance) + speed * speed * (0.5 * p.rotor_inertia)
     }
 }
 
@@ -225,6 +263,53 @@ impl Part for MotorPart {
                 velocity: self.handle.rotor.speed_state(),
             },
         }]
+    }
+
+    // The winding's magnetic energy is not a mechanical store of the modal participation.
+    fn stored_energy<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
+        self.motor.stored_energy(
+            frame.state(self.handle.current),
+            frame.rotation(self.handle.rotor).speed,
+        )
+    }
+
+    /// The electrical power at the terminals, split by its sign (drawn from the drive,
+    /// regenerated into it), and the motor's losses.
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        vec![
+            PowerTerm::supplied("drawn"),
+            PowerTerm::supplied("regenerated"),
+            PowerTerm::dissipated("copper"),
+            PowerTerm::dissipated("conversion"),
+            PowerTerm::dissipated("viscous"),
+        ]
+    }
+
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let current = frame.state(self.handle.current);
+        let speed = frame.rotation(self.handle.rotor).speed;
+        let (resistance, factor) = match self.motor.winding {
+            None => (constant(self.motor.parameters.resistance), constant(1.0)),
+            Some(w) => (frame.signal(w.resistance), frame.signal(w.constant_factor)),
+        };
+        let electrical = frame.signal(self.voltage) * current;
+        let zero = constant::<S>(0.0);
+        let (drawn, regenerated) = if value_of(electrical) > 0.0 {
+            (electrical, zero)
+        } else {
+            (zero, electrical)
+        };
+        let losses = self.motor.losses(current, speed, resistance, factor);
+        let values = [
+            drawn,
+            regenerated,
+            losses.copper,
+            losses.conversion,
+            losses.viscous,
+        ];
+        for (slot, value) in powers.iter_mut().zip(values) {
+            *slot = value;
+        }
     }
 }
 

@@ -5,12 +5,27 @@
 use ema_motor::MotorParameters;
 use ema_motor::thermal::{ThermalParameters, WindingCondition, WindingConnections, WindingSignals};
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
-use ema_solver::model::{Driven, Model, ModelBuilder};
+use ema_solver::model::{Driven, Frame, Model, ModelBuilder, Part, Role, StateId};
+use ema_solver::scalar::{Scalar, constant};
 
-/// A winding carrying a constant current (a state no part drives: its derivative stays 0).
+/// Holds a state constant: its derivative is zero.
+#[derive(Debug, Clone)]
+struct Held(StateId);
+
+impl Part for Held {
+    fn role(&self) -> Role {
+        Role::Element
+    }
+    fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+        frame.set_derivative(self.0, constant(0.0));
+    }
+}
+
+/// A winding carrying a constant current (held by a part whose derivative is 0).
 fn network(thermal: &ThermalParameters) -> Model {
     let mut m = ModelBuilder::new();
     let current = m.state("motor", "current");
+    m.part("motor", Held(current));
     let signals = WindingSignals::declare(&mut m, "winding");
     m.add(
         "winding",

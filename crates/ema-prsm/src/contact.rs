@@ -107,6 +107,37 @@ impl ClearanceContact {
         }
     }
 
+    /// The energy the contact's spring holds at the deflection `delta` (m): `½·kc·D(δ)²`
+    /// through the clearance, `½·kc·δ²` for the bilateral contact, J.
+    #[inline]
+    pub fn strain_energy<S: Scalar>(&self, delta: S, bilateral: bool) -> S {
+        let engaged = if bilateral {
+            delta
+        } else {
+            dead_zone(delta, self.half_gap)
+        };
+        engaged * engaged * (0.5 * self.contact_stiffness)
+    }
+
+    /// The power the contact dissipates while it carries `force` (N) at the deflection
+    /// `deflection`: the power into it, `Fc·δ'`, less the rate of its spring's energy, W. It is
+    /// the damper's while the flanks are pressed, and the spring's released energy where the
+    /// clamp keeps the contact from pulling.
+    #[inline]
+    pub fn dissipated_power<S: Scalar>(
+        &self,
+        deflection: TranslationalMotion<S>,
+        force: Force<S>,
+        bilateral: bool,
+    ) -> S {
+        let engaged = if bilateral {
+            deflection.position
+        } else {
+            dead_zone(deflection.position, self.half_gap)
+        };
+        (force.value() - engaged * self.contact_stiffness) * deflection.velocity
+    }
+
     /// The bilateral linear spring-damper `kc·δ + cc·δ'` of the closed contact (the linear
     /// model's, with the clearance closed), N.
     #[inline(always)]

@@ -19,8 +19,8 @@ use crate::gear::Gear;
 use crate::screw::RollerScrew;
 use crate::sign::regularised_sign;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, RotationalNode,
-    Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role,
+    RotationalNode, Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Force, Torque};
@@ -234,6 +234,52 @@ impl Part for ScrewDrivePart {
                 deflection,
             },
         }]
+    }
+
+    // The contact's spring through the clearance; the modal participation's store above is
+    // the closed contact's.
+    fn stored_energy<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
+        let delta = frame.signal(self.signals.contact_deflection);
+        self.drive
+            .contact
+            .strain_energy(delta, self.drive.contact_model == ContactModel::Bilateral)
+    }
+
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        vec![
+            PowerTerm::dissipated("gear"),
+            PowerTerm::dissipated("friction"),
+            PowerTerm::dissipated("contact"),
+        ]
+    }
+
+    /// The gear's loss `Tin·ωm − (TL + Tf)·ωsc`, the friction's `Tf·ωsc` and the contact's,
+    /// from the torques and the force this evaluation wrote.
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let d = &self.drive;
+        let c = &self.connections;
+        let s = &self.signals;
+        let shaft = frame.rotation(c.rotor);
+        let screw_shaft = if d.geared {
+            d.gear.screw_motion(shaft)
+        } else {
+            shaft
+        };
+        let screw_torque = frame.signal(s.screw_torque);
+        let friction_torque = frame.signal(s.friction_torque);
+        let gear = frame.signal(s.motor_load_torque) * shaft.speed
+            - (screw_torque + friction_torque) * screw_shaft.speed;
+        let friction = friction_torque * screw_shaft.speed;
+        let kinematic_nut = frame.motion(c.housing) + d.screw.nut_travel(screw_shaft);
+        let deflection = kinematic_nut - frame.motion(c.nut);
+        let contact = d.contact.dissipated_power(
+            deflection,
+            Force(frame.signal(s.contact_force)),
+            d.contact_model == ContactModel::Bilateral,
+        );
+        for (slot, value) in powers.iter_mut().zip([gear, friction, contact]) {
+            *slot = value;
+        }
     }
 
     fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {

@@ -31,7 +31,7 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal, StateId,
+    Component, Frame, Input, ModelBuilder, ModelError, Part, PowerTerm, Role, Signal, StateId,
     TranslationalNode,
 };
 use ema_solver::params::{check_non_negative, check_positive};
@@ -78,13 +78,15 @@ impl JamStop {
     }
 
     /// The energy its spring holds at `travel_since_onset` (m), J, when active.
-    pub fn strain_energy(&self, activation: f64, travel_since_onset: f64) -> f64 {
-        0.5 * activation * self.stiffness * travel_since_onset * travel_since_onset
+    #[inline]
+    pub fn strain_energy<S: Scalar>(&self, activation: S, travel_since_onset: S) -> S {
+        activation * travel_since_onset * travel_since_onset * (0.5 * self.stiffness)
     }
 
     /// The power its damper dissipates at the nut's velocity `nut_velocity`, W, when active.
-    pub fn dissipated_power(&self, activation: f64, nut_velocity: f64) -> f64 {
-        activation * self.damping * nut_velocity * nut_velocity
+    #[inline]
+    pub fn dissipated_power<S: Scalar>(&self, activation: S, nut_velocity: S) -> S {
+        activation * nut_velocity * nut_velocity * self.damping
     }
 }
 
@@ -137,6 +139,25 @@ impl Part for JamPart {
             (constant::<S>(1.0) - activation) * nut.velocity,
         );
         frame.set_signal(self.handle.force, force);
+    }
+
+    fn stored_energy<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
+        let nut = frame.motion(self.connections.nut);
+        let activation = frame.input(self.connections.activation);
+        self.stop
+            .strain_energy(activation, nut.position - frame.state(self.handle.hold))
+    }
+
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        vec![PowerTerm::dissipated("damping")]
+    }
+
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let nut = frame.motion(self.connections.nut);
+        let activation = frame.input(self.connections.activation);
+        if let Some(slot) = powers.first_mut() {
+            *slot = self.stop.dissipated_power(activation, nut.velocity);
+        }
     }
 }
 

@@ -9,12 +9,31 @@
 
 pub use num_dual::{Dual64, DualNum};
 
-/// A real number type the block equations can run on: `f64` or a forward-mode dual number.
+/// A real number type the block equations can run on: `f64`, a forward-mode dual number, or
+/// the [`Probe`] that records what a part reads and writes.
 pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
+    /// Whether a frame over this scalar records every access of a part to the model's
+    /// vectors (the [`Probe`] alone): a constant, so the other scalars' evaluations carry no
+    /// trace of it.
+    const RECORDS: bool = false;
+
     /// `tanh(self)`, finite for every finite argument: num-dual's dual `tanh` is
     /// `sinh/cosh`, which is NaN beyond |x| ≈ 710 (a regularised sign at 300 rad/s with
     /// ε = 0.01 rad/s reaches 30 000).
     fn stable_tanh(self) -> Self;
+}
+
+/// A real number whose frames record every state, input and signal a part reads, every
+/// signal and derivative it writes and every effort it applies: the model evaluates each part
+/// once in it when it is built, and compares what the part did with what it declared.
+pub type Probe = num_dual::Real<f64>;
+
+impl Scalar for Probe {
+    const RECORDS: bool = true;
+
+    fn stable_tanh(self) -> Self {
+        Probe::from_re(self.re.stable_tanh())
+    }
 }
 
 /// Where `tanh` is ±1 to the last bit: `1 − tanh(22) ≈ 1.6e-19`, far below half an ulp of 1

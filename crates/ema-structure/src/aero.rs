@@ -2,8 +2,8 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal,
-    TranslationalNode,
+    Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Part, PowerTerm, Role,
+    Signal, TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::check_non_negative;
@@ -108,6 +108,21 @@ impl Part for AerodynamicPart {
                 },
             }],
             None => Vec::new(),
+        }
+    }
+
+    /// The work the external hinge force does on the surface (the aerodynamic stiffness is a
+    /// store: its strain energy).
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        vec![PowerTerm::supplied("external_force")]
+    }
+
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let c = &self.connections;
+        let external = frame.input(c.external_force) + c.constant_external_force;
+        if let Some(slot) = powers.first_mut() {
+            // The load resists the surface with −F_ext: its work is −F_ext·vs.
+            *slot = -external * frame.motion(c.surface).velocity;
         }
     }
 }

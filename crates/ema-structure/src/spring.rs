@@ -2,7 +2,7 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, Signal,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role, Signal,
     TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
@@ -58,8 +58,9 @@ impl SpringDamper {
     }
 
     /// Power dissipated by the damper, `c·Δv² ≥ 0`, W.
-    pub fn dissipated_power(&self, relative_velocity: f64) -> f64 {
-        self.damping * relative_velocity * relative_velocity
+    #[inline]
+    pub fn dissipated_power<S: Scalar>(&self, relative_velocity: S) -> S {
+        relative_velocity * relative_velocity * self.damping
     }
 
     /// The forces on both flanges: `−F` upstream and `+F` downstream.
@@ -125,6 +126,17 @@ impl Part for SpringPart {
                 deflection,
             },
         }]
+    }
+
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        vec![PowerTerm::dissipated("damping")]
+    }
+
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let relative = frame.motion(self.upstream) - frame.motion(self.downstream);
+        if let Some(slot) = powers.first_mut() {
+            *slot = self.spring.dissipated_power(relative.velocity);
+        }
     }
 }
 

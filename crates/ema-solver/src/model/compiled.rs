@@ -95,6 +95,13 @@ impl<L: PartList> Compiled<L> {
     /// [`ModelError::PartListMismatch`] when the model's parts, in evaluation order, are not
     /// of the types `L` names (which part, and what was expected there).
     pub fn new(model: Model) -> Result<Self, ModelError> {
+        if model.has_energy_audit() {
+            return Err(ModelError::NotCompilable {
+                reason: "its energy audit's quadratures are evaluated with the parts' powers, \
+                         which a part list does not hold"
+                    .into(),
+            });
+        }
         let parts: Vec<(&str, &dyn DynPart)> = model.parts_in_order().collect();
         let dyn_parts: Vec<&dyn DynPart> = parts.iter().map(|(_, p)| *p).collect();
         let mismatch = |position: usize, expected: &'static str| ModelError::PartListMismatch {

@@ -40,6 +40,8 @@ pub(crate) struct Declared {
     pub(crate) part: Box<dyn DynPart>,
     /// Position in the declaration (the evaluation order may differ).
     pub(crate) declared_at: usize,
+    /// What it read and wrote in the build's probe.
+    pub(crate) accesses: super::probe::PartAccesses,
 }
 
 /// The declaration of a model (see the module documentation).
@@ -51,7 +53,39 @@ pub struct ModelBuilder {
     inputs: Vec<String>,
     parts: Vec<Declared>,
     aliases: Vec<(String, String)>,
-    duplicate: Option<String>,
+    /// Full names of the instances and scopes declared so far.
+    instances: Vec<String>,
+    /// Full names of the components being declared, innermost last: their own parts and
+    /// sub-components under the same name belong to the same instance.
+    declaring: Vec<String>,
+    /// The first error found while declaring, reported by [`ModelBuilder::build`].
+    error: Option<ModelError>,
+}
+
+/// What a name of a declaration may be: letters, digits and `_`, not starting with a digit
+/// (it becomes part of every variable's name, and `.` separates scopes).
+fn check_name(name: &str, what: &str) -> Result<(), ModelError> {
+    let reason = if name.is_empty() {
+        Some(format!("{what} must not be empty"))
+    } else if name.starts_with(|c: char| c.is_ascii_digit()) {
+        Some(format!("{what} must not start with a digit"))
+    } else if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
+    {
+        Some(format!(
+            "{what} may hold letters, digits and `_` only, not `{c}`"
+        ))
+    } else {
+        None
+    };
+    match reason {
+        Some(reason) => Err(ModelError::InvalidName {
+            name: name.to_owned(),
+            reason,
+        }),
+        None => Ok(()),
+    }
 }
 
 impl ModelBuilder {
@@ -70,7 +104,38 @@ impl ModelBuilder {
         component: C,
         connections: C::Connections,
     ) -> Result<C::Handle, ModelError> {
-        component.declare(self, name, connections)
+        // The empty name declares a component's variables at the scope's level.
+        if !name.is_empty() {
+            check_name(name, "an instance name")?;
+        }
+        let full = self.full_name(name, "");
+        if !name.is_empty() && self.declaring.last() != Some(&full) {
+            self.register_instance(&full)?;
+        }
+        self.declaring.push(full);
+        let handle = component.declare(self, name, connections);
+        self.declaring.pop();
+        handle
+    }
+
+    /// Records the instance or scope `full`; a second one of that name is refused.
+    fn register_instance(&mut self, full: &str) -> Result<(), ModelError> {
+        if self.instances.iter().any(|n| n == full) {
+            return Err(ModelError::DuplicateInstance {
+                name: full.to_owned(),
+            });
+        }
+        self.instances.push(full.to_owned());
+        Ok(())
+    }
+
+    /// Keeps the first error found while declaring, for [`ModelBuilder::build`].
+    fn defer(&mut self, result: Result<(), ModelError>) {
+        if let Err(error) = result
+            && self.error.is_none()
+        {
+            self.error = Some(error);
+        }
     }
 
     /// Runs `declare` with every name inside the scope `scope` (`left` makes `motor_current`
@@ -83,6 +148,9 @@ impl ModelBuilder {
         scope: &str,
         declare: impl FnOnce(&mut Self) -> Result<R, ModelError>,
     ) -> Result<R, ModelError> {
+        check_name(scope, "a scope name")?;
+        let full = self.full_name(scope, "");
+        self.register_instance(&full)?;
         self.scope.push(scope.to_owned());
         let result = declare(self).map_err(|error| match error {
             ModelError::Parameter(p) => ModelError::Parameter(ParameterError {
@@ -112,16 +180,28 @@ impl ModelBuilder {
         name
     }
 
+    /// Checks a variable's instance and local names (deferred to the build).
+    fn check_variable(&mut self, instance: &str, local: &str) {
+        let mut checked = check_name(local, "a variable's local name");
+        if checked.is_ok() && !instance.is_empty() {
+            checked = check_name(instance, "an instance name");
+        }
+        self.defer(checked);
+    }
+
     fn claim(&mut self, name: &str) {
         let taken = self.states.iter().any(|s| s.name == name)
             || self.signals.iter().any(|s| s == name)
             || self.inputs.iter().any(|s| s == name);
-        if taken && self.duplicate.is_none() {
-            self.duplicate = Some(name.to_owned());
+        if taken {
+            self.defer(Err(ModelError::DuplicateName {
+                name: name.to_owned(),
+            }));
         }
     }
 
     fn add_state(&mut self, instance: &str, local: &str, kind: StateKind) -> Slot {
+        self.check_variable(instance, local);
         let name = self.full_name(instance, local);
         self.claim(&name);
         self.states.push(StateInfo { name, kind });
@@ -151,6 +231,7 @@ impl ModelBuilder {
 
     /// A signal `{instance}_{local}` that one part will write.
     pub fn signal<Q>(&mut self, instance: &str, local: &str) -> Signal<Q> {
+        self.check_variable(instance, local);
         let name = self.full_name(instance, local);
         self.claim(&name);
         self.signals.push(name);
@@ -159,6 +240,8 @@ impl ModelBuilder {
 
     /// An external input, named in the current scope.
     pub fn input<Q>(&mut self, name: &str) -> Input<Q> {
+        let checked = check_name(name, "an input name");
+        self.defer(checked);
         let name = self.full_name("", name);
         self.claim(&name);
         self.inputs.push(name);
@@ -167,12 +250,22 @@ impl ModelBuilder {
 
     /// Adds the part `part` of instance `instance`.
     pub fn part<P: Part>(&mut self, instance: &str, part: P) {
+        if !instance.is_empty() {
+            let checked = check_name(instance, "an instance name");
+            self.defer(checked);
+        }
         let name = self.full_name(instance, "");
+        // A part added outside any component is an instance of its own.
+        if self.declaring.is_empty() && !instance.is_empty() {
+            let registered = self.register_instance(&name);
+            self.defer(registered);
+        }
         let declared_at = self.parts.len();
         self.parts.push(Declared {
             name,
             part: Box::new(part),
             declared_at,
+            accesses: Default::default(),
         });
     }
 
@@ -186,12 +279,16 @@ impl ModelBuilder {
     /// Checks the declaration and fixes the evaluation order.
     ///
     /// # Errors
-    /// [`ModelError::DuplicateName`], [`ModelError::SignalWriters`] (a signal written by no
+    /// [`ModelError::DuplicateName`], [`ModelError::DuplicateInstance`],
+    /// [`ModelError::InvalidName`], [`ModelError::SignalWriters`] (a signal written by no
     /// part, or by two), [`ModelError::AlgebraicLoop`], [`ModelError::UnknownName`] (an alias
-    /// to nothing).
+    /// to nothing), and what the probe of every part finds
+    /// ([`ModelError::UndeclaredAccess`], [`ModelError::RoleContradiction`],
+    /// [`ModelError::StateWithoutRate`], [`ModelError::StateRateTwice`],
+    /// [`ModelError::EffortsUnread`]).
     pub fn build(self) -> Result<Model, ModelError> {
-        if let Some(name) = self.duplicate {
-            return Err(ModelError::DuplicateName { name });
+        if let Some(error) = self.error {
+            return Err(error);
         }
         for (what, count, capacity) in [
             ("states", self.states.len(), MAX_STATES),
@@ -254,7 +351,8 @@ impl ModelBuilder {
                 parts.push(declared);
             }
         }
-        let model = Model::assemble(self.states, self.signals, self.inputs, parts, Vec::new());
+        let mut model = Model::assemble(self.states, self.signals, self.inputs, parts, Vec::new());
+        model.probe()?;
         for (alias, target) in self.aliases {
             let quantity: Quantity = model.quantity(&target)?;
             aliases.push((alias, quantity));

@@ -17,6 +17,68 @@ pub enum ModelError {
         /// The name.
         name: String,
     },
+    /// Two instances (or scopes) at one level of the declaration have the same name.
+    #[error(
+        "two instances are named `{name}` at one level of the declaration: give them distinct \
+         names"
+    )]
+    DuplicateInstance {
+        /// The full name.
+        name: String,
+    },
+    /// A scope, instance or variable name that cannot name anything.
+    #[error("the name `{name}` is not allowed: {reason}")]
+    InvalidName {
+        /// The name as given.
+        name: String,
+        /// What a name may be.
+        reason: String,
+    },
+    /// A part reads or writes what it did not declare (found by the build's probe).
+    #[error("part `{part}`: {reason}")]
+    UndeclaredAccess {
+        /// The part.
+        part: String,
+        /// What it did, and what to change.
+        reason: String,
+    },
+    /// A part's role contradicts what it does (found by the build's probe).
+    #[error("part `{part}` is declared `{role}` but {reason}")]
+    RoleContradiction {
+        /// The part.
+        part: String,
+        /// Its declared role.
+        role: &'static str,
+        /// What it does, and what to change.
+        reason: String,
+    },
+    /// A state whose derivative no part writes.
+    #[error("no part writes the derivative of the state `{state}`: {hint}")]
+    StateWithoutRate {
+        /// The state.
+        state: String,
+        /// What is missing.
+        hint: String,
+    },
+    /// A state whose derivative two parts write.
+    #[error("the derivative of the state `{state}` is written by {}: one part owns a state", .parts.join(" and "))]
+    StateRateTwice {
+        /// The state.
+        state: String,
+        /// The parts that write it.
+        parts: Vec<String>,
+    },
+    /// Efforts applied at a node that no body integrates.
+    #[error(
+        "part `{part}` applies an effort at the node of `{state}`, but no body reads the sum of \
+         the efforts there: the node needs a body that owns it (a mass or a rotor)"
+    )]
+    EffortsUnread {
+        /// The part.
+        part: String,
+        /// The node's velocity (or speed) state.
+        state: String,
+    },
     /// A name the model does not have.
     #[error("the model has no quantity `{name}`{}", suggestion_text(.suggestion))]
     UnknownName {
@@ -89,6 +151,12 @@ pub enum ModelError {
         model_parts: usize,
         /// Parts in the list.
         list_parts: usize,
+    },
+    /// A model that a statically dispatched evaluation cannot hold.
+    #[error("the model cannot be compiled: {reason}")]
+    NotCompilable {
+        /// Why.
+        reason: String,
     },
     /// A model whose parts read an observer's signal, which an evaluation with constant
     /// indices does not write ([`super::PinnedSlots`] evaluates the derivatives only).

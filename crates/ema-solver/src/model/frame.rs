@@ -15,8 +15,18 @@
 //! the stores of the derivatives.
 
 use super::handles::{Input, RotationalNode, Signal, Slot, StateId, TranslationalNode};
+use super::probe::{self, Access};
 use crate::ports::{Force, RotationalMotion, Torque, TranslationalMotion};
 use crate::scalar::{Scalar, constant};
+
+/// Records `access` when the frame's scalar is the probe's: for every other scalar the
+/// condition is the constant `false`, and the call compiles away.
+#[inline(always)]
+fn note<S: Scalar>(access: impl FnOnce() -> Access) {
+    if S::RECORDS {
+        probe::record(access());
+    }
+}
 
 /// Slots of each workspace vector: every value of a one-byte index.
 const SLOTS: usize = Slot::MAX as usize + 1;
@@ -82,6 +92,19 @@ impl<S: Scalar> Workspace<S> {
         }
     }
 
+    /// As [`Self::frame`], with the signals set to `signals` (a part evaluated alone then
+    /// reads what a full evaluation wrote).
+    pub(crate) fn frame_with_signals(
+        &mut self,
+        state: &[S],
+        inputs: &[S],
+        signals: &[S],
+    ) -> Frame<'_, S> {
+        let k = signals.len().min(MAX_SIGNALS);
+        self.signals[..k].copy_from_slice(&signals[..k]);
+        self.frame(state, inputs, true)
+    }
+
     /// As [`Self::frame`] for vectors whose lengths are constants (at most the capacity, the
     /// caller checks): the copies become a few vector moves instead of calls to `memcpy`.
     #[inline(always)]
@@ -140,6 +163,16 @@ impl<S: Scalar> Frame<'_, S> {
         into[..k].copy_from_slice(&self.work.signals[..k]);
     }
 
+    /// The derivative slot `index`: the efforts summed at a node before its body runs, a
+    /// derivative after (NaN beyond the workspace).
+    pub(crate) fn derivative_at(&self, index: usize) -> S {
+        self.work
+            .derivative
+            .get(index)
+            .copied()
+            .unwrap_or(constant(f64::NAN))
+    }
+
     /// Clears the first `count` derivatives (to sum the efforts again).
     pub(crate) fn clear_derivatives(&mut self, count: usize) {
         let n = count.min(MAX_STATES);
@@ -149,6 +182,8 @@ impl<S: Scalar> Frame<'_, S> {
     /// The kinematics of a translational node (the ground's are zero).
     #[inline(always)]
     pub fn motion(&self, node: TranslationalNode) -> TranslationalMotion<S> {
+        note::<S>(|| Access::ReadState(node.position));
+        note::<S>(|| Access::ReadState(node.velocity));
         TranslationalMotion {
             position: self.work.state[usize::from(node.position)],
             velocity: self.work.state[usize::from(node.velocity)],
@@ -158,6 +193,8 @@ impl<S: Scalar> Frame<'_, S> {
     /// The kinematics of a rotational node.
     #[inline(always)]
     pub fn rotation(&self, node: RotationalNode) -> RotationalMotion<S> {
+        note::<S>(|| Access::ReadState(node.angle));
+        note::<S>(|| Access::ReadState(node.speed));
         RotationalMotion {
             angle: self.work.state[usize::from(node.angle)],
             speed: self.work.state[usize::from(node.speed)],
@@ -167,36 +204,42 @@ impl<S: Scalar> Frame<'_, S> {
     /// A state's value.
     #[inline(always)]
     pub fn state(&self, id: StateId) -> S {
+        note::<S>(|| Access::ReadState(id.0));
         self.work.state[usize::from(id.0)]
     }
 
     /// Adds `force` to the efforts acting on `node` (nothing for the ground).
     #[inline(always)]
     pub fn apply_force(&mut self, node: TranslationalNode, force: Force<S>) {
+        note::<S>(|| Access::ApplyEffort(node.velocity));
         self.work.derivative[usize::from(node.velocity)] += force.value();
     }
 
     /// Adds `torque` to the efforts acting on `node`.
     #[inline(always)]
     pub fn apply_torque(&mut self, node: RotationalNode, torque: Torque<S>) {
+        note::<S>(|| Access::ApplyEffort(node.speed));
         self.work.derivative[usize::from(node.speed)] += torque.value();
     }
 
     /// The sum of the forces applied to `node` so far (what its owner accelerates with).
     #[inline(always)]
     pub fn net_force(&self, node: TranslationalNode) -> Force<S> {
+        note::<S>(|| Access::ReadNetEffort(node.velocity));
         Force(self.work.derivative[usize::from(node.velocity)])
     }
 
     /// The sum of the torques applied to `node` so far.
     #[inline(always)]
     pub fn net_torque(&self, node: RotationalNode) -> Torque<S> {
+        note::<S>(|| Access::ReadNetEffort(node.speed));
         Torque(self.work.derivative[usize::from(node.speed)])
     }
 
     /// Writes the time derivative of a state the part owns.
     #[inline(always)]
     pub fn set_derivative(&mut self, id: StateId, rate: S) {
+        note::<S>(|| Access::SetDerivative(id.0));
         self.work.derivative[usize::from(id.0)] = rate;
     }
 
@@ -210,6 +253,8 @@ impl<S: Scalar> Frame<'_, S> {
         velocity: S,
         acceleration: S,
     ) {
+        note::<S>(|| Access::SetDerivative(node.position));
+        note::<S>(|| Access::SetDerivative(node.velocity));
         self.work.derivative[usize::from(node.position)] = velocity;
         self.work.derivative[usize::from(node.velocity)] = acceleration;
     }
@@ -217,12 +262,14 @@ impl<S: Scalar> Frame<'_, S> {
     /// A signal's value (written earlier in this evaluation, the model's order guarantees).
     #[inline(always)]
     pub fn signal<Q>(&self, signal: Signal<Q>) -> S {
+        note::<S>(|| Access::ReadSignal(signal.index));
         self.work.signals[usize::from(signal.index)]
     }
 
     /// Writes a signal the part owns.
     #[inline(always)]
     pub fn set_signal<Q>(&mut self, signal: Signal<Q>, value: S) {
+        note::<S>(|| Access::WriteSignal(signal.index));
         self.work.signals[usize::from(signal.index)] = value;
     }
 
@@ -239,6 +286,7 @@ impl<S: Scalar> Frame<'_, S> {
     /// An input's value.
     #[inline(always)]
     pub fn input<Q>(&self, input: Input<Q>) -> S {
+        note::<S>(|| Access::ReadInput(input.index));
         self.work.inputs[usize::from(input.index)]
     }
 }

@@ -77,6 +77,7 @@ mod handles;
 #[allow(clippy::module_inception)]
 mod model;
 mod part;
+mod probe;
 
 pub use compiled::{Compiled, FixedCompiled, PartList, PinnedPartList, PinnedSlots, SlotTable};
 pub use declare::{Component, ModelBuilder};
@@ -87,8 +88,11 @@ pub use handles::{
     Angle, AngularSpeed, Handles, Input, Length, Quantity, RotationalNode, Signal, SlotVisitor,
     SlotWriter, StateId, TranslationalNode, Velocity,
 };
-pub use model::{Jacobians, Linearisation, Model, StateInfo, StateKind};
-pub use part::{
-    DynPart, Energy, EnergyStore, ModelScalar, Part, Role, Simplifications, Smoothness,
-    SmoothnessNote,
+pub use model::{
+    AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance, StateInfo, StateKind,
 };
+pub use part::{
+    DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
+    Simplifications, Smoothness, SmoothnessNote, stores_energy,
+};
+pub use probe::PartAccesses;

@@ -9,13 +9,15 @@
 
 use super::declare::Declared;
 use super::error::ModelError;
-use super::frame::{Frame, MAX_INPUTS};
-use super::handles::{Input, Quantity, Signal, slot};
+use super::frame::{Frame, MAX_INPUTS, MAX_STATES};
+use super::handles::{Input, Quantity, Signal, StateId, slot};
 use super::part::{
-    DynPart, Energy, EnergyStore, ModelScalar, Part, Role, Simplifications, Smoothness,
+    DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
+    Simplifications, Smoothness,
 };
+use super::probe::{self, PartAccesses, ProbedPart};
 use crate::linear::{EnergyTerm, StateSpace};
-use crate::scalar::{Dual64, Scalar, constant};
+use crate::scalar::{Dual64, Probe, Scalar, constant};
 use faer::Mat;
 
 /// What a state is, for selecting states (the structural model keeps positions and velocities
@@ -30,6 +32,9 @@ pub enum StateKind {
     Angle,
     /// Speed of a rotational node, rad/s.
     AngularSpeed,
+    /// The energy a power term has carried since the start, J (a quadrature of the energy
+    /// audit, [`Model::with_energy_audit`]).
+    Energy,
     /// Anything else (a current, an integrator, a filter).
     Other,
 }
@@ -61,6 +66,77 @@ pub struct Model {
     /// Whether a part reads a signal another part writes for observers only
     /// ([`super::Part::output_signals`]): derivatives-only evaluations then write those too.
     outputs_read: bool,
+    /// The energy audit's quadratures, when the model has them.
+    audit: Option<Audit>,
+}
+
+/// The energy audit of a model: a quadrature state for every power term of every part.
+#[derive(Debug, Clone, PartialEq)]
+struct Audit {
+    parts: Vec<AuditedPart>,
+}
+
+/// A part's power terms and the first of their quadrature states (consecutive).
+#[derive(Debug, Clone, PartialEq)]
+struct AuditedPart {
+    /// Index in evaluation order.
+    part: usize,
+    first_state: usize,
+    terms: Vec<PowerTerm>,
+}
+
+/// One power term of a model's energy audit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AuditTerm {
+    /// The part's full instance name (`left.motor`; `` for a part named at the top scope).
+    pub part: String,
+    /// The term.
+    pub term: PowerTerm,
+    /// Its quadrature state (J).
+    pub state: usize,
+}
+
+/// A part's power balance at one operating point, W: `supplied + port − dissipated` equals
+/// `stored_rate` for a part whose equations conserve energy as they state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartPowerBalance {
+    /// The part's full instance name.
+    pub part: String,
+    /// Sum of its supplied power terms.
+    pub supplied: f64,
+    /// Sum of its dissipated power terms.
+    pub dissipated: f64,
+    /// Power its nodes give it: `−Σ effort·velocity` over the efforts an element applies,
+    /// `Σ (summed effort)·velocity` over a body's nodes.
+    pub port: f64,
+    /// `d/dt` of its [`super::Part::stored_energy`] along the model's own derivatives.
+    pub stored_rate: f64,
+}
+
+impl PartPowerBalance {
+    /// `supplied + port − dissipated − stored_rate`: zero up to round-off.
+    pub fn residual(&self) -> f64 {
+        self.supplied + self.port - self.dissipated - self.stored_rate
+    }
+
+    /// The largest of the balance's terms in magnitude: the scale of its round-off.
+    pub fn scale(&self) -> f64 {
+        [self.supplied, self.dissipated, self.port, self.stored_rate]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+}
+
+/// `local` named after the part `part`: `motor` and `copper` give `motor_copper`; a part named
+/// by its scope (``, `left.`) gives `copper`, `left.copper`.
+pub(crate) fn part_local_name(part: &str, local: &str) -> String {
+    if local.is_empty() {
+        part.to_owned()
+    } else if part.is_empty() || part.ends_with('.') {
+        format!("{part}{local}")
+    } else {
+        format!("{part}_{local}")
+    }
 }
 
 /// A part that replaces a signal by an input right after its writer: the loop it closes is
@@ -159,7 +235,53 @@ impl Model {
             parts,
             aliases,
             outputs_read,
+            audit: None,
         }
+    }
+
+    /// Evaluates every part alone in the recording scalar and checks what it did against
+    /// what it declared (see [`super::probe`]); records the accesses for later use.
+    pub(crate) fn probe(&mut self) -> Result<(), ModelError> {
+        let n = self.state_count();
+        let state: Vec<f64> = (0..n).map(|i| 1e-3 * (1.0 + (i % 7) as f64)).collect();
+        let inputs = vec![0.5; self.input_count()];
+        let mut derivative = vec![0.0; n];
+        let mut signals = vec![0.0; self.signal_count()];
+        self.evaluate(&state, &inputs, &mut derivative, &mut signals);
+        let lift = |v: &[f64]| {
+            v.iter()
+                .map(|&x| probe::probe_value(x))
+                .collect::<Vec<Probe>>()
+        };
+        let (x, u, s) = (lift(&state), lift(&inputs), lift(&signals));
+        for declared in &mut self.parts {
+            let part = declared.part.as_ref();
+            let log = probe::recorded(|| {
+                Probe::with_workspace(|work| {
+                    let mut frame = work.frame_with_signals(&x, &u, &s);
+                    Probe::run(part, &mut frame);
+                });
+            });
+            declared.accesses = PartAccesses::from_log(&log);
+        }
+        let probed: Vec<ProbedPart<'_>> = self
+            .parts
+            .iter()
+            .map(|d| ProbedPart {
+                name: &d.name,
+                role: d.part.role(),
+                declared_read: d.part.signals_read(),
+                declared_written: d.part.signals_written(),
+                accesses: &d.accesses,
+            })
+            .collect();
+        probe::check(&probed, &self.states, &self.signals)
+    }
+
+    /// What each part read and wrote when the model was built, with its name, in evaluation
+    /// order.
+    pub fn part_accesses(&self) -> impl Iterator<Item = (&str, &PartAccesses)> {
+        self.parts.iter().map(|p| (p.name.as_str(), &p.accesses))
     }
 
     /// Whether derivatives-only evaluations must write the observers' signals too (see
@@ -290,12 +412,245 @@ impl Model {
         });
     }
 
-    /// Every part on `frame`, in order, dispatched dynamically.
+    /// Every part on `frame`, in order, dispatched dynamically; then the energy audit's
+    /// quadratures, when the model has them.
     #[inline(always)]
     fn run_parts<S: ModelScalar>(&self, frame: &mut Frame<'_, S>) {
         for declared in &self.parts {
             S::run(declared.part.as_ref(), frame);
         }
+        if let Some(audit) = &self.audit {
+            self.integrate_powers(audit, frame);
+        }
+    }
+
+    /// Writes every power term as the rate of its quadrature state.
+    fn integrate_powers<S: ModelScalar>(&self, audit: &Audit, frame: &mut Frame<'_, S>) {
+        let mut powers = [constant::<S>(0.0); MAX_POWER_TERMS];
+        for audited in &audit.parts {
+            let count = audited.terms.len();
+            if let Some(declared) = self.parts.get(audited.part) {
+                S::powers(declared.part.as_ref(), frame, &mut powers[..count]);
+            }
+            for (k, power) in powers[..count].iter().enumerate() {
+                frame.set_derivative(StateId(slot(audited.first_state + k)), *power);
+            }
+        }
+    }
+
+    /// Whether the model carries the energy audit's quadratures.
+    pub fn has_energy_audit(&self) -> bool {
+        self.audit.is_some()
+    }
+
+    /// The model with its energy audit: for every power term of every part
+    /// ([`super::Part::power_terms`]), a state `{part}_{term}_energy` (J) integrating it.
+    /// With [`Model::stored_energies`] the balance `Σ supplied = Σ dissipated + Δ stored`
+    /// then holds up to the integration error, for whatever parts the model has.
+    ///
+    /// # Errors
+    /// [`ModelError::DuplicateName`] when a quadrature's name is taken, or a part states
+    /// more than [`MAX_POWER_TERMS`] terms; [`ModelError::TooLarge`] beyond the workspace.
+    pub fn with_energy_audit(&self) -> Result<Model, ModelError> {
+        if self.audit.is_some() {
+            return Ok(self.clone());
+        }
+        let mut model = self.clone();
+        let mut audited = Vec::new();
+        for (index, declared) in self.parts.iter().enumerate() {
+            let terms = declared.part.power_terms();
+            if terms.is_empty() {
+                continue;
+            }
+            if terms.len() > MAX_POWER_TERMS {
+                return Err(ModelError::InvalidName {
+                    name: declared.name.clone(),
+                    reason: format!(
+                        "a part states at most {MAX_POWER_TERMS} power terms; it states {}",
+                        terms.len()
+                    ),
+                });
+            }
+            let first_state = model.states.len();
+            for term in &terms {
+                let name = part_local_name(&declared.name, &format!("{}_energy", term.name));
+                if model.names().any(|n| n == name) {
+                    return Err(ModelError::DuplicateName { name });
+                }
+                model.state_names.push(name.clone());
+                model.states.push(StateInfo {
+                    name,
+                    kind: StateKind::Energy,
+                });
+            }
+            audited.push(AuditedPart {
+                part: index,
+                first_state,
+                terms,
+            });
+        }
+        if model.states.len() > MAX_STATES {
+            return Err(ModelError::TooLarge {
+                what: "states",
+                count: model.states.len(),
+                capacity: MAX_STATES,
+            });
+        }
+        model.audit = Some(Audit { parts: audited });
+        // The power terms read the signals observers read too.
+        model.outputs_read = true;
+        Ok(model)
+    }
+
+    /// The energy audit's terms with their quadrature states (empty without the audit).
+    pub fn audit_terms(&self) -> Vec<AuditTerm> {
+        let Some(audit) = &self.audit else {
+            return Vec::new();
+        };
+        audit
+            .parts
+            .iter()
+            .flat_map(|a| {
+                let part = self.parts.get(a.part).map_or("", |d| d.name.as_str());
+                a.terms.iter().enumerate().map(move |(k, term)| AuditTerm {
+                    part: part.to_owned(),
+                    term: *term,
+                    state: a.first_state + k,
+                })
+            })
+            .collect()
+    }
+
+    /// The energy each part holds at `(state, inputs)` ([`super::Part::stored_energy`]), J,
+    /// with the part's full name, in evaluation order.
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] for vectors of the wrong length.
+    pub fn stored_energies(
+        &self,
+        state: &[f64],
+        inputs: &[f64],
+    ) -> Result<Vec<(String, f64)>, ModelError> {
+        self.check_lengths(state, inputs)?;
+        let mut energies = Vec::with_capacity(self.parts.len());
+        f64::with_workspace(|work| {
+            let mut frame = work.frame(state, inputs, true);
+            self.run_parts(&mut frame);
+            for declared in &self.parts {
+                energies.push((
+                    declared.name.clone(),
+                    declared.part.stored_energy_real(&frame),
+                ));
+            }
+        });
+        Ok(energies)
+    }
+
+    /// Every part's power balance at `(state, inputs)` (see [`PartPowerBalance`]): the
+    /// pointwise identity behind the energy audit, part by part, with the stored energy's rate
+    /// exact (a dual number along the model's own derivatives).
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] for vectors of the wrong length.
+    pub fn power_balance(
+        &self,
+        state: &[f64],
+        inputs: &[f64],
+    ) -> Result<Vec<PartPowerBalance>, ModelError> {
+        self.check_lengths(state, inputs)?;
+        let n = self.state_count();
+        let mut derivative = vec![0.0; n];
+        let mut signals = vec![0.0; self.signal_count()];
+        self.evaluate(state, inputs, &mut derivative, &mut signals);
+        // The efforts summed at every node once the elements ran.
+        let mut efforts = vec![0.0; n];
+        let mut powers: Vec<(f64, f64)> = Vec::with_capacity(self.parts.len());
+        f64::with_workspace(|work| {
+            let mut frame = work.frame(state, inputs, true);
+            for declared in self.parts.iter().filter(|d| d.part.role() == Role::Element) {
+                declared.part.evaluate_real(&mut frame);
+            }
+            for (i, e) in efforts.iter_mut().enumerate() {
+                *e = frame.derivative_at(i);
+            }
+            for declared in self.parts.iter().filter(|d| d.part.role() == Role::Body) {
+                declared.part.evaluate_real(&mut frame);
+            }
+            let mut buffer = [0.0; MAX_POWER_TERMS];
+            for declared in &self.parts {
+                let terms = declared.part.power_terms();
+                let count = terms.len().min(MAX_POWER_TERMS);
+                buffer[..count].fill(0.0);
+                declared.part.powers_real(&frame, &mut buffer[..count]);
+                let (mut supplied, mut dissipated) = (0.0, 0.0);
+                for (term, value) in terms.iter().zip(&buffer[..count]) {
+                    match term.kind {
+                        PowerKind::Supplied => supplied += value,
+                        PowerKind::Dissipated => dissipated += value,
+                    }
+                }
+                powers.push((supplied, dissipated));
+            }
+        });
+        let mut balances = Vec::with_capacity(self.parts.len());
+        for (declared, (supplied, dissipated)) in self.parts.iter().zip(powers) {
+            let accesses = &declared.accesses;
+            let port = match declared.part.role() {
+                Role::Body => accesses
+                    .net_efforts_read
+                    .iter()
+                    .map(|&slot| efforts[slot] * state[slot])
+                    .sum(),
+                Role::Element => {
+                    let mut port = 0.0;
+                    f64::with_workspace(|work| {
+                        let mut frame = work.frame_with_signals(state, inputs, &signals);
+                        declared.part.evaluate_real(&mut frame);
+                        port = -accesses
+                            .efforts_applied
+                            .iter()
+                            .map(|&slot| frame.derivative_at(slot) * state[slot])
+                            .sum::<f64>();
+                    });
+                    port
+                }
+            };
+            let stored_rate = self.stored_rate(declared.part.as_ref(), state, inputs, &derivative);
+            balances.push(PartPowerBalance {
+                part: declared.name.clone(),
+                supplied,
+                dissipated,
+                port,
+                stored_rate,
+            });
+        }
+        Ok(balances)
+    }
+
+    /// `dE/dt = ∇E·f` of `part`'s stored energy: one dual-number evaluation seeded with the
+    /// derivatives `derivative`.
+    fn stored_rate(
+        &self,
+        part: &dyn DynPart,
+        state: &[f64],
+        inputs: &[f64],
+        derivative: &[f64],
+    ) -> f64 {
+        let x: Vec<Dual64> = state
+            .iter()
+            .zip(derivative)
+            .map(|(&v, &d)| Dual64::new(v, d))
+            .collect();
+        let u: Vec<Dual64> = inputs.iter().map(|&v| Dual64::from_re(v)).collect();
+        let mut rate = f64::NAN;
+        Dual64::with_workspace(|work| {
+            let mut frame = work.frame(&x, &u, true);
+            for declared in &self.parts {
+                declared.part.evaluate_dual(&mut frame);
+            }
+            rate = part.stored_energy_dual(&frame).eps;
+        });
+        rate
     }
 
     /// One evaluation in this thread's workspace: lengths checked, state and inputs copied in,
@@ -501,6 +856,13 @@ impl Model {
             });
         }
         let mut model = self.clone();
+        if let Some(audit) = &mut model.audit {
+            for audited in &mut audit.parts {
+                if audited.part > writer {
+                    audited.part += 1;
+                }
+            }
+        }
         model.inputs.push(input.to_owned());
         let cut = Cut {
             signal: Signal::new(slot(index)),
@@ -512,6 +874,7 @@ impl Model {
                 name: format!("cut of {signal}"),
                 part: Box::new(cut),
                 declared_at: usize::MAX,
+                accesses: PartAccesses::default(),
             },
         );
         model.outputs_read = outputs_read(&model.parts);
@@ -524,13 +887,7 @@ impl Model {
         let mut stores: Vec<(bool, usize, String, EnergyStore)> = Vec::new();
         for declared in &self.parts {
             for Energy { name, store } in declared.part.energy() {
-                let full = if name.is_empty() {
-                    declared.name.clone()
-                } else if declared.name.is_empty() || declared.name.ends_with('.') {
-                    format!("{}{name}", declared.name)
-                } else {
-                    format!("{}_{name}", declared.name)
-                };
+                let full = part_local_name(&declared.name, name);
                 let strain = matches!(store, EnergyStore::Strain { .. });
                 stores.push((strain, declared.declared_at, full, store));
             }

@@ -9,7 +9,7 @@
 
 use super::frame::{Frame, Workspace};
 use super::handles::StateId;
-use crate::scalar::{Dual64, Scalar};
+use crate::scalar::{Dual64, Probe, Scalar, constant};
 use core::any::Any;
 use core::cell::RefCell;
 use core::fmt::Debug;
@@ -54,6 +54,48 @@ pub struct Energy {
     /// The store.
     pub store: EnergyStore,
 }
+
+/// Which way a power term of a part flows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PowerKind {
+    /// Power the part takes in from outside the model at its inputs (the electrical power at
+    /// a motor's terminals, the work of an external force), W; negative when it gives back.
+    Supplied,
+    /// Power the part turns into heat (copper, friction, damping), W.
+    Dissipated,
+}
+
+/// One named power term of a part: the energy audit integrates it as a state
+/// `{part}_{name}_energy` (J), and sums the terms of one name over the parts (`copper`,
+/// `damping`, …).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PowerTerm {
+    /// The term's name, local to the part.
+    pub name: &'static str,
+    /// Which way it flows.
+    pub kind: PowerKind,
+}
+
+impl PowerTerm {
+    /// A term of supplied power.
+    pub const fn supplied(name: &'static str) -> Self {
+        Self {
+            name,
+            kind: PowerKind::Supplied,
+        }
+    }
+
+    /// A term of dissipated power.
+    pub const fn dissipated(name: &'static str) -> Self {
+        Self {
+            name,
+            kind: PowerKind::Dissipated,
+        }
+    }
+}
+
+/// Most power terms one part may state.
+pub const MAX_POWER_TERMS: usize = 8;
 
 /// The classic simplifications that make a model linear about rest: each part applies those
 /// that concern it in [`Part::simplified`].
@@ -132,9 +174,32 @@ pub trait Part: Clone + Debug + Send + Sync + 'static {
     /// Its equations, on any scalar.
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>);
 
-    /// The energy it stores (default: none).
+    /// The energy it stores (default: none), as the terms of the modal participation: kinetic
+    /// energy on a velocity state, strain energy of a linear combination of states.
     fn energy(&self) -> Vec<Energy> {
         Vec::new()
+    }
+
+    /// The energy it holds at the operating point of `frame`, J: by default the sum of its
+    /// [`Part::energy`] stores. A part whose store is not one of those (a winding's magnetic
+    /// energy, a contact through a clearance) states it here. With [`Part::power_terms`] this
+    /// closes the part's power balance: supplied − dissipated + the power its nodes give it =
+    /// the rate of this energy.
+    fn stored_energy<S: Scalar>(&self, frame: &Frame<'_, S>) -> S {
+        stores_energy(&self.energy(), frame)
+    }
+
+    /// The power terms it states (at most [`MAX_POWER_TERMS`]; default: none), in the order
+    /// [`Part::powers`] writes them.
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        Vec::new()
+    }
+
+    /// Writes the value of each of its [`Part::power_terms`] at the operating point of
+    /// `frame`, W, into `powers` (one slot per term). Called after every part of the model has
+    /// been evaluated: every signal is written.
+    fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
+        let _ = (frame, powers);
     }
 
     /// The part under `simplifications`, or `None` when none concerns it.
@@ -165,6 +230,20 @@ pub trait DynPart: Debug + Send + Sync {
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>);
     /// [`Part::evaluate`] in dual numbers.
     fn evaluate_dual(&self, frame: &mut Frame<'_, Dual64>);
+    /// [`Part::evaluate`] in the recording scalar.
+    fn evaluate_probe(&self, frame: &mut Frame<'_, Probe>);
+    /// As [`Part::stored_energy`], in `f64`.
+    fn stored_energy_real(&self, frame: &Frame<'_, f64>) -> f64;
+    /// As [`Part::stored_energy`], in dual numbers.
+    fn stored_energy_dual(&self, frame: &Frame<'_, Dual64>) -> Dual64;
+    /// As [`Part::power_terms`].
+    fn power_terms(&self) -> Vec<PowerTerm>;
+    /// As [`Part::powers`], in `f64`.
+    fn powers_real(&self, frame: &Frame<'_, f64>, powers: &mut [f64]);
+    /// As [`Part::powers`], in dual numbers.
+    fn powers_dual(&self, frame: &Frame<'_, Dual64>, powers: &mut [Dual64]);
+    /// As [`Part::powers`], in the recording scalar.
+    fn powers_probe(&self, frame: &Frame<'_, Probe>, powers: &mut [Probe]);
     /// As [`Part::energy`].
     fn energy(&self) -> Vec<Energy>;
     /// As [`Part::simplified`], boxed.
@@ -196,6 +275,27 @@ impl<P: Part> DynPart for P {
     fn evaluate_dual(&self, frame: &mut Frame<'_, Dual64>) {
         self.evaluate(frame)
     }
+    fn evaluate_probe(&self, frame: &mut Frame<'_, Probe>) {
+        self.evaluate(frame)
+    }
+    fn stored_energy_real(&self, frame: &Frame<'_, f64>) -> f64 {
+        Part::stored_energy(self, frame)
+    }
+    fn stored_energy_dual(&self, frame: &Frame<'_, Dual64>) -> Dual64 {
+        Part::stored_energy(self, frame)
+    }
+    fn power_terms(&self) -> Vec<PowerTerm> {
+        Part::power_terms(self)
+    }
+    fn powers_real(&self, frame: &Frame<'_, f64>, powers: &mut [f64]) {
+        Part::powers(self, frame, powers)
+    }
+    fn powers_dual(&self, frame: &Frame<'_, Dual64>, powers: &mut [Dual64]) {
+        Part::powers(self, frame, powers)
+    }
+    fn powers_probe(&self, frame: &Frame<'_, Probe>, powers: &mut [Probe]) {
+        Part::powers(self, frame, powers)
+    }
     fn energy(&self) -> Vec<Energy> {
         Part::energy(self)
     }
@@ -219,10 +319,36 @@ impl Clone for Box<dyn DynPart> {
     }
 }
 
-/// The scalars a model evaluates in: `f64` and [`Dual64`].
+/// The energy of `stores` at the operating point of `frame`, J.
+pub fn stores_energy<S: Scalar>(stores: &[Energy], frame: &Frame<'_, S>) -> S {
+    let mut energy = constant::<S>(0.0);
+    for Energy { store, .. } in stores {
+        match store {
+            EnergyStore::Kinetic { inertia, velocity } => {
+                let v = frame.state(*velocity);
+                energy += v * v * (0.5 * inertia);
+            }
+            EnergyStore::Strain {
+                stiffness,
+                deflection,
+            } => {
+                let mut d = constant::<S>(0.0);
+                for (state, weight) in deflection {
+                    d += frame.state(*state) * *weight;
+                }
+                energy += d * d * (0.5 * stiffness);
+            }
+        }
+    }
+    energy
+}
+
+/// The scalars a model evaluates in: `f64`, [`Dual64`] and the recording [`Probe`].
 pub trait ModelScalar: Scalar {
     /// Runs `part` on `frame` in this scalar.
     fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>);
+    /// Writes `part`'s power terms at `frame` into `powers`, in this scalar.
+    fn powers(part: &dyn DynPart, frame: &Frame<'_, Self>, powers: &mut [Self]);
     /// Calls `with` on this thread's workspace for this scalar (a fresh one if that is in use
     /// or gone, as during a thread's teardown).
     fn with_workspace(with: impl FnOnce(&mut Workspace<Self>));
@@ -270,6 +396,10 @@ impl ModelScalar for f64 {
         part.evaluate_real(frame)
     }
     #[inline(always)]
+    fn powers(part: &dyn DynPart, frame: &Frame<'_, Self>, powers: &mut [Self]) {
+        part.powers_real(frame, powers)
+    }
+    #[inline(always)]
     fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
         in_workspace(&REAL_WORKSPACE, with)
     }
@@ -281,7 +411,24 @@ impl ModelScalar for Dual64 {
         part.evaluate_dual(frame)
     }
     #[inline(always)]
+    fn powers(part: &dyn DynPart, frame: &Frame<'_, Self>, powers: &mut [Self]) {
+        part.powers_dual(frame, powers)
+    }
+    #[inline(always)]
     fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
         in_workspace(&DUAL_WORKSPACE, with)
+    }
+}
+
+impl ModelScalar for Probe {
+    fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>) {
+        part.evaluate_probe(frame)
+    }
+    fn powers(part: &dyn DynPart, frame: &Frame<'_, Self>, powers: &mut [Self]) {
+        part.powers_probe(frame, powers)
+    }
+    // Probes are rare (one per part at build): a fresh workspace each time.
+    fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
+        in_fresh_workspace(with)
     }
 }
