@@ -8,47 +8,46 @@
 //!
 //! Run: `cargo run --release --example direct_drive [-- --json]`
 
-use ema::solver::model::{Model, ModelBuilder, ModelError};
 use ema::structure::{AerodynamicConnections, AerodynamicLoad};
 use ema::system::chain::ChainConnections;
+use ema::system::design::{ChainKind, Design, ParameterSets};
 use ema::system::variant::summarise;
-use ema::system::{DriveChain, EmaParameters, MetricNames};
+use ema::system::EmaParameters;
 use std::error::Error;
 
 // --- model code (23 lines) ---------------------------------------------------------------
 /// The reference topology with the gear removed.
-pub fn declare(parameters: &EmaParameters) -> Result<Model, ModelError> {
-    let mut m = ModelBuilder::new();
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let connections = ChainConnections {
-        position_command,
-        command_rate,
-        surface: None,
-    };
-    let chain = m.add("", DriveChain::new(parameters).direct_drive(), connections)?;
-    let load = AerodynamicConnections {
-        surface: chain.surface,
-        external_force,
-        constant_external_force: parameters.load.external_force,
-    };
-    m.add(
-        "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
-        load,
-    )?;
-    m.build()
+pub fn design(parameters: &EmaParameters) -> Design {
+    Design::new("direct drive", ParameterSets::single(*parameters), |m, cx| {
+        let position_command = m.input("position_command");
+        let command_rate = m.input("command_rate");
+        let external_force = m.input("external_force");
+        let connections = ChainConnections {
+            position_command,
+            command_rate,
+            surface: None,
+        };
+        let chain = cx.drive_chain(m, "", ChainKind::DirectDrive, connections)?;
+        let p = cx.parameters("")?;
+        let load = AerodynamicConnections {
+            surface: chain.surface,
+            external_force,
+            constant_external_force: p.load.external_force,
+        };
+        m.add(
+            "aero",
+            AerodynamicLoad::new(p.structure.aero_stiffness)?,
+            load,
+        )?;
+        Ok(())
+    })
 }
 // --- end of model code -------------------------------------------------------------------
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let model = declare(&EmaParameters::default())?;
     let summary = summarise(
-        &model,
-        &MetricNames::default(),
+        &design(&EmaParameters::default()),
         ("position_command", "surface_position"),
-        |x, v, u| u.copy_from_slice(&[x, v, 0.0]),
     )?;
     if std::env::args().any(|a| a == "--json") {
         println!("{}", serde_json::to_string_pretty(&summary)?);

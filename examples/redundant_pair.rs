@@ -2,62 +2,55 @@
 //! screw, nut, rod, each with its own anchorage and transmission spring) on the one reference
 //! control surface (same inertia, arm and aerodynamic stiffness), crate defaults.
 //!
-//! Prints the first structural and closed-loop modes (with where they live), the 1 mm step and
-//! the bandwidth; then, with a 10 µm offset on the right chain's position sensor, the steady
-//! force fight between the chains (half the difference of their transmission forces) from the
-//! linear model's static gain and from a nonlinear run.
+//! Prints every structural and closed-loop mode (with where it lives), the 1 mm step and the
+//! bandwidth; then, with a 10 µm bias on the right chain's position sensor, the steady force
+//! fight between the chains (half the difference of their transmission forces) from the
+//! linear model's static gain and from a nonlinear run. With `--fault SPEC` (repeatable, the
+//! CLI's syntax with the chain in front: `right.jam@0.5`) or `--energy`, it runs the profile as
+//! a mission instead and prints the mission's JSON (`faults`, `energy` with its balance).
 //!
-//! Run: `cargo run --release --example redundant_pair [-- --json]`
+//! Run: `cargo run --release --example redundant_pair [-- --json] [--fault SPEC]… [--energy]`
 
 use ema::solver::integrate::{DormandPrince, Integrator, Problem, Sampling};
 use ema::solver::linear::dc_gain;
-use ema::solver::model::{Driven, Model, ModelBuilder, ModelError, Quantity, Simplifications};
+use ema::solver::model::{Quantity, Simplifications};
 use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
 use ema::system::chain::ChainConnections;
+use ema::system::command::Command;
+use ema::system::design::{BuildOptions, ChainKind, Design, ParameterSets};
+use ema::system::evaluation::{DrivenModel, Evaluator};
+use ema::system::faults::FaultSchedule;
+use ema::system::mission::{MissionOptions, MissionReport, run_design_mission};
+use ema::system::stimulus::{InputBindings, ModelInputs};
 use ema::system::variant::{VariantSummary, summarise};
-use ema::system::{DriveChain, EmaParameters, MetricNames, SimulationOptions};
+use ema::system::{EmaParameters, Scenario, SimulationOptions};
 use std::error::Error;
 
-/// The position-sensor offset of the second study, m.
+/// The position-sensor bias of the second study, m.
 pub const SENSOR_OFFSET: f64 = 10e-6;
 
-// --- model code (35 lines) ---------------------------------------------------------------
-/// The pair on `parameters`. With `right_command` the right chain reads its own command input
-/// `right.position_command` (a sensor offset b is a shifted command: `x_cmd − (xm + b)`).
-pub fn declare(parameters: &EmaParameters, right_command: bool) -> Result<Model, ModelError> {
-    let mut m = ModelBuilder::new();
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let s = &parameters.structure;
-    let surface = m.add(
-        "surface",
-        Mass::new(s.surface_mass(), "structure.surface_inertia")?,
-        (),
-    )?;
-    for side in ["left", "right"] {
-        m.scoped(side, |m| {
-            let position_command = if right_command && side == "right" {
-                m.input("position_command")
-            } else {
-                position_command
-            };
-            let connections = ChainConnections {
-                position_command,
-                command_rate,
-                surface: Some(surface),
-            };
-            m.add("", DriveChain::new(parameters), connections)
-        })?;
-    }
-    let aero = AerodynamicLoad::new(s.aero_stiffness)?;
-    let load = AerodynamicConnections {
-        surface,
-        external_force,
-        constant_external_force: parameters.load.external_force,
-    };
-    m.add("aero", aero, load)?;
-    m.build()
+// --- model code (24 lines) ---------------------------------------------------------------
+/// The pair on `parameters`: two chains (sets `left` and `right`) on one surface (the shared
+/// set's surface and load).
+pub fn design(parameters: &EmaParameters) -> Design {
+    let p = *parameters;
+    let sets = ParameterSets::shared(p).with_set("left", p).with_set("right", p);
+    Design::new("redundant pair", sets, |m, cx| {
+        let position_command = m.input("position_command");
+        let command_rate = m.input("command_rate");
+        let external_force = m.input("external_force");
+        let s = cx.parameters("")?.structure;
+        let surface_mass = Mass::new(s.surface_mass(), "structure.surface_inertia")?;
+        let surface = m.add("surface", surface_mass, ())?;
+        for side in ["left", "right"] {
+            let connections = ChainConnections { position_command, command_rate, surface: Some(surface) };
+            m.scoped(side, |m| cx.drive_chain(m, side, ChainKind::Geared, connections))?;
+        }
+        let external = cx.parameters("")?.load.external_force;
+        let load = AerodynamicConnections { surface, external_force, constant_external_force: external };
+        m.add("aero", AerodynamicLoad::new(s.aero_stiffness)?, load)?;
+        Ok(())
+    })
 }
 // --- end of model code -------------------------------------------------------------------
 
@@ -67,62 +60,59 @@ pub struct PairFigures {
     /// The standard figures of the nominal pair.
     #[serde(flatten)]
     pub summary: VariantSummary,
-    /// Steady force fight with the sensor offset, N: from the linear static gain.
+    /// Steady force fight with the sensor bias, N: from the linear static gain.
     pub force_fight_n: f64,
     /// The same, averaged over the last second of a 4 s nonlinear hold.
     pub force_fight_simulated_n: f64,
 }
 
-/// The metrics read the left chain's rod and motor, and the shared surface.
-pub fn metric_names() -> MetricNames {
-    MetricNames {
-        rod_position: "left.rod_position".into(),
-        current: "left.motor_current".into(),
-        motor_speed: "left.motor_speed".into(),
-        ..MetricNames::default()
-    }
+/// The right chain's sensor bias from the start.
+fn biased() -> Result<FaultSchedule, Box<dyn Error>> {
+    Ok(FaultSchedule::none().with_options(&[format!("right.position_sensor.bias={SENSOR_OFFSET}@0")])?)
 }
 
 /// Every figure of the example.
 pub fn figures(parameters: &EmaParameters) -> Result<PairFigures, Box<dyn Error>> {
-    let pair = declare(parameters, false)?;
-    let summary = summarise(
-        &pair,
-        &metric_names(),
-        ("position_command", "surface_position"),
-        |x, v, u| u.copy_from_slice(&[x, v, 0.0]),
-    )?;
-    let offset = declare(parameters, true)?;
+    let pair = design(parameters);
+    let summary = summarise(&pair, ("position_command", "surface_position"))?;
+    let faulty = pair.build(&BuildOptions {
+        faults: biased()?,
+        ..BuildOptions::default()
+    })?;
     let forces = ["left.transmission_force", "right.transmission_force"];
-    let static_model = offset
+    let model = &faulty.model;
+    let static_model = model
         .simplified(&Simplifications::ALL)
         .linearise(
-            &vec![0.0; offset.state_count()],
-            &vec![0.0; offset.input_count()],
+            &vec![0.0; model.state_count()],
+            &vec![0.0; model.input_count()],
             &forces,
         )?
         .model
         .remove_inert_states()?
         .0;
-    let right = static_model.input_index("right.position_command")?;
-    let gain = |output: usize| dc_gain(&static_model, right, output);
+    let bias = static_model.input_index("right.position_sensor_offset")?;
+    let gain = |output: usize| dc_gain(&static_model, bias, output);
     Ok(PairFigures {
         summary,
         force_fight_n: 0.5 * (gain(0)? - gain(1)?).abs() * SENSOR_OFFSET,
-        force_fight_simulated_n: simulated_force_fight(&offset, &forces)?,
+        force_fight_simulated_n: simulated_force_fight(&faulty, &forces)?,
     })
 }
 
 /// Half the difference of the transmission forces, averaged over the last second of a 4 s
-/// hold at zero with the right sensor offset (the lightly damped surface mode averages out).
-fn simulated_force_fight(model: &Model, forces: &[&str; 2]) -> Result<f64, Box<dyn Error>> {
-    let Quantity::Input(right) = model.quantity("right.position_command")? else {
-        return Err("right.position_command is not an input".into());
+/// hold at zero with the right sensor biased (the lightly damped surface mode averages out).
+fn simulated_force_fight(
+    declared: &ema::system::DeclaredModel,
+    forces: &[&str; 2],
+) -> Result<f64, Box<dyn Error>> {
+    let model = &declared.model;
+    let hold = Command::Step {
+        time: 0.0,
+        amplitude: 0.0,
     };
-    let system = Driven::new(model, move |_t: f64, u: &mut [f64]| {
-        u.fill(0.0);
-        u[right] = -SENSOR_OFFSET;
-    });
+    let inputs = ModelInputs::new(declared, hold, &InputBindings::standard())?;
+    let system = DrivenModel::new(Evaluator::new(model.clone()), inputs);
     let quantities = [model.quantity(forces[0])?, model.quantity(forces[1])?];
     let initial = vec![0.0; model.state_count()];
     let problem = Problem {
@@ -132,13 +122,15 @@ fn simulated_force_fight(model: &Model, forces: &[&str; 2]) -> Result<f64, Box<d
         breakpoints: &[],
     };
     let (mut sum, mut count) = (0.0, 0usize);
+    let mut derivative = vec![0.0; model.state_count()];
     let mut signals = vec![0.0; model.signal_count()];
-    let mut inputs = vec![0.0; model.input_count()];
     let mut observer = |t: f64, x: &[f64]| {
         if t >= 3.0 {
-            system.signals(t, x, &mut signals);
-            system.inputs_at(t, &mut inputs);
-            let force = |q: Quantity| Model::value(q, x, &inputs, &signals);
+            system.evaluate(t, x, &mut derivative, &mut signals);
+            let force = |q: Quantity| match q {
+                Quantity::Signal(i) => signals[i],
+                _ => f64::NAN,
+            };
             sum += 0.5 * (force(quantities[0]) - force(quantities[1])).abs();
             count += 1;
         }
@@ -153,9 +145,38 @@ fn simulated_force_fight(model: &Model, forces: &[&str; 2]) -> Result<f64, Box<d
     Ok(sum / count.max(1) as f64)
 }
 
+/// The profile of the pair as a mission with the faults `faults` (`--fault` specs).
+pub fn mission(parameters: &EmaParameters, faults: &[String]) -> Result<MissionReport, Box<dyn Error>> {
+    Ok(run_design_mission(
+        &design(parameters),
+        Scenario::Profile,
+        None,
+        &FaultSchedule::none().with_options(faults)?,
+        &SimulationOptions::default(),
+        &MissionOptions::default(),
+        &mut ema::system::NoTrace,
+    )?)
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
-    let f = figures(&EmaParameters::default())?;
-    if std::env::args().any(|a| a == "--json") {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut faults = Vec::new();
+    let mut words = args.iter();
+    while let Some(word) = words.next() {
+        match word.as_str() {
+            "--fault" => faults.push(words.next().ok_or("--fault needs a SPEC")?.clone()),
+            "--json" | "--energy" => {}
+            other => return Err(format!("unknown argument `{other}`").into()),
+        }
+    }
+    let parameters = EmaParameters::default();
+    if !faults.is_empty() || args.iter().any(|a| a == "--energy") {
+        let report = mission(&parameters, &faults)?;
+        println!("{}", serde_json::to_string_pretty(&report.to_json())?);
+        return Ok(());
+    }
+    let f = figures(&parameters)?;
+    if args.iter().any(|a| a == "--json") {
         let s = &f.summary;
         let json = serde_json::json!({
             "first_structural_mode_hz": s.first_structural_mode.freq_hz,
@@ -165,6 +186,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             "bandwidth_hz": s.bandwidth_hz,
             "force_fight_n": f.force_fight_n,
             "force_fight_simulated_n": f.force_fight_simulated_n,
+            "structural_modes": s.structural_modes,
+            "closed_loop_modes": s.closed_loop_modes,
             "summary": &f,
         });
         println!("{}", serde_json::to_string_pretty(&json)?);
@@ -183,7 +206,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             cl.dominant_part
         );
         println!(
-            "step overshoot {:.2} %, bandwidth {:?} Hz; force fight at 10 µm offset: {:.1} N \
+            "step overshoot {:.2} %, bandwidth {:?} Hz; force fight at 10 µm bias: {:.1} N \
              (linear), {:.1} N (simulated)",
             s.step_overshoot_percent, s.bandwidth_hz, f.force_fight_n, f.force_fight_simulated_n
         );

@@ -28,7 +28,7 @@ fn chain_stiffness(p: &EmaParameters) -> f64 {
 
 #[test]
 fn names_layout_and_a_misspelt_name() {
-    let pair = redundant_pair::declare(&EmaParameters::default(), false).unwrap();
+    let pair = redundant_pair::design(&EmaParameters::default()).model().unwrap();
     assert_eq!(pair.state_count(), 2 + 2 * 12);
     assert_eq!(
         &pair.state_names()[..2],
@@ -44,7 +44,7 @@ fn names_layout_and_a_misspelt_name() {
 fn a_bad_parameter_names_the_chain() {
     let mut p = EmaParameters::default();
     p.prsm.lead = -2e-3;
-    let err = redundant_pair::declare(&p, false).unwrap_err().to_string();
+    let err = redundant_pair::design(&p).model().unwrap_err().to_string();
     assert!(err.contains("left.prsm.lead"), "{err}");
 }
 
@@ -56,7 +56,7 @@ fn the_surface_mode_stiffens_as_two_chains_in_parallel() {
         .structural
         .modes[0]
         .freq_hz;
-    let pair = redundant_pair::declare(&p, false).unwrap();
+    let pair = redundant_pair::design(&p).model().unwrap();
     let linear = pair
         .simplified(&Simplifications::ALL)
         .linearise(
@@ -130,7 +130,7 @@ fn the_steady_force_fight_is_half_the_chain_stiffness_times_the_offset() {
 
 #[test]
 fn identical_chains_move_identically_to_the_bit() {
-    let pair = redundant_pair::declare(&EmaParameters::default(), false).unwrap();
+    let pair = redundant_pair::design(&EmaParameters::default()).model().unwrap();
     let system = Driven::new(&pair, |t: f64, u: &mut [f64]| {
         u.copy_from_slice(&[if t >= 0.1 { 1e-3 } else { 0.0 }, 0.0, 0.0]);
     });
@@ -180,10 +180,10 @@ fn split_panels_share_the_pairs_symmetric_mode() {
         (analysis.modes[0].freq_hz, analysis.modes[0].damping_ratio)
     };
     let pair = first_mode(
-        &redundant_pair::declare(&p, false).unwrap(),
+        &redundant_pair::design(&p).model().unwrap(),
         "surface_position",
     );
-    let tandem = first_mode(&tandem_panels::declare(&p).unwrap(), "inboard_position");
+    let tandem = first_mode(&tandem_panels::design(&p).model().unwrap(), "inboard_panel_position");
     assert!(
         (tandem.0 / pair.0 - 1.0).abs() < 1e-9,
         "{tandem:?} vs {pair:?}"

@@ -194,9 +194,9 @@ fn a_mission_trace_has_the_temperatures_and_the_powers() {
     let [v, i, terminal, bus, surface, force, velocity, winding] = [
         "voltage",
         "motor_current",
-        "energy_terminal_power",
-        "energy_bus_power",
-        "energy_surface_power",
+        "terminal_power",
+        "bus_power",
+        "surface_power",
         "transmission_force",
         "surface_velocity",
         "winding_temperature",

@@ -149,7 +149,7 @@ impl Part for JamPart {
     }
 
     fn power_terms(&self) -> Vec<PowerTerm> {
-        vec![PowerTerm::dissipated("damping")]
+        vec![PowerTerm::dissipated("stop")]
     }
 
     fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {

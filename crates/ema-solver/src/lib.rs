@@ -53,6 +53,7 @@
 pub mod integrate;
 pub mod linear;
 pub mod model;
+pub mod names;
 pub mod params;
 pub mod ports;
 pub mod scalar;

@@ -10,20 +10,16 @@
 
 use crate::chain::{ChainConnections, ChainHandle, DriveChain};
 use crate::command::Command;
+use crate::design::Design;
 use crate::error::EmaError;
+use crate::evaluation::{EvaluationPath, Evaluator};
 use crate::parameters::EmaParameters;
-use crate::reference_slots::ReferenceSlots;
-use ema_control::{CascadeLoops, PositionSensing};
-use ema_motor::MotorPart;
-use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{
-    Compiled, FixedCompiled, Model, ModelBuilder, PinnedSlots, Signal, Simplifications,
-};
+use ema_solver::model::{Model, ModelBuilder, Signal, Simplifications};
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
-use ema_structure::{
-    AerodynamicConnections, AerodynamicLoad, AerodynamicPart, MassPart, SpringPart,
-};
+use ema_structure::{AerodynamicConnections, AerodynamicLoad};
+
+pub use crate::evaluation::ReferenceParts;
 
 /// Index of each input of the reference model.
 pub mod inputs {
@@ -37,13 +33,12 @@ pub mod inputs {
     pub const COUNT: usize = 3;
 }
 
-/// The reference EMA's declaration: the model and the chain's handles.
+/// The reference EMA's declaration ([`Design::reference`]): the model and the chain's
+/// handles.
 pub fn reference_model(parameters: &EmaParameters) -> Result<(Model, ChainHandle), EmaError> {
-    parameters.validate()?;
-    let mut m = ModelBuilder::new();
-    let (chain, _) = declare_reference(&mut m, parameters, DriveChain::new(parameters))?;
-    m.alias("current", "motor_current");
-    Ok((m.build()?, chain))
+    let declared = Design::reference(parameters).build(&Default::default())?;
+    let chain = declared.first_chain()?.handle;
+    Ok((declared.model, chain))
 }
 
 /// Declares the reference topology into `m`: the inputs `position_command`, `command_rate` and
@@ -82,66 +77,23 @@ pub fn declare_reference(
     Ok((chain, aero_force))
 }
 
-/// The parts of [`reference_model`] in its evaluation order: the chain's elements (anchorage,
-/// screw drive, nut–rod, transmission, sensing, loops), the aerodynamic load, then the bodies
-/// (rotor, housing, nut, rod, surface). [`Actuator`] evaluates through this list, so its
-/// right-hand side and Jacobian are single monomorphised functions.
-pub type ReferenceParts = (
-    (
-        SpringPart,
-        ScrewDrivePart,
-        SpringPart,
-        SpringPart,
-        PositionSensing,
-        CascadeLoops,
-    ),
-    AerodynamicPart,
-    (MotorPart, MassPart, MassPart, MassPart, MassPart),
-);
-
-/// States of [`reference_model`] (the compiled evaluation's fixed size).
-const REFERENCE_STATES: usize = 14;
-
-/// The reference model compiled, with its state and input counts and its handle indices
-/// (the table generated from [`reference_model`]) as constants.
-type PinnedReference =
-    PinnedSlots<ReferenceParts, ReferenceSlots, REFERENCE_STATES, { inputs::COUNT }>;
-
-/// How the actuator evaluates its model: through the reference part list, or part by part
-/// for a declaration with other parts.
-// The compiled variant is held inline, not boxed: `rhs` then reaches the parts with no pointer
-// to follow (5 instructions a call).
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone)]
-enum Evaluation {
-    Compiled(PinnedReference),
-    Declared(Model),
-}
-
 /// The reference EMA following a command: `dx/dt = f(x, u(t))` with
 /// `u = [x_cmd(t), ẋ_cmd(t), 0]`, and the model's exact Jacobian.
 #[derive(Debug, Clone)]
 pub struct Actuator {
     parameters: EmaParameters,
     command: Command,
-    evaluation: Evaluation,
+    evaluator: Evaluator,
 }
 
 impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
-        let evaluation = match Compiled::new(model.clone())
-            .and_then(FixedCompiled::new)
-            .and_then(PinnedReference::new)
-        {
-            Ok(compiled) => Evaluation::Compiled(compiled),
-            Err(_) => Evaluation::Declared(model),
-        };
         Ok(Self {
             parameters: *parameters,
             command,
-            evaluation,
+            evaluator: Evaluator::new(model),
         })
     }
 
@@ -157,16 +109,18 @@ impl Actuator {
 
     /// The declared model.
     pub fn model(&self) -> &Model {
-        match &self.evaluation {
-            Evaluation::Compiled(compiled) => compiled.model(),
-            Evaluation::Declared(model) => model,
-        }
+        self.evaluator.model()
+    }
+
+    /// The evaluation it takes.
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.evaluator
     }
 
     /// Whether the evaluation goes through [`ReferenceParts`] (statically dispatched, every
     /// handle index a constant).
     pub fn is_compiled(&self) -> bool {
-        matches!(self.evaluation, Evaluation::Compiled(_))
+        self.evaluator.path() == EvaluationPath::PinnedReference
     }
 
     /// The initial state: everything at rest at zero.
@@ -185,10 +139,7 @@ impl Actuator {
     /// [`Model::signal_names`]). Vectors of the wrong length give NaN, not a panic.
     pub fn evaluate(&self, time: f64, state: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
         let inputs = self.inputs_at(time);
-        match &self.evaluation {
-            Evaluation::Compiled(c) => c.compiled().evaluate(state, &inputs, derivative, signals),
-            Evaluation::Declared(m) => m.evaluate(state, &inputs, derivative, signals),
-        }
+        self.evaluator.evaluate(state, &inputs, derivative, signals);
     }
 
     /// Every signal at `time` and `state` (one evaluation).
@@ -213,32 +164,14 @@ impl OdeSystem for Actuator {
     }
 
     #[inline]
-    // The inputs are computed in each arm: computed before the match, they are stored to
-    // memory for the paths that take them by reference (3 instructions a call).
     fn rhs(&self, time: f64, state: &[f64], derivative: &mut [f64]) {
-        match &self.evaluation {
-            Evaluation::Compiled(c) => {
-                if let (Ok(state), Ok(derivative)) = (
-                    <&[f64; REFERENCE_STATES]>::try_from(state),
-                    <&mut [f64; REFERENCE_STATES]>::try_from(&mut *derivative),
-                ) {
-                    c.derivatives(state, &self.inputs_at(time), derivative);
-                } else {
-                    // Wrong lengths: the slice evaluation writes NaN.
-                    c.compiled()
-                        .derivatives_out_of_line(state, &self.inputs_at(time), derivative);
-                }
-            }
-            Evaluation::Declared(m) => m.derivatives(state, &self.inputs_at(time), derivative),
-        }
+        self.evaluator
+            .derivatives(state, &self.inputs_at(time), derivative);
     }
 
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        let inputs = self.inputs_at(time);
-        match &self.evaluation {
-            Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, &inputs, out),
-            Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
-        }
+        self.evaluator
+            .state_jacobian_into(state, &self.inputs_at(time), out)
     }
 
     /// The Jacobian with the clearance closed: at rest the nut floats inside its clearance
@@ -257,6 +190,12 @@ impl OdeSystem for Actuator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::evaluation::PinnedReference;
+    use ema_control::{CascadeLoops, PositionSensing};
+    use ema_motor::MotorPart;
+    use ema_prsm::ScrewDrivePart;
+    use ema_solver::model::{Compiled, FixedCompiled};
+    use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
     fn actuator() -> Actuator {
         Actuator::new(

@@ -28,7 +28,8 @@
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
 use ema_control::{
-    CascadeController, ControllerConnections, ControllerFaults, ControllerSignals, PlantScaling,
+    Activation, CascadeController, ControllerConnections, ControllerFaults, ControllerSignals,
+    LimitFactor, PlantScaling,
 };
 use ema_motor::{
     Motor, MotorHandle, WindingCondition, WindingConnections, WindingHandle, WindingSignals,
@@ -126,6 +127,30 @@ pub struct ChainHandle {
     pub winding: Option<WindingHandle>,
     /// The jam's stop, when the run has a jam.
     pub jam: Option<JamHandle>,
+    /// The inputs the chain's faults act through (none without faults).
+    pub fault_inputs: ChainFaultInputs,
+}
+
+/// The inputs through which a chain's faults act, each declared only when the chain has that
+/// fault: the driver sets them from time ([`crate::mission::MissionInputs`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ChainFaultInputs {
+    /// The position sensor's offset, m (bias and drift).
+    pub position_offset: Option<Input<Length>>,
+    /// The position sensor's freeze, 0 or 1.
+    pub position_frozen: Option<Input<Activation>>,
+    /// The force sensor's offset, N.
+    pub force_offset: Option<Input<Force>>,
+    /// The force sensor's freeze (0 or 1) and the reading it holds, N.
+    pub force_frozen: Option<(Input<Activation>, Input<Force>)>,
+    /// The factor on the current limit.
+    pub current_limit_factor: Option<Input<LimitFactor>>,
+    /// The factor on the voltage limit.
+    pub voltage_limit_factor: Option<Input<LimitFactor>>,
+    /// The jam's activation, 0 or 1.
+    pub jam: Option<Input<ema_prsm::jam::Activation>>,
+    /// The lost phase's activation, 0 or 1.
+    pub phase_loss: Option<Input<ema_motor::thermal::Ratio>>,
 }
 
 impl Component for DriveChain {
@@ -177,6 +202,14 @@ impl Component for DriveChain {
             force_to_current: travel_per_radian / (efficiency * p.motor.torque_constant),
         };
         let faults = &self.faults;
+        if let Some(gust) = faults.find("gust") {
+            return Err(ModelError::SignalWriters {
+                signal: gust.label(),
+                reason: "a gust loads a surface's external force, not a drive chain: give it \
+                         no target, or the scope of the external-force input it acts on"
+                    .into(),
+            });
+        }
         let controller_faults = ControllerFaults {
             position_offset: faults
                 .has_position_offset()
@@ -294,9 +327,11 @@ impl Component for DriveChain {
             )?),
             None => None,
         };
-        let jam = match faults.find("jam").map(|f| f.kind) {
-            Some(FaultKind::Jam { stiffness, damping }) => {
+        let mut jam_activation = None;
+        let jam = match faults.find("jam").map(|f| &f.kind) {
+            Some(&FaultKind::Jam { stiffness, damping }) => {
                 let activation = m.input("jam_activation");
+                jam_activation = Some(activation);
                 let stop = JamStop::new(
                     stiffness.unwrap_or(p.prsm.contact_stiffness),
                     damping.unwrap_or(p.prsm.contact_damping),
@@ -305,7 +340,18 @@ impl Component for DriveChain {
             }
             _ => None,
         };
+        let fault_inputs = ChainFaultInputs {
+            position_offset: controller_faults.position_offset,
+            position_frozen: controller_faults.position_frozen,
+            force_offset: controller_faults.force_offset,
+            force_frozen: controller_faults.force_frozen,
+            current_limit_factor: controller_faults.current_limit_factor,
+            voltage_limit_factor: controller_faults.voltage_limit_factor,
+            jam: jam_activation,
+            phase_loss,
+        };
         Ok(ChainHandle {
+            fault_inputs,
             motor,
             housing,
             nut,

@@ -19,6 +19,33 @@ pub const SECTIONS: [&str; 7] = [
     "thermal",
 ];
 
+/// `a ± bi` for an eigenvalue, 1/s.
+pub fn eigenvalue_text(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        format_number(re)
+    } else {
+        format!("{} ± {}i", format_number(re), format_number(im.abs()))
+    }
+}
+
+/// "1 pole", "2 poles", …, from the imaginary parts of the unstable eigenvalues, counting a
+/// complex pair (given by its `Im λ > 0` member) as two.
+pub fn count_poles(imaginary_parts: impl Iterator<Item = f64>) -> String {
+    let count: usize = imaginary_parts
+        .map(|im| if im == 0.0 { 1 } else { 2 })
+        .sum();
+    if count == 1 {
+        "1 pole".to_owned()
+    } else {
+        format!("{count} poles")
+    }
+}
+
+/// The name among `candidates` nearest to `name`, when it is a likely typo of it.
+pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
+    ema_solver::names::nearest_name(name, candidates)
+}
+
 /// Everything that can go wrong while setting up or running the reference EMA.
 #[derive(Debug, Error)]
 pub enum EmaError {
@@ -115,6 +142,20 @@ pub enum EmaError {
         /// What the bound is made of.
         basis: String,
     },
+    /// Margins asked of a loop that is unstable closed: they mean nothing there.
+    #[error(
+        "the closed {} is unstable: {} with Re λ > 0 ({} 1/s), so gain and phase margins are \
+         not meaningful (see the modes)",
+        shown(loop_name),
+        count_poles(poles.iter().map(|p| p.1)),
+        poles.iter().map(|p| eigenvalue_text(p.0, p.1)).collect::<Vec<_>>().join(", ")
+    )]
+    UnstableLoop {
+        /// The loop (`position loop`, `position loop of left`).
+        loop_name: String,
+        /// Its growing eigenvalues `(Re, Im)`, 1/s (a complex pair by its `Im > 0` member).
+        poles: Vec<(f64, f64)>,
+    },
     /// A computed result that is not a finite number.
     #[error(
         "result `{}` is not finite ({}): it is beyond the floating-point range, so there is \
@@ -185,6 +226,42 @@ impl EmaError {
     pub fn root(&self) -> &EmaError {
         match self {
             EmaError::ParameterFile { error, .. } => error.root(),
+            other => other,
+        }
+    }
+
+    /// The same error with the parameter keys it names in the scope `scope` (`right` makes
+    /// `prsm.lead` into `right.prsm.lead`); unchanged for the empty scope.
+    pub fn scoped(self, scope: &str) -> Self {
+        if scope.is_empty() {
+            return self;
+        }
+        let prefixed = |key: &str| {
+            if key.starts_with(&format!("{scope}.")) {
+                key.to_owned()
+            } else {
+                format!("{scope}.{key}")
+            }
+        };
+        match self {
+            EmaError::Parameter(p) => EmaError::Parameter(ParameterError {
+                key: prefixed(&p.key),
+                ..p
+            }),
+            EmaError::UnknownKey { key, suggestion } => EmaError::UnknownKey {
+                key: prefixed(&key),
+                suggestion: suggestion.map(|s| prefixed(&s)),
+            },
+            EmaError::Setting { setting, reason } => EmaError::Setting {
+                setting: prefixed(&setting),
+                reason,
+            },
+            EmaError::Model(ema_solver::model::ModelError::Parameter(p)) => {
+                EmaError::Parameter(ParameterError {
+                    key: prefixed(&p.key),
+                    ..p
+                })
+            }
             other => other,
         }
     }

@@ -1,5 +1,11 @@
-//! A run's faults: what fails, from when, as `[[fault]]` tables of the parameter file or
-//! `--fault` options (`jam@0.5`, `position_sensor.frozen@1.2`, `position_sensor.bias=1e-4@1`).
+//! A run's faults: what fails, where, from when, as `[[fault]]` tables of the parameter file or
+//! `--fault` options (`jam@0.5`, `right.jam@0.5`, `left.position_sensor.bias=1e-4@1`).
+//!
+//! A fault names the instance it acts on: a drive chain's scope (`right`), or nothing, which
+//! means the model's only chain (a model of several chains refuses a fault without a target,
+//! listing them). The model resolves each fault to the chain it targets when it is built, and
+//! the chain declares the fault's parts and inputs there; a fault whose target the model does
+//! not have is refused then, never silently inert.
 //!
 //! A fault does not make the model time-dependent: its activation (0 before its onset, 1 from
 //! it on; for an offset, `bias + rate·(t − onset)`) is an input the driver sets from time, and
@@ -8,10 +14,11 @@
 //! faults is the spec's model, bit for bit.
 //!
 //! Two faults carry more than a number. A gust (`gust=FILE@ONSET`, or `kind = "gust"` with
-//! `file = "…"` in a table) is a force profile ([`crate::gust`]) on the external-force input. A
-//! frozen force sensor (`force_sensor.frozen@ONSET`) holds the reading the driver samples at
-//! the onset ([`crate::mission`]): the rate of the transmission force involves the rod's and
-//! the surface's accelerations, so unlike the position reading it cannot be tracked by a hold
+//! `file = "…"` in a table) is a force profile ([`crate::gust`]) on the target's
+//! external-force input (`external_force`, or `{target}.external_force`). A frozen force sensor
+//! (`force_sensor.frozen@ONSET`) holds the reading the driver samples at the onset
+//! ([`crate::mission`]): the rate of the transmission force involves the rod's and the
+//! surface's accelerations, so unlike the position reading it cannot be tracked by a hold
 //! state from inside the chain, and the run is split at the onset instead.
 
 use crate::error::{EmaError, format_number};
@@ -27,8 +34,22 @@ pub const FAULT_KINDS: &str = "jam | winding.phase_loss | position_sensor.bias |
                                force_sensor.bias | force_sensor.frozen | \
                                current_limit.derating | bus_voltage.sag | gust=FILE";
 
+/// Every kind's name, for parsing a target off the front of a fault.
+const KIND_NAMES: [&str; 10] = [
+    "jam",
+    "winding.phase_loss",
+    "position_sensor.bias",
+    "position_sensor.drift",
+    "position_sensor.frozen",
+    "force_sensor.bias",
+    "force_sensor.frozen",
+    "current_limit.derating",
+    "bus_voltage.sag",
+    "gust",
+];
+
 /// What fails.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum FaultKind {
     /// The screw jams: the nut is held where it was by a stiff stop (`ema_prsm::jam`);
     /// `None` takes the thread contact's stiffness (N/m) and damping (N·s/m).
@@ -59,8 +80,8 @@ pub enum FaultKind {
     },
     /// The force sensor freezes at its reading at the onset.
     ForceFrozen,
-    /// A gust: the schedule's force profile ([`FaultSchedule::gust`]) on the surface.
-    Gust,
+    /// A gust: a force profile on the target's external-force input.
+    Gust(Gust),
     /// The drive's current limit drops to `factor` (in (0, 1]) of `controller.current_limit`.
     CurrentDerating {
         /// Fraction of the limit.
@@ -85,24 +106,49 @@ impl FaultKind {
             Self::PositionFrozen => "position_sensor.frozen",
             Self::ForceBias { .. } => "force_sensor.bias",
             Self::ForceFrozen => "force_sensor.frozen",
-            Self::Gust => "gust",
+            Self::Gust(_) => "gust",
             Self::CurrentDerating { .. } => "current_limit.derating",
             Self::VoltageSag { .. } => "bus_voltage.sag",
         }
     }
+
+    /// Whether it acts on a drive chain (every kind but the gust, which loads a surface).
+    pub fn acts_on_a_chain(&self) -> bool {
+        !matches!(self, Self::Gust(_))
+    }
 }
 
-/// One fault and its onset.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One fault, its target and its onset.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Fault {
     /// What fails.
     pub kind: FaultKind,
     /// From when, s (≥ 0).
     pub onset: f64,
+    /// The instance it acts on: a drive chain's scope (`right`); `None`, the model's only
+    /// chain (for a gust: the top level's `external_force`).
+    pub target: Option<String>,
+}
+
+/// `text` (`right.position_sensor.bias`) as the target and the kind's name; an unknown kind
+/// gives `None`.
+fn split_target(text: &str) -> Option<(Option<&str>, &'static str)> {
+    let text = text.trim();
+    KIND_NAMES.iter().find_map(|&kind| {
+        if text == kind {
+            Some((None, kind))
+        } else {
+            text.strip_suffix(kind)
+                .and_then(|rest| rest.strip_suffix('.'))
+                .filter(|target| !target.is_empty())
+                .map(|target| (Some(target), kind))
+        }
+    })
 }
 
 impl Fault {
-    /// Parses `--fault`'s `KIND[=VALUE]@ONSET`.
+    /// Parses `--fault`'s `[TARGET.]KIND[=VALUE]@ONSET` (a gust's `[TARGET.]gust=FILE@ONSET`
+    /// is read by [`FaultSchedule::with_options`], which opens the file).
     ///
     /// # Errors
     /// [`EmaError::InvalidOption`] naming the option, its value and the allowed forms.
@@ -110,10 +156,19 @@ impl Fault {
         let bad = |reason: &str| EmaError::InvalidOption {
             name: "--fault".into(),
             value: text.into(),
-            allowed: format!("KIND[=VALUE]@ONSET_S with KIND one of {FAULT_KINDS} ({reason})"),
+            allowed: format!(
+                "[TARGET.]KIND[=VALUE]@ONSET_S with KIND one of {FAULT_KINDS} ({reason})"
+            ),
         };
         let (head, onset) = text.rsplit_once('@').ok_or_else(|| bad("no `@ONSET`"))?;
-        if head.trim().starts_with("gust") {
+        let (kind_text, value) = match head.split_once('=') {
+            Some((kind, value)) => (kind, Some(value)),
+            None => (head, None),
+        };
+        let Some((target, kind)) = split_target(kind_text) else {
+            return Err(bad("unknown kind"));
+        };
+        if kind == "gust" {
             return Err(bad(
                 "a gust reads its force from a CSV file: `gust=FILE@ONSET`",
             ));
@@ -122,36 +177,57 @@ impl Fault {
             .trim()
             .parse()
             .map_err(|_| bad("the onset is not a number"))?;
-        let (kind, value) = match head.split_once('=') {
-            Some((kind, value)) => {
-                let value: f64 = value
+        let value = match value {
+            Some(value) => Some(
+                value
                     .trim()
-                    .parse()
-                    .map_err(|_| bad("the value is not a number"))?;
-                (kind.trim(), Some(value))
-            }
-            None => (head.trim(), None),
+                    .parse::<f64>()
+                    .map_err(|_| bad("the value is not a number"))?,
+            ),
+            None => None,
         };
         let fault = Self {
-            kind: kind_from(kind, value).ok_or_else(|| bad("unknown kind, or a value missing"))?,
+            kind: kind_from(kind, value).ok_or_else(|| bad("a value missing, or one too many"))?,
             onset,
+            target: target.map(str::to_owned),
         };
         fault.validate()?;
         Ok(fault)
     }
 
-    /// Checks the onset and the values.
+    /// The fault's name with its target, as an option writes it (`right.jam`).
+    pub fn label(&self) -> String {
+        match &self.target {
+            Some(target) => format!("{target}.{}", self.kind.name()),
+            None => self.kind.name().to_owned(),
+        }
+    }
+
+    /// Checks the onset, the target and the values.
     ///
     /// # Errors
     /// [`EmaError::InvalidOption`] naming the fault.
     pub fn validate(&self) -> Result<(), EmaError> {
         let bad = |what: &str, value: f64, allowed: &str| EmaError::InvalidOption {
-            name: format!("fault {} {what}", self.kind.name()),
+            name: format!("fault {} {what}", self.label()),
             value: format_number(value),
             allowed: allowed.into(),
         };
         if !(self.onset.is_finite() && self.onset >= 0.0) {
             return Err(bad("onset", self.onset, "a finite time ≥ 0 s"));
+        }
+        if let Some(target) = &self.target
+            && (target.is_empty()
+                || target
+                    .split('.')
+                    .any(|part| part.is_empty() || !part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')))
+        {
+            return Err(EmaError::InvalidOption {
+                name: format!("fault {} target", self.kind.name()),
+                value: target.clone(),
+                allowed: "an instance's name: letters, digits and `_`, scopes joined by `.`"
+                    .into(),
+            });
         }
         match self.kind {
             FaultKind::Jam { stiffness, damping } => {
@@ -180,7 +256,7 @@ impl Fault {
             FaultKind::PhaseLoss
             | FaultKind::PositionFrozen
             | FaultKind::ForceFrozen
-            | FaultKind::Gust => {}
+            | FaultKind::Gust(_) => {}
         }
         Ok(())
     }
@@ -192,20 +268,19 @@ impl Fault {
     }
 }
 
-/// `gust=FILE@ONSET` as (FILE, ONSET); `None` for any other kind.
-fn parse_gust_option(text: &str) -> Result<Option<(&str, f64)>, EmaError> {
-    let Some(rest) = text.trim().strip_prefix("gust") else {
+/// `[TARGET.]gust=FILE@ONSET` as (TARGET, FILE, ONSET); `None` for any other kind.
+fn parse_gust_option(text: &str) -> Result<Option<(Option<&str>, &str, f64)>, EmaError> {
+    let Some((kind, rest)) = text.split_once('=') else {
+        return Ok(None);
+    };
+    let Some((target, "gust")) = split_target(kind) else {
         return Ok(None);
     };
     let bad = |reason: &str| EmaError::InvalidOption {
         name: "--fault".into(),
         value: text.into(),
-        allowed: format!("gust=FILE@ONSET_S, FILE a CSV `time_s,force_n` ({reason})"),
+        allowed: format!("[TARGET.]gust=FILE@ONSET_S, FILE a CSV `time_s,force_n` ({reason})"),
     };
-    let rest = rest
-        .trim_start()
-        .strip_prefix('=')
-        .ok_or_else(|| bad("no `=FILE`"))?;
     let (path, onset) = rest.rsplit_once('@').ok_or_else(|| bad("no `@ONSET`"))?;
     let onset: f64 = onset
         .trim()
@@ -214,7 +289,7 @@ fn parse_gust_option(text: &str) -> Result<Option<(&str, f64)>, EmaError> {
     if path.trim().is_empty() {
         return Err(bad("no file"));
     }
-    Ok(Some((path.trim(), onset)))
+    Ok(Some((target, path.trim(), onset)))
 }
 
 fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
@@ -235,12 +310,11 @@ fn kind_from(kind: &str, value: Option<f64>) -> Option<FaultKind> {
     })
 }
 
-/// The faults of one run (at most one of each kind, a bias and a drift may be combined).
+/// The faults of one run (at one target, at most one of each kind; a bias and a drift may be
+/// combined).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FaultSchedule {
     faults: Vec<Fault>,
-    /// The gust's force profile, exactly when `faults` holds a [`FaultKind::Gust`].
-    gust: Option<Gust>,
 }
 
 impl FaultSchedule {
@@ -252,79 +326,77 @@ impl FaultSchedule {
     /// The faults `faults`, checked.
     ///
     /// # Errors
-    /// A fault out of range, or a kind given twice.
+    /// A fault out of range, or a kind given twice at one target.
     pub fn new(faults: Vec<Fault>) -> Result<Self, EmaError> {
-        Self::checked(faults, None)
-    }
-
-    fn checked(faults: Vec<Fault>, gust: Option<Gust>) -> Result<Self, EmaError> {
-        let gusts = faults.iter().filter(|f| f.kind == FaultKind::Gust).count();
-        if gusts != usize::from(gust.is_some()) && gusts <= 1 {
-            return Err(EmaError::InvalidOption {
-                name: "fault gust".into(),
-                value: "no force profile".into(),
-                allowed: "a gust read from its file (`gust=FILE@ONSET`, `file = \"…\"`)".into(),
-            });
-        }
         for (i, fault) in faults.iter().enumerate() {
             fault.validate()?;
             if faults[..i]
                 .iter()
-                .any(|f| f.kind.name() == fault.kind.name())
+                .any(|f| f.kind.name() == fault.kind.name() && f.target == fault.target)
             {
                 return Err(EmaError::InvalidOption {
                     name: "fault".into(),
-                    value: fault.kind.name().into(),
-                    allowed: "each kind at most once per run".into(),
+                    value: fault.label(),
+                    allowed: "each kind at most once per target and run".into(),
                 });
             }
         }
-        Ok(Self { faults, gust })
+        Ok(Self { faults })
     }
 
-    /// These faults and the gust `gust` from `onset` (s).
+    /// These faults and the gust `gust` on `target` (`None`: the top level's external force)
+    /// from `onset` (s).
     ///
     /// # Errors
     /// A bad onset, or a gust already there.
     pub fn with_gust(&self, gust: Gust, onset: f64) -> Result<Self, EmaError> {
-        if self.gust.is_some() {
-            return Err(EmaError::InvalidOption {
-                name: "fault".into(),
-                value: "gust".into(),
-                allowed: "each kind at most once per run".into(),
-            });
-        }
-        let mut faults = self.faults.clone();
-        faults.push(Fault {
-            kind: FaultKind::Gust,
-            onset,
-        });
-        Self::checked(faults, Some(gust))
+        self.with_gust_on(None, gust, onset)
     }
 
-    /// These faults and those of `--fault` options `texts` (`KIND[=VALUE]@ONSET`, and
-    /// `gust=FILE@ONSET` with FILE relative to the working directory).
+    /// [`FaultSchedule::with_gust`] on the external force of `target`.
+    ///
+    /// # Errors
+    /// As [`FaultSchedule::with_gust`].
+    pub fn with_gust_on(
+        &self,
+        target: Option<&str>,
+        gust: Gust,
+        onset: f64,
+    ) -> Result<Self, EmaError> {
+        let mut faults = self.faults.clone();
+        faults.push(Fault {
+            kind: FaultKind::Gust(gust),
+            onset,
+            target: target.map(str::to_owned),
+        });
+        Self::new(faults)
+    }
+
+    /// These faults and those of `--fault` options `texts` (`[TARGET.]KIND[=VALUE]@ONSET`, and
+    /// `[TARGET.]gust=FILE@ONSET` with FILE relative to the working directory).
     ///
     /// # Errors
     /// As [`Fault::parse`], [`Gust::from_path`] and [`FaultSchedule::new`].
     pub fn with_options<T: AsRef<str>>(&self, texts: &[T]) -> Result<Self, EmaError> {
-        let mut schedule = self.clone();
-        let mut more = Vec::new();
+        let mut faults = self.faults.clone();
         for text in texts {
             let text = text.as_ref();
             match parse_gust_option(text)? {
-                Some((path, onset)) => {
-                    schedule = schedule.with_gust(Gust::from_path(Path::new(path))?, onset)?;
-                }
-                None => more.push(Fault::parse(text)?),
+                Some((target, path, onset)) => faults.push(Fault {
+                    kind: FaultKind::Gust(Gust::from_path(Path::new(path))?),
+                    onset,
+                    target: target.map(str::to_owned),
+                }),
+                None => faults.push(Fault::parse(text)?),
             }
         }
-        schedule.with(&more)
+        Self::new(faults)
     }
 
-    /// The `[[fault]]` tables of a parameter file (`kind`, `onset`, and `value` for a bias (m)
-    /// or a drift (m/s), `stiffness` and `damping` for a jam, `file` for a gust, relative to
-    /// the working directory); other sections are ignored.
+    /// The `[[fault]]` tables of a parameter file (`kind`, `onset`, `target` for the instance
+    /// it acts on, and `value` for a bias (m) or a drift (m/s), `stiffness` and `damping` for a
+    /// jam, `file` for a gust, relative to the working directory); other sections are
+    /// ignored.
     ///
     /// # Errors
     /// Malformed TOML, an unknown key or kind, a value out of range, an unusable gust file.
@@ -348,7 +420,6 @@ impl FaultSchedule {
             .as_array()
             .ok_or_else(|| bad("`fault` must be an array of tables: write `[[fault]]`".into()))?;
         let mut faults = Vec::with_capacity(entries.len());
-        let mut gust = None;
         for entry in entries {
             let entry = entry
                 .as_table()
@@ -361,13 +432,12 @@ impl FaultSchedule {
                     Some(other) => Err(bad(format!("`{key}` = {other} is not a number"))),
                 }
             };
+            const KEYS: [&str; 7] = ["kind", "onset", "target", "value", "stiffness", "damping", "file"];
             for key in entry.keys() {
-                if !["kind", "onset", "value", "stiffness", "damping", "file"]
-                    .contains(&key.as_str())
-                {
+                if !KEYS.contains(&key.as_str()) {
                     return Err(bad(format!(
-                        "unknown key `{key}` (allowed: kind, onset, value, stiffness, damping, \
-                         file)"
+                        "unknown key `{key}` (allowed: {})",
+                        KEYS.join(", ")
                     )));
                 }
             }
@@ -375,6 +445,15 @@ impl FaultSchedule {
                 .get("kind")
                 .and_then(toml::Value::as_str)
                 .ok_or_else(|| bad(format!("`kind` missing: one of {FAULT_KINDS}")))?;
+            let target = match entry.get("target") {
+                None => None,
+                Some(toml::Value::String(target)) => Some(target.clone()),
+                Some(other) => {
+                    return Err(bad(format!(
+                        "`target` = {other} is not an instance's name in quotes"
+                    )));
+                }
+            };
             let onset = number("onset")?.ok_or_else(|| bad("`onset` (s) missing".into()))?;
             if kind == "gust" {
                 let file = entry
@@ -387,7 +466,11 @@ impl FaultSchedule {
                     Some(directory) => directory.join(file),
                     None => Path::new(file).to_path_buf(),
                 };
-                gust = Some((Gust::from_path(&path)?, onset));
+                faults.push(Fault {
+                    kind: FaultKind::Gust(Gust::from_path(&path)?),
+                    onset,
+                    target,
+                });
                 continue;
             }
             if entry.contains_key("file") {
@@ -399,13 +482,13 @@ impl FaultSchedule {
                 *stiffness = number("stiffness")?;
                 *damping = number("damping")?;
             }
-            faults.push(Fault { kind, onset });
+            faults.push(Fault {
+                kind,
+                onset,
+                target,
+            });
         }
-        let schedule = Self::new(faults)?;
-        match gust {
-            Some((gust, onset)) => schedule.with_gust(gust, onset),
-            None => Ok(schedule),
-        }
+        Self::new(faults)
     }
 
     /// The `[[fault]]` tables of the parameter file `path` (read as `--config` is); a gust's
@@ -430,21 +513,7 @@ impl FaultSchedule {
     pub fn with(&self, more: &[Fault]) -> Result<Self, EmaError> {
         let mut faults = self.faults.clone();
         faults.extend_from_slice(more);
-        Self::checked(faults, self.gust.clone())
-    }
-
-    /// The gust's force profile, when the run has one.
-    pub fn gust(&self) -> Option<&Gust> {
-        self.gust.as_ref()
-    }
-
-    /// The gust's force at `time`, N (zero before its onset and without a gust).
-    #[inline]
-    pub fn gust_force(&self, time: f64) -> f64 {
-        match (&self.gust, self.find("gust")) {
-            (Some(gust), Some(fault)) if fault.active(time) => gust.force_at(time - fault.onset),
-            _ => 0.0,
-        }
+        Self::new(faults)
     }
 
     /// The faults.
@@ -465,14 +534,10 @@ impl FaultSchedule {
     /// The onsets where the right-hand side jumps, sorted, without repeats: breakpoints of the
     /// solver. A gust whose force starts at zero is continuous at its onset and gives none.
     pub fn onsets(&self) -> Vec<f64> {
-        let continuous_gust = self
-            .gust
-            .as_ref()
-            .is_some_and(|gust| gust.initial_force() == 0.0);
         let mut onsets: Vec<f64> = self
             .faults
             .iter()
-            .filter(|f| !(f.kind == FaultKind::Gust && continuous_gust))
+            .filter(|f| !matches!(&f.kind, FaultKind::Gust(gust) if gust.initial_force() == 0.0))
             .map(|f| f.onset)
             .collect();
         onsets.sort_by(f64::total_cmp);
@@ -480,9 +545,69 @@ impl FaultSchedule {
         onsets
     }
 
+    /// The faults on `target` (`None`: those without a target), as a schedule of their own with
+    /// the targets dropped: what the chain there declares.
+    pub fn on_target(&self, target: Option<&str>) -> Self {
+        Self {
+            faults: self
+                .faults
+                .iter()
+                .filter(|f| f.target.as_deref() == target)
+                .map(|f| Fault {
+                    target: None,
+                    ..f.clone()
+                })
+                .collect(),
+        }
+    }
+
+    /// The faults on the chain of scope `target` (`None`: the top level's), as
+    /// [`FaultSchedule::on_target`] gives them, without the gusts (they load a surface).
+    pub fn on_chain(&self, target: Option<&str>) -> Self {
+        let mut on = self.on_target(target);
+        on.faults.retain(|f| f.kind.acts_on_a_chain());
+        on
+    }
+
+    /// The same faults with every fault on a chain that names no target moved to `target`
+    /// (the model's only chain).
+    pub fn with_default_target(&self, target: &str) -> Self {
+        Self {
+            faults: self
+                .faults
+                .iter()
+                .map(|f| Fault {
+                    target: if f.target.is_none() && f.kind.acts_on_a_chain() && !target.is_empty() {
+                        Some(target.to_owned())
+                    } else {
+                        f.target.clone()
+                    },
+                    ..f.clone()
+                })
+                .collect(),
+        }
+    }
+
     /// The fault of the kind named `name`.
     pub fn find(&self, name: &str) -> Option<&Fault> {
         self.faults.iter().find(|f| f.kind.name() == name)
+    }
+
+    /// The gust, when the schedule holds one.
+    pub fn gust(&self) -> Option<(&Gust, f64)> {
+        self.faults.iter().find_map(|f| match &f.kind {
+            FaultKind::Gust(gust) => Some((gust, f.onset)),
+            _ => None,
+        })
+    }
+
+    /// The gust's force at `time`, N (zero before its onset and without a gust).
+    #[inline]
+    pub fn gust_force(&self, time: f64) -> f64 {
+        match self.gust() {
+            Some((gust, onset)) if time >= onset => gust.force_at(time - onset),
+            _ => 0.0,
+        }
     }
 
     /// The activation of the fault named `name` at `time` (0 or 1; 0 when the run has none).
@@ -516,6 +641,7 @@ impl FaultSchedule {
             Some(Fault {
                 kind: FaultKind::ForceBias { bias },
                 onset,
+                ..
             }) if time >= *onset => *bias,
             _ => 0.0,
         }
@@ -528,6 +654,7 @@ impl FaultSchedule {
             Some(Fault {
                 kind: FaultKind::CurrentDerating { factor },
                 onset,
+                ..
             }) if time >= *onset => *factor,
             _ => 1.0,
         }
@@ -540,6 +667,7 @@ impl FaultSchedule {
             Some(Fault {
                 kind: FaultKind::VoltageSag { factor },
                 onset,
+                ..
             }) if time >= *onset => *factor,
             _ => 1.0,
         }
@@ -660,15 +788,39 @@ mod tests {
             assert!(err.contains("gust=FILE@ONSET"), "{bad}: {err}");
         }
         assert!(Fault::parse("gust=a.csv@1").is_err());
-        assert!(
-            FaultSchedule::new(vec![Fault {
-                kind: FaultKind::Gust,
-                onset: 1.0
-            }])
-            .is_err(),
-            "a gust without its profile"
-        );
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn targets_are_read_off_the_front_of_the_kind() {
+        let f = Fault::parse("right.jam@0.5").unwrap();
+        assert_eq!((f.target.as_deref(), f.kind.name()), (Some("right"), "jam"));
+        let f = Fault::parse("left.position_sensor.bias=1e-5@0.3").unwrap();
+        assert_eq!(f.target.as_deref(), Some("left"));
+        assert_eq!(f.kind, FaultKind::PositionBias { bias: 1e-5 });
+        assert_eq!(f.label(), "left.position_sensor.bias");
+        let f = Fault::parse("outer.inner.winding.phase_loss@1").unwrap();
+        assert_eq!(f.target.as_deref(), Some("outer.inner"));
+        assert_eq!(Fault::parse("jam@1").unwrap().target, None);
+        for bad in ["right.gremlin@1", ".jam@1", "ri ght.jam@1", "right..jam@1"] {
+            assert!(Fault::parse(bad).is_err(), "{bad}");
+        }
+        // One kind twice on one target is refused; on two targets it is two faults.
+        let both = FaultSchedule::new(vec![
+            Fault::parse("left.jam@1").unwrap(),
+            Fault::parse("right.jam@2").unwrap(),
+        ])
+        .unwrap();
+        assert_eq!(both.on_target(Some("right")).faults()[0].onset, 2.0);
+        assert!(both.with(&[Fault::parse("right.jam@3").unwrap()]).is_err());
+        let text = "[[fault]]\nkind = \"jam\"\ntarget = \"right\"\nonset = 0.5\n";
+        let s = FaultSchedule::from_toml_str(text).unwrap();
+        assert_eq!(s.faults()[0].target.as_deref(), Some("right"));
+        // Untargeted faults go to the only chain; a gust stays on the top level.
+        let moved = FaultSchedule::new(vec![Fault::parse("jam@1").unwrap()])
+            .unwrap()
+            .with_default_target("left");
+        assert_eq!(moved.faults()[0].target.as_deref(), Some("left"));
     }
 
     #[test]

@@ -55,10 +55,13 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod analysis;
 pub mod chain;
 pub mod command;
+pub mod design;
 pub mod energy;
 pub mod error;
+pub mod evaluation;
 pub mod fault_studies;
 pub mod faults;
 pub mod gust;
@@ -71,16 +74,18 @@ pub mod parameters;
 mod reference_slots;
 pub mod sanity;
 pub mod scenario;
+pub mod stimulus;
 pub mod studies;
 pub mod sweep;
 pub mod variant;
 
 pub use actuator::{Actuator, reference_model};
+pub use design::{BuildOptions, ChainKind, DeclaredModel, Design, ParameterSets};
 pub use chain::{ChainConnections, ChainHandle, DriveChain};
 pub use command::{Command, ProfileTable};
 pub use error::EmaError;
 pub use parameters::EmaParameters;
 pub use scenario::{
     Method, MetricNames, Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions,
-    StepMetrics, TraceSink, run_model_scenario, run_scenario,
+    StepMetrics, TraceSink, run_scenario,
 };

@@ -16,14 +16,14 @@
 //! (the contact open inside the clearance, a saturated loop) is reported in
 //! [`ModesReport::cautions`].
 
-use crate::actuator::{inputs, reference_model};
+use crate::actuator::reference_model;
+use crate::analysis::{self, LoopPoint};
 use crate::error::EmaError;
 use crate::parameters::EmaParameters;
-use ema_solver::linear::{
-    BodePoint, EnergyTerm, ModalAnalysis, StabilityMargins, StateSpace, bandwidth_hz, bode,
-    modal_analysis, stability_margins,
-};
-use ema_solver::model::{Linearisation, Model, Simplifications};
+use ema_solver::linear::{EnergyTerm, ModalAnalysis, StabilityMargins, StateSpace};
+use ema_solver::model::{Linearisation, Model};
+
+pub use crate::analysis::{BodeReport, LinearOptions};
 
 /// Inputs of the closed-loop model that the analyses drive.
 pub const CLOSED_LOOP_INPUTS: [&str; 2] = ["position_command", "external_force"];
@@ -42,57 +42,6 @@ pub const OUTPUTS: [&str; 9] = [
 /// Input of the open-loop model (loop broken at the position error): the signal it replaces.
 pub const OPEN_LOOP_INPUT: &str = "position_error";
 
-/// How the nonlinear model is simplified before it is linearised (the spec's section 5).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinearOptions {
-    /// Contact as a bilateral spring-damper with the clearance closed (default true). When
-    /// false, the dead zone is kept: at rest inside the gap the motor is then decoupled from
-    /// the nut (reported as a caution), and at rest with no gap the contact sits on its kink
-    /// (refused).
-    pub clearance_closed: bool,
-    /// Current and voltage limits removed (default true).
-    pub saturations_inactive: bool,
-    /// Gear efficiency set to 1 in the gear (default true): the four-quadrant blend has no
-    /// derivative at zero torque and speed.
-    pub ideal_gear: bool,
-    /// Coulomb, Stribeck and load-dependent friction removed (default true).
-    pub remove_friction: bool,
-    /// Drop states that are constant or influence nothing (a speed integrator with
-    /// `speed_ki = 0`, the force filter without force feedback), default true: they would show
-    /// as poles at 0 and −2πf that belong to no dynamics.
-    pub remove_inert_states: bool,
-    /// The operating point (one value per state of the model); `None` = at rest.
-    pub operating_state: Option<Vec<f64>>,
-    /// Inputs at the operating point `[position_command m, external_force N]`.
-    pub operating_input: [f64; 2],
-}
-
-impl Default for LinearOptions {
-    fn default() -> Self {
-        Self {
-            clearance_closed: true,
-            saturations_inactive: true,
-            ideal_gear: true,
-            remove_friction: true,
-            remove_inert_states: true,
-            operating_state: None,
-            operating_input: [0.0, 0.0],
-        }
-    }
-}
-
-impl LinearOptions {
-    /// The parts' simplifications these options ask for.
-    pub fn simplifications(&self) -> Simplifications {
-        Simplifications {
-            clearance_closed: self.clearance_closed,
-            ideal_gear: self.ideal_gear,
-            remove_friction: self.remove_friction,
-            saturations_inactive: self.saturations_inactive,
-        }
-    }
-}
-
 /// Where the position loop is cut.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LoopConfiguration {
@@ -103,6 +52,15 @@ pub enum LoopConfiguration {
     OpenAtPositionError,
 }
 
+impl LoopConfiguration {
+    fn cut(self) -> Option<LoopPoint> {
+        match self {
+            Self::Closed => None,
+            Self::OpenAtPositionError => Some(LoopPoint::position_loop("")),
+        }
+    }
+}
+
 /// The simplified reference model in `configuration`.
 pub fn simplified_model(
     parameters: &EmaParameters,
@@ -110,13 +68,7 @@ pub fn simplified_model(
     configuration: LoopConfiguration,
 ) -> Result<Model, EmaError> {
     let (model, _) = reference_model(parameters)?;
-    let model = model.simplified(&options.simplifications());
-    Ok(match configuration {
-        LoopConfiguration::Closed => model,
-        LoopConfiguration::OpenAtPositionError => {
-            model.with_cut("position_error", OPEN_LOOP_INPUT)?
-        }
-    })
+    analysis::simplified(&model, options, configuration.cut().as_ref())
 }
 
 /// The linearisation in `configuration` about the operating point of `options`, with the
@@ -126,16 +78,8 @@ pub fn linearisation(
     options: &LinearOptions,
     configuration: LoopConfiguration,
 ) -> Result<(Linearisation, Model), EmaError> {
-    let model = simplified_model(parameters, options, configuration)?;
-    let state = match &options.operating_state {
-        Some(state) => state.clone(),
-        None => vec![0.0; model.state_count()],
-    };
-    let mut input = vec![0.0; model.input_count()];
-    input[inputs::POSITION_COMMAND] = options.operating_input[0];
-    input[inputs::EXTERNAL_FORCE] = options.operating_input[1];
-    let linear = model.linearise(&state, &input, &OUTPUTS)?;
-    Ok((linear, model))
+    let (model, _) = reference_model(parameters)?;
+    analysis::linearise(&model, options, configuration.cut().as_ref(), &OUTPUTS)
 }
 
 /// The linear model in `configuration`, about the operating point of `options`.
@@ -144,12 +88,8 @@ pub fn linear_model(
     options: &LinearOptions,
     configuration: LoopConfiguration,
 ) -> Result<StateSpace, EmaError> {
-    let (linear, _) = linearisation(parameters, options, configuration)?;
-    if options.remove_inert_states {
-        Ok(linear.model.remove_inert_states()?.0)
-    } else {
-        Ok(linear.model)
-    }
+    let (model, _) = reference_model(parameters)?;
+    analysis::state_space(&model, options, configuration.cut().as_ref(), &OUTPUTS)
 }
 
 /// The structural model: the translational nodes' states (the four masses) with every rotor
@@ -208,32 +148,14 @@ pub fn series_formula_hz(parameters: &EmaParameters) -> Result<f64, EmaError> {
 
 /// Structural and closed-loop modes with participation, and the series formula.
 pub fn modes(parameters: &EmaParameters, options: &LinearOptions) -> Result<ModesReport, EmaError> {
-    let (linear, model) = linearisation(parameters, options, LoopConfiguration::Closed)?;
-    let structural_model = linear.model.restrict_states(&model.structural_states())?;
-    let closed_model = if options.remove_inert_states {
-        linear.model.remove_inert_states()?.0
-    } else {
-        linear.model
-    };
+    let (model, _) = reference_model(parameters)?;
+    let modes = analysis::modes(&model, options)?;
     Ok(ModesReport {
-        structural: modal_analysis(&structural_model, &model.energy_terms(&structural_model))?,
-        closed_loop: modal_analysis(&closed_model, &model.energy_terms(&closed_model))?,
+        structural: modes.structural,
+        closed_loop: modes.closed_loop,
         series_formula_hz: series_formula_hz(parameters)?,
-        cautions: linear.cautions,
+        cautions: modes.cautions,
     })
-}
-
-/// A frequency response of the closed-loop model.
-#[derive(Debug, Clone)]
-pub struct BodeReport {
-    /// Input name.
-    pub input: String,
-    /// Output name.
-    pub output: String,
-    /// The response at each frequency.
-    pub points: Vec<BodePoint>,
-    /// −3 dB bandwidth relative to the DC gain, Hz (None when not reached in range).
-    pub bandwidth_hz: Option<f64>,
 }
 
 /// The closed-loop frequency response from `input` to `output` at `frequencies_hz`; the
@@ -246,25 +168,16 @@ pub fn frequency_response(
     frequencies_hz: &[f64],
     bandwidth_range: (f64, f64),
 ) -> Result<BodeReport, EmaError> {
-    let model = linear_model(parameters, options, LoopConfiguration::Closed)?;
-    let i = model.input_index(input)?;
-    let o = model.output_index(output)?;
-    Ok(BodeReport {
-        input: input.to_owned(),
-        output: output.to_owned(),
-        points: bode(&model, i, o, frequencies_hz)?,
-        bandwidth_hz: bandwidth_hz(&model, i, o, bandwidth_range.0, bandwidth_range.1)?,
-    })
+    let (model, _) = reference_model(parameters)?;
+    analysis::frequency_response(&model, options, input, output, frequencies_hz, bandwidth_range)
 }
 
 /// Gain and phase margins of the position loop, broken at the position error, searched over
-/// [1e-3 Hz, 1e3 Hz].
+/// [1e-3 Hz, 1e3 Hz]; an unstable closed loop is refused.
 pub fn position_loop_margins(
     parameters: &EmaParameters,
     options: &LinearOptions,
 ) -> Result<StabilityMargins, EmaError> {
-    let model = linear_model(parameters, options, LoopConfiguration::OpenAtPositionError)?;
-    let i = model.input_index(OPEN_LOOP_INPUT)?;
-    let o = model.output_index("measured_position")?;
-    Ok(stability_margins(&model, i, o, 1e-3, 1e3)?)
+    let (model, _) = reference_model(parameters)?;
+    analysis::loop_margins(&model, options, &LoopPoint::position_loop(""))
 }

@@ -1,23 +1,27 @@
-//! Fault and mission runs: a scenario (repeated `repeat` times for a profile) with the run's
-//! faults, the winding's thermal network and the energy audit; their metrics.
+//! Fault and mission runs of any design: a scenario (repeated `repeat` times for a profile)
+//! with faults on its chains, every winding's thermal network and the energy audit; their
+//! metrics, for the whole model and for each chain.
 //!
-//! These runs are not the spec's 14-state model: the thermal network (two states), the audit
-//! (its quadrature states, [`crate::energy`]) and each fault's parts are declared on top of
-//! the reference chain. The plain scenarios ([`crate::run_scenario`]) stay the spec's.
+//! These runs are not the spec's 14-state model: the thermal network (two states a chain),
+//! the audit (a quadrature state for every power term of every part, [`crate::energy`]), each
+//! chain's meter and each fault's parts are declared on top of the design's own. The plain
+//! scenarios ([`crate::run_scenario`]) stay the spec's.
 
-use crate::actuator::declare_reference;
-use crate::chain::{ChainHandle, DriveChain};
 use crate::command::{Command, ProfileTable};
-use crate::energy::{AUDIT_TERMS, EnergyAudit, EnergyAuditPart};
+use crate::design::{BuildOptions, DeclaredChain, DeclaredModel, Design};
+use crate::energy::{EnergyBalance, PartEnergy};
 use crate::error::EmaError;
+use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
 use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
-    MetricAccumulator, MetricNames, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
+    MetricAccumulator, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
     scenario_setup, solve_scenario_span,
 };
+use crate::stimulus::{InputBindings, ModelInputs};
 use ema_solver::integrate::{Observer, Statistics};
-use ema_solver::model::{Driven, InputSignal, Model, ModelBuilder, Quantity};
+use ema_solver::model::{InputSignal, Model, Quantity};
+use serde::Serialize;
 use std::time::Instant;
 
 /// Default detection threshold on the tracking error |x_cmd − xr|, m (1 mm).
@@ -86,7 +90,7 @@ impl MissionOptions {
 }
 
 /// What the faults did, from the first onset on.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FaultMetrics {
     /// The first onset, s.
     pub onset_s: f64,
@@ -107,7 +111,7 @@ pub struct FaultMetrics {
 }
 
 /// The winding's heating over the run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ThermalMetrics {
     /// Peak winding temperature, °C.
     pub peak_winding_temperature_c: f64,
@@ -122,11 +126,11 @@ pub struct ThermalMetrics {
 }
 
 /// Energy and power over the run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EnergyMetrics {
-    /// ∫ max(V·i, 0) at the motor terminals, J.
+    /// ∫ max(V·i, 0) at the motors' terminals, J.
     pub drawn_j: f64,
-    /// ∫ max(−V·i, 0) at the motor terminals, J.
+    /// ∫ max(−V·i, 0) at the motors' terminals, J.
     pub regenerated_j: f64,
     /// Drawn from the DC bus, drawn / drive efficiency, J.
     pub bus_drawn_j: f64,
@@ -142,46 +146,78 @@ pub struct EnergyMetrics {
     pub gear_j: f64,
     /// Screw friction loss, J.
     pub friction_j: f64,
-    /// Contact damping loss, J.
+    /// Contact loss, J.
     pub contact_j: f64,
-    /// Anchorage, nut–rod and transmission damping, J.
+    /// The spring–dampers' damping (anchorages, nut–rods, transmissions, struts), J.
     pub structural_damping_j: f64,
-    /// Work on the aerodynamic load, J.
+    /// Work done on the aerodynamic loads, `∫ Faero·vs`, J: what the loads absorbed.
     pub aerodynamic_work_j: f64,
-    /// Work into the jam's stop, J.
+    /// Work pushed into the jams' stops, J.
     pub jam_work_j: f64,
-    /// Stored energy at the end less at the start, J.
+    /// Work of the external forces on the model (`−∫ F_ext·vs`), J.
+    pub external_work_j: f64,
+    /// Σ of every part's supplied terms, J.
+    pub supplied_j: f64,
+    /// Σ of every part's dissipated terms, J.
+    pub dissipated_j: f64,
+    /// Σ of every part's stored energy at the end less at the start, J.
     pub stored_change_j: f64,
-    /// drawn − regenerated − every other term, J.
+    /// supplied − dissipated − stored change, J: the integration's error.
     pub residual_j: f64,
-    /// |residual| / drawn.
+    /// |residual| / drawn (over the whole supplied energy when nothing is drawn).
     pub relative_residual: f64,
+    /// The relative tolerance the run was integrated at (the residual's scale).
+    pub relative_tolerance: f64,
+    /// Peak |i| of the chain with the highest, A.
+    pub peak_current_a: f64,
+    /// RMS current over the run of the chain with the highest, A (exact quadrature).
+    pub rms_current_a: f64,
+    /// The RMS current that chain's winding carries continuously at its insulation limit, A.
+    pub continuous_current_a: f64,
+    /// Peak of the chains' summed electrical power at the terminals, W (negative peaks:
+    /// regenerating).
+    pub peak_terminal_power_w: f64,
+    /// Peak of the chains' summed power at the DC bus, W: the terminal power over the drive
+    /// efficiency while a motor draws, times it while it regenerates.
+    pub peak_bus_power_w: f64,
+    /// Peak |Σ Ft·vs|, mechanical power the chains deliver to their surfaces, W.
+    pub peak_surface_power_w: f64,
+    /// Every part's energies.
+    pub parts: Vec<PartEnergy>,
+}
+
+/// One chain's figures of a mission run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChainMission {
+    /// The chain's scope (`left`; empty for the top level's).
+    pub chain: String,
+    /// The scenario's metrics on the chain's quantities.
+    pub metrics: Metrics,
+    /// The faults' effects on it, from the first onset of any fault of the model.
+    pub faults: Option<FaultMetrics>,
+    /// Its winding's heating, when modelled.
+    pub thermal: Option<ThermalMetrics>,
     /// Peak |i|, A.
     pub peak_current_a: f64,
-    /// RMS current over the run, A (exact quadrature).
+    /// RMS current, A.
     pub rms_current_a: f64,
-    /// The RMS current the winding carries continuously at its insulation limit, A.
+    /// The RMS current its winding carries continuously at its insulation limit, A.
     pub continuous_current_a: f64,
-    /// Peak electrical power at the terminals, W (negative peaks: regenerating).
-    pub peak_terminal_power_w: f64,
-    /// Peak power at the DC bus, W: the terminal power over the drive efficiency while the
-    /// motor draws, times it while it regenerates (negative peaks: regenerating).
-    pub peak_bus_power_w: f64,
-    /// Peak |Ft·vs|, mechanical power delivered to the surface, W.
-    pub peak_surface_power_w: f64,
 }
 
 /// A fault or mission run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissionReport {
-    /// The scenario's own metrics (over the whole, repeated, run).
+    /// The scenario's metrics on the first chain (over the whole, repeated, run).
     pub metrics: Metrics,
-    /// With faults.
+    /// With faults: the largest peaks over the chains, the earliest detection.
     pub faults: Option<FaultMetrics>,
-    /// With the thermal network.
+    /// With the thermal network: the hottest chain's.
     pub thermal: Option<ThermalMetrics>,
     /// Always.
     pub energy: EnergyMetrics,
+    /// Every chain's figures.
+    pub chains: Vec<ChainMission>,
     /// How many states the run's model has.
     pub state_count: usize,
     /// The end of the run, s.
@@ -190,135 +226,61 @@ pub struct MissionReport {
     pub statistics: Statistics,
     /// Wall-clock time of the solve, s.
     pub wall_time_s: f64,
+    /// How the right-hand side was evaluated.
+    pub path: EvaluationPath,
 }
 
-/// The model of a fault or mission run: the reference chain with `faults`, the thermal network
-/// when `parameters.thermal.enabled`, the aerodynamic load and the energy audit.
+impl MissionReport {
+    /// The report as one JSON object: `scenario` (the first chain's metrics), `faults`,
+    /// `thermal`, `energy` (with every part's energies under `parts`), `chains`, and the
+    /// run's counts (`state_count`, `end_time_s`, `steps`, `rejected_steps`,
+    /// `wall_time_s`, `evaluation_path`).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "scenario": self.metrics,
+            "faults": self.faults,
+            "thermal": self.thermal,
+            "energy": self.energy,
+            "chains": self.chains,
+            "state_count": self.state_count,
+            "end_time_s": self.end_time_s,
+            "steps": self.statistics.accepted_steps,
+            "rejected_steps": self.statistics.rejected_steps,
+            "rhs_evaluations": self.statistics.rhs_evaluations,
+            "wall_time_s": self.wall_time_s,
+            "evaluation_path": self.path.to_string(),
+        })
+    }
+}
+
+/// The build options of a mission run: `faults`, the heating when `mission.thermal`, the
+/// audit, and each chain's meter.
+pub fn mission_build_options(faults: &FaultSchedule, mission: &MissionOptions) -> BuildOptions {
+    BuildOptions {
+        faults: faults.clone(),
+        thermal: mission.thermal,
+        energy_audit: true,
+        meters: Some(mission.drive_efficiency),
+    }
+}
+
+/// The model of a fault or mission run of the reference on `parameters`: the reference chain
+/// with `faults`, the thermal network when `parameters.thermal.enabled`, the aerodynamic
+/// load, the energy audit and the chain's meter.
 ///
 /// # Errors
 /// A parameter out of range; a declaration error.
 pub fn mission_model(
     parameters: &EmaParameters,
     faults: &FaultSchedule,
-) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
-    mission_model_with_drive(parameters, faults, DEFAULT_DRIVE_EFFICIENCY)
-}
-
-/// [`mission_model`] with the drive efficiency `drive_efficiency` for the bus power.
-///
-/// # Errors
-/// As [`mission_model`].
-pub fn mission_model_with_drive(
-    parameters: &EmaParameters,
-    faults: &FaultSchedule,
-    drive_efficiency: f64,
-) -> Result<(Model, ChainHandle, EnergyAuditPart), EmaError> {
-    parameters.validate()?;
-    let mut m = ModelBuilder::new();
-    let (chain, aero_force) = declare_reference(
-        &mut m,
-        parameters,
-        DriveChain::new(parameters).with_faults(faults.clone()),
-    )?;
-    let (_, audit) = m.add(
-        "energy",
-        EnergyAudit::new(parameters, chain, aero_force).with_drive_efficiency(drive_efficiency),
-        (),
-    )?;
-    m.alias("current", "motor_current");
-    Ok((m.build()?, chain, audit))
-}
-
-/// Which quantity an input of a mission model is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum InputRole {
-    PositionCommand,
-    CommandRate,
-    Zero,
-    PositionOffset,
-    Frozen,
-    Jam,
-    PhaseLoss,
-    ForceOffset,
-    ForceFrozen,
-    ForceHeld,
-    ExternalForce,
-    CurrentLimitFactor,
-    VoltageLimitFactor,
-}
-
-/// The inputs of a mission model: the command, the gust's force on `external_force`, each
-/// fault's activation, from time; and the force reading a frozen sensor holds.
-#[derive(Debug, Clone)]
-pub struct MissionInputs {
-    command: Command,
-    faults: FaultSchedule,
-    roles: Vec<InputRole>,
-    held_force: Option<f64>,
-}
-
-impl MissionInputs {
-    /// The inputs of `model` (by name) for `command` and `faults`.
-    pub fn new(model: &Model, command: Command, faults: FaultSchedule) -> Self {
-        let roles = model
-            .input_names()
-            .iter()
-            .map(|name| match name.as_str() {
-                "position_command" => InputRole::PositionCommand,
-                "command_rate" => InputRole::CommandRate,
-                "position_sensor_offset" => InputRole::PositionOffset,
-                "position_sensor_frozen" => InputRole::Frozen,
-                "jam_activation" => InputRole::Jam,
-                "winding_phase_loss" => InputRole::PhaseLoss,
-                "force_sensor_offset" => InputRole::ForceOffset,
-                "force_sensor_frozen" => InputRole::ForceFrozen,
-                "force_sensor_held" => InputRole::ForceHeld,
-                "external_force" => InputRole::ExternalForce,
-                "current_limit_factor" => InputRole::CurrentLimitFactor,
-                "voltage_limit_factor" => InputRole::VoltageLimitFactor,
-                _ => InputRole::Zero,
-            })
-            .collect();
-        Self {
-            command,
-            faults,
-            roles,
-            held_force: None,
-        }
-    }
-
-    /// The same inputs with the frozen force sensor holding `reading` (N), the reading sampled
-    /// at its onset. Until a reading is held the freeze stays inactive, whatever the time.
-    pub fn with_held_force(mut self, reading: f64) -> Self {
-        self.held_force = Some(reading);
-        self
-    }
-}
-
-impl InputSignal for MissionInputs {
-    fn inputs_at(&self, time: f64, inputs: &mut [f64]) {
-        let (position, rate) = self.command.value_and_rate(time);
-        for (slot, role) in inputs.iter_mut().zip(&self.roles) {
-            *slot = match role {
-                InputRole::PositionCommand => position,
-                InputRole::CommandRate => rate,
-                InputRole::Zero => 0.0,
-                InputRole::PositionOffset => self.faults.position_offset(time),
-                InputRole::Frozen => self.faults.activation("position_sensor.frozen", time),
-                InputRole::Jam => self.faults.activation("jam", time),
-                InputRole::PhaseLoss => self.faults.activation("winding.phase_loss", time),
-                InputRole::ForceOffset => self.faults.force_offset(time),
-                InputRole::ForceFrozen => match self.held_force {
-                    Some(_) => self.faults.activation("force_sensor.frozen", time),
-                    None => 0.0,
-                },
-                InputRole::ForceHeld => self.held_force.unwrap_or(0.0),
-                InputRole::ExternalForce => self.faults.gust_force(time),
-                InputRole::CurrentLimitFactor => self.faults.current_limit_factor(time),
-                InputRole::VoltageLimitFactor => self.faults.voltage_limit_factor(time),
-            };
-        }
-    }
+) -> Result<DeclaredModel, EmaError> {
+    Design::reference(parameters).build(&mission_build_options(
+        faults,
+        &MissionOptions {
+            thermal: false,
+            ..MissionOptions::default()
+        },
+    ))
 }
 
 /// The profile `table` run `repeat` times back to back.
@@ -346,29 +308,64 @@ pub fn repeated_profile(table: &ProfileTable, repeat: usize) -> Result<ProfileTa
     ProfileTable::new(all_times, all_positions)
 }
 
-/// The force sensor's reading at `time` and `state` as if it were not frozen, N: what a frozen
-/// sensor holds from its onset.
-fn force_reading(
-    model: &Model,
-    inputs: &MissionInputs,
-    time: f64,
-    state: &[f64],
-) -> Result<f64, EmaError> {
-    let mut u = vec![0.0; model.input_count()];
-    inputs.inputs_at(time, &mut u);
-    if let Some(Quantity::Input(frozen)) = model.quantity("force_sensor_frozen").ok()
-        && let Some(activation) = u.get_mut(frozen)
-    {
-        *activation = 0.0;
-    }
-    let mut derivative = vec![0.0; model.state_count()];
-    let mut signals = vec![0.0; model.signal_count()];
-    model.evaluate(state, &u, &mut derivative, &mut signals);
-    Ok(read(model.quantity("measured_force")?, state, &signals))
+/// The quantities of one chain a mission watches, by its handles.
+struct ChainWatch {
+    contact: Quantity,
+    anchorage: Quantity,
+    transmission: Quantity,
+    jam: Option<Quantity>,
+    current: Quantity,
+    surface_position: Option<Quantity>,
+    rod_position: Option<Quantity>,
+    winding_temperature: Option<Quantity>,
+    housing_temperature: Option<Quantity>,
+    terminal_power: Option<Quantity>,
+    bus_power: Option<Quantity>,
+    surface_power: Option<Quantity>,
+    current_squared: Option<usize>,
 }
 
-fn signal_or_state(model: &Model, name: &str) -> Result<Quantity, EmaError> {
-    Ok(model.quantity(name)?)
+impl ChainWatch {
+    fn of(chain: &DeclaredChain, model: &Model) -> Self {
+        let h = &chain.handle;
+        let signal = |index: usize| Quantity::Signal(index);
+        let named = |local: &str| model.quantity(&chain.name(local)).ok();
+        Self {
+            contact: signal(h.drive.contact_force.index()),
+            anchorage: signal(h.anchorage_force.index()),
+            transmission: signal(h.transmission_force.index()),
+            jam: h.jam.map(|j| signal(j.force.index())),
+            current: Quantity::State(h.motor.current.index()),
+            surface_position: h.surface.position_state().map(|s| Quantity::State(s.index())),
+            rod_position: h.rod.position_state().map(|s| Quantity::State(s.index())),
+            winding_temperature: (chain.parameters.thermal.enabled)
+                .then(|| h.winding.map(|w| signal(w.signals.temperature.index())))
+                .flatten(),
+            housing_temperature: h
+                .winding
+                .and_then(|w| w.housing_temperature)
+                .map(|s| signal(s.index())),
+            terminal_power: named("terminal_power"),
+            bus_power: named("bus_power"),
+            surface_power: named("surface_power"),
+            current_squared: match named("motor_current_squared") {
+                Some(Quantity::State(i)) => Some(i),
+                _ => None,
+            },
+        }
+    }
+}
+
+/// One chain's tally over the run.
+struct ChainTally {
+    watch: ChainWatch,
+    accumulator: MetricAccumulator,
+    faults: Option<FaultMetrics>,
+    previous_error: Option<(f64, f64)>,
+    peak_winding: f64,
+    peak_housing: f64,
+    final_winding: f64,
+    peak_current: f64,
 }
 
 fn read(quantity: Quantity, state: &[f64], signals: &[f64]) -> f64 {
@@ -379,39 +376,16 @@ fn read(quantity: Quantity, state: &[f64], signals: &[f64]) -> f64 {
     }
 }
 
-struct Watched {
-    contact: Quantity,
-    anchorage: Quantity,
-    transmission: Quantity,
-    jam: Option<Quantity>,
-    current: Quantity,
-    surface_position: Quantity,
-    surface_velocity: Quantity,
-    rod_position: Quantity,
-    voltage: Quantity,
-    winding_temperature: Option<Quantity>,
-    housing_temperature: Option<Quantity>,
-}
-
 struct MissionObserver<'a> {
-    model: &'a Model,
-    signal_inputs: MissionInputs,
+    system: DrivenModel<ModelInputs>,
     /// From this time on the samples are the next segment's (its inputs differ).
     hidden_from: f64,
-    watched: Watched,
-    accumulator: MetricAccumulator,
+    chains: Vec<ChainTally>,
     trace: &'a mut dyn TraceSink,
     onset: Option<f64>,
     threshold: f64,
-    faults: Option<FaultMetrics>,
-    previous_error: Option<(f64, f64)>,
-    peak_winding: f64,
-    peak_housing: f64,
-    final_winding: f64,
-    peak_current: f64,
     peak_power: f64,
     peak_bus_power: f64,
-    drive_efficiency: f64,
     peak_surface_power: f64,
     inputs: Vec<f64>,
     derivative: Vec<f64>,
@@ -423,81 +397,85 @@ impl MissionObserver<'_> {
         if time >= self.hidden_from {
             return;
         }
-        self.signal_inputs.inputs_at(time, &mut self.inputs);
-        self.model
+        self.system.inputs().inputs_at(time, &mut self.inputs);
+        self.system
+            .evaluator()
             .evaluate(state, &self.inputs, &mut self.derivative, &mut self.signals);
-        let w = &self.watched;
         let (s, g) = (state, &self.signals[..]);
-        let command = self.inputs.first().copied().unwrap_or(f64::NAN);
+        let command = self.system.inputs().command().value_and_rate(time).0;
         if on_grid {
-            self.accumulator.add(time, state, command);
             self.trace.record(time, state, &self.inputs, &self.signals);
-        } else {
-            self.accumulator.add_peaks(time, state, command);
         }
-        let current = read(w.current, s, g);
-        self.peak_current = self.peak_current.max(current.abs());
-        let power = read(w.voltage, s, g) * current;
+        let (mut power, mut bus_power, mut surface_power) = (0.0, 0.0, 0.0);
+        for tally in &mut self.chains {
+            let w = &tally.watch;
+            if on_grid {
+                tally.accumulator.add(time, state, command);
+            } else {
+                tally.accumulator.add_peaks(time, state, command);
+            }
+            let current = read(w.current, s, g);
+            tally.peak_current = tally.peak_current.max(current.abs());
+            power += w.terminal_power.map_or(f64::NAN, |q| read(q, s, g));
+            bus_power += w.bus_power.map_or(f64::NAN, |q| read(q, s, g));
+            surface_power += w.surface_power.map_or(f64::NAN, |q| read(q, s, g));
+            if let Some(q) = w.winding_temperature {
+                let t = read(q, s, g);
+                tally.peak_winding = tally.peak_winding.max(t);
+                tally.final_winding = t;
+            }
+            if let Some(q) = w.housing_temperature {
+                tally.peak_housing = tally.peak_housing.max(read(q, s, g));
+            }
+            let Some(onset) = self.onset.filter(|&onset| time >= onset) else {
+                continue;
+            };
+            let position = |q: Option<Quantity>| q.map_or(f64::NAN, |q| read(q, s, g));
+            let error = command - position(w.rod_position);
+            let f = tally.faults.get_or_insert(FaultMetrics {
+                onset_s: onset,
+                peak_contact_force_n: 0.0,
+                peak_anchorage_force_n: 0.0,
+                peak_transmission_force_n: 0.0,
+                peak_jam_force_n: w.jam.map(|_| 0.0),
+                peak_current_a: 0.0,
+                surface_excursion_m: 0.0,
+                detection_time_s: None,
+            });
+            f.peak_contact_force_n = f.peak_contact_force_n.max(read(w.contact, s, g).abs());
+            f.peak_anchorage_force_n = f.peak_anchorage_force_n.max(read(w.anchorage, s, g).abs());
+            f.peak_transmission_force_n = f
+                .peak_transmission_force_n
+                .max(read(w.transmission, s, g).abs());
+            if let (Some(q), Some(peak)) = (w.jam, f.peak_jam_force_n.as_mut()) {
+                *peak = peak.max(read(q, s, g).abs());
+            }
+            f.peak_current_a = f.peak_current_a.max(current.abs());
+            f.surface_excursion_m = f
+                .surface_excursion_m
+                .max((position(w.surface_position) - command).abs());
+            if on_grid && f.detection_time_s.is_none() {
+                if error.abs() > self.threshold {
+                    // The crossing, interpolated between this sample and the one before.
+                    let crossed = match tally.previous_error {
+                        Some((t0, e0)) if e0.abs() < self.threshold => {
+                            t0 + (self.threshold - e0.abs()) / (error.abs() - e0.abs())
+                                * (time - t0)
+                        }
+                        _ => time,
+                    };
+                    f.detection_time_s = Some((crossed - onset).max(0.0));
+                }
+                tally.previous_error = Some((time, error));
+            }
+        }
         if power.abs() > self.peak_power.abs() {
             self.peak_power = power;
         }
-        let bus_power = if power > 0.0 {
-            power / self.drive_efficiency
-        } else {
-            power * self.drive_efficiency
-        };
         if bus_power.abs() > self.peak_bus_power.abs() {
             self.peak_bus_power = bus_power;
         }
-        let surface_power = (read(w.transmission, s, g) * read(w.surface_velocity, s, g)).abs();
-        self.peak_surface_power = self.peak_surface_power.max(surface_power);
-        if let Some(q) = w.winding_temperature {
-            let t = read(q, s, g);
-            self.peak_winding = self.peak_winding.max(t);
-            self.final_winding = t;
-        }
-        if let Some(q) = w.housing_temperature {
-            self.peak_housing = self.peak_housing.max(read(q, s, g));
-        }
-        let Some(onset) = self.onset.filter(|&onset| time >= onset) else {
-            return;
-        };
-        let error = command - read(w.rod_position, s, g);
-        let f = self.faults.get_or_insert(FaultMetrics {
-            onset_s: onset,
-            peak_contact_force_n: 0.0,
-            peak_anchorage_force_n: 0.0,
-            peak_transmission_force_n: 0.0,
-            peak_jam_force_n: w.jam.map(|_| 0.0),
-            peak_current_a: 0.0,
-            surface_excursion_m: 0.0,
-            detection_time_s: None,
-        });
-        f.peak_contact_force_n = f.peak_contact_force_n.max(read(w.contact, s, g).abs());
-        f.peak_anchorage_force_n = f.peak_anchorage_force_n.max(read(w.anchorage, s, g).abs());
-        f.peak_transmission_force_n = f
-            .peak_transmission_force_n
-            .max(read(w.transmission, s, g).abs());
-        if let (Some(q), Some(peak)) = (w.jam, f.peak_jam_force_n.as_mut()) {
-            *peak = peak.max(read(q, s, g).abs());
-        }
-        f.peak_current_a = f.peak_current_a.max(current.abs());
-        f.surface_excursion_m = f
-            .surface_excursion_m
-            .max((read(w.surface_position, s, g) - command).abs());
-        if on_grid && f.detection_time_s.is_none() {
-            if error.abs() > self.threshold {
-                // The crossing, interpolated between this sample and the one before.
-                let crossed = match self.previous_error {
-                    Some((t0, e0)) if e0.abs() < self.threshold => {
-                        t0 + (self.threshold - e0.abs()) / (error.abs() - e0.abs()) * (time - t0)
-                    }
-                    _ => time,
-                };
-                f.detection_time_s = Some((crossed - onset).max(0.0));
-            }
-            self.previous_error = Some((time, error));
-        }
+        self.peak_surface_power = self.peak_surface_power.max(surface_power.abs());
     }
 }
 
@@ -514,12 +492,11 @@ impl Observer for Lent<'_, '_> {
     }
 }
 
-/// Runs `scenario` (its profile `profile`, repeated `mission.repeat` times) with `faults`, the
-/// thermal network when `mission.thermal`, and the energy audit. Every metric sample goes to
-/// `trace`.
+/// Runs `scenario` of the reference on `parameters` with `faults` (see
+/// [`run_design_mission`]).
 ///
 /// # Errors
-/// Bad options or parameters; a solver failure; a diverged run.
+/// As [`run_design_mission`].
 pub fn run_mission(
     parameters: &EmaParameters,
     scenario: Scenario,
@@ -529,9 +506,34 @@ pub fn run_mission(
     mission: &MissionOptions,
     trace: &mut dyn TraceSink,
 ) -> Result<MissionReport, EmaError> {
+    run_design_mission(
+        &Design::reference(parameters),
+        scenario,
+        profile,
+        faults,
+        options,
+        mission,
+        trace,
+    )
+}
+
+/// Runs `scenario` of `design` (its profile `profile`, repeated `mission.repeat` times) with
+/// `faults` on their chains, every winding's thermal network when `mission.thermal`, and the
+/// energy audit. Every metric sample goes to `trace`.
+///
+/// # Errors
+/// Bad options or parameters; a fault whose target is not a chain; a solver failure; a
+/// diverged run.
+pub fn run_design_mission(
+    design: &Design,
+    scenario: Scenario,
+    profile: Option<&ProfileTable>,
+    faults: &FaultSchedule,
+    options: &SimulationOptions,
+    mission: &MissionOptions,
+    trace: &mut dyn TraceSink,
+) -> Result<MissionReport, EmaError> {
     mission.validate()?;
-    let mut parameters = *parameters;
-    parameters.thermal.enabled = mission.thermal || parameters.thermal.enabled;
     let setup = scenario_setup(scenario, profile)?;
     let setup = match (&setup.command, mission.repeat) {
         (Command::Profile(table), repeat) if repeat > 1 => {
@@ -544,86 +546,94 @@ pub fn run_mission(
         }
         _ => setup,
     };
-    crate::sanity::check_before_run(&parameters, &setup, options)?;
-    let (model, _, audit) =
-        mission_model_with_drive(&parameters, faults, mission.drive_efficiency)?;
-    let mut inputs = MissionInputs::new(&model, setup.command.clone(), faults.clone());
-    let names = MetricNames::default();
-    let watched = Watched {
-        contact: signal_or_state(&model, "contact_force")?,
-        anchorage: signal_or_state(&model, "anchorage_force")?,
-        transmission: signal_or_state(&model, "transmission_force")?,
-        jam: model.quantity("jam_force").ok(),
-        current: signal_or_state(&model, "motor_current")?,
-        surface_position: signal_or_state(&model, "surface_position")?,
-        surface_velocity: signal_or_state(&model, "surface_velocity")?,
-        rod_position: signal_or_state(&model, "rod_position")?,
-        voltage: signal_or_state(&model, "voltage")?,
-        winding_temperature: parameters
-            .thermal
-            .enabled
-            .then(|| model.quantity("winding_temperature").ok())
-            .flatten(),
-        housing_temperature: model.quantity("housing_temperature").ok(),
-    };
-    trace.begin(&model);
+    let declared = design.build(&mission_build_options(faults, mission))?;
+    let model = &declared.model;
+    crate::sanity::check_before_model_run(model, &setup, options)?;
+    let mut inputs = ModelInputs::new(&declared, setup.command.clone(), &InputBindings::standard())?;
+    let evaluator = Evaluator::new(model.clone());
+    let path = evaluator.path();
+    let mut chains = Vec::with_capacity(declared.chains.len());
+    for chain in &declared.chains {
+        chains.push(ChainTally {
+            watch: ChainWatch::of(chain, model),
+            accumulator: MetricAccumulator::new(
+                scenario,
+                &setup.command,
+                chain.metric_names(model)?.resolve(model)?,
+            ),
+            faults: None,
+            previous_error: None,
+            peak_winding: f64::NEG_INFINITY,
+            peak_housing: f64::NEG_INFINITY,
+            final_winding: f64::NAN,
+            peak_current: 0.0,
+        });
+    }
+    declared.first_chain()?;
+    trace.begin(model);
     let mut tally = MissionObserver {
-        model: &model,
-        signal_inputs: inputs.clone(),
+        system: DrivenModel::new(evaluator, inputs.clone()),
         hidden_from: f64::INFINITY,
-        watched,
-        accumulator: MetricAccumulator::new(scenario, &setup.command, names.resolve(&model)?),
+        chains,
         trace,
-        onset: faults.first_onset(),
+        onset: declared.faults.first_onset(),
         threshold: mission.detection_threshold,
-        faults: None,
-        previous_error: None,
-        peak_winding: f64::NEG_INFINITY,
-        peak_housing: f64::NEG_INFINITY,
-        final_winding: f64::NAN,
-        peak_current: 0.0,
         peak_power: 0.0,
         peak_bus_power: 0.0,
-        drive_efficiency: mission.drive_efficiency,
         peak_surface_power: 0.0,
         inputs: vec![0.0; model.input_count()],
         derivative: vec![0.0; model.state_count()],
         signals: vec![0.0; model.signal_count()],
     };
     let options = SimulationOptions {
-        command_rate_used: parameters.controller.velocity_feedforward,
+        command_rate_used: declared
+            .chains
+            .iter()
+            .any(|c| c.parameters.controller.velocity_feedforward),
         max_step: options.max_step.min(MISSION_MAX_STEP),
         ..*options
     };
     // A frozen force sensor splits the run at its onset, where the driver samples the reading
     // the sensor then holds (see `crate::faults`); the solver restarts there, as it does after
     // any breakpoint.
-    let freeze = faults
-        .find("force_sensor.frozen")
-        .map(|f| f.onset)
-        .filter(|&onset| onset < setup.end_time);
+    let freezes: Vec<(usize, f64)> = declared
+        .chains
+        .iter()
+        .enumerate()
+        .filter_map(|(c, chain)| chain.faults.find("force_sensor.frozen").map(|f| (c, f.onset)))
+        .filter(|&(_, onset)| onset < setup.end_time)
+        .collect();
     let mut boundaries = vec![0.0];
-    boundaries.extend(freeze.filter(|&onset| onset > 0.0));
+    boundaries.extend(freezes.iter().map(|&(_, onset)| onset).filter(|&t| t > 0.0));
     boundaries.push(setup.end_time);
-    let onsets = faults.onsets();
+    boundaries.sort_by(f64::total_cmp);
+    boundaries.dedup();
+    let onsets = declared.faults.onsets();
     let mut state = vec![0.0; model.state_count()];
+    let initial = state.clone();
+    let mut initial_inputs = vec![0.0; model.input_count()];
     let mut statistics = Statistics::default();
     let started = Instant::now();
-    for span in boundaries.windows(2) {
+    for (segment, span) in boundaries.windows(2).enumerate() {
         let [start, end] = [span[0], span[1]];
-        if freeze == Some(start) {
-            let reading = force_reading(&model, &inputs, start, &state)?;
-            inputs = inputs.with_held_force(reading);
-            tally.signal_inputs = inputs.clone();
+        for &(chain, onset) in &freezes {
+            if onset == start {
+                let reading = force_reading(&tally.system, &inputs, chain, &declared, start, &state)?;
+                inputs = inputs.with_held_force(chain, reading);
+            }
         }
+        if segment == 0 {
+            inputs.inputs_at(0.0, &mut initial_inputs);
+        }
+        tally.system = tally.system.with_inputs(inputs.clone());
         // The segment's end is shown by the next one, which starts with the sample held.
         tally.hidden_from = if end < setup.end_time {
             end
         } else {
             f64::INFINITY
         };
-        let system = Driven::new(&model, inputs.clone());
-        let bounds = crate::sanity::state_bounds(&system, &parameters, &setup.command);
+        let system = tally.system.clone();
+        let bounds = crate::sanity::model_state_bounds(&declared, &setup.command);
         let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
         let solved = solve_scenario_span(
             &system,
@@ -646,80 +656,153 @@ pub fn run_mission(
         state = solution.final_state;
     }
     let wall_time_s = started.elapsed().as_secs_f64();
-    let observer = tally;
-    let final_state = &state;
-    let term = |name: &str| -> Result<f64, EmaError> {
-        let index = model.state_index(&format!("energy_{name}"))?;
-        Ok(final_state.get(index).copied().unwrap_or(f64::NAN))
-    };
-    let mut terms = [0.0; AUDIT_TERMS.len()];
-    for (slot, name) in terms.iter_mut().zip(AUDIT_TERMS) {
-        *slot = term(name)?;
-    }
-    let [
-        drawn,
-        regenerated,
-        copper,
-        conversion,
-        viscous,
-        gear,
-        friction,
-        contact,
-        structural,
-        aerodynamic,
-        jam,
-        current_squared,
-    ] = terms;
-    let stored_change =
-        audit.stored_energy(final_state) - audit.stored_energy(&vec![0.0; model.state_count()]);
-    let residual = drawn
-        - regenerated
-        - (copper + conversion + viscous + gear + friction + contact + structural)
-        - aerodynamic
-        - jam
-        - stored_change;
     let end_time = setup.end_time;
+    let mut final_inputs = vec![0.0; model.input_count()];
+    inputs.inputs_at(end_time, &mut final_inputs);
+    let balance = EnergyBalance::of_run(
+        model,
+        (&initial, &initial_inputs),
+        (&state, &final_inputs),
+    )?;
+    let observer = tally;
+    let mut chain_reports = Vec::with_capacity(declared.chains.len());
+    for (chain, tally) in declared.chains.iter().zip(observer.chains) {
+        let p = &chain.parameters;
+        let squared = tally
+            .watch
+            .current_squared
+            .and_then(|i| state.get(i).copied())
+            .unwrap_or(f64::NAN);
+        chain_reports.push(ChainMission {
+            chain: chain.scope.clone(),
+            metrics: tally.accumulator.finish(),
+            faults: tally.faults,
+            thermal: p.thermal.enabled.then_some(ThermalMetrics {
+                peak_winding_temperature_c: tally.peak_winding,
+                final_winding_temperature_c: tally.final_winding,
+                peak_housing_temperature_c: tally.peak_housing,
+                insulation_limit_c: p.thermal.insulation_limit,
+                margin_k: p.thermal.insulation_limit - tally.peak_winding,
+            }),
+            peak_current_a: tally.peak_current,
+            rms_current_a: (squared / end_time).sqrt(),
+            continuous_current_a: p.thermal.continuous_current(p.motor.resistance),
+        });
+    }
+    let drawn = balance.term("drawn");
+    let regenerated = -balance.term("regenerated");
+    let worst = chain_reports
+        .iter()
+        .max_by(|a, b| a.rms_current_a.total_cmp(&b.rms_current_a));
     let energy = EnergyMetrics {
         drawn_j: drawn,
         regenerated_j: regenerated,
         bus_drawn_j: drawn / mission.drive_efficiency,
         bus_returned_j: regenerated * mission.drive_efficiency,
-        copper_j: copper,
-        conversion_j: conversion,
-        viscous_j: viscous,
-        gear_j: gear,
-        friction_j: friction,
-        contact_j: contact,
-        structural_damping_j: structural,
-        aerodynamic_work_j: aerodynamic,
-        jam_work_j: jam,
-        stored_change_j: stored_change,
-        residual_j: residual,
-        relative_residual: residual.abs() / drawn,
-        peak_current_a: observer.peak_current,
-        rms_current_a: (current_squared / end_time).sqrt(),
-        continuous_current_a: parameters
-            .thermal
-            .continuous_current(parameters.motor.resistance),
+        copper_j: balance.term("copper"),
+        conversion_j: balance.term("conversion"),
+        viscous_j: balance.term("viscous"),
+        gear_j: balance.term("gear"),
+        friction_j: balance.term("friction"),
+        contact_j: balance.term("contact"),
+        structural_damping_j: balance.term("damping"),
+        aerodynamic_work_j: balance.absorbed_by_parts_with("external_force"),
+        jam_work_j: balance.absorbed_by_parts_with("stop"),
+        external_work_j: balance.term("external_force"),
+        supplied_j: balance.supplied_j,
+        dissipated_j: balance.dissipated_j,
+        stored_change_j: balance.stored_change_j,
+        residual_j: balance.residual_j,
+        relative_residual: if drawn > 0.0 {
+            balance.residual_j.abs() / drawn
+        } else {
+            balance.residual_j.abs()
+                / balance
+                    .parts
+                    .iter()
+                    .map(|p| p.supplied_j.abs())
+                    .sum::<f64>()
+                    .max(f64::MIN_POSITIVE)
+        },
+        relative_tolerance: options.relative_tolerance,
+        peak_current_a: chain_reports
+            .iter()
+            .map(|c| c.peak_current_a)
+            .fold(0.0, f64::max),
+        rms_current_a: worst.map_or(f64::NAN, |c| c.rms_current_a),
+        continuous_current_a: worst.map_or(f64::NAN, |c| c.continuous_current_a),
         peak_terminal_power_w: observer.peak_power,
         peak_bus_power_w: observer.peak_bus_power,
         peak_surface_power_w: observer.peak_surface_power,
+        parts: balance.parts,
     };
-    let thermal = parameters.thermal.enabled.then_some(ThermalMetrics {
-        peak_winding_temperature_c: observer.peak_winding,
-        final_winding_temperature_c: observer.final_winding,
-        peak_housing_temperature_c: observer.peak_housing,
-        insulation_limit_c: parameters.thermal.insulation_limit,
-        margin_k: parameters.thermal.insulation_limit - observer.peak_winding,
-    });
+    let faults = merged_faults(&chain_reports);
+    let thermal = chain_reports
+        .iter()
+        .filter_map(|c| c.thermal)
+        .max_by(|a, b| a.peak_winding_temperature_c.total_cmp(&b.peak_winding_temperature_c));
     Ok(MissionReport {
-        metrics: observer.accumulator.finish(),
-        faults: observer.faults,
+        metrics: chain_reports
+            .first()
+            .map(|c| c.metrics)
+            .ok_or_else(|| EmaError::InvalidOption {
+                name: "model".into(),
+                value: "no drive chain".into(),
+                allowed: "a model with a drive chain".into(),
+            })?,
+        faults,
         thermal,
         energy,
+        chains: chain_reports,
         state_count: model.state_count(),
         end_time_s: end_time,
         statistics,
         wall_time_s,
+        path,
     })
+}
+
+/// The faults' effects over the chains: each peak the largest of any chain, the earliest
+/// detection.
+fn merged_faults(chains: &[ChainMission]) -> Option<FaultMetrics> {
+    let mut faulty = chains.iter().filter_map(|c| c.faults);
+    let first = faulty.next()?;
+    Some(faulty.fold(first, |a, b| FaultMetrics {
+        onset_s: a.onset_s.min(b.onset_s),
+        peak_contact_force_n: a.peak_contact_force_n.max(b.peak_contact_force_n),
+        peak_anchorage_force_n: a.peak_anchorage_force_n.max(b.peak_anchorage_force_n),
+        peak_transmission_force_n: a.peak_transmission_force_n.max(b.peak_transmission_force_n),
+        peak_jam_force_n: match (a.peak_jam_force_n, b.peak_jam_force_n) {
+            (Some(x), Some(y)) => Some(x.max(y)),
+            (x, y) => x.or(y),
+        },
+        peak_current_a: a.peak_current_a.max(b.peak_current_a),
+        surface_excursion_m: a.surface_excursion_m.max(b.surface_excursion_m),
+        detection_time_s: match (a.detection_time_s, b.detection_time_s) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        },
+    }))
+}
+
+/// Chain `chain`'s force sensor reading at `time` and `state` as if it were not frozen, N:
+/// what a frozen sensor holds from its onset.
+fn force_reading(
+    system: &DrivenModel<ModelInputs>,
+    inputs: &ModelInputs,
+    chain: usize,
+    declared: &DeclaredModel,
+    time: f64,
+    state: &[f64],
+) -> Result<f64, EmaError> {
+    let model = &declared.model;
+    let mut u = vec![0.0; model.input_count()];
+    inputs.inputs_unfrozen(chain, time, &mut u);
+    let mut derivative = vec![0.0; model.state_count()];
+    let mut signals = vec![0.0; model.signal_count()];
+    system
+        .evaluator()
+        .evaluate(state, &u, &mut derivative, &mut signals);
+    let name = declared.chains[chain].name("measured_force");
+    Ok(read(model.quantity(&name)?, state, &signals))
 }

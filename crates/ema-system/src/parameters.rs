@@ -6,6 +6,7 @@ use ema_control::ControllerParameters;
 use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
 use ema_solver::ParameterError;
+use ema_solver::names::edit_distance;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -573,24 +574,6 @@ fn field_distance(key: &str, candidate: &str) -> usize {
     let field = key.rsplit('.').next().unwrap_or(key);
     let candidate_field = candidate.rsplit('.').next().unwrap_or(candidate);
     edit_distance(field, candidate_field) + 1
-}
-
-/// Levenshtein distance (small strings only).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut previous: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut current = Vec::with_capacity(b.len() + 1);
-        current.push(i + 1);
-        for (j, cb) in b.iter().enumerate() {
-            let substitution = previous.get(j).copied().unwrap_or(0) + usize::from(ca != *cb);
-            let deletion = previous.get(j + 1).copied().unwrap_or(0) + 1;
-            let insertion = current.get(j).copied().unwrap_or(0) + 1;
-            current.push(substitution.min(deletion).min(insertion));
-        }
-        previous = current;
-    }
-    previous.last().copied().unwrap_or(0)
 }
 
 /// 1-based line and column (in characters) of byte `offset` of `text`; an offset inside a

@@ -7,8 +7,10 @@
 //! is not checked.
 
 use crate::command::Command;
+use crate::design::{ChainKind, DeclaredModel};
 use crate::error::{EmaError, format_number};
-use crate::linear::{LinearOptions, LoopConfiguration, linear_model};
+use crate::linear::LinearOptions;
+use ema_solver::model::{Model, StateKind};
 use crate::parameters::EmaParameters;
 use crate::scenario::{Method, Metrics, ScenarioSetup, SimulationOptions};
 use ema_solver::c64;
@@ -106,6 +108,78 @@ pub fn state_bounds<S: OdeSystem + ?Sized>(
             });
         }
     }
+    bounds
+}
+
+/// The bounds a sane run of the declared model `declared` following `command` stays within:
+/// those of [`state_bounds`] on each chain's current, motor speed and angle (from that chain's
+/// parameters), and the position bound on every position of the model. For the reference they
+/// are [`state_bounds`]'s, state for state.
+pub fn model_state_bounds(declared: &DeclaredModel, command: &Command) -> Vec<StateBound> {
+    let model = &declared.model;
+    let (low, high) = command.range();
+    let position_scale = low.abs().max(high.abs()).max(MIN_POSITION_SCALE_M);
+    let position_bound = DIVERGENCE_FACTOR * position_scale;
+    let factor = format_number(DIVERGENCE_FACTOR);
+    let mut bounds: Vec<StateBound> = Vec::new();
+    for chain in &declared.chains {
+        let p = &chain.parameters;
+        let motor = &p.motor;
+        let controller = &p.controller;
+        let stall_current = controller.voltage_limit / motor.resistance;
+        let travel_per_radian = match chain.kind {
+            ChainKind::Geared => p.travel_per_motor_radian(),
+            ChainKind::DirectDrive => ema_prsm::travel_per_motor_radian(p.prsm.lead, 1.0),
+        };
+        let h = &chain.handle;
+        for (index, bound, unit, basis) in [
+            (
+                h.motor.current.index(),
+                DIVERGENCE_FACTOR * controller.current_limit.max(stall_current),
+                "A",
+                format!(
+                    "{factor} × the larger of the current limit and the stall current \
+                     voltage_limit/resistance"
+                ),
+            ),
+            (
+                h.motor.rotor.speed_state().index(),
+                DIVERGENCE_FACTOR * controller.voltage_limit / motor.back_emf_constant,
+                "rad/s",
+                format!("{factor} × the no-load speed voltage_limit/Ke"),
+            ),
+            (
+                h.motor.rotor.angle_state().index(),
+                position_bound / travel_per_radian,
+                "rad",
+                format!("{factor} × the command's peak over the travel per motor radian"),
+            ),
+        ] {
+            bounds.push(StateBound {
+                index,
+                name: model.state_names().get(index).cloned().unwrap_or_default(),
+                bound,
+                unit,
+                basis,
+            });
+        }
+    }
+    for (index, state) in model.states().iter().enumerate() {
+        if state.kind == StateKind::Position && state.name.ends_with("_position") {
+            bounds.push(StateBound {
+                index,
+                name: state.name.clone(),
+                bound: position_bound,
+                unit: "m",
+                basis: format!(
+                    "{factor} × the larger of the command's peak and {} m",
+                    format_number(MIN_POSITION_SCALE_M)
+                ),
+            });
+        }
+    }
+    bounds.retain(|b| b.bound.is_finite() && b.bound > 0.0);
+    bounds.sort_by_key(|b| b.index);
     bounds
 }
 
@@ -232,12 +306,19 @@ pub fn rk4_amplification(z: c64) -> c64 {
 /// loop of `parameters` at rest, with the gear losses and the regularised friction kept (they
 /// add the stiffest terms of the nonlinear model) and the contact closed.
 fn closed_loop_eigenvalues(parameters: &EmaParameters) -> Result<Vec<c64>, EmaError> {
+    let (model, _) = crate::actuator::reference_model(parameters)?;
+    model_eigenvalues(&model)
+}
+
+/// The eigenvalues of `model` linearised at rest with the gear losses and the regularised
+/// friction kept and the contact closed (see [`closed_loop_eigenvalues`]).
+fn model_eigenvalues(model: &Model) -> Result<Vec<c64>, EmaError> {
     let options = LinearOptions {
         ideal_gear: false,
         remove_friction: false,
         ..LinearOptions::default()
     };
-    let model = linear_model(parameters, &options, LoopConfiguration::Closed)?;
+    let model = crate::analysis::state_space(model, &options, None, &[])?;
     let analysis = modal_analysis(&model, &[])?;
     Ok(analysis
         .modes
@@ -294,8 +375,12 @@ pub fn rk4_stable_step_limit(eigenvalues: &[c64]) -> Option<f64> {
 /// non-finite state. Unstable eigenvalues of the model itself (Re λ > 0) are not the step's
 /// fault and are left to the run.
 pub fn check_fixed_step(parameters: &EmaParameters, step: f64) -> Result<(), EmaError> {
-    let eigenvalues = closed_loop_eigenvalues(parameters)?;
-    let Some((lambda, limit)) = rk4_limiting_eigenvalue(&eigenvalues) else {
+    check_fixed_step_with(&closed_loop_eigenvalues(parameters)?, step)
+}
+
+/// [`check_fixed_step`] against the eigenvalues `eigenvalues`.
+fn check_fixed_step_with(eigenvalues: &[c64], step: f64) -> Result<(), EmaError> {
+    let Some((lambda, limit)) = rk4_limiting_eigenvalue(eigenvalues) else {
         return Ok(());
     };
     let amplification = rk4_amplification(lambda * step).norm();
@@ -350,6 +435,24 @@ pub fn check_step_limits(options: &SimulationOptions, end_time: f64) -> Result<(
             step: max_step,
             max_steps: options.max_steps,
         }));
+    }
+    Ok(())
+}
+
+/// Every check that can be made before a run of `model` starts: the largest step against
+/// the run's length and the budget, and a fixed step against the fastest eigenvalue of its
+/// closed loop.
+pub fn check_before_model_run(
+    model: &Model,
+    setup: &ScenarioSetup,
+    options: &SimulationOptions,
+) -> Result<(), EmaError> {
+    check_step_limits(options, setup.end_time)?;
+    if let Method::FixedStep(step) = options.method
+        && step.is_finite()
+        && step > 0.0
+    {
+        check_fixed_step_with(&model_eigenvalues(model)?, step)?;
     }
     Ok(())
 }

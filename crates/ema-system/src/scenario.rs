@@ -3,10 +3,12 @@
 //! Metrics are evaluated while the solver runs, from its dense output on a uniform grid
 //! (0.1 ms for `step`, 1 ms for `profile`), so a run of any length needs constant memory.
 
-use crate::actuator::Actuator;
 use crate::command::{Command, ProfileTable};
+use crate::design::{BuildOptions, DeclaredModel, Design};
 use crate::error::{EmaError, format_number};
+use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
 use crate::parameters::EmaParameters;
+use crate::stimulus::{InputBindings, ModelInputs};
 use ema_solver::integrate::{
     AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
     LinearlyImplicitOptions, Observer, Problem, Rk4, Rosenbrock, RosenbrockOptions, Sampling,
@@ -146,7 +148,7 @@ impl Default for SimulationOptions {
 }
 
 /// Metrics of the `step` scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StepMetrics {
     /// (max xs − 1 mm) / 1 mm × 100 over the whole run, %.
     pub overshoot_percent: f64,
@@ -159,11 +161,13 @@ pub struct StepMetrics {
 }
 
 /// Metrics of the `profile` scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ProfileMetrics {
     /// max |x_cmd − xr| on the 1 ms grid, m.
     pub max_error_m: f64,
-    /// max error / (max − min of the command).
+    /// max error / (max − min of the command); written as `null` where it is undefined
+    /// (a constant command).
+    #[serde(serialize_with = "finite_or_null")]
     pub relative_error: f64,
     /// RMS of x_cmd − xr on the 1 ms grid, m.
     pub rms_error_m: f64,
@@ -173,8 +177,18 @@ pub struct ProfileMetrics {
     pub peak_speed_rad_s: f64,
 }
 
-/// The metrics of either scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// `value`, or `null` where it is not finite.
+fn finite_or_null<S: serde::Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+    if value.is_finite() {
+        serializer.serialize_f64(*value)
+    } else {
+        serializer.serialize_none()
+    }
+}
+
+/// The metrics of either scenario (serialised as the scenario's own fields).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(untagged)]
 pub enum Metrics {
     /// Of `step`.
     Step(StepMetrics),
@@ -231,7 +245,7 @@ impl TraceSink for NoTrace {
 
 /// Which states the metrics read, by name: the reference EMA's by default; a variant names
 /// its own (`left.rod_position`).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct MetricNames {
     /// The surface travel of the step metrics.
     pub surface_position: String,
@@ -527,50 +541,165 @@ pub fn run_scenario(
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
     let setup = scenario_setup(scenario, profile)?;
-    crate::sanity::check_before_run(parameters, &setup, options)?;
-    let actuator = Actuator::new(parameters, setup.command.clone())?;
-    let model = actuator.model();
-    let mut accumulator = MetricAccumulator::new(
+    let declared = Design::reference(parameters).build(&BuildOptions::default())?;
+    Ok(run_declared(
+        &declared,
         scenario,
-        &setup.command,
-        MetricNames::default().resolve(model)?,
-    );
+        &setup,
+        options,
+        &InputBindings::standard(),
+        trace,
+    )?
+    .report)
+}
+
+/// The metrics of one chain of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainMetrics {
+    /// The chain's scope (`left`; empty for the top level's).
+    pub chain: String,
+    /// The quantities the metrics read.
+    pub names: MetricNames,
+    /// The metrics.
+    pub metrics: Metrics,
+}
+
+/// A run of a declared model: the report (with the first chain's metrics), every chain's
+/// metrics, and the evaluation path the run took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelRun {
+    /// Metrics of the first chain, statistics and wall time.
+    pub report: RunReport,
+    /// Every chain's metrics, in declaration order.
+    pub chains: Vec<ChainMetrics>,
+    /// How the right-hand side was evaluated.
+    pub path: EvaluationPath,
+}
+
+/// Runs `scenario` on `design` (no fault); `profile` replaces the built-in profile.
+///
+/// # Errors
+/// As [`run_declared`].
+pub fn run_design_scenario(
+    design: &Design,
+    scenario: Scenario,
+    profile: Option<&ProfileTable>,
+    options: &SimulationOptions,
+    trace: &mut dyn TraceSink,
+) -> Result<ModelRun, EmaError> {
+    let setup = scenario_setup(scenario, profile)?;
+    let declared = design.build(&BuildOptions::default())?;
+    run_declared(
+        &declared,
+        scenario,
+        &setup,
+        options,
+        &InputBindings::standard(),
+        trace,
+    )
+}
+
+/// Runs the declared model `declared` over `setup` (the metrics of `scenario`), its inputs
+/// from `bindings` and its faults, every chain's metrics read on its own quantities; every
+/// metric sample goes to `trace`.
+///
+/// # Errors
+/// An input without a source or a binding to a name the model lacks; a run that cannot
+/// start (a fixed step beyond stability, a step limit beyond the budget); a solver failure; a
+/// diverged run; a metric that is not finite.
+pub fn run_declared(
+    declared: &DeclaredModel,
+    scenario: Scenario,
+    setup: &ScenarioSetup,
+    options: &SimulationOptions,
+    bindings: &InputBindings,
+    trace: &mut dyn TraceSink,
+) -> Result<ModelRun, EmaError> {
+    let model = &declared.model;
+    crate::sanity::check_before_model_run(model, setup, options)?;
+    let inputs = ModelInputs::new(declared, setup.command.clone(), bindings)?;
+    let system = DrivenModel::new(Evaluator::new(model.clone()), inputs);
+    let mut chains = Vec::with_capacity(declared.chains.len());
+    let mut accumulators = Vec::with_capacity(declared.chains.len());
+    for chain in &declared.chains {
+        let names = chain.metric_names(model)?;
+        accumulators.push(MetricAccumulator::new(
+            scenario,
+            &setup.command,
+            names.resolve(model)?,
+        ));
+        chains.push((chain.scope.clone(), names));
+    }
+    if accumulators.is_empty() {
+        declared.first_chain()?;
+    }
     let wants_signals = trace.wants_signals();
     trace.begin(model);
     let observer = ScenarioObserver {
-        actuator: &actuator,
-        accumulator: &mut accumulator,
+        system: &system,
+        accumulators: &mut accumulators,
         trace,
         wants_signals,
         derivative: vec![0.0; model.state_count()],
         signals: vec![0.0; model.signal_count()],
     };
-    let bounds = crate::sanity::state_bounds(&actuator, parameters, &setup.command);
+    let bounds = crate::sanity::model_state_bounds(declared, &setup.command);
     let mut observer = crate::sanity::DivergenceWatch::new(bounds, observer);
-    // The profile's nodes are jumps of the right-hand side only when it reads the command's
-    // slope (velocity feed-forward); otherwise the solver steps across them.
+    // The profile's nodes are jumps of the right-hand side only when a controller reads the
+    // command's slope (velocity feed-forward); otherwise the solver steps across them.
     let options = SimulationOptions {
-        command_rate_used: parameters.controller.velocity_feedforward,
+        command_rate_used: declared
+            .chains
+            .iter()
+            .any(|c| c.parameters.controller.velocity_feedforward),
         ..*options
     };
     let started = Instant::now();
-    let solved = solve_scenario(&actuator, &setup, &options, &mut observer);
+    let solved = solve_scenario_with_breakpoints(
+        &system,
+        setup,
+        &declared.faults.onsets(),
+        &options,
+        &mut observer,
+    );
     let solution = observer.verdict(solved)?;
     let wall_time_s = started.elapsed().as_secs_f64();
-    let metrics = accumulator.finish();
-    crate::sanity::check_metrics(&metrics)?;
-    Ok(RunReport {
-        metrics,
-        statistics: solution.statistics,
-        wall_time_s,
+    let chains: Vec<ChainMetrics> = chains
+        .into_iter()
+        .zip(accumulators)
+        .map(|((chain, names), accumulator)| ChainMetrics {
+            chain,
+            names,
+            metrics: accumulator.finish(),
+        })
+        .collect();
+    for chain in &chains {
+        crate::sanity::check_metrics(&chain.metrics)?;
+    }
+    let metrics = chains
+        .first()
+        .map(|c| c.metrics)
+        .ok_or_else(|| EmaError::InvalidOption {
+            name: "model".into(),
+            value: "no drive chain".into(),
+            allowed: "a model with a drive chain, whose metrics the run reports".into(),
+        })?;
+    Ok(ModelRun {
+        report: RunReport {
+            metrics,
+            statistics: solution.statistics,
+            wall_time_s,
+        },
+        chains,
+        path: system.evaluator().path(),
     })
 }
 
-/// What `run_scenario` shows the solver: the metric grid feeds the metrics and the trace, the
-/// step ends between grid points feed the maxima.
+/// What a run shows the solver: the metric grid feeds the metrics and the trace, the step
+/// ends between grid points feed the maxima.
 struct ScenarioObserver<'a> {
-    actuator: &'a Actuator,
-    accumulator: &'a mut MetricAccumulator,
+    system: &'a DrivenModel<ModelInputs>,
+    accumulators: &'a mut [MetricAccumulator],
     trace: &'a mut dyn TraceSink,
     wants_signals: bool,
     derivative: Vec<f64>,
@@ -579,75 +708,30 @@ struct ScenarioObserver<'a> {
 
 impl Observer for ScenarioObserver<'_> {
     fn observe(&mut self, time: f64, state: &[f64]) {
-        let inputs = self.actuator.inputs_at(time);
-        let command = inputs[crate::actuator::inputs::POSITION_COMMAND];
-        self.accumulator.add(time, state, command);
+        let command = self.system.inputs().command().value_and_rate(time).0;
+        for accumulator in self.accumulators.iter_mut() {
+            accumulator.add(time, state, command);
+        }
         if self.wants_signals {
             // The metrics need only the command; the signals' extra evaluation is for the
             // trace.
-            self.actuator
-                .model()
-                .evaluate(state, &inputs, &mut self.derivative, &mut self.signals);
-            self.trace.record(time, state, &inputs, &self.signals);
+            let (derivative, signals) = (&mut self.derivative, &mut self.signals);
+            let trace = &mut *self.trace;
+            self.system.at_time(time, |inputs| {
+                self.system
+                    .evaluator()
+                    .evaluate(state, inputs, derivative, signals);
+                trace.record(time, state, inputs, signals);
+            });
         }
     }
 
     fn observe_step(&mut self, time: f64, state: &[f64]) {
-        let command = self.actuator.inputs_at(time)[crate::actuator::inputs::POSITION_COMMAND];
-        self.accumulator.add_peaks(time, state, command);
+        let command = self.system.inputs().command().value_and_rate(time).0;
+        for accumulator in self.accumulators.iter_mut() {
+            accumulator.add_peaks(time, state, command);
+        }
     }
-}
-
-/// The metrics of a run that follows `command`: the grid feeds them all, step ends the maxima.
-struct CommandMetrics<'a> {
-    accumulator: &'a mut MetricAccumulator,
-    command: &'a Command,
-}
-
-impl Observer for CommandMetrics<'_> {
-    fn observe(&mut self, time: f64, state: &[f64]) {
-        let command = self.command.value_and_rate(time).0;
-        self.accumulator.add(time, state, command);
-    }
-
-    fn observe_step(&mut self, time: f64, state: &[f64]) {
-        let command = self.command.value_and_rate(time).0;
-        self.accumulator.add_peaks(time, state, command);
-    }
-}
-
-/// Runs `scenario` on any declared `model` (a variant of the reference: a redundant pair, a
-/// direct drive): `inputs(x_cmd, ẋ_cmd, u)` fills the model's inputs from the scenario's
-/// command at each instant, and the metrics read the states `names` gives.
-///
-/// # Errors
-/// A name the model does not have; a solver failure.
-pub fn run_model_scenario(
-    model: &Model,
-    scenario: Scenario,
-    names: &MetricNames,
-    options: &SimulationOptions,
-    inputs: impl Fn(f64, f64, &mut [f64]),
-) -> Result<RunReport, EmaError> {
-    let setup = scenario_setup(scenario, None)?;
-    let mut accumulator = MetricAccumulator::new(scenario, &setup.command, names.resolve(model)?);
-    let command = setup.command.clone();
-    let system = ema_solver::model::Driven::new(model, |time: f64, u: &mut [f64]| {
-        let (position, rate) = command.value_and_rate(time);
-        inputs(position, rate, u);
-    });
-    let mut observer = CommandMetrics {
-        accumulator: &mut accumulator,
-        command: &setup.command,
-    };
-    let started = Instant::now();
-    let solution = solve_scenario(&system, &setup, options, &mut observer)?;
-    let wall_time_s = started.elapsed().as_secs_f64();
-    Ok(RunReport {
-        metrics: accumulator.finish(),
-        statistics: solution.statistics,
-        wall_time_s,
-    })
 }
 
 /// A scenario's metrics, accumulated sample by sample from the metric grid (constant memory).

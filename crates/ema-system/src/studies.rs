@@ -5,7 +5,7 @@
 
 use crate::error::EmaError;
 use crate::linear::{
-    BodeReport, LinearOptions, ModesReport, frequency_response, modes, position_loop_margins,
+    BodeReport, LinearOptions, ModesReport, frequency_response, modes,
 };
 use crate::parameters::EmaParameters;
 use crate::scenario::{
@@ -214,7 +214,8 @@ pub struct SensorAnalysis {
     pub command_to_rod: BodeReport,
     /// External force → surface position (the dynamic compliance).
     pub force_to_surface: BodeReport,
-    /// The position loop's margins.
+    /// The position loop's crossings: its margins where the closed loop is stable (the
+    /// resolver), the open loop's crossings where it is not (the LVDT).
     pub margins: StabilityMargins,
 }
 
@@ -409,7 +410,12 @@ pub fn run_studies(
                 &frequencies,
                 (0.1, 100.0),
             )?,
-            margins: position_loop_margins(&p, &options.linear)?,
+            // The LVDT's closed loop is unstable: its crossings are shown as such.
+            margins: crate::analysis::open_loop_crossings(
+                &crate::reference_model(&p)?.0,
+                &options.linear,
+                &crate::analysis::LoopPoint::position_loop(""),
+            )?,
         });
     }
     let mut soft = *base;

@@ -3,11 +3,15 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
-use ema_solver::model::{Driven, Model, ModelBuilder};
+use ema_solver::model::{Driven, Model};
 use ema_system::command::Command;
 use ema_system::faults::{Fault, FaultSchedule};
-use ema_system::mission::{MissionInputs, MissionOptions, mission_model, run_mission};
-use ema_system::{DriveChain, EmaParameters, Metrics, Scenario, SimulationOptions, TraceSink};
+use ema_system::mission::{MissionOptions, mission_model, run_mission};
+use ema_system::stimulus::{InputBindings, ModelInputs};
+use ema_system::{
+    BuildOptions, DeclaredModel, Design, EmaParameters, Metrics, Scenario, SimulationOptions,
+    TraceSink,
+};
 
 fn schedule(faults: &[&str]) -> FaultSchedule {
     FaultSchedule::new(faults.iter().map(|f| Fault::parse(f).unwrap()).collect()).unwrap()
@@ -89,15 +93,18 @@ fn energy_balances_through_faults() {
 }
 
 /// The reference model with `faults` and no audit (the equilibrium has no quadrature state).
+fn faulted_declaration(parameters: &EmaParameters, faults: &FaultSchedule) -> DeclaredModel {
+    Design::reference(parameters)
+        .build(&BuildOptions {
+            faults: faults.clone(),
+            ..BuildOptions::default()
+        })
+        .unwrap()
+}
+
+/// The model of [`faulted_declaration`].
 fn faulted_reference(parameters: &EmaParameters, faults: &FaultSchedule) -> Model {
-    let mut m = ModelBuilder::new();
-    ema_system::actuator::declare_reference(
-        &mut m,
-        parameters,
-        DriveChain::new(parameters).with_faults(faults.clone()),
-    )
-    .unwrap();
-    m.build().unwrap()
+    faulted_declaration(parameters, faults).model
 }
 
 /// Newton on the `free` states of `model` from `x` (the others held) for `iterations` steps
@@ -164,12 +171,13 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 fn jam_static_force_is_the_hand_formula() {
     let p = EmaParameters::default();
     let faults = schedule(&["jam@0.05"]);
-    let model = faulted_reference(&p, &faults);
+    let declared = faulted_declaration(&p, &faults);
+    let model = declared.model.clone();
     let command = Command::Step {
         time: 0.1,
         amplitude: 0.02,
     };
-    let inputs = MissionInputs::new(&model, command, faults.clone());
+    let inputs = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
     let system = Driven::new(&model, inputs);
     let n = model.state_count();
     let initial = vec![0.0; n];
@@ -382,7 +390,7 @@ fn faults_add_parts_only_when_declared() {
     let reference = ema_system::reference_model(&p).unwrap().0;
     assert_eq!(plain.state_names(), reference.state_names());
     assert_eq!(plain.signal_names(), reference.signal_names());
-    let (model, _, _) = mission_model(&p, &schedule(&["jam@1"])).unwrap();
+    let model = mission_model(&p, &schedule(&["jam@1"])).unwrap().model;
     assert!(model.quantity("jam_hold_position").is_ok());
     assert!(model.quantity("winding_temperature").is_err());
 }
@@ -510,9 +518,11 @@ fn a_constant_gust_is_a_step_of_the_external_force() {
     let mut state = vec![0.0; 0];
     let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
     for (parameters, start, end) in [(p, 0.0, onset), (loaded, onset, 2.0)] {
-        let (model, _, _) = mission_model(&parameters, &FaultSchedule::none()).unwrap();
-        let inputs = MissionInputs::new(&model, command.clone(), FaultSchedule::none());
-        let system = Driven::new(&model, inputs);
+        let declared = mission_model(&parameters, &FaultSchedule::none()).unwrap();
+        let model = &declared.model;
+        let inputs =
+            ModelInputs::new(&declared, command.clone(), &InputBindings::standard()).unwrap();
+        let system = Driven::new(model, inputs);
         if state.is_empty() {
             state = vec![0.0; model.state_count()];
         }
@@ -569,12 +579,14 @@ fn a_ramp_gust_deflects_the_rod_by_the_chain_compliance() {
     let gust = ema_system::gust::Gust::new(vec![0.0, 0.5], vec![0.0, force]).unwrap();
     let faults = FaultSchedule::none().with_gust(gust, 0.2).unwrap();
     assert!(faults.onsets().is_empty(), "a ramp from zero has no jump");
-    let model = faulted_reference(&p, &faults);
+    let declared = faulted_declaration(&p, &faults);
+    let model = declared.model.clone();
     let command = Command::Step {
         time: 0.1,
         amplitude: 1e-3,
     };
-    let system = Driven::new(&model, MissionInputs::new(&model, command, faults.clone()));
+    let inputs = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
+    let system = Driven::new(&model, inputs);
     let n = model.state_count();
     let initial = vec![0.0; n];
     let solution = DormandPrince::new(AdaptiveOptions {

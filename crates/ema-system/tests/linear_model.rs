@@ -329,15 +329,24 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
     assert!(with_lvdt.damping_ratio < 0.0);
     assert!((with_lvdt.freq_hz - 8.9).abs() < 0.3);
 
-    // The loop view agrees: negative gain margin with the LVDT, positive with the resolver.
-    let margins_lvdt = position_loop_margins(
+    // The loop view agrees: with the LVDT the closed loop is unstable, so its margins are
+    // refused, naming the growing surface mode; with the resolver they are positive.
+    let error = position_loop_margins(
         &with(&["controller.position_sensor=lvdt"]),
         &LinearOptions::default(),
     )
-    .unwrap();
+    .unwrap_err();
+    match &error {
+        ema_system::EmaError::UnstableLoop { poles, .. } => {
+            assert_eq!(poles.len(), 1, "{error}");
+            let (re, im) = poles[0];
+            assert!(re > 0.0 && (im / std::f64::consts::TAU - with_lvdt.damped_freq_hz).abs() < 1e-6);
+        }
+        other => panic!("{other}"),
+    }
+    assert!(error.to_string().contains("2 poles with Re λ > 0"), "{error}");
     let margins_resolver =
         position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
-    assert!(margins_lvdt.gain_margin_db.unwrap() < 0.0);
     assert!(margins_resolver.gain_margin_db.unwrap() > 0.0);
     assert!(margins_resolver.phase_margin_deg.unwrap() > 0.0);
 }

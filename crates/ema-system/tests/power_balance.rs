@@ -24,7 +24,7 @@ fn every_part_balances_its_power_at_random_states() {
     ])
     .unwrap();
     parameters.thermal.enabled = true;
-    let (model, _, _) = mission_model(&parameters, &faults).unwrap();
+    let model = mission_model(&parameters, &faults).unwrap().model;
     let n = model.state_count();
     let scales: Vec<f64> = model
         .state_names()

@@ -163,6 +163,28 @@ impl ModelBuilder {
         result
     }
 
+    /// Runs `declare` inside the scope `path` (`left`, `wing.left`) declared before, to add
+    /// to it: unlike [`ModelBuilder::scoped`], it declares no new scope.
+    ///
+    /// # Errors
+    /// What `declare` returns.
+    pub fn within<R>(
+        &mut self,
+        path: &str,
+        declare: impl FnOnce(&mut Self) -> Result<R, ModelError>,
+    ) -> Result<R, ModelError> {
+        let depth = self.scope.len();
+        self.scope.extend(path.split('.').filter(|s| !s.is_empty()).map(str::to_owned));
+        let result = declare(self);
+        self.scope.truncate(depth);
+        result
+    }
+
+    /// The current scope's path (`left`, `wing.left`; empty at the top level).
+    pub fn current_scope(&self) -> String {
+        self.scope.join(".")
+    }
+
     /// The full name of variable `local` of instance `instance` in the current scope
     /// (`instance` empty: the variable is named at the scope's level).
     pub fn full_name(&self, instance: &str, local: &str) -> String {

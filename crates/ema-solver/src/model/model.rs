@@ -390,11 +390,7 @@ impl Model {
     }
 
     fn nearest_name(&self, name: &str) -> Option<String> {
-        self.names()
-            .map(|candidate| (edit_distance(name, candidate), candidate))
-            .filter(|(d, candidate)| *d <= candidate.len().max(name.len()) / 2)
-            .min_by_key(|(d, _)| *d)
-            .map(|(_, c)| c.to_owned())
+        crate::names::nearest_name(name, self.names())
     }
 
     /// Evaluates `f(x, u)` into `derivative` and every signal into `signals`. Vectors of the
@@ -1028,19 +1024,4 @@ impl Model {
     pub fn has_role(&self, role: Role) -> bool {
         self.parts.iter().any(|p| p.part.role() == role)
     }
-}
-
-/// Levenshtein distance, for "did you mean" suggestions.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut previous: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut current = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let substitution = previous[j] + usize::from(ca != *cb);
-            current[j + 1] = substitution.min(previous[j + 1] + 1).min(current[j] + 1);
-        }
-        previous = current;
-    }
-    previous[b.len()]
 }
