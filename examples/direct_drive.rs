@@ -9,38 +9,42 @@
 //! Run: `cargo run --release --example direct_drive [-- --json]`
 
 use ema::structure::{AerodynamicConnections, AerodynamicLoad};
+use ema::system::EmaParameters;
 use ema::system::chain::ChainConnections;
 use ema::system::design::{ChainKind, Design, ParameterSets};
 use ema::system::variant::summarise;
-use ema::system::EmaParameters;
 use std::error::Error;
 
 // --- model code (23 lines) ---------------------------------------------------------------
 /// The reference topology with the gear removed.
 pub fn design(parameters: &EmaParameters) -> Design {
-    Design::new("direct drive", ParameterSets::single(*parameters), |m, cx| {
-        let position_command = m.input("position_command");
-        let command_rate = m.input("command_rate");
-        let external_force = m.input("external_force");
-        let connections = ChainConnections {
-            position_command,
-            command_rate,
-            surface: None,
-        };
-        let chain = cx.drive_chain(m, "", ChainKind::DirectDrive, connections)?;
-        let p = cx.parameters("")?;
-        let load = AerodynamicConnections {
-            surface: chain.surface,
-            external_force,
-            constant_external_force: p.load.external_force,
-        };
-        m.add(
-            "aero",
-            AerodynamicLoad::new(p.structure.aero_stiffness)?,
-            load,
-        )?;
-        Ok(())
-    })
+    Design::new(
+        "direct drive",
+        ParameterSets::single(*parameters),
+        |m, cx| {
+            let position_command = m.input("position_command");
+            let command_rate = m.input("command_rate");
+            let external_force = m.input("external_force");
+            let connections = ChainConnections {
+                position_command,
+                command_rate,
+                surface: None,
+            };
+            let chain = cx.drive_chain(m, "", ChainKind::DirectDrive, connections)?;
+            let p = cx.parameters("")?;
+            let load = AerodynamicConnections {
+                surface: chain.surface,
+                external_force,
+                constant_external_force: p.load.external_force,
+            };
+            m.add(
+                "aero",
+                AerodynamicLoad::new(p.structure.aero_stiffness)?,
+                load,
+            )?;
+            Ok(())
+        },
+    )
 }
 // --- end of model code -------------------------------------------------------------------
 

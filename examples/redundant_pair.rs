@@ -34,7 +34,9 @@ pub const SENSOR_OFFSET: f64 = 10e-6;
 /// set's surface and load).
 pub fn design(parameters: &EmaParameters) -> Design {
     let p = *parameters;
-    let sets = ParameterSets::shared(p).with_set("left", p).with_set("right", p);
+    let sets = ParameterSets::shared(p)
+        .with_set("left", p)
+        .with_set("right", p);
     Design::new("redundant pair", sets, |m, cx| {
         let position_command = m.input("position_command");
         let command_rate = m.input("command_rate");
@@ -43,11 +45,21 @@ pub fn design(parameters: &EmaParameters) -> Design {
         let surface_mass = Mass::new(s.surface_mass(), "structure.surface_inertia")?;
         let surface = m.add("surface", surface_mass, ())?;
         for side in ["left", "right"] {
-            let connections = ChainConnections { position_command, command_rate, surface: Some(surface) };
-            m.scoped(side, |m| cx.drive_chain(m, side, ChainKind::Geared, connections))?;
+            let connections = ChainConnections {
+                position_command,
+                command_rate,
+                surface: Some(surface),
+            };
+            m.scoped(side, |m| {
+                cx.drive_chain(m, side, ChainKind::Geared, connections)
+            })?;
         }
         let external = cx.parameters("")?.load.external_force;
-        let load = AerodynamicConnections { surface, external_force, constant_external_force: external };
+        let load = AerodynamicConnections {
+            surface,
+            external_force,
+            constant_external_force: external,
+        };
         m.add("aero", AerodynamicLoad::new(s.aero_stiffness)?, load)?;
         Ok(())
     })
@@ -68,7 +80,8 @@ pub struct PairFigures {
 
 /// The right chain's sensor bias from the start.
 fn biased() -> Result<FaultSchedule, Box<dyn Error>> {
-    Ok(FaultSchedule::none().with_options(&[format!("right.position_sensor.bias={SENSOR_OFFSET}@0")])?)
+    Ok(FaultSchedule::none()
+        .with_options(&[format!("right.position_sensor.bias={SENSOR_OFFSET}@0")])?)
 }
 
 /// Every figure of the example.
@@ -146,7 +159,10 @@ fn simulated_force_fight(
 }
 
 /// The profile of the pair as a mission with the faults `faults` (`--fault` specs).
-pub fn mission(parameters: &EmaParameters, faults: &[String]) -> Result<MissionReport, Box<dyn Error>> {
+pub fn mission(
+    parameters: &EmaParameters,
+    faults: &[String],
+) -> Result<MissionReport, Box<dyn Error>> {
     Ok(run_design_mission(
         &design(parameters),
         Scenario::Profile,

@@ -27,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 point.values[1],
                 mode.freq_hz,
                 mode.damping_ratio,
-                modes.series_formula_hz
+                modes.series_formula_hz.unwrap_or(f64::NAN)
             );
         }
     }

@@ -9,10 +9,10 @@
 //! Run: `cargo run --release --example tandem_panels [-- --json]`
 
 use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass, SpringDamper};
+use ema::system::EmaParameters;
 use ema::system::chain::ChainConnections;
 use ema::system::design::{ChainKind, Design, ParameterSets};
 use ema::system::variant::summarise;
-use ema::system::EmaParameters;
 use std::error::Error;
 
 /// Interconnect strut stiffness (N/m) and damping (N·s/m).

@@ -28,7 +28,9 @@ fn chain_stiffness(p: &EmaParameters) -> f64 {
 
 #[test]
 fn names_layout_and_a_misspelt_name() {
-    let pair = redundant_pair::design(&EmaParameters::default()).model().unwrap();
+    let pair = redundant_pair::design(&EmaParameters::default())
+        .model()
+        .unwrap();
     assert_eq!(pair.state_count(), 2 + 2 * 12);
     assert_eq!(
         &pair.state_names()[..2],
@@ -130,7 +132,9 @@ fn the_steady_force_fight_is_half_the_chain_stiffness_times_the_offset() {
 
 #[test]
 fn identical_chains_move_identically_to_the_bit() {
-    let pair = redundant_pair::design(&EmaParameters::default()).model().unwrap();
+    let pair = redundant_pair::design(&EmaParameters::default())
+        .model()
+        .unwrap();
     let system = Driven::new(&pair, |t: f64, u: &mut [f64]| {
         u.copy_from_slice(&[if t >= 0.1 { 1e-3 } else { 0.0 }, 0.0, 0.0]);
     });
@@ -183,7 +187,10 @@ fn split_panels_share_the_pairs_symmetric_mode() {
         &redundant_pair::design(&p).model().unwrap(),
         "surface_position",
     );
-    let tandem = first_mode(&tandem_panels::design(&p).model().unwrap(), "inboard_panel_position");
+    let tandem = first_mode(
+        &tandem_panels::design(&p).model().unwrap(),
+        "inboard_panel_position",
+    );
     assert!(
         (tandem.0 / pair.0 - 1.0).abs() < 1e-9,
         "{tandem:?} vs {pair:?}"

@@ -132,7 +132,7 @@ pub struct ChainHandle {
 }
 
 /// The inputs through which a chain's faults act, each declared only when the chain has that
-/// fault: the driver sets them from time ([`crate::mission::MissionInputs`]).
+/// fault: the driver sets them from time ([`crate::stimulus::ModelInputs`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ChainFaultInputs {
     /// The position sensor's offset, m (bias and drift).

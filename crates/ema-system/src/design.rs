@@ -123,9 +123,22 @@ impl ParameterSets {
 
     /// `key` (`right.prsm.clearance`) as the index of its set and the key within it. A key
     /// whose first component is not a scope belongs to the shared set.
+    /// `key` (`right.prsm.clearance`) as the scope of its set and the key within it (see
+    /// [`ParameterSets::apply_setting`]).
+    ///
+    /// # Errors
+    /// A key of no set.
+    pub fn split_key<'k>(&self, key: &'k str) -> Result<(String, &'k str), EmaError> {
+        let (index, local) = self.split(key)?;
+        Ok((self.sets[index].0.clone(), local))
+    }
+
     fn split<'k>(&self, key: &'k str) -> Result<(usize, &'k str), EmaError> {
         if let Some((scope, rest)) = key.split_once('.')
-            && let Some(index) = self.sets.iter().position(|(s, _)| !s.is_empty() && s == scope)
+            && let Some(index) = self
+                .sets
+                .iter()
+                .position(|(s, _)| !s.is_empty() && s == scope)
         {
             return Ok((index, rest));
         }
@@ -180,7 +193,10 @@ impl ParameterSets {
     pub fn number(&self, key: &str) -> Result<f64, EmaError> {
         let (index, local) = self.split(key)?;
         let scope = &self.sets[index].0;
-        self.sets[index].1.number(local).map_err(|e| e.scoped(scope))
+        self.sets[index]
+            .1
+            .number(local)
+            .map_err(|e| e.scoped(scope))
     }
 
     /// Every key of every set, scoped (`left.prsm.clearance`; the shared set's unscoped).
@@ -235,10 +251,12 @@ impl ChainContext<'_> {
     /// # Errors
     /// [`ModelError::UnknownName`] for a set the design does not have.
     pub fn parameters(&self, scope: &str) -> Result<&EmaParameters, ModelError> {
-        self.parameters.get(scope).map_err(|_| ModelError::UnknownName {
-            name: format!("{scope} (as a parameter set)"),
-            suggestion: crate::error::nearest(scope, self.parameters.scopes()),
-        })
+        self.parameters
+            .get(scope)
+            .map_err(|_| ModelError::UnknownName {
+                name: format!("{scope} (as a parameter set)"),
+                suggestion: crate::error::nearest(scope, self.parameters.scopes()),
+            })
     }
 
     /// Declares, in `m`'s current scope, the drive chain of the parameter set `set` with the
@@ -262,10 +280,12 @@ impl ChainContext<'_> {
         if kind == ChainKind::DirectDrive {
             chain = chain.direct_drive();
         }
+        let owns_surface = connections.surface.is_none();
         let handle = m
             .add("", chain, connections)
             .map_err(|e| scope_parameter_error(e, set))?;
         self.chains.push(DeclaredChain {
+            owns_surface,
             scope,
             set: set.to_owned(),
             kind,
@@ -299,6 +319,8 @@ pub struct DeclaredChain {
     pub set: String,
     /// Geared or direct.
     pub kind: ChainKind,
+    /// Whether it declared its own surface (`structure.surface_inertia / surface_arm²`).
+    pub owns_surface: bool,
     /// Its handles.
     pub handle: ChainHandle,
     /// The faults it carries (their targets dropped).
@@ -401,6 +423,32 @@ impl DeclaredModel {
             })
     }
 
+    /// The name of the part that owns `chain`'s surface (its kinetic energy store), as the
+    /// modal participation names it (`surface`, `inboard_panel`).
+    pub fn surface_part(&self, chain: &DeclaredChain) -> Option<String> {
+        let velocity = chain.handle.surface.velocity_state()?;
+        self.model
+            .energy_stores()
+            .into_iter()
+            .find_map(|(name, store)| match store {
+                ema_solver::model::EnergyStore::Kinetic { velocity: v, .. } if v == velocity => {
+                    Some(name)
+                }
+                _ => None,
+            })
+    }
+
+    /// The article's series-formula estimate of the surface mode, `√(Keq/ms)/2π` (Hz), for a
+    /// model of one chain that owns its surface; `None` otherwise (the formula is one chain's).
+    pub fn series_formula_hz(&self) -> Option<f64> {
+        match self.chains.as_slice() {
+            [chain] if chain.owns_surface => {
+                crate::linear::series_formula_hz(&chain.parameters).ok()
+            }
+            _ => None,
+        }
+    }
+
     /// The first chain (the metrics' default).
     ///
     /// # Errors
@@ -439,10 +487,7 @@ impl std::fmt::Debug for Design {
 }
 
 /// The reference EMA's declaration (see [`crate::actuator::reference_model`]).
-fn reference_declaration(
-    m: &mut ModelBuilder,
-    cx: &mut ChainContext<'_>,
-) -> Result<(), EmaError> {
+fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Result<(), EmaError> {
     let parameters = *cx.parameters("")?;
     let position_command = m.input("position_command");
     let command_rate = m.input("command_rate");

@@ -136,7 +136,13 @@ impl Evaluator {
     }
 
     /// `f(x, u)` and every signal: as [`Model::evaluate`].
-    pub fn evaluate(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64], signals: &mut [f64]) {
+    pub fn evaluate(
+        &self,
+        state: &[f64],
+        inputs: &[f64],
+        derivative: &mut [f64],
+        signals: &mut [f64],
+    ) {
         match &self.kind {
             Kind::Pinned(pinned) => pinned
                 .compiled()
@@ -249,11 +255,15 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
     /// and the contact's spring, which sets the fastest mode once the nut is loaded, is not
     /// seen.
     fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        let closed = self.model().simplified(&ema_solver::model::Simplifications {
-            clearance_closed: true,
-            ..ema_solver::model::Simplifications::NONE
-        });
+        let closed = self
+            .model()
+            .simplified(&ema_solver::model::Simplifications {
+                clearance_closed: true,
+                ..ema_solver::model::Simplifications::NONE
+            });
         closed.state_count() == self.model().state_count()
-            && self.at_time(time, |inputs| closed.state_jacobian_into(state, inputs, out))
+            && self.at_time(time, |inputs| {
+                closed.state_jacobian_into(state, inputs, out)
+            })
     }
 }

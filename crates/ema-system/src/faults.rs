@@ -218,15 +218,14 @@ impl Fault {
         }
         if let Some(target) = &self.target
             && (target.is_empty()
-                || target
-                    .split('.')
-                    .any(|part| part.is_empty() || !part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')))
+                || target.split('.').any(|part| {
+                    part.is_empty() || !part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                }))
         {
             return Err(EmaError::InvalidOption {
                 name: format!("fault {} target", self.kind.name()),
                 value: target.clone(),
-                allowed: "an instance's name: letters, digits and `_`, scopes joined by `.`"
-                    .into(),
+                allowed: "an instance's name: letters, digits and `_`, scopes joined by `.`".into(),
             });
         }
         match self.kind {
@@ -268,8 +267,11 @@ impl Fault {
     }
 }
 
+/// A gust option: its target, file and onset.
+type GustOption<'t> = (Option<&'t str>, &'t str, f64);
+
 /// `[TARGET.]gust=FILE@ONSET` as (TARGET, FILE, ONSET); `None` for any other kind.
-fn parse_gust_option(text: &str) -> Result<Option<(Option<&str>, &str, f64)>, EmaError> {
+fn parse_gust_option(text: &str) -> Result<Option<GustOption<'_>>, EmaError> {
     let Some((kind, rest)) = text.split_once('=') else {
         return Ok(None);
     };
@@ -432,7 +434,15 @@ impl FaultSchedule {
                     Some(other) => Err(bad(format!("`{key}` = {other} is not a number"))),
                 }
             };
-            const KEYS: [&str; 7] = ["kind", "onset", "target", "value", "stiffness", "damping", "file"];
+            const KEYS: [&str; 7] = [
+                "kind",
+                "onset",
+                "target",
+                "value",
+                "stiffness",
+                "damping",
+                "file",
+            ];
             for key in entry.keys() {
                 if !KEYS.contains(&key.as_str()) {
                     return Err(bad(format!(
@@ -577,7 +587,8 @@ impl FaultSchedule {
                 .faults
                 .iter()
                 .map(|f| Fault {
-                    target: if f.target.is_none() && f.kind.acts_on_a_chain() && !target.is_empty() {
+                    target: if f.target.is_none() && f.kind.acts_on_a_chain() && !target.is_empty()
+                    {
                         Some(target.to_owned())
                     } else {
                         f.target.clone()

@@ -80,9 +80,9 @@ pub mod sweep;
 pub mod variant;
 
 pub use actuator::{Actuator, reference_model};
-pub use design::{BuildOptions, ChainKind, DeclaredModel, Design, ParameterSets};
 pub use chain::{ChainConnections, ChainHandle, DriveChain};
 pub use command::{Command, ProfileTable};
+pub use design::{BuildOptions, ChainKind, DeclaredModel, Design, ParameterSets};
 pub use error::EmaError;
 pub use parameters::EmaParameters;
 pub use scenario::{

@@ -169,7 +169,14 @@ pub fn frequency_response(
     bandwidth_range: (f64, f64),
 ) -> Result<BodeReport, EmaError> {
     let (model, _) = reference_model(parameters)?;
-    analysis::frequency_response(&model, options, input, output, frequencies_hz, bandwidth_range)
+    analysis::frequency_response(
+        &model,
+        options,
+        input,
+        output,
+        frequencies_hz,
+        bandwidth_range,
+    )
 }
 
 /// Gain and phase margins of the position loop, broken at the position error, searched over

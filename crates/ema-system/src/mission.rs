@@ -15,7 +15,7 @@ use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
 use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
-    MetricAccumulator, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
+    Method, MetricAccumulator, Metrics, Scenario, ScenarioSetup, SimulationOptions, TraceSink,
     scenario_setup, solve_scenario_span,
 };
 use crate::stimulus::{InputBindings, ModelInputs};
@@ -34,6 +34,12 @@ pub const DEFAULT_DRIVE_EFFICIENCY: f64 = 0.95;
 /// large fraction of a second across the nut mode; 1 ms is the largest step of the spec's
 /// converged Dormand–Prince options as well.
 pub const MISSION_MAX_STEP: f64 = 1e-3;
+/// Largest relative tolerance of a mission run: with Dormand–Prince and the 1 ms step the
+/// energy audit closes to 1e-7 of the energy drawn there (a test checks 1e-6 on every
+/// example design, with and without faults), for about 10 % more steps than at 1e-3.
+pub const MISSION_RELATIVE_TOLERANCE: f64 = 1e-5;
+/// Largest absolute tolerance of a mission run (see [`MISSION_RELATIVE_TOLERANCE`]).
+pub const MISSION_ABSOLUTE_TOLERANCE: f64 = 1e-8;
 /// Most repeats of the profile in one run.
 pub const MAX_REPEAT: usize = 1000;
 
@@ -168,6 +174,8 @@ pub struct EnergyMetrics {
     pub relative_residual: f64,
     /// The relative tolerance the run was integrated at (the residual's scale).
     pub relative_tolerance: f64,
+    /// The method it was integrated with (`adaptive`, `trbdf2`, …).
+    pub method: String,
     /// Peak |i| of the chain with the highest, A.
     pub peak_current_a: f64,
     /// RMS current over the run of the chain with the highest, A (exact quadrature).
@@ -308,6 +316,17 @@ pub fn repeated_profile(table: &ProfileTable, repeat: usize) -> Result<ProfileTa
     ProfileTable::new(all_times, all_positions)
 }
 
+/// The method a mission runs with: the automatic choice is Dormand–Prince, whose fifth order
+/// closes the energy audit at the mission's tolerances (5e-8 of the energy drawn on the
+/// step, 3e-10 on the profile), where TR-BDF2's second order leaves 1e-6 and more (a named
+/// method is kept).
+pub fn mission_method(method: Method) -> Method {
+    match method {
+        Method::Auto => Method::Adaptive,
+        other => other,
+    }
+}
+
 /// The quantities of one chain a mission watches, by its handles.
 struct ChainWatch {
     contact: Quantity,
@@ -336,7 +355,10 @@ impl ChainWatch {
             transmission: signal(h.transmission_force.index()),
             jam: h.jam.map(|j| signal(j.force.index())),
             current: Quantity::State(h.motor.current.index()),
-            surface_position: h.surface.position_state().map(|s| Quantity::State(s.index())),
+            surface_position: h
+                .surface
+                .position_state()
+                .map(|s| Quantity::State(s.index())),
             rod_position: h.rod.position_state().map(|s| Quantity::State(s.index())),
             winding_temperature: (chain.parameters.thermal.enabled)
                 .then(|| h.winding.map(|w| signal(w.signals.temperature.index())))
@@ -398,9 +420,12 @@ impl MissionObserver<'_> {
             return;
         }
         self.system.inputs().inputs_at(time, &mut self.inputs);
-        self.system
-            .evaluator()
-            .evaluate(state, &self.inputs, &mut self.derivative, &mut self.signals);
+        self.system.evaluator().evaluate(
+            state,
+            &self.inputs,
+            &mut self.derivative,
+            &mut self.signals,
+        );
         let (s, g) = (state, &self.signals[..]);
         let command = self.system.inputs().command().value_and_rate(time).0;
         if on_grid {
@@ -549,7 +574,8 @@ pub fn run_design_mission(
     let declared = design.build(&mission_build_options(faults, mission))?;
     let model = &declared.model;
     crate::sanity::check_before_model_run(model, &setup, options)?;
-    let mut inputs = ModelInputs::new(&declared, setup.command.clone(), &InputBindings::standard())?;
+    let mut inputs =
+        ModelInputs::new(&declared, setup.command.clone(), &InputBindings::standard())?;
     let evaluator = Evaluator::new(model.clone());
     let path = evaluator.path();
     let mut chains = Vec::with_capacity(declared.chains.len());
@@ -591,6 +617,9 @@ pub fn run_design_mission(
             .iter()
             .any(|c| c.parameters.controller.velocity_feedforward),
         max_step: options.max_step.min(MISSION_MAX_STEP),
+        relative_tolerance: options.relative_tolerance.min(MISSION_RELATIVE_TOLERANCE),
+        absolute_tolerance: options.absolute_tolerance.min(MISSION_ABSOLUTE_TOLERANCE),
+        method: mission_method(options.method),
         ..*options
     };
     // A frozen force sensor splits the run at its onset, where the driver samples the reading
@@ -600,7 +629,12 @@ pub fn run_design_mission(
         .chains
         .iter()
         .enumerate()
-        .filter_map(|(c, chain)| chain.faults.find("force_sensor.frozen").map(|f| (c, f.onset)))
+        .filter_map(|(c, chain)| {
+            chain
+                .faults
+                .find("force_sensor.frozen")
+                .map(|f| (c, f.onset))
+        })
         .filter(|&(_, onset)| onset < setup.end_time)
         .collect();
     let mut boundaries = vec![0.0];
@@ -618,7 +652,8 @@ pub fn run_design_mission(
         let [start, end] = [span[0], span[1]];
         for &(chain, onset) in &freezes {
             if onset == start {
-                let reading = force_reading(&tally.system, &inputs, chain, &declared, start, &state)?;
+                let reading =
+                    force_reading(&tally.system, &inputs, chain, &declared, start, &state)?;
                 inputs = inputs.with_held_force(chain, reading);
             }
         }
@@ -659,11 +694,8 @@ pub fn run_design_mission(
     let end_time = setup.end_time;
     let mut final_inputs = vec![0.0; model.input_count()];
     inputs.inputs_at(end_time, &mut final_inputs);
-    let balance = EnergyBalance::of_run(
-        model,
-        (&initial, &initial_inputs),
-        (&state, &final_inputs),
-    )?;
+    let balance =
+        EnergyBalance::of_run(model, (&initial, &initial_inputs), (&state, &final_inputs))?;
     let observer = tally;
     let mut chain_reports = Vec::with_capacity(declared.chains.len());
     for (chain, tally) in declared.chains.iter().zip(observer.chains) {
@@ -706,8 +738,8 @@ pub fn run_design_mission(
         friction_j: balance.term("friction"),
         contact_j: balance.term("contact"),
         structural_damping_j: balance.term("damping"),
-        aerodynamic_work_j: balance.absorbed_by_parts_with("external_force"),
-        jam_work_j: balance.absorbed_by_parts_with("stop"),
+        aerodynamic_work_j: balance.absorbed_by_parts_with("external_force") + 0.0,
+        jam_work_j: balance.absorbed_by_parts_with("stop") + 0.0,
         external_work_j: balance.term("external_force"),
         supplied_j: balance.supplied_j,
         dissipated_j: balance.dissipated_j,
@@ -725,6 +757,7 @@ pub fn run_design_mission(
                     .max(f64::MIN_POSITIVE)
         },
         relative_tolerance: options.relative_tolerance,
+        method: options.method.to_string(),
         peak_current_a: chain_reports
             .iter()
             .map(|c| c.peak_current_a)
@@ -740,16 +773,18 @@ pub fn run_design_mission(
     let thermal = chain_reports
         .iter()
         .filter_map(|c| c.thermal)
-        .max_by(|a, b| a.peak_winding_temperature_c.total_cmp(&b.peak_winding_temperature_c));
+        .max_by(|a, b| {
+            a.peak_winding_temperature_c
+                .total_cmp(&b.peak_winding_temperature_c)
+        });
     Ok(MissionReport {
-        metrics: chain_reports
-            .first()
-            .map(|c| c.metrics)
-            .ok_or_else(|| EmaError::InvalidOption {
+        metrics: chain_reports.first().map(|c| c.metrics).ok_or_else(|| {
+            EmaError::InvalidOption {
                 name: "model".into(),
                 value: "no drive chain".into(),
                 allowed: "a model with a drive chain".into(),
-            })?,
+            }
+        })?,
         faults,
         thermal,
         energy,

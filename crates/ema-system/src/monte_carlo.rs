@@ -23,10 +23,11 @@
 //! # Ok::<(), ema_system::EmaError>(())
 //! ```
 
+use crate::design::{BuildOptions, Design, ParameterSets};
 use crate::error::{EmaError, format_number};
-use crate::linear::{LinearOptions, modes};
+use crate::linear::LinearOptions;
 use crate::parameters::EmaParameters;
-use crate::scenario::{Metrics, NoTrace, RunReport, Scenario, SimulationOptions, run_scenario};
+use crate::scenario::{Metrics, NoTrace, RunReport, Scenario, SimulationOptions};
 use ema_solver::linear::{ModalAnalysis, Mode};
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -254,6 +255,15 @@ impl ToleranceSet {
         entries: impl IntoIterator<Item = (String, DistributionSpec)>,
         base: &EmaParameters,
     ) -> Result<Self, EmaError> {
+        Self::for_sets(entries, &ParameterSets::single(*base))
+    }
+
+    /// As [`ToleranceSet::new`] for the parameter sets of a design: keys are scoped
+    /// (`right.prsm.clearance`).
+    pub fn for_sets(
+        entries: impl IntoIterator<Item = (String, DistributionSpec)>,
+        base: &ParameterSets,
+    ) -> Result<Self, EmaError> {
         let sorted: BTreeMap<String, DistributionSpec> = entries.into_iter().collect();
         if sorted.is_empty() {
             return Err(EmaError::InvalidOption {
@@ -278,17 +288,27 @@ impl ToleranceSet {
     /// The tolerances of a TOML document: one table per dotted key, quoted
     /// (`["prsm.clearance"]`), holding a [`DistributionSpec`].
     pub fn from_toml_str(text: &str, base: &EmaParameters) -> Result<Self, EmaError> {
+        Self::from_toml_str_for(text, &ParameterSets::single(*base))
+    }
+
+    /// As [`ToleranceSet::from_toml_str`] for the parameter sets of a design.
+    pub fn from_toml_str_for(text: &str, base: &ParameterSets) -> Result<Self, EmaError> {
         let entries: BTreeMap<String, DistributionSpec> =
             toml::from_str(text).map_err(|e| EmaError::Toml {
                 message: e.to_string(),
             })?;
-        Self::new(entries, base)
+        Self::for_sets(entries, base)
     }
 
     /// The tolerances of a TOML file (see [`ToleranceSet::from_toml_str`]) of at most
     /// [`crate::parameters::MAX_PARAMETER_FILE_BYTES`]; errors of its content do not name
     /// the file (the caller does).
     pub fn from_path(path: &std::path::Path, base: &EmaParameters) -> Result<Self, EmaError> {
+        Self::from_path_for(path, &ParameterSets::single(*base))
+    }
+
+    /// As [`ToleranceSet::from_path`] for the parameter sets of a design.
+    pub fn from_path_for(path: &std::path::Path, base: &ParameterSets) -> Result<Self, EmaError> {
         let name = path.display().to_string();
         let file = crate::input::open_regular_file(path, "tolerance file")?;
         let mut text = String::new();
@@ -300,7 +320,7 @@ impl ToleranceSet {
                 path: format!("tolerance file {name}"),
                 source,
             })?;
-        Self::from_toml_str(&text, base)
+        Self::from_toml_str_for(&text, base)
     }
 
     /// The tolerances, in key order.
@@ -331,18 +351,39 @@ impl ToleranceSet {
         base: &EmaParameters,
         values: &[f64],
     ) -> Result<EmaParameters, EmaError> {
-        // Dotted TOML keys; `{:e}` is the shortest text that reads back as the same f64.
-        let document: String = self
-            .tolerances
-            .iter()
-            .zip(values)
-            .map(|(t, v)| format!("{} = {v:e}\n", t.key))
-            .collect();
-        let mut parameters = *base;
-        parameters
-            .merge_toml_str(&document)
-            .map_err(without_location)?;
-        Ok(parameters)
+        Ok(*self
+            .sample_sets(&ParameterSets::single(*base), values)?
+            .get("")?)
+    }
+
+    /// The parameter sets of a sample: `base` with `values` (in key order), each set
+    /// validated as a whole (two draws that are only valid together are accepted).
+    pub fn sample_sets(
+        &self,
+        base: &ParameterSets,
+        values: &[f64],
+    ) -> Result<ParameterSets, EmaError> {
+        let mut sets = base.clone();
+        let scopes: Vec<String> = base.scopes().map(str::to_owned).collect();
+        for scope in scopes {
+            // Dotted TOML keys; `{:e}` is the shortest text that reads back as the same f64.
+            let document: String = self
+                .tolerances
+                .iter()
+                .zip(values)
+                .filter_map(|(t, v)| {
+                    let (set, local) = base.split_key(&t.key).ok()?;
+                    (set == scope).then(|| format!("{local} = {v:e}\n"))
+                })
+                .collect();
+            if document.is_empty() {
+                continue;
+            }
+            sets.get_mut(&scope)?
+                .merge_toml_str(&document)
+                .map_err(|e| without_location(e).scoped(&scope))?;
+        }
+        Ok(sets)
     }
 }
 
@@ -468,6 +509,11 @@ pub struct MonteCarloSample {
 
 /// The closed-loop mode with the largest kinetic participation of [`SURFACE_PART`].
 pub fn surface_mode(analysis: &ModalAnalysis) -> Option<&Mode> {
+    mode_of_part(analysis, SURFACE_PART)
+}
+
+/// The closed-loop mode with the largest kinetic participation of the part `part`.
+pub fn mode_of_part<'a>(analysis: &'a ModalAnalysis, part: &str) -> Option<&'a Mode> {
     analysis
         .modes
         .iter()
@@ -476,8 +522,8 @@ pub fn surface_mode(analysis: &ModalAnalysis) -> Option<&Mode> {
                 .participation
                 .iter()
                 .zip(&mode.participation_kinds)
-                .find(|((part, _), kind)| {
-                    part == SURFACE_PART && matches!(kind, ema_solver::linear::EnergyKind::Kinetic)
+                .find(|((name, _), kind)| {
+                    name == part && matches!(kind, ema_solver::linear::EnergyKind::Kinetic)
                 })
                 .map(|((_, share), _)| *share)?;
             (share > 0.0).then_some((mode, share))
@@ -486,9 +532,21 @@ pub fn surface_mode(analysis: &ModalAnalysis) -> Option<&Mode> {
         .map(|(mode, _)| mode)
 }
 
-/// Runs sample `index`: its draw, its scenario and its modal analysis.
+/// Runs sample `index` of the reference on `base`: its draw, its scenario and its modal
+/// analysis.
 pub fn run_sample(
     base: &EmaParameters,
+    tolerances: &ToleranceSet,
+    options: &MonteCarloOptions,
+    index: u64,
+) -> MonteCarloSample {
+    run_design_sample(&Design::reference(base), tolerances, options, index)
+}
+
+/// Runs sample `index` of `design`: its draw over the design's parameter sets, its scenario
+/// and its modal analysis (the surface mode of its first chain's surface).
+pub fn run_design_sample(
+    design: &Design,
     tolerances: &ToleranceSet,
     options: &MonteCarloOptions,
     index: u64,
@@ -500,18 +558,25 @@ pub fn run_sample(
     };
     let outcome = drawn
         .and_then(|values| {
-            let parameters = tolerances.sample_parameters(base, &values)?;
-            let run = run_scenario(
-                &parameters,
+            let sample =
+                design.with_parameters(tolerances.sample_sets(design.parameters(), &values)?);
+            let declared = sample.build(&BuildOptions::default())?;
+            let setup = crate::scenario::scenario_setup(options.scenario, None)?;
+            let run = crate::scenario::run_declared(
+                &declared,
                 options.scenario,
-                None,
+                &setup,
                 &options.simulation,
+                &crate::stimulus::InputBindings::standard(),
                 &mut NoTrace,
-            )?;
-            let report = modes(&parameters, &options.linear)?;
+            )?
+            .report;
+            let report = crate::analysis::modes(&declared.model, &options.linear)?;
+            let surface = declared.surface_part(declared.first_chain()?);
             Ok(SampleMetrics {
                 run,
-                surface_mode: surface_mode(&report.closed_loop).cloned(),
+                surface_mode: surface
+                    .and_then(|part| mode_of_part(&report.closed_loop, &part).cloned()),
             })
         })
         .map_err(|e: EmaError| e.to_string());
@@ -522,15 +587,37 @@ pub fn run_sample(
     }
 }
 
-/// Runs the samples of `indices` in parallel; `progress(done, total)` is called after each
-/// (from worker threads). Samples come back in index order, and each is the same whatever
-/// the range or the number of threads it ran in.
+/// Runs the samples of `indices` of the reference on `base` in parallel (see
+/// [`run_design_monte_carlo`]).
 ///
 /// # Errors
-/// [`EmaError::InvalidOption`] for more than [`MAX_SAMPLES`] or a thread pool that cannot
-/// start. A failing sample is not an error of the run: it carries its message.
+/// As [`run_design_monte_carlo`].
 pub fn run_monte_carlo(
     base: &EmaParameters,
+    tolerances: &ToleranceSet,
+    options: &MonteCarloOptions,
+    indices: Range<u64>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<MonteCarloSample>, EmaError> {
+    run_design_monte_carlo(
+        &Design::reference(base),
+        tolerances,
+        options,
+        indices,
+        progress,
+    )
+}
+
+/// Runs the samples of `indices` of `design` in parallel; `progress(done, total)` is called
+/// after each (from worker threads). Samples come back in index order, and each is the same
+/// whatever the range or the number of threads it ran in.
+///
+/// # Errors
+/// [`EmaError::InvalidOption`] for more than [`MAX_SAMPLES`], a tolerance on a key no part of
+/// the design reads, or a thread pool that cannot start. A failing sample is not an error of
+/// the run: it carries its message.
+pub fn run_design_monte_carlo(
+    design: &Design,
     tolerances: &ToleranceSet,
     options: &MonteCarloOptions,
     indices: Range<u64>,
@@ -544,6 +631,9 @@ pub fn run_monte_carlo(
             allowed: format!("at most {MAX_SAMPLES} in one run (split the index range)"),
         });
     }
+    for key in tolerances.keys() {
+        design.check_key_acts(&key)?;
+    }
     let total = count as usize;
     let done = AtomicUsize::new(0);
     let pool = crate::sweep::thread_pool(options.threads)?;
@@ -552,7 +642,7 @@ pub fn run_monte_carlo(
         indices
             .par_iter()
             .map(|&index| {
-                let sample = run_sample(base, tolerances, options, index);
+                let sample = run_design_sample(design, tolerances, options, index);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 sample
             })

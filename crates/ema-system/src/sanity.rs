@@ -10,12 +10,12 @@ use crate::command::Command;
 use crate::design::{ChainKind, DeclaredModel};
 use crate::error::{EmaError, format_number};
 use crate::linear::LinearOptions;
-use ema_solver::model::{Model, StateKind};
 use crate::parameters::EmaParameters;
 use crate::scenario::{Method, Metrics, ScenarioSetup, SimulationOptions};
 use ema_solver::c64;
 use ema_solver::integrate::{Observer, SolverError};
 use ema_solver::linear::modal_analysis;
+use ema_solver::model::{Model, StateKind};
 use ema_solver::system::OdeSystem;
 
 /// How far beyond its physical scale a state must go before the run is declared diverged: a

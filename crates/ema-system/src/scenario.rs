@@ -103,6 +103,20 @@ pub enum Method {
     LinearlyImplicit(f64),
 }
 
+impl std::fmt::Display for Method {
+    /// The name `--method` takes.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Auto => "auto",
+            Self::Adaptive => "adaptive",
+            Self::FixedStep(_) => "rk4",
+            Self::Rosenbrock => "rosenbrock",
+            Self::TrBdf2 => "trbdf2",
+            Self::LinearlyImplicit(_) => "ros2",
+        })
+    }
+}
+
 /// How a scenario is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationOptions {
@@ -418,9 +432,9 @@ impl SimulationOptions {
 }
 
 /// Solves `system` from rest over the setup's span, with the command's breakpoints, by the
-/// method of `options`, showing `observer` the setup's uniform metric grid. `run_scenario`
-/// does this for the [`Actuator`]; any other system (a declared variant, a reference
-/// implementation) is solved exactly the same way, its metrics read by [`MetricNames`].
+/// method of `options`, showing `observer` the setup's uniform metric grid. [`run_declared`]
+/// does this for any declared model; any other system (a reference implementation) is
+/// solved exactly the same way, its metrics read by [`MetricNames`].
 pub fn solve_scenario<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     system: &S,
     setup: &ScenarioSetup,

@@ -91,9 +91,15 @@ enum FaultInput {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Drive {
     Source(InputSource),
-    Fault { chain: usize, input: FaultInput },
+    Fault {
+        chain: usize,
+        input: FaultInput,
+    },
     /// A gust (index into the gusts) on top of a constant.
-    Gust { gust: usize, constant: f64 },
+    Gust {
+        gust: usize,
+        constant: f64,
+    },
 }
 
 /// The inputs of one model in one run (see the module documentation).
@@ -146,8 +152,14 @@ impl ModelInputs {
                     None => Ok(()),
                 }
             };
-            bind(f.position_offset.map(|i| i.index()), FaultInput::PositionOffset)?;
-            bind(f.position_frozen.map(|i| i.index()), FaultInput::PositionFrozen)?;
+            bind(
+                f.position_offset.map(|i| i.index()),
+                FaultInput::PositionOffset,
+            )?;
+            bind(
+                f.position_frozen.map(|i| i.index()),
+                FaultInput::PositionFrozen,
+            )?;
             bind(f.force_offset.map(|i| i.index()), FaultInput::ForceOffset)?;
             if let Some((frozen, held)) = f.force_frozen {
                 bind(Some(frozen.index()), FaultInput::ForceFrozen)?;
@@ -302,7 +314,12 @@ impl ModelInputs {
                 Some(_) => faults.activation("force_sensor.frozen", time),
                 None => 0.0,
             },
-            FaultInput::ForceHeld => self.held_forces.get(chain).copied().flatten().unwrap_or(0.0),
+            FaultInput::ForceHeld => self
+                .held_forces
+                .get(chain)
+                .copied()
+                .flatten()
+                .unwrap_or(0.0),
             FaultInput::CurrentLimitFactor => faults.current_limit_factor(time),
             FaultInput::VoltageLimitFactor => faults.voltage_limit_factor(time),
             FaultInput::Jam => faults.activation("jam", time),

@@ -4,9 +4,7 @@
 //! `ema_report::studies::study_report`; `ema report` writes it.
 
 use crate::error::EmaError;
-use crate::linear::{
-    BodeReport, LinearOptions, ModesReport, frequency_response, modes,
-};
+use crate::linear::{BodeReport, LinearOptions, ModesReport, frequency_response, modes};
 use crate::parameters::EmaParameters;
 use crate::scenario::{
     Metrics, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics, TraceSink,

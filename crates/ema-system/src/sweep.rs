@@ -27,13 +27,15 @@
 //!   [`PointResult`]s, whose typed accessors ([`PointResult::step`], …) give the same structs;
 //!   [`row_metrics`] names their fields for CSV and JSON output.
 
+use crate::design::{BuildOptions, Design};
 use crate::error::EmaError;
-use crate::linear::{LinearOptions, modes};
+use crate::linear::LinearOptions;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
     Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions, StepMetrics,
-    run_scenario,
+    run_declared, scenario_setup,
 };
+use crate::stimulus::InputBindings;
 use ema_solver::integrate::Statistics;
 use ema_solver::linear::Mode;
 use rayon::prelude::*;
@@ -79,7 +81,22 @@ impl SweepAxis {
     /// An axis from a key and a value specification: `v1,v2,...`, `lin:START:STOP:COUNT` or
     /// `log:START:STOP:COUNT` (log-spaced, both ends > 0). The key must be a numeric parameter.
     pub fn parse(key: &str, specification: &str) -> Result<Self, EmaError> {
-        EmaParameters::default().number(key)?;
+        Self::parse_for(
+            &Design::reference(&EmaParameters::default()),
+            key,
+            specification,
+        )
+    }
+
+    /// [`SweepAxis::parse`] for a key of `design` (`right.prsm.clearance`): a number of one
+    /// of its parameter sets that a part of its model reads.
+    ///
+    /// # Errors
+    /// An unknown or non-numeric key, a key that changes nothing in the model, a bad
+    /// specification.
+    pub fn parse_for(design: &Design, key: &str, specification: &str) -> Result<Self, EmaError> {
+        design.parameters().number(key)?;
+        design.check_key_acts(key)?;
         let bad = |reason: String| EmaError::InvalidOption {
             name: format!("values of {key}"),
             value: specification.to_owned(),
@@ -158,8 +175,12 @@ pub struct ModeMetrics {
     pub structural: Option<Mode>,
     /// Lowest closed-loop mode.
     pub closed_loop: Option<Mode>,
+    /// Every structural mode, lowest first.
+    pub structural_modes: Vec<Mode>,
+    /// Every closed-loop mode, lowest first.
+    pub closed_loop_modes: Vec<Mode>,
     /// The article's series-formula estimate, Hz.
-    pub series_formula_hz: f64,
+    pub series_formula_hz: Option<f64>,
 }
 
 /// What one sweep point produced.
@@ -308,6 +329,20 @@ pub fn run_sweep(
     options: &SweepOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<SweepRow>, EmaError> {
+    run_design_sweep(&Design::reference(base), axes, scenario, options, progress)
+}
+
+/// [`run_sweep`] over the instance-scoped keys of `design` (`right.prsm.clearance`).
+///
+/// # Errors
+/// As [`run_sweep`]; the same key on both axes.
+pub fn run_design_sweep(
+    design: &Design,
+    axes: &[SweepAxis],
+    scenario: SweepScenario,
+    options: &SweepOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<SweepRow>, EmaError> {
     if axes.is_empty() || axes.len() > 2 {
         return Err(EmaError::InvalidOption {
             name: "sweep axes".into(),
@@ -327,7 +362,7 @@ pub fn run_sweep(
     let total = points.len();
     let done = AtomicUsize::new(0);
     let run_point = |values: &Vec<f64>| -> SweepRow {
-        let outcome = run_point(base, axes, values, scenario, options).map_err(|e| e.to_string());
+        let outcome = run_point(design, axes, values, scenario, options).map_err(|e| e.to_string());
         let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress(finished, total);
         SweepRow {
@@ -340,16 +375,19 @@ pub fn run_sweep(
 }
 
 fn run_point(
-    base: &EmaParameters,
+    design: &Design,
     axes: &[SweepAxis],
     values: &[f64],
     scenario: SweepScenario,
     options: &SweepOptions,
 ) -> Result<PointResult, EmaError> {
-    let mut parameters = *base;
+    let mut parameters = design.parameters().clone();
     for (axis, value) in axes.iter().zip(values) {
         parameters.set_number(&axis.key, *value)?;
     }
+    let declared = design
+        .with_parameters(parameters)
+        .build(&BuildOptions::default())?;
     match scenario {
         SweepScenario::Step | SweepScenario::Profile => {
             let kind = if scenario == SweepScenario::Step {
@@ -357,20 +395,27 @@ fn run_point(
             } else {
                 Scenario::Profile
             };
-            Ok(PointResult::Run(run_scenario(
-                &parameters,
-                kind,
-                None,
-                &options.simulation,
-                &mut NoTrace,
-            )?))
+            let setup = scenario_setup(kind, None)?;
+            Ok(PointResult::Run(
+                run_declared(
+                    &declared,
+                    kind,
+                    &setup,
+                    &options.simulation,
+                    &InputBindings::standard(),
+                    &mut NoTrace,
+                )?
+                .report,
+            ))
         }
         SweepScenario::Modes => {
-            let report = modes(&parameters, &options.linear)?;
+            let report = crate::analysis::modes(&declared.model, &options.linear)?;
             Ok(PointResult::Modes(ModeMetrics {
                 structural: report.structural.modes.first().cloned(),
                 closed_loop: report.closed_loop.modes.first().cloned(),
-                series_formula_hz: report.series_formula_hz,
+                structural_modes: report.structural.modes,
+                closed_loop_modes: report.closed_loop.modes,
+                series_formula_hz: declared.series_formula_hz(),
             }))
         }
     }
@@ -438,7 +483,7 @@ pub fn row_metrics(result: &PointResult) -> Vec<(&'static str, Option<f64>)> {
                 "first_mode_damping",
                 m.closed_loop.as_ref().map(|x| x.damping_ratio),
             ),
-            ("series_formula_hz", Some(m.series_formula_hz)),
+            ("series_formula_hz", m.series_formula_hz),
         ],
     }
 }

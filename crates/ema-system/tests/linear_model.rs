@@ -340,11 +340,16 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
         ema_system::EmaError::UnstableLoop { poles, .. } => {
             assert_eq!(poles.len(), 1, "{error}");
             let (re, im) = poles[0];
-            assert!(re > 0.0 && (im / std::f64::consts::TAU - with_lvdt.damped_freq_hz).abs() < 1e-6);
+            assert!(
+                re > 0.0 && (im / std::f64::consts::TAU - with_lvdt.damped_freq_hz).abs() < 1e-6
+            );
         }
         other => panic!("{other}"),
     }
-    assert!(error.to_string().contains("2 poles with Re λ > 0"), "{error}");
+    assert!(
+        error.to_string().contains("2 poles with Re λ > 0"),
+        "{error}"
+    );
     let margins_resolver =
         position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
     assert!(margins_resolver.gain_margin_db.unwrap() > 0.0);

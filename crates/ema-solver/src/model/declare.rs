@@ -69,15 +69,10 @@ fn check_name(name: &str, what: &str) -> Result<(), ModelError> {
         Some(format!("{what} must not be empty"))
     } else if name.starts_with(|c: char| c.is_ascii_digit()) {
         Some(format!("{what} must not start with a digit"))
-    } else if let Some(c) = name
-        .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
-    {
-        Some(format!(
-            "{what} may hold letters, digits and `_` only, not `{c}`"
-        ))
     } else {
-        None
+        name.chars()
+            .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
+            .map(|c| format!("{what} may hold letters, digits and `_` only, not `{c}`"))
     };
     match reason {
         Some(reason) => Err(ModelError::InvalidName {
@@ -174,7 +169,8 @@ impl ModelBuilder {
         declare: impl FnOnce(&mut Self) -> Result<R, ModelError>,
     ) -> Result<R, ModelError> {
         let depth = self.scope.len();
-        self.scope.extend(path.split('.').filter(|s| !s.is_empty()).map(str::to_owned));
+        self.scope
+            .extend(path.split('.').filter(|s| !s.is_empty()).map(str::to_owned));
         let result = declare(self);
         self.scope.truncate(depth);
         result

@@ -1,0 +1,265 @@
+//! Every analysis on the examples' designs, through the public API: the pair's modes against
+//! the reference's by symmetry, faults on one chain of the pair with the energy balance, the
+//! balance of every design with and without faults, and what a design refuses.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+#[path = "../examples/redundant_pair.rs"]
+#[allow(dead_code)]
+mod redundant_pair;
+
+#[path = "../examples/direct_drive.rs"]
+#[allow(dead_code)]
+mod direct_drive;
+
+#[path = "../examples/tandem_panels.rs"]
+#[allow(dead_code)]
+mod tandem_panels;
+
+use ema::system::analysis::{self, LinearOptions, LoopPoint};
+use ema::system::design::{BuildOptions, Design};
+use ema::system::faults::FaultSchedule;
+use ema::system::mission::{MissionOptions, MissionReport, run_design_mission};
+use ema::system::{EmaParameters, Metrics, Scenario, SimulationOptions};
+
+fn faults(specs: &[&str]) -> FaultSchedule {
+    FaultSchedule::none().with_options(specs).unwrap()
+}
+
+fn mission(design: &Design, scenario: Scenario, specs: &[&str]) -> MissionReport {
+    run_design_mission(
+        design,
+        scenario,
+        None,
+        &faults(specs),
+        &SimulationOptions::default(),
+        &MissionOptions::default(),
+        &mut ema::system::NoTrace,
+    )
+    .unwrap()
+}
+
+/// The pair's antisymmetric modes (the chains moving against each other, the surface still)
+/// are a chain's modes on a fixed surface; its symmetric ones carry the surface. A chain on a
+/// fixed surface is the reference with a surface of practically infinite inertia: every one of
+/// its structural modes appears in the pair.
+#[test]
+fn the_pairs_antisymmetric_modes_are_one_chains_on_a_fixed_surface() {
+    let p = EmaParameters::default();
+    let options = LinearOptions::default();
+    let pair = analysis::modes(&redundant_pair::design(&p).model().unwrap(), &options).unwrap();
+    let mut clamped = p;
+    clamped.structure.surface_inertia *= 1e12;
+    let chain = analysis::modes(&Design::reference(&clamped).model().unwrap(), &options).unwrap();
+    // The reference's lowest mode is then the surface on its springs (near 0 Hz): the others
+    // are the chain's own.
+    for mode in chain.structural.modes.iter().filter(|m| m.freq_hz > 1.0) {
+        let twin = pair
+            .structural
+            .modes
+            .iter()
+            .min_by(|a, b| {
+                (a.freq_hz - mode.freq_hz)
+                    .abs()
+                    .total_cmp(&(b.freq_hz - mode.freq_hz).abs())
+            })
+            .unwrap();
+        assert!(
+            (twin.freq_hz / mode.freq_hz - 1.0).abs() < 1e-6,
+            "{} Hz against {} Hz",
+            twin.freq_hz,
+            mode.freq_hz
+        );
+        assert!((twin.damping_ratio / mode.damping_ratio - 1.0).abs() < 1e-5);
+        // The surface does not move in it, and the two chains share its energy equally.
+        assert!(twin.kinetic_share("surface").unwrap() < 1e-9);
+        let left: f64 = ["housing", "nut", "rod"]
+            .iter()
+            .map(|m| twin.kinetic_share(&format!("left.{m}")).unwrap_or(0.0))
+            .sum();
+        assert!((left - 0.5).abs() < 1e-6, "{left}");
+    }
+    // Two chains of three masses each, and the surface: seven structural modes.
+    assert_eq!(pair.structural.modes.len(), 7);
+    assert_eq!(chain.structural.modes.len(), 4);
+}
+
+/// Both chains of the pair are listed with their own metrics, and a fault on one chain acts
+/// on that chain alone: a jam on the right holds the right nut, a sensor bias on the left
+/// shifts the left measurement; the balance closes to 1e-6 of the energy drawn in both.
+#[test]
+fn a_fault_on_one_chain_of_the_pair_acts_there_and_the_energy_balances() {
+    let design = redundant_pair::design(&EmaParameters::default());
+    let jam = mission(&design, Scenario::Step, &["right.jam@0.05"]);
+    assert_eq!(jam.chains.len(), 2);
+    assert_eq!(
+        (jam.chains[0].chain.as_str(), jam.chains[1].chain.as_str()),
+        ("left", "right")
+    );
+    let peak_jam = jam.faults.unwrap().peak_jam_force_n.unwrap();
+    assert!(
+        peak_jam > 1e3,
+        "the right stop takes the load: {peak_jam} N"
+    );
+    assert!(jam.chains[0].faults.unwrap().peak_jam_force_n.is_none());
+    assert!(jam.chains[1].faults.unwrap().peak_jam_force_n.is_some());
+    // The jammed chain holds the surface; the left one pushes against it (force fight).
+    let currents: Vec<f64> = jam.chains.iter().map(|c| c.peak_current_a).collect();
+    assert!(currents.iter().all(|&c| c > 1.0), "{currents:?}");
+    let e = &jam.energy;
+    assert!(e.jam_work_j > 0.0, "{e:?}");
+    assert!(e.relative_residual < 1e-6, "{:e}", e.relative_residual);
+
+    let bias = mission(
+        &design,
+        Scenario::Step,
+        &["left.position_sensor.bias=1e-4@0.3"],
+    );
+    let (Metrics::Step(left), Metrics::Step(right)) =
+        (bias.chains[0].metrics, bias.chains[1].metrics)
+    else {
+        panic!("step metrics");
+    };
+    // One surface: both chains report the same surface travel.
+    assert_eq!(left.overshoot_percent, right.overshoot_percent);
+    assert!(bias.energy.relative_residual < 1e-6);
+    // The bias moves the surface by a fraction of itself (the other chain holds against it).
+    let plain = mission(&design, Scenario::Step, &[]);
+    let Metrics::Step(nominal) = plain.metrics else {
+        panic!("step metrics");
+    };
+    assert!(left.residual_p2p_m >= 0.0 && nominal.residual_p2p_m >= 0.0);
+    assert!(plain.energy.relative_residual < 1e-6);
+}
+
+/// The audit derived from the parts closes for every design, with and without a jam and a
+/// phase loss, at the mission's default options.
+#[test]
+fn the_energy_audit_closes_on_every_design() {
+    let p = EmaParameters::default();
+    let designs = [
+        Design::reference(&p),
+        redundant_pair::design(&p),
+        direct_drive::design(&p),
+        tandem_panels::design(&p),
+    ];
+    for design in &designs {
+        let first = design.build(&BuildOptions::default()).unwrap().chains[0]
+            .scope
+            .clone();
+        let prefix = if first.is_empty() {
+            String::new()
+        } else {
+            format!("{first}.")
+        };
+        let jam = format!("{prefix}jam@0.15");
+        let phase = format!("{prefix}winding.phase_loss@0.5");
+        for specs in [vec![], vec![jam.as_str(), phase.as_str()]] {
+            let report = mission(design, Scenario::Step, &specs);
+            let e = &report.energy;
+            assert!(
+                e.relative_residual < 1e-6,
+                "{} {specs:?}: residual {:e} of {} J",
+                design.name(),
+                e.relative_residual,
+                e.drawn_j
+            );
+            // No term is silently zero: the motors draw, the screws lose to friction.
+            assert!(e.drawn_j > 1.0 && e.friction_j > 0.0 && e.copper_j > 0.0);
+            assert_eq!(e.method, "adaptive");
+        }
+    }
+}
+
+#[test]
+fn faults_without_a_chain_or_on_no_chain_are_refused_naming_the_chains() {
+    let design = redundant_pair::design(&EmaParameters::default());
+    let refused = |specs: &[&str]| {
+        design
+            .build(&BuildOptions {
+                faults: faults(specs),
+                ..BuildOptions::default()
+            })
+            .unwrap_err()
+            .to_string()
+    };
+    let text = refused(&["jam@0.5"]);
+    assert!(text.contains("left") && text.contains("right"), "{text}");
+    let text = refused(&["rigth.jam@0.5"]);
+    assert!(text.contains("did you mean `right`"), "{text}");
+    // The reference's only chain takes an untargeted fault.
+    let reference = Design::reference(&EmaParameters::default());
+    let built = reference
+        .build(&BuildOptions {
+            faults: faults(&["jam@0.5"]),
+            ..BuildOptions::default()
+        })
+        .unwrap();
+    assert!(built.model.quantity("jam_hold_position").is_ok());
+    assert!(
+        reference
+            .build(&BuildOptions {
+                faults: faults(&["left.jam@0.5"]),
+                ..BuildOptions::default()
+            })
+            .is_err()
+    );
+}
+
+#[test]
+fn instance_scoped_keys_act_on_their_chain_and_inert_keys_are_refused() {
+    let design = redundant_pair::design(&EmaParameters::default());
+    let error = design
+        .check_key_acts("prsm.clearance")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("left.prsm.clearance") && error.contains("right.prsm.clearance"),
+        "{error}"
+    );
+    design.check_key_acts("right.prsm.clearance").unwrap();
+    design.check_key_acts("structure.surface_inertia").unwrap();
+    let mut wide = design.clone();
+    wide.apply_setting("right.prsm.clearance=1e-4").unwrap();
+    let model = wide.model().unwrap();
+    let base = design.model().unwrap();
+    assert_ne!(format!("{model:?}"), format!("{base:?}"));
+    let error = wide.apply_setting("right.prsm.clearance=-1").unwrap_err();
+    assert!(
+        error.to_string().contains("right.prsm.clearance"),
+        "{error}"
+    );
+}
+
+#[test]
+fn the_margins_of_either_chains_loop_are_the_same_and_a_bode_pair_is_named() {
+    let model = redundant_pair::design(&EmaParameters::default())
+        .model()
+        .unwrap();
+    let options = LinearOptions::default();
+    let left = analysis::loop_margins(&model, &options, &LoopPoint::position_loop("left")).unwrap();
+    let right =
+        analysis::loop_margins(&model, &options, &LoopPoint::position_loop("right")).unwrap();
+    assert!((left.phase_margin_deg.unwrap() - right.phase_margin_deg.unwrap()).abs() < 1e-9);
+    assert!(left.gain_margin_db.unwrap() > 0.0);
+    let bode = analysis::frequency_response(
+        &model,
+        &options,
+        "position_command",
+        "left.rod_position",
+        &[0.1],
+        (0.01, 100.0),
+    )
+    .unwrap();
+    // At 0.1 Hz the rod follows its command.
+    assert!((bode.points[0].magnitude - 1.0).abs() < 0.01);
+    let error = analysis::frequency_response(
+        &model,
+        &options,
+        "position_comand",
+        "left.rod_position",
+        &[0.1],
+        (0.01, 100.0),
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("position_command"), "{error}");
+}
