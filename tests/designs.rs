@@ -263,3 +263,125 @@ fn the_margins_of_either_chains_loop_are_the_same_and_a_bode_pair_is_named() {
     .unwrap_err();
     assert!(error.to_string().contains("position_command"), "{error}");
 }
+
+/// `chains` geared chains, two on each of `chains / 2` surfaces of the reference's inertia,
+/// each surface under its own aerodynamic load: an aircraft's set of actuators.
+fn fleet(chains: usize) -> Design {
+    use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
+    use ema::system::chain::ChainConnections;
+    use ema::system::design::{ChainKind, ParameterSets};
+    let p = EmaParameters::default();
+    let mut sets = ParameterSets::shared(p);
+    for c in 0..chains {
+        sets = sets.with_set(&format!("chain{c}"), p);
+    }
+    Design::new("fleet", sets, move |m, cx| {
+        let position_command = m.input("position_command");
+        let command_rate = m.input("command_rate");
+        let external_force = m.input("external_force");
+        let s = cx.parameters("")?.structure;
+        for surface in 0..chains / 2 {
+            let name = format!("surface{surface}");
+            let node = m.add(
+                &name,
+                Mass::new(s.surface_mass(), "structure.surface_inertia")?,
+                (),
+            )?;
+            for side in 0..2 {
+                let chain = format!("chain{}", 2 * surface + side);
+                let connections = ChainConnections {
+                    position_command,
+                    command_rate,
+                    surface: Some(node),
+                };
+                m.scoped(&chain, |m| {
+                    cx.drive_chain(m, &chain, ChainKind::Geared, connections)
+                })?;
+            }
+            let load = AerodynamicConnections {
+                surface: node,
+                external_force,
+                constant_external_force: 0.0,
+            };
+            m.add(
+                &format!("{name}_aero"),
+                AerodynamicLoad::new(s.aero_stiffness)?,
+                load,
+            )?;
+        }
+        Ok(())
+    })
+}
+
+/// Ten chains on five surfaces (130 states, about 150 signals) run the step and the modes;
+/// each surface pair behaves as the redundant pair does.
+#[test]
+fn ten_chains_on_five_surfaces_run_the_step_and_the_modes() {
+    let design = fleet(10);
+    let model = design.model().unwrap();
+    assert_eq!(model.state_count(), 10 * 12 + 5 * 2);
+    let run = ema::system::scenario::run_design_scenario(
+        &design,
+        Scenario::Step,
+        None,
+        &SimulationOptions::default(),
+        &mut ema::system::NoTrace,
+    )
+    .unwrap();
+    assert_eq!(run.chains.len(), 10);
+    let pair = ema::system::scenario::run_design_scenario(
+        &redundant_pair::design(&EmaParameters::default()),
+        Scenario::Step,
+        None,
+        &SimulationOptions::default(),
+        &mut ema::system::NoTrace,
+    )
+    .unwrap();
+    let (Metrics::Step(fleet), Metrics::Step(pair)) = (run.report.metrics, pair.report.metrics)
+    else {
+        panic!("step metrics");
+    };
+    // The surfaces do not interact: each pair is the redundant pair, up to the solver's
+    // different steps over the larger system.
+    assert!(
+        (fleet.overshoot_percent - pair.overshoot_percent).abs() < 0.05,
+        "{} vs {}",
+        fleet.overshoot_percent,
+        pair.overshoot_percent
+    );
+    let modes = analysis::modes(&model, &LinearOptions::default()).unwrap();
+    // Five copies of the pair's seven structural modes.
+    assert_eq!(modes.structural.modes.len(), 35);
+    let pair_modes = analysis::modes(
+        &redundant_pair::design(&EmaParameters::default())
+            .model()
+            .unwrap(),
+        &LinearOptions::default(),
+    )
+    .unwrap();
+    for (k, mode) in modes.structural.modes.iter().enumerate() {
+        let twin = &pair_modes.structural.modes[k / 5];
+        assert!((mode.freq_hz / twin.freq_hz - 1.0).abs() < 1e-9, "{k}");
+    }
+}
+
+/// A mission of the ten chains — a jam on one, the heating and the audit on all — fits a model
+/// (the audit's quadratures are one per term name, not one per part) and balances.
+#[test]
+fn a_mission_of_ten_chains_balances() {
+    let report = mission(&fleet(10), Scenario::Step, &["chain3.jam@0.15"]);
+    assert_eq!(report.chains.len(), 10);
+    assert!(report.state_count > 10 * 14, "{}", report.state_count);
+    assert!(
+        report.energy.relative_residual < 1e-6,
+        "{:e}",
+        report.energy.relative_residual
+    );
+    let jammed: Vec<bool> = report
+        .chains
+        .iter()
+        .map(|c| c.faults.and_then(|f| f.peak_jam_force_n).is_some())
+        .collect();
+    assert_eq!(jammed.iter().filter(|j| **j).count(), 1);
+    assert!(jammed[3]);
+}

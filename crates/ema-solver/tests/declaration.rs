@@ -632,8 +632,9 @@ fn the_energy_audit_closes_on_a_pushed_oscillator() {
     assert_eq!(names, ["damping", "work"]);
     assert_eq!(
         audited.state_names()[2..],
-        ["damper_damping_energy", "push_work_energy"]
+        ["energy_damping", "energy_work"]
     );
+    assert_eq!(terms[0].parts, ["damper"]);
     for x in [[0.3, -1.2], [-2.0, 0.7]] {
         for b in model.power_balance(&x, &[1.5]).unwrap() {
             assert!(b.residual().abs() <= 1e-14 * b.scale().max(1.0), "{b:?}");

@@ -161,27 +161,34 @@ impl Component for ChainMeter {
     }
 }
 
-/// One part's energies over a run, J.
+/// One part's stored energy over a run, J.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PartEnergy {
     /// The part's instance name (`left.motor`).
     pub part: String,
-    /// Its supplied terms' sum.
-    pub supplied_j: f64,
-    /// Its dissipated terms' sum.
-    pub dissipated_j: f64,
     /// Its stored energy at the end less at the start.
     pub stored_change_j: f64,
-    /// What the rest of the model gave it: `stored_change + dissipated − supplied`.
-    pub absorbed_j: f64,
-    /// Each of its terms, by name.
-    pub terms: Vec<(String, f64)>,
+    /// The names of the power terms it states.
+    pub terms: Vec<String>,
+}
+
+/// One power term of a run, summed over the parts that state it, J.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TermEnergy {
+    /// Its name (`copper`, `damping`).
+    pub name: String,
+    /// Whether it is supplied (else dissipated).
+    pub supplied: bool,
+    /// The energy it carried over the run.
+    pub joules: f64,
 }
 
 /// The balance of a run's energy, from the audit's quadratures and the parts' stores.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EnergyBalance {
-    /// Every part that states a term or stores energy.
+    /// Every power term, summed over the parts.
+    pub terms: Vec<TermEnergy>,
+    /// Every part that stores energy or states a term.
     pub parts: Vec<PartEnergy>,
     /// Σ supplied, J.
     pub supplied_j: f64,
@@ -211,54 +218,51 @@ impl EnergyBalance {
                 allowed: "a model built with its audit (`Model::with_energy_audit`)".into(),
             });
         }
+        let audit = model.audit_terms();
         let start = model.stored_energies(initial, initial_inputs)?;
         let end = model.stored_energies(final_state, final_inputs)?;
         let mut parts: Vec<PartEnergy> = Vec::new();
         for ((name, before), (_, after)) in start.iter().zip(&end) {
-            if *before == 0.0 && *after == 0.0 {
+            let terms: Vec<String> = audit
+                .iter()
+                .filter(|t| t.parts.contains(name))
+                .map(|t| t.term.name.to_owned())
+                .collect();
+            if *before == 0.0 && *after == 0.0 && terms.is_empty() {
                 continue;
             }
-            parts.push(PartEnergy {
-                part: name.clone(),
-                supplied_j: 0.0,
-                dissipated_j: 0.0,
-                stored_change_j: after - before,
-                absorbed_j: 0.0,
-                terms: Vec::new(),
-            });
-        }
-        for term in model.audit_terms() {
-            let joules = final_state.get(term.state).copied().unwrap_or(f64::NAN)
-                - initial.get(term.state).copied().unwrap_or(f64::NAN);
-            let index = match parts.iter().position(|p| p.part == term.part) {
-                Some(index) => index,
-                None => {
-                    parts.push(PartEnergy {
-                        part: term.part.clone(),
-                        supplied_j: 0.0,
-                        dissipated_j: 0.0,
-                        stored_change_j: 0.0,
-                        absorbed_j: 0.0,
-                        terms: Vec::new(),
-                    });
-                    parts.len() - 1
+            match parts.iter_mut().find(|p| &p.part == name) {
+                // Parts of one instance (a drive and a controller named by their scope).
+                Some(part) => {
+                    part.stored_change_j += after - before;
+                    for term in terms {
+                        if !part.terms.contains(&term) {
+                            part.terms.push(term);
+                        }
+                    }
                 }
-            };
-            let part = &mut parts[index];
-            match term.term.kind {
-                PowerKind::Supplied => part.supplied_j += joules,
-                PowerKind::Dissipated => part.dissipated_j += joules,
+                None => parts.push(PartEnergy {
+                    part: name.clone(),
+                    stored_change_j: after - before,
+                    terms,
+                }),
             }
-            part.terms.push((term.term.name.to_owned(), joules));
         }
-        for part in &mut parts {
-            part.absorbed_j = part.stored_change_j + part.dissipated_j - part.supplied_j;
-        }
-        let supplied_j: f64 = parts.iter().map(|p| p.supplied_j).sum();
-        let dissipated_j: f64 = parts.iter().map(|p| p.dissipated_j).sum();
+        let terms: Vec<TermEnergy> = audit
+            .iter()
+            .map(|t| TermEnergy {
+                name: t.term.name.to_owned(),
+                supplied: t.term.kind == PowerKind::Supplied,
+                joules: final_state.get(t.state).copied().unwrap_or(f64::NAN)
+                    - initial.get(t.state).copied().unwrap_or(f64::NAN),
+            })
+            .collect();
+        let supplied_j: f64 = terms.iter().filter(|t| t.supplied).map(|t| t.joules).sum();
+        let dissipated_j: f64 = terms.iter().filter(|t| !t.supplied).map(|t| t.joules).sum();
         let stored_change_j: f64 = parts.iter().map(|p| p.stored_change_j).sum();
         Ok(Self {
             residual_j: supplied_j - dissipated_j - stored_change_j,
+            terms,
             parts,
             supplied_j,
             dissipated_j,
@@ -266,24 +270,47 @@ impl EnergyBalance {
         })
     }
 
-    /// The sum of the terms named `name` over the parts, J.
+    /// The term named `name`, summed over the parts, J (0 when no part states it).
     pub fn term(&self, name: &str) -> f64 {
-        self.parts
+        self.terms
             .iter()
-            .flat_map(|p| &p.terms)
-            .filter(|(n, _)| n == name)
-            .map(|(_, j)| j)
-            .sum()
+            .filter(|t| t.name == name)
+            .map(|t| t.joules)
+            .sum::<f64>()
+            + 0.0
     }
 
-    /// The energy absorbed by the parts that state a term named `name` (the loads that state
-    /// `external_force`, the stops that state `stop`), J.
+    /// The energy the parts that state the term `name` absorbed from the rest of the model,
+    /// `Σ Δstored + Σ dissipated − Σ supplied` over them (the loads that state
+    /// `external_force`: `∫ Faero·vs`; the stops that state `stop`: the work pushed into
+    /// them), J. NaN when another part states one of their terms too (the sums would mix
+    /// parts), 0 when no part states `name`.
     pub fn absorbed_by_parts_with(&self, name: &str) -> f64 {
-        self.parts
+        let owners: Vec<&PartEnergy> = self
+            .parts
             .iter()
-            .filter(|p| p.terms.iter().any(|(n, _)| n == name))
-            .map(|p| p.absorbed_j)
-            .sum()
+            .filter(|p| p.terms.iter().any(|t| t == name))
+            .collect();
+        let names: Vec<&String> = owners.iter().flat_map(|p| &p.terms).collect();
+        let shared = self.parts.iter().any(|p| {
+            !owners.iter().any(|o| o.part == p.part) && p.terms.iter().any(|t| names.contains(&t))
+        });
+        if shared {
+            return f64::NAN;
+        }
+        let stored: f64 = owners.iter().map(|p| p.stored_change_j).sum();
+        let mut counted: Vec<&String> = Vec::new();
+        let mut flows = 0.0;
+        for term_name in names {
+            if counted.contains(&term_name) {
+                continue;
+            }
+            counted.push(term_name);
+            for t in self.terms.iter().filter(|t| &t.name == term_name) {
+                flows += if t.supplied { -t.joules } else { t.joules };
+            }
+        }
+        stored + flows + 0.0
     }
 }
 

@@ -9,7 +9,7 @@
 
 use crate::command::{Command, ProfileTable};
 use crate::design::{BuildOptions, DeclaredChain, DeclaredModel, Design};
-use crate::energy::{EnergyBalance, PartEnergy};
+use crate::energy::{EnergyBalance, PartEnergy, TermEnergy};
 use crate::error::EmaError;
 use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
 use crate::faults::FaultSchedule;
@@ -190,7 +190,9 @@ pub struct EnergyMetrics {
     pub peak_bus_power_w: f64,
     /// Peak |Σ Ft·vs|, mechanical power the chains deliver to their surfaces, W.
     pub peak_surface_power_w: f64,
-    /// Every part's energies.
+    /// Every power term, summed over the parts that state it.
+    pub terms: Vec<TermEnergy>,
+    /// Every part's stored energy.
     pub parts: Vec<PartEnergy>,
 }
 
@@ -738,8 +740,8 @@ pub fn run_design_mission(
         friction_j: balance.term("friction"),
         contact_j: balance.term("contact"),
         structural_damping_j: balance.term("damping"),
-        aerodynamic_work_j: balance.absorbed_by_parts_with("external_force") + 0.0,
-        jam_work_j: balance.absorbed_by_parts_with("stop") + 0.0,
+        aerodynamic_work_j: balance.absorbed_by_parts_with("external_force"),
+        jam_work_j: balance.absorbed_by_parts_with("stop"),
         external_work_j: balance.term("external_force"),
         supplied_j: balance.supplied_j,
         dissipated_j: balance.dissipated_j,
@@ -750,9 +752,10 @@ pub fn run_design_mission(
         } else {
             balance.residual_j.abs()
                 / balance
-                    .parts
+                    .terms
                     .iter()
-                    .map(|p| p.supplied_j.abs())
+                    .filter(|t| t.supplied)
+                    .map(|t| t.joules.abs())
                     .sum::<f64>()
                     .max(f64::MIN_POSITIVE)
         },
@@ -767,6 +770,7 @@ pub fn run_design_mission(
         peak_terminal_power_w: observer.peak_power,
         peak_bus_power_w: observer.peak_bus_power,
         peak_surface_power_w: observer.peak_surface_power,
+        terms: balance.terms,
         parts: balance.parts,
     };
     let faults = merged_faults(&chain_reports);

@@ -243,6 +243,14 @@ impl<S: Scalar> Frame<'_, S> {
         self.work.derivative[usize::from(id.0)] = rate;
     }
 
+    /// Adds `rate` to the derivative of state `index` (the audit's sums over parts).
+    #[inline(always)]
+    pub(crate) fn add_to_derivative(&mut self, index: usize, rate: S) {
+        if let Some(slot) = self.work.derivative.get_mut(index) {
+            *slot += rate;
+        }
+    }
+
     /// Writes the rates of the two states of a translational node its owner (a mass)
     /// integrates: `dx/dt = velocity`, `dv/dt = acceleration`. Through the node's own slots,
     /// so a body reads no other handle.

@@ -74,26 +74,28 @@ pub struct Model {
 #[derive(Debug, Clone, PartialEq)]
 struct Audit {
     parts: Vec<AuditedPart>,
+    terms: Vec<AuditTerm>,
 }
 
-/// A part's power terms and the first of their quadrature states (consecutive).
+/// A part's power terms and the quadrature state each is added to.
 #[derive(Debug, Clone, PartialEq)]
 struct AuditedPart {
     /// Index in evaluation order.
     part: usize,
-    first_state: usize,
-    terms: Vec<PowerTerm>,
+    /// One per term, in the part's order.
+    states: Vec<usize>,
 }
 
-/// One power term of a model's energy audit.
+/// One power term of a model's energy audit: the term of that name of every part that states
+/// it, summed, and integrated in one state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AuditTerm {
-    /// The part's full instance name (`left.motor`; `` for a part named at the top scope).
-    pub part: String,
-    /// The term.
+    /// The term (its name and which way it flows).
     pub term: PowerTerm,
-    /// Its quadrature state (J).
+    /// Its quadrature state `energy_{name}` (J).
     pub state: usize,
+    /// The parts that state it, by their full names.
+    pub parts: Vec<String>,
 }
 
 /// A part's power balance at one operating point, W: `supplied + port − dissipated` equals
@@ -420,16 +422,19 @@ impl Model {
         }
     }
 
-    /// Writes every power term as the rate of its quadrature state.
+    /// Adds every part's power terms to the rates of their quadrature states.
     fn integrate_powers<S: ModelScalar>(&self, audit: &Audit, frame: &mut Frame<'_, S>) {
+        for term in &audit.terms {
+            frame.set_derivative(StateId(slot(term.state)), constant(0.0));
+        }
         let mut powers = [constant::<S>(0.0); MAX_POWER_TERMS];
         for audited in &audit.parts {
-            let count = audited.terms.len();
+            let count = audited.states.len();
             if let Some(declared) = self.parts.get(audited.part) {
                 S::powers(declared.part.as_ref(), frame, &mut powers[..count]);
             }
-            for (k, power) in powers[..count].iter().enumerate() {
-                frame.set_derivative(StateId(slot(audited.first_state + k)), *power);
+            for (state, power) in audited.states.iter().zip(&powers[..count]) {
+                frame.add_to_derivative(*state, *power);
             }
         }
     }
@@ -439,50 +444,76 @@ impl Model {
         self.audit.is_some()
     }
 
-    /// The model with its energy audit: for every power term of every part
-    /// ([`super::Part::power_terms`]), a state `{part}_{term}_energy` (J) integrating it.
-    /// With [`Model::stored_energies`] the balance `Σ supplied = Σ dissipated + Δ stored`
-    /// then holds up to the integration error, for whatever parts the model has.
+    /// The model with its energy audit: for every name of a power term its parts state
+    /// ([`super::Part::power_terms`]), a state `energy_{name}` (J) integrating the sum of that
+    /// term over the parts. With [`Model::stored_energies`] the balance `Σ supplied =
+    /// Σ dissipated + Δ stored` then holds up to the integration error, for whatever parts the
+    /// model has, in as many states as there are names (a dozen for any number of chains).
     ///
     /// # Errors
-    /// [`ModelError::DuplicateName`] when a quadrature's name is taken, or a part states
-    /// more than [`MAX_POWER_TERMS`] terms; [`ModelError::TooLarge`] beyond the workspace.
+    /// [`ModelError::DuplicateName`] when a quadrature's name is taken, or a name is stated
+    /// both supplied and dissipated; [`ModelError::InvalidName`] for a part stating more than
+    /// [`MAX_POWER_TERMS`] terms; [`ModelError::TooLarge`] beyond the workspace.
     pub fn with_energy_audit(&self) -> Result<Model, ModelError> {
         if self.audit.is_some() {
             return Ok(self.clone());
         }
         let mut model = self.clone();
-        let mut audited = Vec::new();
+        let mut terms: Vec<AuditTerm> = Vec::new();
+        let mut parts = Vec::new();
         for (index, declared) in self.parts.iter().enumerate() {
-            let terms = declared.part.power_terms();
-            if terms.is_empty() {
+            let stated = declared.part.power_terms();
+            if stated.is_empty() {
                 continue;
             }
-            if terms.len() > MAX_POWER_TERMS {
+            if stated.len() > MAX_POWER_TERMS {
                 return Err(ModelError::InvalidName {
                     name: declared.name.clone(),
                     reason: format!(
                         "a part states at most {MAX_POWER_TERMS} power terms; it states {}",
-                        terms.len()
+                        stated.len()
                     ),
                 });
             }
-            let first_state = model.states.len();
-            for term in &terms {
-                let name = part_local_name(&declared.name, &format!("{}_energy", term.name));
-                if model.names().any(|n| n == name) {
-                    return Err(ModelError::DuplicateName { name });
+            let mut states = Vec::with_capacity(stated.len());
+            for term in stated {
+                let at = match terms.iter().position(|t| t.term.name == term.name) {
+                    Some(at) if terms[at].term.kind != term.kind => {
+                        return Err(ModelError::DuplicateName {
+                            name: format!(
+                                "power term `{}` (stated supplied by one part and dissipated by \
+                                 another: give them distinct names)",
+                                term.name
+                            ),
+                        });
+                    }
+                    Some(at) => at,
+                    None => {
+                        let name = format!("energy_{}", term.name);
+                        if model.names().any(|n| n == name) {
+                            return Err(ModelError::DuplicateName { name });
+                        }
+                        model.state_names.push(name.clone());
+                        model.states.push(StateInfo {
+                            name,
+                            kind: StateKind::Energy,
+                        });
+                        terms.push(AuditTerm {
+                            term,
+                            state: model.states.len() - 1,
+                            parts: Vec::new(),
+                        });
+                        terms.len() - 1
+                    }
+                };
+                if !terms[at].parts.contains(&declared.name) {
+                    terms[at].parts.push(declared.name.clone());
                 }
-                model.state_names.push(name.clone());
-                model.states.push(StateInfo {
-                    name,
-                    kind: StateKind::Energy,
-                });
+                states.push(terms[at].state);
             }
-            audited.push(AuditedPart {
+            parts.push(AuditedPart {
                 part: index,
-                first_state,
-                terms,
+                states,
             });
         }
         if model.states.len() > MAX_STATES {
@@ -492,7 +523,7 @@ impl Model {
                 capacity: MAX_STATES,
             });
         }
-        model.audit = Some(Audit { parts: audited });
+        model.audit = Some(Audit { parts, terms });
         // The power terms read the signals observers read too.
         model.outputs_read = true;
         Ok(model)
@@ -500,21 +531,10 @@ impl Model {
 
     /// The energy audit's terms with their quadrature states (empty without the audit).
     pub fn audit_terms(&self) -> Vec<AuditTerm> {
-        let Some(audit) = &self.audit else {
-            return Vec::new();
-        };
-        audit
-            .parts
-            .iter()
-            .flat_map(|a| {
-                let part = self.parts.get(a.part).map_or("", |d| d.name.as_str());
-                a.terms.iter().enumerate().map(move |(k, term)| AuditTerm {
-                    part: part.to_owned(),
-                    term: *term,
-                    state: a.first_state + k,
-                })
-            })
-            .collect()
+        self.audit
+            .as_ref()
+            .map(|audit| audit.terms.clone())
+            .unwrap_or_default()
     }
 
     /// The energy each part holds at `(state, inputs)` ([`super::Part::stored_energy`]), J,
