@@ -125,7 +125,7 @@ fn simulated_force_fight(
         amplitude: 0.0,
     };
     let inputs = ModelInputs::new(declared, hold, &InputBindings::standard())?;
-    let system = DrivenModel::new(Evaluator::new(model.clone()), inputs);
+    let system = DrivenModel::new(Evaluator::for_declared(declared), inputs);
     let quantities = [model.quantity(forces[0])?, model.quantity(forces[1])?];
     let initial = vec![0.0; model.state_count()];
     let problem = Problem {

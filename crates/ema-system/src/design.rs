@@ -281,10 +281,12 @@ impl ChainContext<'_> {
             chain = chain.direct_drive();
         }
         let owns_surface = connections.surface.is_none();
+        let first_part = m.part_count();
         let handle = m
             .add("", chain, connections)
             .map_err(|e| scope_parameter_error(e, set))?;
         self.chains.push(DeclaredChain {
+            parts: first_part..m.part_count(),
             owns_surface,
             scope,
             set: set.to_owned(),
@@ -321,6 +323,8 @@ pub struct DeclaredChain {
     pub kind: ChainKind,
     /// Whether it declared its own surface (`structure.surface_inertia / surface_arm²`).
     pub owns_surface: bool,
+    /// The declaration indices of its parts ([`Model::evaluation_positions`] finds them).
+    pub parts: std::ops::Range<usize>,
     /// Its handles.
     pub handle: ChainHandle,
     /// The faults it carries (their targets dropped).

@@ -8,11 +8,18 @@
 //! says which was taken and [`Evaluator::path_reason`] why.
 
 use crate::actuator::inputs;
+use crate::chain_slots::{
+    DirectChainSlots, DirectOwnSurfaceChainSlots, GearedChainSlots, GearedOwnSurfaceChainSlots,
+};
+use crate::design::{ChainKind, DeclaredChain, DeclaredModel};
 use crate::reference_slots::ReferenceSlots;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
-use ema_solver::model::{Compiled, FixedCompiled, Model, PinnedSlots};
+use ema_solver::model::{
+    Compiled, FixedCompiled, Grouped, Model, ModelError, PartGroup, PinnedGroup, PinnedSlots,
+    SlotTable,
+};
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
 /// The parts of [`crate::actuator::reference_model`] in its evaluation order: the chain's
@@ -31,6 +38,68 @@ pub type ReferenceParts = (
     (MotorPart, MassPart, MassPart, MassPart, MassPart),
 );
 
+/// The elements of a drive chain, in its evaluation order: anchorage, screw drive, nut–rod,
+/// transmission, sensing, loops.
+pub type ChainElements = (
+    SpringPart,
+    ScrewDrivePart,
+    SpringPart,
+    SpringPart,
+    PositionSensing,
+    CascadeLoops,
+);
+
+/// A drive chain's parts on a surface it does not own: its elements, then its bodies (rotor,
+/// housing, nut, rod).
+pub type ChainParts = (ChainElements, (MotorPart, MassPart, MassPart, MassPart));
+
+/// A drive chain's parts with the surface it owns: its elements, then its bodies (rotor,
+/// housing, nut, rod, surface).
+pub type OwnSurfaceChainParts = (
+    ChainElements,
+    (MotorPart, MassPart, MassPart, MassPart, MassPart),
+);
+
+/// A chain's frame: its twelve states and its surface's two, its two inputs (the command and
+/// its slope), its fourteen signals.
+pub const CHAIN_STATES: usize = 14;
+/// See [`CHAIN_STATES`].
+pub const CHAIN_INPUTS: usize = 2;
+/// See [`CHAIN_STATES`].
+pub const CHAIN_SIGNALS: usize = 14;
+
+/// A chain evaluated as a pinned group of its parts.
+type ChainGroup<L, T> = PinnedGroup<L, T, CHAIN_STATES, CHAIN_INPUTS, CHAIN_SIGNALS>;
+
+/// `chain` of `model` as a pinned group, with the part list and table of its kind.
+fn chain_group(model: &Model, chain: &DeclaredChain) -> Result<Box<dyn PartGroup>, ModelError> {
+    let positions = model.evaluation_positions(chain.parts.clone());
+    fn boxed<L, T>(
+        model: &Model,
+        positions: Vec<usize>,
+        name: &str,
+    ) -> Result<Box<dyn PartGroup>, ModelError>
+    where
+        L: ema_solver::model::PinnedPartList,
+        T: SlotTable,
+    {
+        Ok(Box::new(ChainGroup::<L, T>::new(model, positions, name)?))
+    }
+    let name = chain.label();
+    match (chain.kind, chain.owns_surface) {
+        (ChainKind::Geared, false) => boxed::<ChainParts, GearedChainSlots>(model, positions, name),
+        (ChainKind::DirectDrive, false) => {
+            boxed::<ChainParts, DirectChainSlots>(model, positions, name)
+        }
+        (ChainKind::Geared, true) => {
+            boxed::<OwnSurfaceChainParts, GearedOwnSurfaceChainSlots>(model, positions, name)
+        }
+        (ChainKind::DirectDrive, true) => {
+            boxed::<OwnSurfaceChainParts, DirectOwnSurfaceChainSlots>(model, positions, name)
+        }
+    }
+}
+
 /// States of the reference model (the pinned evaluation's fixed size).
 pub const REFERENCE_STATES: usize = 14;
 
@@ -44,16 +113,32 @@ pub(crate) type PinnedReference =
 pub enum EvaluationPath {
     /// The reference's part list, statically dispatched, every handle index a constant.
     PinnedReference,
+    /// Each of `pinned` of the model's `chains` drive chains as a pinned group (its parts
+    /// statically dispatched, every handle index a constant, in a frame of its own); the other
+    /// parts one by one.
+    PinnedChains {
+        /// Chains evaluated as pinned groups.
+        pinned: usize,
+        /// Chains in the model.
+        chains: usize,
+    },
     /// The model's parts one by one, dispatched dynamically.
     Declared,
 }
 
 impl std::fmt::Display for EvaluationPath {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::PinnedReference => "pinned reference (static dispatch, constant handles)",
-            Self::Declared => "declared (part by part, dynamic dispatch)",
-        })
+        match self {
+            Self::PinnedReference => {
+                f.write_str("pinned reference (static dispatch, constant handles)")
+            }
+            Self::PinnedChains { pinned, chains } => write!(
+                f,
+                "pinned chains ({pinned} of {chains} chains as groups with constant handles, \
+                 the other parts part by part)"
+            ),
+            Self::Declared => f.write_str("declared (part by part, dynamic dispatch)"),
+        }
     }
 }
 
@@ -64,6 +149,7 @@ impl std::fmt::Display for EvaluationPath {
 #[derive(Debug, Clone)]
 enum Kind {
     Pinned(PinnedReference),
+    Grouped { grouped: Grouped, chains: usize },
     Declared(Model),
 }
 
@@ -92,10 +178,64 @@ impl Evaluator {
         }
     }
 
+    /// The fastest evaluation of the declared model `declared`: the pinned reference where
+    /// it is the reference, else each of its drive chains as a pinned group where the chain's
+    /// parts are a kind the library has a table for (a healthy chain, geared or direct, on its
+    /// own surface or another's), else part by part. The reason says which chains are not
+    /// pinned, and why.
+    pub fn for_declared(declared: &DeclaredModel) -> Self {
+        let reference = Self::new(declared.model.clone());
+        if reference.path() == EvaluationPath::PinnedReference {
+            return reference;
+        }
+        let model = &declared.model;
+        let mut groups = Vec::new();
+        let mut left_out = Vec::new();
+        for chain in &declared.chains {
+            match chain_group(model, chain) {
+                Ok(group) => groups.push(group),
+                Err(why) => left_out.push(format!("`{}`: {why}", chain.label())),
+            }
+        }
+        let chains = declared.chains.len();
+        if groups.is_empty() {
+            return Self {
+                kind: Kind::Declared(model.clone()),
+                reason: if left_out.is_empty() {
+                    "the model has no drive chain".into()
+                } else {
+                    format!("no chain can be pinned: {}", left_out.join("; "))
+                },
+            };
+        }
+        let pinned = groups.len();
+        match Grouped::new(model.clone(), groups) {
+            Ok(grouped) => Self {
+                kind: Kind::Grouped { grouped, chains },
+                reason: if left_out.is_empty() {
+                    format!("every chain is a healthy chain of a kind with a table ({pinned})")
+                } else {
+                    format!(
+                        "{pinned} of {chains} chains pinned; not pinned: {}",
+                        left_out.join("; ")
+                    )
+                },
+            },
+            Err(why) => Self {
+                kind: Kind::Declared(model.clone()),
+                reason: format!("the chains' groups do not fit the model: {why}"),
+            },
+        }
+    }
+
     /// The path taken.
     pub fn path(&self) -> EvaluationPath {
-        match self.kind {
+        match &self.kind {
             Kind::Pinned(_) => EvaluationPath::PinnedReference,
+            Kind::Grouped { grouped, chains } => EvaluationPath::PinnedChains {
+                pinned: grouped.groups().count(),
+                chains: *chains,
+            },
             Kind::Declared(_) => EvaluationPath::Declared,
         }
     }
@@ -109,6 +249,7 @@ impl Evaluator {
     pub fn model(&self) -> &Model {
         match &self.kind {
             Kind::Pinned(pinned) => pinned.model(),
+            Kind::Grouped { grouped, .. } => grouped.model(),
             Kind::Declared(model) => model,
         }
     }
@@ -131,6 +272,7 @@ impl Evaluator {
                         .derivatives_out_of_line(state, inputs, derivative);
                 }
             }
+            Kind::Grouped { grouped, .. } => grouped.derivatives(state, inputs, derivative),
             Kind::Declared(model) => model.derivatives(state, inputs, derivative),
         }
     }
@@ -147,6 +289,7 @@ impl Evaluator {
             Kind::Pinned(pinned) => pinned
                 .compiled()
                 .evaluate(state, inputs, derivative, signals),
+            Kind::Grouped { grouped, .. } => grouped.evaluate(state, inputs, derivative, signals),
             Kind::Declared(model) => model.evaluate(state, inputs, derivative, signals),
         }
     }
@@ -155,13 +298,13 @@ impl Evaluator {
     pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
         match &self.kind {
             Kind::Pinned(pinned) => pinned.compiled().state_jacobian_into(state, inputs, out),
+            Kind::Grouped { grouped, .. } => grouped.state_jacobian_into(state, inputs, out),
             Kind::Declared(model) => model.state_jacobian_into(state, inputs, out),
         }
     }
 }
 
-/// Inputs held on the stack up to this count.
-const STACK_INPUTS: usize = 8;
+use ema_solver::model::STACK_INPUT_COUNT as STACK_INPUTS;
 
 /// A model's evaluation driven by inputs that are functions of time: the ODE the integrators
 /// solve, `dx/dt = f(x, u(t))`, with the exact Jacobian, on whichever path the model takes.
@@ -209,7 +352,7 @@ impl<U: ema_solver::model::InputSignal> DrivenModel<U> {
         let count = self.model().input_count();
         if count <= STACK_INPUTS {
             let mut buffer = [0.0; STACK_INPUTS];
-            self.inputs.inputs_at(time, &mut buffer[..count]);
+            self.inputs.inputs_into(time, &mut buffer, count);
             with(&buffer[..count])
         } else {
             let mut buffer = vec![0.0; count];
@@ -265,5 +408,236 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
             && self.at_time(time, |inputs| {
                 closed.state_jacobian_into(state, inputs, out)
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::ChainConnections;
+    use crate::design::{BuildOptions, Design, ParameterSets};
+    use crate::parameters::EmaParameters;
+    use ema_solver::model::group_slots;
+    use ema_structure::Mass;
+
+    /// The canonical declaration of a chain of `kind`, on its own surface or another's: the
+    /// command's inputs first, the surface (when not the chain's) next, the chain at the top
+    /// level. Its layout is a chain's frame.
+    fn canonical(kind: ChainKind, owns_surface: bool) -> DeclaredModel {
+        let design = Design::new(
+            "canonical chain",
+            ParameterSets::single(EmaParameters::default()),
+            move |m, cx| {
+                let position_command = m.input("position_command");
+                let command_rate = m.input("command_rate");
+                let surface = if owns_surface {
+                    None
+                } else {
+                    let mass = Mass::new(1.0, "structure.surface_inertia")?;
+                    Some(m.add("surface", mass, ())?)
+                };
+                let connections = ChainConnections {
+                    position_command,
+                    command_rate,
+                    surface,
+                };
+                cx.drive_chain(m, "", kind, connections)?;
+                Ok(())
+            },
+        );
+        design.build(&BuildOptions::default()).unwrap()
+    }
+
+    fn table(kind: ChainKind, owns_surface: bool) -> Vec<u8> {
+        let declared = canonical(kind, owns_surface);
+        let positions = declared
+            .model
+            .evaluation_positions(declared.chains[0].parts.clone());
+        if owns_surface {
+            group_slots::<OwnSurfaceChainParts>(&declared.model, &positions).unwrap()
+        } else {
+            group_slots::<ChainParts>(&declared.model, &positions).unwrap()
+        }
+    }
+
+    /// The text of `src/chain_slots.rs`.
+    fn chain_slots_source() -> String {
+        let rows = |slots: &[u8]| -> String {
+            slots
+                .chunks(16)
+                .map(|row| {
+                    let row: Vec<String> = row.iter().map(u8::to_string).collect();
+                    format!("        {},\n", row.join(", "))
+                })
+                .collect()
+        };
+        let mut text = String::from(
+            "//! Generated by `EMA_WRITE_SLOTS=1 cargo test -p ema-system slot_table` from the \
+             canonical\n//! declarations of a drive chain: the handle indices of\n//! \
+             [`crate::evaluation::ChainParts`] and [`crate::evaluation::OwnSurfaceChainParts`] \
+             in a\n//! chain's frame, in their visit order. A chain is evaluated with them only \
+             where its handles\n//! follow the same layout.\n\nuse ema_solver::model::SlotTable;\n",
+        );
+        for (name, doc, kind, owns) in [
+            (
+                "GearedChainSlots",
+                "A geared chain on a surface it does not own.",
+                ChainKind::Geared,
+                false,
+            ),
+            (
+                "DirectChainSlots",
+                "A direct-drive chain on a surface it does not own.",
+                ChainKind::DirectDrive,
+                false,
+            ),
+            (
+                "GearedOwnSurfaceChainSlots",
+                "A geared chain owning its surface.",
+                ChainKind::Geared,
+                true,
+            ),
+            (
+                "DirectOwnSurfaceChainSlots",
+                "A direct-drive chain owning its surface.",
+                ChainKind::DirectDrive,
+                true,
+            ),
+        ] {
+            text += &format!(
+                "\n/// {doc}\n#[derive(Debug, Clone, Copy)]\npub(crate) struct {name};\n\nimpl \
+                 SlotTable for {name} {{\n    #[rustfmt::skip]\n    const SLOTS: &'static [u8] \
+                 = &[\n{}    ];\n}}\n",
+                rows(&table(kind, owns))
+            );
+        }
+        text
+    }
+
+    /// Two chains of `kind` on one surface under an aerodynamic load, the chains' sets
+    /// differing (so a mix-up of their handles would show).
+    fn pair(kind: ChainKind) -> DeclaredModel {
+        let p = EmaParameters::default();
+        let mut right = p;
+        right.prsm.clearance = 3e-5;
+        right.motor.viscous_friction *= 1.5;
+        let sets = ParameterSets::shared(p)
+            .with_set("left", p)
+            .with_set("right", right);
+        let design = Design::new("pair", sets, move |m, cx| {
+            let position_command = m.input("position_command");
+            let command_rate = m.input("command_rate");
+            let external_force = m.input("external_force");
+            let surface = m.add(
+                "surface",
+                Mass::new(2000.0, "structure.surface_inertia")?,
+                (),
+            )?;
+            for side in ["left", "right"] {
+                let connections = ChainConnections {
+                    position_command,
+                    command_rate,
+                    surface: Some(surface),
+                };
+                m.scoped(side, |m| cx.drive_chain(m, side, kind, connections))?;
+            }
+            let load = ema_structure::AerodynamicConnections {
+                surface,
+                external_force,
+                constant_external_force: 0.0,
+            };
+            m.add("aero", ema_structure::AerodynamicLoad::new(1e6)?, load)?;
+            Ok(())
+        });
+        design.build(&BuildOptions::default()).unwrap()
+    }
+
+    fn pseudo_random(k: usize) -> f64 {
+        ((k as f64 * 0.618_033_988_749_895).fract() - 0.5) * 2.0
+    }
+
+    /// The chains evaluated as pinned groups give the declared model's derivatives, signals
+    /// and Jacobian, at states with the contacts open and closed and the loops saturated.
+    #[test]
+    fn pinned_chains_evaluate_as_the_declaration() {
+        for kind in [ChainKind::Geared, ChainKind::DirectDrive] {
+            let declared = pair(kind);
+            let fast = Evaluator::for_declared(&declared);
+            assert_eq!(
+                fast.path(),
+                EvaluationPath::PinnedChains {
+                    pinned: 2,
+                    chains: 2
+                },
+                "{}",
+                fast.path_reason()
+            );
+            let model = &declared.model;
+            let n = model.state_count();
+            for trial in 0..40 {
+                let state: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let scale = [20.0, 30.0, 300.0, 1e-5, 1e-2][i % 5];
+                        scale * pseudo_random(trial * n + i + 1)
+                    })
+                    .collect();
+                let inputs = [1e-3 * pseudo_random(trial), 0.01, 50.0];
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                let (mut sa, mut sb) = (
+                    vec![0.0; model.signal_count()],
+                    vec![0.0; model.signal_count()],
+                );
+                fast.evaluate(&state, &inputs, &mut a, &mut sa);
+                model.evaluate(&state, &inputs, &mut b, &mut sb);
+                let close = |x: &[f64], y: &[f64]| {
+                    x.iter()
+                        .zip(y)
+                        .all(|(x, y)| (x - y).abs() <= 1e-13 * x.abs().max(y.abs()).max(1e-300))
+                };
+                assert!(close(&a, &b), "{kind:?} derivatives\n{a:?}\n{b:?}");
+                assert!(close(&sa, &sb), "{kind:?} signals");
+                let mut d = vec![0.0; n];
+                fast.derivatives(&state, &inputs, &mut d);
+                assert!(close(&d, &b), "{kind:?} derivatives only");
+                let (mut ja, mut jb) = (vec![0.0; n * n], vec![0.0; n * n]);
+                assert!(fast.state_jacobian_into(&state, &inputs, &mut ja));
+                assert!(model.state_jacobian_into(&state, &inputs, &mut jb));
+                assert!(close(&ja, &jb), "{kind:?} Jacobian");
+            }
+        }
+    }
+
+    /// A chain with a fault, or the heating, is not a kind with a table: it is evaluated part
+    /// by part, and the reason says so.
+    #[test]
+    fn a_chain_without_a_table_is_said_to_run_part_by_part() {
+        let mut p = EmaParameters::default();
+        p.thermal.enabled = true;
+        let declared = Design::reference(&p)
+            .build(&BuildOptions::default())
+            .unwrap();
+        let evaluator = Evaluator::for_declared(&declared);
+        assert_eq!(evaluator.path(), EvaluationPath::Declared);
+        assert!(
+            evaluator.path_reason().contains("no chain can be pinned"),
+            "{}",
+            evaluator.path_reason()
+        );
+    }
+
+    /// `src/chain_slots.rs` is the table of the canonical chains' handle indices; with
+    /// `EMA_WRITE_SLOTS=1` this test writes it.
+    #[test]
+    fn the_chain_slot_tables_are_the_canonical_declarations() {
+        let text = chain_slots_source();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/chain_slots.rs");
+        if std::env::var_os("EMA_WRITE_SLOTS").is_some() {
+            std::fs::write(path, &text).unwrap();
+        }
+        assert_eq!(
+            std::fs::read_to_string(path).unwrap(),
+            text,
+            "the table is stale: EMA_WRITE_SLOTS=1 cargo test -p ema-system slot_table"
+        );
     }
 }

@@ -57,6 +57,7 @@
 pub mod actuator;
 pub mod analysis;
 pub mod chain;
+mod chain_slots;
 pub mod command;
 pub mod design;
 pub mod energy;

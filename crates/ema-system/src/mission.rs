@@ -578,7 +578,7 @@ pub fn run_design_mission(
     crate::sanity::check_before_model_run(model, &setup, options)?;
     let mut inputs =
         ModelInputs::new(&declared, setup.command.clone(), &InputBindings::standard())?;
-    let evaluator = Evaluator::new(model.clone());
+    let evaluator = Evaluator::for_declared(&declared);
     let path = evaluator.path();
     let mut chains = Vec::with_capacity(declared.chains.len());
     for chain in &declared.chains {

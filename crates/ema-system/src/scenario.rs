@@ -632,7 +632,7 @@ pub fn run_declared(
     let model = &declared.model;
     crate::sanity::check_before_model_run(model, setup, options)?;
     let inputs = ModelInputs::new(declared, setup.command.clone(), bindings)?;
-    let system = DrivenModel::new(Evaluator::new(model.clone()), inputs);
+    let system = DrivenModel::new(Evaluator::for_declared(declared), inputs);
     let mut chains = Vec::with_capacity(declared.chains.len());
     let mut accumulators = Vec::with_capacity(declared.chains.len());
     for chain in &declared.chains {

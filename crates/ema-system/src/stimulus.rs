@@ -13,7 +13,7 @@ use crate::design::DeclaredModel;
 use crate::error::EmaError;
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::gust::Gust;
-use ema_solver::model::{InputSignal, Model, ModelError, Quantity};
+use ema_solver::model::{InputSignal, Model, ModelError, Quantity, STACK_INPUT_COUNT};
 
 /// What an input of the model follows.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,11 +102,39 @@ enum Drive {
     },
 }
 
+/// The inputs of a small model whose inputs are the command, its slope and constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FastInputs {
+    template: [f64; STACK_INPUT_COUNT],
+    /// Indices masked to the buffer: no bounds check.
+    position: Option<u8>,
+    rate: Option<u8>,
+}
+
+/// How an input's value is made from the command, cheaply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Command,
+    CommandPlus,
+    Rate,
+    Constant,
+    Other,
+}
+
 /// The inputs of one model in one run (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct ModelInputs {
     command: Command,
     drives: Vec<Drive>,
+    /// Each input's kind of value and the constant it takes (a constant, an offset): one
+    /// pass over them per evaluation.
+    kinds: Vec<(Kind, f64)>,
+    /// For a model of at most eight inputs: the constants in place (0 elsewhere) and where the
+    /// command's value and slope go, so that an evaluation copies the buffer and writes two
+    /// entries.
+    fast: Option<FastInputs>,
+    /// The inputs whose value is a fault's or a gust's, with their drives.
+    others: Vec<(usize, Drive)>,
     chain_faults: Vec<FaultSchedule>,
     gusts: Vec<(Gust, f64)>,
     /// The reading each chain's frozen force sensor holds, once sampled at its onset.
@@ -248,9 +276,51 @@ impl ModelInputs {
                 })
             })
             .collect::<Result<Vec<Drive>, EmaError>>()?;
+        let mut others = Vec::new();
+        let kinds: Vec<(Kind, f64)> = drives
+            .iter()
+            .enumerate()
+            .map(|(index, drive)| match *drive {
+                Drive::Source(InputSource::Constant(value)) => (Kind::Constant, value),
+                Drive::Source(InputSource::Command) => (Kind::Command, 0.0),
+                Drive::Source(InputSource::CommandPlus(offset)) => (Kind::CommandPlus, offset),
+                Drive::Source(InputSource::CommandRate) => (Kind::Rate, 0.0),
+                other => {
+                    others.push((index, other));
+                    (Kind::Other, 0.0)
+                }
+            })
+            .collect();
+        let fast = (drives.len() <= STACK_INPUT_COUNT
+            && others.is_empty()
+            && kinds.iter().filter(|(k, _)| *k == Kind::Command).count() <= 1
+            && kinds.iter().filter(|(k, _)| *k == Kind::Rate).count() <= 1
+            && kinds.iter().all(|(k, _)| *k != Kind::CommandPlus))
+        .then(|| {
+            let mut template = [0.0; STACK_INPUT_COUNT];
+            for (slot, (kind, value)) in template.iter_mut().zip(&kinds) {
+                if *kind == Kind::Constant {
+                    *slot = *value;
+                }
+            }
+            let at = |wanted: Kind| {
+                kinds
+                    .iter()
+                    .position(|(k, _)| *k == wanted)
+                    .and_then(|i| u8::try_from(i).ok())
+            };
+            FastInputs {
+                template,
+                position: at(Kind::Command),
+                rate: at(Kind::Rate),
+            }
+        });
         Ok(Self {
             command,
             drives,
+            kinds,
+            fast,
+            others,
             chain_faults: declared.chains.iter().map(|c| c.faults.clone()).collect(),
             gusts,
             held_forces: vec![None; declared.chains.len()],
@@ -329,22 +399,49 @@ impl ModelInputs {
 }
 
 impl InputSignal for ModelInputs {
+    #[inline(always)]
+    fn inputs_into(&self, time: f64, buffer: &mut [f64; STACK_INPUT_COUNT], count: usize) {
+        match &self.fast {
+            Some(fast) => {
+                *buffer = fast.template;
+                let (position, rate) = self.command.value_and_rate(time);
+                let mask = STACK_INPUT_COUNT - 1;
+                if let Some(i) = fast.position {
+                    buffer[usize::from(i) & mask] = position;
+                }
+                if let Some(i) = fast.rate {
+                    buffer[usize::from(i) & mask] = rate;
+                }
+            }
+            None => self.inputs_at(time, &mut buffer[..count.min(STACK_INPUT_COUNT)]),
+        }
+    }
+
     #[inline]
     fn inputs_at(&self, time: f64, inputs: &mut [f64]) {
         let (position, rate) = self.command.value_and_rate(time);
-        for (slot, drive) in inputs.iter_mut().zip(&self.drives) {
-            *slot = match *drive {
-                Drive::Source(InputSource::Command) => position,
-                Drive::Source(InputSource::CommandPlus(offset)) => position + offset,
-                Drive::Source(InputSource::CommandRate) => rate,
-                Drive::Source(InputSource::Constant(value)) => value,
+        for (slot, &(kind, value)) in inputs.iter_mut().zip(&self.kinds) {
+            *slot = match kind {
+                Kind::Command => position,
+                Kind::CommandPlus => position + value,
+                Kind::Rate => rate,
+                Kind::Constant => value,
+                Kind::Other => f64::NAN,
+            };
+        }
+        for &(index, drive) in &self.others {
+            let value = match drive {
                 Drive::Fault { chain, input } => self.fault_value(chain, input, time),
                 Drive::Gust { gust, constant } => match self.gusts.get(gust) {
                     Some((g, onset)) if time >= *onset => constant + g.force_at(time - onset),
                     Some(_) => constant,
                     None => f64::NAN,
                 },
+                Drive::Source(_) => f64::NAN,
             };
+            if let Some(slot) = inputs.get_mut(index) {
+                *slot = value;
+            }
         }
     }
 }

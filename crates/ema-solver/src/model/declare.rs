@@ -176,6 +176,12 @@ impl ModelBuilder {
         result
     }
 
+    /// How many parts have been added so far: the declaration index of the next part
+    /// ([`Model::evaluation_positions`] finds a component's parts from two counts).
+    pub fn part_count(&self) -> usize {
+        self.parts.len()
+    }
+
     /// The current scope's path (`left`, `wing.left`; empty at the top level).
     pub fn current_scope(&self) -> String {
         self.scope.join(".")

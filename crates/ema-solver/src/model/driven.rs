@@ -4,10 +4,23 @@
 use super::model::{Model, STACK_INPUTS};
 use crate::system::OdeSystem;
 
+/// Inputs held on the stack by an evaluation, up to this count.
+pub const STACK_INPUT_COUNT: usize = 8;
+
 /// Inputs as functions of time.
 pub trait InputSignal {
     /// Writes `u(time)` into `inputs` (one entry per model input).
     fn inputs_at(&self, time: f64, inputs: &mut [f64]);
+
+    /// Writes `u(time)` into the first `count` (at most [`STACK_INPUT_COUNT`]) entries of a
+    /// stack buffer: what an evaluation calls on its hot path. By default
+    /// [`InputSignal::inputs_at`]; a signal whose inputs are mostly constants may copy them in
+    /// whole.
+    #[inline(always)]
+    fn inputs_into(&self, time: f64, buffer: &mut [f64; STACK_INPUT_COUNT], count: usize) {
+        let count = count.min(STACK_INPUT_COUNT);
+        self.inputs_at(time, &mut buffer[..count]);
+    }
 }
 
 impl<F: Fn(f64, &mut [f64])> InputSignal for F {

@@ -41,8 +41,9 @@ const NO_EFFORT: f64 = -0.0;
 
 /// States a model can have (the last slot of the workspace's state vectors is the ground's).
 pub const MAX_STATES: usize = SLOTS - 1;
-/// Signals a model can have.
-pub const MAX_SIGNALS: usize = SLOTS;
+/// Signals a model can have (the last slot of the workspace's signal vector is a sink that a
+/// group's signals no other part reads are written to).
+pub const MAX_SIGNALS: usize = SLOTS - 1;
 /// Inputs a model can have.
 pub const MAX_INPUTS: usize = SLOTS;
 
@@ -171,6 +172,51 @@ impl<S: Scalar> Frame<'_, S> {
             .get(index)
             .copied()
             .unwrap_or(constant(f64::NAN))
+    }
+
+    /// Whether the frame writes the observers' signals.
+    #[inline(always)]
+    pub(crate) fn outputs(&self) -> bool {
+        self.outputs
+    }
+
+    /// The state in slot `slot`.
+    #[inline(always)]
+    pub(crate) fn state_slot(&self, slot: Slot) -> S {
+        self.work.state[usize::from(slot)]
+    }
+
+    /// The input in slot `slot`.
+    #[inline(always)]
+    pub(crate) fn input_slot(&self, slot: Slot) -> S {
+        self.work.inputs[usize::from(slot)]
+    }
+
+    /// Writes the signal in slot `slot`.
+    #[inline(always)]
+    pub(crate) fn set_signal_slot(&mut self, slot: Slot, value: S) {
+        self.work.signals[usize::from(slot)] = value;
+    }
+
+    /// Writes the derivative in slot `slot`.
+    #[inline(always)]
+    pub(crate) fn set_derivative_slot(&mut self, slot: Slot, value: S) {
+        self.work.derivative[usize::from(slot)] = value;
+    }
+
+    /// Adds `value` to the derivative slot `slot` (an effort at a node).
+    #[inline(always)]
+    pub(crate) fn add_derivative_slot(&mut self, slot: Slot, value: S) {
+        self.work.derivative[usize::from(slot)] += value;
+    }
+
+    /// The first `K` signals.
+    #[inline(always)]
+    pub(crate) fn fixed_signals<const K: usize>(&self) -> [S; K] {
+        match self.work.signals.first_chunk::<K>() {
+            Some(signals) => *signals,
+            None => [constant(f64::NAN); K],
+        }
     }
 
     /// Clears the first `count` derivatives (to sum the efforts again).

@@ -182,25 +182,40 @@ mod sealed {
     pub trait Sealed {}
 }
 
+/// What a handle's index points into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SlotKind {
+    /// A state (a node's position or velocity, an angle, any state).
+    State,
+    /// A signal.
+    Signal,
+    /// An input.
+    Input,
+    /// Not an index: whether an optional handle is there, or a structural flag (1 or 0).
+    Flag,
+}
+
 /// What visits a handle's index: only this module's visitors (one records the indices, one
 /// writes them from a table), so no other code can move a handle.
 pub trait SlotVisitor: sealed::Sealed {
-    /// Visits one index.
+    /// Visits one index, of the kind `kind`.
     #[doc(hidden)]
-    fn visit(&mut self, slot: &mut u8);
+    fn visit(&mut self, slot: &mut u8, kind: SlotKind);
 }
 
-/// Records every index it visits.
+/// Records every index it visits, with its kind.
 #[derive(Debug, Default)]
 pub(crate) struct SlotRecorder {
     pub(crate) slots: Vec<Slot>,
+    pub(crate) kinds: Vec<SlotKind>,
 }
 
 impl sealed::Sealed for SlotRecorder {}
 
 impl SlotVisitor for SlotRecorder {
-    fn visit(&mut self, slot: &mut u8) {
+    fn visit(&mut self, slot: &mut u8, kind: SlotKind) {
         self.slots.push(*slot);
+        self.kinds.push(kind);
     }
 }
 
@@ -216,7 +231,7 @@ impl sealed::Sealed for SlotWriter<'_> {}
 
 impl SlotVisitor for SlotWriter<'_> {
     #[inline(always)]
-    fn visit(&mut self, slot: &mut u8) {
+    fn visit(&mut self, slot: &mut u8, _kind: SlotKind) {
         if let Some(value) = self.slots.get(self.at) {
             *slot = *value;
         }
@@ -227,37 +242,37 @@ impl SlotVisitor for SlotWriter<'_> {
 impl Handles for TranslationalNode {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        visitor.visit(&mut self.position);
-        visitor.visit(&mut self.velocity);
+        visitor.visit(&mut self.position, SlotKind::State);
+        visitor.visit(&mut self.velocity, SlotKind::State);
     }
 }
 
 impl Handles for RotationalNode {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        visitor.visit(&mut self.angle);
-        visitor.visit(&mut self.speed);
+        visitor.visit(&mut self.angle, SlotKind::State);
+        visitor.visit(&mut self.speed, SlotKind::State);
     }
 }
 
 impl Handles for StateId {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        visitor.visit(&mut self.0);
+        visitor.visit(&mut self.0, SlotKind::State);
     }
 }
 
 impl<Q> Handles for Signal<Q> {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        visitor.visit(&mut self.index);
+        visitor.visit(&mut self.index, SlotKind::Signal);
     }
 }
 
 impl<Q> Handles for Input<Q> {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
-        visitor.visit(&mut self.index);
+        visitor.visit(&mut self.index, SlotKind::Input);
     }
 }
 
@@ -268,7 +283,7 @@ impl<T: Handles> Handles for Option<T> {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
         let mut present = u8::from(self.is_some());
-        visitor.visit(&mut present);
+        visitor.visit(&mut present, SlotKind::Flag);
         if present == 0 {
             *self = None;
         } else if let Some(handles) = self {
@@ -284,7 +299,7 @@ impl Handles for bool {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
         let mut flag = u8::from(*self);
-        visitor.visit(&mut flag);
+        visitor.visit(&mut flag, SlotKind::Flag);
         *self = flag != 0;
     }
 }

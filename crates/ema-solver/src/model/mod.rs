@@ -73,6 +73,7 @@ mod declare;
 mod driven;
 mod error;
 mod frame;
+mod group;
 mod handles;
 #[allow(clippy::module_inception)]
 mod model;
@@ -81,12 +82,13 @@ mod probe;
 
 pub use compiled::{Compiled, FixedCompiled, PartList, PinnedPartList, PinnedSlots, SlotTable};
 pub use declare::{Component, ModelBuilder};
-pub use driven::{Driven, InputSignal};
+pub use driven::{Driven, InputSignal, STACK_INPUT_COUNT};
 pub use error::ModelError;
 pub use frame::{Frame, MAX_INPUTS, MAX_SIGNALS, MAX_STATES, Workspace};
+pub use group::{GroupScalar, Grouped, PartGroup, PinnedGroup, group_slots};
 pub use handles::{
-    Angle, AngularSpeed, Handles, Input, Length, Quantity, RotationalNode, Signal, SlotVisitor,
-    SlotWriter, StateId, TranslationalNode, Velocity,
+    Angle, AngularSpeed, Handles, Input, Length, Quantity, RotationalNode, Signal, SlotKind,
+    SlotVisitor, SlotWriter, StateId, TranslationalNode, Velocity,
 };
 pub use model::{
     AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance, StateInfo, StateKind,

@@ -332,6 +332,39 @@ impl Model {
         &self.inputs
     }
 
+    /// The declared parts, in evaluation order.
+    pub(crate) fn declared_parts(&self) -> impl ExactSizeIterator<Item = &Declared> {
+        self.parts.iter()
+    }
+
+    /// Evaluates the part at evaluation position `position` on `frame`.
+    #[inline(always)]
+    pub(crate) fn run_part<S: ModelScalar>(&self, position: usize, frame: &mut Frame<'_, S>) {
+        if let Some(declared) = self.parts.get(position) {
+            S::run(declared.part.as_ref(), frame);
+        }
+    }
+
+    /// The energy audit's quadratures on `frame`, after every part ran (nothing without the
+    /// audit).
+    #[inline(always)]
+    pub(crate) fn run_audit<S: ModelScalar>(&self, frame: &mut Frame<'_, S>) {
+        if let Some(audit) = &self.audit {
+            self.integrate_powers(audit, frame);
+        }
+    }
+
+    /// The evaluation positions of the parts declared at `declared` (declaration indices, as
+    /// [`super::ModelBuilder::part_count`] counts them), ascending.
+    pub fn evaluation_positions(&self, declared: core::ops::Range<usize>) -> Vec<usize> {
+        self.parts
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| declared.contains(&p.declared_at))
+            .map(|(i, _)| i)
+            .collect()
+    }
+
     /// The parts, in evaluation order.
     pub(crate) fn parts_in_order(&self) -> impl ExactSizeIterator<Item = (&str, &dyn DynPart)> {
         self.parts

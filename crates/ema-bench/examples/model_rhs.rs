@@ -1,0 +1,125 @@
+//! Calls the right-hand side of a design N times, as the integrators call it (through
+//! `&dyn OdeSystem`, inputs from the step's command), at the state the design reaches 12 s
+//! into the command profile (as `rhs_loop` does for the reference): a small binary for
+//! callgrind's instruction counts.
+//!
+//! ```text
+//! cargo build --release -p ema-bench --example model_rhs
+//! valgrind --tool=callgrind --toggle-collect='model_rhs::rhs_loop' \
+//!     target/release/examples/model_rhs pair 10000
+//! ```
+//!
+//! The first argument picks the design: `reference`, `pair`, `damper` (the reference with a
+//! user's surface damper), `thermal` (the reference with its winding's heating), or
+//! `fleetN` (N chains in pairs on N/2 surfaces); `jacobian` in front (`jacobian pair`) calls the
+//! exact Jacobian instead. Each loop is its own non-inlined function, so `--toggle-collect`
+//! counts exactly the calls; divide by N. It prints the evaluation path the design took.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use ema_bench::designs::{fleet, with_surface_damper};
+use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
+use ema_solver::system::OdeSystem;
+use ema_system::EmaParameters;
+use ema_system::command::Command;
+use ema_system::design::{BuildOptions, Design};
+use ema_system::evaluation::{DrivenModel, Evaluator};
+use ema_system::stimulus::{InputBindings, ModelInputs};
+use std::hint::black_box;
+
+const TIME: f64 = 12.0;
+
+#[inline(never)]
+fn rhs_loop(system: &dyn OdeSystem, state: &[f64], n: usize) -> f64 {
+    let mut derivative = vec![0.0; state.len()];
+    let mut sum = 0.0;
+    for _ in 0..n {
+        system.rhs(
+            black_box(TIME),
+            black_box(state),
+            black_box(&mut derivative),
+        );
+        sum += derivative[2];
+    }
+    sum
+}
+
+#[inline(never)]
+fn jacobian_loop(system: &dyn OdeSystem, state: &[f64], n: usize) -> f64 {
+    let mut jacobian = vec![0.0; state.len() * state.len()];
+    let mut sum = 0.0;
+    for _ in 0..n {
+        system.jacobian(black_box(TIME), black_box(state), black_box(&mut jacobian));
+        sum += jacobian[2];
+    }
+    sum
+}
+
+fn design(name: &str) -> Design {
+    let p = EmaParameters::default();
+    match name {
+        "reference" => Design::reference(&p),
+        "pair" => fleet(2),
+        "damper" => with_surface_damper(&p, 2e4),
+        "thermal" => {
+            let mut p = p;
+            p.thermal.enabled = true;
+            Design::reference(&p)
+        }
+        other => match other.strip_prefix("fleet").and_then(|n| n.parse().ok()) {
+            Some(chains) => fleet(chains),
+            None => panic!("unknown design `{other}`"),
+        },
+    }
+}
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let jacobian = args.first().is_some_and(|a| a == "jacobian");
+    if jacobian {
+        args.remove(0);
+    }
+    let name = args.first().cloned().unwrap_or_else(|| "pair".into());
+    let n: usize = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(10_000);
+    let declared = design(&name).build(&BuildOptions::default()).unwrap();
+    let command = Command::Profile(ema_system::command::ProfileTable::builtin().unwrap());
+    let breakpoints = command.breakpoints();
+    let profile = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
+    let system = DrivenModel::new(Evaluator::for_declared(&declared), profile);
+    let initial = vec![0.0; system.dimension()];
+    let mut state = initial.clone();
+    DormandPrince::new(AdaptiveOptions {
+        max_step: 1e-3,
+        ..AdaptiveOptions::default()
+    })
+    .unwrap()
+    .solve(
+        &system,
+        &Problem {
+            start_time: 0.0,
+            end_time: TIME,
+            initial_state: &initial,
+            breakpoints: &breakpoints,
+        },
+        &Sampling::Times(vec![TIME]),
+        &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
+    )
+    .unwrap();
+    let step = Command::Step {
+        time: 0.1,
+        amplitude: 1e-3,
+    };
+    let system =
+        system.with_inputs(ModelInputs::new(&declared, step, &InputBindings::standard()).unwrap());
+    println!(
+        "{name}: {} states, path {} ({})",
+        system.dimension(),
+        system.evaluator().path(),
+        system.evaluator().path_reason()
+    );
+    let sum = if jacobian {
+        jacobian_loop(&system, &state, n)
+    } else {
+        rhs_loop(&system, &state, n)
+    };
+    println!("{sum:e}");
+}
