@@ -39,6 +39,21 @@ pub trait OdeSystem {
         let _ = (time, state, out);
         false
     }
+
+    /// Number of switching functions (see [`OdeSystem::switching`]); none by default.
+    fn switching_count(&self) -> usize {
+        0
+    }
+
+    /// Writes the `switching_count()` switching functions `g_k(t, x)` at `(time, state)` into
+    /// `out`: functions whose change of sign marks where the right-hand side jumps or its
+    /// Jacobian changes abruptly with the state (a contact that closes). The adaptive
+    /// methods locate each change of sign inside a step on their dense output, end the step
+    /// just past it (on the new side), and start the next one afresh there: a new Jacobian,
+    /// no memory of the old regime in the step-size controller. By default there are none.
+    fn switching(&self, time: f64, state: &[f64], out: &mut [f64]) {
+        let _ = (time, state, out);
+    }
 }
 
 /// A system with explicit inputs `u` and outputs `y`:

@@ -542,6 +542,99 @@ fn dopri5_without_the_breakpoint_still_works_but_rejects_steps() {
     assert!((solution.final_state[0] - 0.5).abs() < 1e-5);
 }
 
+/// dx/dt = 1 below x = 1 and 3 above it: the slope jumps with the state, at t = 1, and
+/// `x = t` before, `1 + 3(t − 1)` after. With `switching`, `g = x − 1` tells the solver.
+struct StateKink {
+    switching: bool,
+}
+
+impl OdeSystem for StateKink {
+    fn dimension(&self) -> usize {
+        1
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &["x"]
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = if x[0] < 1.0 { 1.0 } else { 3.0 };
+    }
+    fn switching_count(&self) -> usize {
+        usize::from(self.switching)
+    }
+    fn switching(&self, _t: f64, x: &[f64], out: &mut [f64]) {
+        out[0] = x[0] - 1.0;
+    }
+}
+
+#[test]
+fn every_adaptive_method_steps_onto_a_switching_function_instead_of_across_it() {
+    let options = AdaptiveOptions {
+        relative_tolerance: 1e-6,
+        absolute_tolerance: 1e-9,
+        ..AdaptiveOptions::default()
+    };
+    type Solve<'a> = &'a dyn Fn(&StateKink) -> Solution;
+    let methods: [(&str, Solve); 3] = [
+        ("DOPRI5", &|system| {
+            let solver = DormandPrince::new(options.clone()).unwrap();
+            run(
+                &solver,
+                system,
+                &span(0.0, 2.0, &[0.0]),
+                &Sampling::EveryStep,
+            )
+            .unwrap()
+            .0
+        }),
+        ("TR-BDF2", &|system| {
+            let solver = TrBdf2::new(TrBdf2Options::from_adaptive(&options)).unwrap();
+            run(
+                &solver,
+                system,
+                &span(0.0, 2.0, &[0.0]),
+                &Sampling::EveryStep,
+            )
+            .unwrap()
+            .0
+        }),
+        ("ROS34PW2", &|system| {
+            let solver = Rosenbrock::new(RosenbrockOptions::from_adaptive(&options)).unwrap();
+            run(
+                &solver,
+                system,
+                &span(0.0, 2.0, &[0.0]),
+                &Sampling::EveryStep,
+            )
+            .unwrap()
+            .0
+        }),
+    ];
+    for (name, solve) in methods {
+        let told = solve(&StateKink { switching: true });
+        let blind = solve(&StateKink { switching: false });
+        eprintln!("{name}: told {told:?}, blind {blind:?}");
+        // Each side is linear in time, which every method integrates exactly: the error is
+        // made at the crossing, which a told solver meets in a short step of its own.
+        let (error_told, error_blind) = (
+            (told.final_state[0] - 4.0).abs(),
+            (blind.final_state[0] - 4.0).abs(),
+        );
+        assert!(error_told < 1e-5, "{name}: {told:?}");
+        assert!(error_told < error_blind, "{name}: {told:?} {blind:?}");
+        assert!(
+            told.statistics.rejected_steps <= 2,
+            "{name}: {:?}",
+            told.statistics
+        );
+        assert!(
+            blind.statistics.rejected_steps > told.statistics.rejected_steps,
+            "{name}: told {:?}, blind {:?}",
+            told.statistics,
+            blind.statistics
+        );
+    }
+}
+
 #[test]
 fn rk4_lands_on_a_breakpoint_off_its_grid() {
     let system = Ramp {

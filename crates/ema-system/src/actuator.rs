@@ -13,6 +13,7 @@ use crate::command::Command;
 use crate::error::EmaError;
 use crate::parameters::EmaParameters;
 use crate::reference_slots::ReferenceSlots;
+use crate::switching::ContactFlanks;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
@@ -125,12 +126,14 @@ pub struct Actuator {
     parameters: EmaParameters,
     command: Command,
     evaluation: Evaluation,
+    flanks: Option<ContactFlanks>,
 }
 
 impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
+        let flanks = ContactFlanks::of(&model, 0.5 * parameters.prsm.clearance);
         let evaluation = match Compiled::new(model.clone())
             .and_then(FixedCompiled::new)
             .and_then(PinnedReference::new)
@@ -142,6 +145,7 @@ impl Actuator {
             parameters: *parameters,
             command,
             evaluation,
+            flanks,
         })
     }
 
@@ -238,6 +242,17 @@ impl OdeSystem for Actuator {
         match &self.evaluation {
             Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, &inputs, out),
             Evaluation::Declared(m) => m.state_jacobian_into(state, &inputs, out),
+        }
+    }
+
+    fn switching_count(&self) -> usize {
+        self.flanks.as_ref().map_or(0, |_| ContactFlanks::COUNT)
+    }
+
+    /// The contact's flanks `δ ∓ α`.
+    fn switching(&self, _time: f64, state: &[f64], out: &mut [f64]) {
+        if let Some(flanks) = &self.flanks {
+            flanks.write(state, out);
         }
     }
 

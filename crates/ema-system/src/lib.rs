@@ -73,6 +73,7 @@ pub mod sanity;
 pub mod scenario;
 pub mod studies;
 pub mod sweep;
+mod switching;
 pub mod variant;
 
 pub use actuator::{Actuator, reference_model};

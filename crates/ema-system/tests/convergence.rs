@@ -88,6 +88,93 @@ fn profile_metrics_are_converged_at_default_tolerances() {
     assert_converged(&[], Scenario::Profile);
 }
 
+/// Parameter sets far from the defaults: masses, stiffnesses, dampings and frictions halved
+/// or doubled, and a clearance of 0.1 mm (50 times the default).
+const FAR_SETS: [&[&str]; 9] = [
+    &[
+        "structure.nut_mass=6",
+        "structure.rod_mass=10",
+        "structure.housing_mass=40",
+        "motor.rotor_inertia=0.002",
+    ],
+    &[
+        "structure.nut_mass=1.5",
+        "structure.rod_mass=2.5",
+        "structure.housing_mass=10",
+        "structure.surface_inertia=10",
+    ],
+    &[
+        "prsm.contact_stiffness=2e8",
+        "structure.nut_rod_stiffness=2e8",
+        "structure.anchorage_stiffness=2.8e7",
+        "structure.transmission_stiffness=2.8e7",
+    ],
+    &[
+        "prsm.contact_stiffness=5e7",
+        "structure.anchorage_stiffness=7e6",
+        "structure.transmission_stiffness=7e6",
+    ],
+    &[
+        "prsm.contact_damping=4472",
+        "structure.nut_rod_damping=4472",
+        "structure.anchorage_damping=167",
+        "structure.transmission_damping=1673.5",
+    ],
+    &[
+        "prsm.contact_damping=17888",
+        "structure.anchorage_damping=668",
+        "structure.transmission_damping=6694",
+    ],
+    &[
+        "prsm.coulomb_torque=0.1",
+        "prsm.stribeck_torque=0.06",
+        "prsm.load_friction_c=0.16",
+        "motor.viscous_friction=0.0382",
+    ],
+    &[
+        "prsm.coulomb_torque=0.025",
+        "prsm.stribeck_torque=0.015",
+        "prsm.load_friction_c=0.04",
+        "prsm.load_friction_d=0.01",
+    ],
+    &["prsm.clearance=1e-4"],
+];
+
+/// The metrics of accuracy rule B: the profile's largest tracking error, the step's
+/// overshoot and residual oscillation.
+const RULE_B: [&str; 3] = ["max_error_m", "overshoot_percent", "residual_p2p_m"];
+
+#[test]
+fn the_default_meets_rule_b_far_from_the_default_parameters() {
+    for settings in FAR_SETS {
+        let mut parameters = EmaParameters::default();
+        for s in settings {
+            parameters.apply_setting(s).unwrap();
+        }
+        for scenario in [Scenario::Step, Scenario::Profile] {
+            let defaults = SimulationOptions::default();
+            let base = metrics(&parameters, scenario, defaults, 1.0);
+            // The converged value: tolerances a hundred times tighter.
+            let converged = metrics(&parameters, scenario, defaults, 100.0);
+            for ((name, a), (_, b)) in base.iter().zip(&converged) {
+                if !RULE_B.contains(name) {
+                    continue;
+                }
+                let change = (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+                eprintln!(
+                    "{scenario} {settings:?} {name}: {a:e} vs {b:e} ({:.4} %)",
+                    change * 100.0
+                );
+                assert!(
+                    change <= DEFAULT_LIMIT,
+                    "{scenario} {settings:?}: {name} is {:.3} % off the converged value",
+                    change * 100.0
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn dormand_prince_metrics_are_converged_at_its_default_tolerances() {
     let options = SimulationOptions::dormand_prince();

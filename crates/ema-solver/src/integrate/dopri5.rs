@@ -426,6 +426,10 @@ impl StepMethod for Method<'_> {
         states(&self.work.x_new, self.work.n)
     }
 
+    fn derivative(&self) -> &[f64] {
+        states(&self.work.k1, self.work.n)
+    }
+
     fn initial_step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,

@@ -116,6 +116,9 @@ pub(super) trait StepMethod {
     /// The state at the end of the step just attempted.
     fn new_state(&self) -> &[f64];
 
+    /// The derivative at the start of the current step.
+    fn derivative(&self) -> &[f64];
+
     /// The first step when none is given, with `room` to the next stop.
     fn initial_step<S: OdeSystem + ?Sized>(
         &mut self,
@@ -194,6 +197,11 @@ pub(super) trait StepMethod {
         next
     }
 
+    /// Told that a switching function changed sign in the step just accepted: the
+    /// right-hand side or its Jacobian changed abruptly there. By default nothing; an
+    /// implicit method takes a new Jacobian.
+    fn regime_changed(&mut self) {}
+
     /// Told of every rejected step; may cap the retry (returned). By default it does not.
     fn rejected(&mut self, time: f64, step: f64, error: f64, retry: f64) -> f64 {
         let _ = (time, step, error);
@@ -237,6 +245,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     let mut old_error = MIN_OLD_ERROR;
     let mut last_rejected = false;
     let mut worst = 0;
+    let mut switching = Switching::new(system, t, method.state());
 
     loop {
         let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
@@ -260,7 +269,16 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         let wanted = method
             .prepare(system, t, h, &mut statistics)
             .map_err(|bad| bad.into_error(system, h))?;
-        let (step, landing) = method.plan(stop - t, wanted);
+        let (mut step, mut landing) = method.plan(stop - t, wanted);
+        let on_event = match switching.predict(system, t, step, method.state(), method.derivative())
+        {
+            Some(cut) => {
+                step = cut;
+                landing = false;
+                true
+            }
+            None => false,
+        };
         let t_new = if landing { stop } else { t + step };
         let t_end_eval = if landing && at_breakpoint {
             just_before(stop)
@@ -285,20 +303,25 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
 
         // A NaN error norm fails this test and goes to the rejection branch.
         if error <= 1.0 {
-            observer.observe_attempt(t, step, StepOutcome::Accepted { error, dominant });
-            statistics.accepted_steps += 1;
             method
                 .complete(system, t_end_eval, &mut statistics)
                 .map_err(|bad| bad.into_error(system, step))?;
+            observer.observe_attempt(t, step, StepOutcome::Accepted { error, dominant });
+            statistics.accepted_steps += 1;
             let mut h_next = controller.accepted(step, error, old_error);
             old_error = error.max(MIN_OLD_ERROR);
             if last_rejected {
                 h_next = h_next.min(step);
             }
-            if landing && step < wanted {
+            if (landing || on_event) && step < wanted {
                 // The step was cut short to land on a stop, which says nothing against the
                 // step the controller had asked for: keep it.
                 h_next = h_next.max(h);
+            }
+            if switching.crossed(system, t_new, method.new_state()) {
+                // A new regime: a new Jacobian, and no memory of the old one's errors.
+                method.regime_changed();
+                old_error = MIN_OLD_ERROR;
             }
             h = method.accepted(t, step, error, h_next).min(limits.max_step);
             last_rejected = false;
@@ -308,6 +331,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             });
             method.advance();
             t = t_new;
+            switching.advance();
 
             if landing {
                 if !at_breakpoint {
@@ -321,6 +345,7 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
                     .restart(system, after, &mut statistics)
                     .map_err(|bad| bad.into_error(system, h))?;
                 old_error = MIN_OLD_ERROR;
+                switching.reset(system, after, method.state());
             }
         } else {
             observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
@@ -335,6 +360,107 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         final_time: t,
         final_state: method.state().to_vec(),
     })
+}
+
+/// A step that the tangents of the switching functions predict to cross one ends this much
+/// (relative to the distance) before the predicted crossing, and the short step that then
+/// crosses it this much past it.
+const EVENT_MARGIN: f64 = 1e-2;
+/// A crossing predicted within this fraction of the step is crossed in a short step of its
+/// own.
+const CROSSING_STEP: f64 = 1e-2;
+
+/// The system's switching functions ([`OdeSystem::switching`]) at the start of the current
+/// step and at the end of the step just accepted, and the scratch to predict a crossing.
+///
+/// A step that straddles a flank of a non-smooth right-hand side fails: its error estimate
+/// is large, or its Newton iteration does not converge on either side. Each step is
+/// therefore cut, before it is attempted, where the tangent of a switching function (from
+/// the derivative at the step's start) predicts a change of sign, plus a sliver: the step
+/// then ends just past the crossing, the next one starts in the new regime. The tangent is
+/// exact for a function linear in the state that moves with a constant rate, and a step
+/// that still falls short only leaves a shorter one, predicted from closer.
+struct Switching {
+    start: Vec<f64>,
+    end: Vec<f64>,
+    state: Vec<f64>,
+}
+
+impl Switching {
+    fn new<S: OdeSystem + ?Sized>(system: &S, time: f64, state: &[f64]) -> Self {
+        let count = system.switching_count();
+        let mut switching = Self {
+            start: vec![0.0; count],
+            end: vec![0.0; count],
+            state: if count == 0 {
+                Vec::new()
+            } else {
+                vec![0.0; state.len()]
+            },
+        };
+        switching.reset(system, time, state);
+        switching
+    }
+
+    /// The functions at `(time, state)`, where the next step starts.
+    fn reset<S: OdeSystem + ?Sized>(&mut self, system: &S, time: f64, state: &[f64]) {
+        if !self.start.is_empty() {
+            system.switching(time, state, &mut self.start);
+        }
+    }
+
+    /// The step to take instead of `step` from `(t, state)` with derivative `derivative`,
+    /// when a switching function's tangent changes sign inside it.
+    fn predict<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        step: f64,
+        state: &[f64],
+        derivative: &[f64],
+    ) -> Option<f64> {
+        if self.start.is_empty() {
+            return None;
+        }
+        for ((probe, &x), &f) in self.state.iter_mut().zip(state).zip(derivative) {
+            *probe = x + step * f;
+        }
+        system.switching(t + step, &self.state, &mut self.end);
+        let mut earliest = f64::INFINITY;
+        for (&g_start, &g_end) in self.start.iter().zip(&self.end) {
+            if (g_start > 0.0) != (g_end > 0.0) && g_start != g_end {
+                earliest = earliest.min(g_start / (g_start - g_end));
+            }
+        }
+        let margin = EVENT_MARGIN;
+        if earliest < CROSSING_STEP {
+            // The crossing is at hand: a short step across it, ending just past it.
+            Some(earliest * (1.0 + margin) * step)
+        } else if earliest < 1.0 {
+            // The step would straddle it: end just before it, on the old side.
+            Some(earliest * (1.0 - margin) * step)
+        } else {
+            None
+        }
+    }
+
+    /// The functions at the end `(time, state)` of the step just accepted, and whether one
+    /// of them changed sign over it.
+    fn crossed<S: OdeSystem + ?Sized>(&mut self, system: &S, time: f64, state: &[f64]) -> bool {
+        if self.start.is_empty() {
+            return false;
+        }
+        system.switching(time, state, &mut self.end);
+        self.start
+            .iter()
+            .zip(&self.end)
+            .any(|(&a, &b)| (a > 0.0) != (b > 0.0))
+    }
+
+    /// The step just accepted became the current one.
+    fn advance(&mut self) {
+        std::mem::swap(&mut self.start, &mut self.end);
+    }
 }
 
 /// The weighted RMS norm of `estimate` with the scale `atol + rtol·max(|x|, |x_new|)`, and

@@ -140,7 +140,8 @@ impl<F: FnMut(f64, &[f64])> Observer for F {
 pub struct Statistics {
     /// Accepted steps.
     pub accepted_steps: usize,
-    /// Rejected steps (adaptive methods only).
+    /// Rejected steps (adaptive methods only): attempts not accepted, for their error or
+    /// for stages not solved.
     pub rejected_steps: usize,
     /// Evaluations of the right-hand side.
     pub rhs_evaluations: usize,

@@ -434,8 +434,9 @@ fn spread(room: f64, wanted: f64) -> (f64, bool) {
 struct Method<'o> {
     options: &'o RosenbrockOptions,
     work: Work,
-    /// Where `f0` was evaluated: the Jacobian is taken there too.
+    /// Where `f0` was evaluated: the Jacobian is taken there too; and where `f1` was.
     t_f0: f64,
+    t_f1: f64,
     /// Whether a Jacobian is due, whether the current one was taken at the current step's
     /// start, how many accepted steps have used it, and how many steps it rejected while old.
     jacobian_due: bool,
@@ -459,6 +460,7 @@ impl<'o> Method<'o> {
             options,
             work: Work::new(&vec![0.0; n], options.state_scales.as_deref()),
             t_f0: 0.0,
+            t_f1: 0.0,
             jacobian_due: true,
             jacobian_fresh: false,
             jacobian_age: 0,
@@ -489,6 +491,10 @@ impl StepMethod for Method<'_> {
 
     fn new_state(&self) -> &[f64] {
         &self.work.x_new
+    }
+
+    fn derivative(&self) -> &[f64] {
+        &self.work.f0
     }
 
     fn initial_step<S: OdeSystem + ?Sized>(
@@ -600,7 +606,7 @@ impl StepMethod for Method<'_> {
         let work = &mut self.work;
         system.rhs(t_end_eval, &work.x_new, &mut work.f1);
         statistics.rhs_evaluations += 1;
-        self.t_f0 = t_end_eval;
+        self.t_f1 = t_end_eval;
         ensure_finite(&work.f1, t_end_eval)
     }
 
@@ -612,6 +618,13 @@ impl StepMethod for Method<'_> {
         let work = &mut self.work;
         std::mem::swap(&mut work.x, &mut work.x_new);
         std::mem::swap(&mut work.f0, &mut work.f1);
+        self.t_f0 = self.t_f1;
+    }
+
+    fn regime_changed(&mut self) {
+        if !self.jacobian_fresh {
+            self.jacobian_due = true;
+        }
     }
 
     fn restart<S: OdeSystem + ?Sized>(

@@ -105,8 +105,10 @@ struct Method<'o> {
     /// State at the start of the step, and the derivative there.
     x: Vec<f64>,
     f0: Vec<f64>,
-    /// Where `f0` was evaluated (the Jacobian is taken there too).
+    /// Where `f0` was evaluated (the Jacobian is taken there too), and where the new point's
+    /// derivative was (it becomes `t_f0` when the step is made the current one).
     t_f0: f64,
+    t_k3: f64,
     /// The trapezoidal stage and its slope.
     z2: Vec<f64>,
     k2: Vec<f64>,
@@ -145,6 +147,7 @@ impl<'o> Method<'o> {
             x: zeros.clone(),
             f0: zeros.clone(),
             t_f0: 0.0,
+            t_k3: 0.0,
             z2: zeros.clone(),
             k2: zeros.clone(),
             x_new: zeros.clone(),
@@ -266,6 +269,10 @@ impl StepMethod for Method<'_> {
         &self.x_new
     }
 
+    fn derivative(&self) -> &[f64] {
+        &self.f0
+    }
+
     fn initial_step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -291,7 +298,17 @@ impl StepMethod for Method<'_> {
     }
 
     fn controller(&self) -> Controller {
-        Controller::for_order(3.0, 0.2 / 3.0, 5.0)
+        // A lower safety factor and growth limit than for DOPRI5: the filtered estimate of a
+        // lightly damped mode resolved at `hω ≈ 1` (the EMA's housing on its anchorage, rung
+        // by every impact in the clearance) grows much faster than `h³` and scatters from
+        // step to step, and at 0.9 and 5 a quarter of the attempts were rejected for it, each
+        // a stage solve and often a factorisation lost. At 0.7 and 3 the accepted steps are
+        // more, the rejections under a tenth, and the evaluations and factorisations fewer
+        // (docs/performance.md).
+        Controller {
+            safety: 0.7,
+            ..Controller::for_order(3.0, 0.2 / 3.0, 3.0)
+        }
     }
 
     fn prepare<S: OdeSystem + ?Sized>(
@@ -418,7 +435,7 @@ impl StepMethod for Method<'_> {
         _statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         // Stiffly accurate: the last stage's slope is the derivative at the new point.
-        self.t_f0 = t_end_eval;
+        self.t_k3 = t_end_eval;
         Ok(())
     }
 
@@ -429,6 +446,13 @@ impl StepMethod for Method<'_> {
     fn advance(&mut self) {
         std::mem::swap(&mut self.x, &mut self.x_new);
         std::mem::swap(&mut self.f0, &mut self.k3);
+        self.t_f0 = self.t_k3;
+    }
+
+    fn regime_changed(&mut self) {
+        if !self.jacobian_fresh || self.jacobian_age > 0 {
+            self.jacobian_due = true;
+        }
     }
 
     fn restart<S: OdeSystem + ?Sized>(
