@@ -9,8 +9,9 @@ mod rosenbrock;
 
 use ema_solver::integrate::{
     AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
-    LinearlyImplicitOptions, Observer, Problem, Rk4, Rk4Stepper, Rosenbrock, RosenbrockOptions,
-    STIFF_STEP_THRESHOLD, Sampling, Solution, SolverError, TrBdf2, TrBdf2Options,
+    LinearlyImplicitOptions, Observer, Problem, Resumable, Rk4, Rk4Stepper, Rosenbrock,
+    RosenbrockOptions, STIFF_STEP_THRESHOLD, Sampling, Solution, SolverError, Start, Stop, TrBdf2,
+    TrBdf2Options,
 };
 use ema_solver::system::OdeSystem;
 use std::f64::consts::PI;
@@ -1365,9 +1366,122 @@ fn decay_errors<I: Integrator>(make: fn(Setting) -> I) -> (Vec<f64>, Vec<f64>) {
     (ends, dense)
 }
 
-/// Order, dense output, breakpoints, sampling, budgets and typed errors of `subject`.
+/// The interface every method resumes through ([`Resumable`]): started and stepped to the
+/// end it gives the solve's result to the bit; stepped through stops, it lands on each, its
+/// dense output and its end stay accurate, it refuses a stop behind it and a time outside its
+/// last step; a restart or a state set keeps the step size, and the run goes on from the state
+/// set.
+fn resumes<I: Integrator>(subject: &Subject<I>) {
+    let name = subject.name;
+    let system = Decay { rate: 1.0 };
+    let solver = (subject.make)(Setting::Budget(100_000));
+    let start = Start {
+        time: 0.0,
+        state: &[1.0],
+        jump: false,
+        end_time: 1.0,
+    };
+    let mut quiet = |_: f64, _: &[f64]| {};
+
+    // The solve is the loop over the stepper.
+    let solved = solver
+        .solve(
+            &system,
+            &span(0.0, 1.0, &[1.0]),
+            &Sampling::EveryStep,
+            &mut quiet,
+        )
+        .unwrap();
+    let mut stepper = solver.start(&system, start).unwrap();
+    stepper
+        .advance_to(&system, Stop::at(1.0), &mut quiet)
+        .unwrap();
+    assert_eq!(stepper.time(), 1.0, "{name}");
+    assert_eq!(stepper.state(), solved.final_state.as_slice(), "{name}");
+    assert_eq!(stepper.statistics(), solved.statistics, "{name}");
+
+    // Stops every 0.1 s: landed on exactly, the dense output inside each step accurate.
+    let mut stepper = solver.start(&system, start).unwrap();
+    let mut out = [0.0];
+    let mut worst: f64 = 0.0;
+    for k in 1..=10 {
+        let stop = f64::from(k) / 10.0;
+        while stepper.time() < stop {
+            let from = stepper.time();
+            let reached = stepper.step(&system, Stop::at(stop), &mut quiet).unwrap();
+            assert!(
+                reached > from && reached <= stop,
+                "{name}: {from} → {reached}"
+            );
+            let middle = 0.5 * (from + reached);
+            stepper.interpolate(middle, &mut out).unwrap();
+            worst = worst.max((out[0] - (-middle).exp()).abs());
+            assert!(
+                stepper.interpolate(reached + 1e-3, &mut out).is_err(),
+                "{name}"
+            );
+            assert!(
+                stepper.interpolate(from - 1e-3, &mut out).is_err(),
+                "{name}"
+            );
+        }
+        assert_eq!(stepper.time(), stop, "{name}");
+        assert!(
+            (stepper.state()[0] - (-stop).exp()).abs() < 1e-3,
+            "{name}: x({stop}) = {:?}",
+            stepper.state()
+        );
+    }
+    assert!(worst < 1e-3, "{name}: dense output off by {worst}");
+    assert!(
+        matches!(
+            stepper.step(&system, Stop::at(1.0), &mut quiet),
+            Err(SolverError::InvalidOption {
+                name: "stop time",
+                ..
+            })
+        ),
+        "{name}"
+    );
+
+    // A restart keeps the step size; a state set restarts the run from it.
+    let step_size = stepper.step_size();
+    stepper.restart(&system).unwrap();
+    assert_eq!(stepper.step_size(), step_size, "{name}");
+    assert!(stepper.interpolate(1.0, &mut out).is_err(), "{name}");
+    stepper.set_state(&system, &[2.0]).unwrap();
+    assert_eq!(stepper.step_size(), step_size, "{name}");
+    assert_eq!(stepper.state(), [2.0], "{name}");
+    stepper
+        .advance_to(&system, Stop::at(2.0), &mut quiet)
+        .unwrap();
+    let expected = 2.0 * (-1.0f64).exp();
+    assert!(
+        (stepper.state()[0] - expected).abs() < 2e-3,
+        "{name}: {:?} against {expected}",
+        stepper.state()
+    );
+    assert!(
+        matches!(
+            stepper.set_state(&system, &[1.0, 2.0]),
+            Err(SolverError::DimensionMismatch { .. })
+        ),
+        "{name}"
+    );
+    assert!(
+        matches!(
+            stepper.set_state(&system, &[f64::NAN]),
+            Err(SolverError::NonFiniteState { .. })
+        ),
+        "{name}"
+    );
+}
+
+/// Order, dense output, breakpoints, sampling, budgets and typed errors of `subject`, and the
+/// resumable interface.
 fn conformance<I: Integrator>(subject: &Subject<I>) {
     let name = subject.name;
+    resumes(subject);
 
     // Orders at the step ends and of the dense output (the mean of the three measured).
     let (ends, dense) = decay_errors(subject.make);

@@ -13,8 +13,8 @@
 
 use super::dense::JacobianWork;
 use super::{
-    AdaptiveOptions, DormandPrince, Integrator, Observer, Problem, Sampling, Solution, SolverError,
-    TrBdf2, TrBdf2Options, check_problem,
+    AdaptiveOptions, DormandPrince, DormandPrinceStepper, Integrator, Observer, Problem, Resumable,
+    SolverError, Start, Statistics, Stop, TrBdf2, TrBdf2Options, TrBdf2Stepper, check_problem,
 };
 use crate::system::OdeSystem;
 use faer::Mat;
@@ -124,18 +124,102 @@ fn spectral_radius(matrix: &[f64], n: usize) -> f64 {
     }
 }
 
+/// [`Automatic`] started: the method it chose, started.
+// Held inline: a stepper is made once per run, and stepping it should follow no pointer.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum AutomaticStepper<'a> {
+    /// Dormand–Prince, for a run that is not stiff over its span.
+    Explicit(DormandPrinceStepper<'a>),
+    /// TR-BDF2, for a stiff one.
+    Stiff(TrBdf2Stepper<'a>),
+}
+
+/// Forwards a call to the chosen method.
+macro_rules! chosen {
+    ($self:expr, $stepper:ident => $call:expr) => {
+        match $self {
+            AutomaticStepper::Explicit($stepper) => $call,
+            AutomaticStepper::Stiff($stepper) => $call,
+        }
+    };
+}
+
+impl Resumable for AutomaticStepper<'_> {
+    fn time(&self) -> f64 {
+        chosen!(self, s => s.time())
+    }
+    fn state(&self) -> &[f64] {
+        chosen!(self, s => s.state())
+    }
+    fn statistics(&self) -> Statistics {
+        chosen!(self, s => s.statistics())
+    }
+    fn step_size(&self) -> Option<f64> {
+        chosen!(self, s => s.step_size())
+    }
+    fn step<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &mut self,
+        system: &S,
+        stop: Stop,
+        observer: &mut O,
+    ) -> Result<f64, SolverError> {
+        chosen!(self, s => s.step(system, stop, observer))
+    }
+    fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        chosen!(self, s => s.interpolate(time, out))
+    }
+    fn set_state<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        state: &[f64],
+    ) -> Result<(), SolverError> {
+        chosen!(self, s => s.set_state(system, state))
+    }
+    fn restart<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), SolverError> {
+        chosen!(self, s => s.restart(system))
+    }
+}
+
 impl Integrator for Automatic {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    type Stepper<'a> = AutomaticStepper<'a>;
+
+    /// Chooses the method for the span from `start.time` to `start.end_time` (see
+    /// [`Automatic::choose`]; an open-ended run is stiff whenever its Jacobian has a nonzero
+    /// eigenvalue), then starts it.
+    fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        if Self::choose(system, problem)?.stiff {
-            self.stiff.solve(system, problem, sampling, observer)
+        start: Start<'_>,
+    ) -> Result<AutomaticStepper<'_>, SolverError> {
+        let breakpoints = if start.jump {
+            vec![start.time]
         } else {
-            self.explicit.solve(system, problem, sampling, observer)
-        }
+            Vec::new()
+        };
+        let problem = Problem {
+            start_time: start.time,
+            end_time: start.end_time,
+            initial_state: start.state,
+            breakpoints: &breakpoints,
+        };
+        let stiff = if start.end_time.is_finite() {
+            Self::choose(system, &problem)?.stiff
+        } else {
+            Self::choose(
+                system,
+                &Problem {
+                    end_time: start.time + 1.0,
+                    ..problem
+                },
+            )?
+            .spectral_radius
+                > 0.0
+        };
+        Ok(if stiff {
+            AutomaticStepper::Stiff(self.stiff.start(system, start)?)
+        } else {
+            AutomaticStepper::Explicit(self.explicit.start(system, start)?)
+        })
     }
 }

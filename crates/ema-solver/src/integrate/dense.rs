@@ -93,7 +93,7 @@ pub(super) use implicit_options;
 /// options), `options`, and the [`Integrator`](crate::integrate::Integrator) that runs the
 /// calling module's `Method` (built by `Method::new(n, &options)`) on the shared loop.
 macro_rules! implicit_method {
-    ($(#[$meta:meta])* pub struct $name:ident($options:ty);) => {
+    ($(#[$meta:meta])* pub struct $name:ident($options:ty) -> $stepper:ident;) => {
         $(#[$meta])*
         #[derive(Debug, Clone)]
         pub struct $name {
@@ -117,30 +117,29 @@ macro_rules! implicit_method {
             }
         }
 
+        $crate::integrate::resume::resumable_wrapper! {
+            /// The method started (see [`Resumable`](crate::integrate::Resumable)).
+            pub struct $stepper<'a>($crate::integrate::driver::AdaptiveStepper<Method<'a>>);
+        }
+
         impl $crate::integrate::Integrator for $name {
-            fn solve<S, O>(
+            type Stepper<'a> = $stepper<'a>;
+
+            fn start<S: $crate::system::OdeSystem + ?Sized>(
                 &self,
                 system: &S,
-                problem: &$crate::integrate::Problem<'_>,
-                sampling: &$crate::integrate::Sampling,
-                observer: &mut O,
-            ) -> Result<$crate::integrate::Solution, $crate::integrate::SolverError>
-            where
-                S: $crate::system::OdeSystem + ?Sized,
-                O: $crate::integrate::Observer + ?Sized,
-            {
+                start: $crate::integrate::Start<'_>,
+            ) -> Result<$stepper<'_>, $crate::integrate::SolverError> {
                 let options = &self.options;
-                let n = problem.initial_state.len();
+                let n = start.state.len();
                 $crate::integrate::dense::check_scale_count(options.state_scales.as_deref(), n)?;
-                let mut method = Method::new(n, options);
-                $crate::integrate::driver::drive(
-                    &mut method,
+                $crate::integrate::driver::AdaptiveStepper::start(
+                    Method::new(n, options),
                     $crate::integrate::driver::Limits::of(&options.shared()),
                     system,
-                    problem,
-                    sampling,
-                    observer,
+                    start,
                 )
+                .map($stepper)
             }
         }
     };

@@ -22,10 +22,10 @@
 //!   step are evaluated just before it, and the derivative is evaluated afresh just after it,
 //!   so no stage straddles the jump of the right-hand side.
 
-use super::driver::{Attempt, Controller, Limits, StepMethod, drive};
+use super::driver::{AdaptiveStepper, Attempt, Controller, Limits, StepMethod};
 use super::{
-    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
-    check_budgets, check_positive, ensure_finite, hairer_initial_step,
+    Integrator, NonFinite, SolverError, Start, Statistics, check_budgets, check_positive,
+    ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 use wide::f64x4;
@@ -376,27 +376,25 @@ impl Work {
     }
 }
 
+super::resume::resumable_wrapper! {
+    /// [`DormandPrince`] started (see [`Resumable`](super::Resumable)).
+    pub struct DormandPrinceStepper<'a>(AdaptiveStepper<Method<'a>>);
+}
+
 impl Integrator for DormandPrince {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    type Stepper<'a> = DormandPrinceStepper<'a>;
+
+    fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
+        start: Start<'_>,
+    ) -> Result<DormandPrinceStepper<'_>, SolverError> {
         let options = &self.options;
-        let mut method = Method {
-            work: Work::new(problem.initial_state),
+        let method = Method {
+            work: Work::new(start.state),
             options,
         };
-        drive(
-            &mut method,
-            Limits::of(options),
-            system,
-            problem,
-            sampling,
-            observer,
-        )
+        AdaptiveStepper::start(method, Limits::of(options), system, start).map(DormandPrinceStepper)
     }
 }
 

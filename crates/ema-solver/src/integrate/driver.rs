@@ -10,10 +10,9 @@
 //! The split follows diffsol's `OdeSolverMethod` (a method object with `step`, `interpolate`
 //! and a state, driven from outside) and rapier's one type spread over several files.
 
+use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
 use super::{
-    Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
-    Statistics, StepOutcome, WallClock, check_problem, just_after, just_before,
-    start_evaluation_time,
+    NonFinite, Observer, SolverError, Statistics, StepOutcome, WallClock, just_after, just_before,
 };
 use crate::system::OdeSystem;
 
@@ -209,108 +208,193 @@ pub(super) trait StepMethod {
     }
 }
 
-/// Integrates `system` over `problem` with `method`, showing `observer` the `sampling`
-/// times: the one loop every adaptive method runs.
-pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-    method: &mut M,
+/// An adaptive method started and ready to step on: the one loop every adaptive method runs
+/// (see [`Resumable`]). A step accepted is made the current one only when the next call
+/// begins, so that its dense output can be sampled in between.
+pub(super) struct AdaptiveStepper<M> {
+    method: M,
     limits: Limits,
-    system: &S,
-    problem: &Problem<'_>,
-    sampling: &Sampling,
-    observer: &mut O,
-) -> Result<Solution, SolverError> {
-    check_problem(system, problem)?;
-    let end = problem.end_time;
-    let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-    let clock = WallClock::new(limits.wall_clock_limit_s);
-    let mut statistics = Statistics::default();
-    let mut breakpoints = Breakpoints::new(problem.breakpoints);
-    let mut out = vec![0.0; problem.initial_state.len()];
-    let controller = method.controller();
+    controller: Controller,
+    clock: Option<WallClock>,
+    statistics: Statistics,
+    /// The time reached, and the start of the step that reached it (equal before a step).
+    time: f64,
+    step_start: f64,
+    /// Whether the method's new state is the current one, not yet advanced to.
+    pending: bool,
+    /// The step the controller asks for next (`None` before the first).
+    next_step: Option<f64>,
+    old_error: f64,
+    last_rejected: bool,
+    worst: usize,
+    switching: Switching,
+}
 
-    let mut t = problem.start_time;
-    let first = start_evaluation_time(problem);
-    method
-        .start(system, first, problem.initial_state, &mut statistics)
-        .map_err(|bad| bad.into_error(system, 0.0))?;
-    samples.emit_start(observer, t, method.state());
+impl<M> std::fmt::Debug for AdaptiveStepper<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AdaptiveStepper")
+            .field("time", &self.time)
+            .field("next_step", &self.next_step)
+            .field("statistics", &self.statistics)
+            .finish_non_exhaustive()
+    }
+}
 
-    let mut h = match limits.initial_step {
-        Some(step) => step.min(limits.max_step),
-        None => {
-            let (stop, _) = breakpoints.next_stop(t, end);
-            method.initial_step(system, t, stop - t, limits.max_step, &mut statistics)
-        }
-    };
-    let mut old_error = MIN_OLD_ERROR;
-    let mut last_rejected = false;
-    let mut worst = 0;
-    let mut switching = Switching::new(system, t, method.state());
-
-    loop {
-        let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-        let steps = statistics.accepted_steps + statistics.rejected_steps;
-        if steps >= limits.max_steps {
-            return Err(SolverError::StepBudgetExceeded {
-                time: t,
-                step: h,
-                max_steps: limits.max_steps,
-            });
-        }
-        WallClock::check(clock.as_ref(), steps, t, h)?;
-        if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
-            return Err(SolverError::StepSizeUnderflow {
-                time: t,
-                step: h,
-                state: system.state_name(worst).to_owned(),
-            });
-        }
-
-        let wanted = method
-            .prepare(system, t, h, &mut statistics)
-            .map_err(|bad| bad.into_error(system, h))?;
-        let (mut step, mut landing) = method.plan(stop - t, wanted);
-        let on_event = match switching.predict(system, t, step, method.state(), method.derivative())
-        {
-            Some(cut) => {
-                step = cut;
-                landing = false;
-                true
-            }
-            None => false,
-        };
-        let t_new = if landing { stop } else { t + step };
-        let t_end_eval = if landing && at_breakpoint {
-            just_before(stop)
+impl<M: StepMethod> AdaptiveStepper<M> {
+    /// Starts `method` at `start`.
+    pub(super) fn start<S: OdeSystem + ?Sized>(
+        mut method: M,
+        limits: Limits,
+        system: &S,
+        start: Start<'_>,
+    ) -> Result<Self, SolverError> {
+        check_state(system, start.time, start.state)?;
+        let mut statistics = Statistics::default();
+        let first = if start.jump {
+            just_after(start.time)
         } else {
-            t_new
+            start.time
         };
+        method
+            .start(system, first, start.state, &mut statistics)
+            .map_err(|bad| bad.into_error(system, 0.0))?;
+        let switching = Switching::new(system, first, method.state());
+        Ok(Self {
+            controller: method.controller(),
+            method,
+            clock: WallClock::new(limits.wall_clock_limit_s),
+            next_step: limits.initial_step.map(|step| step.min(limits.max_step)),
+            limits,
+            statistics,
+            time: start.time,
+            step_start: start.time,
+            pending: false,
+            old_error: MIN_OLD_ERROR,
+            last_rejected: false,
+            worst: 0,
+            switching,
+        })
+    }
 
-        let attempt = method
-            .attempt(system, t, step, t_end_eval, &mut statistics)
-            .map_err(|bad| bad.into_error(system, step))?;
-        let (error, dominant) = match attempt {
-            Attempt::Computed { error, worst } => (error, worst),
-            Attempt::Failed { factor } => {
-                observer.observe_attempt(t, step, StepOutcome::NotSolved);
+    /// Makes the step last accepted the current one.
+    fn settle(&mut self) {
+        if self.pending {
+            self.method.advance();
+            self.switching.advance();
+            self.pending = false;
+        }
+        self.step_start = self.time;
+    }
+}
+
+impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn state(&self) -> &[f64] {
+        if self.pending {
+            self.method.new_state()
+        } else {
+            self.method.state()
+        }
+    }
+
+    fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+
+    fn step_size(&self) -> Option<f64> {
+        self.next_step
+    }
+
+    fn step<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &mut self,
+        system: &S,
+        stop: Stop,
+        observer: &mut O,
+    ) -> Result<f64, SolverError> {
+        check_stop(self.time, stop)?;
+        self.settle();
+        let t = self.time;
+        let limits = self.limits;
+        let method = &mut self.method;
+        let statistics = &mut self.statistics;
+        let mut h = match self.next_step {
+            Some(step) => step,
+            None => method.initial_step(system, t, stop.time - t, limits.max_step, statistics),
+        };
+        loop {
+            let steps = statistics.accepted_steps + statistics.rejected_steps;
+            if steps >= limits.max_steps {
+                return Err(SolverError::StepBudgetExceeded {
+                    time: t,
+                    step: h,
+                    max_steps: limits.max_steps,
+                });
+            }
+            WallClock::check(self.clock.as_ref(), steps, t, h)?;
+            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
+                return Err(SolverError::StepSizeUnderflow {
+                    time: t,
+                    step: h,
+                    state: system.state_name(self.worst).to_owned(),
+                });
+            }
+
+            let wanted = method
+                .prepare(system, t, h, statistics)
+                .map_err(|bad| bad.into_error(system, h))?;
+            let (mut step, mut landing) = method.plan(stop.time - t, wanted);
+            let predicted =
+                self.switching
+                    .predict(system, t, step, method.state(), method.derivative());
+            let on_event = match predicted {
+                Some(cut) => {
+                    step = cut;
+                    landing = false;
+                    true
+                }
+                None => false,
+            };
+            let t_new = if landing { stop.time } else { t + step };
+            let t_end_eval = if landing && stop.jump {
+                just_before(stop.time)
+            } else {
+                t_new
+            };
+
+            let attempt = method
+                .attempt(system, t, step, t_end_eval, statistics)
+                .map_err(|bad| bad.into_error(system, step))?;
+            let (error, dominant) = match attempt {
+                Attempt::Computed { error, worst } => (error, worst),
+                Attempt::Failed { factor } => {
+                    observer.observe_attempt(t, step, StepOutcome::NotSolved);
+                    statistics.rejected_steps += 1;
+                    h = factor * step;
+                    self.last_rejected = true;
+                    continue;
+                }
+            };
+            self.worst = dominant;
+
+            // A NaN error norm is rejected too.
+            if error > 1.0 || error.is_nan() {
+                observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
                 statistics.rejected_steps += 1;
-                h = factor * step;
-                last_rejected = true;
+                h = method.rejected(t, step, error, self.controller.rejected(step, error));
+                self.last_rejected = true;
                 continue;
             }
-        };
-        worst = dominant;
-
-        // A NaN error norm fails this test and goes to the rejection branch.
-        if error <= 1.0 {
             method
-                .complete(system, t_end_eval, &mut statistics)
+                .complete(system, t_end_eval, statistics)
                 .map_err(|bad| bad.into_error(system, step))?;
             observer.observe_attempt(t, step, StepOutcome::Accepted { error, dominant });
             statistics.accepted_steps += 1;
-            let mut h_next = controller.accepted(step, error, old_error);
-            old_error = error.max(MIN_OLD_ERROR);
-            if last_rejected {
+            let mut h_next = self.controller.accepted(step, error, self.old_error);
+            self.old_error = error.max(MIN_OLD_ERROR);
+            if self.last_rejected {
                 h_next = h_next.min(step);
             }
             if (landing || on_event) && step < wanted {
@@ -318,48 +402,65 @@ pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
                 // step the controller had asked for: keep it.
                 h_next = h_next.max(h);
             }
-            if switching.crossed(system, t_new, method.new_state()) {
+            if self.switching.crossed(system, t_new, method.new_state()) {
                 // A new regime: a new Jacobian, and no memory of the old one's errors.
                 method.regime_changed();
-                old_error = MIN_OLD_ERROR;
+                self.old_error = MIN_OLD_ERROR;
             }
-            h = method.accepted(t, step, error, h_next).min(limits.max_step);
-            last_rejected = false;
-
-            samples.emit_step(observer, t_new, method.new_state(), &mut out, |time, o| {
-                method.interpolate((time - t) / step, step, o);
-            });
-            method.advance();
-            t = t_new;
-            switching.advance();
-
-            if landing {
-                if !at_breakpoint {
-                    break;
-                }
-                // The right-hand side jumps here: the derivative carried over from the step
-                // (evaluated before the jump) is replaced, and the controller's memory of the
-                // old regime is dropped.
-                let after = just_after(t);
-                method
-                    .restart(system, after, &mut statistics)
-                    .map_err(|bad| bad.into_error(system, h))?;
-                old_error = MIN_OLD_ERROR;
-                switching.reset(system, after, method.state());
-            }
-        } else {
-            observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
-            statistics.rejected_steps += 1;
-            h = method.rejected(t, step, error, controller.rejected(step, error));
-            last_rejected = true;
+            self.next_step = Some(method.accepted(t, step, error, h_next).min(limits.max_step));
+            self.last_rejected = false;
+            self.pending = true;
+            self.time = t_new;
+            return Ok(t_new);
         }
     }
 
-    Ok(Solution {
-        statistics,
-        final_time: t,
-        final_state: method.state().to_vec(),
-    })
+    fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        check_inside(time, (self.step_start, self.time))?;
+        if !self.pending {
+            return Err(SolverError::InvalidOption {
+                name: "interpolation time",
+                value: time,
+                allowed: "inside the last accepted step",
+            });
+        }
+        let step = self.time - self.step_start;
+        if time == self.time {
+            out.copy_from_slice(self.method.new_state());
+        } else {
+            self.method
+                .interpolate((time - self.step_start) / step, step, out);
+        }
+        Ok(())
+    }
+
+    fn set_state<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        state: &[f64],
+    ) -> Result<(), SolverError> {
+        check_state(system, self.time, state)?;
+        self.settle();
+        self.method
+            .start(system, self.time, state, &mut self.statistics)
+            .map_err(|bad| bad.into_error(system, 0.0))?;
+        self.old_error = MIN_OLD_ERROR;
+        self.switching.reset(system, self.time, self.method.state());
+        Ok(())
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), SolverError> {
+        self.settle();
+        // The derivative carried over from the step (evaluated before the jump) is replaced,
+        // and the controller's memory of the old regime is dropped.
+        let after = just_after(self.time);
+        self.method
+            .restart(system, after, &mut self.statistics)
+            .map_err(|bad| bad.into_error(system, self.next_step.unwrap_or(0.0)))?;
+        self.old_error = MIN_OLD_ERROR;
+        self.switching.reset(system, after, self.method.state());
+        Ok(())
+    }
 }
 
 /// A step that the tangents of the switching functions predict to cross one ends this much

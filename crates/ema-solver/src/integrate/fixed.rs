@@ -18,10 +18,10 @@
 
 use super::dense::{IterationMatrix, JacobianWork};
 use super::driver::hermite;
+use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
 use super::{
-    Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
-    Statistics, WallClock, check_budgets, check_problem, ensure_finite, just_after, just_before,
-    start_evaluation_time,
+    NonFinite, Observer, SolverError, Statistics, WallClock, check_budgets, ensure_finite,
+    just_after, just_before,
 };
 use crate::system::OdeSystem;
 
@@ -69,106 +69,215 @@ pub(super) struct FixedLimits {
     pub(super) wall_clock_limit_s: Option<f64>,
 }
 
-/// Integrates `system` over `problem` with a fixed-step `method`: the one loop of every
-/// fixed-step method.
-pub(super) fn drive_fixed<M: FixedStepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-    method: &mut M,
+/// A fixed-step method started and ready to step on: the one loop of every fixed-step method
+/// (see [`Resumable`]). The grid is `segment_start + k·h`, multiplied rather than
+/// accumulated; a stop landed on starts a new segment.
+pub(super) struct FixedStepper<M> {
+    method: M,
     limits: FixedLimits,
-    system: &S,
-    problem: &Problem<'_>,
-    sampling: &Sampling,
-    observer: &mut O,
-) -> Result<Solution, SolverError> {
-    check_problem(system, problem)?;
-    let h = limits.step;
-    let end = problem.end_time;
-    let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-    let clock = WallClock::new(limits.wall_clock_limit_s);
-    let mut statistics = Statistics::default();
-    let mut breakpoints = Breakpoints::new(problem.breakpoints);
+    clock: Option<WallClock>,
+    statistics: Statistics,
+    time: f64,
+    step_start: f64,
+    x: Vec<f64>,
+    x_old: Vec<f64>,
+    /// The derivative at the step's start, where it was evaluated, and at its end.
+    f_old: Vec<f64>,
+    t_f_old: f64,
+    f_new: Vec<f64>,
+    t_f_new: f64,
+    /// Whether a step was taken whose end derivative is not yet the current one.
+    pending: bool,
+    segment_start: f64,
+    segment_steps: u64,
+}
 
-    let n = problem.initial_state.len();
-    let mut x = problem.initial_state.to_vec();
-    let mut x_old = vec![0.0; n];
-    let mut f_old = vec![0.0; n];
-    let mut f_new = vec![0.0; n];
-    let mut out = vec![0.0; n];
+impl<M> std::fmt::Debug for FixedStepper<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FixedStepper")
+            .field("time", &self.time)
+            .field("step", &self.limits.step)
+            .field("statistics", &self.statistics)
+            .finish_non_exhaustive()
+    }
+}
 
-    let mut t = problem.start_time;
-    let first = start_evaluation_time(problem);
-    // Where `f_old` was evaluated: a Jacobian by differences must probe at the same time.
-    let mut t_f_old = first;
-    system.rhs(first, &x, &mut f_old);
-    statistics.rhs_evaluations += 1;
-    ensure_finite(&f_old, first).map_err(|bad| bad.into_error(system, 0.0))?;
-    samples.emit_start(observer, t, &x);
+impl<M: FixedStepMethod> FixedStepper<M> {
+    /// Starts `method` at `start` (one evaluation).
+    pub(super) fn start<S: OdeSystem + ?Sized>(
+        method: M,
+        limits: FixedLimits,
+        system: &S,
+        start: Start<'_>,
+    ) -> Result<Self, SolverError> {
+        check_state(system, start.time, start.state)?;
+        let n = start.state.len();
+        let first = if start.jump {
+            just_after(start.time)
+        } else {
+            start.time
+        };
+        let mut stepper = Self {
+            method,
+            limits,
+            clock: WallClock::new(limits.wall_clock_limit_s),
+            statistics: Statistics::default(),
+            time: start.time,
+            step_start: start.time,
+            x: start.state.to_vec(),
+            x_old: vec![0.0; n],
+            f_old: vec![0.0; n],
+            t_f_old: first,
+            f_new: vec![0.0; n],
+            t_f_new: first,
+            pending: false,
+            segment_start: start.time,
+            segment_steps: 0,
+        };
+        stepper.evaluate_start(system, first)?;
+        Ok(stepper)
+    }
 
-    // The grid is `segment_start + k·h`, multiplied rather than accumulated; a breakpoint
-    // starts a new segment.
-    let mut segment_start = t;
-    let mut segment_steps: u64 = 0;
-    loop {
-        let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-        let steps = statistics.accepted_steps;
-        if steps >= limits.max_steps {
+    /// The derivative at the current state, evaluated at `time`, as the next step's start.
+    fn evaluate_start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+    ) -> Result<(), SolverError> {
+        system.rhs(time, &self.x, &mut self.f_old);
+        self.statistics.rhs_evaluations += 1;
+        self.t_f_old = time;
+        self.pending = false;
+        self.step_start = self.time;
+        ensure_finite(&self.f_old, time).map_err(|bad| bad.into_error(system, self.limits.step))
+    }
+
+    /// Makes the end derivative of the step last taken the current one.
+    fn settle(&mut self) {
+        if self.pending {
+            std::mem::swap(&mut self.f_old, &mut self.f_new);
+            self.t_f_old = self.t_f_new;
+            self.pending = false;
+        }
+        self.step_start = self.time;
+    }
+}
+
+impl<M: FixedStepMethod> Resumable for FixedStepper<M> {
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+
+    fn step_size(&self) -> Option<f64> {
+        Some(self.limits.step)
+    }
+
+    fn step<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &mut self,
+        system: &S,
+        stop: Stop,
+        _observer: &mut O,
+    ) -> Result<f64, SolverError> {
+        check_stop(self.time, stop)?;
+        self.settle();
+        let (t, h) = (self.time, self.limits.step);
+        let steps = self.statistics.accepted_steps;
+        if steps >= self.limits.max_steps {
             return Err(SolverError::StepBudgetExceeded {
                 time: t,
                 step: h,
-                max_steps: limits.max_steps,
+                max_steps: self.limits.max_steps,
             });
         }
-        WallClock::check(clock.as_ref(), steps, t, h)?;
+        WallClock::check(self.clock.as_ref(), steps, t, h)?;
 
-        let grid = segment_start + (segment_steps + 1) as f64 * h;
-        let landing = grid >= stop - LANDING_SLACK * h;
-        let t_new = if landing { stop } else { grid };
+        let grid = self.segment_start + (self.segment_steps + 1) as f64 * h;
+        let landing = grid >= stop.time - LANDING_SLACK * h;
+        let t_new = if landing { stop.time } else { grid };
         let step = t_new - t;
-        let t_end_eval = if landing && at_breakpoint {
-            just_before(stop)
+        let t_end_eval = if landing && stop.jump {
+            just_before(stop.time)
         } else {
             t_new
         };
 
-        method.prepare(system, t_f_old, &x, &f_old, &mut statistics)?;
-        x_old.copy_from_slice(&x);
-        method
-            .advance(system, t, step, t_end_eval, &mut x, &f_old, &mut statistics)
+        let statistics = &mut self.statistics;
+        self.method
+            .prepare(system, self.t_f_old, &self.x, &self.f_old, statistics)?;
+        self.x_old.copy_from_slice(&self.x);
+        self.method
+            .advance(
+                system,
+                t,
+                step,
+                t_end_eval,
+                &mut self.x,
+                &self.f_old,
+                statistics,
+            )
             .map_err(|bad| bad.into_error(system, step))?;
-        system.rhs(t_end_eval, &x, &mut f_new);
+        system.rhs(t_end_eval, &self.x, &mut self.f_new);
         statistics.rhs_evaluations += 1;
-        ensure_finite(&f_new, t_end_eval).map_err(|bad| bad.into_error(system, step))?;
+        ensure_finite(&self.f_new, t_end_eval).map_err(|bad| bad.into_error(system, step))?;
         statistics.accepted_steps += 1;
-
-        samples.emit_step(observer, t_new, &x, &mut out, |time, o| {
-            hermite((&x_old, &x), (&f_old, &f_new), (time - t) / step, step, o);
-        });
-        t = t_new;
-        segment_steps += 1;
-
+        self.t_f_new = t_end_eval;
+        self.pending = true;
+        self.time = t_new;
         if landing {
-            if !at_breakpoint {
-                break;
-            }
-            // The derivative just computed is the one before the jump: the next step starts
-            // from the one after it.
-            segment_start = t;
-            segment_steps = 0;
-            let after = just_after(t);
-            system.rhs(after, &x, &mut f_old);
-            statistics.rhs_evaluations += 1;
-            ensure_finite(&f_old, after).map_err(|bad| bad.into_error(system, h))?;
-            t_f_old = after;
+            self.segment_start = t_new;
+            self.segment_steps = 0;
         } else {
-            std::mem::swap(&mut f_old, &mut f_new);
-            t_f_old = t_end_eval;
+            self.segment_steps += 1;
         }
+        Ok(t_new)
     }
 
-    Ok(Solution {
-        statistics,
-        final_time: t,
-        final_state: x,
-    })
+    fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        check_inside(time, (self.step_start, self.time))?;
+        if !self.pending {
+            return Err(SolverError::InvalidOption {
+                name: "interpolation time",
+                value: time,
+                allowed: "inside the last accepted step",
+            });
+        }
+        let step = self.time - self.step_start;
+        let theta = (time - self.step_start) / step;
+        hermite(
+            (&self.x_old, &self.x),
+            (&self.f_old, &self.f_new),
+            theta,
+            step,
+            out,
+        );
+        Ok(())
+    }
+
+    fn set_state<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        state: &[f64],
+    ) -> Result<(), SolverError> {
+        check_state(system, self.time, state)?;
+        self.x.copy_from_slice(state);
+        self.evaluate_start(system, self.time)
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), SolverError> {
+        // The derivative just computed is the one before the jump: the next step starts from
+        // the one after it, on a new segment of the grid.
+        self.segment_start = self.time;
+        self.segment_steps = 0;
+        self.evaluate_start(system, just_after(self.time))
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -248,17 +357,22 @@ impl LinearlyImplicit {
     }
 }
 
+super::resume::resumable_wrapper! {
+    /// [`LinearlyImplicit`] started (see [`Resumable`]).
+    pub struct LinearlyImplicitStepper(FixedStepper<Ros2>);
+}
+
 impl super::Integrator for LinearlyImplicit {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    type Stepper<'a> = LinearlyImplicitStepper;
+
+    fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
+        start: Start<'_>,
+    ) -> Result<LinearlyImplicitStepper, SolverError> {
         let options = &self.options;
-        let mut method = Ros2 {
-            engine: Ros2Stepper::with_dimension(problem.initial_state.len()),
+        let method = Ros2 {
+            engine: Ros2Stepper::with_dimension(start.state.len()),
             interval: options.jacobian_interval,
             since_jacobian: 0,
             step: options.step,
@@ -269,7 +383,7 @@ impl super::Integrator for LinearlyImplicit {
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
         };
-        drive_fixed(&mut method, limits, system, problem, sampling, observer)
+        FixedStepper::start(method, limits, system, start).map(LinearlyImplicitStepper)
     }
 }
 

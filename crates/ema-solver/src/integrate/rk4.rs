@@ -12,11 +12,8 @@
 //!   before it, and the first stage of the next step just after it, so that no step mixes the
 //!   right-hand side from both sides of the jump.
 
-use super::fixed::{FixedLimits, FixedStepMethod, drive_fixed};
-use super::{
-    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
-    check_budgets, ensure_finite,
-};
+use super::fixed::{FixedLimits, FixedStepMethod, FixedStepper};
+use super::{Integrator, NonFinite, SolverError, Start, Statistics, check_budgets, ensure_finite};
 use crate::system::OdeSystem;
 
 /// Options of the fixed-step method.
@@ -204,21 +201,26 @@ impl FixedStepMethod for Scratch {
     }
 }
 
+super::resume::resumable_wrapper! {
+    /// [`Rk4`] started (see [`Resumable`](super::Resumable)).
+    pub struct Rk4Resumable(FixedStepper<Scratch>);
+}
+
 impl Integrator for Rk4 {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    type Stepper<'a> = Rk4Resumable;
+
+    fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
+        start: Start<'_>,
+    ) -> Result<Rk4Resumable, SolverError> {
         let options = &self.options;
         let limits = FixedLimits {
             step: options.step,
             max_steps: options.max_steps,
             wall_clock_limit_s: options.wall_clock_limit_s,
         };
-        let mut scratch = Scratch::new(problem.initial_state.len());
-        drive_fixed(&mut scratch, limits, system, problem, sampling, observer)
+        FixedStepper::start(Scratch::new(start.state.len()), limits, system, start)
+            .map(Rk4Resumable)
     }
 }

@@ -159,7 +159,7 @@ implicit_options! {
 implicit_method! {
     /// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and
     /// cubic Hermite dense output (see the module documentation).
-    pub struct Rosenbrock(RosenbrockOptions);
+    pub struct Rosenbrock(RosenbrockOptions) -> RosenbrockStepper;
 }
 
 /// The factorisations kept for the current Jacobian, each for its own step, so that a step

@@ -90,7 +90,7 @@ implicit_options! {
 
 implicit_method! {
     /// The adaptive TR-BDF2 method (see the module documentation).
-    pub struct TrBdf2(TrBdf2Options);
+    pub struct TrBdf2(TrBdf2Options) -> TrBdf2Stepper;
 }
 
 /// The outcome of one stage's Newton iteration.
