@@ -1,14 +1,17 @@
 //! One FMU instance in safe Rust: its mode, parameters, state and inputs, Model Exchange's
-//! state and derivative access, and Co-Simulation's step through ema's own TR-BDF2. The C
+//! state and derivative access, and Co-Simulation's step through ema's own TR-BDF2, resumed
+//! from one communication point to the next over the actuator's compiled evaluation. The C
 //! boundary (`ffi`) only converts pointers and statuses and calls these methods.
 
 use crate::error::FmuError;
 use crate::variables::{Catalogue, Role, SolverSetting, ValueType, Variability, format_f64};
 use ema_solver::integrate::{
-    AdaptiveOptions, Integrator, Problem, Sampling, TrBdf2, TrBdf2Options,
+    AdaptiveOptions, Integrator, Resumable, Start, Stop, TrBdf2, TrBdf2Options, TrBdf2Stepper,
 };
-use ema_solver::model::{Driven, Model};
-use ema_system::{EmaParameters, SimulationOptions, reference_model};
+use ema_solver::model::Model;
+use ema_solver::system::OdeSystem;
+use ema_system::actuator::inputs;
+use ema_system::{Actuator, Command, EmaParameters, SimulationOptions, reference_model};
 use std::path::Path;
 
 /// The FMI interface an instance was created for.
@@ -84,6 +87,13 @@ pub struct Instance {
     values: Vec<ParameterValue>,
     parameters: EmaParameters,
     model: Model,
+    /// The same model, evaluated as `ema simulate` evaluates it (compiled where it can be),
+    /// for `fmi3DoStep`.
+    actuator: Actuator,
+    /// TR-BDF2 as the last `fmi3DoStep` left it (its step size, Jacobian and factorisation),
+    /// and the inputs its derivative was evaluated with; `None` until the first step and
+    /// after anything that invalidates it (parameters, states or tolerances set, a failure).
+    stepper: Option<(TrBdf2Stepper, [f64; inputs::COUNT])>,
     time: f64,
     state: Vec<f64>,
     inputs: Vec<f64>,
@@ -135,6 +145,7 @@ impl Instance {
     ) -> Result<Self, FmuError> {
         let catalogue = Catalogue::new(&parameters)?;
         let (model, _) = reference_model(&parameters)?;
+        let actuator = held_actuator(&parameters)?;
         let start_values = values_of(&parameters)?;
         let defaults = SimulationOptions::default();
         let n = model.state_count();
@@ -152,6 +163,8 @@ impl Instance {
             derivatives: vec![0.0; n],
             signals: vec![0.0; model.signal_count()],
             model,
+            actuator,
+            stepper: None,
             evaluated: false,
             relative_tolerance: defaults.relative_tolerance,
             absolute_tolerance: defaults.absolute_tolerance,
@@ -259,9 +272,12 @@ impl Instance {
     fn apply(&mut self, values: Vec<ParameterValue>) -> Result<(), FmuError> {
         let parameters = self.validated(&values)?;
         let (model, _) = reference_model(&parameters)?;
+        let actuator = held_actuator(&parameters)?;
         self.values = values;
         self.parameters = parameters;
         self.model = model;
+        self.actuator = actuator;
+        self.stepper = None;
         self.evaluated = false;
         Ok(())
     }
@@ -574,6 +590,7 @@ impl Instance {
                 if let Some(slot) = self.state.get_mut(i) {
                     *slot = value;
                 }
+                self.stepper = None;
                 self.evaluated = false;
                 Ok(())
             }
@@ -594,6 +611,7 @@ impl Instance {
                     SolverSetting::RelativeTolerance => self.relative_tolerance = value,
                     SolverSetting::AbsoluteTolerance => self.absolute_tolerance = value,
                 }
+                self.stepper = None;
                 Ok(())
             }
             Role::Time | Role::Derivative(_) | Role::Signal(_) => Err(FmuError::NotSettable {
@@ -637,9 +655,25 @@ impl Instance {
         }
     }
 
-    /// `fmi3DoStep`: TR-BDF2 from the current state over `[time, time + step]` with the
-    /// inputs held at their values, to the tolerances of `solver.*`. On failure the state
-    /// and time stay at the start of the step.
+    /// Whether `fmi3DoStep` evaluates the model through the compiled reference part list
+    /// (as `ema simulate` does; else part by part).
+    pub fn is_compiled(&self) -> bool {
+        self.actuator.is_compiled()
+    }
+
+    /// What `fmi3DoStep` has cost since its integrator was last started (`None` before the
+    /// first step, and after anything that makes the next step start afresh).
+    pub fn step_statistics(&self) -> Option<ema_solver::integrate::Statistics> {
+        self.stepper
+            .as_ref()
+            .map(|(stepper, _)| stepper.statistics())
+    }
+
+    /// `fmi3DoStep`: TR-BDF2 over `[time, time + step]` with the inputs held at their values,
+    /// to the tolerances of `solver.*`, resumed from where the previous step left it: its
+    /// step size, Jacobian and factorisation are kept, and an input the host changed restarts
+    /// it (the derivative there, the error history) only when one did change. On failure the
+    /// state and time stay at the start of the step.
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<(), FmuError> {
         self.require_interface("fmi3DoStep", Interface::CoSimulation)?;
         self.require("fmi3DoStep", &[Mode::Step])?;
@@ -658,50 +692,95 @@ impl Instance {
                 allowed: "the time the previous step ended at",
             });
         }
-        let options = AdaptiveOptions {
-            relative_tolerance: self.relative_tolerance,
-            absolute_tolerance: self.absolute_tolerance,
-            max_step: f64::INFINITY,
-            initial_step: None,
-            max_steps: ema_system::scenario::DEFAULT_MAX_STEPS,
-            wall_clock_limit_s: None,
+        let failed = |source| FmuError::Step {
+            time: current_time,
+            step,
+            source,
         };
-        let method = TrBdf2::new(TrBdf2Options::from_adaptive(&options)).map_err(|source| {
-            FmuError::Step {
-                time: current_time,
-                step,
-                source,
-            }
-        })?;
-        // The inputs are held over the communication step.
-        let held = &self.inputs;
-        let system = Driven::new(&self.model, |_: f64, inputs: &mut [f64]| {
-            for (input, value) in inputs.iter_mut().zip(held) {
-                *input = *value;
-            }
-        });
-        let end_time = current_time + step;
-        let problem = Problem {
-            start_time: current_time,
-            end_time,
-            initial_state: &self.state,
-            breakpoints: &[],
+        let mut held = [0.0; inputs::COUNT];
+        for (slot, &value) in held.iter_mut().zip(&self.inputs) {
+            *slot = value;
+        }
+        let system = HeldInputs {
+            actuator: &self.actuator,
+            inputs: held,
         };
-        let solution = method
-            .solve(
-                &system,
-                &problem,
-                &Sampling::Times(vec![end_time]),
-                &mut |_: f64, _: &[f64]| {},
-            )
-            .map_err(|source| FmuError::Step {
-                time: current_time,
-                step,
-                source,
-            })?;
-        self.state = solution.final_state;
+        let (mut stepper, stepped_with) = match self.stepper.take() {
+            Some(resumed) => resumed,
+            None => {
+                let options = AdaptiveOptions {
+                    relative_tolerance: self.relative_tolerance,
+                    absolute_tolerance: self.absolute_tolerance,
+                    max_step: f64::INFINITY,
+                    initial_step: None,
+                    max_steps: ema_system::scenario::DEFAULT_MAX_STEPS,
+                    wall_clock_limit_s: None,
+                };
+                let method = TrBdf2::new(TrBdf2Options::from_adaptive(&options)).map_err(failed)?;
+                let start = Start {
+                    time: self.time,
+                    state: &self.state,
+                    jump: false,
+                    end_time: f64::INFINITY,
+                };
+                (method.start(&system, start).map_err(failed)?, held)
+            }
+        };
+        if stepped_with != held {
+            stepper.restart(&system).map_err(failed)?;
+        }
+        let end_time = self.time + step;
+        stepper
+            .advance_to(&system, Stop::at(end_time), &mut |_: f64, _: &[f64]| {})
+            .map_err(failed)?;
+        self.state.copy_from_slice(stepper.state());
         self.time = end_time;
+        self.stepper = Some((stepper, held));
         self.evaluated = false;
         Ok(())
+    }
+}
+
+/// The actuator that `fmi3DoStep` integrates: the reference model, compiled where the
+/// parameters allow. Its own command is never read (the host's inputs replace it).
+fn held_actuator(parameters: &EmaParameters) -> Result<Actuator, FmuError> {
+    let unused = Command::Step {
+        time: 0.0,
+        amplitude: 0.0,
+    };
+    Ok(Actuator::new(parameters, unused)?)
+}
+
+/// The actuator with the host's inputs held over a communication step.
+struct HeldInputs<'a> {
+    actuator: &'a Actuator,
+    inputs: [f64; inputs::COUNT],
+}
+
+impl OdeSystem for HeldInputs<'_> {
+    fn dimension(&self) -> usize {
+        self.actuator.dimension()
+    }
+
+    fn state_name(&self, index: usize) -> &str {
+        self.actuator.state_name(index)
+    }
+
+    #[inline]
+    fn rhs(&self, _time: f64, state: &[f64], derivative: &mut [f64]) {
+        self.actuator
+            .derivatives_with(state, &self.inputs, derivative);
+    }
+
+    fn jacobian(&self, _time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        self.actuator.jacobian_with(state, &self.inputs, out)
+    }
+
+    fn switching_count(&self) -> usize {
+        self.actuator.switching_count()
+    }
+
+    fn switching(&self, time: f64, state: &[f64], out: &mut [f64]) {
+        self.actuator.switching(time, state, out);
     }
 }

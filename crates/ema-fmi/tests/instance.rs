@@ -90,6 +90,59 @@ fn co_simulation_reproduces_the_step() {
     );
 }
 
+/// `fmi3DoStep` resumes one integrator over the compiled evaluation: at rest a thousand
+/// 1 ms steps cost about one accepted step each (a few more while the first step grows), two
+/// evaluations a step, and a Jacobian only every hundred steps (its largest age), not one a
+/// call; an input set to the
+/// value it had restarts nothing, a changed one restarts the derivative there (one
+/// evaluation more) and keeps the Jacobian; a state set by the host starts afresh.
+#[test]
+fn co_simulation_resumes_its_integrator_and_restarts_only_where_an_input_jumps() {
+    let mut fmu =
+        Instance::with_parameters(Interface::CoSimulation, EmaParameters::default()).unwrap();
+    assert!(fmu.is_compiled());
+    fmu.enter_initialization(None, 0.0).unwrap();
+    fmu.exit_initialization().unwrap();
+    let command = vr(&fmu, "position_command");
+    let h = 1e-3;
+    for k in 0..1000 {
+        fmu.set_float64(command, 0.0).unwrap();
+        fmu.do_step(k as f64 * h, h).unwrap();
+    }
+    let rest = fmu.step_statistics().unwrap();
+    eprintln!("at rest: {rest:?}");
+    assert!((1000..1010).contains(&rest.accepted_steps), "{rest:?}");
+    assert_eq!(rest.rejected_steps, 0, "{rest:?}");
+    assert!(
+        rest.rhs_evaluations <= 2 * rest.accepted_steps + 20,
+        "{rest:?}"
+    );
+    assert!(
+        rest.jacobian_evaluations <= 1 + rest.accepted_steps / 100,
+        "{rest:?}"
+    );
+
+    // The same input again: nothing restarts, the step costs what a step at rest costs.
+    fmu.set_float64(command, 0.0).unwrap();
+    fmu.do_step(1.0, h).unwrap();
+    let same = fmu.step_statistics().unwrap();
+    // A changed input: one evaluation more for the restart, no new Jacobian.
+    fmu.set_float64(command, 1e-9).unwrap();
+    fmu.do_step(1.0 + h, h).unwrap();
+    let changed = fmu.step_statistics().unwrap();
+    let cost = |a: ema_solver::integrate::Statistics, b: ema_solver::integrate::Statistics| {
+        b.rhs_evaluations - a.rhs_evaluations
+    };
+    assert!(
+        cost(same, changed) > cost(rest, same),
+        "{rest:?} {same:?} {changed:?}"
+    );
+    assert_eq!(
+        changed.jacobian_evaluations, same.jacobian_evaluations,
+        "{changed:?}"
+    );
+}
+
 #[test]
 fn model_exchange_derivatives_are_the_models() {
     let parameters = EmaParameters::default();

@@ -195,6 +195,41 @@ impl Actuator {
         }
     }
 
+    /// `dx/dt` at `state` with the inputs `inputs` (command, its slope, external force) in
+    /// place of the command's: the evaluation [`OdeSystem::rhs`] runs, for a host that sets
+    /// the inputs itself (a co-simulation master).
+    #[inline]
+    pub fn derivatives_with(
+        &self,
+        state: &[f64],
+        inputs: &[f64; inputs::COUNT],
+        derivative: &mut [f64],
+    ) {
+        match &self.evaluation {
+            Evaluation::Compiled(c) => {
+                if let (Ok(state), Ok(derivative)) = (
+                    <&[f64; REFERENCE_STATES]>::try_from(state),
+                    <&mut [f64; REFERENCE_STATES]>::try_from(&mut *derivative),
+                ) {
+                    c.derivatives(state, inputs, derivative);
+                } else {
+                    c.compiled()
+                        .derivatives_out_of_line(state, inputs, derivative);
+                }
+            }
+            Evaluation::Declared(m) => m.derivatives(state, inputs, derivative),
+        }
+    }
+
+    /// The exact Jacobian at `state` with the inputs `inputs`, written as
+    /// [`OdeSystem::jacobian`] writes it.
+    pub fn jacobian_with(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
+        match &self.evaluation {
+            Evaluation::Compiled(c) => c.compiled().state_jacobian_into(state, inputs, out),
+            Evaluation::Declared(m) => m.state_jacobian_into(state, inputs, out),
+        }
+    }
+
     /// Every signal at `time` and `state` (one evaluation).
     pub fn signals(&self, time: f64, state: &[f64]) -> Vec<f64> {
         let mut derivative = vec![0.0; self.model().state_count()];

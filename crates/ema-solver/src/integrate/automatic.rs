@@ -128,11 +128,11 @@ fn spectral_radius(matrix: &[f64], n: usize) -> f64 {
 // Held inline: a stepper is made once per run, and stepping it should follow no pointer.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
-pub enum AutomaticStepper<'a> {
+pub enum AutomaticStepper {
     /// Dormand–Prince, for a run that is not stiff over its span.
-    Explicit(DormandPrinceStepper<'a>),
+    Explicit(DormandPrinceStepper),
     /// TR-BDF2, for a stiff one.
-    Stiff(TrBdf2Stepper<'a>),
+    Stiff(TrBdf2Stepper),
 }
 
 /// Forwards a call to the chosen method.
@@ -145,7 +145,7 @@ macro_rules! chosen {
     };
 }
 
-impl Resumable for AutomaticStepper<'_> {
+impl Resumable for AutomaticStepper {
     fn time(&self) -> f64 {
         chosen!(self, s => s.time())
     }
@@ -182,7 +182,7 @@ impl Resumable for AutomaticStepper<'_> {
 }
 
 impl Integrator for Automatic {
-    type Stepper<'a> = AutomaticStepper<'a>;
+    type Stepper = AutomaticStepper;
 
     /// Chooses the method for the span from `start.time` to `start.end_time` (see
     /// [`Automatic::choose`]; an open-ended run is stiff whenever its Jacobian has a nonzero
@@ -191,7 +191,7 @@ impl Integrator for Automatic {
         &self,
         system: &S,
         start: Start<'_>,
-    ) -> Result<AutomaticStepper<'_>, SolverError> {
+    ) -> Result<AutomaticStepper, SolverError> {
         let breakpoints = if start.jump {
             vec![start.time]
         } else {

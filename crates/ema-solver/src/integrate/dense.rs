@@ -119,17 +119,17 @@ macro_rules! implicit_method {
 
         $crate::integrate::resume::resumable_wrapper! {
             /// The method started (see [`Resumable`](crate::integrate::Resumable)).
-            pub struct $stepper<'a>($crate::integrate::driver::AdaptiveStepper<Method<'a>>);
+            pub struct $stepper($crate::integrate::driver::AdaptiveStepper<Method>);
         }
 
         impl $crate::integrate::Integrator for $name {
-            type Stepper<'a> = $stepper<'a>;
+            type Stepper = $stepper;
 
             fn start<S: $crate::system::OdeSystem + ?Sized>(
                 &self,
                 system: &S,
                 start: $crate::integrate::Start<'_>,
-            ) -> Result<$stepper<'_>, $crate::integrate::SolverError> {
+            ) -> Result<$stepper, $crate::integrate::SolverError> {
                 let options = &self.options;
                 let n = start.state.len();
                 $crate::integrate::dense::check_scale_count(options.state_scales.as_deref(), n)?;

@@ -378,33 +378,33 @@ impl Work {
 
 super::resume::resumable_wrapper! {
     /// [`DormandPrince`] started (see [`Resumable`](super::Resumable)).
-    pub struct DormandPrinceStepper<'a>(AdaptiveStepper<Method<'a>>);
+    pub struct DormandPrinceStepper(AdaptiveStepper<Method>);
 }
 
 impl Integrator for DormandPrince {
-    type Stepper<'a> = DormandPrinceStepper<'a>;
+    type Stepper = DormandPrinceStepper;
 
     fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
         start: Start<'_>,
-    ) -> Result<DormandPrinceStepper<'_>, SolverError> {
+    ) -> Result<DormandPrinceStepper, SolverError> {
         let options = &self.options;
         let method = Method {
             work: Work::new(start.state),
-            options,
+            options: options.clone(),
         };
         AdaptiveStepper::start(method, Limits::of(options), system, start).map(DormandPrinceStepper)
     }
 }
 
 /// The method as the shared loop drives it: its buffers and its tolerances.
-struct Method<'o> {
+struct Method {
     work: Work,
-    options: &'o AdaptiveOptions,
+    options: AdaptiveOptions,
 }
 
-impl StepMethod for Method<'_> {
+impl StepMethod for Method {
     fn start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -479,7 +479,7 @@ impl StepMethod for Method<'_> {
             t,
             h,
             t_end_eval,
-            self.options,
+            &self.options,
             &mut statistics.rhs_evaluations,
         )?;
         Ok(Attempt::Computed {

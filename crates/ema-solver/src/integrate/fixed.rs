@@ -363,7 +363,7 @@ super::resume::resumable_wrapper! {
 }
 
 impl super::Integrator for LinearlyImplicit {
-    type Stepper<'a> = LinearlyImplicitStepper;
+    type Stepper = LinearlyImplicitStepper;
 
     fn start<S: OdeSystem + ?Sized>(
         &self,

@@ -234,10 +234,8 @@ pub enum SolverError {
 
 /// A time-integration method.
 pub trait Integrator {
-    /// The method started: a [`Resumable`] integrator.
-    type Stepper<'a>: Resumable
-    where
-        Self: 'a;
+    /// The method started: a [`Resumable`] integrator, which owns what it needs.
+    type Stepper: Resumable;
 
     /// Starts the method at `start` on `system` (one evaluation of the right-hand side; the
     /// automatic method also judges stiffness there).
@@ -250,7 +248,7 @@ pub trait Integrator {
         &self,
         system: &S,
         start: Start<'_>,
-    ) -> Result<Self::Stepper<'_>, SolverError>;
+    ) -> Result<Self::Stepper, SolverError>;
 
     /// Integrates `system` over `problem`, showing `observer` the state at the `sampling`
     /// times: the method started at the problem's start and stepped to each breakpoint, where

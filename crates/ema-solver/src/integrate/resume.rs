@@ -232,17 +232,17 @@ pub(super) fn problem_start<'p, S: OdeSystem + ?Sized>(
 
 /// Declares a public stepper type over an internal one and forwards [`Resumable`] to it.
 macro_rules! resumable_wrapper {
-    ($(#[$meta:meta])* pub struct $name:ident$(<$lt:lifetime>)?($inner:ty);) => {
+    ($(#[$meta:meta])* pub struct $name:ident($inner:ty);) => {
         $(#[$meta])*
-        pub struct $name$(<$lt>)?($inner);
+        pub struct $name($inner);
 
-        impl$(<$lt>)? std::fmt::Debug for $name$(<$lt>)? {
+        impl std::fmt::Debug for $name {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
                 std::fmt::Debug::fmt(&self.0, f)
             }
         }
 
-        impl$(<$lt>)? $crate::integrate::Resumable for $name$(<$lt>)? {
+        impl $crate::integrate::Resumable for $name {
             fn time(&self) -> f64 {
                 self.0.time()
             }

@@ -207,7 +207,7 @@ super::resume::resumable_wrapper! {
 }
 
 impl Integrator for Rk4 {
-    type Stepper<'a> = Rk4Resumable;
+    type Stepper = Rk4Resumable;
 
     fn start<S: OdeSystem + ?Sized>(
         &self,

@@ -431,8 +431,8 @@ fn spread(room: f64, wanted: f64) -> (f64, bool) {
 }
 
 /// The method as the shared loop drives it: the buffers and the Jacobian state of one solve.
-struct Method<'o> {
-    options: &'o RosenbrockOptions,
+struct Method {
+    options: RosenbrockOptions,
     work: Work,
     /// Where `f0` was evaluated: the Jacobian is taken there too; and where `f1` was.
     t_f0: f64,
@@ -454,10 +454,10 @@ struct Method<'o> {
     ceiling_until: f64,
 }
 
-impl<'o> Method<'o> {
-    fn new(n: usize, options: &'o RosenbrockOptions) -> Self {
+impl Method {
+    fn new(n: usize, options: &RosenbrockOptions) -> Self {
         Self {
-            options,
+            options: options.clone(),
             work: Work::new(&vec![0.0; n], options.state_scales.as_deref()),
             t_f0: 0.0,
             t_f1: 0.0,
@@ -473,7 +473,7 @@ impl<'o> Method<'o> {
     }
 }
 
-impl StepMethod for Method<'_> {
+impl StepMethod for Method {
     fn start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -588,7 +588,7 @@ impl StepMethod for Method<'_> {
             t,
             h,
             t_end_eval,
-            self.options,
+            &self.options,
             &mut statistics.rhs_evaluations,
         )?;
         Ok(Attempt::Computed {

@@ -100,8 +100,8 @@ enum Newton {
 }
 
 /// The method's buffers and its Jacobian and factorisation state.
-struct Method<'o> {
-    options: &'o TrBdf2Options,
+struct Method {
+    options: TrBdf2Options,
     /// State at the start of the step, and the derivative there.
     x: Vec<f64>,
     f0: Vec<f64>,
@@ -139,11 +139,11 @@ struct Method<'o> {
     contraction: f64,
 }
 
-impl<'o> Method<'o> {
-    fn new(n: usize, options: &'o TrBdf2Options) -> Self {
+impl Method {
+    fn new(n: usize, options: &TrBdf2Options) -> Self {
         let zeros = vec![0.0; n];
         Self {
-            options,
+            options: options.clone(),
             x: zeros.clone(),
             f0: zeros.clone(),
             t_f0: 0.0,
@@ -249,7 +249,7 @@ impl<'o> Method<'o> {
     }
 }
 
-impl StepMethod for Method<'_> {
+impl StepMethod for Method {
     fn start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
