@@ -308,6 +308,193 @@ impl MonolithicEma {
     }
 }
 
+impl MonolithicEma {
+    /// The product `J·v` of the Jacobian `∂f/∂x` at `(time, x)` with `v`, written by hand from
+    /// [`Self::derivatives`] line by line (each branch, clamp and sign differentiated as the
+    /// branch taken at `x`): what a user gives a solver that asks for Jacobian–vector
+    /// products. Checked against central differences in the tests.
+    pub fn jacobian_vector(
+        &self,
+        time: f64,
+        x: &[f64; STATE_COUNT],
+        v: &[f64; STATE_COUNT],
+        jv: &mut [f64; STATE_COUNT],
+    ) {
+        let (position_command, _) = self.command.value_and_rate(time);
+        let [
+            current,
+            angle,
+            speed,
+            xh,
+            vh,
+            xn,
+            vn,
+            xr,
+            vr,
+            xs,
+            vs,
+            zv,
+            zi,
+            zf,
+        ] = *x;
+        let [
+            d_current,
+            d_angle,
+            d_speed,
+            d_xh,
+            d_vh,
+            d_xn,
+            d_vn,
+            d_xr,
+            d_vr,
+            d_xs,
+            d_vs,
+            d_zv,
+            d_zi,
+            d_zf,
+        ] = *v;
+        let l = self.travel_per_screw_radian;
+        let n = self.gear_ratio;
+
+        let delta = xh + l * (angle / n) - xn;
+        let delta_rate = vh + l * (speed / n) - vn;
+        let d_delta = d_xh + l * (d_angle / n) - d_xn;
+        let d_delta_rate = d_vh + l * (d_speed / n) - d_vn;
+        let alpha = self.half_gap;
+        let (contact_force, d_contact) = {
+            let pushing = |gap: f64| {
+                let raw = self.contact_stiffness * gap + self.contact_damping * delta_rate;
+                let d_raw = self.contact_stiffness * d_delta + self.contact_damping * d_delta_rate;
+                (raw, d_raw)
+            };
+            if delta > alpha {
+                let (raw, d_raw) = pushing(delta - alpha);
+                if raw > 0.0 { (raw, d_raw) } else { (0.0, 0.0) }
+            } else if delta < -alpha {
+                let (raw, d_raw) = pushing(delta + alpha);
+                if raw < 0.0 { (raw, d_raw) } else { (0.0, 0.0) }
+            } else {
+                (0.0, 0.0)
+            }
+        };
+
+        let d_nut_rod =
+            self.nut_rod_stiffness * (d_xn - d_xr) + self.nut_rod_damping * (d_vn - d_vr);
+        let transmission_force =
+            self.transmission_stiffness * (xr - xs) + self.transmission_damping * (vr - vs);
+        let d_transmission =
+            self.transmission_stiffness * (d_xr - d_xs) + self.transmission_damping * (d_vr - d_vs);
+        let d_anchorage = self.anchorage_stiffness * d_xh + self.anchorage_damping * d_vh;
+        let d_aerodynamic = self.aero_stiffness * d_xs;
+
+        let screw_torque = l * contact_force;
+        let d_screw = l * d_contact;
+        let speed_sign = (speed / self.sign_regularization_speed).tanh();
+        let d_sign = (1.0 - speed_sign * speed_sign) / self.sign_regularization_speed * d_speed;
+        let decay = (-(speed / self.stribeck_speed).abs()).exp();
+        let d_decay = -decay * strict_sign(speed) / self.stribeck_speed * d_speed;
+        let screw_sign = strict_sign(screw_torque);
+        let load = self.load_friction_c + self.load_friction_d * (screw_sign * speed_sign);
+        let bracket =
+            self.coulomb_torque + self.stribeck_torque * decay + screw_torque.abs() * load;
+        let d_bracket = self.stribeck_torque * d_decay
+            + screw_sign * d_screw * load
+            + screw_torque.abs() * self.load_friction_d * screw_sign * d_sign;
+        let friction_torque = bracket * speed_sign;
+        let d_friction = d_bracket * speed_sign + bracket * d_sign;
+        let screw_demand = screw_torque + friction_torque;
+        let d_demand = d_screw + d_friction;
+        let demand_sign = strict_sign(screw_demand);
+        let s = demand_sign * speed_sign;
+        let d_s = demand_sign * d_sign;
+        let eta = self.gear_efficiency;
+        let blend = 0.5 * (1.0 + s) / eta + 0.5 * (1.0 - s) * eta;
+        let d_blend = 0.5 * (1.0 / eta - eta) * d_s;
+        let d_motor_load = d_demand / n * blend + screw_demand / n * d_blend;
+
+        let (measured, d_measured) = if self.lvdt_feedback {
+            (xr - xh, d_xr - d_xh)
+        } else {
+            (
+                self.travel_per_motor_radian * angle,
+                self.travel_per_motor_radian * d_angle,
+            )
+        };
+        let mut speed_demand = self.position_gain * (position_command - measured);
+        if self.velocity_feedforward {
+            speed_demand += self.command.value_and_rate(time).1 / self.travel_per_motor_radian;
+        }
+        let d_speed_demand = -self.position_gain * d_measured;
+
+        let speed_error = speed_demand - speed;
+        let d_speed_error = d_speed_demand - d_speed;
+        let mut current_pre = self.speed_kp * speed_error + zv;
+        let mut d_current_pre = self.speed_kp * d_speed_error + d_zv;
+        if self.force_feedback {
+            current_pre += zf * self.force_to_current;
+            d_current_pre += d_zf * self.force_to_current;
+        }
+        let imax = self.current_limit;
+        let current_demand = current_pre.clamp(-imax, imax);
+        let d_current_demand = if current_pre > imax || current_pre < -imax {
+            0.0
+        } else {
+            d_current_pre
+        };
+        let zv_rate = self.speed_ki * speed_error;
+        let d_zv_rate =
+            if (current_pre > imax && zv_rate > 0.0) || (current_pre < -imax && zv_rate < 0.0) {
+                0.0
+            } else {
+                self.speed_ki * d_speed_error
+            };
+
+        let current_error = current_demand - current;
+        let d_current_error = d_current_demand - d_current;
+        let voltage_pre = self.current_kp * current_error + zi;
+        let d_voltage_pre = self.current_kp * d_current_error + d_zi;
+        let vmax = self.voltage_limit;
+        let d_voltage = if voltage_pre > vmax || voltage_pre < -vmax {
+            0.0
+        } else {
+            d_voltage_pre
+        };
+        let zi_rate = self.current_ki * current_error;
+        let d_zi_rate =
+            if (voltage_pre > vmax && zi_rate > 0.0) || (voltage_pre < -vmax && zi_rate < 0.0) {
+                0.0
+            } else {
+                self.current_ki * d_current_error
+            };
+        let d_zf_rate = if self.force_feedback {
+            (d_transmission - d_zf) * self.force_filter_angular_frequency
+        } else {
+            0.0
+        };
+        // Read so that the unused value of the filter input is not a warning when it is off.
+        let _ = transmission_force;
+
+        *jv = [
+            (d_voltage - self.resistance * d_current - self.back_emf_constant * d_speed)
+                / self.inductance,
+            d_speed,
+            (self.torque_constant * d_current - self.viscous_friction * d_speed - d_motor_load)
+                / self.rotor_inertia,
+            d_vh,
+            (-d_anchorage - d_contact) / self.housing_mass,
+            d_vn,
+            (d_contact - d_nut_rod) / self.nut_mass,
+            d_vr,
+            (d_nut_rod - d_transmission) / self.rod_mass,
+            d_vs,
+            (d_transmission - d_aerodynamic) / self.surface_mass,
+            d_zv_rate,
+            d_zi_rate,
+            d_zf_rate,
+        ];
+    }
+}
+
 /// The strict sign with `sign(0) = 0` (as the spec's `sign(Tsc)`).
 #[inline]
 fn strict_sign(x: f64) -> f64 {
@@ -340,5 +527,27 @@ impl OdeSystem for MonolithicEma {
             (Ok(x), Ok(dx)) => self.derivatives(time, x, dx),
             _ => derivative.fill(f64::NAN),
         }
+    }
+
+    /// The hand-written analytic Jacobian ([`MonolithicEma::jacobian_vector`] on each unit
+    /// vector), row-major; `false` for slices of another size.
+    fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
+        let (Ok(x), true) = (
+            <&[f64; STATE_COUNT]>::try_from(state),
+            out.len() == STATE_COUNT * STATE_COUNT,
+        ) else {
+            return false;
+        };
+        let mut unit = [0.0; STATE_COUNT];
+        let mut column = [0.0; STATE_COUNT];
+        for j in 0..STATE_COUNT {
+            unit[j] = 1.0;
+            self.jacobian_vector(time, x, &unit, &mut column);
+            unit[j] = 0.0;
+            for (i, &value) in column.iter().enumerate() {
+                out[i * STATE_COUNT + j] = value;
+            }
+        }
+        true
     }
 }

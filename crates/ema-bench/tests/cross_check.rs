@@ -344,3 +344,77 @@ fn whole_step_scenario_gives_the_same_trajectory() {
     );
     assert!(worst <= 1e-9, "trajectories differ by {worst:e}");
 }
+
+/// The hand-written Jacobian of the monolithic model: on random states of random
+/// configurations it agrees with the actuator's exact (dual-number) Jacobian entry by entry to
+/// 1e-9 of the column's size, and each column with central differences `(f(x + hv) − f(x −
+/// hv))/2h` to 1e-5 of its size (plus what round-off leaves in the difference) wherever the
+/// probe does not straddle a kink (the contact's
+/// flanks and clamp, the friction's signs, the controller's limits: skipped where the two
+/// one-sided differences disagree).
+#[test]
+fn the_analytic_jacobian_is_the_exact_one_and_central_differences_agree() {
+    let profile = Command::Profile(ema_system::ProfileTable::builtin().unwrap());
+    let mut rng = Rng(0x5EED_1AC0);
+    let n = STATE_COUNT;
+    let (mut compared, mut differenced) = (0, 0);
+    for _ in 0..200 {
+        let (parameters, command) = random_configuration(&mut rng, &profile);
+        let monolithic = MonolithicEma::new(&parameters, command.clone()).unwrap();
+        let actuator = Actuator::new(&parameters, command.clone()).unwrap();
+        let time = rng.uniform(0.0, 40.0);
+        let (position_command, _) = command.value_and_rate(time);
+        let class = (rng.next_u64() % 3) as u32;
+        let x = random_state(&mut rng, &parameters, position_command, class);
+        let (mut analytic, mut exact) = (vec![0.0; n * n], vec![0.0; n * n]);
+        assert!(monolithic.jacobian(time, &x, &mut analytic));
+        assert!(actuator.jacobian(time, &x, &mut exact));
+        for j in 0..n {
+            let column = |m: &[f64]| (0..n).map(|i| m[i * n + j]).collect::<Vec<f64>>();
+            let (a, e) = (column(&analytic), column(&exact));
+            let size = e.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            for (i, (a, e)) in a.iter().zip(&e).enumerate() {
+                assert!(
+                    (a - e).abs() <= 1e-9 * size,
+                    "∂f{i}/∂x{j}: analytic {a:e}, exact {e:e} at {x:?}"
+                );
+            }
+            compared += 1;
+
+            // Central differences along x_j.
+            // The cube root of ε balances truncation against round-off in the difference.
+            let h = 6e-6 * x[j].abs().max(1e-3);
+            let mut probe = x;
+            let (mut plus, mut minus, mut centre) = ([0.0; 14], [0.0; 14], [0.0; 14]);
+            probe[j] = x[j] + h;
+            monolithic.rhs(time, &probe, &mut plus);
+            probe[j] = x[j] - h;
+            monolithic.rhs(time, &probe, &mut minus);
+            monolithic.rhs(time, &x, &mut centre);
+            let central: Vec<f64> = (0..n).map(|i| (plus[i] - minus[i]) / (2.0 * h)).collect();
+            let forward: Vec<f64> = (0..n).map(|i| (plus[i] - centre[i]) / h).collect();
+            let backward: Vec<f64> = (0..n).map(|i| (centre[i] - minus[i]) / h).collect();
+            let scale = central.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(size);
+            // What round-off alone leaves in a difference of values of this size.
+            let values = centre.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let round_off = 1e2 * f64::EPSILON * values / h;
+            let smooth = forward
+                .iter()
+                .zip(&backward)
+                .all(|(f, b)| (f - b).abs() <= 1e-3 * scale + round_off);
+            if !smooth {
+                continue;
+            }
+            for (i, (a, c)) in a.iter().zip(&central).enumerate() {
+                assert!(
+                    (a - c).abs() <= 1e-5 * scale + round_off,
+                    "∂f{i}/∂x{j}: analytic {a:e}, central {c:e} at {x:?}"
+                );
+            }
+            differenced += 1;
+        }
+    }
+    assert_eq!(compared, 200 * n);
+    // Most columns are smooth at the probe: the comparison is not vacuous.
+    assert!(differenced > 150 * n, "{differenced} of {compared}");
+}

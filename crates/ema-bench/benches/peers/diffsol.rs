@@ -3,14 +3,15 @@
 //! measured like for like against our solvers (shared by the `ema` bench and the `peers`
 //! example).
 //!
-//! diffsol needs the product of the Jacobian with a vector; it gets a forward difference,
-//! `J·v ≈ (f(x + εv) − f(x))/ε` with `ε = √eps·max(1, ‖x‖∞)/‖v‖∞`, two evaluations each (the
-//! monolithic model has no exact Jacobian yet), and assembles its dense Jacobian from `n` of
-//! them. The step scenario is solved in two pieces, to the step time and from it, as our
+//! diffsol needs the product of the Jacobian with a vector; it gets the monolithic model's
+//! hand-written analytic one ([`MonolithicEma::jacobian_vector`], about the cost of one
+//! evaluation), the strongest setup its closure interface allows, and assembles its dense
+//! Jacobian from `n` of them. The step scenario is solved in two pieces, to the step time and from it, as our
 //! solvers restart at that breakpoint.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use ema_bench::MonolithicEma;
+use ema_bench::monolithic::STATE_COUNT;
 use ema_solver::system::OdeSystem;
 use ema_system::scenario::{MetricAccumulator, Scenario, scenario_setup};
 use ema_system::{Command, EmaParameters, Metrics};
@@ -79,20 +80,13 @@ pub fn run(peer: Peer, scenario: Scenario, rtol: f64, atol: f64) -> PeerRun {
             },
             |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
                 jvp_count.set(jvp_count.get() + 1);
-                rhs_count.set(rhs_count.get() + 2);
-                let size = v.iter().fold(0.0f64, |m, value| m.max(value.abs()));
-                if size == 0.0 {
-                    y.fill(0.0);
-                    return;
-                }
-                let scale = x.iter().fold(1.0f64, |m, value| m.max(value.abs()));
-                let epsilon = f64::EPSILON.sqrt() * scale / size;
-                let mut base = vec![0.0; x.len()];
-                model.rhs(t, x, &mut base);
-                let probe: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + epsilon * b).collect();
-                model.rhs(t, &probe, y);
-                for (out, b) in y.iter_mut().zip(&base) {
-                    *out = (*out - b) / epsilon;
+                match (
+                    <&[f64; STATE_COUNT]>::try_from(x),
+                    <&[f64; STATE_COUNT]>::try_from(v),
+                    <&mut [f64; STATE_COUNT]>::try_from(&mut *y),
+                ) {
+                    (Ok(x), Ok(v), Ok(y)) => model.jacobian_vector(t, x, v, y),
+                    _ => y.fill(f64::NAN),
                 }
             },
         )
