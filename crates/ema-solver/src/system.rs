@@ -48,9 +48,10 @@ pub trait OdeSystem {
     /// Writes the `switching_count()` switching functions `g_k(t, x)` at `(time, state)` into
     /// `out`: functions whose change of sign marks where the right-hand side jumps or its
     /// Jacobian changes abruptly with the state (a contact that closes). The adaptive
-    /// methods locate each change of sign inside a step on their dense output, end the step
-    /// just past it (on the new side), and start the next one afresh there: a new Jacobian,
-    /// no memory of the old regime in the step-size controller. By default there are none.
+    /// implicit methods end a step that the functions' tangents predict to straddle a change
+    /// of sign just before it, cross it in a short step, and start afresh in the new regime: a
+    /// new Jacobian, no memory of the old one in the step-size controller (Dormand–Prince,
+    /// which has no Newton iteration to fail there, steps across). By default there are none.
     fn switching(&self, time: f64, state: &[f64], out: &mut [f64]) {
         let _ = (time, state, out);
     }

@@ -424,6 +424,12 @@ impl StepMethod for Method {
         states(&self.work.x_new, self.work.n)
     }
 
+    fn locates_switching(&self) -> bool {
+        // On the EMA's 1 mm step, landing on the flanks took 5 698 attempts against 5 572
+        // stepping across them.
+        false
+    }
+
     fn derivative(&self) -> &[f64] {
         states(&self.work.k1, self.work.n)
     }

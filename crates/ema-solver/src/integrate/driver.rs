@@ -131,6 +131,14 @@ pub(super) trait StepMethod {
     /// The step-size controller.
     fn controller(&self) -> Controller;
 
+    /// Whether the loop should step onto the system's switching functions rather than across
+    /// them (see [`Switching`]): by default yes. A step across a flank costs an implicit
+    /// method failed Newton iterations with a Jacobian from the wrong side; an explicit one
+    /// loses one rejected attempt, less than the two short steps that landing on it takes.
+    fn locates_switching(&self) -> bool {
+        true
+    }
+
     /// The step to take towards a stop `room` away when `wanted` is asked for, and whether it
     /// lands there. By default the step is stretched by up to 1 % to land, else `wanted`.
     fn plan(&self, room: f64, wanted: f64) -> (f64, bool) {
@@ -258,7 +266,11 @@ impl<M: StepMethod> AdaptiveStepper<M> {
         method
             .start(system, first, start.state, &mut statistics)
             .map_err(|bad| bad.into_error(system, 0.0))?;
-        let switching = Switching::new(system, first, method.state());
+        let switching = if method.locates_switching() {
+            Switching::new(system, first, method.state())
+        } else {
+            Switching::none()
+        };
         Ok(Self {
             controller: method.controller(),
             method,
@@ -488,6 +500,15 @@ struct Switching {
 }
 
 impl Switching {
+    /// No switching functions: nothing is predicted or told.
+    fn none() -> Self {
+        Self {
+            start: Vec::new(),
+            end: Vec::new(),
+            state: Vec::new(),
+        }
+    }
+
     fn new<S: OdeSystem + ?Sized>(system: &S, time: f64, state: &[f64]) -> Self {
         let count = system.switching_count();
         let mut switching = Self {
