@@ -428,14 +428,7 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
     }
 
     fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
-        check_inside(time, (self.step_start, self.time))?;
-        if !self.pending {
-            return Err(SolverError::InvalidOption {
-                name: "interpolation time",
-                value: time,
-                allowed: "inside the last accepted step",
-            });
-        }
+        check_inside(time, (self.step_start, self.time), self.pending)?;
         let step = self.time - self.step_start;
         if time == self.time {
             out.copy_from_slice(self.method.new_state());

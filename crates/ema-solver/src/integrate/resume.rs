@@ -139,9 +139,14 @@ pub(super) fn check_stop(time: f64, stop: Stop) -> Result<(), SolverError> {
     }
 }
 
-/// The check every stepper makes of a time to interpolate at, inside `[from, to]`.
-pub(super) fn check_inside(time: f64, (from, to): (f64, f64)) -> Result<(), SolverError> {
-    if time >= from && time <= to && from < to {
+/// The check every stepper makes of a time to interpolate at: inside `[from, to]`, the last
+/// step, which must still be `pending` (not made the current one by a restart or a state set).
+pub(super) fn check_inside(
+    time: f64,
+    (from, to): (f64, f64),
+    pending: bool,
+) -> Result<(), SolverError> {
+    if pending && time >= from && time <= to && from < to {
         Ok(())
     } else {
         Err(SolverError::InvalidOption {
