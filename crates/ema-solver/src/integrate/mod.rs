@@ -6,14 +6,16 @@
 //! says how; a [`Sampling`] says when the [`Observer`] is shown the state. Samples come from the
 //! method's interpolant, so they cost no extra steps and their accuracy matches the method.
 //!
-//! Each method is a struct of parts driven by one shared loop: the adaptive ones
+//! Each method is a struct of parts driven by one shared stepper: the adaptive ones
 //! ([`DormandPrince`], [`TrBdf2`]) implement the `driver` module's `StepMethod` (tableau and
 //! work buffers, one attempted step, its acceptance, its dense output; the implicit ones add
-//! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
-//! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
-//! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
-//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] adds its step
-//! spreading, factorisation hold and step ceiling through the shared loop's hooks. The
+//! their Jacobian and factorisation policy) and the `driver` module's stepper owns the rest of
+//! a step (the error-per-step controller, the switching functions, budgets, the wall clock,
+//! the typed errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the
+//! `fixed` module's `FixedStepMethod` and step in its stepper. Both steppers are
+//! [`Resumable`]: [`Integrator::start`] gives one, and [`Integrator::solve`] is the one loop
+//! over it (breakpoints, restarts, sampling). [`Rosenbrock`] adds its step spreading,
+//! factorisation hold and step ceiling through the shared stepper's hooks. The
 //! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by forward
 //! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
 //! elimination; [`Observer::observe_attempt`] shows every attempted step and what limited it.
