@@ -18,7 +18,7 @@ use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
 use ema::system::chain::ChainConnections;
 use ema::system::command::Command;
 use ema::system::design::{BuildOptions, ChainKind, Design, ParameterSets};
-use ema::system::evaluation::{DrivenModel, Evaluator};
+use ema::system::evaluation::DrivenModel;
 use ema::system::faults::FaultSchedule;
 use ema::system::mission::{MissionOptions, MissionReport, run_design_mission};
 use ema::system::stimulus::{InputBindings, ModelInputs};
@@ -125,7 +125,7 @@ fn simulated_force_fight(
         amplitude: 0.0,
     };
     let inputs = ModelInputs::new(declared, hold, &InputBindings::standard())?;
-    let system = DrivenModel::new(Evaluator::for_declared(declared), inputs);
+    let system = DrivenModel::for_declared(declared, inputs);
     let quantities = [model.quantity(forces[0])?, model.quantity(forces[1])?];
     let initial = vec![0.0; model.state_count()];
     let problem = Problem {

@@ -22,7 +22,7 @@ use ema_solver::system::OdeSystem;
 use ema_system::EmaParameters;
 use ema_system::command::Command;
 use ema_system::design::{BuildOptions, Design};
-use ema_system::evaluation::{DrivenModel, Evaluator};
+use ema_system::evaluation::DrivenModel;
 use ema_system::stimulus::{InputBindings, ModelInputs};
 use std::hint::black_box;
 
@@ -84,7 +84,7 @@ fn main() {
     let command = Command::Profile(ema_system::command::ProfileTable::builtin().unwrap());
     let breakpoints = command.breakpoints();
     let profile = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
-    let system = DrivenModel::new(Evaluator::for_declared(&declared), profile);
+    let system = DrivenModel::for_declared(&declared, profile);
     let initial = vec![0.0; system.dimension()];
     let mut state = initial.clone();
     DormandPrince::new(AdaptiveOptions {

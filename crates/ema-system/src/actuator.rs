@@ -14,6 +14,7 @@ use crate::design::Design;
 use crate::error::EmaError;
 use crate::evaluation::{EvaluationPath, Evaluator};
 use crate::parameters::EmaParameters;
+use crate::switching::ContactFlanks;
 use ema_solver::model::{Model, ModelBuilder, Signal, Simplifications};
 use ema_solver::ports::Force;
 use ema_solver::system::OdeSystem;
@@ -84,16 +85,23 @@ pub struct Actuator {
     parameters: EmaParameters,
     command: Command,
     evaluator: Evaluator,
+    flanks: Option<ContactFlanks>,
 }
 
 impl Actuator {
     /// Builds the actuator from validated parameters, following `command`.
     pub fn new(parameters: &EmaParameters, command: Command) -> Result<Self, EmaError> {
         let (model, _) = reference_model(parameters)?;
+        let flanks = ContactFlanks::of(
+            &model,
+            "contact_deflection",
+            0.5 * parameters.prsm.clearance,
+        );
         Ok(Self {
             parameters: *parameters,
             command,
             evaluator: Evaluator::new(model),
+            flanks,
         })
     }
 
@@ -142,6 +150,25 @@ impl Actuator {
         self.evaluator.evaluate(state, &inputs, derivative, signals);
     }
 
+    /// `dx/dt` at `state` with the inputs `inputs` (command, its slope, external force) in
+    /// place of the command's: the evaluation [`OdeSystem::rhs`] runs, for a host that sets
+    /// the inputs itself (a co-simulation master).
+    #[inline]
+    pub fn derivatives_with(
+        &self,
+        state: &[f64],
+        inputs: &[f64; inputs::COUNT],
+        derivative: &mut [f64],
+    ) {
+        self.evaluator.derivatives(state, inputs, derivative);
+    }
+
+    /// The exact Jacobian at `state` with the inputs `inputs`, written as
+    /// [`OdeSystem::jacobian`] writes it.
+    pub fn jacobian_with(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
+        self.evaluator.state_jacobian_into(state, inputs, out)
+    }
+
     /// Every signal at `time` and `state` (one evaluation).
     pub fn signals(&self, time: f64, state: &[f64]) -> Vec<f64> {
         let mut derivative = vec![0.0; self.model().state_count()];
@@ -172,6 +199,17 @@ impl OdeSystem for Actuator {
     fn jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         self.evaluator
             .state_jacobian_into(state, &self.inputs_at(time), out)
+    }
+
+    fn switching_count(&self) -> usize {
+        self.flanks.as_ref().map_or(0, |_| ContactFlanks::COUNT)
+    }
+
+    /// The contact's flanks `δ ∓ α`.
+    fn switching(&self, _time: f64, state: &[f64], out: &mut [f64]) {
+        if let Some(flanks) = &self.flanks {
+            flanks.write(state, out);
+        }
     }
 
     /// The Jacobian with the clearance closed: at rest the nut floats inside its clearance

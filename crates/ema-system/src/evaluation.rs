@@ -13,6 +13,7 @@ use crate::chain_slots::{
 };
 use crate::design::{ChainKind, DeclaredChain, DeclaredModel};
 use crate::reference_slots::ReferenceSlots;
+use crate::switching::ContactFlanks;
 use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
@@ -312,12 +313,40 @@ use ema_solver::model::STACK_INPUT_COUNT as STACK_INPUTS;
 pub struct DrivenModel<U> {
     evaluator: Evaluator,
     inputs: U,
+    /// Every clearance contact's flanks, the switching functions the implicit methods stop
+    /// at.
+    flanks: Vec<ContactFlanks>,
 }
 
 impl<U: ema_solver::model::InputSignal> DrivenModel<U> {
-    /// `evaluator`'s model driven by `inputs`.
+    /// `evaluator`'s model driven by `inputs`, with no switching function.
     pub fn new(evaluator: Evaluator, inputs: U) -> Self {
-        Self { evaluator, inputs }
+        Self {
+            evaluator,
+            inputs,
+            flanks: Vec::new(),
+        }
+    }
+
+    /// The declared model `declared` on its fastest path ([`Evaluator::for_declared`]) driven
+    /// by `inputs`, with every chain's contact flanks as switching functions.
+    pub fn for_declared(declared: &DeclaredModel, inputs: U) -> Self {
+        let flanks = declared
+            .chains
+            .iter()
+            .filter_map(|chain| {
+                ContactFlanks::of(
+                    &declared.model,
+                    &chain.name("contact_deflection"),
+                    0.5 * chain.parameters.prsm.clearance,
+                )
+            })
+            .collect();
+        Self {
+            evaluator: Evaluator::for_declared(declared),
+            inputs,
+            flanks,
+        }
     }
 
     /// The evaluation.
@@ -343,6 +372,7 @@ impl<U: ema_solver::model::InputSignal> DrivenModel<U> {
         Self {
             evaluator: self.evaluator.clone(),
             inputs,
+            flanks: self.flanks.clone(),
         }
     }
 
@@ -392,6 +422,17 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
         self.at_time(time, |inputs| {
             self.evaluator.state_jacobian_into(state, inputs, out)
         })
+    }
+
+    fn switching_count(&self) -> usize {
+        self.flanks.len() * ContactFlanks::COUNT
+    }
+
+    /// Every contact's flanks `δ ∓ α`, chain by chain.
+    fn switching(&self, _time: f64, state: &[f64], out: &mut [f64]) {
+        for (flanks, out) in self.flanks.iter().zip(out.chunks_mut(ContactFlanks::COUNT)) {
+            flanks.write(state, out);
+        }
     }
 
     /// The Jacobian with every clearance closed: at rest a nut floats inside its clearance,

@@ -78,6 +78,7 @@ pub mod scenario;
 pub mod stimulus;
 pub mod studies;
 pub mod sweep;
+mod switching;
 pub mod variant;
 
 pub use actuator::{Actuator, reference_model};

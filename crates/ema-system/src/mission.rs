@@ -11,7 +11,7 @@ use crate::command::{Command, ProfileTable};
 use crate::design::{BuildOptions, DeclaredChain, DeclaredModel, Design};
 use crate::energy::{EnergyBalance, PartEnergy, TermEnergy};
 use crate::error::EmaError;
-use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
+use crate::evaluation::{DrivenModel, EvaluationPath};
 use crate::faults::FaultSchedule;
 use crate::parameters::EmaParameters;
 use crate::scenario::{
@@ -578,8 +578,8 @@ pub fn run_design_mission(
     crate::sanity::check_before_model_run(model, &setup, options)?;
     let mut inputs =
         ModelInputs::new(&declared, setup.command.clone(), &InputBindings::standard())?;
-    let evaluator = Evaluator::for_declared(&declared);
-    let path = evaluator.path();
+    let driven = DrivenModel::for_declared(&declared, inputs.clone());
+    let path = driven.evaluator().path();
     let mut chains = Vec::with_capacity(declared.chains.len());
     for chain in &declared.chains {
         chains.push(ChainTally {
@@ -600,7 +600,7 @@ pub fn run_design_mission(
     declared.first_chain()?;
     trace.begin(model);
     let mut tally = MissionObserver {
-        system: DrivenModel::new(evaluator, inputs.clone()),
+        system: driven,
         hidden_from: f64::INFINITY,
         chains,
         trace,

@@ -6,7 +6,7 @@
 use crate::command::{Command, ProfileTable};
 use crate::design::{BuildOptions, DeclaredModel, Design};
 use crate::error::{EmaError, format_number};
-use crate::evaluation::{DrivenModel, EvaluationPath, Evaluator};
+use crate::evaluation::{DrivenModel, EvaluationPath};
 use crate::parameters::EmaParameters;
 use crate::stimulus::{InputBindings, ModelInputs};
 use ema_solver::integrate::{
@@ -632,7 +632,7 @@ pub fn run_declared(
     let model = &declared.model;
     crate::sanity::check_before_model_run(model, setup, options)?;
     let inputs = ModelInputs::new(declared, setup.command.clone(), bindings)?;
-    let system = DrivenModel::new(Evaluator::for_declared(declared), inputs);
+    let system = DrivenModel::for_declared(declared, inputs);
     let mut chains = Vec::with_capacity(declared.chains.len());
     let mut accumulators = Vec::with_capacity(declared.chains.len());
     for chain in &declared.chains {

@@ -22,10 +22,10 @@
 //!   step are evaluated just before it, and the derivative is evaluated afresh just after it,
 //!   so no stage straddles the jump of the right-hand side.
 
-use super::driver::{Attempt, Controller, Limits, StepMethod, drive};
+use super::driver::{AdaptiveStepper, Attempt, Controller, Limits, StepMethod};
 use super::{
-    Integrator, NonFinite, Observer, Problem, Sampling, Solution, SolverError, Statistics,
-    check_budgets, check_positive, ensure_finite, hairer_initial_step,
+    Integrator, NonFinite, SolverError, Start, Statistics, check_budgets, check_positive,
+    ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 use wide::f64x4;
@@ -376,37 +376,35 @@ impl Work {
     }
 }
 
+super::resume::resumable_wrapper! {
+    /// [`DormandPrince`] started (see [`Resumable`](super::Resumable)).
+    pub struct DormandPrinceStepper(AdaptiveStepper<Method>);
+}
+
 impl Integrator for DormandPrince {
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+    type Stepper = DormandPrinceStepper;
+
+    fn start<S: OdeSystem + ?Sized>(
         &self,
         system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
+        start: Start<'_>,
+    ) -> Result<DormandPrinceStepper, SolverError> {
         let options = &self.options;
-        let mut method = Method {
-            work: Work::new(problem.initial_state),
-            options,
+        let method = Method {
+            work: Work::new(start.state),
+            options: options.clone(),
         };
-        drive(
-            &mut method,
-            Limits::of(options),
-            system,
-            problem,
-            sampling,
-            observer,
-        )
+        AdaptiveStepper::start(method, Limits::of(options), system, start).map(DormandPrinceStepper)
     }
 }
 
 /// The method as the shared loop drives it: its buffers and its tolerances.
-struct Method<'o> {
+struct Method {
     work: Work,
-    options: &'o AdaptiveOptions,
+    options: AdaptiveOptions,
 }
 
-impl StepMethod for Method<'_> {
+impl StepMethod for Method {
     fn start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -424,6 +422,16 @@ impl StepMethod for Method<'_> {
 
     fn new_state(&self) -> &[f64] {
         states(&self.work.x_new, self.work.n)
+    }
+
+    fn locates_switching(&self) -> bool {
+        // On the EMA's 1 mm step, landing on the flanks took 5 698 attempts against 5 572
+        // stepping across them.
+        false
+    }
+
+    fn derivative(&self) -> &[f64] {
+        states(&self.work.k1, self.work.n)
     }
 
     fn initial_step<S: OdeSystem + ?Sized>(
@@ -477,7 +485,7 @@ impl StepMethod for Method<'_> {
             t,
             h,
             t_end_eval,
-            self.options,
+            &self.options,
             &mut statistics.rhs_evaluations,
         )?;
         Ok(Attempt::Computed {

@@ -10,10 +10,9 @@
 //! The split follows diffsol's `OdeSolverMethod` (a method object with `step`, `interpolate`
 //! and a state, driven from outside) and rapier's one type spread over several files.
 
+use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
 use super::{
-    Breakpoints, NonFinite, Observer, Problem, SampleCursor, Sampling, Solution, SolverError,
-    Statistics, StepOutcome, WallClock, check_problem, just_after, just_before,
-    start_evaluation_time,
+    NonFinite, Observer, SolverError, Statistics, StepOutcome, WallClock, just_after, just_before,
 };
 use crate::system::OdeSystem;
 
@@ -116,6 +115,9 @@ pub(super) trait StepMethod {
     /// The state at the end of the step just attempted.
     fn new_state(&self) -> &[f64];
 
+    /// The derivative at the start of the current step.
+    fn derivative(&self) -> &[f64];
+
     /// The first step when none is given, with `room` to the next stop.
     fn initial_step<S: OdeSystem + ?Sized>(
         &mut self,
@@ -128,6 +130,14 @@ pub(super) trait StepMethod {
 
     /// The step-size controller.
     fn controller(&self) -> Controller;
+
+    /// Whether the loop should step onto the system's switching functions rather than across
+    /// them (see [`Switching`]): by default yes. A step across a flank costs an implicit
+    /// method failed Newton iterations with a Jacobian from the wrong side; an explicit one
+    /// loses one rejected attempt, less than the two short steps that landing on it takes.
+    fn locates_switching(&self) -> bool {
+        true
+    }
 
     /// The step to take towards a stop `room` away when `wanted` is asked for, and whether it
     /// lands there. By default the step is stretched by up to 1 % to land, else `wanted`.
@@ -194,6 +204,11 @@ pub(super) trait StepMethod {
         next
     }
 
+    /// Told that a switching function changed sign in the step just accepted: the
+    /// right-hand side or its Jacobian changed abruptly there. By default nothing; an
+    /// implicit method takes a new Jacobian.
+    fn regime_changed(&mut self) {}
+
     /// Told of every rejected step; may cap the retry (returned). By default it does not.
     fn rejected(&mut self, time: f64, step: f64, error: f64, retry: f64) -> f64 {
         let _ = (time, step, error);
@@ -201,140 +216,366 @@ pub(super) trait StepMethod {
     }
 }
 
-/// Integrates `system` over `problem` with `method`, showing `observer` the `sampling`
-/// times: the one loop every adaptive method runs.
-pub(super) fn drive<M: StepMethod, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-    method: &mut M,
+/// An adaptive method started and ready to step on: the one loop every adaptive method runs
+/// (see [`Resumable`]). A step accepted is made the current one only when the next call
+/// begins, so that its dense output can be sampled in between.
+pub(super) struct AdaptiveStepper<M> {
+    method: M,
     limits: Limits,
-    system: &S,
-    problem: &Problem<'_>,
-    sampling: &Sampling,
-    observer: &mut O,
-) -> Result<Solution, SolverError> {
-    check_problem(system, problem)?;
-    let end = problem.end_time;
-    let mut samples = SampleCursor::new(sampling, problem.start_time, end)?;
-    let clock = WallClock::new(limits.wall_clock_limit_s);
-    let mut statistics = Statistics::default();
-    let mut breakpoints = Breakpoints::new(problem.breakpoints);
-    let mut out = vec![0.0; problem.initial_state.len()];
-    let controller = method.controller();
+    controller: Controller,
+    clock: Option<WallClock>,
+    statistics: Statistics,
+    /// The time reached, and the start of the step that reached it (equal before a step).
+    time: f64,
+    step_start: f64,
+    /// Whether the method's new state is the current one, not yet advanced to.
+    pending: bool,
+    /// The step the controller asks for next (`None` before the first).
+    next_step: Option<f64>,
+    old_error: f64,
+    last_rejected: bool,
+    worst: usize,
+    switching: Switching,
+}
 
-    let mut t = problem.start_time;
-    let first = start_evaluation_time(problem);
-    method
-        .start(system, first, problem.initial_state, &mut statistics)
-        .map_err(|bad| bad.into_error(system, 0.0))?;
-    samples.emit_start(observer, t, method.state());
+impl<M> std::fmt::Debug for AdaptiveStepper<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AdaptiveStepper")
+            .field("time", &self.time)
+            .field("next_step", &self.next_step)
+            .field("statistics", &self.statistics)
+            .finish_non_exhaustive()
+    }
+}
 
-    let mut h = match limits.initial_step {
-        Some(step) => step.min(limits.max_step),
-        None => {
-            let (stop, _) = breakpoints.next_stop(t, end);
-            method.initial_step(system, t, stop - t, limits.max_step, &mut statistics)
-        }
-    };
-    let mut old_error = MIN_OLD_ERROR;
-    let mut last_rejected = false;
-    let mut worst = 0;
-
-    loop {
-        let (stop, at_breakpoint) = breakpoints.next_stop(t, end);
-        let steps = statistics.accepted_steps + statistics.rejected_steps;
-        if steps >= limits.max_steps {
-            return Err(SolverError::StepBudgetExceeded {
-                time: t,
-                step: h,
-                max_steps: limits.max_steps,
-            });
-        }
-        WallClock::check(clock.as_ref(), steps, t, h)?;
-        if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
-            return Err(SolverError::StepSizeUnderflow {
-                time: t,
-                step: h,
-                state: system.state_name(worst).to_owned(),
-            });
-        }
-
-        let wanted = method
-            .prepare(system, t, h, &mut statistics)
-            .map_err(|bad| bad.into_error(system, h))?;
-        let (step, landing) = method.plan(stop - t, wanted);
-        let t_new = if landing { stop } else { t + step };
-        let t_end_eval = if landing && at_breakpoint {
-            just_before(stop)
+impl<M: StepMethod> AdaptiveStepper<M> {
+    /// Starts `method` at `start`.
+    pub(super) fn start<S: OdeSystem + ?Sized>(
+        mut method: M,
+        limits: Limits,
+        system: &S,
+        start: Start<'_>,
+    ) -> Result<Self, SolverError> {
+        check_state(system, start.time, start.state)?;
+        let mut statistics = Statistics::default();
+        let first = if start.jump {
+            just_after(start.time)
         } else {
-            t_new
+            start.time
         };
+        method
+            .start(system, first, start.state, &mut statistics)
+            .map_err(|bad| bad.into_error(system, 0.0))?;
+        let switching = if method.locates_switching() {
+            Switching::new(system, first, method.state())
+        } else {
+            Switching::none()
+        };
+        Ok(Self {
+            controller: method.controller(),
+            method,
+            clock: WallClock::new(limits.wall_clock_limit_s),
+            next_step: limits.initial_step.map(|step| step.min(limits.max_step)),
+            limits,
+            statistics,
+            time: start.time,
+            step_start: start.time,
+            pending: false,
+            old_error: MIN_OLD_ERROR,
+            last_rejected: false,
+            worst: 0,
+            switching,
+        })
+    }
 
-        let attempt = method
-            .attempt(system, t, step, t_end_eval, &mut statistics)
-            .map_err(|bad| bad.into_error(system, step))?;
-        let (error, dominant) = match attempt {
-            Attempt::Computed { error, worst } => (error, worst),
-            Attempt::Failed { factor } => {
-                observer.observe_attempt(t, step, StepOutcome::NotSolved);
+    /// Makes the step last accepted the current one.
+    fn settle(&mut self) {
+        if self.pending {
+            self.method.advance();
+            self.switching.advance();
+            self.pending = false;
+        }
+        self.step_start = self.time;
+    }
+}
+
+impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn state(&self) -> &[f64] {
+        if self.pending {
+            self.method.new_state()
+        } else {
+            self.method.state()
+        }
+    }
+
+    fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+
+    fn step_size(&self) -> Option<f64> {
+        self.next_step
+    }
+
+    fn step<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &mut self,
+        system: &S,
+        stop: Stop,
+        observer: &mut O,
+    ) -> Result<f64, SolverError> {
+        check_stop(self.time, stop)?;
+        self.settle();
+        let t = self.time;
+        let limits = self.limits;
+        let method = &mut self.method;
+        let statistics = &mut self.statistics;
+        let mut h = match self.next_step {
+            Some(step) => step,
+            None => method.initial_step(system, t, stop.time - t, limits.max_step, statistics),
+        };
+        loop {
+            let steps = statistics.accepted_steps + statistics.rejected_steps;
+            if steps >= limits.max_steps {
+                return Err(SolverError::StepBudgetExceeded {
+                    time: t,
+                    step: h,
+                    max_steps: limits.max_steps,
+                });
+            }
+            WallClock::check(self.clock.as_ref(), steps, t, h)?;
+            if h.is_nan() || h < (16.0 * f64::EPSILON * t.abs()).max(TINY_STEP) {
+                return Err(SolverError::StepSizeUnderflow {
+                    time: t,
+                    step: h,
+                    state: system.state_name(self.worst).to_owned(),
+                });
+            }
+
+            let wanted = method
+                .prepare(system, t, h, statistics)
+                .map_err(|bad| bad.into_error(system, h))?;
+            let (mut step, mut landing) = method.plan(stop.time - t, wanted);
+            let predicted =
+                self.switching
+                    .predict(system, t, step, method.state(), method.derivative());
+            let on_event = match predicted {
+                Some(cut) => {
+                    step = cut;
+                    landing = false;
+                    true
+                }
+                None => false,
+            };
+            let t_new = if landing { stop.time } else { t + step };
+            let t_end_eval = if landing && stop.jump {
+                just_before(stop.time)
+            } else {
+                t_new
+            };
+
+            let attempt = method
+                .attempt(system, t, step, t_end_eval, statistics)
+                .map_err(|bad| bad.into_error(system, step))?;
+            let (error, dominant) = match attempt {
+                Attempt::Computed { error, worst } => (error, worst),
+                Attempt::Failed { factor } => {
+                    observer.observe_attempt(t, step, StepOutcome::NotSolved);
+                    statistics.rejected_steps += 1;
+                    h = factor * step;
+                    self.last_rejected = true;
+                    continue;
+                }
+            };
+            self.worst = dominant;
+
+            // A NaN error norm is rejected too.
+            if error > 1.0 || error.is_nan() {
+                observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
                 statistics.rejected_steps += 1;
-                h = factor * step;
-                last_rejected = true;
+                h = method.rejected(t, step, error, self.controller.rejected(step, error));
+                self.last_rejected = true;
                 continue;
             }
-        };
-        worst = dominant;
-
-        // A NaN error norm fails this test and goes to the rejection branch.
-        if error <= 1.0 {
+            method
+                .complete(system, t_end_eval, statistics)
+                .map_err(|bad| bad.into_error(system, step))?;
             observer.observe_attempt(t, step, StepOutcome::Accepted { error, dominant });
             statistics.accepted_steps += 1;
-            method
-                .complete(system, t_end_eval, &mut statistics)
-                .map_err(|bad| bad.into_error(system, step))?;
-            let mut h_next = controller.accepted(step, error, old_error);
-            old_error = error.max(MIN_OLD_ERROR);
-            if last_rejected {
+            let mut h_next = self.controller.accepted(step, error, self.old_error);
+            self.old_error = error.max(MIN_OLD_ERROR);
+            if self.last_rejected {
                 h_next = h_next.min(step);
             }
-            if landing && step < wanted {
+            if (landing || on_event) && step < wanted {
                 // The step was cut short to land on a stop, which says nothing against the
                 // step the controller had asked for: keep it.
                 h_next = h_next.max(h);
             }
-            h = method.accepted(t, step, error, h_next).min(limits.max_step);
-            last_rejected = false;
-
-            samples.emit_step(observer, t_new, method.new_state(), &mut out, |time, o| {
-                method.interpolate((time - t) / step, step, o);
-            });
-            method.advance();
-            t = t_new;
-
-            if landing {
-                if !at_breakpoint {
-                    break;
-                }
-                // The right-hand side jumps here: the derivative carried over from the step
-                // (evaluated before the jump) is replaced, and the controller's memory of the
-                // old regime is dropped.
-                let after = just_after(t);
-                method
-                    .restart(system, after, &mut statistics)
-                    .map_err(|bad| bad.into_error(system, h))?;
-                old_error = MIN_OLD_ERROR;
+            if self.switching.crossed(system, t_new, method.new_state()) {
+                // A new regime: a new Jacobian, and no memory of the old one's errors.
+                method.regime_changed();
+                self.old_error = MIN_OLD_ERROR;
             }
-        } else {
-            observer.observe_attempt(t, step, StepOutcome::Rejected { error, dominant });
-            statistics.rejected_steps += 1;
-            h = method.rejected(t, step, error, controller.rejected(step, error));
-            last_rejected = true;
+            self.next_step = Some(method.accepted(t, step, error, h_next).min(limits.max_step));
+            self.last_rejected = false;
+            self.pending = true;
+            self.time = t_new;
+            return Ok(t_new);
         }
     }
 
-    Ok(Solution {
-        statistics,
-        final_time: t,
-        final_state: method.state().to_vec(),
-    })
+    fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        check_inside(time, (self.step_start, self.time), self.pending)?;
+        let step = self.time - self.step_start;
+        if time == self.time {
+            out.copy_from_slice(self.method.new_state());
+        } else {
+            self.method
+                .interpolate((time - self.step_start) / step, step, out);
+        }
+        Ok(())
+    }
+
+    fn set_state<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        state: &[f64],
+    ) -> Result<(), SolverError> {
+        check_state(system, self.time, state)?;
+        self.settle();
+        self.method
+            .start(system, self.time, state, &mut self.statistics)
+            .map_err(|bad| bad.into_error(system, 0.0))?;
+        self.old_error = MIN_OLD_ERROR;
+        self.switching.reset(system, self.time, self.method.state());
+        Ok(())
+    }
+
+    fn restart<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), SolverError> {
+        self.settle();
+        // The derivative carried over from the step (evaluated before the jump) is replaced,
+        // and the controller's memory of the old regime is dropped.
+        let after = just_after(self.time);
+        self.method
+            .restart(system, after, &mut self.statistics)
+            .map_err(|bad| bad.into_error(system, self.next_step.unwrap_or(0.0)))?;
+        self.old_error = MIN_OLD_ERROR;
+        self.switching.reset(system, after, self.method.state());
+        Ok(())
+    }
+}
+
+/// A step that the tangents of the switching functions predict to cross one ends this much
+/// (relative to the distance) before the predicted crossing, and the short step that then
+/// crosses it this much past it.
+const EVENT_MARGIN: f64 = 1e-2;
+/// A crossing predicted within this fraction of the step is crossed in a short step of its
+/// own.
+const CROSSING_STEP: f64 = 1e-2;
+
+/// The system's switching functions ([`OdeSystem::switching`]) at the start of the current
+/// step and at the end of the step just accepted, and the scratch to predict a crossing.
+///
+/// A step that straddles a flank of a non-smooth right-hand side fails: its error estimate
+/// is large, or its Newton iteration does not converge on either side. Each step is
+/// therefore cut, before it is attempted, where the tangent of a switching function (from
+/// the derivative at the step's start) predicts a change of sign, plus a sliver: the step
+/// then ends just past the crossing, the next one starts in the new regime. The tangent is
+/// exact for a function linear in the state that moves with a constant rate, and a step
+/// that still falls short only leaves a shorter one, predicted from closer.
+struct Switching {
+    start: Vec<f64>,
+    end: Vec<f64>,
+    state: Vec<f64>,
+}
+
+impl Switching {
+    /// No switching functions: nothing is predicted or told.
+    fn none() -> Self {
+        Self {
+            start: Vec::new(),
+            end: Vec::new(),
+            state: Vec::new(),
+        }
+    }
+
+    fn new<S: OdeSystem + ?Sized>(system: &S, time: f64, state: &[f64]) -> Self {
+        let count = system.switching_count();
+        let mut switching = Self {
+            start: vec![0.0; count],
+            end: vec![0.0; count],
+            state: if count == 0 {
+                Vec::new()
+            } else {
+                vec![0.0; state.len()]
+            },
+        };
+        switching.reset(system, time, state);
+        switching
+    }
+
+    /// The functions at `(time, state)`, where the next step starts.
+    fn reset<S: OdeSystem + ?Sized>(&mut self, system: &S, time: f64, state: &[f64]) {
+        if !self.start.is_empty() {
+            system.switching(time, state, &mut self.start);
+        }
+    }
+
+    /// The step to take instead of `step` from `(t, state)` with derivative `derivative`,
+    /// when a switching function's tangent changes sign inside it.
+    fn predict<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        step: f64,
+        state: &[f64],
+        derivative: &[f64],
+    ) -> Option<f64> {
+        if self.start.is_empty() {
+            return None;
+        }
+        for ((probe, &x), &f) in self.state.iter_mut().zip(state).zip(derivative) {
+            *probe = x + step * f;
+        }
+        system.switching(t + step, &self.state, &mut self.end);
+        let mut earliest = f64::INFINITY;
+        for (&g_start, &g_end) in self.start.iter().zip(&self.end) {
+            if (g_start > 0.0) != (g_end > 0.0) && g_start != g_end {
+                earliest = earliest.min(g_start / (g_start - g_end));
+            }
+        }
+        let margin = EVENT_MARGIN;
+        if earliest < CROSSING_STEP {
+            // The crossing is at hand: a short step across it, ending just past it.
+            Some(earliest * (1.0 + margin) * step)
+        } else if earliest < 1.0 {
+            // The step would straddle it: end just before it, on the old side.
+            Some(earliest * (1.0 - margin) * step)
+        } else {
+            None
+        }
+    }
+
+    /// The functions at the end `(time, state)` of the step just accepted, and whether one
+    /// of them changed sign over it.
+    fn crossed<S: OdeSystem + ?Sized>(&mut self, system: &S, time: f64, state: &[f64]) -> bool {
+        if self.start.is_empty() {
+            return false;
+        }
+        system.switching(time, state, &mut self.end);
+        self.start
+            .iter()
+            .zip(&self.end)
+            .any(|(&a, &b)| (a > 0.0) != (b > 0.0))
+    }
+
+    /// The step just accepted became the current one.
+    fn advance(&mut self) {
+        std::mem::swap(&mut self.start, &mut self.end);
+    }
 }
 
 /// The weighted RMS norm of `estimate` with the scale `atol + rtol·max(|x|, |x_new|)`, and

@@ -6,14 +6,16 @@
 //! says how; a [`Sampling`] says when the [`Observer`] is shown the state. Samples come from the
 //! method's interpolant, so they cost no extra steps and their accuracy matches the method.
 //!
-//! Each method is a struct of parts driven by one shared loop: the adaptive ones
+//! Each method is a struct of parts driven by one shared stepper: the adaptive ones
 //! ([`DormandPrince`], [`TrBdf2`]) implement the `driver` module's `StepMethod` (tableau and
 //! work buffers, one attempted step, its acceptance, its dense output; the implicit ones add
-//! their Jacobian and factorisation policy) and `driver::drive` owns everything else (the
-//! error-per-step controller, breakpoints, sampling, budgets, the wall clock, the typed
-//! errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the `fixed`
-//! module's `FixedStepMethod` and run `fixed::drive_fixed`. [`Rosenbrock`] adds its step
-//! spreading, factorisation hold and step ceiling through the shared loop's hooks. The
+//! their Jacobian and factorisation policy) and the `driver` module's stepper owns the rest of
+//! a step (the error-per-step controller, the switching functions, budgets, the wall clock,
+//! the typed errors); the fixed-step ones ([`Rk4`], [`LinearlyImplicit`]) implement the
+//! `fixed` module's `FixedStepMethod` and step in its stepper. Both steppers are
+//! [`Resumable`]: [`Integrator::start`] gives one, and [`Integrator::solve`] is the one loop
+//! over it (breakpoints, restarts, sampling). [`Rosenbrock`] adds its step spreading,
+//! factorisation hold and step ceiling through the shared stepper's hooks. The
 //! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by forward
 //! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
 //! elimination; [`Observer::observe_attempt`] shows every attempted step and what limited it.
@@ -35,16 +37,18 @@ mod dense;
 mod dopri5;
 mod driver;
 mod fixed;
+mod resume;
 mod rk4;
 mod rosenbrock;
 mod trbdf2;
 
-pub use automatic::{Automatic, Choice, STIFF_STEP_THRESHOLD};
-pub use dopri5::{AdaptiveOptions, DormandPrince};
-pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, Ros2Stepper};
-pub use rk4::{FixedStepOptions, Rk4, Rk4Stepper};
-pub use rosenbrock::{Rosenbrock, RosenbrockOptions};
-pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options};
+pub use automatic::{Automatic, AutomaticStepper, Choice, STIFF_STEP_THRESHOLD};
+pub use dopri5::{AdaptiveOptions, DormandPrince, DormandPrinceStepper};
+pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, LinearlyImplicitStepper, Ros2Stepper};
+pub use resume::{Resumable, Start, Stop};
+pub use rk4::{FixedStepOptions, Rk4, Rk4Resumable, Rk4Stepper};
+pub use rosenbrock::{Rosenbrock, RosenbrockOptions, RosenbrockStepper};
+pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options, TrBdf2Stepper};
 
 /// What to integrate.
 #[derive(Debug, Clone, Copy)]
@@ -140,7 +144,8 @@ impl<F: FnMut(f64, &[f64])> Observer for F {
 pub struct Statistics {
     /// Accepted steps.
     pub accepted_steps: usize,
-    /// Rejected steps (adaptive methods only).
+    /// Rejected steps (adaptive methods only): attempts not accepted, for their error or
+    /// for stages not solved.
     pub rejected_steps: usize,
     /// Evaluations of the right-hand side.
     pub rhs_evaluations: usize,
@@ -231,15 +236,41 @@ pub enum SolverError {
 
 /// A time-integration method.
 pub trait Integrator {
+    /// The method started: a [`Resumable`] integrator, which owns what it needs.
+    type Stepper: Resumable;
+
+    /// Starts the method at `start` on `system` (one evaluation of the right-hand side; the
+    /// automatic method also judges stiffness there).
+    ///
+    /// # Errors
+    /// [`SolverError::DimensionMismatch`] for a state of the wrong length;
+    /// [`SolverError::NonFiniteState`] for a non-finite state or derivative;
+    /// [`SolverError::InvalidOption`] for a non-finite start time.
+    fn start<S: OdeSystem + ?Sized>(
+        &self,
+        system: &S,
+        start: Start<'_>,
+    ) -> Result<Self::Stepper, SolverError>;
+
     /// Integrates `system` over `problem`, showing `observer` the state at the `sampling`
-    /// times.
+    /// times: the method started at the problem's start and stepped to each breakpoint, where
+    /// it restarts, and to the end.
+    ///
+    /// # Errors
+    /// A bad problem, sampling or option ([`SolverError::InvalidOption`],
+    /// [`SolverError::DimensionMismatch`]); a failure of the solve, naming when, in which
+    /// state and why.
     fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         &self,
         system: &S,
         problem: &Problem<'_>,
         sampling: &Sampling,
         observer: &mut O,
-    ) -> Result<Solution, SolverError>;
+    ) -> Result<Solution, SolverError> {
+        let (start, samples) = resume::problem_start(system, problem, sampling)?;
+        let stepper = self.start(system, start)?;
+        resume::solve_with(stepper, system, problem, samples, observer)
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -159,7 +159,7 @@ implicit_options! {
 implicit_method! {
     /// The adaptive Rosenbrock–W method ROS34PW2 with Jacobian and factorisation reuse and
     /// cubic Hermite dense output (see the module documentation).
-    pub struct Rosenbrock(RosenbrockOptions);
+    pub struct Rosenbrock(RosenbrockOptions) -> RosenbrockStepper;
 }
 
 /// The factorisations kept for the current Jacobian, each for its own step, so that a step
@@ -431,11 +431,12 @@ fn spread(room: f64, wanted: f64) -> (f64, bool) {
 }
 
 /// The method as the shared loop drives it: the buffers and the Jacobian state of one solve.
-struct Method<'o> {
-    options: &'o RosenbrockOptions,
+struct Method {
+    options: RosenbrockOptions,
     work: Work,
-    /// Where `f0` was evaluated: the Jacobian is taken there too.
+    /// Where `f0` was evaluated: the Jacobian is taken there too; and where `f1` was.
     t_f0: f64,
+    t_f1: f64,
     /// Whether a Jacobian is due, whether the current one was taken at the current step's
     /// start, how many accepted steps have used it, and how many steps it rejected while old.
     jacobian_due: bool,
@@ -453,12 +454,13 @@ struct Method<'o> {
     ceiling_until: f64,
 }
 
-impl<'o> Method<'o> {
-    fn new(n: usize, options: &'o RosenbrockOptions) -> Self {
+impl Method {
+    fn new(n: usize, options: &RosenbrockOptions) -> Self {
         Self {
-            options,
+            options: options.clone(),
             work: Work::new(&vec![0.0; n], options.state_scales.as_deref()),
             t_f0: 0.0,
+            t_f1: 0.0,
             jacobian_due: true,
             jacobian_fresh: false,
             jacobian_age: 0,
@@ -471,7 +473,7 @@ impl<'o> Method<'o> {
     }
 }
 
-impl StepMethod for Method<'_> {
+impl StepMethod for Method {
     fn start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -489,6 +491,10 @@ impl StepMethod for Method<'_> {
 
     fn new_state(&self) -> &[f64] {
         &self.work.x_new
+    }
+
+    fn derivative(&self) -> &[f64] {
+        &self.work.f0
     }
 
     fn initial_step<S: OdeSystem + ?Sized>(
@@ -582,7 +588,7 @@ impl StepMethod for Method<'_> {
             t,
             h,
             t_end_eval,
-            self.options,
+            &self.options,
             &mut statistics.rhs_evaluations,
         )?;
         Ok(Attempt::Computed {
@@ -600,7 +606,7 @@ impl StepMethod for Method<'_> {
         let work = &mut self.work;
         system.rhs(t_end_eval, &work.x_new, &mut work.f1);
         statistics.rhs_evaluations += 1;
-        self.t_f0 = t_end_eval;
+        self.t_f1 = t_end_eval;
         ensure_finite(&work.f1, t_end_eval)
     }
 
@@ -612,6 +618,13 @@ impl StepMethod for Method<'_> {
         let work = &mut self.work;
         std::mem::swap(&mut work.x, &mut work.x_new);
         std::mem::swap(&mut work.f0, &mut work.f1);
+        self.t_f0 = self.t_f1;
+    }
+
+    fn regime_changed(&mut self) {
+        if !self.jacobian_fresh {
+            self.jacobian_due = true;
+        }
     }
 
     fn restart<S: OdeSystem + ?Sized>(
