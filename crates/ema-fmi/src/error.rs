@@ -95,6 +95,13 @@ pub enum FmuError {
         /// What the FMU provides instead.
         reason: &'static str,
     },
+    /// The host gave no resource directory, so the FMU's parameter file cannot be read.
+    #[error(
+        "no resource path given: the start values are in resources/parameters.toml of the \
+         FMU, and the defaults are not taken in their place (pass the resources directory of \
+         the extracted FMU)"
+    )]
+    MissingResources,
     /// The FMU's shared library was not found.
     #[error(
         "the FMU's shared library {searched} was not found; build it with \

@@ -1,6 +1,7 @@
-//! The FMI 3.0 C API: every function of the standard, exported unmangled. Each converts its
-//! pointers, calls [`Instance`] inside `catch_unwind`, and turns an error into `fmi3Error`
-//! with a message through the host's logger. Functions for what this FMU does not provide
+//! The FMI 3.0 C API: every function of the standard, exported unmangled. Each looks its
+//! handle up in the registry of live instances, converts its pointers, calls [`Instance`]
+//! inside `catch_unwind`, and turns an error into `fmi3Error` with a message through the
+//! host's logger. Functions for what this FMU does not provide
 //! (Scheduled Execution, clocks, FMU state, directional derivatives, variables of other types)
 //! log why and return `fmi3Error`.
 //!
@@ -10,9 +11,11 @@
 use crate::error::FmuError;
 use crate::instance::{Instance, Interface};
 use crate::variables::INSTANTIATION_TOKEN;
+use std::collections::{BTreeMap, VecDeque};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError, TryLockError};
 
 type Status = c_int;
 const OK: Status = 0;
@@ -31,33 +34,53 @@ type LogMessage = Option<
     ),
 >;
 
-/// What an `fmi3Instance` points to.
+/// What an `fmi3Instance` stands for: the instance and the host's logger.
 struct Component {
     instance: Instance,
-    environment: *mut c_void,
-    logger: LogMessage,
+    logger: HostLogger,
     logging_on: bool,
     /// Keeps the strings of the last `fmi3GetString` alive for the host.
     strings: Vec<CString>,
 }
+
+/// The host's logger and the environment it is called with.
+#[derive(Clone, Copy)]
+struct HostLogger {
+    callback: LogMessage,
+    environment: *mut c_void,
+}
+
+// SAFETY: the environment is an opaque value of the host that this library never
+// dereferences: it only hands it back to the host's own callback, which the standard lets the
+// host call from whichever thread calls the FMU.
+unsafe impl Send for HostLogger {}
 
 /// A C string for a message: interior NULs become spaces.
 fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).unwrap_or_default()
 }
 
-fn log_to(logger: LogMessage, environment: *mut c_void, status: Status, message: &str) {
-    let Some(logger) = logger else { return };
-    let category = c_string(match status {
-        OK => "logEvents",
-        WARNING => "logStatusWarning",
-        _ => "logStatusError",
-    });
-    let message = c_string(message);
-    // SAFETY: `logger` is the host's non-null fmi3LogMessageCallback given at instantiation,
-    // called with the environment it gave and two NUL-terminated strings that outlive the
-    // call.
-    unsafe { logger(environment, status, category.as_ptr(), message.as_ptr()) };
+impl HostLogger {
+    fn log(self, status: Status, message: &str) {
+        let Some(logger) = self.callback else { return };
+        let category = c_string(match status {
+            OK => "logEvents",
+            WARNING => "logStatusWarning",
+            _ => "logStatusError",
+        });
+        let message = c_string(message);
+        // SAFETY: `logger` is the host's non-null fmi3LogMessageCallback given at
+        // instantiation, called with the environment it gave and two NUL-terminated strings
+        // that outlive the call.
+        unsafe {
+            logger(
+                self.environment,
+                status,
+                category.as_ptr(),
+                message.as_ptr(),
+            )
+        };
+    }
 }
 
 impl Component {
@@ -65,24 +88,138 @@ impl Component {
         if status == OK && !self.logging_on {
             return;
         }
-        log_to(self.logger, self.environment, status, message);
+        self.logger.log(status, message);
     }
 }
 
+/// The instances this library made and has not freed, by handle.
+///
+/// An `fmi3Instance` handed to the host is a number, not an address: `HANDLE_TAG` with a
+/// serial number that is never reused. A call with a handle that is not live (freed already,
+/// null, or never made here) finds nothing in the map and is refused with `fmi3Error`; no
+/// memory is reached through the host's pointer, so a second `fmi3FreeInstance` or a call
+/// after free cannot touch freed memory. The tag sets bits no user-space address on x86-64
+/// or AArch64 Linux has, so a real pointer of the host is never taken for a handle.
+struct Registry {
+    next: usize,
+    live: BTreeMap<usize, Live>,
+    /// The loggers of the most recently freed instances, to say why a call on one is refused.
+    freed: VecDeque<(usize, HostLogger)>,
+    /// The logger of the last instantiation: the only way to tell the host about a call with
+    /// a handle that was never an instance (null or foreign).
+    last_logger: Option<HostLogger>,
+}
+
+/// A live instance: its logger is kept beside it, so that freeing it never waits for a call
+/// in progress.
+struct Live {
+    logger: HostLogger,
+    component: Arc<Mutex<Component>>,
+}
+
+/// Bits of every handle: `0x0e3a` ("ema") in the top 16 bits.
+const HANDLE_TAG: usize = 0x0e3a_usize << 48;
+/// Freed instances whose logger is kept to report a call on them.
+const FREED_REMEMBERED: usize = 1024;
+
+static REGISTRY: Mutex<Registry> = Mutex::new(Registry {
+    next: 1,
+    live: BTreeMap::new(),
+    freed: VecDeque::new(),
+    last_logger: None,
+});
+
+fn registry() -> MutexGuard<'static, Registry> {
+    // The registry is changed by single inserts and removes, never left half-updated: a
+    // panic elsewhere while it was held leaves it usable.
+    REGISTRY.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Registers a new instance and returns its handle.
+fn register(component: Component) -> Instance3 {
+    let mut registry = registry();
+    let serial = registry.next;
+    registry.next += 1;
+    registry.last_logger = Some(component.logger);
+    let handle = HANDLE_TAG | serial;
+    let logger = component.logger;
+    registry.live.insert(
+        handle,
+        Live {
+            logger,
+            component: Arc::new(Mutex::new(component)),
+        },
+    );
+    // A handle is an opaque value to the host; it is never dereferenced.
+    std::ptr::without_provenance_mut(handle)
+}
+
+/// Why a handle is not a live instance, and the logger to say it through.
+fn not_live(registry: &Registry, handle: usize) -> (String, Option<HostLogger>) {
+    if handle == 0 {
+        return ("the instance is null".into(), registry.last_logger);
+    }
+    if handle & !(usize::MAX >> 16) == HANDLE_TAG && (handle & (usize::MAX >> 16)) < registry.next {
+        let logger = registry
+            .freed
+            .iter()
+            .find(|(h, _)| *h == handle)
+            .map(|(_, logger)| *logger)
+            .or(registry.last_logger);
+        return (
+            format!("instance {handle:#x} was freed by fmi3FreeInstance"),
+            logger,
+        );
+    }
+    (
+        format!("{handle:#x} is not an instance of this FMU (not returned by fmi3Instantiate*)"),
+        registry.last_logger,
+    )
+}
+
 /// Runs `body` on the component behind `instance`, catching panics and turning errors into
-/// `fmi3Error` with a log message.
+/// `fmi3Error` with a log message. A handle that is not live, or an instance already in a
+/// call (re-entered from the host's logger, or called from two threads at once, which the
+/// standard does not allow), is refused with `fmi3Error`.
 fn with_component(
     instance: Instance3,
     function: &'static str,
     body: impl FnOnce(&mut Component) -> Result<Status, FmuError>,
 ) -> Status {
-    if instance.is_null() {
-        return ERROR;
-    }
-    // SAFETY: a non-null fmi3Instance is one that fmi3Instantiate* returned (from
-    // `Box::into_raw` of a `Component`) and fmi3FreeInstance has not freed: the standard
-    // allows no other, and allows no concurrent calls on one instance.
-    let component = unsafe { &mut *instance.cast::<Component>() };
+    let handle = instance.addr();
+    let found = {
+        let registry = registry();
+        match registry.live.get(&handle) {
+            Some(live) => Ok((Arc::clone(&live.component), live.logger)),
+            None => Err(not_live(&registry, handle)),
+        }
+    };
+    let (component, logger) = match found {
+        Ok(found) => found,
+        Err((why, logger)) => {
+            if let Some(logger) = logger {
+                logger.log(ERROR, &format!("{function}: refused: {why}"));
+            }
+            return ERROR;
+        }
+    };
+    let mut guard = match component.try_lock() {
+        Ok(guard) => guard,
+        // A panic inside an earlier call was caught and reported as fmi3Fatal; the state it
+        // left is refused below like any other after a fatal error.
+        Err(TryLockError::Poisoned(poisoned)) => poisoned.into_inner(),
+        Err(TryLockError::WouldBlock) => {
+            logger.log(
+                ERROR,
+                &format!(
+                    "{function}: refused: another call on this instance is in progress (a call \
+                     from the logger, or from a second thread)"
+                ),
+            );
+            return ERROR;
+        }
+    };
+    let component = &mut *guard;
     match catch_unwind(AssertUnwindSafe(|| body(component))) {
         Ok(Ok(status)) => status,
         Ok(Err(error)) => {
@@ -206,26 +343,23 @@ fn instantiate(
         let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
         Instance::new(interface, resources.as_deref()).map_err(|error| format!("{label}: {error}"))
     }));
+    let logger = HostLogger {
+        callback: logger,
+        environment,
+    };
     match made {
-        Ok(Ok(instance)) => Box::into_raw(Box::new(Component {
+        Ok(Ok(instance)) => register(Component {
             instance,
-            environment,
             logger,
             logging_on,
             strings: Vec::new(),
-        }))
-        .cast(),
+        }),
         Ok(Err(message)) => {
-            log_to(logger, environment, ERROR, &message);
+            logger.log(ERROR, &message);
             std::ptr::null_mut()
         }
         Err(_) => {
-            log_to(
-                logger,
-                environment,
-                FATAL,
-                "instantiation: internal error (panic caught)",
-            );
+            logger.log(FATAL, "instantiation: internal error (panic caught)");
             std::ptr::null_mut()
         }
     }
@@ -271,9 +405,11 @@ pub extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate_update: *const c_void,
 ) -> Instance3 {
     if event_mode_used {
-        log_to(
-            log_message,
-            instance_environment,
+        HostLogger {
+            callback: log_message,
+            environment: instance_environment,
+        }
+        .log(
             ERROR,
             "fmi3InstantiateCoSimulation: this FMU has no Event Mode in Co-Simulation \
              (hasEventMode=\"false\"); instantiate with eventModeUsed = false",
@@ -306,9 +442,11 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
     _lock_preemption: *const c_void,
     _unlock_preemption: *const c_void,
 ) -> Instance3 {
-    log_to(
-        log_message,
-        instance_environment,
+    HostLogger {
+        callback: log_message,
+        environment: instance_environment,
+    }
+    .log(
         ERROR,
         "fmi3InstantiateScheduledExecution: this FMU provides Model Exchange and \
          Co-Simulation only",
@@ -317,15 +455,30 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
 }
 
 #[unsafe(no_mangle)]
-/// `fmi3FreeInstance`.
+/// `fmi3FreeInstance`: a handle that is not live (freed already, null, foreign) is logged and
+/// left alone. An instance still in a call on another thread is freed when that call returns.
 pub extern "C" fn fmi3FreeInstance(instance: Instance3) {
-    if instance.is_null() {
-        return;
-    }
+    let handle = instance.addr();
     let _ = catch_unwind(|| {
-        // SAFETY: a non-null instance came from `Box::into_raw` in `instantiate` and is freed
-        // once: the standard allows no call on it after this one.
-        drop(unsafe { Box::from_raw(instance.cast::<Component>()) });
+        let mut registry = registry();
+        match registry.live.remove(&handle) {
+            Some(live) => {
+                if registry.freed.len() == FREED_REMEMBERED {
+                    registry.freed.pop_front();
+                }
+                registry.freed.push_back((handle, live.logger));
+                drop(registry);
+                // The instance is dropped here, or by the call that still holds it.
+                drop(live);
+            }
+            None => {
+                let (why, logger) = not_live(&registry, handle);
+                drop(registry);
+                if let Some(logger) = logger {
+                    logger.log(ERROR, &format!("fmi3FreeInstance: refused: {why}"));
+                }
+            }
+        }
     });
 }
 
@@ -882,4 +1035,82 @@ pub extern "C" fn fmi3DoStep(
         result?;
         Ok(OK)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use std::sync::Mutex as StdMutex;
+
+    static LINES: StdMutex<Vec<String>> = StdMutex::new(Vec::new());
+
+    unsafe extern "C" fn keep(
+        _environment: *mut c_void,
+        _status: Status,
+        _category: *const c_char,
+        message: *const c_char,
+    ) {
+        // SAFETY: the library passes a NUL-terminated string that outlives the call.
+        let text = unsafe { CStr::from_ptr(message) }
+            .to_string_lossy()
+            .into_owned();
+        LINES.lock().unwrap().push(text);
+    }
+
+    fn last_line() -> String {
+        LINES.lock().unwrap().last().cloned().unwrap_or_default()
+    }
+
+    #[test]
+    fn a_freed_null_or_foreign_handle_is_an_error_and_a_line() {
+        let dir = std::env::temp_dir().join(format!("ema-ffi-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let toml = ema_system::EmaParameters::default()
+            .to_commented_toml()
+            .unwrap();
+        std::fs::write(dir.join(crate::instance::PARAMETER_FILE), toml).unwrap();
+        let resources = CString::new(format!("{}/", dir.display())).unwrap();
+        let handle = fmi3InstantiateModelExchange(
+            c"t".as_ptr(),
+            std::ptr::null(),
+            resources.as_ptr(),
+            false,
+            true,
+            std::ptr::null_mut(),
+            Some(keep),
+        );
+        assert!(!handle.is_null(), "{}", last_line());
+        let mut n = 0usize;
+        assert_eq!(fmi3GetNumberOfContinuousStates(handle, &mut n), OK);
+        assert_eq!(n, 14);
+        fmi3FreeInstance(handle);
+        fmi3FreeInstance(handle);
+        assert!(last_line().contains("was freed by fmi3FreeInstance"));
+        assert_eq!(fmi3GetNumberOfContinuousStates(handle, &mut n), ERROR);
+        assert!(last_line().starts_with("fmi3GetNumberOfContinuousStates: refused: instance"));
+        assert_eq!(fmi3Terminate(std::ptr::null_mut()), ERROR);
+        assert!(last_line().contains("the instance is null"));
+        let mut foreign = [0u8; 64];
+        assert_eq!(fmi3Reset(foreign.as_mut_ptr().cast()), ERROR);
+        assert!(last_line().contains("is not an instance of this FMU"));
+        assert_eq!(foreign, [0u8; 64]);
+        // Without a resource directory the instance is refused, not built on the defaults.
+        let refused = fmi3InstantiateModelExchange(
+            c"t".as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            false,
+            true,
+            std::ptr::null_mut(),
+            Some(keep),
+        );
+        assert!(refused.is_null());
+        assert!(
+            last_line().contains("no resource path given"),
+            "{}",
+            last_line()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

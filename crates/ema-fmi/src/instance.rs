@@ -112,16 +112,18 @@ fn values_of(parameters: &EmaParameters) -> Result<Vec<ParameterValue>, FmuError
 
 impl Instance {
     /// A new instance whose start values are those of `resources/parameters.toml` under
-    /// `resource_directory` (the defaults if there is none).
+    /// `resource_directory`, the file `ema fmu` packs into every FMU.
     ///
     /// # Errors
-    /// [`FmuError::Model`] if the parameter file is refused.
+    /// [`FmuError::MissingResources`] without a resource directory, [`FmuError::Model`] if
+    /// the parameter file is missing, unreadable (not a regular file, over the size limit) or
+    /// refused: the defaults are never taken in its place.
     pub fn new(interface: Interface, resource_directory: Option<&Path>) -> Result<Self, FmuError> {
         let file = resource_directory
             .map(|dir| dir.join(PARAMETER_FILE))
-            .filter(|path| path.is_file());
+            .ok_or(FmuError::MissingResources)?;
         let no_settings: [&str; 0] = [];
-        let start = EmaParameters::from_layers(file.as_deref(), &no_settings)?;
+        let start = EmaParameters::from_layers(Some(&file), &no_settings)?;
         Self::with_parameters(interface, start)
     }
 
