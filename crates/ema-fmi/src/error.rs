@@ -47,6 +47,28 @@ pub enum FmuError {
         /// ` in UNIT`, or nothing.
         unit: String,
     },
+    /// A value outside the physical range the FMU accepts.
+    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        /// The variable or parameter.
+        name: String,
+        /// The value given.
+        value: String,
+        /// The allowed range with its unit.
+        allowed: String,
+    },
+    /// The model computed a non-finite derivative or output.
+    #[error("{what} is {value} at t = {time} s, from the state {state}")]
+    NonFinite {
+        /// Which derivative or output.
+        what: String,
+        /// The value computed.
+        value: f64,
+        /// The instance's time, s.
+        time: f64,
+        /// The states and inputs it was computed from, by name.
+        state: String,
+    },
     /// A call that this mode does not allow.
     #[error("{function} is not allowed in {mode}")]
     WrongMode {

@@ -958,7 +958,7 @@ macro_rules! copied_out {
         $(#[$doc])*
         pub extern "C" fn $name(instance: Instance3, out: *mut f64, n: usize) -> Status {
             with_component(instance, stringify!($name), |c| {
-                let values: &[f64] = $values(&mut c.instance);
+                let values: &[f64] = $values(&mut c.instance)?;
                 // SAFETY: the host passes a writable array of the length it gives.
                 unsafe { copy_out(stringify!($name), $what, values, out, n) }
             })
@@ -967,17 +967,25 @@ macro_rules! copied_out {
 }
 
 /// The model has no event indicators.
-fn no_event_indicators(_: &Instance) -> &'static [f64] {
-    &[]
+fn no_event_indicators(_: &mut Instance) -> Result<&'static [f64], FmuError> {
+    Ok(&[])
+}
+
+fn continuous_states(instance: &mut Instance) -> Result<&[f64], FmuError> {
+    Ok(instance.continuous_states())
+}
+
+fn nominals(instance: &mut Instance) -> Result<&[f64], FmuError> {
+    Ok(instance.nominals())
 }
 
 copied_out! {
-    /// `fmi3GetContinuousStateDerivatives`.
+    /// `fmi3GetContinuousStateDerivatives`: a non-finite derivative or output is refused.
     fmi3GetContinuousStateDerivatives("derivatives") => Instance::derivatives;
     /// `fmi3GetContinuousStates`.
-    fmi3GetContinuousStates("continuousStates") => Instance::continuous_states;
+    fmi3GetContinuousStates("continuousStates") => continuous_states;
     /// `fmi3GetNominalsOfContinuousStates`.
-    fmi3GetNominalsOfContinuousStates("nominals") => Instance::nominals;
+    fmi3GetNominalsOfContinuousStates("nominals") => nominals;
     /// `fmi3GetEventIndicators`: the model has none.
     fmi3GetEventIndicators("eventIndicators") => no_event_indicators;
 }

@@ -135,6 +135,7 @@ impl Instance {
         interface: Interface,
         parameters: EmaParameters,
     ) -> Result<Self, FmuError> {
+        crate::ranges::check_parameters(&parameters)?;
         let catalogue = Catalogue::new(&parameters)?;
         let (model, _) = reference_model(&parameters)?;
         let start_values = values_of(&parameters)?;
@@ -229,14 +230,8 @@ impl Instance {
                 allowed: "a finite time in s",
             });
         }
-        if let Some(tolerance) = tolerance
-            && !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0)
-        {
-            return Err(FmuError::InvalidArgument {
-                name: "tolerance",
-                value: tolerance,
-                allowed: "in (0, 1)",
-            });
+        if let Some(tolerance) = tolerance {
+            crate::ranges::check_tolerance("tolerance", tolerance, true)?;
         }
         self.host_tolerance = tolerance;
         self.time = start_time;
@@ -260,6 +255,7 @@ impl Instance {
     /// as it was.
     fn apply(&mut self, values: Vec<ParameterValue>) -> Result<(), FmuError> {
         let parameters = self.validated(&values)?;
+        crate::ranges::check_parameters(&parameters)?;
         let (model, _) = reference_model(&parameters)?;
         self.values = values;
         self.parameters = parameters;
@@ -390,7 +386,9 @@ impl Instance {
         &self.state
     }
 
-    fn evaluate(&mut self) {
+    /// Evaluates the model at the current state and inputs, once, and refuses a non-finite
+    /// derivative or output.
+    fn evaluate(&mut self) -> Result<(), FmuError> {
         if !self.evaluated {
             self.model.evaluate(
                 &self.state,
@@ -400,12 +398,23 @@ impl Instance {
             );
             self.evaluated = true;
         }
+        crate::ranges::check_evaluation(
+            &self.model,
+            self.time,
+            &self.state,
+            &self.inputs,
+            &self.derivatives,
+            &self.signals,
+        )
     }
 
     /// `fmi3GetContinuousStateDerivatives`.
-    pub fn derivatives(&mut self) -> &[f64] {
-        self.evaluate();
-        &self.derivatives
+    ///
+    /// # Errors
+    /// [`FmuError::NonFinite`] naming the derivative or output and the state that gave it.
+    pub fn derivatives(&mut self) -> Result<&[f64], FmuError> {
+        self.evaluate()?;
+        Ok(&self.derivatives)
     }
 
     /// The states' nominal values.
@@ -429,11 +438,11 @@ impl Instance {
             Role::Input(i) => self.inputs.get(i).copied().unwrap_or(f64::NAN),
             Role::State(i) => self.state.get(i).copied().unwrap_or(f64::NAN),
             Role::Derivative(i) => {
-                self.evaluate();
+                self.evaluate()?;
                 self.derivatives.get(i).copied().unwrap_or(f64::NAN)
             }
             Role::Signal(i) => {
-                self.evaluate();
+                self.evaluate()?;
                 self.signals.get(i).copied().unwrap_or(f64::NAN)
             }
             Role::Parameter(i) => match self.values.get(i) {
@@ -566,6 +575,7 @@ impl Instance {
         }
         match variable.role {
             Role::Input(i) => {
+                crate::ranges::check_input(&variable.name, value)?;
                 if let Some(slot) = self.inputs.get_mut(i) {
                     *slot = value;
                 }
@@ -581,17 +591,11 @@ impl Instance {
             }
             Role::Parameter(i) => self.set_parameter(i, ParameterValue::Number(value)),
             Role::Solver(setting) => {
-                // `value` is finite here.
-                if value <= 0.0 {
-                    return Err(FmuError::InvalidArgument {
-                        name: match setting {
-                            SolverSetting::RelativeTolerance => "solver.relative_tolerance",
-                            SolverSetting::AbsoluteTolerance => "solver.absolute_tolerance",
-                        },
-                        value,
-                        allowed: "> 0",
-                    });
-                }
+                crate::ranges::check_tolerance(
+                    &variable.name,
+                    value,
+                    setting == SolverSetting::RelativeTolerance,
+                )?;
                 match setting {
                     SolverSetting::RelativeTolerance => self.relative_tolerance = value,
                     SolverSetting::AbsoluteTolerance => self.absolute_tolerance = value,
@@ -613,6 +617,7 @@ impl Instance {
         let variable = self.catalogue.find(value_reference)?;
         match (variable.role, variable.value_type) {
             (Role::Parameter(i), ValueType::Boolean) => {
+                crate::ranges::check_switch(&variable.name, value)?;
                 self.set_parameter(i, ParameterValue::Switch(value))
             }
             _ => Err(FmuError::WrongType {
@@ -701,9 +706,16 @@ impl Instance {
                 step,
                 source,
             })?;
-        self.state = solution.final_state;
-        self.time = end_time;
+        let started = std::mem::replace(&mut self.state, solution.final_state);
+        let start_time = std::mem::replace(&mut self.time, end_time);
         self.evaluated = false;
+        if let Err(error) = self.evaluate() {
+            // A step that ends in a non-finite output is not taken.
+            self.state = started;
+            self.time = start_time;
+            self.evaluated = false;
+            return Err(error);
+        }
         Ok(())
     }
 }

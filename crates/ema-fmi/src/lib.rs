@@ -28,6 +28,7 @@ pub mod error;
 #[allow(unsafe_code)]
 mod ffi;
 pub mod instance;
+pub mod ranges;
 pub mod variables;
 
 pub use error::FmuError;

@@ -103,7 +103,7 @@ fn model_exchange_derivatives_are_the_models() {
     let (model, _) = ema_system::reference_model(&parameters).unwrap();
     let mut expected = vec![0.0; 14];
     model.derivatives(&state, &[1e-3, 0.0, 0.0], &mut expected);
-    assert_eq!(fmu.derivatives(), expected.as_slice());
+    assert_eq!(fmu.derivatives().unwrap(), expected.as_slice());
     let der = fmu
         .catalogue()
         .variables()
