@@ -38,6 +38,71 @@ pyo3::create_exception!(
      The message is the library's, naming the key, its value and the allowed range."
 );
 
+/// How often a long computation looks for a signal (Ctrl-C), s: well inside the 0.5 s in
+/// which a `KeyboardInterrupt` must arrive, and rare enough to cost nothing.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Runs `work` with the interpreter released, on a thread of its own, while this thread looks
+/// for signals every [`SIGNAL_POLL`]. When a signal handler raises (Ctrl-C gives
+/// `KeyboardInterrupt`), every run in progress is interrupted
+/// ([`ema_solver::integrate::interrupt`]: the integrations of all rayon workers stop within a
+/// few hundred steps, and the samples not yet started are skipped), the work is waited for,
+/// and the handler's exception is raised. A panic of the work arrives as a `RuntimeError`
+/// with its message, never as a Rust panic across the boundary.
+fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    std::thread::scope(|scope| {
+        let (sender, receiver) = std::sync::mpsc::channel();
+        let worker = scope.spawn(move || {
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+            // The receiver lives until the scope ends; a failed send has nobody to tell.
+            let _ = sender.send(());
+            result
+        });
+        let mut receiver = receiver;
+        loop {
+            // The receiver is moved in and back: it may be used from one thread at a time.
+            let (finished, back) = py.detach(move || {
+                let finished = !matches!(
+                    receiver.recv_timeout(SIGNAL_POLL),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                );
+                (finished, receiver)
+            });
+            receiver = back;
+            if finished {
+                break;
+            }
+            if let Err(raised) = py.check_signals() {
+                let _stop = ema_solver::integrate::interrupt::request();
+                // Waited for with the interpreter released, so that the handler's thread and
+                // any other can run meanwhile; its result is dropped.
+                let _ = py.detach(|| worker.join());
+                return Err(raised);
+            }
+        }
+        let outcome = py.detach(|| worker.join());
+        // A signal that arrived as the work finished is raised now, before any result is
+        // turned into Python objects.
+        py.check_signals()?;
+        match outcome {
+            Ok(Ok(value)) => Ok(value),
+            Ok(Err(panic)) | Err(panic) => Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+                "internal error in ema (please report it): {}",
+                panic_text(&panic)
+            ))),
+        }
+    })
+}
+
+/// The message of a panic's payload.
+fn panic_text(payload: &Box<dyn std::any::Any + Send>) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".to_owned())
+}
+
 fn to_py(error: RustError) -> PyErr {
     EmaError::new_err(error.to_string())
 }
@@ -342,33 +407,32 @@ fn _simulate<'py>(
     }
     let options = simulation_options(method, rtol, atol, fixed_step)?;
     let parameters = params.inner;
-    let (report, columns) = py
-        .detach(move || {
-            let mut columns = Columns {
-                names: Vec::new(),
-                time: Vec::new(),
-                columns: Vec::new(),
-            };
-            let report = if trace {
-                run_scenario(
-                    &parameters,
-                    scenario,
-                    profile.as_ref(),
-                    &options,
-                    &mut columns,
-                )
-            } else {
-                run_scenario(
-                    &parameters,
-                    scenario,
-                    profile.as_ref(),
-                    &options,
-                    &mut ema_system::NoTrace,
-                )
-            };
-            report.map(|report| (report, columns))
-        })
-        .map_err(to_py)?;
+    let (report, columns) = interruptible(py, move || {
+        let mut columns = Columns {
+            names: Vec::new(),
+            time: Vec::new(),
+            columns: Vec::new(),
+        };
+        let report = if trace {
+            run_scenario(
+                &parameters,
+                scenario,
+                profile.as_ref(),
+                &options,
+                &mut columns,
+            )
+        } else {
+            run_scenario(
+                &parameters,
+                scenario,
+                profile.as_ref(),
+                &options,
+                &mut ema_system::NoTrace,
+            )
+        };
+        report.map(|report| (report, columns))
+    })?
+    .map_err(to_py)?;
     let series = PyDict::new(py);
     for (name, column) in columns.names.iter().zip(columns.columns) {
         if !series.contains(name)? {
@@ -622,9 +686,10 @@ fn sweep<'py>(
     };
     let parameters = params.inner;
     let axes_for_run = axes.clone();
-    let rows = py
-        .detach(move || run_sweep(&parameters, &axes_for_run, scenario, &options, &|_, _| {}))
-        .map_err(to_py)?;
+    let rows = interruptible(py, move || {
+        run_sweep(&parameters, &axes_for_run, scenario, &options, &|_, _| {})
+    })?
+    .map_err(to_py)?;
     let list = PyList::empty(py);
     for row in rows {
         let dict = PyDict::new(py);
@@ -763,31 +828,30 @@ fn _monte_carlo_batch<'py>(
     };
     let keys = set.keys();
     let names = metric_names(scenario);
-    let (index, values, metrics, errors) = py
-        .detach(move || {
-            let samples = run_monte_carlo(&base, &set, &options, start..stop, &|_, _| {})?;
-            let count = samples.len();
-            let mut values = vec![Vec::with_capacity(count); set.tolerances().len()];
-            let mut metrics = vec![Vec::with_capacity(count); names.len()];
-            let mut index = Vec::with_capacity(count);
-            let mut errors = Vec::with_capacity(count);
-            for sample in samples {
-                index.push(sample.index as i64);
-                for (column, value) in values.iter_mut().zip(&sample.values) {
-                    column.push(*value);
-                }
-                let row = match &sample.outcome {
-                    Ok(m) => sample_metrics(m),
-                    Err(_) => vec![f64::NAN; names.len()],
-                };
-                for (column, value) in metrics.iter_mut().zip(row) {
-                    column.push(value);
-                }
-                errors.push(sample.outcome.err());
+    let (index, values, metrics, errors) = interruptible(py, move || {
+        let samples = run_monte_carlo(&base, &set, &options, start..stop, &|_, _| {})?;
+        let count = samples.len();
+        let mut values = vec![Vec::with_capacity(count); set.tolerances().len()];
+        let mut metrics = vec![Vec::with_capacity(count); names.len()];
+        let mut index = Vec::with_capacity(count);
+        let mut errors = Vec::with_capacity(count);
+        for sample in samples {
+            index.push(sample.index as i64);
+            for (column, value) in values.iter_mut().zip(&sample.values) {
+                column.push(*value);
             }
-            Ok::<_, RustError>((index, values, metrics, errors))
-        })
-        .map_err(to_py)?;
+            let row = match &sample.outcome {
+                Ok(m) => sample_metrics(m),
+                Err(_) => vec![f64::NAN; names.len()],
+            };
+            for (column, value) in metrics.iter_mut().zip(row) {
+                column.push(value);
+            }
+            errors.push(sample.outcome.err());
+        }
+        Ok::<_, RustError>((index, values, metrics, errors))
+    })?
+    .map_err(to_py)?;
     let dict = PyDict::new(py);
     dict.set_item("index", index.into_pyarray(py))?;
     dict.set_item("keys", keys.clone())?;
@@ -810,6 +874,9 @@ fn _monte_carlo_batch<'py>(
 /// The compiled core of the `ema` package.
 #[pymodule]
 fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // NumPy's C API is looked up once, here: looked up later, a pending KeyboardInterrupt
+    // makes the import fail inside the numpy crate, which then panics.
+    let _ = PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add("EmaError", m.py().get_type::<EmaError>())?;
     m.add_class::<Parameters>()?;
     m.add_function(wrap_pyfunction!(_simulate, m)?)?;

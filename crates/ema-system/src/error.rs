@@ -305,6 +305,11 @@ fn solver_message(error: &SolverError) -> String {
             n(*time),
             n(*step)
         ),
+        SolverError::Interrupted { time, step } => format!(
+            "interrupted at t = {} s (last step {} s)",
+            n(*time),
+            n(*step)
+        ),
         SolverError::InvalidOption {
             name,
             value,

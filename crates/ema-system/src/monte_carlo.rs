@@ -552,7 +552,16 @@ pub fn run_monte_carlo(
         indices
             .par_iter()
             .map(|&index| {
-                let sample = run_sample(base, tolerances, options, index);
+                // An interrupted study skips the samples it has not started.
+                let sample = if ema_solver::integrate::interrupt::requested() {
+                    MonteCarloSample {
+                        index,
+                        values: vec![f64::NAN; tolerances.tolerances.len()],
+                        outcome: Err("interrupted before it started".into()),
+                    }
+                } else {
+                    run_sample(base, tolerances, options, index)
+                };
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 sample
             })

@@ -217,6 +217,14 @@ pub enum SolverError {
         /// The budget.
         max_steps: usize,
     },
+    /// The run was stopped by [`interrupt::request`] (Ctrl-C in Python, a signal).
+    #[error("interrupted at t = {time} s (last step {step} s)")]
+    Interrupted {
+        /// Time reached, s.
+        time: f64,
+        /// The last step size, s.
+        step: f64,
+    },
     /// The wall-clock budget ran out.
     #[error("wall-clock budget of {limit_s} s exceeded at t = {time} s (last step {step} s)")]
     WallClockExceeded {
@@ -549,8 +557,12 @@ impl WallClock {
         })
     }
 
-    /// Fails when the budget is spent; `steps` is the number of steps taken so far.
+    /// Fails when the budget is spent or an interruption was requested; `steps` is the number
+    /// of steps taken so far.
     fn check(clock: Option<&Self>, steps: usize, time: f64, step: f64) -> Result<(), SolverError> {
+        if steps.is_multiple_of(Self::CHECK_EVERY) && interrupt::requested() {
+            return Err(SolverError::Interrupted { time, step });
+        }
         match clock {
             Some(clock)
                 if steps.is_multiple_of(Self::CHECK_EVERY)
@@ -563,6 +575,47 @@ impl WallClock {
                 })
             }
             _ => Ok(()),
+        }
+    }
+}
+
+/// Stopping every run of the process from outside: a caller that must honour Ctrl-C (the
+/// Python bindings) or a signal requests it, every integration in progress then fails with
+/// [`SolverError::Interrupted`] within [`WallClock::CHECK_EVERY`] steps, and so does every one
+/// started until the request is withdrawn.
+///
+/// It is process-wide because the runs to stop are on threads the requester does not know
+/// (rayon's workers of a sweep or a Monte Carlo study); a request is an event for the whole
+/// process, as the signal that causes it is.
+pub mod interrupt {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Requests outstanding: a count, so that two callers interrupting at once each withdraw
+    /// only their own.
+    static REQUESTS: AtomicUsize = AtomicUsize::new(0);
+
+    /// Requests that every run stop, until the returned guard is dropped.
+    #[must_use = "the request is withdrawn when the guard is dropped"]
+    pub fn request() -> Request {
+        REQUESTS.fetch_add(1, Ordering::SeqCst);
+        Request { _private: () }
+    }
+
+    /// Whether a stop is requested. Cheap (one atomic load): a loop over samples may call it
+    /// before each.
+    pub fn requested() -> bool {
+        REQUESTS.load(Ordering::Relaxed) > 0
+    }
+
+    /// An outstanding request; dropping it withdraws it.
+    #[derive(Debug)]
+    pub struct Request {
+        _private: (),
+    }
+
+    impl Drop for Request {
+        fn drop(&mut self) {
+            REQUESTS.fetch_sub(1, Ordering::SeqCst);
         }
     }
 }
