@@ -3,7 +3,7 @@
 use clap::Args;
 use ema_solver::integrate::SolverError;
 use ema_system::error::{format_number, shown};
-use ema_system::output::{AtomicFile, CsvTrace, refuse_overwriting_inputs};
+use ema_system::output::{CsvTrace, RunInputs};
 use ema_system::sanity::relative_error_undefined_reason;
 use ema_system::sweep::scenario_metrics;
 use ema_system::{
@@ -32,6 +32,15 @@ impl ParameterArgs {
     /// The defaults, then the file, then each setting in order, validated as a whole.
     pub fn load(&self) -> Result<EmaParameters, EmaError> {
         EmaParameters::from_layers(self.config.as_deref(), &self.settings)
+    }
+
+    /// The run's inputs so far: the parameter file, if any.
+    pub fn inputs(&self) -> RunInputs {
+        let mut inputs = RunInputs::new();
+        if let Some(config) = &self.config {
+            inputs.add("parameter file", config);
+        }
+        inputs
     }
 }
 
@@ -297,15 +306,26 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         }
         .into());
     }
+    let mut inputs = args.parameters.inputs();
+    if let Some(profile) = &args.profile {
+        inputs.add("command profile", profile);
+    }
+    let config = args.parameters.config.as_deref();
+    // The faults are read first: a gust file they name is an input too.
+    let faults = if args.mission.is_mission(config)? {
+        Some(args.mission.schedule(config)?)
+    } else {
+        None
+    };
+    if let Some(gust) = faults
+        .as_ref()
+        .and_then(|f| f.gust())
+        .and_then(|g| g.path())
+    {
+        inputs.add("gust file", gust);
+    }
     if let Some(out) = &args.out {
-        let mut inputs = Vec::new();
-        if let Some(config) = &args.parameters.config {
-            inputs.push(("parameter file", config.as_path()));
-        }
-        if let Some(profile) = &args.profile {
-            inputs.push(("command profile", profile.as_path()));
-        }
-        refuse_overwriting_inputs(out, &inputs)?;
+        inputs.check(out)?;
     }
     let mut parameters = args.parameters.load()?;
     parameters.thermal.enabled |= args.mission.thermal;
@@ -315,9 +335,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         .map(ProfileTable::from_path)
         .transpose()?;
     let options = args.solver.try_options()?;
-    let config = args.parameters.config.as_deref();
-    if args.mission.is_mission(config)? {
-        let faults = args.mission.schedule(config)?;
+    if let Some(faults) = faults {
         let mission = args.mission.options();
         let run = |trace: &mut dyn TraceSink| {
             ema_system::mission::run_mission(
@@ -333,7 +351,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         };
         let report = match &args.out {
             Some(path) => {
-                let file = AtomicFile::create(path)?;
+                let file = inputs.create(path)?;
                 let mut trace = CsvTrace::new(file)?;
                 let report = run(&mut trace)?;
                 trace.finish()?.commit()?;
@@ -358,7 +376,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             // Created before the run, so that an unusable path is refused before any work;
             // on any error below it is dropped, which removes the temporary file and leaves
             // an existing file at `path` untouched.
-            let file = AtomicFile::create(path)?;
+            let file = inputs.create(path)?;
             let mut trace = CsvTrace::new(file)?;
             let report = run_scenario(
                 &parameters,

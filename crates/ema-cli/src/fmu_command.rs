@@ -28,7 +28,8 @@ pub fn fmu(args: &FmuArgs) -> Result<(), CliError> {
             ema_fmi::archive::find_library(&ema_fmi::archive::library_candidates(&executable))?
         }
     };
-    ema_fmi::archive::write_fmu(&args.out, &parameters, &library)?;
+    let inputs = args.parameters.inputs();
+    ema_fmi::archive::write_fmu(&args.out, &parameters, &library, &inputs)?;
     outln!(
         "wrote {} (FMI 3.0, Model Exchange and Co-Simulation; binary from {})",
         args.out.display(),

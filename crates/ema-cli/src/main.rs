@@ -131,7 +131,9 @@ fn main() -> ExitCode {
 /// quoted in a message cannot break the line or send an escape sequence to the terminal).
 /// A stderr that cannot be written (`2>/dev/full`, a closed descriptor) is ignored: the exit
 /// code still says what happened.
-fn report(line: &str) {
+/// Prints `line` on stderr with its control characters escaped (an unwritable stderr is
+/// ignored).
+pub(crate) fn report(line: &str) {
     use std::io::Write as _;
     let mut text = String::with_capacity(line.len() + 1);
     for c in line.chars() {

@@ -8,7 +8,6 @@ use ema_system::monte_carlo::{
     MAX_SAMPLES, MonteCarloOptions, MonteCarloSample, ToleranceSet, metric_names, run_monte_carlo,
     sample_metrics,
 };
-use ema_system::output::write_atomically;
 use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -108,6 +107,14 @@ fn samples_csv(keys: &[String], names: &[&str], samples: &[MonteCarloSample]) ->
 
 /// Runs the Monte Carlo study and prints its summary.
 pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
+    let mut inputs = args.parameters.inputs();
+    inputs.add("tolerance file", &args.tolerances);
+    // Refused before the study runs, not after.
+    if let Some(dir) = &args.out {
+        for name in ["samples.csv", "summary.json"] {
+            inputs.check(&dir.join(name))?;
+        }
+    }
     let base = args.parameters.load()?;
     // An I/O error names the file already; one about the content does not.
     let tolerances =
@@ -184,11 +191,11 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
             path: dir.display().to_string(),
             source,
         })?;
-        write_atomically(
+        inputs.write(
             &dir.join("samples.csv"),
             samples_csv(&keys, &names, &samples).as_bytes(),
         )?;
-        write_atomically(
+        inputs.write(
             &dir.join("summary.json"),
             serde_json::to_string_pretty(&summary)?.as_bytes(),
         )?;

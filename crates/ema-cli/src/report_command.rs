@@ -7,10 +7,11 @@
 use crate::commands::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_report::studies::study_report;
+use ema_system::error::shown;
 use ema_system::studies::{StudyOptions, run_studies};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Options of `ema report`.
@@ -31,20 +32,11 @@ pub struct ReportArgs {
 /// Runs every study and writes the report.
 pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     let base = args.parameters.load()?;
-    if let Some(config) = &args.parameters.config {
-        for name in ["index.html", "summary.md"] {
-            ema_system::output::refuse_overwriting_inputs(
-                &args.out_dir.join(name),
-                &[("parameter file", config.as_path())],
-            )?;
-        }
+    let inputs = args.parameters.inputs();
+    for name in ["index.html", "summary.md"] {
+        inputs.check(&args.out_dir.join(name))?;
     }
-    std::fs::create_dir_all(args.out_dir.join("figures")).map_err(|e| {
-        format!(
-            "cannot create output directory {}: {e}",
-            args.out_dir.display()
-        )
-    })?;
+    prepare_directories(&args.out_dir)?;
     let bar = if args.quiet || !std::io::stdout().is_terminal() {
         ProgressBar::hidden()
     } else {
@@ -69,7 +61,7 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     document
         .sections
         .push(ema_report::fault_report::fault_section(&fault_studies));
-    document.write(&args.out_dir)?;
+    document.write_guarded(&args.out_dir, &inputs)?;
     if !args.quiet {
         outln!(
             "report written to {} (index.html, summary.md, figures/) in {:.1} s",
@@ -77,5 +69,30 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
             started.elapsed().as_secs_f64()
         );
     }
+    Ok(())
+}
+
+/// Creates `out_dir` and its `figures/`, naming the file that stands where a directory must
+/// be (`figures` a file, or a file on the way to `out_dir`).
+fn prepare_directories(out_dir: &Path) -> Result<(), CliError> {
+    let figures = out_dir.join("figures");
+    let blocking = figures.ancestors().find(|path| {
+        !path.as_os_str().is_empty() && std::fs::metadata(path).is_ok_and(|m| !m.is_dir())
+    });
+    if let Some(file) = blocking {
+        return Err(format!(
+            "{} exists and is not a directory: the report writes index.html, summary.md and \
+             figures/ under {} (remove it, or give another --out-dir)",
+            shown(&file.display().to_string()),
+            shown(&out_dir.display().to_string())
+        )
+        .into());
+    }
+    std::fs::create_dir_all(&figures).map_err(|e| {
+        format!(
+            "cannot create the output directory {}: {e}",
+            shown(&figures.display().to_string())
+        )
+    })?;
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! SIGINT, SIGTERM and SIGHUP: remove the temporary output files, then exit with the
+//! SIGINT, SIGTERM and SIGHUP: remove the temporary output files, say on stderr which
+//! signal stopped the run and which outputs were not written, then exit with the
 //! conventional code `128 + signal` (130, 143, 129).
 //!
 //! No destructor runs when a signal ends the process, so without this an interrupted
@@ -19,10 +20,34 @@ pub fn install() {
         .name("ema-signals".into())
         .spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                ema_system::output::remove_pending_temporaries();
+                let unwritten = ema_system::output::remove_pending_temporaries();
+                crate::report(&stopped_message(signal, &unwritten));
                 std::process::exit(128 + signal);
             }
         });
     // Without the thread the default actions stay, as above.
     drop(spawned);
+}
+
+/// The one line printed when `signal` stops the program, naming the outputs left unwritten.
+fn stopped_message(signal: i32, unwritten: &[std::path::PathBuf]) -> String {
+    let name = match signal {
+        SIGINT => "SIGINT (Ctrl-C)",
+        SIGTERM => "SIGTERM",
+        SIGHUP => "SIGHUP",
+        _ => "a signal",
+    };
+    if unwritten.is_empty() {
+        format!("error: stopped by {name} before the command finished")
+    } else {
+        let files: Vec<String> = unwritten
+            .iter()
+            .map(|p| ema_system::error::shown(&p.display().to_string()))
+            .collect();
+        format!(
+            "error: stopped by {name} before the command finished: {} not written (an \
+             existing file there is left as it was, the partial output removed)",
+            files.join(", ")
+        )
+    }
 }

@@ -693,6 +693,117 @@ const CASES: &[Case] = &[
         "report --config summary.md --out-dir .",
         &["summary.md: is the parameter file summary.md"],
     ),
+    // ---- every command's output, through the one guarded writer ------------------------------
+    with_files(
+        "fmu over its parameter file",
+        &[("p.toml", Text("[prsm]\n")), ("lib.so", Text("library"))],
+        "fmu --config p.toml --library lib.so --out p.toml",
+        &[
+            "p.toml: is the parameter file p.toml of this run",
+            "refusing to overwrite",
+        ],
+    ),
+    with_files(
+        "fmu over its shared library",
+        &[("lib.so", Text("library"))],
+        "fmu --library lib.so --out lib.so",
+        &["lib.so: is the shared library lib.so of this run"],
+    ),
+    with_files(
+        "fmu through a link to its parameter file",
+        &[
+            ("p.toml", Text("[prsm]\n")),
+            ("lib.so", Text("library")),
+            ("link.fmu", Link("p.toml")),
+        ],
+        "fmu --config p.toml --library lib.so --out link.fmu",
+        &["link.fmu: is the parameter file p.toml"],
+    ),
+    with_files(
+        "fmu over a dangling link",
+        &[
+            ("lib.so", Text("library")),
+            ("dangling.fmu", Link("elsewhere/x.fmu")),
+        ],
+        "fmu --library lib.so --out dangling.fmu",
+        &[
+            "dangling.fmu: is a symbolic link to",
+            "which does not exist",
+            "dangling link",
+        ],
+    ),
+    with_files(
+        "fmu over a device",
+        &[("lib.so", Text("library"))],
+        "fmu --library lib.so --out /dev/null",
+        &["/dev/null: exists and is not a regular file: refusing to replace it"],
+    ),
+    with_files(
+        "fmu over a FIFO",
+        &[("lib.so", Text("library")), ("pipe.fmu", Fifo)],
+        "fmu --library lib.so --out pipe.fmu",
+        &["pipe.fmu: exists and is not a regular file"],
+    ),
+    with_files(
+        "simulate over the gust file it names",
+        &[("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n"))],
+        "simulate --scenario step --fault gust=g.csv@0.1 --out g.csv",
+        &["g.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "simulate over the gust file of a [[fault]] table",
+        &[
+            ("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            (
+                "f.toml",
+                Text("[[fault]]\nkind = \"gust\"\nonset = 0.1\nfile = \"g.csv\"\n"),
+            ),
+        ],
+        "simulate --scenario step --config f.toml --out g.csv",
+        &["g.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "simulate through a link to its gust file",
+        &[
+            ("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            ("out.csv", Link("g.csv")),
+        ],
+        "simulate --scenario step --fault gust=g.csv@0.1 --out out.csv",
+        &["out.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "montecarlo over its tolerance file",
+        &[
+            (
+                "t.toml",
+                Text("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0\nupper = 1e-5\n"),
+            ),
+            ("mc/samples.csv", Link("../t.toml")),
+        ],
+        "montecarlo --tolerances t.toml --samples 2 --out mc",
+        &["mc/samples.csv: is the tolerance file t.toml of this run"],
+    ),
+    with_files(
+        "montecarlo over its parameter file",
+        &[
+            (
+                "t.toml",
+                Text("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0\nupper = 1e-5\n"),
+            ),
+            ("mc2/summary.json", Text("[prsm]\n")),
+        ],
+        "montecarlo --tolerances t.toml --config mc2/summary.json --samples 2 --out mc2",
+        &["mc2/summary.json: is the parameter file mc2/summary.json of this run"],
+    ),
+    with_files(
+        "report where figures is a file",
+        &[("r/figures", Text("a file"))],
+        "report --out-dir r --quiet",
+        &[
+            "r/figures exists and is not a directory",
+            "give another --out-dir",
+        ],
+    ),
     // ---- inputs that are not regular files (they would block or never end) -------------------
     with_files(
         "FIFO as the parameter file",
@@ -827,7 +938,10 @@ const CASES: &[Case] = &[
         "newline in the report directory",
         &[("plain.txt", Text("not a directory"))],
         "report --out-dir plain.txt/a\nb --quiet",
-        &["cannot create output directory plain.txt/a\\nb"],
+        &[
+            "plain.txt exists and is not a directory",
+            "under plain.txt/a\\nb",
+        ],
     ),
     case(
         "newline in the parameter file name",
@@ -888,6 +1002,9 @@ fn ema_in(dir: &Path, args: &[&str]) -> Output {
 
 fn write_file(dir: &Path, name: &str, content: Content) {
     let path = dir.join(name);
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
     match content {
         Text(text) => std::fs::write(path, text).unwrap(),
         Bytes(bytes) => std::fs::write(path, bytes).unwrap(),
@@ -999,6 +1116,14 @@ fn bad_inputs_are_refused_with_one_line_each() {
         }
         if case.code == 1 && stderr.trim_end().lines().count() != 1 {
             problems.push("stderr is not one line".to_owned());
+        }
+        // No refusal touches an input: every file the case made is as it was.
+        for (name, content) in case.files {
+            if let Text(text) = content
+                && std::fs::read_to_string(dir.join(name)).ok().as_deref() != Some(*text)
+            {
+                problems.push(format!("{name} was changed"));
+            }
         }
         for expected in case.expect {
             if !first.contains(expected) {
@@ -1149,7 +1274,7 @@ fn start_a_long_run(dir: &Path) -> std::process::Child {
         .args("simulate --scenario profile --method rk4 --fixed-step 1e-5 --out out.csv".split(' '))
         .current_dir(dir)
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let started = std::time::Instant::now();
@@ -1604,14 +1729,22 @@ fn two_settings_valid_only_together_are_accepted_in_either_order() {
 fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
     for (signal, code) in [("TERM", 143), ("INT", 130), ("HUP", 129)] {
         let dir = scratch(&format!("signal-{signal}"));
-        let mut child = start_a_long_run(&dir);
+        let child = start_a_long_run(&dir);
         let sent = Command::new("kill")
             .args([format!("-{signal}"), child.id().to_string()])
             .status()
             .unwrap();
         assert!(sent.success());
-        let status = child.wait().unwrap();
-        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        let output = child.wait_with_output().unwrap();
+        assert_eq!(output.status.code(), Some(code), "SIG{signal}");
+        // It says why it stopped and what it did not write, on one line.
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.starts_with(&format!("error: stopped by SIG{signal}"))
+                && stderr.contains("out.csv not written"),
+            "{stderr}"
+        );
         assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
         assert_previous_result_kept(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -1621,12 +1754,16 @@ fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
 #[test]
 fn links_are_kept_and_long_names_work() {
     let dir = scratch("links");
-    // A dangling link: its target is created, the link stays a link.
+    // A dangling link is refused: nothing is created through it.
     std::os::unix::fs::symlink("target.csv", dir.join("link.csv")).unwrap();
-    let out = ema_in(
-        &dir,
-        &["simulate", "--scenario", "step", "--out", "link.csv"],
-    );
+    let args = ["simulate", "--scenario", "step", "--out", "link.csv"];
+    let out = ema_in(&dir, &args);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dangling link"));
+    assert!(!dir.join("target.csv").exists());
+    // A link to a file: its target is replaced, the link stays a link.
+    std::fs::write(dir.join("target.csv"), "old").unwrap();
+    let out = ema_in(&dir, &args);
     assert_eq!(out.status.code(), Some(0));
     let link = std::fs::symlink_metadata(dir.join("link.csv")).unwrap();
     assert!(link.file_type().is_symlink());

@@ -5,6 +5,7 @@ use crate::error::FmuError;
 use crate::instance::PARAMETER_FILE;
 use crate::variables::{Catalogue, MODEL_IDENTIFIER};
 use ema_system::EmaParameters;
+use ema_system::output::RunInputs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -40,12 +41,23 @@ pub fn find_library(candidates: &[PathBuf]) -> Result<PathBuf, FmuError> {
 }
 
 /// Writes the FMU for `parameters` (its parameters' start values) to `out`, with the shared
-/// library read from `library`. The archive is written whole under a temporary name first.
+/// library read from `library`, through the guarded atomic writer: `out` may not be one of
+/// `inputs` (nor the library), a device, a FIFO or a dangling link, and the archive is
+/// written whole under a unique temporary name in its directory first.
 ///
 /// # Errors
-/// [`FmuError::Model`] if the parameters are refused, [`FmuError::Io`] or [`FmuError::Zip`]
-/// if a file cannot be read or written.
-pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Result<(), FmuError> {
+/// [`FmuError::Model`] if the parameters are refused or `out` cannot be written there,
+/// [`FmuError::Io`] or [`FmuError::Zip`] if a file cannot be read or written.
+pub fn write_fmu(
+    out: &Path,
+    parameters: &EmaParameters,
+    library: &Path,
+    inputs: &RunInputs,
+) -> Result<(), FmuError> {
+    let mut inputs = inputs.clone();
+    inputs.add("shared library", library);
+    // Refused before the library is read.
+    let file = inputs.create(out)?;
     let catalogue = Catalogue::new(parameters)?;
     let description = catalogue.model_description();
     let parameter_file = parameters.to_commented_toml()?;
@@ -53,7 +65,6 @@ pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Resu
         path: library.display().to_string(),
         source,
     })?;
-    let temporary = out.with_extension("fmu.part");
     let io = |path: &Path| {
         let path = path.display().to_string();
         move |source| FmuError::Io { path, source }
@@ -62,7 +73,6 @@ pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Resu
         path: out.display().to_string(),
         source,
     };
-    let file = std::fs::File::create(&temporary).map_err(io(&temporary))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Stored)
@@ -80,9 +90,8 @@ pub fn write_fmu(out: &Path, parameters: &EmaParameters, library: &Path) -> Resu
     ];
     for (name, bytes) in entries {
         zip.start_file(name, options).map_err(zip_error)?;
-        zip.write_all(bytes).map_err(io(&temporary))?;
+        zip.write_all(bytes).map_err(io(out))?;
     }
-    zip.finish().map_err(zip_error)?;
-    std::fs::rename(&temporary, out).map_err(io(out))?;
+    zip.finish().map_err(zip_error)?.commit()?;
     Ok(())
 }

@@ -16,7 +16,13 @@ fn the_archive_holds_the_description_the_binary_and_the_start_values() {
     let mut parameters = EmaParameters::default();
     parameters.apply_setting("prsm.clearance=5e-5").unwrap();
     let out = dir.join("ema.fmu");
-    write_fmu(&out, &parameters, &library).unwrap();
+    write_fmu(
+        &out,
+        &parameters,
+        &library,
+        &ema_system::output::RunInputs::new(),
+    )
+    .unwrap();
 
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
     let mut read = |name: &str| {
@@ -50,4 +56,49 @@ fn a_missing_library_says_how_to_build_it() {
         error.contains("cargo build --release -p ema-fmi"),
         "{error}"
     );
+}
+
+#[test]
+fn the_fmu_is_never_written_over_an_input_a_device_or_a_dangling_link() {
+    let dir = std::env::temp_dir().join(format!("ema-fmi-guards-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("libema_fmi.so");
+    std::fs::write(&library, b"library").unwrap();
+    let config = dir.join("p.toml");
+    std::fs::write(&config, "[prsm]\n").unwrap();
+    let mut inputs = ema_system::output::RunInputs::new();
+    inputs.add("parameter file", &config);
+    let parameters = EmaParameters::default();
+    let refused = |out: &std::path::Path| {
+        write_fmu(out, &parameters, &library, &inputs)
+            .unwrap_err()
+            .to_string()
+    };
+    let error = refused(&config);
+    assert!(error.contains("is the parameter file"), "{error}");
+    let error = refused(&library);
+    assert!(error.contains("is the shared library"), "{error}");
+    std::os::unix::fs::symlink("p.toml", dir.join("link.fmu")).unwrap();
+    let error = refused(&dir.join("link.fmu"));
+    assert!(error.contains("is the parameter file"), "{error}");
+    std::os::unix::fs::symlink("nowhere.fmu", dir.join("dangling.fmu")).unwrap();
+    assert!(refused(&dir.join("dangling.fmu")).contains("dangling link"));
+    assert!(refused(std::path::Path::new("/dev/null")).contains("not a regular file"));
+    // An unrelated file named as the old temporary was is left alone.
+    std::fs::write(dir.join("ema.fmu.part"), "unrelated").unwrap();
+    write_fmu(&dir.join("ema.fmu"), &parameters, &library, &inputs).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("ema.fmu.part")).unwrap(),
+        "unrelated"
+    );
+    assert_eq!(std::fs::read_to_string(&config).unwrap(), "[prsm]\n");
+    assert_eq!(std::fs::read(&library).unwrap(), b"library");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

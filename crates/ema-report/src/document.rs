@@ -8,8 +8,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::output::write_file_atomically;
+use crate::output::{write_file_atomically, written};
 use crate::{BodeChart, HeatMap, LineChart, ReportError};
+use ema_system::output::RunInputs;
 
 /// A chart of any kind this crate draws.
 #[derive(Debug, Clone, PartialEq)]
@@ -455,6 +456,25 @@ impl Document {
         }
         rendered.write_html(&directory.join("index.html"), directory)?;
         rendered.write_markdown(&directory.join("summary.md"))
+    }
+
+    /// [`Document::write`], after refusing any of its files that is one of `inputs` (the
+    /// run's parameter file, say): `index.html`, `summary.md` and every figure.
+    ///
+    /// # Errors
+    /// As [`Document::write`]; [`ReportError::Io`] for a file that is an input, before any
+    /// file is written.
+    pub fn write_guarded(&self, directory: &Path, inputs: &RunInputs) -> Result<(), ReportError> {
+        let mut files = vec!["index.html".to_owned(), "summary.md".to_owned()];
+        for (name, _) in self.charts() {
+            files.push(chart_file(name, "svg"));
+            files.push(chart_file(name, "png"));
+        }
+        for file in files {
+            let path = directory.join(file);
+            inputs.check(&path).map_err(|e| written(&path, e))?;
+        }
+        self.write(directory)
     }
 
     /// Every chart held in the document, with its name, in order.

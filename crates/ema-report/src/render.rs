@@ -31,7 +31,8 @@ use plotters_backend::{
 
 use crate::ReportError;
 use crate::font::{self, size};
-use crate::output::{rename_into_place, temporary_sibling, write_file_atomically};
+use crate::output::{write_file_atomically, write_through};
+use image::ImageEncoder;
 
 /// Supersampling factor of PNG output: drawn at this multiple of the size, then averaged down,
 /// which anti-aliases lines (plotters' bitmap lines are not). Figures over
@@ -379,20 +380,11 @@ pub(crate) fn write_png(figure: &impl Figure, png_path: &Path) -> Result<(), Rep
 }
 
 fn write_rgb_as_png(png_path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<(), ReportError> {
-    let tmp = temporary_sibling(png_path, "png")?;
-    let result = encode_png(&tmp, (w, h), rgb).and_then(|()| rename_into_place(&tmp, png_path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn encode_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<(), ReportError> {
-    let mut backend = BitMapBackend::new(path, (w, h));
-    backend
-        .blit_bitmap((0, 0), (w, h), rgb)
-        .map_err(ReportError::render)?;
-    backend.present().map_err(ReportError::render)
+    write_through(png_path, |file| {
+        image::codecs::png::PngEncoder::new(file)
+            .write_image(rgb, w, h, image::ColorType::Rgb8)
+            .map_err(ReportError::render)
+    })
 }
 
 /// Renders a figure to both files (SVG first: nothing is written if the figure is invalid).

@@ -387,6 +387,12 @@ impl FaultSchedule {
                     Some(directory) => directory.join(file),
                     None => Path::new(file).to_path_buf(),
                 };
+                if gust.is_some() {
+                    return Err(bad("a second gust table: a run takes one gust, so the \
+                                    first would be dropped (combine the two force profiles \
+                                    into one file)"
+                        .into()));
+                }
                 gust = Some((Gust::from_path(&path)?, onset));
                 continue;
             }

@@ -22,7 +22,7 @@
 use crate::command::ProfileTable;
 use crate::error::{EmaError, format_number};
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Most data rows a gust file may have (1000 s at 1 ms).
 pub const MAX_GUST_ROWS: usize = 1_000_000;
@@ -56,6 +56,21 @@ pub enum GustFileError {
         line: u64,
         /// The header found.
         found: String,
+    },
+    /// A header naming a unit that is not read.
+    #[error(
+        "gust file {file}: line {line}: column `{column}` names a unit that is not read \
+         (allowed: {allowed}; none means s and N): convert the file, or name its unit"
+    )]
+    Unit {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The header cell.
+        column: String,
+        /// The units read.
+        allowed: String,
     },
     /// A row without its two cells (a column missing, or one too many).
     #[error("gust file {file}: line {line}: expected 2 columns (time_s, force_n), found {found}")]
@@ -167,6 +182,8 @@ pub struct Gust {
     /// Times from the onset (s) and forces (N), with the command profile's interpolation.
     table: ProfileTable,
     source: String,
+    /// The file it was read from, if any: an input no output may overwrite.
+    path: Option<PathBuf>,
 }
 
 impl Gust {
@@ -199,6 +216,7 @@ impl Gust {
         Ok(Self {
             table,
             source: file,
+            path: None,
         })
     }
 
@@ -237,6 +255,17 @@ impl Gust {
                 found: shorten(&header.iter().collect::<Vec<_>>().join(",")),
             });
         }
+        let unit_of = |column: usize, units: &[(&str, f64)], default: &str| {
+            let name = header.get(column).unwrap_or("");
+            column_unit(name, units, default).ok_or_else(|| GustFileError::Unit {
+                file: file.clone(),
+                line: header_line,
+                column: shorten(name),
+                allowed: units.iter().map(|(u, _)| *u).collect::<Vec<_>>().join(", "),
+            })
+        };
+        let time_scale = unit_of(0, TIME_UNITS, "s")?;
+        let force_scale = unit_of(1, FORCE_UNITS, "n")?;
         let (mut times, mut forces) = (Vec::new(), Vec::new());
         let mut record = csv::StringRecord::new();
         let mut last_line = header_line;
@@ -280,8 +309,8 @@ impl Gust {
                     })
                 }
             };
-            let time = cell(0, "time_s")?;
-            let force = cell(1, "force_n")?;
+            let time = cell(0, "time_s")? * time_scale;
+            let force = cell(1, "force_n")? * force_scale;
             check_row(&file, line, time, force, times.last().copied())?;
             times.push(time);
             forces.push(force);
@@ -324,7 +353,14 @@ impl Gust {
                 limit: format!("{MAX_GUST_BYTES} bytes"),
             }));
         }
-        Ok(Self::from_csv_str(&text, &name)?)
+        let mut gust = Self::from_csv_str(&text, &name)?;
+        gust.path = Some(path.to_path_buf());
+        Ok(gust)
+    }
+
+    /// The file it was read from ([`Gust::from_path`]), or `None` for a table.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
     }
 
     /// The force `time_since_onset` s after the onset, N (the first value before the first row,
@@ -361,6 +397,24 @@ impl Gust {
     pub fn source(&self) -> &str {
         &self.source
     }
+}
+
+/// The units a gust file's time column may name, with their factor to s.
+const TIME_UNITS: &[(&str, f64)] = &[("s", 1.0), ("ms", 1e-3)];
+/// The units its force column may name, with their factor to N.
+const FORCE_UNITS: &[(&str, f64)] = &[("n", 1.0), ("kn", 1e3)];
+
+/// The factor of the unit a header cell names last, after its quantity (`time_ms`,
+/// `force (kN)`, `time_from_onset_s`; none: `default`), or `None` for a unit not in `units`.
+fn column_unit(name: &str, units: &[(&str, f64)], default: &str) -> Option<f64> {
+    let lower = name.to_ascii_lowercase();
+    let unit = lower
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .skip(1)
+        .last()
+        .unwrap_or(default);
+    units.iter().find(|(u, _)| *u == unit).map(|(_, f)| *f)
 }
 
 fn check_row(
@@ -511,6 +565,34 @@ mod tests {
             message.contains("line 3") && message.contains("2e8"),
             "{message}"
         );
+    }
+
+    #[test]
+    fn a_header_that_names_its_units_is_read_in_them_or_refused() {
+        let si = parse("time_s,force_n\n0,0\n0.1,2000\n").unwrap();
+        for header in [
+            "time_ms,force_kN",
+            "Time (ms),Force [kN]",
+            "time_from_onset_ms,force_kn",
+        ] {
+            let scaled = parse(&format!("{header}\n0,0\n100,2\n")).unwrap();
+            assert_eq!(scaled.times(), si.times(), "{header}");
+            assert_eq!(scaled.forces(), si.forces(), "{header}");
+        }
+        for (header, column) in [
+            ("time_min,force_n", "time_min"),
+            ("time_s,force_lbf", "force_lbf"),
+        ] {
+            let error = parse(&format!("{header}\n0,0\n1,2\n")).unwrap_err();
+            assert!(
+                matches!(&error, GustFileError::Unit { column: c, line: 1, .. } if c == column),
+                "{error}"
+            );
+            assert!(error.to_string().contains("names a unit that is not read"));
+        }
+        // The force limit applies to the value in N.
+        let error = parse("time_s,force_kn\n0,0\n1,2e4\n").unwrap_err();
+        assert!(error.to_string().contains("2e7"), "{error}");
     }
 
     #[test]

@@ -4,7 +4,7 @@ use crate::error::EmaError;
 use crate::scenario::TraceSink;
 use ema_solver::model::Model;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -84,8 +84,12 @@ impl<W: Write> TraceSink for CsvTrace<W> {
 /// * The destination's directory must exist: it is not created (a mistyped directory is more
 ///   likely than a wanted new one), and the refusal comes before any work is done.
 /// * A destination that exists and is not a regular file (a directory, a device, a FIFO) is
-///   refused rather than replaced. A symbolic link is followed, dangling or not: its target
-///   is written and the link is kept.
+///   refused rather than replaced. A symbolic link to a regular file is followed: its target
+///   is written and the link is kept. A dangling link is refused: what it names may be
+///   anything by the time it is written, and creating files through links is how a
+///   mistyped link or a planted one destroys a file elsewhere.
+/// * [`RunInputs::create`] refuses, in addition, a destination that is one of the run's
+///   inputs; every command writes through it.
 /// * The temporary file, `.NAME.PID.N.tmp` in the same directory (NAME shortened when the
 ///   whole would exceed [`MAX_FILE_NAME_BYTES`]), is removed when the `AtomicFile` is
 ///   dropped without [`AtomicFile::commit`] (an error, a panic that unwinds), or by
@@ -106,9 +110,20 @@ impl AtomicFile {
             path: shown.clone(),
             source: std::io::Error::new(kind, message),
         };
-        // Follow symbolic links to the file they name, so that the links survive; a dangling
-        // link names the file to create.
+        // Follow symbolic links to the file they name, so that the links survive.
+        let linked =
+            std::fs::symlink_metadata(destination).is_ok_and(|m| m.file_type().is_symlink());
         let destination = resolve_links(destination)?;
+        if linked && std::fs::symlink_metadata(&destination).is_err() {
+            return Err(fail(
+                std::io::ErrorKind::NotFound,
+                format!(
+                    "is a symbolic link to {}, which does not exist: refusing to create a file \
+                     through a dangling link (remove the link, or point it at a file)",
+                    crate::error::shown(&destination.display().to_string())
+                ),
+            ));
+        }
         if let Ok(metadata) = std::fs::metadata(&destination) {
             if metadata.is_dir() {
                 return Err(fail(
@@ -176,7 +191,7 @@ impl AtomicFile {
                 }
             }
         };
-        register_temporary(&temporary);
+        register_temporary(&temporary, &destination);
         Ok(Self {
             destination,
             temporary,
@@ -229,6 +244,15 @@ impl Write for AtomicFile {
         match self.writer.as_mut() {
             Some(w) => w.flush(),
             None => Ok(()),
+        }
+    }
+}
+
+impl Seek for AtomicFile {
+    fn seek(&mut self, position: SeekFrom) -> std::io::Result<u64> {
+        match self.writer.as_mut() {
+            Some(w) => w.seek(position),
+            None => Err(std::io::Error::other("file already committed")),
         }
     }
 }
@@ -288,37 +312,91 @@ fn resolve_links(path: &Path) -> Result<PathBuf, EmaError> {
     })
 }
 
+/// The files a run reads, each with what it is ("parameter file", "gust file"): no output of
+/// the run may be written over one of them. Every command writes through
+/// [`RunInputs::create`] or [`RunInputs::write`], which refuse such an output before anything
+/// is written, then write atomically ([`AtomicFile`]).
+#[derive(Debug, Clone, Default)]
+pub struct RunInputs {
+    files: Vec<(String, PathBuf)>,
+}
+
+impl RunInputs {
+    /// No inputs yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `path`, described as `what`.
+    pub fn add(&mut self, what: &str, path: &Path) -> &mut Self {
+        self.files.push((what.to_owned(), path.to_path_buf()));
+        self
+    }
+
+    /// The inputs, as (description, path).
+    pub fn files(&self) -> impl Iterator<Item = (&str, &Path)> {
+        self.files.iter().map(|(w, p)| (w.as_str(), p.as_path()))
+    }
+
+    /// Refuses `destination` when it is one of the inputs: the same file by canonical path
+    /// or by device and inode (a symbolic or hard link, another spelling).
+    pub fn check(&self, destination: &Path) -> Result<(), EmaError> {
+        let Ok(output) = std::fs::metadata(destination) else {
+            // Nothing there yet (or a dangling link): it cannot be an input that was read.
+            return Ok(());
+        };
+        let output_path = std::fs::canonicalize(destination).ok();
+        for (what, input) in &self.files {
+            let Ok(input_metadata) = std::fs::metadata(input) else {
+                continue;
+            };
+            let same_path =
+                output_path.is_some() && std::fs::canonicalize(input).ok() == output_path;
+            if same_path || same_file(&output, &input_metadata) {
+                return Err(EmaError::Io {
+                    path: destination.display().to_string(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::AlreadyExists,
+                        format!(
+                            "is the {what} {} of this run: refusing to overwrite an input \
+                             (give another output name)",
+                            crate::error::shown(&input.display().to_string())
+                        ),
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// [`AtomicFile::create`] for `destination`, after [`RunInputs::check`].
+    pub fn create(&self, destination: &Path) -> Result<AtomicFile, EmaError> {
+        self.check(destination)?;
+        AtomicFile::create(destination)
+    }
+
+    /// Writes `contents` to `destination` atomically, after [`RunInputs::check`].
+    pub fn write(&self, destination: &Path, contents: &[u8]) -> Result<(), EmaError> {
+        let mut file = self.create(destination)?;
+        file.write_all(contents).map_err(|source| EmaError::Io {
+            path: destination.display().to_string(),
+            source,
+        })?;
+        file.commit()
+    }
+}
+
 /// Refuses `destination` when it is, or resolves to, one of `inputs` (a description such as
-/// "parameter file" and the path): writing the output would destroy an input of the same run.
-/// Files are compared by identity (device and inode), so hard links and symbolic links to an
-/// input are caught too.
+/// "parameter file" and the path); see [`RunInputs::check`].
 pub fn refuse_overwriting_inputs(
     destination: &Path,
     inputs: &[(&str, &Path)],
 ) -> Result<(), EmaError> {
-    let Ok(output) = std::fs::metadata(destination) else {
-        // Nothing there yet (or a dangling link): it cannot be an input that was read.
-        return Ok(());
-    };
-    for (what, input) in inputs {
-        let Ok(input_metadata) = std::fs::metadata(input) else {
-            continue;
-        };
-        if same_file(&output, &input_metadata) {
-            return Err(EmaError::Io {
-                path: destination.display().to_string(),
-                source: std::io::Error::new(
-                    std::io::ErrorKind::AlreadyExists,
-                    format!(
-                        "is the {what} {} of this run: refusing to overwrite an input (give \
-                         another output name)",
-                        crate::error::shown(&input.display().to_string())
-                    ),
-                ),
-            });
-        }
+    let mut run = RunInputs::new();
+    for (what, path) in inputs {
+        run.add(what, path);
     }
-    Ok(())
+    run.check(destination)
 }
 
 #[cfg(unix)]
@@ -336,40 +414,41 @@ fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
 
 /// Temporary files of this process not yet committed or removed: what a signal handler must
 /// delete before the process exits ([`remove_pending_temporaries`]).
-static PENDING_TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static PENDING_TEMPORARIES: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
 
-fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+/// The pending temporary files, each with its destination.
+fn pending() -> std::sync::MutexGuard<'static, Vec<(PathBuf, PathBuf)>> {
     // A panic while the list was held leaves it intact: a poisoned lock is still usable.
     PENDING_TEMPORARIES
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-fn register_temporary(path: &Path) {
-    pending().push(path.to_path_buf());
+fn register_temporary(path: &Path, destination: &Path) {
+    pending().push((path.to_path_buf(), destination.to_path_buf()));
 }
 
 fn unregister_temporary(path: &Path) {
-    pending().retain(|p| p != path);
+    pending().retain(|(p, _)| p != path);
 }
 
 /// Removes every temporary file of an [`AtomicFile`] not yet committed or dropped. A program
 /// that exits on a signal (SIGINT, SIGTERM, SIGHUP) calls it first, since no destructor runs
-/// then; the destinations are untouched.
-pub fn remove_pending_temporaries() {
-    for path in pending().drain(..) {
-        let _ = std::fs::remove_file(path);
-    }
+/// then; the destinations are untouched. Returns the destinations that were not written, so
+/// that the program can say so.
+pub fn remove_pending_temporaries() -> Vec<PathBuf> {
+    pending()
+        .drain(..)
+        .map(|(temporary, destination)| {
+            let _ = std::fs::remove_file(temporary);
+            destination
+        })
+        .collect()
 }
 
-/// Writes `contents` to `destination` atomically.
+/// Writes `contents` to `destination` atomically, for a caller with no inputs to protect.
 pub fn write_atomically(destination: &Path, contents: &[u8]) -> Result<(), EmaError> {
-    let mut file = AtomicFile::create(destination)?;
-    file.write_all(contents).map_err(|source| EmaError::Io {
-        path: destination.display().to_string(),
-        source,
-    })?;
-    file.commit()
+    RunInputs::new().write(destination, contents)
 }
 
 #[cfg(test)]
@@ -439,10 +518,14 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
-    fn a_dangling_link_is_kept_and_its_target_written() {
+    fn a_link_to_a_file_is_kept_and_a_dangling_one_refused() {
         let dir = scratch("dangling");
         let link = dir.join("link.csv");
         std::os::unix::fs::symlink("target.csv", &link).unwrap();
+        let err = write_atomically(&link, b"through the link").unwrap_err();
+        assert!(err.to_string().contains("dangling link"), "{err}");
+        assert!(std::fs::symlink_metadata(dir.join("target.csv")).is_err());
+        std::fs::write(dir.join("target.csv"), "old").unwrap();
         write_atomically(&link, b"through the link").unwrap();
         assert!(
             std::fs::symlink_metadata(&link)
@@ -467,6 +550,36 @@ mod tests {
         std::os::unix::fs::symlink("loop_a", dir.join("loop_b")).unwrap();
         let err = AtomicFile::create(&dir.join("loop_a")).err().unwrap();
         assert!(err.to_string().contains("symbolic links"), "{err}");
+        assert!(leftovers(&dir).is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn devices_and_fifos_are_refused_and_the_temporary_is_unique() {
+        let dir = scratch("special");
+        let err = write_atomically(Path::new("/dev/null"), b"x").unwrap_err();
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        let fifo = dir.join("pipe");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        let err = write_atomically(&fifo, b"x").unwrap_err();
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        // A file of the name another writer would use for its temporary is left alone.
+        let bystander = dir.join("ema.fmu.part");
+        std::fs::write(&bystander, "unrelated").unwrap();
+        write_atomically(&dir.join("ema.fmu"), b"archive").unwrap();
+        assert_eq!(std::fs::read_to_string(&bystander).unwrap(), "unrelated");
+        let file = AtomicFile::create(&dir.join("out.csv")).unwrap();
+        assert_eq!(
+            leftovers(&dir).len(),
+            1,
+            "the temporary is in the target's directory"
+        );
+        drop(file);
         assert!(leftovers(&dir).is_empty());
         std::fs::remove_dir_all(&dir).unwrap();
     }
