@@ -311,8 +311,11 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         inputs.add("command profile", profile);
     }
     let config = args.parameters.config.as_deref();
-    // The faults are read first: a gust file they name is an input too.
-    let faults = if args.mission.is_mission(config)? {
+    let mut parameters = args.parameters.load()?;
+    parameters.thermal.enabled |= args.mission.thermal;
+    // The faults are read first: a gust file they name is an input too. A parameter set with
+    // the thermal network on is a mission run, as `--thermal` is.
+    let faults = if args.mission.is_mission(config)? || parameters.thermal.enabled {
         Some(args.mission.schedule(config)?)
     } else {
         None
@@ -327,8 +330,6 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
     if let Some(out) = &args.out {
         inputs.check(out)?;
     }
-    let mut parameters = args.parameters.load()?;
-    parameters.thermal.enabled |= args.mission.thermal;
     let profile = args
         .profile
         .as_deref()

@@ -258,24 +258,50 @@ pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) 
         line("work into the jam's stop", joules(e.jam_work_j));
     }
     line("stored energy change", joules(e.stored_change_j));
-    line(
-        "energy-balance residual",
+    let balance = if !e.relative_residual.is_finite() {
+        format!(
+            "{} ({} relative to the energy drawn: not defined)",
+            joules(e.residual_j),
+            e.relative_residual
+        )
+    } else if e.relative_residual.abs() > RESIDUAL_FLAG {
+        format!(
+            "{} ({:.1e} of the energy drawn): the balance does NOT close (more than {} %), so \
+             the energy figures above are not to be trusted; tighten --rtol/--atol",
+            joules(e.residual_j),
+            e.relative_residual,
+            RESIDUAL_FLAG * 100.0
+        )
+    } else {
         format!(
             "{} ({:.1e} of the energy drawn)",
             joules(e.residual_j),
             e.relative_residual
-        ),
-    );
-    let rating = if e.rms_current_a > e.continuous_current_a {
-        "above"
+        )
+    };
+    line("energy-balance residual", balance);
+    let rating = if !e.continuous_current_a.is_finite() {
+        format!(
+            "the continuous rating is not defined ({} A: check thermal.* — the insulation \
+             limit must be above the ambient temperature)",
+            e.continuous_current_a
+        )
+    } else if e.rms_current_a > e.continuous_current_a {
+        format!(
+            "above the continuous rating {:.2} A",
+            e.continuous_current_a
+        )
     } else {
-        "within"
+        format!(
+            "within the continuous rating {:.2} A",
+            e.continuous_current_a
+        )
     };
     line(
         "current",
         format!(
-            "peak {:.2} A, RMS {:.2} A, {rating} the continuous rating {:.2} A",
-            e.peak_current_a, e.rms_current_a, e.continuous_current_a
+            "peak {:.2} A, RMS {:.2} A, {rating}",
+            e.peak_current_a, e.rms_current_a
         ),
     );
     line(
@@ -290,8 +316,16 @@ pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) 
     text
 }
 
-/// `value` with an SI prefix and four significant figures.
+/// Largest |energy-balance residual| / energy drawn before the text flags it: the audit closes
+/// to 1e-5 at the default tolerances, so 1 % is a balance that does not close.
+const RESIDUAL_FLAG: f64 = 1e-2;
+
+/// `value` with an SI prefix and four significant figures; a value that is not finite says
+/// so rather than printing as a figure.
 fn prefixed(value: f64, unit: &str) -> String {
+    if !value.is_finite() {
+        return format!("{value} {unit} (not finite: undefined or diverged)");
+    }
     let magnitude = value.abs();
     let (scale, prefix) = if magnitude >= 1e6 {
         (1e-6, "M")

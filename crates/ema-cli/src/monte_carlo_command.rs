@@ -49,11 +49,13 @@ pub struct MonteCarloArgs {
     solver: SolverArgs,
 }
 
-/// Mean, standard deviation, minimum and maximum of the finite values, with their count.
+/// Mean, standard deviation, minimum and maximum of the finite values, with their count and
+/// the count of those left out for not being finite (NaN, ±inf), so that none is lost
+/// without a word.
 fn statistics(values: impl Iterator<Item = f64>) -> Value {
-    let finite: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    let (finite, non_finite): (Vec<f64>, Vec<f64>) = values.partition(|v| v.is_finite());
     if finite.is_empty() {
-        return json!({"count": 0});
+        return json!({"count": 0, "non_finite": non_finite.len()});
     }
     let n = finite.len() as f64;
     let mean = finite.iter().sum::<f64>() / n;
@@ -64,6 +66,7 @@ fn statistics(values: impl Iterator<Item = f64>) -> Value {
     };
     json!({
         "count": finite.len(),
+        "non_finite": non_finite.len(),
         "mean": mean,
         "sd": sd,
         "min": finite.iter().copied().fold(f64::INFINITY, f64::min),
@@ -124,6 +127,7 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
                 other => format!("tolerance file {}: {other}", args.tolerances.display()).into(),
             }
         })?;
+    ema_system::sanity::check_tolerance_bounds(&base, &tolerances)?;
     let scenario: ema_system::Scenario = args.scenario.parse()?;
     if !(1..=MAX_SAMPLES).contains(&args.samples) {
         return Err(EmaError::InvalidOption {
@@ -204,6 +208,21 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         outln!("{}", serde_json::to_string_pretty(&summary)?);
         return Ok(());
     }
+    // Nothing to summarise when every sample failed: the first failure says why.
+    if failures.len() == samples.len() {
+        let first = samples
+            .first()
+            .and_then(|s| s.outcome.as_ref().err().map(|e| (s.index, e.as_str())));
+        return Err(match first {
+            Some((index, message)) => format!(
+                "all {} samples failed; the first (sample {index}): {message}",
+                samples.len()
+            ),
+            None => format!("all {} samples failed", samples.len()),
+        }
+        .into());
+    }
+
     outln!(
         "monte carlo: {} samples of `{}` (seed {}), {} failed, {:.1} s wall",
         args.samples,
@@ -220,10 +239,14 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         "min",
         "max"
     );
-    let show = |v: &Value, field: &str| {
-        v.get(field)
-            .and_then(Value::as_f64)
-            .map_or("-".to_owned(), |x| format!("{x:.5e}"))
+    // A field that is absent had no finite value; one that is null overflowed (JSON holds
+    // no infinity).
+    let show = |v: &Value, field: &str| match v.get(field) {
+        None => "no finite".to_owned(),
+        Some(Value::Null) => "overflows".to_owned(),
+        Some(x) => x
+            .as_f64()
+            .map_or("overflows".to_owned(), |x| format!("{x:.5e}")),
     };
     for (name, stats) in parameters.iter().chain(metrics.iter()) {
         outln!(
@@ -235,13 +258,19 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
             show(stats, "max")
         );
     }
+    for (name, stats) in parameters.iter().chain(metrics.iter()) {
+        let left_out = stats.get("non_finite").and_then(Value::as_u64).unwrap_or(0);
+        if left_out > 0 {
+            outln!(
+                "  note: {name}: {left_out} value(s) not finite (NaN or ±inf: undefined or \
+                 diverged), left out of its statistics"
+            );
+        }
+    }
     if let Some(first) = samples.iter().find(|s| s.outcome.is_err())
         && let Err(message) = &first.outcome
     {
         outln!("  first failure: sample {}: {message}", first.index);
-    }
-    if failures.len() == samples.len() {
-        return Err(format!("all {} samples failed", samples.len()).into());
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 use crate::commands::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_system::EmaError;
-use ema_system::error::format_number;
+use ema_system::error::{format_number, shown};
 use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Map, Value, json};
@@ -83,7 +83,18 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let scenario: SweepScenario = args.scenario.parse()?;
     let mut axes = vec![SweepAxis::parse(&args.param, &args.values)?];
     if let (Some(key), Some(values)) = (&args.param2, &args.values2) {
+        if key.trim() == args.param.trim() {
+            return Err(format!(
+                "--param2 {} is --param's key too: a grid needs two different keys (one key \
+                 against itself would be set twice per point, the second value winning)",
+                shown(key)
+            )
+            .into());
+        }
         axes.push(SweepAxis::parse(key, values)?);
+    }
+    for axis in &axes {
+        base.check_values(&axis.key, &axis.values)?;
     }
     let total = axes
         .iter()

@@ -595,7 +595,7 @@ const CASES: &[Case] = &[
     case(
         "negative frequency",
         "bode --input position_command --output rod_position --frequencies -1,2",
-        &["invalid frequency -1 Hz", "finite value ≥ 0"],
+        &["invalid frequency -1 Hz", "from 0 to 1e12 Hz"],
     ),
     case(
         "NaN frequency",
@@ -641,7 +641,11 @@ const CASES: &[Case] = &[
     case(
         "every value out of range",
         "sweep --param prsm.clearance --values -1,-2 --scenario step --quiet",
-        &["all 2 sweep points failed", "prsm.clearance = -1", ">= 0 m"],
+        &[
+            "prsm.clearance=-1",
+            "value 1 of 2 is refused, so the sweep is not started",
+            ">= 0 m",
+        ],
     ),
     case(
         "ten million points",
@@ -804,6 +808,164 @@ const CASES: &[Case] = &[
             "give another --out-dir",
         ],
     ),
+    // ---- no silent input: refused rather than cut, dropped or misread ------------------------
+    with_files(
+        "tolerance file over 1 MiB",
+        &[("big.toml", ProfileRows(150_000))],
+        "montecarlo --tolerances big.toml --samples 1",
+        &["big.toml", "larger than 1048576 bytes", "refused, not cut"],
+    ),
+    with_files(
+        "two gust tables",
+        &[
+            ("g1.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            ("g2.csv", Text("time_s,force_n\n0,0\n0.1,200\n")),
+            (
+                "two.toml",
+                Text(
+                    "[[fault]]\nkind = \"gust\"\nonset = 0.1\nfile = \"g1.csv\"\n[[fault]]\nkind = \"gust\"\nonset = 0.5\nfile = \"g2.csv\"\n",
+                ),
+            ),
+        ],
+        "simulate --scenario step --config two.toml",
+        &["a second gust table", "the first would be dropped"],
+    ),
+    with_files(
+        "gust file in a unit it does not read",
+        &[("lbf.csv", Text("time_s,force_lbf\n0,0\n0.1,100\n"))],
+        "simulate --scenario step --fault gust=lbf.csv@0.1",
+        &[
+            "lbf.csv",
+            "column `force_lbf` names a unit that is not read",
+            "kn",
+        ],
+    ),
+    case(
+        "contact stiffness 1e308",
+        "params --set prsm.contact_stiffness=1e308",
+        &["prsm.contact_stiffness", "1e308", "from 100 to 1e14 N/m"],
+    ),
+    case(
+        "surface inertia 1e-300",
+        "params --set structure.surface_inertia=1e-300",
+        &[
+            "structure.surface_inertia",
+            "1e-300",
+            "from 1e-8 to 1e6 kg·m²",
+        ],
+    ),
+    case(
+        "rotor inertia 1e-300",
+        "params --set motor.rotor_inertia=1e-300",
+        &["motor.rotor_inertia", "from 1e-10 to 10 kg·m²"],
+    ),
+    case(
+        "a nut of 100 000 t",
+        "params --set structure.nut_mass=1e8",
+        &["structure.nut_mass", "from 1e-6 to 1e5 kg"],
+    ),
+    case(
+        "a temperature coefficient that makes the winding resistance negative",
+        "params --set thermal.temperature_coefficient=-0.0009 --set thermal.insulation_limit=1200",
+        &["thermal.temperature_coefficient", "stays positive"],
+    ),
+    case(
+        "modes sweep to 1e300",
+        "sweep --param prsm.contact_stiffness --values log:1e8:1e300:3 --scenario modes",
+        &[
+            "value 2 of 3 is refused, so the sweep is not started",
+            "from 100 to 1e14 N/m",
+        ],
+    ),
+    with_files(
+        "uniform tolerance to 1e300",
+        &[(
+            "wide.toml",
+            Text(
+                "[\"prsm.contact_stiffness\"]\ndistribution = \"uniform\"\nlower = 1e8\nupper = 1e300\n",
+            ),
+        )],
+        "montecarlo --tolerances wide.toml --samples 2",
+        &[
+            "tolerance of prsm.contact_stiffness: lower/upper",
+            "1e300",
+            "the draws reach it",
+        ],
+    ),
+    case(
+        "a frequency whose 2πf overflows",
+        "bode --input position_command --output rod_position --f-max 1e308",
+        &["1e308 Hz", "f_max ≤ 1e12 Hz"],
+    ),
+    // ---- messages that tell the truth -----------------------------------------------------------
+    case(
+        "a fault after the end of the run",
+        "simulate --scenario step --fault jam@5",
+        &[
+            "fault jam onset",
+            "= 5 s",
+            "before the end of the run at 2 s",
+            "changes nothing",
+        ],
+    ),
+    case(
+        "a bias of zero",
+        "simulate --scenario step --fault position_sensor.bias=0@0.5",
+        &["position_sensor.bias value", "= 0", "0 changes nothing"],
+    ),
+    case(
+        "a derating to the full limit",
+        "simulate --scenario step --fault current_limit.derating=1@0.5",
+        &["current_limit.derating value", "= 1", "1 changes nothing"],
+    ),
+    case(
+        "a voltage sag above the limit",
+        "simulate --scenario step --fault bus_voltage.sag=1.5@0.5",
+        &["bus_voltage.sag value", "= 1.5", "in (0, 1)"],
+    ),
+    case(
+        "a force-sensor bias of 1e12 N",
+        "simulate --scenario step --fault force_sensor.bias=1e12@0.5",
+        &["force_sensor.bias value", "within ±1e7 N"],
+    ),
+    case(
+        "--param and --param2 the same key",
+        "sweep --param prsm.clearance --values 1e-6,2e-6 --param2 prsm.clearance --values2 1e-6 --scenario modes",
+        &[
+            "--param2 prsm.clearance is --param's key too",
+            "two different keys",
+        ],
+    ),
+    case(
+        "a section given as a key",
+        "params --set prsm=3",
+        &[
+            "`prsm` is a section, not a parameter",
+            "SECTION.FIELD",
+            "prsm.nominal_diameter",
+        ],
+    ),
+    with_files(
+        "a profile end just over the limit",
+        &[(
+            "long.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n10000.0000001,1\n"),
+        )],
+        "simulate --scenario profile --profile long.csv",
+        &["= 10000.0000001 s", "at most 10000 s"],
+    ),
+    with_files(
+        "every Monte Carlo sample fails",
+        &[(
+            "huge.toml",
+            Text("[\"prsm.clearance\"]\ndistribution = \"normal\"\nsigma = 1e300\n"),
+        )],
+        "montecarlo --tolerances huge.toml --samples 2 --scenario step",
+        &[
+            "all 2 samples failed; the first (sample 0)",
+            "prsm.clearance",
+        ],
+    ),
     // ---- inputs that are not regular files (they would block or never end) -------------------
     with_files(
         "FIFO as the parameter file",
@@ -862,12 +1024,12 @@ const CASES: &[Case] = &[
     case(
         "Bode at 1e300 Hz",
         "bode --input position_command --output rod_position --frequencies 1e300",
-        &["at 1e300 Hz", "is not finite"],
+        &["invalid frequency 1e300 Hz", "from 0 to 1e12 Hz"],
     ),
     case(
         "Bode up to 1e300 Hz",
         "bode --input position_command --output rod_position --f-max 1e300",
-        &["is not finite", "floating-point range"],
+        &["[0.1 Hz, 1e300 Hz]", "f_max ≤ 1e12 Hz"],
     ),
     // ---- steps that cannot give a result ------------------------------------------------------
     case(
@@ -1815,5 +1977,69 @@ fn modes_say_when_the_loop_is_unstable() {
         .max()
         .unwrap_or(0);
     assert!(longest <= 12, "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn runs_that_succeed_say_what_their_figures_are() {
+    let dir = scratch("truthful");
+    // `thermal.enabled = true` in the parameters is a mission run, as `--thermal` is, not a
+    // plain run that diverges blaming the parameters.
+    let out = ema_in(
+        &dir,
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--set",
+            "thermal.enabled=true",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("mission run") && stdout.contains("peak winding temperature"));
+    assert!(
+        !stdout.contains("NaN") && !stdout.contains("inf "),
+        "{stdout}"
+    );
+    // A Monte Carlo metric that is undefined in every sample (a rise never reached) is
+    // neither a figure nor a bare `-`: the table says so, and a note counts what was left out.
+    std::fs::write(
+        dir.join("slow.toml"),
+        "[\"controller.current_limit\"]\ndistribution = \"uniform\"\nlower = 0.01\nupper = 0.02\n",
+    )
+    .unwrap();
+    let out = ema_in(
+        &dir,
+        &[
+            "montecarlo",
+            "--tolerances",
+            "slow.toml",
+            "--samples",
+            "2",
+            "--scenario",
+            "step",
+            "--quiet",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0));
+    let rise = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("rise_time_s"))
+        .unwrap();
+    assert!(
+        rise.contains("no finite") && !rise.contains(" - "),
+        "{rise}"
+    );
+    assert!(
+        stdout.contains("note: rise_time_s: 2 value(s) not finite (NaN or ±inf"),
+        "{stdout}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

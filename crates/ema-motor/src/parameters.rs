@@ -4,7 +4,7 @@
 use core::f64::consts::PI;
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_non_negative, check_positive};
+use ema_solver::params::{check_non_negative, check_plausible, check_positive};
 use serde::{Deserialize, Serialize};
 
 /// The article's viscous friction of the rotor, 0.002 N·m/rpm (the default of
@@ -112,6 +112,16 @@ impl MotorParameters {
         check_positive("motor.torque_constant", self.torque_constant, "N·m/A")?;
         check_positive("motor.rotor_inertia", self.rotor_inertia, "kg·m²")?;
         check_non_negative("motor.viscous_friction", self.viscous_friction, "N·m·s/rad")?;
+        // Magnitudes beyond any actuator motor's, by decades.
+        check_plausible(
+            "motor.rotor_inertia",
+            self.rotor_inertia,
+            1e-10,
+            10.0,
+            "kg·m²",
+        )?;
+        check_plausible("motor.inductance", self.inductance, 1e-9, 10.0, "H")?;
+        check_plausible("motor.resistance", self.resistance, 1e-6, 1e4, "Ω")?;
         Ok(())
     }
 }

@@ -124,9 +124,13 @@ impl ThermalParameters {
             self.housing_to_ambient_resistance,
             "K/W",
         )?;
-        check_finite(
+        // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
+        // beyond this the resistance would change by more than a factor of 2 per 100 K.
+        ema_solver::params::check_plausible(
             "thermal.temperature_coefficient",
             self.temperature_coefficient,
+            -1e-3,
+            1e-2,
             "1/K",
         )?;
         if !(self.insulation_limit > self.ambient_temperature && self.insulation_limit.is_finite())
@@ -138,6 +142,16 @@ impl ThermalParameters {
                     "finite and above thermal.ambient_temperature = {} °C",
                     self.ambient_temperature
                 ),
+            ));
+        }
+        // R(T) must stay positive up to the limit, or the continuous rating is not a number.
+        let factor = |t: f64| 1.0 + self.temperature_coefficient * (t - 20.0);
+        if factor(self.insulation_limit) <= 0.0 || factor(self.ambient_temperature) <= 0.0 {
+            return Err(ParameterError::new(
+                "thermal.temperature_coefficient",
+                self.temperature_coefficient,
+                "a value for which the winding resistance stays positive from the ambient \
+                 temperature to the insulation limit",
             ));
         }
         Ok(())

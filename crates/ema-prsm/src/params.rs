@@ -2,7 +2,7 @@
 //! parameter file).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_finite, check_non_negative, check_positive};
+use ema_solver::params::{check_finite, check_non_negative, check_plausible, check_positive};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the roller screw, its axial contact and its friction; TOML section `[prsm]`,
@@ -87,6 +87,23 @@ impl PrsmParameters {
             self.sign_regularization_speed,
             "rad/s",
         )?;
+        // Magnitudes beyond any roller screw's, by decades.
+        check_plausible(
+            "prsm.contact_stiffness",
+            self.contact_stiffness,
+            1e2,
+            1e14,
+            "N/m",
+        )?;
+        check_plausible(
+            "prsm.contact_damping",
+            self.contact_damping,
+            0.0,
+            1e12,
+            "N·s/m",
+        )?;
+        check_plausible("prsm.clearance", self.clearance, 0.0, 1e-2, "m")?;
+        check_plausible("prsm.lead", self.lead, 1e-6, 1.0, "m")?;
         Ok(())
     }
 

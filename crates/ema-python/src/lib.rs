@@ -665,6 +665,14 @@ fn sweep<'py>(
     match (key2, values2) {
         (Some(key2), Some(values2)) => {
             check(&key2)?;
+            if key2.trim() == key.trim() {
+                return Err(invalid(
+                    "key2",
+                    key2,
+                    "a key other than `key` (a grid of one key against itself would set it \
+                     twice per point, the second value winning)",
+                ));
+            }
             axes.push(SweepAxis {
                 key: key2,
                 values: values2,
@@ -678,6 +686,12 @@ fn sweep<'py>(
                 "both or neither",
             ));
         }
+    }
+    for axis in &axes {
+        params
+            .inner
+            .check_values(&axis.key, &axis.values)
+            .map_err(to_py)?;
     }
     let options = SweepOptions {
         simulation: simulation_options(method, None, None, 1e-4)?,
@@ -818,6 +832,7 @@ fn _monte_carlo_batch<'py>(
     }
     let base = params.inner;
     let set = tolerance_set(tolerances, &base)?;
+    ema_system::sanity::check_tolerance_bounds(&base, &set).map_err(to_py)?;
     let scenario: Scenario = scenario.parse().map_err(to_py)?;
     let options = MonteCarloOptions {
         scenario,

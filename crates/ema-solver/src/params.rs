@@ -61,6 +61,48 @@ pub fn check_finite(key: &str, value: f64, unit: &str) -> Result<(), ParameterEr
     }
 }
 
+/// `value` must lie in `[low, high]`, the range in which it is a physical quantity of its
+/// kind: a value far outside (a contact stiffness of 1e308 N/m, an inertia of 1e-300 kg·m²)
+/// is finite and positive, but gives modes and steps no actuator has, and numbers at the edge
+/// of floating point. The bounds are printed exactly (`1e14`), so that the message can never
+/// contradict itself.
+pub fn check_plausible(
+    key: &str,
+    value: f64,
+    low: f64,
+    high: f64,
+    unit: &str,
+) -> Result<(), ParameterError> {
+    if value.is_finite() && (low..=high).contains(&value) {
+        Ok(())
+    } else {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(ParameterError::new(
+            key,
+            value,
+            format!(
+                "from {} to {}{unit} (the physically meaningful range)",
+                exact(low),
+                exact(high)
+            ),
+        ))
+    }
+}
+
+/// The shorter of `x`'s plain and exponent forms, both exact (`100`, `1e14`, `1e-6`).
+pub(crate) fn exact(x: f64) -> String {
+    let (plain, exponent) = (format!("{x}"), format!("{x:e}"));
+    if plain.len() <= exponent.len() {
+        plain
+    } else {
+        exponent
+    }
+}
+
 /// `value` must lie in the half-open interval `(low, high]`.
 pub fn check_in_left_open(
     key: &str,

@@ -1,7 +1,15 @@
 //! Parameters of the structure (`[structure]`) and of the external load (`[load]`).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_finite, check_non_negative, check_positive};
+use ema_solver::params::{check_finite, check_non_negative, check_plausible, check_positive};
+
+/// The stiffnesses of a joint or contact of an actuator, N/m: 100 N/m to 1e14 N/m, decades
+/// beyond the softest bushing and the stiffest steel contact.
+pub const STIFFNESS_RANGE_N_M: (f64, f64) = (1e2, 1e14);
+/// The masses of an actuator's parts, kg: 1 mg to 100 t.
+pub const MASS_RANGE_KG: (f64, f64) = (1e-6, 1e5);
+/// The largest damping coefficient, N·s/m.
+pub const MAX_DAMPING_N_S_M: f64 = 1e12;
 use serde::{Deserialize, Serialize};
 
 /// Masses, stiffnesses and damping of the structural chain; TOML section `[structure]`, keys
@@ -65,6 +73,10 @@ impl StructureParameters {
 
     /// Checks every field; the error names the first bad key (`structure.<field>`).
     ///
+    /// Beyond the signs, each must lie in its physically meaningful range
+    /// ([`STIFFNESS_RANGE_N_M`], [`MASS_RANGE_KG`], damping ≤ [`MAX_DAMPING_N_S_M`], the
+    /// surface inertia 1e-8 to 1e6 kg·m², the arm 1e-4 to 10 m).
+    ///
     /// Masses, inertia, arm and the three structural stiffnesses must be > 0; the damping
     /// values and the aerodynamic stiffness ≥ 0; all finite.
     pub fn validate(&self) -> Result<(), ParameterError> {
@@ -96,6 +108,53 @@ impl StructureParameters {
         check_positive("structure.surface_inertia", self.surface_inertia, "kg·m²")?;
         check_positive("structure.surface_arm", self.surface_arm, "m")?;
         check_non_negative("structure.aero_stiffness", self.aero_stiffness, "N/m")?;
+        // Magnitudes beyond any actuator's, by decades: past them the modes and steps leave
+        // floating point's range.
+        for (key, value) in [
+            ("structure.nut_mass", self.nut_mass),
+            ("structure.rod_mass", self.rod_mass),
+            ("structure.housing_mass", self.housing_mass),
+        ] {
+            check_plausible(key, value, MASS_RANGE_KG.0, MASS_RANGE_KG.1, "kg")?;
+        }
+        for (key, value) in [
+            ("structure.nut_rod_stiffness", self.nut_rod_stiffness),
+            ("structure.anchorage_stiffness", self.anchorage_stiffness),
+            (
+                "structure.transmission_stiffness",
+                self.transmission_stiffness,
+            ),
+        ] {
+            check_plausible(
+                key,
+                value,
+                STIFFNESS_RANGE_N_M.0,
+                STIFFNESS_RANGE_N_M.1,
+                "N/m",
+            )?;
+        }
+        check_plausible(
+            "structure.aero_stiffness",
+            self.aero_stiffness,
+            0.0,
+            STIFFNESS_RANGE_N_M.1,
+            "N/m",
+        )?;
+        for (key, value) in [
+            ("structure.nut_rod_damping", self.nut_rod_damping),
+            ("structure.anchorage_damping", self.anchorage_damping),
+            ("structure.transmission_damping", self.transmission_damping),
+        ] {
+            check_plausible(key, value, 0.0, MAX_DAMPING_N_S_M, "N·s/m")?;
+        }
+        check_plausible(
+            "structure.surface_inertia",
+            self.surface_inertia,
+            1e-8,
+            1e6,
+            "kg·m²",
+        )?;
+        check_plausible("structure.surface_arm", self.surface_arm, 1e-4, 10.0, "m")?;
         Ok(())
     }
 

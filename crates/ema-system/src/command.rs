@@ -365,7 +365,7 @@ impl ProfileTable {
                     format!(
                         "command {} mm is beyond ±{} mm, more than the stroke of any actuator \
                          (is the file in µm?)",
-                        format_number(command_mm),
+                        crate::error::format_distinct(command_mm, MAX_PROFILE_COMMAND_MM),
                         format_number(MAX_PROFILE_COMMAND_MM)
                     ),
                 ));

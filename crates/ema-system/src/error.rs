@@ -31,7 +31,7 @@ pub enum EmaError {
     )]
     Parameter(#[from] ParameterError),
     /// A key that the parameter set does not have.
-    #[error("unknown parameter `{}`{}", shown(key), unknown_key_hint(suggestion.as_deref()))]
+    #[error("{}", unknown_key_message(key, suggestion.as_deref()))]
     UnknownKey {
         /// The key given.
         key: String,
@@ -234,6 +234,30 @@ fn location(line: Option<usize>, column: Option<usize>) -> String {
     }
 }
 
+fn unknown_key_message(key: &str, suggestion: Option<&str>) -> String {
+    if SECTIONS.contains(&key) {
+        return format!(
+            "`{key}` is a section, not a parameter: give SECTION.FIELD, such as `{key}.{}` \
+             (`ema params` lists the section's keys)",
+            first_field(key)
+        );
+    }
+    format!(
+        "unknown parameter `{}`{}",
+        shown(key),
+        unknown_key_hint(suggestion)
+    )
+}
+
+/// The first field of `section`, for an example.
+fn first_field(section: &str) -> &'static str {
+    crate::parameters::sections()
+        .iter()
+        .find(|(name, _)| *name == section)
+        .and_then(|(_, fields)| fields.first())
+        .map_or("FIELD", |(field, _)| field)
+}
+
 fn unknown_key_hint(suggestion: Option<&str>) -> String {
     match suggestion {
         Some(s) => format!(" (did you mean `{s}`?)"),
@@ -241,6 +265,22 @@ fn unknown_key_hint(suggestion: Option<&str>) -> String {
             ": keys are SECTION.FIELD with SECTION one of {} (`ema params` lists every key)",
             SECTIONS.join(", ")
         ),
+    }
+}
+
+/// [`format_number`] of `value`, with every digit it needs to differ from `other` when the two
+/// differ but would print alike: a message comparing a value with its limit never reads
+/// "10000 s is out of range: at most 10000 s".
+pub fn format_distinct(value: f64, other: f64) -> String {
+    let shown = format_number(value);
+    if value != other && shown == format_number(other) {
+        if (1e-4..1e7).contains(&value.abs()) {
+            format!("{value}")
+        } else {
+            format!("{value:e}")
+        }
+    } else {
+        shown
     }
 }
 

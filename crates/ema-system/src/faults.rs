@@ -92,6 +92,11 @@ impl FaultKind {
     }
 }
 
+/// Largest |bias| (m) or |drift| (m/s) of the position sensor: beyond any stroke.
+const MAX_POSITION_FAULT_M: f64 = 10.0;
+/// Largest |bias| of the force sensor, N: the gust files' limit.
+const MAX_FORCE_FAULT_N: f64 = crate::gust::MAX_GUST_FORCE_N;
+
 /// One fault and its onset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
@@ -162,19 +167,40 @@ impl Fault {
                     return Err(bad("damping", c, "≥ 0 N·s/m"));
                 }
             }
-            FaultKind::PositionBias { bias: v } | FaultKind::PositionDrift { rate: v } => {
-                if !v.is_finite() {
-                    return Err(bad("value", v, "finite (m, or m/s for a drift)"));
+            FaultKind::PositionBias { bias: v } => {
+                if !(v.is_finite() && v != 0.0 && v.abs() <= MAX_POSITION_FAULT_M) {
+                    return Err(bad(
+                        "value",
+                        v,
+                        "non-zero (0 changes nothing) and within ±10 m (beyond any stroke)",
+                    ));
+                }
+            }
+            FaultKind::PositionDrift { rate: v } => {
+                if !(v.is_finite() && v != 0.0 && v.abs() <= MAX_POSITION_FAULT_M) {
+                    return Err(bad(
+                        "value",
+                        v,
+                        "non-zero (0 changes nothing) and within ±10 m/s (a stroke in a second)",
+                    ));
                 }
             }
             FaultKind::ForceBias { bias } => {
-                if !bias.is_finite() {
-                    return Err(bad("value", bias, "finite (N)"));
+                if !(bias.is_finite() && bias != 0.0 && bias.abs() <= MAX_FORCE_FAULT_N) {
+                    return Err(bad(
+                        "value",
+                        bias,
+                        "non-zero (0 changes nothing) and within ±1e7 N (beyond any hinge load)",
+                    ));
                 }
             }
             FaultKind::CurrentDerating { factor } | FaultKind::VoltageSag { factor } => {
-                if !(factor > 0.0 && factor <= 1.0) {
-                    return Err(bad("value", factor, "a fraction of the limit in (0, 1]"));
+                if !(factor > 0.0 && factor < 1.0) {
+                    return Err(bad(
+                        "value",
+                        factor,
+                        "a fraction of the limit in (0, 1) (1 changes nothing)",
+                    ));
                 }
             }
             FaultKind::PhaseLoss
@@ -461,6 +487,25 @@ impl FaultSchedule {
     /// Whether there is none.
     pub fn is_empty(&self) -> bool {
         self.faults.is_empty()
+    }
+
+    /// Refuses a fault whose onset is at or after `end_time` (s), the end of the run: it
+    /// would change nothing, and the run's report would say it was simulated.
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] naming the fault, its onset and the run's end.
+    pub fn check_onsets(&self, end_time: f64) -> Result<(), EmaError> {
+        match self.faults.iter().find(|f| f.onset >= end_time) {
+            Some(fault) => Err(EmaError::InvalidOption {
+                name: format!("fault {} onset", fault.kind.name()),
+                value: format!("{} s", crate::error::format_distinct(fault.onset, end_time)),
+                allowed: format!(
+                    "before the end of the run at {} s (a later fault changes nothing)",
+                    format_number(end_time)
+                ),
+            }),
+            None => Ok(()),
+        }
     }
 
     /// The earliest onset, s.

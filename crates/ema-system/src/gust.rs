@@ -122,7 +122,7 @@ pub enum GustFileError {
     /// A time not after the one before.
     #[error(
         "gust file {file}: line {line}, column time_s: {} s does not increase (previous {} s)",
-        format_number(*time), format_number(*previous)
+        crate::error::format_distinct(*time, *previous), format_number(*previous)
     )]
     TimeNotIncreasing {
         /// The file.
@@ -138,7 +138,7 @@ pub enum GustFileError {
     #[error(
         "gust file {file}: line {line}, column force_n: {} N is beyond ±{} N, more than any \
          actuator carries (is the file in another unit?)",
-        format_number(*force), format_number(MAX_GUST_FORCE_N)
+        crate::error::format_distinct(*force, MAX_GUST_FORCE_N), format_number(MAX_GUST_FORCE_N)
     )]
     ForceOutOfRange {
         /// The file.

@@ -544,6 +544,7 @@ pub fn run_mission(
         }
         _ => setup,
     };
+    faults.check_onsets(setup.end_time)?;
     crate::sanity::check_before_run(&parameters, &setup, options)?;
     let (model, _, audit) =
         mission_model_with_drive(&parameters, faults, mission.drive_efficiency)?;

@@ -293,13 +293,24 @@ impl ToleranceSet {
         let file = crate::input::open_regular_file(path, "tolerance file")?;
         let mut text = String::new();
         use std::io::Read as _;
+        let limit = crate::parameters::MAX_PARAMETER_FILE_BYTES;
+        let io = |source| EmaError::Io {
+            path: format!("tolerance file {name}"),
+            source,
+        };
+        // One byte past the limit is read, so that a longer file is refused, not cut.
         crate::input::DeadlineReader::new(file)
-            .take(crate::parameters::MAX_PARAMETER_FILE_BYTES)
+            .take(limit + 1)
             .read_to_string(&mut text)
-            .map_err(|source| EmaError::Io {
-                path: format!("tolerance file {name}"),
-                source,
-            })?;
+            .map_err(io)?;
+        if text.len() as u64 > limit {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "larger than {limit} bytes, the limit for a tolerance file (refused, not cut)"
+                ),
+            )));
+        }
         Self::from_toml_str(&text, base)
     }
 

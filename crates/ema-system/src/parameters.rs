@@ -34,7 +34,7 @@ pub struct EmaParameters {
 
 /// The sections of the parameter file, each with the (field, unit and meaning) list of its
 /// crate.
-fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 7] {
+pub(crate) fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 7] {
     [
         ("motor", MotorParameters::describe()),
         ("controller", ControllerParameters::describe()),
@@ -333,6 +333,27 @@ impl EmaParameters {
         })?;
         candidate.validate()?;
         *self = candidate;
+        Ok(())
+    }
+
+    /// Refuses the first of `values` that `key` cannot take ([`EmaParameters::set_number`]
+    /// over these parameters: a value outside the key's range, such as a sweep to 1e300 N/m),
+    /// naming its position, before any run is started.
+    pub fn check_values(&self, key: &str, values: &[f64]) -> Result<(), EmaError> {
+        for (i, &value) in values.iter().enumerate() {
+            let mut probe = *self;
+            probe
+                .set_number(key, value)
+                .map_err(|error| EmaError::Setting {
+                    setting: format!("{key}={}", format_number(value)),
+                    reason: format!(
+                        "value {} of {} is refused, so the sweep is not started: {}",
+                        i + 1,
+                        values.len(),
+                        error.root()
+                    ),
+                })?;
+        }
         Ok(())
     }
 

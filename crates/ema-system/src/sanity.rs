@@ -354,6 +354,59 @@ pub fn check_step_limits(options: &SimulationOptions, end_time: f64) -> Result<(
     Ok(())
 }
 
+/// Refuses a tolerance whose draws are bounded (a uniform distribution, a truncated normal)
+/// by a value its parameter refuses (a stiffness to 1e300 N/m, a negative mass): every
+/// sample there would fail, so the study is refused before it runs, naming the bound. An
+/// unbounded normal is not refused: its tails may fail a few samples, which say so.
+pub fn check_tolerance_bounds(
+    base: &EmaParameters,
+    tolerances: &crate::monte_carlo::ToleranceSet,
+) -> Result<(), EmaError> {
+    use crate::monte_carlo::Distribution;
+    for tolerance in tolerances.tolerances() {
+        let (what, (lower, upper)) = match tolerance.distribution {
+            Distribution::Uniform { lower, upper } => ("lower/upper", (lower, upper)),
+            Distribution::Normal {
+                truncation: Some(bounds),
+                ..
+            } => ("truncate", bounds),
+            Distribution::Normal { .. } => continue,
+        };
+        for bound in [lower, upper] {
+            let mut probe = *base;
+            if let Err(error) = probe.set_number(&tolerance.key, bound) {
+                return Err(EmaError::InvalidOption {
+                    name: format!("tolerance of {}: {what}", tolerance.key),
+                    value: crate::error::format_number(bound),
+                    allowed: format!(
+                        "values the parameter takes, since the draws reach it ({})",
+                        error.root()
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses what a plain scenario run cannot honour: `thermal.enabled`, since the plain
+/// scenarios are the spec's model and the winding's thermal network (two more states, hours
+/// of time constant, its ambient and insulation limits) runs in a mission run. Without this,
+/// such a run would fail later as a divergence, blaming the parameters.
+pub fn check_plain_run(parameters: &EmaParameters) -> Result<(), EmaError> {
+    if parameters.thermal.enabled {
+        return Err(EmaError::InvalidOption {
+            name: "thermal.enabled".into(),
+            value: "true".into(),
+            allowed: "false in a plain scenario run: the winding's thermal network runs in a \
+                      mission run (`ema simulate --thermal`, or \
+                      `ema_system::mission::run_mission`)"
+                .into(),
+        });
+    }
+    Ok(())
+}
+
 /// Every check that can be made before a scenario starts: the largest step against the run's
 /// length and the budget, and a fixed step against the fastest eigenvalue.
 pub fn check_before_run(

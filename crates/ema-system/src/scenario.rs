@@ -345,7 +345,10 @@ pub fn scenario_setup(
     if !(setup.end_time > 0.0 && setup.end_time <= MAX_PROFILE_DURATION_S) {
         return Err(EmaError::InvalidOption {
             name: "profile end time".into(),
-            value: format!("{} s", format_number(setup.end_time)),
+            value: format!(
+                "{} s",
+                crate::error::format_distinct(setup.end_time, MAX_PROFILE_DURATION_S)
+            ),
             allowed: format!(
                 "> 0 s and at most {} s (the run starts at 0 s; are the times in seconds?)",
                 format_number(MAX_PROFILE_DURATION_S)
@@ -526,6 +529,7 @@ pub fn run_scenario(
     options: &SimulationOptions,
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
+    crate::sanity::check_plain_run(parameters)?;
     let setup = scenario_setup(scenario, profile)?;
     crate::sanity::check_before_run(parameters, &setup, options)?;
     let actuator = Actuator::new(parameters, setup.command.clone())?;

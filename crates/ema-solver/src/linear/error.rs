@@ -202,8 +202,9 @@ pub enum LinearError {
 
     /// A frequency range that is empty, non-positive or not finite.
     #[error(
-        "invalid frequency range [{f_min} Hz, {f_max} Hz]: \
-         need finite 0 < f_min < f_max"
+        "invalid frequency range [{} Hz, {} Hz]: need 0 < f_min < f_max ≤ 1e12 Hz",
+        crate::params::exact(*f_min),
+        crate::params::exact(*f_max)
     )]
     InvalidFrequencyRange {
         /// Lower end given.
@@ -213,7 +214,10 @@ pub enum LinearError {
     },
 
     /// A single frequency that is negative or not finite.
-    #[error("invalid frequency {freq_hz} Hz: need a finite value ≥ 0")]
+    #[error(
+        "invalid frequency {} Hz: need a value from 0 to 1e12 Hz",
+        crate::params::exact(*freq_hz)
+    )]
     InvalidFrequency {
         /// The value given.
         freq_hz: f64,

@@ -145,8 +145,13 @@ pub(crate) struct Scratch {
     work: Vec<c64>,
 }
 
+/// Highest frequency analysed, Hz: 1 THz, three decades above the stiffest contact on the
+/// lightest mass the parameters allow; beyond it the analysis has nothing physical to say,
+/// and near 1e308 Hz `2πf` itself overflows.
+pub const MAX_FREQUENCY_HZ: f64 = 1e12;
+
 fn check_frequency(freq_hz: f64) -> Result<(), LinearError> {
-    if freq_hz.is_finite() && freq_hz >= 0.0 {
+    if freq_hz.is_finite() && (0.0..=MAX_FREQUENCY_HZ).contains(&freq_hz) {
         Ok(())
     } else {
         Err(LinearError::InvalidFrequency { freq_hz })
@@ -252,7 +257,7 @@ pub fn log_space(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>, Line
 }
 
 pub(crate) fn check_range(f_min: f64, f_max: f64) -> Result<(), LinearError> {
-    if f_min.is_finite() && f_max.is_finite() && f_min > 0.0 && f_min < f_max {
+    if f_min.is_finite() && f_max <= MAX_FREQUENCY_HZ && f_min > 0.0 && f_min < f_max {
         Ok(())
     } else {
         Err(LinearError::InvalidFrequencyRange { f_min, f_max })
