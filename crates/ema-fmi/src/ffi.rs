@@ -119,6 +119,8 @@ struct Live {
 
 /// Bits of every handle: `0x0e3a` ("ema") in the top 16 bits.
 const HANDLE_TAG: usize = 0x0e3a_usize << 48;
+/// The bits of a handle that hold its serial number.
+const SERIAL_MASK: usize = usize::MAX >> 16;
 /// Freed instances whose logger is kept to report a call on them.
 const FREED_REMEMBERED: usize = 1024;
 
@@ -135,10 +137,19 @@ fn registry() -> MutexGuard<'static, Registry> {
     REGISTRY.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// Registers a new instance and returns its handle.
+/// Registers a new instance and returns its handle, or null (logged) once the serial
+/// numbers are used up (2^48 instantiations in one process).
 fn register(component: Component) -> Instance3 {
     let mut registry = registry();
     let serial = registry.next;
+    if serial > SERIAL_MASK {
+        drop(registry);
+        component.logger.log(
+            ERROR,
+            "instantiation: every instance handle of this process is used up",
+        );
+        return std::ptr::null_mut();
+    }
     registry.next += 1;
     registry.last_logger = Some(component.logger);
     let handle = HANDLE_TAG | serial;
@@ -159,7 +170,7 @@ fn not_live(registry: &Registry, handle: usize) -> (String, Option<HostLogger>) 
     if handle == 0 {
         return ("the instance is null".into(), registry.last_logger);
     }
-    if handle & !(usize::MAX >> 16) == HANDLE_TAG && (handle & (usize::MAX >> 16)) < registry.next {
+    if handle & !SERIAL_MASK == HANDLE_TAG && (handle & SERIAL_MASK) < registry.next {
         let logger = registry
             .freed
             .iter()
