@@ -39,20 +39,35 @@ fn mission(design: &Design, scenario: Scenario, specs: &[&str]) -> MissionReport
 }
 
 /// The pair's antisymmetric modes (the chains moving against each other, the surface still)
-/// are a chain's modes on a fixed surface; its symmetric ones carry the surface. A chain on a
-/// fixed surface is the reference with a surface of practically infinite inertia: every one of
-/// its structural modes appears in the pair.
+/// are a chain's modes with its transmission on the airframe: by symmetry the surface does not
+/// move in them, whatever its inertia. Every structural mode of that chain appears in the pair,
+/// with the chains sharing its energy equally.
 #[test]
 fn the_pairs_antisymmetric_modes_are_one_chains_on_a_fixed_surface() {
+    use ema::solver::model::TranslationalNode;
+    use ema::system::chain::ChainConnections;
+    use ema::system::design::{ChainKind, ParameterSets};
     let p = EmaParameters::default();
     let options = LinearOptions::default();
     let pair = analysis::modes(&redundant_pair::design(&p).model().unwrap(), &options).unwrap();
-    let mut clamped = p;
-    clamped.structure.surface_inertia *= 1e12;
-    let chain = analysis::modes(&Design::reference(&clamped).model().unwrap(), &options).unwrap();
-    // The reference's lowest mode is then the surface on its springs (near 0 Hz): the others
-    // are the chain's own.
-    for mode in chain.structural.modes.iter().filter(|m| m.freq_hz > 1.0) {
+    let fixed = Design::new(
+        "chain on the airframe",
+        ParameterSets::single(p),
+        |m, cx| {
+            let position_command = m.input("position_command");
+            let command_rate = m.input("command_rate");
+            let connections = ChainConnections {
+                position_command,
+                command_rate,
+                surface: Some(TranslationalNode::GROUND),
+            };
+            cx.drive_chain(m, "", ChainKind::Geared, connections)?;
+            Ok(())
+        },
+    );
+    let chain = analysis::modes(&fixed.model().unwrap(), &options).unwrap();
+    assert_eq!(chain.structural.modes.len(), 3);
+    for mode in &chain.structural.modes {
         let twin = pair
             .structural
             .modes
@@ -64,23 +79,23 @@ fn the_pairs_antisymmetric_modes_are_one_chains_on_a_fixed_surface() {
             })
             .unwrap();
         assert!(
-            (twin.freq_hz / mode.freq_hz - 1.0).abs() < 1e-6,
+            (twin.freq_hz / mode.freq_hz - 1.0).abs() < 1e-9,
             "{} Hz against {} Hz",
             twin.freq_hz,
             mode.freq_hz
         );
-        assert!((twin.damping_ratio / mode.damping_ratio - 1.0).abs() < 1e-5);
+        assert!((twin.damping_ratio / mode.damping_ratio - 1.0).abs() < 1e-9);
         // The surface does not move in it, and the two chains share its energy equally.
-        assert!(twin.kinetic_share("surface").unwrap() < 1e-9);
+        assert!(twin.kinetic_share("surface").unwrap() < 1e-12);
         let left: f64 = ["housing", "nut", "rod"]
             .iter()
             .map(|m| twin.kinetic_share(&format!("left.{m}")).unwrap_or(0.0))
             .sum();
-        assert!((left - 0.5).abs() < 1e-6, "{left}");
+        assert!((left - 0.5).abs() < 1e-9, "{left}");
     }
-    // Two chains of three masses each, and the surface: seven structural modes.
+    // Two chains of three masses each, and the surface: seven structural modes, three of them
+    // antisymmetric.
     assert_eq!(pair.structural.modes.len(), 7);
-    assert_eq!(chain.structural.modes.len(), 4);
 }
 
 /// Both chains of the pair are listed with their own metrics, and a fault on one chain acts

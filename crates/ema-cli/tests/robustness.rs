@@ -595,7 +595,7 @@ const CASES: &[Case] = &[
     case(
         "negative frequency",
         "bode --input position_command --output rod_position --frequencies -1,2",
-        &["invalid frequency -1 Hz", "finite value ≥ 0"],
+        &["invalid frequency -1 Hz", "from 0 to 1e12 Hz"],
     ),
     case(
         "NaN frequency",
@@ -641,7 +641,11 @@ const CASES: &[Case] = &[
     case(
         "every value out of range",
         "sweep --param prsm.clearance --values -1,-2 --scenario step --quiet",
-        &["all 2 sweep points failed", "prsm.clearance = -1", ">= 0 m"],
+        &[
+            "prsm.clearance=-1",
+            "value 1 of 2 is refused, so the sweep is not started",
+            ">= 0 m",
+        ],
     ),
     case(
         "ten million points",
@@ -692,6 +696,275 @@ const CASES: &[Case] = &[
         &[("summary.md", Text("[prsm]\nclearance = 1e-5\n"))],
         "report --config summary.md --out-dir .",
         &["summary.md: is the parameter file summary.md"],
+    ),
+    // ---- every command's output, through the one guarded writer ------------------------------
+    with_files(
+        "fmu over its parameter file",
+        &[("p.toml", Text("[prsm]\n")), ("lib.so", Text("library"))],
+        "fmu --config p.toml --library lib.so --out p.toml",
+        &[
+            "p.toml: is the parameter file p.toml of this run",
+            "refusing to overwrite",
+        ],
+    ),
+    with_files(
+        "fmu over its shared library",
+        &[("lib.so", Text("library"))],
+        "fmu --library lib.so --out lib.so",
+        &["lib.so: is the shared library lib.so of this run"],
+    ),
+    with_files(
+        "fmu through a link to its parameter file",
+        &[
+            ("p.toml", Text("[prsm]\n")),
+            ("lib.so", Text("library")),
+            ("link.fmu", Link("p.toml")),
+        ],
+        "fmu --config p.toml --library lib.so --out link.fmu",
+        &["link.fmu: is the parameter file p.toml"],
+    ),
+    with_files(
+        "fmu over a dangling link",
+        &[
+            ("lib.so", Text("library")),
+            ("dangling.fmu", Link("elsewhere/x.fmu")),
+        ],
+        "fmu --library lib.so --out dangling.fmu",
+        &[
+            "dangling.fmu: is a symbolic link to",
+            "which does not exist",
+            "dangling link",
+        ],
+    ),
+    with_files(
+        "fmu over a device",
+        &[("lib.so", Text("library"))],
+        "fmu --library lib.so --out /dev/null",
+        &["/dev/null: exists and is not a regular file: refusing to replace it"],
+    ),
+    with_files(
+        "fmu over a FIFO",
+        &[("lib.so", Text("library")), ("pipe.fmu", Fifo)],
+        "fmu --library lib.so --out pipe.fmu",
+        &["pipe.fmu: exists and is not a regular file"],
+    ),
+    with_files(
+        "simulate over the gust file it names",
+        &[("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n"))],
+        "simulate --scenario step --fault gust=g.csv@0.1 --out g.csv",
+        &["g.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "simulate over the gust file of a [[fault]] table",
+        &[
+            ("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            (
+                "f.toml",
+                Text("[[fault]]\nkind = \"gust\"\nonset = 0.1\nfile = \"g.csv\"\n"),
+            ),
+        ],
+        "simulate --scenario step --config f.toml --out g.csv",
+        &["g.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "simulate through a link to its gust file",
+        &[
+            ("g.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            ("out.csv", Link("g.csv")),
+        ],
+        "simulate --scenario step --fault gust=g.csv@0.1 --out out.csv",
+        &["out.csv: is the gust file g.csv of this run"],
+    ),
+    with_files(
+        "montecarlo over its tolerance file",
+        &[
+            (
+                "t.toml",
+                Text("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0\nupper = 1e-5\n"),
+            ),
+            ("mc/samples.csv", Link("../t.toml")),
+        ],
+        "montecarlo --tolerances t.toml --samples 2 --out mc",
+        &["mc/samples.csv: is the tolerance file t.toml of this run"],
+    ),
+    with_files(
+        "montecarlo over its parameter file",
+        &[
+            (
+                "t.toml",
+                Text("[\"prsm.clearance\"]\ndistribution = \"uniform\"\nlower = 0\nupper = 1e-5\n"),
+            ),
+            ("mc2/summary.json", Text("[prsm]\n")),
+        ],
+        "montecarlo --tolerances t.toml --config mc2/summary.json --samples 2 --out mc2",
+        &["mc2/summary.json: is the parameter file mc2/summary.json of this run"],
+    ),
+    with_files(
+        "report where figures is a file",
+        &[("r/figures", Text("a file"))],
+        "report --out-dir r --quiet",
+        &[
+            "r/figures exists and is not a directory",
+            "give another --out-dir",
+        ],
+    ),
+    // ---- no silent input: refused rather than cut, dropped or misread ------------------------
+    with_files(
+        "tolerance file over 1 MiB",
+        &[("big.toml", ProfileRows(150_000))],
+        "montecarlo --tolerances big.toml --samples 1",
+        &["big.toml", "larger than 1048576 bytes", "refused, not cut"],
+    ),
+    with_files(
+        "two gust tables",
+        &[
+            ("g1.csv", Text("time_s,force_n\n0,0\n0.1,100\n")),
+            ("g2.csv", Text("time_s,force_n\n0,0\n0.1,200\n")),
+            (
+                "two.toml",
+                Text(
+                    "[[fault]]\nkind = \"gust\"\nonset = 0.1\nfile = \"g1.csv\"\n[[fault]]\nkind = \"gust\"\nonset = 0.5\nfile = \"g2.csv\"\n",
+                ),
+            ),
+        ],
+        "simulate --scenario step --config two.toml",
+        &["gust", "each kind at most once per target and run"],
+    ),
+    with_files(
+        "gust file in a unit it does not read",
+        &[("lbf.csv", Text("time_s,force_lbf\n0,0\n0.1,100\n"))],
+        "simulate --scenario step --fault gust=lbf.csv@0.1",
+        &[
+            "lbf.csv",
+            "column `force_lbf` names a unit that is not read",
+            "kn",
+        ],
+    ),
+    case(
+        "contact stiffness 1e308",
+        "params --set prsm.contact_stiffness=1e308",
+        &["prsm.contact_stiffness", "1e308", "from 100 to 1e14 N/m"],
+    ),
+    case(
+        "surface inertia 1e-300",
+        "params --set structure.surface_inertia=1e-300",
+        &[
+            "structure.surface_inertia",
+            "1e-300",
+            "from 1e-8 to 1e6 kg·m²",
+        ],
+    ),
+    case(
+        "rotor inertia 1e-300",
+        "params --set motor.rotor_inertia=1e-300",
+        &["motor.rotor_inertia", "from 1e-10 to 10 kg·m²"],
+    ),
+    case(
+        "a nut of 100 000 t",
+        "params --set structure.nut_mass=1e8",
+        &["structure.nut_mass", "from 1e-6 to 1e5 kg"],
+    ),
+    case(
+        "a temperature coefficient that makes the winding resistance negative",
+        "params --set thermal.temperature_coefficient=-0.0009 --set thermal.insulation_limit=1200",
+        &["thermal.temperature_coefficient", "stays positive"],
+    ),
+    case(
+        "modes sweep to 1e300",
+        "sweep --param prsm.contact_stiffness --values log:1e8:1e300:3 --scenario modes",
+        &[
+            "value 2 of 3 is refused, so the sweep is not started",
+            "from 100 to 1e14 N/m",
+        ],
+    ),
+    with_files(
+        "uniform tolerance to 1e300",
+        &[(
+            "wide.toml",
+            Text(
+                "[\"prsm.contact_stiffness\"]\ndistribution = \"uniform\"\nlower = 1e8\nupper = 1e300\n",
+            ),
+        )],
+        "montecarlo --tolerances wide.toml --samples 2",
+        &[
+            "tolerance of prsm.contact_stiffness: lower/upper",
+            "1e300",
+            "the draws reach it",
+        ],
+    ),
+    case(
+        "a frequency whose 2πf overflows",
+        "bode --input position_command --output rod_position --f-max 1e308",
+        &["1e308 Hz", "f_max ≤ 1e12 Hz"],
+    ),
+    // ---- messages that tell the truth -----------------------------------------------------------
+    case(
+        "a fault after the end of the run",
+        "simulate --scenario step --fault jam@5",
+        &[
+            "fault jam onset",
+            "= 5 s",
+            "before the end of the run at 2 s",
+            "changes nothing",
+        ],
+    ),
+    case(
+        "a bias of zero",
+        "simulate --scenario step --fault position_sensor.bias=0@0.5",
+        &["position_sensor.bias value", "= 0", "0 changes nothing"],
+    ),
+    case(
+        "a derating to the full limit",
+        "simulate --scenario step --fault current_limit.derating=1@0.5",
+        &["current_limit.derating value", "= 1", "1 changes nothing"],
+    ),
+    case(
+        "a voltage sag above the limit",
+        "simulate --scenario step --fault bus_voltage.sag=1.5@0.5",
+        &["bus_voltage.sag value", "= 1.5", "in (0, 1)"],
+    ),
+    case(
+        "a force-sensor bias of 1e12 N",
+        "simulate --scenario step --fault force_sensor.bias=1e12@0.5",
+        &["force_sensor.bias value", "within ±1e7 N"],
+    ),
+    case(
+        "--param and --param2 the same key",
+        "sweep --param prsm.clearance --values 1e-6,2e-6 --param2 prsm.clearance --values2 1e-6 --scenario modes",
+        &[
+            "--param2 prsm.clearance is --param's key too",
+            "two different keys",
+        ],
+    ),
+    case(
+        "a section given as a key",
+        "params --set prsm=3",
+        &[
+            "`prsm` is a section, not a parameter",
+            "SECTION.FIELD",
+            "prsm.nominal_diameter",
+        ],
+    ),
+    with_files(
+        "a profile end just over the limit",
+        &[(
+            "long.csv",
+            Text("time_s,rod_position_command_mm\n0,0\n10000.0000001,1\n"),
+        )],
+        "simulate --scenario profile --profile long.csv",
+        &["= 10000.0000001 s", "at most 10000 s"],
+    ),
+    with_files(
+        "every Monte Carlo sample fails",
+        &[(
+            "huge.toml",
+            Text("[\"prsm.clearance\"]\ndistribution = \"normal\"\nsigma = 1e300\n"),
+        )],
+        "montecarlo --tolerances huge.toml --samples 2 --scenario step",
+        &[
+            "all 2 samples failed; the first (sample 0)",
+            "prsm.clearance",
+        ],
     ),
     // ---- inputs that are not regular files (they would block or never end) -------------------
     with_files(
@@ -751,12 +1024,12 @@ const CASES: &[Case] = &[
     case(
         "Bode at 1e300 Hz",
         "bode --input position_command --output rod_position --frequencies 1e300",
-        &["at 1e300 Hz", "is not finite"],
+        &["invalid frequency 1e300 Hz", "from 0 to 1e12 Hz"],
     ),
     case(
         "Bode up to 1e300 Hz",
         "bode --input position_command --output rod_position --f-max 1e300",
-        &["is not finite", "floating-point range"],
+        &["[0.1 Hz, 1e300 Hz]", "f_max ≤ 1e12 Hz"],
     ),
     // ---- steps that cannot give a result ------------------------------------------------------
     case(
@@ -827,7 +1100,10 @@ const CASES: &[Case] = &[
         "newline in the report directory",
         &[("plain.txt", Text("not a directory"))],
         "report --out-dir plain.txt/a\nb --quiet",
-        &["cannot create output directory plain.txt/a\\nb"],
+        &[
+            "plain.txt exists and is not a directory",
+            "under plain.txt/a\\nb",
+        ],
     ),
     case(
         "newline in the parameter file name",
@@ -888,6 +1164,9 @@ fn ema_in(dir: &Path, args: &[&str]) -> Output {
 
 fn write_file(dir: &Path, name: &str, content: Content) {
     let path = dir.join(name);
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
     match content {
         Text(text) => std::fs::write(path, text).unwrap(),
         Bytes(bytes) => std::fs::write(path, bytes).unwrap(),
@@ -999,6 +1278,14 @@ fn bad_inputs_are_refused_with_one_line_each() {
         }
         if case.code == 1 && stderr.trim_end().lines().count() != 1 {
             problems.push("stderr is not one line".to_owned());
+        }
+        // No refusal touches an input: every file the case made is as it was.
+        for (name, content) in case.files {
+            if let Text(text) = content
+                && std::fs::read_to_string(dir.join(name)).ok().as_deref() != Some(*text)
+            {
+                problems.push(format!("{name} was changed"));
+            }
         }
         for expected in case.expect {
             if !first.contains(expected) {
@@ -1149,7 +1436,7 @@ fn start_a_long_run(dir: &Path) -> std::process::Child {
         .args("simulate --scenario profile --method rk4 --fixed-step 1e-5 --out out.csv".split(' '))
         .current_dir(dir)
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let started = std::time::Instant::now();
@@ -1604,14 +1891,22 @@ fn two_settings_valid_only_together_are_accepted_in_either_order() {
 fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
     for (signal, code) in [("TERM", 143), ("INT", 130), ("HUP", 129)] {
         let dir = scratch(&format!("signal-{signal}"));
-        let mut child = start_a_long_run(&dir);
+        let child = start_a_long_run(&dir);
         let sent = Command::new("kill")
             .args([format!("-{signal}"), child.id().to_string()])
             .status()
             .unwrap();
         assert!(sent.success());
-        let status = child.wait().unwrap();
-        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        let output = child.wait_with_output().unwrap();
+        assert_eq!(output.status.code(), Some(code), "SIG{signal}");
+        // It says why it stopped and what it did not write, on one line.
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.starts_with(&format!("error: stopped by SIG{signal}"))
+                && stderr.contains("out.csv not written"),
+            "{stderr}"
+        );
         assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
         assert_previous_result_kept(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -1621,12 +1916,16 @@ fn a_signal_removes_the_temporary_file_and_exits_with_the_conventional_code() {
 #[test]
 fn links_are_kept_and_long_names_work() {
     let dir = scratch("links");
-    // A dangling link: its target is created, the link stays a link.
+    // A dangling link is refused: nothing is created through it.
     std::os::unix::fs::symlink("target.csv", dir.join("link.csv")).unwrap();
-    let out = ema_in(
-        &dir,
-        &["simulate", "--scenario", "step", "--out", "link.csv"],
-    );
+    let args = ["simulate", "--scenario", "step", "--out", "link.csv"];
+    let out = ema_in(&dir, &args);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dangling link"));
+    assert!(!dir.join("target.csv").exists());
+    // A link to a file: its target is replaced, the link stays a link.
+    std::fs::write(dir.join("target.csv"), "old").unwrap();
+    let out = ema_in(&dir, &args);
     assert_eq!(out.status.code(), Some(0));
     let link = std::fs::symlink_metadata(dir.join("link.csv")).unwrap();
     assert!(link.file_type().is_symlink());
@@ -1678,5 +1977,69 @@ fn modes_say_when_the_loop_is_unstable() {
         .max()
         .unwrap_or(0);
     assert!(longest <= 12, "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn runs_that_succeed_say_what_their_figures_are() {
+    let dir = scratch("truthful");
+    // `thermal.enabled = true` in the parameters is a mission run, as `--thermal` is, not a
+    // plain run that diverges blaming the parameters.
+    let out = ema_in(
+        &dir,
+        &[
+            "simulate",
+            "--scenario",
+            "step",
+            "--set",
+            "thermal.enabled=true",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("mission run") && stdout.contains("peak winding temperature"));
+    assert!(
+        !stdout.contains("NaN") && !stdout.contains("inf "),
+        "{stdout}"
+    );
+    // A Monte Carlo metric that is undefined in every sample (a rise never reached) is
+    // neither a figure nor a bare `-`: the table says so, and a note counts what was left out.
+    std::fs::write(
+        dir.join("slow.toml"),
+        "[\"controller.current_limit\"]\ndistribution = \"uniform\"\nlower = 0.01\nupper = 0.02\n",
+    )
+    .unwrap();
+    let out = ema_in(
+        &dir,
+        &[
+            "montecarlo",
+            "--tolerances",
+            "slow.toml",
+            "--samples",
+            "2",
+            "--scenario",
+            "step",
+            "--quiet",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0));
+    let rise = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("rise_time_s"))
+        .unwrap();
+    assert!(
+        rise.contains("no finite") && !rise.contains(" - "),
+        "{rise}"
+    );
+    assert!(
+        stdout.contains("note: rise_time_s: 2 value(s) not finite (NaN or ±inf"),
+        "{stdout}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -47,6 +47,28 @@ pub enum FmuError {
         /// ` in UNIT`, or nothing.
         unit: String,
     },
+    /// A value outside the physical range the FMU accepts.
+    #[error("{name} = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        /// The variable or parameter.
+        name: String,
+        /// The value given.
+        value: String,
+        /// The allowed range with its unit.
+        allowed: String,
+    },
+    /// The model computed a non-finite derivative or output.
+    #[error("{what} is {value} at t = {time} s, from the state {state}")]
+    NonFinite {
+        /// Which derivative or output.
+        what: String,
+        /// The value computed.
+        value: f64,
+        /// The instance's time, s.
+        time: f64,
+        /// The states and inputs it was computed from, by name.
+        state: String,
+    },
     /// A call that this mode does not allow.
     #[error("{function} is not allowed in {mode}")]
     WrongMode {
@@ -95,6 +117,13 @@ pub enum FmuError {
         /// What the FMU provides instead.
         reason: &'static str,
     },
+    /// The host gave no resource directory, so the FMU's parameter file cannot be read.
+    #[error(
+        "no resource path given: the start values are in resources/parameters.toml of the \
+         FMU, and the defaults are not taken in their place (pass the resources directory of \
+         the extracted FMU)"
+    )]
+    MissingResources,
     /// The FMU's shared library was not found.
     #[error(
         "the FMU's shared library {searched} was not found; build it with \

@@ -122,16 +122,18 @@ fn values_of(parameters: &EmaParameters) -> Result<Vec<ParameterValue>, FmuError
 
 impl Instance {
     /// A new instance whose start values are those of `resources/parameters.toml` under
-    /// `resource_directory` (the defaults if there is none).
+    /// `resource_directory`, the file `ema fmu` packs into every FMU.
     ///
     /// # Errors
-    /// [`FmuError::Model`] if the parameter file is refused.
+    /// [`FmuError::MissingResources`] without a resource directory, [`FmuError::Model`] if
+    /// the parameter file is missing, unreadable (not a regular file, over the size limit) or
+    /// refused: the defaults are never taken in its place.
     pub fn new(interface: Interface, resource_directory: Option<&Path>) -> Result<Self, FmuError> {
         let file = resource_directory
             .map(|dir| dir.join(PARAMETER_FILE))
-            .filter(|path| path.is_file());
+            .ok_or(FmuError::MissingResources)?;
         let no_settings: [&str; 0] = [];
-        let start = EmaParameters::from_layers(file.as_deref(), &no_settings)?;
+        let start = EmaParameters::from_layers(Some(&file), &no_settings)?;
         Self::with_parameters(interface, start)
     }
 
@@ -143,6 +145,7 @@ impl Instance {
         interface: Interface,
         parameters: EmaParameters,
     ) -> Result<Self, FmuError> {
+        crate::ranges::check_parameters(&parameters)?;
         let catalogue = Catalogue::new(&parameters)?;
         let (model, _) = reference_model(&parameters)?;
         let actuator = held_actuator(&parameters)?;
@@ -240,14 +243,8 @@ impl Instance {
                 allowed: "a finite time in s",
             });
         }
-        if let Some(tolerance) = tolerance
-            && !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0)
-        {
-            return Err(FmuError::InvalidArgument {
-                name: "tolerance",
-                value: tolerance,
-                allowed: "in (0, 1)",
-            });
+        if let Some(tolerance) = tolerance {
+            crate::ranges::check_tolerance("tolerance", tolerance, true)?;
         }
         self.host_tolerance = tolerance;
         self.time = start_time;
@@ -271,6 +268,7 @@ impl Instance {
     /// as it was.
     fn apply(&mut self, values: Vec<ParameterValue>) -> Result<(), FmuError> {
         let parameters = self.validated(&values)?;
+        crate::ranges::check_parameters(&parameters)?;
         let (model, _) = reference_model(&parameters)?;
         let actuator = held_actuator(&parameters)?;
         self.values = values;
@@ -404,7 +402,9 @@ impl Instance {
         &self.state
     }
 
-    fn evaluate(&mut self) {
+    /// Evaluates the model at the current state and inputs, once, and refuses a non-finite
+    /// derivative or output.
+    fn evaluate(&mut self) -> Result<(), FmuError> {
         if !self.evaluated {
             self.model.evaluate(
                 &self.state,
@@ -414,12 +414,23 @@ impl Instance {
             );
             self.evaluated = true;
         }
+        crate::ranges::check_evaluation(
+            &self.model,
+            self.time,
+            &self.state,
+            &self.inputs,
+            &self.derivatives,
+            &self.signals,
+        )
     }
 
     /// `fmi3GetContinuousStateDerivatives`.
-    pub fn derivatives(&mut self) -> &[f64] {
-        self.evaluate();
-        &self.derivatives
+    ///
+    /// # Errors
+    /// [`FmuError::NonFinite`] naming the derivative or output and the state that gave it.
+    pub fn derivatives(&mut self) -> Result<&[f64], FmuError> {
+        self.evaluate()?;
+        Ok(&self.derivatives)
     }
 
     /// The states' nominal values.
@@ -443,11 +454,11 @@ impl Instance {
             Role::Input(i) => self.inputs.get(i).copied().unwrap_or(f64::NAN),
             Role::State(i) => self.state.get(i).copied().unwrap_or(f64::NAN),
             Role::Derivative(i) => {
-                self.evaluate();
+                self.evaluate()?;
                 self.derivatives.get(i).copied().unwrap_or(f64::NAN)
             }
             Role::Signal(i) => {
-                self.evaluate();
+                self.evaluate()?;
                 self.signals.get(i).copied().unwrap_or(f64::NAN)
             }
             Role::Parameter(i) => match self.values.get(i) {
@@ -580,6 +591,7 @@ impl Instance {
         }
         match variable.role {
             Role::Input(i) => {
+                crate::ranges::check_input(&variable.name, value)?;
                 if let Some(slot) = self.inputs.get_mut(i) {
                     *slot = value;
                 }
@@ -596,17 +608,11 @@ impl Instance {
             }
             Role::Parameter(i) => self.set_parameter(i, ParameterValue::Number(value)),
             Role::Solver(setting) => {
-                // `value` is finite here.
-                if value <= 0.0 {
-                    return Err(FmuError::InvalidArgument {
-                        name: match setting {
-                            SolverSetting::RelativeTolerance => "solver.relative_tolerance",
-                            SolverSetting::AbsoluteTolerance => "solver.absolute_tolerance",
-                        },
-                        value,
-                        allowed: "> 0",
-                    });
-                }
+                crate::ranges::check_tolerance(
+                    &variable.name,
+                    value,
+                    setting == SolverSetting::RelativeTolerance,
+                )?;
                 match setting {
                     SolverSetting::RelativeTolerance => self.relative_tolerance = value,
                     SolverSetting::AbsoluteTolerance => self.absolute_tolerance = value,
@@ -629,6 +635,7 @@ impl Instance {
         let variable = self.catalogue.find(value_reference)?;
         match (variable.role, variable.value_type) {
             (Role::Parameter(i), ValueType::Boolean) => {
+                crate::ranges::check_switch(&variable.name, value)?;
                 self.set_parameter(i, ParameterValue::Switch(value))
             }
             _ => Err(FmuError::WrongType {
@@ -733,10 +740,19 @@ impl Instance {
         stepper
             .advance_to(&system, Stop::at(end_time), &mut |_: f64, _: &[f64]| {})
             .map_err(failed)?;
-        self.state.copy_from_slice(stepper.state());
-        self.time = end_time;
+        let started = std::mem::replace(&mut self.state, stepper.state().to_vec());
+        let start_time = std::mem::replace(&mut self.time, end_time);
         self.stepper = Some((stepper, held));
         self.evaluated = false;
+        if let Err(error) = self.evaluate() {
+            // A step that ends in a non-finite output is not taken, and the integrator that
+            // took it starts afresh.
+            self.state = started;
+            self.time = start_time;
+            self.evaluated = false;
+            self.stepper = None;
+            return Err(error);
+        }
         Ok(())
     }
 }

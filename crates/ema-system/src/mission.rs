@@ -573,6 +573,7 @@ pub fn run_design_mission(
         }
         _ => setup,
     };
+    faults.check_onsets(setup.end_time)?;
     let declared = design.build(&mission_build_options(faults, mission))?;
     let model = &declared.model;
     crate::sanity::check_before_model_run(model, &setup, options)?;

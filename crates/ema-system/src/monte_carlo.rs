@@ -313,13 +313,24 @@ impl ToleranceSet {
         let file = crate::input::open_regular_file(path, "tolerance file")?;
         let mut text = String::new();
         use std::io::Read as _;
+        let limit = crate::parameters::MAX_PARAMETER_FILE_BYTES;
+        let io = |source| EmaError::Io {
+            path: format!("tolerance file {name}"),
+            source,
+        };
+        // One byte past the limit is read, so that a longer file is refused, not cut.
         crate::input::DeadlineReader::new(file)
-            .take(crate::parameters::MAX_PARAMETER_FILE_BYTES)
+            .take(limit + 1)
             .read_to_string(&mut text)
-            .map_err(|source| EmaError::Io {
-                path: format!("tolerance file {name}"),
-                source,
-            })?;
+            .map_err(io)?;
+        if text.len() as u64 > limit {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "larger than {limit} bytes, the limit for a tolerance file (refused, not cut)"
+                ),
+            )));
+        }
         Self::from_toml_str_for(&text, base)
     }
 
@@ -642,7 +653,16 @@ pub fn run_design_monte_carlo(
         indices
             .par_iter()
             .map(|&index| {
-                let sample = run_design_sample(design, tolerances, options, index);
+                // An interrupted study skips the samples it has not started.
+                let sample = if ema_solver::integrate::interrupt::requested() {
+                    MonteCarloSample {
+                        index,
+                        values: vec![f64::NAN; tolerances.tolerances.len()],
+                        outcome: Err("interrupted before it started".into()),
+                    }
+                } else {
+                    run_design_sample(design, tolerances, options, index)
+                };
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 sample
             })
