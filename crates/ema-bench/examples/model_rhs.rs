@@ -12,8 +12,11 @@
 //! The first argument picks the design: `reference`, `pair`, `damper` (the reference with a
 //! user's surface damper), `thermal` (the reference with its winding's heating), or
 //! `fleetN` (N chains in pairs on N/2 surfaces); `jacobian` in front (`jacobian pair`) calls the
-//! exact Jacobian instead. Each loop is its own non-inlined function, so `--toggle-collect`
-//! counts exactly the calls; divide by N. It prints the evaluation path the design took.
+//! exact Jacobian instead, and `step METHOD` in front (`step trbdf2 fleet10`) runs the 1 mm
+//! step scenario N times with that method (`rosenbrock`, `trbdf2`, `adaptive`) and prints its
+//! statistics (toggle on `model_rhs::step_runs`). Each loop is its own non-inlined function,
+//! so `--toggle-collect` counts exactly the calls; divide by N. It prints the evaluation path
+//! the design took.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_bench::designs::{fleet, with_surface_damper};
@@ -54,6 +57,30 @@ fn jacobian_loop(system: &dyn OdeSystem, state: &[f64], n: usize) -> f64 {
     sum
 }
 
+#[inline(never)]
+fn step_runs(
+    declared: &ema_system::DeclaredModel,
+    options: &ema_system::SimulationOptions,
+    n: usize,
+) -> ema_solver::integrate::Statistics {
+    let setup = ema_system::scenario::scenario_setup(ema_system::Scenario::Step, None).unwrap();
+    let mut statistics = ema_solver::integrate::Statistics::default();
+    for _ in 0..n {
+        statistics = ema_system::scenario::run_declared(
+            declared,
+            ema_system::Scenario::Step,
+            &setup,
+            options,
+            &InputBindings::standard(),
+            &mut ema_system::NoTrace,
+        )
+        .unwrap()
+        .report
+        .statistics;
+    }
+    statistics
+}
+
 fn design(name: &str) -> Design {
     let p = EmaParameters::default();
     match name {
@@ -78,9 +105,37 @@ fn main() {
     if jacobian {
         args.remove(0);
     }
+    let method = if args.first().is_some_and(|a| a == "step") {
+        args.remove(0);
+        Some(args.remove(0))
+    } else {
+        None
+    };
     let name = args.first().cloned().unwrap_or_else(|| "pair".into());
     let n: usize = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(10_000);
     let declared = design(&name).build(&BuildOptions::default()).unwrap();
+    if let Some(method) = method {
+        let options = ema_system::SimulationOptions {
+            method: match method.as_str() {
+                "rosenbrock" => ema_system::Method::Rosenbrock,
+                "trbdf2" => ema_system::Method::TrBdf2,
+                "adaptive" => ema_system::Method::Adaptive,
+                other => panic!("unknown method `{other}`"),
+            },
+            ..ema_system::SimulationOptions::default()
+        };
+        let s = step_runs(&declared, &options, n);
+        println!(
+            "{name}: {} states, {method}: {} steps, {} rejected, {} rhs, {} Jacobians, {} factorisations",
+            declared.model.state_count(),
+            s.accepted_steps,
+            s.rejected_steps,
+            s.rhs_evaluations,
+            s.jacobian_evaluations,
+            s.factorisations
+        );
+        return;
+    }
     let command = Command::Profile(ema_system::command::ProfileTable::builtin().unwrap());
     let breakpoints = command.breakpoints();
     let profile = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();

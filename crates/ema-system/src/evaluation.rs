@@ -19,7 +19,6 @@ use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
 use ema_solver::model::{
     Compiled, FixedCompiled, Grouped, Model, ModelError, PartGroup, PinnedGroup, PinnedSlots,
-    SlotTable,
 };
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
@@ -54,51 +53,59 @@ pub type ChainElements = (
 /// housing, nut, rod).
 pub type ChainParts = (ChainElements, (MotorPart, MassPart, MassPart, MassPart));
 
-/// A drive chain's parts with the surface it owns: its elements, then its bodies (rotor,
-/// housing, nut, rod, surface).
-pub type OwnSurfaceChainParts = (
-    ChainElements,
-    (MotorPart, MassPart, MassPart, MassPart, MassPart),
-);
+/// A chain's local layout: the nodes before its block (the surface of a chain on another's
+/// surface; none for a chain owning its surface, whose surface is in its block), and its two
+/// inputs (the command and its slope).
+const SHARED_SURFACE_NODES: usize = 2;
+/// See [`SHARED_SURFACE_NODES`].
+const CHAIN_INPUTS: usize = 2;
 
-/// A chain's frame: its twelve states and its surface's two, its two inputs (the command and
-/// its slope), its fourteen signals.
-pub const CHAIN_STATES: usize = 14;
-/// See [`CHAIN_STATES`].
-pub const CHAIN_INPUTS: usize = 2;
-/// See [`CHAIN_STATES`].
-pub const CHAIN_SIGNALS: usize = 14;
+/// The evaluation positions of `chain`'s parts in `model` but its surface's mass (other
+/// parts load the surface, so its body runs after them): the parts of a [`ChainParts`] group.
+pub(crate) fn chain_group_positions(model: &Model, chain: &DeclaredChain) -> Vec<usize> {
+    let surface = chain.handle.surface.position_state().map(|s| s.index());
+    let accesses: Vec<_> = model.part_accesses().map(|(_, a)| a.clone()).collect();
+    model
+        .evaluation_positions(chain.parts.clone())
+        .into_iter()
+        .filter(|&p| {
+            !accesses
+                .get(p)
+                .is_some_and(|a| surface.is_some_and(|s| a.derivatives_written.contains(&s)))
+        })
+        .collect()
+}
 
-/// A chain evaluated as a pinned group of its parts.
-type ChainGroup<L, T> = PinnedGroup<L, T, CHAIN_STATES, CHAIN_INPUTS, CHAIN_SIGNALS>;
-
-/// `chain` of `model` as a pinned group, with the part list and table of its kind.
+/// `chain` of `model` as a pinned group, with the table of its kind.
 fn chain_group(model: &Model, chain: &DeclaredChain) -> Result<Box<dyn PartGroup>, ModelError> {
-    let positions = model.evaluation_positions(chain.parts.clone());
-    fn boxed<L, T>(
-        model: &Model,
-        positions: Vec<usize>,
-        name: &str,
-    ) -> Result<Box<dyn PartGroup>, ModelError>
-    where
-        L: ema_solver::model::PinnedPartList,
-        T: SlotTable,
-    {
-        Ok(Box::new(ChainGroup::<L, T>::new(model, positions, name)?))
-    }
+    let positions = chain_group_positions(model, chain);
     let name = chain.label();
-    match (chain.kind, chain.owns_surface) {
-        (ChainKind::Geared, false) => boxed::<ChainParts, GearedChainSlots>(model, positions, name),
-        (ChainKind::DirectDrive, false) => {
-            boxed::<ChainParts, DirectChainSlots>(model, positions, name)
-        }
-        (ChainKind::Geared, true) => {
-            boxed::<OwnSurfaceChainParts, GearedOwnSurfaceChainSlots>(model, positions, name)
-        }
-        (ChainKind::DirectDrive, true) => {
-            boxed::<OwnSurfaceChainParts, DirectOwnSurfaceChainSlots>(model, positions, name)
-        }
-    }
+    Ok(match (chain.kind, chain.owns_surface) {
+        (ChainKind::Geared, false) => Box::new(PinnedGroup::<
+            ChainParts,
+            GearedChainSlots,
+            SHARED_SURFACE_NODES,
+            CHAIN_INPUTS,
+        >::new(model, positions, name)?),
+        (ChainKind::DirectDrive, false) => Box::new(PinnedGroup::<
+            ChainParts,
+            DirectChainSlots,
+            SHARED_SURFACE_NODES,
+            CHAIN_INPUTS,
+        >::new(model, positions, name)?),
+        (ChainKind::Geared, true) => Box::new(PinnedGroup::<
+            ChainParts,
+            GearedOwnSurfaceChainSlots,
+            0,
+            CHAIN_INPUTS,
+        >::new(model, positions, name)?),
+        (ChainKind::DirectDrive, true) => Box::new(PinnedGroup::<
+            ChainParts,
+            DirectOwnSurfaceChainSlots,
+            0,
+            CHAIN_INPUTS,
+        >::new(model, positions, name)?),
+    })
 }
 
 /// States of the reference model (the pinned evaluation's fixed size).
@@ -491,14 +498,8 @@ mod tests {
 
     fn table(kind: ChainKind, owns_surface: bool) -> Vec<u8> {
         let declared = canonical(kind, owns_surface);
-        let positions = declared
-            .model
-            .evaluation_positions(declared.chains[0].parts.clone());
-        if owns_surface {
-            group_slots::<OwnSurfaceChainParts>(&declared.model, &positions).unwrap()
-        } else {
-            group_slots::<ChainParts>(&declared.model, &positions).unwrap()
-        }
+        let positions = chain_group_positions(&declared.model, &declared.chains[0]);
+        group_slots::<ChainParts>(&declared.model, &positions).unwrap()
     }
 
     /// The text of `src/chain_slots.rs`.
@@ -515,9 +516,9 @@ mod tests {
         let mut text = String::from(
             "//! Generated by `EMA_WRITE_SLOTS=1 cargo test -p ema-system slot_table` from the \
              canonical\n//! declarations of a drive chain: the handle indices of\n//! \
-             [`crate::evaluation::ChainParts`] and [`crate::evaluation::OwnSurfaceChainParts`] \
-             in a\n//! chain's frame, in their visit order. A chain is evaluated with them only \
-             where its handles\n//! follow the same layout.\n\nuse ema_solver::model::SlotTable;\n",
+             [`crate::evaluation::ChainParts`] in a chain's local\n//! layout, in their visit \
+             order. A chain is evaluated with them only where its handles follow\n//! the same \
+             layout.\n\nuse ema_solver::model::SlotTable;\n",
         );
         for (name, doc, kind, owns) in [
             (

@@ -14,7 +14,7 @@
 use super::error::ModelError;
 use super::frame::Frame;
 use super::frame::{MAX_INPUTS, MAX_STATES, Workspace};
-use super::handles::{Handles, SlotRecorder, SlotWriter};
+use super::handles::{Handles, SlotRecorder, SlotVisitor, SlotWriter};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar, Part};
 use crate::scalar::Scalar;
@@ -240,12 +240,12 @@ impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STA
 /// folded: it stays in memory, and costs more than it saves; docs/performance.md.)
 pub trait PinnedPartList: PartList + Handles {
     /// Every part's equations, in order, each on a copy with the table's indices.
-    fn evaluate_pinned<S: Scalar>(&self, frame: &mut Frame<'_, S>, table: &mut SlotWriter<'_>);
+    fn evaluate_pinned<S: Scalar, V: SlotVisitor>(&self, frame: &mut Frame<'_, S>, table: &mut V);
 }
 
 impl<P: Part + Handles> PinnedPartList for P {
     #[inline(always)]
-    fn evaluate_pinned<S: Scalar>(&self, frame: &mut Frame<'_, S>, table: &mut SlotWriter<'_>) {
+    fn evaluate_pinned<S: Scalar, V: SlotVisitor>(&self, frame: &mut Frame<'_, S>, table: &mut V) {
         let mut part = self.clone();
         part.visit_handles(table);
         Part::evaluate(&part, frame);
@@ -257,10 +257,10 @@ macro_rules! pinned_part_list_for_tuples {
         impl<$($list: PinnedPartList),+> PinnedPartList for ($($list,)+) {
             #[inline(always)]
             #[allow(non_snake_case)]
-            fn evaluate_pinned<S: Scalar>(
+            fn evaluate_pinned<S: Scalar, V: SlotVisitor>(
                 &self,
                 frame: &mut Frame<'_, S>,
-                table: &mut SlotWriter<'_>,
+                table: &mut V,
             ) {
                 let ($($list,)+) = self;
                 $( $list.evaluate_pinned(frame, table); )+

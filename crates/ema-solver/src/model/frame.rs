@@ -174,51 +174,6 @@ impl<S: Scalar> Frame<'_, S> {
             .unwrap_or(constant(f64::NAN))
     }
 
-    /// Whether the frame writes the observers' signals.
-    #[inline(always)]
-    pub(crate) fn outputs(&self) -> bool {
-        self.outputs
-    }
-
-    /// The state in slot `slot`.
-    #[inline(always)]
-    pub(crate) fn state_slot(&self, slot: Slot) -> S {
-        self.work.state[usize::from(slot)]
-    }
-
-    /// The input in slot `slot`.
-    #[inline(always)]
-    pub(crate) fn input_slot(&self, slot: Slot) -> S {
-        self.work.inputs[usize::from(slot)]
-    }
-
-    /// Writes the signal in slot `slot`.
-    #[inline(always)]
-    pub(crate) fn set_signal_slot(&mut self, slot: Slot, value: S) {
-        self.work.signals[usize::from(slot)] = value;
-    }
-
-    /// Writes the derivative in slot `slot`.
-    #[inline(always)]
-    pub(crate) fn set_derivative_slot(&mut self, slot: Slot, value: S) {
-        self.work.derivative[usize::from(slot)] = value;
-    }
-
-    /// Adds `value` to the derivative slot `slot` (an effort at a node).
-    #[inline(always)]
-    pub(crate) fn add_derivative_slot(&mut self, slot: Slot, value: S) {
-        self.work.derivative[usize::from(slot)] += value;
-    }
-
-    /// The first `K` signals.
-    #[inline(always)]
-    pub(crate) fn fixed_signals<const K: usize>(&self) -> [S; K] {
-        match self.work.signals.first_chunk::<K>() {
-            Some(signals) => *signals,
-            None => [constant(f64::NAN); K],
-        }
-    }
-
     /// Clears the first `count` derivatives (to sum the efforts again).
     pub(crate) fn clear_derivatives(&mut self, count: usize) {
         let n = count.min(MAX_STATES);

@@ -4,32 +4,30 @@
 //!
 //! Contract: a [`PinnedGroup`] holds parts of known types `L` that together own their nodes
 //! and read only the model's states, its inputs and their own signals. Its table `T` gives
-//! their handles in a *local* layout (the group's states, inputs and signals numbered from 0,
-//! generated from a canonical declaration); at construction the group's handles in the model
-//! are matched against the table, kind by kind, which gives the map from local to model
-//! slots, or a refusal that says where they depart. An evaluation gathers the group's states
-//! and inputs into a workspace on the stack, evaluates the parts there with constant indices
-//! (elements, then bodies), and scatters the derivatives of the states it owns, the efforts it
-//! applied at the nodes it does not own, and the signals other parts read. [`Grouped`] runs
-//! a model's groups and the rest of its parts in the model's causal order; its numbers are the
-//! model's, up to the order in which a node's efforts are added.
+//! their handles in a *local* layout generated from a canonical declaration: a few nodes
+//! outside the group's block, then its block of states, and its block of signals. At
+//! construction the group's handles in the model are matched against the table, kind by kind:
+//! the blocks must sit at one base each, the other nodes and the inputs anywhere; a group that
+//! departs is refused, saying where. An evaluation writes each part's handles from the table
+//! as the block's base plus the constant local index (or the slot found for a node or input)
+//! and evaluates the parts in place, elements then bodies. [`Grouped`] runs a model's groups,
+//! each at its first part's place, and the rest of its parts in the model's causal order; its
+//! numbers are the model's, up to the order in which a node's efforts are added.
 
 use super::declare::Declared;
 use super::error::ModelError;
-use super::frame::{Frame, Workspace};
-use super::handles::{Slot, SlotKind, SlotRecorder, SlotWriter};
+use super::frame::Frame;
+use super::handles::{BasedSlotWriter, Slot, SlotKind, SlotRecorder};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar};
 use super::{PinnedPartList, SlotTable};
-use crate::scalar::{Dual64, Scalar, constant};
+use crate::scalar::{Dual64, Scalar};
 use core::fmt::Debug;
 use core::marker::PhantomData;
 
 /// The ground's slot, in the model and in a group's frame alike: a derivative written there
 /// is never read.
 const GROUND: Slot = Slot::MAX;
-/// The signal slot no model uses ([`super::MAX_SIGNALS`] stops before it).
-const SIGNAL_SINK: Slot = Slot::MAX;
 
 /// A group of parts as [`Grouped`] evaluates it.
 pub trait PartGroup: Debug + Send + Sync {
@@ -51,30 +49,20 @@ impl Clone for Box<dyn PartGroup> {
     }
 }
 
-/// The parts of type list `L` at `positions` of `model`, evaluated in a frame of `STATES`
-/// states, `INPUTS` inputs and `SIGNALS` signals whose handle indices are the table `T` (see
-/// the module documentation).
+/// The parts of type list `L` at `positions` of `model`, evaluated in place in the model's
+/// frame with the table `T` of local indices (see the module documentation): the local states
+/// `0..EXTERNAL` are nodes outside the group's block, found in the model at construction; the
+/// others are its block, at a base in the model; the signals are its block too; the `INPUTS`
+/// inputs are found in the model.
 #[derive(Debug, Clone)]
-pub struct PinnedGroup<L, T, const STATES: usize, const INPUTS: usize, const SIGNALS: usize> {
+pub struct PinnedGroup<L, T, const EXTERNAL: usize, const INPUTS: usize> {
     parts: L,
     name: String,
     positions: Vec<usize>,
-    /// The model's slot of each local state, input and signal.
-    state_map: [Slot; STATES],
-    input_map: [Slot; INPUTS],
-    /// Where each local derivative goes: the model's slot for a state the group owns, the
-    /// ground's (a sink) for one it does not.
-    derivative_targets: [Slot; STATES],
-    /// The nodes the group applies efforts to but does not own: (local, model) slots of
-    /// their velocities, whose sums the group's are added to.
-    efforts: Vec<(Slot, Slot)>,
-    /// Where each local signal goes when the observers' are written: the model's slot.
-    all_signals: [Slot; SIGNALS],
-    /// Where each goes when only the derivatives are: the model's slot for a signal another
-    /// part reads, the sink otherwise.
-    read_signals: [Slot; SIGNALS],
-    /// Whether another part reads a signal of the group.
-    any_read: bool,
+    state_base: Slot,
+    signal_base: Slot,
+    external: [Slot; EXTERNAL],
+    inputs: [Slot; INPUTS],
     table: PhantomData<T>,
 }
 
@@ -88,18 +76,9 @@ impl<const N: usize> SlotMap<N> {
         Self { map: [None; N] }
     }
 
-    /// Maps `local` to `global`; an index beyond the frame or a second, different global
-    /// for one local is refused.
+    /// Maps `local` to `global`; an index beyond the map or a second, different global for
+    /// one local is refused.
     fn insert(&mut self, local: Slot, global: Slot, what: &str) -> Result<(), String> {
-        if local == GROUND || global == GROUND {
-            return if local == global {
-                Ok(())
-            } else {
-                Err(format!(
-                    "{what} {local} of the table is {global} in the model"
-                ))
-            };
-        }
         let slot = self
             .map
             .get_mut(usize::from(local))
@@ -115,9 +94,36 @@ impl<const N: usize> SlotMap<N> {
         }
     }
 
-    /// Every local slot's global one; an unused local slot maps to the ground (reads zero).
+    /// Every local slot's global one (the ground's where the table never names it).
     fn finish(&self) -> [Slot; N] {
         self.map.map(|m| m.unwrap_or(GROUND))
+    }
+}
+
+/// A block's base, checked the same for every index of the block.
+#[derive(Default)]
+struct Base {
+    base: Option<Slot>,
+    last: usize,
+}
+
+impl Base {
+    /// Records that the block's `offset` is the model's `global`.
+    fn insert(&mut self, offset: Slot, global: Slot, what: &str) -> Result<(), String> {
+        let base = global.checked_sub(offset).ok_or_else(|| {
+            format!("{what} {offset} of the block is {global} in the model, before the block")
+        })?;
+        match self.base {
+            Some(earlier) if earlier != base => Err(format!(
+                "the {what}s are not one block: offset {offset} is {global} in the model, \
+                 where the block starts at {earlier}"
+            )),
+            _ => {
+                self.base = Some(base);
+                self.last = self.last.max(usize::from(global));
+                Ok(())
+            }
+        }
     }
 }
 
@@ -151,7 +157,7 @@ fn take_group<L: PinnedPartList>(model: &Model, positions: &[usize]) -> Result<L
 }
 
 /// The handle indices of the parts of `model` at `positions`, taken as the list `L`, in their
-/// visit order: the table of a [`PinnedGroup`] whose frame is `model`'s layout (a canonical
+/// visit order: the table of a [`PinnedGroup`] whose local layout is `model`'s (a canonical
 /// declaration of the group).
 ///
 /// # Errors
@@ -165,8 +171,7 @@ pub fn group_slots<L: PinnedPartList>(
     Ok(recorder.slots)
 }
 
-impl<L, T, const STATES: usize, const INPUTS: usize, const SIGNALS: usize>
-    PinnedGroup<L, T, STATES, INPUTS, SIGNALS>
+impl<L, T, const EXTERNAL: usize, const INPUTS: usize> PinnedGroup<L, T, EXTERNAL, INPUTS>
 where
     L: PinnedPartList,
     T: SlotTable,
@@ -177,8 +182,8 @@ where
     /// # Errors
     /// [`ModelError::PartListMismatch`] when the parts there are not `L`'s types;
     /// [`ModelError::SlotTableMismatch`] when their handles do not follow the table's layout
-    /// (where they depart), when another part applies an effort at a node the group owns, or
-    /// when the group reads a signal it does not write.
+    /// (where they depart), when another part acts on a state the group owns, or when the
+    /// group reads a signal it does not write.
     pub fn new(model: &Model, positions: Vec<usize>, name: &str) -> Result<Self, ModelError> {
         let all: Vec<&Declared> = model.declared_parts().collect();
         let parts = take_group::<L>(model, &positions)?;
@@ -196,11 +201,10 @@ where
                 table.len()
             )));
         }
-        let (mut states, mut inputs, mut signals) = (
-            SlotMap::<STATES>::new(),
-            SlotMap::<INPUTS>::new(),
-            SlotMap::<SIGNALS>::new(),
-        );
+        let mut external = SlotMap::<EXTERNAL>::new();
+        let mut inputs = SlotMap::<INPUTS>::new();
+        let (mut states, mut signals) = (Base::default(), Base::default());
+        let first_block = u8::try_from(EXTERNAL).map_err(|_| refuse("a frame too large".into()))?;
         for (at, ((&global, &kind), &local)) in recorder
             .slots
             .iter()
@@ -209,9 +213,19 @@ where
             .enumerate()
         {
             let result = match kind {
-                SlotKind::State => states.insert(local, global, "state"),
-                SlotKind::Input => inputs.insert(local, global, "input"),
+                SlotKind::State | SlotKind::Signal | SlotKind::Input
+                    if local == GROUND || global == GROUND =>
+                {
+                    if local == global {
+                        Ok(())
+                    } else {
+                        Err(format!("{local} of the table is {global} in the model"))
+                    }
+                }
+                SlotKind::State if local < first_block => external.insert(local, global, "node"),
+                SlotKind::State => states.insert(local - first_block, global, "state"),
                 SlotKind::Signal => signals.insert(local, global, "signal"),
+                SlotKind::Input => inputs.insert(local, global, "input"),
                 SlotKind::Flag if local == global => Ok(()),
                 SlotKind::Flag => Err(format!(
                     "flag {at} is {global} in the group and {local} in the table"
@@ -219,37 +233,19 @@ where
             };
             result.map_err(|reason| refuse(format!("at index {at}: {reason}")))?;
         }
-        let (state_map, input_map, signal_map) =
-            (states.finish(), inputs.finish(), signals.finish());
-        let local_of =
-            |map: &[Slot], global: usize| map.iter().position(|&g| usize::from(g) == global);
+        // Every index of a block stays below the ground's (base plus offset never wraps).
+        if states.last >= usize::from(GROUND) || signals.last >= usize::from(GROUND) {
+            return Err(refuse(
+                "the group's block reaches the model's last slot".into(),
+            ));
+        }
         let inside = |p: usize| positions.binary_search(&p).is_ok();
-        let mut owned = [false; STATES];
-        let mut effort = [false; STATES];
-        let mut written = Vec::new();
-        for (p, declared) in all.iter().enumerate().filter(|(p, _)| inside(*p)) {
-            let a = &declared.accesses;
-            for &s in &a.derivatives_written {
-                let local = local_of(&state_map, s).ok_or_else(|| {
-                    refuse(format!(
-                        "part {p} writes the derivative of state {s}, outside the group's frame"
-                    ))
-                })?;
-                owned[local] = true;
-            }
-            for &s in &a.efforts_applied {
-                if let Some(local) = local_of(&state_map, s) {
-                    effort[local] = true;
-                }
-            }
-            written.extend(a.signals_written.iter().copied());
+        let mut owned: Vec<usize> = Vec::new();
+        let mut written: Vec<usize> = Vec::new();
+        for (_, declared) in all.iter().enumerate().filter(|(p, _)| inside(*p)) {
+            owned.extend(declared.accesses.derivatives_written.iter().copied());
+            written.extend(declared.accesses.signals_written.iter().copied());
         }
-        for (local, own) in owned.iter().enumerate() {
-            if *own {
-                effort[local] = false;
-            }
-        }
-        let mut exported = [false; SIGNALS];
         for (p, declared) in all.iter().enumerate() {
             let a = &declared.accesses;
             if inside(p) {
@@ -258,95 +254,48 @@ where
                         "the group reads signal {s}, which another part writes"
                     )));
                 }
-                continue;
-            }
-            if let Some(&s) = a
+            } else if let Some(&s) = a
                 .efforts_applied
                 .iter()
                 .chain(&a.derivatives_written)
-                .find(|&&s| local_of(&state_map, s).is_some_and(|l| owned[l]))
+                .find(|s| owned.contains(s))
             {
+                // The group's bodies run with the group, before later parts' efforts.
                 return Err(refuse(format!(
                     "part `{}` acts on state {s}, which the group owns",
                     declared.name
                 )));
             }
-            for &s in &a.signals_read {
-                if let Some(local) = local_of(&signal_map, s) {
-                    exported[local] = true;
-                }
-            }
         }
-        let derivative_targets: [Slot; STATES] =
-            core::array::from_fn(|k| if owned[k] { state_map[k] } else { GROUND });
-        let efforts = (0..STATES)
-            .filter(|&k| effort[k])
-            .filter_map(|k| Some((Slot::try_from(k).ok()?, state_map[k])))
-            .collect();
-        let read_signals: [Slot; SIGNALS] = core::array::from_fn(|k| {
-            if exported[k] {
-                signal_map[k]
-            } else {
-                SIGNAL_SINK
-            }
-        });
-        let any_read = exported.iter().any(|e| *e);
         Ok(Self {
             parts,
             name: name.to_owned(),
             positions,
-            state_map,
-            input_map,
-            derivative_targets,
-            efforts,
-            all_signals: signal_map,
-            read_signals,
-            any_read,
+            state_base: states.base.unwrap_or(0),
+            signal_base: signals.base.unwrap_or(0),
+            external: external.finish(),
+            inputs: inputs.finish(),
             table: PhantomData,
         })
     }
 
-    /// Gathers, evaluates and scatters (see the module documentation).
+    /// The group's parts in place, every index its block's base plus a constant.
     #[inline(always)]
     fn run<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
-        let mut state = [constant::<S>(0.0); STATES];
-        for (value, &global) in state.iter_mut().zip(&self.state_map) {
-            *value = frame.state_slot(global);
-        }
-        let mut inputs = [constant::<S>(0.0); INPUTS];
-        for (value, &global) in inputs.iter_mut().zip(&self.input_map) {
-            *value = frame.input_slot(global);
-        }
-        let outputs = frame.outputs();
-        let mut work = Workspace::filled(constant::<S>(0.0));
-        let mut local = work.fixed_frame(&state, &inputs, outputs);
-        let mut table = SlotWriter {
+        let mut table = BasedSlotWriter {
             slots: T::SLOTS,
             at: 0,
+            state_base: self.state_base,
+            signal_base: self.signal_base,
+            external: self.external,
+            inputs: self.inputs,
         };
-        self.parts.evaluate_pinned(&mut local, &mut table);
-        let mut derivative = [constant::<S>(0.0); STATES];
-        local.copy_fixed_derivatives(&mut derivative);
-        let signals: [S; SIGNALS] = local.fixed_signals();
-        for (&value, &global) in derivative.iter().zip(&self.derivative_targets) {
-            frame.set_derivative_slot(global, value);
-        }
-        for &(at, global) in &self.efforts {
-            frame.add_derivative_slot(global, derivative[usize::from(at) % STATES]);
-        }
-        let targets = match (outputs, self.any_read) {
-            (true, _) => &self.all_signals,
-            (false, true) => &self.read_signals,
-            (false, false) => return,
-        };
-        for (&value, &global) in signals.iter().zip(targets) {
-            frame.set_signal_slot(global, value);
-        }
+        self.parts.evaluate_pinned(frame, &mut table);
     }
 }
 
-impl<L, T, const STATES: usize, const INPUTS: usize, const SIGNALS: usize> PartGroup
-    for PinnedGroup<L, T, STATES, INPUTS, SIGNALS>
+impl<L, T, const EXTERNAL: usize, const INPUTS: usize> PartGroup
+    for PinnedGroup<L, T, EXTERNAL, INPUTS>
 where
     L: PinnedPartList,
     T: SlotTable,

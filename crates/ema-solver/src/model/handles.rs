@@ -239,6 +239,60 @@ impl SlotVisitor for SlotWriter<'_> {
     }
 }
 
+/// Writes a group's handle indices in place in the model's frame: a table of local indices
+/// (constants), each made a model slot by the kind it is — a state of the group's block its
+/// base plus the local index less `EXTERNAL`, a state before the block (a node outside the
+/// group's block) the model slot the group found for it, a signal the signals' base plus the
+/// local index, an input the model slot found for it, a flag as it is. Where the table is a
+/// constant and the visit is inlined, every index is a base plus a constant.
+#[derive(Debug)]
+pub struct BasedSlotWriter<'a, const EXTERNAL: usize, const INPUTS: usize> {
+    pub(crate) slots: &'a [Slot],
+    pub(crate) at: usize,
+    pub(crate) state_base: Slot,
+    pub(crate) signal_base: Slot,
+    pub(crate) external: [Slot; EXTERNAL],
+    pub(crate) inputs: [Slot; INPUTS],
+}
+
+impl<const EXTERNAL: usize, const INPUTS: usize> sealed::Sealed
+    for BasedSlotWriter<'_, EXTERNAL, INPUTS>
+{
+}
+
+impl<const EXTERNAL: usize, const INPUTS: usize> BasedSlotWriter<'_, EXTERNAL, INPUTS> {
+    /// The first local index of the block.
+    const BLOCK_START: Slot = if EXTERNAL < 256 {
+        EXTERNAL as Slot
+    } else {
+        NONE
+    };
+}
+
+impl<const EXTERNAL: usize, const INPUTS: usize> SlotVisitor
+    for BasedSlotWriter<'_, EXTERNAL, INPUTS>
+{
+    #[inline(always)]
+    fn visit(&mut self, slot: &mut u8, kind: SlotKind) {
+        let Some(&local) = self.slots.get(self.at) else {
+            return;
+        };
+        self.at += 1;
+        *slot = match kind {
+            SlotKind::State if local == NONE => NONE,
+            SlotKind::State => match self.external.get(usize::from(local)) {
+                Some(&global) => global,
+                None => self
+                    .state_base
+                    .wrapping_add(local.wrapping_sub(Self::BLOCK_START)),
+            },
+            SlotKind::Signal => self.signal_base.wrapping_add(local),
+            SlotKind::Input => self.inputs.get(usize::from(local)).copied().unwrap_or(NONE),
+            SlotKind::Flag => local,
+        };
+    }
+}
+
 impl Handles for TranslationalNode {
     #[inline(always)]
     fn visit_handles<V: SlotVisitor>(&mut self, visitor: &mut V) {
