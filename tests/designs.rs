@@ -380,6 +380,70 @@ fn ten_chains_on_five_surfaces_run_the_step_and_the_modes() {
     }
 }
 
+/// The dense inverse and the sparse LU solve the same iteration matrices: four chains by
+/// TR-BDF2 reach the same step metrics with either, to the solver's tolerance, and each run
+/// says which it used; left to choose, the solver takes the sparse LU for the four chains (52
+/// states) and the dense inverse for two (26).
+#[test]
+fn the_dense_and_the_sparse_iteration_matrix_give_the_same_run() {
+    use ema::solver::integrate::{LinearSolver, SPARSE_MIN_STATES};
+    let run_on = |design: &Design, linear_solver| {
+        ema::system::scenario::run_design_scenario(
+            design,
+            Scenario::Step,
+            None,
+            &SimulationOptions {
+                method: ema::system::Method::TrBdf2,
+                linear_solver,
+                ..SimulationOptions::default()
+            },
+            &mut ema::system::NoTrace,
+        )
+        .unwrap()
+        .report
+    };
+    let (two, four) = (fleet(2), fleet(4));
+    assert!(two.model().unwrap().state_count() < SPARSE_MIN_STATES);
+    assert!(four.model().unwrap().state_count() >= SPARSE_MIN_STATES);
+    let chosen = run_on(&four, LinearSolver::Automatic).statistics;
+    assert!(chosen.factorisations > 0);
+    assert_eq!(chosen.sparse_factorisations, chosen.factorisations);
+    let chosen = run_on(&two, LinearSolver::Automatic).statistics;
+    assert!(chosen.factorisations > 0 && chosen.sparse_factorisations == 0);
+    let run = |linear_solver| run_on(&four, linear_solver);
+    let (dense, sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
+    assert_eq!(dense.statistics.sparse_factorisations, 0);
+    assert_eq!(
+        sparse.statistics.sparse_factorisations,
+        sparse.statistics.factorisations
+    );
+    let (Metrics::Step(dense), Metrics::Step(sparse)) = (dense.metrics, sparse.metrics) else {
+        panic!("step metrics");
+    };
+    // The two factorisations round differently, so the runs take different steps; the
+    // default tolerances converge every metric to 0.1 % (the convergence tests), so two runs
+    // agree to twice that.
+    for (a, b, what) in [
+        (
+            dense.overshoot_percent,
+            sparse.overshoot_percent,
+            "overshoot",
+        ),
+        (
+            dense.rise_time_s.unwrap(),
+            sparse.rise_time_s.unwrap(),
+            "rise time",
+        ),
+        (
+            dense.settling_time_s.unwrap(),
+            sparse.settling_time_s.unwrap(),
+            "settling time",
+        ),
+    ] {
+        assert!((a - b).abs() <= 2e-3 * a.abs(), "{what}: {a} vs {b}");
+    }
+}
+
 /// A mission of the ten chains — a jam on one, the heating and the audit on all — fits a model
 /// (the audit's quadratures are one per term name, not one per part) and balances.
 #[test]

@@ -14,13 +14,16 @@
 //! `fleetN` (N chains in pairs on N/2 surfaces); `jacobian` in front (`jacobian pair`) calls the
 //! exact Jacobian instead, and `step METHOD` in front (`step trbdf2 fleet10`) runs the 1 mm
 //! step scenario N times with that method (`rosenbrock`, `trbdf2`, `adaptive`) and prints its
-//! statistics (toggle on `model_rhs::step_runs`). Each loop is its own non-inlined function,
+//! statistics (toggle on `model_rhs::step_runs`); a third argument after N (`dense`,
+//! `sparse`, `automatic`) picks the implicit methods' linear solver. Each loop is its own non-inlined function,
 //! so `--toggle-collect` counts exactly the calls; divide by N. It prints the evaluation path
 //! the design took.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_bench::designs::{fleet, with_surface_damper};
-use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
+use ema_solver::integrate::{
+    AdaptiveOptions, DormandPrince, Integrator, LinearSolver, Problem, Sampling,
+};
 use ema_solver::system::OdeSystem;
 use ema_system::EmaParameters;
 use ema_system::command::Command;
@@ -122,17 +125,25 @@ fn main() {
                 "adaptive" => ema_system::Method::Adaptive,
                 other => panic!("unknown method `{other}`"),
             },
+            linear_solver: match args.get(2).map_or("automatic", String::as_str) {
+                "dense" => LinearSolver::Dense,
+                "sparse" => LinearSolver::Sparse,
+                "automatic" => LinearSolver::Automatic,
+                other => panic!("unknown linear solver `{other}`"),
+            },
             ..ema_system::SimulationOptions::default()
         };
         let s = step_runs(&declared, &options, n);
         println!(
-            "{name}: {} states, {method}: {} steps, {} rejected, {} rhs, {} Jacobians, {} factorisations",
+            "{name}: {} states, {method}: {} steps, {} rejected, {} rhs, {} Jacobians, {} \
+             factorisations ({} sparse)",
             declared.model.state_count(),
             s.accepted_steps,
             s.rejected_steps,
             s.rhs_evaluations,
             s.jacobian_evaluations,
-            s.factorisations
+            s.factorisations,
+            s.sparse_factorisations
         );
         return;
     }

@@ -289,7 +289,7 @@ pub struct SimulateArgs {
 }
 
 /// Runs a scenario and prints its metrics.
-pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
+pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
     let scenario: Scenario = args.scenario.parse()?;
     if let (Scenario::Step, Some(_)) = (scenario, &args.profile) {
         return Err(EmaError::InvalidOption {
@@ -360,6 +360,13 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             }
             None => run(&mut NoTrace)?,
         };
+        if verbose {
+            crate::report(&format!(
+                "evaluation: {}; {}",
+                report.path,
+                linear_solver_used(&report.statistics)
+            ));
+        }
         if args.json {
             let json = crate::fault_command::mission_json(&report);
             outln!("{}", serde_json::to_string_pretty(&json)?);
@@ -399,12 +406,38 @@ pub fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         )
         .map_err(|e| with_hint(e, &options))?,
     };
+    if verbose {
+        // The run built the same evaluator from the same declared model.
+        let declared = ema_system::design::Design::reference(&parameters)
+            .build(&ema_system::design::BuildOptions::default())?;
+        let evaluator = ema_system::evaluation::Evaluator::for_declared(&declared);
+        crate::report(&format!(
+            "evaluation: {} ({}); {}",
+            evaluator.path(),
+            evaluator.path_reason(),
+            linear_solver_used(&report.statistics)
+        ));
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report_json(&report))?);
     } else {
         out!("{}", report_text(scenario, &report));
     }
     Ok(())
+}
+
+/// Which linear solver the implicit methods factorised with, from a run's statistics.
+fn linear_solver_used(statistics: &ema_solver::integrate::Statistics) -> String {
+    let (all, sparse) = (statistics.factorisations, statistics.sparse_factorisations);
+    match (all, sparse) {
+        (0, _) => "no iteration matrix factorised (explicit steps)".to_owned(),
+        (all, 0) => format!("{all} factorisations by the dense inverse"),
+        (all, sparse) if sparse == all => format!("{all} factorisations by the sparse LU"),
+        (all, sparse) => format!(
+            "{all} factorisations, {sparse} by the sparse LU, {} by the dense inverse",
+            all - sparse
+        ),
+    }
 }
 
 /// A scenario's metrics under the contract's names; a metric not reached, or a relative
@@ -432,6 +465,7 @@ pub fn report_json(report: &RunReport) -> Value {
             ("rhs_evaluations", statistics.rhs_evaluations),
             ("jacobian_evaluations", statistics.jacobian_evaluations),
             ("factorisations", statistics.factorisations),
+            ("sparse_factorisations", statistics.sparse_factorisations),
         ] {
             map.insert(key.into(), json!(value));
         }

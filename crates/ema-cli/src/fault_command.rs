@@ -23,7 +23,10 @@ pub struct MissionArgs {
     /// position_sensor.frozen, force_sensor.bias (VALUE N), force_sensor.frozen,
     /// current_limit.derating and bus_voltage.sag (VALUE: fraction of the limit), and
     /// gust=FILE (a CSV `time_s,force_n`, time from the onset, force in N added to
-    /// load.external_force); e.g. `--fault jam@0.5`, `--fault gust=gust.csv@0.5`. Added to the
+    /// load.external_force); e.g. `--fault jam@0.5`, `--fault gust=gust.csv@0.5`. A chain's
+    /// name in front says which chain it acts on (`right.jam@0.5`, as in a design of several
+    /// chains); without one it acts on the only chain (the reference's, at the top level), and
+    /// a name the model has no chain for is refused, listing its chains. Added to the
     /// `[[fault]]` tables of --config.
     #[arg(long = "fault", value_name = "KIND@ONSET")]
     pub faults: Vec<String>,

@@ -37,7 +37,8 @@ use std::process::ExitCode;
 #[derive(Debug, Parser)]
 #[command(name = "ema", version, about, propagate_version = true)]
 struct Cli {
-    /// Print the chain of causes of an error.
+    /// Print the chain of causes of an error, and on stderr how a run was evaluated (the
+    /// model's evaluation path and the implicit methods' linear solver).
     #[arg(long, global = true)]
     verbose: bool,
     #[command(subcommand)]
@@ -101,7 +102,7 @@ fn main() -> ExitCode {
     signals::install();
     let result = match cli.command {
         Command::Params(args) => commands::params(&args),
-        Command::Simulate(args) => commands::simulate(&args),
+        Command::Simulate(args) => commands::simulate(&args, cli.verbose),
         Command::Modes(args) => linear_commands::modes(&args),
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),

@@ -53,6 +53,48 @@ fn simulate_step_json_has_the_contract_names() {
     assert!(j["rhs_evaluations"].as_u64().unwrap() > j["steps"].as_u64().unwrap());
 }
 
+/// `--verbose` says on stderr how the run was evaluated: the reference's pinned path, and
+/// which linear solver the implicit method factorised with (none for explicit steps); a
+/// fault's part takes the model off the pinned path, and that is said too. Stdout is
+/// unchanged.
+#[test]
+fn verbose_says_which_evaluation_path_and_linear_solver_ran() {
+    let (code, quiet, quiet_err) = ema(&["simulate", "--scenario", "step", "--method", "trbdf2"]);
+    assert_eq!(code, 0);
+    assert!(!quiet_err.contains("evaluation:"), "{quiet_err}");
+    let (code, out, err) = ema(&[
+        "--verbose",
+        "simulate",
+        "--scenario",
+        "step",
+        "--method",
+        "trbdf2",
+    ]);
+    assert_eq!(code, 0);
+    assert!(err.contains("evaluation: pinned reference"), "{err}");
+    assert!(err.contains("by the dense inverse"), "{err}");
+    let strip = |text: &str| {
+        text.lines()
+            .filter(|l| !l.contains("wall"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(strip(&out), strip(&quiet));
+    let (code, _, err) = ema(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--method",
+        "adaptive",
+        "--fault",
+        "jam@0.5",
+        "--verbose",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("evaluation: declared"), "{err}");
+    assert!(err.contains("explicit steps"), "{err}");
+}
+
 #[test]
 fn simulate_writes_a_complete_csv_and_config_files_apply() {
     let dir = std::env::temp_dir().join(format!("ema-cli-test-{}", std::process::id()));

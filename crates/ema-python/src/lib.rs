@@ -376,6 +376,7 @@ fn statistics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'
     dict.set_item("rhs_evaluations", s.rhs_evaluations)?;
     dict.set_item("jacobian_evaluations", s.jacobian_evaluations)?;
     dict.set_item("factorisations", s.factorisations)?;
+    dict.set_item("sparse_factorisations", s.sparse_factorisations)?;
     dict.set_item("wall_time_s", report.wall_time_s)?;
     Ok(dict)
 }

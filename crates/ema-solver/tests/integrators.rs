@@ -8,10 +8,10 @@
 mod rosenbrock;
 
 use ema_solver::integrate::{
-    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
-    LinearlyImplicitOptions, Observer, Problem, Resumable, Rk4, Rk4Stepper, Rosenbrock,
-    RosenbrockOptions, STIFF_STEP_THRESHOLD, Sampling, Solution, SolverError, Start, Stop, TrBdf2,
-    TrBdf2Options,
+    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearSolver,
+    LinearlyImplicit, LinearlyImplicitOptions, Observer, Problem, Resumable, Rk4, Rk4Stepper,
+    Rosenbrock, RosenbrockOptions, STIFF_STEP_THRESHOLD, Sampling, Solution, SolverError, Start,
+    Stop, TrBdf2, TrBdf2Options,
 };
 use ema_solver::system::OdeSystem;
 use std::f64::consts::PI;
@@ -1718,6 +1718,36 @@ fn trbdf2_conforms() {
     conformance(&Subject {
         name: "TR-BDF2",
         make: |s| TrBdf2::new(TrBdf2Options::from_adaptive(&adaptive_setting(s))).unwrap(),
+        order: 2.0,
+        dense_order: 2.0,
+    });
+}
+
+/// The same methods with the iteration matrix factorised by the sparse LU: the conformance
+/// suite's orders, dense output and error paths hold for either linear solver.
+#[test]
+fn the_implicit_methods_conform_with_the_sparse_lu() {
+    conformance(&Subject {
+        name: "ROS34PW2 (sparse LU)",
+        make: |s| {
+            Rosenbrock::new(RosenbrockOptions {
+                linear_solver: LinearSolver::Sparse,
+                ..RosenbrockOptions::from_adaptive(&adaptive_setting(s))
+            })
+            .unwrap()
+        },
+        order: 3.0,
+        dense_order: 3.0,
+    });
+    conformance(&Subject {
+        name: "TR-BDF2 (sparse LU)",
+        make: |s| {
+            TrBdf2::new(TrBdf2Options {
+                linear_solver: LinearSolver::Sparse,
+                ..TrBdf2Options::from_adaptive(&adaptive_setting(s))
+            })
+            .unwrap()
+        },
         order: 2.0,
         dense_order: 2.0,
     });

@@ -624,7 +624,13 @@ impl Design {
         let listed = || {
             scopes
                 .iter()
-                .map(|s| if s.is_empty() { "(the top level)" } else { s })
+                .map(|s| {
+                    if s.is_empty() {
+                        "one at the top level (a fault without a prefix)"
+                    } else {
+                        s
+                    }
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         };

@@ -122,8 +122,8 @@ pub enum EvaluationPath {
     /// The reference's part list, statically dispatched, every handle index a constant.
     PinnedReference,
     /// Each of `pinned` of the model's `chains` drive chains as a pinned group (its parts
-    /// statically dispatched, every handle index a constant, in a frame of its own); the other
-    /// parts one by one.
+    /// statically dispatched, every handle index its block's base plus a constant, fixed at
+    /// construction); the other parts one by one.
     PinnedChains {
         /// Chains evaluated as pinned groups.
         pinned: usize,

@@ -690,6 +690,7 @@ pub fn run_design_mission(
             rhs_evaluations: statistics.rhs_evaluations + s.rhs_evaluations,
             jacobian_evaluations: statistics.jacobian_evaluations + s.jacobian_evaluations,
             factorisations: statistics.factorisations + s.factorisations,
+            sparse_factorisations: statistics.sparse_factorisations + s.sparse_factorisations,
         };
         state = solution.final_state;
     }

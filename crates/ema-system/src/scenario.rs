@@ -10,9 +10,9 @@ use crate::evaluation::{DrivenModel, EvaluationPath};
 use crate::parameters::EmaParameters;
 use crate::stimulus::{InputBindings, ModelInputs};
 use ema_solver::integrate::{
-    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearlyImplicit,
-    LinearlyImplicitOptions, Observer, Problem, Rk4, Rosenbrock, RosenbrockOptions, Sampling,
-    Solution, SolverError, Statistics, TrBdf2, TrBdf2Options,
+    AdaptiveOptions, Automatic, DormandPrince, FixedStepOptions, Integrator, LinearSolver,
+    LinearlyImplicit, LinearlyImplicitOptions, Observer, Problem, Rk4, Rosenbrock,
+    RosenbrockOptions, Sampling, Solution, SolverError, Statistics, TrBdf2, TrBdf2Options,
 };
 use ema_solver::model::Model;
 use ema_solver::system::OdeSystem;
@@ -140,6 +140,10 @@ pub struct SimulationOptions {
     /// only where the command itself jumps. `true` by default (always correct);
     /// [`run_scenario`] sets it from the controller's parameters.
     pub command_rate_used: bool,
+    /// How the implicit methods solve their iteration matrix: dense, sparse, or chosen from
+    /// the model's size and structure (the default; the statistics' `sparse_factorisations`
+    /// say which ran).
+    pub linear_solver: LinearSolver,
 }
 
 impl Default for SimulationOptions {
@@ -157,6 +161,7 @@ impl Default for SimulationOptions {
             max_steps: DEFAULT_MAX_STEPS,
             wall_clock_limit_s: None,
             command_rate_used: true,
+            linear_solver: LinearSolver::Automatic,
         }
     }
 }
@@ -516,7 +521,8 @@ pub fn solve_scenario_span<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
     };
     let adaptive = options.adaptive_options();
     Ok(match options.method {
-        Method::Auto => Automatic::new(adaptive)?.solve(system, &problem, &sampling, observer)?,
+        Method::Auto => Automatic::with_linear_solver(adaptive, options.linear_solver)?
+            .solve(system, &problem, &sampling, observer)?,
         Method::Adaptive => {
             DormandPrince::new(adaptive)?.solve(system, &problem, &sampling, observer)?
         }
@@ -540,11 +546,15 @@ pub fn solve_scenario_span<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
             // right-hand side additively, so ∂f/∂x does not change there and the Jacobian is
             // kept across them.
             refresh_jacobian_at_breakpoints: false,
+            linear_solver: options.linear_solver,
             ..RosenbrockOptions::from_adaptive(&adaptive)
         })?
         .solve(system, &problem, &sampling, observer)?,
-        Method::TrBdf2 => TrBdf2::new(TrBdf2Options::from_adaptive(&adaptive))?
-            .solve(system, &problem, &sampling, observer)?,
+        Method::TrBdf2 => TrBdf2::new(TrBdf2Options {
+            linear_solver: options.linear_solver,
+            ..TrBdf2Options::from_adaptive(&adaptive)
+        })?
+        .solve(system, &problem, &sampling, observer)?,
     })
 }
 

@@ -11,7 +11,7 @@
 //! open at rest that closes under load) says so through [`OdeSystem::stiffest_jacobian`]:
 //! ρ is the larger of that Jacobian's and the start's, both taken at the initial state.
 
-use super::dense::JacobianWork;
+use super::dense::{JacobianWork, LinearSolver};
 use super::{
     AdaptiveOptions, DormandPrince, DormandPrinceStepper, Integrator, Observer, Problem, Resumable,
     SolverError, Start, Statistics, Stop, TrBdf2, TrBdf2Options, TrBdf2Stepper, check_problem,
@@ -56,8 +56,23 @@ impl Automatic {
     /// # Errors
     /// [`SolverError::InvalidOption`] naming the first option out of range.
     pub fn new(options: AdaptiveOptions) -> Result<Self, SolverError> {
+        Self::with_linear_solver(options, LinearSolver::Automatic)
+    }
+
+    /// As [`Self::new`], with the stiff method solving its iteration matrix as
+    /// `linear_solver` says.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first option out of range.
+    pub fn with_linear_solver(
+        options: AdaptiveOptions,
+        linear_solver: LinearSolver,
+    ) -> Result<Self, SolverError> {
         Ok(Self {
-            stiff: TrBdf2::new(TrBdf2Options::from_adaptive(&options))?,
+            stiff: TrBdf2::new(TrBdf2Options {
+                linear_solver,
+                ..TrBdf2Options::from_adaptive(&options)
+            })?,
             explicit: DormandPrince::new(options)?,
         })
     }

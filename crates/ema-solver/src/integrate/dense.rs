@@ -1,7 +1,9 @@
 //! The linear algebra of the implicit methods: the Jacobian (exact from
 //! [`OdeSystem::jacobian`] or by forward differences) and the iteration matrix
-//! `W = I − γ·h·J`, inverted in place by Gauss–Jordan elimination with partial pivoting.
+//! `W = I − γ·h·J`, inverted in place by Gauss–Jordan elimination with partial pivoting, or
+//! for a large system with few couplings factorised by a sparse LU (the `sparse` module).
 
+use super::sparse::SparseLu;
 use super::{AdaptiveOptions, NonFinite, SolverError, ensure_finite};
 use crate::system::OdeSystem;
 use wide::f64x4;
@@ -39,6 +41,10 @@ macro_rules! implicit_options {
             /// finite-difference step of the Jacobian's column `j` to `√ε · max(|xⱼ|, scaleⱼ)`;
             /// `None` for 1 each.
             pub state_scales: Option<Vec<f64>>,
+            /// How `W = I − γhJ` is solved with: dense or sparse, or chosen from the size
+            /// and the first Jacobian's structure
+            /// ([`LinearSolver::Automatic`](crate::integrate::LinearSolver::Automatic)).
+            pub linear_solver: $crate::integrate::LinearSolver,
             $( $(#[$field_meta])* pub $field: $type, )*
         }
 
@@ -59,6 +65,7 @@ macro_rules! implicit_options {
                     max_steps: options.max_steps,
                     wall_clock_limit_s: options.wall_clock_limit_s,
                     state_scales: None,
+                    linear_solver: $crate::integrate::LinearSolver::Automatic,
                     $( $field: $default, )*
                 }
             }
@@ -290,6 +297,94 @@ impl JacobianWork {
     }
 }
 
+/// How the implicit methods solve with the iteration matrix `W = I − γhJ`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolver {
+    /// The dense inverse for fewer than [`SPARSE_MIN_STATES`] states or when more than
+    /// [`SPARSE_MAX_DENSITY`] of the first Jacobian's entries are non-zero; the sparse LU
+    /// otherwise. [`Statistics::sparse_factorisations`](super::Statistics) says which ran.
+    #[default]
+    Automatic,
+    /// `W⁻¹` by Gauss–Jordan elimination: a solve is one matrix–vector product.
+    Dense,
+    /// faer's sparse LU over the structure of the Jacobians seen.
+    Sparse,
+}
+
+/// The fewest states for which [`LinearSolver::Automatic`] takes the sparse LU: below it the
+/// dense inverse was faster on every design measured (docs/performance.md).
+pub const SPARSE_MIN_STATES: usize = 40;
+
+/// The largest fraction of non-zero Jacobian entries for which [`LinearSolver::Automatic`]
+/// takes the sparse LU.
+pub const SPARSE_MAX_DENSITY: f64 = 0.25;
+
+/// `W = I − scale·J` factorised for the implicit methods, dense or sparse as its
+/// [`LinearSolver`] says (the choice made at the first factorisation, then kept).
+#[derive(Debug, Clone)]
+pub(super) struct IterationMatrix {
+    n: usize,
+    choice: LinearSolver,
+    kind: Factors,
+}
+
+#[derive(Debug, Clone)]
+enum Factors {
+    /// Not yet factorised: the automatic choice needs the first Jacobian.
+    Undecided,
+    Dense(DenseInverse),
+    Sparse(Box<SparseLu>),
+}
+
+impl IterationMatrix {
+    pub(super) fn new(n: usize, choice: LinearSolver) -> Self {
+        Self {
+            n,
+            choice,
+            kind: Factors::Undecided,
+        }
+    }
+
+    /// Factorises `I − scale·J` (`jacobian` column-major, n×n). `false` when it is singular
+    /// to working precision or not finite.
+    pub(super) fn factorise(&mut self, jacobian: &[f64], scale: f64) -> bool {
+        if matches!(self.kind, Factors::Undecided) {
+            let sparse = match self.choice {
+                LinearSolver::Dense => false,
+                LinearSolver::Sparse => true,
+                LinearSolver::Automatic => {
+                    self.n >= SPARSE_MIN_STATES
+                        && SparseLu::density(jacobian, self.n) <= SPARSE_MAX_DENSITY
+                }
+            };
+            self.kind = if sparse {
+                Factors::Sparse(Box::new(SparseLu::new(self.n)))
+            } else {
+                Factors::Dense(DenseInverse::new(self.n))
+            };
+        }
+        match &mut self.kind {
+            Factors::Undecided => false,
+            Factors::Dense(dense) => dense.factorise(jacobian, scale),
+            Factors::Sparse(sparse) => sparse.factorise(jacobian, scale),
+        }
+    }
+
+    /// Writes `W⁻¹·rhs` into `out` (NaN before a factorisation).
+    pub(super) fn solve(&mut self, rhs: &[f64], out: &mut [f64]) {
+        match &mut self.kind {
+            Factors::Undecided => out.fill(f64::NAN),
+            Factors::Dense(dense) => dense.solve(rhs, out),
+            Factors::Sparse(sparse) => sparse.solve(rhs, out),
+        }
+    }
+
+    /// Whether the factorisations are the sparse LU's.
+    pub(super) fn is_sparse(&self) -> bool {
+        matches!(self.kind, Factors::Sparse(_))
+    }
+}
+
 /// `W⁻¹` for `W = I − scale·J`, inverted in place by Gauss–Jordan elimination with partial
 /// pivoting into a matrix allocated once: a factorisation and a solve allocate nothing.
 ///
@@ -306,7 +401,7 @@ impl JacobianWork {
 /// loops). Each entry sees the same operations in the same order as in the plain column
 /// layout, with no fused multiply–add, so the results are the same to the bit.
 #[derive(Debug, Clone)]
-pub(super) struct IterationMatrix {
+pub(super) struct DenseInverse {
     n: usize,
     /// `W`, then `W⁻¹`: entry `(i, j)` is lane `i % 4` of block `(i / 4)·n + j`.
     blocks: Vec<f64x4>,
@@ -318,10 +413,10 @@ pub(super) struct IterationMatrix {
     scaled_row: Vec<f64>,
 }
 
-/// Rows per block of [`IterationMatrix`].
+/// Rows per block of [`DenseInverse`].
 const LANES: usize = 4;
 
-impl IterationMatrix {
+impl DenseInverse {
     pub(super) fn new(n: usize) -> Self {
         let chunks = n.div_ceil(LANES);
         Self {
@@ -521,7 +616,7 @@ mod tests {
         // A zero in the top-left corner: no solution without a row exchange.
         let n = 3;
         let w = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 4.0, -1.0, 3.0];
-        let mut matrix = IterationMatrix::new(n);
+        let mut matrix = DenseInverse::new(n);
         assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
         let x = [1.0, -2.0, 0.5];
         let b: Vec<f64> = (0..n)
@@ -545,7 +640,7 @@ mod tests {
         };
         for n in [1, 2, 4, 5, 8, 14, 17] {
             let w: Vec<f64> = (0..n * n).map(|_| random()).collect();
-            let mut matrix = IterationMatrix::new(n);
+            let mut matrix = DenseInverse::new(n);
             assert!(matrix.factorise(&jacobian_for(&w, n), 1.0));
             let reference = DMatrix::from_row_slice(n, n, &w).lu();
             for j in 0..n {
@@ -569,7 +664,7 @@ mod tests {
 
         // Singular: W = I − J = 0; and a NaN in J.
         let identity: Vec<f64> = (0..9).map(|k| if k % 4 == 0 { 1.0 } else { 0.0 }).collect();
-        let mut matrix = IterationMatrix::new(3);
+        let mut matrix = DenseInverse::new(3);
         assert!(!matrix.factorise(&identity, 1.0));
         let mut nan = identity.clone();
         nan[1] = f64::NAN;

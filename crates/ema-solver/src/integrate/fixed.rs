@@ -16,7 +16,7 @@
 //! and two matrix–vector products with `W⁻¹`; the Jacobian and `W` are made at the start and
 //! every [`LinearlyImplicitOptions::jacobian_interval`] steps (every step by default).
 
-use super::dense::{IterationMatrix, JacobianWork};
+use super::dense::{IterationMatrix, JacobianWork, LinearSolver};
 use super::driver::hermite;
 use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
 use super::{
@@ -452,7 +452,7 @@ impl Ros2Stepper {
     fn with_dimension(n: usize) -> Self {
         Self {
             jacobian: JacobianWork::new(n, None),
-            iteration: IterationMatrix::new(n),
+            iteration: IterationMatrix::new(n, LinearSolver::Automatic),
             step: 0.0,
             f0: vec![0.0; n],
             k1: vec![0.0; n],
@@ -516,10 +516,11 @@ impl Ros2Stepper {
             .map_err(|bad| bad.into_error(system, step))?;
         statistics.jacobian_evaluations += 1;
         statistics.factorisations += 1;
-        if !self
+        let factorised = self
             .iteration
-            .factorise(&self.jacobian.matrix, ROS2_GAMMA * step)
-        {
+            .factorise(&self.jacobian.matrix, ROS2_GAMMA * step);
+        statistics.sparse_factorisations += usize::from(self.iteration.is_sparse());
+        if !factorised {
             return Err(SolverError::StepSizeUnderflow {
                 time,
                 step,

@@ -18,7 +18,9 @@
 //! factorisation hold and step ceiling through the shared stepper's hooks. The
 //! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`] or by forward
 //! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
-//! elimination; [`Observer::observe_attempt`] shows every attempted step and what limited it.
+//! elimination or, for a large model whose states couple to few others, factorised by faer's
+//! sparse LU (the `sparse` module; [`LinearSolver`] chooses, the statistics say which ran);
+//! [`Observer::observe_attempt`] shows every attempted step and what limited it.
 //!
 //! | method | kind | order | use |
 //! |---|---|---|---|
@@ -40,9 +42,11 @@ mod fixed;
 mod resume;
 mod rk4;
 mod rosenbrock;
+mod sparse;
 mod trbdf2;
 
 pub use automatic::{Automatic, AutomaticStepper, Choice, STIFF_STEP_THRESHOLD};
+pub use dense::{LinearSolver, SPARSE_MAX_DENSITY, SPARSE_MIN_STATES};
 pub use dopri5::{AdaptiveOptions, DormandPrince, DormandPrinceStepper};
 pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, LinearlyImplicitStepper, Ros2Stepper};
 pub use resume::{Resumable, Start, Stop};
@@ -154,6 +158,8 @@ pub struct Statistics {
     pub jacobian_evaluations: usize,
     /// Factorisations of the iteration matrix `I − γhJ` (implicit methods only).
     pub factorisations: usize,
+    /// Of those, the factorisations by the sparse LU (see [`LinearSolver`]).
+    pub sparse_factorisations: usize,
 }
 
 /// The end of a successful solve.

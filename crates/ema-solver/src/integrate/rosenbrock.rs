@@ -80,7 +80,9 @@
 //!   [`Statistics::jacobian_evaluations`] and [`Statistics::factorisations`] count the
 //!   Jacobians and the factorisations (inversions) of `W`.
 
-use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
+use super::dense::{
+    IterationMatrix, JacobianWork, LinearSolver, implicit_method, implicit_options,
+};
 use super::driver::{Attempt, Controller, MIN_OLD_ERROR, STRETCH, StepMethod, error_norm, hermite};
 use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
@@ -175,18 +177,21 @@ struct Factorisations {
     clock: u64,
     /// The slot in use.
     current: usize,
+    /// Whether the last factorisation made was the sparse LU's.
+    last_sparse: bool,
 }
 
 impl Factorisations {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, linear_solver: LinearSolver) -> Self {
         Self {
             slots: (0..FACTORISATION_SLOTS)
-                .map(|_| IterationMatrix::new(n))
+                .map(|_| IterationMatrix::new(n, linear_solver))
                 .collect(),
             steps: vec![None; FACTORISATION_SLOTS],
             used: vec![0; FACTORISATION_SLOTS],
             clock: 0,
             current: 0,
+            last_sparse: false,
         }
     }
 
@@ -236,7 +241,9 @@ impl Factorisations {
             .or_else(|| (0..self.used.len()).min_by_key(|&index| self.used.get(index).copied()))
             .unwrap_or(0);
         self.steps[index] = None;
-        if !self.slots[index].factorise(jacobian, GAMMA * step) {
+        let factorised = self.slots[index].factorise(jacobian, GAMMA * step);
+        self.last_sparse = self.slots[index].is_sparse();
+        if !factorised {
             return Err(());
         }
         self.steps[index] = Some(step);
@@ -245,9 +252,14 @@ impl Factorisations {
         Ok(true)
     }
 
+    /// Whether the last factorisation made was the sparse LU's.
+    fn last_was_sparse(&self) -> bool {
+        self.last_sparse
+    }
+
     /// Writes `W⁻¹·rhs` into `out` with the current factorisation.
-    fn solve(&self, rhs: &[f64], out: &mut [f64]) {
-        if let Some(inverse) = self.slots.get(self.current) {
+    fn solve(&mut self, rhs: &[f64], out: &mut [f64]) {
+        if let Some(inverse) = self.slots.get_mut(self.current) {
             inverse.solve(rhs, out);
         }
     }
@@ -289,7 +301,7 @@ struct Trial {
 }
 
 impl Work {
-    fn new(initial: &[f64], scales: Option<&[f64]>) -> Self {
+    fn new(initial: &[f64], scales: Option<&[f64]>, linear_solver: LinearSolver) -> Self {
         let n = initial.len();
         let zeros = vec![0.0; n];
         Self {
@@ -305,7 +317,7 @@ impl Work {
             slope: zeros,
             jacobian: JacobianWork::new(n, scales),
             rhs: vec![0.0; n],
-            factorisations: Factorisations::new(n),
+            factorisations: Factorisations::new(n, linear_solver),
         }
     }
 
@@ -458,7 +470,11 @@ impl Method {
     fn new(n: usize, options: &RosenbrockOptions) -> Self {
         Self {
             options: options.clone(),
-            work: Work::new(&vec![0.0; n], options.state_scales.as_deref()),
+            work: Work::new(
+                &vec![0.0; n],
+                options.state_scales.as_deref(),
+                options.linear_solver,
+            ),
             t_f0: 0.0,
             t_f1: 0.0,
             jacobian_due: true,
@@ -576,10 +592,16 @@ impl StepMethod for Method {
             .factorisations
             .select(&work.jacobian.matrix, h, self.options.refactor_ratio)
         {
-            Ok(new) => statistics.factorisations += usize::from(new),
+            Ok(new) => {
+                statistics.factorisations += usize::from(new);
+                statistics.sparse_factorisations +=
+                    usize::from(new && work.factorisations.last_was_sparse());
+            }
             Err(()) => {
                 // W is singular for this step: try a shorter one.
                 statistics.factorisations += 1;
+                statistics.sparse_factorisations +=
+                    usize::from(work.factorisations.last_was_sparse());
                 return Ok(Attempt::Failed { factor: 0.5 });
             }
         }
@@ -809,7 +831,7 @@ mod tests {
     fn amplification(z_re: f64, z_im: f64, s: f64) -> f64 {
         let system = Rotation { a: z_re, b: z_im };
         let options = RosenbrockOptions::default();
-        let mut work = Work::new(&[1.0, 0.0], None);
+        let mut work = Work::new(&[1.0, 0.0], None, LinearSolver::Dense);
         system.rhs(0.0, &work.x, &mut work.f0);
         // Column-major M.
         work.jacobian

@@ -159,7 +159,7 @@ impl Method {
             slope: zeros.clone(),
             estimate: zeros,
             jacobian: JacobianWork::new(n, options.state_scales.as_deref()),
-            iteration: IterationMatrix::new(n),
+            iteration: IterationMatrix::new(n, options.linear_solver),
             factorised_for: None,
             jacobian_due: true,
             jacobian_fresh: false,
@@ -178,7 +178,7 @@ impl Method {
         dh: f64,
         (weights, base, z): (&[f64], &[f64], &mut [f64]),
         (residual, increment, slope): (&mut [f64], &mut [f64], &mut [f64]),
-        (iteration, contraction): (&IterationMatrix, &mut f64),
+        (iteration, contraction): (&mut IterationMatrix, &mut f64),
         slope_out: &mut [f64],
         statistics: &mut Statistics,
     ) -> Result<Newton, NonFinite> {
@@ -350,7 +350,9 @@ impl StepMethod for Method {
             .is_some_and(|h_w| h <= ratio * h_w && h_w <= ratio * h);
         if !usable {
             statistics.factorisations += 1;
-            if !self.iteration.factorise(&self.jacobian.matrix, D * h) {
+            let factorised = self.iteration.factorise(&self.jacobian.matrix, D * h);
+            statistics.sparse_factorisations += usize::from(self.iteration.is_sparse());
+            if !factorised {
                 self.factorised_for = None;
                 return Ok(Attempt::Failed { factor: 0.5 });
             }
@@ -378,7 +380,7 @@ impl StepMethod for Method {
             dh,
             (&self.weights, &self.base, &mut self.z2),
             (&mut self.residual, &mut self.increment, &mut self.slope),
-            (&self.iteration, &mut self.contraction),
+            (&mut self.iteration, &mut self.contraction),
             &mut self.k2,
             statistics,
         )?;
@@ -402,7 +404,7 @@ impl StepMethod for Method {
             dh,
             (&self.weights, &self.base, &mut self.x_new),
             (&mut self.residual, &mut self.increment, &mut self.slope),
-            (&self.iteration, &mut self.contraction),
+            (&mut self.iteration, &mut self.contraction),
             &mut self.k3,
             statistics,
         )?;
