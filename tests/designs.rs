@@ -464,3 +464,123 @@ fn a_mission_of_ten_chains_balances() {
     assert_eq!(jammed.iter().filter(|j| **j).count(), 1);
     assert!(jammed[3]);
 }
+
+/// A user's viscous damper from the surface to the airframe, written outside the library;
+/// `audited` says whether it states the power it dissipates.
+#[derive(Debug, Clone)]
+struct SurfaceDamper {
+    node: ema::solver::model::TranslationalNode,
+    damping: f64,
+    audited: bool,
+}
+
+impl ema::solver::model::Part for SurfaceDamper {
+    fn role(&self) -> ema::solver::model::Role {
+        ema::solver::model::Role::Element
+    }
+    fn evaluate<S: ema::solver::scalar::Scalar>(
+        &self,
+        frame: &mut ema::solver::model::Frame<'_, S>,
+    ) {
+        let velocity = frame.motion(self.node).velocity;
+        frame.apply_force(
+            self.node,
+            ema::solver::ports::Force(-velocity * self.damping),
+        );
+    }
+    fn power_terms(&self) -> Vec<ema::solver::model::PowerTerm> {
+        if self.audited {
+            vec![ema::solver::model::PowerTerm::dissipated("surface_damping")]
+        } else {
+            Vec::new()
+        }
+    }
+    fn powers<S: ema::solver::scalar::Scalar>(
+        &self,
+        frame: &ema::solver::model::Frame<'_, S>,
+        powers: &mut [S],
+    ) {
+        let velocity = frame.motion(self.node).velocity;
+        if let Some(slot) = powers.first_mut() {
+            *slot = velocity * velocity * self.damping;
+        }
+    }
+}
+
+/// The reference with a [`SurfaceDamper`] on its surface.
+fn with_damper(audited: bool) -> Design {
+    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
+    use ema::system::chain::ChainConnections;
+    use ema::system::design::ChainKind;
+    let p = EmaParameters::default();
+    Design::new(
+        "damped",
+        Design::reference(&p).parameters().clone(),
+        move |m, cx| {
+            let p = *cx.parameters("")?;
+            let connections = ChainConnections {
+                position_command: m.input("position_command"),
+                command_rate: m.input("command_rate"),
+                surface: None,
+            };
+            let external_force = m.input("external_force");
+            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
+            let load = AerodynamicConnections {
+                surface: chain.surface,
+                external_force,
+                constant_external_force: p.load.external_force,
+            };
+            m.add(
+                "aero",
+                AerodynamicLoad::new(p.structure.aero_stiffness)?,
+                load,
+            )?;
+            m.part(
+                "damper",
+                SurfaceDamper {
+                    node: chain.surface,
+                    damping: 2e4,
+                    audited,
+                },
+            );
+            Ok(())
+        },
+    )
+}
+
+/// A part that exchanges power without stating it is named beside the residual, which then
+/// holds what it dissipated; once it states its power, the audit closes with it. The
+/// reference has no such part.
+#[test]
+fn a_part_that_states_no_power_is_named_beside_the_residual() {
+    let reference = mission(
+        &Design::reference(&EmaParameters::default()),
+        Scenario::Step,
+        &[],
+    );
+    assert!(reference.energy.unaudited_parts.is_empty());
+    let silent = mission(&with_damper(false), Scenario::Step, &[]);
+    assert_eq!(silent.energy.unaudited_parts, vec!["damper".to_owned()]);
+    let stated = mission(&with_damper(true), Scenario::Step, &[]);
+    assert!(stated.energy.unaudited_parts.is_empty());
+    let dissipated = stated
+        .energy
+        .terms
+        .iter()
+        .find(|t| t.name == "surface_damping")
+        .map(|t| t.joules)
+        .unwrap();
+    assert!(dissipated > 0.0);
+    assert!(
+        stated.energy.relative_residual < 1e-6,
+        "{:e}",
+        stated.energy.relative_residual
+    );
+    // Unstated, the damper's loss is the residual: supplied − dissipated − stored = its loss.
+    assert!(
+        (silent.energy.residual_j - dissipated).abs() < 1e-3 * dissipated,
+        "residual {} J, damper {} J",
+        silent.energy.residual_j,
+        dissipated
+    );
+}

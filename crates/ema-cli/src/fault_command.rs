@@ -140,6 +140,7 @@ pub fn mission_json(report: &MissionReport) -> Value {
             "stored_change_j": e.stored_change_j,
             "residual_j": e.residual_j,
             "relative_residual": e.relative_residual,
+            "unaudited_parts": e.unaudited_parts,
             "peak_current_a": e.peak_current_a,
             "rms_current_a": e.rms_current_a,
             "continuous_current_a": e.continuous_current_a,
@@ -283,6 +284,16 @@ pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) 
         )
     };
     line("energy-balance residual", balance);
+    if !e.unaudited_parts.is_empty() {
+        line(
+            "not in the audit",
+            format!(
+                "{}: they apply forces but state no power, so what they exchange is in the \
+                 residual",
+                e.unaudited_parts.join(", ")
+            ),
+        );
+    }
     let rating = if !e.continuous_current_a.is_finite() {
         format!(
             "the continuous rating is not defined ({} A: check thermal.* — the insulation \

@@ -194,6 +194,10 @@ pub struct EnergyMetrics {
     pub terms: Vec<TermEnergy>,
     /// Every part's stored energy.
     pub parts: Vec<PartEnergy>,
+    /// The parts that apply efforts but state no power and no energy store
+    /// ([`ema_solver::model::Model::unaudited_parts`]): what they exchange is in the
+    /// residual, which is then no longer the integration's error alone.
+    pub unaudited_parts: Vec<String>,
 }
 
 /// One chain's figures of a mission run.
@@ -774,6 +778,7 @@ pub fn run_design_mission(
         peak_surface_power_w: observer.peak_surface_power,
         terms: balance.terms,
         parts: balance.parts,
+        unaudited_parts: model.unaudited_parts().map(str::to_owned).collect(),
     };
     let faults = merged_faults(&chain_reports);
     let thermal = chain_reports

@@ -472,6 +472,21 @@ impl Model {
         }
     }
 
+    /// The parts whose energy exchange the audit cannot see: each applies efforts at nodes
+    /// (so exchanges power with them) but states no power term ([`super::Part::power_terms`])
+    /// and no energy store ([`super::Part::energy`]). What they exchange shows in the audit's
+    /// residual; a part states its power to be audited.
+    pub fn unaudited_parts(&self) -> impl Iterator<Item = &str> {
+        self.parts
+            .iter()
+            .filter(|p| {
+                !p.accesses.efforts_applied.is_empty()
+                    && p.part.power_terms().is_empty()
+                    && p.part.energy().is_empty()
+            })
+            .map(|p| p.name.as_str())
+    }
+
     /// Whether the model carries the energy audit's quadratures.
     pub fn has_energy_audit(&self) -> bool {
         self.audit.is_some()
