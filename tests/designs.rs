@@ -584,3 +584,141 @@ fn a_part_that_states_no_power_is_named_beside_the_residual() {
         dissipated
     );
 }
+
+/// A user's first-order lag of a signal, written outside the library: a state of its own, a
+/// signal read and one written; `declares_read` says whether it lists what it reads.
+#[derive(Debug, Clone)]
+struct Lag {
+    input: ema::solver::model::Signal<ema::solver::ports::Force>,
+    output: ema::solver::model::Signal<ema::solver::ports::Force>,
+    state: ema::solver::model::StateId,
+    time_constant: f64,
+    declares_read: bool,
+}
+
+impl ema::solver::model::Part for Lag {
+    fn role(&self) -> ema::solver::model::Role {
+        ema::solver::model::Role::Element
+    }
+    fn signals_read(&self) -> Vec<usize> {
+        if self.declares_read {
+            vec![self.input.index()]
+        } else {
+            Vec::new()
+        }
+    }
+    fn signals_written(&self) -> Vec<usize> {
+        vec![self.output.index()]
+    }
+    fn evaluate<S: ema::solver::scalar::Scalar>(
+        &self,
+        frame: &mut ema::solver::model::Frame<'_, S>,
+    ) {
+        let filtered = frame.state(self.state);
+        frame.set_signal(self.output, filtered);
+        let rate = (frame.signal(self.input) - filtered) * (1.0 / self.time_constant);
+        frame.set_derivative(self.state, rate);
+    }
+}
+
+/// The reference with a [`Lag`] of its aerodynamic force.
+fn with_lag(time_constant: f64, declares_read: bool) -> Design {
+    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
+    use ema::system::chain::ChainConnections;
+    use ema::system::design::ChainKind;
+    let p = EmaParameters::default();
+    Design::new(
+        "lagged",
+        Design::reference(&p).parameters().clone(),
+        move |m, cx| {
+            let p = *cx.parameters("")?;
+            let connections = ChainConnections {
+                position_command: m.input("position_command"),
+                command_rate: m.input("command_rate"),
+                surface: None,
+            };
+            let external_force = m.input("external_force");
+            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
+            let load = AerodynamicConnections {
+                surface: chain.surface,
+                external_force,
+                constant_external_force: p.load.external_force,
+            };
+            let aero_force = m.add(
+                "aero",
+                AerodynamicLoad::new(p.structure.aero_stiffness)?,
+                load,
+            )?;
+            let state = m.state("lag", "filtered");
+            let output = m.signal("lag", "output");
+            m.part(
+                "lag",
+                Lag {
+                    input: aero_force,
+                    output,
+                    state,
+                    time_constant,
+                    declares_read,
+                },
+            );
+            Ok(())
+        },
+    )
+}
+
+/// A part with a state of its own joins any analysis: the lag reads the aerodynamic force
+/// and feeds nothing back, so the closed loop's modes are the reference's and the lag adds
+/// one real pole at exactly −1/τ (kept when inert states are kept; by default the analysis
+/// drops it as a sink that influences nothing, and the modes are the reference's to the bit).
+/// Left out of its declared reads, its read is found at build and refused, naming the part.
+#[test]
+fn a_users_part_with_a_state_adds_its_pole_and_an_undeclared_read_is_refused() {
+    let time_constant = 5e-3;
+    let lagged = with_lag(time_constant, true).model().unwrap();
+    let reference = Design::reference(&EmaParameters::default())
+        .model()
+        .unwrap();
+    assert_eq!(lagged.state_count(), reference.state_count() + 1);
+    let defaults = LinearOptions::default();
+    assert_eq!(
+        analysis::modes(&lagged, &defaults).unwrap().closed_loop,
+        analysis::modes(&reference, &defaults).unwrap().closed_loop
+    );
+    let options = LinearOptions {
+        remove_inert_states: false,
+        ..LinearOptions::default()
+    };
+    let (with, without) = (
+        analysis::modes(&lagged, &options).unwrap(),
+        analysis::modes(&reference, &options).unwrap(),
+    );
+    assert_eq!(
+        with.closed_loop.modes.len(),
+        without.closed_loop.modes.len()
+    );
+    for (a, b) in with
+        .closed_loop
+        .modes
+        .iter()
+        .zip(&without.closed_loop.modes)
+    {
+        assert!((a.freq_hz / b.freq_hz - 1.0).abs() < 1e-9);
+        assert!((a.damping_ratio - b.damping_ratio).abs() < 1e-9);
+    }
+    assert_eq!(
+        with.closed_loop.real_poles.len(),
+        without.closed_loop.real_poles.len() + 1
+    );
+    assert!(
+        with.closed_loop
+            .real_poles
+            .iter()
+            .any(|p| (p.eigenvalue * time_constant + 1.0).abs() < 1e-9),
+        "{:?}",
+        with.closed_loop.real_poles
+    );
+    let error = with_lag(time_constant, false).model().unwrap_err();
+    let message = error.to_string();
+    assert!(message.contains("`lag`"), "{message}");
+    assert!(message.contains("aero_force"), "{message}");
+}

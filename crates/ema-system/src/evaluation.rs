@@ -1,11 +1,14 @@
 //! How a model's right-hand side is evaluated, and which way each model takes: visible, never
 //! a silent fallback.
 //!
-//! Contract: [`Evaluator::new`] picks, for any model, the fastest evaluation that gives the
-//! declared model's numbers: the reference's parts with every handle a constant
-//! ([`EvaluationPath::PinnedReference`], checked against the declaration at construction), or
-//! the model's own part-by-part evaluation ([`EvaluationPath::Declared`]). [`Evaluator::path`]
-//! says which was taken and [`Evaluator::path_reason`] why.
+//! Contract: [`Evaluator::for_declared`] picks, for any declared model, the fastest
+//! evaluation that gives the declared model's numbers: the reference's parts with every handle
+//! a constant ([`EvaluationPath::PinnedReference`]); each healthy library drive chain as a
+//! group of statically dispatched parts with its handles its block's base plus a table's
+//! constants, the other parts one by one ([`EvaluationPath::PinnedChains`]); or the model's
+//! own part-by-part evaluation ([`EvaluationPath::Declared`]). Each table is checked against
+//! the declaration at construction, so a mismatch costs speed, never correctness.
+//! [`Evaluator::path`] says which was taken and [`Evaluator::path_reason`] why.
 
 use crate::actuator::inputs;
 use crate::chain_slots::{
