@@ -509,43 +509,15 @@ impl ema::solver::model::Part for SurfaceDamper {
 
 /// The reference with a [`SurfaceDamper`] on its surface.
 fn with_damper(audited: bool) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::ChainKind;
-    let p = EmaParameters::default();
-    Design::new(
-        "damped",
-        Design::reference(&p).parameters().clone(),
-        move |m, cx| {
-            let p = *cx.parameters("")?;
-            let connections = ChainConnections {
-                position_command: m.input("position_command"),
-                command_rate: m.input("command_rate"),
-                surface: None,
-            };
-            let external_force = m.input("external_force");
-            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
-            let load = AerodynamicConnections {
-                surface: chain.surface,
-                external_force,
-                constant_external_force: p.load.external_force,
-            };
-            m.add(
-                "aero",
-                AerodynamicLoad::new(p.structure.aero_stiffness)?,
-                load,
-            )?;
-            m.part(
-                "damper",
-                SurfaceDamper {
-                    node: chain.surface,
-                    damping: 2e4,
-                    audited,
-                },
-            );
-            Ok(())
-        },
-    )
+    Design::reference_with("damped", &EmaParameters::default(), move |m, reference| {
+        let damper = SurfaceDamper {
+            node: reference.chain.surface,
+            damping: 2e4,
+            audited,
+        };
+        m.part("damper", damper);
+        Ok(())
+    })
 }
 
 /// A part that exchanges power without stating it is named beside the residual, which then
@@ -623,47 +595,17 @@ impl ema::solver::model::Part for Lag {
 
 /// The reference with a [`Lag`] of its aerodynamic force.
 fn with_lag(time_constant: f64, declares_read: bool) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::ChainKind;
-    let p = EmaParameters::default();
-    Design::new(
-        "lagged",
-        Design::reference(&p).parameters().clone(),
-        move |m, cx| {
-            let p = *cx.parameters("")?;
-            let connections = ChainConnections {
-                position_command: m.input("position_command"),
-                command_rate: m.input("command_rate"),
-                surface: None,
-            };
-            let external_force = m.input("external_force");
-            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
-            let load = AerodynamicConnections {
-                surface: chain.surface,
-                external_force,
-                constant_external_force: p.load.external_force,
-            };
-            let aero_force = m.add(
-                "aero",
-                AerodynamicLoad::new(p.structure.aero_stiffness)?,
-                load,
-            )?;
-            let state = m.state("lag", "filtered");
-            let output = m.signal("lag", "output");
-            m.part(
-                "lag",
-                Lag {
-                    input: aero_force,
-                    output,
-                    state,
-                    time_constant,
-                    declares_read,
-                },
-            );
-            Ok(())
-        },
-    )
+    Design::reference_with("lagged", &EmaParameters::default(), move |m, reference| {
+        let lag = Lag {
+            input: reference.aero_force,
+            output: m.signal("lag", "output"),
+            state: m.state("lag", "filtered"),
+            time_constant,
+            declares_read,
+        };
+        m.part("lag", lag);
+        Ok(())
+    })
 }
 
 /// A part with a state of its own joins any analysis: the lag reads the aerodynamic force

@@ -11,55 +11,15 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
-use ema_bench::designs::{fleet, with_surface_damper};
-use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, Integrator, LinearSolver, Problem, Sampling,
-};
+use ema_bench::designs::{MID_PROFILE_TIME as TIME, at_mid_profile, fleet, with_surface_damper};
+use ema_solver::integrate::LinearSolver;
 use ema_solver::system::OdeSystem;
-use ema_system::command::{Command, ProfileTable};
 use ema_system::design::{BuildOptions, Design};
-use ema_system::evaluation::DrivenModel;
 use ema_system::scenario::{run_declared, scenario_setup};
-use ema_system::stimulus::{InputBindings, ModelInputs};
+use ema_system::stimulus::InputBindings;
 use ema_system::{EmaParameters, Method, NoTrace, Scenario, SimulationOptions};
 use std::hint::black_box;
 use std::time::Duration;
-
-const TIME: f64 = 12.0;
-
-/// The design's model driven by the step command, and its state 12 s into the profile.
-fn at_mid_profile(design: &Design) -> (impl OdeSystem, Vec<f64>) {
-    let declared = design.build(&BuildOptions::default()).unwrap();
-    let command = Command::Profile(ProfileTable::builtin().unwrap());
-    let breakpoints = command.breakpoints();
-    let inputs = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
-    let system = DrivenModel::for_declared(&declared, inputs);
-    let initial = vec![0.0; system.dimension()];
-    let mut state = initial.clone();
-    DormandPrince::new(AdaptiveOptions {
-        max_step: 1e-3,
-        ..AdaptiveOptions::default()
-    })
-    .unwrap()
-    .solve(
-        &system,
-        &Problem {
-            start_time: 0.0,
-            end_time: TIME,
-            initial_state: &initial,
-            breakpoints: &breakpoints,
-        },
-        &Sampling::Times(vec![TIME]),
-        &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
-    )
-    .unwrap();
-    let step = Command::Step {
-        time: 0.1,
-        amplitude: 1e-3,
-    };
-    let inputs = ModelInputs::new(&declared, step, &InputBindings::standard()).unwrap();
-    (system.with_inputs(inputs), state)
-}
 
 fn bench_rhs(c: &mut Criterion) {
     let p = EmaParameters::default();
@@ -75,7 +35,8 @@ fn bench_rhs(c: &mut Criterion) {
         ("fleet4", fleet(4)),
         ("fleet10", fleet(10)),
     ] {
-        let (system, state) = at_mid_profile(&design);
+        let declared = design.build(&BuildOptions::default()).unwrap();
+        let (system, state) = at_mid_profile(&declared).unwrap();
         let system: &dyn OdeSystem = &system;
         let mut derivative = vec![0.0; state.len()];
         group.bench_function(name, |b| {

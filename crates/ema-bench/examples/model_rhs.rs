@@ -20,19 +20,13 @@
 //! the design took.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use ema_bench::designs::{fleet, with_surface_damper};
-use ema_solver::integrate::{
-    AdaptiveOptions, DormandPrince, Integrator, LinearSolver, Problem, Sampling,
-};
+use ema_bench::designs::{MID_PROFILE_TIME as TIME, at_mid_profile, fleet, with_surface_damper};
+use ema_solver::integrate::LinearSolver;
 use ema_solver::system::OdeSystem;
 use ema_system::EmaParameters;
-use ema_system::command::Command;
 use ema_system::design::{BuildOptions, Design};
-use ema_system::evaluation::DrivenModel;
-use ema_system::stimulus::{InputBindings, ModelInputs};
+use ema_system::stimulus::InputBindings;
 use std::hint::black_box;
-
-const TIME: f64 = 12.0;
 
 #[inline(never)]
 fn rhs_loop(system: &dyn OdeSystem, state: &[f64], n: usize) -> f64 {
@@ -147,35 +141,7 @@ fn main() {
         );
         return;
     }
-    let command = Command::Profile(ema_system::command::ProfileTable::builtin().unwrap());
-    let breakpoints = command.breakpoints();
-    let profile = ModelInputs::new(&declared, command, &InputBindings::standard()).unwrap();
-    let system = DrivenModel::for_declared(&declared, profile);
-    let initial = vec![0.0; system.dimension()];
-    let mut state = initial.clone();
-    DormandPrince::new(AdaptiveOptions {
-        max_step: 1e-3,
-        ..AdaptiveOptions::default()
-    })
-    .unwrap()
-    .solve(
-        &system,
-        &Problem {
-            start_time: 0.0,
-            end_time: TIME,
-            initial_state: &initial,
-            breakpoints: &breakpoints,
-        },
-        &Sampling::Times(vec![TIME]),
-        &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
-    )
-    .unwrap();
-    let step = Command::Step {
-        time: 0.1,
-        amplitude: 1e-3,
-    };
-    let system =
-        system.with_inputs(ModelInputs::new(&declared, step, &InputBindings::standard()).unwrap());
+    let (system, state) = at_mid_profile(&declared).unwrap();
     println!(
         "{name}: {} states, path {} ({})",
         system.dimension(),

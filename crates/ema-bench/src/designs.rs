@@ -6,12 +6,17 @@
 //! reference with a viscous damper from its surface to the airframe written as a part outside
 //! the library, as a user would.
 
-use ema_solver::model::{Frame, ModelBuilder, Part, Role, TranslationalNode};
+use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
+use ema_solver::model::{Frame, Part, Role, TranslationalNode};
 use ema_solver::ports::Force;
 use ema_solver::scalar::Scalar;
+use ema_solver::system::OdeSystem;
 use ema_structure::{AerodynamicConnections, AerodynamicLoad, Mass};
 use ema_system::chain::ChainConnections;
-use ema_system::design::{ChainKind, Design, ParameterSets};
+use ema_system::command::{Command, ProfileTable};
+use ema_system::design::{ChainKind, DeclaredModel, Design, ParameterSets};
+use ema_system::evaluation::DrivenModel;
+use ema_system::stimulus::{InputBindings, ModelInputs};
 use ema_system::{EmaError, EmaParameters};
 
 /// `chains` chains in pairs on `chains / 2` surfaces (see the module documentation).
@@ -74,44 +79,57 @@ impl Part for SurfaceDamper {
 
 /// The reference with a [`SurfaceDamper`] of `damping` (N·s/m) on its surface.
 pub fn with_surface_damper(parameters: &EmaParameters, damping: f64) -> Design {
-    let reference = Design::reference(parameters);
-    let sets = reference.parameters().clone();
-    Design::new("reference with a surface damper", sets, move |m, cx| {
-        declare_reference_with_damper(m, cx, damping)
-    })
+    Design::reference_with(
+        "reference with a surface damper",
+        parameters,
+        move |m, reference| {
+            let damper = SurfaceDamper {
+                node: reference.chain.surface,
+                damping,
+            };
+            m.part("damper", damper);
+            Ok(())
+        },
+    )
 }
 
-fn declare_reference_with_damper(
-    m: &mut ModelBuilder,
-    cx: &mut ema_system::design::ChainContext<'_>,
-    damping: f64,
-) -> Result<(), EmaError> {
-    let p = *cx.parameters("")?;
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let connections = ChainConnections {
-        position_command,
-        command_rate,
-        surface: None,
-    };
-    let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
-    let load = AerodynamicConnections {
-        surface: chain.surface,
-        external_force,
-        constant_external_force: p.load.external_force,
-    };
-    m.add(
-        "aero",
-        AerodynamicLoad::new(p.structure.aero_stiffness)?,
-        load,
-    )?;
-    m.part(
-        "damper",
-        SurfaceDamper {
-            node: chain.surface,
-            damping,
+/// When the right-hand side's state is taken, s into the command profile: mid-profile, with
+/// the rod moving and the contact closed (the reference's `rhs_loop` state).
+pub const MID_PROFILE_TIME: f64 = 12.0;
+
+/// `declared` driven by the 1 mm step's command, at the state it reaches
+/// [`MID_PROFILE_TIME`] into the built-in command profile (Dormand–Prince, 1 ms steps at most).
+///
+/// # Errors
+/// A model without the command's inputs; a failed solve.
+pub fn at_mid_profile(
+    declared: &DeclaredModel,
+) -> Result<(DrivenModel<ModelInputs>, Vec<f64>), EmaError> {
+    let command = Command::Profile(ProfileTable::builtin()?);
+    let breakpoints = command.breakpoints();
+    let profile = ModelInputs::new(declared, command, &InputBindings::standard())?;
+    let system = DrivenModel::for_declared(declared, profile);
+    let initial = vec![0.0; system.dimension()];
+    let mut state = initial.clone();
+    DormandPrince::new(AdaptiveOptions {
+        max_step: 1e-3,
+        ..AdaptiveOptions::default()
+    })?
+    .solve(
+        &system,
+        &Problem {
+            start_time: 0.0,
+            end_time: MID_PROFILE_TIME,
+            initial_state: &initial,
+            breakpoints: &breakpoints,
         },
-    );
-    Ok(())
+        &Sampling::Times(vec![MID_PROFILE_TIME]),
+        &mut |_t: f64, x: &[f64]| state.copy_from_slice(x),
+    )?;
+    let step = Command::Step {
+        time: 0.1,
+        amplitude: 1e-3,
+    };
+    let inputs = ModelInputs::new(declared, step, &InputBindings::standard())?;
+    Ok((system.with_inputs(inputs), state))
 }

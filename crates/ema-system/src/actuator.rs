@@ -1,4 +1,4 @@
-//! The reference EMA as a declaration: one [`DriveChain`] that owns its surface, the
+//! The reference EMA as a declaration: one [`DriveChain`](crate::chain::DriveChain) that owns its surface, the
 //! aerodynamic load on that surface, and the inputs `position_command`, `command_rate` and
 //! `external_force`; [`Actuator`] drives it with a [`Command`].
 //!
@@ -8,17 +8,15 @@
 //! `transmission_force`, `voltage`, `measured_position`; and the alias `current` for
 //! `motor_current` (the name among the linear model's outputs, `linear::OUTPUTS`).
 
-use crate::chain::{ChainConnections, ChainHandle, DriveChain};
+use crate::chain::ChainHandle;
 use crate::command::Command;
 use crate::design::Design;
 use crate::error::EmaError;
 use crate::evaluation::{EvaluationPath, Evaluator};
 use crate::parameters::EmaParameters;
 use crate::switching::ContactFlanks;
-use ema_solver::model::{Model, ModelBuilder, Signal, Simplifications};
-use ema_solver::ports::Force;
+use ema_solver::model::{Model, Simplifications};
 use ema_solver::system::OdeSystem;
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 
 pub use crate::evaluation::ReferenceParts;
 
@@ -40,42 +38,6 @@ pub fn reference_model(parameters: &EmaParameters) -> Result<(Model, ChainHandle
     let declared = Design::reference(parameters).build(&Default::default())?;
     let chain = declared.first_chain()?.handle;
     Ok((declared.model, chain))
-}
-
-/// Declares the reference topology into `m`: the inputs `position_command`, `command_rate` and
-/// `external_force`, the drive chain `chain` (the reference's, or one with faults or heating)
-/// owning its surface, and the aerodynamic load on that surface. Gives the chain's handles and
-/// the aerodynamic force, for parts declared after it (an energy audit).
-///
-/// # Errors
-/// A parameter out of range; a declaration error.
-pub fn declare_reference(
-    m: &mut ModelBuilder,
-    parameters: &EmaParameters,
-    chain: DriveChain,
-) -> Result<(ChainHandle, Signal<Force>), EmaError> {
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let chain = m.add(
-        "",
-        chain,
-        ChainConnections {
-            position_command,
-            command_rate,
-            surface: None,
-        },
-    )?;
-    let aero_force = m.add(
-        "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
-        AerodynamicConnections {
-            surface: chain.surface,
-            external_force,
-            constant_external_force: parameters.load.external_force,
-        },
-    )?;
-    Ok((chain, aero_force))
 }
 
 /// The reference EMA following a command: `dx/dt = f(x, u(t))` with

@@ -270,9 +270,7 @@ pub fn loop_margins(
     options: &LinearOptions,
     point: &LoopPoint,
 ) -> Result<StabilityMargins, EmaError> {
-    let open = state_space(model, options, Some(point), &[&point.feedback])?;
-    let i = open.input_index(&point.error)?;
-    let o = open.output_index(&point.feedback)?;
+    let (open, i, o) = open_loop(model, options, point)?;
     let stability = closed_loop_stability(&open, i, o)?;
     if !stability.is_stable() {
         // Only from a stable closed loop are the crossings a distance to instability.
@@ -299,8 +297,19 @@ pub fn open_loop_crossings(
     options: &LinearOptions,
     point: &LoopPoint,
 ) -> Result<StabilityMargins, EmaError> {
+    let (open, i, o) = open_loop(model, options, point)?;
+    Ok(stability_margins(&open, i, o, 1e-3, 1e3)?)
+}
+
+/// The open loop `point` of `model`: its state space, and the indices of its input (the error
+/// signal) and its output (the feedback).
+fn open_loop(
+    model: &Model,
+    options: &LinearOptions,
+    point: &LoopPoint,
+) -> Result<(StateSpace, usize, usize), EmaError> {
     let open = state_space(model, options, Some(point), &[&point.feedback])?;
     let i = open.input_index(&point.error)?;
     let o = open.output_index(&point.feedback)?;
-    Ok(stability_margins(&open, i, o, 1e-3, 1e3)?)
+    Ok((open, i, o))
 }

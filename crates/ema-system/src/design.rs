@@ -46,7 +46,8 @@ use crate::error::EmaError;
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
 use crate::scenario::MetricNames;
-use ema_solver::model::{Model, ModelBuilder, ModelError, Quantity, TranslationalNode};
+use ema_solver::model::{Model, ModelBuilder, ModelError, Quantity, Signal, TranslationalNode};
+use ema_solver::ports::Force;
 use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 use std::sync::Arc;
 
@@ -492,6 +493,29 @@ impl std::fmt::Debug for Design {
 
 /// The reference EMA's declaration (see [`crate::actuator::reference_model`]).
 fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Result<(), EmaError> {
+    declare_reference(m, cx).map(|_| ())
+}
+
+/// What the reference's declaration gives the parts declared after it.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceHandles {
+    /// The drive chain's handles (its surface: `chain.surface`).
+    pub chain: ChainHandle,
+    /// The aerodynamic load's force on the surface.
+    pub aero_force: Signal<Force>,
+}
+
+/// Declares the reference topology into `m` through `cx` (so that a run's faults, heating and
+/// meter reach its chain): the inputs `position_command`, `command_rate` and
+/// `external_force`, the geared drive chain of the shared set owning its surface, the
+/// aerodynamic load on that surface, and the alias `current` for `motor_current`.
+///
+/// # Errors
+/// A parameter out of range; a declaration error.
+pub fn declare_reference(
+    m: &mut ModelBuilder,
+    cx: &mut ChainContext<'_>,
+) -> Result<ReferenceHandles, EmaError> {
     let parameters = *cx.parameters("")?;
     let position_command = m.input("position_command");
     let command_rate = m.input("command_rate");
@@ -506,7 +530,7 @@ fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Res
             surface: None,
         },
     )?;
-    m.add(
+    let aero_force = m.add(
         "aero",
         AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
         AerodynamicConnections {
@@ -516,7 +540,7 @@ fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Res
         },
     )?;
     m.alias("current", "motor_current");
-    Ok(())
+    Ok(ReferenceHandles { chain, aero_force })
 }
 
 impl Design {
@@ -544,6 +568,22 @@ impl Design {
             ParameterSets::single(*parameters),
             reference_declaration,
         )
+    }
+
+    /// The reference on `parameters` with parts of one's own declared after it by `extend`
+    /// (a damper on the surface, a filter of a signal), which is given the reference's handles.
+    pub fn reference_with(
+        name: &str,
+        parameters: &EmaParameters,
+        extend: impl Fn(&mut ModelBuilder, &ReferenceHandles) -> Result<(), EmaError>
+        + Send
+        + Sync
+        + 'static,
+    ) -> Self {
+        Self::new(name, ParameterSets::single(*parameters), move |m, cx| {
+            let handles = declare_reference(m, cx)?;
+            extend(m, &handles)
+        })
     }
 
     /// Its name.

@@ -568,17 +568,8 @@ pub fn run_scenario(
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
     crate::sanity::check_plain_run(parameters)?;
-    let setup = scenario_setup(scenario, profile)?;
-    let declared = Design::reference(parameters).build(&BuildOptions::default())?;
-    Ok(run_declared(
-        &declared,
-        scenario,
-        &setup,
-        options,
-        &InputBindings::standard(),
-        trace,
-    )?
-    .report)
+    let design = Design::reference(parameters);
+    Ok(run_design_scenario(&design, scenario, profile, options, trace)?.report)
 }
 
 /// The metrics of one chain of a run.
