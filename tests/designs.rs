@@ -15,6 +15,13 @@ mod direct_drive;
 #[allow(dead_code)]
 mod tandem_panels;
 
+/// The fleets of chains the benchmarks measure (`fleet(n)`: n geared chains in pairs on
+/// shared surfaces, each under its own aerodynamic load).
+#[path = "../crates/ema-bench/src/designs.rs"]
+#[allow(dead_code)]
+mod bench_designs;
+use bench_designs::fleet;
+
 use ema::system::analysis::{self, LinearOptions, LoopPoint};
 use ema::system::design::{BuildOptions, Design};
 use ema::system::faults::FaultSchedule;
@@ -277,55 +284,6 @@ fn the_margins_of_either_chains_loop_are_the_same_and_a_bode_pair_is_named() {
     )
     .unwrap_err();
     assert!(error.to_string().contains("position_command"), "{error}");
-}
-
-/// `chains` geared chains, two on each of `chains / 2` surfaces of the reference's inertia,
-/// each surface under its own aerodynamic load: an aircraft's set of actuators.
-fn fleet(chains: usize) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::{ChainKind, ParameterSets};
-    let p = EmaParameters::default();
-    let mut sets = ParameterSets::shared(p);
-    for c in 0..chains {
-        sets = sets.with_set(&format!("chain{c}"), p);
-    }
-    Design::new("fleet", sets, move |m, cx| {
-        let position_command = m.input("position_command");
-        let command_rate = m.input("command_rate");
-        let external_force = m.input("external_force");
-        let s = cx.parameters("")?.structure;
-        for surface in 0..chains / 2 {
-            let name = format!("surface{surface}");
-            let node = m.add(
-                &name,
-                Mass::new(s.surface_mass(), "structure.surface_inertia")?,
-                (),
-            )?;
-            for side in 0..2 {
-                let chain = format!("chain{}", 2 * surface + side);
-                let connections = ChainConnections {
-                    position_command,
-                    command_rate,
-                    surface: Some(node),
-                };
-                m.scoped(&chain, |m| {
-                    cx.drive_chain(m, &chain, ChainKind::Geared, connections)
-                })?;
-            }
-            let load = AerodynamicConnections {
-                surface: node,
-                external_force,
-                constant_external_force: 0.0,
-            };
-            m.add(
-                &format!("{name}_aero"),
-                AerodynamicLoad::new(s.aero_stiffness)?,
-                load,
-            )?;
-        }
-        Ok(())
-    })
 }
 
 /// Ten chains on five surfaces (130 states, about 150 signals) run the step and the modes;
