@@ -98,6 +98,27 @@ pub enum EmaError {
         #[source]
         error: Box<EmaError>,
     },
+    /// An error in a model file, with where it is: the file (when there is one), the 1-based
+    /// line and column, and the key (its path in the document, `part[3].surface`).
+    #[error(
+        "model file{}{}{}: {error}",
+        path.as_ref().map(|p| format!(" {}", shown(p))).unwrap_or_default(),
+        location(*line, *column),
+        if key.is_empty() { String::new() } else { format!(", `{}`", shown(key)) }
+    )]
+    ModelFile {
+        /// The file, when the document came from one.
+        path: Option<String>,
+        /// 1-based line of the offending key.
+        line: Option<usize>,
+        /// 1-based column (in characters) on that line.
+        column: Option<usize>,
+        /// The key's path in the document (`part[3].surface`; empty for the document).
+        key: String,
+        /// What is wrong there.
+        #[source]
+        error: Box<EmaError>,
+    },
     /// A command-profile file that cannot be used.
     #[error(
         "command profile{}{}: {}",
@@ -225,7 +246,9 @@ impl EmaError {
     /// caller matches on to learn the kind of problem.
     pub fn root(&self) -> &EmaError {
         match self {
-            EmaError::ParameterFile { error, .. } => error.root(),
+            EmaError::ParameterFile { error, .. } | EmaError::ModelFile { error, .. } => {
+                error.root()
+            }
             other => other,
         }
     }

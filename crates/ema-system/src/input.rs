@@ -155,3 +155,63 @@ mod tests {
         assert_eq!(text, "short");
     }
 }
+
+/// Why a small text input could not be read as text.
+#[derive(Debug)]
+pub(crate) enum TextFileError {
+    /// Opening or reading it failed, or it is larger than the limit.
+    Io(EmaError),
+    /// It is not UTF-8: the 1-based line and column of the first byte that is not.
+    NotUtf8 {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column, in characters.
+        column: usize,
+    },
+}
+
+/// The text of a small input file (a parameter file, a model file): a regular file of at
+/// most `max_bytes`, read within [`MAX_READ_SECONDS`], in UTF-8. `what` names it in messages.
+pub(crate) fn read_text_file(
+    path: &Path,
+    what: &str,
+    max_bytes: u64,
+    typical: &str,
+) -> Result<String, TextFileError> {
+    let io = |source| {
+        TextFileError::Io(EmaError::Io {
+            path: format!("{what} {}", path.display()),
+            source,
+        })
+    };
+    let file = open_regular_file(path, what).map_err(TextFileError::Io)?;
+    let mut bytes = Vec::new();
+    DeadlineReader::new(file)
+        .take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {max_bytes} bytes, the limit for a {what} ({typical})"),
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = e.utf8_error().valid_up_to();
+        let prefix = String::from_utf8_lossy(e.as_bytes().get(..valid).unwrap_or(&[])).into_owned();
+        let (line, column) = line_column(&prefix, prefix.len());
+        TextFileError::NotUtf8 { line, column }
+    })
+}
+
+/// The 1-based line and column (in characters) of byte `offset` of `text`.
+pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = text.get(..end).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}

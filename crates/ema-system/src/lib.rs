@@ -69,6 +69,7 @@ pub mod gust;
 pub mod input;
 pub mod linear;
 pub mod mission;
+pub mod model_file;
 pub mod monte_carlo;
 pub mod output;
 pub mod parameters;

@@ -10,7 +10,6 @@ use ema_solver::names::edit_distance;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::Path;
 
 /// Every parameter of the reference EMA, grouped as the TOML file groups them.
@@ -280,6 +279,21 @@ impl EmaParameters {
         Ok(parameters)
     }
 
+    /// These parameters with each `KEY=VALUE` of `settings` applied in order (names, types
+    /// and choices checked setting by setting), then the ranges and the cross-field rules
+    /// checked once on the result, as [`EmaParameters::from_layers`] does.
+    ///
+    /// # Errors
+    /// The first setting that cannot be applied; then the first value out of range.
+    pub fn with_settings<S: AsRef<str>>(&self, settings: &[S]) -> Result<Self, EmaError> {
+        let mut parameters = *self;
+        for setting in settings {
+            parameters = parameters.overlay_setting(setting.as_ref())?;
+        }
+        parameters.validate()?;
+        Ok(parameters)
+    }
+
     /// Applies one `KEY=VALUE` setting with a dotted key (`prsm.clearance=5e-5`,
     /// `controller.position_sensor=lvdt`), then validates. On error the parameters are left
     /// unchanged.
@@ -295,7 +309,7 @@ impl EmaParameters {
 
     /// These parameters with one `KEY=VALUE` setting applied, checked for its key, type and
     /// choice but not for its range.
-    fn overlay_setting(&self, setting: &str) -> Result<Self, EmaError> {
+    pub(crate) fn overlay_setting(&self, setting: &str) -> Result<Self, EmaError> {
         let bad = |reason: String| EmaError::Setting {
             setting: setting.to_owned(),
             reason,
@@ -422,38 +436,23 @@ impl EmaParameters {
 /// The text of a parameter file: a regular file of at most [`MAX_PARAMETER_FILE_BYTES`], read
 /// within [`crate::input::MAX_READ_SECONDS`], in UTF-8.
 pub(crate) fn read_parameter_file(path: &Path) -> Result<String, EmaError> {
-    let name = path.display().to_string();
-    let io = |source| EmaError::Io {
-        path: format!("parameter file {name}"),
-        source,
-    };
-    let file = crate::input::open_regular_file(path, "parameter file")?;
-    let mut bytes = Vec::new();
-    crate::input::DeadlineReader::new(file)
-        .take(MAX_PARAMETER_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
-    if bytes.len() as u64 > MAX_PARAMETER_FILE_BYTES {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!(
-                "larger than {MAX_PARAMETER_FILE_BYTES} bytes, the limit for a parameter \
-                 file (a complete one is about 4 kB)"
-            ),
-        )));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        let valid = e.utf8_error().valid_up_to();
-        let prefix = String::from_utf8_lossy(e.as_bytes().get(..valid).unwrap_or(&[])).into_owned();
-        let (line, column) = line_column(&prefix, prefix.len());
-        EmaError::ParameterFile {
-            path: Some(name.clone()),
+    use crate::input::TextFileError;
+    crate::input::read_text_file(
+        path,
+        "parameter file",
+        MAX_PARAMETER_FILE_BYTES,
+        "a complete one is about 4 kB",
+    )
+    .map_err(|error| match error {
+        TextFileError::Io(error) => error,
+        TextFileError::NotUtf8 { line, column } => EmaError::ParameterFile {
+            path: Some(path.display().to_string()),
             line: Some(line),
             column: Some(column),
             error: Box::new(EmaError::Toml {
                 message: "the file is not UTF-8 text".into(),
             }),
-        }
+        },
     })
 }
 
@@ -599,16 +598,7 @@ fn field_distance(key: &str, candidate: &str) -> usize {
 
 /// 1-based line and column (in characters) of byte `offset` of `text`; an offset inside a
 /// character counts as that character.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let mut end = offset.min(text.len());
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    let before = text.get(..end).unwrap_or("");
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
-}
+pub(crate) use crate::input::line_column;
 
 /// A TOML syntax error, located.
 fn syntax_error(text: &str, error: &toml::de::Error) -> EmaError {
