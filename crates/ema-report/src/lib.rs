@@ -87,6 +87,7 @@
 mod axis;
 pub mod bode;
 pub mod chart;
+pub mod design_report;
 pub mod document;
 pub mod error;
 pub mod fault_report;

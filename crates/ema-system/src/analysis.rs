@@ -82,6 +82,16 @@ pub struct LoopPoint {
 }
 
 impl LoopPoint {
+    /// Its name in messages: `position loop` (of `right`) for a chain's position loop, else
+    /// the loop cut at its error signal.
+    pub fn name(&self) -> String {
+        match self.error.strip_suffix("position_error") {
+            Some("") => "position loop".to_owned(),
+            Some(scope) => format!("position loop of `{}`", scope.trim_end_matches('.')),
+            None => format!("loop cut at `{}`", self.error),
+        }
+    }
+
     /// The position loop of the chain whose variables are named in `scope` (`""`, `left`).
     pub fn position_loop(scope: &str) -> Self {
         let named = |local: &str| {
@@ -275,7 +285,7 @@ pub fn loop_margins(
     if !stability.is_stable() {
         // Only from a stable closed loop are the crossings a distance to instability.
         return Err(EmaError::UnstableLoop {
-            loop_name: format!("loop cut at `{}`", point.error),
+            loop_name: point.name(),
             poles: stability
                 .unstable_poles
                 .iter()

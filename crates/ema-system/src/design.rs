@@ -44,189 +44,13 @@
 use crate::chain::{ChainConnections, ChainHandle, DriveChain};
 use crate::error::EmaError;
 use crate::faults::{FaultKind, FaultSchedule};
+pub use crate::parameter_sets::ParameterSets;
 use crate::parameters::EmaParameters;
 use crate::scenario::MetricNames;
 use ema_solver::model::{Model, ModelBuilder, ModelError, Quantity, Signal, TranslationalNode};
 use ema_solver::ports::Force;
 use ema_structure::{AerodynamicConnections, AerodynamicLoad};
 use std::sync::Arc;
-
-/// Parameter sets by instance: each drive chain's under its scope (`left`), and the shared
-/// one (the top level's, empty name) that parts outside the chains read.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParameterSets {
-    sets: Vec<(String, EmaParameters)>,
-}
-
-impl ParameterSets {
-    /// One set at the top level: the reference's, whose keys have no scope (`prsm.clearance`).
-    pub fn single(parameters: EmaParameters) -> Self {
-        Self {
-            sets: vec![(String::new(), parameters)],
-        }
-    }
-
-    /// A shared set at the top level, to which [`ParameterSets::with_set`] adds the chains'.
-    pub fn shared(parameters: EmaParameters) -> Self {
-        Self::single(parameters)
-    }
-
-    /// These sets and one more under `scope` (replacing one of that name).
-    pub fn with_set(mut self, scope: &str, parameters: EmaParameters) -> Self {
-        match self.sets.iter_mut().find(|(s, _)| s == scope) {
-            Some((_, set)) => *set = parameters,
-            None => self.sets.push((scope.to_owned(), parameters)),
-        }
-        self
-    }
-
-    /// The scopes, in the order they were given (`""` for the shared set).
-    pub fn scopes(&self) -> impl Iterator<Item = &str> {
-        self.sets.iter().map(|(s, _)| s.as_str())
-    }
-
-    /// The set of `scope`.
-    ///
-    /// # Errors
-    /// [`EmaError::Model`] naming the scope and the nearest one the design has.
-    pub fn get(&self, scope: &str) -> Result<&EmaParameters, EmaError> {
-        self.sets
-            .iter()
-            .find(|(s, _)| s == scope)
-            .map(|(_, p)| p)
-            .ok_or_else(|| self.unknown(scope))
-    }
-
-    /// The set of `scope`, to change.
-    ///
-    /// # Errors
-    /// As [`ParameterSets::get`].
-    pub fn get_mut(&mut self, scope: &str) -> Result<&mut EmaParameters, EmaError> {
-        let error = self.unknown(scope);
-        self.sets
-            .iter_mut()
-            .find(|(s, _)| s == scope)
-            .map(|(_, p)| p)
-            .ok_or(error)
-    }
-
-    /// Every set, to change (a mission turns the heating on in each).
-    pub fn iter_mut(&mut self) -> impl Iterator<Item = &mut EmaParameters> {
-        self.sets.iter_mut().map(|(_, p)| p)
-    }
-
-    fn unknown(&self, scope: &str) -> EmaError {
-        EmaError::Model(ModelError::UnknownName {
-            name: format!("{scope} (as a parameter set)"),
-            suggestion: crate::error::nearest(scope, self.scopes()),
-        })
-    }
-
-    /// `key` (`right.prsm.clearance`) as the index of its set and the key within it. A key
-    /// whose first component is not a scope belongs to the shared set.
-    /// `key` (`right.prsm.clearance`) as the scope of its set and the key within it (see
-    /// [`ParameterSets::apply_setting`]).
-    ///
-    /// # Errors
-    /// A key of no set.
-    pub fn split_key<'k>(&self, key: &'k str) -> Result<(String, &'k str), EmaError> {
-        let (index, local) = self.split(key)?;
-        Ok((self.sets[index].0.clone(), local))
-    }
-
-    fn split<'k>(&self, key: &'k str) -> Result<(usize, &'k str), EmaError> {
-        if let Some((scope, rest)) = key.split_once('.')
-            && let Some(index) = self
-                .sets
-                .iter()
-                .position(|(s, _)| !s.is_empty() && s == scope)
-        {
-            return Ok((index, rest));
-        }
-        match self.sets.iter().position(|(s, _)| s.is_empty()) {
-            Some(index) => Ok((index, key)),
-            None => Err(EmaError::InvalidOption {
-                name: "parameter key".into(),
-                value: key.to_owned(),
-                allowed: format!(
-                    "a key with the scope of a parameter set in front: {}",
-                    self.scopes()
-                        .map(|s| format!("{s}.{key}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            }),
-        }
-    }
-
-    /// Applies one `[SCOPE.]KEY=VALUE` setting (`right.prsm.clearance=5e-5`), then validates
-    /// the set. On error the sets are left unchanged.
-    ///
-    /// # Errors
-    /// As [`EmaParameters::apply_setting`], with the scope in the key.
-    pub fn apply_setting(&mut self, setting: &str) -> Result<(), EmaError> {
-        let (key, value) = setting.split_once('=').unwrap_or((setting, ""));
-        let (index, local) = self.split(key.trim())?;
-        let scope = self.sets[index].0.clone();
-        self.sets[index]
-            .1
-            .apply_setting(&format!("{local}={value}"))
-            .map_err(|e| e.scoped(&scope))
-    }
-
-    /// Sets the number `[SCOPE.]KEY` to `value`, then validates the set.
-    ///
-    /// # Errors
-    /// As [`EmaParameters::set_number`], with the scope in the key.
-    pub fn set_number(&mut self, key: &str, value: f64) -> Result<(), EmaError> {
-        let (index, local) = self.split(key)?;
-        let scope = self.sets[index].0.clone();
-        self.sets[index]
-            .1
-            .set_number(local, value)
-            .map_err(|e| e.scoped(&scope))
-    }
-
-    /// The number `[SCOPE.]KEY`.
-    ///
-    /// # Errors
-    /// As [`EmaParameters::number`].
-    pub fn number(&self, key: &str) -> Result<f64, EmaError> {
-        let (index, local) = self.split(key)?;
-        let scope = &self.sets[index].0;
-        self.sets[index]
-            .1
-            .number(local)
-            .map_err(|e| e.scoped(scope))
-    }
-
-    /// Every key of every set, scoped (`left.prsm.clearance`; the shared set's unscoped).
-    pub fn keys(&self) -> Vec<String> {
-        self.sets
-            .iter()
-            .flat_map(|(scope, _)| {
-                EmaParameters::keys().into_iter().map(move |key| {
-                    if scope.is_empty() {
-                        key
-                    } else {
-                        format!("{scope}.{key}")
-                    }
-                })
-            })
-            .collect()
-    }
-
-    /// Checks every set.
-    ///
-    /// # Errors
-    /// The first value out of range, its key scoped.
-    pub fn validate(&self) -> Result<(), EmaError> {
-        for (scope, set) in &self.sets {
-            set.validate().map_err(|e| e.scoped(scope))?;
-        }
-        Ok(())
-    }
-}
 
 /// A chain with a gear, or a direct drive (the motor on the screw).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -796,7 +620,11 @@ impl Design {
         if before != after {
             return Ok(());
         }
-        let local = self.parameters.split(key).map(|(_, l)| l).unwrap_or(key);
+        let local = self
+            .parameters
+            .split_key(key)
+            .map(|(_, l)| l)
+            .unwrap_or(key);
         let acting: Vec<String> = self
             .parameters
             .scopes()

@@ -166,7 +166,7 @@ pub enum EmaError {
     /// Margins asked of a loop that is unstable closed: they mean nothing there.
     #[error(
         "the closed {} is unstable: {} with Re λ > 0 ({} 1/s), so gain and phase margins are \
-         not meaningful (see the modes)",
+         not meaningful (see the closed-loop modes)",
         shown(loop_name),
         count_poles(poles.iter().map(|p| p.1)),
         poles.iter().map(|p| eigenvalue_text(p.0, p.1)).collect::<Vec<_>>().join(", ")
@@ -284,6 +284,18 @@ impl EmaError {
                     key: prefixed(&p.key),
                     ..p
                 })
+            }
+            // An option named by a parameter key (`thermal.enabled`).
+            EmaError::InvalidOption {
+                name,
+                value,
+                allowed,
+            } if SECTIONS.iter().any(|s| name.starts_with(&format!("{s}."))) => {
+                EmaError::InvalidOption {
+                    name: prefixed(&name),
+                    value,
+                    allowed,
+                }
             }
             other => other,
         }

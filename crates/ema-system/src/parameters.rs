@@ -457,7 +457,7 @@ pub(crate) fn read_parameter_file(path: &Path) -> Result<String, EmaError> {
 }
 
 /// `error` of the document read from `path`, naming the file.
-fn in_file(path: &Path, error: EmaError) -> EmaError {
+pub(crate) fn in_file(path: &Path, error: EmaError) -> EmaError {
     let name = path.display().to_string();
     match error {
         EmaError::ParameterFile {

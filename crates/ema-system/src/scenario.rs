@@ -239,8 +239,14 @@ pub trait TraceSink {
     fn record(&mut self, time: f64, state: &[f64], inputs: &[f64], signals: &[f64]);
 
     /// Whether the sink reads the signals: computing them costs one evaluation of the
-    /// right-hand side per sample, which a sink that drops everything does not need.
+    /// right-hand side per sample. A sink that does not is given an empty slice.
     fn wants_signals(&self) -> bool {
+        true
+    }
+
+    /// Whether the sink reads the samples at all (one that drops everything does not, and is
+    /// not called).
+    fn wants_samples(&self) -> bool {
         true
     }
 }
@@ -258,6 +264,10 @@ impl TraceSink for NoTrace {
     fn record(&mut self, _time: f64, _state: &[f64], _inputs: &[f64], _signals: &[f64]) {}
 
     fn wants_signals(&self) -> bool {
+        false
+    }
+
+    fn wants_samples(&self) -> bool {
         false
     }
 }
@@ -567,7 +577,6 @@ pub fn run_scenario(
     options: &SimulationOptions,
     trace: &mut dyn TraceSink,
 ) -> Result<RunReport, EmaError> {
-    crate::sanity::check_plain_run(parameters)?;
     let design = Design::reference(parameters);
     Ok(run_design_scenario(&design, scenario, profile, options, trace)?.report)
 }
@@ -598,7 +607,8 @@ pub struct ModelRun {
 /// Runs `scenario` on `design` (no fault); `profile` replaces the built-in profile.
 ///
 /// # Errors
-/// As [`run_declared`].
+/// A set with `thermal.enabled` (the heating runs in a mission,
+/// [`crate::mission::run_design_mission`]); as [`run_declared`].
 pub fn run_design_scenario(
     design: &Design,
     scenario: Scenario,
@@ -606,6 +616,10 @@ pub fn run_design_scenario(
     options: &SimulationOptions,
     trace: &mut dyn TraceSink,
 ) -> Result<ModelRun, EmaError> {
+    let sets = design.parameters();
+    for scope in sets.scopes() {
+        crate::sanity::check_plain_run(sets.get(scope)?).map_err(|e| e.scoped(scope))?;
+    }
     let setup = scenario_setup(scenario, profile)?;
     let declared = design.build(&BuildOptions::default())?;
     run_declared(
@@ -652,13 +666,15 @@ pub fn run_declared(
     if accumulators.is_empty() {
         declared.first_chain()?;
     }
-    let wants_signals = trace.wants_signals();
     trace.begin(model);
+    let wants_signals = trace.wants_signals();
+    let wants_samples = trace.wants_samples();
     let observer = ScenarioObserver {
         system: &system,
         accumulators: &mut accumulators,
         trace,
         wants_signals,
+        wants_samples,
         derivative: vec![0.0; model.state_count()],
         signals: vec![0.0; model.signal_count()],
     };
@@ -721,6 +737,7 @@ struct ScenarioObserver<'a> {
     accumulators: &'a mut [MetricAccumulator],
     trace: &'a mut dyn TraceSink,
     wants_signals: bool,
+    wants_samples: bool,
     derivative: Vec<f64>,
     signals: Vec<f64>,
 }
@@ -742,6 +759,11 @@ impl Observer for ScenarioObserver<'_> {
                     .evaluate(state, inputs, derivative, signals);
                 trace.record(time, state, inputs, signals);
             });
+        } else if self.wants_samples {
+            // A sink that reads no signal still sees every sample, without their evaluation.
+            let trace = &mut *self.trace;
+            self.system
+                .at_time(time, |inputs| trace.record(time, state, inputs, &[]));
         }
     }
 
