@@ -2,13 +2,15 @@
 
 use clap::Args;
 use ema_solver::integrate::SolverError;
+use ema_system::design::Design;
 use ema_system::error::{format_number, shown};
+use ema_system::model_file::ModelFile;
 use ema_system::output::{CsvTrace, RunInputs};
 use ema_system::sanity::relative_error_undefined_reason;
 use ema_system::sweep::scenario_metrics;
 use ema_system::{
     EmaError, EmaParameters, Method, Metrics, NoTrace, ProfileTable, RunReport, Scenario,
-    SimulationOptions, TraceSink, run_scenario,
+    SimulationOptions, TraceSink,
 };
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -16,27 +18,61 @@ use std::path::PathBuf;
 /// Any error a command returns.
 pub type CliError = Box<dyn std::error::Error + Send + Sync>;
 
-/// `--config FILE` and repeatable `--set KEY=VALUE`, shared by every command.
+/// `--model FILE`, `--config FILE` and repeatable `--set KEY=VALUE`, shared by every command.
 #[derive(Debug, Args, Clone, Default)]
 pub struct ParameterArgs {
-    /// A (partial) TOML parameter file over the defaults.
+    /// A model file (docs/models.md, e.g. models/redundant_pair.toml) instead of the
+    /// reference actuator; the keys of --config and --set are then scoped by the model's
+    /// parameter sets (`--set right.prsm.clearance=5e-5`; `[right.prsm]` in a file).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// A (partial) TOML parameter file over the defaults (with --model: the shared set's
+    /// sections at the top, `[right.prsm]` for a set's).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Override one parameter by its dotted key, e.g. `--set prsm.clearance=5e-5`
-    /// (repeatable, applied after --config).
+    /// (repeatable, applied after --config; with --model, scoped: `right.prsm.clearance=5e-5`).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub settings: Vec<String>,
 }
 
 impl ParameterArgs {
-    /// The defaults, then the file, then each setting in order, validated as a whole.
+    /// The reference's parameters: the defaults, then the file, then each setting in order,
+    /// validated as a whole. Refused with `--model`, whose parameters are sets
+    /// ([`ParameterArgs::design`]).
     pub fn load(&self) -> Result<EmaParameters, EmaError> {
+        if let Some(model) = &self.model {
+            return Err(EmaError::InvalidOption {
+                name: "--model".into(),
+                value: model.display().to_string(),
+                allowed: "no model file for this command: it runs the reference actuator only"
+                    .into(),
+            });
+        }
         EmaParameters::from_layers(self.config.as_deref(), &self.settings)
     }
 
-    /// The run's inputs so far: the parameter file, if any.
+    /// What the command runs: the model file's design with --config and --set applied to its
+    /// sets, or the reference on the layered parameters.
+    pub fn design(&self) -> Result<Design, EmaError> {
+        let Some(path) = &self.model else {
+            return Ok(Design::reference(&self.load()?));
+        };
+        let file = ModelFile::load(path)?;
+        let mut sets = file.parameters().clone();
+        if let Some(config) = &self.config {
+            sets.merge_toml_file(config)?;
+        }
+        let sets = sets.with_settings(&self.settings)?;
+        Ok(file.design().with_parameters(sets))
+    }
+
+    /// The run's inputs so far: the model file and the parameter file, if any.
     pub fn inputs(&self) -> RunInputs {
         let mut inputs = RunInputs::new();
+        if let Some(model) = &self.model {
+            inputs.add("model file", model);
+        }
         if let Some(config) = &self.config {
             inputs.add("parameter file", config);
         }
@@ -51,10 +87,15 @@ pub struct ParamsArgs {
     parameters: ParameterArgs,
 }
 
-/// Prints the parameter set as commented TOML.
+/// Prints the parameter set as commented TOML (every set of a model file, scoped).
 pub fn params(args: &ParamsArgs) -> Result<(), CliError> {
-    let parameters = args.parameters.load()?;
-    out!("{}", parameters.to_commented_toml()?);
+    if args.parameters.model.is_some() {
+        let design = args.parameters.design()?;
+        out!("{}", design.parameters().to_commented_toml()?);
+    } else {
+        let parameters = args.parameters.load()?;
+        out!("{}", parameters.to_commented_toml()?);
+    }
     Ok(())
 }
 
@@ -288,7 +329,8 @@ pub struct SimulateArgs {
     mission: crate::fault_command::MissionArgs,
 }
 
-/// Runs a scenario and prints its metrics.
+/// Runs a scenario and prints its metrics: of the reference, or of `--model`'s design with
+/// every chain's metrics.
 pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
     let scenario: Scenario = args.scenario.parse()?;
     if let (Scenario::Step, Some(_)) = (scenario, &args.profile) {
@@ -311,11 +353,15 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
         inputs.add("command profile", profile);
     }
     let config = args.parameters.config.as_deref();
-    let mut parameters = args.parameters.load()?;
-    parameters.thermal.enabled |= args.mission.thermal;
+    let design = args.parameters.design()?;
+    let sets = design.parameters();
+    let heated = sets
+        .scopes()
+        .filter_map(|scope| sets.get(scope).ok())
+        .any(|set| set.thermal.enabled);
     // The faults are read first: a gust file they name is an input too. A parameter set with
     // the thermal network on is a mission run, as `--thermal` is.
-    let faults = if args.mission.is_mission(config)? || parameters.thermal.enabled {
+    let faults = if args.mission.is_mission(config)? || heated {
         Some(args.mission.schedule(config)?)
     } else {
         None
@@ -339,8 +385,8 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
     if let Some(faults) = faults {
         let mission = args.mission.options();
         let run = |trace: &mut dyn TraceSink| {
-            ema_system::mission::run_mission(
-                &parameters,
+            ema_system::mission::run_design_mission(
+                &design,
                 scenario,
                 profile.as_ref(),
                 &faults,
@@ -350,16 +396,7 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
             )
             .map_err(|e| with_hint(e, &options))
         };
-        let report = match &args.out {
-            Some(path) => {
-                let file = inputs.create(path)?;
-                let mut trace = CsvTrace::new(file)?;
-                let report = run(&mut trace)?;
-                trace.finish()?.commit()?;
-                report
-            }
-            None => run(&mut NoTrace)?,
-        };
+        let report = traced(&args.out, &inputs, run)?;
         if verbose {
             crate::report(&format!(
                 "evaluation: {}; {}",
@@ -379,51 +416,84 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    let report = match &args.out {
+    let run = |trace: &mut dyn TraceSink| {
+        ema_system::scenario::run_design_scenario(
+            &design,
+            scenario,
+            profile.as_ref(),
+            &options,
+            trace,
+        )
+        .map_err(|e| with_hint(e, &options))
+    };
+    let run = traced(&args.out, &inputs, run)?;
+    if verbose {
+        // The run built the same evaluator from the same declared model.
+        let declared = design.build(&ema_system::design::BuildOptions::default())?;
+        let evaluator = ema_system::evaluation::Evaluator::for_declared(&declared);
+        crate::report(&format!(
+            "evaluation: {} ({}); {}",
+            evaluator.path(),
+            evaluator.path_reason(),
+            linear_solver_used(&run.report.statistics)
+        ));
+    }
+    let several = run.chains.len() > 1;
+    if args.json {
+        let mut object = report_json(&run.report);
+        if several && let Value::Object(map) = &mut object {
+            let chains: serde_json::Map<String, Value> = run
+                .chains
+                .iter()
+                .map(|c| (c.chain.clone(), metrics_json(&c.metrics)))
+                .collect();
+            map.insert("chains".into(), Value::Object(chains));
+        }
+        outln!("{}", serde_json::to_string_pretty(&object)?);
+    } else {
+        out!("{}", report_text(scenario, &run.report));
+        if several {
+            for chain in &run.chains {
+                let report = RunReport {
+                    metrics: chain.metrics,
+                    ..run.report
+                };
+                let text = report_text(scenario, &report);
+                // The chain's metrics, without the scenario line and the solver's.
+                outln!("chain {}", chain.chain);
+                for line in text
+                    .lines()
+                    .skip(1)
+                    .filter(|l| !l.trim_start().starts_with("solver"))
+                {
+                    outln!("{line}");
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs `run` with the trace of `--out` (written whole under a temporary name, then committed)
+/// or none.
+fn traced<R>(
+    out: &Option<PathBuf>,
+    inputs: &RunInputs,
+    run: impl FnOnce(&mut dyn TraceSink) -> Result<R, CliError>,
+) -> Result<R, CliError> {
+    match out {
         Some(path) => {
             // Created before the run, so that an unusable path is refused before any work;
             // on any error below it is dropped, which removes the temporary file and leaves
             // an existing file at `path` untouched.
             let file = inputs.create(path)?;
             let mut trace = CsvTrace::new(file)?;
-            let report = run_scenario(
-                &parameters,
-                scenario,
-                profile.as_ref(),
-                &options,
-                &mut trace as &mut dyn TraceSink,
-            )
-            .map_err(|e| with_hint(e, &options))?;
+            let result = run(&mut trace)?;
             trace.finish()?.commit()?;
-            report
+            Ok(result)
         }
-        None => run_scenario(
-            &parameters,
-            scenario,
-            profile.as_ref(),
-            &options,
-            &mut NoTrace,
-        )
-        .map_err(|e| with_hint(e, &options))?,
-    };
-    if verbose {
-        // The run built the same evaluator from the same declared model.
-        let declared = ema_system::design::Design::reference(&parameters)
-            .build(&ema_system::design::BuildOptions::default())?;
-        let evaluator = ema_system::evaluation::Evaluator::for_declared(&declared);
-        crate::report(&format!(
-            "evaluation: {} ({}); {}",
-            evaluator.path(),
-            evaluator.path_reason(),
-            linear_solver_used(&report.statistics)
-        ));
+        None => run(&mut NoTrace),
     }
-    if args.json {
-        outln!("{}", serde_json::to_string_pretty(&report_json(&report))?);
-    } else {
-        out!("{}", report_text(scenario, &report));
-    }
-    Ok(())
 }
 
 /// Which linear solver the implicit methods factorised with, from a run's statistics.

@@ -119,7 +119,7 @@ pub fn mission_json(report: &MissionReport) -> Value {
         })
     });
     let e = &report.energy;
-    json!({
+    let mut object = json!({
         "scenario": scenario,
         "faults": faults,
         "thermal": thermal,
@@ -153,7 +153,14 @@ pub fn mission_json(report: &MissionReport) -> Value {
         "steps": report.statistics.accepted_steps,
         "rejected_steps": report.statistics.rejected_steps,
         "wall_time_s": report.wall_time_s,
-    })
+    });
+    if report.chains.len() > 1
+        && let Value::Object(map) = &mut object
+    {
+        // A model of several chains: each chain's figures under its scope.
+        map.insert("chains".into(), json!(report.chains));
+    }
+    object
 }
 
 /// A mission run's metrics as text: the scenario's (as a plain run prints them), then the
@@ -327,6 +334,28 @@ pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) 
             watts(e.peak_surface_power_w)
         ),
     );
+    if report.chains.len() > 1 {
+        for chain in &report.chains {
+            let faults = chain.faults.map_or_else(
+                || "no fault".to_owned(),
+                |f| {
+                    format!(
+                        "peak contact force {}, detection {}",
+                        newtons(f.peak_contact_force_n),
+                        f.detection_time_s
+                            .map_or("none".to_owned(), |t| format!("{t:.4} s after the onset"))
+                    )
+                },
+            );
+            line(
+                &format!("chain {}", chain.chain),
+                format!(
+                    "{faults}; peak current {:.2} A, RMS {:.2} A",
+                    chain.peak_current_a, chain.rms_current_a
+                ),
+            );
+        }
+    }
     text
 }
 

@@ -2,13 +2,11 @@
 
 use crate::commands::{CliError, ParameterArgs};
 use clap::Args;
-use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, closed_loop_stability, log_space};
+use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, log_space};
 use ema_system::EmaError;
+use ema_system::analysis;
 use ema_system::error::format_number;
-use ema_system::linear::{
-    BodeReport, LinearOptions, LoopConfiguration, OPEN_LOOP_INPUT, OUTPUTS, frequency_response,
-    linear_model, modes as modal_report, position_loop_margins,
-};
+use ema_system::linear::{BodeReport, LinearOptions, OUTPUTS};
 use serde_json::{Value, json};
 
 /// Options of the linearisation shared by the linear commands.
@@ -38,6 +36,14 @@ impl LinearArgs {
             ..LinearOptions::default()
         }
     }
+}
+
+/// What `ema modes` prints.
+struct ModesView {
+    structural: ModalAnalysis,
+    closed_loop: ModalAnalysis,
+    /// The series formula of a single chain on its own surface.
+    series_formula_hz: Option<f64>,
 }
 
 /// Options of `ema modes`.
@@ -177,10 +183,18 @@ fn table(title: &str, analysis: &ModalAnalysis) -> String {
     text
 }
 
-/// Prints the structural and closed-loop modes.
+/// Prints the structural and closed-loop modes of the reference or of `--model`'s design.
 pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
-    let parameters = args.parameters.load()?;
-    let report = modal_report(&parameters, &args.linear.options())?;
+    let declared = args
+        .parameters
+        .design()?
+        .build(&ema_system::design::BuildOptions::default())?;
+    let modes = analysis::modes(&declared.model, &args.linear.options())?;
+    let report = ModesView {
+        structural: modes.structural,
+        closed_loop: modes.closed_loop,
+        series_formula_hz: declared.series_formula_hz(),
+    };
     if args.json {
         let unstable = |analysis: &ModalAnalysis| -> Vec<Value> {
             analysis
@@ -211,10 +225,12 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
             table("structural modes (motor shaft clamped)", &report.structural)
         );
         out!("{}", table("closed-loop modes", &report.closed_loop));
-        outln!(
-            "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {} Hz",
-            compact(report.series_formula_hz, 3)
-        );
+        if let Some(series) = report.series_formula_hz {
+            outln!(
+                "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {} Hz",
+                compact(series, 3)
+            );
+        }
         for statement in [
             instability("the structure (motor shaft clamped)", &report.structural),
             instability("the closed loop", &report.closed_loop),
@@ -231,11 +247,13 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
 /// Options of `ema bode`.
 #[derive(Debug, Args)]
 pub struct BodeArgs {
-    /// Input: `position_command` (m) or `external_force` (N).
+    /// Input: `position_command` (m) or `external_force` (N); with --model, any of the
+    /// model's inputs but the command's slope.
     #[arg(long)]
     input: String,
     /// Output (SI units): rod_position, surface_position, motor_position, housing_position,
-    /// nut_position, measured_position, transmission_force, contact_force or current.
+    /// nut_position, measured_position, transmission_force, contact_force or current; any
+    /// state, signal or alias of the model (`left.rod_position` with --model).
     #[arg(long)]
     output: String,
     /// Lowest frequency, Hz.
@@ -263,24 +281,51 @@ pub struct BodeArgs {
     linear: LinearArgs,
 }
 
-/// Inputs of `ema bode`.
-pub const BODE_INPUTS: [&str; 2] = ["position_command", "external_force"];
-
 /// Most frequencies one `ema bode` evaluates.
 pub const MAX_BODE_POINTS: usize = 100_000;
 
-/// Checks the options of `ema bode` that the analysis does not: names and point counts.
-fn check_bode_args(args: &BodeArgs) -> Result<(), EmaError> {
+/// Checks the options of `ema bode` that the analysis does not: the input and output among
+/// `model`'s names, and the point counts.
+fn check_bode_args(args: &BodeArgs, model: &ema_solver::model::Model) -> Result<(), EmaError> {
     let bad = |name: &str, value: String, allowed: String| EmaError::InvalidOption {
         name: name.to_owned(),
         value,
         allowed,
     };
-    if !BODE_INPUTS.contains(&args.input.as_str()) {
-        return Err(bad("--input", args.input.clone(), BODE_INPUTS.join(" | ")));
+    // The command's slope is read only by the feed-forward: the command itself is the input.
+    let inputs: Vec<&str> = model
+        .input_names()
+        .iter()
+        .map(String::as_str)
+        .filter(|name| *name != "command_rate" && !name.ends_with(".command_rate"))
+        .collect();
+    if !inputs.contains(&args.input.as_str()) {
+        return Err(bad("--input", args.input.clone(), inputs.join(" | ")));
     }
-    if !OUTPUTS.contains(&args.output.as_str()) {
-        return Err(bad("--output", args.output.clone(), OUTPUTS.join(" | ")));
+    if model.quantity(&args.output).is_err() {
+        // The reference's usual outputs, or the model's states, as examples; any state,
+        // signal or alias of the model is an output.
+        let examples: Vec<&str> = if OUTPUTS.iter().all(|o| model.quantity(o).is_ok()) {
+            OUTPUTS.to_vec()
+        } else {
+            model.state_names().iter().map(String::as_str).collect()
+        };
+        let names = model
+            .state_names()
+            .iter()
+            .chain(model.signal_names())
+            .map(String::as_str);
+        let nearest = ema_system::error::nearest(&args.output, names)
+            .map(|n| format!(" (did you mean `{n}`?)"))
+            .unwrap_or_default();
+        return Err(bad(
+            "--output",
+            args.output.clone(),
+            format!(
+                "a state, signal or alias of the model, e.g. {}{nearest}",
+                examples.join(" | ")
+            ),
+        ));
     }
     match &args.frequencies {
         Some(list) if list.is_empty() || list.len() > MAX_BODE_POINTS => Err(bad(
@@ -340,14 +385,14 @@ fn check_bode_points(report: &BodeReport) -> Result<(), EmaError> {
 
 /// Prints a closed-loop frequency response.
 pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
-    check_bode_args(args)?;
-    let parameters = args.parameters.load()?;
+    let model = args.parameters.design()?.model()?;
+    check_bode_args(args, &model)?;
     let frequencies = match &args.frequencies {
         Some(list) => list.clone(),
         None => log_space(args.f_min, args.f_max, args.points)?,
     };
-    let report = frequency_response(
-        &parameters,
+    let report = analysis::frequency_response(
+        &model,
         &args.linear.options(),
         &args.input,
         &args.output,
@@ -400,42 +445,66 @@ pub struct MarginsArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// With --model: the chain whose position loop is broken (its scope, e.g. `right`);
+    /// required when the model has several.
+    #[arg(long = "loop", value_name = "CHAIN")]
+    chain: Option<String>,
     #[command(flatten)]
     parameters: ParameterArgs,
     #[command(flatten)]
     linear: LinearArgs,
 }
 
-/// Prints the position loop's stability margins.
+/// Prints the stability margins of a chain's position loop.
 pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
-    let parameters = args.parameters.load()?;
-    let options = args.linear.options();
-    // Margins are a distance to instability only from a stable closed loop: check it first.
-    let open_loop = linear_model(
-        &parameters,
-        &options,
-        LoopConfiguration::OpenAtPositionError,
-    )?;
-    let stability = closed_loop_stability(
-        &open_loop,
-        open_loop.input_index(OPEN_LOOP_INPUT)?,
-        open_loop.output_index("measured_position")?,
-    )?;
-    if !stability.is_stable() {
-        let poles: Vec<String> = stability
-            .unstable_poles
+    let declared = args
+        .parameters
+        .design()?
+        .build(&ema_system::design::BuildOptions::default())?;
+    let scopes: Vec<&str> = declared.chains.iter().map(|c| c.scope.as_str()).collect();
+    let listed = || {
+        scopes
             .iter()
-            .map(|l| eigenvalue_text(l.re, l.im))
-            .collect();
-        return Err(format!(
-            "the closed position loop is unstable: {} with Re λ > 0 ({} 1/s), so gain and \
-             phase margins are not meaningful (see `ema modes`)",
-            count_poles(stability.unstable_poles.iter().map(|l| l.im)),
-            poles.join(", ")
-        )
-        .into());
-    }
-    let m = position_loop_margins(&parameters, &options)?;
+            .map(|s| {
+                if s.is_empty() {
+                    "\"\" (the top level)"
+                } else {
+                    s
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let chain = match (&args.chain, scopes.as_slice()) {
+        (Some(chain), _) if scopes.contains(&chain.as_str()) => chain.clone(),
+        (Some(chain), _) => {
+            return Err(EmaError::InvalidOption {
+                name: "--loop".into(),
+                value: chain.clone(),
+                allowed: format!("a chain of the model: {}", listed()),
+            }
+            .into());
+        }
+        (None, [only]) => (*only).to_owned(),
+        (None, _) => {
+            return Err(EmaError::InvalidOption {
+                name: "--loop".into(),
+                value: "none".into(),
+                allowed: format!(
+                    "the chain whose position loop is broken: the model has {}",
+                    listed()
+                ),
+            }
+            .into());
+        }
+    };
+    // The library refuses an unstable closed loop: margins are a distance to instability
+    // only from a stable one.
+    let m = analysis::loop_margins(
+        &declared.model,
+        &args.linear.options(),
+        &analysis::LoopPoint::position_loop(&chain),
+    )?;
     for (quantity, value) in [
         ("gain_margin_db", m.gain_margin_db),
         ("phase_margin_deg", m.phase_margin_deg),
@@ -462,7 +531,13 @@ pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
         let show = |v: Option<f64>, unit: &str| {
             v.map_or("none in range".to_owned(), |v| format!("{v:.3} {unit}"))
         };
-        outln!("position loop (broken at the position error, unity negative feedback)");
+        if chain.is_empty() {
+            outln!("position loop (broken at the position error, unity negative feedback)");
+        } else {
+            outln!(
+                "position loop of {chain} (broken at its position error, unity negative feedback)"
+            );
+        }
         outln!(
             "  gain margin      {} at {}",
             show(m.gain_margin_db, "dB"),

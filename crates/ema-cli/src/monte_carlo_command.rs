@@ -5,8 +5,8 @@ use crate::sweep_command::{check_threads, progress_bar};
 use clap::Args;
 use ema_system::EmaError;
 use ema_system::monte_carlo::{
-    MAX_SAMPLES, MonteCarloOptions, MonteCarloSample, ToleranceSet, metric_names, run_monte_carlo,
-    sample_metrics,
+    MAX_SAMPLES, MonteCarloOptions, MonteCarloSample, ToleranceSet, metric_names,
+    run_design_monte_carlo, sample_metrics,
 };
 use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
@@ -15,7 +15,8 @@ use std::path::PathBuf;
 /// Options of `ema montecarlo`.
 #[derive(Debug, Args)]
 pub struct MonteCarloArgs {
-    /// The tolerance file: one quoted table per dotted key, e.g. `["prsm.clearance"]` with
+    /// The tolerance file: one quoted table per dotted key (scoped with --model:
+    /// `["right.prsm.clearance"]`), e.g. `["prsm.clearance"]` with
     /// `distribution = "uniform"`, `lower`, `upper`; or `distribution = "normal"` with `sigma`
     /// (SI) or `relative_sigma`, optional `mean` (default: the nominal value) and
     /// `truncate = [lower, upper]`.
@@ -118,16 +119,17 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
             inputs.check(&dir.join(name))?;
         }
     }
-    let base = args.parameters.load()?;
+    let design = args.parameters.design()?;
     // An I/O error names the file already; one about the content does not.
-    let tolerances =
-        ToleranceSet::from_path(&args.tolerances, &base).map_err(|error| -> CliError {
+    let tolerances = ToleranceSet::from_path_for(&args.tolerances, design.parameters()).map_err(
+        |error| -> CliError {
             match error {
                 EmaError::Io { .. } => error.into(),
                 other => format!("tolerance file {}: {other}", args.tolerances.display()).into(),
             }
-        })?;
-    ema_system::sanity::check_tolerance_bounds(&base, &tolerances)?;
+        },
+    )?;
+    ema_system::sanity::check_tolerance_bounds_for(design.parameters(), &tolerances)?;
     let scenario: ema_system::Scenario = args.scenario.parse()?;
     if !(1..=MAX_SAMPLES).contains(&args.samples) {
         return Err(EmaError::InvalidOption {
@@ -151,9 +153,13 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         "samples",
     );
     let started = std::time::Instant::now();
-    let samples = run_monte_carlo(&base, &tolerances, &options, 0..args.samples, &|done, _| {
-        bar.set_position(done as u64)
-    })?;
+    let samples = run_design_monte_carlo(
+        &design,
+        &tolerances,
+        &options,
+        0..args.samples,
+        &|done, _| bar.set_position(done as u64),
+    )?;
     let wall_time_s = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
 

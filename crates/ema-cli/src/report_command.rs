@@ -1,5 +1,6 @@
 //! `ema report`: every study of the article on the current parameters, as figures (SVG and
-//! PNG), `index.html` (self-contained) and `summary.md`.
+//! PNG), `index.html` (self-contained) and `summary.md`; with `--model`, the studies that
+//! apply to the model's design (`ema_system::design_studies`).
 //!
 //! The command only parses, shows progress and writes: the studies run in
 //! `ema_system::studies`, the document is built by `ema_report::studies::study_report`.
@@ -31,11 +32,14 @@ pub struct ReportArgs {
 
 /// Runs every study and writes the report.
 pub fn report(args: &ReportArgs) -> Result<(), CliError> {
-    let base = args.parameters.load()?;
     let inputs = args.parameters.inputs();
     for name in ["index.html", "summary.md"] {
         inputs.check(&args.out_dir.join(name))?;
     }
+    if args.parameters.model.is_some() {
+        return design_report(args, &inputs);
+    }
+    let base = args.parameters.load()?;
     prepare_directories(&args.out_dir)?;
     let bar = if args.quiet || !std::io::stdout().is_terminal() {
         ProgressBar::hidden()
@@ -65,6 +69,30 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     if !args.quiet {
         outln!(
             "report written to {} (index.html, summary.md, figures/) in {:.1} s",
+            args.out_dir.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// The report of `--model`'s design: the studies that apply to any design.
+fn design_report(
+    args: &ReportArgs,
+    inputs: &ema_system::output::RunInputs,
+) -> Result<(), CliError> {
+    let design = args.parameters.design()?;
+    prepare_directories(&args.out_dir)?;
+    let started = Instant::now();
+    let studies =
+        ema_system::design_studies::run_design_studies(&design, &args.solver.try_options()?)?;
+    let document =
+        ema_report::design_report::design_report(&studies, started.elapsed().as_secs_f64());
+    document.write_guarded(&args.out_dir, inputs)?;
+    if !args.quiet {
+        outln!(
+            "report of {} written to {} (index.html, summary.md, figures/) in {:.1} s",
+            studies.name,
             args.out_dir.display(),
             started.elapsed().as_secs_f64()
         );

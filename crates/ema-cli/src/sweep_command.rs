@@ -4,7 +4,7 @@ use crate::commands::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_system::EmaError;
 use ema_system::error::{format_number, shown};
-use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
+use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_design_sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
@@ -12,7 +12,8 @@ use std::io::IsTerminal;
 /// Options of `ema sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// The swept parameter's dotted key, e.g. `prsm.clearance`.
+    /// The swept parameter's dotted key, e.g. `prsm.clearance` (with --model, scoped:
+    /// `right.prsm.clearance`).
     #[arg(long)]
     param: String,
     /// Its values: `v1,v2,...`, `lin:START:STOP:COUNT` or `log:START:STOP:COUNT` (SI units).
@@ -79,9 +80,9 @@ pub fn progress_bar(shown: bool, total: u64, unit: &str) -> ProgressBar {
 
 /// Runs the sweep and prints its rows.
 pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
-    let base = args.parameters.load()?;
+    let design = args.parameters.design()?;
     let scenario: SweepScenario = args.scenario.parse()?;
-    let mut axes = vec![SweepAxis::parse(&args.param, &args.values)?];
+    let mut axes = vec![SweepAxis::parse_for(&design, &args.param, &args.values)?];
     if let (Some(key), Some(values)) = (&args.param2, &args.values2) {
         if key.trim() == args.param.trim() {
             return Err(format!(
@@ -91,10 +92,10 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
             )
             .into());
         }
-        axes.push(SweepAxis::parse(key, values)?);
+        axes.push(SweepAxis::parse_for(&design, key, values)?);
     }
     for axis in &axes {
-        base.check_values(&axis.key, &axis.values)?;
+        design.parameters().check_values(&axis.key, &axis.values)?;
     }
     let total = axes
         .iter()
@@ -120,7 +121,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         threads: args.threads,
         ..SweepOptions::default()
     };
-    let rows = run_sweep(&base, &axes, scenario, &options, &|done, _| {
+    let rows = run_design_sweep(&design, &axes, scenario, &options, &|done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();

@@ -1119,6 +1119,110 @@ const CASES: &[Case] = &[
             "margins are not meaningful",
         ],
     ),
+    // ---- model files ------------------------------------------------------------------------
+    with_files(
+        "model file: unknown part type",
+        &[(
+            "m.toml",
+            Text("[[part]]\nname = \"\"\ntype = \"drive_chian\"\n"),
+        )],
+        "modes --model m.toml",
+        &[
+            "model file m.toml, line 3, column 1",
+            "`part[1].type`",
+            "did you mean `drive_chain`",
+        ],
+    ),
+    with_files(
+        "model file: unknown key of a part",
+        &[(
+            "m.toml",
+            Text("[[part]]\nname = \"\"\ntype = \"drive_chain\"\nknid = \"direct\"\n"),
+        )],
+        "modes --model m.toml",
+        &["line 4", "`part[1].knid`", "did you mean `kind`"],
+    ),
+    with_files(
+        "model file: a connection to a node that does not exist",
+        &[(
+            "m.toml",
+            Text("[[part]]\nname = \"left\"\ntype = \"drive_chain\"\nsurface = \"surfce\"\n"),
+        )],
+        "modes --model m.toml",
+        &["line 4", "`part[1].surface`", "a node of the model: ground"],
+    ),
+    with_files(
+        "model file: a node declared after its use",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"left\"\ntype = \"drive_chain\"\nsurface = \"flap\"\n\n\
+                 [[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = 20.0\n",
+            ),
+        )],
+        "modes --model m.toml",
+        &["`part[1].surface`", "`flap` is declared further down"],
+    ),
+    with_files(
+        "model file: two parts under one name",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = 20.0\n\n\
+                 [[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = 20.0\n",
+            ),
+        )],
+        "modes --model m.toml",
+        &["`part[2].name`", "declares `flap` already"],
+    ),
+    with_files(
+        "model file: a mass out of range",
+        &[(
+            "m.toml",
+            Text("[[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = -2.0\n"),
+        )],
+        "modes --model m.toml",
+        &["line 4", "`flap.mass` = -2 is out of range"],
+    ),
+    with_files(
+        "model file: a chain's parameter out of range",
+        &[(
+            "m.toml",
+            Text(
+                "[sets.left.prsm]\nclearance = -1.0\n\n[[part]]\nname = \"left\"\n\
+                 type = \"drive_chain\"\n",
+            ),
+        )],
+        "modes --model m.toml",
+        &["line 2", "`left.prsm.clearance` = -1 is out of range"],
+    ),
+    case(
+        "model file that does not exist",
+        "modes --model missing.toml",
+        &["model file missing.toml"],
+    ),
+    with_files(
+        "a key of no set of the model",
+        &[(
+            "m.toml",
+            Text("[[part]]\nname = \"left\"\ntype = \"drive_chain\"\n"),
+        )],
+        "simulate --scenario step --model m.toml --set middle.prsm.clearance=1e-5",
+        &["middle.prsm.clearance"],
+    ),
+    with_files(
+        "margins of a model of two chains without --loop",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = 20.0\n\n\
+                 [[part]]\nname = \"left\"\ntype = \"drive_chain\"\nsurface = \"flap\"\n\n\
+                 [[part]]\nname = \"right\"\ntype = \"drive_chain\"\nsurface = \"flap\"\n",
+            ),
+        )],
+        "margins --model m.toml",
+        &["`--loop` = none", "the model has left, right"],
+    ),
     // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
     Case {
         code: 2,
