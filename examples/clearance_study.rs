@@ -2,8 +2,8 @@
 //!
 //! Run: `cargo run --release --example clearance_study`
 
-use ema::system::sweep::{SweepAxis, SweepOptions, run_typed_sweep};
-use ema::system::{EmaParameters, StepMetrics};
+use ema_actuator::system::sweep::{SweepAxis, SweepOptions, run_typed_sweep};
+use ema_actuator::system::{EmaParameters, StepMetrics};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let clearance = SweepAxis::parse("prsm.clearance", "2e-6,1e-5,2e-5,5e-5")?;

@@ -8,11 +8,11 @@
 //!
 //! Run: `cargo run --release --example direct_drive [-- --json]`
 
-use ema::structure::{AerodynamicConnections, AerodynamicLoad};
-use ema::system::EmaParameters;
-use ema::system::chain::ChainConnections;
-use ema::system::design::{ChainKind, Design, ParameterSets};
-use ema::system::variant::summarise;
+use ema_actuator::structure::{AerodynamicConnections, AerodynamicLoad};
+use ema_actuator::system::EmaParameters;
+use ema_actuator::system::chain::ChainConnections;
+use ema_actuator::system::design::{ChainKind, Design, ParameterSets};
+use ema_actuator::system::variant::summarise;
 use std::error::Error;
 
 // --- model code (23 lines) ---------------------------------------------------------------

@@ -3,8 +3,8 @@
 //!
 //! Run: `cargo run --release --example friction_study`
 
-use ema::system::sweep::{SweepAxis, SweepOptions, run_typed_sweep};
-use ema::system::{
+use ema_actuator::system::sweep::{SweepAxis, SweepOptions, run_typed_sweep};
+use ema_actuator::system::{
     EmaParameters, Metrics, NoTrace, ProfileMetrics, Scenario, SimulationOptions, run_scenario,
 };
 

@@ -6,9 +6,11 @@
 //!
 //! Run: `cargo run --release --example modes_and_bode`
 
-use ema::solver::linear::{EnergyKind, ModalAnalysis, log_space};
-use ema::system::EmaParameters;
-use ema::system::linear::{LinearOptions, frequency_response, modes, position_loop_margins};
+use ema_actuator::solver::linear::{EnergyKind, ModalAnalysis, log_space};
+use ema_actuator::system::EmaParameters;
+use ema_actuator::system::linear::{
+    LinearOptions, frequency_response, modes, position_loop_margins,
+};
 use std::error::Error;
 use std::io::Write;
 

@@ -3,8 +3,10 @@
 //!
 //! Run: `cargo run --release --example profile_tracking`
 
-use ema::system::output::CsvTrace;
-use ema::system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario};
+use ema_actuator::system::output::CsvTrace;
+use ema_actuator::system::{
+    EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario,
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let options = SimulationOptions::default();

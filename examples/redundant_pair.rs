@@ -11,19 +11,19 @@
 //!
 //! Run: `cargo run --release --example redundant_pair [-- --json] [--fault SPEC]… [--energy]`
 
-use ema::solver::integrate::{DormandPrince, Integrator, Problem, Sampling};
-use ema::solver::linear::dc_gain;
-use ema::solver::model::{Quantity, Simplifications};
-use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
-use ema::system::chain::ChainConnections;
-use ema::system::command::Command;
-use ema::system::design::{BuildOptions, ChainKind, Design, ParameterSets};
-use ema::system::evaluation::DrivenModel;
-use ema::system::faults::FaultSchedule;
-use ema::system::mission::{MissionOptions, MissionReport, run_design_mission};
-use ema::system::stimulus::{InputBindings, ModelInputs};
-use ema::system::variant::{VariantSummary, summarise};
-use ema::system::{EmaParameters, Scenario, SimulationOptions};
+use ema_actuator::solver::integrate::{DormandPrince, Integrator, Problem, Sampling};
+use ema_actuator::solver::linear::dc_gain;
+use ema_actuator::solver::model::{Quantity, Simplifications};
+use ema_actuator::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
+use ema_actuator::system::chain::ChainConnections;
+use ema_actuator::system::command::Command;
+use ema_actuator::system::design::{BuildOptions, ChainKind, Design, ParameterSets};
+use ema_actuator::system::evaluation::DrivenModel;
+use ema_actuator::system::faults::FaultSchedule;
+use ema_actuator::system::mission::{MissionOptions, MissionReport, run_design_mission};
+use ema_actuator::system::stimulus::{InputBindings, ModelInputs};
+use ema_actuator::system::variant::{VariantSummary, summarise};
+use ema_actuator::system::{EmaParameters, Scenario, SimulationOptions};
 use std::error::Error;
 
 /// The position-sensor bias of the second study, m.
@@ -116,7 +116,7 @@ pub fn figures(parameters: &EmaParameters) -> Result<PairFigures, Box<dyn Error>
 /// Half the difference of the transmission forces, averaged over the last second of a 4 s
 /// hold at zero with the right sensor biased (the lightly damped surface mode averages out).
 fn simulated_force_fight(
-    declared: &ema::system::DeclaredModel,
+    declared: &ema_actuator::system::DeclaredModel,
     forces: &[&str; 2],
 ) -> Result<f64, Box<dyn Error>> {
     let model = &declared.model;
@@ -170,7 +170,7 @@ pub fn mission(
         &FaultSchedule::none().with_options(faults)?,
         &SimulationOptions::default(),
         &MissionOptions::default(),
-        &mut ema::system::NoTrace,
+        &mut ema_actuator::system::NoTrace,
     )?)
 }
 

@@ -2,8 +2,8 @@
 //!
 //! Run: `cargo run --release --example stiffness_study`
 
-use ema::system::EmaParameters;
-use ema::system::sweep::{ModeMetrics, SweepAxis, SweepOptions, run_typed_sweep};
+use ema_actuator::system::EmaParameters;
+use ema_actuator::system::sweep::{ModeMetrics, SweepAxis, SweepOptions, run_typed_sweep};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let values = "1e7,5e7,1e8,5e8";

@@ -8,11 +8,11 @@
 //!
 //! Run: `cargo run --release --example tandem_panels [-- --json]`
 
-use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass, SpringDamper};
-use ema::system::EmaParameters;
-use ema::system::chain::ChainConnections;
-use ema::system::design::{ChainKind, Design, ParameterSets};
-use ema::system::variant::summarise;
+use ema_actuator::structure::{AerodynamicConnections, AerodynamicLoad, Mass, SpringDamper};
+use ema_actuator::system::EmaParameters;
+use ema_actuator::system::chain::ChainConnections;
+use ema_actuator::system::design::{ChainKind, Design, ParameterSets};
+use ema_actuator::system::variant::summarise;
 use std::error::Error;
 
 /// Interconnect strut stiffness (N/m) and damping (N·s/m).

@@ -1,7 +1,7 @@
-//! # ema — electro-mechanical actuator dynamics with a planetary roller screw
+//! # ema-actuator — electro-mechanical actuator dynamics with a planetary roller screw
 //!
 //! This crate re-exports the workspace's crates under one name, so that a user can depend on
-//! `ema` alone; each crate is also usable on its own.
+//! `ema-actuator` alone (imported as `ema_actuator`); each crate is also usable on its own.
 #![warn(missing_docs)]
 
 pub use ema_control as control;

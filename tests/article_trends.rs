@@ -1,7 +1,7 @@
 //! The article's qualitative results, checked on the nonlinear model.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use ema::system::{
+use ema_actuator::system::{
     EmaParameters, Metrics, NoTrace, ProfileMetrics, Scenario, SimulationOptions, StepMetrics,
     run_scenario,
 };

@@ -22,11 +22,11 @@ mod tandem_panels;
 mod bench_designs;
 use bench_designs::fleet;
 
-use ema::system::analysis::{self, LinearOptions, LoopPoint};
-use ema::system::design::{BuildOptions, Design};
-use ema::system::faults::FaultSchedule;
-use ema::system::mission::{MissionOptions, MissionReport, run_design_mission};
-use ema::system::{EmaParameters, Metrics, Scenario, SimulationOptions};
+use ema_actuator::system::analysis::{self, LinearOptions, LoopPoint};
+use ema_actuator::system::design::{BuildOptions, Design};
+use ema_actuator::system::faults::FaultSchedule;
+use ema_actuator::system::mission::{MissionOptions, MissionReport, run_design_mission};
+use ema_actuator::system::{EmaParameters, Metrics, Scenario, SimulationOptions};
 
 fn faults(specs: &[&str]) -> FaultSchedule {
     FaultSchedule::none().with_options(specs).unwrap()
@@ -40,7 +40,7 @@ fn mission(design: &Design, scenario: Scenario, specs: &[&str]) -> MissionReport
         &faults(specs),
         &SimulationOptions::default(),
         &MissionOptions::default(),
-        &mut ema::system::NoTrace,
+        &mut ema_actuator::system::NoTrace,
     )
     .unwrap()
 }
@@ -51,9 +51,9 @@ fn mission(design: &Design, scenario: Scenario, specs: &[&str]) -> MissionReport
 /// with the chains sharing its energy equally.
 #[test]
 fn the_pairs_antisymmetric_modes_are_one_chains_on_a_fixed_surface() {
-    use ema::solver::model::TranslationalNode;
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::{ChainKind, ParameterSets};
+    use ema_actuator::solver::model::TranslationalNode;
+    use ema_actuator::system::chain::ChainConnections;
+    use ema_actuator::system::design::{ChainKind, ParameterSets};
     let p = EmaParameters::default();
     let options = LinearOptions::default();
     let pair = analysis::modes(&redundant_pair::design(&p).model().unwrap(), &options).unwrap();
@@ -293,21 +293,21 @@ fn ten_chains_on_five_surfaces_run_the_step_and_the_modes() {
     let design = fleet(10);
     let model = design.model().unwrap();
     assert_eq!(model.state_count(), 10 * 12 + 5 * 2);
-    let run = ema::system::scenario::run_design_scenario(
+    let run = ema_actuator::system::scenario::run_design_scenario(
         &design,
         Scenario::Step,
         None,
         &SimulationOptions::default(),
-        &mut ema::system::NoTrace,
+        &mut ema_actuator::system::NoTrace,
     )
     .unwrap();
     assert_eq!(run.chains.len(), 10);
-    let pair = ema::system::scenario::run_design_scenario(
+    let pair = ema_actuator::system::scenario::run_design_scenario(
         &redundant_pair::design(&EmaParameters::default()),
         Scenario::Step,
         None,
         &SimulationOptions::default(),
-        &mut ema::system::NoTrace,
+        &mut ema_actuator::system::NoTrace,
     )
     .unwrap();
     let (Metrics::Step(fleet), Metrics::Step(pair)) = (run.report.metrics, pair.report.metrics)
@@ -344,18 +344,18 @@ fn ten_chains_on_five_surfaces_run_the_step_and_the_modes() {
 /// states) and the dense inverse for two (26).
 #[test]
 fn the_dense_and_the_sparse_iteration_matrix_give_the_same_run() {
-    use ema::solver::integrate::{LinearSolver, SPARSE_MIN_STATES};
+    use ema_actuator::solver::integrate::{LinearSolver, SPARSE_MIN_STATES};
     let run_on = |design: &Design, linear_solver| {
-        ema::system::scenario::run_design_scenario(
+        ema_actuator::system::scenario::run_design_scenario(
             design,
             Scenario::Step,
             None,
             &SimulationOptions {
-                method: ema::system::Method::TrBdf2,
+                method: ema_actuator::system::Method::TrBdf2,
                 linear_solver,
                 ..SimulationOptions::default()
             },
-            &mut ema::system::NoTrace,
+            &mut ema_actuator::system::NoTrace,
         )
         .unwrap()
         .report
@@ -427,35 +427,37 @@ fn a_mission_of_ten_chains_balances() {
 /// `audited` says whether it states the power it dissipates.
 #[derive(Debug, Clone)]
 struct SurfaceDamper {
-    node: ema::solver::model::TranslationalNode,
+    node: ema_actuator::solver::model::TranslationalNode,
     damping: f64,
     audited: bool,
 }
 
-impl ema::solver::model::Part for SurfaceDamper {
-    fn role(&self) -> ema::solver::model::Role {
-        ema::solver::model::Role::Element
+impl ema_actuator::solver::model::Part for SurfaceDamper {
+    fn role(&self) -> ema_actuator::solver::model::Role {
+        ema_actuator::solver::model::Role::Element
     }
-    fn evaluate<S: ema::solver::scalar::Scalar>(
+    fn evaluate<S: ema_actuator::solver::scalar::Scalar>(
         &self,
-        frame: &mut ema::solver::model::Frame<'_, S>,
+        frame: &mut ema_actuator::solver::model::Frame<'_, S>,
     ) {
         let velocity = frame.motion(self.node).velocity;
         frame.apply_force(
             self.node,
-            ema::solver::ports::Force(-velocity * self.damping),
+            ema_actuator::solver::ports::Force(-velocity * self.damping),
         );
     }
-    fn power_terms(&self) -> Vec<ema::solver::model::PowerTerm> {
+    fn power_terms(&self) -> Vec<ema_actuator::solver::model::PowerTerm> {
         if self.audited {
-            vec![ema::solver::model::PowerTerm::dissipated("surface_damping")]
+            vec![ema_actuator::solver::model::PowerTerm::dissipated(
+                "surface_damping",
+            )]
         } else {
             Vec::new()
         }
     }
-    fn powers<S: ema::solver::scalar::Scalar>(
+    fn powers<S: ema_actuator::solver::scalar::Scalar>(
         &self,
-        frame: &ema::solver::model::Frame<'_, S>,
+        frame: &ema_actuator::solver::model::Frame<'_, S>,
         powers: &mut [S],
     ) {
         let velocity = frame.motion(self.node).velocity;
@@ -519,16 +521,16 @@ fn a_part_that_states_no_power_is_named_beside_the_residual() {
 /// signal read and one written; `declares_read` says whether it lists what it reads.
 #[derive(Debug, Clone)]
 struct Lag {
-    input: ema::solver::model::Signal<ema::solver::ports::Force>,
-    output: ema::solver::model::Signal<ema::solver::ports::Force>,
-    state: ema::solver::model::StateId,
+    input: ema_actuator::solver::model::Signal<ema_actuator::solver::ports::Force>,
+    output: ema_actuator::solver::model::Signal<ema_actuator::solver::ports::Force>,
+    state: ema_actuator::solver::model::StateId,
     time_constant: f64,
     declares_read: bool,
 }
 
-impl ema::solver::model::Part for Lag {
-    fn role(&self) -> ema::solver::model::Role {
-        ema::solver::model::Role::Element
+impl ema_actuator::solver::model::Part for Lag {
+    fn role(&self) -> ema_actuator::solver::model::Role {
+        ema_actuator::solver::model::Role::Element
     }
     fn signals_read(&self) -> Vec<usize> {
         if self.declares_read {
@@ -540,9 +542,9 @@ impl ema::solver::model::Part for Lag {
     fn signals_written(&self) -> Vec<usize> {
         vec![self.output.index()]
     }
-    fn evaluate<S: ema::solver::scalar::Scalar>(
+    fn evaluate<S: ema_actuator::solver::scalar::Scalar>(
         &self,
-        frame: &mut ema::solver::model::Frame<'_, S>,
+        frame: &mut ema_actuator::solver::model::Frame<'_, S>,
     ) {
         let filtered = frame.state(self.state);
         frame.set_signal(self.output, filtered);

@@ -14,9 +14,9 @@ mod direct_drive;
 #[allow(dead_code)]
 mod tandem_panels;
 
-use ema::system::design::Design;
-use ema::system::model_file::ModelFile;
-use ema::system::{EmaParameters, NoTrace, Scenario, SimulationOptions};
+use ema_actuator::system::design::Design;
+use ema_actuator::system::model_file::ModelFile;
+use ema_actuator::system::{EmaParameters, NoTrace, Scenario, SimulationOptions};
 use std::path::Path;
 
 fn load(name: &str) -> ModelFile {
@@ -43,7 +43,7 @@ fn the_reference_file_is_the_reference_to_the_bit() {
     let file = load("reference.toml").design();
     same_model(&file, &Design::reference(&p));
     let run = |design: &Design| {
-        ema::system::scenario::run_design_scenario(
+        ema_actuator::system::scenario::run_design_scenario(
             design,
             Scenario::Step,
             None,
@@ -56,12 +56,12 @@ fn the_reference_file_is_the_reference_to_the_bit() {
     assert_eq!(from_file.report.metrics, reference.report.metrics);
     assert_eq!(from_file.report.statistics, reference.report.statistics);
     assert_eq!(from_file.path, reference.path);
-    let options = ema::system::analysis::LinearOptions::default();
+    let options = ema_actuator::system::analysis::LinearOptions::default();
     assert_eq!(
-        ema::system::analysis::modes(&file.model().unwrap(), &options)
+        ema_actuator::system::analysis::modes(&file.model().unwrap(), &options)
             .unwrap()
             .closed_loop,
-        ema::system::linear::modes(&p, &options)
+        ema_actuator::system::linear::modes(&p, &options)
             .unwrap()
             .closed_loop
     );
@@ -94,10 +94,10 @@ fn the_bracketed_surface_adds_a_mode_below_the_reference() {
         .model()
         .unwrap();
     assert_eq!(model.state_count(), reference.state_count() + 2);
-    let options = ema::system::analysis::LinearOptions::default();
+    let options = ema_actuator::system::analysis::LinearOptions::default();
     let (bracketed, plain) = (
-        ema::system::analysis::modes(&model, &options).unwrap(),
-        ema::system::analysis::modes(&reference, &options).unwrap(),
+        ema_actuator::system::analysis::modes(&model, &options).unwrap(),
+        ema_actuator::system::analysis::modes(&reference, &options).unwrap(),
     );
     assert_eq!(
         bracketed.structural.modes.len(),

@@ -6,11 +6,11 @@
 #[allow(dead_code)]
 mod redundant_pair;
 
-use ema::solver::integrate::{DormandPrince, Integrator, Problem, Sampling};
-use ema::solver::linear::modal_analysis;
-use ema::solver::model::{Driven, Simplifications};
-use ema::system::linear::{LinearOptions, modes};
-use ema::system::{EmaParameters, SimulationOptions};
+use ema_actuator::solver::integrate::{DormandPrince, Integrator, Problem, Sampling};
+use ema_actuator::solver::linear::modal_analysis;
+use ema_actuator::solver::model::{Driven, Simplifications};
+use ema_actuator::system::linear::{LinearOptions, modes};
+use ema_actuator::system::{EmaParameters, SimulationOptions};
 
 /// The chain's static stiffness from its command to the surface: the position loop's
 /// compliance r/(Kt·Kv·Kp) in series with the anchorage, contact, nut–rod and transmission.
@@ -173,7 +173,7 @@ fn split_panels_share_the_pairs_symmetric_mode() {
     // each: in the symmetric mode the strut between them is not strained, so its frequency
     // and damping are the pair's on the whole surface.
     let p = EmaParameters::default();
-    let first_mode = |model: &ema::solver::model::Model, output: &str| {
+    let first_mode = |model: &ema_actuator::solver::model::Model, output: &str| {
         let linear = model
             .simplified(&Simplifications::ALL)
             .linearise(&vec![0.0; model.state_count()], &[0.0; 3], &[output])
