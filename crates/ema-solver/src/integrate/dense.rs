@@ -532,10 +532,14 @@ impl DenseInverse {
                 upper += value * a;
                 lower += value * b;
             }
-            let sums = upper.as_array().iter().chain(lower.as_array());
-            for (entry, &lane) in out_rows.iter_mut().zip(sums) {
-                *entry = lane;
-            }
+            // Copied as one array, not through a chained iterator: the compiler does not always
+            // unroll the chain's eight steps (it did not behind the dispatch over dense and
+            // sparse factors, 200 instructions more a solve).
+            let mut sums = [0.0; 2 * LANES];
+            sums[..LANES].copy_from_slice(upper.as_array());
+            sums[LANES..].copy_from_slice(lower.as_array());
+            let rows = out_rows.len();
+            out_rows.copy_from_slice(&sums[..rows]);
         }
         // An odd block of rows left: its rows are the rest of `out`.
         if let Some(out_rows) = rows.next() {
