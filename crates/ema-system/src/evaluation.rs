@@ -374,6 +374,12 @@ impl<U: ema_solver::model::InputSignal> DrivenModel<U> {
         &self.inputs
     }
 
+    /// The inputs, to change between integrations: a co-simulation host sets them at each
+    /// communication point, and the evaluation (and its pinned tables) is not rebuilt.
+    pub fn inputs_mut(&mut self) -> &mut U {
+        &mut self.inputs
+    }
+
     /// The same evaluation driven by `inputs`.
     pub fn with_inputs(&self, inputs: U) -> Self
     where

@@ -37,6 +37,7 @@
 //! ```
 
 mod document;
+mod export;
 mod parts;
 
 pub use parts::{PART_TYPES, PartKind, PartSpec, SURFACE_MASS_KEY, Value};
