@@ -1,10 +1,10 @@
 //! Writing the `.fmu` archive: `modelDescription.xml`, the shared library under
-//! `binaries/x86_64-linux/ema.so`, and the parameter file in `resources/`.
+//! `binaries/x86_64-linux/ema.so`, and the start values in `resources/` (the reference's
+//! parameter file, or a model's self-contained model file).
 
 use crate::error::FmuError;
-use crate::instance::PARAMETER_FILE;
+use crate::model::FmuModel;
 use crate::variables::{Catalogue, MODEL_IDENTIFIER};
-use ema_system::EmaParameters;
 use ema_system::output::RunInputs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ pub fn find_library(candidates: &[PathBuf]) -> Result<PathBuf, FmuError> {
         })
 }
 
-/// Writes the FMU for `parameters` (its parameters' start values) to `out`, with the shared
+/// Writes the FMU of `model` (its parameter sets the start values) to `out`, with the shared
 /// library read from `library`, through the guarded atomic writer: `out` may not be one of
 /// `inputs` (nor the library), a device, a FIFO or a dangling link, and the archive is
 /// written whole under a unique temporary name in its directory first.
@@ -50,7 +50,7 @@ pub fn find_library(candidates: &[PathBuf]) -> Result<PathBuf, FmuError> {
 /// [`FmuError::Io`] or [`FmuError::Zip`] if a file cannot be read or written.
 pub fn write_fmu(
     out: &Path,
-    parameters: &EmaParameters,
+    model: &FmuModel,
     library: &Path,
     inputs: &RunInputs,
 ) -> Result<(), FmuError> {
@@ -58,9 +58,10 @@ pub fn write_fmu(
     inputs.add("shared library", library);
     // Refused before the library is read.
     let file = inputs.create(out)?;
-    let catalogue = Catalogue::new(parameters)?;
+    crate::ranges::check_parameters(model.parameters())?;
+    let catalogue = Catalogue::of(model)?;
     let description = catalogue.model_description();
-    let parameter_file = parameters.to_commented_toml()?;
+    let resources = model.resources()?;
     let binary = std::fs::read(library).map_err(|source| FmuError::Io {
         path: library.display().to_string(),
         source,
@@ -77,17 +78,16 @@ pub fn write_fmu(
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Stored)
         .unix_permissions(0o644);
-    let entries: [(String, &[u8]); 3] = [
+    let mut entries: Vec<(String, &[u8])> = vec![
         ("modelDescription.xml".into(), description.as_bytes()),
         (
             format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"),
             binary.as_slice(),
         ),
-        (
-            format!("resources/{PARAMETER_FILE}"),
-            parameter_file.as_bytes(),
-        ),
     ];
+    for (name, text) in &resources {
+        entries.push((format!("resources/{name}"), text.as_bytes()));
+    }
     for (name, bytes) in entries {
         zip.start_file(name, options).map_err(zip_error)?;
         zip.write_all(bytes).map_err(io(out))?;

@@ -120,10 +120,30 @@ pub enum FmuError {
     /// The host gave no resource directory, so the FMU's parameter file cannot be read.
     #[error(
         "no resource path given: the start values are in resources/parameters.toml of the \
-         FMU, and the defaults are not taken in their place (pass the resources directory of \
-         the extracted FMU)"
+         FMU (resources/model.toml for a model's FMU), and the defaults are not taken in their \
+         place (pass the resources directory of the extracted FMU)"
     )]
     MissingResources,
+    /// The resource directory holds the files of two kinds of FMU.
+    #[error(
+        "the resource directory {directory} holds both parameters.toml (the reference's FMU) \
+         and model.toml (a model's FMU): an FMU written by `ema fmu` carries one of them"
+    )]
+    AmbiguousResources {
+        /// The directory.
+        directory: String,
+    },
+    /// The host's instantiation token is not that of the FMU the resources are of.
+    #[error(
+        "instantiation token {given} does not match this FMU's {expected} (the model \
+         description, the binary and resources/ come from different builds)"
+    )]
+    TokenMismatch {
+        /// The token the host passed.
+        given: String,
+        /// The token of the FMU the resources are of.
+        expected: String,
+    },
     /// The FMU's shared library was not found.
     #[error(
         "the FMU's shared library {searched} was not found; build it with \

@@ -10,7 +10,6 @@
 
 use crate::error::FmuError;
 use crate::instance::{Instance, Interface};
-use crate::variables::INSTANTIATION_TOKEN;
 use std::collections::{BTreeMap, VecDeque};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -337,22 +336,22 @@ fn instantiate(
     environment: *mut c_void,
     logger: LogMessage,
 ) -> Instance3 {
-    let made = catch_unwind(AssertUnwindSafe(|| {
+    let made = catch_unwind(AssertUnwindSafe(|| -> Result<Instance, String> {
         // SAFETY: the standard passes NUL-terminated strings (or null) that outlive the call.
         let (name, token, resources) =
             unsafe { (host_str(name), host_str(token), host_str(resource_path)) };
         let label = name.unwrap_or("ema");
-        if let Some(token) = token
-            && token != INSTANTIATION_TOKEN
-        {
-            return Err(format!(
-                "{label}: instantiation token {token} does not match this FMU's \
-                     {INSTANTIATION_TOKEN} (the binary and the model description come from \
-                     different builds)"
-            ));
-        }
         let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
-        Instance::new(interface, resources.as_deref()).map_err(|error| format!("{label}: {error}"))
+        // The resources say which FMU this is (the reference's or a model's); the token the
+        // host read from the model description must be that FMU's.
+        let instance = Instance::new(interface, resources.as_deref())
+            .map_err(|error| format!("{label}: {error}"))?;
+        if let Some(token) = token {
+            instance
+                .check_token(token)
+                .map_err(|error| format!("{label}: {error}"))?;
+        }
+        Ok(instance)
     }));
     let logger = HostLogger {
         callback: logger,

@@ -1,17 +1,23 @@
 //! One FMU instance in safe Rust: its mode, parameters, state and inputs, Model Exchange's
 //! state and derivative access, and Co-Simulation's step through ema's own TR-BDF2, resumed
-//! from one communication point to the next over the actuator's compiled evaluation. The C
+//! from one communication point to the next over the model's compiled evaluation. The C
 //! boundary (`ffi`) only converts pointers and statuses and calls these methods.
+//!
+//! An instance is of an [`FmuModel`]: the reference or any model file, through the same code.
+//! It builds the design on the parameter values in force, evaluates the declared model for
+//! Model Exchange and the outputs, and integrates the design's [`DrivenModel`] (the path
+//! `ema simulate` takes) in `fmi3DoStep`.
 
 use crate::error::FmuError;
+use crate::model::FmuModel;
 use crate::variables::{Catalogue, Role, SolverSetting, ValueType, Variability, format_f64};
 use ema_solver::integrate::{
     AdaptiveOptions, Integrator, Resumable, Start, Stop, TrBdf2, TrBdf2Options, TrBdf2Stepper,
 };
-use ema_solver::model::Model;
-use ema_solver::system::OdeSystem;
-use ema_system::actuator::inputs;
-use ema_system::{Actuator, Command, EmaParameters, SimulationOptions, reference_model};
+use ema_solver::model::{InputSignal, Model};
+use ema_system::design::ParameterSets;
+use ema_system::evaluation::{DrivenModel, EvaluationPath};
+use ema_system::{EmaParameters, SimulationOptions};
 use std::path::Path;
 
 /// The FMI interface an instance was created for.
@@ -54,8 +60,7 @@ impl Mode {
     }
 }
 
-/// The parameter file the FMU carries in its `resources/` folder.
-pub const PARAMETER_FILE: &str = "parameters.toml";
+pub use crate::model::{MODEL_FILE, PARAMETER_FILE};
 
 /// A value of a parameter, as the parameter file types it.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,24 +81,41 @@ impl ParameterValue {
     }
 }
 
+/// The host's inputs, held over a communication step.
+#[derive(Debug, Clone)]
+struct HeldInputs {
+    values: Vec<f64>,
+}
+
+impl InputSignal for HeldInputs {
+    #[inline]
+    fn inputs_at(&self, _time: f64, inputs: &mut [f64]) {
+        for (slot, &value) in inputs.iter_mut().zip(&self.values) {
+            *slot = value;
+        }
+    }
+}
+
 /// One instance of the FMU.
 #[derive(Debug)]
 pub struct Instance {
     interface: Interface,
     mode: Mode,
     catalogue: Catalogue,
-    start: EmaParameters,
+    start: FmuModel,
     start_values: Vec<ParameterValue>,
     values: Vec<ParameterValue>,
-    parameters: EmaParameters,
+    parameters: ParameterSets,
     model: Model,
     /// The same model, evaluated as `ema simulate` evaluates it (compiled where it can be),
-    /// for `fmi3DoStep`.
-    actuator: Actuator,
-    /// TR-BDF2 as the last `fmi3DoStep` left it (its step size, Jacobian and factorisation),
-    /// and the inputs its derivative was evaluated with; `None` until the first step and
-    /// after anything that invalidates it (parameters, states or tolerances set, a failure).
-    stepper: Option<(TrBdf2Stepper, [f64; inputs::COUNT])>,
+    /// driven by the host's inputs, for `fmi3DoStep`.
+    driven: DrivenModel<HeldInputs>,
+    /// TR-BDF2 as the last `fmi3DoStep` left it (its step size, Jacobian and factorisation);
+    /// `None` until the first step and after anything that invalidates it (parameters, states
+    /// or tolerances set, a failure).
+    stepper: Option<TrBdf2Stepper>,
+    /// The inputs the stepper's derivative was last evaluated with.
+    stepped_with: Vec<f64>,
     time: f64,
     state: Vec<f64>,
     inputs: Vec<f64>,
@@ -105,39 +127,52 @@ pub struct Instance {
     host_tolerance: Option<f64>,
 }
 
-fn values_of(parameters: &EmaParameters) -> Result<Vec<ParameterValue>, FmuError> {
-    crate::variables::parameter_values(parameters)?
-        .into_iter()
-        .map(|(_, value, _)| {
-            Ok(match value {
+/// The value of every parameter of `sets`, in the order of [`ParameterSets::keys`].
+fn values_of(sets: &ParameterSets) -> Result<Vec<ParameterValue>, FmuError> {
+    let mut values = Vec::new();
+    for scope in sets.scopes() {
+        for (_, value, _) in crate::variables::parameter_values(sets.get(scope)?)? {
+            values.push(match value {
                 toml::Value::Float(x) => ParameterValue::Number(x),
                 toml::Value::Integer(n) => ParameterValue::Number(n as f64),
                 toml::Value::Boolean(b) => ParameterValue::Switch(b),
                 toml::Value::String(s) => ParameterValue::Choice(s),
                 other => ParameterValue::Choice(other.to_string()),
-            })
-        })
-        .collect()
+            });
+        }
+    }
+    Ok(values)
+}
+
+/// The model of `source`'s design on `parameters`, and its evaluation for `fmi3DoStep`.
+fn built(
+    source: &FmuModel,
+    parameters: &ParameterSets,
+) -> Result<(Model, DrivenModel<HeldInputs>), FmuError> {
+    crate::ranges::check_parameters(parameters)?;
+    let declared = source
+        .design()
+        .with_parameters(parameters.clone())
+        .build(&Default::default())?;
+    let held = HeldInputs {
+        values: vec![0.0; declared.model.input_count()],
+    };
+    let driven = DrivenModel::for_declared(&declared, held);
+    Ok((declared.model, driven))
 }
 
 impl Instance {
-    /// A new instance whose start values are those of `resources/parameters.toml` under
-    /// `resource_directory`, the file `ema fmu` packs into every FMU.
+    /// A new instance of the FMU whose resources are under `resource_directory`: the
+    /// reference's with the start values of `resources/parameters.toml`, or a model's from
+    /// its `resources/model.toml` (the file `ema fmu` packs into every FMU).
     ///
     /// # Errors
-    /// [`FmuError::MissingResources`] without a resource directory, [`FmuError::Model`] if
-    /// the parameter file is missing, unreadable (not a regular file, over the size limit) or
-    /// refused: the defaults are never taken in its place.
+    /// As [`FmuModel::load`]; [`FmuError::Model`] if the start values are refused.
     pub fn new(interface: Interface, resource_directory: Option<&Path>) -> Result<Self, FmuError> {
-        let file = resource_directory
-            .map(|dir| dir.join(PARAMETER_FILE))
-            .ok_or(FmuError::MissingResources)?;
-        let no_settings: [&str; 0] = [];
-        let start = EmaParameters::from_layers(Some(&file), &no_settings)?;
-        Self::with_parameters(interface, start)
+        Self::of(interface, FmuModel::load(resource_directory)?)
     }
 
-    /// A new instance whose start values are `parameters`.
+    /// A new instance of the reference whose start values are `parameters`.
     ///
     /// # Errors
     /// [`FmuError::Model`] if the parameters are refused.
@@ -145,10 +180,18 @@ impl Instance {
         interface: Interface,
         parameters: EmaParameters,
     ) -> Result<Self, FmuError> {
-        crate::ranges::check_parameters(&parameters)?;
-        let catalogue = Catalogue::new(&parameters)?;
-        let (model, _) = reference_model(&parameters)?;
-        let actuator = held_actuator(&parameters)?;
+        Self::of(interface, FmuModel::reference(&parameters))
+    }
+
+    /// A new instance of `source`, on its start values.
+    ///
+    /// # Errors
+    /// [`FmuError::Model`] if the parameters are refused or the design does not build;
+    /// as [`Catalogue::of`].
+    pub fn of(interface: Interface, source: FmuModel) -> Result<Self, FmuError> {
+        let parameters = source.parameters().clone();
+        let (model, driven) = built(&source, &parameters)?;
+        let catalogue = Catalogue::of(&source)?;
         let start_values = values_of(&parameters)?;
         let defaults = SimulationOptions::default();
         let n = model.state_count();
@@ -156,23 +199,41 @@ impl Instance {
             interface,
             mode: Mode::Instantiated,
             catalogue,
-            start: parameters,
+            start: source,
             values: start_values.clone(),
             start_values,
             parameters,
             time: 0.0,
             state: vec![0.0; n],
             inputs: vec![0.0; model.input_count()],
+            stepped_with: vec![0.0; model.input_count()],
             derivatives: vec![0.0; n],
             signals: vec![0.0; model.signal_count()],
             model,
-            actuator,
+            driven,
             stepper: None,
             evaluated: false,
             relative_tolerance: defaults.relative_tolerance,
             absolute_tolerance: defaults.absolute_tolerance,
             host_tolerance: None,
         })
+    }
+
+    /// Refuses a host's instantiation token that is not this FMU's: the model description
+    /// the host read is of another FMU than the resources this instance was built from.
+    ///
+    /// # Errors
+    /// [`FmuError::TokenMismatch`].
+    pub fn check_token(&self, token: &str) -> Result<(), FmuError> {
+        let expected = self.catalogue.instantiation_token();
+        if token == expected {
+            Ok(())
+        } else {
+            Err(FmuError::TokenMismatch {
+                given: token.to_owned(),
+                expected: expected.to_owned(),
+            })
+        }
     }
 
     /// The interface it was created for.
@@ -190,9 +251,14 @@ impl Instance {
         &self.catalogue
     }
 
-    /// The parameters in force (validated).
-    pub fn parameters(&self) -> &EmaParameters {
+    /// The parameter sets in force (validated).
+    pub fn parameters(&self) -> &ParameterSets {
         &self.parameters
+    }
+
+    /// What the instance is of, on its start values.
+    pub fn source(&self) -> &FmuModel {
+        &self.start
     }
 
     /// Its time, s.
@@ -252,8 +318,8 @@ impl Instance {
         Ok(())
     }
 
-    /// The parameter values as settings over the defaults, validated as a whole.
-    fn validated(&self, values: &[ParameterValue]) -> Result<EmaParameters, FmuError> {
+    /// The parameter values as settings, validated as a whole, set by set.
+    fn validated(&self, values: &[ParameterValue]) -> Result<ParameterSets, FmuError> {
         let settings: Vec<String> = self
             .catalogue
             .keys()
@@ -261,20 +327,18 @@ impl Instance {
             .zip(values)
             .map(|(key, value)| format!("{key}={}", value.setting()))
             .collect();
-        Ok(EmaParameters::from_layers(None, &settings)?)
+        crate::model::start_values(self.start.parameters(), &settings)
     }
 
     /// Makes `values` the parameters in force (rebuilding the model), or leaves everything
     /// as it was.
     fn apply(&mut self, values: Vec<ParameterValue>) -> Result<(), FmuError> {
         let parameters = self.validated(&values)?;
-        crate::ranges::check_parameters(&parameters)?;
-        let (model, _) = reference_model(&parameters)?;
-        let actuator = held_actuator(&parameters)?;
+        let (model, driven) = built(&self.start, &parameters)?;
         self.values = values;
         self.parameters = parameters;
         self.model = model;
-        self.actuator = actuator;
+        self.driven = driven;
         self.stepper = None;
         self.evaluated = false;
         Ok(())
@@ -338,7 +402,7 @@ impl Instance {
 
     /// `fmi3Reset`: back to the start values, at rest, as after instantiation.
     pub fn reset(&mut self) -> Result<(), FmuError> {
-        let fresh = Self::with_parameters(self.interface, self.start)?;
+        let fresh = Self::of(self.interface, self.start.clone())?;
         *self = fresh;
         self.values.clone_from(&self.start_values);
         Ok(())
@@ -555,7 +619,7 @@ impl Instance {
                         .map(ParameterValue::setting)
                         .unwrap_or_default()
                 );
-                let mut probe = self.parameters;
+                let mut probe = self.parameters.clone();
                 if let Err(error) = probe.apply_setting(&setting)
                     && !matches!(error, ema_system::EmaError::Parameter(_))
                 {
@@ -591,7 +655,9 @@ impl Instance {
         }
         match variable.role {
             Role::Input(i) => {
-                crate::ranges::check_input(&variable.name, value)?;
+                if let Some(kind) = self.catalogue.input_kind(i) {
+                    crate::ranges::check_input(&variable.name, kind, value)?;
+                }
                 if let Some(slot) = self.inputs.get_mut(i) {
                     *slot = value;
                 }
@@ -635,7 +701,9 @@ impl Instance {
         let variable = self.catalogue.find(value_reference)?;
         match (variable.role, variable.value_type) {
             (Role::Parameter(i), ValueType::Boolean) => {
-                crate::ranges::check_switch(&variable.name, value)?;
+                if let Some(key) = self.catalogue.parameter_keys().get(i) {
+                    crate::ranges::check_switch(&key.local, &key.key, value)?;
+                }
                 self.set_parameter(i, ParameterValue::Switch(value))
             }
             _ => Err(FmuError::WrongType {
@@ -662,18 +730,22 @@ impl Instance {
         }
     }
 
-    /// Whether `fmi3DoStep` evaluates the model through the compiled reference part list
-    /// (as `ema simulate` does; else part by part).
+    /// How `fmi3DoStep` evaluates the model: as `ema simulate` does, the pinned reference
+    /// for the reference, pinned chains for a model of library chains.
+    pub fn evaluation_path(&self) -> EvaluationPath {
+        self.driven.evaluator().path()
+    }
+
+    /// Whether `fmi3DoStep` evaluates the model on a compiled path (the pinned reference or
+    /// pinned chains, as `ema simulate` does), not part by part.
     pub fn is_compiled(&self) -> bool {
-        self.actuator.is_compiled()
+        self.evaluation_path() != EvaluationPath::Declared
     }
 
     /// What `fmi3DoStep` has cost since its integrator was last started (`None` before the
     /// first step, and after anything that makes the next step start afresh).
     pub fn step_statistics(&self) -> Option<ema_solver::integrate::Statistics> {
-        self.stepper
-            .as_ref()
-            .map(|(stepper, _)| stepper.statistics())
+        self.stepper.as_ref().map(|stepper| stepper.statistics())
     }
 
     /// `fmi3DoStep`: TR-BDF2 over `[time, time + step]` with the inputs held at their values,
@@ -704,16 +776,12 @@ impl Instance {
             step,
             source,
         };
-        let mut held = [0.0; inputs::COUNT];
-        for (slot, &value) in held.iter_mut().zip(&self.inputs) {
-            *slot = value;
+        for (held, &value) in self.driven.inputs_mut().values.iter_mut().zip(&self.inputs) {
+            *held = value;
         }
-        let system = HeldInputs {
-            actuator: &self.actuator,
-            inputs: held,
-        };
-        let (mut stepper, stepped_with) = match self.stepper.take() {
-            Some(resumed) => resumed,
+        let system = &self.driven;
+        let (mut stepper, restart) = match self.stepper.take() {
+            Some(resumed) => (resumed, self.stepped_with != self.inputs),
             None => {
                 let options = AdaptiveOptions {
                     relative_tolerance: self.relative_tolerance,
@@ -730,19 +798,20 @@ impl Instance {
                     jump: false,
                     end_time: f64::INFINITY,
                 };
-                (method.start(&system, start).map_err(failed)?, held)
+                (method.start(system, start).map_err(failed)?, false)
             }
         };
-        if stepped_with != held {
-            stepper.restart(&system).map_err(failed)?;
+        if restart {
+            stepper.restart(system).map_err(failed)?;
         }
+        self.stepped_with.clone_from(&self.inputs);
         let end_time = self.time + step;
         stepper
-            .advance_to(&system, Stop::at(end_time), &mut |_: f64, _: &[f64]| {})
+            .advance_to(system, Stop::at(end_time), &mut |_: f64, _: &[f64]| {})
             .map_err(failed)?;
         let started = std::mem::replace(&mut self.state, stepper.state().to_vec());
         let start_time = std::mem::replace(&mut self.time, end_time);
-        self.stepper = Some((stepper, held));
+        self.stepper = Some(stepper);
         self.evaluated = false;
         if let Err(error) = self.evaluate() {
             // A step that ends in a non-finite output is not taken, and the integrator that
@@ -754,49 +823,5 @@ impl Instance {
             return Err(error);
         }
         Ok(())
-    }
-}
-
-/// The actuator that `fmi3DoStep` integrates: the reference model, compiled where the
-/// parameters allow. Its own command is never read (the host's inputs replace it).
-fn held_actuator(parameters: &EmaParameters) -> Result<Actuator, FmuError> {
-    let unused = Command::Step {
-        time: 0.0,
-        amplitude: 0.0,
-    };
-    Ok(Actuator::new(parameters, unused)?)
-}
-
-/// The actuator with the host's inputs held over a communication step.
-struct HeldInputs<'a> {
-    actuator: &'a Actuator,
-    inputs: [f64; inputs::COUNT],
-}
-
-impl OdeSystem for HeldInputs<'_> {
-    fn dimension(&self) -> usize {
-        self.actuator.dimension()
-    }
-
-    fn state_name(&self, index: usize) -> &str {
-        self.actuator.state_name(index)
-    }
-
-    #[inline]
-    fn rhs(&self, _time: f64, state: &[f64], derivative: &mut [f64]) {
-        self.actuator
-            .derivatives_with(state, &self.inputs, derivative);
-    }
-
-    fn jacobian(&self, _time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        self.actuator.jacobian_with(state, &self.inputs, out)
-    }
-
-    fn switching_count(&self) -> usize {
-        self.actuator.switching_count()
-    }
-
-    fn switching(&self, time: f64, state: &[f64], out: &mut [f64]) {
-        self.actuator.switching(time, state, out);
     }
 }

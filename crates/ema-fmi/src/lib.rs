@@ -28,6 +28,7 @@ pub mod error;
 #[allow(unsafe_code)]
 mod ffi;
 pub mod instance;
+pub mod model;
 pub mod ranges;
 pub mod variables;
 

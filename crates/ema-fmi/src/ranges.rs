@@ -1,11 +1,12 @@
-//! What the FMU accepts and what it hands back: the physical range of its inputs and solver
-//! tolerances (checked at the set call), the parameters the 14-state model can run, and the
-//! finiteness of every derivative and output it computes.
+//! What the FMU accepts and what it hands back: the physical range of its inputs (by their
+//! quantity) and solver tolerances (checked at the set call), the parameters its model can
+//! run, and the finiteness of every derivative and output it computes.
 
 use crate::error::FmuError;
+use crate::model::InputKind;
 use ema_solver::model::Model;
-use ema_system::EmaParameters;
 use ema_system::command::MAX_PROFILE_COMMAND_MM;
+use ema_system::design::ParameterSets;
 use ema_system::error::format_number;
 use ema_system::gust::MAX_GUST_FORCE_N;
 
@@ -36,13 +37,13 @@ fn out_of(name: &str, value: f64, lower: f64, upper: f64, unit: &str) -> FmuErro
     }
 }
 
-/// Refuses an input beyond its physical range (it is finite already).
-pub fn check_input(name: &str, value: f64) -> Result<(), FmuError> {
-    let (limit, unit) = match name {
-        "position_command" => (MAX_POSITION_COMMAND_M, " m"),
-        "external_force" => (MAX_EXTERNAL_FORCE_N, " N"),
-        "command_rate" => (MAX_COMMAND_RATE_M_S, " m/s"),
-        _ => return Ok(()),
+/// Refuses an input `name` of quantity `kind` beyond its physical range (it is finite
+/// already).
+pub fn check_input(name: &str, kind: InputKind, value: f64) -> Result<(), FmuError> {
+    let (limit, unit) = match kind {
+        InputKind::Length => (MAX_POSITION_COMMAND_M, " m"),
+        InputKind::Force => (MAX_EXTERNAL_FORCE_N, " N"),
+        InputKind::Velocity => (MAX_COMMAND_RATE_M_S, " m/s"),
     };
     if value.abs() <= limit {
         Ok(())
@@ -66,23 +67,32 @@ pub fn check_tolerance(name: &str, value: f64, relative: bool) -> Result<(), Fmu
 }
 
 /// Refuses parameters the FMU's model cannot run: the winding's thermal network adds two
-/// states that the 14 of the model description do not have.
-pub fn check_parameters(parameters: &EmaParameters) -> Result<(), FmuError> {
-    check_switch(THERMAL_SWITCH, parameters.thermal.enabled)
+/// states per chain that the model description does not have.
+pub fn check_parameters(sets: &ParameterSets) -> Result<(), FmuError> {
+    for scope in sets.scopes() {
+        let name = if scope.is_empty() {
+            THERMAL_SWITCH.to_owned()
+        } else {
+            format!("{scope}.{THERMAL_SWITCH}")
+        };
+        check_switch(THERMAL_SWITCH, &name, sets.get(scope)?.thermal.enabled)?;
+    }
+    Ok(())
 }
 
 /// The switch the FMU cannot honour.
 const THERMAL_SWITCH: &str = "thermal.enabled";
 
-/// Refuses, at the set call, a switch the FMU's model cannot honour.
-pub fn check_switch(name: &str, value: bool) -> Result<(), FmuError> {
-    if name == THERMAL_SWITCH && value {
+/// Refuses, at the set call, a switch the FMU's model cannot honour: `local` is its key in
+/// its set, `name` the variable (`left.thermal.enabled`).
+pub fn check_switch(local: &str, name: &str, value: bool) -> Result<(), FmuError> {
+    if local == THERMAL_SWITCH && value {
         return Err(FmuError::OutOfRange {
-            name: THERMAL_SWITCH.into(),
+            name: name.into(),
             value: "true".into(),
-            allowed: "false: the FMU is the 14-state model without the winding's thermal \
-                      network (its two states are not in the model description); run the \
-                      thermal model with `ema simulate --thermal`"
+            allowed: "false: the FMU is the model without the winding's thermal network (its \
+                      two states are not in the model description, the 14-state model for the \
+                      reference); run the thermal model with `ema simulate --thermal`"
                 .into(),
         });
     }

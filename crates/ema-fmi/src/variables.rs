@@ -1,21 +1,26 @@
-//! The FMU's variables, named and numbered from the model and the parameter set, and the
+//! The FMU's variables, named and numbered from the model and its parameter sets, and the
 //! `modelDescription.xml` that lists them.
 //!
-//! Value references: 0 is `time`; 1.. the model's inputs; 100.. the states; 200.. their
-//! derivatives; 300.. the signals; 1000.. every parameter of `ema params` under its dotted
-//! key, in file order; 2000.. the Co-Simulation integrator's settings.
+//! Value references ([`Layout`]): 0 is `time`; 1.. the model's inputs; 100.. the states;
+//! 200.. their derivatives; 300.. the signals; 1000.. every key of the parameter sets
+//! ([`ParameterSets::keys`]: the reference's unscoped keys in file order, a model's set by
+//! set, `left.prsm.clearance`); 2000.. the Co-Simulation integrator's settings. A model too
+//! large for those blocks takes blocks ten times as large.
 
 use crate::error::FmuError;
+use crate::model::{FmuModel, InputKind};
 use ema_solver::model::StateKind;
-use ema_system::{EmaParameters, SimulationOptions, reference_model};
+use ema_system::design::{ChainKind, ParameterSets};
+use ema_system::{DriveChain, EmaParameters, SimulationOptions};
 
 /// The model identifier: the shared library is `binaries/x86_64-linux/ema.so`.
 pub const MODEL_IDENTIFIER: &str = "ema";
 
-/// The instantiation token the library checks.
-pub const INSTANTIATION_TOKEN: &str = "{6d1c0f5e-ema-fmi-3-0-reference-actuator}";
+/// The instantiation token of the reference's FMU (a model's is made from its model file,
+/// [`FmuModel::instantiation_token`]).
+pub const INSTANTIATION_TOKEN: &str = crate::model::REFERENCE_TOKEN;
 
-/// First value reference of each group.
+/// First value reference of each group, as the reference's FMU numbers them.
 pub mod reference {
     /// `time`.
     pub const TIME: u32 = 0;
@@ -31,6 +36,54 @@ pub mod reference {
     pub const PARAMETERS: u32 = 1000;
     /// The Co-Simulation integrator's settings.
     pub const SOLVER: u32 = 2000;
+}
+
+/// First value reference of each group of a model's variables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// The model's inputs (`time` is 0).
+    pub inputs: u32,
+    /// The states.
+    pub states: u32,
+    /// The state derivatives.
+    pub derivatives: u32,
+    /// The signals.
+    pub signals: u32,
+    /// The parameters.
+    pub parameters: u32,
+    /// The Co-Simulation integrator's settings.
+    pub solver: u32,
+}
+
+impl Layout {
+    /// The reference's numbering ([`reference`]).
+    pub const REFERENCE: Layout = Layout {
+        inputs: reference::INPUTS,
+        states: reference::STATES,
+        derivatives: reference::DERIVATIVES,
+        signals: reference::SIGNALS,
+        parameters: reference::PARAMETERS,
+        solver: reference::SOLVER,
+    };
+
+    /// The blocks for a model of these counts: the reference's (blocks of 100, parameters
+    /// from 1000) where the counts fit, else blocks of 1000 and parameters from 10 000 (the
+    /// model's workspace holds at most 256 of each); the solver's settings at the next
+    /// thousand after the parameters.
+    pub fn for_counts(inputs: usize, states: usize, signals: usize, parameters: usize) -> Self {
+        let fits = inputs < 100 && states <= 100 && signals <= 700;
+        let block: u32 = if fits { 100 } else { 1000 };
+        let parameters_at = 10 * block;
+        let thousands = u32::try_from(parameters / 1000 + 1).unwrap_or(u32::MAX);
+        Layout {
+            inputs: 1,
+            states: block,
+            derivatives: 2 * block,
+            signals: 3 * block,
+            parameters: parameters_at,
+            solver: parameters_at.saturating_add(thousands.saturating_mul(1000)),
+        }
+    }
 }
 
 /// The FMI type of a variable.
@@ -77,7 +130,7 @@ pub enum Role {
     Derivative(usize),
     /// Signal `i`.
     Signal(usize),
-    /// Parameter `i` of [`EmaParameters::keys`].
+    /// Parameter `i` of [`ParameterSets::keys`].
     Parameter(usize),
     /// An integrator setting.
     Solver(SolverSetting),
@@ -134,13 +187,30 @@ pub struct Variable {
     pub nominal: Option<f64>,
 }
 
+/// A parameter's key: scoped (`left.prsm.clearance`), and as its set knows it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParameterKey {
+    /// The key (`left.prsm.clearance`; the reference's and a shared set's unscoped).
+    pub key: String,
+    /// The scope of its set (`left`; empty for the shared set).
+    pub scope: String,
+    /// The key within the set (`prsm.clearance`).
+    pub local: String,
+}
+
 /// Every variable, in value-reference order within each group.
 #[derive(Debug, Clone)]
 pub struct Catalogue {
     variables: Vec<Variable>,
     keys: Vec<String>,
+    parameter_keys: Vec<ParameterKey>,
+    inputs: Vec<InputKind>,
     state_count: usize,
     nominals: Vec<f64>,
+    layout: Layout,
+    model_name: String,
+    description: String,
+    token: String,
 }
 
 /// The controller's gains and switches and the external force may change during a run; the
@@ -151,14 +221,17 @@ fn is_tunable(key: &str) -> bool {
 }
 
 /// A state's typical magnitude for the 1 mm class of motion the actuator makes: the host's
-/// solver scales its absolute tolerance by it (FMPy: `atol = rtol · nominal`).
-fn state_nominal(kind: StateKind, name: &str, parameters: &EmaParameters) -> f64 {
+/// solver scales its absolute tolerance by it (FMPy: `atol = rtol · nominal`). A rotor's
+/// angle and speed are the same 1 mm through their chain's travel per motor radian
+/// `travel_per_radian` (none: a rotor of no chain, FMI's default 1).
+fn state_nominal(kind: StateKind, name: &str, travel_per_radian: Option<f64>) -> f64 {
     let travel = 1e-3;
-    match kind {
-        StateKind::Position => travel,
-        StateKind::Velocity => travel * 10.0,
-        StateKind::Angle => travel / parameters.travel_per_motor_radian(),
-        StateKind::AngularSpeed => 10.0 * travel / parameters.travel_per_motor_radian(),
+    match (kind, travel_per_radian) {
+        (StateKind::Position, _) => travel,
+        (StateKind::Velocity, _) => travel * 10.0,
+        (StateKind::Angle, Some(r)) => travel / r,
+        (StateKind::AngularSpeed, Some(r)) => 10.0 * travel / r,
+        (StateKind::Angle | StateKind::AngularSpeed, None) => 1.0,
         _ if name.ends_with("current") => 10.0,
         _ if name.ends_with("force") => 1e3,
         _ => 1.0,
@@ -284,6 +357,28 @@ pub(crate) fn parameter_values(
         .collect()
 }
 
+/// The value of every key of every set, scoped as [`ParameterSets::keys`] scopes it and in
+/// its order, typed as the parameter file types it, with the file's comment.
+fn set_values(sets: &ParameterSets) -> Result<Vec<(ParameterKey, toml::Value, String)>, FmuError> {
+    let mut values = Vec::new();
+    for scope in sets.scopes() {
+        for (local, value, comment) in parameter_values(sets.get(scope)?)? {
+            let key = if scope.is_empty() {
+                local.clone()
+            } else {
+                format!("{scope}.{local}")
+            };
+            let key = ParameterKey {
+                key,
+                scope: scope.to_owned(),
+                local,
+            };
+            values.push((key, value, comment));
+        }
+    }
+    Ok(values)
+}
+
 /// The inclusive bounds the model's validation enforces on `key`, found by asking it:
 /// `min = 0` where 0 is accepted and the smallest negative number is not, `max = 1` where
 /// 1 is accepted and the next number above is not (an efficiency).
@@ -303,7 +398,25 @@ impl Catalogue {
     /// # Errors
     /// [`FmuError::Model`] if the parameters are refused.
     pub fn new(parameters: &EmaParameters) -> Result<Self, FmuError> {
-        let (model, _) = reference_model(parameters)?;
+        Self::of(&FmuModel::reference(parameters))
+    }
+
+    /// The variables of `source`'s model with its parameter sets as the start values.
+    ///
+    /// # Errors
+    /// [`FmuError::Model`] if the parameters are refused or the design does not build;
+    /// [`FmuError::OutOfRange`] for an input the FMU cannot give a unit and a range.
+    pub fn of(source: &FmuModel) -> Result<Self, FmuError> {
+        let declared = source.design().build(&Default::default())?;
+        let model = &declared.model;
+        let sets = source.parameters();
+        let values = set_values(sets)?;
+        let layout = Layout::for_counts(
+            model.input_count(),
+            model.state_count(),
+            model.signal_count(),
+            values.len(),
+        );
         let mut variables = vec![Variable {
             name: "time".into(),
             value_reference: reference::TIME,
@@ -318,44 +431,46 @@ impl Catalogue {
             max: None,
             nominal: None,
         }];
-        for (i, name) in model.input_names().iter().enumerate() {
-            let (unit, description) = match name.as_str() {
-                "position_command" => ("m", "Rod-position command (positive: rod extension)"),
-                "command_rate" => (
-                    "m/s",
-                    "Slope of the position command, read by the velocity feed-forward only \
-                     (controller.velocity_feedforward); 0 unless the host gives it",
-                ),
-                "external_force" => (
-                    "N",
-                    "External hinge force at the rod, added to load.external_force \
-                     (positive resists extension)",
-                ),
-                _ => ("", "Model input"),
-            };
+        let inputs = source.inputs(model)?;
+        for (i, (name, input)) in model.input_names().iter().zip(&inputs).enumerate() {
             variables.push(Variable {
                 name: name.clone(),
-                value_reference: reference::INPUTS + i as u32,
+                value_reference: layout.inputs + i as u32,
                 role: Role::Input(i),
                 value_type: ValueType::Float64,
                 causality: "input",
                 variability: Variability::Continuous,
-                unit: (!unit.is_empty()).then(|| unit.to_owned()),
-                description: description.into(),
+                unit: Some(input.kind.unit().to_owned()),
+                description: input.description.clone(),
                 start: Some("0.0".into()),
                 min: None,
                 max: None,
                 nominal: None,
             });
         }
+        // Each rotor's travel per radian, from its chain's set and kind.
+        let mut travel_per_radian = vec![None; model.state_count()];
+        for chain in &declared.chains {
+            let mut drive = DriveChain::new(&chain.parameters);
+            if chain.kind == ChainKind::DirectDrive {
+                drive = drive.direct_drive();
+            }
+            let rotor = chain.handle.motor.rotor;
+            for state in [rotor.angle_state(), rotor.speed_state()] {
+                if let Some(slot) = travel_per_radian.get_mut(state.index()) {
+                    *slot = Some(drive.travel_per_motor_radian());
+                }
+            }
+        }
         let mut nominals = Vec::new();
         for (i, state) in model.states().iter().enumerate() {
-            let nominal = state_nominal(state.kind, &state.name, parameters);
+            let r = travel_per_radian.get(i).copied().flatten();
+            let nominal = state_nominal(state.kind, &state.name, r);
             nominals.push(nominal);
             let unit = state_unit(state.kind, &state.name).map(str::to_owned);
             variables.push(Variable {
                 name: state.name.clone(),
-                value_reference: reference::STATES + i as u32,
+                value_reference: layout.states + i as u32,
                 role: Role::State(i),
                 value_type: ValueType::Float64,
                 causality: "output",
@@ -379,7 +494,7 @@ impl Catalogue {
             });
             variables.push(Variable {
                 name: format!("der({})", state.name),
-                value_reference: reference::DERIVATIVES + i as u32,
+                value_reference: layout.derivatives + i as u32,
                 role: Role::Derivative(i),
                 value_type: ValueType::Float64,
                 causality: "local",
@@ -395,7 +510,7 @@ impl Catalogue {
         for (i, name) in model.signal_names().iter().enumerate() {
             variables.push(Variable {
                 name: name.clone(),
-                value_reference: reference::SIGNALS + i as u32,
+                value_reference: layout.signals + i as u32,
                 role: Role::Signal(i),
                 value_type: ValueType::Float64,
                 causality: "output",
@@ -408,33 +523,34 @@ impl Catalogue {
                 nominal: None,
             });
         }
-        let values = parameter_values(parameters)?;
-        let keys: Vec<String> = values.iter().map(|(k, _, _)| k.clone()).collect();
+        let mut keys = Vec::with_capacity(values.len());
+        let mut parameter_keys = Vec::with_capacity(values.len());
         for (i, (key, value, comment)) in values.into_iter().enumerate() {
+            let set = sets.get(&key.scope)?;
             let (value_type, start, bounds) = match &value {
                 toml::Value::Boolean(b) => (ValueType::Boolean, b.to_string(), (None, None)),
                 toml::Value::String(s) => (ValueType::String, s.clone(), (None, None)),
                 toml::Value::Integer(n) => (
                     ValueType::Float64,
                     format_f64(*n as f64),
-                    probed_bounds(parameters, &key),
+                    probed_bounds(set, &key.local),
                 ),
                 toml::Value::Float(x) => (
                     ValueType::Float64,
                     format_f64(*x),
-                    probed_bounds(parameters, &key),
+                    probed_bounds(set, &key.local),
                 ),
                 other => (ValueType::String, other.to_string(), (None, None)),
             };
-            let variability = if is_tunable(&key) {
+            let variability = if is_tunable(&key.local) {
                 Variability::Tunable
             } else {
                 Variability::Fixed
             };
             variables.push(Variable {
                 unit: parameter_unit(&comment),
-                name: key,
-                value_reference: reference::PARAMETERS + i as u32,
+                name: key.key.clone(),
+                value_reference: layout.parameters + i as u32,
                 role: Role::Parameter(i),
                 value_type,
                 causality: "parameter",
@@ -445,6 +561,8 @@ impl Catalogue {
                 max: bounds.1,
                 nominal: None,
             });
+            keys.push(key.key.clone());
+            parameter_keys.push(key);
         }
         let defaults = SimulationOptions::default();
         for (offset, (name, setting, value, description)) in [
@@ -469,7 +587,7 @@ impl Catalogue {
         {
             variables.push(Variable {
                 name: name.into(),
-                value_reference: reference::SOLVER + offset as u32,
+                value_reference: layout.solver + offset as u32,
                 role: Role::Solver(setting),
                 value_type: ValueType::Float64,
                 causality: "parameter",
@@ -485,8 +603,14 @@ impl Catalogue {
         Ok(Self {
             variables,
             keys,
+            parameter_keys,
+            inputs: inputs.iter().map(|i| i.kind).collect(),
             state_count: model.state_count(),
             nominals,
+            layout,
+            model_name: source.model_name().to_owned(),
+            description: source.description(model),
+            token: source.instantiation_token(),
         })
     }
 
@@ -513,6 +637,26 @@ impl Catalogue {
         &self.keys
     }
 
+    /// The parameter keys with their sets, in value-reference order.
+    pub fn parameter_keys(&self) -> &[ParameterKey] {
+        &self.parameter_keys
+    }
+
+    /// The quantity of input `index`.
+    pub fn input_kind(&self, index: usize) -> Option<InputKind> {
+        self.inputs.get(index).copied()
+    }
+
+    /// The value references' blocks.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// The instantiation token of the model description.
+    pub fn instantiation_token(&self) -> &str {
+        &self.token
+    }
+
     /// How many continuous states.
     pub fn state_count(&self) -> usize {
         self.state_count
@@ -535,13 +679,12 @@ impl Catalogue {
         let mut xml = String::new();
         xml.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
         xml.push_str(&format!(
-            "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"ema\" \
-             description=\"Aircraft electro-mechanical actuator with a planetary roller screw: \
-             motor, cascade controller, gear, roller screw with friction and clearance, \
-             structure and aerodynamic load ({} states)\" \
-             instantiationToken=\"{INSTANTIATION_TOKEN}\" generationTool=\"ema-fmi {}\" \
-             version=\"{}\" variableNamingConvention=\"flat\">\n",
-            self.state_count,
+            "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" description=\"{}\" \
+             instantiationToken=\"{}\" generationTool=\"ema-fmi {}\" version=\"{}\" \
+             variableNamingConvention=\"flat\">\n",
+            xml_escape(&self.model_name),
+            xml_escape(&self.description),
+            xml_escape(&self.token),
             env!("CARGO_PKG_VERSION"),
             env!("CARGO_PKG_VERSION"),
         ));
@@ -600,7 +743,10 @@ impl Catalogue {
                 xml.push_str(&format!(" nominal=\"{}\"", format_f64(nominal)));
             }
             if let Role::Derivative(i) = v.role {
-                xml.push_str(&format!(" derivative=\"{}\"", reference::STATES + i as u32));
+                xml.push_str(&format!(
+                    " derivative=\"{}\"",
+                    self.layout.states + i as u32
+                ));
             }
             match (&v.start, v.value_type) {
                 (Some(start), ValueType::String) => {

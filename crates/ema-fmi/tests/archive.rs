@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_fmi::archive::{find_library, write_fmu};
+use ema_fmi::model::FmuModel;
 use ema_system::EmaParameters;
 use std::io::Read;
 
@@ -18,7 +19,7 @@ fn the_archive_holds_the_description_the_binary_and_the_start_values() {
     let out = dir.join("ema.fmu");
     write_fmu(
         &out,
-        &parameters,
+        &FmuModel::reference(&parameters),
         &library,
         &ema_system::output::RunInputs::new(),
     )
@@ -69,7 +70,7 @@ fn the_fmu_is_never_written_over_an_input_a_device_or_a_dangling_link() {
     std::fs::write(&config, "[prsm]\n").unwrap();
     let mut inputs = ema_system::output::RunInputs::new();
     inputs.add("parameter file", &config);
-    let parameters = EmaParameters::default();
+    let parameters = FmuModel::reference(&EmaParameters::default());
     let refused = |out: &std::path::Path| {
         write_fmu(out, &parameters, &library, &inputs)
             .unwrap_err()

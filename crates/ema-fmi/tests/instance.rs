@@ -200,6 +200,9 @@ fn bad_input_is_an_error_naming_it() {
             .contains("position_gain")
     );
     fmu.set_float64(gain, 1e5).unwrap();
-    assert_eq!(fmu.parameters().controller.position_gain, 1e5);
+    assert_eq!(
+        fmu.parameters().number("controller.position_gain").unwrap(),
+        1e5
+    );
     assert!(fmu.do_step(0.0, -1.0).is_err());
 }

@@ -129,7 +129,7 @@ fn a_missing_or_unreadable_parameter_file_is_an_instantiation_error() {
     std::fs::remove_file(dir.join(PARAMETER_FILE)).unwrap();
     std::fs::write(dir.join(PARAMETER_FILE), "[prsm]\nclearance = 5e-5\n").unwrap();
     let fmu = Instance::new(Interface::CoSimulation, Some(&dir)).unwrap();
-    assert_eq!(fmu.parameters().prsm.clearance, 5e-5);
+    assert_eq!(fmu.parameters().number("prsm.clearance").unwrap(), 5e-5);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
