@@ -1,0 +1,219 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="ema" description="Aircraft electro-mechanical actuator with a planetary roller screw: motor, cascade controller, gear, roller screw with friction and clearance, structure and aerodynamic load (14 states)" instantiationToken="{6d1c0f5e-ema-fmi-3-0-reference-actuator}" generationTool="ema-fmi VERSION" version="VERSION" variableNamingConvention="flat">
+  <ModelExchange modelIdentifier="ema" canGetAndSetFMUState="false" canSerializeFMUState="false" providesDirectionalDerivatives="false"/>
+  <CoSimulation modelIdentifier="ema" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="false" canSerializeFMUState="false" hasEventMode="false" canReturnEarlyAfterIntermediateUpdate="false" providesIntermediateUpdate="false"/>
+  <UnitDefinitions>
+    <Unit name="1/K"/>
+    <Unit name="A"/>
+    <Unit name="A/rad"/>
+    <Unit name="A/s"/>
+    <Unit name="A·s"/>
+    <Unit name="A·s/rad"/>
+    <Unit name="H"/>
+    <Unit name="Hz"/>
+    <Unit name="J/K"/>
+    <Unit name="K/W"/>
+    <Unit name="N"/>
+    <Unit name="N/m"/>
+    <Unit name="N/s"/>
+    <Unit name="N·m"/>
+    <Unit name="N·m/A"/>
+    <Unit name="N·m·s/rad"/>
+    <Unit name="N·s/m"/>
+    <Unit name="V"/>
+    <Unit name="V/(A·s)"/>
+    <Unit name="V/A"/>
+    <Unit name="V·s/rad"/>
+    <Unit name="kg"/>
+    <Unit name="kg·m²"/>
+    <Unit name="m"/>
+    <Unit name="m/s"/>
+    <Unit name="m/s2"/>
+    <Unit name="rad"/>
+    <Unit name="rad/(s·m)"/>
+    <Unit name="rad/s"/>
+    <Unit name="rad/s2"/>
+    <Unit name="s"/>
+    <Unit name="°C"/>
+    <Unit name="Ω"/>
+  </UnitDefinitions>
+  <DefaultExperiment startTime="0.0" stopTime="2.0" tolerance="1e-6" stepSize="0.001"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
+    <Float64 name="position_command" valueReference="1" causality="input" variability="continuous" description="Rod-position command (positive: rod extension)" unit="m" start="0.0"/>
+    <Float64 name="command_rate" valueReference="2" causality="input" variability="continuous" description="Slope of the position command, read by the velocity feed-forward only (controller.velocity_feedforward); 0 unless the host gives it" unit="m/s" start="0.0"/>
+    <Float64 name="external_force" valueReference="3" causality="input" variability="continuous" description="External hinge force at the rod, added to load.external_force (positive resists extension)" unit="N" start="0.0"/>
+    <Float64 name="motor_current" valueReference="100" causality="output" variability="continuous" description="State 1: motor_current (at rest at 0)" initial="exact" unit="A" nominal="10.0" start="0.0"/>
+    <Float64 name="motor_angle" valueReference="101" causality="output" variability="continuous" description="State 2: motor_angle (at rest at 0)" initial="exact" unit="rad" nominal="10.46150353645401" start="0.0"/>
+    <Float64 name="motor_speed" valueReference="102" causality="output" variability="continuous" description="State 3: motor_speed (at rest at 0)" initial="exact" unit="rad/s" nominal="104.6150353645401" start="0.0"/>
+    <Float64 name="housing_position" valueReference="103" causality="output" variability="continuous" description="State 4: housing_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
+    <Float64 name="housing_velocity" valueReference="104" causality="output" variability="continuous" description="State 5: housing_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
+    <Float64 name="nut_position" valueReference="105" causality="output" variability="continuous" description="State 6: nut_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
+    <Float64 name="nut_velocity" valueReference="106" causality="output" variability="continuous" description="State 7: nut_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
+    <Float64 name="rod_position" valueReference="107" causality="output" variability="continuous" description="State 8: rod_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
+    <Float64 name="rod_velocity" valueReference="108" causality="output" variability="continuous" description="State 9: rod_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
+    <Float64 name="surface_position" valueReference="109" causality="output" variability="continuous" description="State 10: surface_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
+    <Float64 name="surface_velocity" valueReference="110" causality="output" variability="continuous" description="State 11: surface_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
+    <Float64 name="speed_integrator" valueReference="111" causality="output" variability="continuous" description="State 12: speed_integrator (at rest at 0)" initial="exact" unit="rad" nominal="1.0" start="0.0"/>
+    <Float64 name="current_integrator" valueReference="112" causality="output" variability="continuous" description="State 13: current_integrator (at rest at 0)" initial="exact" unit="A·s" nominal="1.0" start="0.0"/>
+    <Float64 name="filtered_force" valueReference="113" causality="output" variability="continuous" description="State 14: filtered_force (at rest at 0)" initial="exact" unit="N" nominal="1000.0" start="0.0"/>
+    <Float64 name="der(motor_current)" valueReference="200" causality="local" variability="continuous" description="Time derivative of motor_current" initial="calculated" unit="A/s" derivative="100"/>
+    <Float64 name="der(motor_angle)" valueReference="201" causality="local" variability="continuous" description="Time derivative of motor_angle" initial="calculated" unit="rad/s" derivative="101"/>
+    <Float64 name="der(motor_speed)" valueReference="202" causality="local" variability="continuous" description="Time derivative of motor_speed" initial="calculated" unit="rad/s2" derivative="102"/>
+    <Float64 name="der(housing_position)" valueReference="203" causality="local" variability="continuous" description="Time derivative of housing_position" initial="calculated" unit="m/s" derivative="103"/>
+    <Float64 name="der(housing_velocity)" valueReference="204" causality="local" variability="continuous" description="Time derivative of housing_velocity" initial="calculated" unit="m/s2" derivative="104"/>
+    <Float64 name="der(nut_position)" valueReference="205" causality="local" variability="continuous" description="Time derivative of nut_position" initial="calculated" unit="m/s" derivative="105"/>
+    <Float64 name="der(nut_velocity)" valueReference="206" causality="local" variability="continuous" description="Time derivative of nut_velocity" initial="calculated" unit="m/s2" derivative="106"/>
+    <Float64 name="der(rod_position)" valueReference="207" causality="local" variability="continuous" description="Time derivative of rod_position" initial="calculated" unit="m/s" derivative="107"/>
+    <Float64 name="der(rod_velocity)" valueReference="208" causality="local" variability="continuous" description="Time derivative of rod_velocity" initial="calculated" unit="m/s2" derivative="108"/>
+    <Float64 name="der(surface_position)" valueReference="209" causality="local" variability="continuous" description="Time derivative of surface_position" initial="calculated" unit="m/s" derivative="109"/>
+    <Float64 name="der(surface_velocity)" valueReference="210" causality="local" variability="continuous" description="Time derivative of surface_velocity" initial="calculated" unit="m/s2" derivative="110"/>
+    <Float64 name="der(speed_integrator)" valueReference="211" causality="local" variability="continuous" description="Time derivative of speed_integrator" initial="calculated" unit="rad/s" derivative="111"/>
+    <Float64 name="der(current_integrator)" valueReference="212" causality="local" variability="continuous" description="Time derivative of current_integrator" initial="calculated" unit="A" derivative="112"/>
+    <Float64 name="der(filtered_force)" valueReference="213" causality="local" variability="continuous" description="Time derivative of filtered_force" initial="calculated" unit="N/s" derivative="113"/>
+    <Float64 name="voltage" valueReference="300" causality="output" variability="continuous" description="Model signal voltage" initial="calculated" unit="V"/>
+    <Float64 name="anchorage_force" valueReference="301" causality="output" variability="continuous" description="Model signal anchorage_force" initial="calculated" unit="N"/>
+    <Float64 name="contact_deflection" valueReference="302" causality="output" variability="continuous" description="Model signal contact_deflection" initial="calculated" unit="m"/>
+    <Float64 name="contact_force" valueReference="303" causality="output" variability="continuous" description="Model signal contact_force" initial="calculated" unit="N"/>
+    <Float64 name="screw_torque" valueReference="304" causality="output" variability="continuous" description="Model signal screw_torque" initial="calculated" unit="N·m"/>
+    <Float64 name="friction_torque" valueReference="305" causality="output" variability="continuous" description="Model signal friction_torque" initial="calculated" unit="N·m"/>
+    <Float64 name="motor_load_torque" valueReference="306" causality="output" variability="continuous" description="Model signal motor_load_torque" initial="calculated" unit="N·m"/>
+    <Float64 name="nut_rod_force" valueReference="307" causality="output" variability="continuous" description="Model signal nut_rod_force" initial="calculated" unit="N"/>
+    <Float64 name="transmission_force" valueReference="308" causality="output" variability="continuous" description="Model signal transmission_force" initial="calculated" unit="N"/>
+    <Float64 name="motor_position" valueReference="309" causality="output" variability="continuous" description="Model signal motor_position" initial="calculated" unit="m"/>
+    <Float64 name="measured_position" valueReference="310" causality="output" variability="continuous" description="Model signal measured_position" initial="calculated" unit="m"/>
+    <Float64 name="position_error" valueReference="311" causality="output" variability="continuous" description="Model signal position_error" initial="calculated" unit="m"/>
+    <Float64 name="speed_demand" valueReference="312" causality="output" variability="continuous" description="Model signal speed_demand" initial="calculated" unit="rad/s"/>
+    <Float64 name="current_demand" valueReference="313" causality="output" variability="continuous" description="Model signal current_demand" initial="calculated" unit="A"/>
+    <Float64 name="aero_force" valueReference="314" causality="output" variability="continuous" description="Model signal aero_force" initial="calculated" unit="N"/>
+    <Float64 name="motor.resistance" valueReference="1000" causality="parameter" variability="fixed" description="Ω, winding resistance R" initial="exact" unit="Ω" start="1.0"/>
+    <Float64 name="motor.inductance" valueReference="1001" causality="parameter" variability="fixed" description="H, winding inductance L" initial="exact" unit="H" start="0.01"/>
+    <Float64 name="motor.back_emf_constant" valueReference="1002" causality="parameter" variability="fixed" description="V·s/rad, back-EMF constant Ke (article: 0.25 V/(rad/s))" initial="exact" unit="V·s/rad" start="0.25"/>
+    <Float64 name="motor.torque_constant" valueReference="1003" causality="parameter" variability="fixed" description="N·m/A, torque constant Kt" initial="exact" unit="N·m/A" start="0.179"/>
+    <Float64 name="motor.rotor_inertia" valueReference="1004" causality="parameter" variability="fixed" description="kg·m², rotor inertia Jm" initial="exact" unit="kg·m²" start="0.001"/>
+    <Float64 name="motor.viscous_friction" valueReference="1005" causality="parameter" variability="fixed" description="N·m·s/rad, rotor viscous friction Bm (article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad)" initial="exact" unit="N·m·s/rad" min="0.0" start="0.01909859317102744"/>
+    <Float64 name="controller.position_gain" valueReference="1006" causality="parameter" variability="tunable" description="rad/(s·m), position-loop gain Kp: motor-speed demand per m of error (article: 143 per mm)" initial="exact" unit="rad/(s·m)" start="143000.0"/>
+    <Float64 name="controller.speed_kp" valueReference="1007" causality="parameter" variability="tunable" description="A·s/rad, speed-loop proportional gain Kv: current demand per rad/s of speed error" initial="exact" unit="A·s/rad" min="0.0" start="0.5"/>
+    <Float64 name="controller.speed_ki" valueReference="1008" causality="parameter" variability="tunable" description="A/rad, speed-loop integral gain Kvi (0 = proportional loop, as in the article)" initial="exact" unit="A/rad" min="0.0" start="0.0"/>
+    <Float64 name="controller.current_kp" valueReference="1009" causality="parameter" variability="tunable" description="V/A, current-loop proportional gain Kip" initial="exact" unit="V/A" min="0.0" start="20.0"/>
+    <Float64 name="controller.current_ki" valueReference="1010" causality="parameter" variability="tunable" description="V/(A·s), current-loop integral gain Kii" initial="exact" unit="V/(A·s)" min="0.0" start="2000.0"/>
+    <Float64 name="controller.voltage_limit" valueReference="1011" causality="parameter" variability="tunable" description="V, drive voltage limit: V is clamped to ±limit" initial="exact" unit="V" start="250.0"/>
+    <Float64 name="controller.current_limit" valueReference="1012" causality="parameter" variability="tunable" description="A, current-demand limit: the demand is clamped to ±limit" initial="exact" unit="A" start="70.0"/>
+    <String name="controller.position_sensor" valueReference="1013" causality="parameter" variability="fixed" description="&quot;motor&quot; (resolver, x = r·θm) or &quot;lvdt&quot; (rod relative to housing, x = xr − xh)" initial="exact">
+      <Start value="motor"/>
+    </String>
+    <Boolean name="controller.velocity_feedforward" valueReference="1014" causality="parameter" variability="tunable" description="true/false, add the command&apos;s slope / r to the speed demand" initial="exact" start="false"/>
+    <Boolean name="controller.force_feedback" valueReference="1015" causality="parameter" variability="tunable" description="true/false, add the filtered transmission force · r/(η·Kt) to the current demand" initial="exact" start="false"/>
+    <Float64 name="controller.force_filter_hz" valueReference="1016" causality="parameter" variability="tunable" description="Hz, cut-off of the force-feedback first-order low-pass" initial="exact" unit="Hz" start="5.0"/>
+    <Float64 name="gear.ratio" valueReference="1017" causality="parameter" variability="fixed" description="-; reduction ratio N, motor turns per screw turn (&gt; 0)" initial="exact" start="3.33"/>
+    <Float64 name="gear.efficiency" valueReference="1018" causality="parameter" variability="fixed" description="-; gear efficiency η in (0, 1], in the direction of power flow" initial="exact" max="1.0" start="0.98"/>
+    <Float64 name="prsm.nominal_diameter" valueReference="1019" causality="parameter" variability="fixed" description="m; screw nominal diameter (documentary, not used by the model)" initial="exact" unit="m" start="0.02"/>
+    <Float64 name="prsm.lead" valueReference="1020" causality="parameter" variability="fixed" description="m; nut travel per screw revolution l" initial="exact" unit="m" max="1.0" start="0.002"/>
+    <Float64 name="prsm.contact_stiffness" valueReference="1021" causality="parameter" variability="fixed" description="N/m; axial screw-nut contact stiffness kc" initial="exact" unit="N/m" start="100000000.0"/>
+    <Float64 name="prsm.contact_damping" valueReference="1022" causality="parameter" variability="fixed" description="N·s/m; axial screw-nut contact damping cc" initial="exact" unit="N·s/m" min="0.0" start="8944.0"/>
+    <Float64 name="prsm.clearance" valueReference="1023" causality="parameter" variability="fixed" description="m; total axial clearance b (dead-zone half gap = b/2)" initial="exact" unit="m" min="0.0" start="2e-6"/>
+    <Float64 name="prsm.coulomb_torque" valueReference="1024" causality="parameter" variability="fixed" description="N·m; Coulomb friction torque Tc on the screw" initial="exact" unit="N·m" min="0.0" start="0.05"/>
+    <Float64 name="prsm.stribeck_torque" valueReference="1025" causality="parameter" variability="fixed" description="N·m; Stribeck (breakaway) friction torque Ts" initial="exact" unit="N·m" min="0.0" start="0.03"/>
+    <Float64 name="prsm.stribeck_speed" valueReference="1026" causality="parameter" variability="fixed" description="rad/s; Stribeck motor speed ωs" initial="exact" unit="rad/s" start="10.0"/>
+    <Float64 name="prsm.load_friction_c" valueReference="1027" causality="parameter" variability="fixed" description="-; load-dependent friction coefficient c (&gt;= |d|)" initial="exact" start="0.08"/>
+    <Float64 name="prsm.load_friction_d" valueReference="1028" causality="parameter" variability="fixed" description="-; load-dependent friction asymmetry d (|d| &lt;= c)" initial="exact" start="0.02"/>
+    <Float64 name="prsm.sign_regularization_speed" valueReference="1029" causality="parameter" variability="fixed" description="rad/s; width ε of the regularised sign tanh(ωm/ε)" initial="exact" unit="rad/s" start="0.01"/>
+    <Float64 name="structure.nut_mass" valueReference="1030" causality="parameter" variability="fixed" description="kg; nut mass mn" initial="exact" unit="kg" start="3.0"/>
+    <Float64 name="structure.nut_rod_stiffness" valueReference="1031" causality="parameter" variability="fixed" description="N/m; nut-rod connection stiffness knr (article&apos;s K_Z3)" initial="exact" unit="N/m" start="100000000.0"/>
+    <Float64 name="structure.nut_rod_damping" valueReference="1032" causality="parameter" variability="fixed" description="N·s/m; nut-rod connection damping cnr" initial="exact" unit="N·s/m" min="0.0" start="8944.0"/>
+    <Float64 name="structure.rod_mass" valueReference="1033" causality="parameter" variability="fixed" description="kg; output rod mass mr" initial="exact" unit="kg" start="5.0"/>
+    <Float64 name="structure.anchorage_stiffness" valueReference="1034" causality="parameter" variability="fixed" description="N/m; housing-airframe anchorage stiffness Ka (K_Z1)" initial="exact" unit="N/m" start="14000000.0"/>
+    <Float64 name="structure.anchorage_damping" valueReference="1035" causality="parameter" variability="fixed" description="N·s/m; anchorage damping Ca" initial="exact" unit="N·s/m" min="0.0" start="334.0"/>
+    <Float64 name="structure.housing_mass" valueReference="1036" causality="parameter" variability="fixed" description="kg; housing mass mh" initial="exact" unit="kg" start="20.0"/>
+    <Float64 name="structure.transmission_stiffness" valueReference="1037" causality="parameter" variability="fixed" description="N/m; rod-surface transmission stiffness Kts (K_Z2)" initial="exact" unit="N/m" start="14000000.0"/>
+    <Float64 name="structure.transmission_damping" valueReference="1038" causality="parameter" variability="fixed" description="N·s/m; transmission damping Cts" initial="exact" unit="N·s/m" min="0.0" start="3347.0"/>
+    <Float64 name="structure.surface_inertia" valueReference="1039" causality="parameter" variability="fixed" description="kg·m²; control-surface inertia J about the hinge" initial="exact" unit="kg·m²" start="20.0"/>
+    <Float64 name="structure.surface_arm" valueReference="1040" causality="parameter" variability="fixed" description="m; lever arm, surface angle = xs / arm (mass = J / arm²)" initial="exact" unit="m" start="0.1"/>
+    <Float64 name="structure.aero_stiffness" valueReference="1041" causality="parameter" variability="fixed" description="N/m; aerodynamic hinge stiffness k_aero at the rod" initial="exact" unit="N/m" min="0.0" start="100000.0"/>
+    <Float64 name="load.external_force" valueReference="1042" causality="parameter" variability="tunable" description="N; constant external hinge force F_ext at the rod (positive resists extension)" initial="exact" unit="N" start="0.0"/>
+    <Boolean name="thermal.enabled" valueReference="1043" causality="parameter" variability="fixed" description="winding thermal network in the model (adds two states; on in fault and mission runs)" initial="exact" start="false"/>
+    <Float64 name="thermal.ambient_temperature" valueReference="1044" causality="parameter" variability="fixed" description="°C; ambient, and every temperature&apos;s start" initial="exact" unit="°C" start="20.0"/>
+    <Float64 name="thermal.winding_capacitance" valueReference="1045" causality="parameter" variability="fixed" description="J/K; winding heat capacity Cw" initial="exact" unit="J/K" start="200.0"/>
+    <Float64 name="thermal.housing_capacitance" valueReference="1046" causality="parameter" variability="fixed" description="J/K; housing heat capacity Ch" initial="exact" unit="J/K" start="2700.0"/>
+    <Float64 name="thermal.winding_to_housing_resistance" valueReference="1047" causality="parameter" variability="fixed" description="K/W; thermal resistance winding → housing Rwh" initial="exact" unit="K/W" start="0.4"/>
+    <Float64 name="thermal.housing_to_ambient_resistance" valueReference="1048" causality="parameter" variability="fixed" description="K/W; thermal resistance housing → ambient Rha" initial="exact" unit="K/W" start="0.8"/>
+    <Float64 name="thermal.temperature_coefficient" valueReference="1049" causality="parameter" variability="fixed" description="1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393" initial="exact" unit="1/K" start="0.00393"/>
+    <Float64 name="thermal.insulation_limit" valueReference="1050" causality="parameter" variability="fixed" description="°C; insulation class limit (class F: 155)" initial="exact" unit="°C" start="155.0"/>
+    <Float64 name="solver.relative_tolerance" valueReference="2000" causality="parameter" variability="fixed" description="Relative tolerance of ema&apos;s TR-BDF2 inside fmi3DoStep (Co-Simulation); a tolerance given to fmi3EnterInitializationMode replaces it" initial="exact" start="0.001"/>
+    <Float64 name="solver.absolute_tolerance" valueReference="2001" causality="parameter" variability="fixed" description="Absolute tolerance of ema&apos;s TR-BDF2 inside fmi3DoStep (Co-Simulation; states are SI); a tolerance given to fmi3EnterInitializationMode sets it to that tolerance times solver.absolute_tolerance / solver.relative_tolerance" initial="exact" start="1e-6"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="100"/>
+    <Output valueReference="101"/>
+    <Output valueReference="102"/>
+    <Output valueReference="103"/>
+    <Output valueReference="104"/>
+    <Output valueReference="105"/>
+    <Output valueReference="106"/>
+    <Output valueReference="107"/>
+    <Output valueReference="108"/>
+    <Output valueReference="109"/>
+    <Output valueReference="110"/>
+    <Output valueReference="111"/>
+    <Output valueReference="112"/>
+    <Output valueReference="113"/>
+    <Output valueReference="300"/>
+    <Output valueReference="301"/>
+    <Output valueReference="302"/>
+    <Output valueReference="303"/>
+    <Output valueReference="304"/>
+    <Output valueReference="305"/>
+    <Output valueReference="306"/>
+    <Output valueReference="307"/>
+    <Output valueReference="308"/>
+    <Output valueReference="309"/>
+    <Output valueReference="310"/>
+    <Output valueReference="311"/>
+    <Output valueReference="312"/>
+    <Output valueReference="313"/>
+    <Output valueReference="314"/>
+    <ContinuousStateDerivative valueReference="200"/>
+    <ContinuousStateDerivative valueReference="201"/>
+    <ContinuousStateDerivative valueReference="202"/>
+    <ContinuousStateDerivative valueReference="203"/>
+    <ContinuousStateDerivative valueReference="204"/>
+    <ContinuousStateDerivative valueReference="205"/>
+    <ContinuousStateDerivative valueReference="206"/>
+    <ContinuousStateDerivative valueReference="207"/>
+    <ContinuousStateDerivative valueReference="208"/>
+    <ContinuousStateDerivative valueReference="209"/>
+    <ContinuousStateDerivative valueReference="210"/>
+    <ContinuousStateDerivative valueReference="211"/>
+    <ContinuousStateDerivative valueReference="212"/>
+    <ContinuousStateDerivative valueReference="213"/>
+    <InitialUnknown valueReference="200"/>
+    <InitialUnknown valueReference="201"/>
+    <InitialUnknown valueReference="202"/>
+    <InitialUnknown valueReference="203"/>
+    <InitialUnknown valueReference="204"/>
+    <InitialUnknown valueReference="205"/>
+    <InitialUnknown valueReference="206"/>
+    <InitialUnknown valueReference="207"/>
+    <InitialUnknown valueReference="208"/>
+    <InitialUnknown valueReference="209"/>
+    <InitialUnknown valueReference="210"/>
+    <InitialUnknown valueReference="211"/>
+    <InitialUnknown valueReference="212"/>
+    <InitialUnknown valueReference="213"/>
+    <InitialUnknown valueReference="300"/>
+    <InitialUnknown valueReference="301"/>
+    <InitialUnknown valueReference="302"/>
+    <InitialUnknown valueReference="303"/>
+    <InitialUnknown valueReference="304"/>
+    <InitialUnknown valueReference="305"/>
+    <InitialUnknown valueReference="306"/>
+    <InitialUnknown valueReference="307"/>
+    <InitialUnknown valueReference="308"/>
+    <InitialUnknown valueReference="309"/>
+    <InitialUnknown valueReference="310"/>
+    <InitialUnknown valueReference="311"/>
+    <InitialUnknown valueReference="312"/>
+    <InitialUnknown valueReference="313"/>
+    <InitialUnknown valueReference="314"/>
+  </ModelStructure>
+</fmiModelDescription>
