@@ -2,7 +2,7 @@
 
 use clap::Args;
 use ema_solver::integrate::SolverError;
-use ema_system::design::Design;
+use ema_system::design::{Design, ParameterSets};
 use ema_system::error::{format_number, shown};
 use ema_system::model_file::ModelFile;
 use ema_system::output::{CsvTrace, RunInputs};
@@ -55,8 +55,17 @@ impl ParameterArgs {
     /// What the command runs: the model file's design with --config and --set applied to its
     /// sets, or the reference on the layered parameters.
     pub fn design(&self) -> Result<Design, EmaError> {
+        match self.model_file()? {
+            None => Ok(Design::reference(&self.load()?)),
+            Some((file, sets)) => Ok(file.design().with_parameters(sets)),
+        }
+    }
+
+    /// The model file of `--model`, if given, and its parameter sets with --config and --set
+    /// applied (instance-scoped keys).
+    pub fn model_file(&self) -> Result<Option<(ModelFile, ParameterSets)>, EmaError> {
         let Some(path) = &self.model else {
-            return Ok(Design::reference(&self.load()?));
+            return Ok(None);
         };
         let file = ModelFile::load(path)?;
         let mut sets = file.parameters().clone();
@@ -64,7 +73,7 @@ impl ParameterArgs {
             sets.merge_toml_file(config)?;
         }
         let sets = sets.with_settings(&self.settings)?;
-        Ok(file.design().with_parameters(sets))
+        Ok(Some((file, sets)))
     }
 
     /// The run's inputs so far: the model file and the parameter file, if any.

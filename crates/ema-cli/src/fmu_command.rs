@@ -4,7 +4,6 @@
 use crate::commands::{CliError, ParameterArgs};
 use clap::Args;
 use ema_fmi::model::FmuModel;
-use ema_system::model_file::ModelFile;
 use std::path::PathBuf;
 
 /// Options of `ema fmu`.
@@ -17,31 +16,19 @@ pub struct FmuArgs {
     /// by default the one beside the `ema` executable.
     #[arg(long, value_name = "FILE.so")]
     library: Option<PathBuf>,
-    /// A model file (docs/models.md): the FMU of its model, its variables under the model's
-    /// names (`left.rod_position`) and its parameters per instance (`right.prsm.clearance`),
-    /// which `--set` and `--config` then take; without it, the reference EMA.
-    #[arg(long, value_name = "FILE.toml")]
-    model: Option<PathBuf>,
+    // With --model, the FMU of the model file: its variables under the model's names
+    // (`left.rod_position`), its parameters per instance (`right.prsm.clearance`), whose start
+    // values --config and --set give; without it, the reference EMA.
     #[command(flatten)]
     parameters: ParameterArgs,
 }
 
 /// Writes the FMU and says where.
 pub fn fmu(args: &FmuArgs) -> Result<(), CliError> {
-    let mut inputs = args.parameters.inputs();
-    let model = match &args.model {
+    let inputs = args.parameters.inputs();
+    let model = match args.parameters.model_file()? {
         None => FmuModel::reference(&args.parameters.load()?),
-        Some(path) => {
-            inputs.add("model file", path);
-            let file = ModelFile::load(path)?;
-            let mut settings = match &args.parameters.config {
-                Some(config) => ModelFile::scoped_settings(config)?,
-                None => Vec::new(),
-            };
-            settings.extend(args.parameters.settings.iter().cloned());
-            let sets = ema_fmi::model::start_values(file.parameters(), &settings)?;
-            FmuModel::from_file(&file, &sets)?
-        }
+        Some((file, sets)) => FmuModel::from_file(&file, &sets)?,
     };
     let library = match &args.library {
         Some(path) => ema_fmi::archive::find_library(std::slice::from_ref(path))?,

@@ -327,7 +327,7 @@ impl Instance {
             .zip(values)
             .map(|(key, value)| format!("{key}={}", value.setting()))
             .collect();
-        crate::model::start_values(self.start.parameters(), &settings)
+        Ok(self.start.parameters().with_settings(&settings)?)
     }
 
     /// Makes `values` the parameters in force (rebuilding the model), or leaves everything

@@ -13,9 +13,9 @@
 
 use crate::error::FmuError;
 use ema_solver::model::Model;
+use ema_system::EmaParameters;
 use ema_system::design::{Design, ParameterSets};
 use ema_system::model_file::{ModelFile, PartKind};
-use ema_system::{EmaError, EmaParameters};
 use std::path::Path;
 
 /// The parameter file the reference's FMU carries in its `resources/` folder.
@@ -266,15 +266,6 @@ fn reference_input(name: &str) -> Result<InputInfo, FmuError> {
     })
 }
 
-/// A set `split_key` named that the sets do not hold (it always holds it).
-fn unknown_set(scope: &str) -> EmaError {
-    EmaError::InvalidOption {
-        name: "parameter set".into(),
-        value: scope.to_owned(),
-        allowed: "a set of the model".into(),
-    }
-}
-
 fn unknown_input(name: &str) -> FmuError {
     FmuError::OutOfRange {
         name: name.to_owned(),
@@ -388,48 +379,6 @@ fn digest(bytes: &[u8]) -> u64 {
     })
 }
 
-/// `start` with `settings` (`[SCOPE.]KEY=VALUE`, instance-scoped: `right.prsm.clearance=5e-5`)
-/// applied, each set validated as a whole once every setting is in (two keys that are only
-/// valid together may come in either order), as the reference's parameter file is.
-///
-/// # Errors
-/// A key of no set or an unknown key (the nearest offered), a value of the wrong type, a set
-/// out of range: each with its key scoped.
-pub fn start_values<S: AsRef<str>>(
-    start: &ParameterSets,
-    settings: &[S],
-) -> Result<ParameterSets, FmuError> {
-    // Every set's own values first, in key order, then the settings in the order given.
-    let mut layers: Vec<(String, Vec<String>)> = Vec::new();
-    for scope in start.scopes() {
-        let own = crate::variables::parameter_values(start.get(scope)?)?
-            .into_iter()
-            .map(|(key, value, _)| format!("{key}={value}"))
-            .collect();
-        layers.push((scope.to_owned(), own));
-    }
-    for setting in settings {
-        let setting = setting.as_ref();
-        let (key, value) = setting.split_once('=').ok_or_else(|| EmaError::Setting {
-            setting: setting.to_owned(),
-            reason: "expected KEY=VALUE, e.g. right.prsm.clearance=5e-5".into(),
-        })?;
-        let (scope, local) = start.split_key(key.trim())?;
-        let layer = layers
-            .iter_mut()
-            .find(|(s, _)| *s == scope)
-            .map(|(_, layer)| layer)
-            .ok_or_else(|| unknown_set(&scope))?;
-        layer.push(format!("{local}={value}"));
-    }
-    let mut sets = start.clone();
-    for (scope, layer) in layers {
-        let set = EmaParameters::from_layers(None, &layer).map_err(|e| e.scoped(&scope))?;
-        sets = sets.with_set(&scope, set);
-    }
-    Ok(sets)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -445,20 +394,5 @@ mod tests {
             resources[0].1,
             EmaParameters::default().to_commented_toml().unwrap()
         );
-    }
-
-    #[test]
-    fn start_values_are_validated_once_all_are_in() {
-        let sets = ParameterSets::single(EmaParameters::default());
-        // c = 0.08 by default: d = 0.1 alone is refused, with c = 0.2 first or after it not.
-        for settings in [
-            ["prsm.load_friction_d=0.1", "prsm.load_friction_c=0.2"],
-            ["prsm.load_friction_c=0.2", "prsm.load_friction_d=0.1"],
-        ] {
-            let set = start_values(&sets, &settings).unwrap();
-            assert_eq!(set.number("prsm.load_friction_d").unwrap(), 0.1);
-        }
-        let error = start_values(&sets, &["prsm.load_friction_d=0.1"]).unwrap_err();
-        assert!(error.to_string().contains("prsm.load_friction"), "{error}");
     }
 }

@@ -56,7 +56,7 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The reference's numbering ([`reference`]).
+    /// The reference's numbering ([`mod@reference`]).
     pub const REFERENCE: Layout = Layout {
         inputs: reference::INPUTS,
         states: reference::STATES,

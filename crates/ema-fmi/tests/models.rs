@@ -8,7 +8,7 @@
 use ema_fmi::FmuError;
 use ema_fmi::archive::write_fmu;
 use ema_fmi::instance::{Instance, Interface, MODEL_FILE, PARAMETER_FILE};
-use ema_fmi::model::{FmuModel, start_values};
+use ema_fmi::model::FmuModel;
 use ema_fmi::variables::{Catalogue, Layout, Role, Variability};
 use ema_system::evaluation::EvaluationPath;
 use ema_system::model_file::ModelFile;
@@ -49,8 +49,8 @@ fn scratch(name: &str) -> PathBuf {
 /// meant to reach every host.
 #[test]
 fn the_reference_model_description_is_today_s() {
-    let golden = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/reference-model-description.xml");
+    let golden =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference-model-description.xml");
     let version = env!("CARGO_PKG_VERSION");
     let written = Catalogue::new(&EmaParameters::default())
         .unwrap()
@@ -120,7 +120,12 @@ fn the_reference_s_model_file_gives_the_reference_s_fmu() {
         let x: Vec<f64> = (0..14).map(|i| 1e-4 * (i as f64 + 1.0)).collect();
         fmu.set_continuous_states(&x).unwrap();
         fmu.set_float64(vr(&fmu, "position_command"), 1e-3).unwrap();
-        let d: Vec<u64> = fmu.derivatives().unwrap().iter().map(|d| d.to_bits()).collect();
+        let d: Vec<u64> = fmu
+            .derivatives()
+            .unwrap()
+            .iter()
+            .map(|d| d.to_bits())
+            .collect();
         d
     };
     assert_eq!(
@@ -325,7 +330,10 @@ fn co_simulation_reproduces_ema_s_step_of_the_model_file() {
 #[test]
 fn start_values_are_per_instance_and_travel_in_the_model_file() {
     let pair = file("redundant_pair.toml");
-    let sets = start_values(pair.parameters(), &["right.prsm.clearance=5e-5"]).unwrap();
+    let sets = pair
+        .parameters()
+        .with_settings(&["right.prsm.clearance=5e-5"])
+        .unwrap();
     let source = FmuModel::from_file(&pair, &sets).unwrap();
     let dir = scratch("start");
     let library = dir.join("libema_fmi.so");
@@ -340,11 +348,20 @@ fn start_values_are_per_instance_and_travel_in_the_model_file() {
     .unwrap();
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
     let names: Vec<String> = zip.file_names().map(str::to_owned).collect();
-    assert!(names.contains(&format!("resources/{MODEL_FILE}")), "{names:?}");
-    assert!(!names.contains(&format!("resources/{PARAMETER_FILE}")), "{names:?}");
+    assert!(
+        names.contains(&format!("resources/{MODEL_FILE}")),
+        "{names:?}"
+    );
+    assert!(
+        !names.contains(&format!("resources/{PARAMETER_FILE}")),
+        "{names:?}"
+    );
     let mut read = |name: &str| {
         let mut text = String::new();
-        zip.by_name(name).unwrap().read_to_string(&mut text).unwrap();
+        zip.by_name(name)
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
         text
     };
     let description = read("modelDescription.xml");
@@ -375,13 +392,19 @@ fn start_values_are_per_instance_and_travel_in_the_model_file() {
         fmu.parameters().number("right.prsm.clearance").unwrap(),
         5e-5
     );
-    assert_eq!(fmu.parameters().number("left.prsm.clearance").unwrap(), 2e-6);
+    assert_eq!(
+        fmu.parameters().number("left.prsm.clearance").unwrap(),
+        2e-6
+    );
     // Set through FMI: the instance's sets change, the shared one's key stays its own.
     fmu.set_float64(vr(&fmu, "left.prsm.clearance"), 1e-5)
         .unwrap();
     fmu.enter_initialization(None, 0.0).unwrap();
     fmu.exit_initialization().unwrap();
-    assert_eq!(fmu.parameters().number("left.prsm.clearance").unwrap(), 1e-5);
+    assert_eq!(
+        fmu.parameters().number("left.prsm.clearance").unwrap(),
+        1e-5
+    );
     assert_eq!(fmu.parameters().number("prsm.clearance").unwrap(), 2e-6);
 
     // Both kinds of resources at once: refused, not one of them taken.
@@ -399,18 +422,25 @@ fn start_values_are_per_instance_and_travel_in_the_model_file() {
 #[test]
 fn a_model_s_bad_start_values_and_inputs_are_refused_naming_them() {
     let pair = file("redundant_pair.toml");
-    let error = start_values(pair.parameters(), &["right.prsm.clearance=-1"])
+    let error = pair
+        .parameters()
+        .with_settings(&["right.prsm.clearance=-1"])
         .unwrap_err()
         .to_string();
     assert!(error.contains("right.prsm.clearance"), "{error}");
     assert!(error.contains("-1"), "{error}");
-    let error = start_values(pair.parameters(), &["right.prsm.clearence=1e-5"])
+    let error = pair
+        .parameters()
+        .with_settings(&["right.prsm.clearence=1e-5"])
         .unwrap_err()
         .to_string();
     assert!(error.contains("right.prsm.clearance"), "{error}");
 
     // The winding's heating in any set: its states are not in the model description.
-    let heated = start_values(pair.parameters(), &["left.thermal.enabled=true"]).unwrap();
+    let heated = pair
+        .parameters()
+        .with_settings(&["left.thermal.enabled=true"])
+        .unwrap();
     let source = FmuModel::from_file(&pair, &heated).unwrap();
     let error = Instance::of(Interface::CoSimulation, source)
         .unwrap_err()

@@ -406,3 +406,39 @@ impl ParameterSets {
         Ok(text)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_are_validated_once_all_are_in_each_set() {
+        let p = EmaParameters::default();
+        let sets = ParameterSets::shared(p).with_set("right", p);
+        // c = 0.08 by default: d = 0.1 alone is refused, with c = 0.2 first or after it not.
+        for settings in [
+            [
+                "right.prsm.load_friction_d=0.1",
+                "right.prsm.load_friction_c=0.2",
+            ],
+            [
+                "right.prsm.load_friction_c=0.2",
+                "right.prsm.load_friction_d=0.1",
+            ],
+        ] {
+            let changed = sets.with_settings(&settings).unwrap();
+            assert_eq!(changed.number("right.prsm.load_friction_d").unwrap(), 0.1);
+            assert_eq!(
+                changed.number("prsm.load_friction_d").unwrap(),
+                p.prsm.load_friction_d
+            );
+        }
+        let error = sets
+            .with_settings(&["right.prsm.load_friction_d=0.1"])
+            .unwrap_err();
+        assert!(
+            error.to_string().contains("right.prsm.load_friction"),
+            "{error}"
+        );
+    }
+}

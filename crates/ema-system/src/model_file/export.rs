@@ -10,7 +10,6 @@
 use super::ModelFile;
 use crate::design::ParameterSets;
 use crate::error::EmaError;
-use std::path::Path;
 
 /// The refusal of an export that would not read back to the same model.
 fn refused(value: String, allowed: &str) -> EmaError {
@@ -18,21 +17,6 @@ fn refused(value: String, allowed: &str) -> EmaError {
         name: "self-contained model file".into(),
         value,
         allowed: allowed.into(),
-    }
-}
-
-/// Every value of `table` as a `KEY=VALUE` setting, its key the path of tables to it.
-fn flatten(prefix: &str, table: &toml::Table, settings: &mut Vec<String>) {
-    for (key, value) in table {
-        let path = if prefix.is_empty() {
-            key.clone()
-        } else {
-            format!("{prefix}.{key}")
-        };
-        match value {
-            toml::Value::Table(inner) => flatten(&path, inner, settings),
-            other => settings.push(format!("{path}={other}")),
-        }
     }
 }
 
@@ -50,38 +34,6 @@ fn toml_key(key: &str) -> String {
 }
 
 impl ModelFile {
-    /// The settings of a parameter file for a model, `[SCOPE.]KEY=VALUE` each
-    /// (`right.prsm.clearance=5e-5` from `[right.prsm]` and `clearance = 5e-5`; a table without
-    /// a set's scope is the shared set's section): a `--config` whose keys are
-    /// instance-scoped, for [`ParameterSets::apply_setting`] or a setting of the same form.
-    /// It is read as a parameter file is (a regular file of at most
-    /// [`crate::parameters::MAX_PARAMETER_FILE_BYTES`]).
-    ///
-    /// # Errors
-    /// The file cannot be read; [`EmaError::ParameterFile`] for a syntax error, located.
-    pub fn scoped_settings(path: &Path) -> Result<Vec<String>, EmaError> {
-        let text = crate::parameters::read_parameter_file(path)?;
-        let located = |error: EmaError, span: Option<std::ops::Range<usize>>| {
-            let (line, column) = span
-                .map(|s| crate::input::line_column(&text, s.start))
-                .map_or((None, None), |(l, c)| (Some(l), Some(c)));
-            EmaError::ParameterFile {
-                path: Some(path.display().to_string()),
-                line,
-                column,
-                error: Box::new(error),
-            }
-        };
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            let span = e.span();
-            let message = e.message().trim_end().replace('\n', "; ");
-            located(EmaError::Toml { message }, span)
-        })?;
-        let mut settings = Vec::new();
-        flatten("", &table, &mut settings);
-        Ok(settings)
-    }
-
     /// This model with the parameter sets `sets` (the file's own scopes, in its order) as one
     /// document that names no other file: read back by [`ModelFile::parse`] without a path,
     /// it declares the same model on `sets`. Its [`ModelFile::text`] is the document.
@@ -239,30 +191,6 @@ node = "surface"
             format!("{:?}", read.design().model().unwrap()),
             format!("{:?}", file.design().with_parameters(sets).model().unwrap())
         );
-    }
-
-    #[test]
-    fn a_parameter_file_of_scoped_keys_gives_settings() {
-        let dir = std::env::temp_dir().join(format!("ema-scoped-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("p.toml");
-        let text = "[right.prsm]\nclearance = 5e-5\n[prsm]\nlead = 0.003\n\
-                    [left.controller]\nposition_sensor = \"lvdt\"\n";
-        std::fs::write(&path, text).unwrap();
-        let mut settings = ModelFile::scoped_settings(&path).unwrap();
-        settings.sort();
-        assert_eq!(
-            settings,
-            [
-                "left.controller.position_sensor=\"lvdt\"",
-                "prsm.lead=0.003",
-                "right.prsm.clearance=0.00005"
-            ]
-        );
-        std::fs::write(&path, "[right.prsm]\nclearance = = 1\n").unwrap();
-        let error = ModelFile::scoped_settings(&path).unwrap_err().to_string();
-        std::fs::remove_dir_all(&dir).unwrap();
-        assert!(error.contains("line 2"), "{error}");
     }
 
     #[test]
