@@ -316,3 +316,69 @@ fn a_bad_model_file_is_refused_with_its_line_before_anything_runs() {
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `ema fmu --model`: --config and --set give an instance's start values under its scoped
+/// keys; an unknown key or the winding's heating is refused naming the key, and nothing is
+/// written.
+#[test]
+fn fmu_takes_a_model_s_scoped_start_values_and_refuses_what_it_cannot_run() {
+    let dir = std::env::temp_dir().join(format!("ema-model-fmu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("libema_fmi.so");
+    std::fs::write(&library, b"stand-in").unwrap();
+    let config = dir.join("right.toml");
+    std::fs::write(&config, "[right.prsm]\nclearance = 5e-5\n").unwrap();
+    let pair = model("redundant_pair.toml");
+    let out = dir.join("pair.fmu");
+    let fmu = |extra: &[&str]| {
+        let mut args = vec![
+            "fmu",
+            "--model",
+            &pair,
+            "--library",
+            library.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ema(&args)
+    };
+    let (code, stdout, err) = fmu(&["--config", config.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("of the model `redundant pair`"), "{stdout}");
+    // The archive's entries are stored, so its model description is there as text.
+    let archive = String::from_utf8_lossy(&std::fs::read(&out).unwrap()).into_owned();
+    let start_of = |key: &str| {
+        archive
+            .lines()
+            .find(|l| l.contains(&format!("name=\"{key}\"")))
+            .unwrap_or_else(|| panic!("no variable {key}"))
+            .to_owned()
+    };
+    assert!(start_of("right.prsm.clearance").contains("start=\"5e-5\""));
+    assert!(start_of("left.prsm.clearance").contains("start=\"2e-6\""));
+    assert!(start_of("left.rod_position").contains("causality=\"output\""));
+    std::fs::remove_file(&out).unwrap();
+
+    for (setting, expected) in [
+        (
+            "right.prsm.clearence=5e-5",
+            "unknown parameter `right.prsm.clearence` (did you mean `right.prsm.clearance`?)",
+        ),
+        ("left.thermal.enabled=true", "left.thermal.enabled = true"),
+    ] {
+        let (code, _, err) = fmu(&["--set", setting]);
+        assert_eq!(code, 1, "{setting}");
+        assert!(err.contains(expected), "{setting}: {err}");
+        assert!(!out.exists(), "{setting}");
+    }
+    std::fs::write(&config, "[right.prsm]\nclearence = 5e-5\n").unwrap();
+    let (code, _, err) = fmu(&["--config", config.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("line 2") && err.contains("right.prsm.clearence"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
