@@ -36,6 +36,21 @@ def library_path():
     return _path("EMA_FMI_LIBRARY", "target/fmi/libema_fmi.so")
 
 
+def model_path(name):
+    """A model file of the repository's models/."""
+    return str(ROOT / "models" / name)
+
+
+def write_model_fmu(ema_binary, library_path, model, out, *extra):
+    """`ema fmu --model models/MODEL` (with `extra` options, e.g. `--set KEY=VALUE`) to `out`."""
+    subprocess.run(
+        [str(ema_binary), "fmu", "--model", model_path(model), "--out", str(out),
+         "--library", str(library_path), *extra],
+        check=True, capture_output=True, text=True,
+    )
+    return str(out)
+
+
 @pytest.fixture(scope="session")
 def profile_signal():
     """The 40 s command profile as an FMPy input signal (time in s, command in m)."""
@@ -59,7 +74,8 @@ def run_ema(ema_binary, tmp_path, scenario, *extra):
          "--method", "trbdf2", "--rtol", "1e-7", "--atol", "1e-10", *extra],
         check=True, capture_output=True, text=True,
     )
-    rows = np.genfromtxt(csv, delimiter=",", names=True)
+    # `deletechars=""`: a model's columns keep their dots (`left.rod_position`).
+    rows = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
     # The trace also holds the end of every accepted step: keep the 1 ms grid.
     on_grid = np.abs(rows["time"] * 1e3 - np.round(rows["time"] * 1e3)) < 1e-6
     return json.loads(result.stdout), rows[on_grid]
