@@ -36,6 +36,19 @@ fn vr(fmu: &Instance, name: &str) -> u32 {
         .value_reference
 }
 
+/// No two variables of `catalogue` share a value reference.
+fn assert_unique_references(catalogue: &Catalogue) {
+    let mut references: Vec<u32> = catalogue
+        .variables()
+        .iter()
+        .map(|v| v.value_reference)
+        .collect();
+    let count = references.len();
+    references.sort_unstable();
+    references.dedup();
+    assert_eq!(references.len(), count, "value references are unique");
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ema-fmi-models-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -179,15 +192,7 @@ fn a_model_s_variables_are_its_names_and_every_key_of_its_sets() {
             states,
             "{name}"
         );
-        let mut references: Vec<u32> = catalogue
-            .variables()
-            .iter()
-            .map(|v| v.value_reference)
-            .collect();
-        let count = references.len();
-        references.sort_unstable();
-        references.dedup();
-        assert_eq!(references.len(), count, "value references are unique");
+        assert_unique_references(&catalogue);
     }
     let pair = Catalogue::of(&fmu_model("redundant_pair.toml")).unwrap();
     for name in [
@@ -495,15 +500,7 @@ fn a_large_model_takes_larger_blocks_and_runs() {
         (layout.states, layout.parameters, layout.solver),
         (1000, 10_000, 11_000)
     );
-    let mut references: Vec<u32> = catalogue
-        .variables()
-        .iter()
-        .map(|v| v.value_reference)
-        .collect();
-    let count = references.len();
-    references.sort_unstable();
-    references.dedup();
-    assert_eq!(references.len(), count);
+    assert_unique_references(&catalogue);
     let mut fmu = Instance::of(Interface::CoSimulation, source).unwrap();
     fmu.enter_initialization(None, 0.0).unwrap();
     fmu.exit_initialization().unwrap();

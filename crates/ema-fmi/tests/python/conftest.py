@@ -11,6 +11,17 @@ import pytest
 ROOT = Path(__file__).resolve().parents[4]
 
 
+# The FMU's inputs as an FMPy signal, every one given (the rate and the force as zero) so that
+# FMPy sets each.
+INPUTS = [("time", np.float64), ("position_command", np.float64),
+          ("command_rate", np.float64), ("external_force", np.float64)]
+# The 1 mm step at 0.1 s, held to 2 s.
+STEP_INPUT = np.array(
+    [(0.0, 0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 0.0), (0.1, 1e-3, 0.0, 0.0), (2.0, 1e-3, 0.0, 0.0)],
+    dtype=INPUTS,
+)
+
+
 def _path(variable, default):
     return Path(os.environ.get(variable, ROOT / default))
 
@@ -57,9 +68,7 @@ def profile_signal():
     table = np.genfromtxt(
         ROOT / "crates/ema-system/data/command-profile.csv", delimiter=",", skip_header=1
     )
-    signal = np.zeros(len(table), dtype=[("time", np.float64), ("position_command", np.float64),
-                                         ("command_rate", np.float64),
-                                         ("external_force", np.float64)])
+    signal = np.zeros(len(table), dtype=INPUTS)
     signal["time"] = table[:, 0]
     signal["position_command"] = table[:, 1] * 1e-3
     return signal

@@ -19,16 +19,9 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from conftest import run_ema
+from conftest import STEP_INPUT, run_ema
 from metrics import profile_metrics, relative_difference, step_metrics
 
-INPUTS = [("time", np.float64), ("position_command", np.float64),
-          ("command_rate", np.float64), ("external_force", np.float64)]
-# Every input is given (the rate and the force as zero), so that FMPy sets each.
-STEP_INPUT = np.array(
-    [(0.0, 0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 0.0), (0.1, 1e-3, 0.0, 0.0), (2.0, 1e-3, 0.0, 0.0)],
-    dtype=INPUTS,
-)
 RTOL = 1e-7
 OUTPUTS = ["surface_position", "rod_position", "motor_current"]
 

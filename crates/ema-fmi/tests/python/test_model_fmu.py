@@ -24,14 +24,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from conftest import model_path, run_ema, write_model_fmu
+from conftest import STEP_INPUT, model_path, run_ema, write_model_fmu
 
-INPUTS = [("time", np.float64), ("position_command", np.float64),
-          ("command_rate", np.float64), ("external_force", np.float64)]
-STEP_INPUT = np.array(
-    [(0.0, 0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 0.0), (0.1, 1e-3, 0.0, 0.0), (2.0, 1e-3, 0.0, 0.0)],
-    dtype=INPUTS,
-)
 RTOL = 1e-7
 BOUND_M = {"CoSimulation": 1e-9, "ModelExchange": 1e-8}
 # The model, its state count (`Model::state_count`), and the rod of its (first) chain.
