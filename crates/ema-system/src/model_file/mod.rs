@@ -36,6 +36,7 @@
 //! # Ok::<(), ema_system::EmaError>(())
 //! ```
 
+pub mod builder;
 mod document;
 mod parts;
 
