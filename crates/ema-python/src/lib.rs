@@ -1,34 +1,38 @@
 //! # ema-python — the `ema` Python package's compiled core (`ema._ema`)
 //!
-//! Thin bindings of `ema-system`: parameters with dotted keys, the scenarios with their time
-//! series as numpy arrays, the linear analyses, sweeps and the tolerance Monte Carlo. Every
+//! Thin bindings of `ema-system`: models read from a model file or built part by part
+//! (`model.rs`, `builder.rs`), parameters with dotted keys, the scenarios with their time
+//! series as numpy arrays, the linear analyses, sweeps and the tolerance Monte Carlo, each on
+//! a model (a parameter set stands for the reference on it, the same path). Every
 //! computation runs with the interpreter released (`Python::detach`), so other Python threads
 //! go on while the model is solved. Errors arrive as `ema.EmaError` (a `ValueError`) with the
 //! Rust message. The pure-Python side (`python/ema/__init__.py`) adds the Dask path of the
 //! Monte Carlo.
 #![warn(missing_docs)]
 
-use ema_solver::linear::{ModalAnalysis, Mode, closed_loop_stability};
-use ema_system::linear::{
-    LinearOptions, LoopConfiguration, OPEN_LOOP_INPUT, frequency_response, linear_model,
-    modes as modal_report, position_loop_margins,
-};
+mod builder;
+mod model;
+
+use ema_solver::linear::{ModalAnalysis, Mode};
+use ema_system::analysis::{LinearOptions, LoopPoint, frequency_response, loop_margins};
+use ema_system::design::ParameterSets;
 use ema_system::monte_carlo::{
-    DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_monte_carlo,
+    DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_design_monte_carlo,
     sample_metrics,
 };
+use ema_system::scenario::{Metrics, run_design_scenario};
 use ema_system::sweep::{
-    SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep, scenario_metrics,
+    SweepAxis, SweepOptions, SweepScenario, row_metrics, run_design_sweep, scenario_metrics,
 };
 use ema_system::{
     EmaError as RustError, EmaParameters, Method, ProfileTable, RunReport, Scenario,
-    SimulationOptions, TraceSink, run_scenario,
+    SimulationOptions, TraceSink,
 };
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList};
 
 pyo3::create_exception!(
     ema,
@@ -221,18 +225,7 @@ impl Parameters {
     }
 
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let text = if value.is_instance_of::<PyBool>() {
-            value.extract::<bool>()?.to_string()
-        } else if value.is_instance_of::<PyString>() {
-            toml::Value::String(value.extract::<String>()?).to_string()
-        } else if let Ok(number) = value.extract::<f64>() {
-            format!("{number:e}")
-        } else {
-            return Err(EmaError::new_err(format!(
-                "cannot apply `{key}`: a parameter is a number, a bool or a string, not {}",
-                value.get_type().name()?
-            )));
-        };
+        let text = model::setting_literal(key, value)?;
         self.inner
             .apply_setting(&format!("{key}={text}"))
             .map_err(to_py)
@@ -360,9 +353,9 @@ impl TraceSink for Columns {
 
 /// The metrics under the names of `ema simulate --json`; a metric not reached, or a relative
 /// error that is undefined, is `None`.
-fn metrics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'py, PyDict>> {
+fn metrics_dict<'py>(py: Python<'py>, metrics: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
-    for (name, value) in scenario_metrics(&report.metrics) {
+    for (name, value) in scenario_metrics(metrics) {
         dict.set_item(name, value.filter(|v| v.is_finite()))?;
     }
     Ok(dict)
@@ -381,14 +374,15 @@ fn statistics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'
     Ok(dict)
 }
 
-/// Runs a scenario; returns `(metrics, statistics, time, {name: series})` with the series
-/// as numpy arrays, each handed over without a copy.
+/// Runs a scenario on a model (or the reference on a parameter set); returns `(metrics,
+/// statistics, time, {name: series}, {chain: metrics})` with the series as numpy arrays,
+/// each handed over without a copy; `metrics` are the first chain's.
 #[pyfunction]
 #[pyo3(signature = (params, scenario, command=None, method=None, rtol=None, atol=None, fixed_step=1e-4, trace=true))]
 #[allow(clippy::too_many_arguments)]
 fn _simulate<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     scenario: &str,
     command: Option<&Bound<'py, PyAny>>,
     method: Option<&str>,
@@ -407,31 +401,26 @@ fn _simulate<'py>(
         ));
     }
     let options = simulation_options(method, rtol, atol, fixed_step)?;
-    let parameters = params.inner;
-    let (report, columns) = interruptible(py, move || {
+    let design = model::design_of(params)?;
+    model::check_plain_run(&design)?;
+    let (run, columns) = interruptible(py, move || {
         let mut columns = Columns {
             names: Vec::new(),
             time: Vec::new(),
             columns: Vec::new(),
         };
-        let report = if trace {
-            run_scenario(
-                &parameters,
-                scenario,
-                profile.as_ref(),
-                &options,
-                &mut columns,
-            )
+        let run = if trace {
+            run_design_scenario(&design, scenario, profile.as_ref(), &options, &mut columns)
         } else {
-            run_scenario(
-                &parameters,
+            run_design_scenario(
+                &design,
                 scenario,
                 profile.as_ref(),
                 &options,
                 &mut ema_system::NoTrace,
             )
         };
-        report.map(|report| (report, columns))
+        run.map(|run| (run, columns))
     })?
     .map_err(to_py)?;
     let series = PyDict::new(py);
@@ -441,11 +430,16 @@ fn _simulate<'py>(
         }
     }
     let time: Bound<'py, PyArray1<f64>> = columns.time.into_pyarray(py);
+    let chains = PyDict::new(py);
+    for chain in &run.chains {
+        chains.set_item(&chain.chain, metrics_dict(py, &chain.metrics)?)?;
+    }
     (
-        metrics_dict(py, &report)?,
-        statistics_dict(py, &report)?,
+        metrics_dict(py, &run.report.metrics)?,
+        statistics_dict(py, &run.report)?,
         time,
         series,
+        chains,
     )
         .into_bound_py_any(py)
 }
@@ -496,26 +490,31 @@ fn analysis_dicts<'py>(
     Ok((modes, poles))
 }
 
-/// The structural and closed-loop modes, as `ema modes --json` gives them.
+/// The structural and closed-loop modes of a model (or of the reference on a parameter set),
+/// every mode with the participation of every part, as `ema modes --json` gives them.
 #[pyfunction]
 #[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
 fn modes<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     keep_clearance: bool,
     keep_gear_losses: bool,
     keep_friction: bool,
     keep_inert_states: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
         keep_friction,
         keep_inert_states,
     );
-    let report = py
-        .detach(move || modal_report(&parameters, &options))
+    let (report, series_formula_hz) = py
+        .detach(move || {
+            let declared = design.build(&Default::default())?;
+            let report = ema_system::analysis::modes(&declared.model, &options)?;
+            Ok::<_, RustError>((report, declared.series_formula_hz()))
+        })
         .map_err(to_py)?;
     let (structural, structural_poles) = analysis_dicts(py, &report.structural)?;
     let (closed_loop, closed_poles) = analysis_dicts(py, &report.closed_loop)?;
@@ -526,20 +525,21 @@ fn modes<'py>(
     poles.set_item("structural", structural_poles)?;
     poles.set_item("closed_loop", closed_poles)?;
     dict.set_item("real_poles", poles)?;
-    dict.set_item("series_formula_hz", report.series_formula_hz)?;
+    dict.set_item("series_formula_hz", series_formula_hz)?;
     dict.set_item("structural_stable", report.structural.is_stable())?;
     dict.set_item("closed_loop_stable", report.closed_loop.is_stable())?;
     Ok(dict)
 }
 
-/// The closed-loop frequency response from `input` to `output` at `frequencies` (Hz), with
-/// the −3 dB bandwidth searched over `bandwidth_range` (Hz; default: the frequencies' span).
+/// The closed-loop frequency response from the input `input` to the quantity `output` (any of
+/// the model's names) at `frequencies` (Hz), with the −3 dB bandwidth searched over
+/// `bandwidth_range` (Hz; default: the frequencies' span).
 #[pyfunction]
 #[pyo3(signature = (params, input, output, frequencies, bandwidth_range=None, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
 #[allow(clippy::too_many_arguments)]
 fn bode<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     input: String,
     output: String,
     frequencies: Vec<f64>,
@@ -560,7 +560,7 @@ fn bode<'py>(
             .fold(f64::NEG_INFINITY, f64::max);
         (lowest, highest)
     });
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
@@ -569,7 +569,8 @@ fn bode<'py>(
     );
     let report = py
         .detach(move || {
-            frequency_response(&parameters, &options, &input, &output, &frequencies, range)
+            let model = design.model()?;
+            frequency_response(&model, &options, &input, &output, &frequencies, range)
         })
         .map_err(to_py)?;
     let column = |f: fn(&ema_solver::linear::BodePoint) -> f64| -> Vec<f64> {
@@ -586,18 +587,65 @@ fn bode<'py>(
     Ok(dict)
 }
 
-/// The gain and phase margins of the position loop, as `ema margins --json` gives them.
+/// The loop a Python value names: a chain's position loop by the chain's name (`"right"`;
+/// `""` for a chain at the top level), any loop by `(error signal, feedback)`, or, given
+/// nothing, the only chain's.
+fn loop_point(
+    declared: &ema_system::DeclaredModel,
+    chosen: Option<LoopChoice>,
+) -> Result<LoopPoint, RustError> {
+    match chosen {
+        Some(LoopChoice::Signals(error, feedback)) => Ok(LoopPoint { error, feedback }),
+        Some(LoopChoice::Chain(scope)) => {
+            declared.chain(&scope)?;
+            Ok(LoopPoint::position_loop(&scope))
+        }
+        None => match declared.chains.as_slice() {
+            [only] => Ok(LoopPoint::position_loop(&only.scope)),
+            chains => Err(RustError::InvalidOption {
+                name: "loop".into(),
+                value: "none given".into(),
+                allowed: if chains.is_empty() {
+                    "a loop as (error signal, feedback): the model has no drive chain".into()
+                } else {
+                    format!(
+                        "the chain whose position loop to open (loop=\"NAME\"), one of {}, or \
+                         (error signal, feedback)",
+                        chains
+                            .iter()
+                            .map(|c| format!("`{}`", c.scope))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            }),
+        },
+    }
+}
+
+/// What `loop=` takes.
+#[derive(FromPyObject)]
+enum LoopChoice {
+    /// A chain's name.
+    Chain(String),
+    /// `(error signal, feedback output)`.
+    Signals(String, String),
+}
+
+/// The gain and phase margins of a loop (by default the only chain's position loop), as
+/// `ema margins --json` gives them; an unstable closed loop is refused.
 #[pyfunction]
-#[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
+#[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false, *, r#loop=None))]
 fn margins<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     keep_clearance: bool,
     keep_gear_losses: bool,
     keep_friction: bool,
     keep_inert_states: bool,
+    r#loop: Option<LoopChoice>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
@@ -605,33 +653,12 @@ fn margins<'py>(
         keep_inert_states,
     );
     let margins = py
-        .detach(move || -> Result<_, String> {
-            let open_loop = linear_model(
-                &parameters,
-                &options,
-                LoopConfiguration::OpenAtPositionError,
-            )
-            .map_err(|e| e.to_string())?;
-            let stability = closed_loop_stability(
-                &open_loop,
-                open_loop
-                    .input_index(OPEN_LOOP_INPUT)
-                    .map_err(|e| e.to_string())?,
-                open_loop
-                    .output_index("measured_position")
-                    .map_err(|e| e.to_string())?,
-            )
-            .map_err(|e| e.to_string())?;
-            if !stability.is_stable() {
-                return Err(format!(
-                    "the closed position loop is unstable ({} poles with Re λ > 0), so gain \
-                     and phase margins are not meaningful (see ema.modes)",
-                    stability.unstable_poles.len()
-                ));
-            }
-            position_loop_margins(&parameters, &options).map_err(|e| e.to_string())
+        .detach(move || {
+            let declared = design.build(&Default::default())?;
+            let point = loop_point(&declared, r#loop)?;
+            loop_margins(&declared.model, &options, &point)
         })
-        .map_err(EmaError::new_err)?;
+        .map_err(to_py)?;
     let dict = PyDict::new(py);
     dict.set_item("gain_margin_db", margins.gain_margin_db)?;
     dict.set_item("phase_margin_deg", margins.phase_margin_deg)?;
@@ -640,14 +667,23 @@ fn margins<'py>(
     Ok(dict)
 }
 
-/// One or two parameters over lists of values, in parallel: one dict per point, in grid
-/// order (the first key varies slowest), as the rows of `ema sweep --json`.
+/// The values `values` of the (scoped) key `key` of `sets`, each checked before the sweep.
+fn check_values(sets: &ParameterSets, key: &str, values: &[f64]) -> Result<(), RustError> {
+    let (scope, local) = sets.split_key(key)?;
+    sets.get(&scope)?
+        .check_values(local, values)
+        .map_err(|e| e.scoped(&scope))
+}
+
+/// One or two parameters (scoped keys of a model: `right.prsm.clearance`) over lists of
+/// values, in parallel: one dict per point, in grid order (the first key varies slowest), as
+/// the rows of `ema sweep --json`.
 #[pyfunction]
 #[pyo3(signature = (params, key, values, scenario, key2=None, values2=None, method=None, threads=None))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     key: String,
     values: Vec<f64>,
     scenario: &str,
@@ -657,7 +693,13 @@ fn sweep<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyList>> {
     let scenario: SweepScenario = scenario.parse().map_err(to_py)?;
-    let check = |key: &str| params.inner.number(key).map_err(to_py);
+    let design = model::design_of(params)?;
+    let check = |key: &str| -> PyResult<()> {
+        let sets = design.parameters();
+        sets.number(key)
+            .map_err(|e| to_py(model::key_error(sets, e)))?;
+        design.check_key_acts(key).map_err(to_py)
+    };
     check(&key)?;
     let mut axes = vec![SweepAxis {
         key: key.clone(),
@@ -689,20 +731,16 @@ fn sweep<'py>(
         }
     }
     for axis in &axes {
-        params
-            .inner
-            .check_values(&axis.key, &axis.values)
-            .map_err(to_py)?;
+        check_values(design.parameters(), &axis.key, &axis.values).map_err(to_py)?;
     }
     let options = SweepOptions {
         simulation: simulation_options(method, None, None, 1e-4)?,
         threads,
         ..SweepOptions::default()
     };
-    let parameters = params.inner;
     let axes_for_run = axes.clone();
     let rows = interruptible(py, move || {
-        run_sweep(&parameters, &axes_for_run, scenario, &options, &|_, _| {})
+        run_design_sweep(&design, &axes_for_run, scenario, &options, &|_, _| {})
     })?
     .map_err(to_py)?;
     let list = PyList::empty(py);
@@ -725,8 +763,8 @@ fn sweep<'py>(
     Ok(list)
 }
 
-/// The tolerance set a Python mapping `{dotted key: {"distribution": ..., ...}}` describes.
-fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &EmaParameters) -> PyResult<ToleranceSet> {
+/// The tolerance set a Python mapping `{scoped key: {"distribution": ..., ...}}` describes.
+fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &ParameterSets) -> PyResult<ToleranceSet> {
     let mut entries = Vec::with_capacity(tolerances.len());
     for (key, spec) in tolerances.iter() {
         let key: String = key.extract()?;
@@ -770,7 +808,7 @@ fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &EmaParameters) -> PyResu
         }
         entries.push((key, parsed));
     }
-    ToleranceSet::new(entries, base).map_err(to_py)
+    ToleranceSet::for_sets(entries, base).map_err(|e| to_py(model::key_error(base, e)))
 }
 
 /// The tolerance set of a TOML document (what `ema montecarlo --tolerances` reads), as a
@@ -815,7 +853,7 @@ fn read_tolerances<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyDi
 #[allow(clippy::too_many_arguments)]
 fn _monte_carlo_batch<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     tolerances: &Bound<'py, PyDict>,
     start: u64,
     stop: u64,
@@ -831,9 +869,9 @@ fn _monte_carlo_batch<'py>(
             &format!(">= start = {start}"),
         ));
     }
-    let base = params.inner;
-    let set = tolerance_set(tolerances, &base)?;
-    ema_system::sanity::check_tolerance_bounds(&base, &set).map_err(to_py)?;
+    let design = model::design_of(params)?;
+    let set = tolerance_set(tolerances, design.parameters())?;
+    ema_system::sanity::check_tolerance_bounds_for(design.parameters(), &set).map_err(to_py)?;
     let scenario: Scenario = scenario.parse().map_err(to_py)?;
     let options = MonteCarloOptions {
         scenario,
@@ -845,7 +883,7 @@ fn _monte_carlo_batch<'py>(
     let keys = set.keys();
     let names = metric_names(scenario);
     let (index, values, metrics, errors) = interruptible(py, move || {
-        let samples = run_monte_carlo(&base, &set, &options, start..stop, &|_, _| {})?;
+        let samples = run_design_monte_carlo(&design, &set, &options, start..stop, &|_, _| {})?;
         let count = samples.len();
         let mut values = vec![Vec::with_capacity(count); set.tolerances().len()];
         let mut metrics = vec![Vec::with_capacity(count); names.len()];
@@ -902,5 +940,6 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(read_tolerances, m)?)?;
     m.add_function(wrap_pyfunction!(_monte_carlo_batch, m)?)?;
+    builder::register(m)?;
     Ok(())
 }

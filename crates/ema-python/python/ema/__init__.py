@@ -1,9 +1,11 @@
-"""Dynamics of an aircraft electro-mechanical actuator with a planetary roller screw.
+"""Dynamics of aircraft electro-mechanical actuators with a planetary roller screw.
 
-The reference actuator of the ``ema`` Rust workspace, from Python: parameters by dotted key,
-the ``step`` and ``profile`` scenarios with their time series as numpy arrays, the linear
-analyses (modes, Bode, margins), sweeps, and the tolerance Monte Carlo, locally on all cores
-or on a Dask cluster. Every computation runs in Rust with the interpreter released.
+The ``ema`` Rust workspace from Python: models read from a model file or built part by part
+(``ema.Model``, ``ema.ModelBuilder``), parameters by dotted key, the ``step`` and ``profile``
+scenarios with their time series as numpy arrays, the linear analyses (modes, Bode, margins),
+sweeps, and the tolerance Monte Carlo, locally on all cores or on a Dask cluster. Every
+analysis takes a model, or a parameter set for the reference on it. Every computation runs in
+Rust with the interpreter released.
 
 >>> import ema
 >>> p = ema.Parameters()
@@ -11,6 +13,22 @@ or on a Dask cluster. Every computation runs in Rust with the interpreter releas
 >>> run = ema.simulate(p, "step")
 >>> run.overshoot_percent > 0
 True
+>>> pair = ema.Model.from_toml('''
+... [[part]]
+... name = "surface"
+... type = "mass"
+... mass = "structure.surface_mass"
+... [[part]]
+... name = "left"
+... type = "drive_chain"
+... surface = "surface"
+... [[part]]
+... name = "right"
+... type = "drive_chain"
+... surface = "surface"
+... ''')
+>>> sorted(ema.simulate(pair, "step", trace=False).chains)
+['left', 'right']
 """
 
 from __future__ import annotations
@@ -22,7 +40,12 @@ from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from ._ema import (
+    Chain,
+    DriveChain,
     EmaError,
+    Model,
+    ModelBuilder,
+    Node,
     Parameters,
     _monte_carlo_batch,
     _simulate,
@@ -34,11 +57,17 @@ from ._ema import (
 )
 
 __all__ = [
+    "Chain",
+    "DriveChain",
     "EmaError",
+    "Model",
+    "ModelBuilder",
     "MonteCarloResult",
+    "Node",
     "Parameters",
     "SimulationResult",
     "bode",
+    "key",
     "load_tolerances",
     "margins",
     "modes",
@@ -48,14 +77,30 @@ __all__ = [
 ]
 
 
+Subject = Union[Parameters, Model]
+"""What every analysis takes: a model, or a parameter set for the reference on it."""
+
+
+def key(name: str, scale: float = 1.0, set: Optional[str] = None) -> Dict[str, Any]:
+    """A part's value read from a parameter set, as the model file writes it
+    (``{ key = "structure.aero_stiffness", scale = 0.5 }``): ``scale`` times the number
+    ``name`` of the set ``set`` (default: the shared set)."""
+    value: Dict[str, Any] = {"key": name, "scale": scale}
+    if set is not None:
+        value["set"] = set
+    return value
+
+
 class SimulationResult:
     """One scenario run: its metrics and, unless ``trace=False``, its time series.
 
     ``result.metrics`` is a dict (``max_error_m``, ``overshoot_percent``, ...; None where a
-    metric is undefined), each also an attribute (``result.max_error_m``);
-    ``result.statistics`` says what the solver did. ``result.time`` and ``result[name]``
-    are numpy arrays on the metric grid (0.1 ms for ``step``, 1 ms for ``profile``), one per
-    state, input and signal of the model (``result.names``), SI units.
+    metric is undefined), each also an attribute (``result.max_error_m``): the first drive
+    chain's. ``result.chains`` holds every chain's, by the chain's name (``"left"``; ``""``
+    for a chain at the top level, as the reference's). ``result.statistics`` says what the
+    solver did. ``result.time`` and ``result[name]`` are numpy arrays on the metric grid
+    (0.1 ms for ``step``, 1 ms for ``profile``), one per state, input and signal of the model
+    under the model's names (``result.names``: ``left.rod_position``), SI units.
     """
 
     def __init__(
@@ -65,12 +110,14 @@ class SimulationResult:
         statistics: Dict[str, float],
         time: np.ndarray,
         series: Dict[str, np.ndarray],
+        chains: Optional[Dict[str, Dict[str, Optional[float]]]] = None,
     ) -> None:
         self.scenario = scenario
         self.metrics = metrics
         self.statistics = statistics
         self.time = time
         self.series = series
+        self.chains = chains if chains is not None else {"": metrics}
 
     @property
     def names(self) -> List[str]:
@@ -99,7 +146,7 @@ class SimulationResult:
 
 
 def simulate(
-    params: Optional[Parameters] = None,
+    params: Optional[Subject] = None,
     scenario: str = "step",
     command: Any = None,
     method: Optional[str] = None,
@@ -109,7 +156,8 @@ def simulate(
     fixed_step: float = 1e-4,
     trace: bool = True,
 ) -> SimulationResult:
-    """Runs ``scenario`` (``"step"`` or ``"profile"``) on ``params`` (default: the spec's).
+    """Runs ``scenario`` (``"step"`` or ``"profile"``) on ``params``: an ``ema.Model``, or
+    ``ema.Parameters`` for the reference on them (default: the spec's reference).
 
     ``command`` replaces the built-in profile: a path to a CSV (time in s, command in mm, as
     ``ema simulate --profile``) or a pair ``(times_s, positions_m)``. ``method`` is the CLI's
@@ -127,10 +175,10 @@ def simulate(
             np.asarray(times, dtype=float).tolist(),
             np.asarray(positions, dtype=float).tolist(),
         )
-    metrics, statistics, time, series = _simulate(
+    metrics, statistics, time, series, chains = _simulate(
         params, scenario, command, method, rtol, atol, fixed_step, trace
     )
-    return SimulationResult(scenario, metrics, statistics, time, series)
+    return SimulationResult(scenario, metrics, statistics, time, series, chains)
 
 
 def load_tolerances(path: Union[str, "os.PathLike[str]"]) -> Dict[str, Dict[str, Any]]:
@@ -216,6 +264,13 @@ def _parameters_from_toml(text: str) -> Parameters:
     return Parameters.from_toml(text)
 
 
+def _model_from_state(text: str, path: Optional[str], settings: List[str]) -> Model:
+    """Unpickling of ``Model``: its text (read from ``path`` when it came from a file, for
+    the parameter files it names), then its settings."""
+    model = Model.from_toml(text, path)
+    return model.with_settings(settings) if settings else model
+
+
 def _run_batch(*args: Any) -> Dict[str, Any]:
     """One Dask task: ``_monte_carlo_batch`` under a name pickle finds on the workers."""
     return _monte_carlo_batch(*args)
@@ -233,15 +288,16 @@ def monte_carlo(
     seed: int = 0,
     client: Any = None,
     *,
-    params: Optional[Parameters] = None,
+    params: Optional[Subject] = None,
     method: Optional[str] = None,
     batch_size: Optional[int] = None,
     threads: Optional[int] = None,
 ) -> MonteCarloResult:
-    """Draws ``n`` samples of ``tolerances`` over ``params`` and runs ``scenario`` and the
-    closed-loop modes on each.
+    """Draws ``n`` samples of ``tolerances`` over ``params`` (an ``ema.Model``, or
+    ``ema.Parameters`` for the reference on them) and runs ``scenario`` and the closed-loop
+    modes on each; the metrics are the first chain's, the surface mode its surface's.
 
-    ``tolerances`` maps dotted keys to distributions —
+    ``tolerances`` maps (scoped: ``right.prsm.clearance``) keys to distributions —
     ``{"distribution": "normal", "sigma": ...}`` (or ``relative_sigma``; optional ``mean``,
     default the nominal value, and ``truncate=(lower, upper)``) or
     ``{"distribution": "uniform", "lower": ..., "upper": ...}`` — or is the path of a TOML

@@ -27,8 +27,110 @@ class Parameters:
     def __contains__(self, key: str) -> bool: ...
     def __eq__(self, other: object) -> bool: ...
 
+class Model:
+    """A model: parts connected at nodes by name, with a parameter set per chain."""
+
+    @staticmethod
+    def from_file(path: Union[str, "os.PathLike[str]"]) -> "Model": ...
+    @staticmethod
+    def from_toml(
+        text: str, path: Optional[Union[str, "os.PathLike[str]"]] = None
+    ) -> "Model": ...
+    @staticmethod
+    def reference(parameters: Optional[Parameters] = None) -> "Model": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> Optional[str]: ...
+    @property
+    def text(self) -> str: ...
+    @property
+    def settings(self) -> List[str]: ...
+    @property
+    def states(self) -> List[str]: ...
+    @property
+    def inputs(self) -> List[str]: ...
+    @property
+    def signals(self) -> List[str]: ...
+    @property
+    def chains(self) -> List[str]: ...
+    @property
+    def parameters(self) -> List[str]: ...
+    def with_settings(
+        self, settings: Union[Mapping[str, Union[float, int, bool, str]], Sequence[str]]
+    ) -> "Model": ...
+    def __getitem__(self, key: str) -> Union[float, int, bool, str]: ...
+    def __eq__(self, other: object) -> bool: ...
+
+class Node:
+    """A node of a model under construction, by name."""
+
+    name: str
+    def __init__(self, name: str) -> None: ...
+
+class DriveChain:
+    """A drive chain to add: geared or direct, on its own parameter set or the shared one."""
+
+    kind: str
+    def __init__(
+        self,
+        parameters: Optional[Parameters] = None,
+        kind: str = "geared",
+        set: Optional[str] = None,
+    ) -> None: ...
+
+class Chain:
+    """A drive chain added to a builder: its nodes."""
+
+    name: str
+    housing: Node
+    nut: Node
+    rod: Node
+    surface: Node
+
+NodeLike = Union[Node, str]
+ValueLike = Union[float, int, str, Mapping[str, Any]]
+
+class ModelBuilder:
+    """Builds a model part by part, as the model file declares it."""
+
+    def __init__(self, parameters: Optional[Parameters] = None, name: str = "model") -> None: ...
+    @property
+    def ground(self) -> Node: ...
+    def parameter_set(self, name: str, parameters: Parameters) -> None: ...
+    def mass(self, name: str, mass: ValueLike) -> Node: ...
+    def add(
+        self,
+        name: str,
+        chain: DriveChain,
+        surface: Optional[NodeLike] = None,
+        command: Optional[str] = None,
+        command_rate: Optional[str] = None,
+    ) -> Chain: ...
+    def spring_damper(
+        self,
+        name: str,
+        from_: NodeLike,
+        to: NodeLike,
+        stiffness: ValueLike,
+        damping: Optional[ValueLike] = None,
+    ) -> None: ...
+    def aerodynamic_load(
+        self,
+        name: str,
+        node: NodeLike,
+        stiffness: Optional[ValueLike] = None,
+        constant_force: Optional[ValueLike] = None,
+        input: Optional[str] = None,
+    ) -> None: ...
+    def alias(self, alias: str, target: str) -> None: ...
+    def to_toml(self) -> str: ...
+    def build(self) -> Model: ...
+
+Subject = Union[Parameters, Model]
+
 def _simulate(
-    params: Parameters,
+    params: Subject,
     scenario: str,
     command: Any = None,
     method: Optional[str] = None,
@@ -41,9 +143,10 @@ def _simulate(
     Dict[str, float],
     npt.NDArray[np.float64],
     Dict[str, npt.NDArray[np.float64]],
+    Dict[str, Dict[str, Optional[float]]],
 ]: ...
 def modes(
-    params: Parameters,
+    params: Subject,
     keep_clearance: bool = False,
     keep_gear_losses: bool = False,
     keep_friction: bool = False,
@@ -54,7 +157,7 @@ def modes(
     ``series_formula_hz``, ``structural_stable``, ``closed_loop_stable``."""
 
 def bode(
-    params: Parameters,
+    params: Subject,
     input: str,
     output: str,
     frequencies: Sequence[float],
@@ -68,16 +171,20 @@ def bode(
     ``output``, ``bandwidth_hz``."""
 
 def margins(
-    params: Parameters,
+    params: Subject,
     keep_clearance: bool = False,
     keep_gear_losses: bool = False,
     keep_friction: bool = False,
     keep_inert_states: bool = False,
+    *,
+    loop: Optional[Union[str, Tuple[str, str]]] = None,
 ) -> Dict[str, Optional[float]]:
-    """``gain_margin_db``, ``phase_margin_deg``, ``crossover_hz``, ``phase_crossover_hz``."""
+    """``gain_margin_db``, ``phase_margin_deg``, ``crossover_hz``, ``phase_crossover_hz`` of
+    the position loop of the chain ``loop`` (default: the only chain's), or of the loop
+    ``(error signal, feedback)``."""
 
 def sweep(
-    params: Parameters,
+    params: Subject,
     key: str,
     values: Sequence[float],
     scenario: str,
@@ -90,7 +197,7 @@ def sweep(
 
 def read_tolerances(text: str) -> Dict[str, Dict[str, Any]]: ...
 def _monte_carlo_batch(
-    params: Parameters,
+    params: Subject,
     tolerances: Mapping[str, Mapping[str, Any]],
     start: int,
     stop: int,
