@@ -461,50 +461,16 @@ pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
         .parameters
         .design()?
         .build(&ema_system::design::BuildOptions::default())?;
-    let scopes: Vec<&str> = declared.chains.iter().map(|c| c.scope.as_str()).collect();
-    let listed = || {
-        scopes
-            .iter()
-            .map(|s| {
-                if s.is_empty() {
-                    "\"\" (the top level)"
-                } else {
-                    s
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let chain = match (&args.chain, scopes.as_slice()) {
-        (Some(chain), _) if scopes.contains(&chain.as_str()) => chain.clone(),
-        (Some(chain), _) => {
-            return Err(EmaError::InvalidOption {
-                name: "--loop".into(),
-                value: chain.clone(),
-                allowed: format!("a chain of the model: {}", listed()),
-            }
-            .into());
-        }
-        (None, [only]) => (*only).to_owned(),
-        (None, _) => {
-            return Err(EmaError::InvalidOption {
-                name: "--loop".into(),
-                value: "none".into(),
-                allowed: format!(
-                    "the chain whose position loop is broken: the model has {}",
-                    listed()
-                ),
-            }
-            .into());
-        }
-    };
+    let point = analysis::LoopPoint::of_chain(&declared, args.chain.as_deref(), "--loop")?;
+    // Named, or the only one.
+    let chain = args
+        .chain
+        .clone()
+        .or_else(|| declared.chains.first().map(|c| c.scope.clone()))
+        .unwrap_or_default();
     // The library refuses an unstable closed loop: margins are a distance to instability
     // only from a stable one.
-    let m = analysis::loop_margins(
-        &declared.model,
-        &args.linear.options(),
-        &analysis::LoopPoint::position_loop(&chain),
-    )?;
+    let m = analysis::loop_margins(&declared.model, &args.linear.options(), &point)?;
     for (quantity, value) in [
         ("gain_margin_db", m.gain_margin_db),
         ("phase_margin_deg", m.phase_margin_deg),

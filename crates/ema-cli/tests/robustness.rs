@@ -1223,6 +1223,22 @@ const CASES: &[Case] = &[
         "margins --model m.toml",
         &["`--loop` = none", "the model has left, right"],
     ),
+    with_files(
+        "margins of a chain the model does not have",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"flap\"\ntype = \"mass\"\nmass = 20.0\n\n\
+                 [[part]]\nname = \"left\"\ntype = \"drive_chain\"\nsurface = \"flap\"\n\n\
+                 [[part]]\nname = \"right\"\ntype = \"drive_chain\"\nsurface = \"flap\"\n",
+            ),
+        )],
+        "margins --model m.toml --loop rigth",
+        &[
+            "`--loop` = rigth",
+            "a chain of the model: left, right (did you mean `right`?)",
+        ],
+    ),
     // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
     Case {
         code: 2,

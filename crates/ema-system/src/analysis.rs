@@ -106,6 +106,59 @@ impl LoopPoint {
             feedback: named("measured_position"),
         }
     }
+
+    /// The position loop of `declared`'s chain `chain` (its scope: `right`; `""` for a chain
+    /// at the top level), or, when none is named, of its only chain. `option` names the
+    /// choice in messages (`--loop`).
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] under `option` for a name that is not a chain of the model
+    /// (listing them, the nearest offered), or for none named when the model has several
+    /// chains or none.
+    pub fn of_chain(
+        declared: &crate::design::DeclaredModel,
+        chain: Option<&str>,
+        option: &str,
+    ) -> Result<Self, EmaError> {
+        let scopes: Vec<&str> = declared.chains.iter().map(|c| c.scope.as_str()).collect();
+        let listed = scopes
+            .iter()
+            .map(|s| {
+                if s.is_empty() {
+                    "\"\" (the top level)"
+                } else {
+                    s
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let refused = |value: &str, allowed: String| EmaError::InvalidOption {
+            name: option.to_owned(),
+            value: value.to_owned(),
+            allowed,
+        };
+        match (chain, scopes.as_slice()) {
+            (Some(chain), _) if scopes.contains(&chain) => Ok(Self::position_loop(chain)),
+            (Some(chain), _) => Err(refused(
+                chain,
+                format!(
+                    "a chain of the model: {listed}{}",
+                    crate::error::nearest(chain, scopes.iter().copied())
+                        .map(|s| format!(" (did you mean `{s}`?)"))
+                        .unwrap_or_default()
+                ),
+            )),
+            (None, [only]) => Ok(Self::position_loop(only)),
+            (None, []) => Err(refused(
+                "none",
+                "a chain's position loop: the model has no drive chain".into(),
+            )),
+            (None, _) => Err(refused(
+                "none",
+                format!("the chain whose position loop is broken: the model has {listed}"),
+            )),
+        }
+    }
 }
 
 /// The inputs of `model` at the operating point of `options`.

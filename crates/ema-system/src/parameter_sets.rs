@@ -129,10 +129,10 @@ impl ParameterSets {
         let (key, value) = setting.split_once('=').unwrap_or((setting, ""));
         let (index, local) = self.split(key.trim())?;
         let scope = self.sets[index].0.clone();
-        self.sets[index]
+        let applied = self.sets[index]
             .1
-            .apply_setting(&format!("{local}={value}"))
-            .map_err(|e| e.scoped(&scope))
+            .apply_setting(&format!("{local}={value}"));
+        applied.map_err(|e| self.located(e, &scope))
     }
 
     /// Sets the number `[SCOPE.]KEY` to `value`, then validates the set.
@@ -142,10 +142,8 @@ impl ParameterSets {
     pub fn set_number(&mut self, key: &str, value: f64) -> Result<(), EmaError> {
         let (index, local) = self.split(key)?;
         let scope = self.sets[index].0.clone();
-        self.sets[index]
-            .1
-            .set_number(local, value)
-            .map_err(|e| e.scoped(&scope))
+        let set = self.sets[index].1.set_number(local, value);
+        set.map_err(|e| self.located(e, &scope))
     }
 
     /// Checks that `[SCOPE.]KEY` may take each of `values` (its range), as a sweep needs.
@@ -158,7 +156,7 @@ impl ParameterSets {
         self.sets[index]
             .1
             .check_values(local, values)
-            .map_err(|e| e.scoped(scope))
+            .map_err(|e| self.located(e, scope))
     }
 
     /// The number `[SCOPE.]KEY`.
@@ -171,7 +169,7 @@ impl ParameterSets {
         self.sets[index]
             .1
             .number(local)
-            .map_err(|e| e.scoped(scope))
+            .map_err(|e| self.located(e, scope))
     }
 
     /// Every key of every set, scoped (`left.prsm.clearance`; the shared set's unscoped).
@@ -188,6 +186,24 @@ impl ParameterSets {
                 })
             })
             .collect()
+    }
+
+    /// `error` about a key of the set `scope`, its keys scoped; an unknown key is offered the
+    /// nearest of every set's keys (`rihgt.prsm.clearance`: `right.prsm.clearance`, where the
+    /// shared set alone would offer `prsm.clearance`). With the shared set only, the set's own
+    /// suggestion stands: its keys are all the keys there are.
+    fn located(&self, error: EmaError, scope: &str) -> EmaError {
+        match error.scoped(scope) {
+            EmaError::UnknownKey { key, suggestion } if self.sets.len() > 1 => {
+                let keys = self.keys();
+                EmaError::UnknownKey {
+                    suggestion: crate::error::nearest(&key, keys.iter().map(String::as_str))
+                        .or(suggestion),
+                    key,
+                }
+            }
+            other => other,
+        }
     }
 
     /// Checks every set.
@@ -220,7 +236,9 @@ impl ParameterSets {
         let mut changed = self.clone();
         for ((scope, set), group) in changed.sets.iter_mut().zip(grouped) {
             if !group.is_empty() {
-                *set = set.with_settings(&group).map_err(|e| e.scoped(scope))?;
+                *set = set
+                    .with_settings(&group)
+                    .map_err(|e| self.located(e, scope))?;
             }
         }
         Ok(changed)
@@ -404,5 +422,51 @@ impl ParameterSets {
             }
         }
         Ok(text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn suggestion(error: EmaError) -> Option<String> {
+        match error {
+            EmaError::UnknownKey { suggestion, .. } => suggestion,
+            other => panic!("not an unknown key: {other}"),
+        }
+    }
+
+    #[test]
+    fn an_unknown_key_is_offered_the_nearest_of_every_sets_keys() {
+        let p = EmaParameters::default();
+        let pair = ParameterSets::shared(p)
+            .with_set("left", p)
+            .with_set("right", p);
+        // A misspelt scope falls to the shared set, whose own nearest key is unscoped.
+        for error in [
+            pair.number("rihgt.prsm.clearance").unwrap_err(),
+            pair.clone()
+                .apply_setting("rihgt.prsm.clearance=1e-5")
+                .unwrap_err(),
+            pair.with_settings(&["rihgt.prsm.clearance=1e-5"])
+                .unwrap_err(),
+        ] {
+            assert_eq!(suggestion(error).as_deref(), Some("right.prsm.clearance"));
+        }
+        // A misspelt key of a set is offered the set's key, scoped.
+        assert_eq!(
+            suggestion(pair.number("left.prsm.clearence").unwrap_err()).as_deref(),
+            Some("left.prsm.clearance")
+        );
+        // With the shared set only, the set's own suggestion (by the last component) stands.
+        let single = ParameterSets::single(p);
+        assert_eq!(
+            suggestion(single.number("nut_mass").unwrap_err()),
+            suggestion(p.number("nut_mass").unwrap_err())
+        );
+        assert_eq!(
+            suggestion(single.number("nut_mass").unwrap_err()).as_deref(),
+            Some("structure.nut_mass")
+        );
     }
 }
