@@ -402,7 +402,6 @@ fn _simulate<'py>(
     }
     let options = simulation_options(method, rtol, atol, fixed_step)?;
     let design = model::design_of(params)?;
-    model::check_plain_run(&design)?;
     let (run, columns) = interruptible(py, move || {
         let mut columns = Columns {
             names: Vec::new(),
@@ -587,42 +586,6 @@ fn bode<'py>(
     Ok(dict)
 }
 
-/// The loop a Python value names: a chain's position loop by the chain's name (`"right"`;
-/// `""` for a chain at the top level), any loop by `(error signal, feedback)`, or, given
-/// nothing, the only chain's.
-fn loop_point(
-    declared: &ema_system::DeclaredModel,
-    chosen: Option<LoopChoice>,
-) -> Result<LoopPoint, RustError> {
-    match chosen {
-        Some(LoopChoice::Signals(error, feedback)) => Ok(LoopPoint { error, feedback }),
-        Some(LoopChoice::Chain(scope)) => {
-            declared.chain(&scope)?;
-            Ok(LoopPoint::position_loop(&scope))
-        }
-        None => match declared.chains.as_slice() {
-            [only] => Ok(LoopPoint::position_loop(&only.scope)),
-            chains => Err(RustError::InvalidOption {
-                name: "loop".into(),
-                value: "none given".into(),
-                allowed: if chains.is_empty() {
-                    "a loop as (error signal, feedback): the model has no drive chain".into()
-                } else {
-                    format!(
-                        "the chain whose position loop to open (loop=\"NAME\"), one of {}, or \
-                         (error signal, feedback)",
-                        chains
-                            .iter()
-                            .map(|c| format!("`{}`", c.scope))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                },
-            }),
-        },
-    }
-}
-
 /// What `loop=` takes.
 #[derive(FromPyObject)]
 enum LoopChoice {
@@ -655,7 +618,13 @@ fn margins<'py>(
     let margins = py
         .detach(move || {
             let declared = design.build(&Default::default())?;
-            let point = loop_point(&declared, r#loop)?;
+            let point = match r#loop {
+                Some(LoopChoice::Signals(error, feedback)) => LoopPoint { error, feedback },
+                Some(LoopChoice::Chain(chain)) => {
+                    LoopPoint::of_chain(&declared, Some(&chain), "loop")?
+                }
+                None => LoopPoint::of_chain(&declared, None, "loop")?,
+            };
             loop_margins(&declared.model, &options, &point)
         })
         .map_err(to_py)?;
@@ -665,14 +634,6 @@ fn margins<'py>(
     dict.set_item("crossover_hz", margins.crossover_hz)?;
     dict.set_item("phase_crossover_hz", margins.phase_crossover_hz)?;
     Ok(dict)
-}
-
-/// The values `values` of the (scoped) key `key` of `sets`, each checked before the sweep.
-fn check_values(sets: &ParameterSets, key: &str, values: &[f64]) -> Result<(), RustError> {
-    let (scope, local) = sets.split_key(key)?;
-    sets.get(&scope)?
-        .check_values(local, values)
-        .map_err(|e| e.scoped(&scope))
 }
 
 /// One or two parameters (scoped keys of a model: `right.prsm.clearance`) over lists of
@@ -694,12 +655,8 @@ fn sweep<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let scenario: SweepScenario = scenario.parse().map_err(to_py)?;
     let design = model::design_of(params)?;
-    let check = |key: &str| -> PyResult<()> {
-        let sets = design.parameters();
-        sets.number(key)
-            .map_err(|e| to_py(model::key_error(sets, e)))?;
-        design.check_key_acts(key).map_err(to_py)
-    };
+    // An unknown key, and one no part reads, are refused (as `ema sweep` refuses them).
+    let check = |key: &str| design.check_key_acts(key).map_err(to_py);
     check(&key)?;
     let mut axes = vec![SweepAxis {
         key: key.clone(),
@@ -731,7 +688,10 @@ fn sweep<'py>(
         }
     }
     for axis in &axes {
-        check_values(design.parameters(), &axis.key, &axis.values).map_err(to_py)?;
+        design
+            .parameters()
+            .check_values(&axis.key, &axis.values)
+            .map_err(to_py)?;
     }
     let options = SweepOptions {
         simulation: simulation_options(method, None, None, 1e-4)?,
@@ -808,7 +768,7 @@ fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &ParameterSets) -> PyResu
         }
         entries.push((key, parsed));
     }
-    ToleranceSet::for_sets(entries, base).map_err(|e| to_py(model::key_error(base, e)))
+    ToleranceSet::for_sets(entries, base).map_err(to_py)
 }
 
 /// The tolerance set of a TOML document (what `ema montecarlo --tolerances` reads), as a

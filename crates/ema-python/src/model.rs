@@ -4,7 +4,7 @@
 
 use crate::{EmaError, Parameters, invalid, lookup, to_py, toml_to_py};
 use ema_system::EmaError as RustError;
-use ema_system::design::{DeclaredModel, Design, ParameterSets};
+use ema_system::design::{DeclaredModel, Design};
 use ema_system::model_file::ModelFile;
 use ema_system::model_file::builder::ModelDocument;
 use pyo3::prelude::*;
@@ -105,34 +105,6 @@ pub(crate) fn design_of(subject: &Bound<'_, PyAny>) -> PyResult<Design> {
         "a model or a parameter set: ema.Model or ema.Parameters, not {}",
         subject.get_type().name()?
     )))
-}
-
-/// `error` about a key of `sets`, an unknown key offered the nearest of every set's keys
-/// (`rihgt.prsm.clearance`: `right.prsm.clearance`, where the set alone offers
-/// `prsm.clearance`).
-pub(crate) fn key_error(sets: &ParameterSets, error: RustError) -> RustError {
-    match error {
-        RustError::UnknownKey { key, suggestion } => {
-            let keys = sets.keys();
-            RustError::UnknownKey {
-                suggestion: ema_system::error::nearest(&key, keys.iter().map(String::as_str))
-                    .or(suggestion),
-                key,
-            }
-        }
-        other => other,
-    }
-}
-
-/// Refuses the winding's thermal network in a plain run, in any set (see
-/// `ema_system::sanity::check_plain_run`).
-pub(crate) fn check_plain_run(design: &Design) -> PyResult<()> {
-    let sets = design.parameters();
-    for scope in sets.scopes() {
-        let set = sets.get(scope).map_err(to_py)?;
-        ema_system::sanity::check_plain_run(set).map_err(|e| to_py(e.scoped(scope)))?;
-    }
-    Ok(())
 }
 
 /// A Python value as the text of a setting's value (`5e-5`, `true`, `"lvdt"`).
@@ -283,9 +255,7 @@ impl Model {
         let mut design = self.design.clone();
         let mut applied = self.settings.clone();
         for (key, setting) in texts {
-            design
-                .apply_setting(&setting)
-                .map_err(|e| to_py(key_error(self.design.parameters(), e)))?;
+            design.apply_setting(&setting).map_err(to_py)?;
             self.check_key_acts(&design, &key)?;
             applied.push(setting);
         }
@@ -303,7 +273,6 @@ impl Model {
         let sets = self.design.parameters();
         let (scope, local) = sets.split_key(key).map_err(to_py)?;
         let set = sets.get(&scope).map_err(to_py)?;
-        let unknown = |e: RustError| to_py(key_error(sets, e.scoped(&scope)));
         let table = toml::Table::try_from(*set).map_err(|e| {
             to_py(RustError::Toml {
                 message: e.to_string(),
@@ -311,10 +280,11 @@ impl Model {
         })?;
         match lookup(&table, local) {
             Some(value) if !value.is_table() => toml_to_py(py, value),
-            _ => Err(set.number(local).err().map_or_else(
-                || EmaError::new_err(format!("no value at `{key}`")),
-                unknown,
-            )),
+            // The library's message: the nearest key, or what the key is.
+            _ => Err(sets
+                .number(key)
+                .err()
+                .map_or_else(|| EmaError::new_err(format!("no value at `{key}`")), to_py)),
         }
     }
 

@@ -199,7 +199,7 @@ def test_sweeps_and_monte_carlo_take_scoped_keys(pair):
 
 
 def test_margins_take_the_loop_by_chain(pair):
-    with pytest.raises(ema.EmaError, match=r"one of `left`, `right`"):
+    with pytest.raises(ema.EmaError, match=r"`loop` = none.*the model has left, right"):
         ema.margins(pair)
     right = ema.margins(pair, loop="right")
     assert right == ema.margins(pair, loop=("right.position_error", "right.measured_position"))
