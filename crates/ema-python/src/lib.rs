@@ -16,6 +16,8 @@ mod model;
 use ema_solver::linear::{ModalAnalysis, Mode};
 use ema_system::analysis::{LinearOptions, LoopPoint, frequency_response, loop_margins};
 use ema_system::design::ParameterSets;
+use ema_system::faults::FaultSchedule;
+use ema_system::mission::{MissionOptions, run_design_mission};
 use ema_system::monte_carlo::{
     DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_design_monte_carlo,
     sample_metrics,
@@ -374,11 +376,111 @@ fn statistics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'
     Ok(dict)
 }
 
-/// Runs a scenario on a model (or the reference on a parameter set); returns `(metrics,
-/// statistics, time, {name: series}, {chain: metrics})` with the series as numpy arrays,
-/// each handed over without a copy; `metrics` are the first chain's.
+/// What a mission run adds to a scenario (`simulate(faults=..., repeat=..., ...)`): the
+/// faults, the profile's repeats, the detection threshold and the drive's efficiency, as
+/// `ema simulate --fault/--repeat/--detection-threshold/--drive-efficiency` take them.
+struct MissionChoice {
+    faults: Vec<String>,
+    repeat: Option<usize>,
+    detection_threshold: Option<f64>,
+    drive_efficiency: Option<f64>,
+    /// A mission run without faults or repeats (`--energy`).
+    forced: bool,
+}
+
+impl MissionChoice {
+    /// The run's faults and options, when it is a mission run: with faults, repeats or
+    /// `mission=True`. A set with the winding's thermal network on does not make one by
+    /// itself: a plain run refuses it, and `mission=True` runs its heating.
+    ///
+    /// # Errors
+    /// A fault that does not parse (named as `faults`); a mission's option given to a plain
+    /// run, where it would act on nothing; repeats of the step, which runs once.
+    fn resolve(self, scenario: Scenario) -> PyResult<Option<(FaultSchedule, MissionOptions)>> {
+        let is_mission = self.forced || !self.faults.is_empty() || self.repeat.is_some();
+        if !is_mission {
+            for (name, value) in [
+                ("detection_threshold", self.detection_threshold),
+                ("drive_efficiency", self.drive_efficiency),
+            ] {
+                if let Some(value) = value {
+                    return Err(invalid(
+                        name,
+                        value.to_string(),
+                        "only in a mission run (faults, repeat or mission=True): a plain run \
+                         detects nothing and meters no drive",
+                    ));
+                }
+            }
+            return Ok(None);
+        }
+        if let (Scenario::Step, Some(repeat)) = (scenario, self.repeat.filter(|r| *r != 1)) {
+            return Err(invalid(
+                "repeat",
+                repeat.to_string(),
+                "1 with scenario=\"step\" (the profile is what repeats; the step runs once)",
+            ));
+        }
+        let schedule = FaultSchedule::none()
+            .with_options(&self.faults)
+            .map_err(|e| to_py(python_names(e)))?;
+        let defaults = MissionOptions::default();
+        Ok(Some((
+            schedule,
+            MissionOptions {
+                detection_threshold: self
+                    .detection_threshold
+                    .unwrap_or(defaults.detection_threshold),
+                repeat: self.repeat.unwrap_or(defaults.repeat),
+                drive_efficiency: self.drive_efficiency.unwrap_or(defaults.drive_efficiency),
+                // A mission run models every winding's heating, as `ema simulate` does.
+                thermal: true,
+            },
+        )))
+    }
+}
+
+/// `error` with the mission's options under the names `simulate` takes them by (the library
+/// names them as the command line does: `--fault`, `--repeat`).
+fn python_names(error: RustError) -> RustError {
+    match error {
+        RustError::InvalidOption {
+            name,
+            value,
+            allowed,
+        } => {
+            let name = match name.as_str() {
+                "--fault" => "faults",
+                "--repeat" => "repeat",
+                "detection threshold" => "detection_threshold",
+                "drive efficiency" => "drive_efficiency",
+                _ => name.as_str(),
+            }
+            .to_owned();
+            RustError::InvalidOption {
+                name,
+                value,
+                allowed,
+            }
+        }
+        other => other,
+    }
+}
+
+/// A run's figures, plain or mission: the first chain's metrics, every chain's, the solver's
+/// counts and, of a mission, its report as JSON.
+struct RunFigures {
+    report: RunReport,
+    chains: Vec<(String, Metrics)>,
+    mission: Option<String>,
+}
+
+/// Runs a scenario on a model (or the reference on a parameter set), a mission run when
+/// `mission` asks for one; returns `(metrics, statistics, time, {name: series}, {chain:
+/// metrics}, mission)` with the series as numpy arrays, each handed over without a copy;
+/// `metrics` are the first chain's, `mission` the JSON text of the mission's report or None.
 #[pyfunction]
-#[pyo3(signature = (params, scenario, command=None, method=None, rtol=None, atol=None, fixed_step=1e-4, trace=true))]
+#[pyo3(signature = (params, scenario, command=None, method=None, rtol=None, atol=None, fixed_step=1e-4, trace=true, faults=Vec::new(), repeat=None, detection_threshold=None, drive_efficiency=None, mission=false))]
 #[allow(clippy::too_many_arguments)]
 fn _simulate<'py>(
     py: Python<'py>,
@@ -390,6 +492,11 @@ fn _simulate<'py>(
     atol: Option<f64>,
     fixed_step: f64,
     trace: bool,
+    faults: Vec<String>,
+    repeat: Option<usize>,
+    detection_threshold: Option<f64>,
+    drive_efficiency: Option<f64>,
+    mission: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let scenario: Scenario = scenario.parse().map_err(to_py)?;
     let profile = command.map(profile_table).transpose()?;
@@ -402,26 +509,58 @@ fn _simulate<'py>(
     }
     let options = simulation_options(method, rtol, atol, fixed_step)?;
     let design = model::design_of(params)?;
+    let mission = MissionChoice {
+        faults,
+        repeat,
+        detection_threshold,
+        drive_efficiency,
+        forced: mission,
+    }
+    .resolve(scenario)?;
     let (run, columns) = interruptible(py, move || {
         let mut columns = Columns {
             names: Vec::new(),
             time: Vec::new(),
             columns: Vec::new(),
         };
-        let run = if trace {
-            run_design_scenario(&design, scenario, profile.as_ref(), &options, &mut columns)
+        let sink: &mut dyn TraceSink = if trace {
+            &mut columns
         } else {
-            run_design_scenario(
-                &design,
-                scenario,
-                profile.as_ref(),
-                &options,
-                &mut ema_system::NoTrace,
+            &mut ema_system::NoTrace
+        };
+        let profile = profile.as_ref();
+        let run = match &mission {
+            None => run_design_scenario(&design, scenario, profile, &options, sink).map(|run| {
+                RunFigures {
+                    report: run.report,
+                    chains: run
+                        .chains
+                        .into_iter()
+                        .map(|c| (c.chain, c.metrics))
+                        .collect(),
+                    mission: None,
+                }
+            }),
+            Some((faults, mission)) => run_design_mission(
+                &design, scenario, profile, faults, &options, mission, sink,
             )
+            .map(|report| RunFigures {
+                report: RunReport {
+                    metrics: report.metrics,
+                    statistics: report.statistics,
+                    wall_time_s: report.wall_time_s,
+                },
+                mission: Some(report.to_json().to_string()),
+                chains: report
+                    .chains
+                    .into_iter()
+                    .map(|c| (c.chain, c.metrics))
+                    .collect(),
+            }),
         };
         run.map(|run| (run, columns))
     })?
-    .map_err(to_py)?;
+    .map_err(|e| to_py(python_names(e)))?;
     let series = PyDict::new(py);
     for (name, column) in columns.names.iter().zip(columns.columns) {
         if !series.contains(name)? {
@@ -430,8 +569,8 @@ fn _simulate<'py>(
     }
     let time: Bound<'py, PyArray1<f64>> = columns.time.into_pyarray(py);
     let chains = PyDict::new(py);
-    for chain in &run.chains {
-        chains.set_item(&chain.chain, metrics_dict(py, &chain.metrics)?)?;
+    for (chain, metrics) in &run.chains {
+        chains.set_item(chain, metrics_dict(py, metrics)?)?;
     }
     (
         metrics_dict(py, &run.report.metrics)?,
@@ -439,6 +578,7 @@ fn _simulate<'py>(
         time,
         series,
         chains,
+        run.mission,
     )
         .into_bound_py_any(py)
 }

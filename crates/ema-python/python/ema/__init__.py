@@ -33,6 +33,7 @@ True
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
@@ -101,6 +102,13 @@ class SimulationResult:
     solver did. ``result.time`` and ``result[name]`` are numpy arrays on the metric grid
     (0.1 ms for ``step``, 1 ms for ``profile``), one per state, input and signal of the model
     under the model's names (``result.names``: ``left.rod_position``), SI units.
+
+    ``result.mission`` is None for a plain run; for a mission run (faults, repeats,
+    ``mission=True``) it is the mission's report, every figure ``ema simulate --fault ...
+    --json`` prints under the same names and more: ``scenario`` (the first chain's metrics),
+    ``faults`` (the largest peaks over the chains, the earliest detection), ``thermal``,
+    ``energy`` (with every term's and part's), and ``chains`` (a list: each chain's
+    ``metrics``, ``faults``, ``thermal`` and currents under its ``chain`` name).
     """
 
     def __init__(
@@ -111,6 +119,7 @@ class SimulationResult:
         time: np.ndarray,
         series: Dict[str, np.ndarray],
         chains: Optional[Dict[str, Dict[str, Optional[float]]]] = None,
+        mission: Optional[Dict[str, Any]] = None,
     ) -> None:
         self.scenario = scenario
         self.metrics = metrics
@@ -118,6 +127,7 @@ class SimulationResult:
         self.time = time
         self.series = series
         self.chains = chains if chains is not None else {"": metrics}
+        self.mission = mission
 
     @property
     def names(self) -> List[str]:
@@ -155,6 +165,11 @@ def simulate(
     atol: Optional[float] = None,
     fixed_step: float = 1e-4,
     trace: bool = True,
+    faults: Optional[Sequence[str]] = None,
+    repeat: Optional[int] = None,
+    detection_threshold: Optional[float] = None,
+    drive_efficiency: Optional[float] = None,
+    mission: bool = False,
 ) -> SimulationResult:
     """Runs ``scenario`` (``"step"`` or ``"profile"``) on ``params``: an ``ema.Model``, or
     ``ema.Parameters`` for the reference on them (default: the spec's reference).
@@ -164,6 +179,14 @@ def simulate(
     ``--method`` (``auto``, ``adaptive``, ``trbdf2``, ``rosenbrock``, ``rk4``, ``ros2``);
     ``rtol``/``atol`` override its tolerances, ``fixed_step`` is the step of ``rk4`` and
     ``ros2`` (s). ``trace=False`` keeps the metrics only.
+
+    A mission run (``ema simulate --fault``): ``faults`` as ``--fault`` takes them,
+    ``"[CHAIN.]KIND[=VALUE]@ONSET_S"`` (``"right.jam@0.5"``; without a chain's name the
+    fault acts on the only chain), ``repeat`` runs the profile that many times back to back,
+    ``detection_threshold`` (m) and ``drive_efficiency`` are ``--detection-threshold`` and
+    ``--drive-efficiency``, and ``mission=True`` makes one without faults or repeats
+    (``--energy``). A mission run models every winding's heating and audits the energy; its
+    report is ``result.mission``.
 
     Raises ``EmaError`` with the library's message for bad input or a failed run.
     """
@@ -175,10 +198,34 @@ def simulate(
             np.asarray(times, dtype=float).tolist(),
             np.asarray(positions, dtype=float).tolist(),
         )
-    metrics, statistics, time, series, chains = _simulate(
-        params, scenario, command, method, rtol, atol, fixed_step, trace
+    if isinstance(faults, str):
+        raise EmaError(
+            f"faults: a list of faults such as [{faults!r}], not one text"
+        )
+    metrics, statistics, time, series, chains, report = _simulate(
+        params,
+        scenario,
+        command,
+        method,
+        rtol,
+        atol,
+        fixed_step,
+        trace,
+        list(faults or ()),
+        repeat,
+        detection_threshold,
+        drive_efficiency,
+        mission,
     )
-    return SimulationResult(scenario, metrics, statistics, time, series, chains)
+    return SimulationResult(
+        scenario,
+        metrics,
+        statistics,
+        time,
+        series,
+        chains,
+        json.loads(report) if report is not None else None,
+    )
 
 
 def load_tolerances(path: Union[str, "os.PathLike[str]"]) -> Dict[str, Dict[str, Any]]:

@@ -138,12 +138,18 @@ def _simulate(
     atol: Optional[float] = None,
     fixed_step: float = 1e-4,
     trace: bool = True,
+    faults: Sequence[str] = (),
+    repeat: Optional[int] = None,
+    detection_threshold: Optional[float] = None,
+    drive_efficiency: Optional[float] = None,
+    mission: bool = False,
 ) -> Tuple[
     Dict[str, Optional[float]],
     Dict[str, float],
     npt.NDArray[np.float64],
     Dict[str, npt.NDArray[np.float64]],
     Dict[str, Dict[str, Optional[float]]],
+    Optional[str],
 ]: ...
 def modes(
     params: Subject,
