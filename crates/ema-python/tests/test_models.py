@@ -306,14 +306,181 @@ def test_a_model_or_parameters_only():
         ema.modes("models/redundant_pair.toml")
 
 
-def test_the_command_lines_model_is_the_same_model(pair):
-    probe = subprocess.run(
-        [EMA_BIN, "modes", "--model", str(MODELS / "redundant_pair.toml"), "--json"],
-        capture_output=True, text=True,
-    )
-    if probe.returncode != 0 and "--model" in probe.stderr:
-        pytest.skip(f"`ema modes --model` is not in this build of the CLI: {probe.stderr.strip()}")
-    assert probe.returncode == 0, probe.stderr
-    expected = json.loads(probe.stdout)
-    assert_same_modes(ema.modes(pair), expected)
-    assert_same_modes(ema.modes(built_pair()), expected)
+def built_spoiler():
+    """``models/spoiler_three_chains.toml``, part by part: the middle chain on a set of its
+    own (a stiffer transmission, a larger clearance), the others on copies of the shared set."""
+    b = ema.ModelBuilder(name="spoiler, three chains")
+    spoiler = b.mass("spoiler", ema.key("structure.surface_mass", 1.5))
+    middle = ema.Parameters()
+    middle["structure.transmission_stiffness"] = 2e8
+    middle["prsm.clearance"] = 2e-5
+    b.add("inner", ema.DriveChain(), surface=spoiler)
+    b.add("middle", ema.DriveChain(middle), surface=spoiler)
+    b.add("outer", ema.DriveChain(), surface=spoiler)
+    b.aerodynamic_load("aero", spoiler, stiffness=ema.key("structure.aero_stiffness", 1.5))
+    return b.build()
+
+
+# Each model of the comparisons with the command line: its file, the same model built part by
+# part, the chain that jams (the pair's right one, the spoiler's outer one) and the clearance
+# swept (of another chain than the first, so that the first chain's metrics see it through
+# the surface only).
+CLI_MODELS = {
+    "redundant_pair": (MODELS / "redundant_pair.toml", built_pair, "right", "right.prsm.clearance"),
+    "spoiler_three_chains": (
+        MODELS / "spoiler_three_chains.toml", built_spoiler, "outer", "middle.prsm.clearance"),
+}
+# A jam in the step's rise (the step is at 0.1 s, 10 % to 90 % in about 11 ms): the jammed
+# chain holds the surface short of the command.
+JAM_ONSET_S = 0.105
+
+
+@pytest.fixture(scope="module", params=sorted(CLI_MODELS))
+def cli_model(request):
+    """``(path, model from the file, model from the builder, jammed chain, swept key)``."""
+    path, build, jammed, swept = CLI_MODELS[request.param]
+    from_file, built = ema.Model.from_file(path), build()
+    assert built == from_file, request.param
+    return path, from_file, built, jammed, swept
+
+
+def assert_same_figures(mine, theirs, where=""):
+    """Every figure of ``theirs`` (the CLI's JSON) is in ``mine``, equal to the bit; the wall
+    time aside, which no two runs share."""
+    if isinstance(theirs, dict):
+        assert isinstance(mine, dict), where
+        for key, value in theirs.items():
+            if key != "wall_time_s":
+                assert key in mine, f"{where}.{key}"
+                assert_same_figures(mine[key], value, f"{where}.{key}")
+    elif isinstance(theirs, list):
+        assert isinstance(mine, list) and len(mine) == len(theirs), where
+        for i, (a, b) in enumerate(zip(mine, theirs)):
+            assert_same_figures(a, b, f"{where}[{i}]")
+    else:
+        assert mine == theirs, (where, mine, theirs)
+
+
+def test_the_models_names_are_the_files(cli_model):
+    path, from_file, built, jammed, _ = cli_model
+    assert built.states == from_file.states and built.signals == from_file.signals
+    assert built.inputs == from_file.inputs == [
+        "position_command", "command_rate", "external_force"]
+    assert jammed in built.chains == from_file.chains
+    for chain in from_file.chains:
+        assert f"{chain}.rod_position" in from_file.states
+        assert f"{chain}.position_error" in from_file.signals
+
+
+def test_every_mode_is_the_command_lines(cli_model):
+    path, from_file, built, _, _ = cli_model
+    expected = cli("modes", "--model", str(path))
+    assert expected["closed_loop_stable"] and expected["structural_stable"]
+    for model in (from_file, built):
+        mine = ema.modes(model)
+        assert_same_modes(mine, expected)
+        for group in ("structural", "closed_loop"):
+            assert_same_figures(mine["real_poles"][group], expected["real_poles"][group], group)
+        assert mine["closed_loop_stable"] == expected["closed_loop_stable"]
+        assert mine["structural_stable"] == expected["structural_stable"]
+        # The series formula is a single chain's.
+        assert mine["series_formula_hz"] is None and expected["series_formula_hz"] is None
+
+
+def test_the_jammed_chains_loop_and_response_are_the_command_lines(cli_model):
+    path, from_file, built, jammed, _ = cli_model
+    margins = cli("margins", "--model", str(path), "--loop", jammed)
+    frequencies = [0.5, 5.0, 12.5, 40.0]
+    output = f"{jammed}.transmission_force"
+    # The bandwidth searched over the frequencies' span, Python's default.
+    bode = cli("bode", "--model", str(path), "--input", "external_force", "--output", output,
+               "--frequencies", ",".join(repr(f) for f in frequencies),
+               "--f-min", "0.5", "--f-max", "40")
+    assert margins["phase_margin_deg"] > 0 and margins["gain_margin_db"] > 0
+    for model in (from_file, built):
+        assert ema.margins(model, loop=jammed) == margins
+        mine = ema.bode(model, "external_force", output, frequencies)
+        assert mine["bandwidth_hz"] == bode["bandwidth_hz"]
+        for field in ("freq_hz", "magnitude", "magnitude_db", "phase_deg"):
+            assert mine[field].tolist() == [p[field] for p in bode["points"]], field
+
+
+def test_a_step_is_the_command_lines(cli_model):
+    path, from_file, built, _, _ = cli_model
+    expected = cli("simulate", "--model", str(path), "--scenario", "step")
+    for model in (from_file, built):
+        run = ema.simulate(model, "step", trace=False)
+        assert run.chains == expected["chains"]
+        assert_same_figures(run.metrics, {k: expected[k] for k in run.metrics})
+        assert_same_figures(run.statistics, {k: expected[k] for k in run.statistics})
+
+
+def test_a_jam_of_one_chain_is_the_command_lines(cli_model):
+    path, from_file, built, jammed, _ = cli_model
+    fault = f"{jammed}.jam@{JAM_ONSET_S}"
+    expected = cli("simulate", "--model", str(path), "--scenario", "step", "--fault", fault)
+    for model in (from_file, built):
+        run = ema.simulate(model, "step", trace=False, faults=[fault])
+        assert_same_figures(run.mission, expected)
+        assert run.metrics == expected["scenario"]
+        assert run.chains == {c["chain"]: c["metrics"] for c in expected["chains"]}
+        assert run.statistics["steps"] == expected["steps"]
+    # Only the jammed chain pushes on a stop, and it stops the surface short of the 1 mm step.
+    for chain in expected["chains"]:
+        force = chain["faults"]["peak_jam_force_n"]
+        assert (force is not None and force > 0) == (chain["chain"] == jammed), chain["chain"]
+    assert expected["scenario"]["overshoot_percent"] < -10
+
+
+def test_a_clearance_sweep_is_the_command_lines(cli_model):
+    path, from_file, built, _, swept = cli_model
+    # No clearance, the model's own, and a wide one.
+    values = [0.0, from_file[swept], 5e-5]
+    expected = cli("sweep", "--model", str(path), "--param", swept, "--values",
+                   ",".join(repr(v) for v in values), "--scenario", "step", "--quiet")
+    assert expected["param"] == swept
+    for model in (from_file, built):
+        rows = ema.sweep(model, swept, values, "step")
+        assert [r[swept] for r in rows] == [r["value"] for r in expected["rows"]] == values
+        for mine, theirs in zip(rows, expected["rows"]):
+            assert mine["error"] is None
+            assert_same_figures(mine, {k: v for k, v in theirs.items() if k != "value"})
+    # The point at the model's own clearance is the model's step (its first chain's metrics).
+    step = ema.simulate(from_file, "step", trace=False)
+    assert_same_figures(step.metrics, {k: expected["rows"][1][k] for k in step.metrics})
+    # A wider clearance in one chain lets the surface overshoot more.
+    overshoots = [r["overshoot_percent"] for r in expected["rows"]]
+    assert overshoots == sorted(overshoots) and overshoots[0] < overshoots[-1]
+
+
+def test_a_mission_is_asked_for_and_its_options_act():
+    pair = ema.Model.from_file(MODELS / "redundant_pair.toml")
+    assert ema.simulate(pair, "step", trace=False).mission is None
+    with pytest.raises(ema.EmaError, match=r"fault target` = rigth.jam.*did you mean `right`"):
+        ema.simulate(pair, "step", faults=["rigth.jam@0.2"])
+    with pytest.raises(ema.EmaError, match=r"the model has the chains left, right"):
+        ema.simulate(pair, "step", faults=["jam@0.2"])
+    with pytest.raises(ema.EmaError, match=r"option `faults` = right.jamm@0.2.*unknown kind"):
+        ema.simulate(pair, "step", faults=["right.jamm@0.2"])
+    with pytest.raises(ema.EmaError, match=r"a list of faults"):
+        ema.simulate(pair, "step", faults="right.jam@0.2")
+    with pytest.raises(ema.EmaError, match=r"`detection_threshold` = 0.001.*only in a mission"):
+        ema.simulate(pair, "step", detection_threshold=1e-3)
+    with pytest.raises(ema.EmaError, match=r"`repeat` = 2.*the step runs once"):
+        ema.simulate(pair, "step", repeat=2)
+    with pytest.raises(ema.EmaError, match=r"`drive_efficiency` = 1.5.*\(0, 1\]"):
+        ema.simulate(pair, "step", faults=["right.jam@0.2"], drive_efficiency=1.5)
+    # A mission without faults: the heating and the audit, no fault figures.
+    path = str(MODELS / "redundant_pair.toml")
+    run = ema.simulate(pair, "step", trace=False, mission=True)
+    assert run.mission["faults"] is None and run.mission["thermal"] is not None
+    assert_same_figures(run.mission, cli("simulate", "--model", path, "--scenario", "step",
+                                         "--energy"))
+    # The threshold acts: the jam's tracking error, short of the 1 mm step, crosses 0.1 mm.
+    fault = f"right.jam@{JAM_ONSET_S}"
+    late = ema.simulate(pair, "step", trace=False, faults=[fault])
+    early = ema.simulate(pair, "step", trace=False, faults=[fault], detection_threshold=1e-4)
+    assert late.mission["faults"]["detection_time_s"] is None
+    assert 0 < early.mission["faults"]["detection_time_s"] < 0.1
+    assert_same_figures(early.mission, cli("simulate", "--model", path, "--scenario", "step",
+                                           "--fault", fault, "--detection-threshold", "1e-4"))
