@@ -3,8 +3,8 @@
 //! clearance and stiffness sweeps on every chain, and a jam on each chain, under the design's
 //! own names.
 
+use crate::studies::modes_table;
 use crate::{Block, BodeChart, BodeSeries, Chart, Document, LineChart, Section, Series, Table};
-use ema_solver::linear::{EnergyKind, ModalAnalysis, Mode};
 use ema_system::Metrics;
 use ema_system::design_studies::{ChainSweep, DESIGN_JAM_ONSET, DesignStudies};
 
@@ -19,45 +19,6 @@ fn figure(name: &str, chart: impl Into<Chart>, caption: &str) -> Block {
         chart: chart.into(),
         caption: caption.to_owned(),
     }
-}
-
-fn participation(mode: &Mode) -> String {
-    let mut kinetic = Vec::new();
-    let mut strain = Vec::new();
-    for ((part, share), kind) in mode.participation.iter().zip(&mode.participation_kinds) {
-        if *share >= 0.05 {
-            match kind {
-                EnergyKind::Kinetic => kinetic.push((part.clone(), *share)),
-                EnergyKind::Strain => strain.push((part.clone(), *share)),
-            }
-        }
-    }
-    let join = |mut v: Vec<(String, f64)>| {
-        v.sort_by(|a, b| b.1.total_cmp(&a.1));
-        v.iter()
-            .map(|(p, s)| format!("{p} {:.0} %", s * 100.0))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    format!("{} / {}", join(kinetic), join(strain))
-}
-
-fn modes_table(analysis: &ModalAnalysis) -> Table {
-    let mut table = Table::new([
-        "f_n (Hz)",
-        "ζ",
-        "f_d (Hz)",
-        "motion (kinetic energy) / springs (strain energy)",
-    ]);
-    for mode in &analysis.modes {
-        table = table.with_row([
-            format!("{:.3}", mode.freq_hz),
-            format!("{:.4}", mode.damping_ratio),
-            format!("{:.3}", mode.damped_freq_hz),
-            participation(mode),
-        ]);
-    }
-    table
 }
 
 fn mm(trace: &[(f64, f64)]) -> Vec<(f64, f64)> {

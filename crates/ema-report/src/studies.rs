@@ -53,7 +53,9 @@ fn participation_text(mode: &Mode) -> String {
     format!("{} / {}", join(kinetic), join(strain))
 }
 
-fn modes_table(analysis: &ModalAnalysis) -> Table {
+/// Every mode of `analysis` with the parts that hold 5 % or more of its kinetic and strain
+/// energy.
+pub(crate) fn modes_table(analysis: &ModalAnalysis) -> Table {
     let mut table = Table::new([
         "f_n (Hz)",
         "ζ",
