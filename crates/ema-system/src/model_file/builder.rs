@@ -346,7 +346,7 @@ fn value_text(value: &toml::Value) -> String {
 }
 
 /// `key` as a TOML key: bare when it can be, quoted otherwise.
-fn key_text(key: &str) -> String {
+pub(super) fn key_text(key: &str) -> String {
     let bare = !key.is_empty()
         && key
             .chars()

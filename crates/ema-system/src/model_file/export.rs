@@ -20,19 +20,6 @@ fn refused(value: String, allowed: &str) -> EmaError {
     }
 }
 
-/// `key` as a TOML key: bare where TOML allows it, else quoted.
-fn toml_key(key: &str) -> String {
-    let bare = !key.is_empty()
-        && key
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-    if bare {
-        key.to_owned()
-    } else {
-        toml::Value::String(key.to_owned()).to_string()
-    }
-}
-
 impl ModelFile {
     /// This model with the parameter sets `sets` (the file's own scopes, in its order) as one
     /// document that names no other file: read back by [`ModelFile::parse`] without a path,
@@ -74,7 +61,7 @@ impl ModelFile {
             let prefix = if scope.is_empty() {
                 "parameters".to_owned()
             } else {
-                format!("sets.{}", toml_key(scope))
+                format!("sets.{}", super::builder::key_text(scope))
             };
             let text = sets.get(scope)?.to_commented_toml()?;
             // The parameter file's sections under the set's table; its heading comment goes.
