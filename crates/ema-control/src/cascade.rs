@@ -7,8 +7,16 @@ use ema_solver::scalar::{Scalar, clamp_symmetric, constant};
 
 use crate::faults::ControllerFaults;
 use crate::parameters::{ControllerParameters, PlantScaling};
-use crate::sensor::PositionSensor;
 use crate::signals::{ControllerCommand, ControllerMeasurements};
+
+/// The current and voltage limits the loops clamp their demands to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// The current demand's limit Imax, A.
+    pub current: f64,
+    /// The voltage's limit Vmax, V.
+    pub voltage: f64,
+}
 
 /// The state names, in the order of the controller's slice of the state vector.
 pub const STATE_NAMES: [&str; CascadeController::STATE_COUNT] =
@@ -73,41 +81,29 @@ impl CascadeController {
         &self.scaling
     }
 
-    /// The position that closes the outer loop, m: the resolver's `r·θm` or the LVDT's
-    /// `xr − xh`, per [`ControllerParameters::position_sensor`].
-    #[inline]
-    pub fn measured_position<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
-        match self.parameters.position_sensor {
-            PositionSensor::Motor => measurements.motor_position,
-            PositionSensor::Lvdt => measurements.lvdt_position,
-        }
-    }
-
-    /// The position loop: `ωd = Kp·(x_cmd − xm)`, plus `ẋ_cmd / r` with velocity feed-forward,
+    /// The position loop: `ωd = Kp·e` for the position error `e = x_cmd − xm` (m), plus
+    /// `ẋ_cmd / r` with velocity feed-forward for the command's slope `command_rate` (m/s);
     /// rad/s.
     ///
-    /// Public so that a linear analysis can break the loop at the position error.
-    #[inline]
-    pub fn speed_demand<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
-        self.speed_demand_for_error(self.position_error(measurements), measurements.command_rate)
-    }
-
-    /// The position error `x_cmd − xm`, m.
+    /// The error is an argument, not a measurement: the model's sensing part forms it (from
+    /// the sensor [`ControllerParameters::position_sensor`] selects), so that a linear
+    /// analysis can cut the loop there.
     #[inline(always)]
-    pub fn position_error<S: Scalar>(&self, measurements: &ControllerMeasurements<S>) -> S {
-        measurements.position_command - self.measured_position(measurements)
-    }
-
-    /// The speed demand for a given position error and command slope: `Kp·e`, plus
-    /// `ẋ_cmd / r` with velocity feed-forward, rad/s.
-    #[inline(always)]
-    pub fn speed_demand_for_error<S: Scalar>(&self, position_error: S, command_rate: S) -> S {
+    pub fn speed_demand<S: Scalar>(&self, position_error: S, command_rate: S) -> S {
         let feedback = position_error * self.parameters.position_gain;
         if self.parameters.velocity_feedforward {
             // The motor speed at which the nut would follow the command's slope exactly.
             feedback + command_rate / self.scaling.travel_per_radian
         } else {
             feedback
+        }
+    }
+
+    /// The parameters' limits (a fault may lower them, see [`crate::faults`]).
+    pub fn limits(&self) -> Limits {
+        Limits {
+            current: self.parameters.current_limit,
+            voltage: self.parameters.voltage_limit,
         }
     }
 
@@ -124,7 +120,9 @@ impl CascadeController {
         }
     }
 
-    /// The speed and current loops and the force filter for a given speed demand (rad/s).
+    /// The speed and current loops and the force filter for a given speed demand (rad/s),
+    /// under `limits` (the parameters' [`CascadeController::limits`], or lower ones under a
+    /// fault: a derated drive, a sagging DC bus).
     ///
     /// Writes the derivatives of `state` (length [`CascadeController::STATE_COUNT`]) into
     /// `derivative` and returns the command:
@@ -146,32 +144,13 @@ impl CascadeController {
         state: &[S],
         measurements: &ControllerMeasurements<S>,
         speed_demand: S,
+        limits: Limits,
         derivative: &mut [S],
     ) -> ControllerCommand<S> {
-        let p = &self.parameters;
-        self.inner_loops_with_limits(
-            state,
-            measurements,
-            speed_demand,
-            derivative,
-            p.current_limit,
-            p.voltage_limit,
-        )
-    }
-
-    /// [`CascadeController::inner_loops`] with the current limit `current_limit` (A) and the
-    /// voltage limit `voltage_limit` (V) in place of the parameters' (a derated drive, a
-    /// sagging DC bus).
-    #[inline]
-    pub fn inner_loops_with_limits<S: Scalar>(
-        &self,
-        state: &[S],
-        measurements: &ControllerMeasurements<S>,
-        speed_demand: S,
-        derivative: &mut [S],
-        current_limit: f64,
-        voltage_limit: f64,
-    ) -> ControllerCommand<S> {
+        let Limits {
+            current: current_limit,
+            voltage: voltage_limit,
+        } = limits;
         let p = &self.parameters;
         let speed_integrator = state[Self::SPEED_INTEGRATOR];
         let current_integrator = state[Self::CURRENT_INTEGRATOR];
@@ -219,26 +198,8 @@ impl CascadeController {
             voltage_pre_clamp,
         }
     }
-
-    /// The position loop feeding the inner loops: the command and the derivatives of the
-    /// controller's states (`state` and `derivative` hold [`Self::STATE_COUNT`] values).
-    #[inline]
-    pub fn evaluate<S: Scalar>(
-        &self,
-        state: &[S],
-        measurements: &ControllerMeasurements<S>,
-        derivative: &mut [S],
-    ) -> ControllerCommand<S> {
-        self.inner_loops(
-            state,
-            measurements,
-            self.speed_demand(measurements),
-            derivative,
-        )
-    }
 }
 
-/// `value` limited to `[−limit, limit]`; a NaN stays NaN so that a broken signal is not hidden.
 /// The integrator's rate, or zero while the output it feeds is beyond its limit in the
 /// direction the rate would push it further (clamping anti-windup).
 #[inline(always)]

@@ -49,8 +49,8 @@ pub struct ControllerFaults {
 }
 
 impl ControllerFaults {
-    /// Whether the position sensor has a fault.
-    pub fn any(&self) -> bool {
+    /// Whether the position sensor has a fault (an offset or a freeze).
+    pub fn position_sensor(&self) -> bool {
         self.position_offset.is_some() || self.position_frozen.is_some()
     }
 

@@ -50,6 +50,9 @@
 //!
 //! ## Example
 //!
+//! The loops' equations, as the model's loops part evaluates them (the model's sensing part
+//! forms the position error from the selected sensor; see [`part`]):
+//!
 //! ```
 //! use ema_control::{CascadeController, ControllerMeasurements, ControllerParameters, PlantScaling};
 //!
@@ -59,10 +62,12 @@
 //!
 //! // 10 µm of error at rest: ωd = 1.43e5 · 1e-5 = 1.43 rad/s, id = 0.5 · 1.43 = 0.715 A,
 //! // V = 20 · 0.715 = 14.3 V.
-//! let measurements = ControllerMeasurements { position_command: 1e-5, ..Default::default() };
+//! let at_rest = ControllerMeasurements::default();
 //! let state = [0.0; CascadeController::STATE_COUNT];
 //! let mut derivative = [0.0; CascadeController::STATE_COUNT];
-//! let command = controller.evaluate(&state, &measurements, &mut derivative);
+//! let speed_demand = controller.speed_demand(1e-5, 0.0);
+//! let command =
+//!     controller.inner_loops(&state, &at_rest, speed_demand, controller.limits(), &mut derivative);
 //! assert!((command.speed_demand - 1.43).abs() < 1e-12);
 //! assert!((command.current_demand.value() - 0.715).abs() < 1e-12);
 //! assert!((command.voltage.value() - 14.3).abs() < 1e-12);
@@ -70,8 +75,9 @@
 //! assert!((derivative[CascadeController::CURRENT_INTEGRATOR] - 1430.0).abs() < 1e-9);
 //!
 //! // A 1 mm error saturates the drive at +250 V.
-//! let far = ControllerMeasurements { position_command: 1e-3, ..Default::default() };
-//! assert_eq!(controller.evaluate(&state, &far, &mut derivative).voltage.value(), 250.0);
+//! let far = controller.speed_demand(1e-3, 0.0);
+//! let command = controller.inner_loops(&state, &at_rest, far, controller.limits(), &mut derivative);
+//! assert_eq!(command.voltage.value(), 250.0);
 //! # Ok::<(), ema_solver::ParameterError>(())
 //! ```
 #![warn(missing_docs)]
@@ -83,7 +89,7 @@ pub mod part;
 pub mod sensor;
 pub mod signals;
 
-pub use cascade::CascadeController;
+pub use cascade::{CascadeController, Limits};
 pub use faults::{Activation, ControllerFaults, FaultSet, LimitFactor, NoFaults};
 pub use parameters::{ControllerParameters, PlantScaling};
 pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};

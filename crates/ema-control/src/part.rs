@@ -9,16 +9,16 @@
 //!           derivatives of speed_integrator, current_integrator, filtered_force
 //! ```
 
-use crate::cascade::{CascadeController, STATE_NAMES};
+use crate::cascade::{CascadeController, Limits, STATE_NAMES};
 use crate::faults::{ControllerFaults, FaultSet, LimitFactor, NoFaults};
 use crate::sensor::PositionSensor;
-use crate::signals::ControllerMeasurements;
+use crate::signals::{ControllerCommand, ControllerMeasurements};
 use ema_solver::model::{
     Component, Frame, Input, Length, ModelBuilder, ModelError, Part, Role, RotationalNode, Signal,
     Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
 };
 use ema_solver::model::{Handles, SlotVisitor};
-use ema_solver::ports::{Current, Force, Voltage};
+use ema_solver::ports::{Current, Force, TranslationalMotion, Voltage};
 use ema_solver::scalar::{Scalar, constant, value_of};
 
 /// What the controller reads and where its voltage goes.
@@ -119,13 +119,10 @@ impl<F: FaultSet> Part for PositionSensing<F> {
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
         let c = &self.connections;
         let motor_position = frame.rotation(c.rotor).angle * self.travel_per_radian;
-        let measured = match self.sensor {
-            PositionSensor::Motor => motor_position,
-            PositionSensor::Lvdt => frame.motion(c.rod).position - frame.motion(c.housing).position,
-        };
+        let sensed = self.sensed(frame);
         let measured = match self.faults.declared() {
-            Some(faults) if faults.any() => self.faulty_reading(frame, measured, faults),
-            _ => measured,
+            Some(faults) if faults.position_sensor() => self.faulty_reading(frame, sensed, faults),
+            _ => sensed.position,
         };
         let error = frame.input(c.position_command) - measured;
         frame.set_output(self.signals.motor_position, motor_position);
@@ -135,31 +132,44 @@ impl<F: FaultSet> Part for PositionSensing<F> {
 }
 
 impl<F: FaultSet> PositionSensing<F> {
-    /// The reading under `faults` (see [`crate::faults`]); sets the hold's rate.
+    /// What the selected sensor measures, and its rate: the resolver's `r·θm` (m) and
+    /// `r·ωm` (m/s), or the LVDT's `xr − xh` and `vr − vh`.
+    #[inline(always)]
+    fn sensed<S: Scalar>(&self, frame: &Frame<'_, S>) -> TranslationalMotion<S> {
+        let c = &self.connections;
+        match self.sensor {
+            PositionSensor::Motor => {
+                let rotor = frame.rotation(c.rotor);
+                TranslationalMotion {
+                    position: rotor.angle * self.travel_per_radian,
+                    velocity: rotor.speed * self.travel_per_radian,
+                }
+            }
+            PositionSensor::Lvdt => frame.motion(c.rod) - frame.motion(c.housing),
+        }
+    }
+
+    /// The reading of the `sensed` position under `faults` (see [`crate::faults`]); sets the
+    /// hold's rate.
     fn faulty_reading<S: Scalar>(
         &self,
         frame: &mut Frame<'_, S>,
-        reading: S,
+        sensed: TranslationalMotion<S>,
         faults: &ControllerFaults,
     ) -> S {
-        let c = &self.connections;
         let offset = faults
             .position_offset
             .map_or(constant::<S>(0.0), |offset| frame.input(offset));
         if let (Some(frozen), Some(hold)) = (faults.position_frozen, self.hold) {
             let activation = frame.input(frozen);
-            let rate = match self.sensor {
-                PositionSensor::Motor => frame.rotation(c.rotor).speed * self.travel_per_radian,
-                PositionSensor::Lvdt => {
-                    frame.motion(c.rod).velocity - frame.motion(c.housing).velocity
-                }
-            };
             let held = frame.state(hold);
-            frame.set_derivative(hold, (constant::<S>(1.0) - activation) * rate);
+            frame.set_derivative(hold, (constant::<S>(1.0) - activation) * sensed.velocity);
             // For a = 1 exactly the held value, to the bit.
-            return (constant::<S>(1.0) - activation) * reading + activation * held + offset;
+            return (constant::<S>(1.0) - activation) * sensed.position
+                + activation * held
+                + offset;
         }
-        reading + offset
+        sensed.position + offset
     }
 }
 
@@ -202,32 +212,57 @@ impl<F: FaultSet> CascadeLoops<F> {
     #[inline(always)]
     fn measurements<S: Scalar>(&self, frame: &Frame<'_, S>) -> ControllerMeasurements<S> {
         let c = &self.connections;
-        let measured = frame.signal(self.signals.measured_position);
         ControllerMeasurements {
-            position_command: frame.input(c.position_command),
             command_rate: frame.input(c.command_rate),
-            motor_position: measured,
-            lvdt_position: measured,
             motor_speed: frame.rotation(c.rotor).speed,
             current: Current(frame.state(c.current)),
             transmission_force: Force(self.force_reading(frame)),
         }
     }
 
-    /// The current and voltage limits, A and V: the parameters' times the faults' factors.
+    /// The current and voltage limits: the parameters' times the faults' factors.
     #[inline(always)]
-    fn limits<S: Scalar>(&self, frame: &Frame<'_, S>) -> (f64, f64) {
-        let p = self.controller.parameters();
+    fn limits<S: Scalar>(&self, frame: &Frame<'_, S>) -> Limits {
+        let limits = self.controller.limits();
         let Some(faults) = self.faults.declared() else {
-            return (p.current_limit, p.voltage_limit);
+            return limits;
         };
         let factor = |input: Option<Input<LimitFactor>>| {
             input.map_or(1.0, |input| value_of(frame.input(input)))
         };
-        (
-            p.current_limit * factor(faults.current_limit_factor),
-            p.voltage_limit * factor(faults.voltage_limit_factor),
-        )
+        Limits {
+            current: limits.current * factor(faults.current_limit_factor),
+            voltage: limits.voltage * factor(faults.voltage_limit_factor),
+        }
+    }
+
+    /// The loops at the operating point of `frame` under `limits`: the command, the
+    /// derivatives of the controller's states, and the measurements they read.
+    #[inline(always)]
+    fn command<S: Scalar>(
+        &self,
+        frame: &Frame<'_, S>,
+        limits: Limits,
+    ) -> (
+        ControllerCommand<S>,
+        [S; CascadeController::STATE_COUNT],
+        ControllerMeasurements<S>,
+    ) {
+        let measurements = self.measurements(frame);
+        let speed_demand = self.controller.speed_demand(
+            frame.signal(self.signals.position_error),
+            measurements.command_rate,
+        );
+        let state = self.states.map(|id| frame.state(id));
+        let mut derivative = [constant::<S>(0.0); CascadeController::STATE_COUNT];
+        let command = self.controller.inner_loops(
+            &state,
+            &measurements,
+            speed_demand,
+            limits,
+            &mut derivative,
+        );
+        (command, derivative, measurements)
     }
 }
 
@@ -246,7 +281,6 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
 
     fn signals_read(&self) -> Vec<usize> {
         vec![
-            self.signals.measured_position.index(),
             self.signals.position_error.index(),
             self.connections.transmission_force.index(),
         ]
@@ -273,26 +307,11 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
     // Always: a compiled model's evaluation is one function only if every part inlines.
     #[inline(always)]
     fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
-        let measurements = self.measurements(frame);
-        let speed_demand = self.controller.speed_demand_for_error(
-            frame.signal(self.signals.position_error),
-            measurements.command_rate,
-        );
-        let state = self.states.map(|id| frame.state(id));
-        let mut derivative = [constant::<S>(0.0); CascadeController::STATE_COUNT];
-        let (current_limit, voltage_limit) = self.limits(frame);
-        let command = self.controller.inner_loops_with_limits(
-            &state,
-            &measurements,
-            speed_demand,
-            &mut derivative,
-            current_limit,
-            voltage_limit,
-        );
+        let (command, derivative, measurements) = self.command(frame, self.limits(frame));
         for (id, rate) in self.states.iter().zip(derivative) {
             frame.set_derivative(*id, rate);
         }
-        frame.set_output(self.signals.speed_demand, speed_demand);
+        frame.set_output(self.signals.speed_demand, command.speed_demand);
         frame.set_output(self.signals.current_demand, command.current_demand.value());
         frame.set_signal(self.connections.voltage, command.voltage.value());
         if self.faults.declared().is_some()
@@ -309,22 +328,14 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
         })
     }
 
+    // The limits in force: a fault's derating or sag moves where the loops saturate.
     fn smoothness(&self, frame: &Frame<'_, f64>) -> Vec<SmoothnessNote> {
-        let measurements = self.measurements(frame);
-        let speed_demand = self.controller.speed_demand_for_error(
-            frame.signal(self.signals.position_error),
-            measurements.command_rate,
-        );
-        let state = self.states.map(|id| frame.state(id));
-        let mut derivative = [0.0; CascadeController::STATE_COUNT];
-        let command =
-            self.controller
-                .inner_loops(&state, &measurements, speed_demand, &mut derivative);
-        let p = self.controller.parameters();
+        let limits = self.limits(frame);
+        let (command, _, _) = self.command(frame, limits);
         let mut notes = Vec::new();
         for (what, value, limit) in [
-            ("current", command.current_pre_clamp, p.current_limit),
-            ("voltage", command.voltage_pre_clamp, p.voltage_limit),
+            ("current", command.current_pre_clamp, limits.current),
+            ("voltage", command.voltage_pre_clamp, limits.voltage),
         ] {
             if value.abs() == limit {
                 notes.push(SmoothnessNote {

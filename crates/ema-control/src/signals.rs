@@ -2,21 +2,16 @@
 
 use ema_solver::ports::{Current, Force, Voltage};
 
-/// What the controller reads at one instant: the command and every sensor, SI.
+/// What the speed and current loops read at one instant, SI.
 ///
-/// Both position sensors are always supplied; [`crate::ControllerParameters::position_sensor`]
-/// chooses which one closes the loop, so the wiring does not change with the option.
+/// The position loop reads no measurement here: the model's sensing part selects the position
+/// sensor and forms the position error, which the loops part reads as a signal (see
+/// [`crate::part`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControllerMeasurements<S = f64> {
-    /// The position command x_cmd (rod extension), m.
-    pub position_command: S,
     /// The slope of the command dx_cmd/dt, m/s (zero for a step); used only with velocity
     /// feed-forward.
     pub command_rate: S,
-    /// The resolver's position, the kinematic nut travel `r·θm`, m.
-    pub motor_position: S,
-    /// The LVDT's position, the rod relative to the housing `xr − xh`, m.
-    pub lvdt_position: S,
     /// The motor speed ωm, rad/s.
     pub motor_speed: S,
     /// The measured winding current i.

@@ -1,9 +1,10 @@
-//! Properties of the cascade that hold for any finite state and measurement.
+//! Properties of the cascade that hold for any finite state and measurement, checked on the
+//! controller's parts in a model (the bench of `common`).
 
-use ema_control::{
-    CascadeController, ControllerMeasurements, ControllerParameters, PlantScaling, PositionSensor,
-};
-use ema_solver::ports::{Current, Force};
+mod common;
+
+use common::{Bench, Operating};
+use ema_control::{CascadeController, ControllerParameters, PositionSensor};
 use proptest::prelude::*;
 
 fn parameters() -> impl Strategy<Value = ControllerParameters> {
@@ -37,25 +38,24 @@ fn parameters() -> impl Strategy<Value = ControllerParameters> {
         )
 }
 
-fn measurements() -> impl Strategy<Value = ControllerMeasurements> {
+/// A finite operating point: command, slope, both sensors' readings and rates, speed,
+/// current, transmission force.
+fn operating() -> impl Strategy<Value = Operating> {
     (
-        -1.0..1.0f64,
-        -1.0..1.0f64,
-        -1.0..1.0f64,
-        -1.0..1.0f64,
-        -1e4..1e4f64,
-        -1e3..1e3f64,
-        -1e6..1e6f64,
+        (-1.0..1.0f64, -1.0..1.0f64, -1e4..1e4f64, -1e4..1e4f64),
+        (-1.0..1.0f64, -1.0..1.0f64, -1e3..1e3f64, -1e6..1e6f64),
     )
         .prop_map(
-            |(x_cmd, rate, xm, lvdt, speed, current, force)| ControllerMeasurements {
+            |((x_cmd, rate, angle, speed), (rod, housing, current, force))| Operating {
                 position_command: x_cmd,
                 command_rate: rate,
-                motor_position: xm,
-                lvdt_position: lvdt,
+                motor_angle: angle,
                 motor_speed: speed,
-                current: Current(current),
-                transmission_force: Force(force),
+                current,
+                rod: (rod, 0.0),
+                housing: (housing, 0.0),
+                transmission_force: force,
+                integrators: [0.0; 3],
             },
         )
 }
@@ -64,17 +64,14 @@ proptest! {
     #[test]
     fn commands_never_exceed_the_limits(
         p in parameters(),
-        m in measurements(),
+        at in operating(),
         state in proptest::array::uniform3(-1e6..1e6f64),
-        travel_per_radian in 1e-6..1e-2f64,
-        force_to_current in 1e-6..1e-1f64,
     ) {
-        let c = CascadeController::new(p, PlantScaling { travel_per_radian, force_to_current })
-            .unwrap();
-        let mut d = [f64::NAN; 3];
-        let command = c.evaluate(&state, &m, &mut d);
-        prop_assert!(command.voltage.value().abs() <= p.voltage_limit);
-        prop_assert!(command.current_demand.value().abs() <= p.current_limit);
+        let bench = Bench::new(p);
+        let run = bench.evaluate(&Operating { integrators: state, ..at });
+        prop_assert!(run.voltage().abs() <= p.voltage_limit);
+        prop_assert!(run.current_demand().abs() <= p.current_limit);
+        let d = run.integrator_rates();
         prop_assert!(d.iter().all(|x| x.is_finite()));
         if !p.force_feedback {
             prop_assert_eq!(d[CascadeController::FILTERED_FORCE], 0.0);
@@ -85,21 +82,20 @@ proptest! {
     #[test]
     fn integrators_never_wind_further_into_saturation(
         p in parameters(),
-        m in measurements(),
+        at in operating(),
         state in proptest::array::uniform3(-1e3..1e3f64),
     ) {
-        let scaling = PlantScaling { travel_per_radian: 9.558e-5, force_to_current: 5.4e-4 };
-        let c = CascadeController::new(p, scaling).unwrap();
-        let mut d = [f64::NAN; 3];
-        let command = c.evaluate(&state, &m, &mut d);
-        let current_at_limit = command.current_demand.value().abs() == p.current_limit;
+        let bench = Bench::new(p);
+        let run = bench.evaluate(&Operating { integrators: state, ..at });
+        let d = run.integrator_rates();
+        let current_at_limit = run.current_demand().abs() == p.current_limit;
         if current_at_limit {
             // Saturated: the rate is zero or points back inside.
-            prop_assert!(d[0] * command.current_demand.value() <= 0.0);
+            prop_assert!(d[0] * run.current_demand() <= 0.0);
         }
-        let voltage_at_limit = command.voltage.value().abs() == p.voltage_limit;
+        let voltage_at_limit = run.voltage().abs() == p.voltage_limit;
         if voltage_at_limit {
-            prop_assert!(d[1] * command.voltage.value() <= 0.0);
+            prop_assert!(d[1] * run.voltage() <= 0.0);
         }
     }
 }
