@@ -137,32 +137,29 @@ impl Motor {
         }
     }
 
-    /// The derivatives of `[i, θm, ωm]`: `L di/dt = V − R i − Ke ωm`, `dθm/dt = ωm`,
-    /// `Jm dωm/dt = Kt i − Bm ωm − Tin`.
+    /// The derivatives of `[i, θm, ωm]` with the parameters' winding (resistance R, factor 1
+    /// on `Kt` and `Ke`): [`Motor::derivatives_in_condition`] at a healthy winding at its
+    /// reference temperature.
     #[inline(always)]
     pub fn derivatives<S: Scalar>(
         &self,
         state: &[S; Self::STATE_COUNT],
         efforts: &MotorEfforts<S>,
     ) -> [S; Self::STATE_COUNT] {
-        let p = &self.parameters;
-        let current = Current(state[Self::CURRENT]);
-        let speed = state[Self::SPEED];
-
-        let winding_voltage =
-            efforts.voltage.value() - current.value() * p.resistance - self.back_emf(speed).value();
-        let net_torque =
-            self.torque(current).value() - speed * p.viscous_friction - efforts.load_torque.value();
-
-        let mut derivative = *state;
-        derivative[Self::CURRENT] = winding_voltage / p.inductance;
-        derivative[Self::ANGLE] = speed;
-        derivative[Self::SPEED] = net_torque / p.rotor_inertia;
-        derivative
+        self.derivatives_in_condition(
+            state,
+            efforts,
+            constant(self.parameters.resistance),
+            constant(1.0),
+        )
     }
 
-    /// [`Motor::derivatives`] with the winding resistance `resistance` (Ω) and `factor` on
-    /// `Kt` and `Ke` in place of the parameters' (a hot or faulty winding).
+    /// The derivatives of `[i, θm, ωm]` with the winding resistance `resistance` (Ω) and
+    /// `factor` on `Kt` and `Ke` (a hot or faulty winding):
+    ///
+    /// ```text
+    /// L·di/dt = V − R·i − f·Ke·ωm,   dθm/dt = ωm,   Jm·dωm/dt = f·Kt·i − Bm·ωm − Tin
+    /// ```
     #[inline(always)]
     pub fn derivatives_in_condition<S: Scalar>(
         &self,
@@ -175,8 +172,8 @@ impl Motor {
         let current = state[Self::CURRENT];
         let speed = state[Self::SPEED];
         let winding_voltage =
-            efforts.voltage.value() - current * resistance - speed * factor * p.back_emf_constant;
-        let net_torque = current * factor * p.torque_constant
+            efforts.voltage.value() - current * resistance - self.back_emf(speed * factor).value();
+        let net_torque = self.torque(Current(current * factor)).value()
             - speed * p.viscous_friction
             - efforts.load_torque.value();
         let mut derivative = *state;
@@ -213,6 +210,18 @@ impl Handles for MotorPart {
     }
 }
 
+impl MotorPart {
+    /// The winding's resistance (Ω) and factor on `Kt` and `Ke`: the parameters' and 1, or
+    /// the signals of a [`crate::WindingCondition`].
+    #[inline(always)]
+    fn winding<S: Scalar>(&self, frame: &Frame<'_, S>) -> (S, S) {
+        match self.motor.winding {
+            None => (constant(self.motor.parameters.resistance), constant(1.0)),
+            Some(w) => (frame.signal(w.resistance), frame.signal(w.constant_factor)),
+        }
+    }
+}
+
 impl Part for MotorPart {
     fn role(&self) -> Role {
         Role::Body
@@ -241,15 +250,10 @@ impl Part for MotorPart {
             voltage: Voltage(frame.signal(self.voltage)),
             load_torque: -frame.net_torque(rotor),
         };
-        let derivative = match self.motor.winding {
-            None => self.motor.derivatives(&state, &efforts),
-            Some(w) => self.motor.derivatives_in_condition(
-                &state,
-                &efforts,
-                frame.signal(w.resistance),
-                frame.signal(w.constant_factor),
-            ),
-        };
+        let (resistance, factor) = self.winding(frame);
+        let derivative = self
+            .motor
+            .derivatives_in_condition(&state, &efforts, resistance, factor);
         frame.set_derivative(self.handle.current, derivative[Motor::CURRENT]);
         frame.set_derivative(rotor.angle_state(), derivative[Motor::ANGLE]);
         frame.set_derivative(rotor.speed_state(), derivative[Motor::SPEED]);
@@ -288,10 +292,7 @@ impl Part for MotorPart {
     fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
         let current = frame.state(self.handle.current);
         let speed = frame.rotation(self.handle.rotor).speed;
-        let (resistance, factor) = match self.motor.winding {
-            None => (constant(self.motor.parameters.resistance), constant(1.0)),
-            Some(w) => (frame.signal(w.resistance), frame.signal(w.constant_factor)),
-        };
+        let (resistance, factor) = self.winding(frame);
         let electrical = frame.signal(self.voltage) * current;
         let zero = constant::<S>(0.0);
         let (drawn, regenerated) = if value_of(electrical) > 0.0 {
@@ -344,6 +345,7 @@ impl Component for Motor {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+    use ema_solver::model::Input;
 
     fn motor() -> Motor {
         Motor::new(MotorParameters::default()).unwrap()
@@ -409,6 +411,134 @@ mod tests {
             d[2],
             (p.torque_constant * i - p.viscous_friction * omega - tl) / p.rotor_inertia,
             max_relative = 1e-14
+        );
+    }
+
+    #[test]
+    fn a_healthy_winding_is_the_condition_at_the_parameters_resistance_and_factor_one() {
+        let m = motor();
+        let p = *m.parameters();
+        let efforts = MotorEfforts {
+            voltage: Voltage(48.0),
+            load_torque: Torque(0.2),
+        };
+        for state in [[4.0, 0.3, 120.0], [-7.5, -2.0, -310.0], [0.0, 0.0, 0.0]] {
+            assert_eq!(
+                m.derivatives(&state, &efforts),
+                m.derivatives_in_condition(&state, &efforts, p.resistance, 1.0)
+            );
+        }
+    }
+
+    #[test]
+    fn a_hot_or_faulty_winding_scales_resistance_and_both_constants() {
+        let m = motor();
+        let p = *m.parameters();
+        let (i, omega, v, tl) = (4.0, 120.0, 48.0, 0.2);
+        let (resistance, factor) = (1.3 * p.resistance, 2.0 / 3.0);
+        let d = m.derivatives_in_condition(
+            &[i, 0.3, omega],
+            &MotorEfforts {
+                voltage: Voltage(v),
+                load_torque: Torque(tl),
+            },
+            resistance,
+            factor,
+        );
+        assert_relative_eq!(
+            d[Motor::CURRENT],
+            (v - resistance * i - factor * p.back_emf_constant * omega) / p.inductance,
+            max_relative = 1e-14
+        );
+        assert_eq!(d[Motor::ANGLE], omega);
+        assert_relative_eq!(
+            d[Motor::SPEED],
+            (factor * p.torque_constant * i - p.viscous_friction * omega - tl) / p.rotor_inertia,
+            max_relative = 1e-14
+        );
+    }
+
+    /// The voltage and the winding's condition, written from inputs.
+    #[derive(Debug, Clone)]
+    struct Supply {
+        voltage: (Input<Voltage>, Signal<Voltage>),
+        resistance: Input<crate::thermal::Resistance>,
+        factor: Input<crate::thermal::Ratio>,
+        winding: WindingSignals,
+    }
+
+    impl Part for Supply {
+        fn role(&self) -> Role {
+            Role::Element
+        }
+        fn signals_written(&self) -> Vec<usize> {
+            let w = &self.winding;
+            vec![
+                self.voltage.1.index(),
+                w.resistance.index(),
+                w.constant_factor.index(),
+                w.temperature.index(),
+            ]
+        }
+        fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
+            let w = &self.winding;
+            let voltage = frame.input(self.voltage.0);
+            let resistance = frame.input(self.resistance);
+            let factor = frame.input(self.factor);
+            frame.set_signal(self.voltage.1, voltage);
+            frame.set_signal(w.resistance, resistance);
+            frame.set_signal(w.constant_factor, factor);
+            frame.set_signal(w.temperature, constant(20.0));
+        }
+    }
+
+    #[test]
+    fn a_declared_motor_reads_its_winding_condition_from_the_signals() {
+        let mut model = ModelBuilder::new();
+        let inputs = (
+            model.input("voltage_input"),
+            model.input("resistance_input"),
+            model.input("factor_input"),
+        );
+        let voltage = model.signal::<Voltage>("", "voltage");
+        let winding = WindingSignals::declare(&mut model, "winding");
+        model.part(
+            "supply",
+            Supply {
+                voltage: (inputs.0, voltage),
+                resistance: inputs.1,
+                factor: inputs.2,
+                winding,
+            },
+        );
+        model
+            .add("motor", motor().with_winding_signals(winding), voltage)
+            .unwrap();
+        let model = model.build().unwrap();
+        let state = [4.0, 0.3, 120.0];
+        let (v, resistance, factor) = (48.0, 0.45, 2.0 / 3.0);
+        let mut derivative = [f64::NAN; 3];
+        model.derivatives(&state, &[v, resistance, factor], &mut derivative);
+        // No element loads the rotor: Tin = 0.
+        let expected = motor().derivatives_in_condition(
+            &state,
+            &MotorEfforts {
+                voltage: Voltage(v),
+                load_torque: Torque::ZERO,
+            },
+            resistance,
+            factor,
+        );
+        assert_eq!(derivative, expected);
+        assert_ne!(
+            expected,
+            motor().derivatives(
+                &state,
+                &MotorEfforts {
+                    voltage: Voltage(v),
+                    load_torque: Torque::ZERO,
+                }
+            )
         );
     }
 
