@@ -92,6 +92,8 @@ pub mod signals;
 pub use cascade::{CascadeController, Limits};
 pub use faults::{Activation, ControllerFaults, FaultSet, LimitFactor, NoFaults};
 pub use parameters::{ControllerParameters, PlantScaling};
-pub use part::{CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing};
+pub use part::{
+    CascadeLoops, ControllerConnections, ControllerSignals, PositionSensing, SATURATIONS_INACTIVE,
+};
 pub use sensor::PositionSensor;
 pub use signals::{ControllerCommand, ControllerMeasurements};

@@ -15,11 +15,16 @@ use crate::sensor::PositionSensor;
 use crate::signals::{ControllerCommand, ControllerMeasurements};
 use ema_solver::model::{
     Component, Frame, Input, Length, ModelBuilder, ModelError, Part, Role, RotationalNode, Signal,
-    Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode, Velocity,
+    Simplification, Simplifications, Smoothness, SmoothnessNote, StateId, TranslationalNode,
+    Velocity,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Current, Force, TranslationalMotion, Voltage};
 use ema_solver::scalar::{Scalar, constant, value_of};
+
+/// The loops' current and voltage limits removed ([`CascadeController::unsaturated`]; the
+/// controller keeps every other constant it was designed with): a linear model has no limits.
+pub const SATURATIONS_INACTIVE: Simplification = Simplification::new("saturations_inactive");
 
 /// What the controller reads and where its voltage goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -321,11 +326,17 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
         }
     }
 
+    fn simplifications(&self) -> Vec<Simplification> {
+        vec![SATURATIONS_INACTIVE]
+    }
+
     fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {
-        simplifications.saturations_inactive.then(|| Self {
-            controller: self.controller.unsaturated(),
-            ..self.clone()
-        })
+        simplifications
+            .contains(SATURATIONS_INACTIVE)
+            .then(|| Self {
+                controller: self.controller.unsaturated(),
+                ..self.clone()
+            })
     }
 
     // The limits in force: a fault's derating or sag moves where the loops saturate.

@@ -20,12 +20,24 @@ use crate::screw::RollerScrew;
 use crate::sign::regularised_sign;
 use ema_solver::model::{
     Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role,
-    RotationalNode, Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
+    RotationalNode, Signal, Simplification, Simplifications, Smoothness, SmoothnessNote,
+    TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Force, Torque};
 use ema_solver::scalar::Scalar;
 use ema_solver::{ParameterError, params::check_positive};
+
+/// The drive's contact made a bilateral spring-damper, the clearance closed
+/// ([`ContactModel::Bilateral`]): the dead zone's one-sided clamp has no derivative at the
+/// closed rest point.
+pub const CLEARANCE_CLOSED: Simplification = Simplification::new("clearance_closed");
+/// The drive's gear made ideal (efficiency 1, [`Gear::ideal`]): the four-quadrant blend
+/// switches at zero power.
+pub const IDEAL_GEAR: Simplification = Simplification::new("ideal_gear");
+/// The screw's dry friction removed (Coulomb, Stribeck, load-dependent:
+/// [`ScrewFriction::frictionless`]): its slope at rest is an artefact of the regularisation.
+pub const REMOVE_FRICTION: Simplification = Simplification::new("remove_friction");
 
 /// How the screw's contact through the clearance is modelled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -282,15 +294,26 @@ impl Part for ScrewDrivePart {
         }
     }
 
+    fn simplifications(&self) -> Vec<Simplification> {
+        vec![CLEARANCE_CLOSED, IDEAL_GEAR, REMOVE_FRICTION]
+    }
+
     fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {
+        if !self
+            .simplifications()
+            .into_iter()
+            .any(|s| simplifications.contains(s))
+        {
+            return None;
+        }
         let mut drive = self.drive.clone();
-        if simplifications.clearance_closed {
+        if simplifications.contains(CLEARANCE_CLOSED) {
             drive.contact_model = ContactModel::Bilateral;
         }
-        if simplifications.ideal_gear {
+        if simplifications.contains(IDEAL_GEAR) {
             drive.gear = drive.gear.ideal();
         }
-        if simplifications.remove_friction {
+        if simplifications.contains(REMOVE_FRICTION) {
             drive.friction = drive.friction.frictionless();
         }
         Some(Self {

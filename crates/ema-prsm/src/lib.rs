@@ -91,7 +91,10 @@ pub mod screw;
 pub mod sign;
 
 pub use contact::{ClearanceContact, dead_zone};
-pub use drive::{ContactModel, DriveConnections, DriveSignals, ScrewDrive, ScrewDrivePart};
+pub use drive::{
+    CLEARANCE_CLOSED, ContactModel, DriveConnections, DriveSignals, IDEAL_GEAR, REMOVE_FRICTION,
+    ScrewDrive, ScrewDrivePart,
+};
 pub use friction::ScrewFriction;
 pub use gear::{Gear, GearParameters};
 pub use jam::{JamConnections, JamHandle, JamPart, JamStop};

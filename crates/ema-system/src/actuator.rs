@@ -216,10 +216,9 @@ impl OdeSystem for Actuator {
     /// and the contact's spring, which sets the fastest mode once the nut is loaded, is not
     /// seen.
     fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
-        let closed = self.model().simplified(&Simplifications {
-            clearance_closed: true,
-            ..Simplifications::NONE
-        });
+        let closed = self
+            .model()
+            .simplified(&Simplifications::only(ema_prsm::CLEARANCE_CLOSED));
         closed.state_count() == self.model().state_count()
             && closed.state_jacobian_into(state, &self.inputs_at(time), out)
     }

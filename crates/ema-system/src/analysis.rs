@@ -59,14 +59,18 @@ impl Default for LinearOptions {
 }
 
 impl LinearOptions {
-    /// The parts' simplifications these options ask for.
+    /// The parts' simplifications these options ask for, by the names the drive and the
+    /// controller honour them under.
     pub fn simplifications(&self) -> Simplifications {
-        Simplifications {
-            clearance_closed: self.clearance_closed,
-            ideal_gear: self.ideal_gear,
-            remove_friction: self.remove_friction,
-            saturations_inactive: self.saturations_inactive,
-        }
+        [
+            (self.clearance_closed, ema_prsm::CLEARANCE_CLOSED),
+            (self.ideal_gear, ema_prsm::IDEAL_GEAR),
+            (self.remove_friction, ema_prsm::REMOVE_FRICTION),
+            (self.saturations_inactive, ema_control::SATURATIONS_INACTIVE),
+        ]
+        .into_iter()
+        .filter_map(|(asked, simplification)| asked.then_some(simplification))
+        .collect()
     }
 }
 

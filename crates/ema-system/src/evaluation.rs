@@ -451,10 +451,9 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
     fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let closed = self
             .model()
-            .simplified(&ema_solver::model::Simplifications {
-                clearance_closed: true,
-                ..ema_solver::model::Simplifications::NONE
-            });
+            .simplified(&ema_solver::model::Simplifications::only(
+                ema_prsm::CLEARANCE_CLOSED,
+            ));
         closed.state_count() == self.model().state_count()
             && self.at_time(time, |inputs| {
                 closed.state_jacobian_into(state, inputs, out)

@@ -95,6 +95,6 @@ pub use model::{
 };
 pub use part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
-    Simplifications, Smoothness, SmoothnessNote, stores_energy,
+    Simplification, Simplifications, Smoothness, SmoothnessNote, stores_energy,
 };
 pub use probe::PartAccesses;

@@ -13,7 +13,7 @@ use super::frame::{Frame, MAX_INPUTS, MAX_STATES};
 use super::handles::{Input, Quantity, Signal, StateId, slot};
 use super::part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
-    Simplifications, Smoothness,
+    Simplification, Simplifications, Smoothness,
 };
 use super::probe::{self, PartAccesses, ProbedPart};
 use crate::linear::{EnergyTerm, StateSpace};
@@ -872,7 +872,21 @@ impl Model {
         Ok(())
     }
 
-    /// The model with every part replaced by its simplified variant where it has one.
+    /// The simplifications its parts honour ([`super::Part::simplifications`]), each once,
+    /// sorted by name.
+    pub fn simplifications(&self) -> Vec<Simplification> {
+        let mut honoured: Vec<Simplification> = self
+            .parts
+            .iter()
+            .flat_map(|declared| declared.part.simplifications())
+            .collect();
+        honoured.sort();
+        honoured.dedup();
+        honoured
+    }
+
+    /// The model with every part replaced by its simplified variant where it has one (a
+    /// simplification no part honours changes nothing).
     pub fn simplified(&self, simplifications: &Simplifications) -> Model {
         let mut model = self.clone();
         for declared in &mut model.parts {

@@ -97,36 +97,77 @@ impl PowerTerm {
 /// Most power terms one part may state.
 pub const MAX_POWER_TERMS: usize = 8;
 
-/// The classic simplifications that make a model linear about rest: each part applies those
-/// that concern it in [`Part::simplified`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A simplification a part may honour when a model is simplified (for linearisation, say),
+/// named by the crate of the parts that honour it (`ema_prsm`'s `clearance_closed`). The
+/// modelling layer gives the name no meaning: a part declares the names it honours
+/// ([`Part::simplifications`]) and applies them in [`Part::simplified`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Simplification(&'static str);
+
+impl Simplification {
+    /// The simplification named `name`.
+    pub const fn new(name: &'static str) -> Self {
+        Self(name)
+    }
+
+    /// Its name.
+    pub const fn name(self) -> &'static str {
+        self.0
+    }
+}
+
+impl core::fmt::Display for Simplification {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.0)
+    }
+}
+
+/// The simplifications asked of a model's parts: each part applies those it honours, in
+/// [`Part::simplified`].
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Simplifications {
-    /// Clearances closed: a dead-zone contact becomes a bilateral spring-damper.
-    pub clearance_closed: bool,
-    /// Transmissions ideal: a gear's efficiency set to 1 (the gear alone; controllers keep the
-    /// constants they were designed with).
-    pub ideal_gear: bool,
-    /// Dry friction (Coulomb, Stribeck, load-dependent) removed.
-    pub remove_friction: bool,
-    /// Saturations (current and voltage limits) removed.
-    pub saturations_inactive: bool,
+    /// Every simplification, whatever its name.
+    every: bool,
+    /// The simplifications asked for by name (when not every one).
+    named: Vec<Simplification>,
 }
 
 impl Simplifications {
-    /// All of them: the linear model about rest of the model spec's section 5.
+    /// Every simplification every part honours (for an actuator, the linear model about rest
+    /// of the model spec's section 5).
     pub const ALL: Self = Self {
-        clearance_closed: true,
-        ideal_gear: true,
-        remove_friction: true,
-        saturations_inactive: true,
+        every: true,
+        named: Vec::new(),
     };
-    /// None: the nonlinear model as it is.
+    /// None: the model as it is.
     pub const NONE: Self = Self {
-        clearance_closed: false,
-        ideal_gear: false,
-        remove_friction: false,
-        saturations_inactive: false,
+        every: false,
+        named: Vec::new(),
     };
+
+    /// `simplification` alone.
+    pub fn only(simplification: Simplification) -> Self {
+        Self::NONE.with(simplification)
+    }
+
+    /// These and `simplification`.
+    pub fn with(mut self, simplification: Simplification) -> Self {
+        if !self.named.contains(&simplification) {
+            self.named.push(simplification);
+        }
+        self
+    }
+
+    /// Whether `simplification` is asked for.
+    pub fn contains(&self, simplification: Simplification) -> bool {
+        self.every || self.named.contains(&simplification)
+    }
+}
+
+impl FromIterator<Simplification> for Simplifications {
+    fn from_iter<I: IntoIterator<Item = Simplification>>(iter: I) -> Self {
+        iter.into_iter().fold(Self::NONE, Self::with)
+    }
 }
 
 /// How badly a part's equations fail to be differentiable at an operating point.
@@ -202,7 +243,13 @@ pub trait Part: Clone + Debug + Send + Sync + 'static {
         let _ = (frame, powers);
     }
 
-    /// The part under `simplifications`, or `None` when none concerns it.
+    /// The simplifications it honours in [`Part::simplified`] (default: none).
+    fn simplifications(&self) -> Vec<Simplification> {
+        Vec::new()
+    }
+
+    /// The part under `simplifications` (of those it honours, see [`Part::simplifications`]),
+    /// or `None` when none concerns it.
     fn simplified(&self, simplifications: &Simplifications) -> Option<Self> {
         let _ = simplifications;
         None
@@ -246,6 +293,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn powers_probe(&self, frame: &Frame<'_, Probe>, powers: &mut [Probe]);
     /// As [`Part::energy`].
     fn energy(&self) -> Vec<Energy>;
+    /// As [`Part::simplifications`].
+    fn simplifications(&self) -> Vec<Simplification>;
     /// As [`Part::simplified`], boxed.
     fn simplified(&self, simplifications: &Simplifications) -> Option<Box<dyn DynPart>>;
     /// As [`Part::smoothness`].
@@ -298,6 +347,9 @@ impl<P: Part> DynPart for P {
     }
     fn energy(&self) -> Vec<Energy> {
         Part::energy(self)
+    }
+    fn simplifications(&self) -> Vec<Simplification> {
+        Part::simplifications(self)
     }
     fn simplified(&self, simplifications: &Simplifications) -> Option<Box<dyn DynPart>> {
         Part::simplified(self, simplifications).map(|p| Box::new(p) as Box<dyn DynPart>)
