@@ -6,6 +6,7 @@
 //! key, in file order; 2000.. the Co-Simulation integrator's settings.
 
 use crate::error::FmuError;
+use ema_solver::markup::escape;
 use ema_solver::model::StateKind;
 use ema_system::{EmaParameters, SimulationOptions, reference_model};
 
@@ -225,23 +226,6 @@ pub fn format_f64(value: f64) -> String {
     } else {
         format!("{value:?}")
     }
-}
-
-/// Escapes text for an XML attribute.
-fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if c.is_control() => out.push(' '),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// The value of every parameter key, typed as the parameter file types it, with the
@@ -557,7 +541,7 @@ impl Catalogue {
         ));
         xml.push_str("  <UnitDefinitions>\n");
         for unit in &units {
-            xml.push_str(&format!("    <Unit name=\"{}\"/>\n", xml_escape(unit)));
+            xml.push_str(&format!("    <Unit name=\"{}\"/>\n", escape(unit)));
         }
         xml.push_str("  </UnitDefinitions>\n");
         xml.push_str(
@@ -569,13 +553,13 @@ impl Catalogue {
             xml.push_str(&format!(
                 "    <{} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"",
                 v.value_type.name(),
-                xml_escape(&v.name),
+                escape(&v.name),
                 v.value_reference,
                 v.causality,
                 v.variability.name(),
             ));
             if !v.description.is_empty() {
-                xml.push_str(&format!(" description=\"{}\"", xml_escape(&v.description)));
+                xml.push_str(&format!(" description=\"{}\"", escape(&v.description)));
             }
             match v.role {
                 Role::Input(_) => {}
@@ -588,7 +572,7 @@ impl Catalogue {
                 Role::Time => {}
             }
             if let Some(unit) = &v.unit {
-                xml.push_str(&format!(" unit=\"{}\"", xml_escape(unit)));
+                xml.push_str(&format!(" unit=\"{}\"", escape(unit)));
             }
             if let Some(min) = v.min {
                 xml.push_str(&format!(" min=\"{}\"", format_f64(min)));
@@ -606,11 +590,11 @@ impl Catalogue {
                 (Some(start), ValueType::String) => {
                     xml.push_str(&format!(
                         ">\n      <Start value=\"{}\"/>\n    </String>\n",
-                        xml_escape(start)
+                        escape(start)
                     ));
                 }
                 (Some(start), _) => {
-                    xml.push_str(&format!(" start=\"{}\"/>\n", xml_escape(start)));
+                    xml.push_str(&format!(" start=\"{}\"/>\n", escape(start)));
                 }
                 (None, _) => xml.push_str("/>\n"),
             }

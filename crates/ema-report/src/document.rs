@@ -10,6 +10,7 @@ use std::path::Path;
 
 use crate::output::{write_file_atomically, written};
 use crate::{BodeChart, HeatMap, LineChart, ReportError};
+use ema_solver::markup::escape;
 use ema_system::output::RunInputs;
 
 /// A chart of any kind this crate draws.
@@ -180,22 +181,6 @@ fn verdict(cell: &str) -> Option<&'static str> {
     }
 }
 
-/// Escapes text for HTML element content and attribute values.
-pub fn escape_html(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
-
 /// Escapes text so that Markdown shows it literally (one line: newlines become spaces).
 fn escape_markdown(text: &str) -> String {
     let one_line = text.split_whitespace().collect::<Vec<_>>().join(" ");
@@ -320,7 +305,7 @@ impl Document {
     /// is not an `<svg>` document or contains a script; a chart's rendering error.
     pub fn to_html(&self, figure_dir: &Path) -> Result<String, ReportError> {
         let mut h = String::new();
-        let title = escape_html(&self.title);
+        let title = escape(&self.title);
         let _ = write!(
             h,
             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
@@ -328,7 +313,7 @@ impl Document {
              <title>{title}</title>\n<style>\n{CSS}</style>\n</head>\n<body>\n<main>\n<h1>{title}</h1>\n"
         );
         for p in &self.intro {
-            let _ = writeln!(h, "<p>{}</p>", escape_html(p));
+            let _ = writeln!(h, "<p>{}</p>", escape(p));
         }
         if self.sections.len() > 1 {
             h.push_str("<nav><ol>\n");
@@ -337,7 +322,7 @@ impl Document {
                     h,
                     "<li><a href=\"#section-{}\">{}</a></li>",
                     i + 1,
-                    escape_html(&s.heading)
+                    escape(&s.heading)
                 );
             }
             h.push_str("</ol></nav>\n");
@@ -348,12 +333,12 @@ impl Document {
                 h,
                 "<section id=\"section-{}\">\n<h2>{}</h2>",
                 i + 1,
-                escape_html(&s.heading)
+                escape(&s.heading)
             );
             for b in &s.blocks {
                 match b {
                     Block::Paragraph(p) => {
-                        let _ = writeln!(h, "<p>{}</p>", escape_html(p));
+                        let _ = writeln!(h, "<p>{}</p>", escape(p));
                     }
                     Block::Figure {
                         svg_file, caption, ..
@@ -366,7 +351,7 @@ impl Document {
                         let _ = writeln!(
                             h,
                             "<figure id=\"figure-{figure}\">\n{svg}\n<figcaption>Figure {figure}: {}</figcaption>\n</figure>",
-                            escape_html(caption)
+                            escape(caption)
                         );
                     }
                     Block::Chart {
@@ -380,12 +365,12 @@ impl Document {
                         let _ = writeln!(
                             h,
                             "<figure id=\"figure-{figure}\">\n{svg}\n<figcaption>Figure {figure}: {}</figcaption>\n</figure>",
-                            escape_html(caption)
+                            escape(caption)
                         );
                     }
                     Block::Table(t) => h.push_str(&table_html(t)),
                     Block::Code(c) => {
-                        let _ = writeln!(h, "<pre><code>{}</code></pre>", escape_html(c));
+                        let _ = writeln!(h, "<pre><code>{}</code></pre>", escape(c));
                     }
                 }
             }
@@ -546,7 +531,7 @@ fn table_html(t: &Table) -> String {
         h.push_str("<thead><tr>");
         for i in 0..n {
             let cell = t.header.get(i).map_or("", String::as_str);
-            let _ = write!(h, "<th>{}</th>", escape_html(cell));
+            let _ = write!(h, "<th>{}</th>", escape(cell));
         }
         h.push_str("</tr></thead>\n");
     }
@@ -557,10 +542,10 @@ fn table_html(t: &Table) -> String {
             let cell = r.get(i).map_or("", String::as_str);
             match verdict(cell) {
                 Some(class) => {
-                    let _ = write!(h, "<td class=\"{class}\">{}</td>", escape_html(cell));
+                    let _ = write!(h, "<td class=\"{class}\">{}</td>", escape(cell));
                 }
                 None => {
-                    let _ = write!(h, "<td>{}</td>", escape_html(cell));
+                    let _ = write!(h, "<td>{}</td>", escape(cell));
                 }
             }
         }
@@ -601,7 +586,7 @@ fn inline_svg(text: &str, path: &Path, caption: &str) -> Result<String, ReportEr
     }
     Ok(format!(
         "<svg role=\"img\" aria-label=\"{}\"{}",
-        escape_html(caption),
+        escape(caption),
         rest.trim_end()
     ))
 }

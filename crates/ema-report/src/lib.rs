@@ -99,7 +99,7 @@ pub mod studies;
 
 pub use bode::{BodeChart, BodeSeries};
 pub use chart::{LegendPosition, LineChart, LineStyle, Scale, Series};
-pub use document::{Block, Chart, Document, FIGURE_DIRECTORY, Section, Table, escape_html};
+pub use document::{Block, Chart, Document, FIGURE_DIRECTORY, Section, Table};
 pub use error::ReportError;
 pub use heatmap::{HeatMap, ValueFormat};
 pub use output::write_file_atomically;

@@ -20,6 +20,8 @@
 //!   output; failures are typed errors naming the time, the step and the state.
 //! * [`linear`] — linearisation, eigen-analysis and frequency response (with faer).
 //! * [`params`] — the parameter error every block returns from validation.
+//! * [`names`] and [`markup`] — the text of what the library writes: the nearest name for a
+//!   "did you mean", and text escaped for HTML and XML.
 //!
 //! Sign conventions used by every crate: positive translation is rod extension, positive
 //! rotation is the motor direction that extends the rod, and an effort is positive when it
@@ -52,6 +54,7 @@
 
 pub mod integrate;
 pub mod linear;
+pub mod markup;
 pub mod model;
 pub mod names;
 pub mod params;

@@ -42,9 +42,7 @@ pub fn count_poles(imaginary_parts: impl Iterator<Item = f64>) -> String {
 }
 
 /// The name among `candidates` nearest to `name`, when it is a likely typo of it.
-pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
-    ema_solver::names::nearest_name(name, candidates)
-}
+pub use ema_solver::names::nearest_name as nearest;
 
 /// Everything that can go wrong while setting up or running the reference EMA.
 #[derive(Debug, Error)]

@@ -6,7 +6,6 @@ use ema_control::ControllerParameters;
 use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
 use ema_solver::ParameterError;
-use ema_solver::names::edit_distance;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -50,9 +49,6 @@ pub(crate) fn sections() -> [(&'static str, &'static [(&'static str, &'static st
 /// Largest parameter file read, bytes: a complete commented file is about 4 kB, so anything
 /// beyond 1 MiB is not a parameter file (and `/dev/zero` cannot exhaust memory).
 pub const MAX_PARAMETER_FILE_BYTES: u64 = 1 << 20;
-
-/// Keys longer than this get no "did you mean" suggestion (the edit distance is quadratic).
-const MAX_SUGGESTION_KEY_CHARS: usize = 200;
 
 impl EmaParameters {
     /// Checks every value against its allowed range, and the cross-part constraints: the
@@ -570,31 +566,10 @@ fn set_in_table(
 
 /// An unknown key, with the nearest valid key when it is close enough to be a typo.
 fn unknown_key(key: &str) -> EmaError {
-    let length = key.chars().count();
-    let suggestion = if length == 0 || length > MAX_SUGGESTION_KEY_CHARS {
-        None
-    } else {
-        EmaParameters::keys()
-            .into_iter()
-            .map(|candidate| {
-                let distance = edit_distance(key, &candidate).min(field_distance(key, &candidate));
-                (distance, candidate)
-            })
-            .min_by_key(|(distance, _)| *distance)
-            .filter(|(distance, _)| *distance <= 3.max(length / 4))
-            .map(|(_, candidate)| candidate)
-    };
     EmaError::UnknownKey {
         key: key.to_owned(),
-        suggestion,
+        suggestion: ema_solver::names::nearest_key(key, EmaParameters::keys()),
     }
-}
-
-/// Distance between the last components, so `clearence` finds `prsm.clearance`.
-fn field_distance(key: &str, candidate: &str) -> usize {
-    let field = key.rsplit('.').next().unwrap_or(key);
-    let candidate_field = candidate.rsplit('.').next().unwrap_or(candidate);
-    edit_distance(field, candidate_field) + 1
 }
 
 /// 1-based line and column (in characters) of byte `offset` of `text`; an offset inside a
