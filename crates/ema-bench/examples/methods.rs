@@ -5,7 +5,7 @@
 //! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`, `ros2` (at 1 ms); e.g.
 //! `methods trbdf2 1e-5 1e-8 5`; `methods ros2-sweep` runs ROS2 at 1 ms with several Jacobian
 //! intervals. A PROFILE_SECONDS beyond 40 repeats the built-in profile
-//! end to end that many seconds long (the 400 s profile of issue 10).
+//! end to end that many seconds long (400 s: the long profile of docs/performance.md).
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
 use ema_solver::integrate::{Automatic, Problem};

@@ -1,6 +1,7 @@
 //! diffsol's TR-BDF2, ESDIRK34 and BDF on the monolithic model at given tolerances: the metrics
 //! and what each run cost, to choose the tolerances at which each meets the accuracy rule of
-//! issue 10 (profile max error, step overshoot and residual within 0.1 % of converged).
+//! docs/performance.md (profile max error, step overshoot and residual within 0.1 % of
+//! converged).
 //!
 //! Run: `cargo run --release -p ema-bench --example peers -- RTOL ATOL [PEER [SCENARIO]]` with
 //! PEER one of

@@ -115,7 +115,7 @@ impl<F: FaultSet> Part for PositionSensing<F> {
 
     // The resolver's reading closes the loop through `measured_position`; its own signal is
     // for observers.
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         vec![self.signals.motor_position.index()]
     }
 
@@ -130,7 +130,7 @@ impl<F: FaultSet> Part for PositionSensing<F> {
             _ => sensed.position,
         };
         let error = frame.input(c.position_command) - measured;
-        frame.set_output(self.signals.motor_position, motor_position);
+        frame.set_observer_signal(self.signals.motor_position, motor_position);
         frame.set_signal(self.signals.measured_position, measured);
         frame.set_signal(self.signals.position_error, error);
     }
@@ -302,7 +302,7 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
     }
 
     // The voltage drives the motor; the demands between the loops are for observers.
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         vec![
             self.signals.speed_demand.index(),
             self.signals.current_demand.index(),
@@ -316,8 +316,8 @@ impl<F: FaultSet> Part for CascadeLoops<F> {
         for (id, rate) in self.states.iter().zip(derivative) {
             frame.set_derivative(*id, rate);
         }
-        frame.set_output(self.signals.speed_demand, command.speed_demand);
-        frame.set_output(self.signals.current_demand, command.current_demand.value());
+        frame.set_observer_signal(self.signals.speed_demand, command.speed_demand);
+        frame.set_observer_signal(self.signals.current_demand, command.current_demand.value());
         frame.set_signal(self.connections.voltage, command.voltage.value());
         if self.faults.declared().is_some()
             && let Some(signal) = self.measured_force

@@ -180,7 +180,7 @@ impl Part for ScrewDrivePart {
     }
 
     // The drive's efforts reach the nodes as forces and torques; its signals are for observers.
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         self.signal_indices()
     }
 
@@ -227,11 +227,11 @@ impl Part for ScrewDrivePart {
         frame.apply_torque(c.rotor, -motor_load_torque);
 
         let s = &self.signals;
-        frame.set_output(s.contact_deflection, deflection.position);
-        frame.set_output(s.contact_force, contact_force.value());
-        frame.set_output(s.screw_torque, screw_torque.value());
-        frame.set_output(s.friction_torque, friction_torque.value());
-        frame.set_output(s.motor_load_torque, motor_load_torque.value());
+        frame.set_observer_signal(s.contact_deflection, deflection.position);
+        frame.set_observer_signal(s.contact_force, contact_force.value());
+        frame.set_observer_signal(s.screw_torque, screw_torque.value());
+        frame.set_observer_signal(s.friction_torque, friction_torque.value());
+        frame.set_observer_signal(s.motor_load_torque, motor_load_torque.value());
     }
 
     fn energy(&self) -> Vec<Energy> {

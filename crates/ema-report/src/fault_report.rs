@@ -1,4 +1,4 @@
-//! The report's section on faults and heating (issue 13), from
+//! The report's section on faults and heating, from
 //! [`ema_system::fault_studies::FaultStudies`]: the jam's forces and current, the frozen
 //! sensor's surface excursion, and the winding temperature over the repeated profile.
 

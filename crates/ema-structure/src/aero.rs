@@ -84,7 +84,7 @@ impl Part for AerodynamicPart {
     }
 
     // The load reaches the surface as a force; the signal is for observers.
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         vec![self.force.index()]
     }
 
@@ -95,7 +95,7 @@ impl Part for AerodynamicPart {
         let external = Force(frame.input(c.external_force) + c.constant_external_force);
         let force = self.load.force(frame.motion(c.surface), external);
         frame.apply_force(c.surface, -force);
-        frame.set_output(self.force, force.value());
+        frame.set_observer_signal(self.force, force.value());
     }
 
     fn energy(&self) -> Vec<Energy> {

@@ -101,8 +101,13 @@ impl Component for Mass {
         _connections: (),
     ) -> Result<TranslationalNode, ModelError> {
         let node = model.translational_node(name);
+        // A node past the model's capacity is the ground's slot: the model is too large.
         let (Some(_), Some(velocity)) = (node.position_state(), node.velocity_state()) else {
-            return Err(ModelError::DuplicateName { name: name.into() });
+            return Err(ModelError::TooLarge {
+                what: "states",
+                count: model.state_count(),
+                capacity: ema_solver::model::MAX_STATES,
+            });
         };
         model.part(
             name,
@@ -126,6 +131,25 @@ mod tests {
             let err = Mass::new(bad, "structure.rod_mass").unwrap_err();
             assert_eq!(err.key, "structure.rod_mass");
         }
+    }
+
+    #[test]
+    fn a_mass_beyond_the_models_capacity_says_the_model_is_too_large() {
+        let mut model = ModelBuilder::new();
+        for i in 0..ema_solver::model::MAX_STATES {
+            model.state("filler", &format!("s{i}"));
+        }
+        let error = model
+            .add("rod", Mass::new(5.0, "structure.rod_mass").unwrap(), ())
+            .unwrap_err();
+        assert_eq!(
+            error,
+            ModelError::TooLarge {
+                what: "states",
+                count: ema_solver::model::MAX_STATES + 2,
+                capacity: ema_solver::model::MAX_STATES,
+            }
+        );
     }
 
     #[test]

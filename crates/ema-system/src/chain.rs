@@ -166,8 +166,8 @@ impl Component for DriveChain {
         let p = &self.parameters;
         p.validate().map_err(|e| match e {
             crate::EmaError::Parameter(p) => ModelError::Parameter(p),
-            other => ModelError::SignalWriters {
-                signal: name.to_owned(),
+            other => ModelError::InvalidDeclaration {
+                what: format!("the drive chain `{name}`"),
                 reason: other.to_string(),
             },
         })?;
@@ -203,8 +203,8 @@ impl Component for DriveChain {
         };
         let faults = &self.faults;
         if let Some(gust) = faults.find("gust") {
-            return Err(ModelError::SignalWriters {
-                signal: gust.label(),
+            return Err(ModelError::InvalidDeclaration {
+                what: format!("the fault `{}` on a drive chain", gust.label()),
                 reason: "a gust loads a surface's external force, not a drive chain: give it \
                          no target, or the scope of the external-force input it acts on"
                     .into(),

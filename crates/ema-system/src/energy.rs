@@ -111,7 +111,7 @@ impl Part for MeterPart {
         ]
     }
 
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         self.signals_written()
     }
 
@@ -126,9 +126,9 @@ impl Part for MeterPart {
             terminal * m.drive_efficiency
         };
         let surface = frame.signal(m.transmission_force) * frame.motion(m.surface).velocity;
-        frame.set_output(self.handle.terminal_power, terminal);
-        frame.set_output(self.handle.bus_power, bus);
-        frame.set_output(self.handle.surface_power, surface);
+        frame.set_observer_signal(self.handle.terminal_power, terminal);
+        frame.set_observer_signal(self.handle.bus_power, bus);
+        frame.set_observer_signal(self.handle.surface_power, surface);
     }
 }
 

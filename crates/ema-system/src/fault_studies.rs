@@ -1,4 +1,4 @@
-//! The fault and heating studies of the report (issue 13): a jam at 0.5 s during the profile,
+//! The fault and heating studies of the report: a jam at 0.5 s during the profile,
 //! a frozen position sensor at 1.2 s during the step, and the winding temperature over the
 //! profile repeated ten times, each a mission run with its traces.
 

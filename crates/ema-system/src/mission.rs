@@ -510,10 +510,11 @@ impl MissionObserver<'_> {
     }
 }
 
-/// The observer the solver sees, lending the tally so that it outlives the divergence watch.
-struct Lent<'o, 'a>(&'o mut MissionObserver<'a>);
+/// The tally as the solver's observer: borrowed, so that it outlives the divergence watch
+/// that takes the observer by value.
+struct TallyObserver<'o, 'a>(&'o mut MissionObserver<'a>);
 
-impl Observer for Lent<'_, '_> {
+impl Observer for TallyObserver<'_, '_> {
     fn observe(&mut self, time: f64, state: &[f64]) {
         self.0.sample(time, state, true);
     }
@@ -676,7 +677,7 @@ pub fn run_design_mission(
         };
         let system = tally.system.clone();
         let bounds = crate::sanity::model_state_bounds(&declared, &setup.command);
-        let mut observer = crate::sanity::DivergenceWatch::new(bounds, Lent(&mut tally));
+        let mut observer = crate::sanity::DivergenceWatch::new(bounds, TallyObserver(&mut tally));
         let solved = solve_scenario_span(
             &system,
             &setup,

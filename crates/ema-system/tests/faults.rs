@@ -1,4 +1,4 @@
-//! Faults, heating and energy (issue 13, item 5): the energy balance over a whole profile, the
+//! Faults, heating and energy: the energy balance over a whole profile, the
 //! jam's static force against the hand formula, and every fault at its exact onset.
 #![allow(clippy::unwrap_used, clippy::panic)]
 

@@ -396,9 +396,9 @@ impl IterationMatrix {
 ///
 /// The matrix is stored in blocks of four consecutive rows of one column (the last block
 /// padded with zeros), each a SIMD vector: the inner loops of both kernels run over whole
-/// blocks, with no remainder loop, no bounds check and no reliance on the auto-vectoriser
-/// (which, on the row-by-row layout, left a third of a profile run's instructions in these two
-/// loops). Each entry sees the same operations in the same order as in the plain column
+/// blocks, with no remainder loop, no bounds check and no reliance on the auto-vectoriser,
+/// which left these two loops, the implicit methods' hottest, scalar on a row-by-row layout
+/// (docs/performance.md has the measurement). Each entry sees the same operations in the same order as in the plain column
 /// layout, with no fused multiply–add, so the results are the same to the bit.
 #[derive(Debug, Clone)]
 pub(super) struct DenseInverse {

@@ -220,7 +220,7 @@ impl<L: PartList, const STATES: usize, const INPUTS: usize> FixedCompiled<L, STA
         inputs: &[f64; INPUTS],
         derivative: &mut [f64; STATES],
     ) {
-        if self.compiled.model.outputs_read() {
+        if self.compiled.model.observer_signals_read() {
             // A part reads an observer's signal: every signal is written, as over slices.
             self.compiled
                 .derivatives_out_of_line(state, inputs, derivative);
@@ -311,12 +311,12 @@ where
     ///
     /// # Errors
     /// [`ModelError::SlotTableMismatch`] when the parts' handles are not the table's (the
-    /// first index that differs, or the two lengths); [`ModelError::OutputsRead`] when a part
+    /// first index that differs, or the two lengths); [`ModelError::ObserverSignalsRead`] when a part
     /// reads an observer's signal.
     pub fn new(fixed: FixedCompiled<L, STATES, INPUTS>) -> Result<Self, ModelError> {
         // Checked here so that the evaluation has no branch for it.
-        if fixed.model().outputs_read() {
-            return Err(ModelError::OutputsRead);
+        if fixed.model().observer_signals_read() {
+            return Err(ModelError::ObserverSignalsRead);
         }
         let slots = fixed.compiled().handle_slots();
         let table = T::SLOTS;
@@ -555,13 +555,13 @@ mod tests {
         fn signals_written(&self) -> Vec<usize> {
             vec![self.force.index()]
         }
-        fn output_signals(&self) -> Vec<usize> {
+        fn observer_signals(&self) -> Vec<usize> {
             vec![self.force.index()]
         }
         fn evaluate<S: Scalar>(&self, frame: &mut Frame<'_, S>) {
             let f = Force(frame.motion(self.node).position * self.stiffness);
             frame.apply_force(self.node, -f);
-            frame.set_output(self.force, f.value());
+            frame.set_observer_signal(self.force, f.value());
         }
     }
 
@@ -628,7 +628,7 @@ mod tests {
         let state = [0.4, 0.0];
         for (follower, net_force) in [(false, -3.0 * 0.4), (true, -3.0 * 0.4 * 0.5)] {
             let model = observed(follower);
-            assert_eq!(model.outputs_read(), follower);
+            assert_eq!(model.observer_signals_read(), follower);
             let expected = net_force / 2.0;
             let (mut with_signals, mut signals) = ([f64::NAN; 2], [f64::NAN; 1]);
             model.evaluate(&state, &[], &mut with_signals, &mut signals);
@@ -644,7 +644,10 @@ mod tests {
                 // The table matches, but the pinned evaluation writes no signal the
                 // follower could read: refused, so the actuator evaluates as declared.
                 let pinned = PinnedSlots::<List, ObservedSlots, 2, 0>::new(fixed_list.clone());
-                assert!(matches!(pinned, Err(ModelError::OutputsRead)), "{pinned:?}");
+                assert!(
+                    matches!(pinned, Err(ModelError::ObserverSignalsRead)),
+                    "{pinned:?}"
+                );
                 fixed_list.derivatives(&state, &[], &mut fixed);
             } else {
                 type List = (ObservedSpring, PointMass);

@@ -182,6 +182,12 @@ impl ModelBuilder {
         self.parts.len()
     }
 
+    /// How many states have been declared so far (a model holds at most
+    /// [`super::MAX_STATES`]).
+    pub fn state_count(&self) -> usize {
+        self.states.len()
+    }
+
     /// The current scope's path (`left`, `wing.left`; empty at the top level).
     pub fn current_scope(&self) -> String {
         self.scope.join(".")

@@ -95,6 +95,15 @@ pub enum ModelError {
         /// What is wrong.
         reason: String,
     },
+    /// A component that cannot be declared as asked: its settings contradict each other, or
+    /// something it was given to hold belongs elsewhere in the model.
+    #[error("cannot declare {what}: {reason}")]
+    InvalidDeclaration {
+        /// What was to be declared (the component, or the item of it that is refused).
+        what: String,
+        /// Why not, and what to change.
+        reason: String,
+    },
     /// Elements that read each other's signals with no state in between.
     #[error(
         "algebraic loop: no evaluation order puts every signal before its readers among {}",
@@ -161,10 +170,10 @@ pub enum ModelError {
     /// A model whose parts read an observer's signal, which an evaluation with constant
     /// indices does not write ([`super::PinnedSlots`] evaluates the derivatives only).
     #[error(
-        "the model cannot be pinned: a part reads another part's output signal, which only \
+        "the model cannot be pinned: a part reads another part's observer signal, which only \
          the evaluation with every signal writes"
     )]
-    OutputsRead,
+    ObserverSignalsRead,
     /// A table of handle indices ([`super::SlotTable`]) that is not the model's.
     #[error(
         "the slot table `{table}` does not match the model: {reason} (regenerate it from the \

@@ -77,10 +77,10 @@ impl<S: Scalar> Workspace<S> {
 
     /// A frame over `state` and `inputs` (lengths within the capacity, the model checks):
     /// copied in, derivatives cleared. Signals keep stale values, which the causal order
-    /// guarantees no part reads before it is written. `outputs`: whether the parts write the
-    /// signals only observers read (see [`Frame::set_output`]).
+    /// guarantees no part reads before it is written. `observers`: whether the parts write the
+    /// signals only observers read (see [`Frame::set_observer_signal`]).
     #[inline(always)]
-    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S], outputs: bool) -> Frame<'_, S> {
+    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S], observers: bool) -> Frame<'_, S> {
         let n = state.len().min(MAX_STATES);
         let m = inputs.len().min(MAX_INPUTS);
         self.state[..n].copy_from_slice(&state[..n]);
@@ -89,7 +89,7 @@ impl<S: Scalar> Workspace<S> {
         self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
-            outputs,
+            observers,
         }
     }
 
@@ -113,7 +113,7 @@ impl<S: Scalar> Workspace<S> {
         &mut self,
         state: &[S; STATES],
         inputs: &[S; INPUTS],
-        outputs: bool,
+        observers: bool,
     ) -> Frame<'_, S> {
         if let Some(slots) = self.state.first_chunk_mut::<STATES>() {
             *slots = *state;
@@ -127,7 +127,7 @@ impl<S: Scalar> Workspace<S> {
         self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
-            outputs,
+            observers,
         }
     }
 }
@@ -136,9 +136,9 @@ impl<S: Scalar> Workspace<S> {
 #[derive(Debug)]
 pub struct Frame<'a, S> {
     work: &'a mut Workspace<S>,
-    /// Whether [`Frame::set_output`] writes: a constant where the evaluation is inlined, so
-    /// a derivatives-only evaluation compiles the observers' signals away.
-    outputs: bool,
+    /// Whether [`Frame::set_observer_signal`] writes: a constant where the evaluation is
+    /// inlined, so a derivatives-only evaluation compiles the observers' signals away.
+    observers: bool,
 }
 
 impl<S: Scalar> Frame<'_, S> {
@@ -283,11 +283,11 @@ impl<S: Scalar> Frame<'_, S> {
     }
 
     /// Writes a signal the part owns that only observers read (listed in
-    /// [`super::Part::output_signals`]): skipped when the evaluation asks for derivatives
+    /// [`super::Part::observer_signals`]): skipped when the evaluation asks for derivatives
     /// alone and no part of the model reads it.
     #[inline(always)]
-    pub fn set_output<Q>(&mut self, signal: Signal<Q>, value: S) {
-        if self.outputs {
+    pub fn set_observer_signal<Q>(&mut self, signal: Signal<Q>, value: S) {
+        if self.observers {
             self.set_signal(signal, value);
         }
     }

@@ -64,8 +64,8 @@ pub struct Model {
     parts: Vec<Declared>,
     aliases: Vec<(String, Quantity)>,
     /// Whether a part reads a signal another part writes for observers only
-    /// ([`super::Part::output_signals`]): derivatives-only evaluations then write those too.
-    outputs_read: bool,
+    /// ([`super::Part::observer_signals`]): derivatives-only evaluations then write those too.
+    observer_signals_read: bool,
     /// The energy audit's quadratures, when the model has them.
     audit: Option<Audit>,
 }
@@ -210,13 +210,16 @@ fn state_columns(
 }
 
 /// Whether any part reads a signal that a part writes for observers only.
-fn outputs_read(parts: &[Declared]) -> bool {
-    let outputs: Vec<usize> = parts.iter().flat_map(|p| p.part.output_signals()).collect();
-    !outputs.is_empty()
+fn observer_signals_read(parts: &[Declared]) -> bool {
+    let observed: Vec<usize> = parts
+        .iter()
+        .flat_map(|p| p.part.observer_signals())
+        .collect();
+    !observed.is_empty()
         && parts
             .iter()
             .flat_map(|p| p.part.signals_read())
-            .any(|read| outputs.contains(&read))
+            .any(|read| observed.contains(&read))
 }
 
 impl Model {
@@ -228,7 +231,7 @@ impl Model {
         aliases: Vec<(String, Quantity)>,
     ) -> Self {
         let state_names = states.iter().map(|s| s.name.clone()).collect();
-        let outputs_read = outputs_read(&parts);
+        let observer_signals_read = observer_signals_read(&parts);
         Self {
             states,
             state_names,
@@ -236,7 +239,7 @@ impl Model {
             inputs,
             parts,
             aliases,
-            outputs_read,
+            observer_signals_read,
             audit: None,
         }
     }
@@ -287,9 +290,9 @@ impl Model {
     }
 
     /// Whether derivatives-only evaluations must write the observers' signals too (see
-    /// [`super::Part::output_signals`]).
-    pub(crate) fn outputs_read(&self) -> bool {
-        self.outputs_read
+    /// [`super::Part::observer_signals`]).
+    pub(crate) fn observer_signals_read(&self) -> bool {
+        self.observer_signals_read
     }
 
     pub(crate) fn with_aliases(mut self, aliases: Vec<(String, Quantity)>) -> Self {
@@ -573,7 +576,7 @@ impl Model {
         }
         model.audit = Some(Audit { parts, terms });
         // The power terms read the signals observers read too.
-        model.outputs_read = true;
+        model.observer_signals_read = true;
         Ok(model)
     }
 
@@ -744,9 +747,9 @@ impl Model {
             }
             return;
         }
-        let outputs = signals.is_some() || self.outputs_read;
+        let observers = signals.is_some() || self.observer_signals_read;
         S::with_workspace(|work| {
-            let mut frame = work.frame(state, inputs, outputs);
+            let mut frame = work.frame(state, inputs, observers);
             run(&mut frame);
             frame.copy_derivatives(derivative);
             if let Some(signals) = signals {
@@ -894,7 +897,7 @@ impl Model {
                 declared.part = part;
             }
         }
-        model.outputs_read = outputs_read(&model.parts);
+        model.observer_signals_read = observer_signals_read(&model.parts);
         model
     }
 
@@ -955,7 +958,7 @@ impl Model {
                 accesses: PartAccesses::default(),
             },
         );
-        model.outputs_read = outputs_read(&model.parts);
+        model.observer_signals_read = observer_signals_read(&model.parts);
         Ok(model)
     }
 

@@ -205,10 +205,10 @@ pub trait Part: Clone + Debug + Send + Sync + 'static {
         Vec::new()
     }
 
-    /// Of the signals it writes, those it writes with [`Frame::set_output`]: for observers, so
+    /// Of the signals it writes, those it writes with [`Frame::set_observer_signal`]: for observers, so
     /// a derivatives-only evaluation may skip them (it does not when another part of the
     /// model reads one).
-    fn output_signals(&self) -> Vec<usize> {
+    fn observer_signals(&self) -> Vec<usize> {
         Vec::new()
     }
 
@@ -271,8 +271,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn signals_read(&self) -> Vec<usize>;
     /// As [`Part::signals_written`].
     fn signals_written(&self) -> Vec<usize>;
-    /// As [`Part::output_signals`].
-    fn output_signals(&self) -> Vec<usize>;
+    /// As [`Part::observer_signals`].
+    fn observer_signals(&self) -> Vec<usize>;
     /// [`Part::evaluate`] in `f64`.
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>);
     /// [`Part::evaluate`] in dual numbers.
@@ -315,8 +315,8 @@ impl<P: Part> DynPart for P {
     fn signals_written(&self) -> Vec<usize> {
         Part::signals_written(self)
     }
-    fn output_signals(&self) -> Vec<usize> {
-        Part::output_signals(self)
+    fn observer_signals(&self) -> Vec<usize> {
+        Part::observer_signals(self)
     }
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>) {
         self.evaluate(frame)
