@@ -14,27 +14,9 @@ use crate::panel::{
 };
 use crate::render::{Figure, Style, draw_title, render_methods, series_colour};
 
-/// Scale of the x axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Scale {
-    /// Evenly spaced values.
-    #[default]
-    Linear,
-    /// Decades evenly spaced (points with x ≤ 0 are skipped).
-    Log10,
-}
-
-/// How a series is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum LineStyle {
-    /// A continuous line (a gap where a point is not finite).
-    #[default]
-    Solid,
-    /// A dashed line.
-    Dashed,
-    /// A dot at every point, no line.
-    Markers,
-}
+// How a curve is drawn and how an axis is scaled are the panel's, which draws them; a chart
+// names them through here.
+pub use crate::panel::{LineStyle, Scale};
 
 /// Where the legend goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

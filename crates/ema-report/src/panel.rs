@@ -23,11 +23,32 @@ use plotters::style::{Color, RGBColor};
 
 use crate::ReportError;
 use crate::axis::{StepKind, Tick, Ticks, linear_ticks, log_ticks};
-use crate::chart::{LineStyle, Scale};
 use crate::font::size;
 use crate::render::{
     AXIS, Bounds, GRID_MAJOR, GRID_MINOR, LINE_WIDTH, Style, WHITE, clip_polylines, text_size,
 };
+
+/// Scale of the x axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scale {
+    /// Evenly spaced values.
+    #[default]
+    Linear,
+    /// Decades evenly spaced (points with x ≤ 0 are skipped).
+    Log10,
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LineStyle {
+    /// A continuous line (a gap where a point is not finite).
+    #[default]
+    Solid,
+    /// A dashed line.
+    Dashed,
+    /// A dot at every point, no line.
+    Markers,
+}
 
 /// A curve to draw, in data units.
 pub(crate) struct Curve<'c> {
