@@ -22,10 +22,9 @@
 //!   step are evaluated just before it, and the derivative is evaluated afresh just after it,
 //!   so no stage straddles the jump of the right-hand side.
 
-use super::driver::{AdaptiveStepper, Attempt, Controller, Limits, StepMethod};
+use super::driver::{AdaptiveOptions, AdaptiveStepper, Attempt, Controller, Limits, StepMethod};
 use super::{
-    Integrator, NonFinite, SolverError, Start, Statistics, check_budgets, check_positive,
-    ensure_finite, hairer_initial_step,
+    Integrator, NonFinite, SolverError, Start, Statistics, ensure_finite, hairer_initial_step,
 };
 use crate::system::OdeSystem;
 use wide::f64x4;
@@ -84,66 +83,6 @@ const ALPHA: f64 = 0.2 - 0.75 * BETA;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
-
-/// Options of the adaptive method.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AdaptiveOptions {
-    /// Relative tolerance (finite, > 0).
-    pub relative_tolerance: f64,
-    /// Absolute tolerance, in the units of each state (finite, > 0).
-    pub absolute_tolerance: f64,
-    /// Largest step, s (> 0; may be infinite). A step that lands on a breakpoint or on the end
-    /// time may exceed it by up to 1 %, rather than leave a sliver of a step behind.
-    pub max_step: f64,
-    /// First step, s (finite, > 0); `None` estimates it from the problem.
-    pub initial_step: Option<f64>,
-    /// Most steps, accepted plus rejected (≥ 1).
-    pub max_steps: usize,
-    /// Wall-clock budget, s (> 0); `None` for none.
-    pub wall_clock_limit_s: Option<f64>,
-}
-
-impl Default for AdaptiveOptions {
-    fn default() -> Self {
-        Self {
-            relative_tolerance: 1e-6,
-            absolute_tolerance: 1e-9,
-            max_step: f64::INFINITY,
-            initial_step: None,
-            max_steps: 10_000_000,
-            wall_clock_limit_s: None,
-        }
-    }
-}
-
-impl AdaptiveOptions {
-    /// Checks every option; the Rosenbrock method checks the options it shares the same way.
-    pub(super) fn validate(&self) -> Result<(), SolverError> {
-        for (name, value) in [
-            ("relative_tolerance", self.relative_tolerance),
-            ("absolute_tolerance", self.absolute_tolerance),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(SolverError::InvalidOption {
-                    name,
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
-        }
-        check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
-        if let Some(step) = self.initial_step
-            && !(step.is_finite() && step > 0.0)
-        {
-            return Err(SolverError::InvalidOption {
-                name: "initial_step",
-                value: step,
-                allowed: "finite and > 0",
-            });
-        }
-        check_budgets(self.max_steps, self.wall_clock_limit_s)
-    }
-}
 
 /// The adaptive Dormand–Prince 5(4) method with PI step-size control and dense output.
 #[derive(Debug, Clone)]

@@ -12,7 +12,8 @@
 
 use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
 use super::{
-    NonFinite, Observer, SolverError, Statistics, StepOutcome, WallClock, just_after, just_before,
+    NonFinite, Observer, SolverError, Statistics, StepOutcome, WallClock, check_budgets,
+    check_positive, just_after, just_before,
 };
 use crate::system::OdeSystem;
 
@@ -22,6 +23,67 @@ pub(super) const MIN_OLD_ERROR: f64 = 1e-4;
 pub(super) const STRETCH: f64 = 1.01;
 /// Absolute floor of the step size, for time spans around t = 0.
 const TINY_STEP: f64 = 1e-300;
+
+/// Options of an adaptive method: its tolerances, step limits and budgets (Dormand–Prince's;
+/// the implicit methods' options hold the same ones, see `dense.rs`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Relative tolerance (finite, > 0).
+    pub relative_tolerance: f64,
+    /// Absolute tolerance, in the units of each state (finite, > 0).
+    pub absolute_tolerance: f64,
+    /// Largest step, s (> 0; may be infinite). A step that lands on a breakpoint or on the end
+    /// time may exceed it by up to 1 %, rather than leave a sliver of a step behind.
+    pub max_step: f64,
+    /// First step, s (finite, > 0); `None` estimates it from the problem.
+    pub initial_step: Option<f64>,
+    /// Most steps, accepted plus rejected (≥ 1).
+    pub max_steps: usize,
+    /// Wall-clock budget, s (> 0); `None` for none.
+    pub wall_clock_limit_s: Option<f64>,
+}
+
+impl Default for AdaptiveOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-9,
+            max_step: f64::INFINITY,
+            initial_step: None,
+            max_steps: 10_000_000,
+            wall_clock_limit_s: None,
+        }
+    }
+}
+
+impl AdaptiveOptions {
+    /// Checks every option; the Rosenbrock method checks the options it shares the same way.
+    pub(super) fn validate(&self) -> Result<(), SolverError> {
+        for (name, value) in [
+            ("relative_tolerance", self.relative_tolerance),
+            ("absolute_tolerance", self.absolute_tolerance),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SolverError::InvalidOption {
+                    name,
+                    value,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        check_positive("max_step", self.max_step, "> 0 (may be infinite)")?;
+        if let Some(step) = self.initial_step
+            && !(step.is_finite() && step > 0.0)
+        {
+            return Err(SolverError::InvalidOption {
+                name: "initial_step",
+                value: step,
+                allowed: "finite and > 0",
+            });
+        }
+        check_budgets(self.max_steps, self.wall_clock_limit_s)
+    }
+}
 
 /// The error norm and step-size controller: a PI controller (Gustafsson) on the weighted RMS
 /// error, `h_new = h · safety · err^(−α) · err_old^β`, the factor within
@@ -87,7 +149,7 @@ pub(super) struct Limits {
 
 impl Limits {
     /// The limits set by `options`.
-    pub(super) fn of(options: &super::AdaptiveOptions) -> Self {
+    pub(super) fn of(options: &AdaptiveOptions) -> Self {
         Self {
             max_step: options.max_step,
             initial_step: options.initial_step,

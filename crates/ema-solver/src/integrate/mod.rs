@@ -47,7 +47,8 @@ mod trbdf2;
 
 pub use automatic::{Automatic, AutomaticStepper, Choice, STIFF_STEP_THRESHOLD};
 pub use dense::{LinearSolver, SPARSE_MAX_DENSITY, SPARSE_MIN_STATES};
-pub use dopri5::{AdaptiveOptions, DormandPrince, DormandPrinceStepper};
+pub use dopri5::{DormandPrince, DormandPrinceStepper};
+pub use driver::AdaptiveOptions;
 pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, LinearlyImplicitStepper, Ros2Stepper};
 pub use resume::{Resumable, Start, Stop};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Resumable, Rk4Stepper};

@@ -10,8 +10,9 @@ use super::frame::{MAX_INPUTS, MAX_SIGNALS, MAX_STATES};
 use super::handles::{
     Input, Quantity, RotationalNode, Signal, Slot, StateId, TranslationalNode, slot,
 };
-use super::model::{Model, StateInfo, StateKind};
-use super::part::{DynPart, Part, Role};
+use super::handles::{StateInfo, StateKind};
+use super::model::{Declared, Model};
+use super::part::{Part, Role};
 use crate::ParameterError;
 
 /// A reusable piece of a model: a block with its connections, or a composite of several.
@@ -31,17 +32,6 @@ pub trait Component {
         name: &str,
         connections: Self::Connections,
     ) -> Result<Self::Handle, ModelError>;
-}
-
-/// A part as declared: its full instance name and the part.
-#[derive(Debug, Clone)]
-pub(crate) struct Declared {
-    pub(crate) name: String,
-    pub(crate) part: Box<dyn DynPart>,
-    /// Position in the declaration (the evaluation order may differ).
-    pub(crate) declared_at: usize,
-    /// What it read and wrote in the build's probe.
-    pub(crate) accesses: super::probe::PartAccesses,
 }
 
 /// The declaration of a model (see the module documentation).

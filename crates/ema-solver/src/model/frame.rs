@@ -15,16 +15,69 @@
 //! the stores of the derivatives.
 
 use super::handles::{Input, RotationalNode, Signal, Slot, StateId, TranslationalNode};
-use super::probe::{self, Access};
 use crate::ports::{Force, RotationalMotion, Torque, TranslationalMotion};
 use crate::scalar::{Scalar, constant};
+use core::cell::RefCell;
+
+// The record of a part's accesses lives with the frame that makes them; the probe
+// (`probe.rs`) compares it with what the part declared.
+
+/// One access of a part to the model's vectors (slots of the workspace).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Access {
+    /// A state read (kinematics of a node, or any state).
+    ReadState(Slot),
+    /// An input read.
+    ReadInput(Slot),
+    /// A signal read.
+    ReadSignal(Slot),
+    /// A signal written.
+    WriteSignal(Slot),
+    /// An effort added at a node (the slot of its velocity or speed state).
+    ApplyEffort(Slot),
+    /// The sum of the efforts at a node read (the slot of its velocity or speed state).
+    ReadNetEffort(Slot),
+    /// A state's derivative written.
+    SetDerivative(Slot),
+}
+
+thread_local! {
+    /// The accesses of the part the probe is evaluating on this thread.
+    static LOG: RefCell<Vec<Access>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Records `access` (only frames over the [`crate::scalar::Probe`] scalar call this).
+#[cold]
+fn record(access: Access) {
+    let _ = LOG.try_with(|log| {
+        if let Ok(mut log) = log.try_borrow_mut() {
+            log.push(access);
+        }
+    });
+}
+
+/// Runs `evaluate` with a fresh log and returns what it recorded.
+pub(crate) fn recorded(evaluate: impl FnOnce()) -> Vec<Access> {
+    let _ = LOG.try_with(|log| {
+        if let Ok(mut log) = log.try_borrow_mut() {
+            log.clear();
+        }
+    });
+    evaluate();
+    LOG.try_with(|log| {
+        log.try_borrow_mut()
+            .map(|mut log| core::mem::take(&mut *log))
+            .unwrap_or_default()
+    })
+    .unwrap_or_default()
+}
 
 /// Records `access` when the frame's scalar is the probe's: for every other scalar the
 /// condition is the constant `false`, and the call compiles away.
 #[inline(always)]
 fn note<S: Scalar>(access: impl FnOnce() -> Access) {
     if S::RECORDS {
-        probe::record(access());
+        record(access());
     }
 }
 

@@ -14,11 +14,10 @@
 //! each at its first part's place, and the rest of its parts in the model's causal order; its
 //! numbers are the model's, up to the order in which a node's efforts are added.
 
-use super::declare::Declared;
 use super::error::ModelError;
 use super::frame::Frame;
 use super::handles::{BasedSlotWriter, Slot, SlotKind, SlotRecorder};
-use super::model::Model;
+use super::model::{Declared, Model};
 use super::part::{DynPart, ModelScalar};
 use super::{PinnedPartList, SlotTable};
 use crate::scalar::{Dual64, Scalar};

@@ -390,3 +390,31 @@ macro_rules! handles_for_tuples {
 }
 
 for_tuples_up_to_twelve!(handles_for_tuples);
+
+/// What a state is, for selecting states (the structural model keeps positions and velocities
+/// of translational nodes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateKind {
+    /// Position of a translational node, m.
+    Position,
+    /// Velocity of a translational node, m/s.
+    Velocity,
+    /// Angle of a rotational node, rad.
+    Angle,
+    /// Speed of a rotational node, rad/s.
+    AngularSpeed,
+    /// The energy a power term has carried since the start, J (a quadrature of the energy
+    /// audit, [`super::Model::with_energy_audit`]).
+    Energy,
+    /// Anything else (a current, an integrator, a filter).
+    Other,
+}
+
+/// A state's name and kind.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StateInfo {
+    /// Full name (`left.rod_position`).
+    pub name: String,
+    /// What it is.
+    pub kind: StateKind,
+}

@@ -88,11 +88,9 @@ pub use frame::{Frame, MAX_INPUTS, MAX_SIGNALS, MAX_STATES, Workspace};
 pub use group::{GroupScalar, Grouped, PartGroup, PinnedGroup, group_slots};
 pub use handles::{
     Angle, AngularSpeed, Handles, Input, Length, Quantity, RotationalNode, Signal, SlotKind,
-    SlotVisitor, SlotWriter, StateId, TranslationalNode, Velocity,
+    SlotVisitor, SlotWriter, StateId, StateInfo, StateKind, TranslationalNode, Velocity,
 };
-pub use model::{
-    AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance, StateInfo, StateKind,
-};
+pub use model::{AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance};
 pub use part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
     Simplification, Simplifications, Smoothness, SmoothnessNote, stores_energy,

@@ -7,10 +7,9 @@
 //! A dual-number pass with the seed `eⱼ` on state (or input) `j` gives column `j` of the exact
 //! Jacobians `∂f/∂x`, `∂f/∂u` and of every signal, `∂y/∂x`, `∂y/∂u`.
 
-use super::declare::Declared;
 use super::error::ModelError;
 use super::frame::{Frame, MAX_INPUTS, MAX_STATES};
-use super::handles::{Input, Quantity, Signal, StateId, slot};
+use super::handles::{Input, Quantity, Signal, StateId, StateInfo, StateKind, slot};
 use super::part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
     Simplification, Simplifications, Smoothness,
@@ -20,32 +19,15 @@ use crate::linear::{EnergyTerm, StateSpace};
 use crate::scalar::{Dual64, Probe, Scalar, constant};
 use faer::Mat;
 
-/// What a state is, for selecting states (the structural model keeps positions and velocities
-/// of translational nodes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StateKind {
-    /// Position of a translational node, m.
-    Position,
-    /// Velocity of a translational node, m/s.
-    Velocity,
-    /// Angle of a rotational node, rad.
-    Angle,
-    /// Speed of a rotational node, rad/s.
-    AngularSpeed,
-    /// The energy a power term has carried since the start, J (a quadrature of the energy
-    /// audit, [`Model::with_energy_audit`]).
-    Energy,
-    /// Anything else (a current, an integrator, a filter).
-    Other,
-}
-
-/// A state's name and kind.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct StateInfo {
-    /// Full name (`left.rod_position`).
-    pub name: String,
-    /// What it is.
-    pub kind: StateKind,
+/// A part as declared: its full instance name and the part.
+#[derive(Debug, Clone)]
+pub(crate) struct Declared {
+    pub(crate) name: String,
+    pub(crate) part: Box<dyn DynPart>,
+    /// Position in the declaration (the evaluation order may differ).
+    pub(crate) declared_at: usize,
+    /// What it read and wrote in the build's probe.
+    pub(crate) accesses: PartAccesses,
 }
 
 /// States of the Jacobian's dual-number work vectors on the stack up to this count.
@@ -261,7 +243,7 @@ impl Model {
         let (x, u, s) = (lift(&state), lift(&inputs), lift(&signals));
         for declared in &mut self.parts {
             let part = declared.part.as_ref();
-            let log = probe::recorded(|| {
+            let log = super::frame::recorded(|| {
                 Probe::with_workspace(|work| {
                     let mut frame = work.frame_with_signals(&x, &u, &s);
                     Probe::run(part, &mut frame);

@@ -9,61 +9,11 @@
 //! integrates — each is refused at build, naming the part and what to change.
 
 use super::error::ModelError;
+use super::frame::Access;
 use super::handles::Slot;
-use super::model::{StateInfo, StateKind};
+use super::handles::{StateInfo, StateKind};
 use super::part::Role;
 use crate::scalar::Probe;
-use core::cell::RefCell;
-
-/// One access of a part to the model's vectors (slots of the workspace).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Access {
-    /// A state read (kinematics of a node, or any state).
-    ReadState(Slot),
-    /// An input read.
-    ReadInput(Slot),
-    /// A signal read.
-    ReadSignal(Slot),
-    /// A signal written.
-    WriteSignal(Slot),
-    /// An effort added at a node (the slot of its velocity or speed state).
-    ApplyEffort(Slot),
-    /// The sum of the efforts at a node read (the slot of its velocity or speed state).
-    ReadNetEffort(Slot),
-    /// A state's derivative written.
-    SetDerivative(Slot),
-}
-
-thread_local! {
-    /// The accesses of the part the probe is evaluating on this thread.
-    static LOG: RefCell<Vec<Access>> = const { RefCell::new(Vec::new()) };
-}
-
-/// Records `access` (only frames over the [`Probe`] scalar call this).
-#[cold]
-pub(crate) fn record(access: Access) {
-    let _ = LOG.try_with(|log| {
-        if let Ok(mut log) = log.try_borrow_mut() {
-            log.push(access);
-        }
-    });
-}
-
-/// Runs `evaluate` with a fresh log and returns what it recorded.
-pub(crate) fn recorded(evaluate: impl FnOnce()) -> Vec<Access> {
-    let _ = LOG.try_with(|log| {
-        if let Ok(mut log) = log.try_borrow_mut() {
-            log.clear();
-        }
-    });
-    evaluate();
-    LOG.try_with(|log| {
-        log.try_borrow_mut()
-            .map(|mut log| core::mem::take(&mut *log))
-            .unwrap_or_default()
-    })
-    .unwrap_or_default()
-}
 
 /// What one part did in the probe's evaluation, by kind of access (each list sorted, without
 /// repeats).
