@@ -1,6 +1,9 @@
 //! The EMA's linear model against physics and against the nonlinear simulation.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod doc_figures;
+
+use doc_figures::Doc;
 use ema_solver::Mat;
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::linear::{
@@ -223,9 +226,14 @@ fn linear_small_step_matches_the_nonlinear_simulation() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     let peak = linear_trace.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    eprintln!("worst difference {worst:e} m, peak {peak:e} m");
     assert!(peak > 0.5 * amplitude);
     assert!(worst < 0.01 * amplitude, "worst {worst:e}");
+    // The figures docs/linear-analysis.md quotes of this comparison.
+    Doc::read("linear-analysis.md").check(
+        "the linear model's 10 µm step against the nonlinear simulation of the same step \
+         (clearance 0, friction off, η = 1: worst difference 8.6e-12 m on an 11 µm response)",
+        &[amplitude * 1e6, 0.0, 1.0, worst, peak * 1e6],
+    );
 }
 
 #[test]
@@ -350,10 +358,18 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
         error.to_string().contains("2 poles with Re λ > 0"),
         "{error}"
     );
-    let margins_resolver =
-        position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
-    assert!(margins_resolver.gain_margin_db.unwrap() > 0.0);
-    assert!(margins_resolver.phase_margin_deg.unwrap() > 0.0);
+    // With the resolver they are the margins docs/studies.md prints (45.25 dB at 74.9 Hz,
+    // 83.9° at 1.78 Hz), not merely positive.
+    let m = position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
+    Doc::read("studies.md").check(
+        "| motor resolver | 45.25 dB at 74.9 Hz | 83.9° | 1.78 Hz |",
+        &[
+            m.gain_margin_db.unwrap(),
+            m.phase_crossover_hz.unwrap(),
+            m.phase_margin_deg.unwrap(),
+            m.crossover_hz.unwrap(),
+        ],
+    );
 }
 
 #[test]
@@ -383,5 +399,8 @@ fn closed_loop_bandwidth_is_near_two_hertz() {
     )
     .unwrap();
     let bandwidth = report.bandwidth_hz.unwrap();
-    assert!((1.5..3.0).contains(&bandwidth), "{bandwidth}");
+    Doc::read("linear-analysis.md").check(
+        "closed-loop −3 dB bandwidth of position command → rod position: 2.15 Hz",
+        &[-3.0, bandwidth],
+    );
 }

@@ -105,8 +105,10 @@ pub fn figures_in(text: &str) -> Vec<Printed> {
             while end > i && chars[end - 1] == '.' {
                 end -= 1;
             }
+            // A number glued to a word after it is part of a symbol (`2π`), not a figure.
+            let symbol = end < chars.len() && (chars[end].is_alphabetic() || chars[end] == '_');
             let token: String = chars[start..end].iter().collect();
-            if let Some(p) = Printed::parse(&token) {
+            if let Some(p) = Printed::parse(&token).filter(|_| !symbol) {
                 found.push(p);
             }
             i = end.max(i + 1);
