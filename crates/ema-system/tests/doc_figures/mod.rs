@@ -125,11 +125,13 @@ pub fn figures_in(text: &str) -> Vec<Printed> {
 }
 
 impl Doc {
-    /// `docs/{name}` of the repository.
+    /// `docs/{name}` of the repository (found above the crate that runs the test).
     pub fn read(name: &'static str) -> Self {
-        let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "..", "..", "docs", name]
-            .iter()
-            .collect();
+        let path: PathBuf = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .ancestors()
+            .map(|dir| dir.join("docs").join(name))
+            .find(|path| path.is_file())
+            .unwrap_or_else(|| panic!("no docs/{name} above {}", env!("CARGO_MANIFEST_DIR")));
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         Self { name, text }
