@@ -37,7 +37,9 @@ fn every_parameter_state_and_signal_is_a_variable_with_a_unit_where_it_has_one()
         .iter()
         .map(|v| v.value_reference)
         .collect();
+    // Sorted first: `dedup` drops only repeats next to each other.
     let mut unique = references.clone();
+    unique.sort_unstable();
     unique.dedup();
     assert_eq!(
         unique.len(),

@@ -162,6 +162,8 @@ def test_sweep_mirrors_the_cli():
     rows = ema.sweep(ema.Parameters(), "prsm.clearance", [2e-6, 5e-5], "step")
     expected = cli("sweep", "--param", "prsm.clearance", "--values", "2e-6,5e-5",
                    "--scenario", "step", "--quiet")["rows"]
+    # One row per value on both sides: `zip` alone would stop at the shorter.
+    assert len(rows) == len(expected) == 2
     for mine, theirs in zip(rows, expected):
         assert mine["overshoot_percent"] == theirs["overshoot_percent"]
         assert mine["prsm.clearance"] == theirs["value"]
@@ -207,6 +209,7 @@ def test_failed_samples_carry_their_message():
     tolerances = {"structure.nut_mass": {"distribution": "normal", "mean": 0.0, "sigma": 1.0}}
     result = ema.monte_carlo(tolerances, 8, "step", seed=1)
     masses = result.parameters["structure.nut_mass"]
+    assert len(masses) == len(result.errors) == len(result.overshoot_percent) == 8
     for mass, error, overshoot in zip(masses, result.errors, result.overshoot_percent):
         if mass <= 0.0:
             assert "structure.nut_mass" in error and math.isnan(overshoot)
