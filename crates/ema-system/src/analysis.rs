@@ -86,6 +86,16 @@ pub struct LoopPoint {
 }
 
 impl LoopPoint {
+    /// Its name in messages: `position loop` (of `right`) for a chain's position loop, else
+    /// the loop cut at its error signal.
+    pub fn name(&self) -> String {
+        match self.error.strip_suffix("position_error") {
+            Some("") => "position loop".to_owned(),
+            Some(scope) => format!("position loop of `{}`", scope.trim_end_matches('.')),
+            None => format!("loop cut at `{}`", self.error),
+        }
+    }
+
     /// The position loop of the chain whose variables are named in `scope` (`""`, `left`).
     pub fn position_loop(scope: &str) -> Self {
         let named = |local: &str| {
@@ -274,14 +284,12 @@ pub fn loop_margins(
     options: &LinearOptions,
     point: &LoopPoint,
 ) -> Result<StabilityMargins, EmaError> {
-    let open = state_space(model, options, Some(point), &[&point.feedback])?;
-    let i = open.input_index(&point.error)?;
-    let o = open.output_index(&point.feedback)?;
+    let (open, i, o) = open_loop(model, options, point)?;
     let stability = closed_loop_stability(&open, i, o)?;
     if !stability.is_stable() {
         // Only from a stable closed loop are the crossings a distance to instability.
         return Err(EmaError::UnstableLoop {
-            loop_name: format!("loop cut at `{}`", point.error),
+            loop_name: point.name(),
             poles: stability
                 .unstable_poles
                 .iter()
@@ -303,8 +311,19 @@ pub fn open_loop_crossings(
     options: &LinearOptions,
     point: &LoopPoint,
 ) -> Result<StabilityMargins, EmaError> {
+    let (open, i, o) = open_loop(model, options, point)?;
+    Ok(stability_margins(&open, i, o, 1e-3, 1e3)?)
+}
+
+/// The open loop `point` of `model`: its state space, and the indices of its input (the error
+/// signal) and its output (the feedback).
+fn open_loop(
+    model: &Model,
+    options: &LinearOptions,
+    point: &LoopPoint,
+) -> Result<(StateSpace, usize, usize), EmaError> {
     let open = state_space(model, options, Some(point), &[&point.feedback])?;
     let i = open.input_index(&point.error)?;
     let o = open.output_index(&point.feedback)?;
-    Ok(stability_margins(&open, i, o, 1e-3, 1e3)?)
+    Ok((open, i, o))
 }
