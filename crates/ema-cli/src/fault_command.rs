@@ -4,7 +4,8 @@
 //! (`ema_system::mission::run_mission`): the faults, the winding's thermal network and the
 //! energy audit on top of the spec's model.
 
-use crate::commands::CliError;
+use crate::options::CliError;
+use crate::run_output::report_text;
 use clap::Args;
 use ema_system::error::format_number;
 use ema_system::faults::FaultSchedule;
@@ -172,7 +173,7 @@ pub fn mission_text(scenario: Scenario, report: &MissionReport, threshold: f64) 
         statistics: report.statistics,
         wall_time_s: report.wall_time_s,
     };
-    let mut text = crate::commands::report_text(scenario, &plain);
+    let mut text = report_text(scenario, &plain);
     let mut line = |name: &str, value: String| {
         text += &format!("  {name:<26} {value}\n");
     };

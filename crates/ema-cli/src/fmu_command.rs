@@ -1,6 +1,6 @@
 //! `ema fmu`: writes the FMI 3.0 FMU of the actuator with the given parameters as start values.
 
-use crate::commands::{CliError, ParameterArgs};
+use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use std::path::PathBuf;
 

@@ -1,6 +1,6 @@
 //! `ema modes`, `ema bode`, `ema margins`: the linear analyses.
 
-use crate::commands::{CliError, ParameterArgs};
+use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, log_space};
 use ema_system::EmaError;

@@ -21,13 +21,16 @@ macro_rules! outln {
     }};
 }
 
-mod commands;
 mod fault_command;
 mod fmu_command;
 mod linear_commands;
 mod monte_carlo_command;
+mod options;
+mod params_command;
 mod report_command;
+mod run_output;
 mod signals;
+mod simulate_command;
 mod sweep_command;
 
 use clap::{Parser, Subcommand};
@@ -48,9 +51,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Print the full parameter set as TOML, with the unit of every key.
-    Params(commands::ParamsArgs),
+    Params(params_command::ParamsArgs),
     /// Run a scenario (step or profile) of the nonlinear model.
-    Simulate(commands::SimulateArgs),
+    Simulate(simulate_command::SimulateArgs),
     /// Structural and closed-loop modes of the linearised actuator, with where each lives.
     Modes(linear_commands::ModesArgs),
     /// Closed-loop frequency response of one input-output pair.
@@ -101,8 +104,8 @@ fn main() -> ExitCode {
     };
     signals::install();
     let result = match cli.command {
-        Command::Params(args) => commands::params(&args),
-        Command::Simulate(args) => commands::simulate(&args, cli.verbose),
+        Command::Params(args) => params_command::params(&args),
+        Command::Simulate(args) => simulate_command::simulate(&args, cli.verbose),
         Command::Modes(args) => linear_commands::modes(&args),
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),

@@ -1,6 +1,6 @@
 //! `ema montecarlo`: parameters drawn from their tolerances, one run per sample, in parallel.
 
-use crate::commands::{CliError, ParameterArgs, SolverArgs};
+use crate::options::{CliError, ParameterArgs, SolverArgs};
 use crate::sweep_command::{check_threads, progress_bar};
 use clap::Args;
 use ema_system::EmaError;

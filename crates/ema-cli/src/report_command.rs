@@ -5,7 +5,7 @@
 //! The command only parses, shows progress and writes: the studies run in
 //! `ema_system::studies`, the document is built by `ema_report::studies::study_report`.
 
-use crate::commands::{CliError, ParameterArgs, SolverArgs};
+use crate::options::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_report::studies::study_report;
 use ema_system::error::shown;

@@ -1,6 +1,6 @@
 //! `ema sweep`: one or two parameters over lists or ranges, in parallel.
 
-use crate::commands::{CliError, ParameterArgs, SolverArgs};
+use crate::options::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_system::EmaError;
 use ema_system::error::{format_number, shown};
