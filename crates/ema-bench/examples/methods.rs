@@ -2,7 +2,7 @@
 //! solver statistics, the best-of-`repeat` wall time, and which method `auto` picks.
 //!
 //! Run: `cargo run --release -p ema-bench --example methods -- METHOD RTOL ATOL [REPEAT]
-//! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`, `ros2` (at 1 ms); e.g.
+//! [PROFILE_SECONDS]` with METHOD one of `auto`, `adaptive`, `trbdf2`, `rosenbrock`, `rk4` or `ros2` (at 1 ms); e.g.
 //! `methods trbdf2 1e-5 1e-8 5`; `methods ros2-sweep` runs ROS2 at 1 ms with several Jacobian
 //! intervals. A PROFILE_SECONDS beyond 40 repeats the built-in profile
 //! end to end that many seconds long (400 s: the long profile of docs/performance.md).
@@ -11,7 +11,7 @@
 use ema_solver::integrate::{Automatic, Problem};
 use ema_system::sweep::{PointResult, row_metrics};
 use ema_system::{
-    Actuator, Command, EmaParameters, Method, NoTrace, ProfileTable, RunReport, Scenario,
+    Actuator, Command, EmaParameters, MethodChoice, NoTrace, ProfileTable, RunReport, Scenario,
     SimulationOptions, run_scenario,
 };
 
@@ -51,13 +51,11 @@ fn main() {
         }
         return;
     }
-    let method = match arguments.first().map(String::as_str) {
-        Some("adaptive") => Method::Adaptive,
-        Some("trbdf2") => Method::TrBdf2,
-        Some("rosenbrock") => Method::Rosenbrock,
-        Some("ros2") => Method::LinearlyImplicit(1e-3),
-        _ => Method::Auto,
-    };
+    let method = arguments
+        .first()
+        .map_or(Ok(MethodChoice::Auto), |name| name.parse::<MethodChoice>())
+        .unwrap()
+        .method(1e-3);
     let number = |index: usize, default: f64| {
         arguments
             .get(index)

@@ -113,12 +113,10 @@ fn main() {
     let declared = design(&name).build(&BuildOptions::default()).unwrap();
     if let Some(method) = method {
         let options = ema_system::SimulationOptions {
-            method: match method.as_str() {
-                "rosenbrock" => ema_system::Method::Rosenbrock,
-                "trbdf2" => ema_system::Method::TrBdf2,
-                "adaptive" => ema_system::Method::Adaptive,
-                other => panic!("unknown method `{other}`"),
-            },
+            method: method
+                .parse::<ema_system::MethodChoice>()
+                .unwrap()
+                .method(ema_system::solver_choice::DEFAULT_FIXED_STEP),
             linear_solver: match args.get(2).map_or("automatic", String::as_str) {
                 "dense" => LinearSolver::Dense,
                 "sparse" => LinearSolver::Sparse,

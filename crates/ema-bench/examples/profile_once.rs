@@ -10,19 +10,19 @@
 use ema_bench::{MonolithicEma, drive};
 use ema_solver::integrate::Sampling;
 use ema_solver::system::OdeSystem;
+use ema_system::solver_choice::DEFAULT_FIXED_STEP;
 use ema_system::{
-    Actuator, EmaParameters, Method, NoTrace, Scenario, SimulationOptions, run_scenario,
+    Actuator, EmaParameters, MethodChoice, NoTrace, Scenario, SimulationOptions, run_scenario,
 };
 use std::time::Instant;
 
 fn main() {
     let parameters = EmaParameters::default();
-    let method = match std::env::args().nth(4).as_deref() {
-        Some("trbdf2") => Method::TrBdf2,
-        Some("adaptive") => Method::Adaptive,
-        Some("rosenbrock") => Method::Rosenbrock,
-        _ => Method::Auto,
-    };
+    let method = std::env::args()
+        .nth(4)
+        .map_or(Ok(MethodChoice::Auto), |name| name.parse::<MethodChoice>())
+        .unwrap()
+        .method(DEFAULT_FIXED_STEP);
     let options = SimulationOptions {
         method,
         ..SimulationOptions::default()

@@ -4,7 +4,7 @@ use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, log_space};
 use ema_system::EmaError;
-use ema_system::analysis;
+use ema_system::analysis::{self, KeptEffects};
 use ema_system::error::format_number;
 use ema_system::linear::{BodeReport, LinearOptions, OUTPUTS};
 use serde_json::{Value, json};
@@ -28,13 +28,12 @@ pub struct LinearArgs {
 
 impl LinearArgs {
     fn options(&self) -> LinearOptions {
-        LinearOptions {
-            clearance_closed: !self.keep_clearance,
-            ideal_gear: !self.keep_gear_losses,
-            remove_friction: !self.keep_friction,
-            remove_inert_states: !self.keep_inert_states,
-            ..LinearOptions::default()
-        }
+        LinearOptions::keeping(KeptEffects {
+            clearance: self.keep_clearance,
+            gear_losses: self.keep_gear_losses,
+            friction: self.keep_friction,
+            inert_states: self.keep_inert_states,
+        })
     }
 }
 

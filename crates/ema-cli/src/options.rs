@@ -4,10 +4,10 @@
 use clap::Args;
 use ema_solver::integrate::SolverError;
 use ema_system::design::Design;
-use ema_system::error::format_number;
 use ema_system::model_file::ModelFile;
 use ema_system::output::RunInputs;
-use ema_system::{EmaError, EmaParameters, Method, SimulationOptions};
+use ema_system::solver_choice::DEFAULT_FIXED_STEP;
+use ema_system::{EmaError, EmaParameters, Method, SimulationOptions, SolverRequest};
 use std::path::PathBuf;
 
 /// Any error a command returns.
@@ -103,7 +103,7 @@ pub struct SolverArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub max_step: Option<f64>,
     /// Step of the fixed-step methods (`rk4`, `ros2`), s.
-    #[arg(long, default_value_t = 1e-4, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_FIXED_STEP, allow_hyphen_values = true)]
     pub fixed_step: f64,
     /// Step budget, accepted + rejected steps (default 50000000); the run fails with an error
     /// saying so beyond it.
@@ -116,78 +116,36 @@ pub struct SolverArgs {
 }
 
 impl SolverArgs {
-    /// The simulation options these arguments describe, unchecked (the solver checks them
-    /// again); see [`SolverArgs::try_options`].
-    pub fn options(&self) -> SimulationOptions {
-        let defaults = match self.method.as_str() {
-            "rosenbrock" => SimulationOptions::rosenbrock(),
-            "adaptive" => SimulationOptions::dormand_prince(),
-            _ => SimulationOptions::default(),
-        };
-        SimulationOptions {
-            method: match self.method.as_str() {
-                "rk4" => Method::FixedStep(self.fixed_step),
-                "ros2" => Method::LinearlyImplicit(self.fixed_step),
-                "rosenbrock" => Method::Rosenbrock,
-                "trbdf2" => Method::TrBdf2,
-                "adaptive" => Method::Adaptive,
-                _ => Method::Auto,
-            },
-            relative_tolerance: self.rtol.unwrap_or(defaults.relative_tolerance),
-            absolute_tolerance: self.atol.unwrap_or(defaults.absolute_tolerance),
-            max_step: self.max_step.unwrap_or(defaults.max_step),
-            max_steps: self.max_steps.unwrap_or(defaults.max_steps),
-            wall_clock_limit_s: Some(self.time_limit.unwrap_or(DEFAULT_TIME_LIMIT_S)),
-            ..defaults
-        }
-    }
-
-    /// The simulation options, each checked against its allowed range; errors name the
-    /// option as it is written on the command line.
+    /// The simulation options these arguments describe, each checked against its allowed
+    /// range by the library; errors name the option as it is written on the command line.
     pub fn try_options(&self) -> Result<SimulationOptions, EmaError> {
-        let bad = |name: &str, value: String, allowed: &str| EmaError::InvalidOption {
-            name: name.to_owned(),
+        let request = SolverRequest {
+            method: self.method.parse().map_err(flag_names)?,
+            relative_tolerance: self.rtol,
+            absolute_tolerance: self.atol,
+            max_step: self.max_step,
+            fixed_step: self.fixed_step,
+            max_steps: self.max_steps,
+            wall_clock_limit_s: Some(self.time_limit.unwrap_or(DEFAULT_TIME_LIMIT_S)),
+        };
+        request.options().map_err(flag_names)
+    }
+}
+
+/// `error` with a solver option's name, as the library spells it, written as its flag
+/// (`max_step` → `--max-step`).
+fn flag_names(error: EmaError) -> EmaError {
+    match error {
+        EmaError::InvalidOption {
+            name,
             value,
-            allowed: allowed.to_owned(),
-        };
-        if !["auto", "adaptive", "trbdf2", "rosenbrock", "rk4", "ros2"]
-            .contains(&self.method.as_str())
-        {
-            return Err(bad(
-                "--method",
-                self.method.clone(),
-                "adaptive | rosenbrock | rk4 | auto | trbdf2 | ros2",
-            ));
-        }
-        let positive = |name: &str, value: Option<f64>, allowed: &str| match value {
-            Some(v) if !(v > 0.0 && v.is_finite()) => Err(bad(name, format_number(v), allowed)),
-            _ => Ok(()),
-        };
-        positive("--rtol", self.rtol, "finite and > 0")?;
-        positive(
-            "--atol",
-            self.atol,
-            "finite and > 0 (SI units of the states)",
-        )?;
-        positive("--fixed-step", Some(self.fixed_step), "finite and > 0 s")?;
-        if let Some(v) = self.max_step
-            && (v.is_nan() || v <= 0.0)
-        {
-            return Err(bad("--max-step", format_number(v), "> 0 s (may be inf)"));
-        }
-        if self.max_steps == Some(0) {
-            return Err(bad("--max-steps", "0".into(), ">= 1"));
-        }
-        if let Some(v) = self.time_limit
-            && (v.is_nan() || v <= 0.0)
-        {
-            return Err(bad(
-                "--time-limit",
-                format_number(v),
-                "> 0 s (inf for no limit)",
-            ));
-        }
-        Ok(self.options())
+            allowed,
+        } if SolverRequest::OPTION_NAMES.contains(&name.as_str()) => EmaError::InvalidOption {
+            name: format!("--{}", name.replace('_', "-")),
+            value,
+            allowed,
+        },
+        other => other,
     }
 }
 
@@ -214,22 +172,7 @@ impl std::error::Error for Hinted {
 /// `error`, with a hint when it is a solver failure that an option can do something about,
 /// and the library's names of the solver options replaced by their flags.
 pub fn with_hint(error: EmaError, options: &SimulationOptions) -> CliError {
-    let error = match error {
-        EmaError::InvalidOption {
-            name,
-            value,
-            allowed,
-        } => EmaError::InvalidOption {
-            name: match name.as_str() {
-                "max_step" => "--max-step".to_owned(),
-                "fixed_step" => "--fixed-step".to_owned(),
-                _ => name,
-            },
-            value,
-            allowed,
-        },
-        other => other,
-    };
+    let error = flag_names(error);
     if let EmaError::Diverged { .. } = error.root() {
         let hint = match options.method {
             Method::FixedStep(_) | Method::LinearlyImplicit(_) => {

@@ -520,7 +520,10 @@ const CASES: &[Case] = &[
     case(
         "unknown method",
         "simulate --scenario step --method euler",
-        &["`--method` = euler", "adaptive | rosenbrock | rk4"],
+        &[
+            "`--method` = euler",
+            "auto | adaptive | trbdf2 | rosenbrock | rk4 | ros2",
+        ],
     ),
     case(
         "unknown scenario",

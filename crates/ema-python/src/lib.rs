@@ -8,10 +8,10 @@
 //! Monte Carlo.
 #![warn(missing_docs)]
 
-use ema_solver::linear::{ModalAnalysis, Mode, closed_loop_stability};
+use ema_solver::linear::{ModalAnalysis, Mode};
+use ema_system::analysis::KeptEffects;
 use ema_system::linear::{
-    LinearOptions, LoopConfiguration, OPEN_LOOP_INPUT, frequency_response, linear_model,
-    modes as modal_report, position_loop_margins,
+    LinearOptions, frequency_response, modes as modal_report, position_loop_margins,
 };
 use ema_system::monte_carlo::{
     DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_monte_carlo,
@@ -21,8 +21,8 @@ use ema_system::sweep::{
     SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep, scenario_metrics,
 };
 use ema_system::{
-    EmaError as RustError, EmaParameters, Method, ProfileTable, RunReport, Scenario,
-    SimulationOptions, TraceSink, run_scenario,
+    EmaError as RustError, EmaParameters, ProfileTable, RunReport, Scenario, SimulationOptions,
+    SolverRequest, TraceSink, run_scenario,
 };
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::IntoPyObjectExt;
@@ -267,49 +267,26 @@ impl Parameters {
     }
 }
 
-/// The simulation options the `method` name (as the CLI's `--method`) describes.
+/// The simulation options the `method` name (as the CLI's `--method`) and the tolerances
+/// describe, checked by the library; `fixed_step` is `None` for the library's default.
 fn simulation_options(
     method: Option<&str>,
     rtol: Option<f64>,
     atol: Option<f64>,
-    fixed_step: f64,
+    fixed_step: Option<f64>,
 ) -> PyResult<SimulationOptions> {
-    let method = method.unwrap_or("auto");
-    let defaults = match method {
-        "rosenbrock" => SimulationOptions::rosenbrock(),
-        "adaptive" => SimulationOptions::dormand_prince(),
-        _ => SimulationOptions::default(),
-    };
-    let method = match method {
-        "auto" => Method::Auto,
-        "adaptive" => Method::Adaptive,
-        "trbdf2" => Method::TrBdf2,
-        "rosenbrock" => Method::Rosenbrock,
-        "rk4" => Method::FixedStep(fixed_step),
-        "ros2" => Method::LinearlyImplicit(fixed_step),
-        other => {
-            return Err(invalid(
-                "method",
-                other.to_owned(),
-                "auto | adaptive | trbdf2 | rosenbrock | rk4 | ros2",
-            ));
-        }
-    };
-    for (name, value) in [
-        ("rtol", rtol),
-        ("atol", atol),
-        ("fixed_step", Some(fixed_step)),
-    ] {
-        if let Some(v) = value.filter(|v| !(*v > 0.0 && v.is_finite())) {
-            return Err(invalid(name, v.to_string(), "finite and > 0"));
-        }
-    }
-    Ok(SimulationOptions {
-        method,
-        relative_tolerance: rtol.unwrap_or(defaults.relative_tolerance),
-        absolute_tolerance: atol.unwrap_or(defaults.absolute_tolerance),
+    let defaults = SolverRequest::default();
+    SolverRequest {
+        method: method
+            .map_or(Ok(defaults.method), str::parse)
+            .map_err(to_py)?,
+        relative_tolerance: rtol,
+        absolute_tolerance: atol,
+        fixed_step: fixed_step.unwrap_or(defaults.fixed_step),
         ..defaults
-    })
+    }
+    .options()
+    .map_err(to_py)
 }
 
 /// The command profile a Python value describes: a path to a CSV (time in s, command in mm,
@@ -406,7 +383,7 @@ fn _simulate<'py>(
             "only with scenario=\"profile\" (the step scenario does not read a profile)",
         ));
     }
-    let options = simulation_options(method, rtol, atol, fixed_step)?;
+    let options = simulation_options(method, rtol, atol, Some(fixed_step))?;
     let parameters = params.inner;
     let (report, columns) = interruptible(py, move || {
         let mut columns = Columns {
@@ -456,13 +433,12 @@ fn linear_options(
     keep_friction: bool,
     keep_inert_states: bool,
 ) -> LinearOptions {
-    LinearOptions {
-        clearance_closed: !keep_clearance,
-        ideal_gear: !keep_gear_losses,
-        remove_friction: !keep_friction,
-        remove_inert_states: !keep_inert_states,
-        ..LinearOptions::default()
-    }
+    LinearOptions::keeping(KeptEffects {
+        clearance: keep_clearance,
+        gear_losses: keep_gear_losses,
+        friction: keep_friction,
+        inert_states: keep_inert_states,
+    })
 }
 
 fn mode_dict<'py>(py: Python<'py>, mode: &Mode) -> PyResult<Bound<'py, PyDict>> {
@@ -604,34 +580,10 @@ fn margins<'py>(
         keep_friction,
         keep_inert_states,
     );
+    // The library refuses an unstable closed loop, naming its growing poles.
     let margins = py
-        .detach(move || -> Result<_, String> {
-            let open_loop = linear_model(
-                &parameters,
-                &options,
-                LoopConfiguration::OpenAtPositionError,
-            )
-            .map_err(|e| e.to_string())?;
-            let stability = closed_loop_stability(
-                &open_loop,
-                open_loop
-                    .input_index(OPEN_LOOP_INPUT)
-                    .map_err(|e| e.to_string())?,
-                open_loop
-                    .output_index("measured_position")
-                    .map_err(|e| e.to_string())?,
-            )
-            .map_err(|e| e.to_string())?;
-            if !stability.is_stable() {
-                return Err(format!(
-                    "the closed position loop is unstable ({} poles with Re λ > 0), so gain \
-                     and phase margins are not meaningful (see ema.modes)",
-                    stability.unstable_poles.len()
-                ));
-            }
-            position_loop_margins(&parameters, &options).map_err(|e| e.to_string())
-        })
-        .map_err(EmaError::new_err)?;
+        .detach(move || position_loop_margins(&parameters, &options))
+        .map_err(to_py)?;
     let dict = PyDict::new(py);
     dict.set_item("gain_margin_db", margins.gain_margin_db)?;
     dict.set_item("phase_margin_deg", margins.phase_margin_deg)?;
@@ -695,7 +647,7 @@ fn sweep<'py>(
             .map_err(to_py)?;
     }
     let options = SweepOptions {
-        simulation: simulation_options(method, None, None, 1e-4)?,
+        simulation: simulation_options(method, None, None, None)?,
         threads,
         ..SweepOptions::default()
     };
@@ -838,7 +790,7 @@ fn _monte_carlo_batch<'py>(
     let options = MonteCarloOptions {
         scenario,
         seed,
-        simulation: simulation_options(method, None, None, 1e-4)?,
+        simulation: simulation_options(method, None, None, None)?,
         threads,
         ..MonteCarloOptions::default()
     };

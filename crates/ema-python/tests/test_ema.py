@@ -112,6 +112,21 @@ def test_margins_equal_the_cli():
     assert ema.margins(ema.Parameters()) == cli("margins")
 
 
+def test_margins_of_an_unstable_loop_are_refused_as_the_cli_refuses_them():
+    p = ema.Parameters()
+    p["controller.position_sensor"] = "lvdt"
+    with pytest.raises(ema.EmaError) as refused:
+        ema.margins(p)
+    out = subprocess.run(
+        [EMA_BIN, "margins", "--set", "controller.position_sensor=lvdt"],
+        capture_output=True, text=True,
+    )
+    assert out.returncode == 1
+    message = str(refused.value)
+    assert "unstable" in message and "Re λ > 0" in message
+    assert message in out.stderr
+
+
 def test_parameters_by_dotted_key_and_toml_round_trip():
     p = ema.Parameters()
     p["prsm.clearance"] = 5e-5

@@ -58,7 +58,32 @@ impl Default for LinearOptions {
     }
 }
 
+/// What the front ends' `keep_*` switches keep of the nonlinear model, each against one of
+/// [`LinearOptions`]' simplifications; nothing kept is the default options.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct KeptEffects {
+    /// The clearance's dead zone, instead of a closed contact.
+    pub clearance: bool,
+    /// The gear efficiency, instead of an ideal gear.
+    pub gear_losses: bool,
+    /// The regularised friction.
+    pub friction: bool,
+    /// The constant or uncoupled states.
+    pub inert_states: bool,
+}
+
 impl LinearOptions {
+    /// The default options with `kept` left in the model.
+    pub fn keeping(kept: KeptEffects) -> Self {
+        Self {
+            clearance_closed: !kept.clearance,
+            ideal_gear: !kept.gear_losses,
+            remove_friction: !kept.friction,
+            remove_inert_states: !kept.inert_states,
+            ..Self::default()
+        }
+    }
+
     /// The parts' simplifications these options ask for, by the names the drive and the
     /// controller honour them under.
     pub fn simplifications(&self) -> Simplifications {
@@ -326,4 +351,65 @@ fn open_loop(
     let i = open.input_index(&point.error)?;
     let o = open.output_index(&point.feedback)?;
     Ok((open, i, o))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_kept_effect_drops_its_simplification_alone() {
+        assert_eq!(
+            LinearOptions::keeping(KeptEffects::default()),
+            LinearOptions::default()
+        );
+        let every = [
+            ema_prsm::CLEARANCE_CLOSED,
+            ema_prsm::IDEAL_GEAR,
+            ema_prsm::REMOVE_FRICTION,
+        ];
+        let cases = [
+            (
+                KeptEffects {
+                    clearance: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::CLEARANCE_CLOSED),
+            ),
+            (
+                KeptEffects {
+                    gear_losses: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::IDEAL_GEAR),
+            ),
+            (
+                KeptEffects {
+                    friction: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::REMOVE_FRICTION),
+            ),
+            (
+                KeptEffects {
+                    inert_states: true,
+                    ..KeptEffects::default()
+                },
+                None,
+            ),
+        ];
+        for (kept, dropped) in cases {
+            let options = LinearOptions::keeping(kept);
+            let asked = options.simplifications();
+            for simplification in every {
+                assert_eq!(
+                    asked.contains(simplification),
+                    Some(simplification) != dropped,
+                    "{kept:?}: {simplification}"
+                );
+            }
+            assert!(asked.contains(ema_control::SATURATIONS_INACTIVE));
+            assert_eq!(options.remove_inert_states, !kept.inert_states);
+        }
+    }
 }

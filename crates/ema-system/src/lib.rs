@@ -10,7 +10,8 @@
 //! ## What is where
 //! - the reference: [`chain`] (the drive-chain composite), [`actuator`] (the declaration and
 //!   the [`Actuator`] that drives it), [`parameters`], [`command`];
-//! - runs: [`scenario`] (the spec's `step` and `profile` and their metrics), [`sweep`] (one or
+//! - runs: [`scenario`] (the spec's `step` and `profile` and their metrics), [`solver_choice`]
+//!   (the method and solver options by the names the front ends take), [`sweep`] (one or
 //!   two parameters over values, typed results), [`monte_carlo`] (parameters drawn from their
 //!   tolerances), [`variant`] (the standard figures of any declared variant), [`linear`]
 //!   (modes, frequency responses, margins);
@@ -78,6 +79,7 @@ pub mod parameters;
 mod reference_slots;
 pub mod sanity;
 pub mod scenario;
+pub mod solver_choice;
 pub mod stimulus;
 pub mod studies;
 pub mod sweep;
@@ -94,3 +96,4 @@ pub use scenario::{
     Method, MetricNames, Metrics, NoTrace, ProfileMetrics, RunReport, Scenario, SimulationOptions,
     StepMetrics, TraceSink, run_scenario,
 };
+pub use solver_choice::{MethodChoice, SolverRequest};

@@ -103,17 +103,23 @@ pub enum Method {
     LinearlyImplicit(f64),
 }
 
-impl std::fmt::Display for Method {
-    /// The name `--method` takes.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
+impl Method {
+    /// The name `--method` and Python's `method=` take ([`crate::solver_choice`]).
+    pub fn name(&self) -> &'static str {
+        match self {
             Self::Auto => "auto",
             Self::Adaptive => "adaptive",
             Self::FixedStep(_) => "rk4",
             Self::Rosenbrock => "rosenbrock",
             Self::TrBdf2 => "trbdf2",
             Self::LinearlyImplicit(_) => "ros2",
-        })
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
