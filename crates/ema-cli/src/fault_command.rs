@@ -12,8 +12,7 @@ use ema_system::faults::FaultSchedule;
 use ema_system::mission::{
     DEFAULT_DETECTION_THRESHOLD, DEFAULT_DRIVE_EFFICIENCY, MissionOptions, MissionReport,
 };
-use ema_system::{EmaError, Metrics, RunReport, Scenario};
-use serde_json::{Value, json};
+use ema_system::{EmaError, RunReport, Scenario};
 use std::path::Path;
 
 /// Fault and mission options of `ema simulate`.
@@ -79,89 +78,6 @@ impl MissionArgs {
             thermal: true,
         }
     }
-}
-
-/// A mission run's metrics as JSON: the scenario's, then `faults`, `thermal`, `energy`.
-pub fn mission_json(report: &MissionReport) -> Value {
-    let scenario = match report.metrics {
-        Metrics::Step(m) => json!({
-            "overshoot_percent": m.overshoot_percent,
-            "residual_p2p_m": m.residual_p2p_m,
-            "rise_time_s": m.rise_time_s,
-            "settling_time_s": m.settling_time_s,
-        }),
-        Metrics::Profile(m) => json!({
-            "max_error_m": m.max_error_m,
-            "relative_error": m.relative_error.is_finite().then_some(m.relative_error),
-            "rms_error_m": m.rms_error_m,
-            "peak_current_a": m.peak_current_a,
-            "peak_speed_rad_s": m.peak_speed_rad_s,
-        }),
-    };
-    let faults = report.faults.map(|f| {
-        json!({
-            "onset_s": f.onset_s,
-            "peak_contact_force_n": f.peak_contact_force_n,
-            "peak_anchorage_force_n": f.peak_anchorage_force_n,
-            "peak_transmission_force_n": f.peak_transmission_force_n,
-            "peak_jam_force_n": f.peak_jam_force_n,
-            "peak_current_a": f.peak_current_a,
-            "surface_excursion_m": f.surface_excursion_m,
-            "detection_time_s": f.detection_time_s,
-        })
-    });
-    let thermal = report.thermal.map(|t| {
-        json!({
-            "peak_winding_temperature_c": t.peak_winding_temperature_c,
-            "final_winding_temperature_c": t.final_winding_temperature_c,
-            "peak_housing_temperature_c": t.peak_housing_temperature_c,
-            "insulation_limit_c": t.insulation_limit_c,
-            "margin_k": t.margin_k,
-        })
-    });
-    let e = &report.energy;
-    let mut object = json!({
-        "scenario": scenario,
-        "faults": faults,
-        "thermal": thermal,
-        "energy": {
-            "drawn_j": e.drawn_j,
-            "regenerated_j": e.regenerated_j,
-            "bus_drawn_j": e.bus_drawn_j,
-            "bus_returned_j": e.bus_returned_j,
-            "copper_j": e.copper_j,
-            "conversion_j": e.conversion_j,
-            "viscous_j": e.viscous_j,
-            "gear_j": e.gear_j,
-            "friction_j": e.friction_j,
-            "contact_j": e.contact_j,
-            "structural_damping_j": e.structural_damping_j,
-            "aerodynamic_work_j": e.aerodynamic_work_j,
-            "jam_work_j": e.jam_work_j,
-            "stored_change_j": e.stored_change_j,
-            "residual_j": e.residual_j,
-            "relative_residual": e.relative_residual,
-            "unaudited_parts": e.unaudited_parts,
-            "peak_current_a": e.peak_current_a,
-            "rms_current_a": e.rms_current_a,
-            "continuous_current_a": e.continuous_current_a,
-            "peak_terminal_power_w": e.peak_terminal_power_w,
-            "peak_bus_power_w": e.peak_bus_power_w,
-            "peak_surface_power_w": e.peak_surface_power_w,
-        },
-        "state_count": report.state_count,
-        "end_time_s": report.end_time_s,
-        "steps": report.statistics.accepted_steps,
-        "rejected_steps": report.statistics.rejected_steps,
-        "wall_time_s": report.wall_time_s,
-    });
-    if report.chains.len() > 1
-        && let Value::Object(map) = &mut object
-    {
-        // A model of several chains: each chain's figures under its scope.
-        map.insert("chains".into(), json!(report.chains));
-    }
-    object
 }
 
 /// A mission run's metrics as text: the scenario's (as a plain run prints them), then the

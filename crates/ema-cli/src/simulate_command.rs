@@ -1,7 +1,7 @@
 //! `ema simulate`: a scenario's run of the reference or of a model file's design, plain or as
 //! a mission (`fault_command`), its metrics printed and its time series written.
 
-use crate::fault_command::{MissionArgs, mission_json, mission_text};
+use crate::fault_command::{MissionArgs, mission_text};
 use crate::options::{CliError, ParameterArgs, SolverArgs, with_hint};
 use crate::run_output::{metrics_json, report_json, report_text};
 use clap::Args;
@@ -110,7 +110,7 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
             ));
         }
         if args.json {
-            let json = mission_json(&report);
+            let json = report.to_json();
             outln!("{}", serde_json::to_string_pretty(&json)?);
         } else {
             let threshold = mission.detection_threshold;

@@ -2,6 +2,10 @@
 //! and the errors of a bad gust file.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+use ema_system::faults::FaultSchedule;
+use ema_system::mission::{MissionOptions, run_mission};
+use ema_system::{EmaParameters, NoTrace, Scenario, SolverRequest};
+use serde_json::Value;
 use std::path::PathBuf;
 
 mod common;
@@ -12,6 +16,41 @@ fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ema-mission-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// `--json` prints the library's report as it serialises it, under the names of its structs'
+/// fields: the same run in the library gives the same object, to the bit, but for the wall
+/// time.
+#[test]
+fn mission_json_is_the_library_report() {
+    let mut printed = json(&[
+        "simulate",
+        "--scenario",
+        "step",
+        "--fault",
+        "jam@0.12",
+        "--json",
+    ]);
+    let faults = FaultSchedule::none().with_options(&["jam@0.12"]).unwrap();
+    let report = run_mission(
+        &EmaParameters::default(),
+        Scenario::Step,
+        None,
+        &faults,
+        &SolverRequest::default().options().unwrap(),
+        &MissionOptions::default(),
+        &mut NoTrace,
+    )
+    .unwrap();
+    // Through the text as the printed one came: serde_json's reading of a float may be an
+    // ulp off, the same for the same text.
+    let mut library: Value = serde_json::from_str(&report.to_json().to_string()).unwrap();
+    for object in [&mut printed, &mut library] {
+        assert!(object["wall_time_s"].is_number());
+        object["wall_time_s"] = Value::Null;
+    }
+    assert!(printed["energy"]["parts"].is_array(), "{printed}");
+    assert_eq!(printed, library);
 }
 
 /// Without `--json` a mission run prints every figure by name, and the figures are the JSON's.
