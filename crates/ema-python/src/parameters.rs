@@ -1,0 +1,160 @@
+//! `ema.Parameters`: the reference's parameter set, read and written by dotted key.
+
+use crate::error::{EmaError, to_py};
+use ema_system::{EmaError as RustError, EmaParameters};
+use pyo3::IntoPyObjectExt;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyString};
+
+/// The parameter set of the reference actuator, read and written by dotted key.
+#[pyclass(name = "Parameters", module = "ema")]
+#[derive(Clone)]
+pub(crate) struct Parameters {
+    /// The set itself, which the bindings run.
+    pub(crate) inner: EmaParameters,
+}
+
+/// The value of a dotted key in a TOML table.
+fn lookup<'t>(table: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
+    let mut parts = key.split('.');
+    let mut value = table.get(parts.next()?)?;
+    for part in parts {
+        value = value.as_table()?.get(part)?;
+    }
+    Some(value)
+}
+
+fn toml_to_py(py: Python<'_>, value: &toml::Value) -> PyResult<Py<PyAny>> {
+    match value {
+        toml::Value::Float(v) => v.into_py_any(py),
+        toml::Value::Integer(v) => v.into_py_any(py),
+        toml::Value::Boolean(v) => v.into_py_any(py),
+        toml::Value::String(v) => v.into_py_any(py),
+        other => other.to_string().into_py_any(py),
+    }
+}
+
+impl Parameters {
+    fn table(&self) -> PyResult<toml::Table> {
+        toml::Table::try_from(self.inner).map_err(|e| {
+            to_py(RustError::Toml {
+                message: e.to_string(),
+            })
+        })
+    }
+}
+
+#[pymethods]
+impl Parameters {
+    /// The defaults of the model spec.
+    #[new]
+    fn new() -> Self {
+        Self {
+            inner: EmaParameters::default(),
+        }
+    }
+
+    /// A parameter set from a (partial) TOML document over the defaults, validated.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        EmaParameters::from_toml_str(text)
+            .map(|inner| Self { inner })
+            .map_err(to_py)
+    }
+
+    /// A parameter set from a (partial) TOML file over the defaults, validated.
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        EmaParameters::from_layers::<&str>(Some(&path), &[])
+            .map(|inner| Self { inner })
+            .map_err(to_py)
+    }
+
+    /// The whole set as TOML, with each key's unit and meaning as a comment (what
+    /// `ema params` prints); `Parameters.from_toml` reads it back to the same set.
+    fn to_toml(&self) -> PyResult<String> {
+        self.inner.to_commented_toml().map_err(to_py)
+    }
+
+    /// Every dotted key, in file order.
+    #[staticmethod]
+    fn keys() -> Vec<String> {
+        EmaParameters::keys()
+    }
+
+    /// `{dotted key: value}` for every key.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let table = self.table()?;
+        let dict = PyDict::new(py);
+        for key in EmaParameters::keys() {
+            if let Some(value) = lookup(&table, &key) {
+                dict.set_item(&key, toml_to_py(py, value)?)?;
+            }
+        }
+        Ok(dict)
+    }
+
+    /// An independent copy.
+    fn copy(&self) -> Self {
+        self.clone()
+    }
+
+    fn __getitem__(&self, py: Python<'_>, key: &str) -> PyResult<Py<PyAny>> {
+        let table = self.table()?;
+        match lookup(&table, key) {
+            Some(value) if !value.is_table() => toml_to_py(py, value),
+            // The library's message: the nearest key, or what the key is.
+            _ => Err(self
+                .inner
+                .number(key)
+                .err()
+                .map_or_else(|| EmaError::new_err(format!("no value at `{key}`")), to_py)),
+        }
+    }
+
+    fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let text = if value.is_instance_of::<PyBool>() {
+            value.extract::<bool>()?.to_string()
+        } else if value.is_instance_of::<PyString>() {
+            toml::Value::String(value.extract::<String>()?).to_string()
+        } else if let Ok(number) = value.extract::<f64>() {
+            format!("{number:e}")
+        } else {
+            return Err(EmaError::new_err(format!(
+                "cannot apply `{key}`: a parameter is a number, a bool or a string, not {}",
+                value.get_type().name()?
+            )));
+        };
+        self.inner
+            .apply_setting(&format!("{key}={text}"))
+            .map_err(to_py)
+    }
+
+    fn __contains__(&self, key: &str) -> bool {
+        EmaParameters::keys().iter().any(|k| k == key)
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        let defaults = EmaParameters::default();
+        let changed: Vec<String> = EmaParameters::keys()
+            .into_iter()
+            .filter_map(
+                |key| match (self.inner.number(&key), defaults.number(&key)) {
+                    (Ok(v), Ok(d)) if v != d => Some(format!("{key}={v:e}")),
+                    _ => None,
+                },
+            )
+            .collect();
+        format!("ema.Parameters({})", changed.join(", "))
+    }
+
+    /// Pickling (for Dask and multiprocessing): the TOML text, read back exactly.
+    fn __reduce__(&self, py: Python<'_>) -> PyResult<(Py<PyAny>, (String,))> {
+        let constructor = py.import("ema")?.getattr("_parameters_from_toml")?.unbind();
+        Ok((constructor, (self.to_toml()?,)))
+    }
+}
