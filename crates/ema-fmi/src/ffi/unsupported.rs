@@ -1,0 +1,71 @@
+//! The functions of the standard this FMU does not provide (Scheduled Execution, clocks, FMU
+//! state, derivatives, dependencies, configuration): each logs why and returns `fmi3Error`.
+
+use super::registry::{Instance3, Status, ValueReference, with_component};
+use crate::error::FmuError;
+use std::ffi::{c_int, c_void};
+
+/// Functions the FMU does not provide: they log why and return `fmi3Error`.
+macro_rules! unsupported {
+    ($($name:ident($($arg:ident: $t:ty),*) => $reason:expr;)*) => {$(
+        #[unsafe(no_mangle)]
+        /// Not provided by this FMU: logs why and returns `fmi3Error`.
+        pub extern "C" fn $name(instance: Instance3, $($arg: $t),*) -> Status {
+            $(let _ = $arg;)*
+            with_component(instance, stringify!($name), |_| {
+                Err(FmuError::Unsupported { function: stringify!($name), reason: $reason })
+            })
+        }
+    )*};
+}
+
+const NO_FMU_STATE: &str = "canGetAndSetFMUState=\"false\": restart the instance instead";
+const NO_CLOCKS: &str = "the model has no clocks";
+const NO_DEPENDENCIES: &str = "the model description lists no dependencies: every output \
+                               depends on every state and input";
+
+unsupported! {
+    fmi3GetNumberOfVariableDependencies(_vr: ValueReference, _n: *mut usize)
+        => NO_DEPENDENCIES;
+    fmi3GetVariableDependencies(_dependent: ValueReference, _element_indices: *mut usize,
+        _independents: *mut ValueReference, _independent_indices: *mut usize,
+        _kinds: *mut c_int, _n: usize) => NO_DEPENDENCIES;
+    fmi3GetFMUState(_state: *mut *mut c_void) => NO_FMU_STATE;
+    fmi3SetFMUState(_state: *mut c_void) => NO_FMU_STATE;
+    fmi3FreeFMUState(_state: *mut *mut c_void) => NO_FMU_STATE;
+    fmi3SerializedFMUStateSize(_state: *mut c_void, _size: *mut usize) => NO_FMU_STATE;
+    fmi3SerializeFMUState(_state: *mut c_void, _bytes: *mut u8, _size: usize) => NO_FMU_STATE;
+    fmi3DeserializeFMUState(_bytes: *const u8, _size: usize, _state: *mut *mut c_void)
+        => NO_FMU_STATE;
+    fmi3GetDirectionalDerivative(_unknowns: *const ValueReference, _n_unknowns: usize,
+        _knowns: *const ValueReference, _n_knowns: usize, _seed: *const f64, _n_seed: usize,
+        _sensitivity: *mut f64, _n_sensitivity: usize)
+        => "providesDirectionalDerivatives=\"false\"";
+    fmi3GetAdjointDerivative(_unknowns: *const ValueReference, _n_unknowns: usize,
+        _knowns: *const ValueReference, _n_knowns: usize, _seed: *const f64, _n_seed: usize,
+        _sensitivity: *mut f64, _n_sensitivity: usize)
+        => "providesAdjointDerivatives=\"false\"";
+    fmi3EnterConfigurationMode() => "the model has no structural parameters";
+    fmi3ExitConfigurationMode() => "the model has no structural parameters";
+    fmi3GetIntervalDecimal(_vrs: *const ValueReference, _n: usize, _intervals: *mut f64,
+        _qualifiers: *mut c_int) => NO_CLOCKS;
+    fmi3GetIntervalFraction(_vrs: *const ValueReference, _n: usize, _counters: *mut u64,
+        _resolutions: *mut u64, _qualifiers: *mut c_int) => NO_CLOCKS;
+    fmi3GetShiftDecimal(_vrs: *const ValueReference, _n: usize, _shifts: *mut f64)
+        => NO_CLOCKS;
+    fmi3GetShiftFraction(_vrs: *const ValueReference, _n: usize, _counters: *mut u64,
+        _resolutions: *mut u64) => NO_CLOCKS;
+    fmi3SetIntervalDecimal(_vrs: *const ValueReference, _n: usize, _intervals: *const f64)
+        => NO_CLOCKS;
+    fmi3SetIntervalFraction(_vrs: *const ValueReference, _n: usize, _counters: *const u64,
+        _resolutions: *const u64) => NO_CLOCKS;
+    fmi3SetShiftDecimal(_vrs: *const ValueReference, _n: usize, _shifts: *const f64)
+        => NO_CLOCKS;
+    fmi3SetShiftFraction(_vrs: *const ValueReference, _n: usize, _counters: *const u64,
+        _resolutions: *const u64) => NO_CLOCKS;
+    fmi3EvaluateDiscreteStates() => "the model has no discrete states";
+    fmi3GetOutputDerivatives(_vrs: *const ValueReference, _n: usize, _orders: *const i32,
+        _values: *mut f64, _n_values: usize) => "maxOutputDerivativeOrder is 0";
+    fmi3ActivateModelPartition(_clock: ValueReference, _time: f64)
+        => "this FMU provides Model Exchange and Co-Simulation only";
+}
