@@ -11,10 +11,10 @@ mod redundant_pair;
 mod doc_figures;
 
 use doc_figures::{Doc, figures_in};
-use ema::system::EmaParameters;
-use ema::system::linear::{LinearOptions, modes};
-use ema::system::mission::{FaultMetrics, MissionOptions, MissionReport};
-use ema::system::variant::summarise;
+use ema_actuator::system::EmaParameters;
+use ema_actuator::system::linear::{LinearOptions, modes};
+use ema_actuator::system::mission::{FaultMetrics, MissionOptions, MissionReport};
+use ema_actuator::system::variant::summarise;
 
 fn doc() -> Doc {
     Doc::read("studies.md")
