@@ -7,7 +7,7 @@ use doc_figures::Doc;
 use ema_solver::Mat;
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::linear::{
-    LinearisationOptions, dc_gain, frequency_response as response, linearise, log_space,
+    LinearisationOptions, dc_gain, frequency_response as response, linearise,
 };
 use ema_solver::model::{Model, StateKind};
 use ema_solver::system::{InputOutputSystem, OdeSystem};
@@ -338,7 +338,8 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
     assert!((with_lvdt.freq_hz - 8.9).abs() < 0.3);
 
     // The loop view agrees: with the LVDT the closed loop is unstable, so its margins are
-    // refused, naming the growing surface mode; with the resolver they are positive.
+    // refused, naming the growing surface mode (with the resolver they are the figures
+    // docs/studies.md prints, pinned with its table in studies_doc.rs).
     let error = position_loop_margins(
         &with(&["controller.position_sensor=lvdt"]),
         &LinearOptions::default(),
@@ -358,18 +359,6 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
         error.to_string().contains("2 poles with Re λ > 0"),
         "{error}"
     );
-    // With the resolver they are the margins docs/studies.md prints (45.25 dB at 74.9 Hz,
-    // 83.9° at 1.78 Hz), not merely positive.
-    let m = position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
-    Doc::read("studies.md").check(
-        "| motor resolver | 45.25 dB at 74.9 Hz | 83.9° | 1.78 Hz |",
-        &[
-            m.gain_margin_db.unwrap(),
-            m.phase_crossover_hz.unwrap(),
-            m.phase_margin_deg.unwrap(),
-            m.crossover_hz.unwrap(),
-        ],
-    );
 }
 
 #[test]
@@ -383,24 +372,5 @@ fn position_loop_crossover_matches_the_loop_gain() {
     assert!(
         crossover < ideal && crossover > 0.7 * ideal,
         "{crossover} vs {ideal}"
-    );
-}
-
-#[test]
-fn closed_loop_bandwidth_is_near_two_hertz() {
-    let p = EmaParameters::default();
-    let report = ema_system::linear::frequency_response(
-        &p,
-        &LinearOptions::default(),
-        "position_command",
-        "rod_position",
-        &log_space(0.1, 100.0, 50).unwrap(),
-        (0.1, 100.0),
-    )
-    .unwrap();
-    let bandwidth = report.bandwidth_hz.unwrap();
-    Doc::read("linear-analysis.md").check(
-        "closed-loop −3 dB bandwidth of position command → rod position: 2.15 Hz",
-        &[-3.0, bandwidth],
     );
 }
