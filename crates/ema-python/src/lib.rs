@@ -1,20 +1,25 @@
 //! # ema-python — the `ema` Python package's compiled core (`ema._ema`)
 //!
-//! Thin bindings of `ema-system`: parameters with dotted keys, the scenarios with their time
-//! series as numpy arrays, the linear analyses, sweeps and the tolerance Monte Carlo. Every
+//! Thin bindings of `ema-system`: models read from a model file or built part by part
+//! (`model`, `builder`), parameters with dotted keys, the scenarios with their time
+//! series as numpy arrays, the linear analyses, sweeps and the tolerance Monte Carlo, each on
+//! a model (a parameter set stands for the reference on it, the same path). Every
 //! computation runs with the interpreter released (`Python::detach`), so other Python threads
 //! go on while the model is solved. Errors arrive as `ema.EmaError` (a `ValueError`) with the
 //! Rust message. The pure-Python side (`python/ema/__init__.py`) adds the Dask path of the
 //! Monte Carlo.
 #![warn(missing_docs)]
 
+mod builder;
 mod error;
 mod interrupt;
 mod linear;
+mod model;
 mod monte_carlo;
 mod parameters;
 mod simulate;
 mod sweep;
+mod values;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -34,5 +39,6 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo::read_tolerances, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo::_monte_carlo_batch, m)?)?;
+    builder::register(m)?;
     Ok(())
 }

@@ -1,11 +1,11 @@
 //! `ema.modes`, `ema.bode`, `ema.margins`: the linear analyses, as the CLI's JSON gives them.
 
 use crate::error::{invalid, to_py};
-use crate::parameters::Parameters;
+use crate::model;
 use ema_solver::linear::{ModalAnalysis, Mode};
-use ema_system::analysis::KeptEffects;
-use ema_system::linear::{
-    LinearOptions, frequency_response, modes as modal_report, position_loop_margins,
+use ema_system::EmaError as RustError;
+use ema_system::analysis::{
+    KeptEffects, LinearOptions, LoopPoint, frequency_response, loop_margins,
 };
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -56,26 +56,31 @@ fn analysis_dicts<'py>(
     Ok((modes, poles))
 }
 
-/// The structural and closed-loop modes, as `ema modes --json` gives them.
+/// The structural and closed-loop modes of a model (or of the reference on a parameter set),
+/// every mode with the participation of every part, as `ema modes --json` gives them.
 #[pyfunction]
 #[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
 pub(crate) fn modes<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     keep_clearance: bool,
     keep_gear_losses: bool,
     keep_friction: bool,
     keep_inert_states: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
         keep_friction,
         keep_inert_states,
     );
-    let report = py
-        .detach(move || modal_report(&parameters, &options))
+    let (report, series_formula_hz) = py
+        .detach(move || {
+            let declared = design.build(&Default::default())?;
+            let report = ema_system::analysis::modes(&declared.model, &options)?;
+            Ok::<_, RustError>((report, declared.series_formula_hz()))
+        })
         .map_err(to_py)?;
     let (structural, structural_poles) = analysis_dicts(py, &report.structural)?;
     let (closed_loop, closed_poles) = analysis_dicts(py, &report.closed_loop)?;
@@ -86,20 +91,21 @@ pub(crate) fn modes<'py>(
     poles.set_item("structural", structural_poles)?;
     poles.set_item("closed_loop", closed_poles)?;
     dict.set_item("real_poles", poles)?;
-    dict.set_item("series_formula_hz", report.series_formula_hz)?;
+    dict.set_item("series_formula_hz", series_formula_hz)?;
     dict.set_item("structural_stable", report.structural.is_stable())?;
     dict.set_item("closed_loop_stable", report.closed_loop.is_stable())?;
     Ok(dict)
 }
 
-/// The closed-loop frequency response from `input` to `output` at `frequencies` (Hz), with
-/// the −3 dB bandwidth searched over `bandwidth_range` (Hz; default: the frequencies' span).
+/// The closed-loop frequency response from the input `input` to the quantity `output` (any of
+/// the model's names) at `frequencies` (Hz), with the −3 dB bandwidth searched over
+/// `bandwidth_range` (Hz; default: the frequencies' span).
 #[pyfunction]
 #[pyo3(signature = (params, input, output, frequencies, bandwidth_range=None, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn bode<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     input: String,
     output: String,
     frequencies: Vec<f64>,
@@ -120,7 +126,7 @@ pub(crate) fn bode<'py>(
             .fold(f64::NEG_INFINITY, f64::max);
         (lowest, highest)
     });
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
@@ -129,7 +135,8 @@ pub(crate) fn bode<'py>(
     );
     let report = py
         .detach(move || {
-            frequency_response(&parameters, &options, &input, &output, &frequencies, range)
+            let model = design.model()?;
+            frequency_response(&model, &options, &input, &output, &frequencies, range)
         })
         .map_err(to_py)?;
     let column = |f: fn(&ema_solver::linear::BodePoint) -> f64| -> Vec<f64> {
@@ -146,27 +153,47 @@ pub(crate) fn bode<'py>(
     Ok(dict)
 }
 
-/// The gain and phase margins of the position loop, as `ema margins --json` gives them.
+/// What `loop=` takes.
+#[derive(FromPyObject)]
+pub(crate) enum LoopChoice {
+    /// A chain's name.
+    Chain(String),
+    /// `(error signal, feedback output)`.
+    Signals(String, String),
+}
+
+/// The gain and phase margins of a loop (by default the only chain's position loop), as
+/// `ema margins --json` gives them; an unstable closed loop is refused.
 #[pyfunction]
-#[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
+#[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false, *, r#loop=None))]
 pub(crate) fn margins<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     keep_clearance: bool,
     keep_gear_losses: bool,
     keep_friction: bool,
     keep_inert_states: bool,
+    r#loop: Option<LoopChoice>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let parameters = params.inner;
+    let design = model::design_of(params)?;
     let options = linear_options(
         keep_clearance,
         keep_gear_losses,
         keep_friction,
         keep_inert_states,
     );
-    // The library refuses an unstable closed loop, naming its growing poles.
     let margins = py
-        .detach(move || position_loop_margins(&parameters, &options))
+        .detach(move || {
+            let declared = design.build(&Default::default())?;
+            let point = match r#loop {
+                Some(LoopChoice::Signals(error, feedback)) => LoopPoint { error, feedback },
+                Some(LoopChoice::Chain(chain)) => {
+                    LoopPoint::of_chain(&declared, Some(&chain), "loop")?
+                }
+                None => LoopPoint::of_chain(&declared, None, "loop")?,
+            };
+            loop_margins(&declared.model, &options, &point)
+        })
         .map_err(to_py)?;
     let dict = PyDict::new(py);
     dict.set_item("gain_margin_db", margins.gain_margin_db)?;

@@ -3,19 +3,20 @@
 
 use crate::error::{EmaError, invalid, to_py};
 use crate::interrupt::interruptible;
-use crate::parameters::Parameters;
+use crate::model;
 use crate::simulate::simulation_options;
+use ema_system::design::ParameterSets;
 use ema_system::monte_carlo::{
-    DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_monte_carlo,
+    DistributionSpec, MonteCarloOptions, ToleranceSet, metric_names, run_design_monte_carlo,
     sample_metrics,
 };
-use ema_system::{EmaError as RustError, EmaParameters, Scenario};
+use ema_system::{EmaError as RustError, Scenario};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// The tolerance set a Python mapping `{dotted key: {"distribution": ..., ...}}` describes.
-fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &EmaParameters) -> PyResult<ToleranceSet> {
+/// The tolerance set a Python mapping `{scoped key: {"distribution": ..., ...}}` describes.
+fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &ParameterSets) -> PyResult<ToleranceSet> {
     let mut entries = Vec::with_capacity(tolerances.len());
     for (key, spec) in tolerances.iter() {
         let key: String = key.extract()?;
@@ -59,7 +60,7 @@ fn tolerance_set(tolerances: &Bound<'_, PyDict>, base: &EmaParameters) -> PyResu
         }
         entries.push((key, parsed));
     }
-    ToleranceSet::new(entries, base).map_err(to_py)
+    ToleranceSet::for_sets(entries, base).map_err(to_py)
 }
 
 /// The tolerance set of a TOML document (what `ema montecarlo --tolerances` reads), as a
@@ -104,7 +105,7 @@ pub(crate) fn read_tolerances<'py>(py: Python<'py>, text: &str) -> PyResult<Boun
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn _monte_carlo_batch<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     tolerances: &Bound<'py, PyDict>,
     start: u64,
     stop: u64,
@@ -120,9 +121,9 @@ pub(crate) fn _monte_carlo_batch<'py>(
             &format!(">= start = {start}"),
         ));
     }
-    let base = params.inner;
-    let set = tolerance_set(tolerances, &base)?;
-    ema_system::sanity::check_tolerance_bounds(&base, &set).map_err(to_py)?;
+    let design = model::design_of(params)?;
+    let set = tolerance_set(tolerances, design.parameters())?;
+    ema_system::sanity::check_tolerance_bounds_for(design.parameters(), &set).map_err(to_py)?;
     let scenario: Scenario = scenario.parse().map_err(to_py)?;
     let options = MonteCarloOptions {
         scenario,
@@ -134,7 +135,7 @@ pub(crate) fn _monte_carlo_batch<'py>(
     let keys = set.keys();
     let names = metric_names(scenario);
     let (index, values, metrics, errors) = interruptible(py, move || {
-        let samples = run_monte_carlo(&base, &set, &options, start..stop, &|_, _| {})?;
+        let samples = run_design_monte_carlo(&design, &set, &options, start..stop, &|_, _| {})?;
         let count = samples.len();
         let mut values = vec![Vec::with_capacity(count); set.tolerances().len()];
         let mut metrics = vec![Vec::with_capacity(count); names.len()];

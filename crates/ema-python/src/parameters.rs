@@ -1,10 +1,10 @@
 //! `ema.Parameters`: the reference's parameter set, read and written by dotted key.
 
 use crate::error::{EmaError, to_py};
+use crate::values::{lookup, setting_literal, toml_to_py};
 use ema_system::{EmaError as RustError, EmaParameters};
-use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString};
+use pyo3::types::PyDict;
 
 /// The parameter set of the reference actuator, read and written by dotted key.
 #[pyclass(name = "Parameters", module = "ema")]
@@ -12,26 +12,6 @@ use pyo3::types::{PyBool, PyDict, PyString};
 pub(crate) struct Parameters {
     /// The set itself, which the bindings run.
     pub(crate) inner: EmaParameters,
-}
-
-/// The value of a dotted key in a TOML table.
-fn lookup<'t>(table: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
-    let mut parts = key.split('.');
-    let mut value = table.get(parts.next()?)?;
-    for part in parts {
-        value = value.as_table()?.get(part)?;
-    }
-    Some(value)
-}
-
-fn toml_to_py(py: Python<'_>, value: &toml::Value) -> PyResult<Py<PyAny>> {
-    match value {
-        toml::Value::Float(v) => v.into_py_any(py),
-        toml::Value::Integer(v) => v.into_py_any(py),
-        toml::Value::Boolean(v) => v.into_py_any(py),
-        toml::Value::String(v) => v.into_py_any(py),
-        other => other.to_string().into_py_any(py),
-    }
 }
 
 impl Parameters {
@@ -113,18 +93,7 @@ impl Parameters {
     }
 
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let text = if value.is_instance_of::<PyBool>() {
-            value.extract::<bool>()?.to_string()
-        } else if value.is_instance_of::<PyString>() {
-            toml::Value::String(value.extract::<String>()?).to_string()
-        } else if let Ok(number) = value.extract::<f64>() {
-            format!("{number:e}")
-        } else {
-            return Err(EmaError::new_err(format!(
-                "cannot apply `{key}`: a parameter is a number, a bool or a string, not {}",
-                value.get_type().name()?
-            )));
-        };
+        let text = setting_literal(key, value)?;
         self.inner
             .apply_setting(&format!("{key}={text}"))
             .map_err(to_py)

@@ -2,20 +2,21 @@
 
 use crate::error::{invalid, to_py};
 use crate::interrupt::interruptible;
-use crate::parameters::Parameters;
+use crate::model;
 use crate::simulate::simulation_options;
-use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_sweep};
+use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_design_sweep};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// One or two parameters over lists of values, in parallel: one dict per point, in grid
-/// order (the first key varies slowest), as the rows of `ema sweep --json`.
+/// One or two parameters (scoped keys of a model: `right.prsm.clearance`) over lists of
+/// values, in parallel: one dict per point, in grid order (the first key varies slowest), as
+/// the rows of `ema sweep --json`.
 #[pyfunction]
 #[pyo3(signature = (params, key, values, scenario, key2=None, values2=None, method=None, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
-    params: &Parameters,
+    params: &Bound<'py, PyAny>,
     key: String,
     values: Vec<f64>,
     scenario: &str,
@@ -25,7 +26,9 @@ pub(crate) fn sweep<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyList>> {
     let scenario: SweepScenario = scenario.parse().map_err(to_py)?;
-    let check = |key: &str| params.inner.number(key).map_err(to_py);
+    let design = model::design_of(params)?;
+    // An unknown key, and one no part reads, are refused (as `ema sweep` refuses them).
+    let check = |key: &str| design.check_key_acts(key).map_err(to_py);
     check(&key)?;
     let mut axes = vec![SweepAxis {
         key: key.clone(),
@@ -57,8 +60,8 @@ pub(crate) fn sweep<'py>(
         }
     }
     for axis in &axes {
-        params
-            .inner
+        design
+            .parameters()
             .check_values(&axis.key, &axis.values)
             .map_err(to_py)?;
     }
@@ -67,10 +70,9 @@ pub(crate) fn sweep<'py>(
         threads,
         ..SweepOptions::default()
     };
-    let parameters = params.inner;
     let axes_for_run = axes.clone();
     let rows = interruptible(py, move || {
-        run_sweep(&parameters, &axes_for_run, scenario, &options, &|_, _| {})
+        run_design_sweep(&design, &axes_for_run, scenario, &options, &|_, _| {})
     })?
     .map_err(to_py)?;
     let list = PyList::empty(py);
