@@ -31,10 +31,12 @@ mod report_command;
 mod run_output;
 mod signals;
 mod simulate_command;
+mod stderr;
 mod sweep_command;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+use stderr::report;
 
 /// Dynamics of an aircraft electro-mechanical actuator with a planetary roller screw.
 #[derive(Debug, Parser)]
@@ -129,26 +131,6 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Writes one line to stderr, with every control character escaped (a path or a value
-/// quoted in a message cannot break the line or send an escape sequence to the terminal).
-/// A stderr that cannot be written (`2>/dev/full`, a closed descriptor) is ignored: the exit
-/// code still says what happened.
-/// Prints `line` on stderr with its control characters escaped (an unwritable stderr is
-/// ignored).
-pub(crate) fn report(line: &str) {
-    use std::io::Write as _;
-    let mut text = String::with_capacity(line.len() + 1);
-    for c in line.chars() {
-        if c.is_control() {
-            text.extend(c.escape_default());
-        } else {
-            text.push(c);
-        }
-    }
-    text.push('\n');
-    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
 /// Whether the error is stdout closed by the reader (`ema … | head`): not a failure of `ema`.

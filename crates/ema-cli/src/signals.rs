@@ -21,7 +21,7 @@ pub fn install() {
         .spawn(move || {
             if let Some(signal) = signals.forever().next() {
                 let unwritten = ema_system::output::remove_pending_temporaries();
-                crate::report(&stopped_message(signal, &unwritten));
+                crate::stderr::report(&stopped_message(signal, &unwritten));
                 std::process::exit(128 + signal);
             }
         });

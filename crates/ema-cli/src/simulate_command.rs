@@ -103,7 +103,7 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
         };
         let report = traced(&args.out, &inputs, run)?;
         if verbose {
-            crate::report(&format!(
+            crate::stderr::report(&format!(
                 "evaluation: {}; {}",
                 report.path,
                 linear_solver_used(&report.statistics)
@@ -133,7 +133,7 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
         // The run built the same evaluator from the same declared model.
         let declared = design.build(&ema_system::design::BuildOptions::default())?;
         let evaluator = ema_system::evaluation::Evaluator::for_declared(&declared);
-        crate::report(&format!(
+        crate::stderr::report(&format!(
             "evaluation: {} ({}); {}",
             evaluator.path(),
             evaluator.path_reason(),
