@@ -50,7 +50,7 @@ pub use dense::{LinearSolver, SPARSE_MAX_DENSITY, SPARSE_MIN_STATES};
 pub use dopri5::{DormandPrince, DormandPrinceStepper};
 pub use driver::AdaptiveOptions;
 pub use fixed::{LinearlyImplicit, LinearlyImplicitOptions, LinearlyImplicitStepper, Ros2Stepper};
-pub use resume::{Resumable, Start, Stop};
+pub use resume::{Integrator, Resumable, Start, Stop};
 pub use rk4::{FixedStepOptions, Rk4, Rk4Resumable, Rk4Stepper};
 pub use rosenbrock::{Rosenbrock, RosenbrockOptions, RosenbrockStepper};
 pub use trbdf2::{MAX_NEWTON_ITERATIONS, TrBdf2, TrBdf2Options, TrBdf2Stepper};
@@ -247,45 +247,6 @@ pub enum SolverError {
         /// The budget, s.
         limit_s: f64,
     },
-}
-
-/// A time-integration method.
-pub trait Integrator {
-    /// The method started: a [`Resumable`] integrator, which owns what it needs.
-    type Stepper: Resumable;
-
-    /// Starts the method at `start` on `system` (one evaluation of the right-hand side; the
-    /// automatic method also judges stiffness there).
-    ///
-    /// # Errors
-    /// [`SolverError::DimensionMismatch`] for a state of the wrong length;
-    /// [`SolverError::NonFiniteState`] for a non-finite state or derivative;
-    /// [`SolverError::InvalidOption`] for a non-finite start time.
-    fn start<S: OdeSystem + ?Sized>(
-        &self,
-        system: &S,
-        start: Start<'_>,
-    ) -> Result<Self::Stepper, SolverError>;
-
-    /// Integrates `system` over `problem`, showing `observer` the state at the `sampling`
-    /// times: the method started at the problem's start and stepped to each breakpoint, where
-    /// it restarts, and to the end.
-    ///
-    /// # Errors
-    /// A bad problem, sampling or option ([`SolverError::InvalidOption`],
-    /// [`SolverError::DimensionMismatch`]); a failure of the solve, naming when, in which
-    /// state and why.
-    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
-        &self,
-        system: &S,
-        problem: &Problem<'_>,
-        sampling: &Sampling,
-        observer: &mut O,
-    ) -> Result<Solution, SolverError> {
-        let (start, samples) = resume::problem_start(system, problem, sampling)?;
-        let stepper = self.start(system, start)?;
-        resume::solve_with(stepper, system, problem, samples, observer)
-    }
 }
 
 // ---------------------------------------------------------------------------------------------

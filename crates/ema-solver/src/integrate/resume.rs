@@ -1,5 +1,5 @@
 //! Integrators that resume: one interface ([`Resumable`]) over every method, and the loop of
-//! [`Integrator::solve`](super::Integrator::solve) written once over it.
+//! [`Integrator::solve`] written once over it.
 //!
 //! A resumable integrator is started at a time and a state ([`Start`]) and then stepped
 //! towards stop times of the caller's choosing, one accepted step at a time; between calls it
@@ -16,6 +16,45 @@ use super::{
     check_problem,
 };
 use crate::system::OdeSystem;
+
+/// A time-integration method.
+pub trait Integrator {
+    /// The method started: a [`Resumable`] integrator, which owns what it needs.
+    type Stepper: Resumable;
+
+    /// Starts the method at `start` on `system` (one evaluation of the right-hand side; the
+    /// automatic method also judges stiffness there).
+    ///
+    /// # Errors
+    /// [`SolverError::DimensionMismatch`] for a state of the wrong length;
+    /// [`SolverError::NonFiniteState`] for a non-finite state or derivative;
+    /// [`SolverError::InvalidOption`] for a non-finite start time.
+    fn start<S: OdeSystem + ?Sized>(
+        &self,
+        system: &S,
+        start: Start<'_>,
+    ) -> Result<Self::Stepper, SolverError>;
+
+    /// Integrates `system` over `problem`, showing `observer` the state at the `sampling`
+    /// times: the method started at the problem's start and stepped to each breakpoint, where
+    /// it restarts, and to the end.
+    ///
+    /// # Errors
+    /// A bad problem, sampling or option ([`SolverError::InvalidOption`],
+    /// [`SolverError::DimensionMismatch`]); a failure of the solve, naming when, in which
+    /// state and why.
+    fn solve<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
+        &self,
+        system: &S,
+        problem: &Problem<'_>,
+        sampling: &Sampling,
+        observer: &mut O,
+    ) -> Result<Solution, SolverError> {
+        let (start, samples) = problem_start(system, problem, sampling)?;
+        let stepper = self.start(system, start)?;
+        solve_with(stepper, system, problem, samples, observer)
+    }
+}
 
 /// Where a resumable integrator starts.
 #[derive(Debug, Clone, Copy)]
@@ -50,7 +89,7 @@ impl Stop {
 }
 
 /// An integrator that has been started and can be stepped on (see the module documentation).
-/// Every method of this module gives one from [`Integrator::start`](super::Integrator::start).
+/// Every method of this module gives one from [`Integrator::start`].
 pub trait Resumable {
     /// The time reached, s.
     fn time(&self) -> f64;
@@ -71,7 +110,7 @@ pub trait Resumable {
     ///
     /// # Errors
     /// [`SolverError::InvalidOption`] for a stop not after the current time; else as
-    /// [`Integrator::solve`](super::Integrator::solve): budgets, step-size underflow,
+    /// [`Integrator::solve`]: budgets, step-size underflow,
     /// non-finite values, each naming the time, the step and the state.
     fn step<S: OdeSystem + ?Sized, O: Observer + ?Sized>(
         &mut self,
@@ -181,7 +220,7 @@ pub(super) fn check_state<S: OdeSystem + ?Sized>(
 }
 
 /// Solves `problem` with a started integrator: the one loop of
-/// [`Integrator::solve`](super::Integrator::solve) for every method. It steps to each
+/// [`Integrator::solve`] for every method. It steps to each
 /// breakpoint in turn and restarts there, then to the end, and shows `observer` the
 /// `sampling` times from the dense output of each accepted step.
 pub(super) fn solve_with<R: Resumable, S: OdeSystem + ?Sized, O: Observer + ?Sized>(
