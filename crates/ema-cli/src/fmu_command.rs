@@ -1,7 +1,7 @@
 //! `ema fmu`: writes the FMI 3.0 FMU of the actuator (or of a model file's model) with the
 //! given parameters as start values.
 
-use crate::commands::{CliError, ParameterArgs};
+use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use ema_fmi::model::FmuModel;
 use std::path::PathBuf;

@@ -21,17 +21,22 @@ macro_rules! outln {
     }};
 }
 
-mod commands;
 mod fault_command;
 mod fmu_command;
 mod linear_commands;
 mod monte_carlo_command;
+mod options;
+mod params_command;
 mod report_command;
+mod run_output;
 mod signals;
+mod simulate_command;
+mod stderr;
 mod sweep_command;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+use stderr::report;
 
 /// Dynamics of an aircraft electro-mechanical actuator with a planetary roller screw.
 #[derive(Debug, Parser)]
@@ -48,9 +53,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Print the full parameter set as TOML, with the unit of every key.
-    Params(commands::ParamsArgs),
+    Params(params_command::ParamsArgs),
     /// Run a scenario (step or profile) of the nonlinear model.
-    Simulate(commands::SimulateArgs),
+    Simulate(simulate_command::SimulateArgs),
     /// Structural and closed-loop modes of the linearised actuator, with where each lives.
     Modes(linear_commands::ModesArgs),
     /// Closed-loop frequency response of one input-output pair.
@@ -101,8 +106,8 @@ fn main() -> ExitCode {
     };
     signals::install();
     let result = match cli.command {
-        Command::Params(args) => commands::params(&args),
-        Command::Simulate(args) => commands::simulate(&args, cli.verbose),
+        Command::Params(args) => params_command::params(&args),
+        Command::Simulate(args) => simulate_command::simulate(&args, cli.verbose),
         Command::Modes(args) => linear_commands::modes(&args),
         Command::Bode(args) => linear_commands::bode(&args),
         Command::Margins(args) => linear_commands::margins(&args),
@@ -126,26 +131,6 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Writes one line to stderr, with every control character escaped (a path or a value
-/// quoted in a message cannot break the line or send an escape sequence to the terminal).
-/// A stderr that cannot be written (`2>/dev/full`, a closed descriptor) is ignored: the exit
-/// code still says what happened.
-/// Prints `line` on stderr with its control characters escaped (an unwritable stderr is
-/// ignored).
-pub(crate) fn report(line: &str) {
-    use std::io::Write as _;
-    let mut text = String::with_capacity(line.len() + 1);
-    for c in line.chars() {
-        if c.is_control() {
-            text.extend(c.escape_default());
-        } else {
-            text.push(c);
-        }
-    }
-    text.push('\n');
-    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
 /// Whether the error is stdout closed by the reader (`ema … | head`): not a failure of `ema`.

@@ -4,8 +4,9 @@
 //! arrives at the call that caused it with the file's message, and `build()` is the model the
 //! equivalent file declares.
 
+use crate::error::{EmaError, to_py};
 use crate::model::Model;
-use crate::{EmaError, Parameters, to_py};
+use crate::parameters::Parameters;
 use ema_system::EmaParameters;
 use ema_system::model_file::builder::ModelDocument;
 use pyo3::prelude::*;
@@ -59,7 +60,7 @@ impl DriveChain {
     #[pyo3(signature = (parameters=None, kind="geared", set=None))]
     fn new(parameters: Option<&Parameters>, kind: &str, set: Option<String>) -> PyResult<Self> {
         if parameters.is_some() && set.is_some() {
-            return Err(crate::invalid(
+            return Err(crate::error::invalid(
                 "DriveChain",
                 "parameters and set".into(),
                 "one of them: its own parameters, or the name of a set of the builder",

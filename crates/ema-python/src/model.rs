@@ -2,13 +2,15 @@
 //! it. `ema.Parameters` stand for the reference on them (`Model.reference(parameters)`), so
 //! that every analysis runs one path for every model.
 
-use crate::{EmaError, Parameters, invalid, lookup, to_py, toml_to_py};
+use crate::error::{EmaError, invalid, to_py};
+use crate::parameters::Parameters;
+use crate::values::{lookup, setting_literal, toml_to_py};
 use ema_system::EmaError as RustError;
 use ema_system::design::{DeclaredModel, Design};
 use ema_system::model_file::ModelFile;
 use ema_system::model_file::builder::ModelDocument;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString};
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
@@ -105,22 +107,6 @@ pub(crate) fn design_of(subject: &Bound<'_, PyAny>) -> PyResult<Design> {
         "a model or a parameter set: ema.Model or ema.Parameters, not {}",
         subject.get_type().name()?
     )))
-}
-
-/// A Python value as the text of a setting's value (`5e-5`, `true`, `"lvdt"`).
-pub(crate) fn setting_literal(key: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
-    if value.is_instance_of::<PyBool>() {
-        Ok(value.extract::<bool>()?.to_string())
-    } else if value.is_instance_of::<PyString>() {
-        Ok(toml::Value::String(value.extract::<String>()?).to_string())
-    } else if let Ok(number) = value.extract::<f64>() {
-        Ok(format!("{number:e}"))
-    } else {
-        Err(EmaError::new_err(format!(
-            "cannot apply `{key}`: a parameter is a number, a bool or a string, not {}",
-            value.get_type().name()?
-        )))
-    }
 }
 
 #[pymethods]

@@ -102,7 +102,7 @@
     <String name="controller.position_sensor" valueReference="1013" causality="parameter" variability="fixed" description="&quot;motor&quot; (resolver, x = r·θm) or &quot;lvdt&quot; (rod relative to housing, x = xr − xh)" initial="exact">
       <Start value="motor"/>
     </String>
-    <Boolean name="controller.velocity_feedforward" valueReference="1014" causality="parameter" variability="tunable" description="true/false, add the command&apos;s slope / r to the speed demand" initial="exact" start="false"/>
+    <Boolean name="controller.velocity_feedforward" valueReference="1014" causality="parameter" variability="tunable" description="true/false, add the command&#39;s slope / r to the speed demand" initial="exact" start="false"/>
     <Boolean name="controller.force_feedback" valueReference="1015" causality="parameter" variability="tunable" description="true/false, add the filtered transmission force · r/(η·Kt) to the current demand" initial="exact" start="false"/>
     <Float64 name="controller.force_filter_hz" valueReference="1016" causality="parameter" variability="tunable" description="Hz, cut-off of the force-feedback first-order low-pass" initial="exact" unit="Hz" start="5.0"/>
     <Float64 name="gear.ratio" valueReference="1017" causality="parameter" variability="fixed" description="-; reduction ratio N, motor turns per screw turn (&gt; 0)" initial="exact" start="3.33"/>
@@ -119,7 +119,7 @@
     <Float64 name="prsm.load_friction_d" valueReference="1028" causality="parameter" variability="fixed" description="-; load-dependent friction asymmetry d (|d| &lt;= c)" initial="exact" start="0.02"/>
     <Float64 name="prsm.sign_regularization_speed" valueReference="1029" causality="parameter" variability="fixed" description="rad/s; width ε of the regularised sign tanh(ωm/ε)" initial="exact" unit="rad/s" start="0.01"/>
     <Float64 name="structure.nut_mass" valueReference="1030" causality="parameter" variability="fixed" description="kg; nut mass mn" initial="exact" unit="kg" start="3.0"/>
-    <Float64 name="structure.nut_rod_stiffness" valueReference="1031" causality="parameter" variability="fixed" description="N/m; nut-rod connection stiffness knr (article&apos;s K_Z3)" initial="exact" unit="N/m" start="100000000.0"/>
+    <Float64 name="structure.nut_rod_stiffness" valueReference="1031" causality="parameter" variability="fixed" description="N/m; nut-rod connection stiffness knr (article&#39;s K_Z3)" initial="exact" unit="N/m" start="100000000.0"/>
     <Float64 name="structure.nut_rod_damping" valueReference="1032" causality="parameter" variability="fixed" description="N·s/m; nut-rod connection damping cnr" initial="exact" unit="N·s/m" min="0.0" start="8944.0"/>
     <Float64 name="structure.rod_mass" valueReference="1033" causality="parameter" variability="fixed" description="kg; output rod mass mr" initial="exact" unit="kg" start="5.0"/>
     <Float64 name="structure.anchorage_stiffness" valueReference="1034" causality="parameter" variability="fixed" description="N/m; housing-airframe anchorage stiffness Ka (K_Z1)" initial="exact" unit="N/m" start="14000000.0"/>
@@ -132,15 +132,15 @@
     <Float64 name="structure.aero_stiffness" valueReference="1041" causality="parameter" variability="fixed" description="N/m; aerodynamic hinge stiffness k_aero at the rod" initial="exact" unit="N/m" min="0.0" start="100000.0"/>
     <Float64 name="load.external_force" valueReference="1042" causality="parameter" variability="tunable" description="N; constant external hinge force F_ext at the rod (positive resists extension)" initial="exact" unit="N" start="0.0"/>
     <Boolean name="thermal.enabled" valueReference="1043" causality="parameter" variability="fixed" description="winding thermal network in the model (adds two states; on in fault and mission runs)" initial="exact" start="false"/>
-    <Float64 name="thermal.ambient_temperature" valueReference="1044" causality="parameter" variability="fixed" description="°C; ambient, and every temperature&apos;s start" initial="exact" unit="°C" start="20.0"/>
+    <Float64 name="thermal.ambient_temperature" valueReference="1044" causality="parameter" variability="fixed" description="°C; ambient, and every temperature&#39;s start" initial="exact" unit="°C" start="20.0"/>
     <Float64 name="thermal.winding_capacitance" valueReference="1045" causality="parameter" variability="fixed" description="J/K; winding heat capacity Cw" initial="exact" unit="J/K" start="200.0"/>
     <Float64 name="thermal.housing_capacitance" valueReference="1046" causality="parameter" variability="fixed" description="J/K; housing heat capacity Ch" initial="exact" unit="J/K" start="2700.0"/>
     <Float64 name="thermal.winding_to_housing_resistance" valueReference="1047" causality="parameter" variability="fixed" description="K/W; thermal resistance winding → housing Rwh" initial="exact" unit="K/W" start="0.4"/>
     <Float64 name="thermal.housing_to_ambient_resistance" valueReference="1048" causality="parameter" variability="fixed" description="K/W; thermal resistance housing → ambient Rha" initial="exact" unit="K/W" start="0.8"/>
     <Float64 name="thermal.temperature_coefficient" valueReference="1049" causality="parameter" variability="fixed" description="1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393" initial="exact" unit="1/K" start="0.00393"/>
     <Float64 name="thermal.insulation_limit" valueReference="1050" causality="parameter" variability="fixed" description="°C; insulation class limit (class F: 155)" initial="exact" unit="°C" start="155.0"/>
-    <Float64 name="solver.relative_tolerance" valueReference="2000" causality="parameter" variability="fixed" description="Relative tolerance of ema&apos;s TR-BDF2 inside fmi3DoStep (Co-Simulation); a tolerance given to fmi3EnterInitializationMode replaces it" initial="exact" start="0.001"/>
-    <Float64 name="solver.absolute_tolerance" valueReference="2001" causality="parameter" variability="fixed" description="Absolute tolerance of ema&apos;s TR-BDF2 inside fmi3DoStep (Co-Simulation; states are SI); a tolerance given to fmi3EnterInitializationMode sets it to that tolerance times solver.absolute_tolerance / solver.relative_tolerance" initial="exact" start="1e-6"/>
+    <Float64 name="solver.relative_tolerance" valueReference="2000" causality="parameter" variability="fixed" description="Relative tolerance of ema&#39;s TR-BDF2 inside fmi3DoStep (Co-Simulation); a tolerance given to fmi3EnterInitializationMode replaces it" initial="exact" start="0.001"/>
+    <Float64 name="solver.absolute_tolerance" valueReference="2001" causality="parameter" variability="fixed" description="Absolute tolerance of ema&#39;s TR-BDF2 inside fmi3DoStep (Co-Simulation; states are SI); a tolerance given to fmi3EnterInitializationMode sets it to that tolerance times solver.absolute_tolerance / solver.relative_tolerance" initial="exact" start="1e-6"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="100"/>

@@ -15,16 +15,69 @@
 //! the stores of the derivatives.
 
 use super::handles::{Input, RotationalNode, Signal, Slot, StateId, TranslationalNode};
-use super::probe::{self, Access};
 use crate::ports::{Force, RotationalMotion, Torque, TranslationalMotion};
 use crate::scalar::{Scalar, constant};
+use core::cell::RefCell;
+
+// The record of a part's accesses lives with the frame that makes them; the probe
+// (`probe.rs`) compares it with what the part declared.
+
+/// One access of a part to the model's vectors (slots of the workspace).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Access {
+    /// A state read (kinematics of a node, or any state).
+    ReadState(Slot),
+    /// An input read.
+    ReadInput(Slot),
+    /// A signal read.
+    ReadSignal(Slot),
+    /// A signal written.
+    WriteSignal(Slot),
+    /// An effort added at a node (the slot of its velocity or speed state).
+    ApplyEffort(Slot),
+    /// The sum of the efforts at a node read (the slot of its velocity or speed state).
+    ReadNetEffort(Slot),
+    /// A state's derivative written.
+    SetDerivative(Slot),
+}
+
+thread_local! {
+    /// The accesses of the part the probe is evaluating on this thread.
+    static LOG: RefCell<Vec<Access>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Records `access` (only frames over the [`crate::scalar::Probe`] scalar call this).
+#[cold]
+fn record(access: Access) {
+    let _ = LOG.try_with(|log| {
+        if let Ok(mut log) = log.try_borrow_mut() {
+            log.push(access);
+        }
+    });
+}
+
+/// Runs `evaluate` with a fresh log and returns what it recorded.
+pub(crate) fn recorded(evaluate: impl FnOnce()) -> Vec<Access> {
+    let _ = LOG.try_with(|log| {
+        if let Ok(mut log) = log.try_borrow_mut() {
+            log.clear();
+        }
+    });
+    evaluate();
+    LOG.try_with(|log| {
+        log.try_borrow_mut()
+            .map(|mut log| core::mem::take(&mut *log))
+            .unwrap_or_default()
+    })
+    .unwrap_or_default()
+}
 
 /// Records `access` when the frame's scalar is the probe's: for every other scalar the
 /// condition is the constant `false`, and the call compiles away.
 #[inline(always)]
 fn note<S: Scalar>(access: impl FnOnce() -> Access) {
     if S::RECORDS {
-        probe::record(access());
+        record(access());
     }
 }
 
@@ -77,10 +130,10 @@ impl<S: Scalar> Workspace<S> {
 
     /// A frame over `state` and `inputs` (lengths within the capacity, the model checks):
     /// copied in, derivatives cleared. Signals keep stale values, which the causal order
-    /// guarantees no part reads before it is written. `outputs`: whether the parts write the
-    /// signals only observers read (see [`Frame::set_output`]).
+    /// guarantees no part reads before it is written. `observers`: whether the parts write the
+    /// signals only observers read (see [`Frame::set_observer_signal`]).
     #[inline(always)]
-    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S], outputs: bool) -> Frame<'_, S> {
+    pub(crate) fn frame(&mut self, state: &[S], inputs: &[S], observers: bool) -> Frame<'_, S> {
         let n = state.len().min(MAX_STATES);
         let m = inputs.len().min(MAX_INPUTS);
         self.state[..n].copy_from_slice(&state[..n]);
@@ -89,7 +142,7 @@ impl<S: Scalar> Workspace<S> {
         self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
-            outputs,
+            observers,
         }
     }
 
@@ -113,7 +166,7 @@ impl<S: Scalar> Workspace<S> {
         &mut self,
         state: &[S; STATES],
         inputs: &[S; INPUTS],
-        outputs: bool,
+        observers: bool,
     ) -> Frame<'_, S> {
         if let Some(slots) = self.state.first_chunk_mut::<STATES>() {
             *slots = *state;
@@ -127,7 +180,7 @@ impl<S: Scalar> Workspace<S> {
         self.derivative[GROUND_SLOT] = constant(NO_EFFORT);
         Frame {
             work: self,
-            outputs,
+            observers,
         }
     }
 }
@@ -136,9 +189,9 @@ impl<S: Scalar> Workspace<S> {
 #[derive(Debug)]
 pub struct Frame<'a, S> {
     work: &'a mut Workspace<S>,
-    /// Whether [`Frame::set_output`] writes: a constant where the evaluation is inlined, so
-    /// a derivatives-only evaluation compiles the observers' signals away.
-    outputs: bool,
+    /// Whether [`Frame::set_observer_signal`] writes: a constant where the evaluation is
+    /// inlined, so a derivatives-only evaluation compiles the observers' signals away.
+    observers: bool,
 }
 
 impl<S: Scalar> Frame<'_, S> {
@@ -283,11 +336,11 @@ impl<S: Scalar> Frame<'_, S> {
     }
 
     /// Writes a signal the part owns that only observers read (listed in
-    /// [`super::Part::output_signals`]): skipped when the evaluation asks for derivatives
+    /// [`super::Part::observer_signals`]): skipped when the evaluation asks for derivatives
     /// alone and no part of the model reads it.
     #[inline(always)]
-    pub fn set_output<Q>(&mut self, signal: Signal<Q>, value: S) {
-        if self.outputs {
+    pub fn set_observer_signal<Q>(&mut self, signal: Signal<Q>, value: S) {
+        if self.observers {
             self.set_signal(signal, value);
         }
     }
