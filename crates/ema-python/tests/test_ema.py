@@ -255,9 +255,15 @@ def test_the_gil_is_released_while_a_profile_runs():
     ema.simulate(ema.Parameters(), "profile", method="adaptive", trace=False)
     elapsed = time.perf_counter() - started
     during = ticks - before
+    # The counter's own pace over as long a wait with the interpreter free (the main thread
+    # asleep), on the machine as loaded as it is now.
+    before = ticks
+    time.sleep(elapsed)
+    free = ticks - before
     done.set()
     counter.join()
-    # With the interpreter held for the whole run the counter could not advance; released,
-    # it counts at Python speed (> 10^5 per second here) for the run's duration.
+    # With the interpreter held for the whole run the counter could not advance at all;
+    # released, it counts at about its free pace (the run takes one of the two cores).
     assert elapsed > 0.05
-    assert during > 1000, f"{during} ticks in {elapsed:.2f} s"
+    assert free > 100, f"the counter itself made {free} ticks in {elapsed:.2f} s"
+    assert during > free / 10, f"{during} ticks during the run, {free} free, in {elapsed:.2f} s"
