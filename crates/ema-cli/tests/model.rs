@@ -382,3 +382,34 @@ fn fmu_takes_a_model_s_scoped_start_values_and_refuses_what_it_cannot_run() {
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A chain whose parameter set has a name of its own: the report sweeps that set's keys
+/// (`starboard.prsm.clearance`), not a key named after the chain, which no part reads.
+#[test]
+fn the_report_sweeps_a_chain_s_own_set_whatever_its_name() {
+    let dir = std::env::temp_dir().join(format!("ema-starboard-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(model("redundant_pair.toml"))
+        .unwrap()
+        .replace(
+            "name = \"right\"\ntype = \"drive_chain\"",
+            "name = \"right\"\ntype = \"drive_chain\"\nparameters = \"starboard\"",
+        )
+        + "\n[sets.starboard]\n";
+    let file = dir.join("pair.toml");
+    std::fs::write(&file, text).unwrap();
+    let report = dir.join("report");
+    let (code, _, stderr) = ema(&[
+        "report",
+        "--model",
+        file.to_str().unwrap(),
+        "--out-dir",
+        report.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let summary = std::fs::read_to_string(report.join("summary.md")).unwrap();
+    assert!(summary.contains("starboard.prsm.clearance"), "{summary}");
+    assert!(!summary.contains("right.prsm.clearance"), "{summary}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

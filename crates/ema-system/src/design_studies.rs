@@ -7,7 +7,7 @@
 //! the design (no drive chain) is an error, never left out silently.
 
 use crate::analysis::{self, BodeReport, LinearOptions, ModelModes};
-use crate::design::{BuildOptions, Design};
+use crate::design::{BuildOptions, DeclaredChain, Design};
 use crate::error::EmaError;
 use crate::faults::FaultSchedule;
 use crate::mission::{MissionOptions, MissionReport, run_design_mission};
@@ -88,15 +88,6 @@ pub struct DesignStudies {
     pub jams: Vec<ChainJam>,
 }
 
-/// `local` in `scope` (`right.rod_position`; unscoped at the top level).
-pub fn scoped(scope: &str, local: &str) -> String {
-    if scope.is_empty() {
-        local.to_owned()
-    } else {
-        format!("{scope}.{local}")
-    }
-}
-
 /// Keeps every `stride`-th sample of the named quantities.
 struct NamedTraces {
     names: Vec<String>,
@@ -157,15 +148,20 @@ pub fn named_run(
     })
 }
 
-/// A sweep of the chain `chain`'s `local` key over `values`.
+/// A sweep of `local` in the parameter set of `chain` over `values`.
 fn chain_sweep(
     design: &Design,
-    chain: &str,
+    chain: &DeclaredChain,
     local: &str,
     values: &[f64],
     options: &SimulationOptions,
 ) -> Result<ChainSweep, EmaError> {
-    let key = scoped(chain, local);
+    // The chain's own set's key: its scope names the chain, its set the numbers it reads.
+    let key = if chain.set.is_empty() {
+        local.to_owned()
+    } else {
+        format!("{}.{local}", chain.set)
+    };
     design.check_key_acts(&key)?;
     let mut points = Vec::with_capacity(values.len());
     for &value in values {
@@ -177,7 +173,7 @@ fn chain_sweep(
         let metrics = run
             .chains
             .iter()
-            .find(|c| c.chain == chain)
+            .find(|c| c.chain == chain.scope)
             .map_or(run.report.metrics, |c| c.metrics);
         let modes = analysis::modes(&changed.model()?, &LinearOptions::default())?;
         points.push(ChainSweepPoint {
@@ -187,7 +183,7 @@ fn chain_sweep(
         });
     }
     Ok(ChainSweep {
-        chain: chain.to_owned(),
+        chain: chain.scope.clone(),
         key,
         points,
     })
@@ -204,14 +200,14 @@ pub fn run_design_studies(
     let declared = design.build(&BuildOptions::default())?;
     declared.first_chain()?;
     let model = &declared.model;
-    let chains: Vec<String> = declared.chains.iter().map(|c| c.scope.clone()).collect();
+    let chains = &declared.chains;
     let linear = LinearOptions::default();
     let modes = analysis::modes(model, &linear)?;
     let frequencies = log_space(0.1, 100.0, 200)?;
     let bode = chains
         .iter()
         .map(|chain| {
-            let output = scoped(chain, "rod_position");
+            let output = chain.name("rod_position");
             analysis::frequency_response(
                 model,
                 &linear,
@@ -220,12 +216,12 @@ pub fn run_design_studies(
                 &frequencies,
                 (0.1, 100.0),
             )
-            .map(|report| (chain.clone(), report))
+            .map(|report| (chain.scope.clone(), report))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut step_names = vec!["position_command".to_owned()];
     for chain in &declared.chains {
-        step_names.push(scoped(&chain.scope, "rod_position"));
+        step_names.push(chain.name("rod_position"));
         let surface = model
             .state_names()
             .get(
@@ -244,7 +240,7 @@ pub fn run_design_studies(
     }
     let step = named_run(design, Scenario::Step, options, &step_names, 10)?;
     let profile_names: Vec<String> = std::iter::once("position_command".to_owned())
-        .chain(chains.iter().map(|c| scoped(c, "rod_position")))
+        .chain(chains.iter().map(|c| c.name("rod_position")))
         .collect();
     let profile = named_run(design, Scenario::Profile, options, &profile_names, 10)?;
     let clearance = chains
@@ -266,7 +262,7 @@ pub fn run_design_studies(
     let jams = chains
         .iter()
         .map(|chain| {
-            let spec = format!("{}@{DESIGN_JAM_ONSET}", scoped(chain, "jam"));
+            let spec = format!("{}@{DESIGN_JAM_ONSET}", chain.name("jam"));
             let faults = FaultSchedule::none().with_options(&[spec])?;
             let report = run_design_mission(
                 design,
@@ -278,14 +274,14 @@ pub fn run_design_studies(
                 &mut crate::NoTrace,
             )?;
             Ok(ChainJam {
-                chain: chain.clone(),
+                chain: chain.scope.clone(),
                 report,
             })
         })
         .collect::<Result<Vec<_>, EmaError>>()?;
     Ok(DesignStudies {
         name: design.name().to_owned(),
-        chains,
+        chains: chains.iter().map(|c| c.scope.clone()).collect(),
         sizes: (
             model.state_count(),
             model.input_count(),
