@@ -250,9 +250,12 @@ def test_the_gil_is_released_while_a_profile_runs():
     running.wait()
     before = ticks
     started = time.perf_counter()
-    # Dormand–Prince at its converged tolerances: some hundred milliseconds, long enough for
-    # the counter to show whatever the default method's speed.
-    ema.simulate(ema.Parameters(), "profile", method="adaptive", trace=False)
+    # Profiles one after another for at least half a second whatever the machine's speed; a
+    # run that held the interpreter would let the counter in only between runs.
+    runs = 0
+    while time.perf_counter() - started < 0.5:
+        ema.simulate(ema.Parameters(), "profile", method="adaptive", trace=False)
+        runs += 1
     elapsed = time.perf_counter() - started
     during = ticks - before
     # The counter's own pace over as long a wait with the interpreter free (the main thread
@@ -262,8 +265,8 @@ def test_the_gil_is_released_while_a_profile_runs():
     free = ticks - before
     done.set()
     counter.join()
-    # With the interpreter held for the whole run the counter could not advance at all;
-    # released, it counts at about its free pace (the run takes one of the two cores).
-    assert elapsed > 0.05
+    # With the interpreter held for each run the counter could advance only between runs
+    # (some ticks per run); released, it counts at about its free pace (a run takes one core).
     assert free > 100, f"the counter itself made {free} ticks in {elapsed:.2f} s"
-    assert during > free / 10, f"{during} ticks during the run, {free} free, in {elapsed:.2f} s"
+    assert during > free / 10, f"{during} ticks during {runs} runs, {free} free, in {elapsed:.2f} s"
+    assert during > 100 * runs, f"{during} ticks during {runs} runs"

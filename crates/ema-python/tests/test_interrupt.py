@@ -13,13 +13,14 @@ import time
 
 import pytest
 
-# Each runs far longer than the test waits: ~70 s for 8 000 samples, ~30 s for the sweep,
-# and the profile at a 2 µs fixed step.
+# Each runs far longer than the test waits, even spread over many cores: a profile run takes
+# some 10 ms of one core, so 100 000 samples or sweep points take minutes of 16; the profile at
+# a 2 µs fixed step is 2·10⁷ steps on one.
 WORK = {
     "monte_carlo": 'ema.monte_carlo({"prsm.clearance": {"distribution": "uniform", '
-                   '"lower": 0.0, "upper": 2e-5}}, 8000, "profile")',
+                   '"lower": 0.0, "upper": 2e-5}}, 100000, "profile")',
     "sweep": 'ema.sweep(ema.Parameters(), "prsm.clearance", '
-             '[i * 1e-7 for i in range(400)], "profile")',
+             '[i * 2e-10 for i in range(100000)], "profile")',
     "simulate": 'ema.simulate(ema.Parameters(), "profile", method="rk4", fixed_step=2e-6, '
                 'trace=False)',
 }
