@@ -362,7 +362,12 @@ pub fn run_design_sweep(
     let total = points.len();
     let done = AtomicUsize::new(0);
     let run_point = |values: &Vec<f64>| -> SweepRow {
-        let outcome = run_point(design, axes, values, scenario, options).map_err(|e| e.to_string());
+        // An interrupted sweep skips the points it has not started.
+        let outcome = if ema_solver::integrate::interrupt::requested() {
+            Err("interrupted before it started".into())
+        } else {
+            run_point(design, axes, values, scenario, options).map_err(|e| e.to_string())
+        };
         let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress(finished, total);
         SweepRow {
