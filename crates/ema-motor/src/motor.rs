@@ -3,8 +3,8 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role,
-    RotationalNode, Signal, StateId,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Parameter, ParameterVisitor,
+    Part, PowerTerm, Role, RotationalNode, Signal, StateId,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Current, RotationalMotion, Torque, Voltage};
@@ -51,7 +51,33 @@ pub struct MotorLosses<S = f64> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motor {
     parameters: MotorParameters,
+    /// The same numbers as the equations read them (see [`Parameter`]).
+    coefficients: MotorCoefficients,
     winding: Option<WindingSignals>,
+}
+
+/// The motor's parameters as its equations read them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MotorCoefficients {
+    resistance: Parameter,
+    inductance: Parameter,
+    back_emf_constant: Parameter,
+    torque_constant: Parameter,
+    rotor_inertia: Parameter,
+    viscous_friction: Parameter,
+}
+
+impl MotorCoefficients {
+    fn of(p: &MotorParameters) -> Self {
+        Self {
+            resistance: p.resistance.into(),
+            inductance: p.inductance.into(),
+            back_emf_constant: p.back_emf_constant.into(),
+            torque_constant: p.torque_constant.into(),
+            rotor_inertia: p.rotor_inertia.into(),
+            viscous_friction: p.viscous_friction.into(),
+        }
+    }
 }
 
 impl Motor {
@@ -69,8 +95,21 @@ impl Motor {
         parameters.validate()?;
         Ok(Self {
             parameters,
+            coefficients: MotorCoefficients::of(&parameters),
             winding: None,
         })
+    }
+
+    /// Shows `visit` the parameters its equations read, under their keys (see
+    /// [`ema_solver::model::Part::visit_parameters`]).
+    pub fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        let c = &mut self.coefficients;
+        visit("motor.resistance", &mut c.resistance);
+        visit("motor.inductance", &mut c.inductance);
+        visit("motor.back_emf_constant", &mut c.back_emf_constant);
+        visit("motor.torque_constant", &mut c.torque_constant);
+        visit("motor.rotor_inertia", &mut c.rotor_inertia);
+        visit("motor.viscous_friction", &mut c.viscous_friction);
     }
 
     /// The same motor reading its resistance and the factor on `Kt` and `Ke` from `winding`
@@ -88,13 +127,13 @@ impl Motor {
     /// The electromagnetic torque Tm = Kt·i, N·m.
     #[inline]
     pub fn torque<S: Scalar>(&self, current: Current<S>) -> Torque<S> {
-        Torque(current.value() * self.parameters.torque_constant)
+        Torque(current.value() * self.coefficients.torque_constant.at::<S>())
     }
 
     /// The back-EMF Ke·ωm, V, at the rotor speed `speed` (rad/s).
     #[inline]
     pub fn back_emf<S: Scalar>(&self, speed: S) -> Voltage<S> {
-        Voltage(speed * self.parameters.back_emf_constant)
+        Voltage(speed * self.coefficients.back_emf_constant.at::<S>())
     }
 
     /// The losses at current `current` (A) and speed `speed` (rad/s), with the winding
@@ -108,19 +147,23 @@ impl Motor {
         resistance: S,
         factor: S,
     ) -> MotorLosses<S> {
-        let p = &self.parameters;
+        let c = &self.coefficients;
         MotorLosses {
             copper: resistance * current * current,
-            conversion: factor * current * speed * (p.back_emf_constant - p.torque_constant),
-            viscous: speed * speed * p.viscous_friction,
+            conversion: factor
+                * current
+                * speed
+                * (c.back_emf_constant.at::<S>() - c.torque_constant.at::<S>()),
+            viscous: speed * speed * c.viscous_friction.at::<S>(),
         }
     }
 
     /// The energy it holds, `½·L·i² + ½·Jm·ωm²`, J.
     #[inline]
     pub fn stored_energy<S: Scalar>(&self, current: S, speed: S) -> S {
-        let p = &self.parameters;
-        current * current * (0.5 * p.inductance) + speed * speed * (0.5 * p.rotor_inertia)
+        let c = &self.coefficients;
+        current * current * (c.inductance.at::<S>() * 0.5)
+            + speed * speed * (c.rotor_inertia.at::<S>() * 0.5)
     }
 }
 
@@ -145,19 +188,21 @@ impl Motor {
         state: &[S; Self::STATE_COUNT],
         efforts: &MotorEfforts<S>,
     ) -> [S; Self::STATE_COUNT] {
-        let p = &self.parameters;
+        let c = &self.coefficients;
         let current = Current(state[Self::CURRENT]);
         let speed = state[Self::SPEED];
 
-        let winding_voltage =
-            efforts.voltage.value() - current.value() * p.resistance - self.back_emf(speed).value();
-        let net_torque =
-            self.torque(current).value() - speed * p.viscous_friction - efforts.load_torque.value();
+        let winding_voltage = efforts.voltage.value()
+            - current.value() * c.resistance.at::<S>()
+            - self.back_emf(speed).value();
+        let net_torque = self.torque(current).value()
+            - speed * c.viscous_friction.at::<S>()
+            - efforts.load_torque.value();
 
         let mut derivative = *state;
-        derivative[Self::CURRENT] = winding_voltage / p.inductance;
+        derivative[Self::CURRENT] = winding_voltage / c.inductance.at::<S>();
         derivative[Self::ANGLE] = speed;
-        derivative[Self::SPEED] = net_torque / p.rotor_inertia;
+        derivative[Self::SPEED] = net_torque / c.rotor_inertia.at::<S>();
         derivative
     }
 
@@ -171,18 +216,19 @@ impl Motor {
         resistance: S,
         factor: S,
     ) -> [S; Self::STATE_COUNT] {
-        let p = &self.parameters;
+        let c = &self.coefficients;
         let current = state[Self::CURRENT];
         let speed = state[Self::SPEED];
-        let winding_voltage =
-            efforts.voltage.value() - current * resistance - speed * factor * p.back_emf_constant;
-        let net_torque = current * factor * p.torque_constant
-            - speed * p.viscous_friction
+        let winding_voltage = efforts.voltage.value()
+            - current * resistance
+            - speed * factor * c.back_emf_constant.at::<S>();
+        let net_torque = current * factor * c.torque_constant.at::<S>()
+            - speed * c.viscous_friction.at::<S>()
             - efforts.load_torque.value();
         let mut derivative = *state;
-        derivative[Self::CURRENT] = winding_voltage / p.inductance;
+        derivative[Self::CURRENT] = winding_voltage / c.inductance.at::<S>();
         derivative[Self::ANGLE] = speed;
-        derivative[Self::SPEED] = net_torque / p.rotor_inertia;
+        derivative[Self::SPEED] = net_torque / c.rotor_inertia.at::<S>();
         derivative
     }
 }
@@ -285,11 +331,15 @@ impl Part for MotorPart {
         ]
     }
 
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        self.motor.visit_parameters(visit);
+    }
+
     fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {
         let current = frame.state(self.handle.current);
         let speed = frame.rotation(self.handle.rotor).speed;
         let (resistance, factor) = match self.motor.winding {
-            None => (constant(self.motor.parameters.resistance), constant(1.0)),
+            None => (self.motor.coefficients.resistance.at::<S>(), constant(1.0)),
             Some(w) => (frame.signal(w.resistance), frame.signal(w.constant_factor)),
         };
         let electrical = frame.signal(self.voltage) * current;

@@ -17,6 +17,7 @@
 
 use crate::params::PrsmParameters;
 use ema_solver::ParameterError;
+use ema_solver::model::{Parameter, ParameterVisitor};
 use ema_solver::ports::{Force, TranslationalMotion};
 use ema_solver::scalar::{Scalar, constant, max_with, min_with};
 
@@ -46,8 +47,8 @@ pub fn dead_zone<S: Scalar>(deflection: S, half_gap: f64) -> S {
 /// (`δ`, `δ'` as a [`TranslationalMotion`]) and giving the contact force `Fc` on the nut.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClearanceContact {
-    contact_stiffness: f64,
-    contact_damping: f64,
+    contact_stiffness: Parameter,
+    contact_damping: Parameter,
     half_gap: f64,
 }
 
@@ -56,10 +57,18 @@ impl ClearanceContact {
     pub fn new(parameters: &PrsmParameters) -> Result<Self, ParameterError> {
         parameters.validate()?;
         Ok(Self {
-            contact_stiffness: parameters.contact_stiffness,
-            contact_damping: parameters.contact_damping,
+            contact_stiffness: parameters.contact_stiffness.into(),
+            contact_damping: parameters.contact_damping.into(),
             half_gap: 0.5 * parameters.clearance,
         })
+    }
+
+    /// Shows `visit` the contact's parameters under their keys (see
+    /// [`ema_solver::model::Part::visit_parameters`]). The clearance is not one: its half
+    /// gap places the dead zone's edges, which the equations compare in value.
+    pub fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        visit("prsm.contact_stiffness", &mut self.contact_stiffness);
+        visit("prsm.contact_damping", &mut self.contact_damping);
     }
 
     /// The half gap α = b/2, m.
@@ -69,12 +78,12 @@ impl ClearanceContact {
 
     /// Contact stiffness kc, N/m.
     pub fn contact_stiffness(&self) -> f64 {
-        self.contact_stiffness
+        self.contact_stiffness.value()
     }
 
     /// Contact damping cc, N·s/m.
     pub fn contact_damping(&self) -> f64 {
-        self.contact_damping
+        self.contact_damping.value()
     }
 
     /// The deflection `δ = xh + u − xn` and its rate, where `u` is the kinematic nut travel
@@ -96,8 +105,8 @@ impl ClearanceContact {
     #[inline(always)]
     pub fn effort<S: Scalar>(&self, deflection: TranslationalMotion<S>) -> Force<S> {
         let delta = deflection.position;
-        let elastic = dead_zone(delta, self.half_gap) * self.contact_stiffness;
-        let damped = elastic + deflection.velocity * self.contact_damping;
+        let elastic = dead_zone(delta, self.half_gap) * self.contact_stiffness.at::<S>();
+        let damped = elastic + deflection.velocity * self.contact_damping.at::<S>();
         if delta > self.half_gap {
             Force(max_with(damped, 0.0))
         } else if delta < -self.half_gap {
@@ -116,7 +125,7 @@ impl ClearanceContact {
         } else {
             dead_zone(delta, self.half_gap)
         };
-        engaged * engaged * (0.5 * self.contact_stiffness)
+        engaged * engaged * (self.contact_stiffness.at::<S>() * 0.5)
     }
 
     /// The power the contact dissipates while it carries `force` (N) at the deflection
@@ -135,7 +144,7 @@ impl ClearanceContact {
         } else {
             dead_zone(deflection.position, self.half_gap)
         };
-        (force.value() - engaged * self.contact_stiffness) * deflection.velocity
+        (force.value() - engaged * self.contact_stiffness.at::<S>()) * deflection.velocity
     }
 
     /// The bilateral linear spring-damper `kc·δ + cc·δ'` of the closed contact (the linear
@@ -143,8 +152,8 @@ impl ClearanceContact {
     #[inline(always)]
     pub fn bilateral_effort<S: Scalar>(&self, deflection: TranslationalMotion<S>) -> Force<S> {
         Force(
-            deflection.position * self.contact_stiffness
-                + deflection.velocity * self.contact_damping,
+            deflection.position * self.contact_stiffness.at::<S>()
+                + deflection.velocity * self.contact_damping.at::<S>(),
         )
     }
 }

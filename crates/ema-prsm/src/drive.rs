@@ -19,8 +19,9 @@ use crate::gear::Gear;
 use crate::screw::RollerScrew;
 use crate::sign::regularised_sign;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role,
-    RotationalNode, Signal, Simplifications, Smoothness, SmoothnessNote, TranslationalNode,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, ParameterVisitor, Part,
+    PowerTerm, Role, RotationalNode, Signal, Simplifications, Smoothness, SmoothnessNote,
+    TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::ports::{Force, Torque};
@@ -243,6 +244,13 @@ impl Part for ScrewDrivePart {
         self.drive
             .contact
             .strain_energy(delta, self.drive.contact_model == ContactModel::Bilateral)
+    }
+
+    // The gear's ratio and efficiency are not among them: the controller's plant scaling is
+    // derived from them at build, and a tangent would not reach it.
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        self.drive.friction.visit_parameters(visit);
+        self.drive.contact.visit_parameters(visit);
     }
 
     fn power_terms(&self) -> Vec<PowerTerm> {

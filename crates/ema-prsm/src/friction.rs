@@ -17,17 +17,18 @@
 use crate::params::PrsmParameters;
 use crate::sign::{regularised_sign, strict_sign};
 use ema_solver::ParameterError;
+use ema_solver::model::{Parameter, ParameterVisitor};
 use ema_solver::ports::Torque;
 use ema_solver::scalar::Scalar;
 
 /// The screw friction torque model; built from validated [`PrsmParameters`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScrewFriction {
-    coulomb_torque: f64,
-    stribeck_torque: f64,
-    stribeck_speed: f64,
-    load_friction_c: f64,
-    load_friction_d: f64,
+    coulomb_torque: Parameter,
+    stribeck_torque: Parameter,
+    stribeck_speed: Parameter,
+    load_friction_c: Parameter,
+    load_friction_d: Parameter,
     sign_regularization_speed: f64,
 }
 
@@ -36,13 +37,24 @@ impl ScrewFriction {
     pub fn new(parameters: &PrsmParameters) -> Result<Self, ParameterError> {
         parameters.validate()?;
         Ok(Self {
-            coulomb_torque: parameters.coulomb_torque,
-            stribeck_torque: parameters.stribeck_torque,
-            stribeck_speed: parameters.stribeck_speed,
-            load_friction_c: parameters.load_friction_c,
-            load_friction_d: parameters.load_friction_d,
+            coulomb_torque: parameters.coulomb_torque.into(),
+            stribeck_torque: parameters.stribeck_torque.into(),
+            stribeck_speed: parameters.stribeck_speed.into(),
+            load_friction_c: parameters.load_friction_c.into(),
+            load_friction_d: parameters.load_friction_d.into(),
             sign_regularization_speed: parameters.sign_regularization_speed,
         })
+    }
+
+    /// Shows `visit` the friction's parameters under their keys (see
+    /// [`ema_solver::model::Part::visit_parameters`]); the regularisation speed is a number
+    /// of the numerics, not one to fit.
+    pub fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        visit("prsm.coulomb_torque", &mut self.coulomb_torque);
+        visit("prsm.stribeck_torque", &mut self.stribeck_torque);
+        visit("prsm.stribeck_speed", &mut self.stribeck_speed);
+        visit("prsm.load_friction_c", &mut self.load_friction_c);
+        visit("prsm.load_friction_d", &mut self.load_friction_d);
     }
 
     /// Width ε of the regularised speed sign, rad/s of motor speed.
@@ -61,7 +73,7 @@ impl ScrewFriction {
     /// The Stribeck term's decay `exp(−|ωm/ωs|)` at the motor speed `ωm` (rad/s).
     #[inline]
     pub fn stribeck_decay<S: Scalar>(&self, motor_speed: S) -> S {
-        (-(motor_speed / self.stribeck_speed).abs()).exp()
+        (-(motor_speed / self.stribeck_speed.at::<S>()).abs()).exp()
     }
 
     /// [`ScrewFriction::torque`] with both terms of the speed alone already computed: the
@@ -77,30 +89,37 @@ impl ScrewFriction {
         let load = load_torque.value();
         // sgnε(ωm·TL) = sign(TL)·sgnε(ωm): driving (+) or back-driving (−) the load.
         let power_flow_sign = speed_sign * strict_sign(load);
-        let bracket = stribeck_decay * self.stribeck_torque
-            + self.coulomb_torque
-            + load.abs() * (power_flow_sign * self.load_friction_d + self.load_friction_c);
+        let bracket = stribeck_decay * self.stribeck_torque.at::<S>()
+            + self.coulomb_torque.at::<S>()
+            + load.abs()
+                * (power_flow_sign * self.load_friction_d.at::<S>()
+                    + self.load_friction_c.at::<S>());
         Torque(bracket * speed_sign)
     }
 
     /// The same screw without friction (the linear model's: the regularised terms' slope at
     /// zero speed is an artefact of ε, not a damping).
     pub fn frictionless(&self) -> Self {
+        let zero = Parameter::new(0.0);
         Self {
-            coulomb_torque: 0.0,
-            stribeck_torque: 0.0,
-            load_friction_c: 0.0,
-            load_friction_d: 0.0,
+            coulomb_torque: zero,
+            stribeck_torque: zero,
+            load_friction_c: zero,
+            load_friction_d: zero,
             ..*self
         }
     }
 
     /// Whether any friction term is present.
     pub fn is_frictionless(&self) -> bool {
-        self.coulomb_torque == 0.0
-            && self.stribeck_torque == 0.0
-            && self.load_friction_c == 0.0
-            && self.load_friction_d == 0.0
+        [
+            self.coulomb_torque,
+            self.stribeck_torque,
+            self.load_friction_c,
+            self.load_friction_d,
+        ]
+        .iter()
+        .all(|p| p.value() == 0.0)
     }
 }
 

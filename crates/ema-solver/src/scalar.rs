@@ -21,6 +21,10 @@ pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
     /// `sinh/cosh`, which is NaN beyond |x| ≈ 710 (a regularised sign at 300 rad/s with
     /// ε = 0.01 rad/s reaches 30 000).
     fn stable_tanh(self) -> Self;
+
+    /// `value` with the derivative `tangent` along the direction this scalar carries: the
+    /// value itself in `f64` (and in the [`Probe`]), value and tangent in a dual number.
+    fn with_tangent(value: f64, tangent: f64) -> Self;
 }
 
 /// A real number whose frames record every state, input and signal a part reads, every
@@ -33,6 +37,10 @@ impl Scalar for Probe {
 
     fn stable_tanh(self) -> Self {
         Probe::from_re(self.re.stable_tanh())
+    }
+
+    fn with_tangent(value: f64, _tangent: f64) -> Self {
+        Probe::from_re(value)
     }
 }
 
@@ -53,6 +61,11 @@ impl Scalar for f64 {
             self.tanh()
         }
     }
+
+    #[inline(always)]
+    fn with_tangent(value: f64, _tangent: f64) -> Self {
+        value
+    }
 }
 
 impl Scalar for Dual64 {
@@ -60,6 +73,11 @@ impl Scalar for Dual64 {
     fn stable_tanh(self) -> Self {
         let value = self.re.stable_tanh();
         Dual64::new(value, self.eps * (1.0 - value * value))
+    }
+
+    #[inline(always)]
+    fn with_tangent(value: f64, tangent: f64) -> Self {
+        Dual64::new(value, tangent)
     }
 }
 

@@ -55,6 +55,30 @@ pub trait OdeSystem {
     fn switching(&self, time: f64, state: &[f64], out: &mut [f64]) {
         let _ = (time, state, out);
     }
+
+    /// Number of parameters whose forward sensitivities `sⱼ = ∂x/∂pⱼ` the system states (none
+    /// by default). TR-BDF2 integrates them alongside the state, from zero at the start (an
+    /// initial state that does not depend on the parameters), with
+    /// [`OdeSystem::sensitivity_rhs`]; the other methods ignore them.
+    fn sensitivity_count(&self) -> usize {
+        0
+    }
+
+    /// Writes the right-hand side of parameter `parameter`'s sensitivity equation,
+    /// `∂f/∂x(t, x)·direction + ∂f/∂pⱼ(t, x)`, at `(time, state)` into `out` (length
+    /// `dimension()`) and returns `true`; or returns `false` (the default: no parameters).
+    /// A declared model writes it exactly, in one dual-number pass.
+    fn sensitivity_rhs(
+        &self,
+        time: f64,
+        state: &[f64],
+        direction: &[f64],
+        parameter: usize,
+        out: &mut [f64],
+    ) -> bool {
+        let _ = (time, state, direction, parameter, out);
+        false
+    }
 }
 
 /// A system with explicit inputs `u` and outputs `y`:

@@ -2,8 +2,8 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Part, PowerTerm, Role,
-    Signal, TranslationalNode,
+    Component, Energy, EnergyStore, Frame, Input, ModelBuilder, ModelError, Parameter,
+    ParameterVisitor, Part, PowerTerm, Role, Signal, TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::check_non_negative;
@@ -14,20 +14,36 @@ use ema_solver::scalar::Scalar;
 /// on the surface as `−Faero` (`ms·vs' = Ft − Faero`). A positive `F_ext` resists extension.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AerodynamicLoad {
-    stiffness: f64,
+    stiffness: Parameter,
+    /// Whether the stiffness is `structure.aero_stiffness` of a parameter set as it stands.
+    is_parameter: bool,
 }
 
 impl AerodynamicLoad {
     /// A load of aerodynamic stiffness `stiffness` N/m (≥ 0, checked as
-    /// `structure.aero_stiffness`).
+    /// `structure.aero_stiffness`). Its number is its own (half a surface's share is
+    /// derived), not a parameter to differentiate by (see [`AerodynamicLoad::of_parameter`]).
     pub fn new(stiffness: f64) -> Result<Self, ParameterError> {
         check_non_negative("structure.aero_stiffness", stiffness, "N/m")?;
-        Ok(Self { stiffness })
+        Ok(Self {
+            stiffness: stiffness.into(),
+            is_parameter: false,
+        })
+    }
+
+    /// As [`AerodynamicLoad::new`], for the stiffness read straight from the parameter set's
+    /// `structure.aero_stiffness`: its part shows it as a parameter
+    /// ([`ema_solver::model::Part::visit_parameters`]).
+    pub fn of_parameter(stiffness: f64) -> Result<Self, ParameterError> {
+        Ok(Self {
+            is_parameter: true,
+            ..Self::new(stiffness)?
+        })
     }
 
     /// Aerodynamic stiffness k_aero, N/m.
     pub fn stiffness(&self) -> f64 {
-        self.stiffness
+        self.stiffness.value()
     }
 
     /// `Faero = k_aero·xs + F_ext`: the load resisting the surface at `surface.position`.
@@ -37,12 +53,12 @@ impl AerodynamicLoad {
         surface: TranslationalMotion<S>,
         external_force: Force<S>,
     ) -> Force<S> {
-        Force(surface.position * self.stiffness) + external_force
+        Force(surface.position * self.stiffness.at::<S>()) + external_force
     }
 
     /// Energy stored in the aerodynamic spring, `½·k_aero·xs²`, J.
     pub fn strain_energy(&self, surface_position: f64) -> f64 {
-        0.5 * self.stiffness * surface_position * surface_position
+        0.5 * self.stiffness.value() * surface_position * surface_position
     }
 }
 
@@ -103,7 +119,7 @@ impl Part for AerodynamicPart {
             Some(position) => vec![Energy {
                 name: "",
                 store: EnergyStore::Strain {
-                    stiffness: self.load.stiffness,
+                    stiffness: self.load.stiffness.value(),
                     deflection: vec![(position, 1.0)],
                 },
             }],
@@ -115,6 +131,12 @@ impl Part for AerodynamicPart {
     /// store: its strain energy).
     fn power_terms(&self) -> Vec<PowerTerm> {
         vec![PowerTerm::supplied("external_force")]
+    }
+
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        if self.load.is_parameter {
+            visit("structure.aero_stiffness", &mut self.load.stiffness);
+        }
     }
 
     fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {

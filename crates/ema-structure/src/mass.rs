@@ -2,7 +2,8 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, Role, TranslationalNode,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Parameter, ParameterVisitor,
+    Part, Role, TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::check_positive;
@@ -24,30 +25,46 @@ use ema_solver::scalar::Scalar;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mass {
-    mass: f64,
+    mass: Parameter,
+    /// The key when the mass is read straight from a parameter set.
+    parameter_key: Option<&'static str>,
 }
 
 impl Mass {
-    /// A mass of `mass` kg (> 0, checked under `key`, e.g. `structure.nut_mass`).
+    /// A mass of `mass` kg (> 0, checked under `key`, e.g. `structure.nut_mass`). Its number
+    /// is its own (a surface's `inertia / arm²` is derived), not a parameter to differentiate
+    /// by (see [`Mass::of_parameter`]).
     pub fn new(mass: f64, key: &str) -> Result<Self, ParameterError> {
         check_positive(key, mass, "kg")?;
-        Ok(Self { mass })
+        Ok(Self {
+            mass: mass.into(),
+            parameter_key: None,
+        })
+    }
+
+    /// As [`Mass::new`], for a mass read straight from the parameter set under `key`: its
+    /// part shows it as a parameter ([`ema_solver::model::Part::visit_parameters`]).
+    pub fn of_parameter(mass: f64, key: &'static str) -> Result<Self, ParameterError> {
+        Ok(Self {
+            parameter_key: Some(key),
+            ..Self::new(mass, key)?
+        })
     }
 
     /// The mass, kg.
     pub fn mass(&self) -> f64 {
-        self.mass
+        self.mass.value()
     }
 
     /// Newton's second law: the acceleration under the net force, m/s².
     #[inline(always)]
     pub fn acceleration<S: Scalar>(&self, net_force: Force<S>) -> S {
-        net_force.value() / self.mass
+        net_force.value() / self.mass.at::<S>()
     }
 
     /// Kinetic energy `½·m·v²` at velocity `v` (m/s), J.
     pub fn kinetic_energy(&self, velocity: f64) -> f64 {
-        0.5 * self.mass * velocity * velocity
+        0.5 * self.mass.value() * velocity * velocity
     }
 }
 
@@ -83,10 +100,16 @@ impl Part for MassPart {
         vec![Energy {
             name: "",
             store: EnergyStore::Kinetic {
-                inertia: self.mass.mass,
+                inertia: self.mass.mass(),
                 velocity: self.velocity,
             },
         }]
+    }
+
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        if let Some(key) = self.mass.parameter_key {
+            visit(key, &mut self.mass.mass);
+        }
     }
 }
 

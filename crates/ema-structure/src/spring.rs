@@ -2,8 +2,8 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Part, PowerTerm, Role, Signal,
-    TranslationalNode,
+    Component, Energy, EnergyStore, Frame, ModelBuilder, ModelError, Parameter, ParameterVisitor,
+    Part, PowerTerm, Role, Signal, TranslationalNode,
 };
 use ema_solver::model::{Handles, SlotVisitor};
 use ema_solver::params::{check_non_negative, check_positive};
@@ -29,38 +29,60 @@ pub struct FlangeForces<S = f64> {
 /// airframe: anchorage (housing, ground), nut–rod (nut, rod), transmission (rod, surface).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpringDamper {
-    stiffness: f64,
-    damping: f64,
+    stiffness: Parameter,
+    damping: Parameter,
+    /// The keys' prefix when both numbers are read straight from a parameter set.
+    parameter_prefix: Option<&'static str>,
 }
 
 impl SpringDamper {
     /// A spring–damper of `stiffness` N/m (> 0) and `damping` N·s/m (≥ 0); errors name the key
     /// `<key_prefix>_stiffness` or `<key_prefix>_damping` (e.g. prefix `structure.anchorage`).
+    /// Its numbers are its own, not parameters to differentiate by (see
+    /// [`SpringDamper::of_parameters`]).
     pub fn new(stiffness: f64, damping: f64, key_prefix: &str) -> Result<Self, ParameterError> {
         check_positive(&format!("{key_prefix}_stiffness"), stiffness, "N/m")?;
         check_non_negative(&format!("{key_prefix}_damping"), damping, "N·s/m")?;
-        Ok(Self { stiffness, damping })
+        Ok(Self {
+            stiffness: stiffness.into(),
+            damping: damping.into(),
+            parameter_prefix: None,
+        })
+    }
+
+    /// As [`SpringDamper::new`], for numbers read straight from the parameter set under the
+    /// keys `<key_prefix>_stiffness` and `<key_prefix>_damping`: its part shows them as
+    /// parameters ([`ema_solver::model::Part::visit_parameters`]).
+    pub fn of_parameters(
+        stiffness: f64,
+        damping: f64,
+        key_prefix: &'static str,
+    ) -> Result<Self, ParameterError> {
+        Ok(Self {
+            parameter_prefix: Some(key_prefix),
+            ..Self::new(stiffness, damping, key_prefix)?
+        })
     }
 
     /// Stiffness k, N/m.
     pub fn stiffness(&self) -> f64 {
-        self.stiffness
+        self.stiffness.value()
     }
 
     /// Damping c, N·s/m.
     pub fn damping(&self) -> f64 {
-        self.damping
+        self.damping.value()
     }
 
     /// Strain energy `½·k·Δx²`, J.
     pub fn strain_energy(&self, deflection: f64) -> f64 {
-        0.5 * self.stiffness * deflection * deflection
+        0.5 * self.stiffness.value() * deflection * deflection
     }
 
     /// Power dissipated by the damper, `c·Δv² ≥ 0`, W.
     #[inline]
     pub fn dissipated_power<S: Scalar>(&self, relative_velocity: S) -> S {
-        relative_velocity * relative_velocity * self.damping
+        relative_velocity * relative_velocity * self.damping.at::<S>()
     }
 
     /// The forces on both flanges: `−F` upstream and `+F` downstream.
@@ -80,7 +102,10 @@ impl SpringDamper {
     /// downstream`, N.
     #[inline(always)]
     pub fn effort<S: Scalar>(&self, relative_motion: TranslationalMotion<S>) -> Force<S> {
-        Force(relative_motion.position * self.stiffness + relative_motion.velocity * self.damping)
+        Force(
+            relative_motion.position * self.stiffness.at::<S>()
+                + relative_motion.velocity * self.damping.at::<S>(),
+        )
     }
 }
 
@@ -122,7 +147,7 @@ impl Part for SpringPart {
         vec![Energy {
             name: "",
             store: EnergyStore::Strain {
-                stiffness: self.spring.stiffness,
+                stiffness: self.spring.stiffness.value(),
                 deflection,
             },
         }]
@@ -130,6 +155,13 @@ impl Part for SpringPart {
 
     fn power_terms(&self) -> Vec<PowerTerm> {
         vec![PowerTerm::dissipated("damping")]
+    }
+
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        if let Some(prefix) = self.spring.parameter_prefix {
+            visit(&format!("{prefix}_stiffness"), &mut self.spring.stiffness);
+            visit(&format!("{prefix}_damping"), &mut self.spring.damping);
+        }
     }
 
     fn powers<S: Scalar>(&self, frame: &Frame<'_, S>, powers: &mut [S]) {

@@ -68,7 +68,7 @@ pub fn declare_reference(
     )?;
     let aero_force = m.add(
         "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
+        AerodynamicLoad::of_parameter(parameters.structure.aero_stiffness)?,
         AerodynamicConnections {
             surface: chain.surface,
             external_force,

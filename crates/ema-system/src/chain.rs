@@ -242,7 +242,7 @@ impl Component for DriveChain {
             motor_block = motor_block.with_winding_signals(signals);
         }
         let motor = m.add(&prefixed("motor"), motor_block, voltage)?;
-        let mass = |kg: f64, key: &str| Mass::new(kg, key);
+        let mass = |kg: f64, key: &'static str| Mass::of_parameter(kg, key);
         let housing = m.add(
             &prefixed("housing"),
             mass(s.housing_mass, "structure.housing_mass")?,
@@ -262,11 +262,12 @@ impl Component for DriveChain {
             Some(surface) => surface,
             None => m.add(
                 &prefixed("surface"),
-                mass(s.surface_mass(), "structure.surface_inertia")?,
+                // Derived (inertia / arm²): not a parameter to differentiate by.
+                Mass::new(s.surface_mass(), "structure.surface_inertia")?,
                 (),
             )?,
         };
-        let spring = |k: f64, c: f64, key: &str| SpringDamper::new(k, c, key);
+        let spring = |k: f64, c: f64, key: &'static str| SpringDamper::of_parameters(k, c, key);
         let anchorage_force = m.add(
             &prefixed("anchorage"),
             spring(

@@ -282,8 +282,9 @@ impl ChainContext<'_> {
         }
         let owns_surface = connections.surface.is_none();
         let first_part = m.part_count();
+        // Its parts read their parameters from `set`: their keys are that set's.
         let handle = m
-            .add("", chain, connections)
+            .reading_set(set, |m| m.add("", chain, connections))
             .map_err(|e| scope_parameter_error(e, set))?;
         self.chains.push(DeclaredChain {
             parts: first_part..m.part_count(),
@@ -508,7 +509,7 @@ fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Res
     )?;
     m.add(
         "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
+        AerodynamicLoad::of_parameter(parameters.structure.aero_stiffness)?,
         AerodynamicConnections {
             surface: chain.surface,
             external_force,

@@ -23,6 +23,7 @@ use ema_prsm::ScrewDrivePart;
 use ema_solver::model::{
     Compiled, FixedCompiled, Grouped, Model, ModelError, PartGroup, PinnedGroup, PinnedSlots,
 };
+use ema_solver::scalar::Dual64;
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
 /// The parts of [`crate::actuator::reference_model`] in its evaluation order: the chain's
@@ -295,6 +296,33 @@ impl Evaluator {
         inputs: &[f64],
         derivative: &mut [f64],
         signals: &mut [f64],
+    ) {
+        match &self.kind {
+            Kind::Pinned(pinned) => pinned
+                .compiled()
+                .evaluate(state, inputs, derivative, signals),
+            Kind::Grouped { grouped, .. } => grouped.evaluate(state, inputs, derivative, signals),
+            Kind::Declared(model) => model.evaluate(state, inputs, derivative, signals),
+        }
+    }
+
+    /// `f(x, u)` in dual numbers: as [`Model::derivatives_in`], on the same path (a seeded
+    /// model's tangents give `∂f/∂x·v + ∂f/∂p`).
+    pub fn derivatives_dual(&self, state: &[Dual64], inputs: &[Dual64], derivative: &mut [Dual64]) {
+        match &self.kind {
+            Kind::Pinned(pinned) => pinned.compiled().derivatives_in(state, inputs, derivative),
+            Kind::Grouped { grouped, .. } => grouped.derivatives_in(state, inputs, derivative),
+            Kind::Declared(model) => model.derivatives_in(state, inputs, derivative),
+        }
+    }
+
+    /// `f(x, u)` and every signal in dual numbers: as [`Evaluator::evaluate`].
+    pub fn evaluate_dual(
+        &self,
+        state: &[Dual64],
+        inputs: &[Dual64],
+        derivative: &mut [Dual64],
+        signals: &mut [Dual64],
     ) {
         match &self.kind {
             Kind::Pinned(pinned) => pinned

@@ -695,6 +695,9 @@ pub fn run_design_mission(
             jacobian_evaluations: statistics.jacobian_evaluations + s.jacobian_evaluations,
             factorisations: statistics.factorisations + s.factorisations,
             sparse_factorisations: statistics.sparse_factorisations + s.sparse_factorisations,
+            sensitivity_evaluations: statistics.sensitivity_evaluations + s.sensitivity_evaluations,
+            sensitivity_factorisations: statistics.sensitivity_factorisations
+                + s.sensitivity_factorisations,
         };
         state = solution.final_state;
     }

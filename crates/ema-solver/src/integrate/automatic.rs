@@ -184,6 +184,12 @@ impl Resumable for AutomaticStepper {
     fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
         chosen!(self, s => s.interpolate(time, out))
     }
+    fn sensitivities(&self) -> Option<&[f64]> {
+        chosen!(self, s => s.sensitivities())
+    }
+    fn interpolate_sensitivities(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        chosen!(self, s => s.interpolate_sensitivities(time, out))
+    }
     fn set_state<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,

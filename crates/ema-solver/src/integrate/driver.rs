@@ -185,6 +185,25 @@ pub(super) trait StepMethod {
     /// Writes the dense output at `t + theta·h` of the step just completed into `out`.
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]);
 
+    /// The forward sensitivities at the start of the current step, parameter by parameter
+    /// (see [`crate::system::OdeSystem::sensitivity_count`]); `None` (the default) for a
+    /// method that does not carry them.
+    fn sensitivities(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// The sensitivities at the end of the step just attempted.
+    fn new_sensitivities(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Writes the sensitivities' dense output at `t + theta·h` of the step just completed
+    /// into `out`; `false` (the default) when the method carries none.
+    fn interpolate_sensitivities(&self, theta: f64, h: f64, out: &mut [f64]) -> bool {
+        let _ = (theta, h, out);
+        false
+    }
+
     /// Makes the new state the current one (after [`StepMethod::complete`] and sampling).
     fn advance(&mut self);
 
@@ -439,6 +458,35 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
         Ok(())
     }
 
+    fn sensitivities(&self) -> Option<&[f64]> {
+        if self.pending {
+            self.method.new_sensitivities()
+        } else {
+            self.method.sensitivities()
+        }
+    }
+
+    fn interpolate_sensitivities(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        check_inside(time, (self.step_start, self.time), self.pending)?;
+        let step = self.time - self.step_start;
+        let carried = match self.method.new_sensitivities() {
+            Some(new) if time == self.time && new.len() == out.len() => {
+                out.copy_from_slice(new);
+                true
+            }
+            Some(new) if new.len() == out.len() => {
+                self.method
+                    .interpolate_sensitivities((time - self.step_start) / step, step, out)
+            }
+            _ => false,
+        };
+        if carried {
+            Ok(())
+        } else {
+            Err(no_sensitivities())
+        }
+    }
+
     fn set_state<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -465,6 +513,17 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
         self.old_error = MIN_OLD_ERROR;
         self.switching.reset(system, after, self.method.state());
         Ok(())
+    }
+}
+
+/// What asking a method for sensitivities it does not carry (or into a buffer of the wrong
+/// length) gives.
+pub(super) fn no_sensitivities() -> SolverError {
+    SolverError::InvalidOption {
+        name: "sensitivities",
+        value: f64::NAN,
+        allowed: "a TR-BDF2 run of a system that states parameters, into a buffer of \
+                  parameters × states",
     }
 }
 

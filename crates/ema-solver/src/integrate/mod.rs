@@ -42,6 +42,7 @@ mod fixed;
 mod resume;
 mod rk4;
 mod rosenbrock;
+mod sensitivity;
 mod sparse;
 mod trbdf2;
 
@@ -160,6 +161,14 @@ pub struct Statistics {
     pub factorisations: usize,
     /// Of those, the factorisations by the sparse LU (see [`LinearSolver`]).
     pub sparse_factorisations: usize,
+    /// Evaluations of a sensitivity equation's right-hand side
+    /// ([`crate::system::OdeSystem::sensitivity_rhs`], one per parameter and stage
+    /// iteration; none without sensitivities).
+    pub sensitivity_evaluations: usize,
+    /// Factorisations of `I − γhJ` with the exact Jacobian at a stage point, for the
+    /// sensitivity stages the state's iteration matrix did not solve (their Jacobians are
+    /// counted in `jacobian_evaluations`).
+    pub sensitivity_factorisations: usize,
 }
 
 /// The end of a successful solve.

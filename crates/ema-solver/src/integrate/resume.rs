@@ -87,9 +87,28 @@ pub trait Resumable {
     /// (or after [`Resumable::set_state`] or [`Resumable::restart`]).
     fn interpolate(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError>;
 
+    /// The forward sensitivities at [`Resumable::time`], parameter by parameter (`count·n`,
+    /// see [`OdeSystem::sensitivity_count`]); `None` for a method that does not carry them
+    /// (TR-BDF2 alone does) or a system that states no parameters.
+    fn sensitivities(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Writes the sensitivities' dense output at `time` (inside the last accepted step) into
+    /// `out` (`count·n` entries).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] for a method or system without sensitivities, a buffer
+    /// of the wrong length, or a time outside the last step.
+    fn interpolate_sensitivities(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        let _ = (time, out);
+        Err(super::driver::no_sensitivities())
+    }
+
     /// Sets the state at the current time to `state` (a state event, a reset by the host):
     /// the derivative is evaluated there afresh and the error history is dropped; the step
-    /// size, the Jacobian and the factorisation are kept.
+    /// size, the Jacobian and the factorisation are kept; sensitivities start again from
+    /// zero.
     ///
     /// # Errors
     /// [`SolverError::DimensionMismatch`] for a state of the wrong length;
@@ -278,6 +297,16 @@ macro_rules! resumable_wrapper {
                 out: &mut [f64],
             ) -> Result<(), $crate::integrate::SolverError> {
                 self.0.interpolate(time, out)
+            }
+            fn sensitivities(&self) -> Option<&[f64]> {
+                self.0.sensitivities()
+            }
+            fn interpolate_sensitivities(
+                &self,
+                time: f64,
+                out: &mut [f64],
+            ) -> Result<(), $crate::integrate::SolverError> {
+                self.0.interpolate_sensitivities(time, out)
             }
             fn set_state<S: $crate::system::OdeSystem + ?Sized>(
                 &mut self,

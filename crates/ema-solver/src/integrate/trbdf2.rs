@@ -46,6 +46,7 @@
 
 use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
 use super::driver::{Attempt, Controller, StepMethod, error_norm, hermite};
+use super::sensitivity::{Sensitivities, Stage, Tolerances};
 use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
 
@@ -137,6 +138,10 @@ struct Method {
     /// The error factor `θ/(1 − θ)` of the last Newton iteration (1 after a failure or a new
     /// Jacobian), from which the next iteration judges its first increment.
     contraction: f64,
+    /// The start and size of the step last attempted.
+    attempted: (f64, f64),
+    /// The forward sensitivities, when the system states parameters.
+    sensitivities: Option<Sensitivities>,
 }
 
 impl Method {
@@ -166,6 +171,8 @@ impl Method {
             jacobian_age: 0,
             last_rate: 0.0,
             contraction: 1.0,
+            attempted: (0.0, 0.0),
+            sensitivities: None,
         }
     }
 
@@ -258,7 +265,20 @@ impl StepMethod for Method {
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         self.x.copy_from_slice(initial);
-        self.restart(system, time, statistics)
+        system.rhs(time, &self.x, &mut self.f0);
+        statistics.rhs_evaluations += 1;
+        self.t_f0 = time;
+        ensure_finite(&self.f0, time)?;
+        let count = system.sensitivity_count();
+        if count == 0 {
+            self.sensitivities = None;
+            return Ok(());
+        }
+        let n = self.x.len();
+        let sensitivities = self
+            .sensitivities
+            .get_or_insert_with(|| Sensitivities::new(count, n, self.options.linear_solver));
+        sensitivities.start(system, time, &self.x, statistics)
     }
 
     fn state(&self) -> &[f64] {
@@ -344,6 +364,7 @@ impl StepMethod for Method {
         t_end_eval: f64,
         statistics: &mut Statistics,
     ) -> Result<Attempt, NonFinite> {
+        self.attempted = (t, h);
         let ratio = self.options.refactor_ratio;
         let usable = self
             .factorised_for
@@ -432,12 +453,40 @@ impl StepMethod for Method {
 
     fn complete<S: OdeSystem + ?Sized>(
         &mut self,
-        _system: &S,
+        system: &S,
         t_end_eval: f64,
-        _statistics: &mut Statistics,
+        statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         // Stiffly accurate: the last stage's slope is the derivative at the new point.
         self.t_k3 = t_end_eval;
+        if let Some(sensitivities) = &mut self.sensitivities {
+            let (t, h) = self.attempted;
+            let dh = D * h;
+            let stages = (
+                Stage {
+                    time: t + GAMMA * h,
+                    point: &self.z2,
+                    dh,
+                },
+                Stage {
+                    time: t_end_eval,
+                    point: &self.x_new,
+                    dh,
+                },
+            );
+            let tolerances = Tolerances {
+                relative: self.options.relative_tolerance,
+                absolute: self.options.absolute_tolerance,
+            };
+            sensitivities.advance_step(
+                system,
+                stages,
+                W * h,
+                &mut self.iteration,
+                tolerances,
+                statistics,
+            )?;
+        }
         Ok(())
     }
 
@@ -445,10 +494,31 @@ impl StepMethod for Method {
         hermite((&self.x, &self.x_new), (&self.f0, &self.k3), theta, h, out);
     }
 
+    fn sensitivities(&self) -> Option<&[f64]> {
+        self.sensitivities.as_ref().map(Sensitivities::current)
+    }
+
+    fn new_sensitivities(&self) -> Option<&[f64]> {
+        self.sensitivities.as_ref().map(Sensitivities::new_point)
+    }
+
+    fn interpolate_sensitivities(&self, theta: f64, h: f64, out: &mut [f64]) -> bool {
+        match &self.sensitivities {
+            Some(sensitivities) => {
+                sensitivities.interpolate(theta, h, out);
+                true
+            }
+            None => false,
+        }
+    }
+
     fn advance(&mut self) {
         std::mem::swap(&mut self.x, &mut self.x_new);
         std::mem::swap(&mut self.f0, &mut self.k3);
         self.t_f0 = self.t_k3;
+        if let Some(sensitivities) = &mut self.sensitivities {
+            sensitivities.advance();
+        }
     }
 
     fn regime_changed(&mut self) {
@@ -466,7 +536,11 @@ impl StepMethod for Method {
         system.rhs(time, &self.x, &mut self.f0);
         statistics.rhs_evaluations += 1;
         self.t_f0 = time;
-        ensure_finite(&self.f0, time)
+        ensure_finite(&self.f0, time)?;
+        match &mut self.sensitivities {
+            Some(sensitivities) => sensitivities.slopes_at(system, time, &self.x, statistics),
+            None => Ok(()),
+        }
     }
 
     fn accepted(&mut self, _time: f64, _step: f64, _error: f64, next: f64) -> f64 {

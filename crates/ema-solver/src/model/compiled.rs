@@ -152,6 +152,15 @@ impl<L: PartList> Compiled<L> {
             });
     }
 
+    /// As [`Model::derivatives_in`], dispatched statically.
+    #[inline]
+    pub fn derivatives_in<S: ModelScalar>(&self, state: &[S], inputs: &[S], derivative: &mut [S]) {
+        self.model
+            .evaluate_with(state, inputs, derivative, None, |frame| {
+                self.parts.evaluate(frame)
+            });
+    }
+
     /// As [`Self::derivatives`], never inlined: the rare paths of a fixed-size evaluation,
     /// kept out of its code so the hot path stays small.
     #[cold]

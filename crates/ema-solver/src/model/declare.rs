@@ -42,6 +42,8 @@ pub(crate) struct Declared {
     pub(crate) declared_at: usize,
     /// What it read and wrote in the build's probe.
     pub(crate) accesses: super::probe::PartAccesses,
+    /// The parameter set its parameters come from (`""`: the shared one).
+    pub(crate) parameter_set: String,
 }
 
 /// The declaration of a model (see the module documentation).
@@ -60,6 +62,8 @@ pub struct ModelBuilder {
     declaring: Vec<String>,
     /// The first error found while declaring, reported by [`ModelBuilder::build`].
     error: Option<ModelError>,
+    /// The parameter set the parts declared now read (`""`: the shared one).
+    parameter_set: String,
 }
 
 /// What a name of a declaration may be: letters, digits and `_`, not starting with a digit
@@ -173,6 +177,16 @@ impl ModelBuilder {
             .extend(path.split('.').filter(|s| !s.is_empty()).map(str::to_owned));
         let result = declare(self);
         self.scope.truncate(depth);
+        result
+    }
+
+    /// Runs `declare` with every part it adds reading its parameters from the parameter set
+    /// `set` (`""`, the default: the shared set), so that a key of its
+    /// [`Part::visit_parameters`] is that set's (`right.prsm.coulomb_torque`).
+    pub fn reading_set<R>(&mut self, set: &str, declare: impl FnOnce(&mut Self) -> R) -> R {
+        let outer = std::mem::replace(&mut self.parameter_set, set.to_owned());
+        let result = declare(self);
+        self.parameter_set = outer;
         result
     }
 
@@ -290,6 +304,7 @@ impl ModelBuilder {
             part: Box::new(part),
             declared_at,
             accesses: Default::default(),
+            parameter_set: self.parameter_set.clone(),
         });
     }
 

@@ -176,6 +176,18 @@ pub enum ModelError {
         /// Where it departs from the model's handles.
         reason: String,
     },
+    /// A key no part of the model reads as a [`super::Parameter`]: nothing can be
+    /// differentiated by it.
+    #[error(
+        "no part of the model reads `{key}` as a parameter it can be differentiated by; the \
+         keys it reads so: {}", if .keys.is_empty() { "none".to_owned() } else { .keys.join(", ") }
+    )]
+    NotAParameter {
+        /// The key asked for.
+        key: String,
+        /// The keys the parts read as parameters.
+        keys: Vec<String>,
+    },
     /// The linear analysis failed.
     #[error(transparent)]
     Linear(#[from] LinearError),

@@ -418,6 +418,20 @@ impl Grouped {
             });
     }
 
+    /// As [`Model::derivatives_in`].
+    pub fn derivatives_in<S: ModelScalar + GroupScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+    ) {
+        self.model
+            .evaluate_with(state, inputs, derivative, None, |frame| {
+                self.run(frame);
+                self.model.run_audit(frame);
+            });
+    }
+
     /// As [`Model::derivatives`].
     #[inline]
     pub fn derivatives(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) {

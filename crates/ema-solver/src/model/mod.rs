@@ -77,6 +77,7 @@ mod group;
 mod handles;
 #[allow(clippy::module_inception)]
 mod model;
+mod parameter;
 mod part;
 mod probe;
 
@@ -93,6 +94,7 @@ pub use handles::{
 pub use model::{
     AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance, StateInfo, StateKind,
 };
+pub use parameter::{Parameter, ParameterVisitor};
 pub use part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
     Simplifications, Smoothness, SmoothnessNote, stores_energy,

@@ -755,6 +755,16 @@ impl Model {
         });
     }
 
+    /// `f(x, u)` alone in any scalar the model evaluates in: in dual numbers, with the
+    /// state's tangent `v` and a seeded parameter's ([`Model::with_parameter_tangent`]), the
+    /// tangents out are `∂f/∂x·v + ∂f/∂p`.
+    #[inline]
+    pub fn derivatives_in<S: ModelScalar>(&self, state: &[S], inputs: &[S], derivative: &mut [S]) {
+        self.evaluate_with(state, inputs, derivative, None, |frame| {
+            self.run_parts(frame)
+        });
+    }
+
     /// `f(x, u)` alone (the signals stay in the workspace).
     #[inline]
     pub fn derivatives(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) {
@@ -939,6 +949,7 @@ impl Model {
                 part: Box::new(cut),
                 declared_at: usize::MAX,
                 accesses: PartAccesses::default(),
+                parameter_set: String::new(),
             },
         );
         model.outputs_read = outputs_read(&model.parts);
@@ -1091,5 +1102,75 @@ impl Model {
     /// Whether some part of the given role exists (a model of springs alone has no body).
     pub fn has_role(&self, role: Role) -> bool {
         self.parts.iter().any(|p| p.part.role() == role)
+    }
+    /// Every key the parts read as a [`super::Parameter`], scoped by the parameter set each
+    /// part read (`right.prsm.coulomb_torque`; the shared set's unscoped), each once, in
+    /// declaration order: the keys the model can be differentiated by exactly.
+    pub fn parameter_keys(&self) -> Vec<String> {
+        let mut keys: Vec<String> = Vec::new();
+        let mut parts: Vec<&Declared> = self.parts.iter().collect();
+        parts.sort_by_key(|p| p.declared_at);
+        for declared in parts {
+            let mut part = declared.part.clone();
+            part.visit_parameters(&mut |local, _| {
+                let key = scoped_key(&declared.parameter_set, local);
+                if !keys.contains(&key) {
+                    keys.push(key);
+                }
+            });
+        }
+        keys
+    }
+
+    /// The parts (full instance names) that read `key` as a [`super::Parameter`].
+    pub fn parameter_readers(&self, key: &str) -> Vec<String> {
+        let mut readers = Vec::new();
+        for declared in &self.parts {
+            let mut part = declared.part.clone();
+            let mut reads = false;
+            part.visit_parameters(&mut |local, _| {
+                reads |= scoped_key(&declared.parameter_set, local) == key;
+            });
+            if reads {
+                readers.push(declared.name.clone());
+            }
+        }
+        readers
+    }
+
+    /// The model with the tangent `tangent` on every [`super::Parameter`] read under `key`
+    /// and zero on every other: a dual-number evaluation of it differentiates by `key` too.
+    ///
+    /// # Errors
+    /// [`ModelError::NotAParameter`] when no part reads `key` as a parameter (listing the
+    /// keys that are).
+    pub fn with_parameter_tangent(&self, key: &str, tangent: f64) -> Result<Model, ModelError> {
+        let mut model = self.clone();
+        let mut found = false;
+        for declared in &mut model.parts {
+            let set = declared.parameter_set.clone();
+            declared.part.visit_parameters(&mut |local, parameter| {
+                let seeded = scoped_key(&set, local) == key;
+                found |= seeded;
+                *parameter = parameter.with_tangent(if seeded { tangent } else { 0.0 });
+            });
+        }
+        if found {
+            Ok(model)
+        } else {
+            Err(ModelError::NotAParameter {
+                key: key.to_owned(),
+                keys: self.parameter_keys(),
+            })
+        }
+    }
+}
+
+/// `local` in the parameter set `set` (`right.prsm.lead`; the shared set's unscoped).
+fn scoped_key(set: &str, local: &str) -> String {
+    if set.is_empty() {
+        local.to_owned()
+    } else {
+        format!("{set}.{local}")
     }
 }

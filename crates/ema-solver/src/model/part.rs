@@ -9,6 +9,7 @@
 
 use super::frame::{Frame, Workspace};
 use super::handles::StateId;
+use super::parameter::ParameterVisitor;
 use crate::scalar::{Dual64, Probe, Scalar, constant};
 use core::any::Any;
 use core::cell::RefCell;
@@ -213,6 +214,15 @@ pub trait Part: Clone + Debug + Send + Sync + 'static {
         let _ = frame;
         Vec::new()
     }
+
+    /// Shows `visit` every [`super::Parameter`] its equations read, each under its key local
+    /// to the parameter set it was built from (`prsm.coulomb_torque`), always in the same
+    /// order (default: none). A model seeded to differentiate by a key sets their tangents
+    /// through it ([`super::Model::with_parameter_tangent`]); a number the part holds as a
+    /// plain `f64` cannot be differentiated by.
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        let _ = visit;
+    }
 }
 
 /// The object-safe form of [`Part`], implemented for every part: the model holds its parts as
@@ -250,6 +260,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn simplified(&self, simplifications: &Simplifications) -> Option<Box<dyn DynPart>>;
     /// As [`Part::smoothness`].
     fn smoothness(&self, frame: &Frame<'_, f64>) -> Vec<SmoothnessNote>;
+    /// As [`Part::visit_parameters`].
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>);
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn DynPart>;
     /// The part as `Any`, for [`super::Compiled`] to recover its type.
@@ -304,6 +316,9 @@ impl<P: Part> DynPart for P {
     }
     fn smoothness(&self, frame: &Frame<'_, f64>) -> Vec<SmoothnessNote> {
         Part::smoothness(self, frame)
+    }
+    fn visit_parameters(&mut self, visit: &mut ParameterVisitor<'_>) {
+        Part::visit_parameters(self, visit)
     }
     fn clone_box(&self) -> Box<dyn DynPart> {
         Box::new(self.clone())
