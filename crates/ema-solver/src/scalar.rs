@@ -9,6 +9,32 @@
 
 pub use num_dual::{Dual64, DualNum};
 
+/// Tangents a [`DualLanes`] number carries: parameters differentiated in one pass.
+pub const TANGENT_LANES: usize = 4;
+
+/// A dual number with [`TANGENT_LANES`] tangents: one evaluation gives that many directional
+/// derivatives (the forward sensitivities of several parameters) for the cost of little more
+/// than one, the value and the library's calls shared.
+pub type DualLanes = num_dual::DualSVec64<TANGENT_LANES>;
+
+/// `value` with the tangents `tangents`.
+#[inline(always)]
+pub fn lanes(value: f64, tangents: [f64; TANGENT_LANES]) -> DualLanes {
+    DualLanes::new(
+        value,
+        num_dual::Derivative::some(nalgebra::SVector::from(tangents)),
+    )
+}
+
+/// The tangents of `x` (zeros where it carries none).
+#[inline(always)]
+pub fn tangents_of(x: &DualLanes) -> [f64; TANGENT_LANES] {
+    match &x.eps.0 {
+        Some(v) => [v[0], v[1], v[2], v[3]],
+        None => [0.0; TANGENT_LANES],
+    }
+}
+
 /// A real number type the block equations can run on: `f64`, a forward-mode dual number, or
 /// the [`Probe`] that records what a part reads and writes.
 pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
@@ -22,9 +48,10 @@ pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
     /// ε = 0.01 rad/s reaches 30 000).
     fn stable_tanh(self) -> Self;
 
-    /// `value` with the derivative `tangent` along the direction this scalar carries: the
-    /// value itself in `f64` (and in the [`Probe`]), value and tangent in a dual number.
-    fn with_tangent(value: f64, tangent: f64) -> Self;
+    /// `value` with the derivative `tangent` in tangent lane `lane`: the value itself in
+    /// `f64` (and in the [`Probe`]), value and tangent in a [`Dual64`] (which has one lane,
+    /// whatever `lane`), the tangent in lane `lane` of a [`DualLanes`].
+    fn with_tangent(value: f64, tangent: f64, lane: usize) -> Self;
 }
 
 /// A real number whose frames record every state, input and signal a part reads, every
@@ -39,7 +66,7 @@ impl Scalar for Probe {
         Probe::from_re(self.re.stable_tanh())
     }
 
-    fn with_tangent(value: f64, _tangent: f64) -> Self {
+    fn with_tangent(value: f64, _tangent: f64, _lane: usize) -> Self {
         Probe::from_re(value)
     }
 }
@@ -63,7 +90,7 @@ impl Scalar for f64 {
     }
 
     #[inline(always)]
-    fn with_tangent(value: f64, _tangent: f64) -> Self {
+    fn with_tangent(value: f64, _tangent: f64, _lane: usize) -> Self {
         value
     }
 }
@@ -76,8 +103,28 @@ impl Scalar for Dual64 {
     }
 
     #[inline(always)]
-    fn with_tangent(value: f64, tangent: f64) -> Self {
+    fn with_tangent(value: f64, tangent: f64, _lane: usize) -> Self {
         Dual64::new(value, tangent)
+    }
+}
+
+impl Scalar for DualLanes {
+    #[inline(always)]
+    fn stable_tanh(self) -> Self {
+        let value = self.re.stable_tanh();
+        DualLanes::new(value, self.eps * (1.0 - value * value))
+    }
+
+    #[inline(always)]
+    fn with_tangent(value: f64, tangent: f64, lane: usize) -> Self {
+        if tangent == 0.0 {
+            return DualLanes::from_re(value);
+        }
+        let mut tangents = [0.0; TANGENT_LANES];
+        if let Some(slot) = tangents.get_mut(lane) {
+            *slot = tangent;
+        }
+        lanes(value, tangents)
     }
 }
 

@@ -64,19 +64,19 @@ pub trait OdeSystem {
         0
     }
 
-    /// Writes the right-hand side of parameter `parameter`'s sensitivity equation,
-    /// `∂f/∂x(t, x)·direction + ∂f/∂pⱼ(t, x)`, at `(time, state)` into `out` (length
-    /// `dimension()`) and returns `true`; or returns `false` (the default: no parameters).
-    /// A declared model writes it exactly, in one dual-number pass.
+    /// Writes the right-hand sides of the parameters' sensitivity equations,
+    /// `∂f/∂x(t, x)·sⱼ + ∂f/∂pⱼ(t, x)` for each parameter `j`, at `(time, state)`: `directions`
+    /// holds the `sⱼ` and `out` receives the results, parameter by parameter (both
+    /// `sensitivity_count()·dimension()` long), and returns `true`; or returns `false` (the
+    /// default: no parameters). A declared model writes them exactly, by dual numbers.
     fn sensitivity_rhs(
         &self,
         time: f64,
         state: &[f64],
-        direction: &[f64],
-        parameter: usize,
+        directions: &[f64],
         out: &mut [f64],
     ) -> bool {
-        let _ = (time, state, direction, parameter, out);
+        let _ = (time, state, directions, out);
         false
     }
 }

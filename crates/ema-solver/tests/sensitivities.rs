@@ -27,14 +27,16 @@ impl OdeSystem for Chain {
     fn sensitivity_count(&self) -> usize {
         3
     }
-    fn sensitivity_rhs(&self, _t: f64, x: &[f64], s: &[f64], j: usize, out: &mut [f64]) -> bool {
-        // ∂f/∂x·s, then ∂f/∂pⱼ.
-        out[0] = -self.a * s[0];
-        out[1] = self.b * s[0] - self.c * s[1];
-        match j {
-            0 => out[0] -= x[0],
-            1 => out[1] += x[0],
-            _ => out[1] -= x[1],
+    fn sensitivity_rhs(&self, _t: f64, x: &[f64], s: &[f64], out: &mut [f64]) -> bool {
+        for (j, (s, out)) in s.chunks(2).zip(out.chunks_mut(2)).enumerate() {
+            // ∂f/∂x·s, then ∂f/∂pⱼ.
+            out[0] = -self.a * s[0];
+            out[1] = self.b * s[0] - self.c * s[1];
+            match j {
+                0 => out[0] -= x[0],
+                1 => out[1] += x[0],
+                _ => out[1] -= x[1],
+            }
         }
         true
     }
@@ -120,6 +122,11 @@ fn tr_bdf2_carries_the_sensitivities_of_a_stiff_linear_chain_to_its_tolerance() 
     }
     let statistics = stepper.statistics();
     assert!(statistics.sensitivity_evaluations >= 6 * statistics.accepted_steps);
+    assert_eq!(
+        statistics.sensitivity_evaluations % 3,
+        0,
+        "counted per parameter"
+    );
 }
 
 #[test]

@@ -41,10 +41,10 @@ impl Default for ProfileLimits {
 }
 
 /// A reader that fails once more than `remaining` bytes have been asked of it.
-struct LimitedReader<R> {
-    inner: R,
-    remaining: u64,
-    limit: u64,
+pub(crate) struct LimitedReader<R> {
+    pub(crate) inner: R,
+    pub(crate) remaining: u64,
+    pub(crate) limit: u64,
 }
 
 impl<R: Read> Read for LimitedReader<R> {

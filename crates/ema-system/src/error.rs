@@ -113,6 +113,25 @@ pub enum EmaError {
         /// What is wrong.
         reason: String,
     },
+    /// A measured trace that cannot be fitted to (`crate::calibration::trace`): where (the
+    /// file, its 1-based line or the row, the column) and why.
+    #[error(
+        "trace{}{}{}: {}",
+        source_name.as_ref().map(|s| format!(" {}", shown(s))).unwrap_or_default(),
+        location.as_ref().map(|l| format!(", {l}")).unwrap_or_default(),
+        column.as_ref().map(|c| format!(", column `{}`", shown(c))).unwrap_or_default(),
+        one_line(reason)
+    )]
+    Trace {
+        /// File name, where there is one.
+        source_name: Option<String>,
+        /// `line N` of a file, `row N` of arrays (0-based), when the problem is in one.
+        location: Option<String>,
+        /// The column, when the problem is in one.
+        column: Option<String>,
+        /// What is wrong, and what is allowed.
+        reason: String,
+    },
     /// The solver failed: a budget was spent, the step size underflowed or a state became
     /// non-finite. The message says which, when, and in which state.
     #[error("simulation failed: {}", solver_message(.0))]

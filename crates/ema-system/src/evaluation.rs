@@ -21,9 +21,9 @@ use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
 use ema_solver::model::{
-    Compiled, FixedCompiled, Grouped, Model, ModelError, PartGroup, PinnedGroup, PinnedSlots,
+    Compiled, FixedCompiled, GroupScalar, Grouped, Model, ModelError, ModelScalar, PartGroup,
+    PinnedGroup, PinnedSlots,
 };
-use ema_solver::scalar::Dual64;
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
 /// The parts of [`crate::actuator::reference_model`] in its evaluation order: the chain's
@@ -306,9 +306,14 @@ impl Evaluator {
         }
     }
 
-    /// `f(x, u)` in dual numbers: as [`Model::derivatives_in`], on the same path (a seeded
-    /// model's tangents give `∂f/∂x·v + ∂f/∂p`).
-    pub fn derivatives_dual(&self, state: &[Dual64], inputs: &[Dual64], derivative: &mut [Dual64]) {
+    /// `f(x, u)` in any scalar a model evaluates in: as [`Model::derivatives_in`], on the
+    /// same path (a seeded model's tangents give `∂f/∂x·v + ∂f/∂p`).
+    pub fn derivatives_in<S: ModelScalar + GroupScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+    ) {
         match &self.kind {
             Kind::Pinned(pinned) => pinned.compiled().derivatives_in(state, inputs, derivative),
             Kind::Grouped { grouped, .. } => grouped.derivatives_in(state, inputs, derivative),
@@ -316,13 +321,14 @@ impl Evaluator {
         }
     }
 
-    /// `f(x, u)` and every signal in dual numbers: as [`Evaluator::evaluate`].
-    pub fn evaluate_dual(
+    /// `f(x, u)` and every signal in any scalar a model evaluates in: as
+    /// [`Evaluator::evaluate`].
+    pub fn evaluate_in<S: ModelScalar + GroupScalar>(
         &self,
-        state: &[Dual64],
-        inputs: &[Dual64],
-        derivative: &mut [Dual64],
-        signals: &mut [Dual64],
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+        signals: &mut [S],
     ) {
         match &self.kind {
             Kind::Pinned(pinned) => pinned

@@ -56,6 +56,7 @@
 
 pub mod actuator;
 pub mod analysis;
+pub mod calibration;
 pub mod chain;
 mod chain_slots;
 pub mod command;

@@ -379,6 +379,21 @@ impl IterationMatrix {
         }
     }
 
+    /// Writes `W⁻¹·rhsₖ` into `outₖ` for the `rhs.len()/n` vectors `rhsₖ` laid one after the
+    /// other (the sensitivities' right-hand sides): each entry as [`Self::solve`] gives it.
+    pub(super) fn solve_many(&mut self, rhs: &[f64], out: &mut [f64]) {
+        match &mut self.kind {
+            Factors::Undecided => out.fill(f64::NAN),
+            Factors::Dense(dense) => dense.solve_many(rhs, out),
+            Factors::Sparse(sparse) => {
+                let n = self.n.max(1);
+                for (rhs, out) in rhs.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+                    sparse.solve(rhs, out);
+                }
+            }
+        }
+    }
+
     /// Whether the factorisations are the sparse LU's.
     pub(super) fn is_sparse(&self) -> bool {
         matches!(self.kind, Factors::Sparse(_))
@@ -546,6 +561,43 @@ impl DenseInverse {
             for (entry, &lane) in out_rows.iter_mut().zip(sum.as_array()) {
                 *entry = lane;
             }
+        }
+    }
+}
+
+impl DenseInverse {
+    /// As [`Self::solve`] for the vectors laid one after the other in `rhs`, four at a time:
+    /// each block of `W⁻¹` is loaded once for the four, and every entry is summed in column
+    /// order as [`Self::solve`] sums it, so the results are its own to the bit.
+    pub(super) fn solve_many(&self, rhs: &[f64], out: &mut [f64]) {
+        let n = self.n.max(1);
+        let vectors = rhs.len() / n;
+        let mut first = 0;
+        while first + LANES <= vectors {
+            let rhs = &rhs[first * n..(first + LANES) * n];
+            let (a, rest) = rhs.split_at(n);
+            let (b, rest) = rest.split_at(n);
+            let (c, d) = rest.split_at(n);
+            for (block, rows) in self.blocks.chunks_exact(n).enumerate() {
+                let mut sums = [f64x4::ZERO; LANES];
+                for (column, &entry) in rows.iter().enumerate() {
+                    sums[0] += f64x4::splat(a[column]) * entry;
+                    sums[1] += f64x4::splat(b[column]) * entry;
+                    sums[2] += f64x4::splat(c[column]) * entry;
+                    sums[3] += f64x4::splat(d[column]) * entry;
+                }
+                for (k, sum) in sums.iter().enumerate() {
+                    let start = (first + k) * n + block * LANES;
+                    let end = ((first + k) * n + n).min(start + LANES);
+                    for (entry, &lane) in out[start..end].iter_mut().zip(sum.as_array()) {
+                        *entry = lane;
+                    }
+                }
+            }
+            first += LANES;
+        }
+        for k in first..vectors {
+            self.solve(&rhs[k * n..(k + 1) * n], &mut out[k * n..(k + 1) * n]);
         }
     }
 }

@@ -1,22 +1,24 @@
 //! Forward sensitivities carried alongside the state by TR-BDF2 (staggered, as CVODES's
 //! staggered corrector).
 //!
-//! A system that states parameters ([`OdeSystem::sensitivity_count`]) gives, for each, the
-//! right-hand side of its sensitivity equation `dsⱼ/dt = ∂f/∂x·sⱼ + ∂f/∂pⱼ`
-//! ([`OdeSystem::sensitivity_rhs`], one dual-number pass in a declared model). Once the state's
-//! step is accepted, each `sⱼ` is advanced over the same step by the same tableau, whose
-//! stage equations are linear in `sⱼ`:
+//! A system that states parameters ([`OdeSystem::sensitivity_count`]) gives the right-hand
+//! sides of their sensitivity equations `dsⱼ/dt = ∂f/∂x·sⱼ + ∂f/∂pⱼ`, all parameters in one
+//! call ([`OdeSystem::sensitivity_rhs`]; a declared model evaluates them exactly, by dual
+//! numbers). Once the state's step is accepted, each `sⱼ` is advanced over the same step by
+//! the same tableau, whose stage equations are linear in `sⱼ`:
 //!
 //! ```text
 //! S₂ = sₙ + d·h·(G₁ + G₂),            G₂ = g(t + γh, z₂, S₂)
 //! S₃ = sₙ + w·h·(G₁ + G₂) + d·h·G₃,   G₃ = g(t + h, xₙ₊₁, S₃)
 //! ```
 //!
-//! each solved by the state's simplified Newton iteration with its matrix `W`, which converges
-//! as fast as the state's did; an iteration that stalls (the Jacobian in `W` is old, or `W`
-//! was factorised for another step) is replaced by the exact solve with `I − d·h·J` at the
-//! stage point, `J` evaluated there. The slopes are taken from the stage equations, as the
-//! state's are. Dense output: the cubic Hermite interpolant through `sₙ`, `G₁`, `sₙ₊₁`, `G₃`.
+//! each solved by the state's simplified Newton iteration with its matrix `W`, which
+//! contracts on it as it did on the state: a first increment is judged with the state's
+//! contraction rate on that stage, as the state's own is. A stage whose iteration stalls
+//! (the Jacobian in `W` is old, or `W` was factorised for another step) is solved exactly
+//! instead, with `I − d·h·J` at the stage point, `J` evaluated there. The slopes are taken
+//! from the stage equations, as the state's are. Dense output: the cubic Hermite interpolant
+//! through `sₙ`, `G₁`, `sₙ₊₁`, `G₃`.
 //!
 //! The sensitivities' errors do not enter the step control: the steps, and so the state, are
 //! those of the same run without them, to the bit. Their accuracy is that of the method on
@@ -27,44 +29,69 @@ use super::{LinearSolver, NonFinite, Statistics, ensure_finite};
 use crate::system::OdeSystem;
 
 /// Simplified Newton iterations on one sensitivity stage before the exact solve takes over.
-const MAX_ITERATIONS: usize = 4;
-/// A stage is solved once its increment is below this, in its error norm: the sensitivities
-/// are not error-controlled, so their iteration error is kept well under the tolerance.
-const TOLERANCE: f64 = 1e-2;
-/// A contraction rate above this hands the stage to the exact solve.
-const SLOW_RATE: f64 = 0.3;
+const MAX_ITERATIONS: usize = 6;
+/// A stage is solved once its estimated iteration error is below this, in its error norm:
+/// the state's Newton tolerance (see [`super::trbdf2`]), so that each sensitivity is solved
+/// as closely as the state it follows.
+const TOLERANCE: f64 = 0.3;
+/// A contraction rate above this hands the stage to the exact solve: the iterations left
+/// would cost more than the exact Jacobian and its factorisation.
+const SLOW_RATE: f64 = 0.5;
 
-/// The sensitivities of a TR-BDF2 run and their work buffers.
+/// Where a parameter's stage iteration stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Progress {
+    /// Iterating, with the last increment's norm and the contraction rate judged so far.
+    Iterating {
+        previous: f64,
+        rate: f64,
+    },
+    Converged,
+    /// Too slow: to be solved exactly.
+    Stalled,
+}
+
+/// The sensitivities of a TR-BDF2 run and their work buffers, every vector `count·n`,
+/// parameter by parameter.
 #[derive(Debug, Clone)]
 pub(super) struct Sensitivities {
     count: usize,
     n: usize,
-    /// At the start of the step, parameter by parameter (`count·n`), and their slopes there.
+    /// At the start of the step, and their slopes there.
     s: Vec<f64>,
     g0: Vec<f64>,
-    /// The trapezoidal stage's slopes, per parameter.
+    /// The trapezoidal stage's slopes, and where the last step's were taken (`None` after a
+    /// start or a restart, where the slopes jumped): the history the stage-2 predictor
+    /// extrapolates from.
     g2: Vec<f64>,
-    /// At the new point, and their slopes.
+    g2_lag: Option<f64>,
+    /// At the new point (the stage iterate while a stage is solved), and their slopes.
     s_new: Vec<f64>,
     g3: Vec<f64>,
+    /// The stage's base, the system's right-hand sides at the iterate, the error weights
+    /// `1/(atol + rtol·|sⱼ|)` from the step's start, zeros.
     base: Vec<f64>,
+    slope: Vec<f64>,
+    weights: Vec<f64>,
+    zeros: Vec<f64>,
+    /// Every parameter's residual and increment.
     residual: Vec<f64>,
     increment: Vec<f64>,
-    slope: Vec<f64>,
-    zeros: Vec<f64>,
+    progress: Vec<Progress>,
     /// The exact Jacobian at a stage point and `I − d·h·J` factorised, for the stages the
     /// state's `W` does not solve.
     jacobian: JacobianWork,
     exact: IterationMatrix,
-    exact_ready: bool,
 }
 
-/// One stage of every parameter: where it is evaluated, and its factor `d·h`.
+/// One stage of every parameter: where it is evaluated, its factor `d·h`, and the
+/// contraction rate the state's Newton iteration showed on it with the same `W`.
 #[derive(Clone, Copy)]
 pub(super) struct Stage<'a> {
     pub(super) time: f64,
     pub(super) point: &'a [f64],
     pub(super) dh: f64,
+    pub(super) rate: f64,
 }
 
 /// The tolerances the sensitivities' norm uses.
@@ -77,28 +104,30 @@ pub(super) struct Tolerances {
 impl Sensitivities {
     /// Zero sensitivities of `count` parameters of a system of `n` states.
     pub(super) fn new(count: usize, n: usize, linear_solver: LinearSolver) -> Self {
-        let zeros = vec![0.0; count * n];
+        let all = vec![0.0; count * n];
         let one = vec![0.0; n];
         Self {
             count,
             n,
-            s: zeros.clone(),
-            g0: zeros.clone(),
-            g2: zeros.clone(),
-            s_new: zeros.clone(),
-            g3: zeros,
-            base: one.clone(),
-            residual: one.clone(),
-            increment: one.clone(),
-            slope: one.clone(),
-            zeros: one,
+            s: all.clone(),
+            g0: all.clone(),
+            g2: all.clone(),
+            g2_lag: None,
+            s_new: all.clone(),
+            g3: all.clone(),
+            base: all.clone(),
+            slope: all.clone(),
+            weights: all.clone(),
+            residual: all.clone(),
+            increment: all.clone(),
+            zeros: all,
+            progress: vec![Progress::Converged; count],
             jacobian: JacobianWork::new(n, None),
             exact: IterationMatrix::new(n, linear_solver),
-            exact_ready: false,
         }
     }
 
-    /// The sensitivities at the start of the current step (`count·n`, parameter by parameter).
+    /// The sensitivities at the start of the current step.
     pub(super) fn current(&self) -> &[f64] {
         &self.s
     }
@@ -129,15 +158,8 @@ impl Sensitivities {
         state: &[f64],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
-        let n = self.n;
-        for j in 0..self.count {
-            let (s, g) = (
-                &self.s[j * n..(j + 1) * n],
-                &mut self.g0[j * n..(j + 1) * n],
-            );
-            rhs(system, time, state, s, j, g, statistics)?;
-        }
-        Ok(())
+        self.g2_lag = None;
+        rhs(system, time, state, &self.s, &mut self.g0, statistics)
     }
 
     /// Advances every parameter's sensitivity over the step just accepted: the trapezoidal
@@ -152,126 +174,159 @@ impl Sensitivities {
         tolerances: Tolerances,
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
-        let n = self.n;
-        self.exact_ready = false;
-        for j in 0..self.count {
-            let range = j * n..(j + 1) * n;
-            for ((base, z), (&s, &g0)) in self
-                .base
-                .iter_mut()
-                .zip(&mut self.s_new[range.clone()])
-                .zip(self.s[range.clone()].iter().zip(&self.g0[range.clone()]))
-            {
-                *base = s + two.dh * g0;
-                *z = *base + two.dh * g0;
-            }
-            self.solve_stage(system, two, j, iteration, tolerances, statistics)?;
-            self.g2[range.clone()].copy_from_slice(&self.slope);
+        for (weight, &value) in self.weights.iter_mut().zip(&self.s) {
+            *weight = 1.0 / (tolerances.absolute + tolerances.relative * value.abs());
         }
-        self.exact_ready = false;
-        for j in 0..self.count {
-            let range = j * n..(j + 1) * n;
-            for ((base, z), ((&s, &g0), &g2)) in self
-                .base
-                .iter_mut()
-                .zip(&mut self.s_new[range.clone()])
-                .zip(
-                    self.s[range.clone()]
-                        .iter()
-                        .zip(&self.g0[range.clone()])
-                        .zip(&self.g2[range.clone()]),
-                )
-            {
-                *base = s + w_h * (g0 + g2);
-                *z = *base + three.dh * g2;
-            }
-            self.solve_stage(system, three, j, iteration, tolerances, statistics)?;
-            self.g3[range.clone()].copy_from_slice(&self.slope);
-            ensure_finite(&self.s_new[range], three.time)?;
+        // Each stage starts from its slope extrapolated linearly from the two latest (the
+        // last step's trapezoidal stage and the start for the trapezoidal stage, the start and
+        // that stage for the BDF2 stage): one increment then meets the tolerance where the
+        // previous slope alone, an error of O(h²), would take two.
+        let dh = two.dh;
+        let h = two.dh / super::trbdf2::D;
+        let t = three.time - h;
+        let lead = match self.g2_lag {
+            Some(lag) if lag > 0.0 => (two.time - t) / lag,
+            _ => 0.0,
+        };
+        for ((((base, z), &s), &g0), &g2) in self
+            .base
+            .iter_mut()
+            .zip(&mut self.s_new)
+            .zip(&self.s)
+            .zip(&self.g0)
+            .zip(&self.g2)
+        {
+            *base = s + dh * g0;
+            *z = *base + dh * (g0 + lead * (g0 - g2));
         }
-        Ok(())
+        self.solve_stage(system, two, iteration, statistics)?;
+        std::mem::swap(&mut self.g2, &mut self.slope);
+        self.g2_lag = Some(three.time - two.time);
+        let dh = three.dh;
+        let lead = (three.time - two.time) / (two.time - t);
+        for ((((base, z), &s), &g0), &g2) in self
+            .base
+            .iter_mut()
+            .zip(&mut self.s_new)
+            .zip(&self.s)
+            .zip(&self.g0)
+            .zip(&self.g2)
+        {
+            *base = s + w_h * (g0 + g2);
+            *z = *base + dh * (g2 + lead * (g2 - g0));
+        }
+        self.solve_stage(system, three, iteration, statistics)?;
+        std::mem::swap(&mut self.g3, &mut self.slope);
+        ensure_finite(&self.s_new, three.time).map_err(|bad| NonFinite {
+            index: bad.index % self.n.max(1),
+            ..bad
+        })
     }
 
-    /// Solves `z = base + d·h·g(stage, z)` for parameter `j`'s `z` (in `s_new`, holding its
-    /// start value), leaving the slope `(z − base)/(d·h)` in `slope`.
+    /// Solves `z = base + d·h·g(stage, z)` for every parameter's `z` (in `s_new`, holding its
+    /// start value), leaving the slopes `(z − base)/(d·h)` in `slope`.
     fn solve_stage<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         stage: Stage<'_>,
-        j: usize,
         iteration: &mut IterationMatrix,
-        tolerances: Tolerances,
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         let n = self.n;
-        let Stage { time, point, dh } = stage;
-        let mut previous = f64::INFINITY;
-        let mut converged = false;
-        for _ in 0..MAX_ITERATIONS {
-            let z = &self.s_new[j * n..(j + 1) * n];
-            rhs(system, time, point, z, j, &mut self.slope, statistics)?;
+        let Stage {
+            time,
+            point,
+            dh,
+            rate,
+        } = stage;
+        self.progress.fill(Progress::Iterating {
+            previous: f64::INFINITY,
+            rate: rate.clamp(1e-3, SLOW_RATE),
+        });
+        for count in 0..MAX_ITERATIONS {
+            rhs(
+                system,
+                time,
+                point,
+                &self.s_new,
+                &mut self.slope,
+                statistics,
+            )?;
             for (((r, &b), &g), &value) in self
                 .residual
                 .iter_mut()
                 .zip(&self.base)
                 .zip(&self.slope)
-                .zip(z)
+                .zip(&self.s_new)
             {
                 *r = b + dh * g - value;
             }
-            iteration.solve(&self.residual, &mut self.increment);
-            let z = &mut self.s_new[j * n..(j + 1) * n];
-            let mut sum = 0.0;
-            for (entry, &delta) in z.iter_mut().zip(&self.increment) {
-                *entry += delta;
-                let scaled = delta / (tolerances.absolute + tolerances.relative * entry.abs());
-                sum += scaled * scaled;
+            iteration.solve_many(&self.residual, &mut self.increment);
+            let mut iterating = false;
+            for j in 0..self.count {
+                let Progress::Iterating { previous, rate } = self.progress[j] else {
+                    continue;
+                };
+                let range = j * n..(j + 1) * n;
+                let mut sum = 0.0;
+                for ((entry, &delta), &weight) in self.s_new[range.clone()]
+                    .iter_mut()
+                    .zip(&self.increment[range.clone()])
+                    .zip(&self.weights[range])
+                {
+                    *entry += delta;
+                    let scaled = delta * weight;
+                    sum += scaled * scaled;
+                }
+                let norm = (sum / n.max(1) as f64).sqrt();
+                // The error after an increment is θ/(1 − θ) of it, θ the contraction rate:
+                // the state's at first, then the one measured here.
+                let theta = if count > 0 { norm / previous } else { rate };
+                self.progress[j] = if !norm.is_finite() || theta > SLOW_RATE {
+                    Progress::Stalled
+                } else if theta / (1.0 - theta) * norm <= TOLERANCE || norm == 0.0 {
+                    Progress::Converged
+                } else {
+                    iterating = true;
+                    Progress::Iterating {
+                        previous: norm,
+                        rate: theta,
+                    }
+                };
             }
-            let norm = (sum / n.max(1) as f64).sqrt();
-            if !norm.is_finite() {
+            if !iterating {
                 break;
             }
-            if norm <= TOLERANCE {
-                converged = true;
-                break;
-            }
-            if norm > SLOW_RATE * previous {
-                break;
-            }
-            previous = norm;
         }
-        if !converged {
-            self.solve_exactly(system, stage, j, statistics)?;
+        if self.progress.iter().any(|p| *p != Progress::Converged) {
+            self.solve_exactly(system, stage, statistics)?;
         }
         let inverse = 1.0 / dh;
-        let z = &self.s_new[j * n..(j + 1) * n];
-        for (out, (&value, &b)) in self.slope.iter_mut().zip(z.iter().zip(&self.base)) {
+        for ((out, &value), &b) in self.slope.iter_mut().zip(&self.s_new).zip(&self.base) {
             *out = (value - b) * inverse;
         }
         Ok(())
     }
 
-    /// The stage's linear equation `(I − d·h·J)·z = base + d·h·∂f/∂pⱼ` solved directly, `J`
-    /// the exact Jacobian at the stage point (evaluated and factorised once per stage for
-    /// every parameter).
+    /// The stage's linear equation `(I − d·h·J)·z = base + d·h·∂f/∂pⱼ` solved directly for
+    /// every parameter not converged, `J` the exact Jacobian at the stage point (evaluated
+    /// and factorised once for all).
     fn solve_exactly<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         stage: Stage<'_>,
-        j: usize,
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         let n = self.n;
-        let Stage { time, point, dh } = stage;
-        if !self.exact_ready {
-            self.jacobian
-                .evaluate(system, time, point, None, &mut statistics.rhs_evaluations)?;
-            statistics.jacobian_evaluations += 1;
-            statistics.sensitivity_factorisations += 1;
-            if !self.exact.factorise(&self.jacobian.matrix, dh) {
-                return Err(NonFinite { index: 0, time });
-            }
-            self.exact_ready = true;
+        let Stage {
+            time, point, dh, ..
+        } = stage;
+        self.jacobian
+            .evaluate(system, time, point, None, &mut statistics.rhs_evaluations)?;
+        statistics.jacobian_evaluations += 1;
+        statistics.sensitivity_factorisations += 1;
+        if !self.exact.factorise(&self.jacobian.matrix, dh) {
+            return Err(NonFinite { index: 0, time });
         }
         // g(z = 0) is ∂f/∂pⱼ alone.
         rhs(
@@ -279,16 +334,27 @@ impl Sensitivities {
             time,
             point,
             &self.zeros,
-            j,
             &mut self.slope,
             statistics,
         )?;
-        for ((r, &b), &g) in self.residual.iter_mut().zip(&self.base).zip(&self.slope) {
-            *r = b + dh * g;
+        for j in 0..self.count {
+            if self.progress[j] == Progress::Converged {
+                continue;
+            }
+            let range = j * n..(j + 1) * n;
+            let residual = &mut self.residual[range.clone()];
+            for ((r, &b), &g) in residual
+                .iter_mut()
+                .zip(&self.base[range.clone()])
+                .zip(&self.slope[range.clone()])
+            {
+                *r = b + dh * g;
+            }
+            let z = &mut self.s_new[range];
+            self.exact.solve(residual, z);
+            ensure_finite(z, time)?;
         }
-        let z = &mut self.s_new[j * n..(j + 1) * n];
-        self.exact.solve(&self.residual, z);
-        ensure_finite(z, time)
+        Ok(())
     }
 
     /// Makes the new point's sensitivities and slopes the current ones.
@@ -303,20 +369,21 @@ impl Sensitivities {
     }
 }
 
-/// `g = ∂f/∂x·s + ∂f/∂pⱼ` at `(time, state)` from the system, counted; a system that does
-/// not give it, or gives a non-finite value, is a non-finite sensitivity.
+/// Every parameter's `gⱼ = ∂f/∂x·sⱼ + ∂f/∂pⱼ` at `(time, state)` from the system, counted
+/// per parameter; a system that does not give them is a non-finite sensitivity (a
+/// non-finite value carries into the stage's result, which is checked).
 fn rhs<S: OdeSystem + ?Sized>(
     system: &S,
     time: f64,
     state: &[f64],
-    direction: &[f64],
-    parameter: usize,
+    directions: &[f64],
     out: &mut [f64],
     statistics: &mut Statistics,
 ) -> Result<(), NonFinite> {
-    statistics.sensitivity_evaluations += 1;
-    if !system.sensitivity_rhs(time, state, direction, parameter, out) {
-        return Err(NonFinite { index: 0, time });
+    statistics.sensitivity_evaluations += system.sensitivity_count();
+    if system.sensitivity_rhs(time, state, directions, out) {
+        Ok(())
+    } else {
+        Err(NonFinite { index: 0, time })
     }
-    ensure_finite(out, time)
 }

@@ -53,7 +53,7 @@ use crate::system::OdeSystem;
 /// `γ = 2 − √2`: the node of the trapezoidal stage.
 const GAMMA: f64 = 2.0 - std::f64::consts::SQRT_2;
 /// `d = γ/2`: the diagonal of the tableau.
-const D: f64 = GAMMA / 2.0;
+pub(super) const D: f64 = GAMMA / 2.0;
 /// `w = √2/4 = (1 − d)/2`.
 const W: f64 = std::f64::consts::SQRT_2 / 4.0;
 /// `b − b̂`: the error weights.
@@ -138,8 +138,10 @@ struct Method {
     /// The error factor `θ/(1 − θ)` of the last Newton iteration (1 after a failure or a new
     /// Jacobian), from which the next iteration judges its first increment.
     contraction: f64,
-    /// The start and size of the step last attempted.
+    /// The start and size of the step last attempted, and its stages' Newton contraction
+    /// rates (the carried factor where a stage converged at its first increment).
     attempted: (f64, f64),
+    stage_rates: (f64, f64),
     /// The forward sensitivities, when the system states parameters.
     sensitivities: Option<Sensitivities>,
 }
@@ -172,6 +174,7 @@ impl Method {
             last_rate: 0.0,
             contraction: 1.0,
             attempted: (0.0, 0.0),
+            stage_rates: (0.0, 0.0),
             sensitivities: None,
         }
     }
@@ -241,6 +244,17 @@ impl Method {
         }
         *contraction = 1.0;
         Ok(Newton::Failed)
+    }
+
+    /// The contraction rate a stage showed: measured where it took two increments or more,
+    /// else the one implied by the error factor `θ/(1 − θ)` it was judged with (what
+    /// [`Method::solve_stage`] leaves in `contraction`).
+    fn judged_rate(rate: f64, contraction: f64) -> f64 {
+        if rate > 0.0 {
+            rate
+        } else {
+            contraction / (1.0 + contraction)
+        }
     }
 
     /// A failed stage: the retry, with a fresh Jacobian at the same step if the old one may
@@ -409,6 +423,7 @@ impl StepMethod for Method {
             Newton::Converged { rate } => rate,
             Newton::Failed => return Ok(self.failure()),
         };
+        let judged_2 = Self::judged_rate(rate_2, self.contraction);
 
         // The BDF2 stage to t + h.
         let wh = W * h;
@@ -433,6 +448,7 @@ impl StepMethod for Method {
             Newton::Converged { rate } => rate,
             Newton::Failed => return Ok(self.failure()),
         };
+        self.stage_rates = (judged_2, Self::judged_rate(rate_3, self.contraction));
         self.last_rate = rate_2.max(rate_3);
         ensure_finite(&self.x_new, t + h)?;
 
@@ -467,11 +483,13 @@ impl StepMethod for Method {
                     time: t + GAMMA * h,
                     point: &self.z2,
                     dh,
+                    rate: self.stage_rates.0,
                 },
                 Stage {
                     time: t_end_eval,
                     point: &self.x_new,
                     dh,
+                    rate: self.stage_rates.1,
                 },
             );
             let tolerances = Tolerances {

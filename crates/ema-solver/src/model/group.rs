@@ -21,7 +21,7 @@ use super::handles::{BasedSlotWriter, Slot, SlotKind, SlotRecorder};
 use super::model::Model;
 use super::part::{DynPart, ModelScalar};
 use super::{PinnedPartList, SlotTable};
-use crate::scalar::{Dual64, Scalar};
+use crate::scalar::{Dual64, DualLanes, Scalar};
 use core::fmt::Debug;
 use core::marker::PhantomData;
 
@@ -39,6 +39,8 @@ pub trait PartGroup: Debug + Send + Sync {
     fn evaluate_real(&self, frame: &mut Frame<'_, f64>);
     /// Evaluates the group on the model's frame, in dual numbers.
     fn evaluate_dual(&self, frame: &mut Frame<'_, Dual64>);
+    /// Evaluates the group on the model's frame, in dual numbers of several tangents.
+    fn evaluate_lanes(&self, frame: &mut Frame<'_, DualLanes>);
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn PartGroup>;
 }
@@ -312,6 +314,9 @@ where
     fn evaluate_dual(&self, frame: &mut Frame<'_, Dual64>) {
         self.run(frame)
     }
+    fn evaluate_lanes(&self, frame: &mut Frame<'_, DualLanes>) {
+        self.run(frame)
+    }
     fn clone_box(&self) -> Box<dyn PartGroup> {
         Box::new(self.clone())
     }
@@ -471,5 +476,12 @@ impl GroupScalar for Dual64 {
     #[inline(always)]
     fn run_group(group: &dyn PartGroup, frame: &mut Frame<'_, Self>) {
         group.evaluate_dual(frame)
+    }
+}
+
+impl GroupScalar for DualLanes {
+    #[inline(always)]
+    fn run_group(group: &dyn PartGroup, frame: &mut Frame<'_, Self>) {
+        group.evaluate_lanes(frame)
     }
 }

@@ -1145,23 +1145,45 @@ impl Model {
     /// [`ModelError::NotAParameter`] when no part reads `key` as a parameter (listing the
     /// keys that are).
     pub fn with_parameter_tangent(&self, key: &str, tangent: f64) -> Result<Model, ModelError> {
+        self.with_parameter_tangents(&[(key.to_owned(), tangent)])
+    }
+
+    /// The model with the tangent of each `(key, tangent)` of `seeds` in its own lane, the
+    /// first in lane 0 (at most [`crate::scalar::TANGENT_LANES`]), zero on every other
+    /// parameter: one [`crate::scalar::DualLanes`] evaluation differentiates by them all.
+    ///
+    /// # Errors
+    /// [`ModelError::NotAParameter`] for a key no part reads as a parameter (listing the keys
+    /// that are); [`ModelError::TooLarge`] for more seeds than lanes.
+    pub fn with_parameter_tangents(&self, seeds: &[(String, f64)]) -> Result<Model, ModelError> {
+        if seeds.len() > crate::scalar::TANGENT_LANES {
+            return Err(ModelError::TooLarge {
+                what: "seeded parameters",
+                count: seeds.len(),
+                capacity: crate::scalar::TANGENT_LANES,
+            });
+        }
         let mut model = self.clone();
-        let mut found = false;
+        let mut found = vec![false; seeds.len()];
         for declared in &mut model.parts {
             let set = declared.parameter_set.clone();
             declared.part.visit_parameters(&mut |local, parameter| {
-                let seeded = scoped_key(&set, local) == key;
-                found |= seeded;
-                *parameter = parameter.with_tangent(if seeded { tangent } else { 0.0 });
+                let key = scoped_key(&set, local);
+                *parameter = match seeds.iter().position(|(k, _)| *k == key) {
+                    Some(lane) => {
+                        found[lane] = true;
+                        parameter.seeded(seeds[lane].1, lane as u8)
+                    }
+                    None => parameter.seeded(0.0, 0),
+                };
             });
         }
-        if found {
-            Ok(model)
-        } else {
-            Err(ModelError::NotAParameter {
-                key: key.to_owned(),
+        match found.iter().position(|f| !f) {
+            None => Ok(model),
+            Some(missing) => Err(ModelError::NotAParameter {
+                key: seeds[missing].0.clone(),
                 keys: self.parameter_keys(),
-            })
+            }),
         }
     }
 }

@@ -23,6 +23,8 @@ use crate::scalar::Scalar;
 pub struct Parameter {
     value: f64,
     tangent: f64,
+    /// The tangent lane of a [`crate::scalar::DualLanes`] evaluation it is seeded in.
+    lane: u8,
 }
 
 impl Parameter {
@@ -31,6 +33,7 @@ impl Parameter {
         Self {
             value,
             tangent: 0.0,
+            lane: 0,
         }
     }
 
@@ -46,11 +49,19 @@ impl Parameter {
         self.tangent
     }
 
-    /// The same value with the tangent `tangent`.
+    /// The same value with the tangent `tangent` in lane 0.
     pub const fn with_tangent(self, tangent: f64) -> Self {
+        self.seeded(tangent, 0)
+    }
+
+    /// The same value with the tangent `tangent` in tangent lane `lane` (below
+    /// [`crate::scalar::TANGENT_LANES`]; a [`crate::scalar::Dual64`] evaluation has one
+    /// lane and ignores it).
+    pub const fn seeded(self, tangent: f64, lane: u8) -> Self {
         Self {
             value: self.value,
             tangent,
+            lane,
         }
     }
 
@@ -58,7 +69,7 @@ impl Parameter {
     /// numbers.
     #[inline(always)]
     pub fn at<S: Scalar>(self) -> S {
-        S::with_tangent(self.value, self.tangent)
+        S::with_tangent(self.value, self.tangent, usize::from(self.lane))
     }
 }
 
@@ -85,6 +96,10 @@ mod tests {
         assert_eq!((d.re, d.eps), (2.5, 1.0));
         let y = Dual64::new(3.0, 0.0) * p.at::<Dual64>();
         assert_eq!((y.re, y.eps), (7.5, 3.0));
+        let lane = Parameter::new(2.5)
+            .seeded(1.0, 2)
+            .at::<crate::scalar::DualLanes>();
+        assert_eq!(crate::scalar::tangents_of(&lane), [0.0, 0.0, 1.0, 0.0]);
         assert_eq!(Parameter::from(4.0).tangent(), 0.0);
     }
 }

@@ -10,7 +10,7 @@
 use super::frame::{Frame, Workspace};
 use super::handles::StateId;
 use super::parameter::ParameterVisitor;
-use crate::scalar::{Dual64, Probe, Scalar, constant};
+use crate::scalar::{Dual64, DualLanes, Probe, Scalar, constant};
 use core::any::Any;
 use core::cell::RefCell;
 use core::fmt::Debug;
@@ -242,6 +242,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn evaluate_dual(&self, frame: &mut Frame<'_, Dual64>);
     /// [`Part::evaluate`] in the recording scalar.
     fn evaluate_probe(&self, frame: &mut Frame<'_, Probe>);
+    /// [`Part::evaluate`] in dual numbers of several tangents.
+    fn evaluate_lanes(&self, frame: &mut Frame<'_, DualLanes>);
     /// As [`Part::stored_energy`], in `f64`.
     fn stored_energy_real(&self, frame: &Frame<'_, f64>) -> f64;
     /// As [`Part::stored_energy`], in dual numbers.
@@ -254,6 +256,8 @@ pub trait DynPart: Debug + Send + Sync {
     fn powers_dual(&self, frame: &Frame<'_, Dual64>, powers: &mut [Dual64]);
     /// As [`Part::powers`], in the recording scalar.
     fn powers_probe(&self, frame: &Frame<'_, Probe>, powers: &mut [Probe]);
+    /// As [`Part::powers`], in dual numbers of several tangents.
+    fn powers_lanes(&self, frame: &Frame<'_, DualLanes>, powers: &mut [DualLanes]);
     /// As [`Part::energy`].
     fn energy(&self) -> Vec<Energy>;
     /// As [`Part::simplified`], boxed.
@@ -290,6 +294,9 @@ impl<P: Part> DynPart for P {
     fn evaluate_probe(&self, frame: &mut Frame<'_, Probe>) {
         self.evaluate(frame)
     }
+    fn evaluate_lanes(&self, frame: &mut Frame<'_, DualLanes>) {
+        self.evaluate(frame)
+    }
     fn stored_energy_real(&self, frame: &Frame<'_, f64>) -> f64 {
         Part::stored_energy(self, frame)
     }
@@ -306,6 +313,9 @@ impl<P: Part> DynPart for P {
         Part::powers(self, frame, powers)
     }
     fn powers_probe(&self, frame: &Frame<'_, Probe>, powers: &mut [Probe]) {
+        Part::powers(self, frame, powers)
+    }
+    fn powers_lanes(&self, frame: &Frame<'_, DualLanes>, powers: &mut [DualLanes]) {
         Part::powers(self, frame, powers)
     }
     fn energy(&self) -> Vec<Energy> {
@@ -376,6 +386,12 @@ thread_local! {
     static REAL_WORKSPACE: RefCell<Workspace<f64>> = const { RefCell::new(Workspace::filled(0.0)) };
     static DUAL_WORKSPACE: RefCell<Workspace<Dual64>> =
         const { RefCell::new(Workspace::filled(Dual64 { re: 0.0, eps: 0.0 })) };
+    static LANES_WORKSPACE: RefCell<Workspace<DualLanes>> = const {
+        RefCell::new(Workspace::filled(DualLanes {
+            re: 0.0,
+            eps: num_dual::Derivative(None),
+        }))
+    };
 }
 
 /// `with` on the workspace in `cell`, or on a fresh one when that is borrowed (a nested
@@ -432,6 +448,21 @@ impl ModelScalar for Dual64 {
     #[inline(always)]
     fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
         in_workspace(&DUAL_WORKSPACE, with)
+    }
+}
+
+impl ModelScalar for DualLanes {
+    #[inline(always)]
+    fn run(part: &dyn DynPart, frame: &mut Frame<'_, Self>) {
+        part.evaluate_lanes(frame)
+    }
+    #[inline(always)]
+    fn powers(part: &dyn DynPart, frame: &Frame<'_, Self>, powers: &mut [Self]) {
+        part.powers_lanes(frame, powers)
+    }
+    #[inline(always)]
+    fn with_workspace(with: impl FnOnce(&mut Workspace<Self>)) {
+        in_workspace(&LANES_WORKSPACE, with)
     }
 }
 
