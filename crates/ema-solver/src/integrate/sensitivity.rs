@@ -105,7 +105,7 @@ impl Sensitivities {
     /// Zero sensitivities of `count` parameters of a system of `n` states.
     pub(super) fn new(count: usize, n: usize, linear_solver: LinearSolver) -> Self {
         let all = vec![0.0; count * n];
-        let one = vec![0.0; n];
+
         Self {
             count,
             n,

@@ -9,10 +9,11 @@
 //!   `p = lo + (hi − lo)·(1 + sin q)/2` (MINUIT's and lmfit's transformation): every trial is
 //!   inside the bounds, and the Jacobian is `∂r/∂p·dp/dq`.
 //! * **Weights**: each channel's residuals are weighted by `1/σ²`. A channel whose weight is
-//!   not given starts at `1/mean(y²)` (every channel counts alike), then `σ²` is estimated
-//!   from the residuals at the estimate and the fit repeated from there until the weights
-//!   move by less than 10 % (at most four passes): the maximum-likelihood weights of
-//!   channels with independent Gaussian noise of unknown variances.
+//!   not given starts from the noise its samples show, `σ² = mean((yₖ₊₁ − 2yₖ + yₖ₋₁)²)/6`
+//!   (white noise on a signal smooth at the sampling rate), then `σ²` is estimated from the
+//!   residuals at the estimate and the fit repeated from there until the weights move by
+//!   less than 10 % (at most four passes): the maximum-likelihood weights of channels with
+//!   independent Gaussian noise of unknown variances.
 //! * **Starts**: the parameter set's values, and `starts − 1` more from a Latin hypercube in
 //!   the bounds (seeded); the first pass runs from each, the best continues.
 //! * **Result**: the estimate, its statistics ([`super::statistics`]) from the exact Jacobian
@@ -102,6 +103,9 @@ pub struct FitReport {
     pub stop_reason: String,
     /// Levenberg–Marquardt iterations (Jacobians), over every start and pass.
     pub iterations: usize,
+    /// Each optimisation run: the weighting pass (0 for the starts'), its iterations and why
+    /// it stopped.
+    pub passes: Vec<(usize, usize, String)>,
     /// Runs of the model: plain and with sensitivities.
     pub simulations: usize,
     /// Of `simulations`, those with sensitivities.
@@ -414,10 +418,12 @@ fn optimise(
     };
     // Tolerances above round-off: each residual is a run whose steps, and so whose last
     // digits, change with the parameters.
+    // (The cost of N weighted residuals is about N at the optimum, and a relative change of
+    // 1e-7 of it is a step of under a tenth of a standard error.)
     let (problem, report) = LevenbergMarquardt::new()
-        .with_ftol(1e-10)
-        .with_xtol(1e-8)
-        .with_gtol(1e-10)
+        .with_ftol(1e-7)
+        .with_xtol(1e-7)
+        .with_gtol(1e-8)
         .with_patience(30)
         .minimize(problem);
     let (converged, reason) = termination(
@@ -435,6 +441,20 @@ fn optimise(
     let last = problem.last_jacobian.into_inner();
     let at_estimate = last.filter(|(q, _)| *q == problem.q);
     (pass, at_estimate)
+}
+
+/// The variance of the white noise on the samples `y` of a signal smooth at the sampling
+/// rate: a second difference cancels the signal and holds the noise with a variance six
+/// times its own. A channel without noise (a constant) gets its mean square, or 1.
+fn sample_noise_variance(y: &[f64]) -> f64 {
+    let differences = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).powi(2));
+    let count = y.len().saturating_sub(2).max(1) as f64;
+    let variance = differences.sum::<f64>() / (6.0 * count);
+    if variance > 0.0 && variance.is_finite() {
+        return variance;
+    }
+    let mean_square = y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64;
+    if mean_square > 0.0 { mean_square } else { 1.0 }
 }
 
 /// A small counter-based generator for the Latin hypercube: SplitMix64.
@@ -559,9 +579,16 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         request.seed,
     ));
     let budget = request.max_iterations;
+    let mut passes = Vec::new();
     let mut best: Option<(Pass, Option<(DVector<f64>, TraceRun)>)> = None;
     for point in &starts {
+        let before = context.counters.borrow().iterations;
         let outcome = optimise(&context, point, &weights, budget);
+        passes.push((
+            0,
+            context.counters.borrow().iterations - before,
+            outcome.0.reason.clone(),
+        ));
         if best.as_ref().is_none_or(|(b, _)| outcome.0.cost < b.cost) {
             best = Some(outcome);
         }
@@ -574,7 +601,7 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         });
     };
     let p = context.keys.len();
-    for _ in 1..MAX_PASSES {
+    for number in 1..MAX_PASSES {
         let run = match &at_estimate {
             Some((_, run)) => run.clone(),
             None => context.run(&pass.values, false, &[])?.0,
@@ -601,7 +628,13 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
             break;
         }
         let values = pass.values.clone();
+        let before = context.counters.borrow().iterations;
         (pass, at_estimate) = optimise(&context, &values, &weights, budget);
+        passes.push((
+            number,
+            context.counters.borrow().iterations - before,
+            pass.reason.clone(),
+        ));
     }
     let run = match at_estimate {
         Some((_, run)) => run,
@@ -707,6 +740,7 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         converged: pass.converged,
         stop_reason: pass.reason,
         iterations: counters.iterations,
+        passes,
         simulations: counters.simulations,
         sensitivity_runs: counters.sensitivity_runs,
         wall_time_s: started.elapsed().as_secs_f64(),
