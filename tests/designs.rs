@@ -15,6 +15,13 @@ mod direct_drive;
 #[allow(dead_code)]
 mod tandem_panels;
 
+/// The fleets of chains the benchmarks measure (`fleet(n)`: n geared chains in pairs on
+/// shared surfaces, each under its own aerodynamic load).
+#[path = "../crates/ema-bench/src/designs.rs"]
+#[allow(dead_code)]
+mod bench_designs;
+use bench_designs::fleet;
+
 use ema::system::analysis::{self, LinearOptions, LoopPoint};
 use ema::system::design::{BuildOptions, Design};
 use ema::system::faults::FaultSchedule;
@@ -279,55 +286,6 @@ fn the_margins_of_either_chains_loop_are_the_same_and_a_bode_pair_is_named() {
     assert!(error.to_string().contains("position_command"), "{error}");
 }
 
-/// `chains` geared chains, two on each of `chains / 2` surfaces of the reference's inertia,
-/// each surface under its own aerodynamic load: an aircraft's set of actuators.
-fn fleet(chains: usize) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad, Mass};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::{ChainKind, ParameterSets};
-    let p = EmaParameters::default();
-    let mut sets = ParameterSets::shared(p);
-    for c in 0..chains {
-        sets = sets.with_set(&format!("chain{c}"), p);
-    }
-    Design::new("fleet", sets, move |m, cx| {
-        let position_command = m.input("position_command");
-        let command_rate = m.input("command_rate");
-        let external_force = m.input("external_force");
-        let s = cx.parameters("")?.structure;
-        for surface in 0..chains / 2 {
-            let name = format!("surface{surface}");
-            let node = m.add(
-                &name,
-                Mass::new(s.surface_mass(), "structure.surface_inertia")?,
-                (),
-            )?;
-            for side in 0..2 {
-                let chain = format!("chain{}", 2 * surface + side);
-                let connections = ChainConnections {
-                    position_command,
-                    command_rate,
-                    surface: Some(node),
-                };
-                m.scoped(&chain, |m| {
-                    cx.drive_chain(m, &chain, ChainKind::Geared, connections)
-                })?;
-            }
-            let load = AerodynamicConnections {
-                surface: node,
-                external_force,
-                constant_external_force: 0.0,
-            };
-            m.add(
-                &format!("{name}_aero"),
-                AerodynamicLoad::new(s.aero_stiffness)?,
-                load,
-            )?;
-        }
-        Ok(())
-    })
-}
-
 /// Ten chains on five surfaces (130 states, about 150 signals) run the step and the modes;
 /// each surface pair behaves as the redundant pair does.
 #[test]
@@ -509,43 +467,15 @@ impl ema::solver::model::Part for SurfaceDamper {
 
 /// The reference with a [`SurfaceDamper`] on its surface.
 fn with_damper(audited: bool) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::ChainKind;
-    let p = EmaParameters::default();
-    Design::new(
-        "damped",
-        Design::reference(&p).parameters().clone(),
-        move |m, cx| {
-            let p = *cx.parameters("")?;
-            let connections = ChainConnections {
-                position_command: m.input("position_command"),
-                command_rate: m.input("command_rate"),
-                surface: None,
-            };
-            let external_force = m.input("external_force");
-            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
-            let load = AerodynamicConnections {
-                surface: chain.surface,
-                external_force,
-                constant_external_force: p.load.external_force,
-            };
-            m.add(
-                "aero",
-                AerodynamicLoad::new(p.structure.aero_stiffness)?,
-                load,
-            )?;
-            m.part(
-                "damper",
-                SurfaceDamper {
-                    node: chain.surface,
-                    damping: 2e4,
-                    audited,
-                },
-            );
-            Ok(())
-        },
-    )
+    Design::reference_with("damped", &EmaParameters::default(), move |m, reference| {
+        let damper = SurfaceDamper {
+            node: reference.chain.surface,
+            damping: 2e4,
+            audited,
+        };
+        m.part("damper", damper);
+        Ok(())
+    })
 }
 
 /// A part that exchanges power without stating it is named beside the residual, which then
@@ -623,47 +553,17 @@ impl ema::solver::model::Part for Lag {
 
 /// The reference with a [`Lag`] of its aerodynamic force.
 fn with_lag(time_constant: f64, declares_read: bool) -> Design {
-    use ema::structure::{AerodynamicConnections, AerodynamicLoad};
-    use ema::system::chain::ChainConnections;
-    use ema::system::design::ChainKind;
-    let p = EmaParameters::default();
-    Design::new(
-        "lagged",
-        Design::reference(&p).parameters().clone(),
-        move |m, cx| {
-            let p = *cx.parameters("")?;
-            let connections = ChainConnections {
-                position_command: m.input("position_command"),
-                command_rate: m.input("command_rate"),
-                surface: None,
-            };
-            let external_force = m.input("external_force");
-            let chain = cx.drive_chain(m, "", ChainKind::Geared, connections)?;
-            let load = AerodynamicConnections {
-                surface: chain.surface,
-                external_force,
-                constant_external_force: p.load.external_force,
-            };
-            let aero_force = m.add(
-                "aero",
-                AerodynamicLoad::new(p.structure.aero_stiffness)?,
-                load,
-            )?;
-            let state = m.state("lag", "filtered");
-            let output = m.signal("lag", "output");
-            m.part(
-                "lag",
-                Lag {
-                    input: aero_force,
-                    output,
-                    state,
-                    time_constant,
-                    declares_read,
-                },
-            );
-            Ok(())
-        },
-    )
+    Design::reference_with("lagged", &EmaParameters::default(), move |m, reference| {
+        let lag = Lag {
+            input: reference.aero_force,
+            output: m.signal("lag", "output"),
+            state: m.state("lag", "filtered"),
+            time_constant,
+            declares_read,
+        };
+        m.part("lag", lag);
+        Ok(())
+    })
 }
 
 /// A part with a state of its own joins any analysis: the lag reads the aerodynamic force

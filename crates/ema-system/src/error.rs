@@ -98,6 +98,27 @@ pub enum EmaError {
         #[source]
         error: Box<EmaError>,
     },
+    /// An error in a model file, with where it is: the file (when there is one), the 1-based
+    /// line and column, and the key (its path in the document, `part[3].surface`).
+    #[error(
+        "model file{}{}{}: {error}",
+        path.as_ref().map(|p| format!(" {}", shown(p))).unwrap_or_default(),
+        location(*line, *column),
+        if key.is_empty() { String::new() } else { format!(", `{}`", shown(key)) }
+    )]
+    ModelFile {
+        /// The file, when the document came from one.
+        path: Option<String>,
+        /// 1-based line of the offending key.
+        line: Option<usize>,
+        /// 1-based column (in characters) on that line.
+        column: Option<usize>,
+        /// The key's path in the document (`part[3].surface`; empty for the document).
+        key: String,
+        /// What is wrong there.
+        #[source]
+        error: Box<EmaError>,
+    },
     /// A command-profile file that cannot be used.
     #[error(
         "command profile{}{}: {}",
@@ -164,7 +185,7 @@ pub enum EmaError {
     /// Margins asked of a loop that is unstable closed: they mean nothing there.
     #[error(
         "the closed {} is unstable: {} with Re λ > 0 ({} 1/s), so gain and phase margins are \
-         not meaningful (see the modes)",
+         not meaningful (see the closed-loop modes)",
         shown(loop_name),
         count_poles(poles.iter().map(|p| p.1)),
         poles.iter().map(|p| eigenvalue_text(p.0, p.1)).collect::<Vec<_>>().join(", ")
@@ -244,7 +265,9 @@ impl EmaError {
     /// caller matches on to learn the kind of problem.
     pub fn root(&self) -> &EmaError {
         match self {
-            EmaError::ParameterFile { error, .. } => error.root(),
+            EmaError::ParameterFile { error, .. } | EmaError::ModelFile { error, .. } => {
+                error.root()
+            }
             other => other,
         }
     }
@@ -280,6 +303,18 @@ impl EmaError {
                     key: prefixed(&p.key),
                     ..p
                 })
+            }
+            // An option named by a parameter key (`thermal.enabled`).
+            EmaError::InvalidOption {
+                name,
+                value,
+                allowed,
+            } if SECTIONS.iter().any(|s| name.starts_with(&format!("{s}."))) => {
+                EmaError::InvalidOption {
+                    name: prefixed(&name),
+                    value,
+                    allowed,
+                }
             }
             other => other,
         }
