@@ -56,6 +56,17 @@ pub trait OdeSystem {
         let _ = (time, state, out);
     }
 
+    /// Writes the gradient `∂g_k/∂x` of switching function `index` at `(time, state)` into
+    /// `out` (`dimension()` long) and returns `true`; or returns `false` (the default) when
+    /// the system does not give it. Where the right-hand side jumps as `g_k` changes sign,
+    /// the forward sensitivities jump too (the crossing's time depends on the parameters),
+    /// by `(f⁺ − f⁻)·(∂g_k/∂x·sⱼ)/(∂g_k/∂x·f⁻)`: a system that states switching functions
+    /// and sensitivities gives these gradients, or its sensitivity run is refused.
+    fn switching_gradient(&self, time: f64, state: &[f64], index: usize, out: &mut [f64]) -> bool {
+        let _ = (time, state, index, out);
+        false
+    }
+
     /// Number of parameters whose forward sensitivities `sⱼ = ∂x/∂pⱼ` the system states (none
     /// by default). TR-BDF2 integrates them alongside the state, from zero at the start (an
     /// initial state that does not depend on the parameters), with

@@ -479,6 +479,16 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
         }
     }
 
+    fn switching_gradient(&self, _time: f64, state: &[f64], index: usize, out: &mut [f64]) -> bool {
+        match self.flanks.get(index / ContactFlanks::COUNT) {
+            Some(flanks) if out.len() == state.len() => {
+                flanks.write_gradient(out);
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// The Jacobian with every clearance closed: at rest a nut floats inside its clearance,
     /// and the contact's spring, which sets the fastest mode once the nut is loaded, is not
     /// seen.

@@ -74,6 +74,17 @@ impl ContactFlanks {
             *lower = deflection + self.half_gap;
         }
     }
+
+    /// Writes the gradient of either flank (the deflection's coefficients: both flanks are
+    /// `δ ∓ α`) into `out`, zero elsewhere.
+    pub(crate) fn write_gradient(&self, out: &mut [f64]) {
+        out.fill(0.0);
+        for &(index, c) in &self.coefficients {
+            if let Some(slot) = out.get_mut(index) {
+                *slot = c;
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -216,6 +216,20 @@ pub(super) trait StepMethod {
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite>;
 
+    /// Told that the switching functions `crossed` changed sign in the step just accepted,
+    /// which ended at `time`: a method that carries sensitivities adds their jumps there (see
+    /// [`OdeSystem::switching_gradient`]). By default nothing.
+    fn switched<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        crossed: &[usize],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        let _ = (system, time, crossed, statistics);
+        Ok(())
+    }
+
     /// Told of every accepted step `step` with error `error`; may cap the next step
     /// (returned). By default it does not.
     fn accepted(&mut self, time: f64, step: f64, error: f64, next: f64) -> f64 {
@@ -290,6 +304,22 @@ impl<M: StepMethod> AdaptiveStepper<M> {
         } else {
             Switching::none()
         };
+        if method.sensitivities().is_some() && system.switching_count() > 0 {
+            // Sensitivities jump where the right-hand side does: without the switching
+            // functions' gradients they would be silently wrong past the first crossing.
+            let mut gradient = vec![0.0; system.dimension()];
+            let given = (0..system.switching_count())
+                .all(|k| system.switching_gradient(first, start.state, k, &mut gradient));
+            if !given {
+                return Err(SolverError::InvalidOption {
+                    name: "sensitivities",
+                    value: system.switching_count() as f64,
+                    allowed: "a system with switching functions that gives their gradients \
+                              (OdeSystem::switching_gradient): its sensitivities jump where \
+                              its right-hand side does",
+                });
+            }
+        }
         Ok(Self {
             controller: method.controller(),
             method,
@@ -436,6 +466,9 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
             if self.switching.crossed(system, t_new, method.new_state()) {
                 // A new regime: a new Jacobian, and no memory of the old one's errors.
                 method.regime_changed();
+                method
+                    .switched(system, t_new, &self.switching.crossings, statistics)
+                    .map_err(|bad| bad.into_error(system, step))?;
                 self.old_error = MIN_OLD_ERROR;
             }
             self.next_step = Some(method.accepted(t, step, error, h_next).min(limits.max_step));
@@ -549,6 +582,8 @@ struct Switching {
     start: Vec<f64>,
     end: Vec<f64>,
     state: Vec<f64>,
+    /// The functions that changed sign over the step just accepted.
+    crossings: Vec<usize>,
 }
 
 impl Switching {
@@ -558,6 +593,7 @@ impl Switching {
             start: Vec::new(),
             end: Vec::new(),
             state: Vec::new(),
+            crossings: Vec::new(),
         }
     }
 
@@ -571,6 +607,7 @@ impl Switching {
             } else {
                 vec![0.0; state.len()]
             },
+            crossings: Vec::with_capacity(count),
         };
         switching.reset(system, time, state);
         switching
@@ -625,10 +662,13 @@ impl Switching {
             return false;
         }
         system.switching(time, state, &mut self.end);
-        self.start
-            .iter()
-            .zip(&self.end)
-            .any(|(&a, &b)| (a > 0.0) != (b > 0.0))
+        self.crossings.clear();
+        for (k, (&a, &b)) in self.start.iter().zip(&self.end).enumerate() {
+            if (a > 0.0) != (b > 0.0) {
+                self.crossings.push(k);
+            }
+        }
+        !self.crossings.is_empty()
     }
 
     /// The step just accepted became the current one.

@@ -20,6 +20,12 @@
 //! from the stage equations, as the state's are. Dense output: the cubic Hermite interpolant
 //! through `sₙ`, `G₁`, `sₙ₊₁`, `G₃`.
 //!
+//! Where the right-hand side jumps across a switching function `g` (a contact's damper
+//! engaging), the crossing's time `τ` moves with the parameters, `dτ/dpⱼ = −g'·sⱼ/(g'·f⁻)`
+//! (`g' = ∂g/∂x`), and each sensitivity jumps by `(f⁺ − f⁻)·g'·sⱼ/(g'·f⁻)`: added at the end of
+//! the short step that crosses it, with `f⁻` and `sⱼ` from its start and `f⁺` at its end (the
+//! step is a sliver, so the error is of its length).
+//!
 //! The sensitivities' errors do not enter the step control: the steps, and so the state, are
 //! those of the same run without them, to the bit. Their accuracy is that of the method on
 //! the linear sensitivity equation along the state's steps.
@@ -82,6 +88,8 @@ pub(super) struct Sensitivities {
     /// state's `W` does not solve.
     jacobian: JacobianWork,
     exact: IterationMatrix,
+    /// A switching function's gradient, for the jumps.
+    gradient: Vec<f64>,
 }
 
 /// One stage of every parameter: where it is evaluated, its factor `d·h`, and the
@@ -105,7 +113,6 @@ impl Sensitivities {
     /// Zero sensitivities of `count` parameters of a system of `n` states.
     pub(super) fn new(count: usize, n: usize, linear_solver: LinearSolver) -> Self {
         let all = vec![0.0; count * n];
-
         Self {
             count,
             n,
@@ -124,6 +131,7 @@ impl Sensitivities {
             progress: vec![Progress::Converged; count],
             jacobian: JacobianWork::new(n, None),
             exact: IterationMatrix::new(n, linear_solver),
+            gradient: vec![0.0; n],
         }
     }
 
@@ -355,6 +363,46 @@ impl Sensitivities {
             ensure_finite(z, time)?;
         }
         Ok(())
+    }
+
+    /// Adds the jumps of every parameter's sensitivity where the step just completed crossed
+    /// the switching functions `crossed` (see the module documentation), and takes the new
+    /// point's slopes after them. `before` is the derivative at the step's start, on the old
+    /// side, `after` the one at its end `(time, state)`, on the new side.
+    pub(super) fn jump<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        (time, state): (f64, &[f64]),
+        (before, after): (&[f64], &[f64]),
+        crossed: &[usize],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        let n = self.n;
+        for &k in crossed {
+            if !system.switching_gradient(time, state, k, &mut self.gradient) {
+                return Err(NonFinite { index: 0, time });
+            }
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            // ∂g/∂x·f⁻: the rate at which the trajectory meets the surface. Zero only where it
+            // grazes it, where the crossing's time has no first-order dependence to carry.
+            let rate = dot(&self.gradient, before);
+            if !(rate.is_finite() && rate != 0.0) {
+                continue;
+            }
+            for j in 0..self.count {
+                let range = j * n..(j + 1) * n;
+                // −dτ/dpⱼ: how much earlier the crossing comes per unit of pⱼ.
+                let earlier = dot(&self.gradient, &self.s[range.clone()]) / rate;
+                for ((entry, &b), &a) in self.s_new[range].iter_mut().zip(before).zip(after) {
+                    *entry += (a - b) * earlier;
+                }
+            }
+        }
+        rhs(system, time, state, &self.s_new, &mut self.g3, statistics)?;
+        ensure_finite(&self.s_new, time).map_err(|bad| NonFinite {
+            index: bad.index % n.max(1),
+            ..bad
+        })
     }
 
     /// Makes the new point's sensitivities and slopes the current ones.

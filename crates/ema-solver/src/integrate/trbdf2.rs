@@ -539,6 +539,25 @@ impl StepMethod for Method {
         }
     }
 
+    fn switched<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        crossed: &[usize],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        match &mut self.sensitivities {
+            Some(sensitivities) => sensitivities.jump(
+                system,
+                (time.min(self.t_k3), &self.x_new),
+                (&self.f0, &self.k3),
+                crossed,
+                statistics,
+            ),
+            None => Ok(()),
+        }
+    }
+
     fn regime_changed(&mut self) {
         if !self.jacobian_fresh || self.jacobian_age > 0 {
             self.jacobian_due = true;

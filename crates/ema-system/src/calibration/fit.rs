@@ -561,14 +561,7 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         .iter()
         .enumerate()
         .map(|(c, m)| {
-            given(c).unwrap_or_else(|| {
-                let mean_square = m.iter().map(|v| v * v).sum::<f64>() / m.len() as f64;
-                if mean_square > 0.0 {
-                    1.0 / mean_square
-                } else {
-                    1.0
-                }
-            })
+            given(c).unwrap_or_else(|| 1.0 / sample_noise_variance(m))
         })
         .collect();
 

@@ -326,6 +326,10 @@ impl OdeSystem for TraceModel {
         self.driven.switching(time, state, out)
     }
 
+    fn switching_gradient(&self, time: f64, state: &[f64], index: usize, out: &mut [f64]) -> bool {
+        self.driven.switching_gradient(time, state, index, out)
+    }
+
     fn sensitivity_count(&self) -> usize {
         self.keys
     }
