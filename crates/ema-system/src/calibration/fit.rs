@@ -3,8 +3,17 @@
 //!
 //! * **Optimiser**: the `levenberg-marquardt` crate (rust-cv), a port of MINPACK's `lmder`
 //!   that reproduces its output and handles rank-deficient Jacobians, with its trust region
-//!   and scaling. Its residuals are plain runs; its Jacobian, at the points it accepts, is the
-//!   sensitivity run's (exact, [`super::simulation`]).
+//!   and scaling. Each point it tries is a run with sensitivities (exact,
+//!   [`super::simulation`]): it most often accepts the point and then asks its Jacobian, which
+//!   that run already holds.
+//! * **Globalisation**: Levenberg–Marquardt's step is bounded by the local curvature. Where a
+//!   key moves the time of a sharp event (a friction torque that flips as the speed reverses
+//!   under load, a contact that closes), the cost far from the optimum grows like the
+//!   distance, not its square, and the local curvature is far steeper than the cost's: from
+//!   40 % off, the transmission stiffness moved about 1 % per iteration. So the optimiser runs
+//!   [`RUN_JACOBIANS`] iterations at a time; a run that has not converged is followed by a
+//!   search along the displacement it made, doubled while the cost falls (plain runs), and
+//!   the next run starts from the best point found.
 //! * **Bounds**: each key `p ∈ [lo, hi]` is optimised as `q` with
 //!   `p = lo + (hi − lo)·(1 + sin q)/2` (MINUIT's and lmfit's transformation): every trial is
 //!   inside the bounds, and the Jacobian is `∂r/∂p·dp/dq`.
@@ -41,6 +50,12 @@ const WEIGHTS_SETTLED: f64 = 0.1;
 /// A failed trial run's residuals: far above any the fit meets, so that the step is
 /// rejected and the trust region shrinks.
 const FAILED_RUN_RESIDUAL: f64 = 1e10;
+/// Levenberg–Marquardt iterations (Jacobians) in one run, before the search along its way.
+const RUN_JACOBIANS: usize = 3;
+/// The search along a run's displacement doubles it at most this often.
+const MAX_DOUBLINGS: usize = 6;
+/// Runs kept for the optimiser's next questions.
+const KEPT_RUNS: usize = 4;
 /// States of the first run at which the derivatives are checked.
 const CHECK_POINTS: usize = 6;
 
@@ -140,6 +155,10 @@ struct Context<'a> {
     measured: Vec<Vec<f64>>,
     simulation: SimulationOptions,
     counters: RefCell<Counters>,
+    /// The latest runs, at their keys' values.
+    cache: RefCell<Vec<(Vec<f64>, TraceRun)>>,
+    /// The evaluation path the runs took.
+    path: RefCell<String>,
 }
 
 #[derive(Debug, Default)]
@@ -160,12 +179,24 @@ impl Context<'_> {
     }
 
     /// A run at `values`, with sensitivities when asked, capturing the states at `capture`.
+    ///
+    /// The latest runs are kept: the optimiser asks for the residuals and then the Jacobian
+    /// at the points it accepts, and a run with sensitivities gives both.
     fn run(
         &self,
         values: &[f64],
         sensitivities: bool,
         capture: &[usize],
     ) -> Result<(TraceRun, String), EmaError> {
+        if capture.is_empty() {
+            let cache = self.cache.borrow();
+            let hit = cache.iter().find(|(at, run)| {
+                at == values && (!sensitivities || !run.sensitivities.is_empty())
+            });
+            if let Some((_, run)) = hit {
+                return Ok((run.clone(), self.path.borrow().clone()));
+            }
+        }
         let sets = self.sets_at(values)?;
         let declared = self
             .design
@@ -186,10 +217,14 @@ impl Context<'_> {
         counters.simulations += 1;
         counters.sensitivity_runs += usize::from(sensitivities);
         drop(counters);
-        Ok((
-            model.run_capturing(self.trace, &self.simulation, capture)?,
-            path,
-        ))
+        let run = model.run_capturing(self.trace, &self.simulation, capture)?;
+        let mut cache = self.cache.borrow_mut();
+        if cache.len() >= KEPT_RUNS {
+            cache.remove(0);
+        }
+        cache.push((values.to_vec(), run.clone()));
+        self.path.replace(path.clone());
+        Ok((run, path))
     }
 
     fn rows(&self) -> usize {
@@ -256,6 +291,15 @@ impl Problem<'_, '_> {
     }
 }
 
+impl Problem<'_, '_> {
+    /// The cost `½·|r|²` at `q` from a plain run; `None` where the run fails.
+    fn cost_at(&self, q: &DVector<f64>) -> Option<f64> {
+        let values = self.values(q);
+        let (run, _) = self.context.run(&values, false, &[]).ok()?;
+        Some(0.5 * self.weighted(&run).norm_squared())
+    }
+}
+
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
     type ResidualStorage = Owned<f64, Dyn>;
     type JacobianStorage = Owned<f64, Dyn, Dyn>;
@@ -271,7 +315,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
 
     fn residuals(&self) -> Option<DVector<f64>> {
         let values = self.values(&self.q);
-        match self.context.run(&values, false, &[]) {
+        // With sensitivities: the point is most often accepted, and its Jacobian then asked.
+        match self.context.run(&values, true, &[]) {
             Ok((run, _)) => Some(self.weighted(&run)),
             Err(error) => {
                 *self.failure.borrow_mut() = Some(format!(
@@ -387,7 +432,10 @@ fn termination(
     }
 }
 
-/// One Levenberg–Marquardt optimisation from `start` with the channels' `weights`.
+/// One optimisation from `start` with the channels' `weights` (see the module
+/// documentation): Levenberg–Marquardt runs of [`RUN_JACOBIANS`] iterations, each not
+/// converged followed by the search along its displacement, until one converges, fails, or
+/// `budget` Jacobians are spent.
 fn optimise(
     context: &Context<'_>,
     start: &[f64],
@@ -402,45 +450,69 @@ fn optimise(
             high: k.high,
         })
         .collect();
-    let q = DVector::from_iterator(
+    let mut q = DVector::from_iterator(
         start.len(),
         bounded.iter().zip(start).map(|(b, &p)| b.inner(p)),
     );
-    let problem = Problem {
-        context,
-        bounded,
-        roots: weights.iter().map(|w| w.sqrt()).collect(),
-        q,
-        last_jacobian: RefCell::new(None),
-        failure: RefCell::new(None),
-        budget,
-        jacobians: RefCell::new(0),
-    };
-    // Tolerances above round-off: each residual is a run whose steps, and so whose last
-    // digits, change with the parameters.
-    // (The cost of N weighted residuals is about N at the optimum, and a relative change of
-    // 1e-7 of it is a step of under a tenth of a standard error.)
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_ftol(1e-7)
-        .with_xtol(1e-7)
-        .with_gtol(1e-8)
-        .with_patience(30)
-        .minimize(problem);
-    let (converged, reason) = termination(
-        &report.termination,
-        problem.failure.borrow_mut().take(),
-        budget,
-    );
-    let values = problem.values(&problem.q);
-    let pass = Pass {
-        values,
-        cost: report.objective_function,
-        converged,
-        reason,
-    };
-    let last = problem.last_jacobian.into_inner();
-    let at_estimate = last.filter(|(q, _)| *q == problem.q);
-    (pass, at_estimate)
+    let mut spent = 0;
+    loop {
+        let allowed = RUN_JACOBIANS.min(budget - spent);
+        let problem = Problem {
+            context,
+            bounded: bounded.clone(),
+            roots: weights.iter().map(|w| w.sqrt()).collect(),
+            q: q.clone(),
+            last_jacobian: RefCell::new(None),
+            failure: RefCell::new(None),
+            budget: allowed,
+            jacobians: RefCell::new(0),
+        };
+        // Tolerances above round-off: each residual is a run whose steps, and so whose last
+        // digits, change with the parameters. The cost of N weighted residuals is about N/2
+        // at the optimum: a relative change of 1e-6 of it is a step of a fifth of a standard
+        // error, and a relative change of 1e-5 of the (scaled) keys, a tenth of the smallest
+        // relative standard error a rig's trace gives (1e-4).
+        let (problem, report) = LevenbergMarquardt::new()
+            .with_ftol(1e-6)
+            .with_xtol(1e-5)
+            .with_gtol(1e-8)
+            .with_patience(30)
+            .minimize(problem);
+        let used = *problem.jacobians.borrow();
+        spent += used;
+        let failure = problem.failure.borrow_mut().take();
+        let out_of_run_budget = matches!(report.termination, TerminationReason::User(_))
+            && failure.is_none()
+            && used >= allowed;
+        if !out_of_run_budget || spent >= budget {
+            let (converged, reason) = termination(&report.termination, failure, budget);
+            let pass = Pass {
+                values: problem.values(&problem.q),
+                cost: report.objective_function,
+                converged,
+                reason,
+            };
+            let at_estimate = problem
+                .last_jacobian
+                .into_inner()
+                .filter(|(at, _)| *at == problem.q);
+            return (pass, at_estimate);
+        }
+        // Not converged within the run: further along the way it went, doubling while the
+        // cost falls.
+        let displacement = &problem.q - &q;
+        let mut best = (report.objective_function, problem.q.clone());
+        let mut factor = 1.0;
+        for _ in 0..MAX_DOUBLINGS {
+            factor *= 2.0;
+            let trial = &q + &displacement * factor;
+            match problem.cost_at(&trial) {
+                Some(cost) if cost < best.0 => best = (cost, trial),
+                _ => break,
+            }
+        }
+        q = best.1;
+    }
 }
 
 /// The variance of the white noise on the samples `y` of a signal smooth at the sampling
@@ -532,6 +604,8 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         channel_names,
         simulation: request.simulation,
         counters: RefCell::new(Counters::default()),
+        cache: RefCell::new(Vec::new()),
+        path: RefCell::new(String::new()),
     };
     let rows = context.rows();
     // The first run, at the start, also gives the states at which the derivatives are
@@ -560,9 +634,7 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
         .measured
         .iter()
         .enumerate()
-        .map(|(c, m)| {
-            given(c).unwrap_or_else(|| 1.0 / sample_noise_variance(m))
-        })
+        .map(|(c, m)| given(c).unwrap_or_else(|| 1.0 / sample_noise_variance(m)))
         .collect();
 
     let mut starts = vec![start.clone()];
@@ -654,7 +726,13 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
                 .collect()
         })
         .collect();
-    let statistics = estimate_statistics(&residuals, &jacobian);
+    // A key at zero is judged by its absolute effect.
+    let scales: Vec<f64> = pass
+        .values
+        .iter()
+        .map(|v| if *v == 0.0 { 1.0 } else { v.abs() })
+        .collect();
+    let statistics = estimate_statistics(&residuals, &jacobian, &scales);
     let estimates: Vec<Estimate> = context
         .keys
         .iter()

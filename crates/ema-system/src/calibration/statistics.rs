@@ -37,8 +37,15 @@ pub struct EstimateStatistics {
 }
 
 /// The statistics of an estimate from the weighted residuals `residuals` (N) and their
-/// Jacobian `jacobian` (N×P, `∂r/∂p`, column by column) at it.
-pub fn estimate_statistics(residuals: &[f64], jacobian: &[Vec<f64>]) -> EstimateStatistics {
+/// Jacobian `jacobian` (N×P, `∂r/∂p`, column by column) at it; `scales` (P) are the
+/// parameters' magnitudes, by which a column is judged to vanish (`|p|·∂r/∂p`, the effect of
+/// a relative change, is comparable between a stiffness and a friction coefficient where
+/// `∂r/∂p` is not).
+pub fn estimate_statistics(
+    residuals: &[f64],
+    jacobian: &[Vec<f64>],
+    scales: &[f64],
+) -> EstimateStatistics {
     let p = jacobian.len();
     let n = residuals.len();
     let dof = n.saturating_sub(p).max(1);
@@ -47,9 +54,14 @@ pub fn estimate_statistics(residuals: &[f64], jacobian: &[Vec<f64>]) -> Estimate
         .iter()
         .map(|column| column.iter().map(|v| v * v).sum::<f64>().sqrt())
         .collect();
-    let largest = norms.iter().copied().fold(0.0, f64::max);
+    let effects: Vec<f64> = norms
+        .iter()
+        .enumerate()
+        .map(|(j, norm)| norm * scales.get(j).map_or(1.0, |s| s.abs()))
+        .collect();
+    let largest = effects.iter().copied().fold(0.0, f64::max);
     let mut uninformed: Vec<usize> = (0..p)
-        .filter(|&j| !(norms[j] > UNINFORMED_COLUMN * largest) || !norms[j].is_finite())
+        .filter(|&j| !(effects[j] > UNINFORMED_COLUMN * largest) || !effects[j].is_finite())
         .collect();
     let informed: Vec<usize> = (0..p).filter(|j| !uninformed.contains(j)).collect();
     // JᵀJ of the informed columns, scaled to a unit diagonal.
@@ -222,7 +234,7 @@ mod tests {
             .map(|i| if i % 2 == 0 { 0.1 } else { -0.1 })
             .collect();
         let jacobian = vec![vec![1.0; 20], x.clone()];
-        let stats = estimate_statistics(&residuals, &jacobian);
+        let stats = estimate_statistics(&residuals, &jacobian, &[1.0, 1.0]);
         let s2 = 20.0 * 0.01 / 18.0;
         let mean = 9.5;
         let sxx: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
@@ -239,19 +251,39 @@ mod tests {
     #[test]
     fn a_vanishing_column_and_a_duplicate_one_are_named() {
         let residuals = vec![0.1, -0.1, 0.2, -0.2];
-        let zero = estimate_statistics(&residuals, &[vec![1.0, 2.0, 3.0, 4.0], vec![0.0; 4]]);
+        let zero = estimate_statistics(
+            &residuals,
+            &[vec![1.0, 2.0, 3.0, 4.0], vec![0.0; 4]],
+            &[1.0, 1.0],
+        );
         assert_eq!(zero.uninformed, vec![1]);
         assert!(zero.std_errors[1].is_infinite() && zero.std_errors[0].is_finite());
         let twins = estimate_statistics(
             &residuals,
             &[vec![1.0, 2.0, 3.0, 4.0], vec![2.0, 4.0, 6.0, 8.0]],
+            &[1.0, 1.0],
         );
         assert_eq!(twins.uninformed, vec![0, 1]);
         let close = estimate_statistics(
             &residuals,
             &[vec![1.0, 2.0, 3.0, 4.0], vec![1.0, 2.0, 3.0, 4.1]],
+            &[1.0, 1.0],
         );
         assert_eq!(close.correlated.len(), 1);
+        // A stiffness of 1e7 N/m: its ∂r/∂p is 1e-9 of a friction coefficient's, its effect
+        // per relative change the same; it is informed, with the error of the rescaled key.
+        let stiff = estimate_statistics(
+            &residuals,
+            &[vec![1.0, 2.0, 3.0, 4.0], vec![1e-9, -2e-9, 1e-9, 0.0]],
+            &[1.0, 1e9],
+        );
+        assert!(stiff.uninformed.is_empty(), "{stiff:?}");
+        let unit = estimate_statistics(
+            &residuals,
+            &[vec![1.0, 2.0, 3.0, 4.0], vec![1.0, -2.0, 1.0, 0.0]],
+            &[1.0, 1.0],
+        );
+        assert!((stiff.std_errors[1] / (1e9 * unit.std_errors[1]) - 1.0).abs() < 1e-12);
         assert!(close.correlated[0].2.abs() > 0.95);
     }
 }

@@ -30,12 +30,15 @@ pub struct SyntheticTrace {
 
 impl Default for SyntheticTrace {
     /// The calibration study's: the profile's first 12 s at 1 ms with a 1 mm chirp from 0.5 to
-    /// 15 Hz, rod position, motor current and transmission force with 0.5 % noise.
+    /// 5 Hz, rod position, motor current and transmission force with 0.5 % noise. Above
+    /// about 5 Hz the chirp drives the loaded structure near its resonance, where the
+    /// transmission stiffness is determined to a few parts per million and the cost, 40 % from
+    /// the optimum, no longer grows with the distance.
     fn default() -> Self {
         Self {
             duration_s: 12.0,
             sample_interval_s: 1e-3,
-            chirp: (1e-3, 0.5, 15.0),
+            chirp: (1e-3, 0.5, 5.0),
             channels: vec![
                 "rod_position".into(),
                 "motor_current".into(),
