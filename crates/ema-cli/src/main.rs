@@ -23,6 +23,7 @@ macro_rules! outln {
 
 mod commands;
 mod fault_command;
+mod fit_command;
 mod fmu_command;
 mod linear_commands;
 mod monte_carlo_command;
@@ -65,6 +66,9 @@ enum Command {
     Report(report_command::ReportArgs),
     /// Write the actuator as an FMI 3.0 FMU (Model Exchange and Co-Simulation).
     Fmu(fmu_command::FmuArgs),
+    /// Estimate parameters from a measured trace: exact sensitivities, errors, intervals and
+    /// correlations.
+    Fit(fit_command::FitArgs),
 }
 
 fn main() -> ExitCode {
@@ -110,6 +114,7 @@ fn main() -> ExitCode {
         Command::Montecarlo(args) => monte_carlo_command::montecarlo(&args),
         Command::Report(args) => report_command::report(&args),
         Command::Fmu(args) => fmu_command::fmu(&args),
+        Command::Fit(args) => fit_command::fit_command(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,7 +9,7 @@ fn scaled(points: Vec<(f64, f64)>, scale: f64) -> Vec<(f64, f64)> {
     points.into_iter().map(|(t, v)| (t, v * scale)).collect()
 }
 
-fn figure(name: &str, chart: LineChart, caption: &str) -> Block {
+pub(crate) fn figure(name: &str, chart: LineChart, caption: &str) -> Block {
     Block::Chart {
         name: name.to_owned(),
         chart: chart.into(),

@@ -86,6 +86,7 @@
 
 mod axis;
 pub mod bode;
+pub mod calibration;
 pub mod chart;
 pub mod design_report;
 pub mod document;
