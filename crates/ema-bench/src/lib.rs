@@ -10,6 +10,7 @@
 //! * `PROFILE_NOTES.md`: the measurements and what they say.
 #![warn(missing_docs)]
 
+pub mod calibration;
 pub mod designs;
 pub mod drive;
 pub mod monolithic;

@@ -9,6 +9,8 @@
 #![warn(missing_docs)]
 
 use ema_solver::linear::{ModalAnalysis, Mode, closed_loop_stability};
+use ema_system::Design;
+use ema_system::calibration::{ChannelWeight, FitKey, FitRequest, Trace, fit};
 use ema_system::linear::{
     LinearOptions, LoopConfiguration, OPEN_LOOP_INPUT, frequency_response, linear_model,
     modes as modal_report, position_loop_margins,
@@ -887,6 +889,127 @@ fn _monte_carlo_batch<'py>(
     Ok(dict)
 }
 
+/// A trace from Python: a path to its CSV, or its columns (`time_s` first among them, each
+/// a sequence of floats, in the order given).
+fn python_trace(
+    path: Option<std::path::PathBuf>,
+    columns: Option<Vec<(String, Vec<f64>)>>,
+) -> PyResult<Trace> {
+    match (path, columns) {
+        (Some(path), None) => Trace::from_path(&path).map_err(to_py),
+        (None, Some(mut columns)) => {
+            let Some(at) = columns.iter().position(|(name, _)| name == "time_s") else {
+                let names: Vec<&str> = columns.iter().map(|(n, _)| n.as_str()).collect();
+                return Err(invalid(
+                    "trace",
+                    format!("columns {}", names.join(", ")),
+                    "a column `time_s` (s, strictly increasing) beside the inputs and channels",
+                ));
+            };
+            let (_, times) = columns.remove(at);
+            Trace::from_columns(times, columns).map_err(to_py)
+        }
+        _ => Err(invalid(
+            "trace",
+            "both a path and columns, or neither".into(),
+            "a path to a CSV, a dict of arrays or a pandas DataFrame",
+        )),
+    }
+}
+
+/// Fits `keys` (each `(key, low, high)`, the bounds None for the defaults) of `params` to a
+/// trace (a path, or its columns): a dict of the fields `ema fit --json` prints, with the
+/// time and each channel's measured and fitted values as numpy arrays.
+#[pyfunction]
+#[pyo3(signature = (params, keys, path=None, columns=None, channels=Vec::new(), weights=Vec::new(), starts=1, seed=0, max_iterations=50))]
+#[allow(clippy::too_many_arguments)]
+fn _fit<'py>(
+    py: Python<'py>,
+    params: &Parameters,
+    keys: Vec<(String, Option<f64>, Option<f64>)>,
+    path: Option<std::path::PathBuf>,
+    columns: Option<Vec<(String, Vec<f64>)>>,
+    channels: Vec<String>,
+    weights: Vec<(String, f64)>,
+    starts: usize,
+    seed: u64,
+    max_iterations: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let trace = python_trace(path, columns)?;
+    let mut fitted = Vec::with_capacity(keys.len());
+    for (key, low, high) in keys {
+        let text = match (low, high) {
+            (Some(low), Some(high)) => format!("{key}={low:e}:{high:e}"),
+            (None, None) => key,
+            _ => {
+                return Err(invalid("fit", key, "both bounds (low, high) or neither"));
+            }
+        };
+        fitted.push(FitKey::parse(&text).map_err(to_py)?);
+    }
+    let mut request = FitRequest::new(fitted);
+    request.channels = channels;
+    request.weights = weights
+        .into_iter()
+        .map(|(channel, weight)| ChannelWeight::parse(&format!("{channel}={weight:e}")))
+        .collect::<Result<_, _>>()
+        .map_err(to_py)?;
+    request.starts = starts;
+    request.seed = seed;
+    request.max_iterations = max_iterations;
+    let design = Design::reference(&params.inner);
+    let report = interruptible(py, move || fit(&design, &trace, &request))?.map_err(to_py)?;
+
+    let dict = PyDict::new(py);
+    let estimates = PyDict::new(py);
+    for e in &report.estimates {
+        let entry = PyDict::new(py);
+        entry.set_item("value", e.value)?;
+        entry.set_item("std_error", e.std_error)?;
+        entry.set_item("ci95_low", e.ci95_low)?;
+        entry.set_item("ci95_high", e.ci95_high)?;
+        entry.set_item("start", e.start)?;
+        entry.set_item("bounds", e.bounds)?;
+        estimates.set_item(&e.key, entry)?;
+    }
+    dict.set_item("estimates", estimates)?;
+    let correlation = PyDict::new(py);
+    let names: Vec<&str> = report.estimates.iter().map(|e| e.key.as_str()).collect();
+    correlation.set_item("keys", names)?;
+    correlation.set_item("matrix", report.correlation.clone())?;
+    dict.set_item("correlation", correlation)?;
+    let (residual_rms, channel_weights, measured, fitted) = (
+        PyDict::new(py),
+        PyDict::new(py),
+        PyDict::new(py),
+        PyDict::new(py),
+    );
+    for c in &report.channels {
+        residual_rms.set_item(&c.name, c.residual_rms)?;
+        channel_weights.set_item(&c.name, c.weight)?;
+        measured.set_item(&c.name, c.measured.clone().into_pyarray(py))?;
+        fitted.set_item(&c.name, c.fitted.clone().into_pyarray(py))?;
+    }
+    dict.set_item("residual_rms", residual_rms)?;
+    dict.set_item("weights", channel_weights)?;
+    dict.set_item("converged", report.converged)?;
+    dict.set_item("stop_reason", &report.stop_reason)?;
+    dict.set_item("iterations", report.iterations)?;
+    dict.set_item("simulations", report.simulations)?;
+    dict.set_item("sensitivity_runs", report.sensitivity_runs)?;
+    dict.set_item("wall_time_s", report.wall_time_s)?;
+    dict.set_item("warnings", report.warnings.clone())?;
+    dict.set_item("time", report.times.clone().into_pyarray(py))?;
+    dict.set_item("measured", measured)?;
+    dict.set_item("fitted", fitted)?;
+    let sets = &report.parameters;
+    let fitted_params = Parameters {
+        inner: *sets.get("").map_err(to_py)?,
+    };
+    dict.set_item("params", Py::new(py, fitted_params)?)?;
+    Ok(dict)
+}
+
 /// The compiled core of the `ema` package.
 #[pymodule]
 fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -902,5 +1025,6 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(read_tolerances, m)?)?;
     m.add_function(wrap_pyfunction!(_monte_carlo_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(_fit, m)?)?;
     Ok(())
 }

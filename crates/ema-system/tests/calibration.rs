@@ -5,20 +5,9 @@
 
 use ema_system::calibration::inputs::TraceInputs;
 use ema_system::calibration::simulation::TraceModel;
-use ema_system::calibration::{FitKey, FitRequest, SyntheticTrace, fit, synthetic_trace};
+use ema_system::calibration::study::STUDY_KEYS;
+use ema_system::calibration::{SyntheticTrace, run_calibration_study, synthetic_trace};
 use ema_system::{Design, EmaParameters, Method, SimulationOptions};
-
-/// The keys of the calibration study.
-const KEYS: [&str; 4] = [
-    "motor.viscous_friction",
-    "prsm.coulomb_torque",
-    "prsm.load_friction_c",
-    "structure.transmission_stiffness",
-];
-
-/// The truth, as factors of the defaults: the fit starts from the defaults, 33 %, 43 %, 38 %
-/// and 43 % away from it.
-const TRUTH_FACTORS: [f64; 4] = [1.5, 0.7, 1.6, 0.7];
 
 fn tr_bdf2(relative_tolerance: f64) -> SimulationOptions {
     SimulationOptions {
@@ -51,7 +40,7 @@ fn sensitivities_match_central_differences_of_whole_runs() {
     let roles = trace.columns_for(&model, &[]).unwrap();
     let inputs = TraceInputs::new(&model, &trace, &roles).unwrap();
     let channels: Vec<_> = roles.channels.iter().map(|&(_, q)| q).collect();
-    let scaled: Vec<(String, f64)> = KEYS
+    let scaled: Vec<(String, f64)> = STUDY_KEYS
         .iter()
         .map(|k| (k.to_string(), design.parameters().number(k).unwrap()))
         .collect();
@@ -60,7 +49,7 @@ fn sensitivities_match_central_differences_of_whole_runs() {
         .run(&trace, &tr_bdf2(1e-8))
         .unwrap();
     let h = 1e-3;
-    for (j, key) in KEYS.iter().enumerate() {
+    for (j, key) in STUDY_KEYS.iter().enumerate() {
         let p = design.parameters().number(key).unwrap();
         let at = |factor: f64| {
             let mut sets = design.parameters().clone();
@@ -96,49 +85,33 @@ fn sensitivities_match_central_differences_of_whole_runs() {
 
 /// The study: a trace made at the truth with 0.5 % noise, the fit from the defaults. For
 /// each of three seeds the fit converges, and the keys the trace determines to better than
-/// 1 % (the viscous friction, the load friction, the transmission stiffness) are
-/// recovered within 2 %; every key, the Coulomb torque too, is within three standard errors
-/// of the truth. The Coulomb torque's own standard error is about 5 %: at this noise its
-/// share of the motor current (about 0.05 A of 25 A RMS) cannot determine it to 2 %.
+/// 1 % (the viscous friction, the load friction, the transmission stiffness) are recovered
+/// within 2 %; every key, the Coulomb torque too, is within three standard errors of the
+/// truth. The Coulomb torque's own standard error is about 5 %: at this noise its share of
+/// the motor current (about 0.05 A of 25 A RMS) cannot determine it to 2 %.
 #[test]
 fn four_keys_started_30_to_60_percent_away_are_recovered_for_three_seeds() {
-    let defaults = Design::reference(&EmaParameters::default());
-    let mut truth = defaults.parameters().clone();
-    for (key, factor) in KEYS.iter().zip(TRUTH_FACTORS) {
-        let value = truth.number(key).unwrap();
-        truth.set_number(key, value * factor).unwrap();
-    }
-    let truth_design = defaults.with_parameters(truth.clone());
-    let request = FitRequest::new(KEYS.iter().map(|k| FitKey::parse(k).unwrap()).collect());
     for seed in 1..=3 {
-        let trace = synthetic_trace(
-            &truth_design,
-            &SyntheticTrace {
-                seed,
-                ..SyntheticTrace::default()
-            },
-        )
-        .unwrap();
-        let report = fit(&defaults, &trace, &request).unwrap();
+        let study = run_calibration_study(seed).unwrap();
+        let report = &study.report;
         assert!(report.converged, "seed {seed}: {}", report.stop_reason);
-        for estimate in &report.estimates {
-            let true_value = truth.number(&estimate.key).unwrap();
+        for (estimate, (key, true_value)) in report.estimates.iter().zip(&study.trace.truth) {
+            assert_eq!(&estimate.key, key);
             let error = estimate.value / true_value - 1.0;
             let z = (estimate.value - true_value) / estimate.std_error;
             eprintln!(
-                "seed {seed} {:34} true {true_value:.6e} fitted {:.6e} ({:+.3} %) σ {:.2} % z {z:+.2}",
-                estimate.key,
+                "seed {seed} {key:34} true {true_value:.6e} fitted {:.6e} ({:+.3} %) σ {:.2} % z {z:+.2}",
                 estimate.value,
                 100.0 * error,
                 100.0 * estimate.std_error / estimate.value,
             );
             let start_off = estimate.start / true_value - 1.0;
             assert!((0.3..=0.6).contains(&start_off.abs()), "{start_off}");
-            assert!(z.abs() < 3.0, "seed {seed}, {}: z = {z}", estimate.key);
+            assert!(z.abs() < 3.0, "seed {seed}, {key}: z = {z}");
             if estimate.std_error < 1e-2 * estimate.value {
-                assert!(error.abs() < 0.02, "seed {seed}, {}: {error}", estimate.key);
+                assert!(error.abs() < 0.02, "seed {seed}, {key}: {error}");
             } else {
-                assert_eq!(estimate.key, "prsm.coulomb_torque");
+                assert_eq!(key, "prsm.coulomb_torque");
             }
         }
     }

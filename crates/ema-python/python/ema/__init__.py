@@ -2,8 +2,9 @@
 
 The reference actuator of the ``ema`` Rust workspace, from Python: parameters by dotted key,
 the ``step`` and ``profile`` scenarios with their time series as numpy arrays, the linear
-analyses (modes, Bode, margins), sweeps, and the tolerance Monte Carlo, locally on all cores
-or on a Dask cluster. Every computation runs in Rust with the interpreter released.
+analyses (modes, Bode, margins), sweeps, the tolerance Monte Carlo, locally on all cores
+or on a Dask cluster, and the calibration to a measured trace (``fit``). Every computation
+runs in Rust with the interpreter released.
 
 >>> import ema
 >>> p = ema.Parameters()
@@ -24,6 +25,7 @@ import numpy as np
 from ._ema import (
     EmaError,
     Parameters,
+    _fit,
     _monte_carlo_batch,
     _simulate,
     bode,
@@ -39,6 +41,7 @@ __all__ = [
     "Parameters",
     "SimulationResult",
     "bode",
+    "fit",
     "load_tolerances",
     "margins",
     "modes",
@@ -285,3 +288,82 @@ def monte_carlo(
         for r in _batches(n, batch_size)
     ]
     return MonteCarloResult.concatenate(client.gather(futures))
+
+
+def _trace_columns(trace: Any) -> Dict[str, Any]:
+    """The ``path`` or ``columns`` argument of ``_fit`` for a trace given as a path, a
+    mapping of arrays or a pandas DataFrame (anything with ``columns`` and ``[name]``)."""
+    if isinstance(trace, (str, os.PathLike)):
+        return {"path": os.fspath(trace)}
+    if isinstance(trace, Mapping):
+        items = list(trace.items())
+    elif hasattr(trace, "columns") and hasattr(trace, "__getitem__"):
+        items = [(name, trace[name]) for name in trace.columns]
+    else:
+        raise EmaError(
+            f"option `trace` = {type(trace).__name__} is out of range: allowed a path to a "
+            "CSV, a dict of arrays or a pandas DataFrame"
+        )
+    return {
+        "columns": [
+            (str(name), np.asarray(values, dtype=float).ravel().tolist())
+            for name, values in items
+        ]
+    }
+
+
+def fit(
+    trace: Any,
+    fit: Union[Sequence[str], Mapping[str, Optional[Sequence[float]]]],
+    channels: Optional[Sequence[str]] = None,
+    params: Optional[Parameters] = None,
+    *,
+    weights: Optional[Mapping[str, float]] = None,
+    starts: int = 1,
+    seed: int = 0,
+    max_iterations: int = 50,
+) -> Dict[str, Any]:
+    """Estimates the keys ``fit`` of ``params`` (default: the spec's, also the start) from a
+    measured ``trace``, as ``ema fit`` does.
+
+    ``trace`` is the path of a CSV as ``ema fit --trace`` reads it, a dict of arrays or a
+    pandas DataFrame: ``time_s`` (s, strictly increasing), the inputs under the model's names
+    (``position_command`` in m; ``external_force`` in N if present), every other column a
+    measured channel named as ``ema simulate --out`` names it, SI units. ``fit`` is a list of
+    keys (bounds ``[p/10, 10·p]`` about the start) or a dict ``{key: (low, high)}`` (None
+    for the default bounds); ``channels`` restricts the channels, ``weights`` gives a
+    channel's ``1/σ²`` (the others are estimated); ``starts`` adds a Latin hypercube of
+    starts in the bounds, seeded by ``seed``.
+
+    Returns a dict of the fields ``ema fit --json`` prints — ``estimates`` (per key:
+    ``value``, ``std_error``, ``ci95_low``, ``ci95_high``, ``start``, ``bounds``),
+    ``correlation`` (``keys``, ``matrix``), ``residual_rms`` and ``weights`` per channel,
+    ``converged``, ``stop_reason``, ``iterations``, ``simulations``, ``wall_time_s``,
+    ``warnings`` — with ``time``, ``measured`` and ``fitted`` (per channel) as numpy arrays
+    and ``params``, the parameters with the estimates in. A fit that does not converge is
+    returned with ``converged`` False and why it stopped; bad input raises ``EmaError``.
+    """
+    if params is None:
+        params = Parameters()
+    if isinstance(fit, Mapping):
+        keys = []
+        for key, bounds in fit.items():
+            if bounds is None:
+                keys.append((str(key), None, None))
+            else:
+                low, high = bounds
+                keys.append((str(key), float(low), float(high)))
+    elif isinstance(fit, str):
+        keys = [(fit, None, None)]
+    else:
+        keys = [(str(key), None, None) for key in fit]
+    return _fit(
+        params,
+        keys,
+        channels=list(channels or []),
+        weights=[(str(k), float(v)) for k, v in (weights or {}).items()],
+        starts=starts,
+        seed=seed,
+        max_iterations=max_iterations,
+        **_trace_columns(trace),
+    )

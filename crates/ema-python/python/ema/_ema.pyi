@@ -99,3 +99,14 @@ def _monte_carlo_batch(
     method: Optional[str] = None,
     threads: Optional[int] = None,
 ) -> Dict[str, Any]: ...
+def _fit(
+    params: Parameters,
+    keys: List[Tuple[str, Optional[float], Optional[float]]],
+    path: Optional[str] = None,
+    columns: Optional[List[Tuple[str, List[float]]]] = None,
+    channels: List[str] = ...,
+    weights: List[Tuple[str, float]] = ...,
+    starts: int = 1,
+    seed: int = 0,
+    max_iterations: int = 50,
+) -> Dict[str, Any]: ...

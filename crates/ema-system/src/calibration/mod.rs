@@ -17,7 +17,8 @@
 //! - [`request`]: what is asked, checked against the design;
 //! - [`fit`](mod@fit): the weighted least squares by Levenberg–Marquardt with bounds;
 //! - [`statistics`]: errors, intervals, correlations, identifiability;
-//! - [`synthetic`]: traces the model makes itself, for studies and tests.
+//! - [`synthetic`]: traces the model makes itself, for studies and tests;
+//! - [`study`]: the calibration study of the report, the benchmark and the tests.
 
 mod exactness;
 pub mod fit;
@@ -25,10 +26,12 @@ pub mod inputs;
 pub mod request;
 pub mod simulation;
 pub mod statistics;
+pub mod study;
 pub mod synthetic;
 pub mod trace;
 
 pub use fit::{Estimate, FitReport, FittedChannel, WeightSource, fit};
 pub use request::{ChannelWeight, FitKey, FitRequest};
+pub use study::{CalibrationStudy, run_calibration_study};
 pub use synthetic::{SyntheticTrace, synthetic_trace};
 pub use trace::Trace;
