@@ -65,6 +65,10 @@ pub fn report(args: &ReportArgs) -> Result<(), CliError> {
     document
         .sections
         .push(ema_report::fault_report::fault_section(&fault_studies));
+    let calibration = ema_system::calibration::run_calibration_study(&base, 1)?;
+    document
+        .sections
+        .push(ema_report::calibration::calibration_section(&calibration));
     document.write_guarded(&args.out_dir, &inputs)?;
     if !args.quiet {
         outln!(

@@ -295,6 +295,10 @@ fn report_writes_html_markdown_and_every_figure_with_a_verdict_per_claim() {
         "fault_jam_current",
         "fault_frozen_sensor",
         "fault_winding_temperature",
+        "fit_rod_position",
+        "fit_motor_current",
+        "fit_transmission_force",
+        "fit_residuals",
     ] {
         for ext in ["svg", "png"] {
             assert!(figures.contains(&format!("{name}.{ext}")), "{name}.{ext}");
@@ -305,7 +309,7 @@ fn report_writes_html_markdown_and_every_figure_with_a_verdict_per_claim() {
         );
     }
     // Self-contained: every figure inlined, none referenced as a file.
-    assert_eq!(html.matches("<svg").count(), 14);
+    assert_eq!(html.matches("<svg").count(), 18);
     // Eight claims, each with a verdict.
     let verdicts = summary
         .lines()

@@ -6,7 +6,8 @@
 
 use crate::fault_report::figure;
 use crate::{Block, LegendPosition, LineChart, LineStyle, Section, Series, Table};
-use ema_system::calibration::FitReport;
+use ema_system::calibration::study::{STUDY_KEYS, STUDY_TRUTH_FACTORS};
+use ema_system::calibration::{CalibrationStudy, FitReport};
 
 /// Points drawn per series at most: a trace of 12 000 rows is thinned to every sixth.
 const MAX_POINTS: usize = 2000;
@@ -120,6 +121,66 @@ pub fn fit_section(report: &FitReport) -> Section {
     blocks.extend(fit_blocks(report));
     Section {
         heading: "Calibration".into(),
+        blocks,
+    }
+}
+
+/// The report's calibration section: the study's trace, its fit from the base parameters,
+/// the estimates beside the truth, and the figures.
+pub fn calibration_section(study: &CalibrationStudy) -> Section {
+    let report = &study.report;
+    let factors: Vec<String> = STUDY_KEYS
+        .iter()
+        .zip(STUDY_TRUTH_FACTORS)
+        .map(|(key, factor)| format!("{key} × {factor}"))
+        .collect();
+    let mut blocks = vec![Block::Paragraph(format!(
+        "A trace the model makes itself, where the truth is known: the first 12 s of the \
+         command profile with a 1 mm chirp from 0.5 to 5 Hz added, sampled at 1 ms; the rod \
+         position, the motor current and the transmission force with Gaussian noise of 0.5 % \
+         of each channel's RMS (seed {}), made at the base parameters with {}. The fit starts \
+         from the base parameters, 33–43 % away, with every bound [p/10, 10·p]: \
+         Levenberg–Marquardt on the exact sensitivities (dual numbers through the blocks' \
+         equations, carried by TR-BDF2), each channel weighted by its estimated noise. {} \
+         after {} iterations, {} runs ({} with sensitivities), {:.1} s.",
+        study.seed,
+        factors.join(", "),
+        report.stop_reason,
+        report.iterations,
+        report.simulations,
+        report.sensitivity_runs,
+        report.wall_time_s
+    ))];
+    blocks.push(Block::Table(estimates_table(report, &study.trace.truth)));
+    let mut channels = Table::new(["channel", "residual RMS", "noise σ = 1/√w"]);
+    for c in &report.channels {
+        channels = channels.with_row([
+            c.name.clone(),
+            format!("{:.4e}", c.residual_rms),
+            format!("{:.4e}", 1.0 / c.weight.sqrt()),
+        ]);
+    }
+    blocks.push(Block::Table(channels));
+    let relative: Vec<(String, f64)> = report
+        .estimates
+        .iter()
+        .map(|e| (e.key.clone(), 100.0 * e.std_error / e.value.abs()))
+        .collect();
+    let shown: Vec<String> = relative
+        .iter()
+        .map(|(key, percent)| format!("{key} {percent:.2} %"))
+        .collect();
+    blocks.push(Block::Paragraph(format!(
+        "Relative standard errors: {}. The Coulomb torque's share of the motor current is \
+         small against the noise: the data determine it only to a few percent.",
+        shown.join(", ")
+    )));
+    for warning in &report.warnings {
+        blocks.push(Block::Paragraph(format!("Warning: {warning}")));
+    }
+    blocks.extend(fit_blocks(report));
+    Section {
+        heading: "Calibration to a measured trace".into(),
         blocks,
     }
 }

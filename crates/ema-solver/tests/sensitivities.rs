@@ -176,3 +176,112 @@ fn the_steps_are_those_of_the_run_without_sensitivities() {
     assert_eq!(without_statistics.sensitivity_evaluations, 0);
     assert!(with_statistics.sensitivity_evaluations > 0);
 }
+
+/// `x' = p` below the surface `x = 1`, `x' = c` above it, from `x(0) = 0`: the crossing
+/// comes at `τ = 1/p`, so past it `x = 1 + c·(t − 1/p)` and `∂x/∂p = c/p²`, where the
+/// sensitivity equation alone (`s' = ∂f/∂p = 0` above the surface) would hold `s = τ = 1/p`.
+struct Ramp {
+    p: f64,
+    c: f64,
+}
+
+impl OdeSystem for Ramp {
+    fn dimension(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _time: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = if x[0] < 1.0 { self.p } else { self.c };
+    }
+    fn jacobian(&self, _time: f64, _x: &[f64], out: &mut [f64]) -> bool {
+        out[0] = 0.0;
+        true
+    }
+    fn switching_count(&self) -> usize {
+        1
+    }
+    fn switching(&self, _time: f64, x: &[f64], out: &mut [f64]) {
+        out[0] = x[0] - 1.0;
+    }
+    fn switching_gradient(&self, _time: f64, _x: &[f64], _index: usize, out: &mut [f64]) -> bool {
+        out[0] = 1.0;
+        true
+    }
+    fn sensitivity_count(&self) -> usize {
+        1
+    }
+    fn sensitivity_rhs(&self, _t: f64, x: &[f64], _s: &[f64], out: &mut [f64]) -> bool {
+        out[0] = if x[0] < 1.0 { 1.0 } else { 0.0 };
+        true
+    }
+}
+
+#[test]
+fn a_sensitivity_jumps_where_the_right_hand_side_does() {
+    let system = Ramp { p: 2.0, c: 0.5 };
+    let mut stepper = TrBdf2::new(TrBdf2Options::default())
+        .unwrap()
+        .start(
+            &system,
+            Start {
+                time: 0.0,
+                state: &[0.0],
+                jump: false,
+                end_time: 2.0,
+            },
+        )
+        .unwrap();
+    stepper
+        .advance_to(&system, Stop::at(2.0), &mut |_: f64, _: &[f64]| {})
+        .unwrap();
+    let x = stepper.state()[0];
+    let s = stepper.sensitivities().unwrap()[0];
+    // The slopes are constant on either side, so the sensitivity is exact but for where the
+    // crossing is placed, which the state's own error at the crossing (4e-9 here, from the
+    // implicit stage that straddles it) moves: 2e-8 in the sensitivity.
+    let exact = 1.0 + 0.5 * (2.0 - 0.5);
+    assert!((x - exact).abs() < 1e-8, "{x}");
+    assert!(
+        (s - 0.5 / 4.0).abs() < 1e-7,
+        "{s}; without the jump it would be 0.5"
+    );
+}
+
+/// A system with switching functions but not their gradients: its sensitivity run is
+/// refused, since its sensitivities would be wrong past the first crossing.
+#[test]
+fn sensitivities_without_the_switching_gradients_are_refused() {
+    struct Blind(Ramp);
+    impl OdeSystem for Blind {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            self.0.rhs(t, x, dx)
+        }
+        fn switching_count(&self) -> usize {
+            1
+        }
+        fn switching(&self, t: f64, x: &[f64], out: &mut [f64]) {
+            self.0.switching(t, x, out)
+        }
+        fn sensitivity_count(&self) -> usize {
+            1
+        }
+        fn sensitivity_rhs(&self, t: f64, x: &[f64], s: &[f64], out: &mut [f64]) -> bool {
+            self.0.sensitivity_rhs(t, x, s, out)
+        }
+    }
+    let error = TrBdf2::new(TrBdf2Options::default())
+        .unwrap()
+        .start(
+            &Blind(Ramp { p: 2.0, c: 0.5 }),
+            Start {
+                time: 0.0,
+                state: &[0.0],
+                jump: false,
+                end_time: 2.0,
+            },
+        )
+        .unwrap_err();
+    assert!(error.to_string().contains("switching_gradient"), "{error}");
+}

@@ -92,7 +92,7 @@ fn sensitivities_match_central_differences_of_whole_runs() {
 #[test]
 fn four_keys_started_30_to_60_percent_away_are_recovered_for_three_seeds() {
     for seed in 1..=3 {
-        let study = run_calibration_study(seed).unwrap();
+        let study = run_calibration_study(&EmaParameters::default(), seed).unwrap();
         let report = &study.report;
         assert!(report.converged, "seed {seed}: {}", report.stop_reason);
         for (estimate, (key, true_value)) in report.estimates.iter().zip(&study.trace.truth) {

@@ -217,13 +217,14 @@ pub(super) trait StepMethod {
     ) -> Result<(), NonFinite>;
 
     /// Told that the switching functions `crossed` changed sign in the step just accepted,
-    /// which ended at `time`: a method that carries sensitivities adds their jumps there (see
-    /// [`OdeSystem::switching_gradient`]). By default nothing.
+    /// which ended at `time`, each with the fraction of the step at which it did (linear
+    /// between its values at both ends): a method that carries sensitivities adds their jumps
+    /// there (see [`OdeSystem::switching_gradient`]). By default nothing.
     fn switched<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         time: f64,
-        crossed: &[usize],
+        crossed: &[(usize, f64)],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         let _ = (system, time, crossed, statistics);
@@ -582,8 +583,9 @@ struct Switching {
     start: Vec<f64>,
     end: Vec<f64>,
     state: Vec<f64>,
-    /// The functions that changed sign over the step just accepted.
-    crossings: Vec<usize>,
+    /// The functions that changed sign over the step just accepted, each with the fraction of
+    /// the step at which it did, in the order of those fractions.
+    crossings: Vec<(usize, f64)>,
 }
 
 impl Switching {
@@ -665,9 +667,15 @@ impl Switching {
         self.crossings.clear();
         for (k, (&a, &b)) in self.start.iter().zip(&self.end).enumerate() {
             if (a > 0.0) != (b > 0.0) {
-                self.crossings.push(k);
+                let fraction = if a == b {
+                    1.0
+                } else {
+                    (a / (a - b)).clamp(0.0, 1.0)
+                };
+                self.crossings.push((k, fraction));
             }
         }
+        self.crossings.sort_by(|x, y| x.1.total_cmp(&y.1));
         !self.crossings.is_empty()
     }
 

@@ -22,9 +22,13 @@
 //!
 //! Where the right-hand side jumps across a switching function `g` (a contact's damper
 //! engaging), the crossing's time `τ` moves with the parameters, `dτ/dpⱼ = −g'·sⱼ/(g'·f⁻)`
-//! (`g' = ∂g/∂x`), and each sensitivity jumps by `(f⁺ − f⁻)·g'·sⱼ/(g'·f⁻)`: added at the end of
-//! the short step that crosses it, with `f⁻` and `sⱼ` from its start and `f⁺` at its end (the
-//! step is a sliver, so the error is of its length).
+//! (`g' = ∂g/∂x`), and each sensitivity jumps there by `(f⁺ − f⁻)·g'·sⱼ/(g'·f⁻)`. The short
+//! step that crosses it (the loop ends a step just before a predicted crossing and crosses in
+//! a sliver) is taken again for the sensitivities in three pieces: to `τ` (where `g`, linear
+//! between the step's ends, changes sign) on the slopes at its start, the jump with `f⁻` at
+//! its start and `f⁺` at its end, and on to its end on the slopes there, each evaluated on its
+//! own side: exact for piecewise constant slopes, and within the sliver's length times their
+//! change otherwise.
 //!
 //! The sensitivities' errors do not enter the step control: the steps, and so the state, are
 //! those of the same run without them, to the bit. Their accuracy is that of the method on
@@ -88,8 +92,11 @@ pub(super) struct Sensitivities {
     /// state's `W` does not solve.
     jacobian: JacobianWork,
     exact: IterationMatrix,
-    /// A switching function's gradient, for the jumps.
+    /// A switching function's gradient, and the derivatives on either side of its crossing,
+    /// for the jumps.
     gradient: Vec<f64>,
+    before: Vec<f64>,
+    after: Vec<f64>,
 }
 
 /// One stage of every parameter: where it is evaluated, its factor `d·h`, and the
@@ -132,6 +139,8 @@ impl Sensitivities {
             jacobian: JacobianWork::new(n, None),
             exact: IterationMatrix::new(n, linear_solver),
             gradient: vec![0.0; n],
+            before: vec![0.0; n],
+            after: vec![0.0; n],
         }
     }
 
@@ -365,41 +374,80 @@ impl Sensitivities {
         Ok(())
     }
 
-    /// Adds the jumps of every parameter's sensitivity where the step just completed crossed
-    /// the switching functions `crossed` (see the module documentation), and takes the new
-    /// point's slopes after them. `before` is the derivative at the step's start, on the old
-    /// side, `after` the one at its end `(time, state)`, on the new side.
+    /// Takes the step just completed, from `start` to `end` (each a time and a state), across
+    /// the switching functions `crossed` (each with the fraction of the step at which it
+    /// changed sign, in order; see the module documentation), and the new point's slopes
+    /// after it. The derivatives and slopes on either side are evaluated at the step's ends,
+    /// each on its own side: an implicit stage's slope at a flank may be the other side's.
     pub(super) fn jump<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
-        (time, state): (f64, &[f64]),
-        (before, after): (&[f64], &[f64]),
-        crossed: &[usize],
+        ((t_start, x_start), (t_end, x_end)): ((f64, &[f64]), (f64, &[f64])),
+        crossed: &[(usize, f64)],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
         let n = self.n;
-        for &k in crossed {
-            if !system.switching_gradient(time, state, k, &mut self.gradient) {
-                return Err(NonFinite { index: 0, time });
+        let h = t_end - t_start;
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        system.rhs(t_start, x_start, &mut self.before);
+        system.rhs(t_end, x_end, &mut self.after);
+        statistics.rhs_evaluations += 2;
+        ensure_finite(&self.before, t_start)?;
+        ensure_finite(&self.after, t_end)?;
+        // From the start to the first crossing on the old side's slopes: sⱼ(τ⁻).
+        rhs(
+            system,
+            t_start,
+            x_start,
+            &self.s,
+            &mut self.slope,
+            statistics,
+        )?;
+        let first = crossed.first().map_or(1.0, |c| c.1);
+        for ((entry, &s), &g) in self.s_new.iter_mut().zip(&self.s).zip(&self.slope) {
+            *entry = s + first * h * g;
+        }
+        for &(k, _) in crossed {
+            if !system.switching_gradient(t_end, x_end, k, &mut self.gradient) {
+                return Err(NonFinite {
+                    index: 0,
+                    time: t_end,
+                });
             }
-            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
             // ∂g/∂x·f⁻: the rate at which the trajectory meets the surface. Zero only where it
             // grazes it, where the crossing's time has no first-order dependence to carry.
-            let rate = dot(&self.gradient, before);
+            let rate = dot(&self.gradient, &self.before);
             if !(rate.is_finite() && rate != 0.0) {
                 continue;
             }
             for j in 0..self.count {
                 let range = j * n..(j + 1) * n;
                 // −dτ/dpⱼ: how much earlier the crossing comes per unit of pⱼ.
-                let earlier = dot(&self.gradient, &self.s[range.clone()]) / rate;
-                for ((entry, &b), &a) in self.s_new[range].iter_mut().zip(before).zip(after) {
+                let earlier = dot(&self.gradient, &self.s_new[range.clone()]) / rate;
+                for ((entry, &b), &a) in self.s_new[range]
+                    .iter_mut()
+                    .zip(&self.before)
+                    .zip(&self.after)
+                {
                     *entry += (a - b) * earlier;
                 }
             }
         }
-        rhs(system, time, state, &self.s_new, &mut self.g3, statistics)?;
-        ensure_finite(&self.s_new, time).map_err(|bad| NonFinite {
+        // From the last crossing to the end on the new side's slopes.
+        rhs(
+            system,
+            t_end,
+            x_end,
+            &self.s_new,
+            &mut self.slope,
+            statistics,
+        )?;
+        let last = crossed.last().map_or(1.0, |c| c.1);
+        for (entry, &g) in self.s_new.iter_mut().zip(&self.slope) {
+            *entry += (1.0 - last) * h * g;
+        }
+        rhs(system, t_end, x_end, &self.s_new, &mut self.g3, statistics)?;
+        ensure_finite(&self.s_new, t_end).map_err(|bad| NonFinite {
             index: bad.index % n.max(1),
             ..bad
         })

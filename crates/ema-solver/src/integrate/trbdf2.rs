@@ -543,14 +543,14 @@ impl StepMethod for Method {
         &mut self,
         system: &S,
         time: f64,
-        crossed: &[usize],
+        crossed: &[(usize, f64)],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {
+        let start = self.attempted.0;
         match &mut self.sensitivities {
             Some(sensitivities) => sensitivities.jump(
                 system,
-                (time.min(self.t_k3), &self.x_new),
-                (&self.f0, &self.k3),
+                ((start, &self.x), (time.min(self.t_k3), &self.x_new)),
                 crossed,
                 statistics,
             ),

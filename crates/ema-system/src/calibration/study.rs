@@ -25,7 +25,7 @@ pub const STUDY_TRUTH_FACTORS: [f64; 4] = [1.5, 0.7, 1.6, 0.7];
 /// The study's trace and what it was made from.
 #[derive(Debug, Clone)]
 pub struct StudyTrace {
-    /// The reference at the defaults: where the fit starts.
+    /// The reference at the base parameters: where the fit starts.
     pub defaults: Design,
     /// The true values, by key.
     pub truth: Vec<(String, f64)>,
@@ -33,12 +33,21 @@ pub struct StudyTrace {
     pub trace: Trace,
 }
 
-/// The study's trace with the noise of `seed`.
+/// The study's trace with the noise of `seed`, about the spec's parameters.
 ///
 /// # Errors
 /// A failed run (none at the defaults).
 pub fn study_trace(seed: u64) -> Result<StudyTrace, EmaError> {
-    let defaults = Design::reference(&EmaParameters::default());
+    study_trace_about(&EmaParameters::default(), seed)
+}
+
+/// The study's trace with the noise of `seed`, about `base`: the fit starts at `base`, the
+/// truth is `base` with the keys scaled by [`STUDY_TRUTH_FACTORS`].
+///
+/// # Errors
+/// A truth out of a key's range; a failed run.
+pub fn study_trace_about(base: &EmaParameters, seed: u64) -> Result<StudyTrace, EmaError> {
+    let defaults = Design::reference(base);
     let mut sets = defaults.parameters().clone();
     let mut truth = Vec::new();
     for (key, factor) in STUDY_KEYS.iter().zip(STUDY_TRUTH_FACTORS) {
@@ -81,12 +90,15 @@ pub struct CalibrationStudy {
     pub report: FitReport,
 }
 
-/// Makes the trace of `seed` and fits it from the defaults.
+/// Makes the trace of `seed` about `base` and fits it from `base`.
 ///
 /// # Errors
-/// As [`study_trace`] and [`fit`].
-pub fn run_calibration_study(seed: u64) -> Result<CalibrationStudy, EmaError> {
-    let trace = study_trace(seed)?;
+/// As [`study_trace_about`] and [`fit`].
+pub fn run_calibration_study(
+    base: &EmaParameters,
+    seed: u64,
+) -> Result<CalibrationStudy, EmaError> {
+    let trace = study_trace_about(base, seed)?;
     let report = fit(&trace.defaults, &trace.trace, &study_request()?)?;
     Ok(CalibrationStudy {
         seed,
