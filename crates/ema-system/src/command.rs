@@ -40,6 +40,34 @@ impl Default for ProfileLimits {
     }
 }
 
+/// A CSV reader of `reader` with a header, rows of any width and trimmed cells, that fails
+/// past `max_bytes`: how a profile and a trace are read.
+pub(crate) fn limited_csv_reader<R: Read>(
+    reader: R,
+    max_bytes: u64,
+) -> csv::Reader<LimitedReader<R>> {
+    csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(LimitedReader {
+            inner: reader,
+            remaining: max_bytes,
+            limit: max_bytes,
+        })
+}
+
+/// The line of a CSV error (`fallback_line` where it has none) and its reason in words.
+pub(crate) fn csv_error_reason(fallback_line: u64, e: &csv::Error) -> (u64, String) {
+    let line = e.position().map_or(fallback_line, |p| p.line());
+    let reason = match e.kind() {
+        csv::ErrorKind::Io(io) => io.to_string(),
+        csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_owned(),
+        _ => e.to_string(),
+    };
+    (line, reason)
+}
+
 /// A reader that fails once more than `remaining` bytes have been asked of it.
 pub(crate) struct LimitedReader<R> {
     pub(crate) inner: R,
@@ -265,24 +293,10 @@ impl ProfileTable {
             reason,
         };
         let csv_error = |fallback_line: u64, what: &str, e: &csv::Error| {
-            let line = e.position().map_or(fallback_line, |p| p.line());
-            let reason = match e.kind() {
-                csv::ErrorKind::Io(io) => io.to_string(),
-                csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_owned(),
-                _ => e.to_string(),
-            };
+            let (line, reason) = csv_error_reason(fallback_line, e);
             bad(line, format!("{what}: {reason}"))
         };
-        let limited = LimitedReader {
-            inner: reader,
-            remaining: limits.max_bytes,
-            limit: limits.max_bytes,
-        };
-        let mut csv_reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(limited);
+        let mut csv_reader = limited_csv_reader(reader, limits.max_bytes);
         let header = csv_reader
             .headers()
             .map_err(|e| csv_error(1, "unreadable header", &e))?

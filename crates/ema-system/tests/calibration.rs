@@ -88,7 +88,8 @@ fn sensitivities_match_central_differences_of_whole_runs() {
 /// 1 % (the viscous friction, the load friction, the transmission stiffness) are recovered
 /// within 2 %; every key, the Coulomb torque too, is within three standard errors of the
 /// truth. The Coulomb torque's own standard error is about 5 %: at this noise its share of
-/// the motor current (about 0.05 A of 25 A RMS) cannot determine it to 2 %.
+/// the motor current (about 0.06 A of 27 A RMS, against 0.13 A of noise) cannot determine it
+/// to 2 %.
 #[test]
 fn four_keys_started_30_to_60_percent_away_are_recovered_for_three_seeds() {
     for seed in 1..=3 {

@@ -109,6 +109,9 @@ pub(super) struct Stage<'a> {
     pub(super) rate: f64,
 }
 
+/// A time and the state there.
+pub(super) type Point<'a> = (f64, &'a [f64]);
+
 /// The tolerances the sensitivities' norm uses.
 #[derive(Clone, Copy)]
 pub(super) struct Tolerances {
@@ -382,7 +385,8 @@ impl Sensitivities {
     pub(super) fn jump<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
-        ((t_start, x_start), (t_end, x_end)): ((f64, &[f64]), (f64, &[f64])),
+        (t_start, x_start): Point<'_>,
+        (t_end, x_end): Point<'_>,
         crossed: &[(usize, f64)],
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite> {

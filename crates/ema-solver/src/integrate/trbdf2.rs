@@ -550,7 +550,8 @@ impl StepMethod for Method {
         match &mut self.sensitivities {
             Some(sensitivities) => sensitivities.jump(
                 system,
-                ((start, &self.x), (time.min(self.t_k3), &self.x_new)),
+                (start, &self.x),
+                (time.min(self.t_k3), &self.x_new),
                 crossed,
                 statistics,
             ),

@@ -11,7 +11,7 @@
 //!   under load, a contact that closes), the cost far from the optimum grows like the
 //!   distance, not its square, and the local curvature is far steeper than the cost's: from
 //!   40 % off, the transmission stiffness moved about 1 % per iteration. So the optimiser runs
-//!   [`RUN_JACOBIANS`] iterations at a time; a run that has not converged is followed by a
+//!   three iterations at a time; a run that has not converged is followed by a
 //!   search along the displacement it made, doubled while the cost falls (plain runs), and
 //!   the next run starts from the best point found.
 //! * **Bounds**: each key `p ∈ [lo, hi]` is optimised as `q` with
@@ -390,6 +390,10 @@ struct Pass {
     reason: String,
 }
 
+/// An optimisation's outcome, with the sensitivity run at its estimate when the last
+/// Jacobian was taken there.
+type Outcome = (Pass, Option<(DVector<f64>, TraceRun)>);
+
 /// Why the optimiser stopped, in words, and whether that is convergence.
 fn termination(
     reason: &TerminationReason,
@@ -436,12 +440,7 @@ fn termination(
 /// documentation): Levenberg–Marquardt runs of [`RUN_JACOBIANS`] iterations, each not
 /// converged followed by the search along its displacement, until one converges, fails, or
 /// `budget` Jacobians are spent.
-fn optimise(
-    context: &Context<'_>,
-    start: &[f64],
-    weights: &[f64],
-    budget: usize,
-) -> (Pass, Option<(DVector<f64>, TraceRun)>) {
+fn optimise(context: &Context<'_>, start: &[f64], weights: &[f64], budget: usize) -> Outcome {
     let bounded: Vec<Bounded> = context
         .keys
         .iter()
@@ -645,7 +644,7 @@ pub fn fit(design: &Design, trace: &Trace, request: &FitRequest) -> Result<FitRe
     ));
     let budget = request.max_iterations;
     let mut passes = Vec::new();
-    let mut best: Option<(Pass, Option<(DVector<f64>, TraceRun)>)> = None;
+    let mut best: Option<Outcome> = None;
     for point in &starts {
         let before = context.counters.borrow().iterations;
         let outcome = optimise(&context, point, &weights, budget);

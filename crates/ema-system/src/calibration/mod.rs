@@ -1,7 +1,7 @@
 //! Calibration: the model's parameters estimated from a measured trace, with exact
 //! sensitivities, confidence intervals and what the data do not determine.
 //!
-//! Contract: [`fit`] takes any [`crate::Design`], a [`Trace`] (time, the inputs that drove
+//! Contract: [`fit()`] takes any [`crate::Design`], a [`Trace`] (time, the inputs that drove
 //! the rig, the measured channels) and a [`FitRequest`] (the keys and their bounds, the
 //! channels, their weights, the starts), and gives a [`FitReport`]: the estimates with their
 //! standard errors, 95 % intervals and correlations, the residuals per channel, whether the

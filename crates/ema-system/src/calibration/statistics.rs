@@ -61,7 +61,7 @@ pub fn estimate_statistics(
         .collect();
     let largest = effects.iter().copied().fold(0.0, f64::max);
     let mut uninformed: Vec<usize> = (0..p)
-        .filter(|&j| !(effects[j] > UNINFORMED_COLUMN * largest) || !effects[j].is_finite())
+        .filter(|&j| effects[j] <= UNINFORMED_COLUMN * largest || !effects[j].is_finite())
         .collect();
     let informed: Vec<usize> = (0..p).filter(|j| !uninformed.contains(j)).collect();
     // JᵀJ of the informed columns, scaled to a unit diagonal.

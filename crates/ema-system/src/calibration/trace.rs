@@ -9,7 +9,7 @@
 //! ([`Trace::columns_for`]): a name the model has neither as an input nor as a quantity is
 //! refused with the nearest it has.
 
-use crate::command::LimitedReader;
+use crate::command::{csv_error_reason, limited_csv_reader};
 use crate::error::{EmaError, format_number, shown};
 use ema_solver::model::{Model, Quantity};
 use std::io::Read;
@@ -115,24 +115,10 @@ impl Trace {
             Self::error(source.as_deref(), Some(Row::Line(line)), column, reason)
         };
         let csv_error = |fallback: u64, what: &str, e: &csv::Error| {
-            let line = e.position().map_or(fallback, |p| p.line());
-            let reason = match e.kind() {
-                csv::ErrorKind::Io(io) => io.to_string(),
-                csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_owned(),
-                _ => e.to_string(),
-            };
+            let (line, reason) = csv_error_reason(fallback, e);
             bad(line, None, format!("{what}: {reason}"))
         };
-        let limited = LimitedReader {
-            inner: reader,
-            remaining: MAX_TRACE_BYTES,
-            limit: MAX_TRACE_BYTES,
-        };
-        let mut csv_reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(limited);
+        let mut csv_reader = limited_csv_reader(reader, MAX_TRACE_BYTES);
         let header = csv_reader
             .headers()
             .map_err(|e| csv_error(1, "unreadable header", &e))?
