@@ -1,6 +1,6 @@
 //! `ema fit`: the model's parameters estimated from a measured trace.
 
-use crate::commands::{CliError, ParameterArgs};
+use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use ema_system::calibration::{ChannelWeight, FitKey, FitReport, FitRequest, Trace, fit};
 use ema_system::{Design, EmaError};

@@ -37,7 +37,9 @@ fn every_parameter_state_and_signal_is_a_variable_with_a_unit_where_it_has_one()
         .iter()
         .map(|v| v.value_reference)
         .collect();
+    // Sorted first: `dedup` drops only repeats next to each other.
     let mut unique = references.clone();
+    unique.sort_unstable();
     unique.dedup();
     assert_eq!(
         unique.len(),
@@ -200,6 +202,9 @@ fn bad_input_is_an_error_naming_it() {
             .contains("position_gain")
     );
     fmu.set_float64(gain, 1e5).unwrap();
-    assert_eq!(fmu.parameters().controller.position_gain, 1e5);
+    assert_eq!(
+        fmu.parameters().number("controller.position_gain").unwrap(),
+        1e5
+    );
     assert!(fmu.do_step(0.0, -1.0).is_err());
 }

@@ -112,6 +112,21 @@ def test_margins_equal_the_cli():
     assert ema.margins(ema.Parameters()) == cli("margins")
 
 
+def test_margins_of_an_unstable_loop_are_refused_as_the_cli_refuses_them():
+    p = ema.Parameters()
+    p["controller.position_sensor"] = "lvdt"
+    with pytest.raises(ema.EmaError) as refused:
+        ema.margins(p)
+    out = subprocess.run(
+        [EMA_BIN, "margins", "--set", "controller.position_sensor=lvdt"],
+        capture_output=True, text=True,
+    )
+    assert out.returncode == 1
+    message = str(refused.value)
+    assert "unstable" in message and "Re λ > 0" in message
+    assert message in out.stderr
+
+
 def test_parameters_by_dotted_key_and_toml_round_trip():
     p = ema.Parameters()
     p["prsm.clearance"] = 5e-5
@@ -162,6 +177,8 @@ def test_sweep_mirrors_the_cli():
     rows = ema.sweep(ema.Parameters(), "prsm.clearance", [2e-6, 5e-5], "step")
     expected = cli("sweep", "--param", "prsm.clearance", "--values", "2e-6,5e-5",
                    "--scenario", "step", "--quiet")["rows"]
+    # One row per value on both sides: `zip` alone would stop at the shorter.
+    assert len(rows) == len(expected) == 2
     for mine, theirs in zip(rows, expected):
         assert mine["overshoot_percent"] == theirs["overshoot_percent"]
         assert mine["prsm.clearance"] == theirs["value"]
@@ -207,6 +224,7 @@ def test_failed_samples_carry_their_message():
     tolerances = {"structure.nut_mass": {"distribution": "normal", "mean": 0.0, "sigma": 1.0}}
     result = ema.monte_carlo(tolerances, 8, "step", seed=1)
     masses = result.parameters["structure.nut_mass"]
+    assert len(masses) == len(result.errors) == len(result.overshoot_percent) == 8
     for mass, error, overshoot in zip(masses, result.errors, result.overshoot_percent):
         if mass <= 0.0:
             assert "structure.nut_mass" in error and math.isnan(overshoot)
@@ -237,9 +255,15 @@ def test_the_gil_is_released_while_a_profile_runs():
     ema.simulate(ema.Parameters(), "profile", method="adaptive", trace=False)
     elapsed = time.perf_counter() - started
     during = ticks - before
+    # The counter's own pace over as long a wait with the interpreter free (the main thread
+    # asleep), on the machine as loaded as it is now.
+    before = ticks
+    time.sleep(elapsed)
+    free = ticks - before
     done.set()
     counter.join()
-    # With the interpreter held for the whole run the counter could not advance; released,
-    # it counts at Python speed (> 10^5 per second here) for the run's duration.
+    # With the interpreter held for the whole run the counter could not advance at all;
+    # released, it counts at about its free pace (the run takes one of the two cores).
     assert elapsed > 0.05
-    assert during > 1000, f"{during} ticks in {elapsed:.2f} s"
+    assert free > 100, f"the counter itself made {free} ticks in {elapsed:.2f} s"
+    assert during > free / 10, f"{during} ticks during the run, {free} free, in {elapsed:.2f} s"

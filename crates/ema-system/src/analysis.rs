@@ -58,15 +58,44 @@ impl Default for LinearOptions {
     }
 }
 
+/// What the front ends' `keep_*` switches keep of the nonlinear model, each against one of
+/// [`LinearOptions`]' simplifications; nothing kept is the default options.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct KeptEffects {
+    /// The clearance's dead zone, instead of a closed contact.
+    pub clearance: bool,
+    /// The gear efficiency, instead of an ideal gear.
+    pub gear_losses: bool,
+    /// The regularised friction.
+    pub friction: bool,
+    /// The constant or uncoupled states.
+    pub inert_states: bool,
+}
+
 impl LinearOptions {
-    /// The parts' simplifications these options ask for.
-    pub fn simplifications(&self) -> Simplifications {
-        Simplifications {
-            clearance_closed: self.clearance_closed,
-            ideal_gear: self.ideal_gear,
-            remove_friction: self.remove_friction,
-            saturations_inactive: self.saturations_inactive,
+    /// The default options with `kept` left in the model.
+    pub fn keeping(kept: KeptEffects) -> Self {
+        Self {
+            clearance_closed: !kept.clearance,
+            ideal_gear: !kept.gear_losses,
+            remove_friction: !kept.friction,
+            remove_inert_states: !kept.inert_states,
+            ..Self::default()
         }
+    }
+
+    /// The parts' simplifications these options ask for, by the names the drive and the
+    /// controller honour them under.
+    pub fn simplifications(&self) -> Simplifications {
+        [
+            (self.clearance_closed, ema_prsm::CLEARANCE_CLOSED),
+            (self.ideal_gear, ema_prsm::IDEAL_GEAR),
+            (self.remove_friction, ema_prsm::REMOVE_FRICTION),
+            (self.saturations_inactive, ema_control::SATURATIONS_INACTIVE),
+        ]
+        .into_iter()
+        .filter_map(|(asked, simplification)| asked.then_some(simplification))
+        .collect()
     }
 }
 
@@ -104,6 +133,59 @@ impl LoopPoint {
         Self {
             error: named("position_error"),
             feedback: named("measured_position"),
+        }
+    }
+
+    /// The position loop of `declared`'s chain `chain` (its scope: `right`; `""` for a chain
+    /// at the top level), or, when none is named, of its only chain. `option` names the
+    /// choice in messages (`--loop`).
+    ///
+    /// # Errors
+    /// [`EmaError::InvalidOption`] under `option` for a name that is not a chain of the model
+    /// (listing them, the nearest offered), or for none named when the model has several
+    /// chains or none.
+    pub fn of_chain(
+        declared: &crate::design::DeclaredModel,
+        chain: Option<&str>,
+        option: &str,
+    ) -> Result<Self, EmaError> {
+        let scopes: Vec<&str> = declared.chains.iter().map(|c| c.scope.as_str()).collect();
+        let listed = scopes
+            .iter()
+            .map(|s| {
+                if s.is_empty() {
+                    "\"\" (the top level)"
+                } else {
+                    s
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let refused = |value: &str, allowed: String| EmaError::InvalidOption {
+            name: option.to_owned(),
+            value: value.to_owned(),
+            allowed,
+        };
+        match (chain, scopes.as_slice()) {
+            (Some(chain), _) if scopes.contains(&chain) => Ok(Self::position_loop(chain)),
+            (Some(chain), _) => Err(refused(
+                chain,
+                format!(
+                    "a chain of the model: {listed}{}",
+                    crate::error::nearest(chain, scopes.iter().copied())
+                        .map(|s| format!(" (did you mean `{s}`?)"))
+                        .unwrap_or_default()
+                ),
+            )),
+            (None, [only]) => Ok(Self::position_loop(only)),
+            (None, []) => Err(refused(
+                "none",
+                "a chain's position loop: the model has no drive chain".into(),
+            )),
+            (None, _) => Err(refused(
+                "none",
+                format!("the chain whose position loop is broken: the model has {listed}"),
+            )),
         }
     }
 }
@@ -322,4 +404,65 @@ fn open_loop(
     let i = open.input_index(&point.error)?;
     let o = open.output_index(&point.feedback)?;
     Ok((open, i, o))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_kept_effect_drops_its_simplification_alone() {
+        assert_eq!(
+            LinearOptions::keeping(KeptEffects::default()),
+            LinearOptions::default()
+        );
+        let every = [
+            ema_prsm::CLEARANCE_CLOSED,
+            ema_prsm::IDEAL_GEAR,
+            ema_prsm::REMOVE_FRICTION,
+        ];
+        let cases = [
+            (
+                KeptEffects {
+                    clearance: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::CLEARANCE_CLOSED),
+            ),
+            (
+                KeptEffects {
+                    gear_losses: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::IDEAL_GEAR),
+            ),
+            (
+                KeptEffects {
+                    friction: true,
+                    ..KeptEffects::default()
+                },
+                Some(ema_prsm::REMOVE_FRICTION),
+            ),
+            (
+                KeptEffects {
+                    inert_states: true,
+                    ..KeptEffects::default()
+                },
+                None,
+            ),
+        ];
+        for (kept, dropped) in cases {
+            let options = LinearOptions::keeping(kept);
+            let asked = options.simplifications();
+            for simplification in every {
+                assert_eq!(
+                    asked.contains(simplification),
+                    Some(simplification) != dropped,
+                    "{kept:?}: {simplification}"
+                );
+            }
+            assert!(asked.contains(ema_control::SATURATIONS_INACTIVE));
+            assert_eq!(options.remove_inert_states, !kept.inert_states);
+        }
+    }
 }

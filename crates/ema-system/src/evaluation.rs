@@ -408,6 +408,12 @@ impl<U: ema_solver::model::InputSignal> DrivenModel<U> {
         &self.inputs
     }
 
+    /// The inputs, to change between integrations: a co-simulation host sets them at each
+    /// communication point, and the evaluation (and its pinned tables) is not rebuilt.
+    pub fn inputs_mut(&mut self) -> &mut U {
+        &mut self.inputs
+    }
+
     /// The same evaluation driven by `inputs`.
     pub fn with_inputs(&self, inputs: U) -> Self
     where
@@ -495,10 +501,9 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
     fn stiffest_jacobian(&self, time: f64, state: &[f64], out: &mut [f64]) -> bool {
         let closed = self
             .model()
-            .simplified(&ema_solver::model::Simplifications {
-                clearance_closed: true,
-                ..ema_solver::model::Simplifications::NONE
-            });
+            .simplified(&ema_solver::model::Simplifications::only(
+                ema_prsm::CLEARANCE_CLOSED,
+            ));
         closed.state_count() == self.model().state_count()
             && self.at_time(time, |inputs| {
                 closed.state_jacobian_into(state, inputs, out)

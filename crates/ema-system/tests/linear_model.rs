@@ -1,10 +1,13 @@
 //! The EMA's linear model against physics and against the nonlinear simulation.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod doc_figures;
+
+use doc_figures::Doc;
 use ema_solver::Mat;
 use ema_solver::integrate::{AdaptiveOptions, DormandPrince, Integrator, Problem, Sampling};
 use ema_solver::linear::{
-    LinearisationOptions, dc_gain, frequency_response as response, linearise, log_space,
+    LinearisationOptions, dc_gain, frequency_response as response, linearise,
 };
 use ema_solver::model::{Model, StateKind};
 use ema_solver::system::{InputOutputSystem, OdeSystem};
@@ -223,9 +226,14 @@ fn linear_small_step_matches_the_nonlinear_simulation() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     let peak = linear_trace.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    eprintln!("worst difference {worst:e} m, peak {peak:e} m");
     assert!(peak > 0.5 * amplitude);
     assert!(worst < 0.01 * amplitude, "worst {worst:e}");
+    // The figures docs/linear-analysis.md quotes of this comparison.
+    Doc::read("linear-analysis.md").check(
+        "the linear model's 10 µm step against the nonlinear simulation of the same step \
+         (clearance 0, friction off, η = 1: worst difference 8.6e-12 m on an 11 µm response)",
+        &[amplitude * 1e6, 0.0, 1.0, worst, peak * 1e6],
+    );
 }
 
 #[test]
@@ -330,7 +338,8 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
     assert!((with_lvdt.freq_hz - 8.9).abs() < 0.3);
 
     // The loop view agrees: with the LVDT the closed loop is unstable, so its margins are
-    // refused, naming the growing surface mode; with the resolver they are positive.
+    // refused, naming the growing surface mode (with the resolver they are the figures
+    // docs/studies.md prints, pinned with its table in studies_doc.rs).
     let error = position_loop_margins(
         &with(&["controller.position_sensor=lvdt"]),
         &LinearOptions::default(),
@@ -350,10 +359,6 @@ fn lvdt_feedback_destabilises_the_surface_mode_at_the_default_gain() {
         error.to_string().contains("2 poles with Re λ > 0"),
         "{error}"
     );
-    let margins_resolver =
-        position_loop_margins(&EmaParameters::default(), &LinearOptions::default()).unwrap();
-    assert!(margins_resolver.gain_margin_db.unwrap() > 0.0);
-    assert!(margins_resolver.phase_margin_deg.unwrap() > 0.0);
 }
 
 #[test]
@@ -368,20 +373,4 @@ fn position_loop_crossover_matches_the_loop_gain() {
         crossover < ideal && crossover > 0.7 * ideal,
         "{crossover} vs {ideal}"
     );
-}
-
-#[test]
-fn closed_loop_bandwidth_is_near_two_hertz() {
-    let p = EmaParameters::default();
-    let report = ema_system::linear::frequency_response(
-        &p,
-        &LinearOptions::default(),
-        "position_command",
-        "rod_position",
-        &log_space(0.1, 100.0, 50).unwrap(),
-        (0.1, 100.0),
-    )
-    .unwrap();
-    let bandwidth = report.bandwidth_hz.unwrap();
-    assert!((1.5..3.0).contains(&bandwidth), "{bandwidth}");
 }

@@ -411,9 +411,9 @@ impl IterationMatrix {
 ///
 /// The matrix is stored in blocks of four consecutive rows of one column (the last block
 /// padded with zeros), each a SIMD vector: the inner loops of both kernels run over whole
-/// blocks, with no remainder loop, no bounds check and no reliance on the auto-vectoriser
-/// (which, on the row-by-row layout, left a third of a profile run's instructions in these two
-/// loops). Each entry sees the same operations in the same order as in the plain column
+/// blocks, with no remainder loop, no bounds check and no reliance on the auto-vectoriser,
+/// which left these two loops, the implicit methods' hottest, scalar on a row-by-row layout
+/// (docs/performance.md has the measurement). Each entry sees the same operations in the same order as in the plain column
 /// layout, with no fused multiply–add, so the results are the same to the bit.
 #[derive(Debug, Clone)]
 pub(super) struct DenseInverse {
@@ -547,10 +547,14 @@ impl DenseInverse {
                 upper += value * a;
                 lower += value * b;
             }
-            let sums = upper.as_array().iter().chain(lower.as_array());
-            for (entry, &lane) in out_rows.iter_mut().zip(sums) {
-                *entry = lane;
-            }
+            // Copied as one array, not through a chained iterator: the compiler does not always
+            // unroll the chain's eight steps (it did not behind the dispatch over dense and
+            // sparse factors, 200 instructions more a solve).
+            let mut sums = [0.0; 2 * LANES];
+            sums[..LANES].copy_from_slice(upper.as_array());
+            sums[LANES..].copy_from_slice(lower.as_array());
+            let rows = out_rows.len();
+            out_rows.copy_from_slice(&sums[..rows]);
         }
         // An odd block of rows left: its rows are the rest of `out`.
         if let Some(out_rows) = rows.next() {

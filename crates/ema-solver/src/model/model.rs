@@ -7,45 +7,29 @@
 //! A dual-number pass with the seed `eⱼ` on state (or input) `j` gives column `j` of the exact
 //! Jacobians `∂f/∂x`, `∂f/∂u` and of every signal, `∂y/∂x`, `∂y/∂u`.
 
-use super::declare::Declared;
 use super::error::ModelError;
 use super::frame::{Frame, MAX_INPUTS, MAX_STATES};
-use super::handles::{Input, Quantity, Signal, StateId, slot};
+use super::handles::{Input, Quantity, Signal, StateId, StateInfo, StateKind, slot};
 use super::part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
-    Simplifications, Smoothness,
+    Simplification, Simplifications, Smoothness,
 };
 use super::probe::{self, PartAccesses, ProbedPart};
 use crate::linear::{EnergyTerm, StateSpace};
 use crate::scalar::{Dual64, Probe, Scalar, constant};
 use faer::Mat;
 
-/// What a state is, for selecting states (the structural model keeps positions and velocities
-/// of translational nodes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StateKind {
-    /// Position of a translational node, m.
-    Position,
-    /// Velocity of a translational node, m/s.
-    Velocity,
-    /// Angle of a rotational node, rad.
-    Angle,
-    /// Speed of a rotational node, rad/s.
-    AngularSpeed,
-    /// The energy a power term has carried since the start, J (a quadrature of the energy
-    /// audit, [`Model::with_energy_audit`]).
-    Energy,
-    /// Anything else (a current, an integrator, a filter).
-    Other,
-}
-
-/// A state's name and kind.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct StateInfo {
-    /// Full name (`left.rod_position`).
-    pub name: String,
-    /// What it is.
-    pub kind: StateKind,
+/// A part as declared: its full instance name and the part.
+#[derive(Debug, Clone)]
+pub(crate) struct Declared {
+    pub(crate) name: String,
+    pub(crate) part: Box<dyn DynPart>,
+    /// Position in the declaration (the evaluation order may differ).
+    pub(crate) declared_at: usize,
+    /// What it read and wrote in the build's probe.
+    pub(crate) accesses: PartAccesses,
+    /// The parameter set its parameters come from (`""`: the shared one).
+    pub(crate) parameter_set: String,
 }
 
 /// States of the Jacobian's dual-number work vectors on the stack up to this count.
@@ -64,8 +48,8 @@ pub struct Model {
     parts: Vec<Declared>,
     aliases: Vec<(String, Quantity)>,
     /// Whether a part reads a signal another part writes for observers only
-    /// ([`super::Part::output_signals`]): derivatives-only evaluations then write those too.
-    outputs_read: bool,
+    /// ([`super::Part::observer_signals`]): derivatives-only evaluations then write those too.
+    observer_signals_read: bool,
     /// The energy audit's quadratures, when the model has them.
     audit: Option<Audit>,
 }
@@ -210,13 +194,16 @@ fn state_columns(
 }
 
 /// Whether any part reads a signal that a part writes for observers only.
-fn outputs_read(parts: &[Declared]) -> bool {
-    let outputs: Vec<usize> = parts.iter().flat_map(|p| p.part.output_signals()).collect();
-    !outputs.is_empty()
+fn observer_signals_read(parts: &[Declared]) -> bool {
+    let observed: Vec<usize> = parts
+        .iter()
+        .flat_map(|p| p.part.observer_signals())
+        .collect();
+    !observed.is_empty()
         && parts
             .iter()
             .flat_map(|p| p.part.signals_read())
-            .any(|read| outputs.contains(&read))
+            .any(|read| observed.contains(&read))
 }
 
 impl Model {
@@ -228,7 +215,7 @@ impl Model {
         aliases: Vec<(String, Quantity)>,
     ) -> Self {
         let state_names = states.iter().map(|s| s.name.clone()).collect();
-        let outputs_read = outputs_read(&parts);
+        let observer_signals_read = observer_signals_read(&parts);
         Self {
             states,
             state_names,
@@ -236,7 +223,7 @@ impl Model {
             inputs,
             parts,
             aliases,
-            outputs_read,
+            observer_signals_read,
             audit: None,
         }
     }
@@ -258,7 +245,7 @@ impl Model {
         let (x, u, s) = (lift(&state), lift(&inputs), lift(&signals));
         for declared in &mut self.parts {
             let part = declared.part.as_ref();
-            let log = probe::recorded(|| {
+            let log = super::frame::recorded(|| {
                 Probe::with_workspace(|work| {
                     let mut frame = work.frame_with_signals(&x, &u, &s);
                     Probe::run(part, &mut frame);
@@ -287,9 +274,9 @@ impl Model {
     }
 
     /// Whether derivatives-only evaluations must write the observers' signals too (see
-    /// [`super::Part::output_signals`]).
-    pub(crate) fn outputs_read(&self) -> bool {
-        self.outputs_read
+    /// [`super::Part::observer_signals`]).
+    pub(crate) fn observer_signals_read(&self) -> bool {
+        self.observer_signals_read
     }
 
     pub(crate) fn with_aliases(mut self, aliases: Vec<(String, Quantity)>) -> Self {
@@ -573,7 +560,7 @@ impl Model {
         }
         model.audit = Some(Audit { parts, terms });
         // The power terms read the signals observers read too.
-        model.outputs_read = true;
+        model.observer_signals_read = true;
         Ok(model)
     }
 
@@ -744,9 +731,9 @@ impl Model {
             }
             return;
         }
-        let outputs = signals.is_some() || self.outputs_read;
+        let observers = signals.is_some() || self.observer_signals_read;
         S::with_workspace(|work| {
-            let mut frame = work.frame(state, inputs, outputs);
+            let mut frame = work.frame(state, inputs, observers);
             run(&mut frame);
             frame.copy_derivatives(derivative);
             if let Some(signals) = signals {
@@ -882,7 +869,21 @@ impl Model {
         Ok(())
     }
 
-    /// The model with every part replaced by its simplified variant where it has one.
+    /// The simplifications its parts honour ([`super::Part::simplifications`]), each once,
+    /// sorted by name.
+    pub fn simplifications(&self) -> Vec<Simplification> {
+        let mut honoured: Vec<Simplification> = self
+            .parts
+            .iter()
+            .flat_map(|declared| declared.part.simplifications())
+            .collect();
+        honoured.sort();
+        honoured.dedup();
+        honoured
+    }
+
+    /// The model with every part replaced by its simplified variant where it has one (a
+    /// simplification no part honours changes nothing).
     pub fn simplified(&self, simplifications: &Simplifications) -> Model {
         let mut model = self.clone();
         for declared in &mut model.parts {
@@ -890,7 +891,7 @@ impl Model {
                 declared.part = part;
             }
         }
-        model.outputs_read = outputs_read(&model.parts);
+        model.observer_signals_read = observer_signals_read(&model.parts);
         model
     }
 
@@ -952,7 +953,7 @@ impl Model {
                 parameter_set: String::new(),
             },
         );
-        model.outputs_read = outputs_read(&model.parts);
+        model.observer_signals_read = observer_signals_read(&model.parts);
         Ok(model)
     }
 

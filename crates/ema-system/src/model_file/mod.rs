@@ -36,7 +36,9 @@
 //! # Ok::<(), ema_system::EmaError>(())
 //! ```
 
+pub mod builder;
 mod document;
+mod export;
 mod parts;
 
 pub use parts::{PART_TYPES, PartKind, PartSpec, SURFACE_MASS_KEY, Value};
