@@ -220,9 +220,9 @@ impl Motor {
             - speed * c.viscous_friction.at::<S>()
             - efforts.load_torque.value();
         let mut derivative = *state;
-        derivative[Self::CURRENT] = winding_voltage / c.inductance.at::<S>();
+        derivative[Self::CURRENT] = c.inductance.divide(winding_voltage);
         derivative[Self::ANGLE] = speed;
-        derivative[Self::SPEED] = net_torque / c.rotor_inertia.at::<S>();
+        derivative[Self::SPEED] = c.rotor_inertia.divide(net_torque);
         derivative
     }
 }

@@ -73,7 +73,7 @@ impl ScrewFriction {
     /// The Stribeck term's decay `exp(−|ωm/ωs|)` at the motor speed `ωm` (rad/s).
     #[inline]
     pub fn stribeck_decay<S: Scalar>(&self, motor_speed: S) -> S {
-        (-(motor_speed / self.stribeck_speed.at::<S>()).abs()).exp()
+        (-self.stribeck_speed.divide(motor_speed).abs()).exp()
     }
 
     /// [`ScrewFriction::torque`] with both terms of the speed alone already computed: the

@@ -59,7 +59,7 @@ impl Mass {
     /// Newton's second law: the acceleration under the net force, m/s².
     #[inline(always)]
     pub fn acceleration<S: Scalar>(&self, net_force: Force<S>) -> S {
-        net_force.value() / self.mass.at::<S>()
+        self.mass.divide(net_force.value())
     }
 
     /// Kinetic energy `½·m·v²` at velocity `v` (m/s), J.

@@ -73,6 +73,21 @@ impl Parameter {
     }
 }
 
+impl Parameter {
+    /// `numerator / p` in the scalar `S`. Unseeded, it is the division by the value itself:
+    /// a dual number's quotient by another (`(a'·b − a·b')/b²`) rounds otherwise than its
+    /// quotient by a plain number (`a'/b`), and a model that is not differentiated by its
+    /// parameters keeps the Jacobian, and so the implicit methods' steps, it has without them.
+    #[inline(always)]
+    pub fn divide<S: Scalar>(self, numerator: S) -> S {
+        if self.tangent == 0.0 {
+            numerator / self.value
+        } else {
+            numerator / self.at::<S>()
+        }
+    }
+}
+
 impl From<f64> for Parameter {
     fn from(value: f64) -> Self {
         Self::new(value)

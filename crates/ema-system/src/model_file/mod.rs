@@ -825,7 +825,12 @@ fn declare_part(
             constant_force,
             input,
         } => {
-            let block = AerodynamicLoad::new(resolve(stiffness, "stiffness")?)?;
+            let value = resolve(stiffness, "stiffness")?;
+            let block = if stiffness.is_own_parameter("structure.aero_stiffness") {
+                AerodynamicLoad::of_parameter(value)?
+            } else {
+                AerodynamicLoad::new(value)?
+            };
             let connections = AerodynamicConnections {
                 surface: node(nodes, loaded)?,
                 external_force: typed(&inputs.forces, input, "a force")?,

@@ -91,6 +91,12 @@ impl Value {
         }
     }
 
+    /// Whether it is the part's own set's number `key`, unscaled: a parameter the part reads
+    /// as it stands, which a dual-number pass may differentiate by.
+    pub(crate) fn is_own_parameter(&self, key: &str) -> bool {
+        matches!(self, Self::Key { key: k, set: None, scale } if k == key && *scale == 1.0)
+    }
+
     /// The set it names, if any.
     pub(crate) fn set(&self) -> Option<&str> {
         match self {
