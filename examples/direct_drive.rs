@@ -39,7 +39,7 @@ pub fn design(parameters: &EmaParameters) -> Design {
             };
             m.add(
                 "aero",
-                AerodynamicLoad::new(p.structure.aero_stiffness)?,
+                AerodynamicLoad::of_parameter(p.structure.aero_stiffness)?,
                 load,
             )?;
             Ok(())

@@ -60,7 +60,11 @@ pub fn design(parameters: &EmaParameters) -> Design {
             external_force,
             constant_external_force: external,
         };
-        m.add("aero", AerodynamicLoad::new(s.aero_stiffness)?, load)?;
+        m.add(
+            "aero",
+            AerodynamicLoad::of_parameter(s.aero_stiffness)?,
+            load,
+        )?;
         Ok(())
     })
 }

@@ -50,7 +50,7 @@ pub fn fleet(chains: usize) -> Design {
                 external_force,
                 constant_external_force: 0.0,
             };
-            let aero = AerodynamicLoad::new(s.aero_stiffness)?;
+            let aero = AerodynamicLoad::of_parameter(s.aero_stiffness)?;
             m.add(&format!("{name}_aero"), aero, load)?;
         }
         Ok(())

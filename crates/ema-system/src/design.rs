@@ -29,7 +29,7 @@
 //!         m.scoped(side, |m| cx.drive_chain(m, side, ChainKind::Geared, connections))?;
 //!     }
 //!     let load = AerodynamicConnections { surface, external_force, constant_external_force: 0.0 };
-//!     m.add("aero", AerodynamicLoad::new(shared.structure.aero_stiffness)?, load)?;
+//!     m.add("aero", AerodynamicLoad::of_parameter(shared.structure.aero_stiffness)?, load)?;
 //!     Ok(())
 //! });
 //! let declared = pair.build(&Default::default())?;
