@@ -2,7 +2,8 @@
 //!
 //! Thin bindings of `ema-system`: models read from a model file or built part by part
 //! (`model`, `builder`), parameters with dotted keys, the scenarios with their time
-//! series as numpy arrays, the linear analyses, sweeps and the tolerance Monte Carlo, each on
+//! series as numpy arrays, the linear analyses, sweeps, the tolerance Monte Carlo and the
+//! calibration to a measured trace, each on
 //! a model (a parameter set stands for the reference on it, the same path). Every
 //! computation runs with the interpreter released (`Python::detach`), so other Python threads
 //! go on while the model is solved. Errors arrive as `ema.EmaError` (a `ValueError`) with the
@@ -12,6 +13,7 @@
 
 mod builder;
 mod error;
+mod fit;
 mod interrupt;
 mod linear;
 mod model;
@@ -39,6 +41,7 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo::read_tolerances, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo::_monte_carlo_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::_fit, m)?)?;
     builder::register(m)?;
     Ok(())
 }

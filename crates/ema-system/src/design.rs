@@ -29,7 +29,7 @@
 //!         m.scoped(side, |m| cx.drive_chain(m, side, ChainKind::Geared, connections))?;
 //!     }
 //!     let load = AerodynamicConnections { surface, external_force, constant_external_force: 0.0 };
-//!     m.add("aero", AerodynamicLoad::new(shared.structure.aero_stiffness)?, load)?;
+//!     m.add("aero", AerodynamicLoad::of_parameter(shared.structure.aero_stiffness)?, load)?;
 //!     Ok(())
 //! });
 //! let declared = pair.build(&Default::default())?;
@@ -107,8 +107,9 @@ impl ChainContext<'_> {
         }
         let owns_surface = connections.surface.is_none();
         let first_part = m.part_count();
+        // Its parts read their parameters from `set`: their keys are that set's.
         let handle = m
-            .add("", chain, connections)
+            .reading_set(set, |m| m.add("", chain, connections))
             .map_err(|e| scope_parameter_error(e, set))?;
         self.chains.push(DeclaredChain {
             parts: first_part..m.part_count(),
@@ -356,7 +357,7 @@ pub fn declare_reference(
     )?;
     let aero_force = m.add(
         "aero",
-        AerodynamicLoad::new(parameters.structure.aero_stiffness)?,
+        AerodynamicLoad::of_parameter(parameters.structure.aero_stiffness)?,
         AerodynamicConnections {
             surface: chain.surface,
             external_force,

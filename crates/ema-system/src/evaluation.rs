@@ -21,7 +21,8 @@ use ema_control::{CascadeLoops, PositionSensing};
 use ema_motor::MotorPart;
 use ema_prsm::ScrewDrivePart;
 use ema_solver::model::{
-    Compiled, FixedCompiled, Grouped, Model, ModelError, PartGroup, PinnedGroup, PinnedSlots,
+    Compiled, FixedCompiled, GroupScalar, Grouped, Model, ModelError, ModelScalar, PartGroup,
+    PinnedGroup, PinnedSlots,
 };
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
 
@@ -305,6 +306,39 @@ impl Evaluator {
         }
     }
 
+    /// `f(x, u)` in any scalar a model evaluates in: as [`Model::derivatives_in`], on the
+    /// same path (a seeded model's tangents give `∂f/∂x·v + ∂f/∂p`).
+    pub fn derivatives_in<S: ModelScalar + GroupScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+    ) {
+        match &self.kind {
+            Kind::Pinned(pinned) => pinned.compiled().derivatives_in(state, inputs, derivative),
+            Kind::Grouped { grouped, .. } => grouped.derivatives_in(state, inputs, derivative),
+            Kind::Declared(model) => model.derivatives_in(state, inputs, derivative),
+        }
+    }
+
+    /// `f(x, u)` and every signal in any scalar a model evaluates in: as
+    /// [`Evaluator::evaluate`].
+    pub fn evaluate_in<S: ModelScalar + GroupScalar>(
+        &self,
+        state: &[S],
+        inputs: &[S],
+        derivative: &mut [S],
+        signals: &mut [S],
+    ) {
+        match &self.kind {
+            Kind::Pinned(pinned) => pinned
+                .compiled()
+                .evaluate(state, inputs, derivative, signals),
+            Kind::Grouped { grouped, .. } => grouped.evaluate(state, inputs, derivative, signals),
+            Kind::Declared(model) => model.evaluate(state, inputs, derivative, signals),
+        }
+    }
+
     /// The exact `∂f/∂x`, row-major: as [`Model::state_jacobian_into`].
     pub fn state_jacobian_into(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> bool {
         match &self.kind {
@@ -448,6 +482,16 @@ impl<U: ema_solver::model::InputSignal> ema_solver::system::OdeSystem for Driven
     fn switching(&self, _time: f64, state: &[f64], out: &mut [f64]) {
         for (flanks, out) in self.flanks.iter().zip(out.chunks_mut(ContactFlanks::COUNT)) {
             flanks.write(state, out);
+        }
+    }
+
+    fn switching_gradient(&self, _time: f64, state: &[f64], index: usize, out: &mut [f64]) -> bool {
+        match self.flanks.get(index / ContactFlanks::COUNT) {
+            Some(flanks) if out.len() == state.len() => {
+                flanks.write_gradient(out);
+                true
+            }
+            _ => false,
         }
     }
 

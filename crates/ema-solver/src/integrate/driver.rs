@@ -247,6 +247,25 @@ pub(super) trait StepMethod {
     /// Writes the dense output at `t + theta·h` of the step just completed into `out`.
     fn interpolate(&self, theta: f64, h: f64, out: &mut [f64]);
 
+    /// The forward sensitivities at the start of the current step, parameter by parameter
+    /// (see [`crate::system::OdeSystem::sensitivity_count`]); `None` (the default) for a
+    /// method that does not carry them.
+    fn sensitivities(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// The sensitivities at the end of the step just attempted.
+    fn new_sensitivities(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Writes the sensitivities' dense output at `t + theta·h` of the step just completed
+    /// into `out`; `false` (the default) when the method carries none.
+    fn interpolate_sensitivities(&self, theta: f64, h: f64, out: &mut [f64]) -> bool {
+        let _ = (theta, h, out);
+        false
+    }
+
     /// Makes the new state the current one (after [`StepMethod::complete`] and sampling).
     fn advance(&mut self);
 
@@ -258,6 +277,21 @@ pub(super) trait StepMethod {
         time: f64,
         statistics: &mut Statistics,
     ) -> Result<(), NonFinite>;
+
+    /// Told that the switching functions `crossed` changed sign in the step just accepted,
+    /// which ended at `time`, each with the fraction of the step at which it did (linear
+    /// between its values at both ends): a method that carries sensitivities adds their jumps
+    /// there (see [`OdeSystem::switching_gradient`]). By default nothing.
+    fn switched<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        time: f64,
+        crossed: &[(usize, f64)],
+        statistics: &mut Statistics,
+    ) -> Result<(), NonFinite> {
+        let _ = (system, time, crossed, statistics);
+        Ok(())
+    }
 
     /// Told of every accepted step `step` with error `error`; may cap the next step
     /// (returned). By default it does not.
@@ -333,6 +367,22 @@ impl<M: StepMethod> AdaptiveStepper<M> {
         } else {
             Switching::none()
         };
+        if method.sensitivities().is_some() && system.switching_count() > 0 {
+            // Sensitivities jump where the right-hand side does: without the switching
+            // functions' gradients they would be silently wrong past the first crossing.
+            let mut gradient = vec![0.0; system.dimension()];
+            let given = (0..system.switching_count())
+                .all(|k| system.switching_gradient(first, start.state, k, &mut gradient));
+            if !given {
+                return Err(SolverError::InvalidOption {
+                    name: "sensitivities",
+                    value: system.switching_count() as f64,
+                    allowed: "a system with switching functions that gives their gradients \
+                              (OdeSystem::switching_gradient): its sensitivities jump where \
+                              its right-hand side does",
+                });
+            }
+        }
         Ok(Self {
             controller: method.controller(),
             method,
@@ -479,6 +529,9 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
             if self.switching.crossed(system, t_new, method.new_state()) {
                 // A new regime: a new Jacobian, and no memory of the old one's errors.
                 method.regime_changed();
+                method
+                    .switched(system, t_new, &self.switching.crossings, statistics)
+                    .map_err(|bad| bad.into_error(system, step))?;
                 self.old_error = MIN_OLD_ERROR;
             }
             self.next_step = Some(method.accepted(t, step, error, h_next).min(limits.max_step));
@@ -499,6 +552,35 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
                 .interpolate((time - self.step_start) / step, step, out);
         }
         Ok(())
+    }
+
+    fn sensitivities(&self) -> Option<&[f64]> {
+        if self.pending {
+            self.method.new_sensitivities()
+        } else {
+            self.method.sensitivities()
+        }
+    }
+
+    fn interpolate_sensitivities(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
+        check_inside(time, (self.step_start, self.time), self.pending)?;
+        let step = self.time - self.step_start;
+        let carried = match self.method.new_sensitivities() {
+            Some(new) if time == self.time && new.len() == out.len() => {
+                out.copy_from_slice(new);
+                true
+            }
+            Some(new) if new.len() == out.len() => {
+                self.method
+                    .interpolate_sensitivities((time - self.step_start) / step, step, out)
+            }
+            _ => false,
+        };
+        if carried {
+            Ok(())
+        } else {
+            Err(no_sensitivities())
+        }
     }
 
     fn set_state<S: OdeSystem + ?Sized>(
@@ -530,6 +612,17 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
     }
 }
 
+/// What asking a method for sensitivities it does not carry (or into a buffer of the wrong
+/// length) gives.
+pub(super) fn no_sensitivities() -> SolverError {
+    SolverError::InvalidOption {
+        name: "sensitivities",
+        value: f64::NAN,
+        allowed: "a TR-BDF2 run of a system that states parameters, into a buffer of \
+                  parameters × states",
+    }
+}
+
 /// A step that the tangents of the switching functions predict to cross one ends this much
 /// (relative to the distance) before the predicted crossing, and the short step that then
 /// crosses it this much past it.
@@ -552,6 +645,9 @@ struct Switching {
     start: Vec<f64>,
     end: Vec<f64>,
     state: Vec<f64>,
+    /// The functions that changed sign over the step just accepted, each with the fraction of
+    /// the step at which it did, in the order of those fractions.
+    crossings: Vec<(usize, f64)>,
 }
 
 impl Switching {
@@ -561,6 +657,7 @@ impl Switching {
             start: Vec::new(),
             end: Vec::new(),
             state: Vec::new(),
+            crossings: Vec::new(),
         }
     }
 
@@ -574,6 +671,7 @@ impl Switching {
             } else {
                 vec![0.0; state.len()]
             },
+            crossings: Vec::with_capacity(count),
         };
         switching.reset(system, time, state);
         switching
@@ -628,10 +726,19 @@ impl Switching {
             return false;
         }
         system.switching(time, state, &mut self.end);
-        self.start
-            .iter()
-            .zip(&self.end)
-            .any(|(&a, &b)| (a > 0.0) != (b > 0.0))
+        self.crossings.clear();
+        for (k, (&a, &b)) in self.start.iter().zip(&self.end).enumerate() {
+            if (a > 0.0) != (b > 0.0) {
+                let fraction = if a == b {
+                    1.0
+                } else {
+                    (a / (a - b)).clamp(0.0, 1.0)
+                };
+                self.crossings.push((k, fraction));
+            }
+        }
+        self.crossings.sort_by(|x, y| x.1.total_cmp(&y.1));
+        !self.crossings.is_empty()
     }
 
     /// The step just accepted became the current one.

@@ -77,6 +77,7 @@ mod group;
 mod handles;
 #[allow(clippy::module_inception)]
 mod model;
+mod parameter;
 mod part;
 mod probe;
 
@@ -91,6 +92,7 @@ pub use handles::{
     SlotVisitor, SlotWriter, StateId, StateInfo, StateKind, TranslationalNode, Velocity,
 };
 pub use model::{AuditTerm, Jacobians, Linearisation, Model, PartPowerBalance};
+pub use parameter::{Parameter, ParameterVisitor};
 pub use part::{
     DynPart, Energy, EnergyStore, MAX_POWER_TERMS, ModelScalar, Part, PowerKind, PowerTerm, Role,
     Simplification, Simplifications, Smoothness, SmoothnessNote, stores_energy,
