@@ -1,7 +1,8 @@
 //! A measured trace: time, the inputs that drove the rig and the channels measured, as read
 //! from a CSV file or given as arrays, checked before anything runs.
 //!
-//! A trace is a header and rows: `time_s` first (strictly increasing, finite), then one
+//! A trace is a header and rows: `time_s` first (or `time`, as `ema simulate --out` writes it,
+//! so that a simulated trace reads back as it is; strictly increasing, finite), then one
 //! column per input of the model that the trace drives (`position_command` in m,
 //! `external_force` in N; linear between rows), then every measured channel, named as
 //! `ema simulate --out` names it (`rod_position`, `motor_current`, `transmission_force`), SI
@@ -21,6 +22,8 @@ pub const MAX_TRACE_ROWS: usize = 3_600_000;
 pub const MAX_TRACE_BYTES: u64 = 512 << 20;
 /// The name of the time column, the first of every trace.
 pub const TIME_COLUMN: &str = "time_s";
+/// The time column's name in what `ema simulate --out` writes, read as [`TIME_COLUMN`].
+pub const SIMULATION_TIME_COLUMN: &str = "time";
 
 /// One column of a trace.
 #[derive(Debug, Clone, PartialEq)]
@@ -223,12 +226,15 @@ impl Trace {
 
     fn checked_header(source: Option<&str>, first: Option<&str>) -> Result<(), EmaError> {
         match first {
-            Some(TIME_COLUMN) => Ok(()),
+            Some(TIME_COLUMN | SIMULATION_TIME_COLUMN) => Ok(()),
             other => Err(Self::error(
                 source,
                 Some(Row::Line(1)),
                 other,
-                format!("the first column must be `{TIME_COLUMN}` (time in s)"),
+                format!(
+                    "the first column must be `{TIME_COLUMN}` (time in s; or \
+                     `{SIMULATION_TIME_COLUMN}`, as `ema simulate --out` writes it)"
+                ),
             )),
         }
     }
@@ -272,7 +278,8 @@ impl Trace {
                     format!("column {} has an empty header", k + 2),
                 ));
             }
-            if column.name == TIME_COLUMN || columns[..k].iter().any(|c| c.name == column.name) {
+            if [TIME_COLUMN, SIMULATION_TIME_COLUMN].contains(&column.name.as_str())
+                || columns[..k].iter().any(|c| c.name == column.name) {
                 return Err(bad(
                     None,
                     Some(&column.name),
@@ -474,13 +481,23 @@ mod tests {
     }
 
     #[test]
+    fn the_time_column_of_a_simulated_run_reads_as_the_time() {
+        let measured = read("time_s,rod_position\n0,1\n1,2\n").unwrap();
+        let simulated = read("time,rod_position\n0,1\n1,2\n").unwrap();
+        assert_eq!(simulated.columns(), measured.columns());
+        assert_eq!(simulated.span(), measured.span());
+        let message = read("time,time_s\n0,1\n1,2\n").unwrap_err().to_string();
+        assert!(message.contains("named twice"), "{message}");
+    }
+
+    #[test]
     fn every_bad_trace_is_refused_naming_where() {
         let cases = [
             ("", "empty"),
             ("time_s,rod_position\n", "0 data rows"),
             ("time_s,rod_position\n0,1\n", "1 data rows"),
             (
-                "time,rod_position\n0,1\n1,2\n",
+                "t,rod_position\n0,1\n1,2\n",
                 "first column must be `time_s`",
             ),
             ("time_s,rod_position\n0,1\n0,2\n", "line 3, column `time_s`"),
