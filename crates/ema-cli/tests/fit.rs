@@ -92,6 +92,58 @@ fn a_fit_recovers_two_keys_and_writes_the_fitted_parameter_file() {
     assert!(plot.join("figures/fit_motor_current.png").is_file());
 }
 
+/// What `ema simulate --out` writes is a trace `ema fit` reads as it is (its `time` column,
+/// every input and state): the key that made it comes back. The profile, because its
+/// command is linear between rows 10 ms apart, so the trace's 1 ms rows carry it exactly; a
+/// step's jump would reach the fit as a 1 ms ramp.
+#[test]
+fn a_simulated_run_written_by_simulate_out_is_a_trace_the_fit_reads() {
+    let dir = scratch("simulated");
+    let trace_path = dir.join("run.csv");
+    let truth = 1.5 * EmaParameters::default().motor.viscous_friction;
+    let (code, _, err) = ema(&[
+        "simulate",
+        "--scenario",
+        "profile",
+        "--method",
+        "trbdf2",
+        "--rtol",
+        "1e-8",
+        "--atol",
+        "1e-11",
+        "--set",
+        &format!("motor.viscous_friction={truth}"),
+        "--out",
+        text(&trace_path),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::read_to_string(&trace_path)
+            .unwrap()
+            .starts_with("time,")
+    );
+    let report = json(&[
+        "fit",
+        "--trace",
+        text(&trace_path),
+        "--fit",
+        "motor.viscous_friction",
+        "--channel",
+        "rod_position",
+        "--channel",
+        "motor_current",
+        "--json",
+    ]);
+    assert_eq!(report["converged"], true, "{report}");
+    let value = report["estimates"]["motor.viscous_friction"]["value"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (value / truth - 1.0).abs() < 1e-3,
+        "{value} against {truth}"
+    );
+}
+
 /// Each bad trace and each bad request: refused, naming what, with nothing written.
 #[test]
 fn every_bad_trace_and_request_is_refused_and_nothing_is_written() {

@@ -279,7 +279,8 @@ impl Trace {
                 ));
             }
             if [TIME_COLUMN, SIMULATION_TIME_COLUMN].contains(&column.name.as_str())
-                || columns[..k].iter().any(|c| c.name == column.name) {
+                || columns[..k].iter().any(|c| c.name == column.name)
+            {
                 return Err(bad(
                     None,
                     Some(&column.name),
