@@ -1,16 +1,15 @@
-//! Writing the `.fmu` archive: `modelDescription.xml`, the shared library under
-//! `binaries/x86_64-linux/ema.so`, and the start values in `resources/` (the reference's
-//! parameter file, or a model's self-contained model file).
+//! Writing the `.fmu` archive: `modelDescription.xml` of the FMI version asked for, the shared
+//! library (which exports both versions' functions) under `binaries/x86_64-linux/ema.so`
+//! (FMI 3.0) or `binaries/linux64/ema.so` (FMI 2.0), and the start values in `resources/`
+//! (the reference's parameter file, or a model's self-contained model file).
 
+use crate::description::FmiVersion;
 use crate::error::FmuError;
 use crate::model::FmuModel;
 use crate::variables::{Catalogue, MODEL_IDENTIFIER};
 use ema_system::output::RunInputs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// The platform folder of the binary (FMI 3.0 platform tuple).
-pub const PLATFORM: &str = "x86_64-linux";
 
 /// The file name cargo gives the FMU's shared library.
 pub const LIBRARY_FILE: &str = "libema_fmi.so";
@@ -40,7 +39,7 @@ pub fn find_library(candidates: &[PathBuf]) -> Result<PathBuf, FmuError> {
         })
 }
 
-/// Writes the FMU of `model` (its parameter sets the start values) to `out`, with the shared
+/// Writes the FMI `version` FMU of `model` (its parameter sets the start values) to `out`, with the shared
 /// library read from `library`, through the guarded atomic writer: `out` may not be one of
 /// `inputs` (nor the library), a device, a FIFO or a dangling link, and the archive is
 /// written whole under a unique temporary name in its directory first.
@@ -53,6 +52,7 @@ pub fn write_fmu(
     model: &FmuModel,
     library: &Path,
     inputs: &RunInputs,
+    version: FmiVersion,
 ) -> Result<(), FmuError> {
     let mut inputs = inputs.clone();
     inputs.add("shared library", library);
@@ -60,7 +60,7 @@ pub fn write_fmu(
     let file = inputs.create(out)?;
     crate::ranges::check_parameters(model.parameters())?;
     let catalogue = Catalogue::of(model)?;
-    let description = catalogue.model_description();
+    let description = catalogue.model_description(version);
     let resources = model.resources()?;
     let binary = std::fs::read(library).map_err(|source| FmuError::Io {
         path: library.display().to_string(),
@@ -81,7 +81,7 @@ pub fn write_fmu(
     let mut entries: Vec<(String, &[u8])> = vec![
         ("modelDescription.xml".into(), description.as_bytes()),
         (
-            format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"),
+            format!("binaries/{}/{MODEL_IDENTIFIER}.so", version.platform()),
             binary.as_slice(),
         ),
     ];

@@ -109,7 +109,7 @@ pub enum FmuError {
         /// The integrator's error.
         source: ema_solver::integrate::SolverError,
     },
-    /// The function is part of FMI 3.0 but not of what this FMU provides.
+    /// The function is part of FMI but not of what this FMU provides.
     #[error("{function} is not supported by this FMU ({reason})")]
     Unsupported {
         /// The FMI function.
@@ -143,6 +143,27 @@ pub enum FmuError {
         given: String,
         /// The token of the FMU the resources are of.
         expected: String,
+    },
+    /// A variable's unit is not in the FMU's table of units, so no description can define it.
+    #[error(
+        "variable `{variable}` has the unit `{unit}`, which the FMU's table of units \
+         (ema_fmi::units::UNITS) does not define"
+    )]
+    UndefinedUnit {
+        /// The variable.
+        variable: String,
+        /// Its unit.
+        unit: String,
+    },
+    /// An option of the FMU's writer has a value it does not take.
+    #[error("{name} = {value}: allowed {allowed}")]
+    InvalidOption {
+        /// The option.
+        name: String,
+        /// The value given.
+        value: String,
+        /// The values allowed.
+        allowed: &'static str,
     },
     /// The FMU's shared library was not found.
     #[error(

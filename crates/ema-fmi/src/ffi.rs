@@ -12,6 +12,7 @@
 //! beside them are `registry` (the live instances, a call on one), `host` (the host's pointers),
 //! `values` (every type's get and set) and `unsupported`.
 
+mod fmi2;
 mod host;
 mod registry;
 mod unsupported;
@@ -21,8 +22,8 @@ use crate::error::FmuError;
 use crate::instance::{Instance, Interface};
 use host::{copy_out, host_str, null_argument, slice, write};
 use registry::{
-    Component, ERROR, FATAL, HostLogger, Instance3, LogMessage, OK, Status, ValueReference, free,
-    register, with_component,
+    Component, ERROR, Experiment, FATAL, HostLogger, Instance3, LogMessage, OK, Status,
+    ValueReference, free, register, with_component,
 };
 use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -48,24 +49,31 @@ pub extern "C" fn fmi3SetDebugLogging(
     })
 }
 
+/// Makes an instance for the host and registers it, or logs why not and returns null.
+/// `resources` turns the host's resource argument (a path in FMI 3.0, a URI in 2.0) into the
+/// directory.
+#[allow(clippy::too_many_arguments)]
 fn instantiate(
     interface: Interface,
     name: *const c_char,
     token: *const c_char,
     resource_path: *const c_char,
     logging_on: bool,
-    environment: *mut c_void,
-    logger: LogMessage,
+    logger: HostLogger,
+    resources: fn(&str) -> Result<PathBuf, String>,
 ) -> Instance3 {
     let made = catch_unwind(AssertUnwindSafe(|| -> Result<Instance, String> {
         // SAFETY: the standard passes NUL-terminated strings (or null) that outlive the call.
-        let (name, token, resources) =
+        let (name, token, given) =
             unsafe { (host_str(name), host_str(token), host_str(resource_path)) };
         let label = name.unwrap_or("ema");
-        let resources = resources.map(|r| PathBuf::from(r.strip_prefix("file://").unwrap_or(r)));
+        let directory = given
+            .map(resources)
+            .transpose()
+            .map_err(|error| format!("{label}: {error}"))?;
         // The resources say which FMU this is (the reference's or a model's); the token the
         // host read from the model description must be that FMU's.
-        let instance = Instance::new(interface, resources.as_deref())
+        let instance = Instance::new(interface, directory.as_deref())
             .map_err(|error| format!("{label}: {error}"))?;
         if let Some(token) = token {
             instance
@@ -74,16 +82,13 @@ fn instantiate(
         }
         Ok(instance)
     }));
-    let logger = HostLogger {
-        callback: logger,
-        environment,
-    };
     match made {
         Ok(Ok(instance)) => register(Component {
             instance,
             logger,
             logging_on,
             strings: Vec::new(),
+            experiment: Experiment::default(),
         }),
         Ok(Err(message)) => {
             logger.log(ERROR, &message);
@@ -93,6 +98,18 @@ fn instantiate(
             logger.log(FATAL, "instantiation: internal error (panic caught)");
             std::ptr::null_mut()
         }
+    }
+}
+
+/// FMI 3.0's resource path: a directory (a `file://` prefix some hosts add is taken off).
+fn resource_directory(path: &str) -> Result<PathBuf, String> {
+    Ok(PathBuf::from(path.strip_prefix("file://").unwrap_or(path)))
+}
+
+fn logger3(callback: LogMessage, environment: *mut c_void) -> HostLogger {
+    HostLogger::Fmi3 {
+        callback,
+        environment,
     }
 }
 
@@ -113,8 +130,8 @@ pub extern "C" fn fmi3InstantiateModelExchange(
         instantiation_token,
         resource_path,
         logging_on,
-        instance_environment,
-        log_message,
+        logger3(log_message, instance_environment),
+        resource_directory,
     )
 }
 
@@ -136,11 +153,7 @@ pub extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate_update: *const c_void,
 ) -> Instance3 {
     if event_mode_used {
-        HostLogger {
-            callback: log_message,
-            environment: instance_environment,
-        }
-        .log(
+        logger3(log_message, instance_environment).log(
             ERROR,
             "fmi3InstantiateCoSimulation: this FMU has no Event Mode in Co-Simulation \
              (hasEventMode=\"false\"); instantiate with eventModeUsed = false",
@@ -153,8 +166,8 @@ pub extern "C" fn fmi3InstantiateCoSimulation(
         instantiation_token,
         resource_path,
         logging_on,
-        instance_environment,
-        log_message,
+        logger3(log_message, instance_environment),
+        resource_directory,
     )
 }
 
@@ -173,11 +186,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
     _lock_preemption: *const c_void,
     _unlock_preemption: *const c_void,
 ) -> Instance3 {
-    HostLogger {
-        callback: log_message,
-        environment: instance_environment,
-    }
-    .log(
+    logger3(log_message, instance_environment).log(
         ERROR,
         "fmi3InstantiateScheduledExecution: this FMU provides Model Exchange and \
          Co-Simulation only",
@@ -190,7 +199,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
 /// left alone. An instance still in a call on another thread is freed when that call returns.
 pub extern "C" fn fmi3FreeInstance(instance: Instance3) {
     let handle = instance.addr();
-    let _ = catch_unwind(|| free(handle));
+    let _ = catch_unwind(|| free(handle, "fmi3FreeInstance"));
 }
 
 #[unsafe(no_mangle)]

@@ -295,13 +295,13 @@ impl Instance {
         }
     }
 
-    /// `fmi3EnterInitializationMode`.
-    pub fn enter_initialization(
-        &mut self,
-        tolerance: Option<f64>,
-        start_time: f64,
-    ) -> Result<(), FmuError> {
-        self.require("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
+    /// Checks the host's tolerance and start time (`fmi3EnterInitializationMode`,
+    /// `fmi2SetupExperiment`).
+    ///
+    /// # Errors
+    /// [`FmuError::InvalidArgument`] for a start time that is not finite, as
+    /// [`crate::ranges::check_tolerance`] for the tolerance.
+    pub fn check_experiment(tolerance: Option<f64>, start_time: f64) -> Result<(), FmuError> {
         if !start_time.is_finite() {
             return Err(FmuError::InvalidArgument {
                 name: "startTime",
@@ -312,6 +312,17 @@ impl Instance {
         if let Some(tolerance) = tolerance {
             crate::ranges::check_tolerance("tolerance", tolerance, true)?;
         }
+        Ok(())
+    }
+
+    /// `fmi3EnterInitializationMode`.
+    pub fn enter_initialization(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+    ) -> Result<(), FmuError> {
+        self.require("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
+        Self::check_experiment(tolerance, start_time)?;
         self.host_tolerance = tolerance;
         self.time = start_time;
         self.mode = Mode::Initialization;

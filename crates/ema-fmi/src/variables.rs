@@ -7,9 +7,9 @@
 //! set, `left.prsm.clearance`); 2000.. the Co-Simulation integrator's settings. A model too
 //! large for those blocks takes blocks ten times as large.
 
+use crate::description::FmiVersion;
 use crate::error::FmuError;
 use crate::model::{FmuModel, InputKind};
-use ema_solver::markup::escape;
 use ema_solver::model::StateKind;
 use ema_system::design::{ChainKind, ParameterSets};
 use ema_system::{DriveChain, EmaParameters, SimulationOptions};
@@ -112,9 +112,9 @@ impl ValueType {
 /// The settings of the Co-Simulation integrator, exposed as fixed parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverSetting {
-    /// Relative tolerance of TR-BDF2 inside `fmi3DoStep`.
+    /// Relative tolerance of TR-BDF2 inside `fmi3DoStep` and `fmi2DoStep`.
     RelativeTolerance,
-    /// Absolute tolerance of TR-BDF2 inside `fmi3DoStep` (states are SI).
+    /// Absolute tolerance of TR-BDF2 inside `fmi3DoStep` and `fmi2DoStep` (states are SI).
     AbsoluteTolerance,
 }
 
@@ -174,7 +174,7 @@ pub struct Variable {
     pub causality: &'static str,
     /// Its variability.
     pub variability: Variability,
-    /// Its unit (`m`, `N/m`), if it has one.
+    /// Its unit (`m`, `N/m`), if it has one: one of [`crate::units::UNITS`].
     pub unit: Option<String>,
     /// What it is.
     pub description: String,
@@ -470,9 +470,9 @@ impl Catalogue {
         for (i, state) in model.states().iter().enumerate() {
             let unit = state_unit(state.kind, &state.name).map(|u| match u {
                 "m" => "m/s".to_owned(),
-                "m/s" => "m/s2".to_owned(),
+                "m/s" => "m/s²".to_owned(),
                 "rad" => "rad/s".to_owned(),
-                "rad/s" => "rad/s2".to_owned(),
+                "rad/s" => "rad/s²".to_owned(),
                 "A·s" => "A".to_owned(),
                 other => format!("{other}/s"),
             });
@@ -554,15 +554,17 @@ impl Catalogue {
                 "solver.relative_tolerance",
                 SolverSetting::RelativeTolerance,
                 defaults.relative_tolerance,
-                "Relative tolerance of ema's TR-BDF2 inside fmi3DoStep (Co-Simulation); \
-                 a tolerance given to fmi3EnterInitializationMode replaces it",
+                "Relative tolerance of ema's TR-BDF2 inside the FMU's DoStep \
+                 (Co-Simulation); a tolerance the host gives (fmi3EnterInitializationMode, \
+                 fmi2SetupExperiment) replaces it",
             ),
             (
                 "solver.absolute_tolerance",
                 SolverSetting::AbsoluteTolerance,
                 defaults.absolute_tolerance,
-                "Absolute tolerance of ema's TR-BDF2 inside fmi3DoStep (Co-Simulation; \
-                 states are SI); a tolerance given to fmi3EnterInitializationMode sets it \
+                "Absolute tolerance of ema's TR-BDF2 inside the FMU's DoStep \
+                 (Co-Simulation; states are SI); a tolerance the host gives \
+                 (fmi3EnterInitializationMode, fmi2SetupExperiment) sets it \
                  to that tolerance times solver.absolute_tolerance / solver.relative_tolerance",
             ),
         ]
@@ -583,6 +585,16 @@ impl Catalogue {
                 max: None,
                 nominal: None,
             });
+        }
+        for variable in &variables {
+            if let Some(unit) = &variable.unit
+                && crate::units::find(unit).is_none()
+            {
+                return Err(FmuError::UndefinedUnit {
+                    variable: variable.name.clone(),
+                    unit: unit.clone(),
+                });
+            }
         }
         Ok(Self {
             variables,
@@ -651,126 +663,18 @@ impl Catalogue {
         &self.nominals
     }
 
-    /// `modelDescription.xml` (FMI 3.0, Model Exchange and Co-Simulation).
-    pub fn model_description(&self) -> String {
-        let mut units: Vec<&str> = self
-            .variables
-            .iter()
-            .filter_map(|v| v.unit.as_deref())
-            .collect();
-        units.sort_unstable();
-        units.dedup();
-        let mut xml = String::new();
-        xml.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-        xml.push_str(&format!(
-            "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" description=\"{}\" \
-             instantiationToken=\"{}\" generationTool=\"ema-fmi {}\" version=\"{}\" \
-             variableNamingConvention=\"flat\">\n",
-            escape(&self.model_name),
-            escape(&self.description),
-            escape(&self.token),
-            env!("CARGO_PKG_VERSION"),
-            env!("CARGO_PKG_VERSION"),
-        ));
-        xml.push_str(&format!(
-            "  <ModelExchange modelIdentifier=\"{MODEL_IDENTIFIER}\" \
-             canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" \
-             providesDirectionalDerivatives=\"false\"/>\n  \
-             <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" \
-             canHandleVariableCommunicationStepSize=\"true\" \
-             canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" \
-             hasEventMode=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" \
-             providesIntermediateUpdate=\"false\"/>\n"
-        ));
-        xml.push_str("  <UnitDefinitions>\n");
-        for unit in &units {
-            xml.push_str(&format!("    <Unit name=\"{}\"/>\n", escape(unit)));
-        }
-        xml.push_str("  </UnitDefinitions>\n");
-        xml.push_str(
-            "  <DefaultExperiment startTime=\"0.0\" stopTime=\"2.0\" tolerance=\"1e-6\" \
-             stepSize=\"0.001\"/>\n",
-        );
-        xml.push_str("  <ModelVariables>\n");
-        for v in &self.variables {
-            xml.push_str(&format!(
-                "    <{} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"",
-                v.value_type.name(),
-                escape(&v.name),
-                v.value_reference,
-                v.causality,
-                v.variability.name(),
-            ));
-            if !v.description.is_empty() {
-                xml.push_str(&format!(" description=\"{}\"", escape(&v.description)));
-            }
-            match v.role {
-                Role::Input(_) => {}
-                Role::State(_) | Role::Parameter(_) | Role::Solver(_) => {
-                    xml.push_str(" initial=\"exact\"");
-                }
-                Role::Derivative(_) | Role::Signal(_) => {
-                    xml.push_str(" initial=\"calculated\"");
-                }
-                Role::Time => {}
-            }
-            if let Some(unit) = &v.unit {
-                xml.push_str(&format!(" unit=\"{}\"", escape(unit)));
-            }
-            if let Some(min) = v.min {
-                xml.push_str(&format!(" min=\"{}\"", format_f64(min)));
-            }
-            if let Some(max) = v.max {
-                xml.push_str(&format!(" max=\"{}\"", format_f64(max)));
-            }
-            if let Some(nominal) = v.nominal {
-                xml.push_str(&format!(" nominal=\"{}\"", format_f64(nominal)));
-            }
-            if let Role::Derivative(i) = v.role {
-                xml.push_str(&format!(
-                    " derivative=\"{}\"",
-                    self.layout.states + i as u32
-                ));
-            }
-            match (&v.start, v.value_type) {
-                (Some(start), ValueType::String) => {
-                    xml.push_str(&format!(
-                        ">\n      <Start value=\"{}\"/>\n    </String>\n",
-                        escape(start)
-                    ));
-                }
-                (Some(start), _) => {
-                    xml.push_str(&format!(" start=\"{}\"/>\n", escape(start)));
-                }
-                (None, _) => xml.push_str("/>\n"),
-            }
-        }
-        xml.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-        for v in &self.variables {
-            if v.causality == "output" {
-                xml.push_str(&format!(
-                    "    <Output valueReference=\"{}\"/>\n",
-                    v.value_reference
-                ));
-            }
-        }
-        for v in &self.variables {
-            if let Role::Derivative(_) = v.role {
-                xml.push_str(&format!(
-                    "    <ContinuousStateDerivative valueReference=\"{}\"/>\n",
-                    v.value_reference
-                ));
-            }
-        }
-        for v in &self.variables {
-            if matches!(v.role, Role::Derivative(_) | Role::Signal(_)) {
-                xml.push_str(&format!(
-                    "    <InitialUnknown valueReference=\"{}\"/>\n",
-                    v.value_reference
-                ));
-            }
-        }
-        xml.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
-        xml
+    /// The model description's `modelName`.
+    pub fn model_name(&self) -> &str {
+        &self.model_name
+    }
+
+    /// The model description's `description`.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// `modelDescription.xml` in `version`, Model Exchange and Co-Simulation.
+    pub fn model_description(&self, version: FmiVersion) -> String {
+        crate::description::write(self, version)
     }
 }

@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use ema_fmi::archive::{find_library, write_fmu};
+use ema_fmi::description::FmiVersion;
 use ema_fmi::model::FmuModel;
 use ema_system::EmaParameters;
 use std::io::Read;
@@ -22,6 +23,7 @@ fn the_archive_holds_the_description_the_binary_and_the_start_values() {
         &FmuModel::reference(&parameters),
         &library,
         &ema_system::output::RunInputs::new(),
+        FmiVersion::V3,
     )
     .unwrap();
 
@@ -43,6 +45,49 @@ fn the_archive_holds_the_description_the_binary_and_the_start_values() {
     assert!(clearance.contains("start=\"5e-5\""), "{clearance}");
     let file = String::from_utf8(read("resources/parameters.toml")).unwrap();
     assert_eq!(EmaParameters::from_toml_str(&file).unwrap(), parameters);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_fmi_2_archive_has_the_2_0_description_and_platform_folder() {
+    let dir = std::env::temp_dir().join(format!("ema-fmi-archive2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("libema_fmi.so");
+    let binary = b"\x7fELF stand-in for the shared library".to_vec();
+    std::fs::write(&library, &binary).unwrap();
+    let out = dir.join("ema2.fmu");
+    let model = FmuModel::reference(&EmaParameters::default());
+    write_fmu(
+        &out,
+        &model,
+        &library,
+        &ema_system::output::RunInputs::new(),
+        FmiVersion::V2,
+    )
+    .unwrap();
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+    let names: Vec<String> = zip.file_names().map(str::to_owned).collect();
+    assert!(
+        !names.iter().any(|n| n.contains("x86_64-linux")),
+        "{names:?}"
+    );
+    let mut read = |name: &str| {
+        let mut bytes = Vec::new();
+        zip.by_name(name).unwrap().read_to_end(&mut bytes).unwrap();
+        bytes
+    };
+    assert_eq!(read("binaries/linux64/ema.so"), binary);
+    let description = String::from_utf8(read("modelDescription.xml")).unwrap();
+    assert!(description.contains("fmiVersion=\"2.0\""));
+    assert!(description.contains(&format!("guid=\"{}\"", model.instantiation_token())));
+    // Every variable a ScalarVariable, the 14 derivatives listed by index.
+    assert!(!description.contains("<Float64"));
+    let derivatives = description
+        .split("<Derivatives>")
+        .nth(1)
+        .and_then(|rest| rest.split("</Derivatives>").next())
+        .unwrap();
+    assert_eq!(derivatives.matches("<Unknown index=").count(), 14);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -72,7 +117,7 @@ fn the_fmu_is_never_written_over_an_input_a_device_or_a_dangling_link() {
     inputs.add("parameter file", &config);
     let parameters = FmuModel::reference(&EmaParameters::default());
     let refused = |out: &std::path::Path| {
-        write_fmu(out, &parameters, &library, &inputs)
+        write_fmu(out, &parameters, &library, &inputs, FmiVersion::V3)
             .unwrap_err()
             .to_string()
     };
@@ -88,7 +133,14 @@ fn the_fmu_is_never_written_over_an_input_a_device_or_a_dangling_link() {
     assert!(refused(std::path::Path::new("/dev/null")).contains("not a regular file"));
     // An unrelated file named as the old temporary was is left alone.
     std::fs::write(dir.join("ema.fmu.part"), "unrelated").unwrap();
-    write_fmu(&dir.join("ema.fmu"), &parameters, &library, &inputs).unwrap();
+    write_fmu(
+        &dir.join("ema.fmu"),
+        &parameters,
+        &library,
+        &inputs,
+        FmiVersion::V3,
+    )
+    .unwrap();
     assert_eq!(
         std::fs::read_to_string(dir.join("ema.fmu.part")).unwrap(),
         "unrelated"

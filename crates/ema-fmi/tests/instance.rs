@@ -3,6 +3,7 @@
 //! bad input is an error naming what is wrong.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+use ema_fmi::description::FmiVersion;
 use ema_fmi::instance::{Instance, Interface, Mode};
 use ema_fmi::variables::{Catalogue, Role};
 use ema_system::{EmaParameters, Metrics, NoTrace, Scenario, SimulationOptions, run_scenario};
@@ -30,7 +31,7 @@ fn every_parameter_state_and_signal_is_a_variable_with_a_unit_where_it_has_one()
     assert_eq!(clearance.unit.as_deref(), Some("m"));
     assert_eq!(clearance.min, Some(0.0));
     assert_eq!(catalogue.by_name("gear.efficiency").unwrap().max, Some(1.0));
-    let xml = catalogue.model_description();
+    let xml = catalogue.model_description(FmiVersion::V3);
     assert_eq!(xml.matches("<ContinuousStateDerivative ").count(), 14);
     let references: Vec<u32> = catalogue
         .variables()

@@ -7,6 +7,7 @@
 
 use ema_fmi::FmuError;
 use ema_fmi::archive::write_fmu;
+use ema_fmi::description::FmiVersion;
 use ema_fmi::instance::{Instance, Interface, MODEL_FILE, PARAMETER_FILE};
 use ema_fmi::model::FmuModel;
 use ema_fmi::variables::{Catalogue, Layout, Role, Variability};
@@ -67,7 +68,7 @@ fn the_reference_model_description_is_today_s() {
     let version = env!("CARGO_PKG_VERSION");
     let written = Catalogue::new(&EmaParameters::default())
         .unwrap()
-        .model_description()
+        .model_description(FmiVersion::V3)
         .replace(
             &format!("generationTool=\"ema-fmi {version}\" version=\"{version}\""),
             "generationTool=\"ema-fmi VERSION\" version=\"VERSION\"",
@@ -186,7 +187,7 @@ fn a_model_s_variables_are_its_names_and_every_key_of_its_sets() {
             assert_eq!(v.variability, twin.variability, "{key}");
             assert_eq!(v.unit, twin.unit, "{key}");
         }
-        let xml = catalogue.model_description();
+        let xml = catalogue.model_description(FmiVersion::V3);
         assert_eq!(
             xml.matches("<ContinuousStateDerivative ").count(),
             states,
@@ -349,6 +350,7 @@ fn start_values_are_per_instance_and_travel_in_the_model_file() {
         &source,
         &library,
         &ema_system::output::RunInputs::new(),
+        FmiVersion::V3,
     )
     .unwrap();
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();

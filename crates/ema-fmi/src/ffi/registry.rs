@@ -25,20 +25,53 @@ pub(super) type LogMessage = Option<
     ),
 >;
 
-/// What an `fmi3Instance` stands for: the instance and the host's logger.
+/// The FMI 2.0 logger (`fmi2CallbackLogger`): the message is a printf format, so the text
+/// goes through `"%s"`.
+pub(super) type Logger2 = Option<
+    unsafe extern "C" fn(
+        environment: *mut c_void,
+        instance_name: *const c_char,
+        status: Status,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    ),
+>;
+
+/// What an `fmi3Instance` or `fmi2Component` stands for: the instance and the host's logger.
 pub(super) struct Component {
     pub(super) instance: Instance,
     pub(super) logger: HostLogger,
     pub(super) logging_on: bool,
-    /// Keeps the strings of the last `fmi3GetString` alive for the host.
+    /// Keeps the strings of the last `fmi3GetString` or `fmi2GetString` alive for the host.
     pub(super) strings: Vec<CString>,
+    /// The tolerance and start time of `fmi2SetupExperiment`, given to the instance at
+    /// `fmi2EnterInitializationMode` (FMI 3.0 passes them to its own).
+    pub(super) experiment: Experiment,
 }
 
-/// The host's logger and the environment it is called with.
-#[derive(Clone, Copy)]
-pub(super) struct HostLogger {
-    pub(super) callback: LogMessage,
-    pub(super) environment: *mut c_void,
+/// What `fmi2SetupExperiment` set: the host's tolerance (if it defined one) and start time.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Experiment {
+    pub(super) tolerance: Option<f64>,
+    pub(super) start_time: f64,
+}
+
+/// The host's logger, of the version it instantiated through, and the environment it is
+/// called with.
+#[derive(Clone)]
+pub(super) enum HostLogger {
+    /// `fmi3LogMessageCallback`.
+    Fmi3 {
+        callback: LogMessage,
+        environment: *mut c_void,
+    },
+    /// `fmi2CallbackLogger`, which also takes the instance's name.
+    Fmi2 {
+        callback: Logger2,
+        environment: *mut c_void,
+        instance_name: Arc<CString>,
+    },
 }
 
 // SAFETY: the environment is an opaque value of the host that this library never
@@ -53,25 +86,52 @@ pub(super) fn c_string(text: &str) -> CString {
 
 impl HostLogger {
     /// Logs `message` with `status` through the host's callback, if it gave one.
-    pub(super) fn log(self, status: Status, message: &str) {
-        let Some(logger) = self.callback else { return };
+    pub(super) fn log(&self, status: Status, message: &str) {
         let category = c_string(match status {
             OK => "logEvents",
             WARNING => "logStatusWarning",
             _ => "logStatusError",
         });
         let message = c_string(message);
-        // SAFETY: `logger` is the host's non-null fmi3LogMessageCallback given at
-        // instantiation, called with the environment it gave and two NUL-terminated strings
-        // that outlive the call.
-        unsafe {
-            logger(
-                self.environment,
-                status,
-                category.as_ptr(),
-                message.as_ptr(),
-            )
-        };
+        match self {
+            HostLogger::Fmi3 {
+                callback: Some(logger),
+                environment,
+            } => {
+                // SAFETY: `logger` is the host's non-null fmi3LogMessageCallback given at
+                // instantiation, called with the environment it gave and two NUL-terminated
+                // strings that outlive the call.
+                unsafe { logger(*environment, status, category.as_ptr(), message.as_ptr()) };
+            }
+            HostLogger::Fmi2 {
+                callback: Some(logger),
+                environment,
+                instance_name,
+            } => {
+                // SAFETY: `logger` is the host's non-null fmi2CallbackLogger given at
+                // instantiation, called with its environment, NUL-terminated strings that
+                // outlive the call, and the format "%s" with the one string it reads.
+                unsafe {
+                    logger(
+                        *environment,
+                        instance_name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        c"%s".as_ptr(),
+                        message.as_ptr(),
+                    )
+                };
+            }
+            HostLogger::Fmi3 { callback: None, .. } | HostLogger::Fmi2 { callback: None, .. } => {}
+        }
+    }
+
+    /// The function that frees an instance of this logger's version.
+    fn free_function(&self) -> &'static str {
+        match self {
+            HostLogger::Fmi3 { .. } => "fmi3FreeInstance",
+            HostLogger::Fmi2 { .. } => "fmi2FreeInstance",
+        }
     }
 }
 
@@ -144,9 +204,9 @@ pub(super) fn register(component: Component) -> Instance3 {
         return std::ptr::null_mut();
     }
     registry.next += 1;
-    registry.last_logger = Some(component.logger);
+    registry.last_logger = Some(component.logger.clone());
     let handle = HANDLE_TAG | serial;
-    let logger = component.logger;
+    let logger = component.logger.clone();
     registry.live.insert(
         handle,
         Live {
@@ -161,30 +221,33 @@ pub(super) fn register(component: Component) -> Instance3 {
 /// Why a handle is not a live instance, and the logger to say it through.
 fn not_live(registry: &Registry, handle: usize) -> (String, Option<HostLogger>) {
     if handle == 0 {
-        return ("the instance is null".into(), registry.last_logger);
+        return ("the instance is null".into(), registry.last_logger.clone());
     }
     if handle & !SERIAL_MASK == HANDLE_TAG && (handle & SERIAL_MASK) < registry.next {
         let logger = registry
             .freed
             .iter()
             .find(|(h, _)| *h == handle)
-            .map(|(_, logger)| *logger)
-            .or(registry.last_logger);
-        return (
-            format!("instance {handle:#x} was freed by fmi3FreeInstance"),
-            logger,
-        );
+            .map(|(_, logger)| logger.clone())
+            .or_else(|| registry.last_logger.clone());
+        let by = logger
+            .as_ref()
+            .map_or("its FreeInstance", HostLogger::free_function);
+        return (format!("instance {handle:#x} was freed by {by}"), logger);
     }
     (
-        format!("{handle:#x} is not an instance of this FMU (not returned by fmi3Instantiate*)"),
-        registry.last_logger,
+        format!(
+            "{handle:#x} is not an instance of this FMU (not returned by fmi3Instantiate* or \
+             fmi2Instantiate)"
+        ),
+        registry.last_logger.clone(),
     )
 }
 
 /// Runs `body` on the component behind `instance`, catching panics and turning errors into
-/// `fmi3Error` with a log message. A handle that is not live, or an instance already in a
-/// call (re-entered from the host's logger, or called from two threads at once, which the
-/// standard does not allow), is refused with `fmi3Error`.
+/// `fmi3Error` (`fmi2Error`, the same value) with a log message. A handle that is not live, or
+/// an instance already in a call (re-entered from the host's logger, or called from two
+/// threads at once, which the standard does not allow), is refused with that error.
 pub(super) fn with_component(
     instance: Instance3,
     function: &'static str,
@@ -194,7 +257,7 @@ pub(super) fn with_component(
     let found = {
         let registry = registry();
         match registry.live.get(&handle) {
-            Some(live) => Ok((Arc::clone(&live.component), live.logger)),
+            Some(live) => Ok((Arc::clone(&live.component), live.logger.clone())),
             None => Err(not_live(&registry, handle)),
         }
     };
@@ -239,14 +302,14 @@ pub(super) fn with_component(
 
 /// Frees the instance behind `handle`: it is dropped here, or by the call that still holds
 /// it. A handle that is not live (freed already, null, foreign) is logged and left alone.
-pub(super) fn free(handle: usize) {
+pub(super) fn free(handle: usize, function: &'static str) {
     let mut registry = registry();
     match registry.live.remove(&handle) {
         Some(live) => {
             if registry.freed.len() == FREED_REMEMBERED {
                 registry.freed.pop_front();
             }
-            registry.freed.push_back((handle, live.logger));
+            registry.freed.push_back((handle, live.logger.clone()));
             drop(registry);
             drop(live);
         }
@@ -254,7 +317,7 @@ pub(super) fn free(handle: usize) {
             let (why, logger) = not_live(&registry, handle);
             drop(registry);
             if let Some(logger) = logger {
-                logger.log(ERROR, &format!("fmi3FreeInstance: refused: {why}"));
+                logger.log(ERROR, &format!("{function}: refused: {why}"));
             }
         }
     }

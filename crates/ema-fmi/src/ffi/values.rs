@@ -158,7 +158,7 @@ macro_rules! no_variables_of_type {
 ///
 /// # Safety
 /// A non-null `value_references` must point to `n_value_references` references.
-unsafe fn first_unknown(
+pub(super) unsafe fn first_unknown(
     value_references: *const ValueReference,
     n_value_references: usize,
 ) -> Result<Status, FmuError> {

@@ -3,94 +3,178 @@
   <ModelExchange modelIdentifier="ema" canGetAndSetFMUState="false" canSerializeFMUState="false" providesDirectionalDerivatives="false"/>
   <CoSimulation modelIdentifier="ema" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="false" canSerializeFMUState="false" hasEventMode="false" canReturnEarlyAfterIntermediateUpdate="false" providesIntermediateUpdate="false"/>
   <UnitDefinitions>
-    <Unit name="1/K"/>
-    <Unit name="A"/>
-    <Unit name="A/rad"/>
-    <Unit name="A/s"/>
-    <Unit name="A·s"/>
-    <Unit name="A·s/rad"/>
-    <Unit name="H"/>
-    <Unit name="Hz"/>
-    <Unit name="J/K"/>
-    <Unit name="K/W"/>
-    <Unit name="N"/>
-    <Unit name="N/m"/>
-    <Unit name="N/s"/>
-    <Unit name="N·m"/>
-    <Unit name="N·m/A"/>
-    <Unit name="N·m·s/rad"/>
-    <Unit name="N·s/m"/>
-    <Unit name="V"/>
-    <Unit name="V/(A·s)"/>
-    <Unit name="V/A"/>
-    <Unit name="V·s/rad"/>
-    <Unit name="kg"/>
-    <Unit name="kg·m²"/>
-    <Unit name="m"/>
-    <Unit name="m/s"/>
-    <Unit name="m/s2"/>
-    <Unit name="rad"/>
-    <Unit name="rad/(s·m)"/>
-    <Unit name="rad/s"/>
-    <Unit name="rad/s2"/>
-    <Unit name="s"/>
-    <Unit name="°C"/>
-    <Unit name="Ω"/>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+      <DisplayUnit name="ms" factor="1000.0"/>
+    </Unit>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+      <DisplayUnit name="mm" factor="1000.0"/>
+      <DisplayUnit name="µm" factor="1000000.0"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+      <DisplayUnit name="mm/s" factor="1000.0"/>
+    </Unit>
+    <Unit name="m/s²">
+      <BaseUnit m="1" s="-2"/>
+      <DisplayUnit name="mm/s²" factor="1000.0"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s²">
+      <BaseUnit s="-2" rad="1"/>
+      <DisplayUnit name="deg/s²" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/(s·m)">
+      <BaseUnit m="-1" s="-1" rad="1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg·m²">
+      <BaseUnit kg="1" m="2"/>
+      <DisplayUnit name="kg·cm²" factor="10000.0"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+      <DisplayUnit name="kN" factor="0.001"/>
+    </Unit>
+    <Unit name="N/s">
+      <BaseUnit kg="1" m="1" s="-3"/>
+      <DisplayUnit name="kN/s" factor="0.001"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
+      <DisplayUnit name="N/mm" factor="0.001"/>
+      <DisplayUnit name="kN/mm" factor="1e-6"/>
+    </Unit>
+    <Unit name="N·s/m">
+      <BaseUnit kg="1" s="-1"/>
+      <DisplayUnit name="N·s/mm" factor="0.001"/>
+    </Unit>
+    <Unit name="N·m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="kN·m" factor="0.001"/>
+    </Unit>
+    <Unit name="N·m/A">
+      <BaseUnit kg="1" m="2" s="-2" A="-1"/>
+    </Unit>
+    <Unit name="N·m·s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="A/s">
+      <BaseUnit s="-1" A="1"/>
+    </Unit>
+    <Unit name="A·s">
+      <BaseUnit s="1" A="1"/>
+    </Unit>
+    <Unit name="A/rad">
+      <BaseUnit A="1" rad="-1"/>
+    </Unit>
+    <Unit name="A·s/rad">
+      <BaseUnit s="1" A="1" rad="-1"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="V/A">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="V/(A·s)">
+      <BaseUnit kg="1" m="2" s="-4" A="-2"/>
+    </Unit>
+    <Unit name="V·s/rad">
+      <BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/>
+    </Unit>
+    <Unit name="Ω">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="H">
+      <BaseUnit kg="1" m="2" s="-2" A="-2"/>
+    </Unit>
+    <Unit name="1/K">
+      <BaseUnit K="-1"/>
+    </Unit>
+    <Unit name="J/K">
+      <BaseUnit kg="1" m="2" s="-2" K="-1"/>
+    </Unit>
+    <Unit name="K/W">
+      <BaseUnit kg="-1" m="-2" s="3" K="1"/>
+    </Unit>
+    <Unit name="°C">
+      <BaseUnit K="1" offset="273.15"/>
+      <DisplayUnit name="K" factor="1.0" offset="273.15"/>
+      <DisplayUnit name="°F" factor="1.8" offset="32.0"/>
+    </Unit>
   </UnitDefinitions>
   <DefaultExperiment startTime="0.0" stopTime="2.0" tolerance="1e-6" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
-    <Float64 name="position_command" valueReference="1" causality="input" variability="continuous" description="Rod-position command (positive: rod extension)" unit="m" start="0.0"/>
-    <Float64 name="command_rate" valueReference="2" causality="input" variability="continuous" description="Slope of the position command, read by the velocity feed-forward only (controller.velocity_feedforward); 0 unless the host gives it" unit="m/s" start="0.0"/>
-    <Float64 name="external_force" valueReference="3" causality="input" variability="continuous" description="External hinge force at the rod, added to load.external_force (positive resists extension)" unit="N" start="0.0"/>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time" unit="s" displayUnit="ms"/>
+    <Float64 name="position_command" valueReference="1" causality="input" variability="continuous" description="Rod-position command (positive: rod extension)" unit="m" displayUnit="mm" start="0.0"/>
+    <Float64 name="command_rate" valueReference="2" causality="input" variability="continuous" description="Slope of the position command, read by the velocity feed-forward only (controller.velocity_feedforward); 0 unless the host gives it" unit="m/s" displayUnit="mm/s" start="0.0"/>
+    <Float64 name="external_force" valueReference="3" causality="input" variability="continuous" description="External hinge force at the rod, added to load.external_force (positive resists extension)" unit="N" displayUnit="kN" start="0.0"/>
     <Float64 name="motor_current" valueReference="100" causality="output" variability="continuous" description="State 1: motor_current (at rest at 0)" initial="exact" unit="A" nominal="10.0" start="0.0"/>
-    <Float64 name="motor_angle" valueReference="101" causality="output" variability="continuous" description="State 2: motor_angle (at rest at 0)" initial="exact" unit="rad" nominal="10.46150353645401" start="0.0"/>
-    <Float64 name="motor_speed" valueReference="102" causality="output" variability="continuous" description="State 3: motor_speed (at rest at 0)" initial="exact" unit="rad/s" nominal="104.6150353645401" start="0.0"/>
-    <Float64 name="housing_position" valueReference="103" causality="output" variability="continuous" description="State 4: housing_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
-    <Float64 name="housing_velocity" valueReference="104" causality="output" variability="continuous" description="State 5: housing_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
-    <Float64 name="nut_position" valueReference="105" causality="output" variability="continuous" description="State 6: nut_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
-    <Float64 name="nut_velocity" valueReference="106" causality="output" variability="continuous" description="State 7: nut_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
-    <Float64 name="rod_position" valueReference="107" causality="output" variability="continuous" description="State 8: rod_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
-    <Float64 name="rod_velocity" valueReference="108" causality="output" variability="continuous" description="State 9: rod_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
-    <Float64 name="surface_position" valueReference="109" causality="output" variability="continuous" description="State 10: surface_position (at rest at 0)" initial="exact" unit="m" nominal="0.001" start="0.0"/>
-    <Float64 name="surface_velocity" valueReference="110" causality="output" variability="continuous" description="State 11: surface_velocity (at rest at 0)" initial="exact" unit="m/s" nominal="0.01" start="0.0"/>
-    <Float64 name="speed_integrator" valueReference="111" causality="output" variability="continuous" description="State 12: speed_integrator (at rest at 0)" initial="exact" unit="rad" nominal="1.0" start="0.0"/>
+    <Float64 name="motor_angle" valueReference="101" causality="output" variability="continuous" description="State 2: motor_angle (at rest at 0)" initial="exact" unit="rad" displayUnit="deg" nominal="10.46150353645401" start="0.0"/>
+    <Float64 name="motor_speed" valueReference="102" causality="output" variability="continuous" description="State 3: motor_speed (at rest at 0)" initial="exact" unit="rad/s" displayUnit="rpm" nominal="104.6150353645401" start="0.0"/>
+    <Float64 name="housing_position" valueReference="103" causality="output" variability="continuous" description="State 4: housing_position (at rest at 0)" initial="exact" unit="m" displayUnit="mm" nominal="0.001" start="0.0"/>
+    <Float64 name="housing_velocity" valueReference="104" causality="output" variability="continuous" description="State 5: housing_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
+    <Float64 name="nut_position" valueReference="105" causality="output" variability="continuous" description="State 6: nut_position (at rest at 0)" initial="exact" unit="m" displayUnit="mm" nominal="0.001" start="0.0"/>
+    <Float64 name="nut_velocity" valueReference="106" causality="output" variability="continuous" description="State 7: nut_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
+    <Float64 name="rod_position" valueReference="107" causality="output" variability="continuous" description="State 8: rod_position (at rest at 0)" initial="exact" unit="m" displayUnit="mm" nominal="0.001" start="0.0"/>
+    <Float64 name="rod_velocity" valueReference="108" causality="output" variability="continuous" description="State 9: rod_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
+    <Float64 name="surface_position" valueReference="109" causality="output" variability="continuous" description="State 10: surface_position (at rest at 0)" initial="exact" unit="m" displayUnit="mm" nominal="0.001" start="0.0"/>
+    <Float64 name="surface_velocity" valueReference="110" causality="output" variability="continuous" description="State 11: surface_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
+    <Float64 name="speed_integrator" valueReference="111" causality="output" variability="continuous" description="State 12: speed_integrator (at rest at 0)" initial="exact" unit="rad" displayUnit="deg" nominal="1.0" start="0.0"/>
     <Float64 name="current_integrator" valueReference="112" causality="output" variability="continuous" description="State 13: current_integrator (at rest at 0)" initial="exact" unit="A·s" nominal="1.0" start="0.0"/>
-    <Float64 name="filtered_force" valueReference="113" causality="output" variability="continuous" description="State 14: filtered_force (at rest at 0)" initial="exact" unit="N" nominal="1000.0" start="0.0"/>
+    <Float64 name="filtered_force" valueReference="113" causality="output" variability="continuous" description="State 14: filtered_force (at rest at 0)" initial="exact" unit="N" displayUnit="kN" nominal="1000.0" start="0.0"/>
     <Float64 name="der(motor_current)" valueReference="200" causality="local" variability="continuous" description="Time derivative of motor_current" initial="calculated" unit="A/s" derivative="100"/>
-    <Float64 name="der(motor_angle)" valueReference="201" causality="local" variability="continuous" description="Time derivative of motor_angle" initial="calculated" unit="rad/s" derivative="101"/>
-    <Float64 name="der(motor_speed)" valueReference="202" causality="local" variability="continuous" description="Time derivative of motor_speed" initial="calculated" unit="rad/s2" derivative="102"/>
-    <Float64 name="der(housing_position)" valueReference="203" causality="local" variability="continuous" description="Time derivative of housing_position" initial="calculated" unit="m/s" derivative="103"/>
-    <Float64 name="der(housing_velocity)" valueReference="204" causality="local" variability="continuous" description="Time derivative of housing_velocity" initial="calculated" unit="m/s2" derivative="104"/>
-    <Float64 name="der(nut_position)" valueReference="205" causality="local" variability="continuous" description="Time derivative of nut_position" initial="calculated" unit="m/s" derivative="105"/>
-    <Float64 name="der(nut_velocity)" valueReference="206" causality="local" variability="continuous" description="Time derivative of nut_velocity" initial="calculated" unit="m/s2" derivative="106"/>
-    <Float64 name="der(rod_position)" valueReference="207" causality="local" variability="continuous" description="Time derivative of rod_position" initial="calculated" unit="m/s" derivative="107"/>
-    <Float64 name="der(rod_velocity)" valueReference="208" causality="local" variability="continuous" description="Time derivative of rod_velocity" initial="calculated" unit="m/s2" derivative="108"/>
-    <Float64 name="der(surface_position)" valueReference="209" causality="local" variability="continuous" description="Time derivative of surface_position" initial="calculated" unit="m/s" derivative="109"/>
-    <Float64 name="der(surface_velocity)" valueReference="210" causality="local" variability="continuous" description="Time derivative of surface_velocity" initial="calculated" unit="m/s2" derivative="110"/>
-    <Float64 name="der(speed_integrator)" valueReference="211" causality="local" variability="continuous" description="Time derivative of speed_integrator" initial="calculated" unit="rad/s" derivative="111"/>
+    <Float64 name="der(motor_angle)" valueReference="201" causality="local" variability="continuous" description="Time derivative of motor_angle" initial="calculated" unit="rad/s" displayUnit="rpm" derivative="101"/>
+    <Float64 name="der(motor_speed)" valueReference="202" causality="local" variability="continuous" description="Time derivative of motor_speed" initial="calculated" unit="rad/s²" displayUnit="deg/s²" derivative="102"/>
+    <Float64 name="der(housing_position)" valueReference="203" causality="local" variability="continuous" description="Time derivative of housing_position" initial="calculated" unit="m/s" displayUnit="mm/s" derivative="103"/>
+    <Float64 name="der(housing_velocity)" valueReference="204" causality="local" variability="continuous" description="Time derivative of housing_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="104"/>
+    <Float64 name="der(nut_position)" valueReference="205" causality="local" variability="continuous" description="Time derivative of nut_position" initial="calculated" unit="m/s" displayUnit="mm/s" derivative="105"/>
+    <Float64 name="der(nut_velocity)" valueReference="206" causality="local" variability="continuous" description="Time derivative of nut_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="106"/>
+    <Float64 name="der(rod_position)" valueReference="207" causality="local" variability="continuous" description="Time derivative of rod_position" initial="calculated" unit="m/s" displayUnit="mm/s" derivative="107"/>
+    <Float64 name="der(rod_velocity)" valueReference="208" causality="local" variability="continuous" description="Time derivative of rod_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="108"/>
+    <Float64 name="der(surface_position)" valueReference="209" causality="local" variability="continuous" description="Time derivative of surface_position" initial="calculated" unit="m/s" displayUnit="mm/s" derivative="109"/>
+    <Float64 name="der(surface_velocity)" valueReference="210" causality="local" variability="continuous" description="Time derivative of surface_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="110"/>
+    <Float64 name="der(speed_integrator)" valueReference="211" causality="local" variability="continuous" description="Time derivative of speed_integrator" initial="calculated" unit="rad/s" displayUnit="rpm" derivative="111"/>
     <Float64 name="der(current_integrator)" valueReference="212" causality="local" variability="continuous" description="Time derivative of current_integrator" initial="calculated" unit="A" derivative="112"/>
-    <Float64 name="der(filtered_force)" valueReference="213" causality="local" variability="continuous" description="Time derivative of filtered_force" initial="calculated" unit="N/s" derivative="113"/>
+    <Float64 name="der(filtered_force)" valueReference="213" causality="local" variability="continuous" description="Time derivative of filtered_force" initial="calculated" unit="N/s" displayUnit="kN/s" derivative="113"/>
     <Float64 name="voltage" valueReference="300" causality="output" variability="continuous" description="Model signal voltage" initial="calculated" unit="V"/>
-    <Float64 name="anchorage_force" valueReference="301" causality="output" variability="continuous" description="Model signal anchorage_force" initial="calculated" unit="N"/>
-    <Float64 name="contact_deflection" valueReference="302" causality="output" variability="continuous" description="Model signal contact_deflection" initial="calculated" unit="m"/>
-    <Float64 name="contact_force" valueReference="303" causality="output" variability="continuous" description="Model signal contact_force" initial="calculated" unit="N"/>
-    <Float64 name="screw_torque" valueReference="304" causality="output" variability="continuous" description="Model signal screw_torque" initial="calculated" unit="N·m"/>
-    <Float64 name="friction_torque" valueReference="305" causality="output" variability="continuous" description="Model signal friction_torque" initial="calculated" unit="N·m"/>
-    <Float64 name="motor_load_torque" valueReference="306" causality="output" variability="continuous" description="Model signal motor_load_torque" initial="calculated" unit="N·m"/>
-    <Float64 name="nut_rod_force" valueReference="307" causality="output" variability="continuous" description="Model signal nut_rod_force" initial="calculated" unit="N"/>
-    <Float64 name="transmission_force" valueReference="308" causality="output" variability="continuous" description="Model signal transmission_force" initial="calculated" unit="N"/>
-    <Float64 name="motor_position" valueReference="309" causality="output" variability="continuous" description="Model signal motor_position" initial="calculated" unit="m"/>
-    <Float64 name="measured_position" valueReference="310" causality="output" variability="continuous" description="Model signal measured_position" initial="calculated" unit="m"/>
-    <Float64 name="position_error" valueReference="311" causality="output" variability="continuous" description="Model signal position_error" initial="calculated" unit="m"/>
-    <Float64 name="speed_demand" valueReference="312" causality="output" variability="continuous" description="Model signal speed_demand" initial="calculated" unit="rad/s"/>
+    <Float64 name="anchorage_force" valueReference="301" causality="output" variability="continuous" description="Model signal anchorage_force" initial="calculated" unit="N" displayUnit="kN"/>
+    <Float64 name="contact_deflection" valueReference="302" causality="output" variability="continuous" description="Model signal contact_deflection" initial="calculated" unit="m" displayUnit="mm"/>
+    <Float64 name="contact_force" valueReference="303" causality="output" variability="continuous" description="Model signal contact_force" initial="calculated" unit="N" displayUnit="kN"/>
+    <Float64 name="screw_torque" valueReference="304" causality="output" variability="continuous" description="Model signal screw_torque" initial="calculated" unit="N·m" displayUnit="kN·m"/>
+    <Float64 name="friction_torque" valueReference="305" causality="output" variability="continuous" description="Model signal friction_torque" initial="calculated" unit="N·m" displayUnit="kN·m"/>
+    <Float64 name="motor_load_torque" valueReference="306" causality="output" variability="continuous" description="Model signal motor_load_torque" initial="calculated" unit="N·m" displayUnit="kN·m"/>
+    <Float64 name="nut_rod_force" valueReference="307" causality="output" variability="continuous" description="Model signal nut_rod_force" initial="calculated" unit="N" displayUnit="kN"/>
+    <Float64 name="transmission_force" valueReference="308" causality="output" variability="continuous" description="Model signal transmission_force" initial="calculated" unit="N" displayUnit="kN"/>
+    <Float64 name="motor_position" valueReference="309" causality="output" variability="continuous" description="Model signal motor_position" initial="calculated" unit="m" displayUnit="mm"/>
+    <Float64 name="measured_position" valueReference="310" causality="output" variability="continuous" description="Model signal measured_position" initial="calculated" unit="m" displayUnit="mm"/>
+    <Float64 name="position_error" valueReference="311" causality="output" variability="continuous" description="Model signal position_error" initial="calculated" unit="m" displayUnit="mm"/>
+    <Float64 name="speed_demand" valueReference="312" causality="output" variability="continuous" description="Model signal speed_demand" initial="calculated" unit="rad/s" displayUnit="rpm"/>
     <Float64 name="current_demand" valueReference="313" causality="output" variability="continuous" description="Model signal current_demand" initial="calculated" unit="A"/>
-    <Float64 name="aero_force" valueReference="314" causality="output" variability="continuous" description="Model signal aero_force" initial="calculated" unit="N"/>
+    <Float64 name="aero_force" valueReference="314" causality="output" variability="continuous" description="Model signal aero_force" initial="calculated" unit="N" displayUnit="kN"/>
     <Float64 name="motor.resistance" valueReference="1000" causality="parameter" variability="fixed" description="Ω, winding resistance R" initial="exact" unit="Ω" start="1.0"/>
     <Float64 name="motor.inductance" valueReference="1001" causality="parameter" variability="fixed" description="H, winding inductance L" initial="exact" unit="H" start="0.01"/>
     <Float64 name="motor.back_emf_constant" valueReference="1002" causality="parameter" variability="fixed" description="V·s/rad, back-EMF constant Ke (article: 0.25 V/(rad/s))" initial="exact" unit="V·s/rad" start="0.25"/>
     <Float64 name="motor.torque_constant" valueReference="1003" causality="parameter" variability="fixed" description="N·m/A, torque constant Kt" initial="exact" unit="N·m/A" start="0.179"/>
-    <Float64 name="motor.rotor_inertia" valueReference="1004" causality="parameter" variability="fixed" description="kg·m², rotor inertia Jm" initial="exact" unit="kg·m²" start="0.001"/>
+    <Float64 name="motor.rotor_inertia" valueReference="1004" causality="parameter" variability="fixed" description="kg·m², rotor inertia Jm" initial="exact" unit="kg·m²" displayUnit="kg·cm²" start="0.001"/>
     <Float64 name="motor.viscous_friction" valueReference="1005" causality="parameter" variability="fixed" description="N·m·s/rad, rotor viscous friction Bm (article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad)" initial="exact" unit="N·m·s/rad" min="0.0" start="0.01909859317102744"/>
     <Float64 name="controller.position_gain" valueReference="1006" causality="parameter" variability="tunable" description="rad/(s·m), position-loop gain Kp: motor-speed demand per m of error (article: 143 per mm)" initial="exact" unit="rad/(s·m)" start="143000.0"/>
     <Float64 name="controller.speed_kp" valueReference="1007" causality="parameter" variability="tunable" description="A·s/rad, speed-loop proportional gain Kv: current demand per rad/s of speed error" initial="exact" unit="A·s/rad" min="0.0" start="0.5"/>
@@ -107,30 +191,30 @@
     <Float64 name="controller.force_filter_hz" valueReference="1016" causality="parameter" variability="tunable" description="Hz, cut-off of the force-feedback first-order low-pass" initial="exact" unit="Hz" start="5.0"/>
     <Float64 name="gear.ratio" valueReference="1017" causality="parameter" variability="fixed" description="-; reduction ratio N, motor turns per screw turn (&gt; 0)" initial="exact" start="3.33"/>
     <Float64 name="gear.efficiency" valueReference="1018" causality="parameter" variability="fixed" description="-; gear efficiency η in (0, 1], in the direction of power flow" initial="exact" max="1.0" start="0.98"/>
-    <Float64 name="prsm.nominal_diameter" valueReference="1019" causality="parameter" variability="fixed" description="m; screw nominal diameter (documentary, not used by the model)" initial="exact" unit="m" start="0.02"/>
-    <Float64 name="prsm.lead" valueReference="1020" causality="parameter" variability="fixed" description="m; nut travel per screw revolution l" initial="exact" unit="m" max="1.0" start="0.002"/>
-    <Float64 name="prsm.contact_stiffness" valueReference="1021" causality="parameter" variability="fixed" description="N/m; axial screw-nut contact stiffness kc" initial="exact" unit="N/m" start="100000000.0"/>
-    <Float64 name="prsm.contact_damping" valueReference="1022" causality="parameter" variability="fixed" description="N·s/m; axial screw-nut contact damping cc" initial="exact" unit="N·s/m" min="0.0" start="8944.0"/>
-    <Float64 name="prsm.clearance" valueReference="1023" causality="parameter" variability="fixed" description="m; total axial clearance b (dead-zone half gap = b/2)" initial="exact" unit="m" min="0.0" start="2e-6"/>
-    <Float64 name="prsm.coulomb_torque" valueReference="1024" causality="parameter" variability="fixed" description="N·m; Coulomb friction torque Tc on the screw" initial="exact" unit="N·m" min="0.0" start="0.05"/>
-    <Float64 name="prsm.stribeck_torque" valueReference="1025" causality="parameter" variability="fixed" description="N·m; Stribeck (breakaway) friction torque Ts" initial="exact" unit="N·m" min="0.0" start="0.03"/>
-    <Float64 name="prsm.stribeck_speed" valueReference="1026" causality="parameter" variability="fixed" description="rad/s; Stribeck motor speed ωs" initial="exact" unit="rad/s" start="10.0"/>
+    <Float64 name="prsm.nominal_diameter" valueReference="1019" causality="parameter" variability="fixed" description="m; screw nominal diameter (documentary, not used by the model)" initial="exact" unit="m" displayUnit="mm" start="0.02"/>
+    <Float64 name="prsm.lead" valueReference="1020" causality="parameter" variability="fixed" description="m; nut travel per screw revolution l" initial="exact" unit="m" displayUnit="mm" max="1.0" start="0.002"/>
+    <Float64 name="prsm.contact_stiffness" valueReference="1021" causality="parameter" variability="fixed" description="N/m; axial screw-nut contact stiffness kc" initial="exact" unit="N/m" displayUnit="N/mm" start="100000000.0"/>
+    <Float64 name="prsm.contact_damping" valueReference="1022" causality="parameter" variability="fixed" description="N·s/m; axial screw-nut contact damping cc" initial="exact" unit="N·s/m" displayUnit="N·s/mm" min="0.0" start="8944.0"/>
+    <Float64 name="prsm.clearance" valueReference="1023" causality="parameter" variability="fixed" description="m; total axial clearance b (dead-zone half gap = b/2)" initial="exact" unit="m" displayUnit="mm" min="0.0" start="2e-6"/>
+    <Float64 name="prsm.coulomb_torque" valueReference="1024" causality="parameter" variability="fixed" description="N·m; Coulomb friction torque Tc on the screw" initial="exact" unit="N·m" displayUnit="kN·m" min="0.0" start="0.05"/>
+    <Float64 name="prsm.stribeck_torque" valueReference="1025" causality="parameter" variability="fixed" description="N·m; Stribeck (breakaway) friction torque Ts" initial="exact" unit="N·m" displayUnit="kN·m" min="0.0" start="0.03"/>
+    <Float64 name="prsm.stribeck_speed" valueReference="1026" causality="parameter" variability="fixed" description="rad/s; Stribeck motor speed ωs" initial="exact" unit="rad/s" displayUnit="rpm" start="10.0"/>
     <Float64 name="prsm.load_friction_c" valueReference="1027" causality="parameter" variability="fixed" description="-; load-dependent friction coefficient c (&gt;= |d|)" initial="exact" start="0.08"/>
     <Float64 name="prsm.load_friction_d" valueReference="1028" causality="parameter" variability="fixed" description="-; load-dependent friction asymmetry d (|d| &lt;= c)" initial="exact" start="0.02"/>
-    <Float64 name="prsm.sign_regularization_speed" valueReference="1029" causality="parameter" variability="fixed" description="rad/s; width ε of the regularised sign tanh(ωm/ε)" initial="exact" unit="rad/s" start="0.01"/>
+    <Float64 name="prsm.sign_regularization_speed" valueReference="1029" causality="parameter" variability="fixed" description="rad/s; width ε of the regularised sign tanh(ωm/ε)" initial="exact" unit="rad/s" displayUnit="rpm" start="0.01"/>
     <Float64 name="structure.nut_mass" valueReference="1030" causality="parameter" variability="fixed" description="kg; nut mass mn" initial="exact" unit="kg" start="3.0"/>
-    <Float64 name="structure.nut_rod_stiffness" valueReference="1031" causality="parameter" variability="fixed" description="N/m; nut-rod connection stiffness knr (article&#39;s K_Z3)" initial="exact" unit="N/m" start="100000000.0"/>
-    <Float64 name="structure.nut_rod_damping" valueReference="1032" causality="parameter" variability="fixed" description="N·s/m; nut-rod connection damping cnr" initial="exact" unit="N·s/m" min="0.0" start="8944.0"/>
+    <Float64 name="structure.nut_rod_stiffness" valueReference="1031" causality="parameter" variability="fixed" description="N/m; nut-rod connection stiffness knr (article&#39;s K_Z3)" initial="exact" unit="N/m" displayUnit="N/mm" start="100000000.0"/>
+    <Float64 name="structure.nut_rod_damping" valueReference="1032" causality="parameter" variability="fixed" description="N·s/m; nut-rod connection damping cnr" initial="exact" unit="N·s/m" displayUnit="N·s/mm" min="0.0" start="8944.0"/>
     <Float64 name="structure.rod_mass" valueReference="1033" causality="parameter" variability="fixed" description="kg; output rod mass mr" initial="exact" unit="kg" start="5.0"/>
-    <Float64 name="structure.anchorage_stiffness" valueReference="1034" causality="parameter" variability="fixed" description="N/m; housing-airframe anchorage stiffness Ka (K_Z1)" initial="exact" unit="N/m" start="14000000.0"/>
-    <Float64 name="structure.anchorage_damping" valueReference="1035" causality="parameter" variability="fixed" description="N·s/m; anchorage damping Ca" initial="exact" unit="N·s/m" min="0.0" start="334.0"/>
+    <Float64 name="structure.anchorage_stiffness" valueReference="1034" causality="parameter" variability="fixed" description="N/m; housing-airframe anchorage stiffness Ka (K_Z1)" initial="exact" unit="N/m" displayUnit="N/mm" start="14000000.0"/>
+    <Float64 name="structure.anchorage_damping" valueReference="1035" causality="parameter" variability="fixed" description="N·s/m; anchorage damping Ca" initial="exact" unit="N·s/m" displayUnit="N·s/mm" min="0.0" start="334.0"/>
     <Float64 name="structure.housing_mass" valueReference="1036" causality="parameter" variability="fixed" description="kg; housing mass mh" initial="exact" unit="kg" start="20.0"/>
-    <Float64 name="structure.transmission_stiffness" valueReference="1037" causality="parameter" variability="fixed" description="N/m; rod-surface transmission stiffness Kts (K_Z2)" initial="exact" unit="N/m" start="14000000.0"/>
-    <Float64 name="structure.transmission_damping" valueReference="1038" causality="parameter" variability="fixed" description="N·s/m; transmission damping Cts" initial="exact" unit="N·s/m" min="0.0" start="3347.0"/>
-    <Float64 name="structure.surface_inertia" valueReference="1039" causality="parameter" variability="fixed" description="kg·m²; control-surface inertia J about the hinge" initial="exact" unit="kg·m²" start="20.0"/>
-    <Float64 name="structure.surface_arm" valueReference="1040" causality="parameter" variability="fixed" description="m; lever arm, surface angle = xs / arm (mass = J / arm²)" initial="exact" unit="m" start="0.1"/>
-    <Float64 name="structure.aero_stiffness" valueReference="1041" causality="parameter" variability="fixed" description="N/m; aerodynamic hinge stiffness k_aero at the rod" initial="exact" unit="N/m" min="0.0" start="100000.0"/>
-    <Float64 name="load.external_force" valueReference="1042" causality="parameter" variability="tunable" description="N; constant external hinge force F_ext at the rod (positive resists extension)" initial="exact" unit="N" start="0.0"/>
+    <Float64 name="structure.transmission_stiffness" valueReference="1037" causality="parameter" variability="fixed" description="N/m; rod-surface transmission stiffness Kts (K_Z2)" initial="exact" unit="N/m" displayUnit="N/mm" start="14000000.0"/>
+    <Float64 name="structure.transmission_damping" valueReference="1038" causality="parameter" variability="fixed" description="N·s/m; transmission damping Cts" initial="exact" unit="N·s/m" displayUnit="N·s/mm" min="0.0" start="3347.0"/>
+    <Float64 name="structure.surface_inertia" valueReference="1039" causality="parameter" variability="fixed" description="kg·m²; control-surface inertia J about the hinge" initial="exact" unit="kg·m²" displayUnit="kg·cm²" start="20.0"/>
+    <Float64 name="structure.surface_arm" valueReference="1040" causality="parameter" variability="fixed" description="m; lever arm, surface angle = xs / arm (mass = J / arm²)" initial="exact" unit="m" displayUnit="mm" start="0.1"/>
+    <Float64 name="structure.aero_stiffness" valueReference="1041" causality="parameter" variability="fixed" description="N/m; aerodynamic hinge stiffness k_aero at the rod" initial="exact" unit="N/m" displayUnit="N/mm" min="0.0" start="100000.0"/>
+    <Float64 name="load.external_force" valueReference="1042" causality="parameter" variability="tunable" description="N; constant external hinge force F_ext at the rod (positive resists extension)" initial="exact" unit="N" displayUnit="kN" start="0.0"/>
     <Boolean name="thermal.enabled" valueReference="1043" causality="parameter" variability="fixed" description="winding thermal network in the model (adds two states; on in fault and mission runs)" initial="exact" start="false"/>
     <Float64 name="thermal.ambient_temperature" valueReference="1044" causality="parameter" variability="fixed" description="°C; ambient, and every temperature&#39;s start" initial="exact" unit="°C" start="20.0"/>
     <Float64 name="thermal.winding_capacitance" valueReference="1045" causality="parameter" variability="fixed" description="J/K; winding heat capacity Cw" initial="exact" unit="J/K" start="200.0"/>
@@ -139,8 +223,8 @@
     <Float64 name="thermal.housing_to_ambient_resistance" valueReference="1048" causality="parameter" variability="fixed" description="K/W; thermal resistance housing → ambient Rha" initial="exact" unit="K/W" start="0.8"/>
     <Float64 name="thermal.temperature_coefficient" valueReference="1049" causality="parameter" variability="fixed" description="1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393" initial="exact" unit="1/K" start="0.00393"/>
     <Float64 name="thermal.insulation_limit" valueReference="1050" causality="parameter" variability="fixed" description="°C; insulation class limit (class F: 155)" initial="exact" unit="°C" start="155.0"/>
-    <Float64 name="solver.relative_tolerance" valueReference="2000" causality="parameter" variability="fixed" description="Relative tolerance of ema&#39;s TR-BDF2 inside fmi3DoStep (Co-Simulation); a tolerance given to fmi3EnterInitializationMode replaces it" initial="exact" start="0.001"/>
-    <Float64 name="solver.absolute_tolerance" valueReference="2001" causality="parameter" variability="fixed" description="Absolute tolerance of ema&#39;s TR-BDF2 inside fmi3DoStep (Co-Simulation; states are SI); a tolerance given to fmi3EnterInitializationMode sets it to that tolerance times solver.absolute_tolerance / solver.relative_tolerance" initial="exact" start="1e-6"/>
+    <Float64 name="solver.relative_tolerance" valueReference="2000" causality="parameter" variability="fixed" description="Relative tolerance of ema&#39;s TR-BDF2 inside the FMU&#39;s DoStep (Co-Simulation); a tolerance the host gives (fmi3EnterInitializationMode, fmi2SetupExperiment) replaces it" initial="exact" start="0.001"/>
+    <Float64 name="solver.absolute_tolerance" valueReference="2001" causality="parameter" variability="fixed" description="Absolute tolerance of ema&#39;s TR-BDF2 inside the FMU&#39;s DoStep (Co-Simulation; states are SI); a tolerance the host gives (fmi3EnterInitializationMode, fmi2SetupExperiment) sets it to that tolerance times solver.absolute_tolerance / solver.relative_tolerance" initial="exact" start="1e-6"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="100"/>
