@@ -349,3 +349,58 @@ fn a_closed_stdout_ends_the_command_quietly() {
         String::from_utf8_lossy(&output.stderr)
     );
 }
+
+/// `ema fmu --fmi-version`: 3 by default, 2 for an FMI 2.0 FMU of the same model, and any
+/// other value refused naming the option, the value and the allowed ones.
+#[test]
+fn the_fmi_version_picks_the_description_and_platform_folder_and_a_bad_one_is_refused() {
+    let dir = std::env::temp_dir().join(format!("ema-cli-fmu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("libema_fmi.so");
+    std::fs::write(&library, b"stand-in").unwrap();
+    let out = dir.join("ema.fmu");
+    let fmu = |extra: &[&str]| {
+        let mut args = vec![
+            "fmu",
+            "--library",
+            library.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ema(&args)
+    };
+    for (extra, version, platform) in [
+        (&[][..], "3.0", "binaries/x86_64-linux/ema.so"),
+        (
+            &["--fmi-version", "3"][..],
+            "3.0",
+            "binaries/x86_64-linux/ema.so",
+        ),
+        (
+            &["--fmi-version", "2"][..],
+            "2.0",
+            "binaries/linux64/ema.so",
+        ),
+    ] {
+        let (code, stdout, err) = fmu(extra);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+        assert!(stdout.contains(&format!("(FMI {version},")), "{stdout}");
+        // The archive's entries are stored, so their names and the description are text.
+        let archive = String::from_utf8_lossy(&std::fs::read(&out).unwrap()).into_owned();
+        assert!(
+            archive.contains(&format!("fmiVersion=\"{version}\"")),
+            "{extra:?}"
+        );
+        assert!(archive.contains(platform), "{extra:?}");
+        std::fs::remove_file(&out).unwrap();
+    }
+    let (code, _, err) = fmu(&["--fmi-version", "4"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--fmi-version = 4: allowed 2 (FMI 2.0) or 3 (FMI 3.0)"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,10 +1,15 @@
-"""Fixtures: the FMU and the `ema` binary, built by .ci/fmi (paths from the environment)."""
+"""Fixtures: the FMUs (FMI 3.0 and 2.0) and the `ema` binary, built by .ci/fmi (paths from the
+environment), and what a host needs to drive either version the same way."""
 
 import json
 import os
 import subprocess
+from ctypes import byref
 from pathlib import Path
 
+import fmpy
+import fmpy.fmi2
+import fmpy.fmi3
 import numpy as np
 import pytest
 
@@ -40,6 +45,60 @@ def fmu_path():
     if not path.is_file():
         pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def fmu2_path():
+    path = _path("EMA_FMU2", "target/fmi/ema-fmi2.fmu")
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
+    return str(path)
+
+
+# The FMI versions `ema fmu --fmi-version` writes, with the options that write each.
+VERSIONS = {"3.0": [], "2.0": ["--fmi-version", "2"]}
+
+
+@pytest.fixture(scope="session", params=list(VERSIONS), ids=["fmi3", "fmi2"])
+def versioned_fmu(request, fmu_path, fmu2_path):
+    """The reference's FMU in each FMI version, one test each."""
+    return {"3.0": fmu_path, "2.0": fmu2_path}[request.param]
+
+
+def collecting_logger():
+    """A host logger for either version (FMI 2.0's callback also passes the instance name;
+    FMPy's logger proxy formats its message): the (status, message) list it fills, and it."""
+    messages = []
+
+    def logger(*args):
+        status, _category, message = args[-3:]
+        messages.append((status, message.decode()))
+
+    return messages, logger
+
+
+def co_simulation_slave(fmu_path, logger, unzipped=None):
+    """The FMU's Co-Simulation slave of its own FMI version, instantiated with `logger` (from
+    `unzipped`, the extracted FMU, if given), with get and set functions for reals that are
+    named the same in both versions: (model description, slave, get_real, set_real)."""
+    md = fmpy.read_model_description(fmu_path)
+    unzipped = unzipped or fmpy.extract(fmu_path)
+    if md.fmiVersion == "2.0":
+        slave = fmpy.fmi2.FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                                    modelIdentifier=md.coSimulation.modelIdentifier)
+        callbacks = fmpy.fmi2.fmi2CallbackFunctions()
+        callbacks.logger = fmpy.fmi2.fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmpy.fmi2.fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        callbacks.freeMemory = fmpy.fmi2.fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(callbacks))
+        slave.instantiate(callbacks=callbacks)
+        slave.setupExperiment(startTime=0.0)
+        return md, slave, slave.getReal, slave.setReal
+    slave = fmpy.fmi3.FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
+                                modelIdentifier=md.coSimulation.modelIdentifier)
+    slave.instantiate(logMessage=logger)
+    return md, slave, slave.getFloat64, slave.setFloat64
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,7 @@
-"""The FMU against a real FMI host, FMPy: model description, the 1 mm step and the 40 s
-profile in Co-Simulation and Model Exchange beside `ema simulate`, a parameter set through
-FMI, and bad input answered with an FMI error status.
+"""The FMU, in FMI 3.0 and in FMI 2.0, against a real FMI host, FMPy: model description, the
+1 mm step and the 40 s profile in Co-Simulation and Model Exchange beside `ema simulate`, a
+parameter set through FMI, and bad input answered with an FMI error status. Both versions
+are thin layers over one instance, so every tolerance is the same for both.
 
 Agreement targets: the FMU runs the same equations, so FMPy and `ema simulate` differ only
 by (a) the integrators' tolerances, (b) where the maxima are taken (FMPy's 1 ms output grid;
@@ -19,7 +20,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from conftest import STEP_INPUT, run_ema
+from conftest import STEP_INPUT, co_simulation_slave, collecting_logger, run_ema
 from metrics import profile_metrics, relative_difference, step_metrics
 
 RTOL = 1e-7
@@ -34,16 +35,18 @@ def simulate(fmu_path, fmi_type, stop_time, signal, start_values=None, **options
     )
 
 
-def test_model_description_is_valid(fmu_path):
-    problems = validate_fmu(fmu_path)
+def test_model_description_is_valid(versioned_fmu):
+    problems = validate_fmu(versioned_fmu)
+    print(f"\nfmpy.validation.validate_fmu({versioned_fmu}): {problems}")
     assert problems == [], problems
-    md = fmpy.read_model_description(fmu_path, validate=True)
-    assert md.fmiVersion == "3.0"
+    md = fmpy.read_model_description(versioned_fmu, validate=True)
+    assert md.fmiVersion == ("2.0" if versioned_fmu.endswith("fmi2.fmu") else "3.0")
     assert md.modelExchange is not None and md.coSimulation is not None
     assert md.numberOfContinuousStates == 14
     variables = {v.name: v for v in md.modelVariables}
     assert variables["position_command"].causality == "input"
     assert variables["position_command"].unit == "m"
+    assert variables["position_command"].displayUnit == "mm"
     assert variables["external_force"].unit == "N"
     for name in ["rod_position", "surface_position", "motor_angle", "housing_position",
                  "motor_current", "voltage", "contact_force", "transmission_force",
@@ -53,17 +56,30 @@ def test_model_description_is_valid(fmu_path):
     assert clearance.causality == "parameter" and clearance.unit == "m"
     assert float(clearance.start) == 2e-6
     assert variables["gear.efficiency"].max == "1.0"
+    assert variables["controller.position_gain"].variability == "tunable"
+    assert variables["prsm.lead"].variability == "fixed"
     derivatives = [v for v in md.modelVariables if v.derivative is not None]
     assert len(derivatives) == 14
+    # Every unit with its SI exponents, as FMPy reads them: N = kg·m·s⁻²,
+    # N·m/A = kg·m²·s⁻²·A⁻¹; rpm is rad/s times 60/2π.
+    units = {u.name: u for u in md.unitDefinitions}
+    assert {v.unit for v in md.modelVariables if v.unit} <= set(units)
+    newton, torque_constant = units["N"].baseUnit, units["N·m/A"].baseUnit
+    assert (newton.kg, newton.m, newton.s, newton.A) == (1, 1, -2, 0)
+    assert (torque_constant.kg, torque_constant.m, torque_constant.s,
+            torque_constant.A) == (1, 2, -2, -1)
+    rpm = {d.name: d for d in units["rad/s"].displayUnits}["rpm"]
+    assert math.isclose(rpm.factor, 60 / (2 * math.pi), rel_tol=1e-15)
+    assert math.isclose(units["°C"].baseUnit.offset, 273.15)
 
 
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
-def test_step_matches_ema_simulate(fmu_path, ema_binary, tmp_path, fmi_type):
-    result = simulate(fmu_path, fmi_type, 2.0, STEP_INPUT)
+def test_step_matches_ema_simulate(versioned_fmu, ema_binary, tmp_path, fmi_type):
+    result = simulate(versioned_fmu, fmi_type, 2.0, STEP_INPUT)
     host = step_metrics(result["time"], result["surface_position"])
     summary, grid = run_ema(ema_binary, tmp_path, "step")
     on_grid = step_metrics(grid["time"], grid["surface_position"])
-    print(f"\n{fmi_type} step: FMPy {host}\n  ema grid {on_grid}\n  ema --json "
+    print(f"\n{versioned_fmu} {fmi_type} step: FMPy {host}\n  ema grid {on_grid}\n  ema --json "
           f"overshoot {summary['overshoot_percent']} residual {summary['residual_p2p_m']}")
     for name in host:
         # Same equations, same 1 ms grid, the step on a grid point: tolerances only.
@@ -73,9 +89,9 @@ def test_step_matches_ema_simulate(fmu_path, ema_binary, tmp_path, fmi_type):
 
 
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
-def test_profile_matches_ema_simulate(fmu_path, ema_profile, profile_signal, fmi_type):
+def test_profile_matches_ema_simulate(versioned_fmu, ema_profile, profile_signal, fmi_type):
     started = clock.perf_counter()
-    result = simulate(fmu_path, fmi_type, 40.0, profile_signal)
+    result = simulate(versioned_fmu, fmi_type, 40.0, profile_signal)
     elapsed = clock.perf_counter() - started
     command_time = profile_signal["time"]
     command = profile_signal["position_command"]
@@ -88,7 +104,7 @@ def test_profile_matches_ema_simulate(fmu_path, ema_profile, profile_signal, fmi
     summary, linear_grid = ema_profile["linear"]
     _, held_grid = ema_profile["held"]
     linear, held = metrics(linear_grid), metrics(held_grid)
-    print(f"\n{fmi_type} profile, {elapsed:.1f} s in FMPy: FMPy {host}"
+    print(f"\n{versioned_fmu} {fmi_type} profile, {elapsed:.1f} s in FMPy: FMPy {host}"
           f"\n  ema, held command (grid) {held}\n  ema, linear command (grid) {linear}"
           f"\n  ema --json max_error_m {summary['max_error_m']} "
           f"peak_current_a {summary['peak_current_a']}")
@@ -109,9 +125,9 @@ def test_profile_matches_ema_simulate(fmu_path, ema_profile, profile_signal, fmi
             assert relative_difference(host[name], held[name]) < 1e-4, name
 
 
-def test_clearance_set_through_fmi(fmu_path, ema_binary, tmp_path):
-    wide = simulate(fmu_path, "CoSimulation", 2.0, STEP_INPUT, {"prsm.clearance": 5e-5})
-    narrow = simulate(fmu_path, "CoSimulation", 2.0, STEP_INPUT)
+def test_clearance_set_through_fmi(versioned_fmu, ema_binary, tmp_path):
+    wide = simulate(versioned_fmu, "CoSimulation", 2.0, STEP_INPUT, {"prsm.clearance": 5e-5})
+    narrow = simulate(versioned_fmu, "CoSimulation", 2.0, STEP_INPUT)
     wide_metrics = step_metrics(wide["time"], wide["surface_position"])
     narrow_metrics = step_metrics(narrow["time"], narrow["surface_position"])
     _, grid = run_ema(ema_binary, tmp_path, "step", "--set", "prsm.clearance=5e-5")
@@ -125,43 +141,39 @@ def test_clearance_set_through_fmi(fmu_path, ema_binary, tmp_path):
     assert wide_metrics["overshoot_percent"] > narrow_metrics["overshoot_percent"]
 
 
-def test_bad_parameter_is_an_error_status(fmu_path):
-    messages = []
-
-    def logger(environment, status, category, message):
-        messages.append((status, message.decode()))
-
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+def test_bad_parameter_is_an_error_status(versioned_fmu, fmi_type):
+    messages, logger = collecting_logger()
     with pytest.raises(FMICallException) as failure:
-        fmpy.simulate_fmu(fmu_path, fmi_type="CoSimulation", stop_time=0.01,
+        fmpy.simulate_fmu(versioned_fmu, fmi_type=fmi_type, stop_time=0.01,
                           start_values={"prsm.lead": -1.0}, logger=logger)
-    assert failure.value.status == 3  # fmi3Error
-    assert any(status == 3 and "prsm.lead" in text for status, text in messages), messages
+    assert failure.value.status == 3  # fmi3Error, fmi2Error
+    errors = [text for status, text in messages if status == 3]
+    print(f"\n{versioned_fmu} {fmi_type}, prsm.lead = -1: {errors}")
+    # The variable, the value and what is allowed.
+    assert any("prsm.lead" in e and "-1" in e and "allowed" in e for e in errors), messages
+    # The host runs on: the same process simulates the same FMU.
+    result = simulate(versioned_fmu, fmi_type, 0.2, STEP_INPUT)
+    assert np.all(np.isfinite(result["rod_position"]))
 
 
-def test_nan_input_is_an_error_status_and_the_instance_lives_on(fmu_path):
-    md = fmpy.read_model_description(fmu_path)
+def test_nan_input_is_an_error_status_and_the_instance_lives_on(versioned_fmu):
+    messages, logger = collecting_logger()
+    md, fmu, get_real, set_real = co_simulation_slave(versioned_fmu, logger)
     variables = {v.name: v.valueReference for v in md.modelVariables}
-    unzipped = fmpy.extract(fmu_path)
-    messages = []
-
-    def logger(environment, status, category, message):
-        messages.append((status, message.decode()))
-
-    fmu = fmpy.fmi3.FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
-                              modelIdentifier=md.coSimulation.modelIdentifier)
-    fmu.instantiate(logMessage=logger)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     command = variables["position_command"]
     with pytest.raises(FMICallException) as failure:
-        fmu.setFloat64([command], [math.nan])
+        set_real([command], [math.nan])
     assert failure.value.status == 3
     assert any("position_command" in text for _, text in messages), messages
     # The FMU refused the value and kept running: a finite command is accepted and stepped.
-    fmu.setFloat64([command], [1e-3])
+    set_real([command], [1e-3])
     fmu.doStep(0.0, 0.05)
-    assert fmu.getFloat64([variables["rod_position"]])[0] > 0.0
+    assert get_real([variables["rod_position"]])[0] > 0.0
     with pytest.raises(FMICallException):
         fmu.doStep(0.05, -1.0)
+    assert any("communicationStepSize = -1" in text for _, text in messages), messages
     fmu.terminate()
     fmu.freeInstance()

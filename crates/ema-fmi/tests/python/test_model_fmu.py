@@ -24,7 +24,9 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from conftest import STEP_INPUT, model_path, run_ema, write_model_fmu
+from conftest import (STEP_INPUT, VERSIONS, co_simulation_slave, collecting_logger,
+                      held_profile_csv, model_path, run_ema, write_model_fmu)
+from metrics import profile_metrics, relative_difference
 
 RTOL = 1e-7
 BOUND_M = {"CoSimulation": 1e-9, "ModelExchange": 1e-8}
@@ -33,10 +35,12 @@ MODELS = [("redundant_pair.toml", 26, "left.rod_position"),
           ("direct_drive.toml", 14, "rod_position")]
 
 
-@pytest.fixture(scope="module")
-def model_fmus(ema_binary, library_path, tmp_path_factory):
+@pytest.fixture(scope="module", params=list(VERSIONS), ids=["fmi3", "fmi2"])
+def model_fmus(ema_binary, library_path, tmp_path_factory, request):
+    """Each model's FMU in one FMI version (every test of the module runs for both)."""
     directory = tmp_path_factory.mktemp("model-fmus")
-    return {model: write_model_fmu(ema_binary, library_path, model, directory / f"{model}.fmu")
+    return {model: write_model_fmu(ema_binary, library_path, model, directory / f"{model}.fmu",
+                                   *VERSIONS[request.param])
             for model, _, _ in MODELS}
 
 
@@ -63,8 +67,10 @@ def largest_difference(result, grid, name):
 @pytest.mark.parametrize("model,states,rod", MODELS)
 def test_the_states_are_the_model_s(model_fmus, ema_binary, tmp_path, model, states, rod):
     fmu = model_fmus[model]
-    assert validate_fmu(fmu) == []
+    problems = validate_fmu(fmu)
     md = fmpy.read_model_description(fmu, validate=True)
+    print(f"\n{model} FMI {md.fmiVersion}: fmpy.validation.validate_fmu: {problems}")
+    assert problems == []
     modes = json.loads(subprocess.run(
         [str(ema_binary), "modes", "--model", model_path(model), "--keep-inert-states",
          "--json"], check=True, capture_output=True, text=True,
@@ -99,6 +105,41 @@ def test_the_step_is_ema_simulate_s(model_fmus, ema_binary, tmp_path, model, sta
 
 
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+def test_the_profile_is_ema_simulate_s(model_fmus, ema_binary, profile_signal, tmp_path,
+                                       fmi_type):
+    """The 40 s profile on both chains of the pair, with the reference's tolerances
+    (test_fmu.py): against ema's linear command within 2 % (FMPy holds the input over each
+    1 ms step), and in Co-Simulation against ema on that held command within 1e-4."""
+    model = "redundant_pair.toml"
+    outputs = [f"{side}.{name}" for side in ["left", "right"]
+               for name in ["rod_position", "motor_current"]]
+    result = fmpy.simulate_fmu(
+        model_fmus[model], fmi_type=fmi_type, stop_time=40.0, output_interval=1e-3,
+        input=profile_signal, relative_tolerance=RTOL, output=outputs)
+    (tmp_path / "linear").mkdir()
+    (tmp_path / "held").mkdir()
+    summary, linear = run_ema(ema_binary, tmp_path / "linear", "profile", "--model",
+                              model_path(model))
+    held_file = held_profile_csv(profile_signal, tmp_path / "held-profile.csv")
+    _, held = run_ema(ema_binary, tmp_path / "held", "profile", "--model", model_path(model),
+                      "--profile", str(held_file))
+    for side in ["left", "right"]:
+        def metrics(run):
+            return profile_metrics(run["time"], run[f"{side}.rod_position"],
+                                   run[f"{side}.motor_current"], profile_signal["time"],
+                                   profile_signal["position_command"])
+
+        host, on_linear, on_held = metrics(result), metrics(linear), metrics(held)
+        print(f"\n{model} {side} {fmi_type} profile: FMPy {host}\n  ema linear {on_linear}"
+              f"\n  ema held {on_held}\n  ema --json {summary['chains'][side]}")
+        for name in host:
+            assert relative_difference(host[name], on_linear[name]) < 2e-2, name
+            assert relative_difference(host[name], summary["chains"][side][name]) < 2e-2, name
+            if fmi_type == "CoSimulation":
+                assert relative_difference(host[name], on_held[name]) < 1e-4, name
+
+
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
 def test_a_scoped_start_value_acts_as_ema_simulate_set(model_fmus, ema_binary, tmp_path,
                                                        fmi_type):
     model = "redundant_pair.toml"
@@ -126,22 +167,13 @@ def test_a_scoped_start_value_acts_as_ema_simulate_set(model_fmus, ema_binary, t
     assert asymmetry > 1e2 * BOUND_M[fmi_type]
 
 
-def error_messages():
-    messages = []
-
-    def logger(environment, status, category, message):
-        messages.append((status, message.decode()))
-
-    return messages, logger
-
-
 def test_the_thermal_switch_of_one_instance_is_refused_and_the_host_runs_on(model_fmus):
     fmu = model_fmus["redundant_pair.toml"]
-    messages, logger = error_messages()
+    messages, logger = collecting_logger()
     with pytest.raises(FMICallException) as failure:
         fmpy.simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=0.01, logger=logger,
                           start_values={"left.thermal.enabled": True})
-    assert failure.value.status == 3  # fmi3Error
+    assert failure.value.status == 3  # fmi3Error, fmi2Error
     errors = [text for status, text in messages if status == 3]
     assert any("left.thermal.enabled = true" in e for e in errors), errors
     # The same process goes on to run the same FMU.
@@ -151,7 +183,6 @@ def test_the_thermal_switch_of_one_instance_is_refused_and_the_host_runs_on(mode
 
 def test_an_unknown_scoped_key_in_the_resources_is_refused_and_the_host_runs_on(model_fmus):
     fmu = model_fmus["redundant_pair.toml"]
-    md = fmpy.read_model_description(fmu)
     unzipped = fmpy.extract(fmu)
     shipped = f"{unzipped}/resources/model.toml"
     with open(shipped) as f:
@@ -160,11 +191,9 @@ def test_an_unknown_scoped_key_in_the_resources_is_refused_and_the_host_runs_on(
     tampered = text[:right] + text[right:].replace("clearance =", "clearence =", 1)
     with open(shipped, "w") as f:
         f.write(tampered)
-    messages, logger = error_messages()
-    slave = fmpy.fmi3.FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
-                                modelIdentifier=md.coSimulation.modelIdentifier)
+    messages, logger = collecting_logger()
     with pytest.raises(Exception, match="Failed to instantiate"):
-        slave.instantiate(logMessage=logger)
+        co_simulation_slave(fmu, logger, unzipped)
     text = " ".join(message for _, message in messages)
     print(f"\ninstantiation refused: {text}")
     assert "clearence" in text and "clearance" in text, messages

@@ -1,0 +1,210 @@
+//! The units of both model descriptions: every variable's unit (and display unit) is one the
+//! description defines, from the one table, with the base-unit exponents its quantity has;
+//! and FMI 2.0 and 3.0 describe the same variables with the same units, starts and bounds.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use ema_fmi::description::FmiVersion;
+use ema_fmi::model::FmuModel;
+use ema_fmi::units;
+use ema_fmi::variables::Catalogue;
+use ema_system::EmaParameters;
+use ema_system::model_file::ModelFile;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn catalogues() -> Vec<(&'static str, Catalogue)> {
+    let file = ModelFile::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/redundant_pair.toml"),
+    )
+    .unwrap();
+    let pair = FmuModel::from_file(&file, file.parameters()).unwrap();
+    vec![
+        (
+            "reference",
+            Catalogue::new(&EmaParameters::default()).unwrap(),
+        ),
+        ("redundant pair", Catalogue::of(&pair).unwrap()),
+    ]
+}
+
+/// The value of `attribute` in an XML start tag.
+fn attribute(tag: &str, attribute: &str) -> Option<String> {
+    let tag = format!(" {tag}");
+    let start = tag.find(&format!(" {attribute}=\""))? + attribute.len() + 3;
+    tag[start..].split('"').next().map(str::to_owned)
+}
+
+/// Every `key="value"` of a piece of XML, in order (later ones win).
+fn attributes(xml: &str) -> BTreeMap<String, String> {
+    let mut found = BTreeMap::new();
+    for (i, _) in xml.match_indices("=\"") {
+        let key = xml[..i]
+            .rsplit(|c: char| c.is_whitespace() || c == '<')
+            .next()
+            .unwrap_or_default();
+        let value = xml[i + 2..].split('"').next().unwrap_or_default();
+        found.insert(key.to_owned(), value.to_owned());
+    }
+    found
+}
+
+/// The description's units: name → (base-unit exponents as written, display unit names).
+fn defined_units(xml: &str) -> BTreeMap<String, (String, Vec<String>)> {
+    let section = xml
+        .split("<UnitDefinitions>")
+        .nth(1)
+        .and_then(|rest| rest.split("</UnitDefinitions>").next())
+        .unwrap();
+    let mut units = BTreeMap::new();
+    for unit in section.split("<Unit ").skip(1) {
+        let name = attribute(unit, "name").unwrap();
+        let base = unit
+            .split("<BaseUnit")
+            .nth(1)
+            .and_then(|b| b.split("/>").next())
+            .unwrap()
+            .trim()
+            .to_owned();
+        let display = unit
+            .split("<DisplayUnit ")
+            .skip(1)
+            .map(|d| attribute(d, "name").unwrap())
+            .collect();
+        units.insert(name, (base, display));
+    }
+    units
+}
+
+#[test]
+fn every_variable_s_unit_is_defined_in_both_descriptions() {
+    for (model, catalogue) in catalogues() {
+        for version in [FmiVersion::V2, FmiVersion::V3] {
+            let xml = catalogue.model_description(version);
+            let defined = defined_units(&xml);
+            let mut seen = 0;
+            for line in xml.lines().filter(|l| l.contains(" unit=\"")) {
+                let unit = attribute(line, "unit").unwrap();
+                let (_, display) = defined
+                    .get(&unit)
+                    .unwrap_or_else(|| panic!("{model} {version:?}: `{unit}` not defined"));
+                if let Some(shown) = attribute(line, "displayUnit") {
+                    assert!(display.contains(&shown), "{model}: {line}");
+                }
+                seen += 1;
+            }
+            let with_units = catalogue
+                .variables()
+                .iter()
+                .filter(|v| v.unit.is_some())
+                .count();
+            assert_eq!(seen, with_units, "{model} {version:?}");
+            // Only the units used, each once, and none spelt with an ASCII exponent.
+            for name in defined.keys() {
+                assert!(
+                    catalogue
+                        .variables()
+                        .iter()
+                        .any(|v| v.unit.as_deref() == Some(name.as_str())),
+                    "{name}"
+                );
+                assert!(!name.ends_with("s2"), "{name}");
+            }
+        }
+    }
+}
+
+#[test]
+fn known_quantities_have_their_base_unit_exponents_in_both_descriptions() {
+    let (_, catalogue) = catalogues().remove(0);
+    // Variable, its unit, and the BaseUnit element its quantity has in SI.
+    let known = [
+        ("external_force", "N", "kg=\"1\" m=\"1\" s=\"-2\""),
+        (
+            "motor.torque_constant",
+            "N·m/A",
+            "kg=\"1\" m=\"2\" s=\"-2\" A=\"-1\"",
+        ),
+        (
+            "motor.resistance",
+            "Ω",
+            "kg=\"1\" m=\"2\" s=\"-3\" A=\"-2\"",
+        ),
+        (
+            "motor.inductance",
+            "H",
+            "kg=\"1\" m=\"2\" s=\"-2\" A=\"-2\"",
+        ),
+        ("prsm.contact_stiffness", "N/m", "kg=\"1\" s=\"-2\""),
+        ("der(rod_velocity)", "m/s²", "m=\"1\" s=\"-2\""),
+        ("der(motor_speed)", "rad/s²", "s=\"-2\" rad=\"1\""),
+        ("voltage", "V", "kg=\"1\" m=\"2\" s=\"-3\" A=\"-1\""),
+        (
+            "thermal.ambient_temperature",
+            "°C",
+            "K=\"1\" offset=\"273.15\"",
+        ),
+    ];
+    for version in [FmiVersion::V2, FmiVersion::V3] {
+        let defined = defined_units(&catalogue.model_description(version));
+        for (variable, unit, base) in known {
+            assert_eq!(
+                catalogue.by_name(variable).unwrap().unit.as_deref(),
+                Some(unit),
+                "{variable}"
+            );
+            assert_eq!(defined[unit].0, base, "{variable} in {version:?}");
+        }
+        // Display units engineers read: positions in mm, speeds in rpm, forces in kN.
+        assert!(defined["m"].1.contains(&"mm".to_owned()));
+        assert!(defined["m/s"].1.contains(&"mm/s".to_owned()));
+        assert!(defined["rad/s"].1.contains(&"rpm".to_owned()));
+        assert!(defined["rad"].1.contains(&"deg".to_owned()));
+        assert!(defined["N"].1.contains(&"kN".to_owned()));
+    }
+    assert_eq!(units::display_unit("m"), Some("mm"));
+}
+
+/// Every variable of a description by name, with its attributes (those of FMI 2.0's type
+/// element and FMI 3.0's `Start` element merged in), without `derivative` (an index in 2.0,
+/// a value reference in 3.0).
+fn described(xml: &str, version: FmiVersion) -> BTreeMap<String, BTreeMap<String, String>> {
+    let section = xml
+        .split("<ModelVariables>")
+        .nth(1)
+        .and_then(|rest| rest.split("</ModelVariables>").next())
+        .unwrap();
+    let pieces: Vec<&str> = match version {
+        FmiVersion::V2 => section.split("<ScalarVariable ").skip(1).collect(),
+        FmiVersion::V3 => section
+            .split("\n    <")
+            .skip(1)
+            .filter(|piece| !piece.starts_with('/'))
+            .collect(),
+    };
+    pieces
+        .into_iter()
+        .map(|piece| {
+            let mut found = attributes(piece);
+            if let Some(value) = found.remove("value") {
+                found.insert("start".into(), value);
+            }
+            found.remove("derivative");
+            (found["name"].clone(), found)
+        })
+        .collect()
+}
+
+#[test]
+fn fmi_2_and_3_describe_the_same_variables() {
+    for (model, catalogue) in catalogues() {
+        let two = described(&catalogue.model_description(FmiVersion::V2), FmiVersion::V2);
+        let three = described(&catalogue.model_description(FmiVersion::V3), FmiVersion::V3);
+        assert_eq!(two.len(), catalogue.variables().len(), "{model}");
+        assert_eq!(two, three, "{model}");
+        let clearance = two.get("prsm.clearance").or(two.get("left.prsm.clearance"));
+        let clearance = clearance.unwrap();
+        assert_eq!(clearance["unit"], "m");
+        assert_eq!(clearance["displayUnit"], "mm");
+        assert_eq!(clearance["min"], "0.0");
+    }
+}
