@@ -19,11 +19,11 @@ use super::registry::{
     Component, ERROR, Experiment, HostLogger, Instance3, Logger2, OK, Status, ValueReference,
     c_string, free, with_component,
 };
-use super::values::first_unknown;
+use super::values::{first_unknown, read_strings, write_strings};
 use super::{continuous_states, instantiate, no_event_indicators, nominals};
 use crate::error::FmuError;
 use crate::instance::{Instance, Interface, Mode};
-use std::ffi::{CString, c_char, c_int, c_void};
+use std::ffi::{c_char, c_int, c_void};
 use std::panic::catch_unwind;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -418,76 +418,64 @@ pub extern "C" fn fmi2DoStep(
     })
 }
 
-#[unsafe(no_mangle)]
-/// `fmi2GetReal`.
-pub extern "C" fn fmi2GetReal(
-    instance: Instance3,
-    vr: *const ValueReference,
-    nvr: usize,
-    value: *mut f64,
-) -> Status {
-    with_component2(instance, "fmi2GetReal", |c| {
-        // SAFETY: the host passes arrays of `nvr` references and writable values.
-        let (refs, out) = unsafe { get_arrays("fmi2GetReal", vr, nvr, value, nvr) }?;
-        for (slot, &vr) in out.iter_mut().zip(refs) {
-            *slot = c.instance.get_float64(vr)?;
+/// The get and set functions of a type: FMI 2.0 passes one length for the references and
+/// the values, and the values as the C type `$t`, converted to and from the instance's by
+/// `$to_c` and `$from_c`.
+macro_rules! values2 {
+    ($(
+        $(#[$get_doc:meta])* $get:ident => $get_method:ident,
+        $(#[$set_doc:meta])* $set:ident => $set_method:ident,
+        $t:ty, $to_c:expr, $from_c:expr;
+    )*) => {$(
+        #[unsafe(no_mangle)]
+        $(#[$get_doc])*
+        pub extern "C" fn $get(
+            instance: Instance3,
+            vr: *const ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> Status {
+            with_component2(instance, stringify!($get), |c| {
+                // SAFETY: the host passes arrays of `nvr` references and writable values.
+                let (refs, out) = unsafe { get_arrays(stringify!($get), vr, nvr, value, nvr) }?;
+                for (slot, &vr) in out.iter_mut().zip(refs) {
+                    *slot = $to_c(c.instance.$get_method(vr)?);
+                }
+                Ok(OK)
+            })
         }
-        Ok(OK)
-    })
+
+        #[unsafe(no_mangle)]
+        $(#[$set_doc])*
+        pub extern "C" fn $set(
+            instance: Instance3,
+            vr: *const ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> Status {
+            with_component2(instance, stringify!($set), |c| {
+                // SAFETY: the host passes arrays of `nvr` references and values.
+                let (refs, given) = unsafe { set_arrays(stringify!($set), vr, nvr, value, nvr) }?;
+                for (&vr, &value) in refs.iter().zip(given) {
+                    c.instance.$set_method(vr, $from_c(value))?;
+                }
+                Ok(OK)
+            })
+        }
+    )*};
 }
 
-#[unsafe(no_mangle)]
-/// `fmi2SetReal`: a non-finite value, or a parameter of the wrong mode, is refused.
-pub extern "C" fn fmi2SetReal(
-    instance: Instance3,
-    vr: *const ValueReference,
-    nvr: usize,
-    value: *const f64,
-) -> Status {
-    with_component2(instance, "fmi2SetReal", |c| {
-        // SAFETY: the host passes arrays of `nvr` references and values.
-        let (refs, given) = unsafe { set_arrays("fmi2SetReal", vr, nvr, value, nvr) }?;
-        for (&vr, &value) in refs.iter().zip(given) {
-            c.instance.set_float64(vr, value)?;
-        }
-        Ok(OK)
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi2GetBoolean`: `fmi2True` (1) or `fmi2False` (0).
-pub extern "C" fn fmi2GetBoolean(
-    instance: Instance3,
-    vr: *const ValueReference,
-    nvr: usize,
-    value: *mut Boolean,
-) -> Status {
-    with_component2(instance, "fmi2GetBoolean", |c| {
-        // SAFETY: the host passes arrays of `nvr` references and writable values.
-        let (refs, out) = unsafe { get_arrays("fmi2GetBoolean", vr, nvr, value, nvr) }?;
-        for (slot, &vr) in out.iter_mut().zip(refs) {
-            *slot = Boolean::from(c.instance.get_boolean(vr)?);
-        }
-        Ok(OK)
-    })
-}
-
-#[unsafe(no_mangle)]
-/// `fmi2SetBoolean`: any non-zero value is `fmi2True`.
-pub extern "C" fn fmi2SetBoolean(
-    instance: Instance3,
-    vr: *const ValueReference,
-    nvr: usize,
-    value: *const Boolean,
-) -> Status {
-    with_component2(instance, "fmi2SetBoolean", |c| {
-        // SAFETY: the host passes arrays of `nvr` references and values.
-        let (refs, given) = unsafe { set_arrays("fmi2SetBoolean", vr, nvr, value, nvr) }?;
-        for (&vr, &value) in refs.iter().zip(given) {
-            c.instance.set_boolean(vr, value != 0)?;
-        }
-        Ok(OK)
-    })
+values2! {
+    /// `fmi2GetReal`.
+    fmi2GetReal => get_float64,
+    /// `fmi2SetReal`: a non-finite value, or a parameter of the wrong mode, is refused.
+    fmi2SetReal => set_float64,
+    f64, std::convert::identity, std::convert::identity;
+    /// `fmi2GetBoolean`: `fmi2True` (1) or `fmi2False` (0).
+    fmi2GetBoolean => get_boolean,
+    /// `fmi2SetBoolean`: any non-zero value is `fmi2True`.
+    fmi2SetBoolean => set_boolean,
+    Boolean, Boolean::from, |value: Boolean| value != 0;
 }
 
 #[unsafe(no_mangle)]
@@ -501,15 +489,7 @@ pub extern "C" fn fmi2GetString(
     with_component2(instance, "fmi2GetString", |c| {
         // SAFETY: the host passes arrays of `nvr` references and writable values.
         let (refs, out) = unsafe { get_arrays("fmi2GetString", vr, nvr, value, nvr) }?;
-        let mut strings: Vec<CString> = Vec::with_capacity(refs.len());
-        for &vr in refs {
-            strings.push(c_string(&c.instance.get_string(vr)?));
-        }
-        for (slot, string) in out.iter_mut().zip(&strings) {
-            *slot = string.as_ptr();
-        }
-        c.strings = strings;
-        Ok(OK)
+        read_strings(c, refs, out)
     })
 }
 
@@ -524,13 +504,8 @@ pub extern "C" fn fmi2SetString(
     with_component2(instance, "fmi2SetString", |c| {
         // SAFETY: the host passes arrays of `nvr` references and values.
         let (refs, given) = unsafe { set_arrays("fmi2SetString", vr, nvr, value, nvr) }?;
-        for (&vr, &pointer) in refs.iter().zip(given) {
-            // SAFETY: each entry is a NUL-terminated string of the host, or null.
-            let text = unsafe { host_str(pointer) }
-                .ok_or_else(|| null_argument("fmi2SetString", "value (a UTF-8 string)"))?;
-            c.instance.set_string(vr, text)?;
-        }
-        Ok(OK)
+        // SAFETY: each entry is a NUL-terminated string of the host, or null.
+        unsafe { write_strings(c, "fmi2SetString", refs, given) }
     })
 }
 

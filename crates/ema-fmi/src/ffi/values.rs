@@ -2,7 +2,7 @@
 //! FMU has, and every other type, which it has none of.
 
 use super::host::{get_arrays, host_str, null_argument, set_arrays, slice};
-use super::registry::{Instance3, OK, Status, ValueReference, c_string, with_component};
+use super::registry::{Component, Instance3, OK, Status, ValueReference, c_string, with_component};
 use crate::error::FmuError;
 use std::ffi::c_char;
 
@@ -91,16 +91,26 @@ pub extern "C" fn fmi3GetString(
                 n_values,
             )
         }?;
-        let mut strings = Vec::with_capacity(refs.len());
-        for &vr in refs {
-            strings.push(c_string(&c.instance.get_string(vr)?));
-        }
-        for (slot, string) in out.iter_mut().zip(&strings) {
-            *slot = string.as_ptr();
-        }
-        c.strings = strings;
-        Ok(OK)
+        read_strings(c, refs, out)
     })
+}
+
+/// The strings of `refs` into the host's `out`, kept alive in the component until its next
+/// string read (FMI 3.0 and 2.0 alike).
+pub(super) fn read_strings(
+    c: &mut Component,
+    refs: &[ValueReference],
+    out: &mut [*const c_char],
+) -> Result<Status, FmuError> {
+    let mut strings = Vec::with_capacity(refs.len());
+    for &vr in refs {
+        strings.push(c_string(&c.instance.get_string(vr)?));
+    }
+    for (slot, string) in out.iter_mut().zip(&strings) {
+        *slot = string.as_ptr();
+    }
+    c.strings = strings;
+    Ok(OK)
 }
 
 #[unsafe(no_mangle)]
@@ -123,14 +133,29 @@ pub extern "C" fn fmi3SetString(
                 n_values,
             )
         }?;
-        for (&vr, &pointer) in refs.iter().zip(given) {
-            // SAFETY: each entry is a NUL-terminated string of the host, or null.
-            let text = unsafe { host_str(pointer) }
-                .ok_or_else(|| null_argument("fmi3SetString", "values (a UTF-8 string)"))?;
-            c.instance.set_string(vr, text)?;
-        }
-        Ok(OK)
+        // SAFETY: each entry is a NUL-terminated string of the host, or null.
+        unsafe { write_strings(c, "fmi3SetString", refs, given) }
     })
+}
+
+/// Sets the variables of `refs` to the host's strings `given` (FMI 3.0 and 2.0 alike); a
+/// null or non-UTF-8 entry is refused, naming `function`.
+///
+/// # Safety
+/// Each non-null entry of `given` must be a NUL-terminated string valid for the call.
+pub(super) unsafe fn write_strings(
+    c: &mut Component,
+    function: &'static str,
+    refs: &[ValueReference],
+    given: &[*const c_char],
+) -> Result<Status, FmuError> {
+    for (&vr, &pointer) in refs.iter().zip(given) {
+        // SAFETY: the caller passes NUL-terminated strings, or null.
+        let text = unsafe { host_str(pointer) }
+            .ok_or_else(|| null_argument(function, "values (a UTF-8 string)"))?;
+        c.instance.set_string(vr, text)?;
+    }
+    Ok(OK)
 }
 
 /// Get and set functions of variables the FMU has none of: an empty call succeeds, any

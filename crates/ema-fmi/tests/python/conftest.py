@@ -39,20 +39,21 @@ def ema_binary():
     return path
 
 
-@pytest.fixture(scope="session")
-def fmu_path():
-    path = _path("EMA_FMU", "target/fmi/ema.fmu")
+def _fmu(variable, default):
+    path = _path(variable, default)
     if not path.is_file():
         pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    return _fmu("EMA_FMU", "target/fmi/ema.fmu")
 
 
 @pytest.fixture(scope="session")
 def fmu2_path():
-    path = _path("EMA_FMU2", "target/fmi/ema-fmi2.fmu")
-    if not path.is_file():
-        pytest.fail(f"{path} is missing: run .ci/fmi (it builds it)")
-    return str(path)
+    return _fmu("EMA_FMU2", "target/fmi/ema-fmi2.fmu")
 
 
 # The FMI versions `ema fmu --fmi-version` writes, with the options that write each.

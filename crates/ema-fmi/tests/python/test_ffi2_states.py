@@ -3,8 +3,7 @@ through its raw ctypes bindings in every state of both interfaces, twice, after
 `fmi2FreeInstance` (twice), and with a null, a foreign and a forged handle, returns a status
 (never fmi2Fatal), logs a line through the host's fmi2CallbackLogger for every fmi2Error, and
 after free or with a handle that is not an instance returns fmi2Error without touching
-memory. The same checks as test_ffi_states.py makes of FMI 3.0, whose argument builder it
-uses."""
+memory. The same checks as test_ffi_states.py makes of FMI 3.0, through its functions."""
 
 import ctypes
 import pathlib
@@ -15,7 +14,7 @@ import pytest
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.logging import addLoggerProxy
 
-from test_ffi_states import ERROR, FORGED, OK, WARNING, arguments
+from test_ffi_states import OK, every_function_in_every_mode, freed_twice_and_not_instances
 
 # Functions that make or free an instance, or take none, are exercised on their own below.
 LIFECYCLE = {"fmi2Instantiate", "fmi2FreeInstance", "fmi2GetVersion", "fmi2GetTypesPlatform"}
@@ -57,16 +56,6 @@ class Host:
         return status == OK and value[0] == value[0]
 
 
-def call(host, name, handle):
-    """Calls `name` on `handle`; returns its status and whether an fmi2Error was logged."""
-    function = host.functions[name]
-    keep = []
-    before = len(host.messages)
-    status = function(*arguments(function, handle, keep))
-    logged = any(s == ERROR for s, _ in host.messages[before:])
-    return status, logged
-
-
 def states(host):
     """(name, steps that bring a fresh instance there) for every state of the interface."""
     f = host.functions
@@ -94,57 +83,19 @@ def test_every_fmi2_function_in_every_state_twice_and_after_free(fmu2_path, cls)
     host = Host(fmu2_path, cls)
     names = exercised(host)
     assert len(names) >= 30, names
-    problems = []
-    calls = 0
-    for state, steps in states(host):
-        for name in names:
-            handle = host.instantiate()
-            for step in steps:
-                assert step(handle) == OK, (state, host.messages[-3:])
-            for attempt in range(2):
-                status, logged = call(host, name, handle)
-                calls += 1
-                if status not in (OK, WARNING, ERROR):
-                    problems.append(f"{name} in {state} (call {attempt + 1}): status {status}")
-                if status == ERROR and not logged:
-                    problems.append(f"{name} in {state}: fmi2Error without a log line")
-            if not host.usable(handle):
-                problems.append(f"{name} in {state} left the instance unusable")
-            host.functions["fmi2FreeInstance"](handle)
-            for attempt in range(2):
-                status, logged = call(host, name, handle)
-                calls += 1
-                if status != ERROR:
-                    problems.append(f"{name} after free: status {status}, not fmi2Error")
-                elif not any("freed by fmi2FreeInstance" in m for _, m in host.messages[-1:]):
-                    problems.append(f"{name} after free: no log line saying so")
+    calls, problems = every_function_in_every_mode(host, names, states(host), host.usable,
+                                                   "fmi2FreeInstance")
     assert not problems, "\n".join(problems)
-    print(f"\n{cls.__name__}: {calls} calls of {len(names)} fmi2 functions in every state and "
-          "after free: no crash, every fmi2Error logged")
+    print(f"\n{cls.__name__}: {calls['in a mode']} calls of {len(names)} fmi2 functions in "
+          f"every state, {calls['after free']} after free: no crash, every fmi2Error logged")
 
 
 @pytest.mark.parametrize("cls", [FMU2Slave, FMU2Model], ids=["CoSimulation", "ModelExchange"])
 def test_fmi2_free_twice_and_handles_that_are_not_instances(fmu2_path, cls):
     host = Host(fmu2_path, cls)
-    free = host.functions["fmi2FreeInstance"]
-    handle = host.instantiate()
-    free(handle)
-    free(handle)
-    assert "freed by fmi2FreeInstance" in host.messages[-1][1], host.messages[-1]
-    buffer = ctypes.create_string_buffer(4096)  # a real address of the host: not an instance
-    foreign = ctypes.addressof(buffer)
-    for bad, says in [(None, "null"), (foreign, "not an instance"), (FORGED, "not an instance")]:
-        free(bad)
-        for name in exercised(host):
-            before = len(host.messages)
-            status, _ = call(host, name, bad)
-            assert status == ERROR, (name, bad, status)
-            assert says in host.messages[-1][1] and len(host.messages) == before + 1, (
-                name, host.messages[-1])
-    assert buffer.raw == b"\0" * 4096, "the foreign memory was written"
-    live = host.instantiate()
-    assert host.usable(live)
-    free(live)
+    calls = freed_twice_and_not_instances(host, exercised(host), host.usable,
+                                          "fmi2FreeInstance")
+    print(f"\n{cls.__name__}: {calls} calls with null, foreign and forged handles: fmi2Error")
 
 
 def test_fmi2_instantiation_with_bad_arguments_is_null_with_a_log_line(fmu2_path):

@@ -123,14 +123,13 @@ def exercised(host):
 COUNTS = {}
 
 
-@pytest.mark.parametrize("cls", [FMU3Slave, FMU3Model], ids=["CoSimulation", "ModelExchange"])
-def test_every_function_in_every_mode_twice_and_after_free(fmu_path, cls):
-    host = Host(fmu_path, cls)
-    names = exercised(host)
-    assert len(names) >= 70, names
+def every_function_in_every_mode(host, names, modes, usable, free):
+    """Calls each of `names` twice on a fresh instance in each of `modes` (name, steps to
+    get there), then twice after `free` (the FMI version's FreeInstance, by name); returns
+    the calls made ("in a mode", "after free") and the problems found."""
     problems = []
     calls = {"in a mode": 0, "after free": 0}
-    for mode, steps in modes(host):
+    for mode, steps in modes:
         for name in names:
             handle = host.instantiate()
             for step in steps:
@@ -141,40 +140,51 @@ def test_every_function_in_every_mode_twice_and_after_free(fmu_path, cls):
                 if status not in (OK, WARNING, ERROR):
                     problems.append(f"{name} in {mode} (call {attempt + 1}): status {status}")
                 if status == ERROR and not logged:
-                    problems.append(f"{name} in {mode}: fmi3Error without a log line")
+                    problems.append(f"{name} in {mode}: an error status without a log line")
             # The instance still answers after whatever the call did.
-            count = ctypes.c_size_t(99)
-            status = host.functions["fmi3GetNumberOfContinuousStates"](handle, ctypes.byref(count))
-            if status != OK or count.value != 14:
+            if not usable(handle):
                 problems.append(f"{name} in {mode} left the instance unusable")
-            host.functions["fmi3FreeInstance"](handle)
+            host.functions[free](handle)
             for attempt in range(2):
                 status, logged = call(host, name, handle)
                 calls["after free"] += 1
                 if status != ERROR:
-                    problems.append(f"{name} after free: status {status}, not fmi3Error")
-                elif not any("freed by fmi3FreeInstance" in m for _, m in host.messages[-1:]):
+                    problems.append(f"{name} after free: status {status}, not an error")
+                elif not any(f"freed by {free}" in m for _, m in host.messages[-1:]):
                     problems.append(f"{name} after free: no log line saying so")
+    return calls, problems
+
+
+@pytest.mark.parametrize("cls", [FMU3Slave, FMU3Model], ids=["CoSimulation", "ModelExchange"])
+def test_every_function_in_every_mode_twice_and_after_free(fmu_path, cls):
+    host = Host(fmu_path, cls)
+    names = exercised(host)
+    assert len(names) >= 70, names
+
+    calls, problems = every_function_in_every_mode(host, names, modes(host), fmi3_usable(host),
+                                                   "fmi3FreeInstance")
     assert not problems, "\n".join(problems)
     COUNTS[cls.__name__] = calls
     print(f"\n{cls.__name__}: {calls['in a mode']} calls in a mode, "
           f"{calls['after free']} after free, {len(names)} functions: no crash")
 
 
-@pytest.mark.parametrize("cls", [FMU3Slave, FMU3Model], ids=["CoSimulation", "ModelExchange"])
-def test_free_twice_and_handles_that_are_not_instances(fmu_path, cls):
-    host = Host(fmu_path, cls)
-    free = host.functions["fmi3FreeInstance"]
+def freed_twice_and_not_instances(host, names, usable, free_name):
+    """Frees an instance twice (the FMI version's FreeInstance, by name), then calls each of
+    `names` twice and the free once with a null, a foreign and a forged handle: each is an
+    error with one log line saying which, the foreign memory untouched, a live instance
+    unaffected. Returns the calls made."""
+    free = host.functions[free_name]
     handle = host.instantiate()
     free(handle)
     free(handle)
-    assert "freed by fmi3FreeInstance" in host.messages[-1][1], host.messages[-1]
+    assert f"freed by {free_name}" in host.messages[-1][1], host.messages[-1]
     buffer = ctypes.create_string_buffer(4096)  # a real address of the host: not an instance
     foreign = ctypes.addressof(buffer)
     calls = 0
     for bad, says in [(None, "null"), (foreign, "not an instance"), (FORGED, "not an instance")]:
         free(bad)
-        for name in exercised(host):
+        for name in names:
             for _ in range(2):
                 before = len(host.messages)
                 status, _ = call(host, name, bad)
@@ -185,10 +195,26 @@ def test_free_twice_and_handles_that_are_not_instances(fmu_path, cls):
     assert buffer.raw == b"\0" * 4096, "the foreign memory was written"
     # A live instance is unaffected by all of it.
     live = host.instantiate()
-    count = ctypes.c_size_t()
-    assert host.functions["fmi3GetNumberOfContinuousStates"](live, ctypes.byref(count)) == OK
-    assert count.value == 14
+    assert usable(live)
     free(live)
+    return calls
+
+
+def fmi3_usable(host):
+    """Whether an FMI 3.0 instance still answers (its 14 states)."""
+    def usable(handle):
+        count = ctypes.c_size_t(99)
+        status = host.functions["fmi3GetNumberOfContinuousStates"](handle, ctypes.byref(count))
+        return status == OK and count.value == 14
+
+    return usable
+
+
+@pytest.mark.parametrize("cls", [FMU3Slave, FMU3Model], ids=["CoSimulation", "ModelExchange"])
+def test_free_twice_and_handles_that_are_not_instances(fmu_path, cls):
+    host = Host(fmu_path, cls)
+    calls = freed_twice_and_not_instances(host, exercised(host), fmi3_usable(host),
+                                          "fmi3FreeInstance")
     COUNTS[cls.__name__ + " handles"] = calls
     print(f"\n{cls.__name__}: {calls} calls with null, foreign and forged handles: fmi3Error")
 
