@@ -10,7 +10,9 @@
 //!
 //! This file holds the instances' life cycle, the modes and the state and step functions;
 //! beside them are `registry` (the live instances, a call on one), `host` (the host's pointers),
-//! `values` (every type's get and set) and `unsupported`.
+//! `values` (every type's get and set), `unsupported`, and `fmi2`: the FMI 2.0 C API, a thin
+//! layer over the same instances and registry (the fmi2 and fmi3 names differ, so the library
+//! exports both).
 
 mod fmi2;
 mod host;
