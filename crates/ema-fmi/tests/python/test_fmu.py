@@ -177,3 +177,45 @@ def test_nan_input_is_an_error_status_and_the_instance_lives_on(versioned_fmu):
     assert any("communicationStepSize = -1" in text for _, text in messages), messages
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_tunable_and_fixed_parameters_during_the_run(versioned_fmu):
+    """The same tunability in both versions: after initialisation a tunable gain changes the
+    run and is range-checked at once, a fixed parameter is refused naming it, and the slave
+    steps on after each refusal."""
+    messages, logger = collecting_logger()
+    md, fmu, get_real, set_real = co_simulation_slave(versioned_fmu, logger)
+    variables = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    set_real([variables["position_command"]], [1e-3])
+    fmu.doStep(0.0, 0.05)
+    with pytest.raises(FMICallException) as failure:
+        set_real([variables["prsm.clearance"]], [5e-5])
+    assert failure.value.status == 3
+    assert "prsm.clearance" in messages[-1][1] and "cannot be set" in messages[-1][1], messages
+    with pytest.raises(FMICallException):
+        set_real([variables["controller.position_gain"]], [-1.0])
+    assert "controller.position_gain" in messages[-1][1] and "-1" in messages[-1][1], messages
+    # A lower position gain, set mid-run, slows the rod's approach to the command.
+    set_real([variables["controller.position_gain"]], [1e4])
+    rod = variables["rod_position"]
+    before = get_real([rod])[0]
+    fmu.doStep(0.05, 0.05)
+    slow = get_real([rod])[0] - before
+    fmu.terminate()
+    fmu.freeInstance()
+    _, reference, get_reference, set_reference = co_simulation_slave(versioned_fmu, logger)
+    reference.enterInitializationMode()
+    reference.exitInitializationMode()
+    set_reference([variables["position_command"]], [1e-3])
+    reference.doStep(0.0, 0.05)
+    start = get_reference([rod])[0]
+    assert start == pytest.approx(before, rel=1e-12)
+    reference.doStep(0.05, 0.05)
+    fast = get_reference([rod])[0] - start
+    print(f"\n{versioned_fmu}: rod travel over 50 ms after the gain change {slow:.3e} m, "
+          f"at the default gain {fast:.3e} m")
+    assert 0 < slow < fast
+    reference.terminate()
+    reference.freeInstance()
