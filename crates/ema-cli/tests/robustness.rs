@@ -1267,6 +1267,13 @@ const CASES: &[Case] = &[
             &["invalid value 'many' for '--max-steps <MAX_STEPS>'"],
         )
     },
+    // ---- the FMU's version -------------------------------------------------------------------
+    with_files(
+        "fmu of an FMI version it does not write",
+        &[("lib.so", Text("library"))],
+        "fmu --library lib.so --fmi-version 1 --out x.fmu",
+        &["--fmi-version = 1: allowed 2 (FMI 2.0) or 3 (FMI 3.0)"],
+    ),
 ];
 
 /// A fresh scratch directory for one test.
