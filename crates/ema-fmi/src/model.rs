@@ -315,7 +315,7 @@ fn readers(file: &ModelFile) -> Vec<Reader> {
                 part: part.name.clone(),
                 node: Some(node.clone()),
             }),
-            PartKind::Mass { .. } | PartKind::SpringDamper { .. } => {}
+            PartKind::Mass { .. } | PartKind::SpringDamper { .. } | PartKind::Block { .. } => {}
         }
     }
     readers

@@ -4,8 +4,9 @@
 //!
 //! Contract: [`ModelFile::self_contained`] writes every key of every parameter set out in full
 //! (`[parameters.SECTION]` for the shared set, `[sets.SCOPE.SECTION]` for the others, in the
-//! sets' order, no `file` and no `from`) beside the file's own parts and aliases, reads the
-//! document back, and refuses it unless it gives the same sets, parts and aliases.
+//! sets' order, no `file` and no `from`) beside the file's own parts and aliases (a block's
+//! sections dropped: they are in its chain's set), reads the document back, and refuses it
+//! unless it gives the same sets, parts and aliases.
 
 use super::ModelFile;
 use crate::design::ParameterSets;
@@ -47,6 +48,18 @@ impl ModelFile {
                 })?;
         rest.remove("parameters");
         rest.remove("sets");
+        // A block's sections are in its chain's set, written in full below.
+        if let Some(toml::Value::Array(parts)) = rest.get_mut("part") {
+            for part in parts.iter_mut().filter_map(toml::Value::as_table_mut) {
+                let block = part
+                    .get("type")
+                    .and_then(toml::Value::as_str)
+                    .is_some_and(|t| ["motor", "controller", "screw_drive"].contains(&t));
+                if block {
+                    part.retain(|key, _| !crate::error::SECTIONS.contains(&key));
+                }
+            }
+        }
         rest.insert("name".into(), toml::Value::String(self.name.clone()));
         let declared = toml::to_string(&rest).map_err(|e| EmaError::Toml {
             message: e.to_string(),

@@ -36,12 +36,13 @@
 //! # Ok::<(), ema_system::EmaError>(())
 //! ```
 
+mod blocks;
 pub mod builder;
 mod document;
 mod export;
 mod parts;
 
-pub use parts::{PART_TYPES, PartKind, PartSpec, SURFACE_MASS_KEY, Value};
+pub use parts::{Block, ChainBlocks, PART_TYPES, PartKind, PartSpec, SURFACE_MASS_KEY, Value};
 
 use crate::chain::ChainConnections;
 use crate::design::{ChainContext, ChainKind, Design, ParameterSets};
@@ -51,6 +52,7 @@ use document::{Place, Source, Table, toml_literal};
 use ema_solver::model::{Input, Length, ModelBuilder, TranslationalNode, Velocity};
 use ema_solver::ports::Force;
 use ema_structure::{AerodynamicConnections, AerodynamicLoad, Mass, SpringDamper};
+use parts::Setting;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -153,7 +155,7 @@ impl ModelFile {
             }
             None => Vec::new(),
         };
-        let parts = root
+        let mut parts = root
             .tables(&source, "part")?
             .iter()
             .map(|table| read_part(&source, table))
@@ -173,8 +175,12 @@ impl ModelFile {
         // The sets: the shared one, then each declared set (from another, by default the
         // shared one), then one per chain that names none, a copy of the shared set.
         let mut sets = ParameterSets::shared(shared);
+        let mut derived = Vec::new();
         for (set, table) in &declared_sets {
             let from = table.string(&source, "from")?.unwrap_or("");
+            if table.get("from").is_some() {
+                derived.push((set.as_str(), from));
+            }
             let start = *sets
                 .get(from)
                 .map_err(|e| source.at(&table.place_of("from"), e))?;
@@ -196,6 +202,8 @@ impl ModelFile {
             }
         }
         check_parts(&source, &parts, &sets)?;
+        blocks::link(&source, &mut parts)?;
+        let sets = blocks::apply_settings(&source, &parts, sets, &derived)?;
         let file = Self {
             name,
             path: path.map(Path::to_path_buf),
@@ -313,37 +321,57 @@ fn read_set(
             .merge_toml_file(&path)
             .map_err(|e| source.at(&table.place_of("file"), e.scoped(scope)))?;
     }
+    let settings = section_settings(source, table, &SECTIONS)?;
+    apply_settings(source, &table.place, &settings, scope, parameters)
+}
+
+/// The fields of the sections `sections` of `table` (`[…prsm] clearance = 5e-5`), each as a
+/// setting with its place.
+fn section_settings(
+    source: &Source<'_>,
+    table: &Table<'_, '_>,
+    sections: &[&str],
+) -> Result<Vec<Setting>, EmaError> {
     let mut settings = Vec::new();
-    for section in SECTIONS {
+    for section in sections {
         let Some(fields) = table.table(source, section)? else {
             continue;
         };
         for (field, item) in fields.entries() {
-            let setting = format!("{section}.{field}={}", toml_literal(item.value, source)?);
-            settings.push((
-                setting,
-                fields.place_of(field),
-                format!("{section}.{field}"),
-            ));
+            settings.push(Setting {
+                setting: format!("{section}.{field}={}", toml_literal(item.value, source)?),
+                place: fields.place_of(field),
+                key: format!("{section}.{field}"),
+            });
         }
     }
-    for (setting, place, _) in &settings {
+    Ok(settings)
+}
+
+/// `start` with `settings`, names and types checked setting by setting and the ranges once at
+/// the end, each error at its setting (else at `place`) with its key in `scope`.
+fn apply_settings(
+    source: &Source<'_>,
+    place: &Place,
+    settings: &[Setting],
+    scope: &str,
+    start: EmaParameters,
+) -> Result<EmaParameters, EmaError> {
+    let mut parameters = start;
+    for setting in settings {
         parameters = parameters
-            .overlay_setting(setting)
-            .map_err(|e| source.at(place, e.scoped(scope)))?;
+            .overlay_setting(&setting.setting)
+            .map_err(|e| source.at(&setting.place, e.scoped(scope)))?;
     }
     parameters.validate().map_err(|error| {
-        let place = match error.root() {
+        let at = match error.root() {
             EmaError::Parameter(p) => settings
                 .iter()
-                .find(|(_, _, key)| *key == p.key)
-                .map(|(_, place, _)| place.clone()),
+                .find(|s| s.key == p.key)
+                .map(|s| s.place.clone()),
             _ => None,
         };
-        source.at(
-            &place.unwrap_or_else(|| table.place.clone()),
-            error.scoped(scope),
-        )
+        source.at(&at.unwrap_or_else(|| place.clone()), error.scoped(scope))
     })?;
     Ok(parameters)
 }
@@ -404,24 +432,71 @@ fn read_part(source: &Source<'_>, table: &Table<'_, '_>) -> Result<PartSpec, Ema
         set: None,
         scale: 1.0,
     };
-    let kind = match kind {
-        "drive_chain" => PartKind::DriveChain {
-            kind: match table.string(source, "kind")?.unwrap_or("geared") {
-                "geared" => ChainKind::Geared,
-                "direct" => ChainKind::DirectDrive,
-                other => {
-                    return Err(source.refuse(
-                        &table.place_of("kind"),
-                        other,
-                        "`geared` (motor, gear, screw) or `direct` (the motor on the screw)".into(),
-                    ));
-                }
+    let chain_kind = || -> Result<ChainKind, EmaError> {
+        match table.string(source, "kind")?.unwrap_or("geared") {
+            "geared" => Ok(ChainKind::Geared),
+            "direct" => Ok(ChainKind::DirectDrive),
+            other => Err(source.refuse(
+                &table.place_of("kind"),
+                other,
+                "`geared` (motor, gear, screw) or `direct` (the motor on the screw)".into(),
+            )),
+        }
+    };
+    let chain = |blocks: Option<ChainBlocks>| -> Result<PartKind, EmaError> {
+        Ok(PartKind::DriveChain {
+            // A chain of blocks takes its screw drive's kind when its blocks are linked.
+            kind: if blocks.is_some() {
+                ChainKind::Geared
+            } else {
+                chain_kind()?
             },
+            blocks,
             set: text("parameters", name)?,
             surface: table.string(source, "surface")?.map(str::to_owned),
             command: text("command", "position_command")?,
             command_rate: text("command_rate", "command_rate")?,
-        },
+        })
+    };
+    let block = |block: Block| -> Result<PartKind, EmaError> {
+        Ok(PartKind::Block {
+            block,
+            chain: required("chain", "the name of the chain it is a block of")?,
+            motor: match block.motor_key() {
+                Some(key) => table.string(source, key)?.map(str::to_owned),
+                None => None,
+            },
+        })
+    };
+    let mut settings = Vec::new();
+    let kind = match kind {
+        "drive_chain" => chain(None)?,
+        "chain" => chain(Some(ChainBlocks::default()))?,
+        "motor" | "controller" | "screw_drive" => {
+            let read = match kind {
+                "motor" => Block::Motor,
+                "controller" => Block::Controller,
+                _ => Block::ScrewDrive {
+                    kind: chain_kind()?,
+                },
+            };
+            if read
+                == (Block::ScrewDrive {
+                    kind: ChainKind::DirectDrive,
+                })
+                && table.get("gear").is_some()
+            {
+                return Err(source.refuse(
+                    &table.place_of("gear"),
+                    "a `gear` section",
+                    "none for a direct drive (`kind = \"direct\"`): it has no gear, and \
+                     reads no `gear` parameter"
+                        .into(),
+                ));
+            }
+            settings = section_settings(source, table, read.sections())?;
+            block(read)?
+        }
         "mass" => PartKind::Mass {
             mass: value("mass", None)?,
         },
@@ -448,6 +523,7 @@ fn read_part(source: &Source<'_>, table: &Table<'_, '_>) -> Result<PartSpec, Ema
         kind,
         place: table.place.clone(),
         keys,
+        settings,
     })
 }
 
@@ -545,7 +621,7 @@ fn check_parts(
                 }
             }
             PartKind::AerodynamicLoad { node, .. } => connect("node", node)?,
-            PartKind::Mass { .. } => {}
+            PartKind::Mass { .. } | PartKind::Block { .. } => {}
         }
         for (key, value) in values(part) {
             if let Some(set) = value.set()
@@ -597,7 +673,7 @@ fn values(part: &PartSpec) -> Vec<(&'static str, &Value)> {
             constant_force,
             ..
         } => vec![("stiffness", stiffness), ("constant_force", constant_force)],
-        PartKind::DriveChain { .. } => Vec::new(),
+        PartKind::DriveChain { .. } | PartKind::Block { .. } => Vec::new(),
     }
 }
 
@@ -715,6 +791,7 @@ fn declare(
             surface,
             command,
             command_rate,
+            ..
         } = &part.kind
         else {
             declare_part(m, cx, part, &mut nodes, &inputs)?;
@@ -833,6 +910,8 @@ fn declare_part(
             };
             m.add(instance, block, connections)?;
         }
+        // Declared by its chain.
+        PartKind::Block { .. } => {}
         PartKind::DriveChain { .. } => {
             return Err(EmaError::InvalidOption {
                 name: "part".into(),

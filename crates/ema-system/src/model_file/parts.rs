@@ -12,8 +12,9 @@ use crate::parameters::EmaParameters;
 pub const SURFACE_MASS_KEY: &str = "structure.surface_mass";
 
 /// Every part type, with its keys (`name` and `type` first), in the order docs/models.md
-/// gives them.
-pub const PART_TYPES: [(&str, &[&str]); 4] = [
+/// gives them. A block's keys end with the parameter sections it reads, each a table of
+/// overrides of its chain's set.
+pub const PART_TYPES: [(&str, &[&str]); 8] = [
     (
         "drive_chain",
         &[
@@ -42,7 +43,100 @@ pub const PART_TYPES: [(&str, &[&str]); 4] = [
             "input",
         ],
     ),
+    (
+        "chain",
+        &[
+            "name",
+            "type",
+            "parameters",
+            "surface",
+            "command",
+            "command_rate",
+        ],
+    ),
+    ("motor", &["name", "type", "chain", "motor", "thermal"]),
+    (
+        "controller",
+        &["name", "type", "chain", "drives", "controller"],
+    ),
+    (
+        "screw_drive",
+        &["name", "type", "chain", "driven_by", "kind", "gear", "prsm"],
+    ),
 ];
+
+/// A block of a drive chain declared apart: one of the components the chain is made of, with
+/// the sections of the chain's parameter set it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Block {
+    /// The motor ([`ema_motor::Motor`]) and its winding's condition: `motor`, `thermal`.
+    Motor,
+    /// The cascade controller ([`ema_control::CascadeController`]: its position sensing and
+    /// its loops, two parts that share its signals): `controller`.
+    Controller,
+    /// The screw drive ([`ema_prsm::ScrewDrive`]: the gear, the roller screw, its friction
+    /// and the clearance contact, one part): `gear`, `prsm`.
+    ScrewDrive {
+        /// Geared, or direct (no gear: the chain is a direct drive).
+        kind: ChainKind,
+    },
+}
+
+impl Block {
+    /// Its part type (`screw_drive`).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Self::Motor => "motor",
+            Self::Controller => "controller",
+            Self::ScrewDrive { .. } => "screw_drive",
+        }
+    }
+
+    /// The key that names the motor it is wired to (`drives`, `driven_by`; none for a motor).
+    pub fn motor_key(&self) -> Option<&'static str> {
+        match self {
+            Self::Motor => None,
+            Self::Controller => Some("drives"),
+            Self::ScrewDrive { .. } => Some("driven_by"),
+        }
+    }
+
+    /// The sections of its chain's set it reads (a direct drive reads no `gear`).
+    pub fn sections(&self) -> &'static [&'static str] {
+        match self {
+            Self::Motor => &["motor", "thermal"],
+            Self::Controller => &["controller"],
+            Self::ScrewDrive {
+                kind: ChainKind::Geared,
+            } => &["gear", "prsm"],
+            Self::ScrewDrive {
+                kind: ChainKind::DirectDrive,
+            } => &["prsm"],
+        }
+    }
+}
+
+/// The blocks a chain of type `chain` is assembled from, by part name.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ChainBlocks {
+    /// Its motor.
+    pub motor: String,
+    /// Its controller.
+    pub controller: String,
+    /// Its screw drive.
+    pub screw_drive: String,
+}
+
+/// One parameter a part sets in a set (`prsm.clearance=5e-5`), where the file sets it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Setting {
+    /// `SECTION.FIELD=VALUE`.
+    pub(crate) setting: String,
+    /// Where the field is.
+    pub(crate) place: Place,
+    /// `SECTION.FIELD`.
+    pub(crate) key: String,
+}
 
 /// A number a part takes: given, or a key of a parameter set times a factor.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,6 +205,8 @@ pub struct PartSpec {
     pub(crate) place: Place,
     /// Where each of its keys is, by key.
     pub(crate) keys: Vec<(String, Place)>,
+    /// The parameters a block sets in its chain's set (its sections' tables).
+    pub(crate) settings: Vec<Setting>,
 }
 
 impl PartSpec {
@@ -131,10 +227,13 @@ impl PartSpec {
 /// The part types.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PartKind {
-    /// A drive chain (`crate::chain::DriveChain`) declared in the scope of its name.
+    /// A drive chain (`crate::chain::DriveChain`) declared in the scope of its name: whole
+    /// (`drive_chain`) or assembled from its blocks (`chain`).
     DriveChain {
-        /// Geared or direct.
+        /// Geared or direct (for a chain of blocks, its screw drive's).
         kind: ChainKind,
+        /// The blocks it is assembled from; `None`: declared whole.
+        blocks: Option<ChainBlocks>,
         /// Its parameter set.
         set: String,
         /// The node it drives; `None`: it declares its own surface (`<name>.surface`).
@@ -170,6 +269,16 @@ pub enum PartKind {
         constant_force: Value,
         /// The input of the external force, N.
         input: String,
+    },
+    /// A block of a chain of type `chain`, declared by its chain.
+    Block {
+        /// Which block.
+        block: Block,
+        /// The chain it is a block of (`""`: the chain at the top level).
+        chain: String,
+        /// The motor it is wired to, if the file names it: the one a controller drives
+        /// (`drives`), the one a screw drive is driven by (`driven_by`).
+        motor: Option<String>,
     },
 }
 
