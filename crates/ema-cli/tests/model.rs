@@ -413,3 +413,73 @@ fn the_report_sweeps_a_chain_s_own_set_whatever_its_name() {
     assert!(!summary.contains("right.prsm.clearance"), "{summary}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The reference and the pair declared block by block print the whole chains' figures: the
+/// modes, and a step (the pair's with a right-chain jam and a left-chain key).
+#[test]
+fn chains_declared_block_by_block_give_the_whole_chains_figures() {
+    for (apart, whole, extra) in [
+        ("reference_blocks_apart.toml", "reference.toml", vec![]),
+        (
+            "redundant_pair_blocks_apart.toml",
+            "redundant_pair.toml",
+            vec![
+                "--fault",
+                "right.jam@0.15",
+                "--set",
+                "left.prsm.clearance=3e-5",
+            ],
+        ),
+    ] {
+        let (apart, whole) = (model(apart), model(whole));
+        let mut step = vec!["simulate", "--scenario", "step", "--json"];
+        step.extend(extra.iter().copied());
+        for args in [vec!["modes", "--json"], step] {
+            let run = |file: &str| {
+                let mut with_model = args.clone();
+                with_model.extend(["--model", file]);
+                without_wall_time(json(&with_model))
+            };
+            let (a, w) = (run(&apart), run(&whole));
+            assert_eq!(a, w, "{args:?} {apart}");
+            assert!(a.as_object().is_some_and(|m| m.len() > 2), "{a}");
+        }
+    }
+    // The keys are the whole pair's: `ema params` prints the same sets.
+    let params = |file: &str| {
+        let (code, printed, err) = ema(&["params", "--model", &model(file)]);
+        assert_eq!(code, 0, "{err}");
+        printed
+    };
+    assert_eq!(
+        params("redundant_pair_blocks_apart.toml"),
+        params("redundant_pair.toml")
+    );
+}
+
+/// A block naming a chain the file does not have stops the command with the file's line, the
+/// key and what is allowed, and prints nothing.
+#[test]
+fn a_block_of_no_chain_is_refused_at_its_key_before_anything_runs() {
+    let text = std::fs::read_to_string(model("reference_blocks_apart.toml"))
+        .unwrap()
+        .replacen(
+            "name = \"screw\"\ntype = \"screw_drive\"\nchain = \"\"",
+            "name = \"screw\"\ntype = \"screw_drive\"\nchain = \"left\"",
+            1,
+        );
+    let dir = std::env::temp_dir().join(format!("ema-blocks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("blocks.toml");
+    std::fs::write(&path, &text).unwrap();
+    let (code, out, err) = ema(&["modes", "--model", path.to_str().unwrap(), "--json"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(code, 1, "{out}");
+    let line = text.lines().position(|l| l == "chain = \"left\"").unwrap() + 1;
+    assert!(
+        err.contains(&format!("line {line}, column 1, `part[4].chain`")),
+        "{err}"
+    );
+    assert!(err.contains("a chain declared from its blocks"), "{err}");
+    assert!(out.is_empty(), "{out}");
+}

@@ -40,6 +40,9 @@ use super::{ModelFile, Value};
 use crate::error::{EmaError, SECTIONS};
 use crate::parameters::EmaParameters;
 
+/// A part as [`ModelDocument::parts`] takes it: its type, its name and its keys.
+pub type PartFields<'a> = (&'a str, &'a str, &'a [(&'a str, toml::Value)]);
+
 /// One `[[part]]` of a document.
 #[derive(Debug, Clone, PartialEq)]
 struct Part {
@@ -108,8 +111,11 @@ impl ModelDocument {
     }
 
     /// Adds a part of type `kind` (`mass`, `spring_damper`, `aerodynamic_load`,
-    /// `drive_chain`) under `name` with the keys `fields` (each as the file writes it: a
-    /// number, a string, an inline table `{ key = …, scale = … }`).
+    /// `drive_chain`, `chain` and its blocks `motor`, `controller`, `screw_drive`) under
+    /// `name` with the keys `fields` (each as the file writes it: a number, a string, an
+    /// inline table `{ key = …, scale = … }`, a block's section `{ clearance = 5e-5 }`). A
+    /// chain's blocks follow it: until the last is added the chain is refused as incomplete,
+    /// so add a chain and its blocks with [`ModelDocument::parts`].
     ///
     /// # Errors
     /// Whatever the file refuses of it: an unknown type or key (with the nearest), a value of
@@ -122,6 +128,20 @@ impl ModelDocument {
     ) -> Result<&mut Self, EmaError> {
         self.checked(|document| {
             document.push_part(kind, name, fields);
+            Ok(())
+        })
+    }
+
+    /// Adds the parts `parts` (type, name, keys), checked once all are added: a `chain` with
+    /// its blocks.
+    ///
+    /// # Errors
+    /// As [`ModelDocument::part`]; refused, none is added.
+    pub fn parts(&mut self, parts: &[PartFields<'_>]) -> Result<&mut Self, EmaError> {
+        self.checked(|document| {
+            for (kind, name, fields) in parts {
+                document.push_part(kind, name, fields);
+            }
             Ok(())
         })
     }
@@ -481,6 +501,49 @@ mod tests {
         assert!(!text.contains("[parameters"), "{text}");
         let file = own.model_file().unwrap();
         assert_eq!(file.parameters().get("right").unwrap(), &right);
+    }
+
+    #[test]
+    fn the_reference_with_its_blocks_apart_is_its_file() {
+        let mut document = ModelDocument::new("reference, blocks apart", &EmaParameters::default());
+        let motor: &[(&str, toml::Value)] = &[("chain", "".into())];
+        let controller: &[(&str, toml::Value)] =
+            &[("chain", "".into()), ("drives", "motor".into())];
+        let screw: &[(&str, toml::Value)] = &[
+            ("chain", "".into()),
+            ("driven_by", "motor".into()),
+            ("kind", "geared".into()),
+        ];
+        // Alone, the chain lacks its blocks.
+        let error = document.part("chain", "", &[]).unwrap_err().to_string();
+        assert!(
+            error.contains("has no motor and no controller and no screw_drive"),
+            "{error}"
+        );
+        assert_eq!(document.part_count(), 0);
+        document
+            .parts(&[
+                ("chain", "", &[]),
+                ("motor", "motor", motor),
+                ("controller", "controller", controller),
+                ("screw_drive", "screw", screw),
+            ])
+            .unwrap()
+            .part("aerodynamic_load", "aero", &[("node", "surface".into())])
+            .unwrap()
+            .alias("current", "motor_current")
+            .unwrap();
+        let built = document.model_file().unwrap();
+        let shipped = example("reference_blocks_apart.toml");
+        assert_eq!(model_text(&built), model_text(&shipped));
+        assert_eq!(built.parameters(), shipped.parameters());
+        let declared = |file: &ModelFile| -> Vec<(String, crate::model_file::PartKind)> {
+            file.parts()
+                .iter()
+                .map(|p| (p.name.clone(), p.kind.clone()))
+                .collect()
+        };
+        assert_eq!(declared(&built), declared(&shipped));
     }
 
     #[test]

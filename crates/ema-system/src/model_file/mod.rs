@@ -2,8 +2,9 @@
 //!
 //! Contract: [`ModelFile::parse`] (or [`ModelFile::load`]) reads a document of parameter sets
 //! (`[parameters]`, `[sets.NAME]`), parts by type under instance names (`[[part]]`:
-//! `drive_chain`, `mass`, `spring_damper`, `aerodynamic_load`) connected at nodes by name, and
-//! aliases (`[aliases]`); every name, type, key, value and connection is checked, and the
+//! `drive_chain`, `mass`, `spring_damper`, `aerodynamic_load`, and a `chain` declared from its
+//! `motor`, `controller` and `screw_drive` blocks) connected at nodes by name, and aliases
+//! (`[aliases]`); every name, type, key, value and connection is checked, and the
 //! model is built once, so that each error is refused before anything runs, located
 //! ([`EmaError::ModelFile`]: the file, line, column and key, with what is allowed and the
 //! nearest name). [`ModelFile::design`] is the [`Design`] every analysis takes. The keys are

@@ -448,3 +448,42 @@ fn a_block_overrides_no_set_another_chain_reads() {
         "{message}"
     );
 }
+
+fn models_doc() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/models.md"))
+        .unwrap()
+}
+
+/// docs/models.md names every part type and key, and its chain of blocks reads as it says.
+#[test]
+fn the_documentation_names_every_type_and_key_and_its_example_reads() {
+    let doc = models_doc();
+    for (kind, keys) in crate::model_file::PART_TYPES {
+        assert!(doc.contains(&format!("`{kind}`")), "{kind}");
+        for key in keys {
+            assert!(doc.contains(&format!("`{key}`")), "{kind}: {key}");
+        }
+    }
+    let start = doc
+        .find("The right chain of a pair, block by block")
+        .unwrap();
+    let block = &doc[start..];
+    let block = &block[block.find("```toml\n").unwrap() + 8..];
+    let block = &block[..block.find("```").unwrap()];
+    let text = format!(
+        "[[part]]\nname = \"surface\"\ntype = \"mass\"\nmass = \"structure.surface_mass\"\n\n\
+         [[part]]\nname = \"left\"\ntype = \"drive_chain\"\nsurface = \"surface\"\n\n{block}\n\
+         [[part]]\nname = \"aero\"\ntype = \"aerodynamic_load\"\nnode = \"surface\"\n"
+    );
+    let file = ModelFile::parse(&text, None).unwrap();
+    let sets = file.parameters();
+    assert_eq!(sets.number("right.prsm.clearance").unwrap(), 5e-5);
+    assert_eq!(
+        sets.get("right").unwrap().controller.position_sensor,
+        ema_control::PositionSensor::Lvdt
+    );
+    assert_eq!(sets.get("left").unwrap(), &EmaParameters::default());
+    let model = file.design().model().unwrap();
+    assert!(model.quantity("right.transmission_force").is_ok());
+    assert_eq!(model.state_count(), 2 + 2 * 12);
+}
