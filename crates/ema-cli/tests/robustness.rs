@@ -1242,6 +1242,36 @@ const CASES: &[Case] = &[
             "a chain of the model: left, right (did you mean `right`?)",
         ],
     ),
+    with_files(
+        "model file: two motors in one chain of blocks",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"\"\ntype = \"chain\"\n\n[[part]]\nname = \"m1\"\n\
+                 type = \"motor\"\nchain = \"\"\n\n[[part]]\nname = \"m2\"\ntype = \"motor\"\n\
+                 chain = \"\"\n",
+            ),
+        )],
+        "modes --model m.toml",
+        &[
+            "line 13",
+            "`part[3].chain`",
+            "line 5 declares the motor `m1`",
+        ],
+    ),
+    with_files(
+        "model file: a chain of blocks missing a block",
+        &[(
+            "m.toml",
+            Text(
+                "[[part]]\nname = \"left\"\ntype = \"chain\"\n\n[[part]]\nname = \"m\"\n\
+                 type = \"motor\"\nchain = \"left\"\n\n[[part]]\nname = \"c\"\n\
+                 type = \"controller\"\nchain = \"left\"\n",
+            ),
+        )],
+        "modes --model m.toml",
+        &["line 2", "`part[1].name`", "`left` has no screw_drive"],
+    ),
     // ---- argument syntax (clap: exit code 2, usage hint after the first line) ----------------
     Case {
         code: 2,

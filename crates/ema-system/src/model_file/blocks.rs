@@ -18,6 +18,11 @@ fn chain_label(name: &str) -> String {
     }
 }
 
+/// A chain's name as a refused value: `""` for the top level's.
+fn shown(name: &str) -> &str {
+    if name.is_empty() { "\"\"" } else { name }
+}
+
 /// Links each block to its chain (of type `chain`, declared above it): one block of each type
 /// per chain, every one present, a controller's and a screw drive's motor their chain's own.
 /// Gives each chain its blocks and its screw drive's kind.
@@ -87,7 +92,7 @@ pub(super) fn link(source: &Source<'_>, parts: &mut [PartSpec]) -> Result<(), Em
                         .join(", ")
                 )
             };
-            return Err(source.refuse(part.place_of("chain"), chain, allowed));
+            return Err(source.refuse(part.place_of("chain"), shown(chain), allowed));
         };
         let slot = match block {
             Block::Motor => 0,
@@ -100,7 +105,7 @@ pub(super) fn link(source: &Source<'_>, parts: &mut [PartSpec]) -> Result<(), Em
         if let Some(first) = blocks[slot] {
             return Err(source.refuse(
                 part.place_of("chain"),
-                chain,
+                shown(chain),
                 format!(
                     "a chain with one {kind}: line {} declares the {kind} `{}` of the chain {} \
                      already",
