@@ -147,6 +147,50 @@ fn the_reference_s_model_file_gives_the_reference_s_fmu() {
     );
 }
 
+/// The reference and the pair with their chains declared block by block give the whole
+/// chains' FMUs: the same variables under the same value references, the same evaluation
+/// path, and the same states to the bit over a Co-Simulation step response.
+#[test]
+fn chains_declared_block_by_block_give_the_whole_chains_fmus() {
+    for (apart, whole, rod) in [
+        (
+            "reference_blocks_apart.toml",
+            "reference.toml",
+            "rod_position",
+        ),
+        (
+            "redundant_pair_blocks_apart.toml",
+            "redundant_pair.toml",
+            "right.rod_position",
+        ),
+    ] {
+        let (a, w) = (
+            Catalogue::of(&fmu_model(apart)).unwrap(),
+            Catalogue::of(&fmu_model(whole)).unwrap(),
+        );
+        assert_eq!(a.variables(), w.variables(), "{apart}");
+        let run = |source: FmuModel| {
+            let mut fmu = Instance::of(Interface::CoSimulation, source).unwrap();
+            let path = fmu.evaluation_path();
+            fmu.enter_initialization(None, 0.0).unwrap();
+            fmu.exit_initialization().unwrap();
+            let command = vr(&fmu, "position_command");
+            let rod = vr(&fmu, rod);
+            let mut states = Vec::new();
+            for k in 0..200 {
+                fmu.set_float64(command, if k >= 50 { 1e-3 } else { 0.0 })
+                    .unwrap();
+                fmu.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+                states.extend(fmu.continuous_states().iter().map(|x| x.to_bits()));
+            }
+            (path, states, fmu.get_float64(rod).unwrap())
+        };
+        let (a, w) = (run(fmu_model(apart)), run(fmu_model(whole)));
+        assert_eq!(a, w, "{apart}");
+        assert!(a.2 > 1e-4, "{apart}: the rod moved {}", a.2);
+    }
+}
+
 /// A model's variables are its names: every state (with its derivative), input and signal,
 /// and every key of every parameter set, in the order of `ParameterSets::keys`, tunable
 /// where the reference's key is.
