@@ -73,6 +73,23 @@ def test_the_pair_from_its_file_and_from_the_builder_is_one_model(pair):
     assert ema.margins(built, loop="right") == ema.margins(pair, loop="right")
 
 
+@pytest.mark.parametrize("apart, whole", [
+    ("reference_blocks_apart.toml", "reference.toml"),
+    ("redundant_pair_blocks_apart.toml", "redundant_pair.toml"),
+])
+def test_chains_declared_block_by_block_are_the_whole_chains(apart, whole):
+    apart = ema.Model.from_file(MODELS / apart)
+    whole = ema.Model.from_file(MODELS / whole)
+    assert apart == whole
+    assert apart.states == whole.states and apart.signals == whole.signals
+    assert apart.inputs == whole.inputs and apart.chains == whole.chains
+    assert apart.parameters == whole.parameters
+    assert_same_modes(ema.modes(apart), ema.modes(whole))
+    a = ema.simulate(apart, "step", trace=False)
+    b = ema.simulate(whole, "step", trace=False)
+    assert a.chains == b.chains and a.statistics["steps"] == b.statistics["steps"]
+
+
 def test_the_builders_text_is_a_model_file_of_the_same_model():
     b = ema.ModelBuilder(name="bracketed surface")
     surface = b.mass("surface", "structure.surface_mass")
