@@ -260,7 +260,8 @@ impl ModelFile {
         let part = self
             .parts
             .iter()
-            .filter(|p| !p.name.is_empty())
+            // A block's name names no quantity: the model's messages never mean it.
+            .filter(|p| !p.name.is_empty() && !matches!(p.kind, PartKind::Block { .. }))
             .filter(|p| {
                 message.contains(&format!("`{}`", p.name))
                     || message.contains(&format!("`{}.", p.name))

@@ -419,6 +419,23 @@ fn blocks_outside_a_chain_twice_in_one_or_wired_across_chains_are_refused() {
         "{message}"
     );
 
+    // What the modelling layer refuses is not a block's, whose name names no quantity (the
+    // motor block `motor` is not the alias target `motor_curent`).
+    let text = shipped("reference_blocks_apart.toml").text().replacen(
+        "\"motor_current\"",
+        "\"motor_curent\"",
+        1,
+    );
+    let error = ModelFile::parse(&text, None).unwrap_err();
+    assert!(
+        matches!(error, EmaError::ModelFile { line: None, .. }),
+        "{error}"
+    );
+    assert!(
+        error.to_string().contains("did you mean `motor_current`"),
+        "{error}"
+    );
+
     // A chain declared below its blocks.
     let text = CHAIN.replacen("[[part]]\nname = \"left\"\ntype = \"chain\"\n\n", "", 1)
         + "\n[[part]]\nname = \"left\"\ntype = \"chain\"\n";
