@@ -297,13 +297,7 @@ impl Evaluator {
         derivative: &mut [f64],
         signals: &mut [f64],
     ) {
-        match &self.kind {
-            Kind::Pinned(pinned) => pinned
-                .compiled()
-                .evaluate(state, inputs, derivative, signals),
-            Kind::Grouped { grouped, .. } => grouped.evaluate(state, inputs, derivative, signals),
-            Kind::Declared(model) => model.evaluate(state, inputs, derivative, signals),
-        }
+        self.evaluate_in(state, inputs, derivative, signals);
     }
 
     /// `f(x, u)` in any scalar a model evaluates in: as [`Model::derivatives_in`], on the
