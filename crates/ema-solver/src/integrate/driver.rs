@@ -10,7 +10,9 @@
 //! The split follows diffsol's `OdeSolverMethod` (a method object with `step`, `interpolate`
 //! and a state, driven from outside) and rapier's one type spread over several files.
 
-use super::resume::{Resumable, Start, Stop, check_inside, check_state, check_stop};
+use super::resume::{
+    Resumable, Start, Stop, check_inside, check_state, check_stop, no_sensitivities,
+};
 use super::{
     NonFinite, Observer, SolverError, Statistics, StepOutcome, WallClock, check_budgets,
     check_positive, just_after, just_before,
@@ -609,17 +611,6 @@ impl<M: StepMethod> Resumable for AdaptiveStepper<M> {
         self.old_error = MIN_OLD_ERROR;
         self.switching.reset(system, after, self.method.state());
         Ok(())
-    }
-}
-
-/// What asking a method for sensitivities it does not carry (or into a buffer of the wrong
-/// length) gives.
-pub(super) fn no_sensitivities() -> SolverError {
-    SolverError::InvalidOption {
-        name: "sensitivities",
-        value: f64::NAN,
-        allowed: "a TR-BDF2 run of a system that states parameters, into a buffer of \
-                  parameters × states",
     }
 }
 

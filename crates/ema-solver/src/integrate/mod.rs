@@ -45,6 +45,7 @@ mod rosenbrock;
 mod sensitivity;
 mod sparse;
 mod trbdf2;
+mod trbdf2_tableau;
 
 pub use automatic::{Automatic, AutomaticStepper, Choice, STIFF_STEP_THRESHOLD};
 pub use dense::{LinearSolver, SPARSE_MAX_DENSITY, SPARSE_MIN_STATES};

@@ -141,7 +141,7 @@ pub trait Resumable {
     /// of the wrong length, or a time outside the last step.
     fn interpolate_sensitivities(&self, time: f64, out: &mut [f64]) -> Result<(), SolverError> {
         let _ = (time, out);
-        Err(super::driver::no_sensitivities())
+        Err(no_sensitivities())
     }
 
     /// Sets the state at the current time to `state` (a state event, a reset by the host):
@@ -236,6 +236,17 @@ pub(super) fn check_state<S: OdeSystem + ?Sized>(
         });
     }
     Ok(())
+}
+
+/// What asking a method for sensitivities it does not carry (or into a buffer of the wrong
+/// length) gives.
+pub(super) fn no_sensitivities() -> SolverError {
+    SolverError::InvalidOption {
+        name: "sensitivities",
+        value: f64::NAN,
+        allowed: "a TR-BDF2 run of a system that states parameters, into a buffer of \
+                  parameters × states",
+    }
 }
 
 /// Solves `problem` with a started integrator: the one loop of

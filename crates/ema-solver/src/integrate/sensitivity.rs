@@ -35,6 +35,7 @@
 //! the linear sensitivity equation along the state's steps.
 
 use super::dense::{IterationMatrix, JacobianWork};
+use super::trbdf2_tableau::D;
 use super::{LinearSolver, NonFinite, Statistics, ensure_finite};
 use crate::system::OdeSystem;
 
@@ -202,7 +203,7 @@ impl Sensitivities {
         // that stage for the BDF2 stage): one increment then meets the tolerance where the
         // previous slope alone, an error of O(h²), would take two.
         let dh = two.dh;
-        let h = two.dh / super::trbdf2::D;
+        let h = two.dh / D;
         let t = three.time - h;
         let lead = match self.g2_lag {
             Some(lag) if lag > 0.0 => (two.time - t) / lag,

@@ -47,19 +47,9 @@
 use super::dense::{IterationMatrix, JacobianWork, implicit_method, implicit_options};
 use super::driver::{Attempt, Controller, StepMethod, error_norm, hermite};
 use super::sensitivity::{Sensitivities, Stage, Tolerances};
+use super::trbdf2_tableau::{D, E1, E2, E3, GAMMA, W};
 use super::{NonFinite, Statistics, ensure_finite, hairer_initial_step};
 use crate::system::OdeSystem;
-
-/// `γ = 2 − √2`: the node of the trapezoidal stage.
-const GAMMA: f64 = 2.0 - std::f64::consts::SQRT_2;
-/// `d = γ/2`: the diagonal of the tableau.
-pub(super) const D: f64 = GAMMA / 2.0;
-/// `w = √2/4 = (1 − d)/2`.
-const W: f64 = std::f64::consts::SQRT_2 / 4.0;
-/// `b − b̂`: the error weights.
-const E1: f64 = W - (1.0 - W) / 3.0;
-const E2: f64 = W - (3.0 * W + 1.0) / 3.0;
-const E3: f64 = D - D / 3.0;
 
 /// Most simplified Newton iterations per stage.
 pub const MAX_NEWTON_ITERATIONS: usize = 7;
