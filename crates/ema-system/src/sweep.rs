@@ -41,6 +41,8 @@ use ema_solver::linear::Mode;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+pub use crate::scenario::scenario_metrics;
+
 /// What each point of a sweep runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SweepScenario {
@@ -423,27 +425,6 @@ fn run_point(
                 series_formula_hz: declared.series_formula_hz(),
             }))
         }
-    }
-}
-
-/// A scenario's metrics under the CLI's `--json` names, in the order of its output; `None`
-/// for a time not reached (a rise or settling that did not happen). The relative error is
-/// as computed, NaN where it is undefined ([`crate::sanity::relative_error_undefined_reason`]).
-pub fn scenario_metrics(metrics: &Metrics) -> Vec<(&'static str, Option<f64>)> {
-    match *metrics {
-        Metrics::Step(m) => vec![
-            ("overshoot_percent", Some(m.overshoot_percent)),
-            ("residual_p2p_m", Some(m.residual_p2p_m)),
-            ("rise_time_s", m.rise_time_s),
-            ("settling_time_s", m.settling_time_s),
-        ],
-        Metrics::Profile(m) => vec![
-            ("max_error_m", Some(m.max_error_m)),
-            ("relative_error", Some(m.relative_error)),
-            ("rms_error_m", Some(m.rms_error_m)),
-            ("peak_current_a", Some(m.peak_current_a)),
-            ("peak_speed_rad_s", Some(m.peak_speed_rad_s)),
-        ],
     }
 }
 
