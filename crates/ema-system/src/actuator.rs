@@ -18,19 +18,7 @@ use crate::switching::ContactFlanks;
 use ema_solver::model::{Model, Simplifications};
 use ema_solver::system::OdeSystem;
 
-pub use crate::evaluation::ReferenceParts;
-
-/// Index of each input of the reference model.
-pub mod inputs {
-    /// Rod-position command, m.
-    pub const POSITION_COMMAND: usize = 0;
-    /// Slope of the command, m/s (the velocity feed-forward's).
-    pub const COMMAND_RATE: usize = 1;
-    /// External hinge force on the surface, N (added to `load.external_force`).
-    pub const EXTERNAL_FORCE: usize = 2;
-    /// How many.
-    pub const COUNT: usize = 3;
-}
+pub use crate::evaluation::{ReferenceParts, inputs};
 
 /// The reference EMA's declaration ([`Design::reference`]): the model and the chain's
 /// handles.

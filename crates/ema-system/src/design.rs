@@ -273,7 +273,7 @@ impl DeclaredModel {
     pub fn series_formula_hz(&self) -> Option<f64> {
         match self.chains.as_slice() {
             [chain] if chain.owns_surface => {
-                crate::linear::series_formula_hz(&chain.parameters).ok()
+                crate::series_formula::series_formula_hz(&chain.parameters).ok()
             }
             _ => None,
         }

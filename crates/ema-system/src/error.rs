@@ -8,16 +8,8 @@ use ema_solver::ParameterError;
 use ema_solver::integrate::SolverError;
 use thiserror::Error;
 
-/// The sections of the parameter file, in file order.
-pub const SECTIONS: [&str; 7] = [
-    "motor",
-    "controller",
-    "gear",
-    "prsm",
-    "structure",
-    "load",
-    "thermal",
-];
+pub use crate::number_format::{format_distinct, format_number};
+pub use crate::parameter_layout::SECTIONS;
 
 /// `a ± bi` for an eigenvalue, 1/s.
 pub fn eigenvalue_text(re: f64, im: f64) -> String {
@@ -380,7 +372,7 @@ fn unknown_key_message(key: &str, suggestion: Option<&str>) -> String {
 
 /// The first field of `section`, for an example.
 fn first_field(section: &str) -> &'static str {
-    crate::parameters::sections()
+    crate::parameter_layout::sections()
         .iter()
         .find(|(name, _)| *name == section)
         .and_then(|(_, fields)| fields.first())
@@ -394,38 +386,6 @@ fn unknown_key_hint(suggestion: Option<&str>) -> String {
             ": keys are SECTION.FIELD with SECTION one of {} (`ema params` lists every key)",
             SECTIONS.join(", ")
         ),
-    }
-}
-
-/// [`format_number`] of `value`, with every digit it needs to differ from `other` when the two
-/// differ but would print alike: a message comparing a value with its limit never reads
-/// "10000 s is out of range: at most 10000 s".
-pub fn format_distinct(value: f64, other: f64) -> String {
-    let shown = format_number(value);
-    if value != other && shown == format_number(other) {
-        if (1e-4..1e7).contains(&value.abs()) {
-            format!("{value}")
-        } else {
-            format!("{value:e}")
-        }
-    } else {
-        shown
-    }
-}
-
-/// A number for a message, rounded to 10 significant digits and then printed in its shortest
-/// form: plain when that is short (`0.25`, `1400000`, `0.235` rather than
-/// `0.23500000000000001`), scientific otherwise (`1e-300`, `9.36981041e-8`), so that it stays
-/// readable.
-pub fn format_number(value: f64) -> String {
-    if value == 0.0 || !value.is_finite() {
-        return format!("{value}");
-    }
-    let rounded: f64 = format!("{value:.9e}").parse().unwrap_or(value);
-    if (1e-4..1e7).contains(&rounded.abs()) {
-        format!("{rounded}")
-    } else {
-        format!("{rounded:e}")
     }
 }
 
@@ -448,7 +408,7 @@ fn solver_message(error: &SolverError) -> String {
             time,
             step,
             max_steps,
-        } if crate::sanity::is_round_off_stall(error) => format!(
+        } if is_round_off_stall(error) => format!(
             "step size underflow at t = {} s: the step {} s is at the round-off of t, so the \
              run could not advance (it stopped when the step budget of {max_steps} steps ran \
              out)",
@@ -491,6 +451,20 @@ fn solver_message(error: &SolverError) -> String {
     }
 }
 
+/// The solver's step-budget error when the last step had shrunk to the round-off of the time
+/// reached: then the run was not short of steps, it could not advance.
+pub fn is_round_off_stall(error: &SolverError) -> bool {
+    match error {
+        SolverError::StepBudgetExceeded { time, step, .. } => {
+            *step <= ROUND_OFF_STEPS * f64::EPSILON * time.abs().max(f64::MIN_POSITIVE)
+        }
+        _ => false,
+    }
+}
+
+/// A step within this many units of round-off of `t` cannot advance the run in any useful way.
+const ROUND_OFF_STEPS: f64 = 16.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -504,21 +478,6 @@ mod tests {
         assert!(!error.to_string().contains('\n'));
         assert!(error.to_string().contains("a\\nb"));
         assert_eq!(shown(&"x".repeat(500)).chars().count(), 121);
-    }
-
-    #[test]
-    fn numbers_stay_short() {
-        assert_eq!(format_number(0.25), "0.25");
-        assert_eq!(format_number(1.4e6), "1400000");
-        assert_eq!(format_number(1e-300), "1e-300");
-        assert_eq!(format_number(1e300), "1e300");
-        assert_eq!(format_number(-2e-9), "-2e-9");
-        assert_eq!(format_number(0.0), "0");
-        assert_eq!(format_number(f64::NAN), "NaN");
-        assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
-        assert_eq!(format_number(0.23500000000000001), "0.235");
-        assert_eq!(format_number(0.0010000000000000009), "0.001");
-        assert_eq!(format_number(9.369810415671285e-8), "9.369810416e-8");
     }
 
     #[test]
@@ -554,5 +513,21 @@ mod tests {
              1e-300 s)"
         );
         assert!(error.solver_error().is_some());
+    }
+
+    #[test]
+    fn a_step_at_the_round_off_of_t_is_a_stall() {
+        let stall = SolverError::StepBudgetExceeded {
+            time: 0.1,
+            step: 1e-17,
+            max_steps: 10,
+        };
+        assert!(is_round_off_stall(&stall));
+        let short = SolverError::StepBudgetExceeded {
+            time: 0.1,
+            step: 1e-6,
+            max_steps: 10,
+        };
+        assert!(!is_round_off_stall(&short));
     }
 }

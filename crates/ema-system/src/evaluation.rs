@@ -10,7 +10,6 @@
 //! the declaration at construction, so a mismatch costs speed, never correctness.
 //! [`Evaluator::path`] says which was taken and [`Evaluator::path_reason`] why.
 
-use crate::actuator::inputs;
 use crate::chain_slots::{
     DirectChainSlots, DirectOwnSurfaceChainSlots, GearedChainSlots, GearedOwnSurfaceChainSlots,
 };
@@ -25,6 +24,18 @@ use ema_solver::model::{
     PinnedGroup, PinnedSlots,
 };
 use ema_structure::{AerodynamicPart, MassPart, SpringPart};
+
+/// Index of each input of the reference model.
+pub mod inputs {
+    /// Rod-position command, m.
+    pub const POSITION_COMMAND: usize = 0;
+    /// Slope of the command, m/s (the velocity feed-forward's).
+    pub const COMMAND_RATE: usize = 1;
+    /// External hinge force on the surface, N (added to `load.external_force`).
+    pub const EXTERNAL_FORCE: usize = 2;
+    /// How many.
+    pub const COUNT: usize = 3;
+}
 
 /// The parts of [`crate::actuator::reference_model`] in its evaluation order: the chain's
 /// elements (anchorage, screw drive, nut–rod, transmission, sensing, loops), the aerodynamic

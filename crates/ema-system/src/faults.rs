@@ -25,8 +25,7 @@ use crate::error::{EmaError, format_number};
 use crate::gust::Gust;
 use std::path::Path;
 
-/// The name of the parameter file's fault tables (`[[fault]]`).
-pub const FAULT_TABLE: &str = "fault";
+pub use crate::parameter_layout::FAULT_TABLE;
 
 /// The faults a run may hold, with the names of the parameter file and of `--fault`.
 pub const FAULT_KINDS: &str = "jam | winding.phase_loss | position_sensor.bias | \

@@ -24,6 +24,7 @@ use ema_solver::linear::{EnergyTerm, ModalAnalysis, StabilityMargins, StateSpace
 use ema_solver::model::{Linearisation, Model};
 
 pub use crate::analysis::{BodeReport, LinearOptions};
+pub use crate::series_formula::series_formula_hz;
 
 /// Inputs of the closed-loop model that the analyses drive.
 pub const CLOSED_LOOP_INPUTS: [&str; 2] = ["position_command", "external_force"];
@@ -128,22 +129,6 @@ pub struct ModesReport {
     /// What the parts noted about the operating point (differentiable, but worth knowing):
     /// `(part, reason)`.
     pub cautions: Vec<(String, String)>,
-}
-
-/// The article's resonance estimate `√(Keq/ms)/2π`, Hz.
-pub fn series_formula_hz(parameters: &EmaParameters) -> Result<f64, EmaError> {
-    let s = &parameters.structure;
-    let keq = ema_structure::series_stiffness(&[
-        s.anchorage_stiffness,
-        s.transmission_stiffness,
-        s.nut_rod_stiffness,
-    ])
-    .map_err(|e| EmaError::InvalidOption {
-        name: "series stiffness".into(),
-        value: e.to_string(),
-        allowed: "positive stiffnesses".into(),
-    })?;
-    Ok(ema_structure::resonance_estimate_hz(keq, s.surface_mass()))
 }
 
 /// Structural and closed-loop modes with participation, and the series formula.

@@ -1,7 +1,8 @@
 //! The reference actuator's parameter set: every key of the spec with its default, read from
 //! TOML over the defaults, overridden by dotted `KEY=VALUE` settings, validated as a whole.
 
-use crate::error::{EmaError, SECTIONS, format_number, shown};
+use crate::error::{EmaError, format_number, shown};
+use crate::parameter_layout::{FAULT_TABLE, SECTIONS, sections};
 use ema_control::ControllerParameters;
 use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
@@ -29,20 +30,6 @@ pub struct EmaParameters {
     pub load: LoadParameters,
     /// `thermal.*`: the winding's thermal network (off unless a run turns it on).
     pub thermal: ThermalParameters,
-}
-
-/// The sections of the parameter file, each with the (field, unit and meaning) list of its
-/// crate.
-pub(crate) fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 7] {
-    [
-        ("motor", MotorParameters::describe()),
-        ("controller", ControllerParameters::describe()),
-        ("gear", GearParameters::describe()),
-        ("prsm", PrsmParameters::describe()),
-        ("structure", StructureParameters::describe()),
-        ("load", LoadParameters::describe()),
-        ("thermal", ThermalParameters::describe()),
-    ]
 }
 
 /// Largest parameter file read, bytes: a complete commented file is about 4 kB, so anything
@@ -162,7 +149,7 @@ impl EmaParameters {
         for (section, value) in document.get_ref() {
             let name: &str = section.get_ref();
             // The `[[fault]]` tables are a run's faults, read by `FaultSchedule`.
-            if name == crate::faults::FAULT_TABLE {
+            if name == FAULT_TABLE {
                 continue;
             }
             match value.get_ref() {
@@ -760,12 +747,6 @@ mod tests {
         assert_eq!(p.number("structure.transmission_stiffness").unwrap(), 5e8);
         assert!(p.number("controller.position_sensor").is_err());
         assert!(p.set_number("gear.efficiency", 1.5).is_err());
-    }
-
-    #[test]
-    fn sections_constant_matches_the_file_layout() {
-        let names: Vec<&str> = sections().iter().map(|(name, _)| *name).collect();
-        assert_eq!(names, SECTIONS);
     }
 
     #[test]

@@ -551,7 +551,7 @@ pub fn relative_error_undefined_reason(metrics: &Metrics) -> Option<&'static str
 /// relative error that is undefined ([`relative_error_undefined_reason`]).
 pub fn check_metrics(metrics: &Metrics) -> Result<(), EmaError> {
     let relative_error_defined = relative_error_undefined_reason(metrics).is_none();
-    let quantities = crate::sweep::scenario_metrics(metrics)
+    let quantities = crate::scenario::scenario_metrics(metrics)
         .into_iter()
         .filter(|&(quantity, _)| quantity != "relative_error" || relative_error_defined);
     for (quantity, value) in quantities {
@@ -567,19 +567,7 @@ pub fn check_metrics(metrics: &Metrics) -> Result<(), EmaError> {
     Ok(())
 }
 
-/// The solver's step-budget error when the last step had shrunk to the round-off of the time
-/// reached: then the run was not short of steps, it could not advance.
-pub fn is_round_off_stall(error: &SolverError) -> bool {
-    match error {
-        SolverError::StepBudgetExceeded { time, step, .. } => {
-            *step <= ROUND_OFF_STEPS * f64::EPSILON * time.abs().max(f64::MIN_POSITIVE)
-        }
-        _ => false,
-    }
-}
-
-/// A step within this many units of round-off of `t` cannot advance the run in any useful way.
-const ROUND_OFF_STEPS: f64 = 16.0;
+pub use crate::error::is_round_off_stall;
 
 #[cfg(test)]
 mod tests {
@@ -723,21 +711,5 @@ mod tests {
         let err = check_metrics(&profile(0.1, f64::INFINITY)).unwrap_err();
         assert!(err.to_string().contains("rms_error_m"), "{err}");
         assert!(relative_error_undefined_reason(&profile(0.1, 1e-4)).is_none());
-    }
-
-    #[test]
-    fn a_step_at_the_round_off_of_t_is_a_stall() {
-        let stall = SolverError::StepBudgetExceeded {
-            time: 0.1,
-            step: 1e-17,
-            max_steps: 10,
-        };
-        assert!(is_round_off_stall(&stall));
-        let short = SolverError::StepBudgetExceeded {
-            time: 0.1,
-            step: 1e-6,
-            max_steps: 10,
-        };
-        assert!(!is_round_off_stall(&short));
     }
 }
