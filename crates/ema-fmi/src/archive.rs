@@ -3,10 +3,10 @@
 //! (FMI 3.0) or `binaries/linux64/ema.so` (FMI 2.0), and the start values in `resources/`
 //! (the reference's parameter file, or a model's self-contained model file).
 
-use crate::description::FmiVersion;
 use crate::error::FmuError;
 use crate::model::FmuModel;
 use crate::variables::{Catalogue, MODEL_IDENTIFIER};
+use crate::version::FmiVersion;
 use ema_system::output::RunInputs;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -37,5 +37,6 @@ pub mod model;
 pub mod ranges;
 pub mod units;
 pub mod variables;
+pub mod version;
 
 pub use error::FmuError;

@@ -7,7 +7,6 @@
 //! set, `left.prsm.clearance`); 2000.. the Co-Simulation integrator's settings. A model too
 //! large for those blocks takes blocks ten times as large.
 
-use crate::description::FmiVersion;
 use crate::error::FmuError;
 use crate::model::{FmuModel, InputKind};
 use ema_solver::model::StateKind;
@@ -671,10 +670,5 @@ impl Catalogue {
     /// The model description's `description`.
     pub fn description(&self) -> &str {
         &self.description
-    }
-
-    /// `modelDescription.xml` in `version`, Model Exchange and Co-Simulation.
-    pub fn model_description(&self, version: FmiVersion) -> String {
-        crate::description::write(self, version)
     }
 }

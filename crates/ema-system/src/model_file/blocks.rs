@@ -254,7 +254,7 @@ pub(super) fn apply_settings(
             ));
         }
         let overridden =
-            super::apply_settings(source, &chain.place, &settings, set, *sets.get(set)?)?;
+            super::settings::apply_settings(source, &chain.place, &settings, set, *sets.get(set)?)?;
         sets = sets.with_set(set, overridden);
     }
     Ok(sets)

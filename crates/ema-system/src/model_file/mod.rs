@@ -42,6 +42,7 @@ pub mod builder;
 mod document;
 mod export;
 mod parts;
+mod settings;
 
 pub use parts::{Block, ChainBlocks, PART_TYPES, PartKind, PartSpec, SURFACE_MASS_KEY, Value};
 
@@ -324,7 +325,7 @@ fn read_set(
             .map_err(|e| source.at(&table.place_of("file"), e.scoped(scope)))?;
     }
     let settings = section_settings(source, table, &SECTIONS)?;
-    apply_settings(source, &table.place, &settings, scope, parameters)
+    settings::apply_settings(source, &table.place, &settings, scope, parameters)
 }
 
 /// The fields of the sections `sections` of `table` (`[…prsm] clearance = 5e-5`), each as a
@@ -348,34 +349,6 @@ fn section_settings(
         }
     }
     Ok(settings)
-}
-
-/// `start` with `settings`, names and types checked setting by setting and the ranges once at
-/// the end, each error at its setting (else at `place`) with its key in `scope`.
-fn apply_settings(
-    source: &Source<'_>,
-    place: &Place,
-    settings: &[Setting],
-    scope: &str,
-    start: EmaParameters,
-) -> Result<EmaParameters, EmaError> {
-    let mut parameters = start;
-    for setting in settings {
-        parameters = parameters
-            .overlay_setting(&setting.setting)
-            .map_err(|e| source.at(&setting.place, e.scoped(scope)))?;
-    }
-    parameters.validate().map_err(|error| {
-        let at = match error.root() {
-            EmaError::Parameter(p) => settings
-                .iter()
-                .find(|s| s.key == p.key)
-                .map(|s| s.place.clone()),
-            _ => None,
-        };
-        source.at(&at.unwrap_or_else(|| place.clone()), error.scoped(scope))
-    })?;
-    Ok(parameters)
 }
 
 /// One `[[part]]` table.
