@@ -1,4 +1,7 @@
 use super::*;
+use crate::error::EmaError;
+use crate::parameters::EmaParameters;
+use std::path::Path;
 
 /// The pair, as the tests' starting point.
 const PAIR: &str = r#"name = "pair"
