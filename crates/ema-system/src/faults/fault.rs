@@ -39,7 +39,8 @@ fn split_target(text: &str) -> Option<(Option<&str>, &'static str)> {
 
 impl Fault {
     /// Parses `--fault`'s `[TARGET.]KIND[=VALUE]@ONSET` (a gust's `[TARGET.]gust=FILE@ONSET`
-    /// is read by [`FaultSchedule::with_options`], which opens the file).
+    /// is read by [`FaultSchedule::with_options`](super::FaultSchedule::with_options), which
+    /// opens the file).
     ///
     /// # Errors
     /// [`EmaError::InvalidOption`] naming the option, its value and the allowed forms.

@@ -6,9 +6,10 @@
 //! `motor`, `controller` and `screw_drive` blocks) connected at nodes by name, and aliases
 //! (`[aliases]`); every name, type, key, value and connection is checked, and the
 //! model is built once, so that each error is refused before anything runs, located
-//! ([`EmaError::ModelFile`]: the file, line, column and key, with what is allowed and the
-//! nearest name). [`ModelFile::design`] is the [`Design`] every analysis takes. The keys are
-//! documented in docs/models.md; `models/` holds the reference and the examples.
+//! ([`EmaError::ModelFile`](crate::EmaError::ModelFile): the file, line, column and key, with
+//! what is allowed and the nearest name). [`ModelFile::design`] is the
+//! [`Design`](crate::design::Design) every analysis takes. The keys are documented in
+//! docs/models.md; `models/` holds the reference and the examples.
 //!
 //! One file per concept: `file` ([`ModelFile`]: read, checked and built once), `reading` (a
 //! set's and a part's tables read), `check` (the parts checked together), `nodes` (the
