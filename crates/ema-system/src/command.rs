@@ -57,6 +57,24 @@ pub(crate) fn limited_csv_reader<R: Read>(
         })
 }
 
+/// Reads the next record of `reader` into `record` and gives its 1-based line (`None` at the
+/// end), `last_line` following it; a CSV error comes with the line to blame when it names
+/// none (the one after `last_line`).
+pub(crate) fn next_record<R: Read>(
+    reader: &mut csv::Reader<R>,
+    record: &mut csv::StringRecord,
+    last_line: &mut u64,
+) -> Result<Option<u64>, (u64, csv::Error)> {
+    match reader.read_record(record) {
+        Ok(true) => {}
+        Ok(false) => return Ok(None),
+        Err(e) => return Err((*last_line + 1, e)),
+    }
+    let line = record.position().map_or(*last_line + 1, |p| p.line());
+    *last_line = line;
+    Ok(Some(line))
+}
+
 /// The line of a CSV error (`fallback_line` where it has none) and its reason in words.
 pub(crate) fn csv_error_reason(fallback_line: u64, e: &csv::Error) -> (u64, String) {
     let line = e.position().map_or(fallback_line, |p| p.line());
@@ -331,14 +349,9 @@ impl ProfileTable {
         let mut positions: Vec<f64> = Vec::new();
         let mut record = csv::StringRecord::new();
         let mut last_line = header_line;
-        loop {
-            match csv_reader.read_record(&mut record) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(csv_error(last_line + 1, "unreadable row", &e)),
-            }
-            let line = record.position().map_or(last_line + 1, |p| p.line());
-            last_line = line;
+        while let Some(line) = next_record(&mut csv_reader, &mut record, &mut last_line)
+            .map_err(|(at, e)| csv_error(at, "unreadable row", &e))?
+        {
             if record.len() != 2 {
                 return Err(bad(
                     line,

@@ -10,7 +10,7 @@
 //! ([`Trace::columns_for`]): a name the model has neither as an input nor as a quantity is
 //! refused with the nearest it has.
 
-use crate::command::{csv_error_reason, limited_csv_reader};
+use crate::command::{csv_error_reason, limited_csv_reader, next_record};
 use crate::error::{EmaError, format_number, shown};
 use ema_solver::model::{Model, Quantity};
 use std::io::Read;
@@ -145,14 +145,9 @@ impl Trace {
         let mut values: Vec<Vec<f64>> = vec![Vec::new(); width.saturating_sub(1)];
         let mut record = csv::StringRecord::new();
         let mut last_line = header_line;
-        loop {
-            match csv_reader.read_record(&mut record) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(csv_error(last_line + 1, "unreadable row", &e)),
-            }
-            let line = record.position().map_or(last_line + 1, |p| p.line());
-            last_line = line;
+        while let Some(line) = next_record(&mut csv_reader, &mut record, &mut last_line)
+            .map_err(|(at, e)| csv_error(at, "unreadable row", &e))?
+        {
             lines.push(line);
             if record.len() != width {
                 return Err(bad(

@@ -19,7 +19,7 @@
 //! # Ok::<(), ema_system::gust::GustFileError>(())
 //! ```
 
-use crate::command::ProfileTable;
+use crate::command::{ProfileTable, next_record};
 use crate::error::{EmaError, format_number};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -123,14 +123,9 @@ impl Gust {
         let (mut times, mut forces) = (Vec::new(), Vec::new());
         let mut record = csv::StringRecord::new();
         let mut last_line = header_line;
-        loop {
-            match reader.read_record(&mut record) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(unreadable(last_line + 1, &e)),
-            }
-            let line = record.position().map_or(last_line + 1, |p| p.line());
-            last_line = line;
+        while let Some(line) = next_record(&mut reader, &mut record, &mut last_line)
+            .map_err(|(at, e)| unreadable(at, &e))?
+        {
             if record.len() != 2 {
                 return Err(GustFileError::Columns {
                     file,
