@@ -559,7 +559,7 @@ fn with_lag(time_constant: f64, declares_read: bool) -> Design {
         let lag = Lag {
             input: reference.aero_force,
             output: m.signal("lag", "output"),
-            state: m.state("lag", "filtered"),
+            state: m.state::<ema_actuator::solver::ports::Force>("lag", "filtered"),
             time_constant,
             declares_read,
         };

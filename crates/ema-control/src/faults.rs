@@ -22,13 +22,15 @@ use core::fmt::Debug;
 use ema_solver::model::{Handles, Input, Length, SlotVisitor};
 use ema_solver::ports::Force;
 
-/// Marker: a fault's activation, 0 before its onset and 1 from it on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Activation;
+pub use ema_solver::quantity::Activation;
 
 /// Marker: a factor on a limit (1 healthy).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LimitFactor;
+
+impl ema_solver::quantity::PhysicalQuantity for LimitFactor {
+    const UNIT: &'static str = "1";
+}
 
 /// The controller's faults a run declares (none by default: the controller is the spec's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

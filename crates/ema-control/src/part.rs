@@ -384,11 +384,18 @@ impl Component for CascadeController {
         name: &str,
         connections: ControllerConnections,
     ) -> Result<ControllerSignals, ModelError> {
-        let states = STATE_NAMES.map(|local| model.state(name, local));
+        // Each integrator holds the term its loop adds to its output: the speed loop's a
+        // current demand, the current loop's a voltage.
+        let [speed_integrator, current_integrator, filtered_force] = STATE_NAMES;
+        let states = [
+            model.state::<Current>(name, speed_integrator),
+            model.state::<Voltage>(name, current_integrator),
+            model.state::<Force>(name, filtered_force),
+        ];
         let faults = *self.faults();
         let hold = faults
             .position_frozen
-            .map(|_| model.state(name, "position_sensor_hold"));
+            .map(|_| model.state::<Length>(name, "position_sensor_hold"));
         let signals = ControllerSignals {
             motor_position: model.signal(name, "motor_position"),
             measured_position: model.signal(name, "measured_position"),

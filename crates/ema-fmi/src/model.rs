@@ -13,6 +13,7 @@
 
 use crate::error::FmuError;
 use ema_solver::model::Model;
+use ema_solver::quantity::{self, PhysicalQuantity};
 use ema_system::EmaParameters;
 use ema_system::design::{Design, ParameterSets};
 use ema_system::model_file::{ModelFile, PartKind};
@@ -42,12 +43,12 @@ pub enum InputKind {
 }
 
 impl InputKind {
-    /// Its SI unit.
+    /// Its SI unit: its quantity's.
     pub fn unit(self) -> &'static str {
         match self {
-            InputKind::Length => "m",
-            InputKind::Velocity => "m/s",
-            InputKind::Force => "N",
+            InputKind::Length => quantity::Length::UNIT,
+            InputKind::Velocity => quantity::Velocity::UNIT,
+            InputKind::Force => <ema_solver::ports::Force>::UNIT,
         }
     }
 }
@@ -224,9 +225,26 @@ impl FmuModel {
         model
             .input_names()
             .iter()
-            .map(|name| match &self.origin {
-                Origin::Reference => reference_input(name),
-                Origin::File(_) => file_input(name, &readers),
+            .zip(model.input_units())
+            .map(|(name, &declared)| {
+                let input = match &self.origin {
+                    Origin::Reference => reference_input(name),
+                    Origin::File(_) => file_input(name, &readers),
+                }?;
+                // The parts that read it and the model that declared it must agree on what it
+                // is, or its range and its unit would be of different quantities.
+                if input.kind.unit() == declared {
+                    Ok(input)
+                } else {
+                    Err(FmuError::OutOfRange {
+                        name: name.clone(),
+                        value: format!("an input declared in {declared}"),
+                        allowed: format!(
+                            "an input in {}, as the parts that read it read it",
+                            input.kind.unit()
+                        ),
+                    })
+                }
             })
             .collect()
     }

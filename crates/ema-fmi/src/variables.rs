@@ -9,7 +9,7 @@
 
 use crate::error::FmuError;
 use crate::model::{FmuModel, InputKind};
-use ema_solver::model::StateKind;
+use ema_solver::model::{StateInfo, StateKind};
 use ema_system::design::{ChainKind, ParameterSets};
 use ema_system::{DriveChain, EmaParameters, SimulationOptions};
 
@@ -223,54 +223,41 @@ fn is_tunable(key: &str) -> bool {
 /// A state's typical magnitude for the 1 mm class of motion the actuator makes: the host's
 /// solver scales its absolute tolerance by it (FMPy: `atol = rtol · nominal`). A rotor's
 /// angle and speed are the same 1 mm through their chain's travel per motor radian
-/// `travel_per_radian` (none: a rotor of no chain, FMI's default 1).
-fn state_nominal(kind: StateKind, name: &str, travel_per_radian: Option<f64>) -> f64 {
+/// `travel_per_radian` (none: a rotor of no chain, FMI's default 1); other states by their
+/// unit: a current of 10 A, a force of 1 kN (the scale of this actuator's loads).
+fn state_nominal(state: &StateInfo, travel_per_radian: Option<f64>) -> f64 {
     let travel = 1e-3;
-    match (kind, travel_per_radian) {
+    match (state.kind, travel_per_radian) {
         (StateKind::Position, _) => travel,
         (StateKind::Velocity, _) => travel * 10.0,
         (StateKind::Angle, Some(r)) => travel / r,
         (StateKind::AngularSpeed, Some(r)) => 10.0 * travel / r,
         (StateKind::Angle | StateKind::AngularSpeed, None) => 1.0,
-        _ if name.ends_with("current") => 10.0,
-        _ if name.ends_with("force") => 1e3,
-        _ => 1.0,
+        _ => match state.unit {
+            "A" => 10.0,
+            "N" => 1e3,
+            _ => 1.0,
+        },
     }
 }
 
-/// The unit of a state, from its kind and name.
-fn state_unit(kind: StateKind, name: &str) -> Option<&'static str> {
-    match kind {
-        StateKind::Position => Some("m"),
-        StateKind::Velocity => Some("m/s"),
-        StateKind::Angle => Some("rad"),
-        StateKind::AngularSpeed => Some("rad/s"),
-        _ => signal_unit(name),
-    }
+/// A variable's unit in the model description: the model's SI unit, none for a pure number
+/// (FMI's default, dimensionless).
+fn described_unit(unit: &str) -> Option<String> {
+    (unit != "1").then(|| unit.to_owned())
 }
 
-/// The unit of a signal (or of a state of kind `Other`), from its name's ending.
-pub fn signal_unit(name: &str) -> Option<&'static str> {
-    let endings: [(&str, &str); 12] = [
-        ("_force", "N"),
-        ("_torque", "N·m"),
-        ("_position", "m"),
-        ("_deflection", "m"),
-        ("position_error", "m"),
-        ("speed_demand", "rad/s"),
-        ("current_demand", "A"),
-        ("motor_current", "A"),
-        ("voltage", "V"),
-        // The speed loop's integrator state is the integral of a speed error.
-        ("speed_integrator", "rad"),
-        // The current loop's integrator state is the integral of a current error.
-        ("current_integrator", "A·s"),
-        ("_velocity", "m/s"),
-    ];
-    endings
-        .iter()
-        .find(|(ending, _)| name.ends_with(ending))
-        .map(|(_, unit)| *unit)
+/// The unit of the time derivative of a quantity of unit `unit`, spelt as the unit table
+/// spells it.
+fn rate_unit(unit: &str) -> String {
+    match unit {
+        "1" => "1/s".to_owned(),
+        "m/s" => "m/s²".to_owned(),
+        "rad/s" => "rad/s²".to_owned(),
+        "J" => "W".to_owned(),
+        "A²·s" => "A²".to_owned(),
+        other => format!("{other}/s"),
+    }
 }
 
 /// The unit at the head of a parameter's description (`"N/m; axial …"`, `"Ω, winding …"`);
@@ -448,9 +435,9 @@ impl Catalogue {
         let mut nominals = Vec::new();
         for (i, state) in model.states().iter().enumerate() {
             let r = travel_per_radian.get(i).copied().flatten();
-            let nominal = state_nominal(state.kind, &state.name, r);
+            let nominal = state_nominal(state, r);
             nominals.push(nominal);
-            let unit = state_unit(state.kind, &state.name).map(str::to_owned);
+            let unit = described_unit(state.unit);
             variables.push(Variable {
                 name: state.name.clone(),
                 value_reference: layout.states + i as u32,
@@ -467,14 +454,7 @@ impl Catalogue {
             });
         }
         for (i, state) in model.states().iter().enumerate() {
-            let unit = state_unit(state.kind, &state.name).map(|u| match u {
-                "m" => "m/s".to_owned(),
-                "m/s" => "m/s²".to_owned(),
-                "rad" => "rad/s".to_owned(),
-                "rad/s" => "rad/s²".to_owned(),
-                "A·s" => "A".to_owned(),
-                other => format!("{other}/s"),
-            });
+            let unit = Some(rate_unit(state.unit));
             variables.push(Variable {
                 name: format!("der({})", state.name),
                 value_reference: layout.derivatives + i as u32,
@@ -490,7 +470,12 @@ impl Catalogue {
                 nominal: None,
             });
         }
-        for (i, name) in model.signal_names().iter().enumerate() {
+        for (i, (name, unit)) in model
+            .signal_names()
+            .iter()
+            .zip(model.signal_units())
+            .enumerate()
+        {
             variables.push(Variable {
                 name: name.clone(),
                 value_reference: layout.signals + i as u32,
@@ -498,7 +483,7 @@ impl Catalogue {
                 value_type: ValueType::Float64,
                 causality: "output",
                 variability: Variability::Continuous,
-                unit: signal_unit(name).map(str::to_owned),
+                unit: described_unit(unit),
                 description: format!("Model signal {name}"),
                 start: None,
                 min: None,

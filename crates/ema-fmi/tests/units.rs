@@ -6,7 +6,7 @@
 use ema_fmi::description::FmiVersion;
 use ema_fmi::model::FmuModel;
 use ema_fmi::units;
-use ema_fmi::variables::Catalogue;
+use ema_fmi::variables::{Catalogue, format_f64};
 use ema_system::EmaParameters;
 use ema_system::model_file::ModelFile;
 use std::collections::BTreeMap;
@@ -207,4 +207,85 @@ fn fmi_2_and_3_describe_the_same_variables() {
         assert_eq!(clearance["displayUnit"], "mm");
         assert_eq!(clearance["min"], "0.0");
     }
+}
+
+/// Every state's and signal's unit is that of the quantity the model declared it with (not
+/// one guessed from its name), and a derivative's base-unit exponents are its state's less
+/// one in seconds. The controller's integrators hold the terms their loops add to their
+/// outputs (`i_pre = Kv·(ωd − ωm) + zv`, `v_pre = Kip·(id − i) + zi`), so they carry the
+/// current demand's and the voltage's units.
+#[test]
+fn states_and_signals_carry_their_declared_quantities_units() {
+    let (_, catalogue) = catalogues().remove(0);
+    let model = ema_system::Design::reference(&EmaParameters::default())
+        .model()
+        .unwrap();
+    let described = |unit: &str| (unit != "1").then(|| unit.to_owned());
+    for (state, info) in model.states().iter().enumerate() {
+        let variable = catalogue.by_name(&info.name).unwrap();
+        assert_eq!(variable.unit, described(info.unit), "{}", info.name);
+        let derivative = catalogue.by_name(&format!("der({})", info.name)).unwrap();
+        let of = |unit: &Option<String>| units::find(unit.as_deref().unwrap()).unwrap().dimension;
+        let (mut expected, found) = (of(&variable.unit), of(&derivative.unit));
+        expected.s -= 1;
+        assert_eq!(found, expected, "der of state {state} `{}`", info.name);
+    }
+    for (name, unit) in model.signal_names().iter().zip(model.signal_units()) {
+        assert_eq!(
+            catalogue.by_name(name).unwrap().unit,
+            described(unit),
+            "{name}"
+        );
+    }
+    let unit_of = |name: &str| catalogue.by_name(name).unwrap().unit.clone();
+    assert_eq!(unit_of("speed_integrator"), unit_of("current_demand"));
+    assert_eq!(unit_of("current_integrator"), unit_of("voltage"));
+    assert_eq!(unit_of("filtered_force"), unit_of("transmission_force"));
+    assert_eq!(unit_of("speed_integrator").as_deref(), Some("A"));
+    assert_eq!(unit_of("current_integrator").as_deref(), Some("V"));
+}
+
+/// docs/fmi.md's table of the reference FMU's variables is the catalogue's: every variable
+/// with its value reference, causality, variability, type, unit, start, bounds and
+/// description. `EMA_WRITE_DOCS=1` writes it.
+#[test]
+fn the_documented_variables_are_the_fmu_s() {
+    let (_, catalogue) = catalogues().remove(0);
+    let mut table = String::from(
+        "| value reference | name | causality | variability | type | unit | start | description |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for v in catalogue.variables() {
+        let bounds: Vec<String> = [("min", v.min), ("max", v.max)]
+            .into_iter()
+            .filter_map(|(what, bound)| bound.map(|b| format!("{what} {}", format_f64(b))))
+            .collect();
+        let mut start = v.start.clone().unwrap_or_default();
+        if !bounds.is_empty() {
+            start = format!("{start} ({})", bounds.join(", "));
+        }
+        table.push_str(&format!(
+            "| {} | `{}` | {} | {} | {} | {} | {} | {} |\n",
+            v.value_reference,
+            v.name,
+            v.causality,
+            v.variability.name(),
+            v.value_type.name(),
+            v.unit.as_deref().unwrap_or(""),
+            start,
+            v.description.replace('|', "\\|"),
+        ));
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/fmi.md");
+    let page = std::fs::read_to_string(&path).unwrap();
+    let at = page.find("| value reference |").unwrap();
+    if std::env::var_os("EMA_WRITE_DOCS").is_some() {
+        std::fs::write(&path, format!("{}{table}", &page[..at])).unwrap();
+    }
+    let page = std::fs::read_to_string(&path).unwrap();
+    let documented = &page[page.find("| value reference |").unwrap()..];
+    for (line, (a, b)) in documented.lines().zip(table.lines()).enumerate() {
+        assert_eq!(a, b, "docs/fmi.md's variables table, row {line}");
+    }
+    assert_eq!(documented, table);
 }

@@ -373,7 +373,7 @@ impl Component for Motor {
         name: &str,
         voltage: Signal<Voltage>,
     ) -> Result<MotorHandle, ModelError> {
-        let current = model.state(name, "current");
+        let current = model.state::<Current>(name, "current");
         let rotor = model.rotational_node(name);
         let handle = MotorHandle { rotor, current };
         model.part(

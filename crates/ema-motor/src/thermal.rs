@@ -36,18 +36,8 @@ pub const RESISTANCE_REFERENCE_TEMPERATURE: f64 = 20.0;
 /// Factor on `Kt`, `Ke` and `R` with one of three phases lost (see the module documentation).
 pub const PHASE_LOSS_FACTOR: f64 = 2.0 / 3.0;
 
-/// Marker: an electrical resistance, Ω.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Resistance;
-/// Marker: a dimensionless factor (an activation 0 → 1, a scale).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Ratio;
-/// Marker: a power, W.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Power;
-/// Marker: a temperature, °C.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Temperature;
+use ema_solver::quantity::TemperatureDifference;
+pub use ema_solver::quantity::{Power, Ratio, Resistance, Temperature};
 
 /// The `[thermal]` section: the winding's two-node thermal network.
 ///
@@ -377,8 +367,8 @@ impl Component for WindingCondition {
     ) -> Result<WindingHandle, ModelError> {
         let temperature_rises = connections.thermal.then(|| {
             (
-                model.state(name, "temperature_rise"),
-                model.state("housing", "temperature_rise"),
+                model.state::<TemperatureDifference>(name, "temperature_rise"),
+                model.state::<TemperatureDifference>("housing", "temperature_rise"),
             )
         });
         let housing_temperature = connections

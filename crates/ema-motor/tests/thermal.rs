@@ -24,7 +24,7 @@ impl Part for Held {
 /// A winding carrying a constant current (held by a part whose derivative is 0).
 fn network(thermal: &ThermalParameters) -> Model {
     let mut m = ModelBuilder::new();
-    let current = m.state("motor", "current");
+    let current = m.state::<ema_solver::ports::Current>("motor", "current");
     m.part("motor", Held(current));
     let signals = WindingSignals::declare(&mut m, "winding");
     m.add(

@@ -31,16 +31,14 @@
 
 use ema_solver::ParameterError;
 use ema_solver::model::{
-    Component, Frame, Input, ModelBuilder, ModelError, Part, PowerTerm, Role, Signal, StateId,
-    TranslationalNode,
+    Component, Frame, Input, Length, ModelBuilder, ModelError, Part, PowerTerm, Role, Signal,
+    StateId, TranslationalNode,
 };
 use ema_solver::params::{check_non_negative, check_positive};
 use ema_solver::ports::Force;
 use ema_solver::scalar::{Scalar, constant};
 
-/// Marker: a fault's activation, 0 before its onset and 1 from it on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Activation;
+pub use ema_solver::quantity::Activation;
 
 /// The jam's stop, with validated stiffness and damping.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,7 +171,7 @@ impl Component for JamStop {
         connections: JamConnections,
     ) -> Result<JamHandle, ModelError> {
         let handle = JamHandle {
-            hold: model.state(name, "hold_position"),
+            hold: model.state::<Length>(name, "hold_position"),
             force: model.signal(name, "force"),
         };
         model.part(

@@ -7,6 +7,7 @@
 //!   `TranslationalMotion { position [m], velocity [m/s] }`, `Current [A]`) flow out of parts
 //!   with inertia; efforts (`Torque [N·m]`, `Force [N]`, `Voltage [V]`) flow into them. A
 //!   rotational port cannot meet a translational one without a screw: that is a type error.
+//! * [`quantity`] — what a signal, an input or a state carries, with its SI unit stated once.
 //! * [`scalar`] — the scalar every block equation is generic over: `f64` for simulation,
 //!   [`scalar::Dual64`] for exact derivatives.
 //! * [`model`] — the modelling layer: parts declared under instance names and connected at
@@ -59,6 +60,7 @@ pub mod model;
 pub mod names;
 pub mod params;
 pub mod ports;
+pub mod quantity;
 pub mod scalar;
 pub mod system;
 

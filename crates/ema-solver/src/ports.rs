@@ -108,6 +108,10 @@ macro_rules! effort {
         #[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Default)]
         pub struct $name<S = f64>(pub S);
 
+        impl<S> crate::quantity::PhysicalQuantity for $name<S> {
+            const UNIT: &'static str = $unit;
+        }
+
         impl $name {
             /// The zero value.
             pub const ZERO: Self = Self(0.0);

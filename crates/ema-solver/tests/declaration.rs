@@ -183,6 +183,23 @@ fn the_oscillator_builds() {
     assert_eq!(model.state_names(), ["mass_position", "mass_velocity"]);
 }
 
+/// Each variable's unit is that of the quantity it was declared with: a node's states are a
+/// length and a velocity, the damper's signal a force (its field's type), the push a force;
+/// an analysis point's input stands for the signal it cuts, so it has that signal's unit.
+#[test]
+fn every_variable_has_the_unit_of_its_declared_quantity() {
+    let mut m = ModelBuilder::new();
+    oscillator(&mut m);
+    let model = m.build().unwrap();
+    let units: Vec<_> = model.states().iter().map(|s| s.unit).collect();
+    assert_eq!(units, ["m", "m/s"]);
+    assert_eq!(model.signal_units(), ["N"]);
+    assert_eq!(model.input_units(), ["N"]);
+    let cut = model.with_cut("damper_force", "damper_force_in").unwrap();
+    assert_eq!(cut.input_names(), ["push", "damper_force_in"]);
+    assert_eq!(cut.input_units(), ["N", "N"]);
+}
+
 #[test]
 fn two_variables_of_one_name_are_refused() {
     let mut m = ModelBuilder::new();
@@ -318,7 +335,7 @@ fn names_that_cannot_name_anything_are_refused() {
     ));
     let mut m = ModelBuilder::new();
     oscillator(&mut m);
-    let _ = m.state("filter", "");
+    let _ = m.state::<ema_solver::ports::Force>("filter", "");
     assert!(matches!(
         m.build().unwrap_err(),
         ModelError::InvalidName { .. }

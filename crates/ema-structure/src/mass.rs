@@ -160,7 +160,7 @@ mod tests {
     fn a_mass_beyond_the_models_capacity_says_the_model_is_too_large() {
         let mut model = ModelBuilder::new();
         for i in 0..ema_solver::model::MAX_STATES {
-            model.state("filler", &format!("s{i}"));
+            model.state::<ema_solver::model::Length>("filler", &format!("s{i}"));
         }
         let error = model
             .add("rod", Mass::new(5.0, "structure.rod_mass").unwrap(), ())

@@ -27,12 +27,9 @@ use ema_solver::model::{
 };
 use ema_solver::model::{Model, StateKind};
 use ema_solver::ports::{Force, Voltage};
+pub use ema_solver::quantity::Power;
 use ema_solver::scalar::{Scalar, value_of};
 use serde::Serialize;
-
-/// Marker: a power, W.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Power;
 
 /// A chain's meter: the integral of its motor current squared (for the RMS current) and the
 /// powers at its motor's terminals (`V·i`), at the DC bus (`V·i/η_d` while drawing, `V·i·η_d`
@@ -145,7 +142,8 @@ impl Component for ChainMeter {
         _connections: (),
     ) -> Result<MeterHandle, ModelError> {
         let handle = MeterHandle {
-            current_squared: model.state(name, "motor_current_squared"),
+            current_squared: model
+                .state::<ema_solver::quantity::CurrentSquaredTime>(name, "motor_current_squared"),
             terminal_power: model.signal(name, "terminal_power"),
             bus_power: model.signal(name, "bus_power"),
             surface_power: model.signal(name, "surface_power"),

@@ -211,7 +211,7 @@ impl Bench {
             .unwrap()
             .with_faults(faults);
         let rotor = m.rotational_node("motor");
-        let current = m.state("motor", "current");
+        let current = m.state::<ema_solver::ports::Current>("motor", "current");
         let rod = m.translational_node("rod");
         let housing = m.translational_node("housing");
         let transmission_force = m.signal("", "transmission_force");

@@ -79,9 +79,6 @@
     <Unit name="A/s">
       <BaseUnit s="-1" A="1"/>
     </Unit>
-    <Unit name="A·s">
-      <BaseUnit s="1" A="1"/>
-    </Unit>
     <Unit name="A/rad">
       <BaseUnit A="1" rad="-1"/>
     </Unit>
@@ -90,6 +87,9 @@
     </Unit>
     <Unit name="V">
       <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="V/s">
+      <BaseUnit kg="1" m="2" s="-4" A="-1"/>
     </Unit>
     <Unit name="V/A">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
@@ -138,8 +138,8 @@
     <Float64 name="rod_velocity" valueReference="108" causality="output" variability="continuous" description="State 9: rod_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
     <Float64 name="surface_position" valueReference="109" causality="output" variability="continuous" description="State 10: surface_position (at rest at 0)" initial="exact" unit="m" displayUnit="mm" nominal="0.001" start="0.0"/>
     <Float64 name="surface_velocity" valueReference="110" causality="output" variability="continuous" description="State 11: surface_velocity (at rest at 0)" initial="exact" unit="m/s" displayUnit="mm/s" nominal="0.01" start="0.0"/>
-    <Float64 name="speed_integrator" valueReference="111" causality="output" variability="continuous" description="State 12: speed_integrator (at rest at 0)" initial="exact" unit="rad" displayUnit="deg" nominal="1.0" start="0.0"/>
-    <Float64 name="current_integrator" valueReference="112" causality="output" variability="continuous" description="State 13: current_integrator (at rest at 0)" initial="exact" unit="A·s" nominal="1.0" start="0.0"/>
+    <Float64 name="speed_integrator" valueReference="111" causality="output" variability="continuous" description="State 12: speed_integrator (at rest at 0)" initial="exact" unit="A" nominal="10.0" start="0.0"/>
+    <Float64 name="current_integrator" valueReference="112" causality="output" variability="continuous" description="State 13: current_integrator (at rest at 0)" initial="exact" unit="V" nominal="1.0" start="0.0"/>
     <Float64 name="filtered_force" valueReference="113" causality="output" variability="continuous" description="State 14: filtered_force (at rest at 0)" initial="exact" unit="N" displayUnit="kN" nominal="1000.0" start="0.0"/>
     <Float64 name="der(motor_current)" valueReference="200" causality="local" variability="continuous" description="Time derivative of motor_current" initial="calculated" unit="A/s" derivative="100"/>
     <Float64 name="der(motor_angle)" valueReference="201" causality="local" variability="continuous" description="Time derivative of motor_angle" initial="calculated" unit="rad/s" displayUnit="rpm" derivative="101"/>
@@ -152,8 +152,8 @@
     <Float64 name="der(rod_velocity)" valueReference="208" causality="local" variability="continuous" description="Time derivative of rod_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="108"/>
     <Float64 name="der(surface_position)" valueReference="209" causality="local" variability="continuous" description="Time derivative of surface_position" initial="calculated" unit="m/s" displayUnit="mm/s" derivative="109"/>
     <Float64 name="der(surface_velocity)" valueReference="210" causality="local" variability="continuous" description="Time derivative of surface_velocity" initial="calculated" unit="m/s²" displayUnit="mm/s²" derivative="110"/>
-    <Float64 name="der(speed_integrator)" valueReference="211" causality="local" variability="continuous" description="Time derivative of speed_integrator" initial="calculated" unit="rad/s" displayUnit="rpm" derivative="111"/>
-    <Float64 name="der(current_integrator)" valueReference="212" causality="local" variability="continuous" description="Time derivative of current_integrator" initial="calculated" unit="A" derivative="112"/>
+    <Float64 name="der(speed_integrator)" valueReference="211" causality="local" variability="continuous" description="Time derivative of speed_integrator" initial="calculated" unit="A/s" derivative="111"/>
+    <Float64 name="der(current_integrator)" valueReference="212" causality="local" variability="continuous" description="Time derivative of current_integrator" initial="calculated" unit="V/s" derivative="112"/>
     <Float64 name="der(filtered_force)" valueReference="213" causality="local" variability="continuous" description="Time derivative of filtered_force" initial="calculated" unit="N/s" displayUnit="kN/s" derivative="113"/>
     <Float64 name="voltage" valueReference="300" causality="output" variability="continuous" description="Model signal voltage" initial="calculated" unit="V"/>
     <Float64 name="anchorage_force" valueReference="301" causality="output" variability="continuous" description="Model signal anchorage_force" initial="calculated" unit="N" displayUnit="kN"/>

@@ -14,6 +14,7 @@ use super::handles::{StateInfo, StateKind};
 use super::model::{Declared, Model};
 use super::part::{Part, Role};
 use crate::ParameterError;
+use crate::quantity::{Angle, AngularSpeed, Length, PhysicalQuantity, Velocity};
 
 /// A reusable piece of a model: a block with its connections, or a composite of several.
 pub trait Component {
@@ -40,7 +41,11 @@ pub struct ModelBuilder {
     scope: Vec<String>,
     states: Vec<StateInfo>,
     signals: Vec<String>,
+    /// Each signal's unit, from the quantity it was declared with.
+    signal_units: Vec<&'static str>,
     inputs: Vec<String>,
+    /// Each input's unit, from the quantity it was declared with.
+    input_units: Vec<&'static str>,
     parts: Vec<Declared>,
     aliases: Vec<(String, String)>,
     /// Full names of the instances and scopes declared so far.
@@ -232,51 +237,65 @@ impl ModelBuilder {
         }
     }
 
-    fn add_state(&mut self, instance: &str, local: &str, kind: StateKind) -> Slot {
+    fn add_state(
+        &mut self,
+        instance: &str,
+        local: &str,
+        kind: StateKind,
+        unit: &'static str,
+    ) -> Slot {
         self.check_variable(instance, local);
         let name = self.full_name(instance, local);
         self.claim(&name);
-        self.states.push(StateInfo { name, kind });
+        self.states.push(StateInfo { name, kind, unit });
         slot(self.states.len() - 1)
     }
 
     /// A translational node owned by `instance`: states `{instance}_position` (m) and
     /// `{instance}_velocity` (m/s).
     pub fn translational_node(&mut self, instance: &str) -> TranslationalNode {
-        let position = self.add_state(instance, "position", StateKind::Position);
-        let velocity = self.add_state(instance, "velocity", StateKind::Velocity);
+        let position = self.add_state(instance, "position", StateKind::Position, Length::UNIT);
+        let velocity = self.add_state(instance, "velocity", StateKind::Velocity, Velocity::UNIT);
         TranslationalNode { position, velocity }
     }
 
     /// A rotational node owned by `instance`: states `{instance}_angle` (rad) and
     /// `{instance}_speed` (rad/s).
     pub fn rotational_node(&mut self, instance: &str) -> RotationalNode {
-        let angle = self.add_state(instance, "angle", StateKind::Angle);
-        let speed = self.add_state(instance, "speed", StateKind::AngularSpeed);
+        let angle = self.add_state(instance, "angle", StateKind::Angle, Angle::UNIT);
+        let speed = self.add_state(
+            instance,
+            "speed",
+            StateKind::AngularSpeed,
+            AngularSpeed::UNIT,
+        );
         RotationalNode { angle, speed }
     }
 
-    /// Any other state of `instance` (a current, an integrator, a filter).
-    pub fn state(&mut self, instance: &str, local: &str) -> StateId {
-        StateId(self.add_state(instance, local, StateKind::Other))
+    /// Any other state of `instance` (a current, an integrator, a filter), of quantity `Q`
+    /// (`model.state::<Current>("motor", "current")`).
+    pub fn state<Q: PhysicalQuantity>(&mut self, instance: &str, local: &str) -> StateId {
+        StateId(self.add_state(instance, local, StateKind::Other, Q::UNIT))
     }
 
-    /// A signal `{instance}_{local}` that one part will write.
-    pub fn signal<Q>(&mut self, instance: &str, local: &str) -> Signal<Q> {
+    /// A signal `{instance}_{local}` of quantity `Q` that one part will write.
+    pub fn signal<Q: PhysicalQuantity>(&mut self, instance: &str, local: &str) -> Signal<Q> {
         self.check_variable(instance, local);
         let name = self.full_name(instance, local);
         self.claim(&name);
         self.signals.push(name);
+        self.signal_units.push(Q::UNIT);
         Signal::new(slot(self.signals.len() - 1))
     }
 
-    /// An external input, named in the current scope.
-    pub fn input<Q>(&mut self, name: &str) -> Input<Q> {
+    /// An external input of quantity `Q`, named in the current scope.
+    pub fn input<Q: PhysicalQuantity>(&mut self, name: &str) -> Input<Q> {
         let checked = check_name(name, "an input name");
         self.defer(checked);
         let name = self.full_name("", name);
         self.claim(&name);
         self.inputs.push(name);
+        self.input_units.push(Q::UNIT);
         Input::new(slot(self.inputs.len() - 1))
     }
 
@@ -384,7 +403,13 @@ impl ModelBuilder {
                 parts.push(declared);
             }
         }
-        let mut model = Model::assemble(self.states, self.signals, self.inputs, parts, Vec::new());
+        let mut model = Model::assemble(
+            self.states,
+            (self.signals, self.signal_units),
+            (self.inputs, self.input_units),
+            parts,
+            Vec::new(),
+        );
         model.probe()?;
         for (alias, target) in self.aliases {
             let quantity: Quantity = model.quantity(&target)?;

@@ -142,18 +142,7 @@ typed_handle!(
     "inputs"
 );
 
-/// Marker: a length, m.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Length;
-/// Marker: a translational velocity, m/s.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Velocity;
-/// Marker: an angular speed, rad/s.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct AngularSpeed;
-/// Marker: an angle, rad.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Angle;
+pub use crate::quantity::{Angle, AngularSpeed, Length, Velocity};
 
 /// What a named quantity of a model is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -410,11 +399,14 @@ pub enum StateKind {
     Other,
 }
 
-/// A state's name and kind.
+/// A state's name, kind and unit.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StateInfo {
     /// Full name (`left.rod_position`).
     pub name: String,
     /// What it is.
     pub kind: StateKind,
+    /// Its SI unit, from the quantity it was declared with
+    /// ([`crate::quantity::PhysicalQuantity::UNIT`]).
+    pub unit: &'static str,
 }

@@ -31,7 +31,9 @@ pub struct Model {
     pub(super) states: Vec<StateInfo>,
     pub(super) state_names: Vec<String>,
     pub(super) signals: Vec<String>,
+    pub(super) signal_units: Vec<&'static str>,
     pub(super) inputs: Vec<String>,
+    pub(super) input_units: Vec<&'static str>,
     pub(super) parts: Vec<Declared>,
     pub(super) aliases: Vec<(String, Quantity)>,
     /// Whether a part reads a signal another part writes for observers only
@@ -58,8 +60,8 @@ pub(super) fn observer_signals_read(parts: &[Declared]) -> bool {
 impl Model {
     pub(crate) fn assemble(
         states: Vec<StateInfo>,
-        signals: Vec<String>,
-        inputs: Vec<String>,
+        (signals, signal_units): (Vec<String>, Vec<&'static str>),
+        (inputs, input_units): (Vec<String>, Vec<&'static str>),
         parts: Vec<Declared>,
         aliases: Vec<(String, Quantity)>,
     ) -> Self {
@@ -69,7 +71,9 @@ impl Model {
             states,
             state_names,
             signals,
+            signal_units,
             inputs,
+            input_units,
             parts,
             aliases,
             observer_signals_read,
@@ -148,7 +152,7 @@ impl Model {
         self.inputs.len()
     }
 
-    /// The states' names and kinds, in vector order.
+    /// The states' names, kinds and units, in vector order.
     pub fn states(&self) -> &[StateInfo] {
         &self.states
     }
@@ -166,6 +170,17 @@ impl Model {
     /// The inputs' names, in vector order.
     pub fn input_names(&self) -> &[String] {
         &self.inputs
+    }
+
+    /// The signals' SI units (`N`, `A`; `1` for a pure number), in vector order: those of the
+    /// quantities they were declared with.
+    pub fn signal_units(&self) -> &[&'static str] {
+        &self.signal_units
+    }
+
+    /// The inputs' SI units, in vector order: those of the quantities they were declared with.
+    pub fn input_units(&self) -> &[&'static str] {
+        &self.input_units
     }
 
     /// The declared parts, in evaluation order.

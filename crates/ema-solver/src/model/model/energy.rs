@@ -7,6 +7,7 @@ use crate::model::error::ModelError;
 use crate::model::frame::MAX_STATES;
 use crate::model::handles::{StateInfo, StateKind};
 use crate::model::part::{DynPart, MAX_POWER_TERMS, ModelScalar, PowerKind, Role};
+use crate::quantity::{Energy, PhysicalQuantity};
 use crate::scalar::Dual64;
 
 /// A part's power balance at one operating point, W: `supplied + port − dissipated` equals
@@ -115,6 +116,7 @@ impl Model {
                         model.states.push(StateInfo {
                             name,
                             kind: StateKind::Energy,
+                            unit: Energy::UNIT,
                         });
                         terms.push(AuditTerm {
                             term,

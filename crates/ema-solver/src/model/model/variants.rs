@@ -63,8 +63,8 @@ impl Model {
     /// if `input` is another name the model has; [`ModelError::TooLarge`] if the model
     /// already has as many inputs as a model holds.
     pub fn with_cut(&self, signal: &str, input: &str) -> Result<Model, ModelError> {
-        let index = match self.quantity(signal)? {
-            Quantity::Signal(i) => i,
+        let (index, unit) = match self.quantity(signal)? {
+            Quantity::Signal(i) if i < self.signal_units.len() => (i, self.signal_units[i]),
             _ => {
                 return Err(ModelError::UnknownName {
                     name: format!("{signal} (as a signal)"),
@@ -98,6 +98,8 @@ impl Model {
             }
         }
         model.inputs.push(input.to_owned());
+        // The input stands for the signal it replaces, so it carries that signal's unit.
+        model.input_units.push(unit);
         let cut = Cut {
             signal: Signal::new(slot(index)),
             input: Input::new(slot(model.inputs.len() - 1)),
