@@ -146,10 +146,11 @@ impl<F: FnMut(f64, &[f64])> Observer for F {
     }
 }
 
-/// What a solve cost.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What a solve cost (serialised as a plain solve's counts, the accepted steps as `steps`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct Statistics {
     /// Accepted steps.
+    #[serde(rename = "steps")]
     pub accepted_steps: usize,
     /// Rejected steps (adaptive methods only): attempts not accepted, for their error or
     /// for stages not solved.
@@ -166,10 +167,12 @@ pub struct Statistics {
     /// Evaluations of a sensitivity equation's right-hand side
     /// ([`crate::system::OdeSystem::sensitivity_rhs`], one per parameter and stage
     /// iteration; none without sensitivities).
+    #[serde(skip)]
     pub sensitivity_evaluations: usize,
     /// Factorisations of `I − γhJ` with the exact Jacobian at a stage point, for the
     /// sensitivity stages the state's iteration matrix did not solve (their Jacobians are
     /// counted in `jacobian_evaluations`).
+    #[serde(skip)]
     pub sensitivity_factorisations: usize,
 }
 

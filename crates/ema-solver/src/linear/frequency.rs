@@ -182,7 +182,7 @@ pub fn frequency_response(
 }
 
 /// One point of a Bode plot.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct BodePoint {
     /// Frequency, Hz.
     pub freq_hz: f64,

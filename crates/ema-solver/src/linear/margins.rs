@@ -13,7 +13,7 @@ use super::modes::modal_analysis;
 use super::state_space::StateSpace;
 
 /// Classical stability margins of a loop `L(s)` closed as `y = L (r − y)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StabilityMargins {
     /// `−20·log10 |L|` at the phase crossover, dB: how much the loop gain may rise before the
     /// closed loop goes unstable (negative: it must *fall*). `None` without a phase crossover.

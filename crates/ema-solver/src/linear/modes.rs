@@ -75,8 +75,9 @@ impl EnergyTerm {
 }
 
 /// One oscillatory mode: a complex-conjugate pair `λ, λ̄` of eigenvalues of A, reported by the
-/// member with positive imaginary part.
-#[derive(Clone, Debug, PartialEq)]
+/// member with positive imaginary part. It serialises as its frequencies, damping ratio and
+/// participation (`{part: share}`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Mode {
     /// Natural (undamped) frequency `|λ| / 2π`, Hz.
     pub freq_hz: f64,
@@ -85,17 +86,29 @@ pub struct Mode {
     /// Damped frequency `Im λ / 2π`, Hz (the frequency the free response oscillates at).
     pub damped_freq_hz: f64,
     /// The eigenvalue `λ` with `Im λ > 0`, rad/s.
+    #[serde(skip)]
     pub eigenvalue: c64,
     /// `(part, share)`: the fraction of the mode's kinetic energy in each kinetic part, then
     /// the fraction of its strain energy in each strain part. Shares of one kind sum to 1
     /// (or are all 0 if the mode has no energy of that kind). Empty if no energy terms were
     /// given.
+    #[serde(serialize_with = "share_by_part")]
     pub participation: Vec<(String, f64)>,
     /// The kind of each entry of `participation`, in the same order.
+    #[serde(skip)]
     pub participation_kinds: Vec<EnergyKind>,
     /// Eigenvector in the model's state coordinates, scaled so that its largest-magnitude
     /// entry is exactly 1 (entries of different units are compared as plain numbers).
+    #[serde(skip)]
     pub shape: Vec<c64>,
+}
+
+/// The participation as a map from each part to its share.
+fn share_by_part<S: serde::Serializer>(
+    participation: &[(String, f64)],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    serializer.collect_map(participation.iter().map(|(part, share)| (part, share)))
 }
 
 impl Mode {
@@ -120,7 +133,7 @@ impl Mode {
 }
 
 /// A real eigenvalue of A.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct RealPole {
     /// The eigenvalue, 1/s.
     pub eigenvalue: f64,
