@@ -304,7 +304,7 @@ pub fn modes(model: &Model, options: &LinearOptions) -> Result<ModelModes, EmaEr
 }
 
 /// A frequency response of a closed-loop model.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct BodeReport {
     /// Input name.
     pub input: String,

@@ -63,6 +63,7 @@ mod chain_slots;
 pub mod command;
 pub mod design;
 pub mod design_studies;
+pub mod documents;
 pub mod energy;
 pub mod error;
 pub mod evaluation;

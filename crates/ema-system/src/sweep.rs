@@ -43,8 +43,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub use crate::scenario::scenario_metrics;
 
-/// What each point of a sweep runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What each point of a sweep runs (serialised by its name, `step`, `profile` or `modes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum SweepScenario {
     /// The step scenario and its metrics.
     Step,

@@ -59,10 +59,11 @@ const KEPT_RUNS: usize = 4;
 /// States of the first run at which the derivatives are checked.
 const CHECK_POINTS: usize = 6;
 
-/// One fitted key.
-#[derive(Debug, Clone, PartialEq)]
+/// One fitted key (serialised without its key, by which a summary files it).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Estimate {
     /// The key.
+    #[serde(skip)]
     pub key: String,
     /// The estimate.
     pub value: f64,

@@ -16,12 +16,15 @@ use crate::stimulus::{InputBindings, ModelInputs};
 use ema_solver::integrate::{Observer, Statistics};
 use std::time::Instant;
 
-/// One scenario run: its metrics and what the solver did.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One scenario run: its metrics and what the solver did (serialised as one flat object: the
+/// metrics' fields, the statistics' and the wall time).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RunReport {
     /// The scenario's metrics.
+    #[serde(flatten)]
     pub metrics: Metrics,
     /// Steps and right-hand-side evaluations, as counted by the solver.
+    #[serde(flatten)]
     pub statistics: Statistics,
     /// Wall-clock time of the solve, s.
     pub wall_time_s: f64,

@@ -21,8 +21,9 @@ pub const SETTLING_BAND: f64 = 0.05;
 /// grid, a CSV trace of about 3 GB. A longer table (or a time typed in ms) is refused before
 /// the run rather than left to fill a disk.
 pub const MAX_PROFILE_DURATION_S: f64 = 1e4;
-/// A scenario of the spec.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A scenario of the spec (serialised by its name, `step` or `profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Scenario {
     /// 1 mm rod-position step at t = 0.1 s, 2 s simulated.
     Step,
