@@ -3,8 +3,8 @@
 use crate::options::{CliError, ParameterArgs};
 use clap::Args;
 use ema_system::calibration::{ChannelWeight, FitKey, FitReport, FitRequest, Trace, fit};
+use ema_system::documents::FitSummary;
 use ema_system::{Design, EmaError};
-use serde_json::{Map, Value, json};
 use std::path::PathBuf;
 
 /// Options of `ema fit`.
@@ -78,45 +78,6 @@ impl FitArgs {
     }
 }
 
-/// The report as the JSON object `--json` prints.
-pub fn report_json(report: &FitReport) -> Value {
-    let mut estimates = Map::new();
-    for estimate in &report.estimates {
-        estimates.insert(
-            estimate.key.clone(),
-            json!({
-                "value": estimate.value,
-                "std_error": estimate.std_error,
-                "ci95_low": estimate.ci95_low,
-                "ci95_high": estimate.ci95_high,
-                "start": estimate.start,
-                "bounds": [estimate.bounds.0, estimate.bounds.1],
-            }),
-        );
-    }
-    let mut residual_rms = Map::new();
-    let mut weights = Map::new();
-    for channel in &report.channels {
-        residual_rms.insert(channel.name.clone(), json!(channel.residual_rms));
-        weights.insert(channel.name.clone(), json!(channel.weight));
-    }
-    let keys: Vec<&str> = report.estimates.iter().map(|e| e.key.as_str()).collect();
-    json!({
-        "estimates": estimates,
-        "correlation": {"keys": keys, "matrix": report.correlation},
-        "residual_rms": residual_rms,
-        "weights": weights,
-        "converged": report.converged,
-        "stop_reason": report.stop_reason,
-        "iterations": report.iterations,
-        "simulations": report.simulations,
-        "sensitivity_runs": report.sensitivity_runs,
-        "wall_time_s": report.wall_time_s,
-        "warnings": report.warnings,
-        "evaluation_path": report.evaluation_path,
-    })
-}
-
 /// The fitted parameter file: the design's sets with the estimates in.
 fn parameter_file(design: &Design, report: &FitReport) -> Result<String, EmaError> {
     design
@@ -144,7 +105,8 @@ pub fn fit_command(args: &FitArgs) -> Result<(), CliError> {
     let report = fit(&design, &trace, &request)?;
 
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&report_json(&report))?);
+        let object = serde_json::to_value(FitSummary::new(&report))?;
+        outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         print_table(&report)?;
     }

@@ -5,9 +5,9 @@ use clap::Args;
 use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, log_space};
 use ema_system::EmaError;
 use ema_system::analysis::{self, KeptEffects};
+use ema_system::documents::ModesSummary;
 use ema_system::error::format_number;
 use ema_system::linear::{BodeReport, LinearOptions, OUTPUTS};
-use serde_json::{Value, json};
 
 /// Options of the linearisation shared by the linear commands.
 #[derive(Debug, Args, Clone, Default)]
@@ -37,14 +37,6 @@ impl LinearArgs {
     }
 }
 
-/// What `ema modes` prints.
-struct ModesView {
-    structural: ModalAnalysis,
-    closed_loop: ModalAnalysis,
-    /// The series formula of a single chain on its own surface.
-    series_formula_hz: Option<f64>,
-}
-
 /// Options of `ema modes`.
 #[derive(Debug, Args)]
 pub struct ModesArgs {
@@ -55,28 +47,6 @@ pub struct ModesArgs {
     parameters: ParameterArgs,
     #[command(flatten)]
     linear: LinearArgs,
-}
-
-fn mode_json(mode: &Mode) -> Value {
-    let participation: serde_json::Map<String, Value> = mode
-        .participation
-        .iter()
-        .map(|(part, share)| (part.clone(), json!(share)))
-        .collect();
-    json!({
-        "freq_hz": mode.freq_hz,
-        "damping_ratio": mode.damping_ratio,
-        "damped_freq_hz": mode.damped_freq_hz,
-        "participation": participation,
-    })
-}
-
-fn poles_json(analysis: &ModalAnalysis) -> Vec<Value> {
-    analysis
-        .real_poles
-        .iter()
-        .map(|p| json!({"eigenvalue": p.eigenvalue, "time_constant_s": p.time_constant_s}))
-        .collect()
 }
 
 /// The parts of a mode holding at least 1 % of its energy of each kind, largest first.
@@ -189,50 +159,27 @@ pub fn modes(args: &ModesArgs) -> Result<(), CliError> {
         .design()?
         .build(&ema_system::design::BuildOptions::default())?;
     let modes = analysis::modes(&declared.model, &args.linear.options())?;
-    let report = ModesView {
-        structural: modes.structural,
-        closed_loop: modes.closed_loop,
-        series_formula_hz: declared.series_formula_hz(),
-    };
+    // The series formula of a single chain on its own surface.
+    let series_formula_hz = declared.series_formula_hz();
     if args.json {
-        let unstable = |analysis: &ModalAnalysis| -> Vec<Value> {
-            analysis
-                .unstable_eigenvalues()
-                .iter()
-                .map(|l| json!({"re": l.re, "im": l.im}))
-                .collect()
-        };
-        let object = json!({
-            "structural": report.structural.modes.iter().map(mode_json).collect::<Vec<_>>(),
-            "closed_loop": report.closed_loop.modes.iter().map(mode_json).collect::<Vec<_>>(),
-            "real_poles": {
-                "structural": poles_json(&report.structural),
-                "closed_loop": poles_json(&report.closed_loop),
-            },
-            "series_formula_hz": report.series_formula_hz,
-            "structural_stable": report.structural.is_stable(),
-            "closed_loop_stable": report.closed_loop.is_stable(),
-            "unstable_poles": {
-                "structural": unstable(&report.structural),
-                "closed_loop": unstable(&report.closed_loop),
-            },
-        });
+        let summary = ModesSummary::new(&modes, series_formula_hz);
+        let object = serde_json::to_value(&summary)?;
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         out!(
             "{}",
-            table("structural modes (motor shaft clamped)", &report.structural)
+            table("structural modes (motor shaft clamped)", &modes.structural)
         );
-        out!("{}", table("closed-loop modes", &report.closed_loop));
-        if let Some(series) = report.series_formula_hz {
+        out!("{}", table("closed-loop modes", &modes.closed_loop));
+        if let Some(series) = series_formula_hz {
             outln!(
                 "series formula sqrt(Keq/m)/2pi (anchorage, transmission, nut-rod; surface mass): {} Hz",
                 compact(series, 3)
             );
         }
         for statement in [
-            instability("the structure (motor shaft clamped)", &report.structural),
-            instability("the closed loop", &report.closed_loop),
+            instability("the structure (motor shaft clamped)", &modes.structural),
+            instability("the closed loop", &modes.closed_loop),
         ]
         .into_iter()
         .flatten()
@@ -400,18 +347,7 @@ pub fn bode(args: &BodeArgs) -> Result<(), CliError> {
     )?;
     check_bode_points(&report)?;
     if args.json {
-        let points: Vec<Value> = report
-            .points
-            .iter()
-            .map(|p| {
-                json!({"freq_hz": p.freq_hz, "magnitude": p.magnitude,
-                       "magnitude_db": p.magnitude_db, "phase_deg": p.phase_deg})
-            })
-            .collect();
-        let object = json!({
-            "input": report.input, "output": report.output,
-            "points": points, "bandwidth_hz": report.bandwidth_hz,
-        });
+        let object = serde_json::to_value(&report)?;
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         if !args.csv {
@@ -485,12 +421,7 @@ pub fn margins(args: &MarginsArgs) -> Result<(), CliError> {
         }
     }
     if args.json {
-        let object = json!({
-            "gain_margin_db": m.gain_margin_db,
-            "phase_margin_deg": m.phase_margin_deg,
-            "crossover_hz": m.crossover_hz,
-            "phase_crossover_hz": m.phase_crossover_hz,
-        });
+        let object = serde_json::to_value(m)?;
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         let show = |v: Option<f64>, unit: &str| {

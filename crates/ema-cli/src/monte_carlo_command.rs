@@ -4,11 +4,11 @@ use crate::options::{CliError, ParameterArgs, SolverArgs};
 use crate::sweep_command::{check_threads, progress_bar};
 use clap::Args;
 use ema_system::EmaError;
+use ema_system::documents::MonteCarloSummary;
 use ema_system::monte_carlo::{
     MAX_SAMPLES, MonteCarloOptions, MonteCarloSample, ToleranceSet, metric_names,
     run_design_monte_carlo, sample_metrics,
 };
-use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -48,31 +48,6 @@ pub struct MonteCarloArgs {
     parameters: ParameterArgs,
     #[command(flatten)]
     solver: SolverArgs,
-}
-
-/// Mean, standard deviation, minimum and maximum of the finite values, with their count and
-/// the count of those left out for not being finite (NaN, ±inf), so that none is lost
-/// without a word.
-fn statistics(values: impl Iterator<Item = f64>) -> Value {
-    let (finite, non_finite): (Vec<f64>, Vec<f64>) = values.partition(|v| v.is_finite());
-    if finite.is_empty() {
-        return json!({"count": 0, "non_finite": non_finite.len()});
-    }
-    let n = finite.len() as f64;
-    let mean = finite.iter().sum::<f64>() / n;
-    let sd = if finite.len() > 1 {
-        (finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        0.0
-    };
-    json!({
-        "count": finite.len(),
-        "non_finite": non_finite.len(),
-        "mean": mean,
-        "sd": sd,
-        "min": finite.iter().copied().fold(f64::INFINITY, f64::min),
-        "max": finite.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    })
 }
 
 fn csv_cell(value: f64) -> String {
@@ -165,37 +140,8 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
 
     let keys = tolerances.keys();
     let names = metric_names(scenario);
-    let rows: Vec<Vec<f64>> = samples
-        .iter()
-        .filter_map(|s| s.outcome.as_ref().ok().map(sample_metrics))
-        .collect();
-    let mut parameters = Map::new();
-    for (k, key) in keys.iter().enumerate() {
-        parameters.insert(key.clone(), statistics(samples.iter().map(|s| s.values[k])));
-    }
-    let mut metrics = Map::new();
-    for (m, name) in names.iter().enumerate() {
-        metrics.insert((*name).into(), statistics(rows.iter().map(|r| r[m])));
-    }
-    let failures: Vec<Value> = samples
-        .iter()
-        .filter_map(|s| {
-            s.outcome
-                .as_ref()
-                .err()
-                .map(|e| json!({"index": s.index, "error": e}))
-        })
-        .collect();
-    let summary = json!({
-        "scenario": args.scenario,
-        "seed": args.seed,
-        "samples": args.samples,
-        "failed": failures.len(),
-        "parameters": parameters,
-        "metrics": metrics,
-        "failures": failures,
-        "wall_time_s": wall_time_s,
-    });
+    let summary = MonteCarloSummary::new(&keys, scenario, args.seed, &samples, wall_time_s);
+    let summary_json = serde_json::to_value(&summary)?;
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|source| EmaError::Io {
             path: dir.display().to_string(),
@@ -207,15 +153,15 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         )?;
         inputs.write(
             &dir.join("summary.json"),
-            serde_json::to_string_pretty(&summary)?.as_bytes(),
+            serde_json::to_string_pretty(&summary_json)?.as_bytes(),
         )?;
     }
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary_json)?);
         return Ok(());
     }
     // Nothing to summarise when every sample failed: the first failure says why.
-    if failures.len() == samples.len() {
+    if summary.failed == samples.len() {
         let first = samples
             .first()
             .and_then(|s| s.outcome.as_ref().err().map(|e| (s.index, e.as_str())));
@@ -234,7 +180,7 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         args.samples,
         args.scenario,
         args.seed,
-        failures.len(),
+        summary.failed,
         wall_time_s
     );
     outln!(
@@ -245,31 +191,29 @@ pub fn montecarlo(args: &MonteCarloArgs) -> Result<(), CliError> {
         "min",
         "max"
     );
-    // A field that is absent had no finite value; one that is null overflowed (JSON holds
-    // no infinity).
-    let show = |v: &Value, field: &str| match v.get(field) {
+    // A figure that is absent had no finite value; one that is not finite overflowed.
+    let show = |figure: Option<f64>| match figure {
         None => "no finite".to_owned(),
-        Some(Value::Null) => "overflows".to_owned(),
-        Some(x) => x
-            .as_f64()
-            .map_or("overflows".to_owned(), |x| format!("{x:.5e}")),
+        Some(x) if !x.is_finite() => "overflows".to_owned(),
+        Some(x) => format!("{x:.5e}"),
     };
-    for (name, stats) in parameters.iter().chain(metrics.iter()) {
+    let spreads = || summary.parameters.iter().chain(summary.metrics.iter());
+    for (name, spread) in spreads() {
         outln!(
             "  {:<34} {:>12} {:>12} {:>12} {:>12}",
             name,
-            show(stats, "mean"),
-            show(stats, "sd"),
-            show(stats, "min"),
-            show(stats, "max")
+            show(spread.mean),
+            show(spread.sd),
+            show(spread.min),
+            show(spread.max)
         );
     }
-    for (name, stats) in parameters.iter().chain(metrics.iter()) {
-        let left_out = stats.get("non_finite").and_then(Value::as_u64).unwrap_or(0);
-        if left_out > 0 {
+    for (name, spread) in spreads() {
+        if spread.non_finite > 0 {
             outln!(
-                "  note: {name}: {left_out} value(s) not finite (NaN or ±inf: undefined or \
-                 diverged), left out of its statistics"
+                "  note: {name}: {} value(s) not finite (NaN or ±inf: undefined or \
+                 diverged), left out of its statistics",
+                spread.non_finite
             );
         }
     }

@@ -1,43 +1,8 @@
-//! A plain run's metrics as the commands print them: JSON under the contract's names, and text.
+//! A plain run's metrics as the commands print them in text (their JSON is the library's
+//! [`ema_system::documents::RunSummary`]).
 
 use ema_system::sanity::relative_error_undefined_reason;
-use ema_system::sweep::scenario_metrics;
 use ema_system::{Metrics, RunReport, Scenario};
-use serde_json::{Value, json};
-
-/// A scenario's metrics under the contract's names; a metric not reached, or a relative
-/// error that is undefined, is `null`.
-pub fn metrics_json(metrics: &Metrics) -> Value {
-    Value::Object(
-        scenario_metrics(metrics)
-            .into_iter()
-            .map(|(name, value)| (name.to_owned(), json!(value.filter(|v| v.is_finite()))))
-            .collect(),
-    )
-}
-
-/// The metrics of a run under the contract's names, then its solver statistics.
-pub fn report_json(report: &RunReport) -> Value {
-    let mut object = metrics_json(&report.metrics);
-    if let Value::Object(map) = &mut object {
-        if let Some(reason) = relative_error_undefined_reason(&report.metrics) {
-            map.insert("relative_error_undefined".into(), json!(reason));
-        }
-        let statistics = report.statistics;
-        for (key, value) in [
-            ("steps", statistics.accepted_steps),
-            ("rejected_steps", statistics.rejected_steps),
-            ("rhs_evaluations", statistics.rhs_evaluations),
-            ("jacobian_evaluations", statistics.jacobian_evaluations),
-            ("factorisations", statistics.factorisations),
-            ("sparse_factorisations", statistics.sparse_factorisations),
-        ] {
-            map.insert(key.into(), json!(value));
-        }
-        map.insert("wall_time_s".into(), json!(report.wall_time_s));
-    }
-    object
-}
 
 fn optional(value: Option<f64>, scale: f64, unit: &str) -> String {
     value.map_or_else(

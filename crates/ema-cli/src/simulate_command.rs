@@ -3,12 +3,12 @@
 
 use crate::fault_command::{MissionArgs, mission_text};
 use crate::options::{CliError, ParameterArgs, SolverArgs, with_hint};
-use crate::run_output::{metrics_json, report_json, report_text};
+use crate::run_output::report_text;
 use clap::Args;
+use ema_system::documents::RunSummary;
 use ema_system::error::shown;
 use ema_system::output::{CsvTrace, RunInputs};
 use ema_system::{EmaError, NoTrace, ProfileTable, RunReport, Scenario, TraceSink};
-use serde_json::Value;
 use std::path::PathBuf;
 
 /// Options of `ema simulate`.
@@ -142,15 +142,7 @@ pub fn simulate(args: &SimulateArgs, verbose: bool) -> Result<(), CliError> {
     }
     let several = run.chains.len() > 1;
     if args.json {
-        let mut object = report_json(&run.report);
-        if several && let Value::Object(map) = &mut object {
-            let chains: serde_json::Map<String, Value> = run
-                .chains
-                .iter()
-                .map(|c| (c.chain.clone(), metrics_json(&c.metrics)))
-                .collect();
-            map.insert("chains".into(), Value::Object(chains));
-        }
+        let object = serde_json::to_value(RunSummary::new(&run))?;
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         out!("{}", report_text(scenario, &run.report));

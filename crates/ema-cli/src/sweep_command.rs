@@ -3,10 +3,10 @@
 use crate::options::{CliError, ParameterArgs, SolverArgs};
 use clap::Args;
 use ema_system::EmaError;
+use ema_system::documents::SweepSummary;
 use ema_system::error::{format_number, shown};
 use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_design_sweep};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::{Map, Value, json};
 use std::io::IsTerminal;
 
 /// Options of `ema sweep`.
@@ -143,30 +143,8 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         .into());
     }
 
-    let mut json_rows = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let mut object = Map::new();
-        object.insert("value".into(), json!(row.values[0]));
-        if let Some(v) = row.values.get(1) {
-            object.insert("value2".into(), json!(v));
-        }
-        match &row.outcome {
-            Ok(result) => {
-                for (name, value) in row_metrics(result) {
-                    object.insert(name.into(), json!(value));
-                }
-            }
-            Err(message) => {
-                object.insert("error".into(), json!(message));
-            }
-        }
-        json_rows.push(Value::Object(object));
-    }
     if args.json {
-        let mut object = json!({"param": args.param, "scenario": args.scenario, "rows": json_rows});
-        if let (Some(map), Some(key)) = (object.as_object_mut(), &args.param2) {
-            map.insert("param2".into(), json!(key));
-        }
+        let object = serde_json::to_value(SweepSummary::new(&axes, scenario, &rows))?;
         outln!("{}", serde_json::to_string_pretty(&object)?);
     } else {
         // CSV (also the readable default): a header from the first successful row.
