@@ -73,3 +73,52 @@ impl ModesSummary {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::{BuildOptions, Design, EmaParameters};
+
+    #[test]
+    fn the_reference_modes_serialise_each_mode_with_its_participation_by_part() {
+        let declared = Design::reference(&EmaParameters::default())
+            .build(&BuildOptions::default())
+            .unwrap();
+        let modes = crate::analysis::modes(&declared.model, &Default::default()).unwrap();
+        let summary = ModesSummary::new(&modes, declared.series_formula_hz());
+        assert!(summary.structural_stable && summary.closed_loop_stable);
+        let json = serde_json::to_value(&summary).unwrap();
+        let first = &json["closed_loop"][0];
+        let mut fields: Vec<&str> = first
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| k.as_str())
+            .collect();
+        fields.sort_unstable();
+        assert_eq!(
+            fields,
+            [
+                "damped_freq_hz",
+                "damping_ratio",
+                "freq_hz",
+                "participation"
+            ]
+        );
+        // Every part's share, kinetic and strain alike, under the part's name.
+        let mode = &modes.closed_loop.modes[0];
+        for (part, share) in &mode.participation {
+            assert_eq!(
+                first["participation"][part].as_f64(),
+                Some(*share),
+                "{part}"
+            );
+        }
+        assert_eq!(json["unstable_poles"]["closed_loop"], serde_json::json!([]));
+        assert_eq!(
+            json["real_poles"]["structural"].as_array().unwrap().len(),
+            modes.structural.real_poles.len()
+        );
+    }
+}

@@ -142,3 +142,31 @@ impl MonteCarloSummary {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_spread_leaves_out_the_values_that_are_not_finite_and_says_how_many() {
+        let spread = Spread::of([1.0, f64::NAN, 2.0, f64::INFINITY, 3.0].into_iter());
+        assert_eq!((spread.count, spread.non_finite), (3, 2));
+        assert_eq!(spread.mean, Some(2.0));
+        // Sample standard deviation of 1, 2, 3: √((1 + 0 + 1)/2) = 1.
+        assert_eq!(spread.sd, Some(1.0));
+        assert_eq!((spread.min, spread.max), (Some(1.0), Some(3.0)));
+        let single = Spread::of([4.0].into_iter());
+        assert_eq!(
+            (single.sd, single.min, single.max),
+            (Some(0.0), Some(4.0), Some(4.0))
+        );
+    }
+
+    #[test]
+    fn a_spread_without_a_finite_value_serialises_its_counts_only() {
+        let spread = Spread::of([f64::NAN, f64::NEG_INFINITY].into_iter());
+        let json = serde_json::to_value(spread).unwrap();
+        assert_eq!(json, serde_json::json!({"count": 0, "non_finite": 2}));
+    }
+}

@@ -36,3 +36,51 @@ impl<'a> RunSummary<'a> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::{Design, EmaParameters, NoTrace, ProfileTable, Scenario, SimulationOptions};
+
+    #[test]
+    fn a_run_serialises_flat_with_the_statistics_under_their_printed_names() {
+        let design = Design::reference(&EmaParameters::default());
+        // A constant command: its relative error is undefined, and said to be.
+        let flat = ProfileTable::new(vec![0.0, 0.5], vec![0.0, 0.0]).unwrap();
+        let run = crate::scenario::run_design_scenario(
+            &design,
+            Scenario::Profile,
+            Some(&flat),
+            &SimulationOptions::default(),
+            &mut NoTrace,
+        )
+        .unwrap();
+        let json = serde_json::to_value(RunSummary::new(&run)).unwrap();
+        let object = json.as_object().unwrap();
+        let keys: Vec<&str> = object.keys().map(String::as_str).collect();
+        assert_eq!(
+            keys,
+            [
+                "factorisations",
+                "jacobian_evaluations",
+                "max_error_m",
+                "peak_current_a",
+                "peak_speed_rad_s",
+                "rejected_steps",
+                "relative_error",
+                "relative_error_undefined",
+                "rhs_evaluations",
+                "rms_error_m",
+                "sparse_factorisations",
+                "steps",
+                "wall_time_s",
+            ]
+        );
+        assert!(object["relative_error"].is_null());
+        assert_eq!(
+            object["steps"].as_u64(),
+            Some(run.report.statistics.accepted_steps as u64)
+        );
+    }
+}
