@@ -1,10 +1,12 @@
 //! `ema.fit`: a model's parameters estimated from a measured trace.
 
+use crate::documents::document_dict;
 use crate::error::{invalid, to_py};
 use crate::interrupt::interruptible;
 use crate::model::design_of;
 use crate::parameters::Parameters;
 use ema_system::calibration::{ChannelWeight, FitKey, FitRequest, Trace, fit};
+use ema_system::documents::FitSummary;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -81,45 +83,13 @@ pub(crate) fn _fit<'py>(
     let design = design_of(params)?;
     let report = interruptible(py, move || fit(&design, &trace, &request))?.map_err(to_py)?;
 
-    let dict = PyDict::new(py);
-    let estimates = PyDict::new(py);
-    for e in &report.estimates {
-        let entry = PyDict::new(py);
-        entry.set_item("value", e.value)?;
-        entry.set_item("std_error", e.std_error)?;
-        entry.set_item("ci95_low", e.ci95_low)?;
-        entry.set_item("ci95_high", e.ci95_high)?;
-        entry.set_item("start", e.start)?;
-        entry.set_item("bounds", e.bounds)?;
-        estimates.set_item(&e.key, entry)?;
-    }
-    dict.set_item("estimates", estimates)?;
-    let correlation = PyDict::new(py);
-    let names: Vec<&str> = report.estimates.iter().map(|e| e.key.as_str()).collect();
-    correlation.set_item("keys", names)?;
-    correlation.set_item("matrix", report.correlation.clone())?;
-    dict.set_item("correlation", correlation)?;
-    let (residual_rms, channel_weights, measured, fitted) = (
-        PyDict::new(py),
-        PyDict::new(py),
-        PyDict::new(py),
-        PyDict::new(py),
-    );
+    // The document `ema fit --json` prints, then the series and the fitted sets.
+    let dict = document_dict(py, &FitSummary::new(&report))?;
+    let (measured, fitted) = (PyDict::new(py), PyDict::new(py));
     for c in &report.channels {
-        residual_rms.set_item(&c.name, c.residual_rms)?;
-        channel_weights.set_item(&c.name, c.weight)?;
         measured.set_item(&c.name, c.measured.clone().into_pyarray(py))?;
         fitted.set_item(&c.name, c.fitted.clone().into_pyarray(py))?;
     }
-    dict.set_item("residual_rms", residual_rms)?;
-    dict.set_item("weights", channel_weights)?;
-    dict.set_item("converged", report.converged)?;
-    dict.set_item("stop_reason", &report.stop_reason)?;
-    dict.set_item("iterations", report.iterations)?;
-    dict.set_item("simulations", report.simulations)?;
-    dict.set_item("sensitivity_runs", report.sensitivity_runs)?;
-    dict.set_item("wall_time_s", report.wall_time_s)?;
-    dict.set_item("warnings", report.warnings.clone())?;
     dict.set_item("time", report.times.clone().into_pyarray(py))?;
     dict.set_item("measured", measured)?;
     dict.set_item("fitted", fitted)?;

@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 
 mod builder;
+mod documents;
 mod error;
 mod fit;
 mod interrupt;

@@ -1,15 +1,16 @@
 //! `ema.modes`, `ema.bode`, `ema.margins`: the linear analyses, as the CLI's JSON gives them.
 
+use crate::documents::document_dict;
 use crate::error::{invalid, to_py};
 use crate::model;
-use ema_solver::linear::{ModalAnalysis, Mode};
 use ema_system::EmaError as RustError;
 use ema_system::analysis::{
     KeptEffects, LinearOptions, LoopPoint, frequency_response, loop_margins,
 };
+use ema_system::documents::ModesSummary;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 fn linear_options(
     keep_clearance: bool,
@@ -25,39 +26,9 @@ fn linear_options(
     })
 }
 
-fn mode_dict<'py>(py: Python<'py>, mode: &Mode) -> PyResult<Bound<'py, PyDict>> {
-    let dict = PyDict::new(py);
-    dict.set_item("freq_hz", mode.freq_hz)?;
-    dict.set_item("damping_ratio", mode.damping_ratio)?;
-    dict.set_item("damped_freq_hz", mode.damped_freq_hz)?;
-    let participation = PyDict::new(py);
-    for (part, share) in &mode.participation {
-        participation.set_item(part, share)?;
-    }
-    dict.set_item("participation", participation)?;
-    Ok(dict)
-}
-
-fn analysis_dicts<'py>(
-    py: Python<'py>,
-    analysis: &ModalAnalysis,
-) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyList>)> {
-    let modes = PyList::empty(py);
-    for mode in &analysis.modes {
-        modes.append(mode_dict(py, mode)?)?;
-    }
-    let poles = PyList::empty(py);
-    for pole in &analysis.real_poles {
-        let dict = PyDict::new(py);
-        dict.set_item("eigenvalue", pole.eigenvalue)?;
-        dict.set_item("time_constant_s", pole.time_constant_s)?;
-        poles.append(dict)?;
-    }
-    Ok((modes, poles))
-}
-
 /// The structural and closed-loop modes of a model (or of the reference on a parameter set),
-/// every mode with the participation of every part, as `ema modes --json` gives them.
+/// every mode with the participation of every part, the real poles, whether each analysis is
+/// stable and its growing eigenvalues, as `ema modes --json` gives them.
 #[pyfunction]
 #[pyo3(signature = (params, keep_clearance=false, keep_gear_losses=false, keep_friction=false, keep_inert_states=false))]
 pub(crate) fn modes<'py>(
@@ -82,19 +53,7 @@ pub(crate) fn modes<'py>(
             Ok::<_, RustError>((report, declared.series_formula_hz()))
         })
         .map_err(to_py)?;
-    let (structural, structural_poles) = analysis_dicts(py, &report.structural)?;
-    let (closed_loop, closed_poles) = analysis_dicts(py, &report.closed_loop)?;
-    let dict = PyDict::new(py);
-    dict.set_item("structural", structural)?;
-    dict.set_item("closed_loop", closed_loop)?;
-    let poles = PyDict::new(py);
-    poles.set_item("structural", structural_poles)?;
-    poles.set_item("closed_loop", closed_poles)?;
-    dict.set_item("real_poles", poles)?;
-    dict.set_item("series_formula_hz", series_formula_hz)?;
-    dict.set_item("structural_stable", report.structural.is_stable())?;
-    dict.set_item("closed_loop_stable", report.closed_loop.is_stable())?;
-    Ok(dict)
+    document_dict(py, &ModesSummary::new(&report, series_formula_hz))
 }
 
 /// The closed-loop frequency response from the input `input` to the quantity `output` (any of
@@ -139,17 +98,16 @@ pub(crate) fn bode<'py>(
             frequency_response(&model, &options, &input, &output, &frequencies, range)
         })
         .map_err(to_py)?;
+    // The document with its points as numpy columns, one per field of a point.
+    let dict = document_dict(py, &report)?;
+    dict.del_item("points")?;
     let column = |f: fn(&ema_solver::linear::BodePoint) -> f64| -> Vec<f64> {
         report.points.iter().map(f).collect()
     };
-    let dict = PyDict::new(py);
-    dict.set_item("input", &report.input)?;
-    dict.set_item("output", &report.output)?;
     dict.set_item("freq_hz", column(|p| p.freq_hz).into_pyarray(py))?;
     dict.set_item("magnitude", column(|p| p.magnitude).into_pyarray(py))?;
     dict.set_item("magnitude_db", column(|p| p.magnitude_db).into_pyarray(py))?;
     dict.set_item("phase_deg", column(|p| p.phase_deg).into_pyarray(py))?;
-    dict.set_item("bandwidth_hz", report.bandwidth_hz)?;
     Ok(dict)
 }
 
@@ -195,10 +153,5 @@ pub(crate) fn margins<'py>(
             loop_margins(&declared.model, &options, &point)
         })
         .map_err(to_py)?;
-    let dict = PyDict::new(py);
-    dict.set_item("gain_margin_db", margins.gain_margin_db)?;
-    dict.set_item("phase_margin_deg", margins.phase_margin_deg)?;
-    dict.set_item("crossover_hz", margins.crossover_hz)?;
-    dict.set_item("phase_crossover_hz", margins.phase_crossover_hz)?;
-    Ok(dict)
+    document_dict(py, &margins)
 }

@@ -2,13 +2,13 @@
 //! metrics and statistics as dicts and its time series as numpy arrays; the solver options by
 //! the CLI's names.
 
+use crate::documents::document_dict;
 use crate::error::{EmaError, invalid, to_py};
 use crate::interrupt::interruptible;
 use crate::model;
 use ema_system::faults::FaultSchedule;
 use ema_system::mission::{MissionOptions, run_design_mission};
 use ema_system::scenario::{Metrics, run_design_scenario};
-use ema_system::sweep::scenario_metrics;
 use ema_system::{
     EmaError as RustError, ProfileTable, RunReport, Scenario, SimulationOptions, SolverRequest,
     TraceSink,
@@ -86,28 +86,9 @@ impl TraceSink for Columns {
     }
 }
 
-/// The metrics under the names of `ema simulate --json`; a metric not reached, or a relative
-/// error that is undefined, is `None`.
-pub(crate) fn metrics_dict<'py>(
-    py: Python<'py>,
-    metrics: &Metrics,
-) -> PyResult<Bound<'py, PyDict>> {
-    let dict = PyDict::new(py);
-    for (name, value) in scenario_metrics(metrics) {
-        dict.set_item(name, value.filter(|v| v.is_finite()))?;
-    }
-    Ok(dict)
-}
-
+/// The solver's counts and the wall time under the names of `ema simulate --json`.
 fn statistics_dict<'py>(py: Python<'py>, report: &RunReport) -> PyResult<Bound<'py, PyDict>> {
-    let s = report.statistics;
-    let dict = PyDict::new(py);
-    dict.set_item("steps", s.accepted_steps)?;
-    dict.set_item("rejected_steps", s.rejected_steps)?;
-    dict.set_item("rhs_evaluations", s.rhs_evaluations)?;
-    dict.set_item("jacobian_evaluations", s.jacobian_evaluations)?;
-    dict.set_item("factorisations", s.factorisations)?;
-    dict.set_item("sparse_factorisations", s.sparse_factorisations)?;
+    let dict = document_dict(py, &report.statistics)?;
     dict.set_item("wall_time_s", report.wall_time_s)?;
     Ok(dict)
 }
@@ -306,10 +287,10 @@ pub(crate) fn _simulate<'py>(
     let time: Bound<'py, PyArray1<f64>> = columns.time.into_pyarray(py);
     let chains = PyDict::new(py);
     for (chain, metrics) in &run.chains {
-        chains.set_item(chain, metrics_dict(py, metrics)?)?;
+        chains.set_item(chain, document_dict(py, metrics)?)?;
     }
     (
-        metrics_dict(py, &run.report.metrics)?,
+        document_dict(py, &run.report.metrics)?,
         statistics_dict(py, &run.report)?,
         time,
         series,

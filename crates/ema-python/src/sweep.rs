@@ -1,10 +1,11 @@
 //! `ema.sweep`: one or two parameters over values, in parallel, as the rows of `ema sweep`.
 
+use crate::documents::document_dict;
 use crate::error::{invalid, to_py};
 use crate::interrupt::interruptible;
 use crate::model;
 use crate::simulate::simulation_options;
-use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, row_metrics, run_design_sweep};
+use ema_system::sweep::{SweepAxis, SweepOptions, SweepScenario, run_design_sweep};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -77,19 +78,15 @@ pub(crate) fn sweep<'py>(
     .map_err(to_py)?;
     let list = PyList::empty(py);
     for row in rows {
-        let dict = PyDict::new(py);
+        // The point's metrics as `ema sweep --json` has them, under the axes' own keys.
+        let dict = match &row.outcome {
+            Ok(result) => document_dict(py, result)?,
+            Err(_) => PyDict::new(py),
+        };
         for (axis, value) in axes.iter().zip(&row.values) {
             dict.set_item(&axis.key, value)?;
         }
-        match &row.outcome {
-            Ok(result) => {
-                for (name, value) in row_metrics(result) {
-                    dict.set_item(name, value)?;
-                }
-                dict.set_item("error", py.None())?;
-            }
-            Err(message) => dict.set_item("error", message)?,
-        }
+        dict.set_item("error", row.outcome.as_ref().err())?;
         list.append(dict)?;
     }
     Ok(list)

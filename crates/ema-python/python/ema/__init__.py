@@ -441,8 +441,10 @@ def fit(
     Returns a dict of the fields ``ema fit --json`` prints — ``estimates`` (per key:
     ``value``, ``std_error``, ``ci95_low``, ``ci95_high``, ``start``, ``bounds``),
     ``correlation`` (``keys``, ``matrix``), ``residual_rms`` and ``weights`` per channel,
-    ``converged``, ``stop_reason``, ``iterations``, ``simulations``, ``wall_time_s``,
-    ``warnings`` — with ``time``, ``measured`` and ``fitted`` (per channel) as numpy arrays,
+    ``converged``, ``stop_reason``, ``iterations``, ``simulations``, ``sensitivity_runs``,
+    ``wall_time_s``, ``warnings``, ``evaluation_path``; a number that is not finite (the
+    standard error of a key the data do not inform) is None, as it is ``null`` there — with
+    ``time``, ``measured`` and ``fitted`` (per channel) as numpy arrays,
     ``parameter_file`` (the fitted parameter sets as TOML, what ``--out-params`` writes) and
     ``params``, the shared parameter set with the estimates in. A fit that does not converge is
     returned with ``converged`` False and why it stopped; bad input raises ``EmaError``.

@@ -160,7 +160,8 @@ def modes(
 ) -> Dict[str, Any]:
     """``structural`` and ``closed_loop``: lists of mode records (``freq_hz``,
     ``damping_ratio``, ``damped_freq_hz``, ``participation``); ``real_poles``,
-    ``series_formula_hz``, ``structural_stable``, ``closed_loop_stable``."""
+    ``series_formula_hz``, ``structural_stable``, ``closed_loop_stable``, ``unstable_poles``
+    (``structural`` and ``closed_loop``: the growing eigenvalues, ``re`` and ``im``)."""
 
 def bode(
     params: Subject,
@@ -199,7 +200,8 @@ def sweep(
     method: Optional[str] = None,
     threads: Optional[int] = None,
 ) -> List[Dict[str, Any]]:
-    """One record per grid point (the swept values, the metrics, ``error``)."""
+    """One record per grid point (the swept values, the metrics as ``ema sweep --json`` has
+    them, None where one is not finite, and ``error``)."""
 
 def read_tolerances(text: str) -> Dict[str, Dict[str, Any]]: ...
 def _monte_carlo_batch(
