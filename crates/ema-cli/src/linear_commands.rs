@@ -6,7 +6,7 @@ use ema_solver::linear::{BodePoint, ModalAnalysis, Mode, log_space};
 use ema_system::EmaError;
 use ema_system::analysis::{self, KeptEffects};
 use ema_system::documents::ModesSummary;
-use ema_system::error::format_number;
+use ema_system::error::{count_poles, format_number};
 use ema_system::linear::{BodeReport, LinearOptions, OUTPUTS};
 
 /// Options of the linearisation shared by the linear commands.
@@ -92,19 +92,6 @@ fn eigenvalue_text(re: f64, im: f64) -> String {
         format_number(re)
     } else {
         format!("{} ± {}i", format_number(re), format_number(im.abs()))
-    }
-}
-
-/// "1 pole", "2 poles", …, from the imaginary parts of the unstable eigenvalues, counting a
-/// complex pair (given by its `Im λ > 0` member) as two.
-fn count_poles(imaginary_parts: impl Iterator<Item = f64>) -> String {
-    let count: usize = imaginary_parts
-        .map(|im| if im == 0.0 { 1 } else { 2 })
-        .sum();
-    if count == 1 {
-        "1 pole".to_owned()
-    } else {
-        format!("{count} poles")
     }
 }
 
