@@ -40,169 +40,26 @@
 //! assert!(pair.check_key_acts("prsm.clearance").is_err(), "the shared set's screw is no part's");
 //! # Ok::<(), ema_system::EmaError>(())
 //! ```
+//!
+//! One file per concept: this one holds the design and how it is built; `chain_context` what
+//! a declaration declares its chains through, `declared` what a build gives (the model and
+//! its chains) and `reference` the reference EMA's declaration.
 
-use crate::chain::{ChainConnections, ChainHandle, DriveChain};
+mod chain_context;
+mod declared;
+mod reference;
+
+pub use chain_context::ChainContext;
+pub use declared::{ChainKind, DeclaredChain, DeclaredModel};
+use reference::reference_declaration;
+pub use reference::{ReferenceHandles, declare_reference};
+
 use crate::error::EmaError;
 use crate::faults::{FaultKind, FaultSchedule};
 pub use crate::parameter_sets::ParameterSets;
 use crate::parameters::EmaParameters;
-use crate::scenario::MetricNames;
-use ema_solver::model::{Model, ModelBuilder, ModelError, Quantity, Signal, TranslationalNode};
-use ema_solver::ports::Force;
-use ema_structure::{AerodynamicConnections, AerodynamicLoad};
+use ema_solver::model::{Model, ModelBuilder, Quantity};
 use std::sync::Arc;
-
-/// A chain with a gear, or a direct drive (the motor on the screw).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ChainKind {
-    /// Motor, gear, screw.
-    Geared,
-    /// Motor on the screw; the set's `gear` section is not read.
-    DirectDrive,
-}
-
-/// What a declaration declares its drive chains through: their parameter sets, the faults
-/// addressed to them and whether the run models the winding's heating; it records each chain.
-#[derive(Debug)]
-pub struct ChainContext<'a> {
-    parameters: &'a ParameterSets,
-    faults: &'a FaultSchedule,
-    chains: Vec<DeclaredChain>,
-}
-
-impl ChainContext<'_> {
-    /// The parameter set of `scope` (`""`: the shared set).
-    ///
-    /// # Errors
-    /// [`ModelError::UnknownName`] for a set the design does not have.
-    pub fn parameters(&self, scope: &str) -> Result<&EmaParameters, ModelError> {
-        self.parameters
-            .get(scope)
-            .map_err(|_| ModelError::UnknownName {
-                name: format!("{scope} (as a parameter set)"),
-                suggestion: crate::error::nearest(scope, self.parameters.scopes()),
-            })
-    }
-
-    /// Declares, in `m`'s current scope, the drive chain of the parameter set `set` with the
-    /// faults addressed to that scope, and records it. Declare it at the top level for the
-    /// reference's names (`motor_current`), inside `m.scoped("left", …)` for `left.…`.
-    ///
-    /// # Errors
-    /// A parameter out of range or an unknown set; a declaration error.
-    pub fn drive_chain(
-        &mut self,
-        m: &mut ModelBuilder,
-        set: &str,
-        kind: ChainKind,
-        connections: ChainConnections,
-    ) -> Result<ChainHandle, ModelError> {
-        let parameters = *self.parameters(set)?;
-        let scope = m.current_scope();
-        let target = (!scope.is_empty()).then_some(scope.as_str());
-        let faults = self.faults.on_chain(target);
-        let mut chain = DriveChain::new(&parameters).with_faults(faults.clone());
-        if kind == ChainKind::DirectDrive {
-            chain = chain.direct_drive();
-        }
-        let owns_surface = connections.surface.is_none();
-        let first_part = m.part_count();
-        // Its parts read their parameters from `set`: their keys are that set's.
-        let handle = m
-            .reading_set(set, |m| m.add("", chain, connections))
-            .map_err(|e| scope_parameter_error(e, set))?;
-        self.chains.push(DeclaredChain {
-            parts: first_part..m.part_count(),
-            owns_surface,
-            scope,
-            set: set.to_owned(),
-            kind,
-            handle,
-            faults,
-            parameters,
-        });
-        Ok(handle)
-    }
-}
-
-/// A parameter error of the set `set` with its key scoped (`right.prsm.lead`).
-fn scope_parameter_error(error: ModelError, set: &str) -> ModelError {
-    match error {
-        ModelError::Parameter(p) if !set.is_empty() && !p.key.starts_with(&format!("{set}.")) => {
-            ModelError::Parameter(ema_solver::ParameterError {
-                key: format!("{set}.{}", p.key),
-                ..p
-            })
-        }
-        other => other,
-    }
-}
-
-/// A drive chain of a built model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DeclaredChain {
-    /// Its scope's path (`left`; empty for a chain at the top level).
-    pub scope: String,
-    /// The parameter set it was declared from.
-    pub set: String,
-    /// Geared or direct.
-    pub kind: ChainKind,
-    /// Whether it declared its own surface (`structure.surface_inertia / surface_arm²`).
-    pub owns_surface: bool,
-    /// The declaration indices of its parts ([`Model::evaluation_positions`] finds them).
-    pub parts: std::ops::Range<usize>,
-    /// Its handles.
-    pub handle: ChainHandle,
-    /// The faults it carries (their targets dropped).
-    pub faults: FaultSchedule,
-    /// Its parameters, as declared (with the heating on in a mission).
-    pub parameters: EmaParameters,
-}
-
-impl DeclaredChain {
-    /// Its name as messages and tables show it (`left`; `chain` for the top level's).
-    pub fn label(&self) -> &str {
-        if self.scope.is_empty() {
-            "chain"
-        } else {
-            &self.scope
-        }
-    }
-
-    /// `local` in its scope (`left.rod_position`).
-    pub fn name(&self, local: &str) -> String {
-        if self.scope.is_empty() {
-            local.to_owned()
-        } else {
-            format!("{}.{local}", self.scope)
-        }
-    }
-
-    /// The quantities its metrics read: its surface's travel, its rod, motor current and
-    /// speed, named as `model` names them.
-    ///
-    /// # Errors
-    /// A handle the model does not name (not from this model).
-    pub fn metric_names(&self, model: &Model) -> Result<MetricNames, EmaError> {
-        let state = |node: TranslationalNode| -> Result<String, EmaError> {
-            node.position_state()
-                .and_then(|s| model.state_names().get(s.index()).cloned())
-                .ok_or_else(|| EmaError::InvalidOption {
-                    name: "metric state".into(),
-                    value: self.label().to_owned(),
-                    allowed: "a chain whose nodes are states of the model".into(),
-                })
-        };
-        let named = |id: usize| model.state_names().get(id).cloned();
-        let h = &self.handle;
-        Ok(MetricNames {
-            surface_position: state(h.surface)?,
-            rod_position: state(h.rod)?,
-            current: named(h.motor.current.index()).unwrap_or_default(),
-            motor_speed: named(h.motor.rotor.speed_state().index()).unwrap_or_default(),
-        })
-    }
-}
 
 /// How a design is built for a run.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -217,81 +74,6 @@ pub struct BuildOptions {
     /// terminal, bus and surface powers), with this efficiency of the drive from the DC bus
     /// to the terminals, in (0, 1].
     pub meters: Option<f64>,
-}
-
-/// A built design: the model and what it is made of.
-#[derive(Debug, Clone)]
-pub struct DeclaredModel {
-    /// The model.
-    pub model: Model,
-    /// Its drive chains, in declaration order.
-    pub chains: Vec<DeclaredChain>,
-    /// The faults, each with its target resolved (a chain fault without a target moved to
-    /// the only chain).
-    pub faults: FaultSchedule,
-    /// The parameter sets it was built from (with the heating on where the run asked).
-    pub parameters: ParameterSets,
-}
-
-impl DeclaredModel {
-    /// The chain of scope `scope`.
-    ///
-    /// # Errors
-    /// An unknown scope, with the nearest.
-    pub fn chain(&self, scope: &str) -> Result<&DeclaredChain, EmaError> {
-        self.chains
-            .iter()
-            .find(|c| c.scope == scope)
-            .ok_or_else(|| {
-                EmaError::Model(ModelError::UnknownName {
-                    name: format!("{scope} (as a drive chain)"),
-                    suggestion: crate::error::nearest(
-                        scope,
-                        self.chains.iter().map(|c| c.scope.as_str()),
-                    ),
-                })
-            })
-    }
-
-    /// The name of the part that owns `chain`'s surface (its kinetic energy store), as the
-    /// modal participation names it (`surface`, `inboard_panel`).
-    pub fn surface_part(&self, chain: &DeclaredChain) -> Option<String> {
-        let velocity = chain.handle.surface.velocity_state()?;
-        self.model
-            .energy_stores()
-            .into_iter()
-            .find_map(|(name, store)| match store {
-                ema_solver::model::EnergyStore::Kinetic { velocity: v, .. } if v == velocity => {
-                    Some(name)
-                }
-                _ => None,
-            })
-    }
-
-    /// The article's series-formula estimate of the surface mode, `√(Keq/ms)/2π` (Hz), for a
-    /// model of one chain that owns its surface; `None` otherwise (the formula is one chain's).
-    pub fn series_formula_hz(&self) -> Option<f64> {
-        match self.chains.as_slice() {
-            [chain] if chain.owns_surface => {
-                crate::series_formula::series_formula_hz(&chain.parameters).ok()
-            }
-            _ => None,
-        }
-    }
-
-    /// The first chain (the metrics' default).
-    ///
-    /// # Errors
-    /// A model without a drive chain.
-    pub fn first_chain(&self) -> Result<&DeclaredChain, EmaError> {
-        self.chains.first().ok_or_else(|| EmaError::InvalidOption {
-            name: "model".into(),
-            value: "no drive chain".into(),
-            allowed: "a model with at least one drive chain (declared with \
-                      `ChainContext::drive_chain`)"
-                .into(),
-        })
-    }
 }
 
 /// The declaration of a design: it declares the model into the builder, and its drive chains
@@ -314,58 +96,6 @@ impl std::fmt::Debug for Design {
             .field("parameters", &self.parameters)
             .finish_non_exhaustive()
     }
-}
-
-/// The reference EMA's declaration (see [`crate::actuator::reference_model`]).
-fn reference_declaration(m: &mut ModelBuilder, cx: &mut ChainContext<'_>) -> Result<(), EmaError> {
-    declare_reference(m, cx).map(|_| ())
-}
-
-/// What the reference's declaration gives the parts declared after it.
-#[derive(Debug, Clone, Copy)]
-pub struct ReferenceHandles {
-    /// The drive chain's handles (its surface: `chain.surface`).
-    pub chain: ChainHandle,
-    /// The aerodynamic load's force on the surface.
-    pub aero_force: Signal<Force>,
-}
-
-/// Declares the reference topology into `m` through `cx` (so that a run's faults, heating and
-/// meter reach its chain): the inputs `position_command`, `command_rate` and
-/// `external_force`, the geared drive chain of the shared set owning its surface, the
-/// aerodynamic load on that surface, and the alias `current` for `motor_current`.
-///
-/// # Errors
-/// A parameter out of range; a declaration error.
-pub fn declare_reference(
-    m: &mut ModelBuilder,
-    cx: &mut ChainContext<'_>,
-) -> Result<ReferenceHandles, EmaError> {
-    let parameters = *cx.parameters("")?;
-    let position_command = m.input("position_command");
-    let command_rate = m.input("command_rate");
-    let external_force = m.input("external_force");
-    let chain = cx.drive_chain(
-        m,
-        "",
-        ChainKind::Geared,
-        ChainConnections {
-            position_command,
-            command_rate,
-            surface: None,
-        },
-    )?;
-    let aero_force = m.add(
-        "aero",
-        AerodynamicLoad::of_parameter(parameters.structure.aero_stiffness)?,
-        AerodynamicConnections {
-            surface: chain.surface,
-            external_force,
-            constant_external_force: parameters.load.external_force,
-        },
-    )?;
-    m.alias("current", "motor_current");
-    Ok(ReferenceHandles { chain, aero_force })
 }
 
 impl Design {
