@@ -6,6 +6,10 @@
 //! type before anything is opened. A regular file on a stalled network mount can still be
 //! slow: every read is checked against [`MAX_READ_SECONDS`].
 
+mod csv_records;
+
+pub(crate) use csv_records::{csv_error_reason, limited_csv_reader, next_record};
+
 use crate::error::EmaError;
 use std::io::Read;
 use std::path::Path;

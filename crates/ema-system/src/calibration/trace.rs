@@ -10,8 +10,8 @@
 //! ([`Trace::columns_for`]): a name the model has neither as an input nor as a quantity is
 //! refused with the nearest it has.
 
-use crate::command::{csv_error_reason, limited_csv_reader, next_record};
 use crate::error::{EmaError, format_number, shown};
+use crate::input::{csv_error_reason, limited_csv_reader, next_record};
 use ema_solver::model::{Model, Quantity};
 use std::io::Read;
 

@@ -19,8 +19,9 @@
 //! # Ok::<(), ema_system::gust::GustFileError>(())
 //! ```
 
-use crate::command::{ProfileTable, next_record};
+use crate::command::ProfileTable;
 use crate::error::{EmaError, format_number};
+use crate::input::next_record;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
