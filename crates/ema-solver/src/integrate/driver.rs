@@ -27,7 +27,7 @@ pub(super) const STRETCH: f64 = 1.01;
 const TINY_STEP: f64 = 1e-300;
 
 /// Options of an adaptive method: its tolerances, step limits and budgets (Dormand–Prince's;
-/// the implicit methods' options hold the same ones, see `dense.rs`).
+/// the implicit methods' options hold the same ones, see `dense/options.rs`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AdaptiveOptions {
     /// Relative tolerance (finite, > 0).
