@@ -69,7 +69,8 @@ impl From<BodeChart> for Chart {
     }
 }
 
-/// The directory, relative to the report's, where [`Document::write`] puts chart files.
+/// The directory, relative to the report's, where [`Document::write`](super::Document::write)
+/// puts chart files.
 pub const FIGURE_DIRECTORY: &str = "figures";
 
 /// The path of a chart's file relative to the report's directory.

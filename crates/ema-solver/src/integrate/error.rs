@@ -57,7 +57,8 @@ pub enum SolverError {
         /// The budget.
         max_steps: usize,
     },
-    /// The run was stopped by [`interrupt::request`] (Ctrl-C in Python, a signal).
+    /// The run was stopped by [`interrupt::request`](super::interrupt::request) (Ctrl-C in Python,
+    /// a signal).
     #[error("interrupted at t = {time} s (last step {step} s)")]
     Interrupted {
         /// Time reached, s.

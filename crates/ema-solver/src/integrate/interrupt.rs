@@ -1,7 +1,7 @@
-//! Stopping every run of the process from outside: a caller that must honour Ctrl-C (the
-//! Python bindings) or a signal requests it, every integration in progress then fails with
-//! [`SolverError::Interrupted`](super::SolverError::Interrupted) within 256 steps, and so does every one started until the
-//! request is withdrawn.
+//! Stopping every run of the process from outside: a caller that must honour Ctrl-C (the Python
+//! bindings) or a signal requests it, every integration in progress then fails with
+//! [`SolverError::Interrupted`](super::SolverError::Interrupted) within 256 steps, and so does
+//! every one started until the request is withdrawn.
 //!
 //! It is process-wide because the runs to stop are on threads the requester does not know
 //! (rayon's workers of a sweep or a Monte Carlo study); a request is an event for the whole

@@ -1,5 +1,5 @@
-//! Time integration of an [`OdeSystem`](crate::system::OdeSystem): the problem, the sampling, the observer, the errors,
-//! and the methods.
+//! Time integration of an [`OdeSystem`](crate::system::OdeSystem): the problem, the sampling, the
+//! observer, the errors, and the methods.
 //!
 //! Problems are kept apart from solvers: a [`Problem`] says what to integrate (time span,
 //! initial state, breakpoints where the right-hand side is discontinuous); an [`Integrator`]
@@ -16,7 +16,8 @@
 //! [`Resumable`]: [`Integrator::start`] gives one, and [`Integrator::solve`] is the one loop
 //! over it (breakpoints, restarts, sampling). [`Rosenbrock`] adds its step spreading,
 //! factorisation hold and step ceiling through the shared stepper's hooks. The
-//! `dense` module holds the Jacobian (exact from [`OdeSystem::jacobian`](crate::system::OdeSystem::jacobian) or by forward
+//! `dense` module holds the Jacobian (exact from
+//! [`OdeSystem::jacobian`](crate::system::OdeSystem::jacobian) or by forward
 //! differences) and the iteration matrix `I − γhJ`, inverted in place by Gauss–Jordan
 //! elimination or, for a large model whose states couple to few others, factorised by faer's
 //! sparse LU (the `sparse` module; [`LinearSolver`] chooses, the statistics say which ran);

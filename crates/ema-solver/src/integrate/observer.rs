@@ -5,9 +5,9 @@ pub trait Observer {
     /// Called once per sample with the time and the state there.
     fn observe(&mut self, time: f64, state: &[f64]);
 
-    /// Called, with [`Sampling::UniformAndSteps`] only, with the end of every accepted step
-    /// that is not also a grid point (so no time is shown twice). By default it is ignored:
-    /// an observer that wants the step ends overrides it.
+    /// Called, with [`Sampling::UniformAndSteps`](super::Sampling::UniformAndSteps) only, with the
+    /// end of every accepted step that is not also a grid point (so no time is shown twice). By
+    /// default it is ignored: an observer that wants the step ends overrides it.
     fn observe_step(&mut self, time: f64, state: &[f64]) {
         let _ = (time, state);
     }

@@ -15,7 +15,7 @@ pub struct Statistics {
     pub jacobian_evaluations: usize,
     /// Factorisations of the iteration matrix `I − γhJ` (implicit methods only).
     pub factorisations: usize,
-    /// Of those, the factorisations by the sparse LU (see [`LinearSolver`]).
+    /// Of those, the factorisations by the sparse LU (see [`LinearSolver`](super::LinearSolver)).
     pub sparse_factorisations: usize,
     /// Evaluations of a sensitivity equation's right-hand side
     /// ([`crate::system::OdeSystem::sensitivity_rhs`], one per parameter and stage

@@ -18,8 +18,8 @@ use std::sync::Mutex;
 ///   is written and the link is kept. A dangling link is refused: what it names may be
 ///   anything by the time it is written, and creating files through links is how a
 ///   mistyped link or a planted one destroys a file elsewhere.
-/// * [`RunInputs::create`](super::RunInputs::create) refuses, in addition, a destination that is one of the run's
-///   inputs; every command writes through it.
+/// * [`RunInputs::create`](super::RunInputs::create) refuses, in addition, a destination that is
+///   one of the run's inputs; every command writes through it.
 /// * The temporary file, `.NAME.PID.N.tmp` in the same directory (NAME shortened when the
 ///   whole would exceed [`MAX_FILE_NAME_BYTES`]), is removed when the `AtomicFile` is
 ///   dropped without [`AtomicFile::commit`] (an error, a panic that unwinds), or by

@@ -43,7 +43,8 @@ pub struct DivergenceWatch<O> {
 }
 
 impl<O: Observer> DivergenceWatch<O> {
-    /// Watches the states of `bounds` ([`state_bounds`]) while `inner` observes.
+    /// Watches the states of `bounds` ([`state_bounds`](super::state_bounds)) while `inner`
+    /// observes.
     pub fn new(bounds: Vec<StateBound>, inner: O) -> Self {
         let size = bounds.iter().map(|b| b.index + 1).max().unwrap_or(0);
         let mut limits = vec![f64::INFINITY; size];

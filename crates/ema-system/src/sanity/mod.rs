@@ -2,9 +2,10 @@
 //! stable, a largest step that cannot finish), what stops it as *diverged* (a state far beyond
 //! any plausible bound), and which results are not results (non-finite metrics).
 //!
-//! The bounds are looked up by state name ([`OdeSystem::state_name`]), not by position, so
-//! that they follow the model's layout whatever it becomes; a state whose name has no bound
-//! is not checked.
+//! The bounds are looked up by state name
+//! ([`OdeSystem::state_name`](ema_solver::system::OdeSystem::state_name)), not by position, so that
+//! they follow the model's layout whatever it becomes; a state whose name has no bound is not
+//! checked.
 //!
 //! One file per concept: `bounds` (the states' bounds), `divergence` (the watch that stops a
 //! run beyond them), `rk4_stability` (the largest stable fixed step), `run_checks` (what is

@@ -9,7 +9,8 @@ use crate::integrate::sparse::SparseLu;
 pub enum LinearSolver {
     /// The dense inverse for fewer than [`SPARSE_MIN_STATES`] states or when more than
     /// [`SPARSE_MAX_DENSITY`] of the first Jacobian's entries are non-zero; the sparse LU
-    /// otherwise. [`Statistics::sparse_factorisations`](super::Statistics) says which ran.
+    /// otherwise. [`Statistics::sparse_factorisations`](crate::integrate::Statistics) says which
+    /// ran.
     #[default]
     Automatic,
     /// `W⁻¹` by Gauss–Jordan elimination: a solve is one matrix–vector product.
