@@ -28,8 +28,7 @@
 use crate::faults::{FaultKind, FaultSchedule};
 use crate::parameters::EmaParameters;
 use ema_control::{
-    Activation, CascadeController, ControllerConnections, ControllerFaults, ControllerSignals,
-    LimitFactor, PlantScaling,
+    CascadeController, ControllerConnections, ControllerFaults, ControllerSignals, PlantScaling,
 };
 use ema_motor::{
     Motor, MotorHandle, WindingCondition, WindingConnections, WindingHandle, WindingSignals,
@@ -135,18 +134,8 @@ pub struct ChainHandle {
 /// fault: the driver sets them from time ([`crate::stimulus::ModelInputs`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ChainFaultInputs {
-    /// The position sensor's offset, m (bias and drift).
-    pub position_offset: Option<Input<Length>>,
-    /// The position sensor's freeze, 0 or 1.
-    pub position_frozen: Option<Input<Activation>>,
-    /// The force sensor's offset, N.
-    pub force_offset: Option<Input<Force>>,
-    /// The force sensor's freeze (0 or 1) and the reading it holds, N.
-    pub force_frozen: Option<(Input<Activation>, Input<Force>)>,
-    /// The factor on the current limit.
-    pub current_limit_factor: Option<Input<LimitFactor>>,
-    /// The factor on the voltage limit.
-    pub voltage_limit_factor: Option<Input<LimitFactor>>,
+    /// The controller's: its sensors' offsets and freezes, the factors on its limits.
+    pub controller: ControllerFaults,
     /// The jam's activation, 0 or 1.
     pub jam: Option<Input<ema_prsm::jam::Activation>>,
     /// The lost phase's activation, 0 or 1.
@@ -342,12 +331,7 @@ impl Component for DriveChain {
             _ => None,
         };
         let fault_inputs = ChainFaultInputs {
-            position_offset: controller_faults.position_offset,
-            position_frozen: controller_faults.position_frozen,
-            force_offset: controller_faults.force_offset,
-            force_frozen: controller_faults.force_frozen,
-            current_limit_factor: controller_faults.current_limit_factor,
-            voltage_limit_factor: controller_faults.voltage_limit_factor,
+            controller: controller_faults,
             jam: jam_activation,
             phase_loss,
         };

@@ -181,24 +181,27 @@ impl ModelInputs {
                 }
             };
             bind(
-                f.position_offset.map(|i| i.index()),
+                f.controller.position_offset.map(|i| i.index()),
                 FaultInput::PositionOffset,
             )?;
             bind(
-                f.position_frozen.map(|i| i.index()),
+                f.controller.position_frozen.map(|i| i.index()),
                 FaultInput::PositionFrozen,
             )?;
-            bind(f.force_offset.map(|i| i.index()), FaultInput::ForceOffset)?;
-            if let Some((frozen, held)) = f.force_frozen {
+            bind(
+                f.controller.force_offset.map(|i| i.index()),
+                FaultInput::ForceOffset,
+            )?;
+            if let Some((frozen, held)) = f.controller.force_frozen {
                 bind(Some(frozen.index()), FaultInput::ForceFrozen)?;
                 bind(Some(held.index()), FaultInput::ForceHeld)?;
             }
             bind(
-                f.current_limit_factor.map(|i| i.index()),
+                f.controller.current_limit_factor.map(|i| i.index()),
                 FaultInput::CurrentLimitFactor,
             )?;
             bind(
-                f.voltage_limit_factor.map(|i| i.index()),
+                f.controller.voltage_limit_factor.map(|i| i.index()),
                 FaultInput::VoltageLimitFactor,
             )?;
             bind(f.jam.map(|i| i.index()), FaultInput::Jam)?;
