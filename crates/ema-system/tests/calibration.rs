@@ -3,6 +3,9 @@
 //! 30–60 % away, for three seeds of the noise.
 #![allow(clippy::unwrap_used)]
 
+mod doc_figures;
+
+use doc_figures::{Doc, Printed, figures_in};
 use ema_system::calibration::inputs::TraceInputs;
 use ema_system::calibration::simulation::TraceModel;
 use ema_system::calibration::study::STUDY_KEYS;
@@ -92,10 +95,40 @@ fn sensitivities_match_central_differences_of_whole_runs() {
 /// to 2 %.
 #[test]
 fn four_keys_started_30_to_60_percent_away_are_recovered_for_three_seeds() {
+    let page = Doc::read("studies.md");
+    let table = page
+        .text()
+        .split("| seed | viscous friction |")
+        .nth(1)
+        .expect("docs/studies.md's table of the calibration study");
+    let row = |first: &str| {
+        table
+            .lines()
+            .find(|line| line.starts_with(&format!("| {first} |")))
+            .unwrap_or_else(|| panic!("docs/studies.md: no row `{first}` in the study's table"))
+    };
+    // Each key's relative standard error over the seeds, for the table's last row.
+    let mut relative_errors = vec![Vec::new(); STUDY_KEYS.len()];
     for seed in 1..=3 {
         let study = run_calibration_study(&EmaParameters::default(), seed).unwrap();
         let report = &study.report;
         assert!(report.converged, "seed {seed}: {}", report.stop_reason);
+        // The page's row: the seed, then each key's error (%) and its z.
+        let printed = figures_in(row(&seed.to_string()));
+        assert_eq!(
+            printed.len(),
+            1 + 2 * report.estimates.len(),
+            "seed {seed}'s row"
+        );
+        for (k, (estimate, (key, true_value))) in
+            report.estimates.iter().zip(&study.trace.truth).enumerate()
+        {
+            let error = estimate.value / true_value - 1.0;
+            let z = (estimate.value - true_value) / estimate.std_error;
+            printed[1 + 2 * k].check(&format!("seed {seed}, {key}: error, %"), 100.0 * error);
+            printed[2 + 2 * k].check(&format!("seed {seed}, {key}: z"), z);
+            relative_errors[k].push(100.0 * estimate.std_error / estimate.value);
+        }
         for (estimate, (key, true_value)) in report.estimates.iter().zip(&study.trace.truth) {
             assert_eq!(&estimate.key, key);
             let error = estimate.value / true_value - 1.0;
@@ -115,5 +148,17 @@ fn four_keys_started_30_to_60_percent_away_are_recovered_for_three_seeds() {
                 assert_eq!(key, "prsm.coulomb_torque");
             }
         }
+    }
+    // The last row: each key's relative standard error over the seeds, `a %` or `a–b %`.
+    let cells: Vec<&str> = row("relative standard error").split('|').collect();
+    for (k, spread) in relative_errors.iter().enumerate() {
+        let cell = cells[2 + k].trim().trim_end_matches('%').trim();
+        let (low, high) = cell.split_once('–').unwrap_or((cell, cell));
+        let (smallest, largest) = spread
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &e| (a.min(e), b.max(e)));
+        let what = format!("{}'s relative standard error, %", STUDY_KEYS[k]);
+        Printed::parse(low).unwrap().check(&what, smallest);
+        Printed::parse(high).unwrap().check(&what, largest);
     }
 }
