@@ -1,5 +1,5 @@
-//! Parameter validation shared by every block: one error type that names the parameter, its
-//! value and the allowed range.
+//! The checks of a parameter's value shared by every block, and the one error type that names
+//! the parameter, its value and the allowed range.
 
 use thiserror::Error;
 
