@@ -4,7 +4,7 @@
 use core::f64::consts::PI;
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_in_left_open, check_non_negative, check_positive};
+use ema_solver::params::{Field, Range, Section, Unit, check_in_left_open, check_positive};
 use serde::{Deserialize, Serialize};
 
 use crate::sensor::PositionSensor;
@@ -12,25 +12,26 @@ use crate::sensor::PositionSensor;
 /// Gains, limits and options of the cascade controller, all SI.
 ///
 /// Deserialised from the `[controller]` table of the parameter file: every key is optional (a
-/// missing key keeps its default) and an unknown key is an error.
-/// [`ControllerParameters::validate`] checks the ranges; [`crate::CascadeController::new`]
+/// missing key keeps its default) and an unknown key is an error. Each field's unit, range and
+/// meaning are declared once, in [`Section::FIELDS`]; [`ControllerParameters::validate`] checks
+/// them; [`crate::CascadeController::new`]
 /// calls it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerParameters {
-    /// Position-loop gain Kp, rad/s of motor-speed demand per m of position error (> 0).
+    /// Position-loop gain Kp: motor-speed demand per position error.
     pub position_gain: f64,
-    /// Speed-loop proportional gain Kv, A per rad/s of speed error (≥ 0).
+    /// Speed-loop proportional gain Kv: current demand per speed error.
     pub speed_kp: f64,
-    /// Speed-loop integral gain Kvi, A/s per rad/s of speed error, i.e. A/rad (≥ 0).
+    /// Speed-loop integral gain Kvi: current demand rate per speed error.
     pub speed_ki: f64,
-    /// Current-loop proportional gain Kip, V/A (≥ 0).
+    /// Current-loop proportional gain Kip.
     pub current_kp: f64,
-    /// Current-loop integral gain Kii, V/(A·s) (≥ 0).
+    /// Current-loop integral gain Kii.
     pub current_ki: f64,
-    /// Drive voltage limit Vmax, V: the voltage is clamped to ±Vmax (> 0).
+    /// Drive voltage limit Vmax: the voltage is clamped to ±Vmax.
     pub voltage_limit: f64,
-    /// Current-demand limit Imax, A: the demand is clamped to ±Imax (> 0).
+    /// Current-demand limit Imax: the demand is clamped to ±Imax.
     pub current_limit: f64,
     /// The position feedback: motor resolver or LVDT.
     pub position_sensor: PositionSensor,
@@ -39,7 +40,7 @@ pub struct ControllerParameters {
     /// Adds the low-pass-filtered transmission force, converted to current, to the current
     /// demand (the article's friction compensation).
     pub force_feedback: bool,
-    /// Cut-off frequency f_F of the force-feedback low-pass filter, Hz (> 0).
+    /// Cut-off frequency f_F of the force-feedback low-pass filter.
     pub force_filter_hz: f64,
 }
 
@@ -66,80 +67,114 @@ impl Default for ControllerParameters {
     }
 }
 
-/// Each field's key within the `[controller]` table, with its unit and meaning, in declaration
-/// order.
-const DESCRIPTIONS: &[(&str, &str)] = &[
-    (
-        "position_gain",
-        "rad/(s·m), position-loop gain Kp: motor-speed demand per m of error (article: 143 per mm)",
-    ),
-    (
-        "speed_kp",
-        "A·s/rad, speed-loop proportional gain Kv: current demand per rad/s of speed error",
-    ),
-    (
-        "speed_ki",
-        "A/rad, speed-loop integral gain Kvi (0 = proportional loop, as in the article)",
-    ),
-    ("current_kp", "V/A, current-loop proportional gain Kip"),
-    ("current_ki", "V/(A·s), current-loop integral gain Kii"),
-    (
-        "voltage_limit",
-        "V, drive voltage limit: V is clamped to ±limit",
-    ),
-    (
-        "current_limit",
-        "A, current-demand limit: the demand is clamped to ±limit",
-    ),
-    (
-        "position_sensor",
-        "\"motor\" (resolver, x = r·θm) or \"lvdt\" (rod relative to housing, x = xr − xh)",
-    ),
-    (
-        "velocity_feedforward",
-        "true/false, add the command's slope / r to the speed demand",
-    ),
-    (
-        "force_feedback",
-        "true/false, add the filtered transmission force · r/(η·Kt) to the current demand",
-    ),
-    (
-        "force_filter_hz",
-        "Hz, cut-off of the force-feedback first-order low-pass",
-    ),
-];
+impl Section for ControllerParameters {
+    const NAME: &'static str = "controller";
+    // A zero position gain would leave the position uncontrolled, so it must be positive,
+    // whereas any single inner gain may be zero (a P-only or I-only loop).
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::noted(
+            "article: 143 per mm",
+            Field::number(
+                "position_gain",
+                Unit::of("rad/(s·m)"),
+                Range::POSITIVE,
+                "position-loop gain Kp: motor-speed demand per m of error",
+                |p| p.position_gain,
+                |p, v| p.position_gain = v,
+            ),
+        ),
+        Field::number(
+            "speed_kp",
+            Unit::of("A·s/rad"),
+            Range::NON_NEGATIVE,
+            "speed-loop proportional gain Kv: current demand per rad/s of speed error",
+            |p| p.speed_kp,
+            |p, v| p.speed_kp = v,
+        ),
+        Field::number(
+            "speed_ki",
+            Unit::of("A/rad"),
+            Range::NON_NEGATIVE,
+            "speed-loop integral gain Kvi (0 = proportional loop, as in the article)",
+            |p| p.speed_ki,
+            |p, v| p.speed_ki = v,
+        ),
+        Field::number(
+            "current_kp",
+            Unit::of("V/A"),
+            Range::NON_NEGATIVE,
+            "current-loop proportional gain Kip",
+            |p| p.current_kp,
+            |p, v| p.current_kp = v,
+        ),
+        Field::number(
+            "current_ki",
+            Unit::of("V/(A·s)"),
+            Range::NON_NEGATIVE,
+            "current-loop integral gain Kii",
+            |p| p.current_ki,
+            |p, v| p.current_ki = v,
+        ),
+        Field::number(
+            "voltage_limit",
+            Unit::of("V"),
+            Range::POSITIVE,
+            "drive voltage limit: V is clamped to ±limit",
+            |p| p.voltage_limit,
+            |p, v| p.voltage_limit = v,
+        ),
+        Field::number(
+            "current_limit",
+            Unit::of("A"),
+            Range::POSITIVE,
+            "current-demand limit: the demand is clamped to ±limit",
+            |p| p.current_limit,
+            |p, v| p.current_limit = v,
+        ),
+        Field::choice(
+            "position_sensor",
+            &[
+                ("motor", "resolver, x = r·θm"),
+                ("lvdt", "rod relative to housing, x = xr − xh"),
+            ],
+            "position feedback",
+            |p| p.position_sensor.as_str(),
+        ),
+        Field::switch(
+            "velocity_feedforward",
+            "add the command's slope / r to the speed demand",
+            |p| p.velocity_feedforward,
+            |p, v| p.velocity_feedforward = v,
+        ),
+        Field::switch(
+            "force_feedback",
+            "add the filtered transmission force · r/(η·Kt) to the current demand",
+            |p| p.force_feedback,
+            |p, v| p.force_feedback = v,
+        ),
+        Field::number(
+            "force_filter_hz",
+            Unit::of("Hz"),
+            Range::POSITIVE,
+            "cut-off of the force-feedback first-order low-pass",
+            |p| p.force_filter_hz,
+            |p, v| p.force_filter_hz = v,
+        ),
+    ];
+}
 
 impl ControllerParameters {
-    /// The name of the parameter file's table that holds these parameters; the dotted key of a
-    /// field is `controller.<field>` (e.g. `controller.position_gain`).
-    pub const SECTION: &'static str = "controller";
-
-    /// Each field's key within the `[controller]` table paired with its unit and meaning, in
-    /// the order the fields are declared (for writing a commented parameter file).
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        DESCRIPTIONS
-    }
-
     /// The force filter's cut-off as an angular frequency 2π·f_F, rad/s.
     pub fn force_filter_angular_frequency(&self) -> f64 {
         2.0 * PI * self.force_filter_hz
     }
 
-    /// Checks every field: all finite; the position gain, both limits and the filter frequency
-    /// strictly positive; the speed and current gains not negative. The error names the dotted
-    /// key (e.g. `controller.current_limit`).
+    /// Checks every field against its declaration ([`Section::FIELDS`]): all finite; the
+    /// position gain, both limits and the filter frequency strictly positive; the speed and
+    /// current gains not negative. The error names the dotted key (e.g.
+    /// `controller.current_limit`).
     pub fn validate(&self) -> Result<(), ParameterError> {
-        // A zero position gain would leave the position uncontrolled, so it must be positive,
-        // whereas any single inner gain may be zero (a P-only or I-only loop).
-        check_positive("controller.position_gain", self.position_gain, "rad/(s·m)")?;
-        check_non_negative("controller.speed_kp", self.speed_kp, "A·s/rad")?;
-        check_non_negative("controller.speed_ki", self.speed_ki, "A/rad")?;
-        check_non_negative("controller.current_kp", self.current_kp, "V/A")?;
-        check_non_negative("controller.current_ki", self.current_ki, "V/(A·s)")?;
-        check_positive("controller.voltage_limit", self.voltage_limit, "V")?;
-        check_positive("controller.current_limit", self.current_limit, "A")?;
-        check_positive("controller.force_filter_hz", self.force_filter_hz, "Hz")?;
-        Ok(())
+        self.check_fields()
     }
 }
 
@@ -267,10 +302,9 @@ mod tests {
     }
 
     #[test]
-    fn describe_lists_every_field_once_in_order() {
-        let keys: Vec<&str> = ControllerParameters::describe()
-            .iter()
-            .map(|d| d.0)
+    fn declarations_list_every_field_once_in_order() {
+        let keys: Vec<&str> = ControllerParameters::declarations()
+            .map(|d| d.key)
             .collect();
         assert_eq!(
             keys,
@@ -288,6 +322,41 @@ mod tests {
                 "force_filter_hz",
             ]
         );
+    }
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(ControllerParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+    }
+
+    #[test]
+    fn the_declared_choices_are_the_sensors_and_read_back() {
+        let field = ControllerParameters::FIELDS
+            .iter()
+            .find(|f| f.declaration().key == "position_sensor")
+            .unwrap();
+        let ema_solver::params::Kind::Choice { choices } = field.declaration().kind else {
+            panic!("position_sensor is a choice");
+        };
+        let ema_solver::params::Access::Choice { get } = field.access() else {
+            panic!("position_sensor is read as a choice");
+        };
+        let spellings: Vec<&str> = choices.iter().map(|(value, _)| *value).collect();
+        assert_eq!(
+            spellings,
+            [
+                PositionSensor::Motor.as_str(),
+                PositionSensor::Lvdt.as_str()
+            ]
+        );
+        for sensor in [PositionSensor::Motor, PositionSensor::Lvdt] {
+            let p = ControllerParameters {
+                position_sensor: sensor,
+                ..ControllerParameters::default()
+            };
+            assert_eq!(get(&p), sensor.as_str());
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The `[controller]` table of the parameter file: round trip, defaults, unknown keys.
 
 use ema_control::{ControllerParameters, PositionSensor};
+use ema_solver::params::Section;
 
 #[test]
 fn toml_round_trip_preserves_every_field_including_the_sensor() {
@@ -54,17 +55,16 @@ fn unknown_keys_and_sensor_names_are_rejected() {
 }
 
 #[test]
-fn serialised_keys_are_exactly_the_described_keys() {
+fn serialised_keys_are_exactly_the_declared_keys() {
     let table: toml::Table =
         toml::from_str(&toml::to_string(&ControllerParameters::default()).unwrap()).unwrap();
     let mut serialised: Vec<&str> = table.keys().map(String::as_str).collect();
-    let mut described: Vec<&str> = ControllerParameters::describe()
-        .iter()
-        .map(|d| d.0)
+    let mut declared: Vec<&str> = ControllerParameters::declarations()
+        .map(|d| d.key)
         .collect();
     serialised.sort_unstable();
-    described.sort_unstable();
-    assert_eq!(serialised, described);
+    declared.sort_unstable();
+    assert_eq!(serialised, declared);
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use core::f64::consts::PI;
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_non_negative, check_plausible, check_positive};
+use ema_solver::params::{Field, Range, Section, Unit};
 use serde::{Deserialize, Serialize};
 
 /// The article's viscous friction of the rotor, 0.002 N·m/rpm (the default of
@@ -35,21 +35,22 @@ pub const fn viscous_friction_to_nm_per_rpm(value: f64) -> f64 {
 ///
 /// Deserialised from the `[motor]` table of the parameter file: every key is optional (a missing
 /// key keeps its default) and an unknown key is an error, so a misspelt key cannot be silently
-/// ignored. [`MotorParameters::validate`] checks the ranges; [`crate::Motor::new`] calls it.
+/// ignored. Each field's unit, range and meaning are declared once, in [`Section::FIELDS`];
+/// [`MotorParameters::validate`] checks them; [`crate::Motor::new`] calls it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MotorParameters {
-    /// Winding resistance R, Ω (> 0).
+    /// Winding resistance R.
     pub resistance: f64,
-    /// Winding inductance L, H (> 0).
+    /// Winding inductance L.
     pub inductance: f64,
-    /// Back-EMF constant Ke, V·s/rad (> 0).
+    /// Back-EMF constant Ke.
     pub back_emf_constant: f64,
-    /// Torque constant Kt, N·m/A (> 0).
+    /// Torque constant Kt.
     pub torque_constant: f64,
-    /// Rotor inertia Jm, kg·m² (> 0).
+    /// Rotor inertia Jm.
     pub rotor_inertia: f64,
-    /// Viscous friction of the rotor Bm, N·m·s/rad (≥ 0).
+    /// Viscous friction of the rotor Bm.
     pub viscous_friction: f64,
 }
 
@@ -69,60 +70,74 @@ impl Default for MotorParameters {
     }
 }
 
-/// Each field's key within the `[motor]` table, with its unit and meaning, in declaration order.
-const DESCRIPTIONS: &[(&str, &str)] = &[
-    ("resistance", "Ω, winding resistance R"),
-    ("inductance", "H, winding inductance L"),
-    (
-        "back_emf_constant",
-        "V·s/rad, back-EMF constant Ke (article: 0.25 V/(rad/s))",
-    ),
-    ("torque_constant", "N·m/A, torque constant Kt"),
-    ("rotor_inertia", "kg·m², rotor inertia Jm"),
-    (
-        "viscous_friction",
-        "N·m·s/rad, rotor viscous friction Bm (article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad)",
-    ),
-];
+impl Section for MotorParameters {
+    const NAME: &'static str = "motor";
+    // The plausible ranges: magnitudes beyond any actuator motor's, by decades.
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::number(
+            "resistance",
+            Unit::of("Ω"),
+            Range::POSITIVE.plausible(1e-6, 1e4),
+            "winding resistance R",
+            |p| p.resistance,
+            |p, v| p.resistance = v,
+        ),
+        Field::number(
+            "inductance",
+            Unit::of("H"),
+            Range::POSITIVE.plausible(1e-9, 10.0),
+            "winding inductance L",
+            |p| p.inductance,
+            |p, v| p.inductance = v,
+        ),
+        Field::noted(
+            "article: 0.25 V/(rad/s)",
+            Field::number(
+                "back_emf_constant",
+                Unit::of("V·s/rad"),
+                Range::POSITIVE,
+                "back-EMF constant Ke",
+                |p| p.back_emf_constant,
+                |p, v| p.back_emf_constant = v,
+            ),
+        ),
+        Field::number(
+            "torque_constant",
+            Unit::of("N·m/A"),
+            Range::POSITIVE,
+            "torque constant Kt",
+            |p| p.torque_constant,
+            |p, v| p.torque_constant = v,
+        ),
+        Field::number(
+            "rotor_inertia",
+            Unit::of("kg·m²"),
+            Range::POSITIVE.plausible(1e-10, 10.0),
+            "rotor inertia Jm",
+            |p| p.rotor_inertia,
+            |p, v| p.rotor_inertia = v,
+        ),
+        Field::noted(
+            "article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad",
+            Field::number(
+                "viscous_friction",
+                Unit::of("N·m·s/rad"),
+                Range::NON_NEGATIVE,
+                "rotor viscous friction Bm",
+                |p| p.viscous_friction,
+                |p, v| p.viscous_friction = v,
+            ),
+        ),
+    ];
+}
 
 impl MotorParameters {
-    /// The name of the parameter file's table that holds these parameters; the dotted key of a
-    /// field is `motor.<field>` (e.g. `motor.resistance`).
-    pub const SECTION: &'static str = "motor";
-
-    /// Each field's key within the `[motor]` table paired with its unit and meaning, in the
-    /// order the fields are declared (for writing a commented parameter file).
-    ///
-    /// ```
-    /// use ema_motor::MotorParameters;
-    /// let (key, unit) = MotorParameters::describe()[0];
-    /// assert_eq!(key, "resistance");
-    /// assert!(unit.starts_with("Ω"));
-    /// ```
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        DESCRIPTIONS
-    }
-
-    /// Checks every field: all finite, all strictly positive except the viscous friction,
-    /// which may be zero. The error names the dotted key (e.g. `motor.inductance`).
+    /// Checks every field against its declaration ([`Section::FIELDS`]): all finite, all
+    /// strictly positive except the viscous friction, which may be zero, and the resistance,
+    /// inductance and inertia within their plausible ranges. The error names the dotted key
+    /// (e.g. `motor.inductance`).
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_positive("motor.resistance", self.resistance, "Ω")?;
-        check_positive("motor.inductance", self.inductance, "H")?;
-        check_positive("motor.back_emf_constant", self.back_emf_constant, "V·s/rad")?;
-        check_positive("motor.torque_constant", self.torque_constant, "N·m/A")?;
-        check_positive("motor.rotor_inertia", self.rotor_inertia, "kg·m²")?;
-        check_non_negative("motor.viscous_friction", self.viscous_friction, "N·m·s/rad")?;
-        // Magnitudes beyond any actuator motor's, by decades.
-        check_plausible(
-            "motor.rotor_inertia",
-            self.rotor_inertia,
-            1e-10,
-            10.0,
-            "kg·m²",
-        )?;
-        check_plausible("motor.inductance", self.inductance, 1e-9, 10.0, "H")?;
-        check_plausible("motor.resistance", self.resistance, 1e-6, 1e4, "Ω")?;
-        Ok(())
+        self.check_fields()
     }
 }
 
@@ -201,17 +216,30 @@ mod tests {
     }
 
     #[test]
-    fn describe_lists_every_field_once_in_order() {
-        let keys: Vec<&str> = MotorParameters::describe().iter().map(|d| d.0).collect();
+    fn declarations_list_every_field_once_in_order() {
+        let keys: Vec<&str> = MotorParameters::declarations().map(|d| d.key).collect();
         let expected: Vec<&str> = FIELDS
             .iter()
             .map(|(k, _)| k.trim_start_matches("motor."))
             .collect();
         assert_eq!(keys, expected);
-        assert!(
-            MotorParameters::describe()
-                .iter()
-                .all(|(_, unit)| !unit.is_empty())
+    }
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(MotorParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+    }
+
+    #[test]
+    fn comments_state_unit_meaning_and_range() {
+        let comments: Vec<String> = MotorParameters::declarations()
+            .map(|d| d.comment())
+            .collect();
+        assert_eq!(comments[0], "Ω; winding resistance R; from 1e-6 to 1e4");
+        assert_eq!(
+            comments[5],
+            "N·m·s/rad; rotor viscous friction Bm (article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad); >= 0"
         );
     }
 }

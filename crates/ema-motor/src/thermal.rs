@@ -23,7 +23,7 @@ use ema_solver::model::{
     Component, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal, StateId,
 };
 use ema_solver::model::{Handles, SlotVisitor};
-use ema_solver::params::{check_finite, check_positive};
+use ema_solver::params::{Field, Range, Rule, Section, Unit};
 use ema_solver::scalar::{Scalar, constant};
 use serde::{Deserialize, Serialize};
 
@@ -49,7 +49,8 @@ pub struct Power;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Temperature;
 
-/// The `[thermal]` section: the winding's two-node thermal network.
+/// The `[thermal]` section: the winding's two-node thermal network. Each field's unit, range
+/// and meaning are declared once, in [`Section::FIELDS`].
 ///
 /// Defaults (decided; the spec gives no thermal data): the copper of a ~1 kW servo motor of
 /// this torque constant, about 0.52 kg at 385 J/(kg·K), gives `Cw = 200 J/K`; an aluminium
@@ -62,19 +63,19 @@ pub struct Temperature;
 pub struct ThermalParameters {
     /// Whether the thermal network is part of the model (it adds two states).
     pub enabled: bool,
-    /// Ambient temperature, °C (finite; every temperature starts there).
+    /// Ambient temperature (every temperature starts there).
     pub ambient_temperature: f64,
-    /// Thermal capacitance of the winding Cw, J/K (> 0).
+    /// Thermal capacitance of the winding Cw.
     pub winding_capacitance: f64,
-    /// Thermal capacitance of the housing Ch, J/K (> 0).
+    /// Thermal capacitance of the housing Ch.
     pub housing_capacitance: f64,
-    /// Thermal resistance winding → housing Rwh, K/W (> 0).
+    /// Thermal resistance winding → housing Rwh.
     pub winding_to_housing_resistance: f64,
-    /// Thermal resistance housing → ambient Rha, K/W (> 0).
+    /// Thermal resistance housing → ambient Rha.
     pub housing_to_ambient_resistance: f64,
-    /// Temperature coefficient α of the winding resistance, 1/K (finite).
+    /// Temperature coefficient α of the winding resistance.
     pub temperature_coefficient: f64,
-    /// The insulation class's limit, °C (> ambient).
+    /// The insulation class's limit.
     pub insulation_limit: f64,
 }
 
@@ -93,46 +94,87 @@ impl Default for ThermalParameters {
     }
 }
 
+impl Section for ThermalParameters {
+    const NAME: &'static str = "thermal";
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::switch(
+            "enabled",
+            "winding thermal network in the model (adds two states; on in fault and mission runs)",
+            |p| p.enabled,
+            |p, v| p.enabled = v,
+        ),
+        Field::number(
+            "ambient_temperature",
+            Unit::of("°C"),
+            Range::FINITE,
+            "ambient, and every temperature's start",
+            |p| p.ambient_temperature,
+            |p, v| p.ambient_temperature = v,
+        ),
+        Field::number(
+            "winding_capacitance",
+            Unit::of("J/K"),
+            Range::POSITIVE,
+            "winding heat capacity Cw",
+            |p| p.winding_capacitance,
+            |p, v| p.winding_capacitance = v,
+        ),
+        Field::number(
+            "housing_capacitance",
+            Unit::of("J/K"),
+            Range::POSITIVE,
+            "housing heat capacity Ch",
+            |p| p.housing_capacitance,
+            |p, v| p.housing_capacitance = v,
+        ),
+        Field::number(
+            "winding_to_housing_resistance",
+            Unit::of("K/W"),
+            Range::POSITIVE,
+            "thermal resistance winding → housing Rwh",
+            |p| p.winding_to_housing_resistance,
+            |p, v| p.winding_to_housing_resistance = v,
+        ),
+        Field::number(
+            "housing_to_ambient_resistance",
+            Unit::of("K/W"),
+            Range::POSITIVE,
+            "thermal resistance housing → ambient Rha",
+            |p| p.housing_to_ambient_resistance,
+            |p, v| p.housing_to_ambient_resistance = v,
+        ),
+        // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
+        // beyond this the resistance would change by more than a factor of 2 per 100 K.
+        Field::number(
+            "temperature_coefficient",
+            Unit::of("1/K"),
+            Range::FINITE.plausible(-1e-3, 1e-2),
+            "α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393",
+            |p| p.temperature_coefficient,
+            |p, v| p.temperature_coefficient = v,
+        ),
+        Field::number(
+            "insulation_limit",
+            Unit::of("°C"),
+            Range::of(Rule::Relative(
+                "finite and above thermal.ambient_temperature",
+            )),
+            "insulation class limit (class F: 155)",
+            |p| p.insulation_limit,
+            |p, v| p.insulation_limit = v,
+        ),
+    ];
+}
+
 impl ThermalParameters {
-    /// Checks every value.
+    /// Checks every value against its declaration ([`Section::FIELDS`]), then the rules
+    /// between them: the insulation limit above the ambient, and a winding resistance that
+    /// stays positive from the ambient to the limit.
     ///
     /// # Errors
     /// The first value out of range, named by its key.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_finite(
-            "thermal.ambient_temperature",
-            self.ambient_temperature,
-            "°C",
-        )?;
-        check_positive(
-            "thermal.winding_capacitance",
-            self.winding_capacitance,
-            "J/K",
-        )?;
-        check_positive(
-            "thermal.housing_capacitance",
-            self.housing_capacitance,
-            "J/K",
-        )?;
-        check_positive(
-            "thermal.winding_to_housing_resistance",
-            self.winding_to_housing_resistance,
-            "K/W",
-        )?;
-        check_positive(
-            "thermal.housing_to_ambient_resistance",
-            self.housing_to_ambient_resistance,
-            "K/W",
-        )?;
-        // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
-        // beyond this the resistance would change by more than a factor of 2 per 100 K.
-        ema_solver::params::check_plausible(
-            "thermal.temperature_coefficient",
-            self.temperature_coefficient,
-            -1e-3,
-            1e-2,
-            "1/K",
-        )?;
+        self.check_fields()?;
         if !(self.insulation_limit > self.ambient_temperature && self.insulation_limit.is_finite())
         {
             return Err(ParameterError::new(
@@ -155,39 +197,6 @@ impl ThermalParameters {
             ));
         }
         Ok(())
-    }
-
-    /// Each key with its unit and meaning, in declaration order.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[
-            (
-                "enabled",
-                "winding thermal network in the model (adds two states; on in fault and \
-                 mission runs)",
-            ),
-            (
-                "ambient_temperature",
-                "°C; ambient, and every temperature's start",
-            ),
-            ("winding_capacitance", "J/K; winding heat capacity Cw"),
-            ("housing_capacitance", "J/K; housing heat capacity Ch"),
-            (
-                "winding_to_housing_resistance",
-                "K/W; thermal resistance winding → housing Rwh",
-            ),
-            (
-                "housing_to_ambient_resistance",
-                "K/W; thermal resistance housing → ambient Rha",
-            ),
-            (
-                "temperature_coefficient",
-                "1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393",
-            ),
-            (
-                "insulation_limit",
-                "°C; insulation class limit (class F: 155)",
-            ),
-        ]
     }
 
     /// The winding resistance at `temperature` (°C) of a winding of `resistance_20` Ω at 20 °C.
@@ -405,6 +414,15 @@ impl Component for WindingCondition {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(ThermalParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+        let keys: Vec<&str> = ThermalParameters::declarations().map(|d| d.key).collect();
+        assert_eq!(keys.len(), 8);
+        assert_eq!(keys[0], "enabled");
+    }
 
     #[test]
     fn hot_resistance_follows_copper() {

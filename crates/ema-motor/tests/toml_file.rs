@@ -1,6 +1,7 @@
 //! The `[motor]` table of the parameter file: round trip, defaults for missing keys, unknown keys.
 
 use ema_motor::MotorParameters;
+use ema_solver::params::Section;
 
 #[test]
 fn toml_round_trip_preserves_every_field_exactly() {
@@ -42,14 +43,14 @@ fn unknown_keys_are_rejected() {
 }
 
 #[test]
-fn serialised_keys_are_exactly_the_described_keys() {
+fn serialised_keys_are_exactly_the_declared_keys() {
     let value: toml::Table =
         toml::from_str(&toml::to_string(&MotorParameters::default()).unwrap()).unwrap();
     let mut serialised: Vec<&str> = value.keys().map(String::as_str).collect();
-    let mut described: Vec<&str> = MotorParameters::describe().iter().map(|d| d.0).collect();
+    let mut declared: Vec<&str> = MotorParameters::declarations().map(|d| d.key).collect();
     serialised.sort_unstable();
-    described.sort_unstable();
-    assert_eq!(serialised, described);
+    declared.sort_unstable();
+    assert_eq!(serialised, declared);
 }
 
 #[test]

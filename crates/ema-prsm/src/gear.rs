@@ -62,7 +62,7 @@
 
 use crate::sign::{regularised_sign, strict_sign};
 use ema_solver::ParameterError;
-use ema_solver::params::{check_in_left_open, check_positive};
+use ema_solver::params::{Field, Range, Section, Unit, check_positive};
 use ema_solver::ports::{RotationalMotion, Torque};
 use ema_solver::scalar::{Scalar, constant};
 use serde::{Deserialize, Serialize};
@@ -71,9 +71,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GearParameters {
-    /// Reduction ratio N: motor revolutions per screw revolution, dimensionless (> 0).
+    /// Reduction ratio N: motor revolutions per screw revolution.
     pub ratio: f64,
-    /// Efficiency η in (0, 1], dimensionless.
+    /// Efficiency η.
     pub efficiency: f64,
 }
 
@@ -86,26 +86,33 @@ impl Default for GearParameters {
     }
 }
 
-impl GearParameters {
-    /// Checks `gear.ratio` > 0 and `gear.efficiency` in (0, 1]; the error names the key.
-    pub fn validate(&self) -> Result<(), ParameterError> {
-        check_positive("gear.ratio", self.ratio, "")?;
-        check_in_left_open("gear.efficiency", self.efficiency, 0.0, 1.0, "")?;
-        Ok(())
-    }
+impl Section for GearParameters {
+    const NAME: &'static str = "gear";
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::number(
+            "ratio",
+            Unit::DIMENSIONLESS,
+            Range::POSITIVE,
+            "reduction ratio N, motor turns per screw turn",
+            |p| p.ratio,
+            |p, v| p.ratio = v,
+        ),
+        Field::number(
+            "efficiency",
+            Unit::DIMENSIONLESS,
+            Range::left_open(0.0, 1.0),
+            "gear efficiency η, in the direction of power flow",
+            |p| p.efficiency,
+            |p, v| p.efficiency = v,
+        ),
+    ];
+}
 
-    /// `(field, unit and meaning)` for every field, for printing a commented parameter file.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[
-            (
-                "ratio",
-                "-; reduction ratio N, motor turns per screw turn (> 0)",
-            ),
-            (
-                "efficiency",
-                "-; gear efficiency η in (0, 1], in the direction of power flow",
-            ),
-        ]
+impl GearParameters {
+    /// Checks `gear.ratio` > 0 and `gear.efficiency` in (0, 1] ([`Section::FIELDS`]); the
+    /// error names the key.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        self.check_fields()
     }
 }
 
@@ -249,6 +256,12 @@ impl Gear {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(GearParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+    }
     use approx::assert_relative_eq;
     use proptest::prelude::*;
 
@@ -315,8 +328,8 @@ mod tests {
         let partial: GearParameters = toml::from_str("ratio = 4.0").unwrap();
         assert_eq!(partial.efficiency, 0.98);
         assert!(toml::from_str::<GearParameters>("ratio = 4.0\nefficency = 0.9").is_err());
-        let described: Vec<&str> = GearParameters::describe().iter().map(|d| d.0).collect();
-        assert_eq!(described, ["ratio", "efficiency"]);
+        let declared: Vec<&str> = GearParameters::declarations().map(|d| d.key).collect();
+        assert_eq!(declared, ["ratio", "efficiency"]);
     }
 
     #[test]

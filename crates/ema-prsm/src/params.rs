@@ -2,39 +2,40 @@
 //! parameter file).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_finite, check_non_negative, check_plausible, check_positive};
+use ema_solver::params::{Field, Range, Section, Unit};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the roller screw, its axial contact and its friction; TOML section `[prsm]`,
-/// keys `prsm.<field>`. All SI.
+/// keys `prsm.<field>`. All SI; each field's unit, range and meaning are declared once, in
+/// [`Section::FIELDS`].
 ///
 /// Missing keys take their default (the spec's reference values); unknown keys are an error,
 /// so a misspelt key cannot silently leave a default in place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PrsmParameters {
-    /// Screw nominal diameter, m. Documentary: the lumped model does not use it (the lead alone
+    /// Screw nominal diameter. Documentary: the lumped model does not use it (the lead alone
     /// sets the kinematics), but it is the article's data and is validated.
     pub nominal_diameter: f64,
-    /// Screw lead l: nut travel per screw revolution, m.
+    /// Screw lead l: nut travel per screw revolution.
     pub lead: f64,
-    /// Axial contact stiffness kc between screw and nut (through the rollers), N/m.
+    /// Axial contact stiffness kc between screw and nut (through the rollers).
     pub contact_stiffness: f64,
-    /// Axial contact damping cc, N·s/m.
+    /// Axial contact damping cc.
     pub contact_damping: f64,
-    /// Total axial clearance b (the swept "clearance"), m; the dead zone's half gap is b/2.
+    /// Total axial clearance b (the swept "clearance"); the dead zone's half gap is b/2.
     pub clearance: f64,
-    /// Coulomb friction torque Tc on the screw, N·m.
+    /// Coulomb friction torque Tc on the screw.
     pub coulomb_torque: f64,
-    /// Stribeck friction torque Ts (the extra breakaway torque at rest), N·m.
+    /// Stribeck friction torque Ts (the extra breakaway torque at rest).
     pub stribeck_torque: f64,
-    /// Stribeck speed ωs (motor speed at which the breakaway torque has decayed by 1/e), rad/s.
+    /// Stribeck speed ωs (motor speed at which the breakaway torque has decayed by 1/e).
     pub stribeck_speed: f64,
-    /// Load-dependent friction coefficient c (friction torque per unit of |TL|), dimensionless.
+    /// Load-dependent friction coefficient c (friction torque per unit of |TL|).
     pub load_friction_c: f64,
-    /// Load-dependent friction asymmetry d (driving vs back-driving), dimensionless; |d| ≤ c.
+    /// Load-dependent friction asymmetry d (driving vs back-driving); |d| ≤ c.
     pub load_friction_d: f64,
-    /// Width ε of the regularised sign of the motor speed, rad/s.
+    /// Width ε of the regularised sign of the motor speed.
     pub sign_regularization_speed: f64,
 }
 
@@ -56,25 +57,111 @@ impl Default for PrsmParameters {
     }
 }
 
+impl Section for PrsmParameters {
+    const NAME: &'static str = "prsm";
+    // The plausible ranges: magnitudes beyond any roller screw's, by decades.
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::number(
+            "nominal_diameter",
+            Unit::of("m"),
+            Range::POSITIVE,
+            "screw nominal diameter (documentary, not used by the model)",
+            |p| p.nominal_diameter,
+            |p, v| p.nominal_diameter = v,
+        ),
+        Field::number(
+            "lead",
+            Unit::of("m"),
+            Range::POSITIVE.plausible(1e-6, 1.0),
+            "nut travel per screw revolution l",
+            |p| p.lead,
+            |p, v| p.lead = v,
+        ),
+        Field::number(
+            "contact_stiffness",
+            Unit::of("N/m"),
+            Range::POSITIVE.plausible(1e2, 1e14),
+            "axial screw-nut contact stiffness kc",
+            |p| p.contact_stiffness,
+            |p, v| p.contact_stiffness = v,
+        ),
+        Field::number(
+            "contact_damping",
+            Unit::of("N·s/m"),
+            Range::NON_NEGATIVE.plausible(0.0, 1e12),
+            "axial screw-nut contact damping cc",
+            |p| p.contact_damping,
+            |p, v| p.contact_damping = v,
+        ),
+        Field::number(
+            "clearance",
+            Unit::of("m"),
+            Range::NON_NEGATIVE.plausible(0.0, 1e-2),
+            "total axial clearance b (dead-zone half gap = b/2)",
+            |p| p.clearance,
+            |p, v| p.clearance = v,
+        ),
+        Field::number(
+            "coulomb_torque",
+            Unit::of("N·m"),
+            Range::NON_NEGATIVE,
+            "Coulomb friction torque Tc on the screw",
+            |p| p.coulomb_torque,
+            |p, v| p.coulomb_torque = v,
+        ),
+        Field::number(
+            "stribeck_torque",
+            Unit::of("N·m"),
+            Range::NON_NEGATIVE,
+            "Stribeck (breakaway) friction torque Ts",
+            |p| p.stribeck_torque,
+            |p, v| p.stribeck_torque = v,
+        ),
+        Field::number(
+            "stribeck_speed",
+            Unit::of("rad/s"),
+            Range::POSITIVE,
+            "Stribeck motor speed ωs",
+            |p| p.stribeck_speed,
+            |p, v| p.stribeck_speed = v,
+        ),
+        Field::number(
+            "load_friction_c",
+            Unit::of(""),
+            Range::NON_NEGATIVE,
+            "load-dependent friction coefficient c (>= |d|)",
+            |p| p.load_friction_c,
+            |p, v| p.load_friction_c = v,
+        ),
+        Field::number(
+            "load_friction_d",
+            Unit::of(""),
+            Range::FINITE,
+            "load-dependent friction asymmetry d (|d| <= c)",
+            |p| p.load_friction_d,
+            |p, v| p.load_friction_d = v,
+        ),
+        Field::number(
+            "sign_regularization_speed",
+            Unit::of("rad/s"),
+            Range::POSITIVE,
+            "width ε of the regularised sign tanh(ωm/ε)",
+            |p| p.sign_regularization_speed,
+            |p, v| p.sign_regularization_speed = v,
+        ),
+    ];
+}
+
 impl PrsmParameters {
-    /// Checks every field; the error names the first bad key (`prsm.<field>`), its value and
-    /// the allowed range.
+    /// Checks every field against its declaration ([`Section::FIELDS`]), then `|d| ≤ c`; the
+    /// error names the first bad key (`prsm.<field>`), its value and the allowed range.
     ///
     /// Rules: diameter, lead, contact stiffness, Stribeck speed and regularisation speed > 0;
     /// damping, clearance, the friction torques and c ≥ 0; d finite with |d| ≤ c (so that the
     /// load-dependent friction coefficient `c + d·sgn` never goes negative, which would let
     /// friction drive the motion). All values must be finite.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_positive("prsm.nominal_diameter", self.nominal_diameter, "m")?;
-        check_positive("prsm.lead", self.lead, "m")?;
-        check_positive("prsm.contact_stiffness", self.contact_stiffness, "N/m")?;
-        check_non_negative("prsm.contact_damping", self.contact_damping, "N·s/m")?;
-        check_non_negative("prsm.clearance", self.clearance, "m")?;
-        check_non_negative("prsm.coulomb_torque", self.coulomb_torque, "N·m")?;
-        check_non_negative("prsm.stribeck_torque", self.stribeck_torque, "N·m")?;
-        check_positive("prsm.stribeck_speed", self.stribeck_speed, "rad/s")?;
-        check_non_negative("prsm.load_friction_c", self.load_friction_c, "")?;
-        check_finite("prsm.load_friction_d", self.load_friction_d, "")?;
+        self.check_fields()?;
         if self.load_friction_d.abs() > self.load_friction_c {
             return Err(ParameterError::new(
                 "prsm.load_friction_d",
@@ -82,74 +169,7 @@ impl PrsmParameters {
                 format!("|d| <= c = {}", self.load_friction_c),
             ));
         }
-        check_positive(
-            "prsm.sign_regularization_speed",
-            self.sign_regularization_speed,
-            "rad/s",
-        )?;
-        // Magnitudes beyond any roller screw's, by decades.
-        check_plausible(
-            "prsm.contact_stiffness",
-            self.contact_stiffness,
-            1e2,
-            1e14,
-            "N/m",
-        )?;
-        check_plausible(
-            "prsm.contact_damping",
-            self.contact_damping,
-            0.0,
-            1e12,
-            "N·s/m",
-        )?;
-        check_plausible("prsm.clearance", self.clearance, 0.0, 1e-2, "m")?;
-        check_plausible("prsm.lead", self.lead, 1e-6, 1.0, "m")?;
         Ok(())
-    }
-
-    /// `(field, unit and meaning)` for every field, in declaration order, for printing a
-    /// commented parameter file.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[
-            (
-                "nominal_diameter",
-                "m; screw nominal diameter (documentary, not used by the model)",
-            ),
-            ("lead", "m; nut travel per screw revolution l"),
-            (
-                "contact_stiffness",
-                "N/m; axial screw-nut contact stiffness kc",
-            ),
-            (
-                "contact_damping",
-                "N·s/m; axial screw-nut contact damping cc",
-            ),
-            (
-                "clearance",
-                "m; total axial clearance b (dead-zone half gap = b/2)",
-            ),
-            (
-                "coulomb_torque",
-                "N·m; Coulomb friction torque Tc on the screw",
-            ),
-            (
-                "stribeck_torque",
-                "N·m; Stribeck (breakaway) friction torque Ts",
-            ),
-            ("stribeck_speed", "rad/s; Stribeck motor speed ωs"),
-            (
-                "load_friction_c",
-                "-; load-dependent friction coefficient c (>= |d|)",
-            ),
-            (
-                "load_friction_d",
-                "-; load-dependent friction asymmetry d (|d| <= c)",
-            ),
-            (
-                "sign_regularization_speed",
-                "rad/s; width ε of the regularised sign tanh(ωm/ε)",
-            ),
-        ]
     }
 }
 
@@ -280,12 +300,18 @@ mod tests {
     }
 
     #[test]
-    fn describe_lists_every_serialized_field_once() {
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(PrsmParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+    }
+
+    #[test]
+    fn declarations_list_every_serialized_field_once() {
         let text = toml::to_string(&PrsmParameters::default()).unwrap();
         let table: toml::Table = toml::from_str(&text).unwrap();
-        let described: Vec<&str> = PrsmParameters::describe().iter().map(|(f, _)| *f).collect();
+        let declared: Vec<&str> = PrsmParameters::declarations().map(|d| d.key).collect();
         let mut serialized: Vec<&str> = table.keys().map(String::as_str).collect();
-        let mut sorted = described.clone();
+        let mut sorted = declared.clone();
         sorted.sort_unstable();
         serialized.sort_unstable();
         assert_eq!(sorted, serialized);

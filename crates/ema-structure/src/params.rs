@@ -1,7 +1,7 @@
 //! Parameters of the structure (`[structure]`) and of the external load (`[load]`).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{check_finite, check_non_negative, check_plausible, check_positive};
+use ema_solver::params::{Field, Range, Section, Unit};
 
 /// The stiffnesses of a joint or contact of an actuator, N/m: 100 N/m to 1e14 N/m, decades
 /// beyond the softest bushing and the stiffest steel contact.
@@ -13,35 +13,36 @@ pub const MAX_DAMPING_N_S_M: f64 = 1e12;
 use serde::{Deserialize, Serialize};
 
 /// Masses, stiffnesses and damping of the structural chain; TOML section `[structure]`, keys
-/// `structure.<field>`. All SI.
+/// `structure.<field>`. All SI; each field's unit, range and meaning are declared once, in
+/// [`Section::FIELDS`].
 ///
 /// Missing keys take their default (the article's values); unknown keys are an error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StructureParameters {
-    /// Nut mass mn, kg.
+    /// Nut mass mn.
     pub nut_mass: f64,
-    /// Nut–rod connection stiffness knr (the article's K_Z3), N/m.
+    /// Nut–rod connection stiffness knr (the article's K_Z3).
     pub nut_rod_stiffness: f64,
-    /// Nut–rod connection damping cnr, N·s/m.
+    /// Nut–rod connection damping cnr.
     pub nut_rod_damping: f64,
-    /// Output rod mass mr, kg.
+    /// Output rod mass mr.
     pub rod_mass: f64,
-    /// Anchorage stiffness Ka between housing and airframe (K_Z1), N/m.
+    /// Anchorage stiffness Ka between housing and airframe (K_Z1).
     pub anchorage_stiffness: f64,
-    /// Anchorage damping Ca, N·s/m.
+    /// Anchorage damping Ca.
     pub anchorage_damping: f64,
-    /// Housing mass mh, kg.
+    /// Housing mass mh.
     pub housing_mass: f64,
-    /// Transmission stiffness Kts between rod and control surface (K_Z2), N/m.
+    /// Transmission stiffness Kts between rod and control surface (K_Z2).
     pub transmission_stiffness: f64,
-    /// Transmission damping Cts, N·s/m.
+    /// Transmission damping Cts.
     pub transmission_damping: f64,
-    /// Control-surface inertia J about its hinge, kg·m².
+    /// Control-surface inertia J about its hinge.
     pub surface_inertia: f64,
-    /// Lever arm from the hinge to the rod's attachment, m (surface angle = xs / arm).
+    /// Lever arm from the hinge to the rod's attachment (surface angle = xs / arm).
     pub surface_arm: f64,
-    /// Aerodynamic hinge stiffness k_aero, referred to the rod travel, N/m.
+    /// Aerodynamic hinge stiffness k_aero, referred to the rod travel.
     pub aero_stiffness: f64,
 }
 
@@ -71,7 +72,8 @@ impl StructureParameters {
         self.surface_inertia / (self.surface_arm * self.surface_arm)
     }
 
-    /// Checks every field; the error names the first bad key (`structure.<field>`).
+    /// Checks every field against its declaration ([`Section::FIELDS`]); the error names the
+    /// first bad key (`structure.<field>`).
     ///
     /// Beyond the signs, each must lie in its physically meaningful range
     /// ([`STIFFNESS_RANGE_N_M`], [`MASS_RANGE_KG`], damping ≤ [`MAX_DAMPING_N_S_M`], the
@@ -80,120 +82,112 @@ impl StructureParameters {
     /// Masses, inertia, arm and the three structural stiffnesses must be > 0; the damping
     /// values and the aerodynamic stiffness ≥ 0; all finite.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_positive("structure.nut_mass", self.nut_mass, "kg")?;
-        check_positive("structure.nut_rod_stiffness", self.nut_rod_stiffness, "N/m")?;
-        check_non_negative("structure.nut_rod_damping", self.nut_rod_damping, "N·s/m")?;
-        check_positive("structure.rod_mass", self.rod_mass, "kg")?;
-        check_positive(
-            "structure.anchorage_stiffness",
-            self.anchorage_stiffness,
-            "N/m",
-        )?;
-        check_non_negative(
-            "structure.anchorage_damping",
-            self.anchorage_damping,
-            "N·s/m",
-        )?;
-        check_positive("structure.housing_mass", self.housing_mass, "kg")?;
-        check_positive(
-            "structure.transmission_stiffness",
-            self.transmission_stiffness,
-            "N/m",
-        )?;
-        check_non_negative(
-            "structure.transmission_damping",
-            self.transmission_damping,
-            "N·s/m",
-        )?;
-        check_positive("structure.surface_inertia", self.surface_inertia, "kg·m²")?;
-        check_positive("structure.surface_arm", self.surface_arm, "m")?;
-        check_non_negative("structure.aero_stiffness", self.aero_stiffness, "N/m")?;
-        // Magnitudes beyond any actuator's, by decades: past them the modes and steps leave
-        // floating point's range.
-        for (key, value) in [
-            ("structure.nut_mass", self.nut_mass),
-            ("structure.rod_mass", self.rod_mass),
-            ("structure.housing_mass", self.housing_mass),
-        ] {
-            check_plausible(key, value, MASS_RANGE_KG.0, MASS_RANGE_KG.1, "kg")?;
-        }
-        for (key, value) in [
-            ("structure.nut_rod_stiffness", self.nut_rod_stiffness),
-            ("structure.anchorage_stiffness", self.anchorage_stiffness),
-            (
-                "structure.transmission_stiffness",
-                self.transmission_stiffness,
-            ),
-        ] {
-            check_plausible(
-                key,
-                value,
-                STIFFNESS_RANGE_N_M.0,
-                STIFFNESS_RANGE_N_M.1,
-                "N/m",
-            )?;
-        }
-        check_plausible(
-            "structure.aero_stiffness",
-            self.aero_stiffness,
-            0.0,
-            STIFFNESS_RANGE_N_M.1,
-            "N/m",
-        )?;
-        for (key, value) in [
-            ("structure.nut_rod_damping", self.nut_rod_damping),
-            ("structure.anchorage_damping", self.anchorage_damping),
-            ("structure.transmission_damping", self.transmission_damping),
-        ] {
-            check_plausible(key, value, 0.0, MAX_DAMPING_N_S_M, "N·s/m")?;
-        }
-        check_plausible(
-            "structure.surface_inertia",
-            self.surface_inertia,
-            1e-8,
-            1e6,
-            "kg·m²",
-        )?;
-        check_plausible("structure.surface_arm", self.surface_arm, 1e-4, 10.0, "m")?;
-        Ok(())
+        self.check_fields()
     }
+}
 
-    /// `(field, unit and meaning)` for every field, in declaration order, for printing a
-    /// commented parameter file.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[
-            ("nut_mass", "kg; nut mass mn"),
-            (
-                "nut_rod_stiffness",
-                "N/m; nut-rod connection stiffness knr (article's K_Z3)",
-            ),
-            ("nut_rod_damping", "N·s/m; nut-rod connection damping cnr"),
-            ("rod_mass", "kg; output rod mass mr"),
-            (
-                "anchorage_stiffness",
-                "N/m; housing-airframe anchorage stiffness Ka (K_Z1)",
-            ),
-            ("anchorage_damping", "N·s/m; anchorage damping Ca"),
-            ("housing_mass", "kg; housing mass mh"),
-            (
-                "transmission_stiffness",
-                "N/m; rod-surface transmission stiffness Kts (K_Z2)",
-            ),
-            ("transmission_damping", "N·s/m; transmission damping Cts"),
-            (
-                "surface_inertia",
-                "kg·m²; control-surface inertia J about the hinge",
-            ),
-            (
-                "surface_arm",
-                "m; lever arm, surface angle = xs / arm (mass = J / arm²)",
-            ),
-            (
-                "aero_stiffness",
-                "N/m; aerodynamic hinge stiffness k_aero at the rod",
-            ),
-        ]
-    }
+impl Section for StructureParameters {
+    const NAME: &'static str = "structure";
+    // The plausible ranges: magnitudes beyond any actuator's, by decades: past them the modes
+    // and steps leave floating point's range.
+    const FIELDS: &'static [Field<Self>] = &[
+        Field::number(
+            "nut_mass",
+            Unit::of("kg"),
+            Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
+            "nut mass mn",
+            |p| p.nut_mass,
+            |p, v| p.nut_mass = v,
+        ),
+        Field::number(
+            "nut_rod_stiffness",
+            Unit::of("N/m"),
+            Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
+            "nut-rod connection stiffness knr (article's K_Z3)",
+            |p| p.nut_rod_stiffness,
+            |p, v| p.nut_rod_stiffness = v,
+        ),
+        Field::number(
+            "nut_rod_damping",
+            Unit::of("N·s/m"),
+            Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
+            "nut-rod connection damping cnr",
+            |p| p.nut_rod_damping,
+            |p, v| p.nut_rod_damping = v,
+        ),
+        Field::number(
+            "rod_mass",
+            Unit::of("kg"),
+            Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
+            "output rod mass mr",
+            |p| p.rod_mass,
+            |p, v| p.rod_mass = v,
+        ),
+        Field::number(
+            "anchorage_stiffness",
+            Unit::of("N/m"),
+            Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
+            "housing-airframe anchorage stiffness Ka (K_Z1)",
+            |p| p.anchorage_stiffness,
+            |p, v| p.anchorage_stiffness = v,
+        ),
+        Field::number(
+            "anchorage_damping",
+            Unit::of("N·s/m"),
+            Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
+            "anchorage damping Ca",
+            |p| p.anchorage_damping,
+            |p, v| p.anchorage_damping = v,
+        ),
+        Field::number(
+            "housing_mass",
+            Unit::of("kg"),
+            Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
+            "housing mass mh",
+            |p| p.housing_mass,
+            |p, v| p.housing_mass = v,
+        ),
+        Field::number(
+            "transmission_stiffness",
+            Unit::of("N/m"),
+            Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
+            "rod-surface transmission stiffness Kts (K_Z2)",
+            |p| p.transmission_stiffness,
+            |p, v| p.transmission_stiffness = v,
+        ),
+        Field::number(
+            "transmission_damping",
+            Unit::of("N·s/m"),
+            Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
+            "transmission damping Cts",
+            |p| p.transmission_damping,
+            |p, v| p.transmission_damping = v,
+        ),
+        Field::number(
+            "surface_inertia",
+            Unit::of("kg·m²"),
+            Range::POSITIVE.plausible(1e-8, 1e6),
+            "control-surface inertia J about the hinge",
+            |p| p.surface_inertia,
+            |p, v| p.surface_inertia = v,
+        ),
+        Field::number(
+            "surface_arm",
+            Unit::of("m"),
+            Range::POSITIVE.plausible(1e-4, 10.0),
+            "lever arm, surface angle = xs / arm (mass = J / arm²)",
+            |p| p.surface_arm,
+            |p, v| p.surface_arm = v,
+        ),
+        Field::number(
+            "aero_stiffness",
+            Unit::of("N/m"),
+            Range::NON_NEGATIVE.plausible(0.0, STIFFNESS_RANGE_N_M.1),
+            "aerodynamic hinge stiffness k_aero at the rod",
+            |p| p.aero_stiffness,
+            |p, v| p.aero_stiffness = v,
+        ),
+    ];
 }
 
 /// The external load; TOML section `[load]`, key `load.external_force`.
@@ -206,18 +200,22 @@ pub struct LoadParameters {
 }
 
 impl LoadParameters {
-    /// Checks that `load.external_force` is finite.
+    /// Checks that `load.external_force` is finite ([`Section::FIELDS`]).
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_finite("load.external_force", self.external_force, "N")
+        self.check_fields()
     }
+}
 
-    /// `(field, unit and meaning)` for every field.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[(
-            "external_force",
-            "N; constant external hinge force F_ext at the rod (positive resists extension)",
-        )]
-    }
+impl Section for LoadParameters {
+    const NAME: &'static str = "load";
+    const FIELDS: &'static [Field<Self>] = &[Field::number(
+        "external_force",
+        Unit::of("N"),
+        Range::FINITE,
+        "constant external hinge force F_ext at the rod (positive resists extension)",
+        |p| p.external_force,
+        |p, v| p.external_force = v,
+    )];
 }
 
 #[cfg(test)]
@@ -341,17 +339,24 @@ mod tests {
     }
 
     #[test]
-    fn describe_lists_every_serialized_field() {
+    fn declarations_list_every_serialized_field() {
         let table: toml::Table =
             toml::from_str(&toml::to_string(&StructureParameters::default()).unwrap()).unwrap();
         let mut serialized: Vec<&str> = table.keys().map(String::as_str).collect();
-        let mut described: Vec<&str> = StructureParameters::describe()
-            .iter()
-            .map(|d| d.0)
-            .collect();
+        let mut declared: Vec<&str> = StructureParameters::declarations().map(|d| d.key).collect();
         serialized.sort_unstable();
-        described.sort_unstable();
-        assert_eq!(described, serialized);
-        assert_eq!(LoadParameters::describe()[0].0, "external_force");
+        declared.sort_unstable();
+        assert_eq!(declared, serialized);
+        let load: Vec<&str> = LoadParameters::declarations().map(|d| d.key).collect();
+        assert_eq!(load, ["external_force"]);
+    }
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        use ema_solver::params::declaration::unenforced;
+        let failures = unenforced(StructureParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+        let failures = unenforced(LoadParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
     }
 }

@@ -424,8 +424,9 @@ pub trait Section: Sized + 'static {
     }
 
     /// Checks every number against its declared range: first every rule, in field order,
-    /// then every plausible range, so that a value of the wrong sign is named as such. The
-    /// error names the dotted key, the value and the range.
+    /// then every plausible range, so that a value of the wrong sign is named as such (a
+    /// finite rule beside a plausible range is the range's to state). The error names the
+    /// dotted key, the value and the range.
     fn check_fields(&self) -> Result<(), ParameterError> {
         let numbers = || {
             Self::FIELDS
@@ -438,7 +439,9 @@ pub trait Section: Sized + 'static {
                 })
         };
         for (key, unit, range, value) in numbers() {
-            if !range.rule.admits(value) {
+            // A plausible range is finite: the finite rule adds nothing beside it.
+            let implied = range.rule == Rule::Finite && range.plausible.is_some();
+            if !implied && !range.rule.admits(value) {
                 range.check_rule(&format!("{}.{key}", Self::NAME), value, unit)?;
             }
         }
