@@ -10,6 +10,7 @@
 use crate::error::FmuError;
 use crate::model::{FmuModel, InputKind};
 use ema_solver::model::StateKind;
+use ema_solver::params::Declaration;
 use ema_system::design::{ChainKind, ParameterSets};
 use ema_system::{DriveChain, EmaParameters, SimulationOptions};
 
@@ -179,9 +180,9 @@ pub struct Variable {
     pub description: String,
     /// The start value as written in the model description.
     pub start: Option<String>,
-    /// Smallest allowed value (inclusive), where the model's validation has one.
+    /// Smallest allowed value (inclusive), where the parameter's declared range has one.
     pub min: Option<f64>,
-    /// Largest allowed value (inclusive), where the model's validation has one.
+    /// Largest allowed value (inclusive), where the parameter's declared range has one.
     pub max: Option<f64>,
     /// A typical magnitude (states: the solver's scale).
     pub nominal: Option<f64>,
@@ -273,18 +274,6 @@ pub fn signal_unit(name: &str) -> Option<&'static str> {
         .map(|(_, unit)| *unit)
 }
 
-/// The unit at the head of a parameter's description (`"N/m; axial …"`, `"Ω, winding …"`);
-/// none for dimensionless (`-`), boolean and choice parameters.
-fn parameter_unit(description: &str) -> Option<String> {
-    let head = description.split([';', ',']).next().unwrap_or("").trim();
-    let dimensionless = head.is_empty()
-        || head == "-"
-        || head.contains('"')
-        || head.contains(' ')
-        || head.starts_with("true");
-    (!dimensionless).then(|| head.to_owned())
-}
-
 /// Formats an `f64` so that it reads back to the same bits (XML `xs:double`).
 pub fn format_f64(value: f64) -> String {
     if value.is_nan() {
@@ -300,52 +289,44 @@ pub fn format_f64(value: f64) -> String {
     }
 }
 
-/// The value of every parameter key, typed as the parameter file types it, with the
-/// file's comment (unit and meaning).
+/// The value of every parameter key, typed as the parameter file types it, with its
+/// declaration (unit, range and meaning).
 pub(crate) fn parameter_values(
     parameters: &EmaParameters,
-) -> Result<Vec<(String, toml::Value, String)>, FmuError> {
-    let text = parameters.to_commented_toml()?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+) -> Result<Vec<(String, toml::Value, &'static Declaration)>, FmuError> {
+    let table = toml::Table::try_from(parameters).map_err(|e| {
         FmuError::Model(ema_system::EmaError::Toml {
             message: e.to_string(),
         })
     })?;
-    let mut comments = std::collections::HashMap::new();
-    let mut section = String::new();
-    for line in text.lines() {
-        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            section = name.to_owned();
-        } else if let Some((assignment, comment)) = line.split_once("  # ")
-            && let Some((field, _)) = assignment.split_once(" = ")
-        {
-            comments.insert(format!("{section}.{}", field.trim()), comment.to_owned());
-        }
-    }
     EmaParameters::keys()
         .into_iter()
         .map(|key| {
+            let missing = |what: &str| {
+                FmuError::Model(ema_system::EmaError::Toml {
+                    message: format!("parameter `{key}` has no {what}"),
+                })
+            };
             let value = key
                 .split_once('.')
                 .and_then(|(s, f)| table.get(s)?.get(f))
                 .cloned()
-                .ok_or_else(|| {
-                    FmuError::Model(ema_system::EmaError::Toml {
-                        message: format!("parameter `{key}` is missing from the parameter file"),
-                    })
-                })?;
-            let comment = comments.get(&key).cloned().unwrap_or_default();
-            Ok((key, value, comment))
+                .ok_or_else(|| missing("value in the parameter file"))?;
+            let declaration =
+                EmaParameters::declaration(&key).ok_or_else(|| missing("declaration"))?;
+            Ok((key, value, declaration))
         })
         .collect()
 }
 
 /// The value of every key of every set, scoped as [`ParameterSets::keys`] scopes it and in
-/// its order, typed as the parameter file types it, with the file's comment.
-fn set_values(sets: &ParameterSets) -> Result<Vec<(ParameterKey, toml::Value, String)>, FmuError> {
+/// its order, typed as the parameter file types it, with its declaration.
+fn set_values(
+    sets: &ParameterSets,
+) -> Result<Vec<(ParameterKey, toml::Value, &'static Declaration)>, FmuError> {
     let mut values = Vec::new();
     for scope in sets.scopes() {
-        for (local, value, comment) in parameter_values(sets.get(scope)?)? {
+        for (local, value, declaration) in parameter_values(sets.get(scope)?)? {
             let key = if scope.is_empty() {
                 local.clone()
             } else {
@@ -356,23 +337,10 @@ fn set_values(sets: &ParameterSets) -> Result<Vec<(ParameterKey, toml::Value, St
                 scope: scope.to_owned(),
                 local,
             };
-            values.push((key, value, comment));
+            values.push((key, value, declaration));
         }
     }
     Ok(values)
-}
-
-/// The inclusive bounds the model's validation enforces on `key`, found by asking it:
-/// `min = 0` where 0 is accepted and the smallest negative number is not, `max = 1` where
-/// 1 is accepted and the next number above is not (an efficiency).
-fn probed_bounds(parameters: &EmaParameters, key: &str) -> (Option<f64>, Option<f64>) {
-    let accepts = |value: f64| {
-        let mut candidate = *parameters;
-        candidate.set_number(key, value).is_ok()
-    };
-    let min = (accepts(0.0) && !accepts(-f64::MIN_POSITIVE)).then_some(0.0);
-    let max = (accepts(1.0) && !accepts(1.0 + f64::EPSILON)).then_some(1.0);
-    (min, max)
 }
 
 impl Catalogue {
@@ -508,40 +476,35 @@ impl Catalogue {
         }
         let mut keys = Vec::with_capacity(values.len());
         let mut parameter_keys = Vec::with_capacity(values.len());
-        for (i, (key, value, comment)) in values.into_iter().enumerate() {
-            let set = sets.get(&key.scope)?;
-            let (value_type, start, bounds) = match &value {
-                toml::Value::Boolean(b) => (ValueType::Boolean, b.to_string(), (None, None)),
-                toml::Value::String(s) => (ValueType::String, s.clone(), (None, None)),
-                toml::Value::Integer(n) => (
-                    ValueType::Float64,
-                    format_f64(*n as f64),
-                    probed_bounds(set, &key.local),
-                ),
-                toml::Value::Float(x) => (
-                    ValueType::Float64,
-                    format_f64(*x),
-                    probed_bounds(set, &key.local),
-                ),
-                other => (ValueType::String, other.to_string(), (None, None)),
+        for (i, (key, value, declaration)) in values.into_iter().enumerate() {
+            let (value_type, start) = match &value {
+                toml::Value::Boolean(b) => (ValueType::Boolean, b.to_string()),
+                toml::Value::String(s) => (ValueType::String, s.clone()),
+                toml::Value::Integer(n) => (ValueType::Float64, format_f64(*n as f64)),
+                toml::Value::Float(x) => (ValueType::Float64, format_f64(*x)),
+                other => (ValueType::String, other.to_string()),
             };
             let variability = if is_tunable(&key.local) {
                 Variability::Tunable
             } else {
                 Variability::Fixed
             };
+            let range = declaration.range();
             variables.push(Variable {
-                unit: parameter_unit(&comment),
+                unit: declaration
+                    .unit()
+                    .filter(|unit| !unit.is_dimensionless())
+                    .map(|unit| unit.name.to_owned()),
                 name: key.key.clone(),
                 value_reference: layout.parameters + i as u32,
                 role: Role::Parameter(i),
                 value_type,
                 causality: "parameter",
                 variability,
-                description: comment,
+                description: declaration.description(),
                 start: Some(start),
-                min: bounds.0,
-                max: bounds.1,
+                min: range.and_then(|range| range.min()),
+                max: range.and_then(|range| range.max()),
                 nominal: None,
             });
             keys.push(key.key.clone());

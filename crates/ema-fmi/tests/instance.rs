@@ -209,3 +209,51 @@ fn bad_input_is_an_error_naming_it() {
     );
     assert!(fmu.do_step(0.0, -1.0).is_err());
 }
+
+/// Each parameter's unit, bounds and description are its declaration's, and the bounds are
+/// where validation draws the line: the bound itself is accepted, a step past it refused.
+#[test]
+fn every_parameter_s_unit_bounds_and_description_are_its_declaration() {
+    let parameters = EmaParameters::default();
+    let catalogue = Catalogue::new(&parameters).unwrap();
+    let past = |x: f64, direction: f64| x + direction * (x.abs() * 1e-9 + 1e-300);
+    // With d = 0 the rule |d| <= c between them leaves c its own range down to 0.
+    let mut base = parameters;
+    base.prsm.load_friction_d = 0.0;
+    let mut bounded = 0;
+    for key in EmaParameters::keys() {
+        let variable = catalogue.by_name(&key).unwrap();
+        let declaration = EmaParameters::declaration(&key).unwrap();
+        let range = declaration.range();
+        assert_eq!(variable.min, range.and_then(|r| r.min()), "{key}");
+        assert_eq!(variable.max, range.and_then(|r| r.max()), "{key}");
+        let unit = declaration
+            .unit()
+            .filter(|unit| !unit.is_dimensionless())
+            .map(|unit| unit.name);
+        assert_eq!(variable.unit.as_deref(), unit, "{key}");
+        assert_eq!(variable.description, declaration.description(), "{key}");
+        for (bound, direction) in [(variable.min, -1.0), (variable.max, 1.0)] {
+            let Some(bound) = bound else { continue };
+            bounded += 1;
+            let mut candidate = base;
+            assert!(candidate.set_number(&key, bound).is_ok(), "{key} = {bound}");
+            let mut candidate = base;
+            let beyond = past(bound, direction);
+            assert!(
+                candidate.set_number(&key, beyond).is_err(),
+                "{key} = {beyond}"
+            );
+        }
+    }
+    // Both ends of every plausible range, the 0 of every other non-negative number and the
+    // efficiency's 1: 7 motor, 4 controller, 1 gear, 11 prsm, 24 structure, 2 thermal.
+    assert_eq!(bounded, 49);
+    let resistance = catalogue.by_name("motor.resistance").unwrap();
+    assert_eq!((resistance.min, resistance.max), (Some(1e-6), Some(1e4)));
+    assert_eq!(resistance.unit.as_deref(), Some("Ω"));
+    assert_eq!(
+        resistance.description,
+        "winding resistance R; from 1e-6 to 1e4"
+    );
+}

@@ -375,8 +375,8 @@ fn first_field(section: &str) -> &'static str {
     crate::parameter_layout::sections()
         .iter()
         .find(|(name, _)| *name == section)
-        .and_then(|(_, fields)| fields.first())
-        .map_or("FIELD", |(field, _)| field)
+        .and_then(|(_, fields)| fields.first().map(|declaration| declaration.key))
+        .unwrap_or("FIELD")
 }
 
 fn unknown_key_hint(suggestion: Option<&str>) -> String {

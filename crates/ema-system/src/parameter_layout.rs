@@ -5,6 +5,7 @@
 use ema_control::ControllerParameters;
 use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
+use ema_solver::params::{Declaration, Section};
 use ema_structure::{LoadParameters, StructureParameters};
 
 /// The sections of the parameter file, in file order.
@@ -21,18 +22,33 @@ pub const SECTIONS: [&str; 7] = [
 /// The name of the parameter file's fault tables (`[[fault]]`).
 pub const FAULT_TABLE: &str = "fault";
 
-/// The sections of the parameter file, each with the (field, unit and meaning) list of its
-/// crate.
-pub(crate) fn sections() -> [(&'static str, &'static [(&'static str, &'static str)]); 7] {
+/// The sections of the parameter file, in file order, each with the declarations of its
+/// fields (from the crate of its part): what `ema params` comments, the FMU describes and
+/// bounds, and the Python docstrings state.
+pub fn sections() -> [(&'static str, Vec<&'static Declaration>); 7] {
+    fn of<P: Section>() -> (&'static str, Vec<&'static Declaration>) {
+        (P::NAME, P::declarations().collect())
+    }
     [
-        ("motor", MotorParameters::describe()),
-        ("controller", ControllerParameters::describe()),
-        ("gear", GearParameters::describe()),
-        ("prsm", PrsmParameters::describe()),
-        ("structure", StructureParameters::describe()),
-        ("load", LoadParameters::describe()),
-        ("thermal", ThermalParameters::describe()),
+        of::<MotorParameters>(),
+        of::<ControllerParameters>(),
+        of::<GearParameters>(),
+        of::<PrsmParameters>(),
+        of::<StructureParameters>(),
+        of::<LoadParameters>(),
+        of::<ThermalParameters>(),
     ]
+}
+
+/// The declaration of the parameter at dotted `key` (`prsm.clearance`), if there is one.
+pub fn declaration(key: &str) -> Option<&'static Declaration> {
+    let (section, field) = key.split_once('.')?;
+    sections()
+        .into_iter()
+        .find(|(name, _)| *name == section)?
+        .1
+        .into_iter()
+        .find(|declaration| declaration.key == field)
 }
 
 #[cfg(test)]
@@ -43,5 +59,51 @@ mod tests {
     fn sections_constant_matches_the_file_layout() {
         let names: Vec<&str> = sections().iter().map(|(name, _)| *name).collect();
         assert_eq!(names, SECTIONS);
+    }
+
+    /// Every field of every section struct has exactly one declaration, in the struct's
+    /// order: the keys of the default set as serde writes them are the declared keys.
+    #[test]
+    fn every_serialised_field_has_exactly_one_declaration_in_order() {
+        let table = toml::Table::try_from(crate::EmaParameters::default()).unwrap();
+        let serialised: Vec<&str> = table.keys().map(String::as_str).collect();
+        let mut sorted_sections = SECTIONS.to_vec();
+        sorted_sections.sort_unstable();
+        let mut serialised_sorted = serialised.clone();
+        serialised_sorted.sort_unstable();
+        assert_eq!(serialised_sorted, sorted_sections);
+        for (section, declarations) in sections() {
+            let fields = table[section].as_table().unwrap();
+            // The toml table sorts its keys; the struct's order is serde's order of writing.
+            let written = toml::to_string(&table[section]).unwrap();
+            let in_order: Vec<&str> = written
+                .lines()
+                .filter_map(|line| line.split_once(" = ").map(|(key, _)| key))
+                .collect();
+            let declared: Vec<&str> = declarations.iter().map(|d| d.key).collect();
+            assert_eq!(fields.len(), declared.len(), "{section}");
+            let mut a = in_order.clone();
+            let mut b = declared.clone();
+            a.sort_unstable();
+            b.sort_unstable();
+            b.dedup();
+            assert_eq!(a, b, "{section}: one declaration per field");
+            assert_eq!(declared.len(), b.len(), "{section}: a key declared twice");
+        }
+    }
+
+    #[test]
+    fn a_declaration_is_found_by_its_dotted_key() {
+        assert_eq!(declaration("prsm.clearance").unwrap().key, "clearance");
+        assert_eq!(
+            declaration("motor.resistance")
+                .unwrap()
+                .unit()
+                .unwrap()
+                .name,
+            "Ω"
+        );
+        assert!(declaration("prsm.nothing").is_none());
+        assert!(declaration("clearance").is_none());
     }
 }

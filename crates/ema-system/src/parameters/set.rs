@@ -7,6 +7,7 @@ use ema_control::ControllerParameters;
 use ema_motor::{MotorParameters, ThermalParameters};
 use ema_prsm::{GearParameters, PrsmParameters};
 use ema_solver::ParameterError;
+use ema_solver::params::Declaration;
 use ema_structure::{LoadParameters, StructureParameters};
 use serde::{Deserialize, Serialize};
 
@@ -98,12 +99,19 @@ impl EmaParameters {
             .flat_map(|(section, fields)| {
                 fields
                     .iter()
-                    .map(move |(field, _)| format!("{section}.{field}"))
+                    .map(move |declaration| format!("{section}.{}", declaration.key))
             })
             .collect()
     }
 
-    /// The whole parameter set as TOML, with a comment giving each key's unit and meaning.
+    /// The declaration (unit, range, meaning) of the parameter at dotted `key`
+    /// (`prsm.clearance`), if there is one.
+    pub fn declaration(key: &str) -> Option<&'static Declaration> {
+        crate::parameter_layout::declaration(key)
+    }
+
+    /// The whole parameter set as TOML, with a comment giving each key's unit, meaning and
+    /// allowed values, from its declaration.
     pub fn to_commented_toml(&self) -> Result<String, EmaError> {
         let table = self.to_table()?;
         let mut text = String::from(
@@ -115,9 +123,13 @@ impl EmaParameters {
             let Some(values) = table.get(section).and_then(|v| v.as_table()) else {
                 continue;
             };
-            for (field, description) in fields {
-                if let Some(value) = values.get(*field) {
-                    text.push_str(&format!("{field} = {value}  # {description}\n"));
+            for declaration in fields {
+                if let Some(value) = values.get(declaration.key) {
+                    text.push_str(&format!(
+                        "{} = {value}  # {}\n",
+                        declaration.key,
+                        declaration.comment()
+                    ));
                 }
             }
         }
