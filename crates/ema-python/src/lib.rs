@@ -34,6 +34,9 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let _ = PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add("EmaError", m.py().get_type::<error::EmaError>())?;
     m.add_class::<parameters::Parameters>()?;
+    // The docstring is made from the declarations, so it is set here rather than written.
+    m.getattr("Parameters")?
+        .setattr("__doc__", parameters::docstring())?;
     m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(linear::modes, m)?)?;
     m.add_function(wrap_pyfunction!(linear::bode, m)?)?;

@@ -1,7 +1,10 @@
-//! `ema.Parameters`: the reference's parameter set, read and written by dotted key.
+//! `ema.Parameters`: the reference's parameter set, read and written by dotted key; its
+//! docstring and `Parameters.describe` state each key's unit, range and meaning from the
+//! parameter's declaration.
 
 use crate::error::{EmaError, to_py};
 use crate::values::{lookup, setting_literal, toml_to_py};
+use ema_solver::params::{Declaration, Kind, Rule, exact};
 use ema_system::{EmaError as RustError, EmaParameters};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -60,6 +63,42 @@ impl Parameters {
     #[staticmethod]
     fn keys() -> Vec<String> {
         EmaParameters::keys()
+    }
+
+    /// `key`'s unit, allowed range and meaning, from its declaration:
+    /// `{"key", "unit", "min", "max", "range", "meaning", "note", "kind", "choices"}`
+    /// (`unit` is `""` for a dimensionless number and `None` for a switch or a choice; `min`
+    /// and `max` are the inclusive bounds, `None` where the range has none).
+    #[staticmethod]
+    fn describe<'py>(py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyDict>> {
+        let declaration = EmaParameters::declaration(key).ok_or_else(|| {
+            EmaParameters::default()
+                .number(key)
+                .err()
+                .map_or_else(|| EmaError::new_err(format!("no parameter `{key}`")), to_py)
+        })?;
+        let dict = PyDict::new(py);
+        dict.set_item("key", key)?;
+        dict.set_item("meaning", declaration.meaning)?;
+        dict.set_item("note", declaration.note)?;
+        dict.set_item("description", declaration.comment())?;
+        let (kind, unit, range, choices) = match declaration.kind {
+            Kind::Number { unit, range } => ("number", Some(unit.name), Some(range), None),
+            Kind::Switch => ("switch", None, None, None),
+            Kind::Choice { choices } => (
+                "choice",
+                None,
+                None,
+                Some(choices.iter().map(|(value, _)| *value).collect::<Vec<_>>()),
+            ),
+        };
+        dict.set_item("kind", kind)?;
+        dict.set_item("unit", unit)?;
+        dict.set_item("min", range.and_then(|r| r.min()))?;
+        dict.set_item("max", range.and_then(|r| r.max()))?;
+        dict.set_item("range", range.map(|r| r.text()))?;
+        dict.set_item("choices", choices)?;
+        Ok(dict)
     }
 
     /// `{dotted key: value}` for every key.
@@ -125,5 +164,36 @@ impl Parameters {
     fn __reduce__(&self, py: Python<'_>) -> PyResult<(Py<PyAny>, (String,))> {
         let constructor = py.import("ema")?.getattr("_parameters_from_toml")?.unbind();
         Ok((constructor, (self.to_toml()?,)))
+    }
+}
+
+/// The class's docstring: what it is, then every key with its unit, meaning and range from
+/// its declaration, as `ema params` comments them.
+pub(crate) fn docstring() -> String {
+    let mut text = String::from(
+        "The parameter set of the reference actuator, read and written by dotted key.\n\n\
+         Keys (unit; meaning; allowed values), from each parameter's declaration:\n\n",
+    );
+    for key in EmaParameters::keys() {
+        if let Some(declaration) = EmaParameters::declaration(&key) {
+            text.push_str(&format!("{key}\n    {}\n", line(declaration)));
+        }
+    }
+    text
+}
+
+fn line(declaration: &Declaration) -> String {
+    match declaration.kind {
+        // A relative rule is stated in words; every other range is also given as bounds.
+        Kind::Number { range, .. } if !matches!(range.rule, Rule::Relative(_)) => {
+            let bound = |b: Option<f64>| b.map_or_else(|| "-".to_owned(), exact);
+            format!(
+                "{} [min {}, max {}]",
+                declaration.comment(),
+                bound(range.min()),
+                bound(range.max())
+            )
+        }
+        _ => declaration.comment(),
     }
 }

@@ -94,7 +94,7 @@ pub fn check_plausible(
 }
 
 /// The shorter of `x`'s plain and exponent forms, both exact (`100`, `1e14`, `1e-6`).
-pub(crate) fn exact(x: f64) -> String {
+pub fn exact(x: f64) -> String {
     let (plain, exponent) = (format!("{x}"), format!("{x:e}"));
     if plain.len() <= exponent.len() {
         plain

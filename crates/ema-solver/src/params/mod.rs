@@ -14,4 +14,4 @@ pub use check::{
 pub use declaration::{Access, Declaration, Field, Kind, Range, Rule, Section};
 pub use unit::{Dimension, Unit};
 
-pub(crate) use check::exact;
+pub use check::exact;
