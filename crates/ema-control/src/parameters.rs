@@ -4,7 +4,8 @@
 use core::f64::consts::PI;
 
 use ema_solver::ParameterError;
-use ema_solver::params::{Field, Range, Section, Unit, check_in_left_open, check_positive};
+use ema_solver::params::{Field, Range, Section, check_in_left_open, check_positive};
+use ema_solver::{number_parameter, switch_parameter};
 use serde::{Deserialize, Serialize};
 
 use crate::sensor::PositionSensor;
@@ -74,62 +75,48 @@ impl Section for ControllerParameters {
     const FIELDS: &'static [Field<Self>] = &[
         Field::noted(
             "article: 143 per mm",
-            Field::number(
-                "position_gain",
-                Unit::of("rad/(s·m)"),
+            number_parameter!(
+                position_gain,
+                "rad/(s·m)",
                 Range::POSITIVE,
-                "position-loop gain Kp: motor-speed demand per m of error",
-                |p| p.position_gain,
-                |p, v| p.position_gain = v,
+                "position-loop gain Kp: motor-speed demand per m of error"
             ),
         ),
-        Field::number(
-            "speed_kp",
-            Unit::of("A·s/rad"),
+        number_parameter!(
+            speed_kp,
+            "A·s/rad",
             Range::NON_NEGATIVE,
-            "speed-loop proportional gain Kv: current demand per rad/s of speed error",
-            |p| p.speed_kp,
-            |p, v| p.speed_kp = v,
+            "speed-loop proportional gain Kv: current demand per rad/s of speed error"
         ),
-        Field::number(
-            "speed_ki",
-            Unit::of("A/rad"),
+        number_parameter!(
+            speed_ki,
+            "A/rad",
             Range::NON_NEGATIVE,
-            "speed-loop integral gain Kvi (0 = proportional loop, as in the article)",
-            |p| p.speed_ki,
-            |p, v| p.speed_ki = v,
+            "speed-loop integral gain Kvi (0 = proportional loop, as in the article)"
         ),
-        Field::number(
-            "current_kp",
-            Unit::of("V/A"),
+        number_parameter!(
+            current_kp,
+            "V/A",
             Range::NON_NEGATIVE,
-            "current-loop proportional gain Kip",
-            |p| p.current_kp,
-            |p, v| p.current_kp = v,
+            "current-loop proportional gain Kip"
         ),
-        Field::number(
-            "current_ki",
-            Unit::of("V/(A·s)"),
+        number_parameter!(
+            current_ki,
+            "V/(A·s)",
             Range::NON_NEGATIVE,
-            "current-loop integral gain Kii",
-            |p| p.current_ki,
-            |p, v| p.current_ki = v,
+            "current-loop integral gain Kii"
         ),
-        Field::number(
-            "voltage_limit",
-            Unit::of("V"),
+        number_parameter!(
+            voltage_limit,
+            "V",
             Range::POSITIVE,
-            "drive voltage limit: V is clamped to ±limit",
-            |p| p.voltage_limit,
-            |p, v| p.voltage_limit = v,
+            "drive voltage limit: V is clamped to ±limit"
         ),
-        Field::number(
-            "current_limit",
-            Unit::of("A"),
+        number_parameter!(
+            current_limit,
+            "A",
             Range::POSITIVE,
-            "current-demand limit: the demand is clamped to ±limit",
-            |p| p.current_limit,
-            |p, v| p.current_limit = v,
+            "current-demand limit: the demand is clamped to ±limit"
         ),
         Field::choice(
             "position_sensor",
@@ -140,25 +127,19 @@ impl Section for ControllerParameters {
             "position feedback",
             |p| p.position_sensor.as_str(),
         ),
-        Field::switch(
-            "velocity_feedforward",
-            "add the command's slope / r to the speed demand",
-            |p| p.velocity_feedforward,
-            |p, v| p.velocity_feedforward = v,
+        switch_parameter!(
+            velocity_feedforward,
+            "add the command's slope / r to the speed demand"
         ),
-        Field::switch(
-            "force_feedback",
-            "add the filtered transmission force · r/(η·Kt) to the current demand",
-            |p| p.force_feedback,
-            |p, v| p.force_feedback = v,
+        switch_parameter!(
+            force_feedback,
+            "add the filtered transmission force · r/(η·Kt) to the current demand"
         ),
-        Field::number(
-            "force_filter_hz",
-            Unit::of("Hz"),
+        number_parameter!(
+            force_filter_hz,
+            "Hz",
             Range::POSITIVE,
-            "cut-off of the force-feedback first-order low-pass",
-            |p| p.force_filter_hz,
-            |p, v| p.force_filter_hz = v,
+            "cut-off of the force-feedback first-order low-pass"
         ),
     ];
 }

@@ -41,9 +41,8 @@ pub struct Unit {
     pub display: &'static [DisplayUnit],
 }
 
-/// The unit spelt `name` in the workspace's table, with display units and no conversion.
-const fn si(name: &'static str, display: &'static [DisplayUnit]) -> Unit {
-    let unit = ema_solver::params::Unit::of(name);
+/// The workspace's `unit`, with display units and no conversion.
+const fn si(unit: ema_solver::params::Unit, display: &'static [DisplayUnit]) -> Unit {
     Unit {
         name: unit.name,
         dimension: unit.dimension,
@@ -66,48 +65,60 @@ const RPM_PER_RADIAN_PER_SECOND: f64 = 30.0 / std::f64::consts::PI;
 
 /// Every unit a variable of the FMU may have (exponents: kg, m, s, A, K, rad).
 pub const UNITS: &[Unit] = &[
-    si("s", &[scaled("ms", 1e3)]),
-    si("Hz", &[]),
-    si("m", &[scaled("mm", 1e3), scaled("µm", 1e6)]),
-    si("m/s", &[scaled("mm/s", 1e3)]),
-    si("m/s²", &[scaled("mm/s²", 1e3)]),
-    si("rad", &[scaled("deg", DEGREES_PER_RADIAN)]),
+    si(ema_solver::unit!("s"), &[scaled("ms", 1e3)]),
+    si(ema_solver::unit!("Hz"), &[]),
     si(
-        "rad/s",
+        ema_solver::unit!("m"),
+        &[scaled("mm", 1e3), scaled("µm", 1e6)],
+    ),
+    si(ema_solver::unit!("m/s"), &[scaled("mm/s", 1e3)]),
+    si(ema_solver::unit!("m/s²"), &[scaled("mm/s²", 1e3)]),
+    si(
+        ema_solver::unit!("rad"),
+        &[scaled("deg", DEGREES_PER_RADIAN)],
+    ),
+    si(
+        ema_solver::unit!("rad/s"),
         &[
             scaled("rpm", RPM_PER_RADIAN_PER_SECOND),
             scaled("deg/s", DEGREES_PER_RADIAN),
         ],
     ),
-    si("rad/s²", &[scaled("deg/s²", DEGREES_PER_RADIAN)]),
-    si("rad/(s·m)", &[]),
-    si("kg", &[]),
-    si("kg·m²", &[scaled("kg·cm²", 1e4)]),
-    si("N", &[scaled("kN", 1e-3)]),
-    si("N/s", &[scaled("kN/s", 1e-3)]),
-    si("N/m", &[scaled("N/mm", 1e-3), scaled("kN/mm", 1e-6)]),
-    si("N·s/m", &[scaled("N·s/mm", 1e-3)]),
-    si("N·m", &[scaled("kN·m", 1e-3)]),
-    si("N·m/A", &[]),
-    si("N·m·s/rad", &[]),
-    si("A", &[]),
-    si("A/s", &[]),
-    si("A·s", &[]),
-    si("A/rad", &[]),
-    si("A·s/rad", &[]),
-    si("V", &[]),
-    si("V/s", &[]),
-    si("V/A", &[]),
-    si("V/(A·s)", &[]),
-    si("V·s/rad", &[]),
-    si("Ω", &[]),
-    si("H", &[]),
-    si("1/K", &[]),
-    si("J/K", &[]),
-    si("K/W", &[]),
+    si(
+        ema_solver::unit!("rad/s²"),
+        &[scaled("deg/s²", DEGREES_PER_RADIAN)],
+    ),
+    si(ema_solver::unit!("rad/(s·m)"), &[]),
+    si(ema_solver::unit!("kg"), &[]),
+    si(ema_solver::unit!("kg·m²"), &[scaled("kg·cm²", 1e4)]),
+    si(ema_solver::unit!("N"), &[scaled("kN", 1e-3)]),
+    si(ema_solver::unit!("N/s"), &[scaled("kN/s", 1e-3)]),
+    si(
+        ema_solver::unit!("N/m"),
+        &[scaled("N/mm", 1e-3), scaled("kN/mm", 1e-6)],
+    ),
+    si(ema_solver::unit!("N·s/m"), &[scaled("N·s/mm", 1e-3)]),
+    si(ema_solver::unit!("N·m"), &[scaled("kN·m", 1e-3)]),
+    si(ema_solver::unit!("N·m/A"), &[]),
+    si(ema_solver::unit!("N·m·s/rad"), &[]),
+    si(ema_solver::unit!("A"), &[]),
+    si(ema_solver::unit!("A/s"), &[]),
+    si(ema_solver::unit!("A·s"), &[]),
+    si(ema_solver::unit!("A/rad"), &[]),
+    si(ema_solver::unit!("A·s/rad"), &[]),
+    si(ema_solver::unit!("V"), &[]),
+    si(ema_solver::unit!("V/s"), &[]),
+    si(ema_solver::unit!("V/A"), &[]),
+    si(ema_solver::unit!("V/(A·s)"), &[]),
+    si(ema_solver::unit!("V·s/rad"), &[]),
+    si(ema_solver::unit!("Ω"), &[]),
+    si(ema_solver::unit!("H"), &[]),
+    si(ema_solver::unit!("1/K"), &[]),
+    si(ema_solver::unit!("J/K"), &[]),
+    si(ema_solver::unit!("K/W"), &[]),
     Unit {
         name: "°C",
-        dimension: ema_solver::params::Unit::of("°C").dimension,
+        dimension: ema_solver::unit!("°C").dimension,
         factor: 1.0,
         offset: 273.15,
         display: &[
@@ -162,18 +173,11 @@ mod tests {
     }
 
     #[test]
-    fn one_spelling_per_unit_and_display_conversions_are_right() {
+    fn each_unit_once_and_display_conversions_are_right() {
+        // The spellings are the workspace table's (checked there); each is listed here once.
         for (i, unit) in UNITS.iter().enumerate() {
-            assert!(
-                !unit.name.chars().any(|c| c.is_ascii_digit() && c != '1'),
-                "{}: exponents are written as superscripts",
-                unit.name
-            );
-            assert!(
-                UNITS[i + 1..].iter().all(|other| other.name != unit.name),
-                "{} twice",
-                unit.name
-            );
+            let twice = UNITS[i + 1..].iter().any(|other| other.name == unit.name);
+            assert!(!twice, "{} twice", unit.name);
         }
         let display = |unit: &str, name: &str| {
             *find(unit)

@@ -4,7 +4,8 @@
 use core::f64::consts::PI;
 
 use ema_solver::ParameterError;
-use ema_solver::params::{Field, Range, Section, Unit};
+use ema_solver::number_parameter;
+use ema_solver::params::{Field, Range, Section};
 use serde::{Deserialize, Serialize};
 
 /// The article's viscous friction of the rotor, 0.002 N·m/rpm (the default of
@@ -74,58 +75,46 @@ impl Section for MotorParameters {
     const NAME: &'static str = "motor";
     // The plausible ranges: magnitudes beyond any actuator motor's, by decades.
     const FIELDS: &'static [Field<Self>] = &[
-        Field::number(
-            "resistance",
-            Unit::of("Ω"),
+        number_parameter!(
+            resistance,
+            "Ω",
             Range::POSITIVE.plausible(1e-6, 1e4),
-            "winding resistance R",
-            |p| p.resistance,
-            |p, v| p.resistance = v,
+            "winding resistance R"
         ),
-        Field::number(
-            "inductance",
-            Unit::of("H"),
+        number_parameter!(
+            inductance,
+            "H",
             Range::POSITIVE.plausible(1e-9, 10.0),
-            "winding inductance L",
-            |p| p.inductance,
-            |p, v| p.inductance = v,
+            "winding inductance L"
         ),
         Field::noted(
             "article: 0.25 V/(rad/s)",
-            Field::number(
-                "back_emf_constant",
-                Unit::of("V·s/rad"),
+            number_parameter!(
+                back_emf_constant,
+                "V·s/rad",
                 Range::POSITIVE,
-                "back-EMF constant Ke",
-                |p| p.back_emf_constant,
-                |p, v| p.back_emf_constant = v,
+                "back-EMF constant Ke"
             ),
         ),
-        Field::number(
-            "torque_constant",
-            Unit::of("N·m/A"),
+        number_parameter!(
+            torque_constant,
+            "N·m/A",
             Range::POSITIVE,
-            "torque constant Kt",
-            |p| p.torque_constant,
-            |p, v| p.torque_constant = v,
+            "torque constant Kt"
         ),
-        Field::number(
-            "rotor_inertia",
-            Unit::of("kg·m²"),
+        number_parameter!(
+            rotor_inertia,
+            "kg·m²",
             Range::POSITIVE.plausible(1e-10, 10.0),
-            "rotor inertia Jm",
-            |p| p.rotor_inertia,
-            |p, v| p.rotor_inertia = v,
+            "rotor inertia Jm"
         ),
         Field::noted(
             "article: 0.002 N·m/rpm = 0.0190986 N·m·s/rad",
-            Field::number(
-                "viscous_friction",
-                Unit::of("N·m·s/rad"),
+            number_parameter!(
+                viscous_friction,
+                "N·m·s/rad",
                 Range::NON_NEGATIVE,
-                "rotor viscous friction Bm",
-                |p| p.viscous_friction,
-                |p, v| p.viscous_friction = v,
+                "rotor viscous friction Bm"
             ),
         ),
     ];

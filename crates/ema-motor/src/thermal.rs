@@ -23,8 +23,9 @@ use ema_solver::model::{
     Component, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal, StateId,
 };
 use ema_solver::model::{Handles, SlotVisitor};
-use ema_solver::params::{Field, Range, Rule, Section, Unit};
+use ema_solver::params::{Field, Range, Rule, Section};
 use ema_solver::scalar::{Scalar, constant};
+use ema_solver::{number_parameter, switch_parameter};
 use serde::{Deserialize, Serialize};
 
 use crate::parameters::MotorParameters;
@@ -97,71 +98,55 @@ impl Default for ThermalParameters {
 impl Section for ThermalParameters {
     const NAME: &'static str = "thermal";
     const FIELDS: &'static [Field<Self>] = &[
-        Field::switch(
-            "enabled",
-            "winding thermal network in the model (adds two states; on in fault and mission runs)",
-            |p| p.enabled,
-            |p, v| p.enabled = v,
+        switch_parameter!(
+            enabled,
+            "winding thermal network in the model (adds two states; on in fault and mission runs)"
         ),
-        Field::number(
-            "ambient_temperature",
-            Unit::of("°C"),
+        number_parameter!(
+            ambient_temperature,
+            "°C",
             Range::FINITE,
-            "ambient, and every temperature's start",
-            |p| p.ambient_temperature,
-            |p, v| p.ambient_temperature = v,
+            "ambient, and every temperature's start"
         ),
-        Field::number(
-            "winding_capacitance",
-            Unit::of("J/K"),
+        number_parameter!(
+            winding_capacitance,
+            "J/K",
             Range::POSITIVE,
-            "winding heat capacity Cw",
-            |p| p.winding_capacitance,
-            |p, v| p.winding_capacitance = v,
+            "winding heat capacity Cw"
         ),
-        Field::number(
-            "housing_capacitance",
-            Unit::of("J/K"),
+        number_parameter!(
+            housing_capacitance,
+            "J/K",
             Range::POSITIVE,
-            "housing heat capacity Ch",
-            |p| p.housing_capacitance,
-            |p, v| p.housing_capacitance = v,
+            "housing heat capacity Ch"
         ),
-        Field::number(
-            "winding_to_housing_resistance",
-            Unit::of("K/W"),
+        number_parameter!(
+            winding_to_housing_resistance,
+            "K/W",
             Range::POSITIVE,
-            "thermal resistance winding → housing Rwh",
-            |p| p.winding_to_housing_resistance,
-            |p, v| p.winding_to_housing_resistance = v,
+            "thermal resistance winding → housing Rwh"
         ),
-        Field::number(
-            "housing_to_ambient_resistance",
-            Unit::of("K/W"),
+        number_parameter!(
+            housing_to_ambient_resistance,
+            "K/W",
             Range::POSITIVE,
-            "thermal resistance housing → ambient Rha",
-            |p| p.housing_to_ambient_resistance,
-            |p, v| p.housing_to_ambient_resistance = v,
+            "thermal resistance housing → ambient Rha"
         ),
         // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
         // beyond this the resistance would change by more than a factor of 2 per 100 K.
-        Field::number(
-            "temperature_coefficient",
-            Unit::of("1/K"),
+        number_parameter!(
+            temperature_coefficient,
+            "1/K",
             Range::FINITE.plausible(-1e-3, 1e-2),
-            "α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393",
-            |p| p.temperature_coefficient,
-            |p, v| p.temperature_coefficient = v,
+            "α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393"
         ),
-        Field::number(
-            "insulation_limit",
-            Unit::of("°C"),
+        number_parameter!(
+            insulation_limit,
+            "°C",
             Range::of(Rule::Relative(
                 "finite and above thermal.ambient_temperature",
             )),
-            "insulation class limit (class F: 155)",
-            |p| p.insulation_limit,
-            |p, v| p.insulation_limit = v,
+            "insulation class limit (class F: 155)"
         ),
     ];
 }

@@ -62,7 +62,8 @@
 
 use crate::sign::{regularised_sign, strict_sign};
 use ema_solver::ParameterError;
-use ema_solver::params::{Field, Range, Section, Unit, check_positive};
+use ema_solver::number_parameter;
+use ema_solver::params::{Field, Range, Section, check_positive};
 use ema_solver::ports::{RotationalMotion, Torque};
 use ema_solver::scalar::{Scalar, constant};
 use serde::{Deserialize, Serialize};
@@ -89,21 +90,17 @@ impl Default for GearParameters {
 impl Section for GearParameters {
     const NAME: &'static str = "gear";
     const FIELDS: &'static [Field<Self>] = &[
-        Field::number(
-            "ratio",
-            Unit::DIMENSIONLESS,
+        number_parameter!(
+            ratio,
+            "",
             Range::POSITIVE,
-            "reduction ratio N, motor turns per screw turn",
-            |p| p.ratio,
-            |p, v| p.ratio = v,
+            "reduction ratio N, motor turns per screw turn"
         ),
-        Field::number(
-            "efficiency",
-            Unit::DIMENSIONLESS,
+        number_parameter!(
+            efficiency,
+            "",
             Range::left_open(0.0, 1.0),
-            "gear efficiency η, in the direction of power flow",
-            |p| p.efficiency,
-            |p, v| p.efficiency = v,
+            "gear efficiency η, in the direction of power flow"
         ),
     ];
 }

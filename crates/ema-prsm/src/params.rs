@@ -2,7 +2,8 @@
 //! parameter file).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{Field, Range, Section, Unit};
+use ema_solver::number_parameter;
+use ema_solver::params::{Field, Range, Section};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the roller screw, its axial contact and its friction; TOML section `[prsm]`,
@@ -61,93 +62,71 @@ impl Section for PrsmParameters {
     const NAME: &'static str = "prsm";
     // The plausible ranges: magnitudes beyond any roller screw's, by decades.
     const FIELDS: &'static [Field<Self>] = &[
-        Field::number(
-            "nominal_diameter",
-            Unit::of("m"),
+        number_parameter!(
+            nominal_diameter,
+            "m",
             Range::POSITIVE,
-            "screw nominal diameter (documentary, not used by the model)",
-            |p| p.nominal_diameter,
-            |p, v| p.nominal_diameter = v,
+            "screw nominal diameter (documentary, not used by the model)"
         ),
-        Field::number(
-            "lead",
-            Unit::of("m"),
+        number_parameter!(
+            lead,
+            "m",
             Range::POSITIVE.plausible(1e-6, 1.0),
-            "nut travel per screw revolution l",
-            |p| p.lead,
-            |p, v| p.lead = v,
+            "nut travel per screw revolution l"
         ),
-        Field::number(
-            "contact_stiffness",
-            Unit::of("N/m"),
+        number_parameter!(
+            contact_stiffness,
+            "N/m",
             Range::POSITIVE.plausible(1e2, 1e14),
-            "axial screw-nut contact stiffness kc",
-            |p| p.contact_stiffness,
-            |p, v| p.contact_stiffness = v,
+            "axial screw-nut contact stiffness kc"
         ),
-        Field::number(
-            "contact_damping",
-            Unit::of("N·s/m"),
+        number_parameter!(
+            contact_damping,
+            "N·s/m",
             Range::NON_NEGATIVE.plausible(0.0, 1e12),
-            "axial screw-nut contact damping cc",
-            |p| p.contact_damping,
-            |p, v| p.contact_damping = v,
+            "axial screw-nut contact damping cc"
         ),
-        Field::number(
-            "clearance",
-            Unit::of("m"),
+        number_parameter!(
+            clearance,
+            "m",
             Range::NON_NEGATIVE.plausible(0.0, 1e-2),
-            "total axial clearance b (dead-zone half gap = b/2)",
-            |p| p.clearance,
-            |p, v| p.clearance = v,
+            "total axial clearance b (dead-zone half gap = b/2)"
         ),
-        Field::number(
-            "coulomb_torque",
-            Unit::of("N·m"),
+        number_parameter!(
+            coulomb_torque,
+            "N·m",
             Range::NON_NEGATIVE,
-            "Coulomb friction torque Tc on the screw",
-            |p| p.coulomb_torque,
-            |p, v| p.coulomb_torque = v,
+            "Coulomb friction torque Tc on the screw"
         ),
-        Field::number(
-            "stribeck_torque",
-            Unit::of("N·m"),
+        number_parameter!(
+            stribeck_torque,
+            "N·m",
             Range::NON_NEGATIVE,
-            "Stribeck (breakaway) friction torque Ts",
-            |p| p.stribeck_torque,
-            |p, v| p.stribeck_torque = v,
+            "Stribeck (breakaway) friction torque Ts"
         ),
-        Field::number(
-            "stribeck_speed",
-            Unit::of("rad/s"),
+        number_parameter!(
+            stribeck_speed,
+            "rad/s",
             Range::POSITIVE,
-            "Stribeck motor speed ωs",
-            |p| p.stribeck_speed,
-            |p, v| p.stribeck_speed = v,
+            "Stribeck motor speed ωs"
         ),
-        Field::number(
-            "load_friction_c",
-            Unit::of(""),
+        number_parameter!(
+            load_friction_c,
+            "",
             Range::NON_NEGATIVE,
-            "load-dependent friction coefficient c (>= |d|)",
-            |p| p.load_friction_c,
-            |p, v| p.load_friction_c = v,
+            "load-dependent friction coefficient c (>= |d|)"
         ),
-        Field::number(
-            "load_friction_d",
-            Unit::of(""),
+        number_parameter!(
+            load_friction_d,
+            "",
             Range::FINITE,
-            "load-dependent friction asymmetry d (|d| <= c)",
-            |p| p.load_friction_d,
-            |p, v| p.load_friction_d = v,
+            "load-dependent friction asymmetry d (|d| <= c)"
         ),
-        Field::number(
-            "sign_regularization_speed",
-            Unit::of("rad/s"),
+        number_parameter!(
+            sign_regularization_speed,
+            "rad/s",
             Range::POSITIVE,
-            "width ε of the regularised sign tanh(ωm/ε)",
-            |p| p.sign_regularization_speed,
-            |p, v| p.sign_regularization_speed = v,
+            "width ε of the regularised sign tanh(ωm/ε)"
         ),
     ];
 }

@@ -4,7 +4,7 @@
 
 use crate::error::{EmaError, to_py};
 use crate::values::{lookup, setting_literal, toml_to_py};
-use ema_solver::params::{Declaration, Kind, Rule, exact};
+use ema_solver::params::{Declaration, Kind, exact};
 use ema_system::{EmaError as RustError, EmaParameters};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -183,17 +183,15 @@ pub(crate) fn docstring() -> String {
 }
 
 fn line(declaration: &Declaration) -> String {
+    let bound = |b: Option<f64>| b.map_or_else(|| "-".to_owned(), exact);
     match declaration.kind {
-        // A relative rule is stated in words; every other range is also given as bounds.
-        Kind::Number { range, .. } if !matches!(range.rule, Rule::Relative(_)) => {
-            let bound = |b: Option<f64>| b.map_or_else(|| "-".to_owned(), exact);
-            format!(
-                "{} [min {}, max {}]",
-                declaration.comment(),
-                bound(range.min()),
-                bound(range.max())
-            )
-        }
+        // The inclusive bounds, where the range has one (a strict `> 0` has none).
+        Kind::Number { range, .. } if range.min().is_some() || range.max().is_some() => format!(
+            "{} [min {}, max {}]",
+            declaration.comment(),
+            bound(range.min()),
+            bound(range.max())
+        ),
         _ => declaration.comment(),
     }
 }

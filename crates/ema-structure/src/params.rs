@@ -1,7 +1,8 @@
 //! Parameters of the structure (`[structure]`) and of the external load (`[load]`).
 
 use ema_solver::ParameterError;
-use ema_solver::params::{Field, Range, Section, Unit};
+use ema_solver::number_parameter;
+use ema_solver::params::{Field, Range, Section};
 
 /// The stiffnesses of a joint or contact of an actuator, N/m: 100 N/m to 1e14 N/m, decades
 /// beyond the softest bushing and the stiffest steel contact.
@@ -91,101 +92,77 @@ impl Section for StructureParameters {
     // The plausible ranges: magnitudes beyond any actuator's, by decades: past them the modes
     // and steps leave floating point's range.
     const FIELDS: &'static [Field<Self>] = &[
-        Field::number(
-            "nut_mass",
-            Unit::of("kg"),
+        number_parameter!(
+            nut_mass,
+            "kg",
             Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
-            "nut mass mn",
-            |p| p.nut_mass,
-            |p, v| p.nut_mass = v,
+            "nut mass mn"
         ),
-        Field::number(
-            "nut_rod_stiffness",
-            Unit::of("N/m"),
+        number_parameter!(
+            nut_rod_stiffness,
+            "N/m",
             Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
-            "nut-rod connection stiffness knr (article's K_Z3)",
-            |p| p.nut_rod_stiffness,
-            |p, v| p.nut_rod_stiffness = v,
+            "nut-rod connection stiffness knr (article's K_Z3)"
         ),
-        Field::number(
-            "nut_rod_damping",
-            Unit::of("N·s/m"),
+        number_parameter!(
+            nut_rod_damping,
+            "N·s/m",
             Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
-            "nut-rod connection damping cnr",
-            |p| p.nut_rod_damping,
-            |p, v| p.nut_rod_damping = v,
+            "nut-rod connection damping cnr"
         ),
-        Field::number(
-            "rod_mass",
-            Unit::of("kg"),
+        number_parameter!(
+            rod_mass,
+            "kg",
             Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
-            "output rod mass mr",
-            |p| p.rod_mass,
-            |p, v| p.rod_mass = v,
+            "output rod mass mr"
         ),
-        Field::number(
-            "anchorage_stiffness",
-            Unit::of("N/m"),
+        number_parameter!(
+            anchorage_stiffness,
+            "N/m",
             Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
-            "housing-airframe anchorage stiffness Ka (K_Z1)",
-            |p| p.anchorage_stiffness,
-            |p, v| p.anchorage_stiffness = v,
+            "housing-airframe anchorage stiffness Ka (K_Z1)"
         ),
-        Field::number(
-            "anchorage_damping",
-            Unit::of("N·s/m"),
+        number_parameter!(
+            anchorage_damping,
+            "N·s/m",
             Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
-            "anchorage damping Ca",
-            |p| p.anchorage_damping,
-            |p, v| p.anchorage_damping = v,
+            "anchorage damping Ca"
         ),
-        Field::number(
-            "housing_mass",
-            Unit::of("kg"),
+        number_parameter!(
+            housing_mass,
+            "kg",
             Range::POSITIVE.plausible(MASS_RANGE_KG.0, MASS_RANGE_KG.1),
-            "housing mass mh",
-            |p| p.housing_mass,
-            |p, v| p.housing_mass = v,
+            "housing mass mh"
         ),
-        Field::number(
-            "transmission_stiffness",
-            Unit::of("N/m"),
+        number_parameter!(
+            transmission_stiffness,
+            "N/m",
             Range::POSITIVE.plausible(STIFFNESS_RANGE_N_M.0, STIFFNESS_RANGE_N_M.1),
-            "rod-surface transmission stiffness Kts (K_Z2)",
-            |p| p.transmission_stiffness,
-            |p, v| p.transmission_stiffness = v,
+            "rod-surface transmission stiffness Kts (K_Z2)"
         ),
-        Field::number(
-            "transmission_damping",
-            Unit::of("N·s/m"),
+        number_parameter!(
+            transmission_damping,
+            "N·s/m",
             Range::NON_NEGATIVE.plausible(0.0, MAX_DAMPING_N_S_M),
-            "transmission damping Cts",
-            |p| p.transmission_damping,
-            |p, v| p.transmission_damping = v,
+            "transmission damping Cts"
         ),
-        Field::number(
-            "surface_inertia",
-            Unit::of("kg·m²"),
+        number_parameter!(
+            surface_inertia,
+            "kg·m²",
             Range::POSITIVE.plausible(1e-8, 1e6),
-            "control-surface inertia J about the hinge",
-            |p| p.surface_inertia,
-            |p, v| p.surface_inertia = v,
+            "control-surface inertia J about the hinge"
         ),
-        Field::number(
-            "surface_arm",
-            Unit::of("m"),
+        number_parameter!(
+            surface_arm,
+            "m",
             Range::POSITIVE.plausible(1e-4, 10.0),
-            "lever arm, surface angle = xs / arm (mass = J / arm²)",
-            |p| p.surface_arm,
-            |p, v| p.surface_arm = v,
+            "lever arm, surface angle = xs / arm (mass = J / arm²)"
         ),
-        Field::number(
-            "aero_stiffness",
-            Unit::of("N/m"),
+        number_parameter!(
+            aero_stiffness,
+            "N/m",
             Range::NON_NEGATIVE.plausible(0.0, STIFFNESS_RANGE_N_M.1),
-            "aerodynamic hinge stiffness k_aero at the rod",
-            |p| p.aero_stiffness,
-            |p, v| p.aero_stiffness = v,
+            "aerodynamic hinge stiffness k_aero at the rod"
         ),
     ];
 }
@@ -208,13 +185,11 @@ impl LoadParameters {
 
 impl Section for LoadParameters {
     const NAME: &'static str = "load";
-    const FIELDS: &'static [Field<Self>] = &[Field::number(
-        "external_force",
-        Unit::of("N"),
+    const FIELDS: &'static [Field<Self>] = &[number_parameter!(
+        external_force,
+        "N",
         Range::FINITE,
-        "constant external hinge force F_ext at the rod (positive resists extension)",
-        |p| p.external_force,
-        |p, v| p.external_force = v,
+        "constant external hinge force F_ext at the rod (positive resists extension)"
     )];
 }
 

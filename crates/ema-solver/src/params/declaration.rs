@@ -411,6 +411,38 @@ impl<P> Field<P> {
     }
 }
 
+/// A number field declared by its field name, which is also its key, so that the two cannot
+/// differ: `number_parameter!(resistance, "Ω", Range::POSITIVE, "winding resistance R")` is
+/// [`Field::number`] with the key `"resistance"`, the unit spelt `"Ω"` ([`crate::unit!`]: a
+/// spelling the table lacks does not compile) and the accessors of the field `resistance`.
+#[macro_export]
+macro_rules! number_parameter {
+    ($field:ident, $unit:literal, $range:expr, $meaning:literal $(,)?) => {
+        $crate::params::Field::number(
+            stringify!($field),
+            $crate::unit!($unit),
+            $range,
+            $meaning,
+            |p| p.$field,
+            |p, v| p.$field = v,
+        )
+    };
+}
+
+/// A boolean field declared by its field name, which is also its key:
+/// `switch_parameter!(enabled, "meaning")` is [`Field::switch`] for the field `enabled`.
+#[macro_export]
+macro_rules! switch_parameter {
+    ($field:ident, $meaning:literal $(,)?) => {
+        $crate::params::Field::switch(
+            stringify!($field),
+            $meaning,
+            |p| p.$field,
+            |p, v| p.$field = v,
+        )
+    };
+}
+
 /// A section of the parameter file (`[motor]`): its name and its fields' declarations.
 pub trait Section: Sized + 'static {
     /// The section's name; a field's dotted key is `NAME.key`.
@@ -480,20 +512,13 @@ pub fn unenforced<P: Section + Default>(
             match validate(&parameters) {
                 Ok(()) => failures.push(format!("{key} = {value} accepted")),
                 Err(error) => {
-                    let names_range = range.plausible.map_or_else(
-                        || {
-                            error
-                                .allowed
-                                .contains(range.rule.text().trim_start_matches("in "))
-                        },
-                        |(low, high)| {
-                            error.allowed.contains(&exact(low))
-                                && error.allowed.contains(&exact(high))
-                                || error
-                                    .allowed
-                                    .contains(range.rule.text().trim_start_matches("in "))
-                        },
-                    );
+                    // The message states the rule (`> 0`, `(0, 1]`) or the plausible bounds.
+                    let rule = range.rule.text();
+                    let states_rule = error.allowed.contains(rule.trim_start_matches("in "));
+                    let states_bounds = range.plausible.is_some_and(|(low, high)| {
+                        error.allowed.contains(&exact(low)) && error.allowed.contains(&exact(high))
+                    });
+                    let names_range = states_rule || states_bounds;
                     let same_value = error.value.to_bits() == value.to_bits();
                     if error.key != key
                         || !same_value
@@ -535,7 +560,7 @@ mod tests {
         const FIELDS: &'static [Field<Self>] = &[
             Field::number(
                 "stiffness",
-                Unit::of("N/m"),
+                crate::unit!("N/m"),
                 Range::POSITIVE.plausible(1e2, 1e14),
                 "spring stiffness k",
                 |p| p.stiffness,
@@ -545,7 +570,7 @@ mod tests {
                 "article: 1 kN",
                 Field::number(
                     "preload",
-                    Unit::of("N"),
+                    crate::unit!("N"),
                     Range::NON_NEGATIVE,
                     "preload F0",
                     |p| p.preload,

@@ -3,7 +3,7 @@
 //!
 //! Exponents are written as superscripts (`m/s²`, `kg·m²`); `rad` counts as a base unit (as
 //! FMI allows) so that angles and lengths stay apart; a dimensionless number has the empty
-//! spelling. [`Unit::of`] takes a spelling to its unit when the constant is evaluated, so a
+//! spelling. [`crate::unit!`] takes a spelling to its unit when the program is compiled, so a
 //! declaration cannot name a unit the table lacks.
 
 /// SI base-unit exponents (kg, m, s, A, K, and rad counted as a base unit).
@@ -61,28 +61,49 @@ impl Unit {
         dimension: dim(0, 0, 0, 0, 0, 0),
     };
 
-    /// The unit spelt `name` in [`UNITS`] (the empty spelling: [`Unit::DIMENSIONLESS`]).
-    ///
-    /// # Panics
-    /// If [`UNITS`] has no unit of that spelling: in a constant, that is a compile error.
-    pub const fn of(name: &str) -> Unit {
-        if name.is_empty() {
-            return Unit::DIMENSIONLESS;
-        }
-        let mut i = 0;
-        while i < UNITS.len() {
-            if same(UNITS[i].name.as_bytes(), name.as_bytes()) {
-                return UNITS[i];
-            }
-            i += 1;
-        }
-        panic!("a unit the table of units does not define")
-    }
-
     /// Whether this is [`Unit::DIMENSIONLESS`].
     pub fn is_dimensionless(&self) -> bool {
         self.name.is_empty()
     }
+}
+
+/// The unit spelt `name` in [`UNITS`] (the empty spelling: [`Unit::DIMENSIONLESS`]), in a
+/// form a constant can call; [`crate::unit!`] makes an unknown spelling a compile error.
+pub const fn named(name: &str) -> Option<Unit> {
+    if name.is_empty() {
+        return Some(Unit::DIMENSIONLESS);
+    }
+    let mut i = 0;
+    while i < UNITS.len() {
+        if same(UNITS[i].name.as_bytes(), name.as_bytes()) {
+            return Some(UNITS[i]);
+        }
+        i += 1;
+    }
+    None
+}
+
+/// The unit of a spelling, looked up when the program is compiled: `unit!("N·m/A")`. A
+/// spelling [`UNITS`] lacks does not compile.
+#[macro_export]
+macro_rules! unit {
+    ($name:literal) => {
+        const {
+            #[allow(
+                clippy::panic,
+                reason = "evaluated at compile time: an unknown spelling is a compile error"
+            )]
+            let unit = match $crate::params::unit::named($name) {
+                Some(unit) => unit,
+                None => panic!(concat!(
+                    "no unit `",
+                    $name,
+                    "` in ema_solver::params::unit::UNITS"
+                )),
+            };
+            unit
+        }
+    };
 }
 
 const fn same(a: &[u8], b: &[u8]) -> bool {
@@ -257,7 +278,7 @@ mod tests {
 
     #[test]
     fn known_quantities_have_their_si_exponents() {
-        let exponents = |name: &str| Unit::of(name).dimension.exponents();
+        let exponents = |name: &str| named(name).unwrap().dimension.exponents();
         assert_eq!(exponents("N"), [("kg", 1), ("m", 1), ("s", -2)]);
         assert_eq!(
             exponents("N·m/A"),
@@ -268,12 +289,13 @@ mod tests {
         assert_eq!(exponents("N/m"), [("kg", 1), ("s", -2)]);
         assert_eq!(exponents("m/s²"), [("m", 1), ("s", -2)]);
         assert_eq!(exponents("kg·m²"), [("kg", 1), ("m", 2)]);
-        assert!(Unit::of("").is_dimensionless());
+        assert!(crate::unit!("").is_dimensionless());
+        assert_eq!(named("furlong"), None);
         assert_eq!(find("furlong"), None);
         // The motor's torque constant and its back-EMF constant are the same quantity in SI
         // (N·m/A = V·s, the radian apart).
-        let torque_constant = Unit::of("N·m/A").dimension;
-        let back_emf = Unit::of("V·s/rad").dimension;
+        let torque_constant = crate::unit!("N·m/A").dimension;
+        let back_emf = crate::unit!("V·s/rad").dimension;
         assert_eq!(times(back_emf, dim(0, 0, 0, 0, 0, 1), 1), torque_constant);
     }
 }
