@@ -150,10 +150,8 @@ impl ControllerParameters {
         2.0 * PI * self.force_filter_hz
     }
 
-    /// Checks every field against its declaration ([`Section::FIELDS`]): all finite; the
-    /// position gain, both limits and the filter frequency strictly positive; the speed and
-    /// current gains not negative. The error names the dotted key (e.g.
-    /// `controller.current_limit`).
+    /// Checks every field against its declaration ([`Section::FIELDS`]). The error names the
+    /// dotted key (e.g. `controller.current_limit`).
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.check_fields()
     }

@@ -121,10 +121,8 @@ impl Section for MotorParameters {
 }
 
 impl MotorParameters {
-    /// Checks every field against its declaration ([`Section::FIELDS`]): all finite, all
-    /// strictly positive except the viscous friction, which may be zero, and the resistance,
-    /// inductance and inertia within their plausible ranges. The error names the dotted key
-    /// (e.g. `motor.inductance`).
+    /// Checks every field against its declaration ([`Section::FIELDS`]). The error names the
+    /// dotted key (e.g. `motor.inductance`).
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.check_fields()
     }

@@ -132,13 +132,10 @@ impl Section for PrsmParameters {
 }
 
 impl PrsmParameters {
-    /// Checks every field against its declaration ([`Section::FIELDS`]), then `|d| ≤ c`; the
-    /// error names the first bad key (`prsm.<field>`), its value and the allowed range.
-    ///
-    /// Rules: diameter, lead, contact stiffness, Stribeck speed and regularisation speed > 0;
-    /// damping, clearance, the friction torques and c ≥ 0; d finite with |d| ≤ c (so that the
-    /// load-dependent friction coefficient `c + d·sgn` never goes negative, which would let
-    /// friction drive the motion). All values must be finite.
+    /// Checks every field against its declaration ([`Section::FIELDS`]), then `|d| ≤ c`, so
+    /// that the load-dependent friction coefficient `c + d·sgn` never goes negative (which
+    /// would let friction drive the motion). The error names the first bad key
+    /// (`prsm.<field>`), its value and the allowed range.
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.check_fields()?;
         if self.load_friction_d.abs() > self.load_friction_c {

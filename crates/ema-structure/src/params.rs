@@ -73,15 +73,9 @@ impl StructureParameters {
         self.surface_inertia / (self.surface_arm * self.surface_arm)
     }
 
-    /// Checks every field against its declaration ([`Section::FIELDS`]); the error names the
-    /// first bad key (`structure.<field>`).
-    ///
-    /// Beyond the signs, each must lie in its physically meaningful range
-    /// ([`STIFFNESS_RANGE_N_M`], [`MASS_RANGE_KG`], damping ≤ [`MAX_DAMPING_N_S_M`], the
-    /// surface inertia 1e-8 to 1e6 kg·m², the arm 1e-4 to 10 m).
-    ///
-    /// Masses, inertia, arm and the three structural stiffnesses must be > 0; the damping
-    /// values and the aerodynamic stiffness ≥ 0; all finite.
+    /// Checks every field against its declaration ([`Section::FIELDS`]): its sign rule and its
+    /// physically meaningful range ([`STIFFNESS_RANGE_N_M`], [`MASS_RANGE_KG`], damping ≤
+    /// [`MAX_DAMPING_N_S_M`]); the error names the first bad key (`structure.<field>`).
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.check_fields()
     }

@@ -61,10 +61,11 @@ mod tests {
         assert_eq!(names, SECTIONS);
     }
 
-    /// Every field of every section struct has exactly one declaration, in the struct's
-    /// order: the keys of the default set as serde writes them are the declared keys.
+    /// Every field of every section struct has exactly one declaration: the keys of the
+    /// default set as serde writes them are the declared keys, none twice. (The order is each
+    /// section's own test's.)
     #[test]
-    fn every_serialised_field_has_exactly_one_declaration_in_order() {
+    fn every_serialised_field_has_exactly_one_declaration() {
         let table = toml::Table::try_from(crate::EmaParameters::default()).unwrap();
         let serialised: Vec<&str> = table.keys().map(String::as_str).collect();
         let mut sorted_sections = SECTIONS.to_vec();
@@ -74,7 +75,6 @@ mod tests {
         assert_eq!(serialised_sorted, sorted_sections);
         for (section, declarations) in sections() {
             let fields = table[section].as_table().unwrap();
-            // The toml table sorts its keys; the struct's order is serde's order of writing.
             let written = toml::to_string(&table[section]).unwrap();
             let in_order: Vec<&str> = written
                 .lines()
@@ -90,6 +90,29 @@ mod tests {
             assert_eq!(a, b, "{section}: one declaration per field");
             assert_eq!(declared.len(), b.len(), "{section}: a key declared twice");
         }
+    }
+
+    /// Each declared unit's spelling says the dimensions it carries, read from the SI
+    /// definitions of its symbols.
+    #[test]
+    fn every_declared_unit_s_spelling_parses_to_its_dimensions() {
+        let mut numbers = 0;
+        for (section, declarations) in sections() {
+            for declaration in declarations {
+                let Some(unit) = declaration.unit() else {
+                    continue;
+                };
+                numbers += 1;
+                assert_eq!(
+                    ema_solver::params::unit::parse(unit.name),
+                    Some(unit.dimension),
+                    "{section}.{}: `{}`",
+                    declaration.key,
+                    unit.name
+                );
+            }
+        }
+        assert_eq!(numbers, 47);
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Parameters: the checks of a value and their error ([`check`]), units with their SI
-//! dimensions ([`unit`]), and the declaration that states a parameter's key, unit, range and
+//! dimensions ([`mod@unit`]), and the declaration that states a parameter's key, unit, range and
 //! meaning once ([`declaration`]), from which a block's validation, its parameter-file comments
 //! and every front end's description of it are made.
 
