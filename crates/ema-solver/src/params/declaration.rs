@@ -337,6 +337,19 @@ impl<P> Clone for Field<P> {
 impl<P> Copy for Field<P> {}
 
 impl<P> Field<P> {
+    // Private: the public constructors pair each kind with its access.
+    const fn of(key: &'static str, meaning: &'static str, kind: Kind, access: Access<P>) -> Self {
+        Field {
+            declaration: Declaration {
+                key,
+                meaning,
+                note: None,
+                kind,
+            },
+            access,
+        }
+    }
+
     /// A number in `unit` within `range`.
     pub const fn number(
         key: &'static str,
@@ -346,15 +359,12 @@ impl<P> Field<P> {
         get: fn(&P) -> f64,
         set: fn(&mut P, f64),
     ) -> Self {
-        Field {
-            declaration: Declaration {
-                key,
-                meaning,
-                note: None,
-                kind: Kind::Number { unit, range },
-            },
-            access: Access::Number { get, set },
-        }
+        Self::of(
+            key,
+            meaning,
+            Kind::Number { unit, range },
+            Access::Number { get, set },
+        )
     }
 
     /// A boolean.
@@ -364,15 +374,7 @@ impl<P> Field<P> {
         get: fn(&P) -> bool,
         set: fn(&mut P, bool),
     ) -> Self {
-        Field {
-            declaration: Declaration {
-                key,
-                meaning,
-                note: None,
-                kind: Kind::Switch,
-            },
-            access: Access::Switch { get, set },
-        }
+        Self::of(key, meaning, Kind::Switch, Access::Switch { get, set })
     }
 
     /// One of `choices` (`(spelling, meaning)` each).
@@ -382,15 +384,12 @@ impl<P> Field<P> {
         meaning: &'static str,
         get: fn(&P) -> &'static str,
     ) -> Self {
-        Field {
-            declaration: Declaration {
-                key,
-                meaning,
-                note: None,
-                kind: Kind::Choice { choices },
-            },
-            access: Access::Choice { get },
-        }
+        Self::of(
+            key,
+            meaning,
+            Kind::Choice { choices },
+            Access::Choice { get },
+        )
     }
 
     /// `field` with the article's statement of it, `note` (an associated function rather
