@@ -23,8 +23,9 @@ use ema_solver::model::{
     Component, Frame, Input, ModelBuilder, ModelError, Part, Role, Signal, StateId,
 };
 use ema_solver::model::{Handles, SlotVisitor};
-use ema_solver::params::{check_finite, check_positive};
+use ema_solver::params::{Field, Range, Rule, Section};
 use ema_solver::scalar::{Scalar, constant};
+use ema_solver::{number_parameter, switch_parameter};
 use serde::{Deserialize, Serialize};
 
 use crate::parameters::MotorParameters;
@@ -39,7 +40,8 @@ pub const PHASE_LOSS_FACTOR: f64 = 2.0 / 3.0;
 use ema_solver::quantity::TemperatureDifference;
 pub use ema_solver::quantity::{Power, Ratio, Resistance, Temperature};
 
-/// The `[thermal]` section: the winding's two-node thermal network.
+/// The `[thermal]` section: the winding's two-node thermal network. Each field's unit, range
+/// and meaning are declared once, in [`Section::FIELDS`].
 ///
 /// Defaults (decided; the spec gives no thermal data): the copper of a ~1 kW servo motor of
 /// this torque constant, about 0.52 kg at 385 J/(kg·K), gives `Cw = 200 J/K`; an aluminium
@@ -52,19 +54,19 @@ pub use ema_solver::quantity::{Power, Ratio, Resistance, Temperature};
 pub struct ThermalParameters {
     /// Whether the thermal network is part of the model (it adds two states).
     pub enabled: bool,
-    /// Ambient temperature, °C (finite; every temperature starts there).
+    /// Ambient temperature (every temperature starts there).
     pub ambient_temperature: f64,
-    /// Thermal capacitance of the winding Cw, J/K (> 0).
+    /// Thermal capacitance of the winding Cw.
     pub winding_capacitance: f64,
-    /// Thermal capacitance of the housing Ch, J/K (> 0).
+    /// Thermal capacitance of the housing Ch.
     pub housing_capacitance: f64,
-    /// Thermal resistance winding → housing Rwh, K/W (> 0).
+    /// Thermal resistance winding → housing Rwh.
     pub winding_to_housing_resistance: f64,
-    /// Thermal resistance housing → ambient Rha, K/W (> 0).
+    /// Thermal resistance housing → ambient Rha.
     pub housing_to_ambient_resistance: f64,
-    /// Temperature coefficient α of the winding resistance, 1/K (finite).
+    /// Temperature coefficient α of the winding resistance.
     pub temperature_coefficient: f64,
-    /// The insulation class's limit, °C (> ambient).
+    /// The insulation class's limit.
     pub insulation_limit: f64,
 }
 
@@ -83,46 +85,71 @@ impl Default for ThermalParameters {
     }
 }
 
+impl Section for ThermalParameters {
+    const NAME: &'static str = "thermal";
+    const FIELDS: &'static [Field<Self>] = &[
+        switch_parameter!(
+            enabled,
+            "winding thermal network in the model (adds two states; on in fault and mission runs)"
+        ),
+        number_parameter!(
+            ambient_temperature,
+            "°C",
+            Range::FINITE,
+            "ambient, and every temperature's start"
+        ),
+        number_parameter!(
+            winding_capacitance,
+            "J/K",
+            Range::POSITIVE,
+            "winding heat capacity Cw"
+        ),
+        number_parameter!(
+            housing_capacitance,
+            "J/K",
+            Range::POSITIVE,
+            "housing heat capacity Ch"
+        ),
+        number_parameter!(
+            winding_to_housing_resistance,
+            "K/W",
+            Range::POSITIVE,
+            "thermal resistance winding → housing Rwh"
+        ),
+        number_parameter!(
+            housing_to_ambient_resistance,
+            "K/W",
+            Range::POSITIVE,
+            "thermal resistance housing → ambient Rha"
+        ),
+        // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
+        // beyond this the resistance would change by more than a factor of 2 per 100 K.
+        number_parameter!(
+            temperature_coefficient,
+            "1/K",
+            Range::FINITE.plausible(-1e-3, 1e-2),
+            "α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393"
+        ),
+        number_parameter!(
+            insulation_limit,
+            "°C",
+            Range::of(Rule::Relative(
+                "finite and above thermal.ambient_temperature",
+            )),
+            "insulation class limit (class F: 155)"
+        ),
+    ];
+}
+
 impl ThermalParameters {
-    /// Checks every value.
+    /// Checks every value against its declaration ([`Section::FIELDS`]), then the rules
+    /// between them: the insulation limit above the ambient, and a winding resistance that
+    /// stays positive from the ambient to the limit.
     ///
     /// # Errors
     /// The first value out of range, named by its key.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        check_finite(
-            "thermal.ambient_temperature",
-            self.ambient_temperature,
-            "°C",
-        )?;
-        check_positive(
-            "thermal.winding_capacitance",
-            self.winding_capacitance,
-            "J/K",
-        )?;
-        check_positive(
-            "thermal.housing_capacitance",
-            self.housing_capacitance,
-            "J/K",
-        )?;
-        check_positive(
-            "thermal.winding_to_housing_resistance",
-            self.winding_to_housing_resistance,
-            "K/W",
-        )?;
-        check_positive(
-            "thermal.housing_to_ambient_resistance",
-            self.housing_to_ambient_resistance,
-            "K/W",
-        )?;
-        // Winding conductors: copper and aluminium about +0.004, resistance alloys near 0;
-        // beyond this the resistance would change by more than a factor of 2 per 100 K.
-        ema_solver::params::check_plausible(
-            "thermal.temperature_coefficient",
-            self.temperature_coefficient,
-            -1e-3,
-            1e-2,
-            "1/K",
-        )?;
+        self.check_fields()?;
         if !(self.insulation_limit > self.ambient_temperature && self.insulation_limit.is_finite())
         {
             return Err(ParameterError::new(
@@ -145,39 +172,6 @@ impl ThermalParameters {
             ));
         }
         Ok(())
-    }
-
-    /// Each key with its unit and meaning, in declaration order.
-    pub fn describe() -> &'static [(&'static str, &'static str)] {
-        &[
-            (
-                "enabled",
-                "winding thermal network in the model (adds two states; on in fault and \
-                 mission runs)",
-            ),
-            (
-                "ambient_temperature",
-                "°C; ambient, and every temperature's start",
-            ),
-            ("winding_capacitance", "J/K; winding heat capacity Cw"),
-            ("housing_capacitance", "J/K; housing heat capacity Ch"),
-            (
-                "winding_to_housing_resistance",
-                "K/W; thermal resistance winding → housing Rwh",
-            ),
-            (
-                "housing_to_ambient_resistance",
-                "K/W; thermal resistance housing → ambient Rha",
-            ),
-            (
-                "temperature_coefficient",
-                "1/K; α of R(T) = R20·(1 + α(T − 20 °C)), copper 0.00393",
-            ),
-            (
-                "insulation_limit",
-                "°C; insulation class limit (class F: 155)",
-            ),
-        ]
     }
 
     /// The winding resistance at `temperature` (°C) of a winding of `resistance_20` Ω at 20 °C.
@@ -395,6 +389,15 @@ impl Component for WindingCondition {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_declared_range_is_enforced() {
+        let failures = ema_solver::params::declaration::unenforced(ThermalParameters::validate);
+        assert!(failures.is_empty(), "{failures:#?}");
+        let keys: Vec<&str> = ThermalParameters::declarations().map(|d| d.key).collect();
+        assert_eq!(keys.len(), 8);
+        assert_eq!(keys[0], "enabled");
+    }
 
     #[test]
     fn hot_resistance_follows_copper() {
