@@ -29,7 +29,7 @@ pub use ema_solver::quantity::Activation;
 pub struct LimitFactor;
 
 impl ema_solver::quantity::PhysicalQuantity for LimitFactor {
-    const UNIT: &'static str = "1";
+    const UNIT: ema_solver::params::Unit = ema_solver::params::Unit::DIMENSIONLESS;
 }
 
 /// The controller's faults a run declares (none by default: the controller is the spec's).

@@ -46,9 +46,9 @@ impl InputKind {
     /// Its SI unit: its quantity's.
     pub fn unit(self) -> &'static str {
         match self {
-            InputKind::Length => quantity::Length::UNIT,
-            InputKind::Velocity => quantity::Velocity::UNIT,
-            InputKind::Force => <ema_solver::ports::Force>::UNIT,
+            InputKind::Length => quantity::Length::UNIT.name,
+            InputKind::Velocity => quantity::Velocity::UNIT.name,
+            InputKind::Force => <ema_solver::ports::Force>::UNIT.name,
         }
     }
 }
@@ -233,12 +233,12 @@ impl FmuModel {
                 }?;
                 // The parts that read it and the model that declared it must agree on what it
                 // is, or its range and its unit would be of different quantities.
-                if input.kind.unit() == declared {
+                if input.kind.unit() == declared.name {
                     Ok(input)
                 } else {
                     Err(FmuError::OutOfRange {
                         name: name.clone(),
-                        value: format!("an input declared in {declared}"),
+                        value: format!("an input declared in {}", declared.name),
                         allowed: format!(
                             "an input in {}, as the parts that read it read it",
                             input.kind.unit()

@@ -10,7 +10,7 @@
 use crate::error::FmuError;
 use crate::model::{FmuModel, InputKind};
 use ema_solver::model::{StateInfo, StateKind};
-use ema_solver::params::Declaration;
+use ema_solver::params::{Declaration, Unit};
 use ema_system::design::{ChainKind, ParameterSets};
 use ema_system::{DriveChain, EmaParameters, SimulationOptions};
 
@@ -234,7 +234,7 @@ fn state_nominal(state: &StateInfo, travel_per_radian: Option<f64>) -> f64 {
         (StateKind::Angle, Some(r)) => travel / r,
         (StateKind::AngularSpeed, Some(r)) => 10.0 * travel / r,
         (StateKind::Angle | StateKind::AngularSpeed, None) => 1.0,
-        _ => match state.unit {
+        _ => match state.unit.name {
             "A" => 10.0,
             "N" => 1e3,
             _ => 1.0,
@@ -244,21 +244,20 @@ fn state_nominal(state: &StateInfo, travel_per_radian: Option<f64>) -> f64 {
 
 /// A variable's unit in the model description: the model's SI unit, none for a pure number
 /// (FMI's default, dimensionless).
-fn described_unit(unit: &str) -> Option<String> {
-    (unit != "1").then(|| unit.to_owned())
+fn described_unit(unit: Unit) -> Option<String> {
+    (!unit.is_dimensionless()).then(|| unit.name.to_owned())
 }
 
-/// The unit of the time derivative of a quantity of unit `unit`, spelt as the unit table
-/// spells it.
-fn rate_unit(unit: &str) -> String {
-    match unit {
-        "1" => "1/s".to_owned(),
-        "m/s" => "m/s²".to_owned(),
-        "rad/s" => "rad/s²".to_owned(),
-        "J" => "W".to_owned(),
-        "A²·s" => "A²".to_owned(),
-        other => format!("{other}/s"),
-    }
+/// The unit of the time derivative of a quantity of unit `unit`: the table's unit of its
+/// dimensions less one in seconds (`m/s` of `m`, `W` of `J`), else `unit/s`, which the
+/// catalogue then refuses as a unit the FMU does not define.
+fn rate_unit(unit: Unit) -> String {
+    let mut rate = unit.dimension;
+    rate.s -= 1;
+    ema_solver::params::unit::UNITS
+        .iter()
+        .find(|candidate| candidate.dimension == rate)
+        .map_or_else(|| format!("{}/s", unit.name), |found| found.name.to_owned())
 }
 
 /// Formats an `f64` so that it reads back to the same bits (XML `xs:double`).
@@ -451,7 +450,7 @@ impl Catalogue {
                 value_type: ValueType::Float64,
                 causality: "output",
                 variability: Variability::Continuous,
-                unit: described_unit(unit),
+                unit: described_unit(*unit),
                 description: format!("Model signal {name}"),
                 start: None,
                 min: None,

@@ -220,10 +220,11 @@ fn states_and_signals_carry_their_declared_quantities_units() {
     let model = ema_system::Design::reference(&EmaParameters::default())
         .model()
         .unwrap();
-    let described = |unit: &str| (unit != "1").then(|| unit.to_owned());
+    let described =
+        |unit: &ema_solver::params::Unit| (!unit.is_dimensionless()).then(|| unit.name.to_owned());
     for (state, info) in model.states().iter().enumerate() {
         let variable = catalogue.by_name(&info.name).unwrap();
-        assert_eq!(variable.unit, described(info.unit), "{}", info.name);
+        assert_eq!(variable.unit, described(&info.unit), "{}", info.name);
         let derivative = catalogue.by_name(&format!("der({})", info.name)).unwrap();
         let of = |unit: &Option<String>| units::find(unit.as_deref().unwrap()).unwrap().dimension;
         let (mut expected, found) = (of(&variable.unit), of(&derivative.unit));

@@ -109,7 +109,7 @@ macro_rules! effort {
         pub struct $name<S = f64>(pub S);
 
         impl<S> crate::quantity::PhysicalQuantity for $name<S> {
-            const UNIT: &'static str = $unit;
+            const UNIT: crate::params::Unit = crate::unit!($unit);
         }
 
         impl $name {

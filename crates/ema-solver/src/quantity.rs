@@ -6,18 +6,31 @@
 //! what the FMU's model description, a trace's header or a plot's axis says comes from here,
 //! never from the variable's name. The effort types of [`crate::ports`] are quantities too.
 //!
-//! Contract: `Q::UNIT` is the SI unit of every value of quantity `Q` the model holds,
-//! spelt as the FMU's unit table spells it (`N·m`, `m/s²`, `1` for a pure number).
+//! Contract: `Q::UNIT` is the SI unit of every value of quantity `Q` the model holds, one
+//! of the workspace's table of units ([`crate::params::unit::UNITS`], checked when the
+//! program is compiled), with its dimensions.
+
+use crate::params::Unit;
 
 /// A physical quantity a model variable carries, and its SI unit.
 pub trait PhysicalQuantity {
-    /// The SI unit (`m`, `N·m`, `A·s`; `1` for a dimensionless value).
-    const UNIT: &'static str;
+    /// The SI unit (`m`, `N·m`; [`Unit::DIMENSIONLESS`] for a pure number).
+    const UNIT: Unit;
 }
 
 /// Declares the marker types: a quantity with no value type of its own (the value is the
 /// model's scalar), only its unit.
 macro_rules! marker {
+    ($(#[$doc:meta])* $name:ident, dimensionless) => {
+        $(#[$doc])*
+        #[doc = "\n\nDimensionless."]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct $name;
+
+        impl PhysicalQuantity for $name {
+            const UNIT: Unit = Unit::DIMENSIONLESS;
+        }
+    };
     ($(#[$doc:meta])* $name:ident, $unit:literal) => {
         $(#[$doc])*
         #[doc = concat!("\n\nUnit: ", $unit, ".")]
@@ -25,7 +38,7 @@ macro_rules! marker {
         pub struct $name;
 
         impl PhysicalQuantity for $name {
-            const UNIT: &'static str = $unit;
+            const UNIT: Unit = crate::unit!($unit);
         }
     };
 }
@@ -68,12 +81,12 @@ marker!(
 marker!(
     /// A dimensionless factor (a scale on a constant).
     Ratio,
-    "1"
+    dimensionless
 );
 marker!(
     /// An activation: 0 before an event's onset (a fault's), 1 from it on.
     Activation,
-    "1"
+    dimensionless
 );
 marker!(
     /// A temperature on the Celsius scale (a winding's or a housing's).

@@ -191,13 +191,19 @@ fn every_variable_has_the_unit_of_its_declared_quantity() {
     let mut m = ModelBuilder::new();
     oscillator(&mut m);
     let model = m.build().unwrap();
-    let units: Vec<_> = model.states().iter().map(|s| s.unit).collect();
-    assert_eq!(units, ["m", "m/s"]);
-    assert_eq!(model.signal_units(), ["N"]);
-    assert_eq!(model.input_units(), ["N"]);
+    let names = |units: &[ema_solver::params::Unit]| -> Vec<&str> {
+        units.iter().map(|u| u.name).collect()
+    };
+    let states: Vec<_> = model.states().iter().map(|s| s.unit).collect();
+    assert_eq!(names(&states), ["m", "m/s"]);
+    assert_eq!(names(model.signal_units()), ["N"]);
+    assert_eq!(names(model.input_units()), ["N"]);
     let cut = model.with_cut("damper_force", "damper_force_in").unwrap();
     assert_eq!(cut.input_names(), ["push", "damper_force_in"]);
-    assert_eq!(cut.input_units(), ["N", "N"]);
+    assert_eq!(names(cut.input_units()), ["N", "N"]);
+    // The velocity's dimensions are the position's per second.
+    let (position, velocity) = (states[0].dimension, states[1].dimension);
+    assert_eq!((velocity.m, velocity.s), (position.m, position.s - 1));
 }
 
 #[test]

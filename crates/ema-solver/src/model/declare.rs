@@ -14,6 +14,7 @@ use super::handles::{StateInfo, StateKind};
 use super::model::{Declared, Model};
 use super::part::{Part, Role};
 use crate::ParameterError;
+use crate::params::Unit;
 use crate::quantity::{Angle, AngularSpeed, Length, PhysicalQuantity, Velocity};
 
 /// A reusable piece of a model: a block with its connections, or a composite of several.
@@ -42,10 +43,10 @@ pub struct ModelBuilder {
     states: Vec<StateInfo>,
     signals: Vec<String>,
     /// Each signal's unit, from the quantity it was declared with.
-    signal_units: Vec<&'static str>,
+    signal_units: Vec<Unit>,
     inputs: Vec<String>,
     /// Each input's unit, from the quantity it was declared with.
-    input_units: Vec<&'static str>,
+    input_units: Vec<Unit>,
     parts: Vec<Declared>,
     aliases: Vec<(String, String)>,
     /// Full names of the instances and scopes declared so far.
@@ -237,13 +238,7 @@ impl ModelBuilder {
         }
     }
 
-    fn add_state(
-        &mut self,
-        instance: &str,
-        local: &str,
-        kind: StateKind,
-        unit: &'static str,
-    ) -> Slot {
+    fn add_state(&mut self, instance: &str, local: &str, kind: StateKind, unit: Unit) -> Slot {
         self.check_variable(instance, local);
         let name = self.full_name(instance, local);
         self.claim(&name);

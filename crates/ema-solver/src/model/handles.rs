@@ -142,6 +142,7 @@ typed_handle!(
     "inputs"
 );
 
+use crate::params::Unit;
 pub use crate::quantity::{Angle, AngularSpeed, Length, Velocity};
 
 /// What a named quantity of a model is.
@@ -408,5 +409,5 @@ pub struct StateInfo {
     pub kind: StateKind,
     /// Its SI unit, from the quantity it was declared with
     /// ([`crate::quantity::PhysicalQuantity::UNIT`]).
-    pub unit: &'static str,
+    pub unit: Unit,
 }

@@ -6,6 +6,7 @@ use crate::model::error::ModelError;
 use crate::model::handles::{Quantity, StateInfo};
 use crate::model::part::{DynPart, ModelScalar, Role};
 use crate::model::probe::{self, PartAccesses, ProbedPart};
+use crate::params::Unit;
 use crate::scalar::Probe;
 
 /// A part as declared: its full instance name and the part.
@@ -31,9 +32,9 @@ pub struct Model {
     pub(super) states: Vec<StateInfo>,
     pub(super) state_names: Vec<String>,
     pub(super) signals: Vec<String>,
-    pub(super) signal_units: Vec<&'static str>,
+    pub(super) signal_units: Vec<Unit>,
     pub(super) inputs: Vec<String>,
-    pub(super) input_units: Vec<&'static str>,
+    pub(super) input_units: Vec<Unit>,
     pub(super) parts: Vec<Declared>,
     pub(super) aliases: Vec<(String, Quantity)>,
     /// Whether a part reads a signal another part writes for observers only
@@ -60,8 +61,8 @@ pub(super) fn observer_signals_read(parts: &[Declared]) -> bool {
 impl Model {
     pub(crate) fn assemble(
         states: Vec<StateInfo>,
-        (signals, signal_units): (Vec<String>, Vec<&'static str>),
-        (inputs, input_units): (Vec<String>, Vec<&'static str>),
+        (signals, signal_units): (Vec<String>, Vec<Unit>),
+        (inputs, input_units): (Vec<String>, Vec<Unit>),
         parts: Vec<Declared>,
         aliases: Vec<(String, Quantity)>,
     ) -> Self {
@@ -172,14 +173,14 @@ impl Model {
         &self.inputs
     }
 
-    /// The signals' SI units (`N`, `A`; `1` for a pure number), in vector order: those of the
-    /// quantities they were declared with.
-    pub fn signal_units(&self) -> &[&'static str] {
+    /// The signals' SI units (`N`, `A`; dimensionless for a pure number), in vector order:
+    /// those of the quantities they were declared with.
+    pub fn signal_units(&self) -> &[Unit] {
         &self.signal_units
     }
 
     /// The inputs' SI units, in vector order: those of the quantities they were declared with.
-    pub fn input_units(&self) -> &[&'static str] {
+    pub fn input_units(&self) -> &[Unit] {
         &self.input_units
     }
 
