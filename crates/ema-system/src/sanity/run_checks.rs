@@ -2,7 +2,7 @@
 //! cannot be stable, tolerances bounded by values their parameters refuse, and a plain run
 //! that asks for the winding's heating.
 
-use super::rk4_stability::{check_fixed_step, check_fixed_step_with, model_eigenvalues};
+use super::rk4_stability::{check_fixed_step_with, model_eigenvalues};
 use crate::error::{EmaError, format_number};
 use crate::parameters::EmaParameters;
 use crate::scenario::{Method, ScenarioSetup, SimulationOptions};
@@ -123,19 +123,12 @@ pub fn check_plain_run(parameters: &EmaParameters) -> Result<(), EmaError> {
     Ok(())
 }
 
-/// Every check that can be made before a scenario starts: the largest step against the run's
-/// length and the budget, and a fixed step against the fastest eigenvalue.
+/// [`check_before_model_run`] of the reference actuator on `parameters`.
 pub fn check_before_run(
     parameters: &EmaParameters,
     setup: &ScenarioSetup,
     options: &SimulationOptions,
 ) -> Result<(), EmaError> {
-    check_step_limits(options, setup.end_time)?;
-    if let Method::FixedStep(step) = options.method
-        && step.is_finite()
-        && step > 0.0
-    {
-        check_fixed_step(parameters, step)?;
-    }
-    Ok(())
+    let (model, _) = crate::actuator::reference_model(parameters)?;
+    check_before_model_run(&model, setup, options)
 }
